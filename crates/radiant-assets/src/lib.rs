@@ -1,0 +1,58 @@
+//! # radiant-assets
+//!
+//! Where radiant's assets live: typed, generational [`Handle`]s into per-type [`Assets`]
+//! stores, gathered in one [`AssetStore`].
+//!
+//! Components hold handles (an entity's mesh is a `Handle<Mesh>`, its material a
+//! `Handle<Material>`), so [`Handle`] and [`Assets`] are defined in `radiant-scene`, below the
+//! components, and re-exported here; this crate is their public home. Renderers remember the
+//! [generation](Assets::generation) of every asset they uploaded and upload again only what
+//! changed.
+//!
+//! Loading from files (glTF, images) and hot reload build on this store in a later stage: a
+//! handle can be [reserved](Assets::reserve) before its data exists and filled when a load
+//! finishes, without the handle changing. Today, assets come from code and from scene files.
+//!
+//! # Example
+//!
+//! ```
+//! use radiant_assets::AssetStore;
+//! use radiant_scene::{Mesh, Scene};
+//!
+//! let scene = Scene::parse(
+//!     "[[entities]]\nmesh = { shape = \"cube\", size = 2 }\n",
+//!     "inline.toml",
+//! ).unwrap();
+//! let mut world = hecs::World::new();
+//! let mut store = AssetStore::new();
+//! let spawned = store.spawn_scene(&scene, &mut world);
+//! let mesh = *world.get::<&radiant_assets::Handle<Mesh>>(spawned.entities[0]).unwrap();
+//! assert_eq!(store.meshes.get(mesh).unwrap().triangle_count(), 12);
+//! ```
+
+pub use radiant_scene::asset::{Assets, Handle};
+
+use hecs::World;
+use radiant_scene::{Material, Mesh, Scene, SpawnedScene};
+
+/// Every asset store an application needs, in one value to pass to renderers.
+#[derive(Debug, Default)]
+pub struct AssetStore {
+    /// Triangle meshes.
+    pub meshes: Assets<Mesh>,
+    /// Materials.
+    pub materials: Assets<Material>,
+}
+
+impl AssetStore {
+    /// Empty stores.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Spawns a parsed scene file into `world`, adding its meshes and materials here. See
+    /// [`Scene::spawn`].
+    pub fn spawn_scene(&mut self, scene: &Scene, world: &mut World) -> SpawnedScene {
+        scene.spawn(world, &mut self.meshes, &mut self.materials)
+    }
+}

@@ -1,0 +1,145 @@
+//! `radiant inspect`.
+
+use std::path::Path;
+
+use radiant::{AssetStore, Scene, SceneSummary, propagate_transforms};
+
+/// Loads the scene (or the embedded showcase) and prints its summary.
+pub fn run(path: Option<&Path>) -> Result<(), String> {
+    let (scene, label) = match path {
+        Some(p) => (
+            Scene::load(p).map_err(|e| e.to_string())?,
+            p.display().to_string(),
+        ),
+        None => (
+            Scene::parse(radiant::SHOWCASE, "showcase.toml (embedded)")
+                .map_err(|e| e.to_string())?,
+            "showcase.toml (embedded)".to_string(),
+        ),
+    };
+    let mut world = radiant::hecs::World::new();
+    let mut store = AssetStore::new();
+    let spawned = store.spawn_scene(&scene, &mut world);
+    let report = propagate_transforms(&mut world);
+    let summary = SceneSummary::of(&world, &store, &spawned.materials);
+    print!("{}", render(&label, &summary));
+    if !report.cycles.is_empty() || !report.dangling_parents.is_empty() {
+        println!(
+            "warning: {} entities on parent cycles and {} with missing parents were placed as roots",
+            report.cycles.len(),
+            report.dangling_parents.len()
+        );
+    }
+    Ok(())
+}
+
+fn v3(v: radiant::glam::Vec3) -> String {
+    format!("({:.2}, {:.2}, {:.2})", v.x, v.y, v.z)
+}
+
+/// The text `inspect` prints.
+fn render(label: &str, s: &SceneSummary) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let _ = writeln!(out, "scene: {label}");
+    match s.cameras.as_slice() {
+        [] => {
+            let _ = writeln!(
+                out,
+                "camera: none (renderers frame the scene automatically)"
+            );
+        }
+        cams => {
+            for c in cams {
+                let _ = writeln!(out, "camera: {c}");
+            }
+        }
+    }
+    let _ = writeln!(out, "\nlights ({}):", s.lights.len());
+    for l in &s.lights {
+        let _ = writeln!(
+            out,
+            "  {:<12} {:<12} {}",
+            l.name.as_deref().unwrap_or("-"),
+            l.kind,
+            l.description
+        );
+    }
+    let _ = writeln!(out, "\nmaterials ({}):", s.materials.len());
+    for (name, m) in &s.materials {
+        let mut extras = Vec::new();
+        if m.emission.max_element() > 0.0 {
+            extras.push(format!("emission {}", v3(m.emission)));
+        }
+        if m.kr.max_element() > 0.0 {
+            extras.push(format!("mirror kr {}", v3(m.kr)));
+        }
+        if m.kt.max_element() > 0.0 {
+            extras.push(format!("transmission kt {} ior {}", v3(m.kt), m.ior));
+        }
+        if m.normalization == radiant::Normalization::Classic {
+            extras.push("classic (5.3)".to_string());
+        }
+        let _ = writeln!(
+            out,
+            "  {:<12} ka {} kd {} ks {} e {}{}{}",
+            name,
+            v3(m.ka),
+            v3(m.kd),
+            v3(m.ks),
+            m.shininess,
+            if extras.is_empty() { "" } else { ", " },
+            extras.join(", ")
+        );
+    }
+    let _ = writeln!(out, "\nentities ({}):", s.entities.len());
+    let _ = writeln!(
+        out,
+        "  {:<14} {:<12} {:<10} {:>9} {:>9}  world bounds",
+        "name", "shading", "material", "triangles", "vertices"
+    );
+    for e in &s.entities {
+        let mut line = format!(
+            "  {:<14} {:<12} {:<10} {:>9} {:>9}  {} .. {}",
+            e.name.as_deref().unwrap_or("-"),
+            e.shading.name(),
+            e.material.as_deref().unwrap_or("-"),
+            e.triangles,
+            e.vertices,
+            v3(e.world_bounds.min),
+            v3(e.world_bounds.max)
+        );
+        if !e.visible {
+            line.push_str("  (hidden)");
+        }
+        if e.degenerate_triangles > 0 {
+            line.push_str(&format!(
+                "  ({} degenerate triangles)",
+                e.degenerate_triangles
+            ));
+        }
+        if let Some(err) = &e.mesh_error {
+            line.push_str(&format!("  (mesh error: {err})"));
+        }
+        let _ = writeln!(out, "{line}");
+    }
+    let mut by_model: Vec<(radiant::Shading, usize)> = Vec::new();
+    for e in &s.entities {
+        match by_model.iter_mut().find(|(m, _)| *m == e.shading) {
+            Some((_, n)) => *n += 1,
+            None => by_model.push((e.shading, 1)),
+        }
+    }
+    by_model.sort();
+    let models: Vec<String> = by_model.iter().map(|(m, n)| format!("{m} {n}")).collect();
+    let _ = writeln!(
+        out,
+        "\ntotal: {} entities ({}), {} triangles, bounds {} .. {}",
+        s.entities.len(),
+        models.join(", "),
+        s.triangles,
+        v3(s.bounds.min),
+        v3(s.bounds.max)
+    );
+    out
+}

@@ -1,0 +1,77 @@
+//! # radiant-scene
+//!
+//! The data side of radiant: the components an application spawns into its own
+//! [`hecs::World`], the meshes they reference, and scene files. Nothing here touches a GPU.
+//!
+//! radiant is a library, not a framework: the application owns the world, and radiant's
+//! systems are plain functions over it. This crate's one system is [`propagate_transforms`].
+//!
+//! ## Main types
+//!
+//! | concept | types |
+//! |---|---|
+//! | placement | [`Transform`], [`Parent`], [`GlobalTransform`], [`propagate_transforms`] |
+//! | viewing | [`Camera`], [`Projection`] |
+//! | light sources | [`PointLight`], [`SpotLight`], [`DirectionalLight`], [`AmbientLight`], [`Falloff`]; [`collect_lights`] resolves them to [`WorldLight`]s |
+//! | surfaces | [`Material`], [`Normalization`], [`Shading`] |
+//! | geometry | [`Mesh`], [`Shape`], [`Aabb`], [`BoundingSphere`], [`compute_vertex_normals`] |
+//! | assets | [`Handle`], [`Assets`] |
+//! | files | [`Scene`] (TOML scene files), [`SceneError`] |
+//! | labels | [`Name`], [`Visible`] |
+//!
+//! ## Example
+//!
+//! ```
+//! use glam::Vec3;
+//! use radiant_scene::*;
+//!
+//! let mut world = hecs::World::new();
+//! let mut meshes = Assets::new();
+//! let mut materials = Assets::new();
+//!
+//! let sphere = meshes.insert(Mesh::icosphere(1.0, 3));
+//! let red = materials.insert(Material::phong(Vec3::new(0.8, 0.1, 0.1), Vec3::splat(0.5), 64.0));
+//! world.spawn((Transform::from_translation(Vec3::Y), sphere, red, Shading::Phong));
+//! world.spawn((PointLight::new(50.0), Transform::from_translation(Vec3::new(2.0, 4.0, 2.0))));
+//! world.spawn((Camera::default(), Transform::looking_at(Vec3::new(0.0, 2.0, 6.0), Vec3::ZERO, Vec3::Y)));
+//!
+//! propagate_transforms(&mut world);
+//! let lights = collect_lights(&world);
+//! assert_eq!(lights.lights.len(), 1);
+//! ```
+//!
+//! ## Conventions
+//!
+//! Right-handed, +Y up, cameras look down −Z (as in glTF); metres; linear RGB radiance in f32.
+//! Angles are radians in components and degrees in scene files.
+
+pub mod asset;
+pub mod camera;
+pub mod light;
+pub mod material;
+pub mod mesh;
+pub mod scene_file;
+pub mod shading;
+pub mod tags;
+pub mod transform;
+
+pub use asset::{Assets, Handle};
+pub use camera::{Camera, Projection};
+pub use light::{
+    AmbientLight, DirectionalLight, Falloff, LightSet, PointLight, SpotLight, WorldLight,
+    collect_lights, direction_from_angles,
+};
+pub use material::{Material, MaterialError, Normalization};
+pub use mesh::{
+    Aabb, BoundingSphere, Mesh, MeshError, MeshReport, NormalWeighting, Shape,
+    compute_vertex_normals,
+};
+pub use scene_file::{
+    Diagnostic, LightKind, Scene, SceneCamera, SceneEntity, SceneError, SceneLight, SpawnedScene,
+};
+pub use shading::{Shading, UnknownShading};
+pub use tags::{Name, Visible};
+pub use transform::{GlobalTransform, HierarchyReport, Parent, Transform, propagate_transforms};
+
+pub use glam;
+pub use hecs;

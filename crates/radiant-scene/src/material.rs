@@ -1,0 +1,221 @@
+//! Surface materials: the textbook's coefficients plus emission, mirror, transmission and IOR.
+//!
+//! One [`Material`] drives every pass. The raster passes and the Whitted tracer use `ka`, `kd`,
+//! `ks` and the shininess `e` with the lobe of the entity's [`Shading`](crate::Shading); the
+//! tracers add `kr` (mirror), `kt` (transmission) and `ior`; every pass adds `emission`.
+//!
+//! The formulas, for light `i` with irradiance `Eᵢ` at normal incidence:
+//!
+//! - [`Normalization::Normalized`] (the default, and the only form the path tracer uses):
+//!   `L = Le + ka·La + Σ f·Eᵢ·max(0, n·lᵢ)` with
+//!   `f = kd/π + ks·(e+2)/(2π)·max(0, r·v)^e` (Phong) or
+//!   `kd/π + ks·(e+2)(e+4)/(8π(2^(−e/2)+e))·max(0, n·h)^e` (Blinn-Phong, with the exact
+//!   normalisation rather than the `(e+8)/8π` approximation, which is not energy conserving).
+//! - [`Normalization::Classic`]: the textbook's equation (5.3) exactly,
+//!   `L = Le + ka·La + Σ Eᵢ·(kd·max(0, n·lᵢ) + ks·max(0, r·v)^e)`.
+
+use glam::Vec3;
+use thiserror::Error;
+
+/// Which form of the reflection model a material uses. See the [module docs](self).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Normalization {
+    /// Physically normalised BRDFs: energy conserving, and what the path tracer uses.
+    #[default]
+    Normalized,
+    /// The textbook's un-normalised equation (5.3), for comparison with classic renderers.
+    Classic,
+}
+
+/// A surface material. All colours are linear RGB.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// Ambient reflectance, multiplied by the ambient radiance `La`.
+    pub ka: Vec3,
+    /// Diffuse reflectance (albedo), in `[0, 1]` for a physical surface.
+    pub kd: Vec3,
+    /// Specular reflectance.
+    pub ks: Vec3,
+    /// Specular exponent `e` (≥ 0).
+    pub shininess: f32,
+    /// Emitted radiance `Le`, W/(m²·sr). A non-zero emission makes the surface an area light
+    /// for the ray tracer, the path tracer and radiosity.
+    pub emission: Vec3,
+    /// Perfect-mirror reflectance `kr`, used by the ray tracers.
+    pub kr: Vec3,
+    /// Transmittance `kt` of a dielectric, used by the ray tracers.
+    pub kt: Vec3,
+    /// Index of refraction (> 0; 1.5 for glass).
+    pub ior: f32,
+    /// Normalised or classic reflection model.
+    pub normalization: Normalization,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self {
+            ka: Vec3::ZERO,
+            kd: Vec3::splat(0.8),
+            ks: Vec3::ZERO,
+            shininess: 32.0,
+            emission: Vec3::ZERO,
+            kr: Vec3::ZERO,
+            kt: Vec3::ZERO,
+            ior: 1.5,
+            normalization: Normalization::Normalized,
+        }
+    }
+}
+
+/// A material parameter that is out of its valid range.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum MaterialError {
+    /// A parameter is NaN or infinite.
+    #[error("`{field}` is not finite ({value})")]
+    NotFinite {
+        /// The parameter's name.
+        field: &'static str,
+        /// Its value, formatted.
+        value: String,
+    },
+    /// A parameter that must be ≥ 0 is negative.
+    #[error("`{field}` must not be negative (got {value})")]
+    Negative {
+        /// The parameter's name.
+        field: &'static str,
+        /// Its value, formatted.
+        value: String,
+    },
+    /// The index of refraction is not positive.
+    #[error("`ior` must be greater than 0 (got {0})")]
+    Ior(f32),
+}
+
+impl Material {
+    /// A Lambertian surface with albedo `kd`.
+    pub fn diffuse(kd: Vec3) -> Self {
+        Self {
+            kd,
+            ..Self::default()
+        }
+    }
+
+    /// A Phong surface: albedo `kd`, specular `ks`, exponent `shininess`.
+    pub fn phong(kd: Vec3, ks: Vec3, shininess: f32) -> Self {
+        Self {
+            kd,
+            ks,
+            shininess,
+            ..Self::default()
+        }
+    }
+
+    /// A perfect mirror of reflectance `kr`.
+    pub fn mirror(kr: Vec3) -> Self {
+        Self {
+            kd: Vec3::ZERO,
+            kr,
+            ..Self::default()
+        }
+    }
+
+    /// Clear glass (or any dielectric) of index `ior`: transmittance 1, with the Fresnel split
+    /// between reflection and refraction done by the tracer.
+    pub fn glass(ior: f32) -> Self {
+        Self {
+            kd: Vec3::ZERO,
+            kt: Vec3::ONE,
+            ior,
+            ..Self::default()
+        }
+    }
+
+    /// A diffuse emitter of radiance `emission`, with black albedo.
+    pub fn emissive(emission: Vec3) -> Self {
+        Self {
+            kd: Vec3::ZERO,
+            emission,
+            ..Self::default()
+        }
+    }
+
+    /// Whether the material emits light.
+    pub fn is_emissive(&self) -> bool {
+        self.emission.max_element() > 0.0
+    }
+
+    /// Checks that every parameter is finite and in range.
+    pub fn validate(&self) -> Result<(), MaterialError> {
+        let colours = [
+            ("ka", self.ka),
+            ("kd", self.kd),
+            ("ks", self.ks),
+            ("emission", self.emission),
+            ("kr", self.kr),
+            ("kt", self.kt),
+        ];
+        for (field, v) in colours {
+            if !v.is_finite() {
+                return Err(MaterialError::NotFinite {
+                    field,
+                    value: format!("{v}"),
+                });
+            }
+            if v.min_element() < 0.0 {
+                return Err(MaterialError::Negative {
+                    field,
+                    value: format!("{v}"),
+                });
+            }
+        }
+        if !self.shininess.is_finite() {
+            return Err(MaterialError::NotFinite {
+                field: "shininess",
+                value: self.shininess.to_string(),
+            });
+        }
+        if self.shininess < 0.0 {
+            return Err(MaterialError::Negative {
+                field: "shininess",
+                value: self.shininess.to_string(),
+            });
+        }
+        if !(self.ior > 0.0 && self.ior.is_finite()) {
+            return Err(MaterialError::Ior(self.ior));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validate_catches_bad_values() {
+        assert_eq!(Material::default().validate(), Ok(()));
+        let m = Material {
+            kd: Vec3::new(f32::NAN, 0.0, 0.0),
+            ..Material::default()
+        };
+        assert!(matches!(
+            m.validate(),
+            Err(MaterialError::NotFinite { field: "kd", .. })
+        ));
+        let m = Material {
+            shininess: -1.0,
+            ..Material::default()
+        };
+        assert!(matches!(
+            m.validate(),
+            Err(MaterialError::Negative {
+                field: "shininess",
+                ..
+            })
+        ));
+        assert_eq!(
+            Material::glass(0.0).validate(),
+            Err(MaterialError::Ior(0.0))
+        );
+    }
+}

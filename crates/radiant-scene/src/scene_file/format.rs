@@ -1,0 +1,888 @@
+//! The TOML schema of scene files, as serde types, and its translation into a [`Scene`].
+//!
+//! Tables are flat structs with `deny_unknown_fields`, never internally tagged enums: serde
+//! buffers tagged enums, which would lose the line, column and field of an error inside them.
+//! Fields that apply only to some `type`s or `shape`s are checked by hand instead.
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use glam::{EulerRot, Quat, Vec3};
+use serde::Deserialize;
+use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+
+use super::error::{Segment, nearest};
+use super::{LightKind, Scene, SceneCamera, SceneEntity, SceneLight};
+use crate::camera::{Camera, Projection};
+use crate::light::{
+    AmbientLight, DirectionalLight, Falloff, PointLight, SpotLight, direction_from_angles,
+};
+use crate::material::{Material, Normalization};
+use crate::mesh::Shape;
+use crate::shading::Shading;
+use crate::transform::Transform;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct FileDef {
+    camera: Option<CameraDef>,
+    #[serde(default)]
+    lights: Vec<LightDef>,
+    #[serde(default)]
+    materials: BTreeMap<String, MaterialDef>,
+    #[serde(default)]
+    entities: Vec<EntityDef>,
+}
+
+#[derive(Deserialize, Default, Clone, Copy, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+enum ProjectionKind {
+    #[default]
+    Perspective,
+    Orthographic,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraDef {
+    position: Option<[f32; 3]>,
+    look_at: Option<[f32; 3]>,
+    up: Option<[f32; 3]>,
+    rotation: Option<RotationDef>,
+    #[serde(default)]
+    projection: ProjectionKind,
+    yfov: Option<f32>,
+    height: Option<f32>,
+    near: Option<f32>,
+    far: Option<f32>,
+    aspect: Option<f32>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+enum RotationDef {
+    /// Degrees about X, then the new Y, then the new Z (glam's `EulerRot::XYZ`).
+    Euler([f32; 3]),
+    /// A unit quaternion `[x, y, z, w]`.
+    Quat([f32; 4]),
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+enum LightType {
+    Point,
+    Spot,
+    Directional,
+    Ambient,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LightDef {
+    #[serde(rename = "type")]
+    kind: LightType,
+    name: Option<String>,
+    position: Option<[f32; 3]>,
+    direction: Option<[f32; 3]>,
+    look_at: Option<[f32; 3]>,
+    intensity: Option<Vec3Def>,
+    irradiance: Option<Vec3Def>,
+    radiance: Option<Vec3Def>,
+    falloff: Option<FalloffDef>,
+    range: Option<f32>,
+    angle: Option<f32>,
+    exponent: Option<f32>,
+    soft_edge: Option<f32>,
+    theta: Option<f32>,
+    phi: Option<f32>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MaterialDef {
+    ka: Option<Vec3Def>,
+    kd: Option<Vec3Def>,
+    ks: Option<Vec3Def>,
+    shininess: Option<f32>,
+    emission: Option<Vec3Def>,
+    kr: Option<Vec3Def>,
+    kt: Option<Vec3Def>,
+    ior: Option<f32>,
+    #[serde(default)]
+    normalization: NormalizationDef,
+}
+
+#[derive(Deserialize, Default, Clone, Copy)]
+#[serde(rename_all = "kebab-case")]
+enum NormalizationDef {
+    #[default]
+    Normalized,
+    Classic,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+enum ShapeKind {
+    UvSphere,
+    Icosphere,
+    Cube,
+    Plane,
+    Torus,
+    Cylinder,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MeshDef {
+    shape: ShapeKind,
+    radius: Option<f32>,
+    segments: Option<u32>,
+    rings: Option<u32>,
+    level: Option<u32>,
+    size: Option<SizeDef>,
+    subdivisions: Option<u32>,
+    major: Option<f32>,
+    minor: Option<f32>,
+    sides: Option<u32>,
+    height: Option<f32>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EntityDef {
+    name: Option<String>,
+    mesh: MeshDef,
+    material: Option<String>,
+    #[serde(default)]
+    shading: ShadingDef,
+    translation: Option<[f32; 3]>,
+    rotation: Option<RotationDef>,
+    look_at: Option<[f32; 3]>,
+    scale: Option<Vec3Def>,
+    parent: Option<String>,
+    visible: Option<bool>,
+}
+
+/// A colour or vector: one number for all three components, or an array of three.
+#[derive(Clone, Copy)]
+struct Vec3Def(Vec3);
+
+impl<'de> Deserialize<'de> for Vec3Def {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Vec3Def;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number or an array of three numbers")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Vec3Def, E> {
+                Ok(Vec3Def(Vec3::splat(v as f32)))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Vec3Def, E> {
+                Ok(Vec3Def(Vec3::splat(v as f32)))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Vec3Def, E> {
+                Ok(Vec3Def(Vec3::splat(v as f32)))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Vec3Def, A::Error> {
+                let a = <[f32; 3]>::deserialize(de::value::SeqAccessDeserializer::new(seq))?;
+                Ok(Vec3Def(Vec3::from(a)))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A plane's size: one number for a square, or `[x, z]`.
+#[derive(Clone, Copy)]
+struct SizeDef([f32; 2]);
+
+impl<'de> Deserialize<'de> for SizeDef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = SizeDef;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number or an array of two numbers")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<SizeDef, E> {
+                Ok(SizeDef([v as f32; 2]))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<SizeDef, E> {
+                Ok(SizeDef([v as f32; 2]))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<SizeDef, E> {
+                Ok(SizeDef([v as f32; 2]))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<SizeDef, A::Error> {
+                Ok(SizeDef(<[f32; 2]>::deserialize(
+                    de::value::SeqAccessDeserializer::new(seq),
+                )?))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `"inverse-square"`, `"inverse"`, or a table `{ c = …, l = …, q = … }`.
+#[derive(Clone, Copy)]
+struct FalloffDef(Falloff);
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PolynomialDef {
+    #[serde(default)]
+    c: f32,
+    #[serde(default)]
+    l: f32,
+    #[serde(default)]
+    q: f32,
+}
+
+const FALLOFF_NAMES: &[&str] = &["inverse-square", "inverse"];
+
+impl<'de> Deserialize<'de> for FalloffDef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = FalloffDef;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(r#""inverse-square", "inverse", or a table { c = …, l = …, q = … }"#)
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<FalloffDef, E> {
+                match v {
+                    "inverse-square" => Ok(FalloffDef(Falloff::InverseSquare)),
+                    "inverse" => Ok(FalloffDef(Falloff::Inverse)),
+                    _ => Err(E::unknown_variant(v, FALLOFF_NAMES)),
+                }
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<FalloffDef, A::Error> {
+                let p = PolynomialDef::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                Ok(FalloffDef(Falloff::Polynomial {
+                    c: p.c,
+                    l: p.l,
+                    q: p.q,
+                }))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+const SHADING_NAMES: &[&str] = &[
+    "unlit",
+    "flat",
+    "gouraud",
+    "phong",
+    "blinn-phong",
+    "ray-traced",
+];
+
+#[derive(Default, Clone, Copy)]
+struct ShadingDef(Shading);
+
+impl<'de> Deserialize<'de> for ShadingDef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        Shading::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .map(ShadingDef)
+            .ok_or_else(|| de::Error::unknown_variant(&s, SHADING_NAMES))
+    }
+}
+
+/// A validation failure: the path of the field, the message and an optional suggestion.
+pub(crate) struct Invalid {
+    pub path: Vec<Segment>,
+    pub message: String,
+    pub suggestion: Option<String>,
+    /// Point at the key rather than the value (for fields that should not be there).
+    pub at_key: bool,
+}
+
+type Check<T> = Result<T, Invalid>;
+
+/// Builds paths and checks values while translating the file into a [`Scene`].
+struct Cx {
+    path: Vec<Segment>,
+}
+
+impl Cx {
+    fn fail<T>(&self, field: &str, message: impl Into<String>) -> Check<T> {
+        Err(self.error(field, message))
+    }
+
+    fn unexpected(&self, field: &str, what: &str) -> Invalid {
+        let mut e = self.error(field, format!("`{field}` does not apply to {what}"));
+        e.at_key = true;
+        e
+    }
+
+    fn error(&self, field: &str, message: impl Into<String>) -> Invalid {
+        let mut path = self.path.clone();
+        if !field.is_empty() {
+            path.push(Segment::Key(field.to_string()));
+        }
+        Invalid {
+            path,
+            message: message.into(),
+            suggestion: None,
+            at_key: false,
+        }
+    }
+
+    fn with<T>(&mut self, seg: Segment, f: impl FnOnce(&mut Self) -> Check<T>) -> Check<T> {
+        self.path.push(seg);
+        let r = f(self);
+        self.path.pop();
+        r
+    }
+
+    fn finite(&self, field: &str, v: f32) -> Check<f32> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            self.fail(field, format!("must be a finite number, got {v}"))
+        }
+    }
+
+    fn vec3(&self, field: &str, v: [f32; 3]) -> Check<Vec3> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(Vec3::from(v))
+        } else {
+            self.fail(field, format!("must be finite, got {v:?}"))
+        }
+    }
+
+    fn non_negative(&self, field: &str, v: Vec3) -> Check<Vec3> {
+        let v = self.vec3(field, v.to_array())?;
+        if v.min_element() < 0.0 {
+            return self.fail(field, format!("must not be negative, got {v}"));
+        }
+        Ok(v)
+    }
+
+    fn positive(&self, field: &str, v: f32) -> Check<f32> {
+        let v = self.finite(field, v)?;
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            self.fail(field, format!("must be greater than 0, got {v}"))
+        }
+    }
+
+    fn in_range(&self, field: &str, v: f32, lo: f32, hi: f32) -> Check<f32> {
+        let v = self.finite(field, v)?;
+        if (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            self.fail(field, format!("must be between {lo} and {hi}, got {v}"))
+        }
+    }
+
+    fn rotation(&self, r: Option<RotationDef>) -> Check<Quat> {
+        match r {
+            None => Ok(Quat::IDENTITY),
+            Some(RotationDef::Euler(e)) => {
+                let e = self.vec3("rotation", e)?;
+                Ok(Quat::from_euler(
+                    EulerRot::XYZ,
+                    e.x.to_radians(),
+                    e.y.to_radians(),
+                    e.z.to_radians(),
+                ))
+            }
+            Some(RotationDef::Quat(q)) => {
+                let q = Quat::from_array(q);
+                if !q.is_finite() || q.length() < 1e-6 {
+                    return self.fail(
+                        "rotation",
+                        format!("quaternion {q} is not a valid rotation"),
+                    );
+                }
+                Ok(q.normalize())
+            }
+        }
+    }
+}
+
+impl FileDef {
+    /// Checks every value and resolves references, producing the scene.
+    pub(crate) fn into_scene(self) -> Check<Scene> {
+        let mut cx = Cx { path: Vec::new() };
+        let camera = match self.camera {
+            Some(c) => Some(cx.with(Segment::Key("camera".into()), |cx| c.resolve(cx))?),
+            None => None,
+        };
+        let mut lights = Vec::new();
+        for (i, l) in self.lights.into_iter().enumerate() {
+            lights.push(cx.with(Segment::Key("lights".into()), |cx| {
+                cx.with(Segment::Index(i), |cx| l.resolve(cx))
+            })?);
+        }
+        let mut materials = BTreeMap::new();
+        for (name, m) in self.materials {
+            let material = cx.with(Segment::Key("materials".into()), |cx| {
+                cx.with(Segment::Key(name.clone()), |cx| m.resolve(cx))
+            })?;
+            materials.insert(name, material);
+        }
+        let names: Vec<Option<String>> = self.entities.iter().map(|e| e.name.clone()).collect();
+        let mut entities = Vec::new();
+        for (i, e) in self.entities.into_iter().enumerate() {
+            entities.push(cx.with(Segment::Key("entities".into()), |cx| {
+                cx.with(Segment::Index(i), |cx| e.resolve(cx, i, &names, &materials))
+            })?);
+        }
+        Ok(Scene {
+            camera,
+            lights,
+            materials,
+            entities,
+        })
+    }
+}
+
+impl CameraDef {
+    fn resolve(self, cx: &mut Cx) -> Check<SceneCamera> {
+        let position = cx.vec3("position", self.position.unwrap_or([0.0, 0.0, 5.0]))?;
+        let transform = place(cx, position, self.look_at, self.up, self.rotation)?;
+        let near = cx.positive("near", self.near.unwrap_or(0.1))?;
+        let far = match self.far {
+            Some(f) if f == f32::INFINITY => f,
+            Some(f) => cx.positive("far", f)?,
+            None => 1000.0,
+        };
+        if far <= near {
+            return cx.fail(
+                "far",
+                format!("must be greater than `near` ({near}), got {far}"),
+            );
+        }
+        let projection = match self.projection {
+            ProjectionKind::Perspective => {
+                if self.height.is_some() {
+                    return Err(cx.unexpected("height", "a perspective camera (use `yfov`)"));
+                }
+                let yfov = cx.in_range("yfov", self.yfov.unwrap_or(45.0), 0.0, 179.0)?;
+                if yfov <= 0.0 {
+                    return cx.fail("yfov", "must be greater than 0 degrees");
+                }
+                Projection::Perspective {
+                    yfov: yfov.to_radians(),
+                    near,
+                    far,
+                }
+            }
+            ProjectionKind::Orthographic => {
+                if self.yfov.is_some() {
+                    return Err(cx.unexpected("yfov", "an orthographic camera (use `height`)"));
+                }
+                Projection::Orthographic {
+                    height: cx.positive("height", self.height.unwrap_or(2.0))?,
+                    near,
+                    far,
+                }
+            }
+        };
+        let aspect = match self.aspect {
+            Some(a) => Some(cx.positive("aspect", a)?),
+            None => None,
+        };
+        Ok(SceneCamera {
+            camera: Camera { projection, aspect },
+            transform,
+        })
+    }
+}
+
+/// A transform at `position`, aimed by `look_at` (with `up`) or turned by `rotation`.
+fn place(
+    cx: &Cx,
+    position: Vec3,
+    look_at: Option<[f32; 3]>,
+    up: Option<[f32; 3]>,
+    rotation: Option<RotationDef>,
+) -> Check<Transform> {
+    if look_at.is_some() && rotation.is_some() {
+        return Err(cx.unexpected("rotation", "an object that already has `look_at`"));
+    }
+    match look_at {
+        Some(target) => {
+            let target = cx.vec3("look_at", target)?;
+            let up = cx.vec3("up", up.unwrap_or([0.0, 1.0, 0.0]))?;
+            if target == position {
+                return cx.fail("look_at", "must differ from the position");
+            }
+            Ok(Transform::looking_at(position, target, up))
+        }
+        None => {
+            if up.is_some() {
+                return Err(cx.unexpected("up", "an object without `look_at`"));
+            }
+            Ok(Transform {
+                translation: position,
+                rotation: cx.rotation(rotation)?,
+                scale: Vec3::ONE,
+            })
+        }
+    }
+}
+
+impl LightDef {
+    fn resolve(self, cx: &mut Cx) -> Check<SceneLight> {
+        let what = match self.kind {
+            LightType::Point => "a point light",
+            LightType::Spot => "a spot light",
+            LightType::Directional => "a directional light",
+            LightType::Ambient => "an ambient light",
+        };
+        // Which optional fields each type accepts.
+        let allowed: &[&str] = match self.kind {
+            LightType::Point => &["position", "intensity", "falloff", "range"],
+            LightType::Spot => &[
+                "position",
+                "direction",
+                "look_at",
+                "intensity",
+                "falloff",
+                "range",
+                "angle",
+                "exponent",
+                "soft_edge",
+            ],
+            LightType::Directional => &["direction", "theta", "phi", "irradiance"],
+            LightType::Ambient => &["radiance"],
+        };
+        let present = [
+            ("position", self.position.is_some()),
+            ("direction", self.direction.is_some()),
+            ("look_at", self.look_at.is_some()),
+            ("intensity", self.intensity.is_some()),
+            ("irradiance", self.irradiance.is_some()),
+            ("radiance", self.radiance.is_some()),
+            ("falloff", self.falloff.is_some()),
+            ("range", self.range.is_some()),
+            ("angle", self.angle.is_some()),
+            ("exponent", self.exponent.is_some()),
+            ("soft_edge", self.soft_edge.is_some()),
+            ("theta", self.theta.is_some()),
+            ("phi", self.phi.is_some()),
+        ];
+        for (field, is_set) in present {
+            if is_set && !allowed.contains(&field) {
+                return Err(cx.unexpected(field, what));
+            }
+        }
+        let required = |cx: &Cx, field: &str, v: Option<Vec3Def>| -> Check<Vec3> {
+            match v {
+                Some(v) => cx.non_negative(field, v.0),
+                None => cx.fail("", format!("{what} needs `{field}`")),
+            }
+        };
+        let range = match self.range {
+            Some(r) => Some(cx.positive("range", r)?),
+            None => None,
+        };
+        let falloff = match self.falloff.map(|f| f.0) {
+            Some(Falloff::Polynomial { c, l, q }) => {
+                cx.with(Segment::Key("falloff".into()), |cx| {
+                    for (f, v) in [("c", c), ("l", l), ("q", q)] {
+                        if cx.finite(f, v)? < 0.0 {
+                            return cx.fail(f, format!("must not be negative, got {v}"));
+                        }
+                    }
+                    if c + l + q <= 0.0 {
+                        return cx.fail("", "at least one of `c`, `l`, `q` must be positive");
+                    }
+                    Ok(())
+                })?;
+                Falloff::Polynomial { c, l, q }
+            }
+            Some(f) => f,
+            None => Falloff::InverseSquare,
+        };
+        let position = cx.vec3("position", self.position.unwrap_or([0.0; 3]))?;
+        let (transform, light) = match self.kind {
+            LightType::Point => (
+                Transform::from_translation(position),
+                LightKind::Point(PointLight {
+                    intensity: required(cx, "intensity", self.intensity)?,
+                    falloff,
+                    range,
+                }),
+            ),
+            LightType::Spot => {
+                let direction = match (self.direction, self.look_at) {
+                    (Some(_), Some(_)) => {
+                        return Err(
+                            cx.unexpected("look_at", "a spot light that already has `direction`")
+                        );
+                    }
+                    (Some(d), None) => cx.vec3("direction", d)?,
+                    (None, Some(t)) => cx.vec3("look_at", t)? - position,
+                    (None, None) => {
+                        return cx.fail("", "a spot light needs `direction` or `look_at`");
+                    }
+                };
+                if direction.length_squared() == 0.0 {
+                    return cx.fail("direction", "must not be the zero vector");
+                }
+                let angle = match self.angle {
+                    Some(a) => cx.in_range("angle", a, 0.0, 180.0)?,
+                    None => {
+                        return cx.fail(
+                            "",
+                            "a spot light needs `angle` (the cone half-angle, degrees)",
+                        );
+                    }
+                };
+                let exponent = cx.finite("exponent", self.exponent.unwrap_or(0.0))?;
+                if exponent < 0.0 {
+                    return cx.fail("exponent", format!("must not be negative, got {exponent}"));
+                }
+                let soft_edge =
+                    cx.in_range("soft_edge", self.soft_edge.unwrap_or(0.0), 0.0, angle)?;
+                (
+                    Transform::from_translation(position),
+                    LightKind::Spot(SpotLight {
+                        intensity: required(cx, "intensity", self.intensity)?,
+                        falloff,
+                        range,
+                        direction: direction.normalize(),
+                        angle: angle.to_radians(),
+                        exponent,
+                        soft_edge: soft_edge.to_radians(),
+                    }),
+                )
+            }
+            LightType::Directional => {
+                let irradiance = required(cx, "irradiance", self.irradiance)?;
+                let light = match (self.direction, self.theta, self.phi) {
+                    (Some(d), None, None) => {
+                        let d = cx.vec3("direction", d)?;
+                        if d.length_squared() == 0.0 {
+                            return cx.fail("direction", "must not be the zero vector");
+                        }
+                        DirectionalLight::new(irradiance, d.normalize())
+                    }
+                    (None, Some(theta), phi) => {
+                        let theta = cx.in_range("theta", theta, 0.0, 180.0)?;
+                        let phi = cx.finite("phi", phi.unwrap_or(0.0))?;
+                        let from = direction_from_angles(theta.to_radians(), phi.to_radians());
+                        DirectionalLight::new(irradiance, -from)
+                    }
+                    (Some(_), _, _) => {
+                        let f = if self.theta.is_some() { "theta" } else { "phi" };
+                        return Err(
+                            cx.unexpected(f, "a directional light that already has `direction`")
+                        );
+                    }
+                    (None, None, _) => {
+                        return cx.fail(
+                            "",
+                            "a directional light needs `direction` or `theta` (and `phi`)",
+                        );
+                    }
+                };
+                (Transform::IDENTITY, LightKind::Directional(light))
+            }
+            LightType::Ambient => (
+                Transform::IDENTITY,
+                LightKind::Ambient(AmbientLight {
+                    radiance: required(cx, "radiance", self.radiance)?,
+                }),
+            ),
+        };
+        Ok(SceneLight {
+            name: self.name,
+            transform,
+            light,
+        })
+    }
+}
+
+impl MaterialDef {
+    fn resolve(self, cx: &mut Cx) -> Check<Material> {
+        let d = Material::default();
+        let colour = |cx: &Cx, field: &str, v: Option<Vec3Def>, default: Vec3| match v {
+            Some(v) => cx.non_negative(field, v.0),
+            None => Ok(default),
+        };
+        let shininess = cx.finite("shininess", self.shininess.unwrap_or(d.shininess))?;
+        if shininess < 0.0 {
+            return cx.fail(
+                "shininess",
+                format!("must not be negative, got {shininess}"),
+            );
+        }
+        Ok(Material {
+            ka: colour(cx, "ka", self.ka, d.ka)?,
+            kd: colour(cx, "kd", self.kd, d.kd)?,
+            ks: colour(cx, "ks", self.ks, d.ks)?,
+            shininess,
+            emission: colour(cx, "emission", self.emission, d.emission)?,
+            kr: colour(cx, "kr", self.kr, d.kr)?,
+            kt: colour(cx, "kt", self.kt, d.kt)?,
+            ior: cx.positive("ior", self.ior.unwrap_or(d.ior))?,
+            normalization: match self.normalization {
+                NormalizationDef::Normalized => Normalization::Normalized,
+                NormalizationDef::Classic => Normalization::Classic,
+            },
+        })
+    }
+}
+
+impl MeshDef {
+    fn resolve(self, cx: &mut Cx) -> Check<Shape> {
+        let (what, allowed): (&str, &[&str]) = match self.shape {
+            ShapeKind::UvSphere => ("a uv-sphere", &["radius", "segments", "rings"]),
+            ShapeKind::Icosphere => ("an icosphere", &["radius", "level"]),
+            ShapeKind::Cube => ("a cube", &["size"]),
+            ShapeKind::Plane => ("a plane", &["size", "subdivisions"]),
+            ShapeKind::Torus => ("a torus", &["major", "minor", "segments", "sides"]),
+            ShapeKind::Cylinder => ("a cylinder", &["radius", "height", "segments"]),
+        };
+        let present = [
+            ("radius", self.radius.is_some()),
+            ("segments", self.segments.is_some()),
+            ("rings", self.rings.is_some()),
+            ("level", self.level.is_some()),
+            ("size", self.size.is_some()),
+            ("subdivisions", self.subdivisions.is_some()),
+            ("major", self.major.is_some()),
+            ("minor", self.minor.is_some()),
+            ("sides", self.sides.is_some()),
+            ("height", self.height.is_some()),
+        ];
+        for (field, is_set) in present {
+            if is_set && !allowed.contains(&field) {
+                return Err(cx.unexpected(field, what));
+            }
+        }
+        let count = |cx: &Cx, field: &str, v: Option<u32>, default: u32, min: u32| -> Check<u32> {
+            let v = v.unwrap_or(default);
+            if !(min..=crate::mesh::MAX_SEGMENTS).contains(&v) {
+                return cx.fail(
+                    field,
+                    format!(
+                        "must be between {min} and {}, got {v}",
+                        crate::mesh::MAX_SEGMENTS
+                    ),
+                );
+            }
+            Ok(v)
+        };
+        let length = |cx: &Cx, field: &str, v: Option<f32>, default: f32| {
+            cx.positive(field, v.unwrap_or(default))
+        };
+        Ok(match self.shape {
+            ShapeKind::UvSphere => Shape::UvSphere {
+                radius: length(cx, "radius", self.radius, 1.0)?,
+                segments: count(cx, "segments", self.segments, 32, 3)?,
+                rings: count(cx, "rings", self.rings, 16, 2)?,
+            },
+            ShapeKind::Icosphere => {
+                let level = self.level.unwrap_or(3);
+                if level > crate::mesh::MAX_ICOSPHERE_LEVEL {
+                    return cx.fail(
+                        "level",
+                        format!(
+                            "must be at most {}, got {level}",
+                            crate::mesh::MAX_ICOSPHERE_LEVEL
+                        ),
+                    );
+                }
+                Shape::Icosphere {
+                    radius: length(cx, "radius", self.radius, 1.0)?,
+                    level,
+                }
+            }
+            ShapeKind::Cube => {
+                let [s, _] = self.size.map_or([1.0; 2], |s| s.0);
+                Shape::Cube {
+                    size: cx.positive("size", s)?,
+                }
+            }
+            ShapeKind::Plane => {
+                let [x, z] = self.size.map_or([1.0; 2], |s| s.0);
+                Shape::Plane {
+                    size_x: cx.positive("size", x)?,
+                    size_z: cx.positive("size", z)?,
+                    subdivisions: count(cx, "subdivisions", self.subdivisions, 1, 1)?,
+                }
+            }
+            ShapeKind::Torus => Shape::Torus {
+                major: length(cx, "major", self.major, 1.0)?,
+                minor: length(cx, "minor", self.minor, 0.25)?,
+                segments: count(cx, "segments", self.segments, 48, 3)?,
+                sides: count(cx, "sides", self.sides, 24, 3)?,
+            },
+            ShapeKind::Cylinder => Shape::Cylinder {
+                radius: length(cx, "radius", self.radius, 0.5)?,
+                height: length(cx, "height", self.height, 1.0)?,
+                segments: count(cx, "segments", self.segments, 32, 3)?,
+            },
+        })
+    }
+}
+
+impl EntityDef {
+    fn resolve(
+        self,
+        cx: &mut Cx,
+        index: usize,
+        names: &[Option<String>],
+        materials: &BTreeMap<String, Material>,
+    ) -> Check<SceneEntity> {
+        if let Some(name) = &self.name
+            && names[..index].iter().any(|n| n.as_ref() == Some(name))
+        {
+            return cx.fail("name", format!("another entity is already named `{name}`"));
+        }
+        let shape = cx.with(Segment::Key("mesh".into()), |cx| self.mesh.resolve(cx))?;
+        if let Some(m) = &self.material
+            && !materials.contains_key(m)
+        {
+            let mut e = cx.error("material", format!("no material is named `{m}`"));
+            e.suggestion = nearest(m, materials.keys().map(String::as_str));
+            if materials.is_empty() {
+                e.message.push_str(" (the file defines no [materials])");
+            }
+            return Err(e);
+        }
+        let parent = match &self.parent {
+            None => None,
+            Some(p) => match names.iter().position(|n| n.as_ref() == Some(p)) {
+                Some(i) if i == index => {
+                    return cx.fail("parent", "an entity cannot be its own parent");
+                }
+                Some(i) => Some(i),
+                None => {
+                    let mut e = cx.error("parent", format!("no entity is named `{p}`"));
+                    e.suggestion = nearest(p, names.iter().flatten().map(String::as_str));
+                    return Err(e);
+                }
+            },
+        };
+        let translation = cx.vec3("translation", self.translation.unwrap_or([0.0; 3]))?;
+        let mut transform = place(cx, translation, self.look_at, None, self.rotation)?;
+        if let Some(s) = self.scale {
+            let s = cx.vec3("scale", s.0.to_array())?;
+            if s.min_element().abs() == 0.0 || s.x * s.y * s.z == 0.0 {
+                return cx.fail("scale", format!("must not be zero on any axis, got {s}"));
+            }
+            transform.scale = s;
+        }
+        Ok(SceneEntity {
+            name: self.name,
+            shape,
+            material: self.material,
+            shading: self.shading.0,
+            transform,
+            parent,
+            visible: self.visible.unwrap_or(true),
+        })
+    }
+}

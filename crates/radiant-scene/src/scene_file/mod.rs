@@ -1,0 +1,350 @@
+//! Scene files: a camera, lights, named materials and entities, in TOML.
+//!
+//! ```toml
+//! [camera]
+//! position = [0, 1.5, 6]
+//! look_at = [0, 0.5, 0]
+//! yfov = 40                      # degrees
+//!
+//! [[lights]]
+//! type = "point"                 # point | spot | directional | ambient
+//! position = [2, 4, 3]
+//! intensity = 20                 # W/sr; one number or [r, g, b]
+//! falloff = "inverse-square"     # inverse-square | inverse | { c = 1, l = 0.1, q = 0.01 }
+//!
+//! [[lights]]
+//! type = "directional"
+//! theta = 30                     # degrees from the zenith, or `direction = [x, y, z]`
+//! phi = 45
+//! irradiance = 1.5
+//!
+//! [materials.red]
+//! kd = [0.7, 0.1, 0.1]
+//! ks = 0.3
+//! shininess = 50
+//!
+//! [[entities]]
+//! name = "ball"
+//! mesh = { shape = "icosphere", radius = 1, level = 2 }
+//! material = "red"
+//! shading = "phong"              # unlit | flat | gouraud | phong | blinn-phong | ray-traced
+//! translation = [0, 1, 0]
+//! rotation = { euler = [0, 45, 0] }  # degrees, X then Y then Z; or { quat = [x, y, z, w] }
+//! scale = 1
+//! ```
+//!
+//! Every table rejects unknown fields. An error names the file, the line and column, and the
+//! field, and suggests the nearest valid name:
+//!
+//! ```text
+//! showcase.toml:14:1: `materials.red.kdd`: unknown field `kdd`, expected one of … (did you mean `kd`?)
+//! ```
+//!
+//! All angles in the file are in degrees; the components they become use radians.
+
+mod error;
+mod format;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use hecs::{Entity, World};
+
+pub use error::{Diagnostic, SceneError};
+use error::{Segment, format_path, line_column, span_of, suggestion_from_serde};
+
+use crate::asset::{Assets, Handle};
+use crate::camera::Camera;
+use crate::light::{AmbientLight, DirectionalLight, PointLight, SpotLight};
+use crate::material::Material;
+use crate::mesh::{Mesh, Shape};
+use crate::shading::Shading;
+use crate::tags::{Name, Visible};
+use crate::transform::{Parent, Transform};
+
+/// A parsed and validated scene file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The camera, if the file has one.
+    pub camera: Option<SceneCamera>,
+    /// The lights, in file order.
+    pub lights: Vec<SceneLight>,
+    /// Named materials.
+    pub materials: BTreeMap<String, Material>,
+    /// The entities, in file order.
+    pub entities: Vec<SceneEntity>,
+}
+
+/// The scene's camera and where it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneCamera {
+    /// The camera component.
+    pub camera: Camera,
+    /// Its placement.
+    pub transform: Transform,
+}
+
+/// One light of a scene file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneLight {
+    /// Its optional name.
+    pub name: Option<String>,
+    /// Its placement (the position of a point or spot light).
+    pub transform: Transform,
+    /// The light component.
+    pub light: LightKind,
+}
+
+/// The four light types.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    /// A point light.
+    Point(PointLight),
+    /// A spot light.
+    Spot(SpotLight),
+    /// A directional light.
+    Directional(DirectionalLight),
+    /// Ambient light.
+    Ambient(AmbientLight),
+}
+
+impl LightKind {
+    /// The type's name as written in scene files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            LightKind::Point(_) => "point",
+            LightKind::Spot(_) => "spot",
+            LightKind::Directional(_) => "directional",
+            LightKind::Ambient(_) => "ambient",
+        }
+    }
+}
+
+/// One entity of a scene file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneEntity {
+    /// Its optional, unique name.
+    pub name: Option<String>,
+    /// The procedural mesh.
+    pub shape: Shape,
+    /// The name of its material in [`Scene::materials`]; `None` uses [`Material::default`].
+    pub material: Option<String>,
+    /// Its shading model.
+    pub shading: Shading,
+    /// Its placement relative to its parent.
+    pub transform: Transform,
+    /// The index of its parent in [`Scene::entities`].
+    pub parent: Option<usize>,
+    /// Whether it is drawn.
+    pub visible: bool,
+}
+
+/// What [`Scene::spawn`] created.
+#[derive(Clone, Debug, Default)]
+pub struct SpawnedScene {
+    /// The camera entity.
+    pub camera: Option<Entity>,
+    /// The light entities, in file order.
+    pub lights: Vec<Entity>,
+    /// The entities, in file order.
+    pub entities: Vec<Entity>,
+    /// The handle of each named material (and of `"default"` if an entity needed it).
+    pub materials: BTreeMap<String, Handle<Material>>,
+    /// One handle per distinct shape; entities with identical shapes share a mesh.
+    pub meshes: Vec<(Shape, Handle<Mesh>)>,
+}
+
+impl Scene {
+    /// Parses scene-file `text`. `file` names the source in error messages.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// let err = radiant_scene::Scene::parse("[materials.red]\nkdd = 1\n", "demo.toml").unwrap_err();
+    /// assert_eq!(
+    ///     err.to_string(),
+    ///     "demo.toml:2:1: `materials.red.kdd`: unknown field `kdd`, expected one of `ka`, `kd`, \
+    ///      `ks`, `shininess`, `emission`, `kr`, `kt`, `ior`, `normalization` (did you mean `kd`?)"
+    /// );
+    /// ```
+    pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
+        let diag = |offset: Option<usize>, field: String, message: String, suggestion| {
+            let (line, column) = match offset {
+                Some(o) => {
+                    let (l, c) = line_column(text, o);
+                    (Some(l), Some(c))
+                }
+                None => (None, None),
+            };
+            Box::new(Diagnostic {
+                file: file.to_string(),
+                line,
+                column,
+                field,
+                message,
+                suggestion,
+            })
+        };
+        let doc = toml::de::DeTable::parse(text).map_err(|e| {
+            SceneError::Syntax(diag(
+                e.span().map(|s| s.start),
+                String::new(),
+                e.message().trim().to_string(),
+                None,
+            ))
+        })?;
+        let root = doc.get_ref();
+        let de = toml::de::Deserializer::from(doc.clone());
+        let def: format::FileDef = serde_path_to_error::deserialize(de).map_err(|e| {
+            let mut path = to_segments(e.path());
+            let inner = e.into_inner();
+            let message = inner.message().trim().to_string();
+            let suggestion = suggestion_from_serde(&message);
+            // For an unknown field, point at the field itself.
+            let unknown_field = message
+                .strip_prefix("unknown field `")
+                .and_then(|r| r.split('`').next());
+            let mut at_key = false;
+            if let Some(name) = unknown_field {
+                if path.last() != Some(&Segment::Key(name.to_string())) {
+                    path.push(Segment::Key(name.to_string()));
+                }
+                at_key = true;
+            }
+            let offset = span_of(root, &path, at_key)
+                .or(inner.span())
+                .map(|s| s.start);
+            SceneError::Invalid(diag(offset, format_path(&path), message, suggestion))
+        })?;
+        let scene = def.into_scene().map_err(|inv| {
+            let offset = span_of(root, &inv.path, inv.at_key).map(|s| s.start);
+            SceneError::Invalid(diag(
+                offset,
+                format_path(&inv.path),
+                inv.message,
+                inv.suggestion,
+            ))
+        })?;
+        if let Some(i) = scene.parent_cycle() {
+            let path = vec![
+                Segment::Key("entities".into()),
+                Segment::Index(i),
+                Segment::Key("parent".into()),
+            ];
+            let offset = span_of(root, &path, false).map(|s| s.start);
+            return Err(SceneError::Invalid(diag(
+                offset,
+                format_path(&path),
+                "the parents form a cycle".to_string(),
+                None,
+            )));
+        }
+        Ok(scene)
+    }
+
+    /// Reads and parses the scene file at `path`.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        Self::parse(&text, &file)
+    }
+
+    /// The first entity on a parent cycle, if any.
+    fn parent_cycle(&self) -> Option<usize> {
+        (0..self.entities.len()).find(|&start| {
+            let mut at = start;
+            for _ in 0..=self.entities.len() {
+                match self.entities[at].parent {
+                    Some(p) if p == start => return true,
+                    Some(p) => at = p,
+                    None => return false,
+                }
+            }
+            false
+        })
+    }
+
+    /// Spawns the scene into `world`, adding its meshes and materials to the stores.
+    ///
+    /// Each entity gets `Name` (if named), `Transform`, `Parent` (if it has one),
+    /// `Handle<Mesh>`, `Handle<Material>`, `Shading` and `Visible`. Identical shapes share one
+    /// mesh. Call [`propagate_transforms`](crate::propagate_transforms) afterwards.
+    pub fn spawn(
+        &self,
+        world: &mut World,
+        meshes: &mut Assets<Mesh>,
+        materials: &mut Assets<Material>,
+    ) -> SpawnedScene {
+        let mut out = SpawnedScene::default();
+        for (name, m) in &self.materials {
+            out.materials.insert(name.clone(), materials.insert(*m));
+        }
+        if let Some(c) = &self.camera {
+            out.camera = Some(world.spawn((c.camera, c.transform, Name("camera".into()))));
+        }
+        for l in &self.lights {
+            let e = world.spawn((l.transform,));
+            if let Some(n) = &l.name {
+                let _ = world.insert_one(e, Name(n.clone()));
+            }
+            let _ = match l.light {
+                LightKind::Point(p) => world.insert_one(e, p),
+                LightKind::Spot(s) => world.insert_one(e, s),
+                LightKind::Directional(d) => world.insert_one(e, d),
+                LightKind::Ambient(a) => world.insert_one(e, a),
+            };
+            out.lights.push(e);
+        }
+        for ent in &self.entities {
+            let mesh = match out.meshes.iter().find(|(s, _)| *s == ent.shape) {
+                Some((_, h)) => *h,
+                None => {
+                    let h = meshes.insert(ent.shape.build());
+                    out.meshes.push((ent.shape, h));
+                    h
+                }
+            };
+            // `Scene::parse` guarantees the name exists; a hand-built scene may not.
+            let material = match ent.material.as_ref().and_then(|n| out.materials.get(n)) {
+                Some(h) => *h,
+                None => *out
+                    .materials
+                    .entry("default".to_string())
+                    .or_insert_with(|| materials.insert(Material::default())),
+            };
+            let e = world.spawn((
+                ent.transform,
+                mesh,
+                material,
+                ent.shading,
+                Visible(ent.visible),
+            ));
+            if let Some(n) = &ent.name {
+                let _ = world.insert_one(e, Name(n.clone()));
+            }
+            out.entities.push(e);
+        }
+        for (ent, &e) in self.entities.iter().zip(&out.entities) {
+            if let Some(&parent) = ent.parent.and_then(|p| out.entities.get(p)) {
+                let _ = world.insert_one(e, Parent(parent));
+            }
+        }
+        out
+    }
+}
+
+fn to_segments(path: &serde_path_to_error::Path) -> Vec<Segment> {
+    use serde_path_to_error::Segment as S;
+    path.iter()
+        .filter_map(|s| match s {
+            S::Seq { index } => Some(Segment::Index(*index)),
+            S::Map { key } => Some(Segment::Key(key.clone())),
+            S::Enum { variant } => Some(Segment::Key(variant.clone())),
+            S::Unknown => None,
+        })
+        .collect()
+}

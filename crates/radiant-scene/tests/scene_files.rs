@@ -1,0 +1,186 @@
+//! Scene files: the showcase parses and spawns; malformed files give errors that name the file,
+//! line, column and field, with a suggestion where one makes sense.
+
+use radiant_scene::{
+    Assets, GlobalTransform, LightKind, Scene, SceneError, Shading, collect_lights,
+    propagate_transforms,
+};
+
+const SHOWCASE: &str = include_str!("../../../assets/scenes/showcase.toml");
+
+fn invalid(text: &str) -> String {
+    match Scene::parse(text, "bad.toml") {
+        Ok(_) => panic!("expected an error for:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn showcase_parses_and_spawns() {
+    let scene = Scene::parse(SHOWCASE, "showcase.toml").unwrap_or_else(|e| panic!("{e}"));
+    let kinds: Vec<&str> = scene.lights.iter().map(|l| l.light.name()).collect();
+    assert_eq!(kinds, ["directional", "point", "spot", "ambient"]);
+    let shadings: Vec<Shading> = scene.entities.iter().map(|e| e.shading).collect();
+    use Shading::*;
+    assert_eq!(
+        shadings,
+        [
+            Phong, Flat, Gouraud, Phong, BlinnPhong, RayTraced, RayTraced
+        ]
+    );
+    // The four figure-5.7 spheres are one coarse mesh.
+    let fig: Vec<_> = scene.entities[1..5].iter().map(|e| e.shape).collect();
+    assert!(fig.windows(2).all(|w| w[0] == w[1]));
+    if let LightKind::Spot(s) = scene.lights[2].light {
+        assert!((s.angle - 22f32.to_radians()).abs() < 1e-6);
+    } else {
+        panic!("third light should be the spot");
+    }
+
+    let mut world = hecs::World::new();
+    let (mut meshes, mut materials) = (Assets::new(), Assets::new());
+    let spawned = scene.spawn(&mut world, &mut meshes, &mut materials);
+    assert_eq!(spawned.entities.len(), 7);
+    assert_eq!(
+        meshes.len(),
+        3,
+        "plane, coarse sphere and icosphere are shared"
+    );
+    assert_eq!(materials.len(), 4);
+    propagate_transforms(&mut world);
+    let g = world.get::<&GlobalTransform>(spawned.entities[1]).unwrap();
+    assert_eq!(g.translation(), glam::Vec3::new(-3.3, 0.8, 0.8));
+    let lights = collect_lights(&world);
+    assert_eq!(lights.lights.len(), 3);
+    assert!(lights.ambient.max_element() > 0.0);
+}
+
+#[test]
+fn typo_in_a_field_names_line_column_and_suggests() {
+    let e = invalid("[materials.red]\nkd = 0.5\nshinines = 10\n");
+    assert_eq!(
+        e,
+        "bad.toml:3:1: `materials.red.shinines`: unknown field `shinines`, expected one of `ka`, \
+         `kd`, `ks`, `shininess`, `emission`, `kr`, `kt`, `ior`, `normalization` \
+         (did you mean `shininess`?)"
+    );
+}
+
+#[test]
+fn wrong_type() {
+    let e = invalid("[materials.red]\nkd = \"red\"\n");
+    assert_eq!(
+        e,
+        "bad.toml:2:6: `materials.red.kd`: invalid type: string \"red\", expected a number or an \
+         array of three numbers"
+    );
+}
+
+#[test]
+fn missing_material_suggests_the_nearest() {
+    let e = invalid(
+        "[materials.red]\nkd = 1\n\n[[entities]]\nmesh = { shape = \"cube\" }\nmaterial = \"rde\"\n",
+    );
+    assert_eq!(
+        e,
+        "bad.toml:6:12: `entities[0].material`: no material is named `rde` (did you mean `red`?)"
+    );
+}
+
+#[test]
+fn nan_is_rejected() {
+    let e = invalid("[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = nan\n");
+    assert_eq!(
+        e,
+        "bad.toml:4:13: `lights[0].intensity`: must be finite, got [NaN, NaN, NaN]"
+    );
+}
+
+#[test]
+fn negative_cone_angle() {
+    let e = invalid(
+        "[[lights]]\ntype = \"spot\"\nposition = [0, 2, 0]\ndirection = [0, -1, 0]\n\
+         intensity = 5\nangle = -10\n",
+    );
+    assert_eq!(
+        e,
+        "bad.toml:6:9: `lights[0].angle`: must be between 0 and 180, got -10"
+    );
+}
+
+#[test]
+fn bad_toml_syntax() {
+    let err = Scene::parse("[camera\nposition = [0, 0, 1]\n", "bad.toml").unwrap_err();
+    assert!(matches!(err, SceneError::Syntax(_)), "{err:?}");
+    let d = err.diagnostic().unwrap();
+    assert_eq!((d.line, d.column), (Some(1), Some(8)), "{err}");
+    assert!(err.to_string().starts_with("bad.toml:1:8: "), "{err}");
+}
+
+#[test]
+fn unknown_light_type_and_shading_suggest() {
+    let e = invalid("[[lights]]\ntype = \"spto\"\n");
+    assert_eq!(
+        e,
+        "bad.toml:2:8: `lights[0].type`: unknown variant `spto`, expected one of `point`, `spot`, \
+         `directional`, `ambient` (did you mean `spot`?)"
+    );
+    let e = invalid("[[entities]]\nmesh = { shape = \"cube\" }\nshading = \"phongg\"\n");
+    assert_eq!(
+        e,
+        "bad.toml:3:11: `entities[0].shading`: unknown variant `phongg`, expected one of `unlit`, \
+         `flat`, `gouraud`, `phong`, `blinn-phong`, `ray-traced` (did you mean `phong`?)"
+    );
+}
+
+#[test]
+fn field_that_does_not_apply_to_the_type() {
+    let e = invalid("[[lights]]\ntype = \"point\"\nintensity = 1\nangle = 30\n");
+    assert_eq!(
+        e,
+        "bad.toml:4:1: `lights[0].angle`: `angle` does not apply to a point light"
+    );
+    let e = invalid("[[entities]]\nmesh = { shape = \"cube\", radius = 2 }\n");
+    assert_eq!(
+        e,
+        "bad.toml:2:26: `entities[0].mesh.radius`: `radius` does not apply to a cube"
+    );
+}
+
+#[test]
+fn missing_required_field() {
+    let e = invalid("[[lights]]\ntype = \"directional\"\ntheta = 10\n");
+    assert_eq!(
+        e,
+        "bad.toml:1:1: `lights[0]`: a directional light needs `irradiance`"
+    );
+    let e = invalid("[[entities]]\nname = \"x\"\n");
+    assert_eq!(e, "bad.toml:1:1: `entities[0]`: missing field `mesh`");
+}
+
+#[test]
+fn parents_must_exist_and_not_loop() {
+    let e = invalid("[[entities]]\nname = \"a\"\nmesh = { shape = \"cube\" }\nparent = \"b\"\n");
+    assert_eq!(
+        e,
+        "bad.toml:4:10: `entities[0].parent`: no entity is named `b`"
+    );
+    let e = invalid(
+        "[[entities]]\nname = \"a\"\nmesh = { shape = \"cube\" }\nparent = \"b\"\n\n\
+         [[entities]]\nname = \"b\"\nmesh = { shape = \"cube\" }\nparent = \"a\"\n",
+    );
+    assert_eq!(
+        e,
+        "bad.toml:4:10: `entities[0].parent`: the parents form a cycle"
+    );
+}
+
+#[test]
+fn unreadable_file_names_the_path() {
+    let err = Scene::load("/definitely/not/here.toml").unwrap_err();
+    let s = err.to_string();
+    assert!(
+        s.starts_with("/definitely/not/here.toml: cannot read the scene file: "),
+        "{s}"
+    );
+}

@@ -1,0 +1,187 @@
+//! The Lambert, Phong and Blinn-Phong reflection models, normalised and classic.
+
+use std::f32::consts::PI;
+
+use glam::Vec3;
+use radiant_scene::{Material, Normalization, Shading};
+
+use crate::light::safe_pow;
+use crate::optics::reflect;
+
+/// The specular lobe of the Phong family.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Lobe {
+    /// `max(0, r·v)^e`, with `r` the mirror direction of the light.
+    #[default]
+    Phong,
+    /// `max(0, n·h)^e`, with `h` the half vector of light and view.
+    BlinnPhong,
+}
+
+impl Lobe {
+    /// The lobe an entity's shading model uses: Blinn-Phong for [`Shading::BlinnPhong`], Phong
+    /// for every other model.
+    pub fn for_shading(shading: Shading) -> Self {
+        if shading.uses_half_vector() {
+            Lobe::BlinnPhong
+        } else {
+            Lobe::Phong
+        }
+    }
+}
+
+/// The normalisation of the Phong lobe, `(e + 2) / 2π`: with it, `∫ cos^e α · cos θ dω = 1` for
+/// light arriving along the normal.
+pub fn phong_normalization(e: f32) -> f32 {
+    (e + 2.0) / (2.0 * PI)
+}
+
+/// The normalisation of the Blinn-Phong lobe, `(e + 2)(e + 4) / (8π (2^(−e/2) + e))`: the
+/// exact factor for which the lobe's albedo at normal incidence, its maximum, is 1.
+///
+/// The design names the common approximation `(e + 8)/8π`. That factor reflects up to 7.5 %
+/// more energy than arrives (at `e ≈ 10`), which breaks the energy-conservation requirement,
+/// so radiant uses the exact one. The two agree at `e = 0` and differ by `≈ 2/e` for large `e`;
+/// see ARCHITECTURE.md.
+pub fn blinn_normalization(e: f32) -> f32 {
+    (e + 2.0) * (e + 4.0) / (8.0 * PI * ((-0.5 * e).exp2() + e))
+}
+
+/// The lobe's cosine: `r·v` for Phong, `n·h` for Blinn-Phong. All vectors are unit, `l` and
+/// `v` point away from the surface.
+pub fn lobe_cosine(lobe: Lobe, n: Vec3, l: Vec3, v: Vec3) -> f32 {
+    match lobe {
+        Lobe::Phong => reflect(-l, n).dot(v),
+        Lobe::BlinnPhong => {
+            let h = (l + v).normalize_or_zero();
+            n.dot(h)
+        }
+    }
+}
+
+/// The normalised BRDF `f(l, v)`, per channel, 1/sr:
+/// `kd/π + ks·(e+2)/(2π)·max(0, r·v)^e` (Phong) or
+/// `kd/π + ks·`[`blinn_normalization`]`(e)·max(0, n·h)^e` (Blinn-Phong). Zero when `l` or `v` is below the surface.
+pub fn brdf(material: &Material, lobe: Lobe, n: Vec3, l: Vec3, v: Vec3) -> Vec3 {
+    if n.dot(l) <= 0.0 || n.dot(v) <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let e = material.shininess.max(0.0);
+    let norm = match lobe {
+        Lobe::Phong => phong_normalization(e),
+        Lobe::BlinnPhong => blinn_normalization(e),
+    };
+    let spec = norm * safe_pow(lobe_cosine(lobe, n, l, v), e);
+    material.kd / PI + material.ks * spec
+}
+
+/// The radiance reflected towards `v` from one light of irradiance `e_light` (at normal
+/// incidence) arriving from `l`, in the material's [`Normalization`]:
+///
+/// - normalised: `f(l, v) · E · max(0, n·l)`;
+/// - classic (5.3): `E · (kd·max(0, n·l) + ks·max(0, lobe)^e)`, for `n·l > 0`.
+///
+/// Unlike [`brdf`], this does not require `v` above the surface: raster passes evaluate it at
+/// vertices that may face away from the eye, and the classic model has always lit those.
+pub fn reflected(
+    material: &Material,
+    lobe: Lobe,
+    n: Vec3,
+    l: Vec3,
+    v: Vec3,
+    e_light: Vec3,
+) -> Vec3 {
+    let cos_l = n.dot(l);
+    if cos_l <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let e = material.shininess.max(0.0);
+    let lobe_pow = safe_pow(lobe_cosine(lobe, n, l, v), e);
+    match material.normalization {
+        Normalization::Normalized => {
+            let norm = match lobe {
+                Lobe::Phong => phong_normalization(e),
+                Lobe::BlinnPhong => blinn_normalization(e),
+            };
+            (material.kd / PI + material.ks * (norm * lobe_pow)) * e_light * cos_l
+        }
+        Normalization::Classic => e_light * (material.kd * cos_l + material.ks * lobe_pow),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lambert_at_normal_incidence() {
+        // A white Lambertian surface under E = π at normal incidence reflects L = kd.
+        let m = Material::diffuse(Vec3::splat(0.5));
+        let l = reflected(&m, Lobe::Phong, Vec3::Z, Vec3::Z, Vec3::Z, Vec3::splat(PI));
+        assert!(
+            (l - Vec3::splat(0.5)).abs().max_element() < 1e-6,
+            "expected 0.5, got {l}"
+        );
+        let f = brdf(&m, Lobe::Phong, Vec3::Z, Vec3::Z, Vec3::Z);
+        assert!(
+            (f.x - 0.5 / PI).abs() < 1e-7,
+            "expected {}, got {}",
+            0.5 / PI,
+            f.x
+        );
+    }
+
+    #[test]
+    fn classic_is_textbook_5_3() {
+        let m = Material {
+            kd: Vec3::splat(0.6),
+            ks: Vec3::splat(0.3),
+            shininess: 10.0,
+            normalization: Normalization::Classic,
+            ..Material::default()
+        };
+        let n = Vec3::Y;
+        let l = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let v = Vec3::new(-1.0, 2.0, 0.0).normalize();
+        let r = reflect(-l, n);
+        let want = 2.0 * (0.6 * n.dot(l) + 0.3 * r.dot(v).powf(10.0));
+        let got = reflected(&m, Lobe::Phong, n, l, v, Vec3::splat(2.0)).x;
+        assert!((got - want).abs() < 1e-6, "expected {want}, got {got}");
+    }
+
+    #[test]
+    fn phong_lobe_peaks_at_the_mirror_direction() {
+        let m = Material::phong(Vec3::ZERO, Vec3::ONE, 50.0);
+        let n = Vec3::Y;
+        let l = Vec3::new(0.6, 0.8, 0.0);
+        let mirror = reflect(-l, n);
+        let mut best = (f32::MIN, Vec3::ZERO);
+        for i in 0..=200 {
+            for j in 0..400 {
+                let theta = (i as f32 / 200.0) * PI / 2.0;
+                let phi = (j as f32 / 400.0) * 2.0 * PI;
+                let v = Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    theta.sin() * phi.sin(),
+                );
+                let f = brdf(&m, Lobe::Phong, n, l, v).x;
+                if f > best.0 {
+                    best = (f, v);
+                }
+            }
+        }
+        let angle = best.1.angle_between(mirror).to_degrees();
+        assert!(
+            angle < 0.5,
+            "peak at {} is {angle}° from the mirror direction {mirror} (tolerance 0.5°)",
+            best.1
+        );
+        let at_mirror = brdf(&m, Lobe::Phong, n, l, mirror).x;
+        assert!(
+            at_mirror >= best.0,
+            "f(mirror) = {at_mirror} < grid max {}",
+            best.0
+        );
+    }
+}

@@ -1,0 +1,83 @@
+//! The GPU layout of lights and materials, shared by every raster pass.
+//!
+//! [`WGSL`] declares `RdLight` and `RdMaterial`; [`pack_light`] and [`pack_material`] produce
+//! their bytes. Both are plain `f32` words (a `u32` is stored by its bit pattern), so any GPU
+//! crate can upload them with `bytemuck::cast_slice`.
+
+use glam::Vec3;
+use radiant_scene::{Falloff, Material, Normalization, WorldLight};
+
+/// The WGSL twin of this crate's light and BRDF math. Prepend it to a pass's shader source.
+pub const WGSL: &str = include_str!("shading.wgsl");
+
+/// `f32` words per `RdLight` (80 bytes).
+pub const LIGHT_WORDS: usize = 20;
+
+/// `f32` words per `RdMaterial` (64 bytes).
+pub const MATERIAL_WORDS: usize = 16;
+
+/// Packs one world-space light into the WGSL `RdLight` layout.
+pub fn pack_light(light: &WorldLight) -> [f32; LIGHT_WORDS] {
+    let mut w = [0.0f32; LIGHT_WORDS];
+    let put3 = |w: &mut [f32; LIGHT_WORDS], at: usize, v: Vec3| {
+        w[at..at + 3].copy_from_slice(&v.to_array())
+    };
+    let put_falloff = |w: &mut [f32; LIGHT_WORDS], f: Falloff, range: Option<f32>| {
+        w[7] = range.map_or(-1.0, |r| r.max(0.0));
+        w[12..16].copy_from_slice(&match f {
+            Falloff::InverseSquare => [0.0, 0.0, 0.0, 0.0],
+            Falloff::Inverse => [1.0, 0.0, 0.0, 0.0],
+            Falloff::Polynomial { c, l, q } => [2.0, c, l, q],
+        });
+    };
+    match *light {
+        WorldLight::Point { position, light } => {
+            put3(&mut w, 0, position);
+            w[3] = f32::from_bits(0);
+            put_falloff(&mut w, light.falloff, light.range);
+            put3(&mut w, 8, light.intensity);
+        }
+        WorldLight::Spot {
+            position,
+            axis,
+            light,
+        } => {
+            put3(&mut w, 0, position);
+            w[3] = f32::from_bits(1);
+            put3(&mut w, 4, axis);
+            put_falloff(&mut w, light.falloff, light.range);
+            put3(&mut w, 8, light.intensity);
+            w[11] = light.exponent.max(0.0);
+            let alpha = light.angle.clamp(0.0, std::f32::consts::PI);
+            let soft = light.soft_edge.clamp(0.0, alpha);
+            w[16] = alpha.cos();
+            w[17] = (alpha - soft).cos();
+            w[18] = soft;
+        }
+        WorldLight::Directional {
+            direction,
+            irradiance,
+        } => {
+            w[3] = f32::from_bits(2);
+            put3(&mut w, 4, direction);
+            w[7] = -1.0;
+            put3(&mut w, 8, irradiance);
+        }
+    }
+    w
+}
+
+/// Packs a material into the WGSL `RdMaterial` layout.
+pub fn pack_material(m: &Material) -> [f32; MATERIAL_WORDS] {
+    let mut w = [0.0f32; MATERIAL_WORDS];
+    w[0..3].copy_from_slice(&m.ka.to_array());
+    w[3] = m.shininess.max(0.0);
+    w[4..7].copy_from_slice(&m.kd.to_array());
+    w[7] = match m.normalization {
+        Normalization::Normalized => 0.0,
+        Normalization::Classic => 1.0,
+    };
+    w[8..11].copy_from_slice(&m.ks.to_array());
+    w[12..15].copy_from_slice(&m.emission.to_array());
+    w
+}

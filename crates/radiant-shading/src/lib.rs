@@ -1,0 +1,58 @@
+//! # radiant-shading
+//!
+//! The one source of truth for radiant's light and BRDF math: plain functions over glam types
+//! and `radiant-scene`'s components, with a WGSL twin ([`WGSL`]) that every raster pass
+//! includes. The CPU tracers call the Rust; the GPU passes run the WGSL; the raster crate's
+//! tests check that the two agree.
+//!
+//! ## What is here
+//!
+//! - **Lights** ([`incident`]): irradiance at a point from each light type, with every
+//!   [`Falloff`](radiant_scene::Falloff), the [range window](range_window) and the
+//!   [spot cone](spot_factor).
+//! - **BRDFs** ([`brdf`], [`reflected`]): Lambert, Phong and Blinn-Phong, normalised and
+//!   classic.
+//! - **[`shade`]**: `Le + ka·La + Σ f·Eᵢ·max(0, n·lᵢ)`, local shading without shadows.
+//! - **Optics**: [`reflect`], [`refract`] (Snell's law, total internal reflection),
+//!   [`fresnel_schlick`] and [`fresnel_dielectric`].
+//! - **GPU layout**: [`pack_light`] and [`pack_material`] match the WGSL structs.
+//!
+//! Everything is f32 and returns finite, non-negative radiance for finite, non-negative
+//! inputs; the tests check it against an independent f64 evaluation.
+//!
+//! ## Energy
+//!
+//! Both normalised lobes conserve energy. The Phong lobe's `(e+2)/2π` and the Blinn-Phong
+//! lobe's exact `(e+2)(e+4)/(8π(2^(−e/2)+e))` make the specular albedo exactly 1 at normal
+//! incidence and less elsewhere, for every exponent (tested by numerical integration for
+//! `e` from 0 to 10 000). The popular `(e+8)/8π` approximation for Blinn-Phong reflects up
+//! to 7.5 % more than it receives, so radiant does not use it.
+//!
+//! ## Example
+//!
+//! ```
+//! use glam::Vec3;
+//! use radiant_scene::{DirectionalLight, LightSet, Material, WorldLight};
+//! use radiant_shading::{shade, Lobe, Surface};
+//!
+//! // Sunlight of 3 W/m² straight down on white paper (kd = 0.8): L = 0.8·3/π.
+//! let lights = LightSet {
+//!     ambient: Vec3::ZERO,
+//!     lights: vec![WorldLight::Directional { direction: Vec3::NEG_Y, irradiance: Vec3::splat(3.0) }],
+//! };
+//! let paper = Surface { position: Vec3::ZERO, normal: Vec3::Y };
+//! let l = shade(&paper, Vec3::new(0.0, 1.0, 1.0), &Material::diffuse(Vec3::splat(0.8)), Lobe::Phong, &lights);
+//! assert!((l.x - 0.8 * 3.0 / std::f32::consts::PI).abs() < 1e-6);
+//! ```
+
+mod brdf;
+mod gpu;
+mod light;
+mod optics;
+mod shade;
+
+pub use brdf::{Lobe, blinn_normalization, brdf, lobe_cosine, phong_normalization, reflected};
+pub use gpu::{LIGHT_WORDS, MATERIAL_WORDS, WGSL, pack_light, pack_material};
+pub use light::{Incident, MIN_DISTANCE, falloff, incident, range_window, safe_pow, spot_factor};
+pub use optics::{fresnel_dielectric, fresnel_schlick, reflect, refract, schlick_f0};
+pub use shade::{Surface, sanitize, shade, unit_or_zero};

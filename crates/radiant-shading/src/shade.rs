@@ -1,0 +1,85 @@
+//! `shade`: the reflected radiance of a surface point under a set of lights.
+
+use glam::Vec3;
+use radiant_scene::{LightSet, Material};
+
+use crate::brdf::{Lobe, reflected};
+use crate::light::incident;
+
+/// A surface point to shade.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surface {
+    /// World position.
+    pub position: Vec3,
+    /// Shading normal, facing the side being shaded. Need not be normalised; a zero normal
+    /// reflects no direct light.
+    pub normal: Vec3,
+}
+
+/// The radiance leaving `surface` towards the eye at `eye`:
+/// `Le + ka·La + Σ reflected(lightᵢ)`, with [`reflected`] in the material's normalisation.
+///
+/// No shadows: this is local shading, what the raster passes compute. The result is always
+/// finite and non-negative for finite, non-negative material and light parameters.
+///
+/// # Example
+///
+/// ```
+/// use glam::Vec3;
+/// use radiant_scene::{LightSet, Material, PointLight, WorldLight};
+/// use radiant_shading::{Lobe, Surface, shade};
+///
+/// // Inside a unit sphere of kd = 0.5 around a point light of intensity π at its centre, direct
+/// // light gives E = π and L = kd/π · E = 0.5. (Inter-reflection doubles that to 1, which is
+/// // the path tracer's known answer; local shading has no inter-reflection.)
+/// let lights = LightSet {
+///     ambient: Vec3::ZERO,
+///     lights: vec![WorldLight::Point { position: Vec3::ZERO, light: PointLight::new(std::f32::consts::PI) }],
+/// };
+/// let p = Vec3::new(0.0, 0.0, 1.0);
+/// let s = Surface { position: p, normal: -p };
+/// let l = shade(&s, Vec3::ZERO, &Material::diffuse(Vec3::splat(0.5)), Lobe::Phong, &lights);
+/// assert!((l - Vec3::splat(0.5)).abs().max_element() < 1e-6);
+/// ```
+pub fn shade(
+    surface: &Surface,
+    eye: Vec3,
+    material: &Material,
+    lobe: Lobe,
+    lights: &LightSet,
+) -> Vec3 {
+    let n = unit_or_zero(surface.normal);
+    let v = unit_or_zero(eye - surface.position);
+    let mut l_out = material.emission + material.ka * lights.ambient;
+    if n != Vec3::ZERO {
+        for light in &lights.lights {
+            if let Some(inc) = incident(light, surface.position) {
+                l_out += reflected(material, lobe, n, inc.direction, v, inc.irradiance);
+            }
+        }
+    }
+    sanitize(l_out)
+}
+
+/// `v / |v|`, or zero for a zero or non-finite vector. Scaling by the largest component first
+/// keeps full precision for tiny vectors, whose squared length would be a subnormal f32.
+pub fn unit_or_zero(v: Vec3) -> Vec3 {
+    let m = v.abs().max_element();
+    if m > 0.0 && m.is_finite() {
+        (v / m).normalize_or_zero()
+    } else {
+        Vec3::ZERO
+    }
+}
+
+/// Replaces NaN by 0 and clamps to `[0, f32::MAX]`, so no pass ever writes a NaN or Inf.
+pub fn sanitize(v: Vec3) -> Vec3 {
+    let f = |x: f32| {
+        if x.is_nan() {
+            0.0
+        } else {
+            x.clamp(0.0, f32::MAX)
+        }
+    };
+    Vec3::new(f(v.x), f(v.y), f(v.z))
+}

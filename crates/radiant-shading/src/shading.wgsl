@@ -1,0 +1,174 @@
+// radiant-shading's light and BRDF math in WGSL: the twin of light.rs, brdf.rs and shade.rs.
+// Every raster pass includes this file; none has a copy. Keep the two in step: the raster
+// crate's GPU tests compare them pixel by pixel.
+//
+// Buffers are laid out by gpu.rs (`pack_light`, `pack_material`).
+
+const RD_PI: f32 = 3.14159265358979;
+const RD_MIN_DISTANCE: f32 = 1e-4;
+const RD_FLT_MAX: f32 = 3.4028235e38;
+
+const RD_LIGHT_POINT: u32 = 0u;
+const RD_LIGHT_SPOT: u32 = 1u;
+const RD_LIGHT_DIRECTIONAL: u32 = 2u;
+
+const RD_LOBE_PHONG: u32 = 0u;
+const RD_LOBE_BLINN: u32 = 1u;
+
+struct RdLight {
+    position: vec3<f32>,
+    kind: u32,
+    // Spot: unit axis. Directional: unit direction of travel.
+    direction: vec3<f32>,
+    // < 0: no range window.
+    range: f32,
+    // Intensity (point, spot) or irradiance (directional).
+    color: vec3<f32>,
+    exponent: f32,
+    // x: 0 inverse-square, 1 inverse, 2 polynomial; y, z, w: c, l, q.
+    falloff: vec4<f32>,
+    // x: cos(alpha), y: cos(alpha - soft_edge), z: soft_edge (0 = hard edge).
+    cone: vec4<f32>,
+}
+
+struct RdMaterial {
+    ka: vec3<f32>,
+    shininess: f32,
+    kd: vec3<f32>,
+    // 1.0 for the classic (5.3) form, 0.0 for the normalised one.
+    classic: f32,
+    ks: vec3<f32>,
+    pad0: f32,
+    emission: vec3<f32>,
+    pad1: f32,
+}
+
+struct RdIncident {
+    // Unit vector towards the light.
+    direction: vec3<f32>,
+    // Irradiance at normal incidence; zero when the light does not reach the point.
+    irradiance: vec3<f32>,
+}
+
+fn rd_safe_pow(x: f32, e: f32) -> f32 {
+    if (e == 0.0) {
+        return 1.0;
+    }
+    if (x <= 0.0) {
+        return 0.0;
+    }
+    return pow(x, e);
+}
+
+fn rd_falloff(f: vec4<f32>, d_in: f32) -> f32 {
+    let d = max(d_in, RD_MIN_DISTANCE);
+    if (f.x == 0.0) {
+        return 1.0 / (d * d);
+    }
+    if (f.x == 1.0) {
+        return 1.0 / d;
+    }
+    return 1.0 / max(f.y + f.z * d + f.w * d * d, 1e-8);
+}
+
+fn rd_range_window(range: f32, d: f32) -> f32 {
+    if (range < 0.0) {
+        return 1.0;
+    }
+    if (range == 0.0) {
+        return 0.0;
+    }
+    let x = d / range;
+    let w = clamp(1.0 - x * x * x * x, 0.0, 1.0);
+    return w * w;
+}
+
+fn rd_spot_factor(light: RdLight, cos_theta: f32) -> f32 {
+    let cos_outer = light.cone.x;
+    if (cos_theta < cos_outer) {
+        return 0.0;
+    }
+    let profile = rd_safe_pow(cos_theta, max(light.exponent, 0.0));
+    if (light.cone.z <= 0.0) {
+        return profile;
+    }
+    let t = clamp((cos_theta - cos_outer) / max(light.cone.y - cos_outer, 1e-6), 0.0, 1.0);
+    return profile * t * t;
+}
+
+fn rd_incident(light: RdLight, p: vec3<f32>) -> RdIncident {
+    var out: RdIncident;
+    if (light.kind == RD_LIGHT_DIRECTIONAL) {
+        out.direction = -light.direction;
+        out.irradiance = light.color;
+        return out;
+    }
+    let to = light.position - p;
+    let d = length(to);
+    var dir = vec3<f32>(0.0, 1.0, 0.0);
+    if (d > 0.0) {
+        dir = to / d;
+    }
+    var a = rd_falloff(light.falloff, d) * rd_range_window(light.range, d);
+    if (light.kind == RD_LIGHT_SPOT) {
+        a = a * rd_spot_factor(light, dot(-dir, light.direction));
+    }
+    out.direction = dir;
+    out.irradiance = min(light.color * a, vec3<f32>(RD_FLT_MAX));
+    return out;
+}
+
+fn rd_reflect(i: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return i - 2.0 * dot(n, i) * n;
+}
+
+fn rd_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
+    let len2 = dot(v, v);
+    if (len2 > 0.0) {
+        return v * inverseSqrt(len2);
+    }
+    return vec3<f32>(0.0);
+}
+
+fn rd_lobe_cosine(lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> f32 {
+    if (lobe == RD_LOBE_BLINN) {
+        return dot(n, rd_normalize_or_zero(l + v));
+    }
+    return dot(rd_reflect(-l, n), v);
+}
+
+// The twin of brdf::reflected.
+fn rd_reflected(m: RdMaterial, lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, e_light: vec3<f32>) -> vec3<f32> {
+    let cos_l = dot(n, l);
+    if (cos_l <= 0.0) {
+        return vec3<f32>(0.0);
+    }
+    let e = max(m.shininess, 0.0);
+    let lobe_pow = rd_safe_pow(rd_lobe_cosine(lobe, n, l, v), e);
+    if (m.classic > 0.5) {
+        return e_light * (m.kd * cos_l + m.ks * lobe_pow);
+    }
+    var norm = (e + 2.0) / (2.0 * RD_PI);
+    if (lobe == RD_LOBE_BLINN) {
+        norm = (e + 2.0) * (e + 4.0) / (8.0 * RD_PI * (exp2(-0.5 * e) + e));
+    }
+    return (m.kd / RD_PI + m.ks * (norm * lobe_pow)) * e_light * cos_l;
+}
+
+// One light's contribution at p, normal n (unit or zero), towards unit view direction v.
+fn rd_shade_light(m: RdMaterial, lobe: u32, light: RdLight, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let inc = rd_incident(light, p);
+    if (max(inc.irradiance.x, max(inc.irradiance.y, inc.irradiance.z)) <= 0.0) {
+        return vec3<f32>(0.0);
+    }
+    return rd_reflected(m, lobe, n, inc.direction, v, inc.irradiance);
+}
+
+// Le + ka La: the part of shade() that does not depend on the light sources.
+fn rd_shade_base(m: RdMaterial, ambient: vec3<f32>) -> vec3<f32> {
+    return m.emission + m.ka * ambient;
+}
+
+fn rd_finish(c: vec3<f32>) -> vec3<f32> {
+    return clamp(c, vec3<f32>(0.0), vec3<f32>(RD_FLT_MAX));
+}

@@ -1,0 +1,65 @@
+//! # radiant
+//!
+//! An ECS scene engine that renders with the classic techniques of realistic rendering,
+//! chosen per entity. This is the facade: it re-exports the pieces by name and adds what ties
+//! them together.
+//!
+//! An application owns a [`hecs::World`] and spawns radiant's components into it: a
+//! [`Camera`], lights ([`PointLight`], [`SpotLight`], [`DirectionalLight`], [`AmbientLight`]),
+//! and entities with a [`Handle<Mesh>`](Handle), a [`Handle<Material>`](Handle) and a
+//! [`Shading`] choice. Meshes and materials live in an [`AssetStore`].
+//!
+//! ## The frame, in order
+//!
+//! 1. The application updates its world.
+//! 2. [`propagate_transforms`] turns [`Transform`] + [`Parent`] into [`GlobalTransform`].
+//! 3. A renderer reads the world. (The GPU raster passes and the CPU tracers arrive in later
+//!    stages; today radiant describes scenes: see [`SceneSummary`].)
+//!
+//! ## Example
+//!
+//! ```
+//! use radiant::{AssetStore, Scene, SceneSummary, propagate_transforms, SHOWCASE};
+//!
+//! let scene = Scene::parse(SHOWCASE, "showcase.toml").unwrap();
+//! let mut world = hecs::World::new();
+//! let mut store = AssetStore::new();
+//! let spawned = store.spawn_scene(&scene, &mut world);
+//! propagate_transforms(&mut world);
+//!
+//! let summary = SceneSummary::of(&world, &store, &spawned.materials);
+//! assert_eq!(summary.entities.len(), 7);
+//! assert_eq!(summary.lights.len(), 4);
+//! ```
+
+mod summary;
+
+pub use summary::{EntitySummary, LightSummary, SceneSummary};
+
+pub use radiant_assets::{AssetStore, Assets, Handle};
+pub use radiant_scene::{
+    Aabb, AmbientLight, BoundingSphere, Camera, Diagnostic, DirectionalLight, Falloff,
+    GlobalTransform, HierarchyReport, LightKind, LightSet, Material, MaterialError, Mesh,
+    MeshError, MeshReport, Name, NormalWeighting, Normalization, Parent, PointLight, Projection,
+    Scene, SceneError, Shading, Shape, SpawnedScene, SpotLight, Transform, Visible, WorldLight,
+    collect_lights, compute_vertex_normals, propagate_transforms,
+};
+pub use radiant_shading::{Lobe, Surface, shade};
+
+/// The crates behind the facade, for everything it does not re-export.
+pub mod crates {
+    pub use radiant_assets as assets;
+    pub use radiant_scene as scene;
+    pub use radiant_shading as shading;
+}
+
+pub use glam;
+pub use hecs;
+
+/// The showcase scene file, `assets/scenes/showcase.toml`, embedded: the scene the CLI uses
+/// when given none.
+pub const SHOWCASE: &str = include_str!("../../../assets/scenes/showcase.toml");
+
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeDoctests;

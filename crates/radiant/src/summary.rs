@@ -1,0 +1,258 @@
+//! A structured description of a world: what `radiant inspect` prints.
+
+use std::collections::BTreeMap;
+
+use glam::Vec3;
+use hecs::{Entity, World};
+use radiant_assets::{AssetStore, Handle};
+use radiant_scene::{
+    Aabb, AmbientLight, Camera, DirectionalLight, GlobalTransform, Material, Mesh, Name,
+    PointLight, Projection, Shading, SpotLight, Visible,
+};
+
+/// One renderable entity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EntitySummary {
+    /// The entity.
+    pub entity: Entity,
+    /// Its [`Name`], if any.
+    pub name: Option<String>,
+    /// Its shading model (Phong if it has none).
+    pub shading: Shading,
+    /// Its material's name, when known.
+    pub material: Option<String>,
+    /// Triangles in its mesh.
+    pub triangles: usize,
+    /// Vertices in its mesh.
+    pub vertices: usize,
+    /// Degenerate triangles in its mesh (counted by `Mesh::validate`).
+    pub degenerate_triangles: usize,
+    /// Its bounds in world space.
+    pub world_bounds: Aabb,
+    /// Whether it is drawn.
+    pub visible: bool,
+    /// Why its mesh cannot be drawn, if it cannot.
+    pub mesh_error: Option<String>,
+}
+
+/// One light.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightSummary {
+    /// Its [`Name`], if any.
+    pub name: Option<String>,
+    /// `"point"`, `"spot"`, `"directional"` or `"ambient"`.
+    pub kind: &'static str,
+    /// A one-line description of its parameters, with units.
+    pub description: String,
+}
+
+/// Everything `radiant inspect` reports about a world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneSummary {
+    /// A description of each camera.
+    pub cameras: Vec<String>,
+    /// The lights.
+    pub lights: Vec<LightSummary>,
+    /// The named materials.
+    pub materials: Vec<(String, Material)>,
+    /// The renderable entities (those with a mesh).
+    pub entities: Vec<EntitySummary>,
+    /// The sum of all entities' triangles.
+    pub triangles: usize,
+    /// The union of the visible entities' world bounds.
+    pub bounds: Aabb,
+}
+
+fn fmt_v(v: Vec3) -> String {
+    if v.x == v.y && v.y == v.z {
+        format!("{}", v.x)
+    } else {
+        format!("[{}, {}, {}]", v.x, v.y, v.z)
+    }
+}
+
+impl SceneSummary {
+    /// Describes `world`, whose meshes and materials are in `store`. `material_names` gives
+    /// materials their names (as [`SpawnedScene::materials`](radiant_scene::SpawnedScene) does);
+    /// run [`propagate_transforms`](radiant_scene::propagate_transforms) first so that world
+    /// bounds are right.
+    pub fn of(
+        world: &World,
+        store: &AssetStore,
+        material_names: &BTreeMap<String, Handle<Material>>,
+    ) -> Self {
+        let name_of = |e: Entity| world.get::<&Name>(e).ok().map(|n| n.0.clone());
+        let material_name: BTreeMap<Handle<Material>, &str> = material_names
+            .iter()
+            .map(|(n, h)| (*h, n.as_str()))
+            .collect();
+
+        let mut cameras = Vec::new();
+        for (cam, g) in world.query::<(&Camera, Option<&GlobalTransform>)>().iter() {
+            let g = g.copied().unwrap_or_default();
+            let p = g.translation();
+            let fwd = g.transform_vector(Vec3::NEG_Z).normalize_or_zero();
+            let proj = match cam.projection {
+                Projection::Perspective { yfov, near, far } => {
+                    format!(
+                        "perspective, yfov {:.1}°, near {near}, far {far}",
+                        yfov.to_degrees()
+                    )
+                }
+                Projection::Orthographic { height, near, far } => {
+                    format!("orthographic, height {height} m, near {near}, far {far}")
+                }
+            };
+            cameras.push(format!(
+                "{proj}, at ({:.2}, {:.2}, {:.2}) looking along ({:.2}, {:.2}, {:.2})",
+                p.x, p.y, p.z, fwd.x, fwd.y, fwd.z
+            ));
+        }
+
+        let mut lights = Vec::new();
+        let place = |g: Option<&GlobalTransform>| g.copied().unwrap_or_default();
+        for (e, l, g) in world
+            .query::<(Entity, &PointLight, Option<&GlobalTransform>)>()
+            .iter()
+        {
+            let p = place(g).translation();
+            lights.push(LightSummary {
+                name: name_of(e),
+                kind: "point",
+                description: format!(
+                    "I = {} W/sr at ({}, {}, {}), {:?} falloff{}",
+                    fmt_v(l.intensity),
+                    p.x,
+                    p.y,
+                    p.z,
+                    l.falloff,
+                    l.range.map_or(String::new(), |r| format!(", range {r} m"))
+                ),
+            });
+        }
+        for (e, l, g) in world
+            .query::<(Entity, &SpotLight, Option<&GlobalTransform>)>()
+            .iter()
+        {
+            let g = place(g);
+            let p = g.translation();
+            let axis = g.transform_vector(l.direction).normalize_or_zero();
+            lights.push(LightSummary {
+                name: name_of(e),
+                kind: "spot",
+                description: format!(
+                    "I = {} W/sr at ({}, {}, {}), axis ({:.2}, {:.2}, {:.2}), cone {:.1}°, cos^{} falloff, soft edge {:.1}°{}",
+                    fmt_v(l.intensity),
+                    p.x,
+                    p.y,
+                    p.z,
+                    axis.x,
+                    axis.y,
+                    axis.z,
+                    l.angle.to_degrees(),
+                    l.exponent,
+                    l.soft_edge.to_degrees(),
+                    l.range.map_or(String::new(), |r| format!(", range {r} m"))
+                ),
+            });
+        }
+        for (e, l, g) in world
+            .query::<(Entity, &DirectionalLight, Option<&GlobalTransform>)>()
+            .iter()
+        {
+            let d = place(g).transform_vector(l.direction).normalize_or_zero();
+            lights.push(LightSummary {
+                name: name_of(e),
+                kind: "directional",
+                description: format!(
+                    "E = {} W/m², travelling along ({:.3}, {:.3}, {:.3})",
+                    fmt_v(l.irradiance),
+                    d.x,
+                    d.y,
+                    d.z
+                ),
+            });
+        }
+        for (e, l) in world.query::<(Entity, &AmbientLight)>().iter() {
+            lights.push(LightSummary {
+                name: name_of(e),
+                kind: "ambient",
+                description: format!("La = {} W/(m²·sr)", fmt_v(l.radiance)),
+            });
+        }
+
+        let materials = material_names
+            .iter()
+            .filter_map(|(n, h)| Some((n.clone(), *store.materials.get(*h)?)))
+            .collect();
+
+        let mut entities = Vec::new();
+        let mut triangles = 0;
+        let mut bounds = Aabb::EMPTY;
+        for (e, mesh, material, shading, g, vis) in world
+            .query::<(
+                Entity,
+                &Handle<Mesh>,
+                Option<&Handle<Material>>,
+                Option<&Shading>,
+                Option<&GlobalTransform>,
+                Option<&Visible>,
+            )>()
+            .iter()
+        {
+            let visible = vis.is_none_or(|v| v.0);
+            let g = place(g);
+            let (tris, verts, degenerate, world_bounds, mesh_error) = match store.meshes.get(*mesh)
+            {
+                None => (
+                    0,
+                    0,
+                    0,
+                    Aabb::EMPTY,
+                    Some("the mesh is not loaded".to_string()),
+                ),
+                Some(m) => {
+                    let (degenerate, err) = match m.validate() {
+                        Ok(r) => (r.degenerate_triangles, None),
+                        Err(err) => (0, Some(err.to_string())),
+                    };
+                    (
+                        m.triangle_count(),
+                        m.positions.len(),
+                        degenerate,
+                        m.aabb().transformed(&g.0),
+                        err,
+                    )
+                }
+            };
+            triangles += tris;
+            if visible {
+                bounds = bounds.union(world_bounds);
+            }
+            entities.push(EntitySummary {
+                entity: e,
+                name: name_of(e),
+                shading: shading.copied().unwrap_or_default(),
+                material: material
+                    .and_then(|h| material_name.get(h))
+                    .map(|s| s.to_string()),
+                triangles: tris,
+                vertices: verts,
+                degenerate_triangles: degenerate,
+                world_bounds,
+                visible,
+                mesh_error,
+            });
+        }
+        entities.sort_by_key(|e| e.entity.id());
+        lights.sort_by(|a, b| a.name.cmp(&b.name).then(a.kind.cmp(b.kind)));
+        Self {
+            cameras,
+            lights,
+            materials,
+            entities,
+            triangles,
+            bounds,
+        }
+    }
+}
