@@ -18,7 +18,14 @@ fn radiant(args: &[&str]) -> (i32, String, String) {
 fn inspect_default_scene() {
     let (code, out, err) = radiant(&["inspect"]);
     assert_eq!(code, 0, "stderr: {err}");
-    for needle in ["showcase.toml (embedded)", "lights (4):", "entities (7):", "blinn-phong", "ray-traced", "triangles"] {
+    for needle in [
+        "showcase.toml (embedded)",
+        "lights (4):",
+        "entities (7):",
+        "blinn-phong",
+        "ray-traced",
+        "triangles",
+    ] {
         assert!(out.contains(needle), "missing {needle:?} in:\n{out}");
     }
 }
@@ -43,7 +50,10 @@ fn bad_scene_file_fails_cleanly() {
 
     let (code, _, err) = radiant(&["inspect", dir.join("missing.toml").to_str().unwrap()]);
     assert_eq!(code, 1);
-    assert!(err.contains("missing.toml: cannot read the scene file"), "{err}");
+    assert!(
+        err.contains("missing.toml: cannot read the scene file"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
