@@ -2,21 +2,11 @@
 
 use std::path::Path;
 
-use radiant::{AssetStore, Scene, SceneSummary, propagate_transforms};
+use radiant::{AssetStore, SceneSummary, propagate_transforms};
 
 /// Loads the scene (or the embedded showcase) and prints its summary.
 pub fn run(path: Option<&Path>) -> Result<(), String> {
-    let (scene, label) = match path {
-        Some(p) => (
-            Scene::load(p).map_err(|e| e.to_string())?,
-            p.display().to_string(),
-        ),
-        None => (
-            Scene::parse(radiant::SHOWCASE, "showcase.toml (embedded)")
-                .map_err(|e| e.to_string())?,
-            "showcase.toml (embedded)".to_string(),
-        ),
-    };
+    let (scene, label) = crate::render::load_scene(path)?;
     let mut world = radiant::hecs::World::new();
     let mut store = AssetStore::new();
     let spawned = store.spawn_scene(&scene, &mut world);

@@ -1,6 +1,7 @@
 //! The `radiant` command-line tool.
 //!
 //! ```text
+//! radiant render [SCENE] [-o out.png|out.exr] [--width W --height H] [--shading MODEL]
 //! radiant inspect [SCENE]     describe a scene: entities, lights, materials, triangles, bounds
 //! ```
 //!
@@ -9,6 +10,7 @@
 //! panic.
 
 mod inspect;
+mod render;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -32,6 +34,36 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Render a scene to an image file with the GPU raster passes.
+    ///
+    /// Each entity is drawn with its own shading model (flat, Gouraud, Phong, Blinn-Phong or
+    /// unlit), unless --shading forces one for all. Entities set to ray-traced are drawn with
+    /// Phong until the ray-traced pass exists; the statistics say so. Prints the adapter used and
+    /// the frame statistics. Runs on any wgpu adapter, including Mesa's software llvmpipe
+    /// and lavapipe; set WGPU_BACKEND=vulkan or gl to choose the backend.
+    Render {
+        /// The scene file (.toml). Default: the embedded showcase.
+        scene: Option<PathBuf>,
+        /// The output image: .png (tone-mapped, sRGB) or .exr (linear radiance, untouched).
+        #[arg(short, long, default_value = "radiant.png")]
+        output: PathBuf,
+        /// Image width in pixels.
+        #[arg(long, default_value_t = 1280)]
+        width: u32,
+        /// Image height in pixels.
+        #[arg(long, default_value_t = 720)]
+        height: u32,
+        /// Draw every entity with this model: unlit, flat, gouraud, phong, blinn-phong or
+        /// ray-traced.
+        #[arg(long)]
+        shading: Option<radiant::Shading>,
+        /// Exposure in stops for PNG output (radiance × 2^EV). Ignored for EXR.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f32,
+        /// Tone curve for PNG output: clamp, reinhard or aces. Ignored for EXR.
+        #[arg(long, default_value = "clamp")]
+        tone_map: radiant::ToneMap,
+    },
     /// Describe a scene: its camera, lights, materials, and each entity's shading model,
     /// triangle count and world-space bounds.
     ///
@@ -48,6 +80,23 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect { scene } => inspect::run(scene.as_deref()),
+        Command::Render {
+            scene,
+            output,
+            width,
+            height,
+            shading,
+            exposure,
+            tone_map,
+        } => render::run(&render::Options {
+            scene,
+            output,
+            width,
+            height,
+            shading,
+            exposure,
+            tone_map,
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,6 +7,9 @@
 //!   never reads the asset that later took its slot;
 //! - the slot's **generation** goes up every time the value is replaced or mutably borrowed, so
 //!   a renderer that remembers `(handle, generation)` knows exactly what to upload again.
+//!   Generations come from one counter for the whole process, so they never repeat, even
+//!   across stores: a renderer shown a second store whose handles coincide with the first's
+//!   still sees different generations and uploads again.
 //!
 //! A handle can be [reserved](Assets::reserve) before its value exists. That is how loading from
 //! files works: the application gets the handle at once and the value arrives later, through
@@ -28,6 +31,10 @@
 use std::fmt;
 use std::hash::{Hash, Hasher};
 use std::marker::PhantomData;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The source of every generation number, shared by all stores.
+static GENERATIONS: AtomicU64 = AtomicU64::new(1);
 
 /// A typed key into an [`Assets<T>`].
 ///
@@ -101,8 +108,8 @@ struct Slot<T> {
 /// An in-memory store of assets of one type, addressed by [`Handle<T>`].
 ///
 /// Every change to a value (through [`replace`](Self::replace), [`get_mut`](Self::get_mut) or
-/// [`insert`](Self::insert)) gives its slot a new generation, taken from one counter per store,
-/// so generations never repeat within a store. Renderers compare generations to decide what to
+/// [`insert`](Self::insert)) gives its slot a new generation, taken from one counter shared by
+/// all stores, so generations never repeat. Renderers compare generations to decide what to
 /// upload; see [`generation`](Self::generation).
 ///
 /// When *not* to use `get_mut`: it bumps the generation even if you change nothing, which makes
@@ -110,7 +117,6 @@ struct Slot<T> {
 pub struct Assets<T> {
     slots: Vec<Slot<T>>,
     free: Vec<u32>,
-    counter: u64,
 }
 
 impl<T> Default for Assets<T> {
@@ -131,13 +137,11 @@ impl<T> Assets<T> {
         Self {
             slots: Vec::new(),
             free: Vec::new(),
-            counter: 0,
         }
     }
 
     fn next_generation(&mut self) -> u64 {
-        self.counter += 1;
-        self.counter
+        GENERATIONS.fetch_add(1, Ordering::Relaxed)
     }
 
     fn slot(&self, handle: Handle<T>) -> Option<&Slot<T>> {
@@ -295,10 +299,14 @@ mod tests {
     }
 
     #[test]
-    fn generations_never_repeat() {
+    fn generations_never_repeat_even_across_stores() {
         let mut a = Assets::new();
         let h1 = a.insert(0);
         let h2 = a.insert(0);
         assert_ne!(a.generation(h1), a.generation(h2));
+        let mut b = Assets::new();
+        let h3 = b.insert(0);
+        assert_eq!(h3, h1, "a fresh store hands out the same first handle");
+        assert_ne!(b.generation(h3), a.generation(h1), "but never the same generation");
     }
 }

@@ -13,8 +13,10 @@
 //!
 //! 1. The application updates its world.
 //! 2. [`propagate_transforms`] turns [`Transform`] + [`Parent`] into [`GlobalTransform`].
-//! 3. A renderer reads the world. (The GPU raster passes and the CPU tracers arrive in later
-//!    stages; today radiant describes scenes: see [`SceneSummary`].)
+//! 3. [`Renderer::render`] draws it from a camera entity into a [`RenderTarget`]: each
+//!    entity with the GPU pass its [`Shading`] asks for, and reports [`FrameStats`].
+//! 4. [`RenderTarget::read`] returns linear radiance; [`output::save`] writes PNG or EXR, or
+//!    [`Renderer::present`] shows it on a window's surface.
 //!
 //! ## Example
 //!
@@ -44,11 +46,20 @@ pub use radiant_scene::{
     Scene, SceneError, Shading, Shape, SpawnedScene, SpotLight, Transform, Visible, WorldLight,
     collect_lights, compute_vertex_normals, propagate_transforms,
 };
+pub use radiant_raster::{
+    AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, PassStats, RenderError,
+    RenderSettings, RenderTarget, Renderer, SkipReason, Substitution, Timing, ToneMap, Uploads,
+    output,
+};
 pub use radiant_shading::{Lobe, Surface, shade};
+
+mod framing;
+pub use framing::frame_bounds;
 
 /// The crates behind the facade, for everything it does not re-export.
 pub mod crates {
     pub use radiant_assets as assets;
+    pub use radiant_raster as raster;
     pub use radiant_scene as scene;
     pub use radiant_shading as shading;
 }

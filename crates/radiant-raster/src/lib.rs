@@ -1,0 +1,71 @@
+//! # radiant-raster
+//!
+//! radiant's GPU raster passes, on wgpu: unlit, flat, Gouraud, Phong and Blinn-Phong, chosen
+//! per entity by its [`Shading`](radiant_scene::Shading) component.
+//!
+//! - [`Renderer`] draws a world into a [`RenderTarget`] (linear HDR, `Rgba16Float`) and reports
+//!   [`FrameStats`]: passes run and skipped (and why), draws, instances, triangles, bytes
+//!   uploaded and time per pass.
+//! - [`RenderTarget::read`] returns the image as linear f32; [`output::save`] writes PNG
+//!   (tone-mapped, sRGB) or EXR (linear radiance, untouched); [`Renderer::present`] puts it on
+//!   a window's surface.
+//! - A host with its own device builds a [`GpuContext`] from it and hands it to
+//!   [`Renderer::new`]; tools and tests use [`Renderer::headless`].
+//!
+//! ## What a frame does
+//!
+//! 1. **Gather**: every entity with a `Handle<Mesh>` is grouped by (model, winding, mesh),
+//!    after frustum culling on its bounding sphere. Hidden and culled entities are counted.
+//! 2. **Sync**: meshes are uploaded once per asset generation; lights, materials, instance
+//!    transforms and the camera are written only in the 256-byte blocks that changed.
+//! 3. **Passes**: one render pass per model present, in a fixed order, sharing depth. A model
+//!    with no entity in view is not encoded. Each (mesh, winding) is one instanced draw.
+//!
+//! All passes share radiant-shading's WGSL; each model's own shader is beside its module in
+//! `passes/`.
+//!
+//! ## Example
+//!
+//! ```no_run
+//! use radiant_assets::AssetStore;
+//! use radiant_raster::{Renderer, RenderSettings};
+//! use radiant_scene::{Camera, Mesh, Material, PointLight, Shading, Transform, propagate_transforms};
+//! use glam::Vec3;
+//!
+//! let mut renderer = Renderer::headless()?;
+//! let mut world = hecs::World::new();
+//! let mut store = AssetStore::new();
+//! let ball = store.meshes.insert(Mesh::icosphere(1.0, 4));
+//! let red = store.materials.insert(Material::phong(Vec3::new(0.8, 0.1, 0.1), Vec3::splat(0.4), 50.0));
+//! world.spawn((Transform::IDENTITY, ball, red, Shading::Phong));
+//! world.spawn((PointLight::new(30.0), Transform::from_translation(Vec3::new(2.0, 3.0, 4.0))));
+//! let camera = world.spawn((Camera::default(), Transform::looking_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y)));
+//! propagate_transforms(&mut world);
+//!
+//! let target = renderer.create_target(640, 480)?;
+//! let stats = renderer.render(&world, &store, camera, &target, &RenderSettings::default())?;
+//! println!("{stats}");
+//! let image = target.read(renderer.context())?;
+//! radiant_raster::output::save(&image, "ball.png".as_ref(), Default::default())?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod context;
+mod cull;
+mod error;
+pub mod output;
+mod passes;
+mod renderer;
+mod stats;
+mod sync;
+mod target;
+mod tonemap;
+
+pub use context::{AdapterSummary, GpuContext, GpuError};
+pub use error::RenderError;
+pub use output::{Exposure, ToneMap};
+pub use passes::{DEPTH_FORMAT, HDR_FORMAT};
+pub use renderer::{RAY_TRACED_STAND_IN_REASON, RenderSettings, Renderer};
+pub use stats::{FrameStats, PassStats, SkipReason, Substitution, Timing, Uploads};
+pub use target::RenderTarget;
+pub mod testing;

@@ -1,0 +1,25 @@
+// Blinn-Phong: as Phong, with the half-vector lobe (n·h), per fragment.
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) @interpolate(flat) material: u32,
+}
+
+@vertex
+fn vs(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, inst: InstanceIn) -> VsOut {
+    let world = (model_matrix(inst) * vec4<f32>(position, 1.0)).xyz;
+    var out: VsOut;
+    out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    out.world = world;
+    out.normal = normal_matrix(inst) * normal;
+    out.material = inst.info.x;
+    return out;
+}
+
+@fragment
+fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    let n = rd_normalize_or_zero(in.normal);
+    return to_target(shade_point(materials[in.material], RD_LOBE_BLINN, in.world, n, view_vector(in.world)));
+}

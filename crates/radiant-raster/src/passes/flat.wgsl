@@ -1,0 +1,49 @@
+// Flat: one evaluation per face, with the face's geometric normal at its centroid.
+//
+// The mesh stays indexed and unsplit: the vertex shader reads the triangle's three corners
+// from the index and vertex buffers (bound as storage), so each of its three invocations
+// computes the same face colour, passed on without interpolation.
+
+@group(1) @binding(0) var<storage, read> mesh_vertices: array<f32>;
+@group(1) @binding(1) var<storage, read> mesh_indices: array<u32>;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) @interpolate(flat) color: vec3<f32>,
+}
+
+fn corner(model: mat4x4<f32>, index: u32) -> vec3<f32> {
+    let b = index * 6u;
+    let p = vec3<f32>(mesh_vertices[b], mesh_vertices[b + 1u], mesh_vertices[b + 2u]);
+    return (model * vec4<f32>(p, 1.0)).xyz;
+}
+
+@vertex
+fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
+    let model = model_matrix(inst);
+    let t = (vi / 3u) * 3u;
+    let p0 = corner(model, mesh_indices[t]);
+    let p1 = corner(model, mesh_indices[t + 1u]);
+    let p2 = corner(model, mesh_indices[t + 2u]);
+    var n = rd_normalize_or_zero(cross(p1 - p0, p2 - p0));
+    if (inst.info.y != 0u) {
+        // A mirroring transform reverses the winding, so the cross product points inwards.
+        n = -n;
+    }
+    let centroid = (p0 + p1 + p2) / 3.0;
+    var mine = p0;
+    if (vi % 3u == 1u) {
+        mine = p1;
+    } else if (vi % 3u == 2u) {
+        mine = p2;
+    }
+    var out: VsOut;
+    out.clip = frame.view_proj * vec4<f32>(mine, 1.0);
+    out.color = shade_point(materials[inst.info.x], RD_LOBE_PHONG, centroid, n, view_vector(centroid));
+    return out;
+}
+
+@fragment
+fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    return to_target(in.color);
+}

@@ -1,0 +1,61 @@
+// Shared by every raster pass, after radiant-shading's WGSL and before the pass's own file:
+// the frame's bindings, the per-instance vertex input, and the light loop.
+
+struct Frame {
+    view_proj: mat4x4<f32>,
+    eye: vec3<f32>,
+    light_count: u32,
+    ambient: vec3<f32>,
+    // 1 for an orthographic camera, whose view direction is `view_dir` everywhere.
+    orthographic: u32,
+    view_dir: vec3<f32>,
+    pad: f32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> lights: array<RdLight>;
+@group(0) @binding(2) var<storage, read> materials: array<RdMaterial>;
+
+struct InstanceIn {
+    @location(2) m0: vec4<f32>,
+    @location(3) m1: vec4<f32>,
+    @location(4) m2: vec4<f32>,
+    @location(5) m3: vec4<f32>,
+    @location(6) n0: vec4<f32>,
+    @location(7) n1: vec4<f32>,
+    @location(8) n2: vec4<f32>,
+    // x: material index; y: 1 if the transform mirrors (negative determinant).
+    @location(9) info: vec4<u32>,
+}
+
+fn model_matrix(i: InstanceIn) -> mat4x4<f32> {
+    return mat4x4<f32>(i.m0, i.m1, i.m2, i.m3);
+}
+
+fn normal_matrix(i: InstanceIn) -> mat3x3<f32> {
+    return mat3x3<f32>(i.n0.xyz, i.n1.xyz, i.n2.xyz);
+}
+
+// Unit vector from p towards the eye.
+fn view_vector(p: vec3<f32>) -> vec3<f32> {
+    if (frame.orthographic != 0u) {
+        return frame.view_dir;
+    }
+    return rd_normalize_or_zero(frame.eye - p);
+}
+
+// radiant-shading's shade(): Le + ka La + the sum over all lights.
+fn shade_point(m: RdMaterial, lobe: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    var c = rd_shade_base(m, frame.ambient);
+    if (dot(n, n) > 0.0) {
+        for (var i = 0u; i < frame.light_count; i++) {
+            c += rd_shade_light(m, lobe, lights[i], p, n, v);
+        }
+    }
+    return rd_finish(c);
+}
+
+// The largest finite f16: the colour target is Rgba16Float, which must never hold an Inf.
+fn to_target(c: vec3<f32>) -> vec4<f32> {
+    return vec4<f32>(min(c, vec3<f32>(65504.0)), 1.0);
+}

@@ -1,0 +1,267 @@
+//! The raster passes, one module per shading model, each with its WGSL beside it, and the
+//! pipelines built from them.
+//!
+//! Every pass's shader is radiant-shading's [`WGSL`](radiant_shading::WGSL), then
+//! `frame.wgsl` (the bindings and the light loop they share), then the pass's own file.
+
+mod blinn_phong;
+mod flat;
+mod gouraud;
+mod phong;
+mod unlit;
+
+use std::collections::HashMap;
+
+use radiant_scene::Shading;
+
+/// The WGSL shared by every pass: bindings, instance input, the light loop.
+const FRAME_WGSL: &str = include_str!("frame.wgsl");
+
+/// The colour format every pass renders into: linear HDR radiance.
+pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// The depth format.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Bytes per vertex in a mesh's vertex buffer: position and normal, 3 × f32 each.
+pub(crate) const VERTEX_STRIDE: u64 = 24;
+/// Bytes per instance: model matrix (4 × vec4), normal matrix (3 × vec4), info (vec4<u32>).
+pub(crate) const INSTANCE_STRIDE: u64 = 128;
+
+/// The shading models the rasteriser draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) enum RasterModel {
+    Unlit,
+    Flat,
+    Gouraud,
+    Phong,
+    BlinnPhong,
+}
+
+impl RasterModel {
+    pub(crate) const ALL: [RasterModel; 5] = [
+        RasterModel::Unlit,
+        RasterModel::Flat,
+        RasterModel::Gouraud,
+        RasterModel::Phong,
+        RasterModel::BlinnPhong,
+    ];
+
+    /// The model for a shading choice; `None` for [`Shading::RayTraced`].
+    pub(crate) fn from_shading(s: Shading) -> Option<Self> {
+        match s {
+            Shading::Unlit => Some(RasterModel::Unlit),
+            Shading::Flat => Some(RasterModel::Flat),
+            Shading::Gouraud => Some(RasterModel::Gouraud),
+            Shading::Phong => Some(RasterModel::Phong),
+            Shading::BlinnPhong => Some(RasterModel::BlinnPhong),
+            Shading::RayTraced => None,
+        }
+    }
+
+    pub(crate) fn shading(self) -> Shading {
+        match self {
+            RasterModel::Unlit => Shading::Unlit,
+            RasterModel::Flat => Shading::Flat,
+            RasterModel::Gouraud => Shading::Gouraud,
+            RasterModel::Phong => Shading::Phong,
+            RasterModel::BlinnPhong => Shading::BlinnPhong,
+        }
+    }
+
+    fn source(self) -> &'static str {
+        match self {
+            RasterModel::Unlit => unlit::SOURCE,
+            RasterModel::Flat => flat::SOURCE,
+            RasterModel::Gouraud => gouraud::SOURCE,
+            RasterModel::Phong => phong::SOURCE,
+            RasterModel::BlinnPhong => blinn_phong::SOURCE,
+        }
+    }
+
+    /// Flat shading pulls its vertices from storage buffers instead of a vertex buffer.
+    pub(crate) fn pulls_vertices(self) -> bool {
+        self == RasterModel::Flat
+    }
+}
+
+/// The bind group layouts shared by all pipelines.
+pub(crate) struct Layouts {
+    /// Group 0: frame uniform, lights, materials.
+    pub frame: wgpu::BindGroupLayout,
+    /// Group 1 of the flat pass: the mesh's vertices and indices as storage.
+    pub mesh_storage: wgpu::BindGroupLayout,
+}
+
+impl Layouts {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let storage = |binding, visibility| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let frame = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("radiant frame"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: vf,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(1, vf),
+                storage(2, vf),
+            ],
+        });
+        let mesh_storage = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("radiant mesh storage"),
+            entries: &[
+                storage(0, wgpu::ShaderStages::VERTEX),
+                storage(1, wgpu::ShaderStages::VERTEX),
+            ],
+        });
+        Self { frame, mesh_storage }
+    }
+}
+
+/// Pipelines, created the first time a (model, winding) pair is drawn and kept.
+#[derive(Default)]
+pub(crate) struct Pipelines {
+    cache: HashMap<(RasterModel, bool), wgpu::RenderPipeline>,
+}
+
+impl Pipelines {
+    /// How many pipelines exist.
+    pub(crate) fn len(&self) -> usize {
+        self.cache.len()
+    }
+
+    /// The pipeline for `model`; `mirrored` selects clockwise front faces, for instances whose
+    /// transform has a negative determinant.
+    pub(crate) fn get(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &Layouts,
+        model: RasterModel,
+        mirrored: bool,
+    ) -> &wgpu::RenderPipeline {
+        self.cache
+            .entry((model, mirrored))
+            .or_insert_with(|| create(device, layouts, model, mirrored))
+    }
+}
+
+fn instance_attributes() -> [wgpu::VertexAttribute; 8] {
+    let f = wgpu::VertexFormat::Float32x4;
+    let at = |i: u64, shader_location, format| wgpu::VertexAttribute {
+        format,
+        offset: i * 16,
+        shader_location,
+    };
+    [
+        at(0, 2, f),
+        at(1, 3, f),
+        at(2, 4, f),
+        at(3, 5, f),
+        at(4, 6, f),
+        at(5, 7, f),
+        at(6, 8, f),
+        at(7, 9, wgpu::VertexFormat::Uint32x4),
+    ]
+}
+
+fn create(device: &wgpu::Device, layouts: &Layouts, model: RasterModel, mirrored: bool) -> wgpu::RenderPipeline {
+    let source = format!("{}\n{}\n{}", radiant_shading::WGSL, FRAME_WGSL, model.source());
+    let label = format!("radiant {model:?}");
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(&label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let groups: Vec<Option<&wgpu::BindGroupLayout>> = if model.pulls_vertices() {
+        vec![Some(&layouts.frame), Some(&layouts.mesh_storage)]
+    } else {
+        vec![Some(&layouts.frame)]
+    };
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(&label),
+        bind_group_layouts: &groups,
+        immediate_size: 0,
+    });
+    let vertex_attributes = [
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x3,
+            offset: 0,
+            shader_location: 0,
+        },
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x3,
+            offset: 12,
+            shader_location: 1,
+        },
+    ];
+    let instance_attributes = instance_attributes();
+    let vertex_layout = wgpu::VertexBufferLayout {
+        array_stride: VERTEX_STRIDE,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &vertex_attributes,
+    };
+    let instance_layout = wgpu::VertexBufferLayout {
+        array_stride: INSTANCE_STRIDE,
+        step_mode: wgpu::VertexStepMode::Instance,
+        attributes: &instance_attributes,
+    };
+    let buffers: Vec<Option<wgpu::VertexBufferLayout<'_>>> = if model.pulls_vertices() {
+        vec![Some(instance_layout)]
+    } else {
+        vec![Some(vertex_layout), Some(instance_layout)]
+    };
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(&label),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: if mirrored {
+                wgpu::FrontFace::Cw
+            } else {
+                wgpu::FrontFace::Ccw
+            },
+            cull_mode: Some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: HDR_FORMAT,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}

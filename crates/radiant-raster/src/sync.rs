@@ -1,0 +1,181 @@
+//! Keeping GPU buffers in step with the world, uploading only what changed.
+
+use radiant_scene::{BoundingSphere, Mesh};
+
+use crate::passes::VERTEX_STRIDE;
+
+/// A GPU buffer with a CPU shadow copy of its contents. [`sync`](Self::sync) writes only the
+/// 256-byte blocks that differ from the shadow, so an unchanged frame writes nothing.
+pub(crate) struct SyncedBuffer {
+    pub buffer: wgpu::Buffer,
+    capacity: u64,
+    shadow: Vec<u8>,
+    usage: wgpu::BufferUsages,
+    label: &'static str,
+    /// Bumped whenever the buffer is reallocated, so bind groups know to follow.
+    pub generation: u64,
+}
+
+const BLOCK: usize = 256;
+
+impl SyncedBuffer {
+    pub fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages, min_size: u64) -> Self {
+        let usage = usage | wgpu::BufferUsages::COPY_DST;
+        let capacity = min_size.max(16).next_multiple_of(16);
+        Self {
+            buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: capacity,
+                usage,
+                mapped_at_creation: false,
+            }),
+            capacity,
+            shadow: Vec::new(),
+            usage,
+            label,
+            generation: 0,
+        }
+    }
+
+    /// Makes the buffer hold `data` (a whole number of 4-byte words) and returns the number of
+    /// bytes written to the GPU.
+    pub fn sync(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8]) -> u64 {
+        debug_assert!(data.len().is_multiple_of(4));
+        if data.len() as u64 > self.capacity {
+            self.capacity = (data.len() as u64).next_power_of_two().max(256);
+            self.buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(self.label),
+                size: self.capacity,
+                usage: self.usage,
+                mapped_at_creation: false,
+            });
+            self.generation += 1;
+            queue.write_buffer(&self.buffer, 0, data);
+            self.shadow = data.to_vec();
+            return data.len() as u64;
+        }
+        let mut written = 0u64;
+        let mut start = 0;
+        while start < data.len() {
+            let end = (start + BLOCK).min(data.len());
+            if self.shadow.get(start..end) != Some(&data[start..end]) {
+                // Extend the run over following changed blocks, then write it at once.
+                let mut run_end = end;
+                while run_end < data.len() {
+                    let next = (run_end + BLOCK).min(data.len());
+                    if self.shadow.get(run_end..next) == Some(&data[run_end..next]) {
+                        break;
+                    }
+                    run_end = next;
+                }
+                queue.write_buffer(&self.buffer, start as u64, &data[start..run_end]);
+                written += (run_end - start) as u64;
+                start = run_end;
+            } else {
+                start = end;
+            }
+        }
+        self.shadow.clear();
+        self.shadow.extend_from_slice(data);
+        written
+    }
+}
+
+/// A mesh on the GPU.
+pub(crate) struct GpuMesh {
+    pub generation: u64,
+    pub vertices: wgpu::Buffer,
+    pub indices: wgpu::Buffer,
+    pub index_count: u32,
+    pub sphere: BoundingSphere,
+    /// The flat pass's view of the mesh: vertices and indices as storage buffers.
+    pub storage_group: wgpu::BindGroup,
+}
+
+/// The state of one mesh handle on the GPU side.
+pub(crate) enum MeshSlot {
+    Ready(GpuMesh),
+    /// The mesh at this generation failed validation; it is not drawn until it changes.
+    Invalid { generation: u64, error: String },
+}
+
+impl MeshSlot {
+    pub fn generation(&self) -> u64 {
+        match self {
+            MeshSlot::Ready(m) => m.generation,
+            MeshSlot::Invalid { generation, .. } => *generation,
+        }
+    }
+}
+
+/// Validates `mesh` and uploads it. Returns the slot and the bytes uploaded.
+pub(crate) fn upload_mesh(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    storage_layout: &wgpu::BindGroupLayout,
+    separate_index_storage: bool,
+    mesh: &Mesh,
+    generation: u64,
+) -> (MeshSlot, u64) {
+    if let Err(e) = mesh.validate() {
+        return (
+            MeshSlot::Invalid {
+                generation,
+                error: e.to_string(),
+            },
+            0,
+        );
+    }
+    let mut vertex_words: Vec<f32> = Vec::with_capacity(mesh.positions.len() * 6);
+    for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
+        vertex_words.extend_from_slice(&[p.x, p.y, p.z, n.x, n.y, n.z]);
+    }
+    let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertex_words);
+    let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
+    debug_assert_eq!(vertex_bytes.len() as u64, mesh.positions.len() as u64 * VERTEX_STRIDE);
+    let create = |label, usage, bytes: &[u8]| {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: (bytes.len() as u64).next_multiple_of(4).max(4),
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        queue.write_buffer(&buffer, 0, bytes);
+        buffer
+    };
+    let storage = wgpu::BufferUsages::STORAGE;
+    let vertices = create("radiant vertices", wgpu::BufferUsages::VERTEX | storage, vertex_bytes);
+    let (indices, index_storage, extra) = if separate_index_storage {
+        let i = create("radiant indices", wgpu::BufferUsages::INDEX, index_bytes);
+        let s = create("radiant index storage", storage, index_bytes);
+        (i, Some(s), index_bytes.len() as u64)
+    } else {
+        (create("radiant indices", wgpu::BufferUsages::INDEX | storage, index_bytes), None, 0)
+    };
+    let storage_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("radiant mesh storage"),
+        layout: storage_layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: vertices.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: index_storage.as_ref().unwrap_or(&indices).as_entire_binding(),
+            },
+        ],
+    });
+    let bytes = vertex_bytes.len() as u64 + index_bytes.len() as u64 + extra;
+    (
+        MeshSlot::Ready(GpuMesh {
+            generation,
+            vertices,
+            indices,
+            index_count: mesh.indices.len() as u32,
+            sphere: mesh.bounding_sphere(),
+            storage_group,
+        }),
+        bytes,
+    )
+}
