@@ -9,6 +9,7 @@
 //! the file, line, column and field, and the exit status is non-zero; no input makes the tool
 //! panic.
 
+mod bench;
 mod inspect;
 mod render;
 
@@ -64,6 +65,11 @@ enum Command {
         #[arg(long, default_value = "clamp")]
         tone_map: radiant::ToneMap,
     },
+    /// List the GPU adapters wgpu can see (honouring WGPU_BACKEND), and the one `render` picks.
+    Adapters,
+    /// Benchmarks. Each prints a Markdown table and the adapter it ran on.
+    #[command(subcommand)]
+    Bench(BenchCommand),
     /// Describe a scene: its camera, lights, materials, and each entity's shading model,
     /// triangle count and world-space bounds.
     ///
@@ -76,10 +82,69 @@ enum Command {
     },
 }
 
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Frame time of the raster passes against entity count (1, 100, 10 000 by default), with
+    /// one shared mesh and material (instanced) and with one of each per entity (distinct),
+    /// for each shading model. Entities are 320-triangle spheres in a grid that fills the view.
+    /// Reports the median frame time (gather, sync, encode, GPU, wait) and the median GPU time
+    /// of the passes.
+    Raster {
+        /// Image width.
+        #[arg(long, default_value_t = 1280)]
+        width: u32,
+        /// Image height.
+        #[arg(long, default_value_t = 720)]
+        height: u32,
+        /// Timed frames per configuration (after two warm-up frames); the median is reported.
+        #[arg(long, default_value_t = 7)]
+        frames: usize,
+        /// Entity counts, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "1,100,10000")]
+        counts: Vec<usize>,
+        /// Shading models, comma-separated.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "unlit,flat,gouraud,phong,blinn-phong"
+        )]
+        models: Vec<radiant::Shading>,
+    },
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect { scene } => inspect::run(scene.as_deref()),
+        Command::Adapters => {
+            let all = radiant::list_adapters();
+            if all.is_empty() {
+                println!("no adapters");
+            }
+            for a in &all {
+                println!("adapter: {a}");
+            }
+            match radiant::GpuContext::headless() {
+                Ok(ctx) => {
+                    println!("picked: {}", ctx.adapter);
+                    Ok(())
+                }
+                Err(e) => Err(e.to_string()),
+            }
+        }
+        Command::Bench(BenchCommand::Raster {
+            width,
+            height,
+            frames,
+            counts,
+            models,
+        }) => bench::raster(&bench::RasterOptions {
+            width,
+            height,
+            frames: frames.max(1),
+            counts,
+            models,
+        }),
         Command::Render {
             scene,
             output,

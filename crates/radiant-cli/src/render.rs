@@ -21,10 +21,16 @@ pub struct Options {
 /// Loads a scene file, or the embedded showcase.
 pub fn load_scene(path: Option<&Path>) -> Result<(Scene, String), String> {
     match path {
-        Some(p) => Ok((Scene::load(p).map_err(|e| e.to_string())?, p.display().to_string())),
+        Some(p) => Ok((
+            Scene::load(p).map_err(|e| e.to_string())?,
+            p.display().to_string(),
+        )),
         None => {
             let label = "showcase.toml (embedded)";
-            Ok((Scene::parse(radiant::SHOWCASE, label).map_err(|e| e.to_string())?, label.to_string()))
+            Ok((
+                Scene::parse(radiant::SHOWCASE, label).map_err(|e| e.to_string())?,
+                label.to_string(),
+            ))
         }
     }
 }

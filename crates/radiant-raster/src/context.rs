@@ -49,8 +49,16 @@ impl fmt::Display for AdapterSummary {
             self.name,
             self.backend,
             self.device_type,
-            if self.driver.is_empty() { "unknown" } else { &self.driver },
-            if self.timestamps { "GPU timestamps" } else { "CPU clock" }
+            if self.driver.is_empty() {
+                "unknown"
+            } else {
+                &self.driver
+            },
+            if self.timestamps {
+                "GPU timestamps"
+            } else {
+                "CPU clock"
+            }
         )
     }
 }
@@ -128,12 +136,30 @@ impl GpuContext {
     }
 }
 
+/// Every adapter wgpu can see (honouring `WGPU_BACKEND`), for diagnostics.
+pub fn list_adapters() -> Vec<AdapterSummary> {
+    let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    let backends = desc.backends;
+    let instance = wgpu::Instance::new(desc);
+    pollster::block_on(instance.enumerate_adapters(backends))
+        .iter()
+        .map(|a| {
+            summarize(
+                &a.get_info(),
+                a.features().contains(wgpu::Features::TIMESTAMP_QUERY),
+            )
+        })
+        .collect()
+}
+
 fn summarize(info: &wgpu::AdapterInfo, timestamps: bool) -> AdapterSummary {
     AdapterSummary {
         name: info.name.clone(),
         backend: format!("{:?}", info.backend),
         device_type: format!("{:?}", info.device_type),
-        driver: format!("{} {}", info.driver, info.driver_info).trim().to_string(),
+        driver: format!("{} {}", info.driver, info.driver_info)
+            .trim()
+            .to_string(),
         timestamps,
     }
 }

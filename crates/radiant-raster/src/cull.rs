@@ -53,8 +53,14 @@ mod tests {
         assert!(f.intersects_sphere(Vec3::new(0.0, 0.0, -5.0), 1.0));
         assert!(!f.intersects_sphere(Vec3::new(0.0, 0.0, 5.0), 1.0));
         assert!(!f.intersects_sphere(Vec3::new(50.0, 0.0, -5.0), 1.0));
-        assert!(f.intersects_sphere(Vec3::new(0.0, 0.0, 0.5), 1.0), "straddles the near plane");
-        assert!(!f.intersects_sphere(Vec3::new(0.0, 0.0, -200.0), 1.0), "beyond far");
+        assert!(
+            f.intersects_sphere(Vec3::new(0.0, 0.0, 0.5), 1.0),
+            "straddles the near plane"
+        );
+        assert!(
+            !f.intersects_sphere(Vec3::new(0.0, 0.0, -200.0), 1.0),
+            "beyond far"
+        );
         let inf = Frustum::new(&directx::perspective_infinite(1.0, 1.0, 0.1));
         assert!(inf.intersects_sphere(Vec3::new(0.0, 0.0, -1e9), 1.0));
     }

@@ -14,7 +14,9 @@ pub enum RenderError {
     #[error("the camera entity {0:?} has no Camera component (or does not exist)")]
     NoCamera(hecs::Entity),
     /// A target size of zero or beyond the device's limit.
-    #[error("a {width}×{height} target is not possible: each side must be between 1 and {max} pixels")]
+    #[error(
+        "a {width}×{height} target is not possible: each side must be between 1 and {max} pixels"
+    )]
     TargetSize {
         /// Requested width.
         width: u32,

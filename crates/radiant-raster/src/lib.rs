@@ -61,7 +61,7 @@ mod sync;
 mod target;
 mod tonemap;
 
-pub use context::{AdapterSummary, GpuContext, GpuError};
+pub use context::{AdapterSummary, GpuContext, GpuError, list_adapters};
 pub use error::RenderError;
 pub use output::{Exposure, ToneMap};
 pub use passes::{DEPTH_FORMAT, HDR_FORMAT};

@@ -26,7 +26,9 @@ impl std::str::FromStr for ToneMap {
             "clamp" | "none" => Ok(ToneMap::Clamp),
             "reinhard" => Ok(ToneMap::Reinhard),
             "aces" | "aces-filmic" => Ok(ToneMap::AcesFilmic),
-            _ => Err(format!("unknown tone map `{s}` (expected clamp, reinhard or aces)")),
+            _ => Err(format!(
+                "unknown tone map `{s}` (expected clamp, reinhard or aces)"
+            )),
         }
     }
 }
@@ -65,7 +67,7 @@ pub fn linear_to_srgb(x: f32) -> f32 {
     if x <= 0.003_130_8 {
         12.92 * x
     } else {
-        1.055 * x.powf(1.0 / 2.4) - 0.055
+        (1.055 * x.powf(1.0 / 2.4) - 0.055).min(1.0)
     }
 }
 
@@ -82,10 +84,12 @@ pub fn srgb_to_linear(x: f32) -> f32 {
 /// Applies exposure and the tone curve to one linear value; the result is in `[0, 1]`.
 /// NaN becomes 0.
 pub fn tone_map(x: f32, exposure: Exposure) -> f32 {
+    // Beyond 1e6 every curve is at 1; clamping there keeps the rational curves from inf/inf.
     let x = x * exposure.ev.exp2();
     if x.is_nan() {
         return 0.0;
     }
+    let x = x.clamp(0.0, 1e6);
     let y = match exposure.tone_map {
         ToneMap::Clamp => x,
         ToneMap::Reinhard => x / (1.0 + x.max(0.0)),
@@ -102,7 +106,12 @@ pub fn to_srgb8(image: &Rgba32FImage, exposure: Exposure) -> RgbaImage {
     let mut out = RgbaImage::new(image.width(), image.height());
     for (o, p) in out.pixels_mut().zip(image.pixels()) {
         let c = |x: f32| (linear_to_srgb(tone_map(x, exposure)) * 255.0 + 0.5) as u8;
-        o.0 = [c(p.0[0]), c(p.0[1]), c(p.0[2]), (p.0[3].clamp(0.0, 1.0) * 255.0 + 0.5) as u8];
+        o.0 = [
+            c(p.0[0]),
+            c(p.0[1]),
+            c(p.0[2]),
+            (p.0[3].clamp(0.0, 1.0) * 255.0 + 0.5) as u8,
+        ];
     }
     out
 }
@@ -143,20 +152,35 @@ mod tests {
             assert!((srgb_to_linear(linear_to_srgb(x)) - x).abs() < 1e-5);
         }
         assert!((linear_to_srgb(0.5) - 0.735_356_7).abs() < 1e-5);
-        assert_eq!(linear_to_srgb(2.0), 1.0);
+        assert!(
+            (linear_to_srgb(2.0) - 1.0).abs() < 1e-6,
+            "values above 1 encode as 1"
+        );
     }
 
     #[test]
     fn tone_maps_stay_in_range_and_handle_nan() {
         for tm in [ToneMap::Clamp, ToneMap::Reinhard, ToneMap::AcesFilmic] {
-            let e = Exposure { ev: 1.0, tone_map: tm };
+            let e = Exposure {
+                ev: 1.0,
+                tone_map: tm,
+            };
             for x in [0.0, 0.1, 1.0, 10.0, 1e30, f32::INFINITY] {
                 let y = tone_map(x, e);
                 assert!((0.0..=1.0).contains(&y), "{tm:?}({x}) = {y}");
             }
             assert_eq!(tone_map(f32::NAN, e), 0.0);
         }
-        assert_eq!(tone_map(0.25, Exposure { ev: 1.0, tone_map: ToneMap::Clamp }), 0.5);
+        assert_eq!(
+            tone_map(
+                0.25,
+                Exposure {
+                    ev: 1.0,
+                    tone_map: ToneMap::Clamp
+                }
+            ),
+            0.5
+        );
     }
 
     #[test]
@@ -170,7 +194,10 @@ mod tests {
         let back = image::open(&path).unwrap().into_rgba32f();
         assert_eq!(back.get_pixel(0, 0).0, [12.5, 0.25, 0.0, 1.0]);
         let e = save(&img, &dir.join("x.bmp"), Exposure::default()).unwrap_err();
-        assert!(e.to_string().contains("unsupported output format .bmp"), "{e}");
+        assert!(
+            e.to_string().contains("unsupported output format .bmp"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -122,10 +122,30 @@ impl Renderer {
             .flags
             .contains(wgpu::DownlevelFlags::UNRESTRICTED_INDEX_BUFFER);
         Self {
-            frame_buf: SyncedBuffer::new(device, "radiant frame", wgpu::BufferUsages::UNIFORM, FRAME_BYTES as u64),
-            lights_buf: SyncedBuffer::new(device, "radiant lights", storage, (LIGHT_WORDS * 4) as u64),
-            materials_buf: SyncedBuffer::new(device, "radiant materials", storage, (MATERIAL_WORDS * 4) as u64),
-            instances_buf: SyncedBuffer::new(device, "radiant instances", wgpu::BufferUsages::VERTEX, INSTANCE_STRIDE),
+            frame_buf: SyncedBuffer::new(
+                device,
+                "radiant frame",
+                wgpu::BufferUsages::UNIFORM,
+                FRAME_BYTES as u64,
+            ),
+            lights_buf: SyncedBuffer::new(
+                device,
+                "radiant lights",
+                storage,
+                (LIGHT_WORDS * 4) as u64,
+            ),
+            materials_buf: SyncedBuffer::new(
+                device,
+                "radiant materials",
+                storage,
+                (MATERIAL_WORDS * 4) as u64,
+            ),
+            instances_buf: SyncedBuffer::new(
+                device,
+                "radiant instances",
+                wgpu::BufferUsages::VERTEX,
+                INSTANCE_STRIDE,
+            ),
             presenter: Presenter::new(device),
             layouts,
             pipelines: Pipelines::default(),
@@ -173,8 +193,14 @@ impl Renderer {
         settings: &RenderSettings,
     ) -> Result<FrameStats, RenderError> {
         let start = Instant::now();
-        let validation = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let oom = self.ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self
+            .ctx
+            .device
+            .push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = self
+            .ctx
+            .device
+            .push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let result = self.render_inner(world, assets, camera, target, settings);
         let oom_err = pollster::block_on(oom.pop());
         let validation_err = pollster::block_on(validation.pop());
@@ -211,7 +237,11 @@ impl Renderer {
         let cam_global = world
             .get::<&GlobalTransform>(camera)
             .map(|g| *g)
-            .or_else(|_| world.get::<&Transform>(camera).map(|t| GlobalTransform(t.to_affine())))
+            .or_else(|_| {
+                world
+                    .get::<&Transform>(camera)
+                    .map(|t| GlobalTransform(t.to_affine()))
+            })
             .unwrap_or_default();
         let aspect = cam.aspect_for(target.width(), target.height());
         let view_proj = cam.projection_matrix(aspect) * Camera::view_matrix(&cam_global);
@@ -220,14 +250,17 @@ impl Renderer {
         // Lights.
         let lights = collect_lights(world);
         stats.lights = lights.lights.len();
-        let mut light_words: Vec<f32> = Vec::with_capacity(lights.lights.len().max(1) * LIGHT_WORDS);
+        let mut light_words: Vec<f32> =
+            Vec::with_capacity(lights.lights.len().max(1) * LIGHT_WORDS);
         for l in &lights.lights {
             light_words.extend_from_slice(&pack_light(l));
         }
         if light_words.is_empty() {
             light_words.extend_from_slice(&[0.0; LIGHT_WORDS]);
         }
-        stats.uploads.light_bytes = self.lights_buf.sync(&device, &queue, bytemuck::cast_slice(&light_words));
+        stats.uploads.light_bytes =
+            self.lights_buf
+                .sync(&device, &queue, bytemuck::cast_slice(&light_words));
 
         // Frame uniform.
         let eye = cam_global.translation();
@@ -240,7 +273,9 @@ impl Renderer {
         frame_words[20..23].copy_from_slice(&lights.ambient.to_array());
         frame_words[23] = f32::from_bits(ortho as u32);
         frame_words[24..27].copy_from_slice(&toward_camera.to_array());
-        stats.uploads.frame_bytes = self.frame_buf.sync(&device, &queue, bytemuck::cast_slice(&frame_words));
+        stats.uploads.frame_bytes =
+            self.frame_buf
+                .sync(&device, &queue, bytemuck::cast_slice(&frame_words));
 
         // Materials: index 0 is the default material, then every material in the store.
         let mut material_words: Vec<f32> = pack_material(&Material::default()).to_vec();
@@ -249,7 +284,9 @@ impl Renderer {
             material_words.extend_from_slice(&pack_material(m));
             material_index.insert(h, i as u32 + 1);
         }
-        stats.uploads.material_bytes = self.materials_buf.sync(&device, &queue, bytemuck::cast_slice(&material_words));
+        stats.uploads.material_bytes =
+            self.materials_buf
+                .sync(&device, &queue, bytemuck::cast_slice(&material_words));
 
         // Meshes: upload what is new or changed; forget what left the store.
         self.meshes.retain(|h, _| assets.meshes.contains(*h));
@@ -269,10 +306,15 @@ impl Renderer {
             )>()
             .iter()
         {
-            let requested = settings.force.unwrap_or(shading.copied().unwrap_or_default());
+            let requested = settings
+                .force
+                .unwrap_or(shading.copied().unwrap_or_default());
             let model = match RasterModel::from_shading(requested) {
                 Some(m) => m,
-                None => match settings.ray_traced_stand_in.and_then(RasterModel::from_shading) {
+                None => match settings
+                    .ray_traced_stand_in
+                    .and_then(RasterModel::from_shading)
+                {
                     Some(m) => {
                         *substituted.entry((requested, m.shading())).or_default() += 1;
                         m
@@ -287,11 +329,17 @@ impl Renderer {
                 continue;
             }
             let Some(mesh) = assets.meshes.get(*mesh_h) else {
-                *invalid.entry(format!("{mesh_h:?}: the mesh is not in the store")).or_default() += 1;
+                *invalid
+                    .entry(format!("{mesh_h:?}: the mesh is not in the store"))
+                    .or_default() += 1;
                 continue;
             };
             let generation = assets.meshes.generation(*mesh_h).unwrap_or(0);
-            if self.meshes.get(mesh_h).is_none_or(|s| s.generation() != generation) {
+            if self
+                .meshes
+                .get(mesh_h)
+                .is_none_or(|s| s.generation() != generation)
+            {
                 let (slot, bytes) = upload_mesh(
                     &device,
                     &queue,
@@ -346,7 +394,13 @@ impl Renderer {
         }
         stats.invalid = invalid
             .into_iter()
-            .map(|(what, n)| if n > 1 { format!("{what} ({n} entities)") } else { what })
+            .map(|(what, n)| {
+                if n > 1 {
+                    format!("{what} ({n} entities)")
+                } else {
+                    what
+                }
+            })
             .collect();
         stats.substitutions = substituted
             .into_iter()
@@ -371,10 +425,16 @@ impl Renderer {
         if instance_words.is_empty() {
             instance_words.extend_from_slice(&[0.0; 32]);
         }
-        stats.uploads.instance_bytes = self.instances_buf.sync(&device, &queue, bytemuck::cast_slice(&instance_words));
+        stats.uploads.instance_bytes =
+            self.instances_buf
+                .sync(&device, &queue, bytemuck::cast_slice(&instance_words));
 
         // The frame bind group follows buffer reallocations.
-        let gens = [self.frame_buf.generation, self.lights_buf.generation, self.materials_buf.generation];
+        let gens = [
+            self.frame_buf.generation,
+            self.lights_buf.generation,
+            self.materials_buf.generation,
+        ];
         if self.frame_group.as_ref().is_none_or(|(_, g)| *g != gens) {
             let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("radiant frame"),
@@ -415,7 +475,10 @@ impl Renderer {
             .into_iter()
             .filter(|m| counts.get(m).is_some_and(|c| c.drawn > 0))
             .collect();
-        let clear = settings.background.min(Vec3::splat(65504.0)).max(Vec3::ZERO);
+        let clear = settings
+            .background
+            .min(Vec3::splat(65504.0))
+            .max(Vec3::ZERO);
         let clear = wgpu::Color {
             r: clear.x as f64,
             g: clear.y as f64,
@@ -440,20 +503,27 @@ impl Renderer {
                 time: Duration::ZERO,
             };
             {
-                let ts = self.timestamps.as_ref().map(|t| wgpu::RenderPassTimestampWrites {
-                    query_set: &t.queries,
-                    beginning_of_pass_write_index: Some(2 * pass_index as u32),
-                    end_of_pass_write_index: Some(2 * pass_index as u32 + 1),
-                });
-                let mut pass = begin_pass(&mut encoder, target, (pass_index == 0).then_some(clear), ts);
+                let ts = self
+                    .timestamps
+                    .as_ref()
+                    .map(|t| wgpu::RenderPassTimestampWrites {
+                        query_set: &t.queries,
+                        beginning_of_pass_write_index: Some(2 * pass_index as u32),
+                        end_of_pass_write_index: Some(2 * pass_index as u32 + 1),
+                    });
+                let mut pass =
+                    begin_pass(&mut encoder, target, (pass_index == 0).then_some(clear), ts);
                 pass.set_bind_group(0, &self.frame_group.as_ref().expect("created above").0, &[]);
                 for (key, range) in ranges.iter().filter(|(k, _)| k.model == model) {
                     let MeshSlot::Ready(gpu) = &self.meshes[&key.mesh] else {
                         continue;
                     };
-                    let pipeline = self.pipelines.get(&device, &self.layouts, model, key.mirrored);
+                    let pipeline = self
+                        .pipelines
+                        .get(&device, &self.layouts, model, key.mirrored);
                     pass.set_pipeline(pipeline);
-                    let instance_bytes = range.start as u64 * INSTANCE_STRIDE..range.end as u64 * INSTANCE_STRIDE;
+                    let instance_bytes =
+                        range.start as u64 * INSTANCE_STRIDE..range.end as u64 * INSTANCE_STRIDE;
                     if model.pulls_vertices() {
                         pass.set_bind_group(1, &gpu.storage_group, &[]);
                         pass.set_vertex_buffer(0, self.instances_buf.buffer.slice(instance_bytes));
@@ -505,8 +575,15 @@ impl Renderer {
     /// Tone-maps `target` onto a window's surface texture (`view`, of format `format`), with
     /// `exposure`. The sRGB encoding is done by the format if it is an `*Srgb` one, and in the
     /// shader otherwise, so the surface shows what the PNG output would.
-    pub fn present(&mut self, target: &RenderTarget, view: &wgpu::TextureView, format: wgpu::TextureFormat, exposure: Exposure) {
-        self.presenter.present(&self.ctx, target, view, format, exposure);
+    pub fn present(
+        &mut self,
+        target: &RenderTarget,
+        view: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        exposure: Exposure,
+    ) {
+        self.presenter
+            .present(&self.ctx, target, view, format, exposure);
     }
 }
 

@@ -85,7 +85,11 @@ pub struct Uploads {
 impl Uploads {
     /// All bytes uploaded.
     pub fn total(&self) -> u64 {
-        self.mesh_bytes + self.instance_bytes + self.material_bytes + self.light_bytes + self.frame_bytes
+        self.mesh_bytes
+            + self.instance_bytes
+            + self.material_bytes
+            + self.light_bytes
+            + self.frame_bytes
     }
 }
 

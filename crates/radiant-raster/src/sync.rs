@@ -19,7 +19,12 @@ pub(crate) struct SyncedBuffer {
 const BLOCK: usize = 256;
 
 impl SyncedBuffer {
-    pub fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages, min_size: u64) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        label: &'static str,
+        usage: wgpu::BufferUsages,
+        min_size: u64,
+    ) -> Self {
         let usage = usage | wgpu::BufferUsages::COPY_DST;
         let capacity = min_size.max(16).next_multiple_of(16);
         Self {
@@ -96,7 +101,10 @@ pub(crate) struct GpuMesh {
 pub(crate) enum MeshSlot {
     Ready(GpuMesh),
     /// The mesh at this generation failed validation; it is not drawn until it changes.
-    Invalid { generation: u64, error: String },
+    Invalid {
+        generation: u64,
+        error: String,
+    },
 }
 
 impl MeshSlot {
@@ -132,7 +140,10 @@ pub(crate) fn upload_mesh(
     }
     let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertex_words);
     let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
-    debug_assert_eq!(vertex_bytes.len() as u64, mesh.positions.len() as u64 * VERTEX_STRIDE);
+    debug_assert_eq!(
+        vertex_bytes.len() as u64,
+        mesh.positions.len() as u64 * VERTEX_STRIDE
+    );
     let create = |label, usage, bytes: &[u8]| {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
@@ -144,13 +155,25 @@ pub(crate) fn upload_mesh(
         buffer
     };
     let storage = wgpu::BufferUsages::STORAGE;
-    let vertices = create("radiant vertices", wgpu::BufferUsages::VERTEX | storage, vertex_bytes);
+    let vertices = create(
+        "radiant vertices",
+        wgpu::BufferUsages::VERTEX | storage,
+        vertex_bytes,
+    );
     let (indices, index_storage, extra) = if separate_index_storage {
         let i = create("radiant indices", wgpu::BufferUsages::INDEX, index_bytes);
         let s = create("radiant index storage", storage, index_bytes);
         (i, Some(s), index_bytes.len() as u64)
     } else {
-        (create("radiant indices", wgpu::BufferUsages::INDEX | storage, index_bytes), None, 0)
+        (
+            create(
+                "radiant indices",
+                wgpu::BufferUsages::INDEX | storage,
+                index_bytes,
+            ),
+            None,
+            0,
+        )
     };
     let storage_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("radiant mesh storage"),
@@ -162,7 +185,10 @@ pub(crate) fn upload_mesh(
             },
             wgpu::BindGroupEntry {
                 binding: 1,
-                resource: index_storage.as_ref().unwrap_or(&indices).as_entire_binding(),
+                resource: index_storage
+                    .as_ref()
+                    .unwrap_or(&indices)
+                    .as_entire_binding(),
             },
         ],
     });

@@ -49,7 +49,11 @@ impl RenderTarget {
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::TEXTURE_BINDING,
         );
-        let depth = texture("radiant depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let depth = texture(
+            "radiant depth",
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
         Ok(Self {
             color_view: color.create_view(&Default::default()),
             depth_view: depth.create_view(&Default::default()),
@@ -114,7 +118,9 @@ impl RenderTarget {
         for (y, row) in bytes.chunks_exact(padded as usize).enumerate() {
             for x in 0..self.width as usize {
                 let px = &row[x * 8..x * 8 + 8];
-                let h = |i: usize| half::f16::from_bits(u16::from_le_bytes([px[2 * i], px[2 * i + 1]])).to_f32();
+                let h = |i: usize| {
+                    half::f16::from_bits(u16::from_le_bytes([px[2 * i], px[2 * i + 1]])).to_f32()
+                };
                 image.put_pixel(x as u32, y as u32, image::Rgba([h(0), h(1), h(2), h(3)]));
             }
         }

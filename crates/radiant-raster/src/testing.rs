@@ -28,7 +28,9 @@ pub fn renderer_or_skip(test: &str) -> Option<Renderer> {
             if std::env::var("RADIANT_REQUIRE_GPU").as_deref() == Ok("1") {
                 panic!("{test}: RADIANT_REQUIRE_GPU=1 but no GPU device could be made: {e}");
             }
-            eprintln!("{test}: SKIPPED, no GPU device ({e}); set RADIANT_REQUIRE_GPU=1 to make this a failure");
+            eprintln!(
+                "{test}: SKIPPED, no GPU device ({e}); set RADIANT_REQUIRE_GPU=1 to make this a failure"
+            );
             None
         }
     }
@@ -110,7 +112,9 @@ pub fn compare_with_reference(
     let bless = std::env::var("RADIANT_BLESS").as_deref() == Ok("1");
     if bless {
         std::fs::create_dir_all(reference_dir).map_err(|e| e.to_string())?;
-        actual.save(&reference_path).map_err(|e| format!("{}: {e}", reference_path.display()))?;
+        actual
+            .save(&reference_path)
+            .map_err(|e| format!("{}: {e}", reference_path.display()))?;
         eprintln!("{name}: blessed {}", reference_path.display());
     }
     let reference = match image::open(&reference_path) {
@@ -125,7 +129,13 @@ pub fn compare_with_reference(
     let write_outputs = |diff: Option<&RgbaImage>| -> String {
         let stem: String = format!("{name}-{adapter}")
             .chars()
-            .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' {
+                    c
+                } else {
+                    '_'
+                }
+            })
             .collect();
         let _ = std::fs::create_dir_all(out_dir);
         let a: PathBuf = out_dir.join(format!("{stem}-actual.png"));
@@ -148,7 +158,11 @@ pub fn compare_with_reference(
     }
     let mut errors = Vec::with_capacity((actual.width() * actual.height()) as usize);
     let mut diff = RgbaImage::new(actual.width(), actual.height());
-    for ((a, r), d) in actual.pixels().zip(reference.pixels()).zip(diff.pixels_mut()) {
+    for ((a, r), d) in actual
+        .pixels()
+        .zip(reference.pixels())
+        .zip(diff.pixels_mut())
+    {
         let e = (0..3)
             .map(|c| (a.0[c] as i32 - r.0[c] as i32).unsigned_abs())
             .max()
@@ -168,4 +182,47 @@ pub fn compare_with_reference(
         ));
     }
     Ok(stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn comparison_catches_a_change_and_writes_actual_and_difference() {
+        let dir = std::env::temp_dir().join(format!("radiant-testing-{}", std::process::id()));
+        let refs = dir.join("refs");
+        let out = dir.join("out");
+        let mut img = RgbaImage::from_pixel(16, 16, image::Rgba([100, 100, 100, 255]));
+        std::fs::create_dir_all(&refs).unwrap();
+        img.save(refs.join("x.png")).unwrap();
+        let tol = Tolerance {
+            mean: 0.01,
+            p99: 0.05,
+        };
+        assert!(compare_with_reference("x", &img, &refs, &out, "test", tol).is_ok());
+        // A 4×4 block changes by a lot: the p99 catches it even though the mean is small.
+        for y in 0..4 {
+            for x in 0..4 {
+                img.put_pixel(x, y, image::Rgba([255, 0, 0, 255]));
+            }
+        }
+        let err = compare_with_reference("x", &img, &refs, &out, "test", tol).unwrap_err();
+        assert!(err.contains("differs"), "{err}");
+        assert!(
+            out.join("x-test-actual.png").exists() && out.join("x-test-difference.png").exists(),
+            "{err}"
+        );
+        let missing = compare_with_reference("nope", &img, &refs, &out, "test", tol).unwrap_err();
+        assert!(missing.contains("RADIANT_BLESS=1"), "{missing}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn error_stats_percentiles() {
+        let mut v: Vec<f32> = (1..=100).map(|i| i as f32).collect();
+        let s = error_stats(&mut v);
+        assert_eq!((s.p99, s.max, s.count), (99.0, 100.0, 100));
+        assert!((s.mean - 50.5).abs() < 1e-4);
+    }
 }

@@ -107,7 +107,8 @@ impl Presenter {
             (!format.is_srgb()) as u32,
             0,
         ];
-        ctx.queue.write_buffer(&self.params, 0, bytemuck::cast_slice(&words));
+        ctx.queue
+            .write_buffer(&self.params, 0, bytemuck::cast_slice(&words));
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("radiant present"),
             layout,

@@ -21,7 +21,7 @@ fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
 }
 
 fn curve(x_in: f32) -> f32 {
-    let x = x_in * params.scale;
+    let x = clamp(x_in * params.scale, 0.0, 1e6);
     var y = x;
     if (params.curve == 1u) {
         y = x / (1.0 + max(x, 0.0));
@@ -35,7 +35,7 @@ fn srgb(x: f32) -> f32 {
     if (x <= 0.0031308) {
         return 12.92 * x;
     }
-    return 1.055 * pow(x, 1.0 / 2.4) - 0.055;
+    return min(1.055 * pow(x, 1.0 / 2.4) - 0.055, 1.0);
 }
 
 @fragment

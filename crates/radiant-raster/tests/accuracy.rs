@@ -25,8 +25,14 @@ fn sphere_setup(size: u32) -> Setup {
 }
 
 fn add_sphere_lights(s: &mut Setup) {
-    s.world.spawn((DirectionalLight::new(Vec3::new(1.6, 1.5, 1.4), Vec3::new(-1.0, -1.0, -0.6)),));
-    s.world.spawn((PointLight::new(6.0), Transform::from_translation(Vec3::new(-2.0, 1.0, 3.0))));
+    s.world.spawn((DirectionalLight::new(
+        Vec3::new(1.6, 1.5, 1.4),
+        Vec3::new(-1.0, -1.0, -0.6),
+    ),));
+    s.world.spawn((
+        PointLight::new(6.0),
+        Transform::from_translation(Vec3::new(-2.0, 1.0, 3.0)),
+    ));
     s.world.spawn((radiant_scene::AmbientLight {
         radiance: Vec3::splat(0.05),
     },));
@@ -35,7 +41,13 @@ fn add_sphere_lights(s: &mut Setup) {
 /// Per-pixel reference and raster values over the sphere's interior pixels: those whose exact
 /// hit faces the eye with n·v > `min_cos` (well away from the silhouette, where a tessellated
 /// sphere and the true one cover different pixels).
-fn sphere_errors(s: &Setup, img: &image::Rgba32FImage, material: &Material, lobe: Lobe, min_cos: f32) -> (Vec<f32>, f32) {
+fn sphere_errors(
+    s: &Setup,
+    img: &image::Rgba32FImage,
+    material: &Material,
+    lobe: Lobe,
+    min_cos: f32,
+) -> (Vec<f32>, f32) {
     let lights = collect_lights(&s.world);
     let (_, g) = s.camera();
     let eye = g.translation();
@@ -50,11 +62,23 @@ fn sphere_errors(s: &Setup, img: &image::Rgba32FImage, material: &Material, lobe
             if n.dot(-d) < min_cos {
                 continue;
             }
-            let want = shade(&Surface { position: p, normal: n }, eye, material, lobe, &lights);
+            let want = shade(
+                &Surface {
+                    position: p,
+                    normal: n,
+                },
+                eye,
+                material,
+                lobe,
+                &lights,
+            );
             pairs.push((want, rgb(img, x, y)));
         }
     }
-    let peak = pairs.iter().map(|(w, _)| w.max_element()).fold(0.0f32, f32::max);
+    let peak = pairs
+        .iter()
+        .map(|(w, _)| w.max_element())
+        .fold(0.0f32, f32::max);
     let errors = pairs
         .iter()
         .map(|(w, g)| (*w - *g).abs().max_element() / peak)
@@ -74,7 +98,8 @@ fn phong_on_a_fine_sphere_matches_the_analytic_sphere() {
     };
     let mesh = s.store.meshes.insert(Mesh::icosphere(1.0, 6));
     let mat = s.store.materials.insert(material);
-    s.world.spawn((Transform::IDENTITY, mesh, mat, Shading::Phong));
+    s.world
+        .spawn((Transform::IDENTITY, mesh, mat, Shading::Phong));
     add_sphere_lights(&mut s);
     let (img, _) = s.render(&mut r, &RenderSettings::default());
     let (mut errors, peak) = sphere_errors(&s, &img, &material, Lobe::Phong, 0.2);
@@ -83,8 +108,16 @@ fn phong_on_a_fine_sphere_matches_the_analytic_sphere() {
     // peak radiance, over interior pixels (exact hit with n·v ≥ 0.2).
     println!("Phong, icosphere level 6, vs analytic sphere (peak {peak:.4}): {st}");
     assert!(st.count > 5000, "too few interior pixels: {}", st.count);
-    assert!(st.mean <= 0.005, "mean error {:.5} of peak > tolerance 0.005 ({st})", st.mean);
-    assert!(st.p99 <= 0.02, "p99 error {:.5} of peak > tolerance 0.02 ({st})", st.p99);
+    assert!(
+        st.mean <= 0.005,
+        "mean error {:.5} of peak > tolerance 0.005 ({st})",
+        st.mean
+    );
+    assert!(
+        st.p99 <= 0.02,
+        "p99 error {:.5} of peak > tolerance 0.02 ({st})",
+        st.p99
+    );
 }
 
 /// The coarse sphere: an icosphere of level 1 (80 faces) with a tight highlight (e = 100).
@@ -95,7 +128,8 @@ fn phong_on_a_fine_sphere_matches_the_analytic_sphere() {
 /// over interior pixels, of the largest channel's |raster − reference| / peak reference.
 #[test]
 fn coarse_sphere_errors_are_ordered_flat_gouraud_phong() {
-    let Some(mut r) = renderer_or_skip("coarse_sphere_errors_are_ordered_flat_gouraud_phong") else {
+    let Some(mut r) = renderer_or_skip("coarse_sphere_errors_are_ordered_flat_gouraud_phong")
+    else {
         return;
     };
     let material = Material::phong(Vec3::new(0.6, 0.3, 0.2), Vec3::splat(0.1), 100.0);
@@ -110,7 +144,8 @@ fn coarse_sphere_errors_are_ordered_flat_gouraud_phong() {
             let mut s = sphere_setup(128);
             let mesh = s.store.meshes.insert(Mesh::icosphere(1.0, 1));
             let mat = s.store.materials.insert(material);
-            s.world.spawn((Transform::from_rotation(rotation), mesh, mat, model));
+            s.world
+                .spawn((Transform::from_rotation(rotation), mesh, mat, model));
             add_sphere_lights(&mut s);
             let (img, _) = s.render(&mut r, &RenderSettings::default());
             let (mut errors, _) = sphere_errors(&s, &img, &material, Lobe::Phong, 0.3);
@@ -137,7 +172,11 @@ fn coarse_sphere_errors_are_ordered_flat_gouraud_phong() {
 }
 
 /// Pixels whose 3×3 neighbourhood hits one triangle, with that triangle and its barycentrics.
-fn face_interior_pixels(s: &Setup, positions: &[Vec3], indices: &[u32]) -> Vec<(u32, u32, usize, f64, f64)> {
+fn face_interior_pixels(
+    s: &Setup,
+    positions: &[Vec3],
+    indices: &[u32],
+) -> Vec<(u32, u32, usize, f64, f64)> {
     let w = s.width as usize;
     let mut ids = vec![None; w * s.height as usize];
     for y in 0..s.height {
@@ -176,7 +215,8 @@ fn flat_shading_gives_each_face_one_colour() {
     let material = Material::phong(Vec3::new(0.5, 0.4, 0.3), Vec3::splat(0.5), 20.0);
     let mesh = s.store.meshes.insert(mesh_data.clone());
     let mat = s.store.materials.insert(material);
-    s.world.spawn((Transform::IDENTITY, mesh, mat, Shading::Flat));
+    s.world
+        .spawn((Transform::IDENTITY, mesh, mat, Shading::Flat));
     add_sphere_lights(&mut s);
     let (img, _) = s.render(&mut r, &RenderSettings::default());
     let lights = collect_lights(&s.world);
@@ -192,19 +232,38 @@ fn flat_shading_gives_each_face_one_colour() {
     for (tri, colours) in &per_face {
         let first = colours[0];
         for c in colours {
-            assert_eq!(*c, first, "face {tri}: pixels differ ({first} vs {c}); flat shading must give one colour per face");
+            assert_eq!(
+                *c, first,
+                "face {tri}: pixels differ ({first} vs {c}); flat shading must give one colour per face"
+            );
         }
         // And that colour is the CPU's evaluation at the centroid with the geometric normal.
         let t = &mesh_data.indices[tri * 3..tri * 3 + 3];
         let p: Vec<Vec3> = t.iter().map(|&i| mesh_data.positions[i as usize]).collect();
         let centroid = (p[0] + p[1] + p[2]) / 3.0;
         let normal = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
-        let want = shade(&Surface { position: centroid, normal }, eye, &material, Lobe::Phong, &lights);
+        let want = shade(
+            &Surface {
+                position: centroid,
+                normal,
+            },
+            eye,
+            &material,
+            Lobe::Phong,
+            &lights,
+        );
         let err = (want - first).abs().max_element() / want.max_element().max(1e-3);
         worst_ref = worst_ref.max(err);
     }
-    println!("flat: {} faces, {} interior pixels; worst relative error vs CPU centroid shading {worst_ref:.5}", per_face.len(), pixels.len());
-    assert!(worst_ref <= 0.005, "face colour differs from the CPU centroid evaluation by {worst_ref:.5} > tolerance 0.005");
+    println!(
+        "flat: {} faces, {} interior pixels; worst relative error vs CPU centroid shading {worst_ref:.5}",
+        per_face.len(),
+        pixels.len()
+    );
+    assert!(
+        worst_ref <= 0.005,
+        "face colour differs from the CPU centroid evaluation by {worst_ref:.5} > tolerance 0.005"
+    );
 }
 
 #[test]
@@ -217,7 +276,8 @@ fn gouraud_interpolates_cpu_vertex_colours() {
     let material = Material::phong(Vec3::new(0.5, 0.4, 0.3), Vec3::splat(0.5), 20.0);
     let mesh = s.store.meshes.insert(mesh_data.clone());
     let mat = s.store.materials.insert(material);
-    s.world.spawn((Transform::IDENTITY, mesh, mat, Shading::Gouraud));
+    s.world
+        .spawn((Transform::IDENTITY, mesh, mat, Shading::Gouraud));
     add_sphere_lights(&mut s);
     let (img, _) = s.render(&mut r, &RenderSettings::default());
     let lights = collect_lights(&s.world);
@@ -226,9 +286,23 @@ fn gouraud_interpolates_cpu_vertex_colours() {
         .positions
         .iter()
         .zip(&mesh_data.normals)
-        .map(|(p, n)| shade(&Surface { position: *p, normal: *n }, eye, &material, Lobe::Phong, &lights))
+        .map(|(p, n)| {
+            shade(
+                &Surface {
+                    position: *p,
+                    normal: *n,
+                },
+                eye,
+                &material,
+                Lobe::Phong,
+                &lights,
+            )
+        })
         .collect();
-    let peak = vertex_colour.iter().map(|c| c.max_element()).fold(0.0f32, f32::max);
+    let peak = vertex_colour
+        .iter()
+        .map(|c| c.max_element())
+        .fold(0.0f32, f32::max);
     let pixels = face_interior_pixels(&s, &mesh_data.positions, &mesh_data.indices);
     let mut errors: Vec<f32> = pixels
         .iter()
@@ -243,11 +317,21 @@ fn gouraud_interpolates_cpu_vertex_colours() {
     // Metric: largest channel |GPU − barycentric mix of CPU vertex colours| / peak vertex colour.
     println!("Gouraud vs barycentric interpolation of CPU vertex colours: {st}");
     assert!(st.count > 10_000, "too few pixels: {}", st.count);
-    assert!(st.max <= 0.004, "max error {:.5} of peak > tolerance 0.004 ({st})", st.max);
+    assert!(
+        st.max <= 0.004,
+        "max error {:.5} of peak > tolerance 0.004 ({st})",
+        st.max
+    );
 }
 
 /// A plane lit by `lights` alone, compared per pixel with radiant-shading's `shade`.
-fn plane_matches_cpu(name: &str, lights: Vec<WorldLight>, material: Material, shading: Shading, tolerance: f32) {
+fn plane_matches_cpu(
+    name: &str,
+    lights: Vec<WorldLight>,
+    material: Material,
+    shading: Shading,
+    tolerance: f32,
+) {
     let Some(mut r) = renderer_or_skip(name) else {
         return;
     };
@@ -264,13 +348,28 @@ fn plane_matches_cpu(name: &str, lights: Vec<WorldLight>, material: Material, sh
     for l in &lights {
         match *l {
             WorldLight::Point { position, light } => {
-                s.world.spawn((light, Transform::from_translation(position)));
+                s.world
+                    .spawn((light, Transform::from_translation(position)));
             }
-            WorldLight::Spot { position, axis, light } => {
-                s.world.spawn((SpotLight { direction: axis, ..light }, Transform::from_translation(position)));
+            WorldLight::Spot {
+                position,
+                axis,
+                light,
+            } => {
+                s.world.spawn((
+                    SpotLight {
+                        direction: axis,
+                        ..light
+                    },
+                    Transform::from_translation(position),
+                ));
             }
-            WorldLight::Directional { direction, irradiance } => {
-                s.world.spawn((DirectionalLight::new(irradiance, direction),));
+            WorldLight::Directional {
+                direction,
+                irradiance,
+            } => {
+                s.world
+                    .spawn((DirectionalLight::new(irradiance, direction),));
             }
         }
         spawned_lights += 1;
@@ -287,19 +386,34 @@ fn plane_matches_cpu(name: &str, lights: Vec<WorldLight>, material: Material, sh
         }
         let t = -o.y / d.y;
         let p = o + d * t;
-        (p.x.abs() < 3.9 && p.z.abs() < 3.9).then(|| shade(&Surface { position: p, normal: Vec3::Y }, eye, &material, lobe, &set))
+        (p.x.abs() < 3.9 && p.z.abs() < 3.9).then(|| {
+            shade(
+                &Surface {
+                    position: p,
+                    normal: Vec3::Y,
+                },
+                eye,
+                &material,
+                lobe,
+                &set,
+            )
+        })
     };
     let mut pairs = Vec::new();
     let mut near_edge = 0;
     for y in 0..s.height {
         for x in 0..s.width {
             let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
-            let Some(want) = reference(cx, cy) else { continue };
+            let Some(want) = reference(cx, cy) else {
+                continue;
+            };
             // Skip pixels at a discontinuity (a spot cone's edge, a range's end), where a hair's
             // difference in position may land on the other side.
             let jitter = [(0.05, 0.0), (-0.05, 0.0), (0.0, 0.05), (0.0, -0.05)];
             let stable = jitter.iter().all(|(dx, dy)| {
-                reference(cx + dx, cy + dy).is_some_and(|j| (j - want).abs().max_element() <= 0.02 * want.max_element().max(1e-4))
+                reference(cx + dx, cy + dy).is_some_and(|j| {
+                    (j - want).abs().max_element() <= 0.02 * want.max_element().max(1e-4)
+                })
             });
             if !stable {
                 near_edge += 1;
@@ -308,7 +422,10 @@ fn plane_matches_cpu(name: &str, lights: Vec<WorldLight>, material: Material, sh
             pairs.push((want, rgb(&img, x, y)));
         }
     }
-    let peak = pairs.iter().map(|(w, _)| w.max_element()).fold(0.0f32, f32::max);
+    let peak = pairs
+        .iter()
+        .map(|(w, _)| w.max_element())
+        .fold(0.0f32, f32::max);
     assert!(peak > 0.0, "{name}: the reference is black everywhere");
     let mut errors: Vec<f32> = pairs
         .iter()
@@ -317,8 +434,16 @@ fn plane_matches_cpu(name: &str, lights: Vec<WorldLight>, material: Material, sh
     let st = error_stats(&mut errors);
     // Metric: per pixel, the largest channel's relative error |gpu − cpu| / (cpu + 0.001·peak).
     println!("{name}: {st}; {near_edge} pixels at discontinuities skipped; peak {peak:.5}");
-    assert!(st.count > 8000, "{name}: too few pixels compared ({})", st.count);
-    assert!(st.max <= tolerance, "{name}: max relative error {:.5} > tolerance {tolerance} ({st})", st.max);
+    assert!(
+        st.count > 8000,
+        "{name}: too few pixels compared ({})",
+        st.count
+    );
+    assert!(
+        st.max <= tolerance,
+        "{name}: max relative error {:.5} > tolerance {tolerance} ({st})",
+        st.max
+    );
 }
 
 fn diffuse() -> Material {
@@ -340,7 +465,12 @@ fn point(position: Vec3, intensity: f32, falloff: Falloff, range: Option<f32>) -
 fn point_light_inverse_square_matches_irradiance() {
     plane_matches_cpu(
         "point inverse-square",
-        vec![point(Vec3::new(0.4, 1.2, -0.5), 3.0, Falloff::InverseSquare, None)],
+        vec![point(
+            Vec3::new(0.4, 1.2, -0.5),
+            3.0,
+            Falloff::InverseSquare,
+            None,
+        )],
         diffuse(),
         Shading::Phong,
         0.01,
@@ -351,7 +481,12 @@ fn point_light_inverse_square_matches_irradiance() {
 fn point_light_inverse_matches_irradiance() {
     plane_matches_cpu(
         "point inverse",
-        vec![point(Vec3::new(-0.4, 1.0, 0.2), 1.0, Falloff::Inverse, None)],
+        vec![point(
+            Vec3::new(-0.4, 1.0, 0.2),
+            1.0,
+            Falloff::Inverse,
+            None,
+        )],
         diffuse(),
         Shading::Phong,
         0.01,
@@ -362,7 +497,16 @@ fn point_light_inverse_matches_irradiance() {
 fn point_light_polynomial_matches_irradiance() {
     plane_matches_cpu(
         "point polynomial",
-        vec![point(Vec3::new(0.0, 0.8, -1.0), 4.0, Falloff::Polynomial { c: 1.0, l: 0.5, q: 0.25 }, None)],
+        vec![point(
+            Vec3::new(0.0, 0.8, -1.0),
+            4.0,
+            Falloff::Polynomial {
+                c: 1.0,
+                l: 0.5,
+                q: 0.25,
+            },
+            None,
+        )],
         diffuse(),
         Shading::Phong,
         0.01,
@@ -373,7 +517,12 @@ fn point_light_polynomial_matches_irradiance() {
 fn point_light_range_window_matches_irradiance() {
     plane_matches_cpu(
         "point with range",
-        vec![point(Vec3::new(0.3, 0.7, -0.4), 3.0, Falloff::InverseSquare, Some(2.5))],
+        vec![point(
+            Vec3::new(0.3, 0.7, -0.4),
+            3.0,
+            Falloff::InverseSquare,
+            Some(2.5),
+        )],
         diffuse(),
         Shading::Phong,
         0.01,
@@ -420,7 +569,10 @@ fn directional_light_matches_irradiance() {
     plane_matches_cpu(
         "directional",
         vec![WorldLight::Directional {
-            direction: -radiant_scene::direction_from_angles(35f32.to_radians(), 70f32.to_radians()),
+            direction: -radiant_scene::direction_from_angles(
+                35f32.to_radians(),
+                70f32.to_radians(),
+            ),
             irradiance: Vec3::new(1.5, 1.2, 1.0),
         }],
         diffuse(),
@@ -431,14 +583,31 @@ fn directional_light_matches_irradiance() {
 
 #[test]
 fn classic_and_blinn_specular_match_cpu() {
-    let lights = vec![point(Vec3::new(0.3, 1.2, -0.8), 2.0, Falloff::InverseSquare, None)];
+    let lights = vec![point(
+        Vec3::new(0.3, 1.2, -0.8),
+        2.0,
+        Falloff::InverseSquare,
+        None,
+    )];
     let classic = Material {
         normalization: Normalization::Classic,
         ..Material::phong(Vec3::new(0.5, 0.4, 0.3), Vec3::splat(0.4), 30.0)
     };
-    plane_matches_cpu("classic Phong (5.3)", lights.clone(), classic, Shading::Phong, 0.01);
+    plane_matches_cpu(
+        "classic Phong (5.3)",
+        lights.clone(),
+        classic,
+        Shading::Phong,
+        0.01,
+    );
     let shiny = Material::phong(Vec3::new(0.5, 0.4, 0.3), Vec3::splat(0.6), 60.0);
-    plane_matches_cpu("normalised Blinn-Phong", lights, shiny, Shading::BlinnPhong, 0.01);
+    plane_matches_cpu(
+        "normalised Blinn-Phong",
+        lights,
+        shiny,
+        Shading::BlinnPhong,
+        0.01,
+    );
 }
 
 #[test]

@@ -307,6 +307,10 @@ mod tests {
         let mut b = Assets::new();
         let h3 = b.insert(0);
         assert_eq!(h3, h1, "a fresh store hands out the same first handle");
-        assert_ne!(b.generation(h3), a.generation(h1), "but never the same generation");
+        assert_ne!(
+            b.generation(h3),
+            a.generation(h1),
+            "but never the same generation"
+        );
     }
 }

@@ -18,12 +18,20 @@ pub fn frame_bounds(bounds: &Aabb, aspect: f32) -> (Camera, Transform) {
     let center = b.center();
     let radius = (b.size().length() * 0.5).max(1e-3);
     let yfov = 40f32.to_radians();
-    let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+    let aspect = if aspect.is_finite() && aspect > 0.0 {
+        aspect
+    } else {
+        1.0
+    };
     let half = (yfov * 0.5).tan().min((yfov * 0.5).tan() * aspect).atan();
     let distance = radius / half.sin() * 1.05;
     let dir = Vec3::new(0.0, 0.35, 1.0).normalize();
     let eye = center + dir * distance;
-    let camera = Camera::perspective(yfov, (distance - radius).max(distance * 1e-3), distance + radius * 2.0);
+    let camera = Camera::perspective(
+        yfov,
+        (distance - radius).max(distance * 1e-3),
+        distance + radius * 2.0,
+    );
     (camera, Transform::looking_at(eye, center, Vec3::Y))
 }
 

@@ -39,17 +39,17 @@ mod summary;
 pub use summary::{EntitySummary, LightSummary, SceneSummary};
 
 pub use radiant_assets::{AssetStore, Assets, Handle};
+pub use radiant_raster::{
+    AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, PassStats, RenderError,
+    RenderSettings, RenderTarget, Renderer, SkipReason, Substitution, Timing, ToneMap, Uploads,
+    list_adapters, output,
+};
 pub use radiant_scene::{
     Aabb, AmbientLight, BoundingSphere, Camera, Diagnostic, DirectionalLight, Falloff,
     GlobalTransform, HierarchyReport, LightKind, LightSet, Material, MaterialError, Mesh,
     MeshError, MeshReport, Name, NormalWeighting, Normalization, Parent, PointLight, Projection,
     Scene, SceneError, Shading, Shape, SpawnedScene, SpotLight, Transform, Visible, WorldLight,
     collect_lights, compute_vertex_normals, propagate_transforms,
-};
-pub use radiant_raster::{
-    AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, PassStats, RenderError,
-    RenderSettings, RenderTarget, Renderer, SkipReason, Substitution, Timing, ToneMap, Uploads,
-    output,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
 

@@ -129,7 +129,10 @@ impl Layouts {
                 storage(1, wgpu::ShaderStages::VERTEX),
             ],
         });
-        Self { frame, mesh_storage }
+        Self {
+            frame,
+            mesh_storage,
+        }
     }
 }
 
@@ -179,8 +182,18 @@ fn instance_attributes() -> [wgpu::VertexAttribute; 8] {
     ]
 }
 
-fn create(device: &wgpu::Device, layouts: &Layouts, model: RasterModel, mirrored: bool) -> wgpu::RenderPipeline {
-    let source = format!("{}\n{}\n{}", radiant_shading::WGSL, FRAME_WGSL, model.source());
+fn create(
+    device: &wgpu::Device,
+    layouts: &Layouts,
+    model: RasterModel,
+    mirrored: bool,
+) -> wgpu::RenderPipeline {
+    let source = format!(
+        "{}\n{}\n{}",
+        radiant_shading::WGSL,
+        FRAME_WGSL,
+        model.source()
+    );
     let label = format!("radiant {model:?}");
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(&label),

@@ -32,7 +32,11 @@ impl Setup {
         }
     }
 
-    pub fn render(&mut self, r: &mut Renderer, settings: &RenderSettings) -> (Rgba32FImage, FrameStats) {
+    pub fn render(
+        &mut self,
+        r: &mut Renderer,
+        settings: &RenderSettings,
+    ) -> (Rgba32FImage, FrameStats) {
         propagate_transforms(&mut self.world);
         let target = r.create_target(self.width, self.height).expect("target");
         let stats = r
@@ -50,7 +54,12 @@ impl Setup {
     /// The primary ray through the centre of pixel (x, y), as the rasteriser samples it.
     pub fn ray(&self, x: u32, y: u32) -> (Vec3, Vec3) {
         let (c, g) = self.camera();
-        c.primary_ray(&g, Vec2::new(x as f32 + 0.5, y as f32 + 0.5), self.width, self.height)
+        c.primary_ray(
+            &g,
+            Vec2::new(x as f32 + 0.5, y as f32 + 0.5),
+            self.width,
+            self.height,
+        )
     }
 
     /// The ray through an arbitrary image position.
@@ -106,7 +115,12 @@ pub fn hit_triangle(o: Vec3, d: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Option<(f64,
 }
 
 /// The nearest triangle of `positions`/`indices` (already in world space) hit by the ray.
-pub fn nearest_triangle(o: Vec3, d: Vec3, positions: &[Vec3], indices: &[u32]) -> Option<(usize, f64, f64, f64)> {
+pub fn nearest_triangle(
+    o: Vec3,
+    d: Vec3,
+    positions: &[Vec3],
+    indices: &[u32],
+) -> Option<(usize, f64, f64, f64)> {
     let mut best: Option<(usize, f64, f64, f64)> = None;
     for (i, t) in indices.chunks_exact(3).enumerate() {
         let p = |k: usize| positions[t[k] as usize];

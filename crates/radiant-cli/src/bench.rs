@@ -1,0 +1,160 @@
+//! `radiant bench raster`: frame time against entity count, instanced and distinct, per model.
+
+use std::time::Duration;
+
+use radiant::glam::Vec3;
+use radiant::{
+    AmbientLight, AssetStore, Camera, DirectionalLight, Material, Mesh, PointLight, RenderSettings,
+    Renderer, Shading, Transform, propagate_transforms,
+};
+
+/// Options of `bench raster`.
+pub struct RasterOptions {
+    pub width: u32,
+    pub height: u32,
+    pub frames: usize,
+    pub counts: Vec<usize>,
+    pub models: Vec<Shading>,
+}
+
+struct Row {
+    model: Shading,
+    entities: usize,
+    instanced: bool,
+    draws: u32,
+    triangles: u64,
+    frame: Duration,
+    passes: Duration,
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+/// A grid of `n` small spheres filling the view, each its own mesh and material unless
+/// `instanced`.
+fn grid_world(
+    n: usize,
+    model: Shading,
+    instanced: bool,
+) -> (radiant::hecs::World, AssetStore, radiant::hecs::Entity) {
+    let mut world = radiant::hecs::World::new();
+    let mut store = AssetStore::new();
+    let side = (n as f32).sqrt().ceil() as usize;
+    let cell = 4.0 / side as f32;
+    let shared_mesh = store.meshes.insert(Mesh::icosphere(cell * 0.4, 2));
+    let shared_material = store.materials.insert(Material::phong(
+        Vec3::new(0.7, 0.3, 0.2),
+        Vec3::splat(0.4),
+        40.0,
+    ));
+    for i in 0..n {
+        let (x, y) = ((i % side) as f32, (i / side) as f32);
+        let p = Vec3::new((x + 0.5) * cell - 2.0, (y + 0.5) * cell - 2.0, 0.0);
+        let (mesh, material) = if instanced {
+            (shared_mesh, shared_material)
+        } else {
+            let hue = i as f32 * 0.618;
+            (
+                store.meshes.insert(Mesh::icosphere(cell * 0.4, 2)),
+                store.materials.insert(Material::phong(
+                    Vec3::new(hue.sin().abs(), hue.cos().abs(), 0.3),
+                    Vec3::splat(0.4),
+                    40.0,
+                )),
+            )
+        };
+        world.spawn((Transform::from_translation(p), mesh, material, model));
+    }
+    world.spawn((DirectionalLight::new(
+        Vec3::splat(2.0),
+        Vec3::new(-0.3, -0.5, -1.0),
+    ),));
+    world.spawn((
+        PointLight::new(20.0),
+        Transform::from_translation(Vec3::new(1.0, 1.0, 3.0)),
+    ));
+    world.spawn((AmbientLight {
+        radiance: Vec3::splat(0.05),
+    },));
+    let camera = world.spawn((
+        Camera::perspective(45f32.to_radians(), 0.1, 100.0),
+        Transform::looking_at(Vec3::new(0.0, 0.0, 5.2), Vec3::ZERO, Vec3::Y),
+    ));
+    propagate_transforms(&mut world);
+    (world, store, camera)
+}
+
+pub fn raster(opts: &RasterOptions) -> Result<(), String> {
+    let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
+    let adapter = renderer.context().adapter.to_string();
+    println!("adapter: {adapter}");
+    println!(
+        "{}×{}, {} timed frames per configuration after 2 warm-up frames; medians\n",
+        opts.width, opts.height, opts.frames
+    );
+    let target = renderer
+        .create_target(opts.width, opts.height)
+        .map_err(|e| e.to_string())?;
+    let mut rows = Vec::new();
+    for &model in &opts.models {
+        for &n in &opts.counts {
+            for instanced in [true, false] {
+                let (world, store, camera) = grid_world(n, model, instanced);
+                let settings = RenderSettings::default();
+                let mut frames = Vec::new();
+                let mut passes = Vec::new();
+                let mut last = None;
+                for i in 0..opts.frames + 2 {
+                    let stats = renderer
+                        .render(&world, &store, camera, &target, &settings)
+                        .map_err(|e| e.to_string())?;
+                    if i >= 2 {
+                        frames.push(stats.frame_time);
+                        passes.push(stats.passes.iter().map(|p| p.time).sum());
+                    }
+                    last = Some(stats);
+                }
+                let last = last.expect("at least one frame");
+                let row = Row {
+                    model,
+                    entities: n,
+                    instanced,
+                    draws: last.draws(),
+                    triangles: last.triangles(),
+                    frame: median(frames),
+                    passes: median(passes),
+                };
+                eprintln!(
+                    "{:<12} {:>6} {:<9} {:>8.2} ms",
+                    model.name(),
+                    n,
+                    if instanced { "instanced" } else { "distinct" },
+                    row.frame.as_secs_f64() * 1e3
+                );
+                rows.push(row);
+            }
+        }
+    }
+    println!("| model | entities | meshes | draws | triangles | frame (ms) | GPU passes (ms) |");
+    println!("|---|---:|---|---:|---:|---:|---:|");
+    for r in &rows {
+        println!(
+            "| {} | {} | {} | {} | {} | {:.2} | {:.2} |",
+            r.model.name(),
+            r.entities,
+            if r.instanced {
+                "1 shared"
+            } else {
+                "1 per entity"
+            },
+            r.draws,
+            r.triangles,
+            r.frame.as_secs_f64() * 1e3,
+            r.passes.as_secs_f64() * 1e3
+        );
+    }
+    println!("\nadapter: {adapter}");
+    Ok(())
+}

@@ -1,0 +1,69 @@
+//! The textbook's figure 5.7: the same coarse sphere shaded flat, Gouraud, Phong and
+//! Blinn-Phong, side by side, written to a PNG.
+//!
+//! Run with `cargo run --example compare_models [-- out.png]` (default `compare_models.png`).
+//!
+//! The sphere is a 16 × 8 UV sphere (224 triangles) with a tight highlight (e = 60), lit by a
+//! directional key light and a point fill light. Flat shading shows the facets, Gouraud smooths
+//! the diffuse term but smears or loses the highlight, Phong and Blinn-Phong recover it.
+
+use radiant::glam::Vec3;
+use radiant::{
+    AmbientLight, AssetStore, Camera, DirectionalLight, Exposure, Material, Mesh, PointLight,
+    RenderSettings, Renderer, Shading, Transform, propagate_transforms,
+};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "compare_models.png".into());
+    let mut world = radiant::hecs::World::new();
+    let mut store = AssetStore::new();
+
+    let sphere = store.meshes.insert(Mesh::uv_sphere(0.9, 16, 8));
+    let plastic = store.materials.insert(Material {
+        ka: Vec3::new(0.7, 0.15, 0.1),
+        ..Material::phong(Vec3::new(0.7, 0.15, 0.1), Vec3::splat(0.5), 60.0)
+    });
+    let models = [
+        Shading::Flat,
+        Shading::Gouraud,
+        Shading::Phong,
+        Shading::BlinnPhong,
+    ];
+    for (i, model) in models.into_iter().enumerate() {
+        let x = (i as f32 - 1.5) * 2.1;
+        world.spawn((
+            Transform::from_translation(Vec3::new(x, 0.0, 0.0)),
+            sphere,
+            plastic,
+            model,
+        ));
+    }
+    world.spawn((DirectionalLight::new(
+        Vec3::splat(2.2),
+        Vec3::new(-0.4, -0.6, -1.0),
+    ),));
+    world.spawn((
+        PointLight::new(10.0),
+        Transform::from_translation(Vec3::new(3.0, 2.0, 4.0)),
+    ));
+    world.spawn((AmbientLight {
+        radiance: Vec3::splat(0.05),
+    },));
+    let camera = world.spawn((
+        Camera::orthographic(2.4, 0.1, 50.0),
+        Transform::looking_at(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y),
+    ));
+    propagate_transforms(&mut world);
+
+    let mut renderer = Renderer::headless()?;
+    println!("adapter: {}", renderer.context().adapter);
+    let target = renderer.create_target(1200, 320)?;
+    let stats = renderer.render(&world, &store, camera, &target, &RenderSettings::default())?;
+    println!("{stats}");
+    let image = target.read(renderer.context())?;
+    radiant::output::save(&image, out.as_ref(), Exposure::default())?;
+    println!("wrote {out}: flat, Gouraud, Phong, Blinn-Phong from left to right");
+    Ok(())
+}
