@@ -1,0 +1,494 @@
+//! A bounding volume hierarchy: binned-SAH build (parallel with rayon) into a flat array of
+//! 32-byte nodes, and ordered closest-hit and any-hit traversal.
+//!
+//! The build never fails and always terminates: primitives whose centroids coincide (so no
+//! plane can separate them) are split by index once there are more than [`MAX_LEAF`] of them,
+//! and once the depth left is only what median splits need, every split is a median split, so
+//! the tree's depth stays within [`MAX_DEPTH`] and the traversal stack.
+
+use glam::Vec3;
+
+use crate::ray::gamma;
+
+/// The most primitives in a leaf the SAH may choose; more only when they cannot be separated
+/// and the depth limit is near.
+pub const MAX_LEAF: usize = 8;
+/// The deepest a tree may be; traversal stacks hold this many entries.
+pub const MAX_DEPTH: usize = 64;
+const BINS: usize = 16;
+/// Subtrees with more primitives than this are built on two threads.
+const PARALLEL_THRESHOLD: usize = 8192;
+
+/// One node: its bounds, and either two children (`a` and `a + 1`) or a run of primitives.
+///
+/// 32 bytes. `b`'s top bit marks an interior node; a leaf's `b` is its primitive count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct BvhNode {
+    /// Minimum corner.
+    pub min: [f32; 3],
+    /// Interior: index of the first child. Leaf: index of the first primitive.
+    pub a: u32,
+    /// Maximum corner.
+    pub max: [f32; 3],
+    /// Interior: `INTERIOR`. Leaf: number of primitives.
+    pub b: u32,
+}
+
+const INTERIOR: u32 = 0x8000_0000;
+
+impl BvhNode {
+    /// Whether the node is a leaf.
+    #[inline]
+    pub fn is_leaf(&self) -> bool {
+        self.b & INTERIOR == 0
+    }
+}
+
+/// A primitive's bounds, as the builder sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct PrimBounds {
+    /// Minimum corner.
+    pub min: Vec3,
+    /// Maximum corner.
+    pub max: Vec3,
+}
+
+#[derive(Clone, Copy)]
+struct PrimRef {
+    min: Vec3,
+    max: Vec3,
+    index: u32,
+}
+
+impl PrimRef {
+    #[inline]
+    fn centroid(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Bounds {
+    min: Vec3,
+    max: Vec3,
+}
+
+impl Bounds {
+    const EMPTY: Bounds = Bounds {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
+    #[inline]
+    fn grow(&mut self, min: Vec3, max: Vec3) {
+        self.min = self.min.min(min);
+        self.max = self.max.max(max);
+    }
+    #[inline]
+    fn area(&self) -> f32 {
+        let d = (self.max - self.min).max(Vec3::ZERO);
+        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+    }
+}
+
+enum Build {
+    Leaf {
+        bounds: Bounds,
+        first: usize,
+        count: usize,
+    },
+    Interior {
+        bounds: Bounds,
+        children: Box<[Build; 2]>,
+    },
+}
+
+/// A BVH over primitives `0..n`. [`order`](Self::order) maps leaf slots to primitive indices,
+/// so callers can store their primitives in leaf order.
+#[derive(Clone, Debug, Default)]
+pub struct Bvh {
+    /// The nodes; the root is node 0 (absent for an empty hierarchy).
+    pub nodes: Vec<BvhNode>,
+    /// Leaf slot → original primitive index.
+    pub order: Vec<u32>,
+    /// The depth of the deepest leaf.
+    pub depth: usize,
+}
+
+impl Bvh {
+    /// Builds a hierarchy over primitives with the given bounds. Non-finite bounds are treated
+    /// as empty boxes at the origin, so NaN input cannot break the build.
+    pub fn build(prims: &[PrimBounds]) -> Self {
+        if prims.is_empty() {
+            return Self::default();
+        }
+        let mut refs: Vec<PrimRef> = prims
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let ok = p.min.is_finite() && p.max.is_finite();
+                PrimRef {
+                    min: if ok { p.min } else { Vec3::ZERO },
+                    max: if ok { p.max } else { Vec3::ZERO },
+                    index: i as u32,
+                }
+            })
+            .collect();
+        let root = build(&mut refs, 0, 0);
+        let mut nodes = Vec::with_capacity(prims.len() * 2 / MAX_LEAF.max(1) + 2);
+        nodes.push(BvhNode {
+            min: [0.0; 3],
+            a: 0,
+            max: [0.0; 3],
+            b: 0,
+        });
+        let mut depth = 0;
+        flatten(&root, 0, &mut nodes, 0, &mut depth);
+        Self {
+            nodes,
+            order: refs.iter().map(|r| r.index).collect(),
+            depth,
+        }
+    }
+
+    /// Bounds of the whole hierarchy, or `None` if it is empty.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.nodes
+            .first()
+            .map(|n| (Vec3::from(n.min), Vec3::from(n.max)))
+    }
+
+    /// Visits the leaves a ray may hit, nearest first, calling `leaf(first, count, t_max)` for
+    /// each. `leaf` may shrink `t_max` (closest hit) and returns `true` to stop the walk
+    /// (any hit).
+    #[inline]
+    pub fn traverse(
+        &self,
+        o: Vec3,
+        inv_d: Vec3,
+        t_max: &mut f32,
+        mut leaf: impl FnMut(usize, usize, &mut f32) -> bool,
+    ) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let root = &self.nodes[0];
+        if slab(root, o, inv_d, *t_max).is_none() {
+            return;
+        }
+        let mut stack = [(0u32, 0f32); MAX_DEPTH * 2];
+        let mut sp = 0usize;
+        let mut node = 0usize;
+        loop {
+            let n = &self.nodes[node];
+            if n.is_leaf() {
+                if leaf(n.a as usize, n.b as usize, t_max) {
+                    return;
+                }
+            } else {
+                let (l, r) = (n.a as usize, n.a as usize + 1);
+                let tl = slab(&self.nodes[l], o, inv_d, *t_max);
+                let tr = slab(&self.nodes[r], o, inv_d, *t_max);
+                match (tl, tr) {
+                    (Some(a), Some(b)) => {
+                        let (near, far, tf) = if a <= b { (l, r, b) } else { (r, l, a) };
+                        stack[sp] = (far as u32, tf);
+                        sp += 1;
+                        node = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        node = l;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        node = r;
+                        continue;
+                    }
+                    (None, None) => {}
+                }
+            }
+            // Pop the next subtree that can still hold a nearer hit.
+            loop {
+                if sp == 0 {
+                    return;
+                }
+                sp -= 1;
+                let (next, t) = stack[sp];
+                if t <= *t_max {
+                    node = next as usize;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// The ray's entry distance into a node's box, if it enters before `t_max`.
+///
+/// As in pbrt-v4, the far distance is enlarged by 2γ₃ so that rounding never misses a box the
+/// ray grazes, and a NaN bound (`0 · ∞`: an axis-parallel ray in a slab's plane) fails every
+/// comparison and so leaves the interval unconstrained. `f32::min`/`max` would not do: they
+/// turn `min(NaN, ∞)` into `∞` and reject the box.
+#[inline(always)]
+fn slab(n: &BvhNode, o: Vec3, inv_d: Vec3, t_max: f32) -> Option<f32> {
+    let mut t0 = 0.0f32;
+    let mut t1 = t_max;
+    for i in 0..3 {
+        let mut near = (n.min[i] - o[i]) * inv_d[i];
+        let mut far = (n.max[i] - o[i]) * inv_d[i];
+        if near > far {
+            std::mem::swap(&mut near, &mut far);
+        }
+        far *= 1.0 + 2.0 * gamma(3);
+        if near > t0 {
+            t0 = near;
+        }
+        if far < t1 {
+            t1 = far;
+        }
+    }
+    (t0 <= t1).then_some(t0)
+}
+
+fn leaf(refs: &[PrimRef], first: usize) -> Build {
+    let mut bounds = Bounds::EMPTY;
+    for r in refs {
+        bounds.grow(r.min, r.max);
+    }
+    Build::Leaf {
+        bounds,
+        first,
+        count: refs.len(),
+    }
+}
+
+fn build(refs: &mut [PrimRef], first: usize, depth: usize) -> Build {
+    let n = refs.len();
+    if n <= 2 {
+        return leaf(refs, first);
+    }
+    let mut bounds = Bounds::EMPTY;
+    let mut centroids = Bounds::EMPTY;
+    for r in refs.iter() {
+        bounds.grow(r.min, r.max);
+        let c = r.centroid();
+        centroids.grow(c, c);
+    }
+    let extent = centroids.max - centroids.min;
+    // Leave room for median splits (which halve) to finish within MAX_DEPTH.
+    let median_levels = (usize::BITS - (n / MAX_LEAF).max(1).leading_zeros()) as usize;
+    let force_median = depth + median_levels + 1 >= MAX_DEPTH;
+    let mut split: Option<usize> = None;
+
+    if !force_median && extent.max_element() > 0.0 {
+        // Binned SAH over all three axes.
+        let leaf_cost = n as f32;
+        let mut best = (f32::INFINITY, 0usize, 0usize);
+        for axis in 0..3 {
+            if extent[axis] <= 0.0 {
+                continue;
+            }
+            let scale = BINS as f32 / extent[axis];
+            let mut bins = [(Bounds::EMPTY, 0usize); BINS];
+            for r in refs.iter() {
+                let b =
+                    (((r.centroid()[axis] - centroids.min[axis]) * scale) as usize).min(BINS - 1);
+                bins[b].0.grow(r.min, r.max);
+                bins[b].1 += 1;
+            }
+            // Sweep from the right, then from the left.
+            let mut right_area = [0f32; BINS];
+            let mut right_count = [0usize; BINS];
+            let mut acc = Bounds::EMPTY;
+            let mut cnt = 0;
+            for i in (1..BINS).rev() {
+                acc.grow(bins[i].0.min, bins[i].0.max);
+                cnt += bins[i].1;
+                right_area[i] = acc.area();
+                right_count[i] = cnt;
+            }
+            let mut acc = Bounds::EMPTY;
+            let mut cnt = 0;
+            for i in 0..BINS - 1 {
+                acc.grow(bins[i].0.min, bins[i].0.max);
+                cnt += bins[i].1;
+                if cnt == 0 || right_count[i + 1] == 0 {
+                    continue;
+                }
+                let cost = 1.0
+                    + (acc.area() * cnt as f32 + right_area[i + 1] * right_count[i + 1] as f32)
+                        / bounds.area().max(f32::MIN_POSITIVE);
+                if cost < best.0 {
+                    best = (cost, axis, i + 1);
+                }
+            }
+        }
+        let (cost, axis, bin) = best;
+        if cost.is_finite() {
+            if cost >= leaf_cost && n <= MAX_LEAF {
+                return leaf(refs, first);
+            }
+            let scale = BINS as f32 / extent[axis];
+            let mid = partition(refs, |r| {
+                (((r.centroid()[axis] - centroids.min[axis]) * scale) as usize).min(BINS - 1) < bin
+            });
+            if mid > 0 && mid < n {
+                split = Some(mid);
+            }
+        }
+    }
+    let mid = match split {
+        Some(m) => m,
+        None => {
+            if n <= MAX_LEAF {
+                return leaf(refs, first);
+            }
+            // Nothing separates these primitives (or the depth limit is near): split them in
+            // half along the widest centroid axis, by index order if the centroids coincide.
+            let axis = extent.max_position();
+            let half = n / 2;
+            if extent[axis] > 0.0 {
+                refs.select_nth_unstable_by(half, |a, b| {
+                    a.centroid()[axis].total_cmp(&b.centroid()[axis])
+                });
+            }
+            half
+        }
+    };
+    let (left, right) = refs.split_at_mut(mid);
+    let (l, r) = if n > PARALLEL_THRESHOLD {
+        rayon::join(
+            || build(left, first, depth + 1),
+            || build(right, first + mid, depth + 1),
+        )
+    } else {
+        (
+            build(left, first, depth + 1),
+            build(right, first + mid, depth + 1),
+        )
+    };
+    Build::Interior {
+        bounds,
+        children: Box::new([l, r]),
+    }
+}
+
+fn partition(refs: &mut [PrimRef], pred: impl Fn(&PrimRef) -> bool) -> usize {
+    let mut i = 0;
+    for j in 0..refs.len() {
+        if pred(&refs[j]) {
+            refs.swap(i, j);
+            i += 1;
+        }
+    }
+    i
+}
+
+fn flatten(b: &Build, at: usize, nodes: &mut Vec<BvhNode>, depth: usize, max_depth: &mut usize) {
+    *max_depth = (*max_depth).max(depth);
+    match b {
+        Build::Leaf {
+            bounds,
+            first,
+            count,
+        } => {
+            nodes[at] = BvhNode {
+                min: bounds.min.to_array(),
+                a: *first as u32,
+                max: bounds.max.to_array(),
+                b: *count as u32,
+            };
+        }
+        Build::Interior { bounds, children } => {
+            let left = nodes.len();
+            let blank = nodes[at];
+            nodes.push(blank);
+            nodes.push(blank);
+            nodes[at] = BvhNode {
+                min: bounds.min.to_array(),
+                a: left as u32,
+                max: bounds.max.to_array(),
+                b: INTERIOR,
+            };
+            flatten(&children[0], left, nodes, depth + 1, max_depth);
+            flatten(&children[1], left + 1, nodes, depth + 1, max_depth);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point_prims(points: &[Vec3]) -> Vec<PrimBounds> {
+        points
+            .iter()
+            .map(|&p| PrimBounds { min: p, max: p })
+            .collect()
+    }
+
+    #[test]
+    fn node_is_32_bytes() {
+        assert_eq!(std::mem::size_of::<BvhNode>(), 32);
+    }
+
+    #[test]
+    fn every_primitive_is_in_exactly_one_leaf_and_inside_its_bounds() {
+        let mut pts = Vec::new();
+        let mut s = 1u32;
+        for _ in 0..20_000 {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let f = |k: u32| ((s >> k) & 1023) as f32 / 100.0;
+            pts.push(Vec3::new(f(0), f(10), f(20)));
+        }
+        let prims = point_prims(&pts);
+        let bvh = Bvh::build(&prims);
+        let mut seen = vec![0u32; pts.len()];
+        for n in &bvh.nodes {
+            if n.is_leaf() {
+                for slot in n.a..n.a + n.b {
+                    let p = pts[bvh.order[slot as usize] as usize];
+                    assert!(p.cmpge(Vec3::from(n.min)).all() && p.cmple(Vec3::from(n.max)).all());
+                    seen[bvh.order[slot as usize] as usize] += 1;
+                }
+            }
+        }
+        assert!(seen.iter().all(|&c| c == 1));
+        assert!(bvh.depth < MAX_DEPTH);
+    }
+
+    #[test]
+    fn identical_centroids_terminate_with_bounded_leaves() {
+        let prims = point_prims(&vec![Vec3::new(1.0, 2.0, 3.0); 1_000_000]);
+        let bvh = Bvh::build(&prims);
+        let biggest = bvh
+            .nodes
+            .iter()
+            .filter(|n| n.is_leaf())
+            .map(|n| n.b)
+            .max()
+            .unwrap();
+        println!(
+            "10^6 identical centroids: {} nodes, depth {}, largest leaf {biggest}",
+            bvh.nodes.len(),
+            bvh.depth
+        );
+        assert!(biggest as usize <= MAX_LEAF);
+        assert!(bvh.depth < MAX_DEPTH);
+    }
+
+    #[test]
+    fn one_primitive_and_nan_input() {
+        let one = Bvh::build(&point_prims(&[Vec3::ONE]));
+        assert_eq!(one.nodes.len(), 1);
+        assert!(one.nodes[0].is_leaf());
+        let nan = Bvh::build(&point_prims(&[
+            Vec3::NAN,
+            Vec3::ONE,
+            Vec3::splat(f32::INFINITY),
+        ]));
+        assert_eq!(nan.order.len(), 3);
+        assert!(Bvh::build(&[]).nodes.is_empty());
+    }
+}

@@ -1,0 +1,176 @@
+//! Rendering images with the integrators: tiles in parallel, one random stream per pixel and
+//! sample, so the result depends on the seed alone.
+
+use glam::{Vec2, Vec3};
+use radiant_scene::{Camera, GlobalTransform, Shading};
+use rayon::prelude::*;
+
+use crate::integrator::{PathTracer, RayCounts, TraceSettings, Whitted};
+use crate::ray::Ray;
+use crate::sampling::Rng;
+use crate::scene::TraceScene;
+
+/// A rectangle of pixels, `x0..x1 × y0..y1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Region {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// One past the last column.
+    pub x1: u32,
+    /// One past the last row.
+    pub y1: u32,
+}
+
+impl Region {
+    /// The whole image.
+    pub fn full(width: u32, height: u32) -> Self {
+        Self {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
+        }
+    }
+
+    /// Pixels in the region.
+    pub fn area(&self) -> u64 {
+        (self.x1.saturating_sub(self.x0)) as u64 * (self.y1.saturating_sub(self.y0)) as u64
+    }
+}
+
+/// The view: a camera and where it is, and the image size.
+#[derive(Clone, Copy, Debug)]
+pub struct View {
+    /// The camera.
+    pub camera: Camera,
+    /// Its placement.
+    pub transform: GlobalTransform,
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+}
+
+impl View {
+    /// The primary ray through image position `(px, py)`.
+    pub fn ray(&self, px: f32, py: f32) -> Ray {
+        let (o, d) =
+            self.camera
+                .primary_ray(&self.transform, Vec2::new(px, py), self.width, self.height);
+        Ray::new(o, d)
+    }
+}
+
+const TILE: u32 = 16;
+
+/// Runs `f` on every pixel of `region`, tiles in parallel; returns the values row by row and
+/// the summed ray counts.
+fn for_pixels<T: Send + Copy + Default>(
+    region: Region,
+    f: impl Fn(u32, u32, &mut RayCounts) -> T + Sync,
+) -> (Vec<T>, RayCounts) {
+    let w = region.x1.saturating_sub(region.x0);
+    let h = region.y1.saturating_sub(region.y0);
+    let tiles_x = w.div_ceil(TILE);
+    let tiles_y = h.div_ceil(TILE);
+    let tiles: Vec<(u32, u32)> = (0..tiles_y)
+        .flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty)))
+        .collect();
+    let done: Vec<(u32, u32, Vec<T>, RayCounts)> = tiles
+        .par_iter()
+        .map(|&(tx, ty)| {
+            let mut counts = RayCounts::default();
+            let (x0, y0) = (region.x0 + tx * TILE, region.y0 + ty * TILE);
+            let (x1, y1) = ((x0 + TILE).min(region.x1), (y0 + TILE).min(region.y1));
+            let mut out = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    out.push(f(x, y, &mut counts));
+                }
+            }
+            (x0, y0, out, counts)
+        })
+        .collect();
+    let mut image = vec![T::default(); (w * h) as usize];
+    let mut counts = RayCounts::default();
+    for (x0, y0, tile, c) in done {
+        counts.add(&c);
+        let tw = (x0 + TILE).min(region.x1) - x0;
+        for (i, v) in tile.into_iter().enumerate() {
+            let (x, y) = (x0 + i as u32 % tw, y0 + i as u32 / tw);
+            image[((y - region.y0) * w + (x - region.x0)) as usize] = v;
+        }
+    }
+    (image, counts)
+}
+
+/// Whitted-traces `region`. With `only_ray_traced`, a pixel whose primary hit is not a
+/// [`Shading::RayTraced`] entity is `None` (the raster image keeps it); otherwise every
+/// pixel gets a value.
+pub fn render_whitted(
+    scene: &TraceScene,
+    view: &View,
+    settings: &TraceSettings,
+    region: Region,
+    only_ray_traced: bool,
+) -> (Vec<Option<Vec3>>, RayCounts) {
+    let whitted = Whitted { scene, settings };
+    for_pixels(region, |x, y, counts| {
+        let ray = view.ray(x as f32 + 0.5, y as f32 + 0.5);
+        counts.primary += 1;
+        if only_ray_traced {
+            let hit = scene.intersect(&ray)?;
+            if scene.instance(hit.instance).shading != Shading::RayTraced {
+                return None;
+            }
+        }
+        Some(whitted.radiance(&ray, counts))
+    })
+}
+
+/// Path-traces the whole image with `settings.spp` samples per pixel, in rounds of growing
+/// size, calling `progress(samples_done, samples_total)` after each. Samples are jittered over
+/// the pixel. The result does not depend on the number of threads or on the rounds.
+pub fn render_path(
+    scene: &TraceScene,
+    view: &View,
+    settings: &TraceSettings,
+    mut progress: impl FnMut(u32, u32),
+) -> (Vec<Vec3>, RayCounts) {
+    let region = Region::full(view.width, view.height);
+    let tracer = PathTracer { scene, settings };
+    let spp = settings.spp.max(1);
+    let mut sum = vec![Vec3::ZERO; region.area() as usize];
+    let mut counts = RayCounts::default();
+    let mut done = 0u32;
+    let mut round = 1u32;
+    while done < spp {
+        let n = round.min(spp - done);
+        let first = done;
+        let (part, c) = for_pixels(region, |x, y, counts| {
+            let pixel = (y as u64) * view.width as u64 + x as u64;
+            let mut acc = Vec3::ZERO;
+            for s in first..first + n {
+                let mut rng = Rng::new(
+                    settings.seed ^ ((s as u64) << 32).wrapping_mul(0x9e37_79b9_7f4a_7c15),
+                    pixel,
+                );
+                let ray = view.ray(x as f32 + rng.f32(), y as f32 + rng.f32());
+                counts.primary += 1;
+                acc += tracer.radiance(&ray, &mut rng, counts);
+            }
+            acc
+        });
+        for (s, p) in sum.iter_mut().zip(part) {
+            *s += p;
+        }
+        counts.add(&c);
+        done += n;
+        round = (round * 2).min(64);
+        progress(done, spp);
+    }
+    let inv = 1.0 / spp as f32;
+    (sum.into_iter().map(|s| s * inv).collect(), counts)
+}

@@ -1,0 +1,501 @@
+//! The traced scene: a bottom-level hierarchy per mesh, a top-level one over entity instances,
+//! and what shading needs at a hit.
+//!
+//! [`SceneCache`] keeps the hierarchies between frames. It rebuilds a mesh's BLAS only when the
+//! mesh's generation changes, the TLAS only when an instance moved, appeared or disappeared,
+//! and nothing when nothing changed; [`BuildStats`] says what it did.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use glam::{Affine3A, Mat3, Vec3};
+use hecs::{Entity, World};
+use radiant_assets::{AssetStore, Handle};
+use radiant_scene::{GlobalTransform, LightSet, Material, Mesh, Shading, Visible, collect_lights};
+
+use crate::bvh::{Bvh, PrimBounds};
+use crate::ray::{ErrPoint, Ray, gamma};
+use crate::sphere::{AnalyticSphere, intersect_sphere, sphere_point};
+use crate::triangle::{RayPrep, TriangleBlas, hit_point};
+
+/// A mesh as the tracer holds it: its hierarchy and its vertex data (for normals).
+#[derive(Debug)]
+pub struct MeshGeometry {
+    /// The bottom-level hierarchy.
+    pub blas: TriangleBlas,
+    /// The mesh (positions, normals, indices).
+    pub mesh: Mesh,
+}
+
+/// What an instance is made of.
+#[derive(Clone, Debug)]
+pub enum Geometry {
+    /// A triangle mesh.
+    Mesh(Arc<MeshGeometry>),
+    /// An exact sphere around the local origin.
+    Sphere {
+        /// Radius in local space.
+        radius: f32,
+    },
+}
+
+/// One entity in the traced scene.
+#[derive(Clone, Debug)]
+pub struct Instance {
+    /// The entity.
+    pub entity: Entity,
+    /// Its geometry.
+    pub geometry: Geometry,
+    /// Local → world.
+    pub to_world: Affine3A,
+    /// World → local.
+    pub to_object: Affine3A,
+    /// Local normals → world normals.
+    pub normal_matrix: Mat3,
+    /// Whether the transform mirrors space (so triangle winding flips).
+    pub mirrored: bool,
+    /// Its material.
+    pub material: Material,
+    /// Its shading model.
+    pub shading: Shading,
+}
+
+/// What the cache rebuilt for a scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BuildStats {
+    /// Bottom-level hierarchies built (one per new or changed mesh).
+    pub blas_builds: u32,
+    /// Whether the top-level hierarchy was rebuilt.
+    pub tlas_rebuilt: bool,
+    /// Time spent building.
+    pub build_time: Duration,
+}
+
+/// An emissive triangle, in world space: an area light.
+#[derive(Clone, Copy, Debug)]
+pub struct Emitter {
+    /// Corners.
+    pub p: [Vec3; 3],
+    /// Unit normal of the emitting (front) side.
+    pub n: Vec3,
+    /// Area, m².
+    pub area: f32,
+    /// Emitted radiance.
+    pub radiance: Vec3,
+}
+
+/// A scene ready for ray casting.
+#[derive(Debug, Default)]
+pub struct TraceScene {
+    /// Instances, in TLAS leaf order.
+    pub instances: Vec<Instance>,
+    tlas: Arc<Bvh>,
+    /// Point, spot and directional lights, and the ambient radiance.
+    pub lights: LightSet,
+    /// Emissive triangles.
+    pub emitters: Vec<Emitter>,
+    /// Cumulative emitted power of `emitters`, for sampling them in proportion to power.
+    pub emitter_cdf: Vec<f32>,
+    /// Per instance, the index of its first emitter (for MIS when a ray hits one).
+    pub emitter_of: HashMap<(u32, u32), u32>,
+}
+
+/// A ray's nearest hit.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    /// Ray parameter.
+    pub t: f32,
+    /// Index into [`TraceScene::instances`].
+    pub instance: u32,
+    /// The triangle's index in its mesh (0 for a sphere).
+    pub prim: u32,
+    /// Barycentric weights of the triangle's vertices.
+    pub b: [f32; 3],
+}
+
+/// The geometry at a hit, in world space.
+#[derive(Clone, Copy, Debug)]
+pub struct Interaction {
+    /// The point, with its error bound.
+    pub p: ErrPoint,
+    /// Unit geometric normal of the front side (counter-clockwise winding; outwards on a
+    /// sphere).
+    pub ng: Vec3,
+    /// Unit shading normal (interpolated vertex normals), on the same side as `ng`.
+    pub ns: Vec3,
+    /// Whether the ray arrived at the front side.
+    pub front: bool,
+    /// The triangle's corners in world space (all equal to `p` on a sphere).
+    pub corners: [Vec3; 3],
+    /// The vertices' world normals.
+    pub vertex_normals: [Vec3; 3],
+}
+
+/// Keeps hierarchies between frames; see the [module docs](self).
+#[derive(Default)]
+pub struct SceneCache {
+    meshes: HashMap<Handle<Mesh>, (u64, Arc<MeshGeometry>)>,
+    tlas_key: Vec<InstanceKey>,
+    tlas: Option<(Arc<Bvh>, Vec<u32>)>,
+}
+
+/// What the TLAS depends on: which instances there are and their world bounds. A mesh edit
+/// that keeps its bounds changes nothing here, so only its BLAS is rebuilt.
+#[derive(Clone, PartialEq)]
+struct InstanceKey {
+    entity: Entity,
+    bounds: [u32; 6],
+}
+
+impl SceneCache {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// How many meshes have a hierarchy in the cache.
+    pub fn meshes(&self) -> usize {
+        self.meshes.len()
+    }
+
+    /// Gathers the visible entities of `world` that `include` accepts into a traced scene.
+    pub fn build(
+        &mut self,
+        world: &World,
+        assets: &AssetStore,
+        include: impl Fn(Shading) -> bool,
+    ) -> (TraceScene, BuildStats) {
+        let start = Instant::now();
+        let mut stats = BuildStats::default();
+        self.meshes.retain(|h, _| assets.meshes.contains(*h));
+        let mut gathered: Vec<(InstanceKey, Instance)> = Vec::new();
+        for (entity, mesh_h, material_h, shading, global, visible, sphere) in world
+            .query::<(
+                Entity,
+                Option<&Handle<Mesh>>,
+                Option<&Handle<Material>>,
+                Option<&Shading>,
+                Option<&GlobalTransform>,
+                Option<&Visible>,
+                Option<&AnalyticSphere>,
+            )>()
+            .iter()
+        {
+            if visible.is_some_and(|v| !v.0) || (mesh_h.is_none() && sphere.is_none()) {
+                continue;
+            }
+            let shading = shading.copied().unwrap_or_default();
+            if !include(shading) {
+                continue;
+            }
+            let to_world = global.copied().unwrap_or_default().0;
+            let det = Mat3::from(to_world.matrix3).determinant();
+            if !det.is_finite() || det.abs() < 1e-30 || !to_world.translation.is_finite() {
+                continue;
+            }
+            let material = material_h
+                .and_then(|h| assets.materials.get(*h))
+                .copied()
+                .unwrap_or_default();
+            let geometry = match (sphere, mesh_h) {
+                (Some(s), _) => Geometry::Sphere {
+                    radius: s.radius.abs(),
+                },
+                (None, Some(h)) => {
+                    let Some(mesh) = assets.meshes.get(*h) else {
+                        continue;
+                    };
+                    if mesh.validate().is_err() {
+                        continue;
+                    }
+                    let generation = assets.meshes.generation(*h).unwrap_or(0);
+                    let geom = match self.meshes.get(h) {
+                        Some((g, geom)) if *g == generation => geom.clone(),
+                        _ => {
+                            let geom = Arc::new(MeshGeometry {
+                                blas: TriangleBlas::new(mesh),
+                                mesh: mesh.clone(),
+                            });
+                            stats.blas_builds += 1;
+                            self.meshes.insert(*h, (generation, geom.clone()));
+                            geom
+                        }
+                    };
+                    Geometry::Mesh(geom)
+                }
+                (None, None) => continue,
+            };
+            let instance = Instance {
+                entity,
+                geometry,
+                to_world,
+                to_object: to_world.inverse(),
+                normal_matrix: Mat3::from(to_world.matrix3).inverse().transpose(),
+                mirrored: det < 0.0,
+                material,
+                shading,
+            };
+            let b = world_bounds(&instance);
+            let key = InstanceKey {
+                entity,
+                bounds: [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits),
+            };
+            gathered.push((key, instance));
+        }
+        gathered.sort_by_key(|(k, _)| k.entity.to_bits());
+        let keys: Vec<InstanceKey> = gathered.iter().map(|(k, _)| k.clone()).collect();
+        let (tlas, order) = match &self.tlas {
+            Some((t, order)) if keys == self.tlas_key => (t.clone(), order.clone()),
+            _ => {
+                let bounds: Vec<PrimBounds> =
+                    gathered.iter().map(|(_, i)| world_bounds(i)).collect();
+                let bvh = Bvh::build(&bounds);
+                let order = bvh.order.clone();
+                let t = Arc::new(bvh);
+                stats.tlas_rebuilt = true;
+                self.tlas = Some((t.clone(), order.clone()));
+                self.tlas_key = keys;
+                (t, order)
+            }
+        };
+        let mut slots: Vec<Option<Instance>> = gathered.into_iter().map(|(_, i)| Some(i)).collect();
+        let instances: Vec<Instance> = order
+            .iter()
+            .filter_map(|&i| slots[i as usize].take())
+            .collect();
+
+        let mut scene = TraceScene {
+            instances,
+            tlas,
+            lights: collect_lights(world),
+            ..TraceScene::default()
+        };
+        scene.collect_emitters();
+        stats.build_time = start.elapsed();
+        (scene, stats)
+    }
+}
+
+fn world_bounds(i: &Instance) -> PrimBounds {
+    let (min, max) = match &i.geometry {
+        Geometry::Mesh(g) => match g.blas.bvh.bounds() {
+            Some(b) => b,
+            None => (Vec3::ZERO, Vec3::ZERO),
+        },
+        Geometry::Sphere { radius } => (Vec3::splat(-radius), Vec3::splat(*radius)),
+    };
+    let b = radiant_scene::Aabb { min, max }.transformed(&i.to_world);
+    // Widen by the transform's rounding so a grazing ray cannot slip past.
+    let pad = (b.max.abs().max(b.min.abs())) * gamma(3);
+    PrimBounds {
+        min: b.min - pad,
+        max: b.max + pad,
+    }
+}
+
+impl TraceScene {
+    /// The number of instances.
+    pub fn len(&self) -> usize {
+        self.instances.len()
+    }
+
+    /// Whether the scene has no instance.
+    pub fn is_empty(&self) -> bool {
+        self.instances.is_empty()
+    }
+
+    fn collect_emitters(&mut self) {
+        let mut power = 0.0f32;
+        for (ii, inst) in self.instances.iter().enumerate() {
+            let e = inst.material.emission;
+            if e.max_element() <= 0.0 {
+                continue;
+            }
+            let Geometry::Mesh(g) = &inst.geometry else {
+                continue;
+            };
+            for (ti, t) in g.mesh.indices.chunks_exact(3).enumerate() {
+                let p = [0, 1, 2].map(|k| {
+                    inst.to_world
+                        .transform_point3(g.mesh.positions[t[k] as usize])
+                });
+                let mut n = (p[1] - p[0]).cross(p[2] - p[0]);
+                let area = 0.5 * n.length();
+                if !(area > 0.0) || !area.is_finite() {
+                    continue;
+                }
+                n = n.normalize();
+                if inst.mirrored {
+                    n = -n;
+                }
+                power += area * (e.x + e.y + e.z);
+                self.emitter_of
+                    .insert((ii as u32, ti as u32), self.emitters.len() as u32);
+                self.emitters.push(Emitter {
+                    p,
+                    n,
+                    area,
+                    radiance: e,
+                });
+                self.emitter_cdf.push(power);
+            }
+        }
+    }
+
+    /// The probability of choosing emitter `i` when sampling by power.
+    pub fn emitter_probability(&self, i: usize) -> f32 {
+        let total = *self.emitter_cdf.last().unwrap_or(&1.0);
+        let prev = if i == 0 { 0.0 } else { self.emitter_cdf[i - 1] };
+        (self.emitter_cdf[i] - prev) / total
+    }
+
+    /// Picks an emitter in proportion to its power, given `u ∈ [0, 1)`.
+    pub fn sample_emitter(&self, u: f32) -> Option<usize> {
+        let total = *self.emitter_cdf.last()?;
+        let x = u * total;
+        let i = self.emitter_cdf.partition_point(|&c| c <= x);
+        Some(i.min(self.emitters.len() - 1))
+    }
+
+    /// The nearest hit of `ray`.
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let prep = RayPrep::new(ray);
+        let mut best: Option<Hit> = None;
+        let mut t_max = ray.t_max;
+        self.tlas
+            .traverse(ray.o, prep.inv_d, &mut t_max, |first, count, t_max| {
+                for slot in first..first + count {
+                    let inst = &self.instances[slot];
+                    let o = inst.to_object.transform_point3(ray.o);
+                    let d = inst.to_object.transform_vector3(ray.d);
+                    match &inst.geometry {
+                        Geometry::Mesh(g) => {
+                            let local = RayPrep::new(&Ray {
+                                o,
+                                d,
+                                t_max: *t_max,
+                            });
+                            if let Some((s, h)) = g.blas.intersect(&local, *t_max) {
+                                *t_max = h.t;
+                                best = Some(Hit {
+                                    t: h.t,
+                                    instance: slot as u32,
+                                    prim: g.blas.prim[s],
+                                    b: h.b,
+                                });
+                            }
+                        }
+                        Geometry::Sphere { radius } => {
+                            if let Some(t) = intersect_sphere(o, d, *radius, *t_max) {
+                                *t_max = t;
+                                best = Some(Hit {
+                                    t,
+                                    instance: slot as u32,
+                                    prim: 0,
+                                    b: [1.0, 0.0, 0.0],
+                                });
+                            }
+                        }
+                    }
+                }
+                false
+            });
+        best
+    }
+
+    /// Whether anything blocks `ray` on `(0, t_max)`.
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        let prep = RayPrep::new(ray);
+        let mut hit = false;
+        let mut t_max = ray.t_max;
+        self.tlas
+            .traverse(ray.o, prep.inv_d, &mut t_max, |first, count, t_max| {
+                for slot in first..first + count {
+                    let inst = &self.instances[slot];
+                    let o = inst.to_object.transform_point3(ray.o);
+                    let d = inst.to_object.transform_vector3(ray.d);
+                    let blocked = match &inst.geometry {
+                        Geometry::Mesh(g) => g.blas.occluded(
+                            &RayPrep::new(&Ray {
+                                o,
+                                d,
+                                t_max: *t_max,
+                            }),
+                            *t_max,
+                        ),
+                        Geometry::Sphere { radius } => {
+                            intersect_sphere(o, d, *radius, *t_max).is_some()
+                        }
+                    };
+                    if blocked {
+                        hit = true;
+                        return true;
+                    }
+                }
+                false
+            });
+        hit
+    }
+
+    /// The geometry at `hit` of `ray`, in world space.
+    pub fn interaction(&self, ray: &Ray, hit: &Hit) -> Interaction {
+        let inst = &self.instances[hit.instance as usize];
+        let m = &inst.to_world;
+        let (p_obj, ng_obj, ns_obj, corners, vn) = match &inst.geometry {
+            Geometry::Mesh(g) => {
+                let t = &g.mesh.indices[hit.prim as usize * 3..hit.prim as usize * 3 + 3];
+                let c = [0, 1, 2].map(|k| g.mesh.positions[t[k] as usize]);
+                let n = [0, 1, 2].map(|k| g.mesh.normals[t[k] as usize]);
+                let p = hit_point(hit.b, c[0], c[1], c[2]);
+                let ng = (c[1] - c[0]).cross(c[2] - c[0]);
+                let ns = n[0] * hit.b[0] + n[1] * hit.b[1] + n[2] * hit.b[2];
+                (p, ng, ns, c, n)
+            }
+            Geometry::Sphere { radius } => {
+                let o = inst.to_object.transform_point3(ray.o);
+                let d = inst.to_object.transform_vector3(ray.d);
+                let p = sphere_point(o, d, hit.t, *radius);
+                (p, p.p, p.p, [p.p; 3], [p.p; 3])
+            }
+        };
+        // Transform the point and its error bound (pbrt-v4's Transform of a Point3fi).
+        let p = m.transform_point3(p_obj.p);
+        let lin = Mat3::from(m.matrix3);
+        let abs = Mat3::from_cols(lin.x_axis.abs(), lin.y_axis.abs(), lin.z_axis.abs());
+        let err = (abs * p_obj.err) * (1.0 + gamma(3))
+            + (abs * p_obj.p.abs() + Vec3::from(m.translation).abs()) * gamma(3);
+        let to_world_n = |n: Vec3| (inst.normal_matrix * n).normalize_or_zero();
+        let mut ng = to_world_n(ng_obj);
+        if inst.mirrored && matches!(inst.geometry, Geometry::Mesh(_)) {
+            ng = -ng;
+        }
+        if ng == Vec3::ZERO {
+            ng = -ray.d.normalize_or(Vec3::Z);
+        }
+        let mut ns = to_world_n(ns_obj);
+        if ns == Vec3::ZERO {
+            ns = ng;
+        } else if ns.dot(ng) < 0.0 {
+            // A shading normal on the far side of the surface would make the BRDF see light
+            // from behind; bring it to the front side.
+            ns = (ns - ng * (1.0001 * ns.dot(ng))).normalize_or(ng);
+        }
+        Interaction {
+            p: ErrPoint { p, err },
+            ng,
+            ns,
+            front: ray.d.dot(ng) < 0.0,
+            corners: corners.map(|c| m.transform_point3(c)),
+            vertex_normals: vn.map(|n| {
+                let w = to_world_n(n);
+                if w == Vec3::ZERO { ng } else { w }
+            }),
+        }
+    }
+
+    /// The instance at `index`.
+    pub fn instance(&self, index: u32) -> &Instance {
+        &self.instances[index as usize]
+    }
+}

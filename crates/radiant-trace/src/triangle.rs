@@ -1,0 +1,252 @@
+//! Watertight ray–triangle intersection (Woop, Benthin and Wald 2013, as in pbrt-v4), and a
+//! triangle mesh's bottom-level hierarchy.
+
+use glam::Vec3;
+use radiant_scene::Mesh;
+
+use crate::bvh::{Bvh, PrimBounds};
+use crate::ray::{ErrPoint, Ray, gamma};
+
+/// A ray prepared for watertight triangle tests: the axis permutation and the shear that map
+/// its direction onto +Z.
+#[derive(Clone, Copy, Debug)]
+pub struct RayPrep {
+    /// Origin.
+    pub o: Vec3,
+    /// Direction.
+    pub d: Vec3,
+    /// `1 / d`, for slab tests.
+    pub inv_d: Vec3,
+    kx: usize,
+    ky: usize,
+    kz: usize,
+    sx: f32,
+    sy: f32,
+    sz: f32,
+}
+
+impl RayPrep {
+    /// Prepares `ray`. A zero direction gives a ray that hits nothing.
+    #[inline]
+    pub fn new(ray: &Ray) -> Self {
+        let d = ray.d;
+        let a = d.abs();
+        let kz = if a.x > a.y {
+            if a.x > a.z { 0 } else { 2 }
+        } else if a.y > a.z {
+            1
+        } else {
+            2
+        };
+        let kx = (kz + 1) % 3;
+        let ky = (kx + 1) % 3;
+        let dz = d[kz];
+        Self {
+            o: ray.o,
+            d,
+            inv_d: Vec3::ONE / d,
+            kx,
+            ky,
+            kz,
+            sx: -d[kx] / dz,
+            sy: -d[ky] / dz,
+            sz: 1.0 / dz,
+        }
+    }
+}
+
+/// `nε/(1 − nε)` for f64.
+const fn gamma64(n: i32) -> f64 {
+    let e = f64::EPSILON * 0.5;
+    (n as f64 * e) / (1.0 - n as f64 * e)
+}
+
+/// A hit on a triangle: the parameter and the barycentric weights of its three vertices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleHit {
+    /// Ray parameter.
+    pub t: f32,
+    /// Weights of vertices 0, 1 and 2.
+    pub b: [f32; 3],
+}
+
+/// Intersects a prepared ray with triangle `(p0, p1, p2)` on `(0, t_max)`.
+///
+/// This is Woop, Benthin and Wald's watertight test with pbrt-v4's conservative check that the
+/// hit lies in front of the origin, evaluated in f64 after the f32 ray is prepared. The ray is
+/// defined by its f32 origin and shear; each vertex is transformed the same way whichever
+/// triangle it belongs to, and each edge function `a·b − c·d` is exactly antisymmetric, so two
+/// triangles sharing an edge always give it opposite signs and no ray slips between them. In
+/// f32, both pbrt-v4's fused-multiply-add edge functions (not antisymmetric) and its error
+/// bound on `t` (huge for a triangle seen edge-on) let rays through: 4 of 3.5 million in our
+/// closed-mesh test.
+#[inline]
+pub fn intersect_triangle(
+    r: &RayPrep,
+    t_max: f32,
+    p0: Vec3,
+    p1: Vec3,
+    p2: Vec3,
+) -> Option<TriangleHit> {
+    let (kx, ky, kz) = (r.kx, r.ky, r.kz);
+    let (ox, oy, oz) = (r.o[kx] as f64, r.o[ky] as f64, r.o[kz] as f64);
+    let (sx, sy, sz) = (r.sx as f64, r.sy as f64, r.sz as f64);
+    let tf = |p: Vec3| {
+        let z = p[kz] as f64 - oz;
+        (p[kx] as f64 - ox + sx * z, p[ky] as f64 - oy + sy * z, z)
+    };
+    let (x0, y0, z0) = tf(p0);
+    let (x1, y1, z1) = tf(p1);
+    let (x2, y2, z2) = tf(p2);
+    let e0 = x1 * y2 - y1 * x2;
+    let e1 = x2 * y0 - y2 * x0;
+    let e2 = x0 * y1 - y0 * x1;
+    if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+        return None;
+    }
+    let det = e0 + e1 + e2;
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let (z0, z1, z2) = (z0 * sz, z1 * sz, z2 * sz);
+    let t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
+    let t_max = t_max as f64;
+    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
+        return None;
+    }
+    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det) {
+        return None;
+    }
+    let inv_det = 1.0 / det;
+    let t = t_scaled * inv_det;
+    // Reject hits whose t is not conservatively greater than zero (pbrt-v4's bound, in f64).
+    let max_zt = z0.abs().max(z1.abs()).max(z2.abs());
+    let delta_z = gamma64(5) * max_zt;
+    let max_xt = x0.abs().max(x1.abs()).max(x2.abs());
+    let max_yt = y0.abs().max(y1.abs()).max(y2.abs());
+    let delta_x = gamma64(5) * (max_xt + max_zt);
+    let delta_y = gamma64(5) * (max_yt + max_zt);
+    let delta_e = 2.0 * (gamma64(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+    let delta_t =
+        3.0 * (gamma64(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+    if t <= delta_t {
+        return None;
+    }
+    let t32 = t as f32;
+    if !(t32 > 0.0) || !t32.is_finite() {
+        return None;
+    }
+    Some(TriangleHit {
+        t: t32,
+        b: [
+            (e0 * inv_det) as f32,
+            (e1 * inv_det) as f32,
+            (e2 * inv_det) as f32,
+        ],
+    })
+}
+
+/// The hit point `Σ bᵢ pᵢ` with its error bound `γ₇ Σ |bᵢ pᵢ|` (pbrt-v4).
+pub fn hit_point(b: [f32; 3], p0: Vec3, p1: Vec3, p2: Vec3) -> ErrPoint {
+    let p = p0 * b[0] + p1 * b[1] + p2 * b[2];
+    let abs_sum = (p0 * b[0]).abs() + (p1 * b[1]).abs() + (p2 * b[2]).abs();
+    ErrPoint {
+        p,
+        err: abs_sum * gamma(7),
+    }
+}
+
+/// A mesh ready for ray casting: its triangles in BVH leaf order, and their original indices.
+#[derive(Clone, Debug, Default)]
+pub struct TriangleBlas {
+    /// The hierarchy.
+    pub bvh: Bvh,
+    /// Triangle corners, in leaf order.
+    pub tris: Vec<[Vec3; 3]>,
+    /// Leaf slot → the triangle's index in the mesh.
+    pub prim: Vec<u32>,
+}
+
+impl TriangleBlas {
+    /// Builds the hierarchy over `mesh`'s triangles. Triangles with an index out of range or a
+    /// non-finite corner are left out (validation reports them); zero-area triangles are kept,
+    /// since the watertight test simply never hits them.
+    pub fn new(mesh: &Mesh) -> Self {
+        Self::from_triangles(mesh.positions.as_slice(), mesh.indices.as_slice())
+    }
+
+    /// Builds the hierarchy over `indices` (three per triangle) into `positions`.
+    pub fn from_triangles(positions: &[Vec3], indices: &[u32]) -> Self {
+        let n = positions.len();
+        let mut tris = Vec::with_capacity(indices.len() / 3);
+        let mut ids = Vec::with_capacity(indices.len() / 3);
+        for (i, t) in indices.chunks_exact(3).enumerate() {
+            if t.iter().any(|&k| k as usize >= n) {
+                continue;
+            }
+            let c = [
+                positions[t[0] as usize],
+                positions[t[1] as usize],
+                positions[t[2] as usize],
+            ];
+            if c.iter().all(|p| p.is_finite()) {
+                tris.push(c);
+                ids.push(i as u32);
+            }
+        }
+        let bounds: Vec<PrimBounds> = tris
+            .iter()
+            .map(|c| PrimBounds {
+                min: c[0].min(c[1]).min(c[2]),
+                max: c[0].max(c[1]).max(c[2]),
+            })
+            .collect();
+        let bvh = Bvh::build(&bounds);
+        let tris_ordered = bvh.order.iter().map(|&i| tris[i as usize]).collect();
+        let prim = bvh.order.iter().map(|&i| ids[i as usize]).collect();
+        Self {
+            bvh,
+            tris: tris_ordered,
+            prim,
+        }
+    }
+
+    /// The nearest hit on `(0, t_max)`: the leaf slot and the hit.
+    #[inline]
+    pub fn intersect(&self, r: &RayPrep, t_max: f32) -> Option<(usize, TriangleHit)> {
+        let mut best = None;
+        let mut t = t_max;
+        self.bvh
+            .traverse(r.o, r.inv_d, &mut t, |first, count, t_max| {
+                for slot in first..first + count {
+                    let [a, b, c] = self.tris[slot];
+                    if let Some(h) = intersect_triangle(r, *t_max, a, b, c) {
+                        *t_max = h.t;
+                        best = Some((slot, h));
+                    }
+                }
+                false
+            });
+        best
+    }
+
+    /// Whether anything is hit on `(0, t_max)`; stops at the first hit found.
+    #[inline]
+    pub fn occluded(&self, r: &RayPrep, t_max: f32) -> bool {
+        let mut hit = false;
+        let mut t = t_max;
+        self.bvh
+            .traverse(r.o, r.inv_d, &mut t, |first, count, t_max| {
+                for slot in first..first + count {
+                    let [a, b, c] = self.tris[slot];
+                    if intersect_triangle(r, *t_max, a, b, c).is_some() {
+                        hit = true;
+                        return true;
+                    }
+                }
+                false
+            });
+        hit
+    }
+}
