@@ -10,14 +10,16 @@ use std::path::Path;
 
 use radiant::crates::raster::testing::{Tolerance, compare_with_reference, renderer_or_skip};
 use radiant::{
-    AssetStore, Exposure, RenderSettings, Scene, SceneSummary, frame_bounds, output,
+    AssetStore, Exposure, FrameSettings, Renderer, Scene, SceneSummary, frame_bounds, output,
     propagate_transforms,
 };
 
 fn render_scene(name: &str, toml: &str, width: u32, height: u32, tolerance: Tolerance) {
-    let Some(mut renderer) = renderer_or_skip(name) else {
+    let Some(raster) = renderer_or_skip(name) else {
         return;
     };
+    let ctx = raster.context().clone();
+    let mut renderer = Renderer::new(ctx.clone());
     let scene = Scene::parse(toml, name).unwrap_or_else(|e| panic!("{e}"));
     let mut world = radiant::hecs::World::new();
     let mut store = AssetStore::new();
@@ -29,20 +31,25 @@ fn render_scene(name: &str, toml: &str, width: u32, height: u32, tolerance: Tole
         propagate_transforms(&mut world);
         e
     });
-    let target = renderer.create_target(width, height).unwrap();
-    let stats = renderer
-        .render(&world, &store, camera, &target, &RenderSettings::default())
+    let settings = FrameSettings {
+        background: scene.background,
+        ..FrameSettings::default()
+    };
+    let (hdr, report) = renderer
+        .render_image(
+            &world,
+            &store,
+            camera,
+            (width, height),
+            &settings,
+            |_, _| {},
+        )
         .unwrap();
-    println!("{stats}");
-    let hdr = target.read(renderer.context()).unwrap();
+    println!("{report}");
     let actual = output::to_srgb8(&hdr, Exposure::default());
     let refs = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references");
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("image-tests");
-    let adapter = format!(
-        "{}-{}",
-        renderer.context().adapter.backend,
-        renderer.context().adapter.name
-    );
+    let adapter = format!("{}-{}", ctx.adapter.backend, ctx.adapter.name);
     match compare_with_reference(name, &actual, &refs, &out, &adapter, tolerance) {
         Ok(st) => println!(
             "{name}: {st} (tolerance mean {}, p99 {})",

@@ -8,7 +8,7 @@
 
 use radiant::glam::Vec3;
 use radiant::{
-    AssetStore, Camera, DirectionalLight, Exposure, Material, Mesh, PointLight, RenderSettings,
+    AssetStore, Camera, DirectionalLight, Exposure, FrameSettings, Material, Mesh, PointLight,
     Renderer, Shading, SpotLight, Transform, propagate_transforms,
 };
 
@@ -17,7 +17,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .nth(1)
         .unwrap_or_else(|| "light_types.png".into());
     let mut renderer = Renderer::headless()?;
-    println!("adapter: {}", renderer.context().adapter);
+    if let Some(ctx) = renderer.context() {
+        println!("adapter: {}", ctx.adapter);
+    }
     let (w, h) = (400u32, 320u32);
     let mut sheet = image::Rgba32FImage::new(w * 3, h);
 
@@ -74,14 +76,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Transform::looking_at(Vec3::new(0.0, 3.0, 3.5), Vec3::new(0.0, 0.0, -0.3), Vec3::Y),
         ));
         propagate_transforms(&mut world);
-        let target = renderer.create_target(w, h)?;
-        let stats = renderer.render(&world, &store, camera, &target, &RenderSettings::default())?;
+        let settings = FrameSettings::default();
+        let (img, report) =
+            renderer.render_image(&world, &store, camera, (w, h), &settings, |_, _| {})?;
+        let triangles = report.raster.as_ref().map_or(0, |s| s.triangles());
         println!(
-            "{name} light: {} triangles, {:.1} ms",
-            stats.triangles(),
-            stats.frame_time.as_secs_f64() * 1e3
+            "{name} light: {triangles} triangles, {:.1} ms",
+            report.total.as_secs_f64() * 1e3
         );
-        let img = target.read(renderer.context())?;
         for (x, y, p) in img.enumerate_pixels() {
             sheet.put_pixel(x + panel * w, y, *p);
         }

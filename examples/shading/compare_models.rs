@@ -9,8 +9,8 @@
 
 use radiant::glam::Vec3;
 use radiant::{
-    AmbientLight, AssetStore, Camera, DirectionalLight, Exposure, Material, Mesh, PointLight,
-    RenderSettings, Renderer, Shading, Transform, propagate_transforms,
+    AmbientLight, AssetStore, Camera, DirectionalLight, Exposure, FrameSettings, Material, Mesh,
+    PointLight, Renderer, Shading, Transform, propagate_transforms,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -58,11 +58,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     propagate_transforms(&mut world);
 
     let mut renderer = Renderer::headless()?;
-    println!("adapter: {}", renderer.context().adapter);
-    let target = renderer.create_target(1200, 320)?;
-    let stats = renderer.render(&world, &store, camera, &target, &RenderSettings::default())?;
-    println!("{stats}");
-    let image = target.read(renderer.context())?;
+    if let Some(ctx) = renderer.context() {
+        println!("adapter: {}", ctx.adapter);
+    }
+    let settings = FrameSettings::default();
+    let (image, report) =
+        renderer.render_image(&world, &store, camera, (1200, 320), &settings, |_, _| {})?;
+    println!("{report}");
     radiant::output::save(&image, out.as_ref(), Exposure::default())?;
     println!("wrote {out}: flat, Gouraud, Phong, Blinn-Phong from left to right");
     Ok(())

@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use radiant::glam::{Vec2, Vec3};
 use radiant::{
-    AssetStore, Exposure, GpuContext, RenderSettings, RenderTarget, Renderer, Scene, SceneSummary,
+    AssetStore, Exposure, FrameSettings, GpuContext, RenderTarget, Renderer, Scene, SceneSummary,
     Shading, Transform, frame_bounds, propagate_transforms,
 };
 use winit::application::ApplicationHandler;
@@ -59,12 +59,14 @@ struct View {
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
     renderer: Renderer,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
     target: RenderTarget,
     world: radiant::hecs::World,
     store: AssetStore,
     camera: radiant::hecs::Entity,
     orbit: Orbit,
-    settings: RenderSettings,
+    settings: FrameSettings,
     exposure: Exposure,
     dragging: Option<Vec2>,
     cursor: Vec2,
@@ -114,8 +116,9 @@ impl App {
         surface.configure(&device, &config);
 
         // The host's device, handed to radiant.
-        let renderer = Renderer::new(GpuContext::from_device(&adapter, device, queue));
-        println!("adapter: {}", renderer.context().adapter);
+        let ctx = GpuContext::from_device(&adapter, device.clone(), queue.clone());
+        println!("adapter: {}", ctx.adapter);
+        let renderer = Renderer::new(ctx);
         let target = renderer
             .create_target(config.width, config.height)
             .map_err(|e| e.to_string())?;
@@ -143,12 +146,17 @@ impl App {
             surface,
             config,
             renderer,
+            device,
+            queue,
             target,
             world,
             store,
             camera,
             orbit,
-            settings: RenderSettings::default(),
+            settings: FrameSettings {
+                background: self.scene.background,
+                ..FrameSettings::default()
+            },
             exposure: Exposure::default(),
             dragging: None,
             cursor: Vec2::ZERO,
@@ -168,8 +176,7 @@ impl View {
             wgpu::CurrentSurfaceTexture::Success(f)
             | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface
-                    .configure(&self.renderer.context().device, &self.config);
+                self.surface.configure(&self.device, &self.config);
                 return Ok(());
             }
             _ => return Ok(()),
@@ -187,7 +194,7 @@ impl View {
         let view = frame.texture.create_view(&Default::default());
         self.renderer
             .present(&self.target, &view, self.config.format, self.exposure);
-        self.renderer.context().queue.present(frame);
+        self.queue.present(frame);
         self.frames += 1;
         if self.last_report.elapsed().as_secs_f32() >= 1.0 || self.frames == 1 {
             println!("frame {}:\n{stats}", self.frames);
@@ -202,8 +209,7 @@ impl View {
         }
         self.config.width = width;
         self.config.height = height;
-        self.surface
-            .configure(&self.renderer.context().device, &self.config);
+        self.surface.configure(&self.device, &self.config);
         if let Ok(t) = self.renderer.create_target(width, height) {
             self.target = t;
         }

@@ -5,7 +5,7 @@ use std::time::Duration;
 use radiant::glam::Vec3;
 use radiant::{
     AmbientLight, AssetStore, Camera, DirectionalLight, Material, Mesh, PointLight, RenderSettings,
-    Renderer, Shading, Transform, propagate_transforms,
+    Shading, Transform, propagate_transforms,
 };
 
 /// Options of `bench raster`.
@@ -87,7 +87,8 @@ fn grid_world(
 }
 
 pub fn raster(opts: &RasterOptions) -> Result<(), String> {
-    let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
+    // The raster renderer itself: this benchmark measures the GPU passes alone.
+    let mut renderer = radiant::crates::raster::Renderer::headless().map_err(|e| e.to_string())?;
     let adapter = renderer.context().adapter.to_string();
     println!("adapter: {adapter}");
     println!(

@@ -35,13 +35,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene to an image file with the GPU raster passes.
+    /// Render a scene to an image file.
     ///
-    /// Each entity is drawn with its own shading model (flat, Gouraud, Phong, Blinn-Phong or
-    /// unlit), unless --shading forces one for all. Entities set to ray-traced are drawn with
-    /// Phong until the ray-traced pass exists; the statistics say so. Prints the adapter used and
-    /// the frame statistics. Runs on any wgpu adapter, including Mesa's software llvmpipe
-    /// and lavapipe; set WGPU_BACKEND=vulkan or gl to choose the backend.
+    /// Each entity is drawn with its own shading model, unless --shading forces one for all:
+    /// flat, Gouraud, Phong, Blinn-Phong and unlit by the GPU raster passes, ray-traced ones
+    /// by the CPU Whitted tracer (shadows, mirror reflection, refraction), composited by depth.
+    /// `--shading path` path-traces the whole image instead, with a progress bar. Prints the
+    /// adapter, the raster passes' statistics and the rays cast by kind. Runs on any wgpu
+    /// adapter, including Mesa's software llvmpipe and lavapipe (WGPU_BACKEND=vulkan or gl
+    /// chooses), or with no GPU at all with --backend cpu.
     Render {
         /// The scene file (.toml). Default: the embedded showcase.
         scene: Option<PathBuf>,
@@ -55,9 +57,23 @@ enum Command {
         #[arg(long, default_value_t = 720)]
         height: u32,
         /// Draw every entity with this model: unlit, flat, gouraud, phong, blinn-phong or
-        /// ray-traced.
+        /// raytrace (Whitted: shadows, mirrors, refraction); or `path` for the path tracer over
+        /// the whole image (global illumination, the reference).
         #[arg(long)]
-        shading: Option<radiant::Shading>,
+        shading: Option<render::ShadingArg>,
+        /// Samples per pixel for the path tracer.
+        #[arg(long, default_value_t = 64)]
+        spp: u32,
+        /// Maximum bounces: reflection/refraction depth for Whitted, path length for `path`.
+        #[arg(long, default_value_t = 8)]
+        max_depth: u32,
+        /// Random seed of the path tracer; the image depends on it alone, not on threads.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Where the non-ray-traced entities are drawn: gpu (the wgpu raster passes) or cpu
+        /// (each entity's own model evaluated by the ray tracer, for machines without a GPU).
+        #[arg(long, default_value = "gpu")]
+        backend: BackendArg,
         /// Exposure in stops for PNG output (radiance × 2^EV). Ignored for EXR.
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         exposure: f32,
@@ -80,6 +96,22 @@ enum Command {
         /// The scene file (.toml). Default: the embedded showcase.
         scene: Option<PathBuf>,
     },
+}
+
+/// `--backend`.
+#[derive(Clone, Copy)]
+struct BackendArg(radiant::Backend);
+
+impl std::str::FromStr for BackendArg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "gpu" => Ok(BackendArg(radiant::Backend::Gpu)),
+            "cpu" => Ok(BackendArg(radiant::Backend::Cpu)),
+            _ => Err(format!("unknown backend `{s}` (expected gpu or cpu)")),
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -153,6 +185,10 @@ fn main() -> ExitCode {
             shading,
             exposure,
             tone_map,
+            spp,
+            max_depth,
+            seed,
+            backend,
         } => render::run(&render::Options {
             scene,
             output,
@@ -161,6 +197,10 @@ fn main() -> ExitCode {
             shading,
             exposure,
             tone_map,
+            backend: backend.0,
+            spp,
+            max_depth,
+            seed,
         }),
     };
     match result {

@@ -3,9 +3,31 @@
 use std::path::{Path, PathBuf};
 
 use radiant::{
-    AssetStore, Exposure, RenderSettings, Renderer, Scene, SceneSummary, Shading, ToneMap,
-    frame_bounds, propagate_transforms,
+    AssetStore, Backend, Exposure, FrameSettings, Integrator, Renderer, Scene, SceneSummary,
+    Shading, ToneMap, TraceSettings, frame_bounds, propagate_transforms,
 };
+
+/// `--shading`: a model for every entity, or the path tracer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShadingArg {
+    /// Force every entity to this model (`ray-traced`, alias `raytrace`, means Whitted).
+    Model(Shading),
+    /// The path tracer.
+    Path,
+}
+
+impl std::str::FromStr for ShadingArg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s.eq_ignore_ascii_case("path") {
+            return Ok(ShadingArg::Path);
+        }
+        s.parse::<Shading>()
+            .map(ShadingArg::Model)
+            .map_err(|e| format!("{e}, or path"))
+    }
+}
 
 /// What `render` was asked to do.
 pub struct Options {
@@ -13,9 +35,13 @@ pub struct Options {
     pub output: PathBuf,
     pub width: u32,
     pub height: u32,
-    pub shading: Option<Shading>,
+    pub shading: Option<ShadingArg>,
     pub exposure: f32,
     pub tone_map: ToneMap,
+    pub backend: Backend,
+    pub spp: u32,
+    pub max_depth: u32,
+    pub seed: u64,
 }
 
 /// Loads a scene file, or the embedded showcase.
@@ -54,21 +80,68 @@ pub fn run(opts: &Options) -> Result<(), String> {
         }
     };
 
-    let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
-    println!("adapter: {}", renderer.context().adapter);
-    let target = renderer
-        .create_target(opts.width, opts.height)
-        .map_err(|e| e.to_string())?;
-    let settings = RenderSettings {
-        force: opts.shading,
-        ..RenderSettings::default()
+    let path = opts.shading == Some(ShadingArg::Path);
+    let mut renderer = if opts.backend == Backend::Cpu || path {
+        Renderer::cpu_only()
+    } else {
+        Renderer::headless()
+            .map_err(|e| format!("{e} (use --backend cpu to render without a GPU)"))?
     };
-    let stats = renderer
-        .render(&world, &store, camera, &target, &settings)
+    match renderer.context() {
+        Some(ctx) => println!("adapter: {}", ctx.adapter),
+        None => println!(
+            "backend: CPU ({} threads), each entity with its own model",
+            radiant::crates::trace::rayon_threads()
+        ),
+    }
+    let settings = FrameSettings {
+        force: match opts.shading {
+            Some(ShadingArg::Model(m)) => Some(m),
+            _ => None,
+        },
+        integrator: if path {
+            Integrator::Path
+        } else {
+            Integrator::PerEntity
+        },
+        backend: opts.backend,
+        trace: TraceSettings {
+            spp: opts.spp.max(1),
+            max_depth: opts.max_depth,
+            seed: opts.seed,
+            ..TraceSettings::default()
+        },
+        background: scene.background,
+    };
+    let bar = path.then(|| {
+        let bar = indicatif::ProgressBar::new(settings.trace.spp as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "path tracing {bar:40} {pos}/{len} spp, {elapsed} elapsed, ~{eta} left",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let (image, report) = renderer
+        .render_image(
+            &world,
+            &store,
+            camera,
+            (opts.width, opts.height),
+            &settings,
+            |done, _| {
+                if let Some(b) = &bar {
+                    b.set_position(done as u64);
+                }
+            },
+        )
         .map_err(|e| e.to_string())?;
+    if let Some(b) = bar {
+        b.finish();
+    }
     println!("scene: {label}, {}×{}", opts.width, opts.height);
-    println!("{stats}");
-    let image = target.read(renderer.context()).map_err(|e| e.to_string())?;
+    println!("{report}");
     let exposure = Exposure {
         ev: opts.exposure,
         tone_map: opts.tone_map,

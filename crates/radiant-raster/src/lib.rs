@@ -69,3 +69,6 @@ pub use renderer::{RAY_TRACED_STAND_IN_REASON, RenderSettings, Renderer};
 pub use stats::{FrameStats, PassStats, SkipReason, Substitution, Timing, Uploads};
 pub use target::RenderTarget;
 pub mod testing;
+
+/// The wgpu this crate is built on, for hosts that embed it.
+pub use wgpu;

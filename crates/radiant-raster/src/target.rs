@@ -47,6 +47,7 @@ impl RenderTarget {
             HDR_FORMAT,
             wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::COPY_DST
                 | wgpu::TextureUsages::TEXTURE_BINDING,
         );
         let depth = texture(
@@ -125,6 +126,50 @@ impl RenderTarget {
             }
         }
         Ok(image)
+    }
+}
+
+impl RenderTarget {
+    /// Replaces the colour with `image` (linear radiance, which must be the target's size),
+    /// converted to f16 and clamped to its finite range. Hosts use it to put CPU-composited
+    /// pixels back before presenting.
+    pub fn write(&self, ctx: &GpuContext, image: &Rgba32FImage) -> Result<(), RenderError> {
+        if image.dimensions() != (self.width, self.height) {
+            return Err(RenderError::TargetSize {
+                width: image.width(),
+                height: image.height(),
+                max: ctx.device.limits().max_texture_dimension_2d,
+            });
+        }
+        let mut bytes = Vec::with_capacity(image.as_raw().len() * 2);
+        for &v in image.as_raw() {
+            let v = if v.is_nan() {
+                0.0
+            } else {
+                v.clamp(-65504.0, 65504.0)
+            };
+            bytes.extend_from_slice(&half::f16::from_f32(v).to_bits().to_le_bytes());
+        }
+        ctx.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            &bytes,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(self.width * 8),
+                rows_per_image: Some(self.height),
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        Ok(())
     }
 }
 

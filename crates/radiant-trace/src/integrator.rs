@@ -161,18 +161,29 @@ fn shadowed(
     scene.occluded(&ray)
 }
 
+/// A point being shaded: where, which way it faces, and towards where it reflects.
+struct ShadingPoint {
+    p: ErrPoint,
+    /// Geometric normal on the side the ray came from.
+    n_geo: Vec3,
+    /// Shading normal on that side.
+    n_sh: Vec3,
+    /// Unit vector towards the viewer.
+    wo: Vec3,
+}
+
 /// Direct light from the point, spot and directional lights at a hit, with shadow rays.
+/// `normalized_only` ignores the material's classic form (the path tracer's rule).
 fn direct_delta(
     scene: &TraceScene,
     m: &Material,
     lobe: Lobe,
-    p: &ErrPoint,
-    n_geo: Vec3,
-    n_sh: Vec3,
-    wo: Vec3,
+    sp: &ShadingPoint,
     counts: &mut RayCounts,
     normalized_only: bool,
 ) -> Vec3 {
+    let ShadingPoint { p, n_geo, n_sh, wo } = sp;
+    let (n_geo, n_sh, wo) = (*n_geo, *n_sh, *wo);
     let mut sum = Vec3::ZERO;
     for light in &scene.lights.lights {
         let Some(inc) = incident(light, p.p) else {
@@ -230,7 +241,13 @@ impl Whitted<'_> {
         if it.front {
             l += m.emission;
         }
-        l += direct_delta(scene, m, Lobe::Phong, &it.p, n_geo, n_sh, wo, counts, false);
+        let sp = ShadingPoint {
+            p: it.p,
+            n_geo,
+            n_sh,
+            wo,
+        };
+        l += direct_delta(scene, m, Lobe::Phong, &sp, counts, false);
         if depth >= self.settings.max_depth {
             return l;
         }
@@ -391,7 +408,13 @@ impl PathTracer<'_> {
 
             // Next-event estimation: every delta light, and one emitter chosen by power.
             if lobes.diffuse + lobes.glossy > 0.0 {
-                l += beta * direct_delta(scene, m, lobe, &it.p, n_geo, n_sh, wo, counts, true);
+                let sp = ShadingPoint {
+                    p: it.p,
+                    n_geo,
+                    n_sh,
+                    wo,
+                };
+                l += beta * direct_delta(scene, m, lobe, &sp, counts, true);
                 if let Some(e) = scene.sample_emitter(rng.f32()) {
                     let em = &scene.emitters[e];
                     let (q, _) = triangle_point(&em.p, rng.f32(), rng.f32());

@@ -63,3 +63,8 @@ pub use scene::{
     BuildStats, Emitter, Geometry, Hit, Instance, Interaction, MeshGeometry, SceneCache, TraceScene,
 };
 pub use sphere::{AnalyticSphere, intersect_sphere};
+
+/// The number of threads the tracer's parallel loops use (rayon's global pool).
+pub fn rayon_threads() -> usize {
+    rayon::current_num_threads()
+}

@@ -159,11 +159,24 @@ impl SceneCache {
         self.meshes.len()
     }
 
-    /// Gathers the visible entities of `world` that `include` accepts into a traced scene.
+    /// Gathers the visible entities of `world` into a traced scene. `force` replaces every
+    /// entity's shading model (the CLI's `--shading`); `include` then chooses the entities by
+    /// model.
     pub fn build(
         &mut self,
         world: &World,
         assets: &AssetStore,
+        include: impl Fn(Shading) -> bool,
+    ) -> (TraceScene, BuildStats) {
+        self.build_with(world, assets, None, include)
+    }
+
+    /// [`build`](Self::build), with every entity's model replaced by `force` if given.
+    pub fn build_with(
+        &mut self,
+        world: &World,
+        assets: &AssetStore,
+        force: Option<Shading>,
         include: impl Fn(Shading) -> bool,
     ) -> (TraceScene, BuildStats) {
         let start = Instant::now();
@@ -185,7 +198,7 @@ impl SceneCache {
             if visible.is_some_and(|v| !v.0) || (mesh_h.is_none() && sphere.is_none()) {
                 continue;
             }
-            let shading = shading.copied().unwrap_or_default();
+            let shading = force.unwrap_or(shading.copied().unwrap_or_default());
             if !include(shading) {
                 continue;
             }
@@ -322,7 +335,7 @@ impl TraceScene {
                 });
                 let mut n = (p[1] - p[0]).cross(p[2] - p[0]);
                 let area = 0.5 * n.length();
-                if !(area > 0.0) || !area.is_finite() {
+                if !area.is_finite() || area <= 0.0 {
                     continue;
                 }
                 n = n.normalize();

@@ -134,7 +134,7 @@ pub fn intersect_triangle(
         return None;
     }
     let t32 = t as f32;
-    if !(t32 > 0.0) || !t32.is_finite() {
+    if !t32.is_finite() || t32 <= 0.0 {
         return None;
     }
     Some(TriangleHit {

@@ -14,7 +14,9 @@
 //! 1. The application updates its world.
 //! 2. [`propagate_transforms`] turns [`Transform`] + [`Parent`] into [`GlobalTransform`].
 //! 3. [`Renderer::render`] draws it from a camera entity into a [`RenderTarget`]: each
-//!    entity with the GPU pass its [`Shading`] asks for, and reports [`FrameStats`].
+//!    entity with the GPU pass its [`Shading`] asks for; then, only if a ray-traced entity is
+//!    visible, the CPU tracer traces the pixels those entities cover and composites them by
+//!    depth. It reports a [`FrameReport`]: the raster passes' [`FrameStats`] and the rays cast.
 //! 4. [`RenderTarget::read`] returns linear radiance; [`output::save`] writes PNG or EXR, or
 //!    [`Renderer::present`] shows it on a window's surface.
 //!
@@ -41,9 +43,12 @@ pub use summary::{EntitySummary, LightSummary, SceneSummary};
 pub use radiant_assets::{AssetStore, Assets, Handle};
 pub use radiant_raster::{
     AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, PassStats, RenderError,
-    RenderSettings, RenderTarget, Renderer, SkipReason, Substitution, Timing, ToneMap, Uploads,
+    RenderSettings, RenderTarget, SkipReason, Substitution, Timing, ToneMap, Uploads,
     list_adapters, output,
 };
+pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
+
+mod renderer;
 pub use radiant_scene::{
     Aabb, AmbientLight, BoundingSphere, Camera, Diagnostic, DirectionalLight, Falloff,
     GlobalTransform, HierarchyReport, LightKind, LightSet, Material, MaterialError, Mesh,
@@ -52,6 +57,7 @@ pub use radiant_scene::{
     collect_lights, compute_vertex_normals, propagate_transforms,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
+pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport};
 
 mod framing;
 pub use framing::frame_bounds;
@@ -62,6 +68,7 @@ pub mod crates {
     pub use radiant_raster as raster;
     pub use radiant_scene as scene;
     pub use radiant_shading as shading;
+    pub use radiant_trace as trace;
 }
 
 pub use glam;

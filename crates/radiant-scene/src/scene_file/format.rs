@@ -25,6 +25,7 @@ use crate::transform::Transform;
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct FileDef {
+    background: Option<Vec3Def>,
     camera: Option<CameraDef>,
     #[serde(default)]
     lights: Vec<LightDef>,
@@ -435,7 +436,12 @@ impl FileDef {
                 cx.with(Segment::Index(i), |cx| e.resolve(cx, i, &names, &materials))
             })?);
         }
+        let background = match self.background {
+            Some(b) => cx.non_negative("background", b.0)?,
+            None => Vec3::ZERO,
+        };
         Ok(Scene {
+            background,
             camera,
             lights,
             materials,

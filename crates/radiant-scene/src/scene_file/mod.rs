@@ -1,6 +1,8 @@
 //! Scene files: a camera, lights, named materials and entities, in TOML.
 //!
 //! ```toml
+//! background = [0.1, 0.12, 0.15]  # radiance where nothing is hit
+//!
 //! [camera]
 //! position = [0, 1.5, 6]
 //! look_at = [0, 0.5, 0]
@@ -65,6 +67,8 @@ use crate::transform::{Parent, Transform};
 /// A parsed and validated scene file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
+    /// Radiance where no surface is seen (`background = [r, g, b]`; default black).
+    pub background: glam::Vec3,
     /// The camera, if the file has one.
     pub camera: Option<SceneCamera>,
     /// The lights, in file order.

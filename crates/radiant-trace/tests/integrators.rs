@@ -1,0 +1,501 @@
+//! The integrators against known answers.
+
+use glam::{Quat, Vec3};
+use radiant_assets::AssetStore;
+use radiant_scene::{
+    AmbientLight, Camera, DirectionalLight, GlobalTransform, Material, Mesh, PointLight, Shading,
+    SpotLight, Transform, propagate_transforms,
+};
+use radiant_trace::ray::{Ray, spawn_ray};
+use radiant_trace::{
+    AnalyticSphere, Region, SceneCache, TraceScene, TraceSettings, View, render_path,
+    render_whitted,
+};
+
+fn scene_of(world: &mut hecs::World, store: &AssetStore) -> TraceScene {
+    propagate_transforms(world);
+    SceneCache::new().build(world, store, |_| true).0
+}
+
+fn view(eye: Vec3, target: Vec3, size: u32, yfov_deg: f32) -> View {
+    View {
+        camera: Camera::perspective(yfov_deg.to_radians(), 0.01, 100.0),
+        transform: GlobalTransform(Transform::looking_at(eye, target, Vec3::Y).to_affine()),
+        width: size,
+        height: size,
+    }
+}
+
+#[test]
+fn white_furnace_reflects_exactly_kd() {
+    for kd in [0.8f32, 1.0] {
+        let mut world = hecs::World::new();
+        let mut store = AssetStore::new();
+        let m = store.materials.insert(Material::diffuse(Vec3::splat(kd)));
+        world.spawn((
+            Transform::IDENTITY,
+            AnalyticSphere { radius: 1.0 },
+            m,
+            Shading::RayTraced,
+        ));
+        world.spawn((AmbientLight {
+            radiance: Vec3::ONE,
+        },));
+        let scene = scene_of(&mut world, &store);
+        let v = view(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO, 24, 40.0);
+        let settings = TraceSettings {
+            spp: 16,
+            max_depth: 32,
+            seed: 1,
+            ..Default::default()
+        };
+        let (img, _) = render_path(&scene, &v, &settings, |_, _| {});
+        let mut worst = 0.0f32;
+        let mut on_sphere = 0;
+        for y in 0..24 {
+            for x in 0..24 {
+                let r = v.ray(x as f32 + 0.5, y as f32 + 0.5);
+                let hits = radiant_trace::intersect_sphere(r.o, r.d, 1.0, f32::INFINITY).is_some();
+                let want = if hits { kd } else { 1.0 };
+                let px = img[(y * 24 + x) as usize];
+                // Edge pixels mix sphere and background through jittered samples.
+                let edge = [(-0.5, -0.5), (0.5, 0.5), (-0.5, 0.5), (0.5, -0.5)]
+                    .iter()
+                    .any(|(dx, dy)| {
+                        let r = v.ray(x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);
+                        radiant_trace::intersect_sphere(r.o, r.d, 1.0, f32::INFINITY).is_some()
+                            != hits
+                    });
+                if edge {
+                    continue;
+                }
+                on_sphere += hits as u32;
+                worst = worst.max((px - Vec3::splat(want)).abs().max_element() / want);
+            }
+        }
+        println!(
+            "white furnace, kd = {kd}: worst relative error {worst:.5} over the image ({on_sphere} sphere pixels)"
+        );
+        assert!(on_sphere > 100);
+        assert!(
+            worst <= 0.01,
+            "kd = {kd}: worst relative error {worst} > tolerance 0.01"
+        );
+    }
+}
+
+#[test]
+fn sphere_around_a_point_light_has_radiance_one() {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let m = store.materials.insert(Material::diffuse(Vec3::splat(0.5)));
+    world.spawn((
+        Transform::IDENTITY,
+        AnalyticSphere { radius: 1.0 },
+        m,
+        Shading::RayTraced,
+    ));
+    world.spawn((PointLight::new(std::f32::consts::PI), Transform::IDENTITY));
+    let scene = scene_of(&mut world, &store);
+    let v = view(
+        Vec3::new(0.0, 0.0, 0.5),
+        Vec3::new(0.3, 0.1, -1.0),
+        16,
+        90.0,
+    );
+    let settings = TraceSettings {
+        spp: 1024,
+        max_depth: 64,
+        seed: 2,
+        ..Default::default()
+    };
+    let (img, rays) = render_path(&scene, &v, &settings, |_, _| {});
+    let mean: Vec3 = img.iter().copied().sum::<Vec3>() / img.len() as f32;
+    let worst = img
+        .iter()
+        .map(|p| (*p - Vec3::ONE).abs().max_element())
+        .fold(0.0f32, f32::max);
+    println!(
+        "unit sphere, kd = 0.5, point light of intensity π at its centre: mean {mean}, worst pixel off by {worst:.4}; {rays:?}"
+    );
+    assert!(
+        (mean - Vec3::ONE).abs().max_element() <= 0.01,
+        "mean radiance {mean}, expected 1 within 0.01"
+    );
+    assert!(worst <= 0.06, "a pixel is off by {worst} > 0.06 (1024 spp)");
+}
+
+#[test]
+fn whitted_and_path_tracer_agree_on_direct_light() {
+    // Diffuse and glossy surfaces under a point, a spot and a directional light; no ambient,
+    // so a path of depth 1 is exactly direct light.
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let floor = store.meshes.insert(Mesh::plane(6.0, 6.0, 4));
+    let ball = store.meshes.insert(Mesh::icosphere(0.7, 4));
+    let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.7)));
+    let shiny = store.materials.insert(Material::phong(
+        Vec3::new(0.5, 0.3, 0.2),
+        Vec3::splat(0.3),
+        20.0,
+    ));
+    world.spawn((Transform::IDENTITY, floor, grey, Shading::RayTraced));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.0, 0.7, 0.0)),
+        ball,
+        shiny,
+        Shading::RayTraced,
+    ));
+    world.spawn((
+        PointLight::new(6.0),
+        Transform::from_translation(Vec3::new(1.5, 2.5, 1.0)),
+    ));
+    world.spawn((
+        SpotLight {
+            soft_edge: 5f32.to_radians(),
+            ..SpotLight::new(10.0, 30f32.to_radians(), 2.0)
+        },
+        Transform::looking_at(
+            Vec3::new(-1.5, 3.0, 0.5),
+            Vec3::new(-0.8, 0.0, 0.0),
+            Vec3::Y,
+        ),
+    ));
+    world.spawn((DirectionalLight::new(
+        Vec3::splat(0.5),
+        Vec3::new(0.3, -1.0, -0.4),
+    ),));
+    let scene = scene_of(&mut world, &store);
+    let v = view(Vec3::new(0.0, 2.5, 4.5), Vec3::new(0.0, 0.4, 0.0), 48, 50.0);
+    let settings = TraceSettings {
+        spp: 64,
+        max_depth: 1,
+        seed: 3,
+        ..Default::default()
+    };
+    let (whitted, _) = render_whitted(&scene, &v, &settings, Region::full(48, 48), false);
+    let (path, _) = render_path(&scene, &v, &settings, |_, _| {});
+    // Compare the mean over the image (the path tracer jitters within pixels, Whitted does not,
+    // so edges differ pixel by pixel but not on average) and pixel by pixel away from edges.
+    let w_mean: Vec3 = whitted.iter().map(|p| p.unwrap()).sum::<Vec3>() / whitted.len() as f32;
+    let p_mean: Vec3 = path.iter().copied().sum::<Vec3>() / path.len() as f32;
+    let rel = ((w_mean - p_mean).abs() / w_mean.max(Vec3::splat(1e-3))).max_element();
+    println!(
+        "direct light: Whitted mean {w_mean}, path tracer (depth 1) mean {p_mean}: relative difference {rel:.5}"
+    );
+    assert!(rel <= 0.01, "means differ by {rel} > 0.01");
+    let mut diffs: Vec<f32> = whitted
+        .iter()
+        .zip(&path)
+        .map(|(w, p)| (w.unwrap() - *p).abs().max_element() / w.unwrap().max_element().max(0.05))
+        .collect();
+    diffs.sort_by(f32::total_cmp);
+    let median = diffs[diffs.len() / 2];
+    println!("per-pixel relative difference: median {median:.5}");
+    assert!(
+        median <= 0.01,
+        "median per-pixel difference {median} > 0.01"
+    );
+}
+
+#[test]
+fn glass_slab_shifts_rays_as_snell_says() {
+    // A slab 0.5 thick (a flattened cube), IOR 1.5, rotated a little so nothing is axis-aligned.
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let cube = store.meshes.insert(Mesh::cube(1.0));
+    let glass = store.materials.insert(Material::glass(1.5));
+    let tilt = Quat::from_rotation_z(0.2);
+    let thickness = 0.5;
+    world.spawn((
+        Transform {
+            translation: Vec3::new(0.0, 0.0, 0.0),
+            rotation: tilt,
+            scale: Vec3::new(20.0, thickness, 20.0),
+        },
+        cube,
+        glass,
+        Shading::RayTraced,
+    ));
+    let scene = scene_of(&mut world, &store);
+    let normal = tilt * Vec3::Y;
+    for deg in [0.0f32, 15.0, 30.0, 45.0, 60.0, 75.0] {
+        let th = deg.to_radians();
+        // Incident direction at angle th to the slab's normal, in the plane of normal and X.
+        let side = (tilt * Vec3::X).normalize();
+        let d = (-normal * th.cos() + side * th.sin()).normalize();
+        let o = -d * 5.0;
+        let ray = Ray::new(o, d);
+        let h1 = scene.intersect(&ray).expect("hits the top face");
+        let it1 = scene.interaction(&ray, &h1);
+        let t_in = radiant_shading::refract(d, it1.ng, 1.0 / 1.5).unwrap();
+        let inner = spawn_ray(&it1.p, it1.ng, t_in);
+        let h2 = scene
+            .intersect(&inner)
+            .expect("hits the bottom face from inside");
+        let it2 = scene.interaction(&inner, &h2);
+        assert!(!it2.front, "the second hit is from inside");
+        let t_out = radiant_shading::refract(t_in, -it2.ng, 1.5).unwrap();
+        // The exit ray is parallel to the incident ray, shifted sideways by
+        // thickness · sin(θ − θt) / cos θt.
+        let th_t = (th.sin() / 1.5).asin();
+        let want = thickness * (th - th_t).sin() / th_t.cos();
+        let along = (it2.p.p - it1.p.p) - d * (it2.p.p - it1.p.p).dot(d);
+        let got = along.length();
+        let parallel = t_out.dot(d);
+        println!(
+            "{deg:>4}°: lateral shift {got:.6}, Snell's law {want:.6}; exit · entry direction {parallel:.7}"
+        );
+        assert!(
+            (got - want).abs() <= 1e-4,
+            "at {deg}°: shift {got}, expected {want}"
+        );
+        assert!(
+            (parallel - 1.0).abs() <= 1e-5,
+            "at {deg}°: exit ray not parallel to the incident one"
+        );
+    }
+}
+
+#[test]
+fn path_tracer_is_deterministic_whatever_the_thread_count() {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let floor = store.meshes.insert(Mesh::plane(4.0, 4.0, 1));
+    let ball = store.meshes.insert(Mesh::icosphere(0.5, 2));
+    let lamp = store.meshes.insert(Mesh::plane(1.0, 1.0, 1));
+    let m = store
+        .materials
+        .insert(Material::phong(Vec3::splat(0.6), Vec3::splat(0.2), 30.0));
+    let e = store.materials.insert(Material::emissive(Vec3::splat(4.0)));
+    world.spawn((Transform::IDENTITY, floor, m));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.0, 0.5, 0.0)),
+        ball,
+        m,
+    ));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.0, 2.0, 0.0))
+            .with_rotation(Quat::from_rotation_x(std::f32::consts::PI)),
+        lamp,
+        e,
+    ));
+    let scene = scene_of(&mut world, &store);
+    let v = view(Vec3::new(0.0, 1.5, 3.0), Vec3::new(0.0, 0.5, 0.0), 32, 50.0);
+    let settings = TraceSettings {
+        spp: 8,
+        max_depth: 6,
+        seed: 99,
+        ..Default::default()
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| render_path(&scene, &v, &settings, |_, _| {}).0)
+    };
+    let one = run(1);
+    let two = run(2);
+    assert!(
+        one.iter()
+            .zip(&two)
+            .all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)),
+        "images differ between 1 and 2 threads"
+    );
+    let other_seed = render_path(
+        &scene,
+        &v,
+        &TraceSettings {
+            seed: 100,
+            ..settings
+        },
+        |_, _| {},
+    )
+    .0;
+    assert!(
+        one != other_seed,
+        "a different seed should give a different image"
+    );
+}
+
+/// Irradiance at the origin (normal +Y) from a uniform Lambertian emitter polygon (Lambert's
+/// formula: E = L/2 · Σ θᵢ (n · ĝᵢ), with ĝᵢ the unit normal of the plane through the point and
+/// edge i).
+fn polygon_irradiance(corners: &[Vec3], radiance: f32) -> f32 {
+    let mut sum = 0.0;
+    for i in 0..corners.len() {
+        let (a, b) = (
+            corners[i].normalize(),
+            corners[(i + 1) % corners.len()].normalize(),
+        );
+        let theta = a.dot(b).clamp(-1.0, 1.0).acos();
+        let g = a.cross(b).normalize();
+        sum += theta * g.dot(Vec3::Y);
+    }
+    0.5 * radiance * sum.abs()
+}
+
+#[test]
+fn area_light_matches_lamberts_formula_and_emits_from_its_front_only() {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let floor = store.meshes.insert(Mesh::plane(8.0, 8.0, 1));
+    let lamp = store.meshes.insert(Mesh::plane(1.0, 1.0, 1));
+    let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.5)));
+    let le = 5.0;
+    let e = store.materials.insert(Material::emissive(Vec3::splat(le)));
+    world.spawn((Transform::IDENTITY, floor, grey));
+    // The lamp faces down (its plane's +Y normal rotated to −Y), 1 m above the origin.
+    let lamp_t = Transform::from_translation(Vec3::new(0.3, 1.0, -0.2))
+        .with_rotation(Quat::from_rotation_x(std::f32::consts::PI));
+    world.spawn((lamp_t, lamp, e));
+    let scene = scene_of(&mut world, &store);
+    assert_eq!(scene.emitters.len(), 2);
+    let corners: Vec<Vec3> = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)]
+        .iter()
+        .map(|&(x, z)| Vec3::new(0.3 + x, 1.0, -0.2 + z))
+        .collect();
+    let want = 0.5 / std::f32::consts::PI * polygon_irradiance(&corners, le);
+    // One pixel looking straight down at the origin.
+    let v = View {
+        camera: Camera::orthographic(0.001, 0.01, 10.0),
+        transform: GlobalTransform(
+            Transform::looking_at(Vec3::new(0.0, 0.5, 0.0), Vec3::ZERO, Vec3::Z).to_affine(),
+        ),
+        width: 1,
+        height: 1,
+    };
+    let settings = TraceSettings {
+        spp: 20_000,
+        max_depth: 1,
+        seed: 5,
+        ..Default::default()
+    };
+    let (img, _) = render_path(&scene, &v, &settings, |_, _| {});
+    let got = img[0].x;
+    println!("under a square emitter: path tracer {got:.5}, Lambert's formula {want:.5}");
+    assert!(
+        (got - want).abs() <= 0.01 * want,
+        "path tracer {got}, expected {want} within 1%"
+    );
+
+    // Above the lamp, looking down at its back: it emits nothing there, and the floor is hidden.
+    let above = View {
+        transform: GlobalTransform(
+            Transform::looking_at(
+                Vec3::new(0.3, 3.0, -0.2),
+                Vec3::new(0.3, 0.0, -0.2),
+                Vec3::Z,
+            )
+            .to_affine(),
+        ),
+        ..v
+    };
+    let (back, _) = render_path(
+        &scene,
+        &above,
+        &TraceSettings {
+            spp: 64,
+            ..settings
+        },
+        |_, _| {},
+    );
+    assert!(
+        back[0].max_element() < 1e-3,
+        "the lamp's back should be dark, got {}",
+        back[0]
+    );
+}
+
+/// RMSE of the path tracer against a converged reference falls as spp^−½.
+#[test]
+fn path_tracer_error_falls_as_one_over_root_spp() {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let room = store.meshes.insert(Mesh::cube(2.0));
+    let ball = store.meshes.insert(Mesh::icosphere(0.4, 2));
+    let lamp = store.meshes.insert(Mesh::plane(0.6, 0.6, 1));
+    let white = store.materials.insert(Material::diffuse(Vec3::splat(0.7)));
+    let red = store.materials.insert(Material::phong(
+        Vec3::new(0.7, 0.2, 0.1),
+        Vec3::splat(0.2),
+        20.0,
+    ));
+    let e = store
+        .materials
+        .insert(Material::emissive(Vec3::splat(12.0)));
+    // Inside a box (its faces point outwards; the tracer shades both sides).
+    world.spawn((Transform::IDENTITY, room, white));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.2, -0.6, 0.0)),
+        ball,
+        red,
+    ));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.0, 0.99, 0.0))
+            .with_rotation(Quat::from_rotation_x(std::f32::consts::PI)),
+        lamp,
+        e,
+    ));
+    let scene = scene_of(&mut world, &store);
+    let v = view(
+        Vec3::new(0.0, 0.0, 0.95),
+        Vec3::new(0.0, -0.2, 0.0),
+        12,
+        80.0,
+    );
+    let base = TraceSettings {
+        max_depth: 8,
+        seed: 11,
+        ..Default::default()
+    };
+    let (reference, _) = render_path(
+        &scene,
+        &v,
+        &TraceSettings {
+            spp: 16_384,
+            seed: 12345,
+            ..base
+        },
+        |_, _| {},
+    );
+    let mut points = Vec::new();
+    for spp in [4u32, 16, 64, 256] {
+        // Average the squared error over 4 independent seeds for a stable estimate.
+        let mut mse = 0.0f64;
+        for s in 0..4 {
+            let (img, _) = render_path(
+                &scene,
+                &v,
+                &TraceSettings {
+                    spp,
+                    seed: 1000 + s,
+                    ..base
+                },
+                |_, _| {},
+            );
+            mse += img
+                .iter()
+                .zip(&reference)
+                .map(|(a, b)| ((*a - *b).length_squared() / 3.0) as f64)
+                .sum::<f64>()
+                / img.len() as f64;
+        }
+        let rmse = (mse / 4.0).sqrt();
+        println!("spp {spp:>4}: RMSE {rmse:.5}");
+        points.push(((spp as f64).ln(), rmse.ln()));
+    }
+    let n = points.len() as f64;
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (mx, my) = (sx / n, sy / n);
+    let slope = points.iter().map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
+        / points.iter().map(|(x, _)| (x - mx).powi(2)).sum::<f64>();
+    println!("log-log slope of RMSE against spp: {slope:.3} (expected −0.5 ± 0.1)");
+    assert!(
+        (slope + 0.5).abs() <= 0.1,
+        "slope {slope} outside −0.5 ± 0.1"
+    );
+}

@@ -1,0 +1,491 @@
+//! The frame schedule: raster passes on the GPU, the ray-traced pass on the CPU, composited.
+
+use std::fmt;
+use std::time::{Duration, Instant};
+
+use glam::{Mat4, Vec3, Vec4};
+use hecs::{Entity, World};
+use image::Rgba32FImage;
+use radiant_assets::{AssetStore, Handle};
+use radiant_raster::{FrameStats, GpuContext, RenderError, RenderSettings, RenderTarget};
+use radiant_scene::{Aabb, Camera, GlobalTransform, Mesh, Shading, Transform, Visible};
+use radiant_trace::{
+    AnalyticSphere, BuildStats, RayCounts, Region, SceneCache, TraceSettings, View, render_path,
+    render_whitted,
+};
+
+/// Where the entities that are not ray-traced are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// The GPU raster passes (wgpu).
+    #[default]
+    Gpu,
+    /// The CPU: each entity's own model evaluated at the ray's hit, exactly as the raster pass
+    /// evaluates it, for machines without a GPU.
+    Cpu,
+}
+
+/// Which integrator makes the image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// Each entity with its own model; ray-traced ones by the Whitted tracer.
+    #[default]
+    PerEntity,
+    /// The path tracer for the whole image: the global-illumination reference.
+    Path,
+}
+
+/// Everything a frame can be asked to do.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct FrameSettings {
+    /// Force every entity to one model (the CLI's `--shading`).
+    pub force: Option<Shading>,
+    /// Per-entity models or the path tracer.
+    pub integrator: Integrator,
+    /// GPU or CPU for the raster models.
+    pub backend: Backend,
+    /// Depth, samples, seed and cut-off of the tracers.
+    pub trace: TraceSettings,
+    /// Background radiance.
+    pub background: Vec3,
+}
+
+/// What the ray-traced part of a frame did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TraceReport {
+    /// `"whitted"` or `"path"`.
+    pub integrator: &'static str,
+    /// Rays cast, by kind.
+    pub rays: RayCounts,
+    /// What the hierarchies cost.
+    pub build: BuildStats,
+    /// Pixels traced (primary rays are cast only there).
+    pub traced_pixels: u64,
+    /// Pixels whose value came from the tracer.
+    pub composited_pixels: u64,
+    /// Time spent tracing (excluding the build).
+    pub time: Duration,
+}
+
+/// What a frame did: the raster passes' statistics and the tracer's.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameReport {
+    /// The raster passes (absent with the CPU backend or the path tracer).
+    pub raster: Option<FrameStats>,
+    /// The tracer (absent when no entity is ray-traced: then no ray is cast and no BVH built).
+    pub trace: Option<TraceReport>,
+    /// The whole frame.
+    pub total: Duration,
+}
+
+impl fmt::Display for FrameReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(r) = &self.raster {
+            writeln!(f, "{r}")?;
+        }
+        match &self.trace {
+            None => writeln!(
+                f,
+                "ray tracing: skipped, no ray-traced entity (0 rays, no BVH)"
+            )?,
+            Some(t) => {
+                writeln!(
+                    f,
+                    "ray tracing ({}): {:.2} ms over {} pixels, {} composited; BVH: {} BLAS built, TLAS {} ({:.2} ms)",
+                    t.integrator,
+                    t.time.as_secs_f64() * 1e3,
+                    t.traced_pixels,
+                    t.composited_pixels,
+                    t.build.blas_builds,
+                    if t.build.tlas_rebuilt {
+                        "rebuilt"
+                    } else {
+                        "reused"
+                    },
+                    t.build.build_time.as_secs_f64() * 1e3
+                )?;
+                let r = &t.rays;
+                writeln!(
+                    f,
+                    "  rays: {} primary, {} shadow, {} reflection, {} refraction, {} bounce ({} total)",
+                    r.primary,
+                    r.shadow,
+                    r.reflection,
+                    r.refraction,
+                    r.bounce,
+                    r.total()
+                )?;
+            }
+        }
+        write!(f, "total: {:.2} ms", self.total.as_secs_f64() * 1e3)
+    }
+}
+
+/// Renders worlds: the raster passes on the GPU for each entity that asks for them, and the
+/// CPU tracer for the ray-traced ones, composited by depth.
+pub struct Renderer {
+    gpu: Option<radiant_raster::Renderer>,
+    cache: SceneCache,
+}
+
+impl Renderer {
+    /// A renderer on a host's device.
+    pub fn new(ctx: GpuContext) -> Self {
+        Self {
+            gpu: Some(radiant_raster::Renderer::new(ctx)),
+            cache: SceneCache::new(),
+        }
+    }
+
+    /// A renderer with a device of its own.
+    pub fn headless() -> Result<Self, RenderError> {
+        Ok(Self {
+            gpu: Some(radiant_raster::Renderer::headless()?),
+            cache: SceneCache::new(),
+        })
+    }
+
+    /// A renderer without a GPU: only [`Backend::Cpu`] and the path tracer work.
+    pub fn cpu_only() -> Self {
+        Self {
+            gpu: None,
+            cache: SceneCache::new(),
+        }
+    }
+
+    /// The raster renderer, if there is a GPU.
+    pub fn raster(&mut self) -> Option<&mut radiant_raster::Renderer> {
+        self.gpu.as_mut()
+    }
+
+    /// The device, if there is a GPU.
+    pub fn context(&self) -> Option<&GpuContext> {
+        self.gpu.as_ref().map(|g| g.context())
+    }
+
+    /// Meshes whose BLAS the tracer holds.
+    pub fn traced_meshes(&self) -> usize {
+        self.cache.meshes()
+    }
+
+    /// Renders into a GPU target: raster passes, then the ray-traced pixels composited in and
+    /// written back, so the target holds the whole frame (for [`present`](Self::present) or
+    /// [`RenderTarget::read`]).
+    pub fn render(
+        &mut self,
+        world: &World,
+        assets: &AssetStore,
+        camera: Entity,
+        target: &RenderTarget,
+        settings: &FrameSettings,
+    ) -> Result<FrameReport, RenderError> {
+        let start = Instant::now();
+        let (w, h) = (target.width(), target.height());
+        let stats =
+            self.gpu_mut()?
+                .render(world, assets, camera, target, &raster_settings(settings))?;
+        let mut report = FrameReport {
+            raster: Some(stats),
+            ..FrameReport::default()
+        };
+        if has_ray_traced(world, settings.force) {
+            let mut image = target.read(self.gpu_mut()?.context())?;
+            report.trace = Some(self.composite(world, assets, camera, w, h, settings, &mut image)?);
+            target.write(self.gpu_mut()?.context(), &image)?;
+        }
+        report.total = start.elapsed();
+        Ok(report)
+    }
+
+    /// Renders a `(width, height)` image in memory, on the GPU or the CPU as `settings` asks.
+    /// `progress` hears `(samples done, samples total)` from the path tracer.
+    pub fn render_image(
+        &mut self,
+        world: &World,
+        assets: &AssetStore,
+        camera: Entity,
+        (width, height): (u32, u32),
+        settings: &FrameSettings,
+        progress: impl FnMut(u32, u32),
+    ) -> Result<(Rgba32FImage, FrameReport), RenderError> {
+        let start = Instant::now();
+        let view = view_of(world, camera, width, height)?;
+        let mut report = FrameReport::default();
+        let image = match (settings.integrator, settings.backend) {
+            (Integrator::Path, _) => {
+                let (scene, build) = self
+                    .cache
+                    .build_with(world, assets, settings.force, |_| true);
+                let t0 = Instant::now();
+                let (pixels, rays) = render_path(&scene, &view, &settings.trace, progress);
+                report.trace = Some(TraceReport {
+                    integrator: "path",
+                    rays,
+                    build,
+                    traced_pixels: pixels.len() as u64,
+                    composited_pixels: pixels.len() as u64,
+                    time: t0.elapsed(),
+                });
+                to_image(
+                    width,
+                    height,
+                    pixels.into_iter().map(Some),
+                    settings.background,
+                )
+            }
+            (Integrator::PerEntity, Backend::Cpu) => {
+                let (scene, build) = self
+                    .cache
+                    .build_with(world, assets, settings.force, |_| true);
+                let t0 = Instant::now();
+                let trace = TraceSettings {
+                    background: settings.background,
+                    ..settings.trace
+                };
+                let (pixels, rays) =
+                    render_whitted(&scene, &view, &trace, Region::full(width, height), false);
+                report.trace = Some(TraceReport {
+                    integrator: "whitted (cpu backend)",
+                    rays,
+                    build,
+                    traced_pixels: pixels.len() as u64,
+                    composited_pixels: pixels.len() as u64,
+                    time: t0.elapsed(),
+                });
+                to_image(width, height, pixels.into_iter(), settings.background)
+            }
+            (Integrator::PerEntity, Backend::Gpu) => {
+                let gpu = self.gpu_mut()?;
+                let target = gpu.create_target(width, height)?;
+                report.raster =
+                    Some(gpu.render(world, assets, camera, &target, &raster_settings(settings))?);
+                let mut image = target.read(gpu.context())?;
+                if has_ray_traced(world, settings.force) {
+                    report.trace = Some(
+                        self.composite(world, assets, camera, width, height, settings, &mut image)?,
+                    );
+                }
+                image
+            }
+        };
+        report.total = start.elapsed();
+        Ok((image, report))
+    }
+
+    /// Traces the pixels that ray-traced entities cover and writes those whose nearest hit is
+    /// ray-traced into `image`.
+    #[allow(clippy::too_many_arguments)]
+    fn composite(
+        &mut self,
+        world: &World,
+        assets: &AssetStore,
+        camera: Entity,
+        width: u32,
+        height: u32,
+        settings: &FrameSettings,
+        image: &mut Rgba32FImage,
+    ) -> Result<TraceReport, RenderError> {
+        let view = view_of(world, camera, width, height)?;
+        // Every entity goes into the BVH: reflections and refractions see the whole scene, and
+        // primary rays find the nearest surface, so occlusion is exact both ways.
+        let (scene, build) = self
+            .cache
+            .build_with(world, assets, settings.force, |_| true);
+        let region = covered_region(world, assets, &view, settings.force);
+        let t0 = Instant::now();
+        let trace = TraceSettings {
+            background: settings.background,
+            ..settings.trace
+        };
+        let (pixels, rays) = render_whitted(&scene, &view, &trace, region, true);
+        let rw = region.x1 - region.x0;
+        let mut composited = 0;
+        for (i, p) in pixels.iter().enumerate() {
+            if let Some(c) = p {
+                let (x, y) = (
+                    region.x0 + i as u32 % rw.max(1),
+                    region.y0 + i as u32 / rw.max(1),
+                );
+                image.put_pixel(x, y, image::Rgba([c.x, c.y, c.z, 1.0]));
+                composited += 1;
+            }
+        }
+        Ok(TraceReport {
+            integrator: "whitted",
+            rays,
+            build,
+            traced_pixels: region.area(),
+            composited_pixels: composited,
+            time: t0.elapsed(),
+        })
+    }
+
+    /// Tone-maps a target onto a window's surface; see
+    /// [`radiant_raster::Renderer::present`]. Does nothing without a GPU.
+    pub fn present(
+        &mut self,
+        target: &RenderTarget,
+        view: &radiant_raster::wgpu::TextureView,
+        format: radiant_raster::wgpu::TextureFormat,
+        exposure: radiant_raster::Exposure,
+    ) {
+        if let Some(gpu) = self.gpu.as_mut() {
+            gpu.present(target, view, format, exposure);
+        }
+    }
+
+    /// A new render target on this renderer's device.
+    pub fn create_target(&self, width: u32, height: u32) -> Result<RenderTarget, RenderError> {
+        match &self.gpu {
+            Some(g) => g.create_target(width, height),
+            None => Err(RenderError::Gpu("this renderer has no GPU".into())),
+        }
+    }
+
+    fn gpu_mut(&mut self) -> Result<&mut radiant_raster::Renderer, RenderError> {
+        self.gpu
+            .as_mut()
+            .ok_or_else(|| RenderError::Gpu("this renderer has no GPU; use the CPU backend".into()))
+    }
+}
+
+fn raster_settings(settings: &FrameSettings) -> RenderSettings {
+    RenderSettings {
+        force: settings.force,
+        // Ray-traced entities are left to the tracer, which composites them in.
+        ray_traced_stand_in: None,
+        background: settings.background,
+    }
+}
+
+fn to_image(
+    width: u32,
+    height: u32,
+    pixels: impl Iterator<Item = Option<Vec3>>,
+    background: Vec3,
+) -> Rgba32FImage {
+    let mut image = Rgba32FImage::new(width, height);
+    for (p, v) in image.pixels_mut().zip(pixels) {
+        let c = v.unwrap_or(background);
+        p.0 = [c.x, c.y, c.z, 1.0];
+    }
+    image
+}
+
+fn view_of(world: &World, camera: Entity, width: u32, height: u32) -> Result<View, RenderError> {
+    let cam = *world
+        .get::<&Camera>(camera)
+        .map_err(|_| RenderError::NoCamera(camera))?;
+    let transform = world
+        .get::<&GlobalTransform>(camera)
+        .map(|g| *g)
+        .or_else(|_| {
+            world
+                .get::<&Transform>(camera)
+                .map(|t| GlobalTransform(t.to_affine()))
+        })
+        .unwrap_or_default();
+    Ok(View {
+        camera: cam,
+        transform,
+        width,
+        height,
+    })
+}
+
+fn has_ray_traced(world: &World, force: Option<Shading>) -> bool {
+    match force {
+        Some(s) => {
+            s == Shading::RayTraced && world.query::<&Handle<Mesh>>().iter().next().is_some()
+        }
+        None => world
+            .query::<(&Shading, Option<&Visible>)>()
+            .iter()
+            .any(|(s, v)| *s == Shading::RayTraced && v.is_none_or(|v| v.0)),
+    }
+}
+
+/// The screen rectangle that the visible ray-traced entities can cover: their world bounds
+/// projected, or the whole image if any is behind the eye.
+fn covered_region(
+    world: &World,
+    assets: &AssetStore,
+    view: &View,
+    force: Option<Shading>,
+) -> Region {
+    let full = Region::full(view.width, view.height);
+    let aspect = view.camera.aspect_for(view.width, view.height);
+    let vp: Mat4 = view.camera.projection_matrix(aspect) * Camera::view_matrix(&view.transform);
+    let (mut x0, mut y0, mut x1, mut y1) = (
+        f32::INFINITY,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NEG_INFINITY,
+    );
+    let mut any = false;
+    for (mesh, sphere, shading, global, visible) in world
+        .query::<(
+            Option<&Handle<Mesh>>,
+            Option<&AnalyticSphere>,
+            Option<&Shading>,
+            Option<&GlobalTransform>,
+            Option<&Visible>,
+        )>()
+        .iter()
+    {
+        let s = force.unwrap_or(shading.copied().unwrap_or_default());
+        if s != Shading::RayTraced || visible.is_some_and(|v| !v.0) {
+            continue;
+        }
+        let local = match (sphere, mesh) {
+            (Some(sp), _) => Aabb {
+                min: Vec3::splat(-sp.radius.abs()),
+                max: Vec3::splat(sp.radius.abs()),
+            },
+            (None, Some(h)) => match assets.meshes.get(*h) {
+                Some(m) => m.aabb(),
+                None => continue,
+            },
+            (None, None) => continue,
+        };
+        if local.is_empty() {
+            continue;
+        }
+        let b = local.transformed(&global.copied().unwrap_or_default().0);
+        for i in 0..8 {
+            let c = Vec3::new(
+                if i & 1 == 0 { b.min.x } else { b.max.x },
+                if i & 2 == 0 { b.min.y } else { b.max.y },
+                if i & 4 == 0 { b.min.z } else { b.max.z },
+            );
+            let clip: Vec4 = vp * c.extend(1.0);
+            if clip.w <= 1e-6 {
+                return full;
+            }
+            let ndc = clip.truncate() / clip.w;
+            let px = (ndc.x + 1.0) * 0.5 * view.width as f32;
+            let py = (1.0 - ndc.y) * 0.5 * view.height as f32;
+            x0 = x0.min(px);
+            x1 = x1.max(px);
+            y0 = y0.min(py);
+            y1 = y1.max(py);
+            any = true;
+        }
+    }
+    if !any {
+        return Region {
+            x0: 0,
+            y0: 0,
+            x1: 0,
+            y1: 0,
+        };
+    }
+    let clamp_x = |v: f32| v.clamp(0.0, view.width as f32) as u32;
+    let clamp_y = |v: f32| v.clamp(0.0, view.height as f32) as u32;
+    Region {
+        x0: clamp_x(x0.floor() - 1.0),
+        y0: clamp_y(y0.floor() - 1.0),
+        x1: clamp_x(x1.ceil() + 1.0),
+        y1: clamp_y(y1.ceil() + 1.0),
+    }
+}

@@ -1,0 +1,208 @@
+//! The frame schedule: ray-traced entities traced on the CPU and composited by depth with the
+//! raster passes; nothing traced when nothing asks for it; and the CPU evaluation of every
+//! raster model agreeing with the GPU's.
+
+use radiant::crates::raster::testing::{error_stats, renderer_or_skip};
+use radiant::glam::{Quat, Vec3};
+use radiant::{
+    AssetStore, Backend, Camera, DirectionalLight, FrameSettings, Material, Mesh, PointLight,
+    Renderer, Scene, Shading, Transform, propagate_transforms,
+};
+
+fn facade(test: &str) -> Option<Renderer> {
+    renderer_or_skip(test).map(|r| Renderer::new(r.context().clone()))
+}
+
+/// Per-pixel largest channel difference of two linear images.
+fn differences(a: &image::Rgba32FImage, b: &image::Rgba32FImage) -> Vec<f32> {
+    a.pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| (0..3).map(|c| (p.0[c] - q.0[c]).abs()).fold(0.0, f32::max))
+        .collect()
+}
+
+fn world_with(shadings: [Shading; 3]) -> (hecs::World, AssetStore, hecs::Entity) {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let ball = store.meshes.insert(Mesh::icosphere(0.6, 4));
+    let cube = store.meshes.insert(Mesh::cube(1.0));
+    let floor = store.meshes.insert(Mesh::plane(8.0, 8.0, 4));
+    let red = store.materials.insert(Material::phong(
+        Vec3::new(0.8, 0.2, 0.1),
+        Vec3::splat(0.4),
+        40.0,
+    ));
+    let mirror = store.materials.insert(Material {
+        kd: Vec3::splat(0.1),
+        kr: Vec3::splat(0.8),
+        ..Material::default()
+    });
+    let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.6)));
+    // A mirror sphere in front of a cube, and the cube partly in front of... the floor and a
+    // red sphere, so occlusion runs both ways between traced and rasterised entities.
+    world.spawn((
+        Transform::from_translation(Vec3::new(-0.4, 0.6, 0.8)),
+        ball,
+        mirror,
+        shadings[0],
+    ));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.3, 0.5, -0.4))
+            .with_rotation(Quat::from_rotation_y(0.5)),
+        cube,
+        red,
+        shadings[1],
+    ));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.9, 0.6, -1.6)),
+        ball,
+        red,
+        shadings[2],
+    ));
+    world.spawn((Transform::IDENTITY, floor, grey, Shading::Phong));
+    world.spawn((
+        PointLight::new(15.0),
+        Transform::from_translation(Vec3::new(2.0, 3.0, 2.0)),
+    ));
+    world.spawn((DirectionalLight::new(
+        Vec3::splat(0.8),
+        Vec3::new(-0.2, -1.0, -0.5),
+    ),));
+    let camera = world.spawn((
+        Camera::perspective(45f32.to_radians(), 0.1, 50.0),
+        Transform::looking_at(Vec3::new(0.5, 2.0, 4.5), Vec3::new(0.0, 0.5, 0.0), Vec3::Y),
+    ));
+    propagate_transforms(&mut world);
+    (world, store, camera)
+}
+
+#[test]
+fn a_scene_without_ray_traced_entities_casts_no_ray_and_builds_no_bvh() {
+    let Some(mut r) = facade("a_scene_without_ray_traced_entities_casts_no_ray_and_builds_no_bvh")
+    else {
+        return;
+    };
+    let (world, store, camera) = world_with([Shading::Phong, Shading::Gouraud, Shading::Flat]);
+    let (_, report) = r
+        .render_image(
+            &world,
+            &store,
+            camera,
+            (64, 48),
+            &FrameSettings::default(),
+            |_, _| {},
+        )
+        .unwrap();
+    println!("{report}");
+    assert!(
+        report.trace.is_none(),
+        "no ray-traced entity: no trace report"
+    );
+    assert_eq!(r.traced_meshes(), 0, "no BVH was built");
+    assert!(report.to_string().contains("0 rays, no BVH"));
+}
+
+#[test]
+fn traced_and_rasterised_entities_occlude_each_other_exactly() {
+    let Some(mut r) = facade("traced_and_rasterised_entities_occlude_each_other_exactly") else {
+        return;
+    };
+    let (world, store, camera) =
+        world_with([Shading::RayTraced, Shading::Phong, Shading::RayTraced]);
+    let (w, h) = (160, 120);
+    let (gpu, report) = r
+        .render_image(
+            &world,
+            &store,
+            camera,
+            (w, h),
+            &FrameSettings::default(),
+            |_, _| {},
+        )
+        .unwrap();
+    println!("{report}");
+    let trace = report.trace.expect("ray-traced entities are traced");
+    assert!(
+        trace.traced_pixels < (w * h) as u64,
+        "only the covered region is traced ({} pixels)",
+        trace.traced_pixels
+    );
+    assert!(trace.rays.reflection > 0 && trace.rays.shadow > 0);
+    // The CPU backend traces every pixel and shades the raster entities itself: where both agree,
+    // the composite put every surface in front of the right one.
+    let cpu_settings = FrameSettings {
+        backend: Backend::Cpu,
+        ..FrameSettings::default()
+    };
+    let (cpu, _) = r
+        .render_image(&world, &store, camera, (w, h), &cpu_settings, |_, _| {})
+        .unwrap();
+    let mut d = differences(&gpu, &cpu);
+    let off = d.iter().filter(|&&e| e > 0.02).count() as f32 / d.len() as f32;
+    let st = error_stats(&mut d);
+    // Metric: per-pixel largest channel difference in linear radiance. Edge pixels may differ
+    // (rasterisation rules against ray hits at pixel centres), so the bound is on the fraction
+    // of pixels off by more than 0.02 and on the mean.
+    println!(
+        "GPU composite vs CPU backend: {st}; {:.3} % of pixels off by more than 0.02",
+        off * 100.0
+    );
+    assert!(
+        off <= 0.01,
+        "{:.2} % of pixels differ by more than 0.02 (tolerance 1 %)",
+        off * 100.0
+    );
+    assert!(st.mean <= 0.003, "mean difference {} > 0.003", st.mean);
+}
+
+#[test]
+fn cpu_shading_agrees_with_the_raster_passes_on_the_showcase() {
+    let Some(mut r) = facade("cpu_shading_agrees_with_the_raster_passes_on_the_showcase") else {
+        return;
+    };
+    let scene = Scene::parse(radiant::SHOWCASE, "showcase.toml").unwrap();
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let spawned = store.spawn_scene(&scene, &mut world);
+    propagate_transforms(&mut world);
+    let camera = spawned.camera.unwrap();
+    let (w, h) = (240, 135);
+    for model in [
+        Shading::Phong,
+        Shading::Flat,
+        Shading::Gouraud,
+        Shading::BlinnPhong,
+    ] {
+        let gpu_settings = FrameSettings {
+            force: Some(model),
+            ..FrameSettings::default()
+        };
+        let cpu_settings = FrameSettings {
+            backend: Backend::Cpu,
+            ..gpu_settings
+        };
+        let (gpu, _) = r
+            .render_image(&world, &store, camera, (w, h), &gpu_settings, |_, _| {})
+            .unwrap();
+        let (cpu, _) = r
+            .render_image(&world, &store, camera, (w, h), &cpu_settings, |_, _| {})
+            .unwrap();
+        let mut d = differences(&gpu, &cpu);
+        let off = d.iter().filter(|&&e| e > 0.02).count() as f32 / d.len() as f32;
+        let st = error_stats(&mut d);
+        println!(
+            "{model}: tracer vs raster on the showcase: {st}; {:.3} % of pixels off by more than 0.02",
+            off * 100.0
+        );
+        assert!(
+            off <= 0.01,
+            "{model}: {:.2} % of pixels differ by more than 0.02 (tolerance 1 %)",
+            off * 100.0
+        );
+        assert!(
+            st.mean <= 0.003,
+            "{model}: mean difference {} > 0.003",
+            st.mean
+        );
+    }
+}
