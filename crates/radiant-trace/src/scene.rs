@@ -132,7 +132,9 @@ pub struct Interaction {
     pub vertex_normals: [Vec3; 3],
 }
 
-/// Keeps hierarchies between frames; see the [module docs](self).
+/// Keeps hierarchies between frames. It rebuilds a mesh's BLAS only when the mesh's generation
+/// changes, the TLAS only when an instance's world bounds change or instances come and go, and
+/// nothing when nothing changed; [`BuildStats`] says what it did.
 #[derive(Default)]
 pub struct SceneCache {
     meshes: HashMap<Handle<Mesh>, (u64, Arc<MeshGeometry>)>,
