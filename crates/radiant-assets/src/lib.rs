@@ -9,9 +9,11 @@
 //! [generation](Assets::generation) of every asset they uploaded and upload again only what
 //! changed.
 //!
-//! Loading from files (glTF, images) and hot reload build on this store in a later stage: a
-//! handle can be [reserved](Assets::reserve) before its data exists and filled when a load
-//! finishes, without the handle changing. Today, assets come from code and from scene files.
+//! Loading from files and hot reload build on this store: a handle can be
+//! [reserved](Assets::reserve) before its data exists and filled when a load finishes, without
+//! the handle changing. Today, assets come from code, from scene files, and glTF geometry can
+//! be read with the [`gltf`](mod@gltf) module (used by the ray-casting benchmark); the full importer
+//! (materials, lights, cameras, textures) and hot reload are still to come.
 //!
 //! # Example
 //!
@@ -29,6 +31,8 @@
 //! let mesh = *world.get::<&radiant_assets::Handle<Mesh>>(spawned.entities[0]).unwrap();
 //! assert_eq!(store.meshes.get(mesh).unwrap().triangle_count(), 12);
 //! ```
+
+pub mod gltf;
 
 pub use radiant_scene::asset::{Assets, Handle};
 

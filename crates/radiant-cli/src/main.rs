@@ -12,6 +12,7 @@
 mod bench;
 mod inspect;
 mod render;
+mod trace_bench;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -81,6 +82,46 @@ enum Command {
         #[arg(long, default_value = "clamp")]
         tone_map: radiant::ToneMap,
     },
+    /// Ray-casting benchmark: build a BVH over a glTF model's default scene (flattened with its
+    /// node transforms) and cast rays at it, closest-hit or any-hit.
+    ///
+    /// Without --rays it casts its own two sets: 1024×1024 tiled primary rays from a camera
+    /// framing the model, and 2^20 cosine-distributed bounce rays from random surface points.
+    /// Ray files are little-endian f32 records [ox, oy, oz, dx, dy, dz] (t from 0 to ∞, in units
+    /// of the direction, which need not be normalised), so the same rays can be given to another
+    /// ray tracer. --out writes one little-endian f32 per ray: the hit distance or +∞ (with
+    /// --any-hit: 0 for occluded, +∞ otherwise).
+    TraceBench {
+        /// The model: .gltf or .glb.
+        model: PathBuf,
+        /// A ray file to cast instead of the built-in sets.
+        #[arg(long)]
+        rays: Option<PathBuf>,
+        /// Where to write the results.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Any-hit queries (shadow rays) instead of closest-hit.
+        #[arg(long)]
+        any_hit: bool,
+        /// End with one JSON line: {"tris", "rays", "threads", "build_s", "mrays_s", …}.
+        #[arg(long)]
+        json: bool,
+        /// Replicate the model on a K×K×K grid (K = 4 turns DamagedHelmet into ~10^6 triangles).
+        #[arg(long, default_value_t = 1)]
+        grid: u32,
+        /// Timed runs per ray set; the median is reported.
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+        /// Side of the square image of built-in primary rays.
+        #[arg(long, default_value_t = 1024)]
+        primary_size: u32,
+        /// Number of built-in bounce rays.
+        #[arg(long, default_value_t = 1 << 20)]
+        bounces: usize,
+    },
     /// List the GPU adapters wgpu can see (honouring WGPU_BACKEND), and the one `render` picks.
     Adapters,
     /// Benchmarks. Each prints a Markdown table and the adapter it ran on.
@@ -148,6 +189,29 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect { scene } => inspect::run(scene.as_deref()),
+        Command::TraceBench {
+            model,
+            rays,
+            out,
+            threads,
+            any_hit,
+            json,
+            grid,
+            runs,
+            primary_size,
+            bounces,
+        } => trace_bench::run(&trace_bench::Options {
+            primary_size: primary_size.clamp(1, 16384),
+            bounces,
+            model,
+            rays,
+            out,
+            threads,
+            any_hit,
+            json,
+            grid: grid.clamp(1, 64),
+            runs,
+        }),
         Command::Adapters => {
             let all = radiant::list_adapters();
             if all.is_empty() {

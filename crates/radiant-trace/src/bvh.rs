@@ -6,7 +6,7 @@
 //! and once the depth left is only what median splits need, every split is a median split, so
 //! the tree's depth stays within [`MAX_DEPTH`] and the traversal stack.
 
-use glam::Vec3;
+use glam::{BVec3A, Vec3, Vec3A, Vec4};
 
 use crate::ray::gamma;
 
@@ -16,32 +16,62 @@ pub const MAX_LEAF: usize = 8;
 /// The deepest a tree may be; traversal stacks hold this many entries.
 pub const MAX_DEPTH: usize = 64;
 const BINS: usize = 16;
+/// SAH cost of visiting a node (testing its two children's boxes), relative to...
+const TRAVERSE_COST: f32 = 1.0;
+/// ...the cost of one triangle test.
+const INTERSECT_COST: f32 = 2.0;
 /// Subtrees with more primitives than this are built on two threads.
 const PARALLEL_THRESHOLD: usize = 8192;
 
 /// One node: its bounds, and either two children (`a` and `a + 1`) or a run of primitives.
 ///
-/// 32 bytes. `b`'s top bit marks an interior node; a leaf's `b` is its primitive count.
+/// 32 bytes, as two 16-byte halves that load straight into SIMD registers: the minimum corner
+/// with `a` in its fourth lane, the maximum corner with `b`. `b`'s top bit marks an interior
+/// node; a leaf's `b` is its primitive count. (The integers are stored by their bit patterns.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
 pub struct BvhNode {
-    /// Minimum corner.
-    pub min: [f32; 3],
-    /// Interior: index of the first child. Leaf: index of the first primitive.
-    pub a: u32,
-    /// Maximum corner.
-    pub max: [f32; 3],
-    /// Interior: `INTERIOR`. Leaf: number of primitives.
-    pub b: u32,
+    lo: [f32; 4],
+    hi: [f32; 4],
 }
 
 const INTERIOR: u32 = 0x8000_0000;
 
 impl BvhNode {
+    fn new(min: Vec3, a: u32, max: Vec3, b: u32) -> Self {
+        Self {
+            lo: [min.x, min.y, min.z, f32::from_bits(a)],
+            hi: [max.x, max.y, max.z, f32::from_bits(b)],
+        }
+    }
+
     /// Whether the node is a leaf.
     #[inline]
     pub fn is_leaf(&self) -> bool {
-        self.b & INTERIOR == 0
+        self.b() & INTERIOR == 0
+    }
+
+    /// Interior: the index of the first child (the second is next to it). Leaf: the slot of
+    /// the first primitive.
+    #[inline]
+    pub fn a(&self) -> u32 {
+        self.lo[3].to_bits()
+    }
+
+    /// Leaf: the number of primitives. Interior: a flag.
+    #[inline]
+    pub fn b(&self) -> u32 {
+        self.hi[3].to_bits()
+    }
+
+    /// The minimum corner.
+    pub fn min(&self) -> Vec3 {
+        Vec3::new(self.lo[0], self.lo[1], self.lo[2])
+    }
+
+    /// The maximum corner.
+    pub fn max(&self) -> Vec3 {
+        Vec3::new(self.hi[0], self.hi[1], self.hi[2])
     }
 }
 
@@ -136,12 +166,7 @@ impl Bvh {
             .collect();
         let root = build(&mut refs, 0, 0);
         let mut nodes = Vec::with_capacity(prims.len() * 2 / MAX_LEAF.max(1) + 2);
-        nodes.push(BvhNode {
-            min: [0.0; 3],
-            a: 0,
-            max: [0.0; 3],
-            b: 0,
-        });
+        nodes.push(BvhNode::new(Vec3::ZERO, 0, Vec3::ZERO, 0));
         let mut depth = 0;
         flatten(&root, 0, &mut nodes, 0, &mut depth);
         Self {
@@ -155,40 +180,34 @@ impl Bvh {
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         self.nodes
             .first()
-            .map(|n| (Vec3::from(n.min), Vec3::from(n.max)))
+            .map(|n| (n.min(), n.max()))
     }
 
     /// Visits the leaves a ray may hit, nearest first, calling `leaf(first, count, t_max)` for
     /// each. `leaf` may shrink `t_max` (closest hit) and returns `true` to stop the walk
     /// (any hit).
     #[inline]
-    pub fn traverse(
-        &self,
-        o: Vec3,
-        inv_d: Vec3,
-        t_max: &mut f32,
-        mut leaf: impl FnMut(usize, usize, &mut f32) -> bool,
-    ) {
+    pub fn traverse(&self, o: Vec3, inv_d: Vec3, t_max: &mut f32, mut leaf: impl FnMut(usize, usize, &mut f32) -> bool) {
         if self.nodes.is_empty() {
             return;
         }
-        let root = &self.nodes[0];
-        if slab(root, o, inv_d, *t_max).is_none() {
+        let slabs = Slabs::new(o, inv_d);
+        if slabs.enter(&self.nodes[0], *t_max).is_none() {
             return;
         }
-        let mut stack = [(0u32, 0f32); MAX_DEPTH * 2];
+        let mut stack = [(0u32, 0f32); MAX_DEPTH];
         let mut sp = 0usize;
         let mut node = 0usize;
         loop {
             let n = &self.nodes[node];
             if n.is_leaf() {
-                if leaf(n.a as usize, n.b as usize, t_max) {
+                if leaf(n.a() as usize, n.b() as usize, t_max) {
                     return;
                 }
             } else {
-                let (l, r) = (n.a as usize, n.a as usize + 1);
-                let tl = slab(&self.nodes[l], o, inv_d, *t_max);
-                let tr = slab(&self.nodes[r], o, inv_d, *t_max);
+                let (l, r) = (n.a() as usize, n.a() as usize + 1);
+                let tl = slabs.enter(&self.nodes[l], *t_max);
+                let tr = slabs.enter(&self.nodes[r], *t_max);
                 match (tl, tr) {
                     (Some(a), Some(b)) => {
                         let (near, far, tf) = if a <= b { (l, r, b) } else { (r, l, a) };
@@ -224,31 +243,44 @@ impl Bvh {
     }
 }
 
-/// The ray's entry distance into a node's box, if it enters before `t_max`.
-///
-/// As in pbrt-v4, the far distance is enlarged by 2γ₃ so that rounding never misses a box the
-/// ray grazes, and a NaN bound (`0 · ∞`: an axis-parallel ray in a slab's plane) fails every
-/// comparison and so leaves the interval unconstrained. `f32::min`/`max` would not do: they
-/// turn `min(NaN, ∞)` into `∞` and reject the box.
-#[inline(always)]
-fn slab(n: &BvhNode, o: Vec3, inv_d: Vec3, t_max: f32) -> Option<f32> {
-    let mut t0 = 0.0f32;
-    let mut t1 = t_max;
-    for i in 0..3 {
-        let mut near = (n.min[i] - o[i]) * inv_d[i];
-        let mut far = (n.max[i] - o[i]) * inv_d[i];
-        if near > far {
-            std::mem::swap(&mut near, &mut far);
-        }
-        far *= 1.0 + 2.0 * gamma(3);
-        if near > t0 {
-            t0 = near;
-        }
-        if far < t1 {
-            t1 = far;
+/// A ray prepared for slab tests: per axis, which of a box's planes it meets first.
+struct Slabs {
+    o: Vec3A,
+    inv: Vec3A,
+    neg: BVec3A,
+}
+
+impl Slabs {
+    #[inline(always)]
+    fn new(o: Vec3, inv_d: Vec3) -> Self {
+        let inv = Vec3A::from(inv_d);
+        Self {
+            o: Vec3A::from(o),
+            inv,
+            neg: inv.cmplt(Vec3A::ZERO),
         }
     }
-    (t0 <= t1).then_some(t0)
+
+    /// The ray's entry distance into a node's box, if it enters before `t_max`.
+    ///
+    /// The near and far planes are chosen by the direction's signs (Williams et al. 2005), the
+    /// far distance is enlarged by 2γ₃ so that rounding never misses a grazed box (pbrt-v4),
+    /// and a NaN distance (`0 · ∞`: an axis-parallel ray in a slab's plane) leaves the interval
+    /// unconstrained, as pbrt's comparisons do.
+    #[inline(always)]
+    fn enter(&self, n: &BvhNode, t_max: f32) -> Option<f32> {
+        let lo = Vec3A::from_vec4(Vec4::from_array(n.lo));
+        let hi = Vec3A::from_vec4(Vec4::from_array(n.hi));
+        let near_planes = Vec3A::select(self.neg, hi, lo);
+        let far_planes = Vec3A::select(self.neg, lo, hi);
+        let near = (near_planes - self.o) * self.inv;
+        let far = (far_planes - self.o) * self.inv * (1.0 + 2.0 * gamma(3));
+        let near = Vec3A::select(near.cmpeq(near), near, Vec3A::NEG_INFINITY);
+        let far = Vec3A::select(far.cmpeq(far), far, Vec3A::INFINITY);
+        let t0 = near.max_element().max(0.0);
+        let t1 = far.min_element().min(t_max);
+        (t0 <= t1).then_some(t0)
+    }
 }
 
 fn leaf(refs: &[PrimRef], first: usize) -> Build {
@@ -283,7 +315,7 @@ fn build(refs: &mut [PrimRef], first: usize, depth: usize) -> Build {
 
     if !force_median && extent.max_element() > 0.0 {
         // Binned SAH over all three axes.
-        let leaf_cost = n as f32;
+        let leaf_cost = n as f32 * INTERSECT_COST;
         let mut best = (f32::INFINITY, 0usize, 0usize);
         for axis in 0..3 {
             if extent[axis] <= 0.0 {
@@ -316,8 +348,9 @@ fn build(refs: &mut [PrimRef], first: usize, depth: usize) -> Build {
                 if cnt == 0 || right_count[i + 1] == 0 {
                     continue;
                 }
-                let cost = 1.0
-                    + (acc.area() * cnt as f32 + right_area[i + 1] * right_count[i + 1] as f32)
+                let cost = TRAVERSE_COST
+                    + INTERSECT_COST
+                        * (acc.area() * cnt as f32 + right_area[i + 1] * right_count[i + 1] as f32)
                         / bounds.area().max(f32::MIN_POSITIVE);
                 if cost < best.0 {
                     best = (cost, axis, i + 1);
@@ -393,24 +426,14 @@ fn flatten(b: &Build, at: usize, nodes: &mut Vec<BvhNode>, depth: usize, max_dep
             first,
             count,
         } => {
-            nodes[at] = BvhNode {
-                min: bounds.min.to_array(),
-                a: *first as u32,
-                max: bounds.max.to_array(),
-                b: *count as u32,
-            };
+            nodes[at] = BvhNode::new(bounds.min, *first as u32, bounds.max, *count as u32);
         }
         Build::Interior { bounds, children } => {
             let left = nodes.len();
             let blank = nodes[at];
             nodes.push(blank);
             nodes.push(blank);
-            nodes[at] = BvhNode {
-                min: bounds.min.to_array(),
-                a: left as u32,
-                max: bounds.max.to_array(),
-                b: INTERIOR,
-            };
+            nodes[at] = BvhNode::new(bounds.min, left as u32, bounds.max, INTERIOR);
             flatten(&children[0], left, nodes, depth + 1, max_depth);
             flatten(&children[1], left + 1, nodes, depth + 1, max_depth);
         }
@@ -447,9 +470,9 @@ mod tests {
         let mut seen = vec![0u32; pts.len()];
         for n in &bvh.nodes {
             if n.is_leaf() {
-                for slot in n.a..n.a + n.b {
+                for slot in n.a()..n.a() + n.b() {
                     let p = pts[bvh.order[slot as usize] as usize];
-                    assert!(p.cmpge(Vec3::from(n.min)).all() && p.cmple(Vec3::from(n.max)).all());
+                    assert!(p.cmpge(n.min()).all() && p.cmple(n.max()).all());
                     seen[bvh.order[slot as usize] as usize] += 1;
                 }
             }
@@ -466,7 +489,7 @@ mod tests {
             .nodes
             .iter()
             .filter(|n| n.is_leaf())
-            .map(|n| n.b)
+            .map(|n| n.b())
             .max()
             .unwrap();
         println!(

@@ -48,6 +48,7 @@
 //! assert!(rays.primary == 1024 && rays.reflection > 0);
 //! ```
 
+pub mod bench;
 pub mod bvh;
 mod integrator;
 pub mod ray;

@@ -80,7 +80,7 @@ pub struct TriangleHit {
 /// f32, both pbrt-v4's fused-multiply-add edge functions (not antisymmetric) and its error
 /// bound on `t` (huge for a triangle seen edge-on) let rays through: 4 of 3.5 million in our
 /// closed-mesh test.
-#[inline]
+#[inline(always)]
 pub fn intersect_triangle(
     r: &RayPrep,
     t_max: f32,
@@ -88,6 +88,9 @@ pub fn intersect_triangle(
     p1: Vec3,
     p2: Vec3,
 ) -> Option<TriangleHit> {
+    if certainly_misses(r, p0, p1, p2) {
+        return None;
+    }
     let (kx, ky, kz) = (r.kx, r.ky, r.kz);
     let (ox, oy, oz) = (r.o[kx] as f64, r.o[ky] as f64, r.o[kz] as f64);
     let (sx, sy, sz) = (r.sx as f64, r.sy as f64, r.sz as f64);
@@ -145,6 +148,36 @@ pub fn intersect_triangle(
             (e2 * inv_det) as f32,
         ],
     })
+}
+
+/// A quick f32 test: `true` only when the exact (f64) edge functions would surely have mixed
+/// signs, because two f32 edge functions of opposite signs both exceed the bound on their
+/// rounding error (pbrt-v4's δe). The answer never contradicts the exact test, so
+/// watertightness is kept; most triangles a ray is tested against are rejected here.
+#[inline(always)]
+fn certainly_misses(r: &RayPrep, p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
+    let (kx, ky, kz) = (r.kx, r.ky, r.kz);
+    let tf = |p: Vec3| {
+        let q = p - r.o;
+        (q[kx] + r.sx * q[kz], q[ky] + r.sy * q[kz], q[kz])
+    };
+    let (x0, y0, z0) = tf(p0);
+    let (x1, y1, z1) = tf(p1);
+    let (x2, y2, z2) = tf(p2);
+    let e0 = x1 * y2 - y1 * x2;
+    let e1 = x2 * y0 - y2 * x0;
+    let e2 = x0 * y1 - y0 * x1;
+    let max_z = z0.abs().max(z1.abs()).max(z2.abs());
+    let max_x = x0.abs().max(x1.abs()).max(x2.abs());
+    let max_y = y0.abs().max(y1.abs()).max(y2.abs());
+    // Errors of the f32 shear (γ₅ as in pbrt, one more γ for the subtraction from the origin),
+    // then of the edge function's products and difference; doubled for margin.
+    let dx = gamma(6) * (max_x + max_z);
+    let dy = gamma(6) * (max_y + max_z);
+    let de = 4.0 * (gamma(3) * max_x * max_y + dy * max_x + dx * max_y) + f32::MIN_POSITIVE;
+    let neg = e0 < -de || e1 < -de || e2 < -de;
+    let pos = e0 > de || e1 > de || e2 > de;
+    neg && pos
 }
 
 /// The hit point `Σ bᵢ pᵢ` with its error bound `γ₇ Σ |bᵢ pᵢ|` (pbrt-v4).

@@ -296,7 +296,7 @@ fn bvh_build_stays_sane_on_hostile_input() {
         .nodes
         .iter()
         .filter(|n| n.is_leaf())
-        .map(|n| n.b)
+        .map(|n| n.b())
         .max()
         .unwrap();
     println!(

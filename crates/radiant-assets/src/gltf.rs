@@ -1,0 +1,357 @@
+//! glTF 2.0 geometry: reading `.gltf` (external buffers or data URIs) and `.glb` files into
+//! [`Mesh`]es, and flattening a scene's node hierarchy.
+//!
+//! Errors name the file and the cause, with the JSON path where one applies
+//! (`meshes[0].primitives[1].indices`). Every accessor and buffer view is bounds-checked
+//! before it is read, so a malformed file gives an error, never a panic.
+//!
+//! Supported here: triangle lists, strips and fans (points and lines are skipped with a
+//! warning); indexed and non-indexed primitives with u8/u16/u32 indices; normalised integer
+//! attributes and sparse accessors (through the `gltf` crate's reader); node transforms given as
+//! TRS or as a matrix; the default scene or a chosen one. Missing normals are computed with
+//! [`NormalWeighting::AngleWeighted`].
+
+use std::path::{Path, PathBuf};
+
+use base64::Engine;
+use glam::{Mat4, Vec2, Vec3};
+use radiant_scene::{Mesh, NormalWeighting};
+use thiserror::Error;
+
+/// Why a glTF file could not be read.
+#[derive(Debug, Error)]
+#[error("{file}: {}{cause}", json_path.as_ref().map(|p| format!("{p}: ")).unwrap_or_default())]
+pub struct GltfError {
+    /// The file.
+    pub file: PathBuf,
+    /// Where in the JSON, if the problem is in one object.
+    pub json_path: Option<String>,
+    /// What is wrong.
+    pub cause: String,
+}
+
+/// A parsed glTF document with its buffers loaded.
+pub struct GltfFile {
+    /// The file.
+    pub path: PathBuf,
+    /// The document.
+    pub document: gltf::Document,
+    /// Buffer data, by buffer index.
+    pub buffers: Vec<Vec<u8>>,
+    /// Things that were skipped (unsupported primitive modes and the like).
+    pub warnings: Vec<String>,
+}
+
+impl GltfFile {
+    fn err(&self, json_path: impl Into<Option<String>>, cause: impl Into<String>) -> GltfError {
+        GltfError {
+            file: self.path.clone(),
+            json_path: json_path.into(),
+            cause: cause.into(),
+        }
+    }
+
+    /// Reads and parses `path` and loads every buffer it references.
+    pub fn open(path: &Path) -> Result<Self, GltfError> {
+        let err = |json_path: Option<String>, cause: String| GltfError {
+            file: path.to_path_buf(),
+            json_path,
+            cause,
+        };
+        let bytes = std::fs::read(path).map_err(|e| err(None, format!("cannot read the file: {e}")))?;
+        check_glb_header(&bytes).map_err(|e| err(None, e))?;
+        precheck_json(&bytes).map_err(|(jp, e)| err(jp, e))?;
+        // The header check above covers the parser's known arithmetic on GLB lengths; the catch
+        // is a last line of defence so that a malformed file is an error, never a crash.
+        let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(&bytes))
+            .map_err(|_| err(None, "not a valid glTF file: the parser failed on it".into()))?;
+        let gltf = parsed.map_err(|e| err(None, format!("not a valid glTF file: {e}")))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let mut blob = gltf.blob.clone();
+        let mut buffers = Vec::new();
+        for buffer in gltf.document.buffers() {
+            let jp = Some(format!("buffers[{}]", buffer.index()));
+            let data = match buffer.source() {
+                gltf::buffer::Source::Bin => blob
+                    .take()
+                    .ok_or_else(|| err(jp.clone(), "refers to the GLB binary chunk, but the file has none".into()))?,
+                gltf::buffer::Source::Uri(uri) => read_uri(base, uri).map_err(|e| err(jp.clone(), e))?,
+            };
+            if data.len() < buffer.length() {
+                return Err(err(
+                    jp,
+                    format!("declares {} bytes but only {} could be read", buffer.length(), data.len()),
+                ));
+            }
+            buffers.push(data);
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            document: gltf.document,
+            buffers,
+            warnings: Vec::new(),
+        })
+    }
+
+    /// Checks that an accessor's data lies within its buffer view and buffer.
+    fn check_accessor(&self, a: &gltf::Accessor<'_>, jp: &str) -> Result<(), GltfError> {
+        let elem = a.size();
+        if let Some(view) = a.view() {
+            let buf_len = self.buffers.get(view.buffer().index()).map_or(0, |b| b.len());
+            if view.offset() + view.length() > buf_len {
+                return Err(self.err(
+                    format!("bufferViews[{}]", view.index()),
+                    format!("bytes {}..{} are past the end of its {buf_len}-byte buffer", view.offset(), view.offset() + view.length()),
+                ));
+            }
+            let stride = view.stride().unwrap_or(elem);
+            if a.count() > 0 {
+                let end = a.offset() + stride * (a.count() - 1) + elem;
+                if end > view.length() {
+                    return Err(self.err(
+                        jp.to_string(),
+                        format!("{} elements from offset {} need {end} bytes, but its buffer view has {}", a.count(), a.offset(), view.length()),
+                    ));
+                }
+            }
+        }
+        if let Some(sparse) = a.sparse() {
+            for (what, view, offset, size) in [
+                ("indices", sparse.indices().view(), sparse.indices().offset(), sparse.indices().index_type().size()),
+                ("values", sparse.values().view(), sparse.values().offset(), elem),
+            ] {
+                let buf_len = self.buffers.get(view.buffer().index()).map_or(0, |b| b.len());
+                let end = view.offset() + offset + size * sparse.count();
+                if view.offset() + view.length() > buf_len || offset + size * sparse.count() > view.length() || end > buf_len {
+                    return Err(self.err(format!("{jp}.sparse.{what}"), "the sparse data is out of bounds".to_string()));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads one primitive as a mesh (in the primitive's own space). `Ok(None)` for points and
+    /// lines, which are skipped with a warning.
+    pub fn read_primitive(&mut self, mesh: usize, prim: usize) -> Result<Option<Mesh>, GltfError> {
+        let jp = format!("meshes[{mesh}].primitives[{prim}]");
+        let document = self.document.clone();
+        let p = document
+            .meshes()
+            .nth(mesh)
+            .and_then(|m| m.primitives().nth(prim))
+            .ok_or_else(|| self.err(jp.clone(), "no such primitive"))?;
+        use gltf::mesh::Mode;
+        let mode = p.mode();
+        if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+            self.warnings.push(format!("{jp}: {mode:?} primitives are not drawn; skipped"));
+            return Ok(None);
+        }
+        let pos_acc = p
+            .get(&gltf::Semantic::Positions)
+            .ok_or_else(|| self.err(jp.clone(), "has no POSITION attribute"))?;
+        self.check_accessor(&pos_acc, &format!("accessors[{}]", pos_acc.index()))?;
+        for (_, a) in p.attributes() {
+            self.check_accessor(&a, &format!("accessors[{}]", a.index()))?;
+        }
+        if let Some(a) = p.indices() {
+            self.check_accessor(&a, &format!("{jp}.indices (accessors[{}])", a.index()))?;
+        }
+        let buffers = &self.buffers;
+        let reader = p.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
+        // The reader is bounds-checked above; the catch is a last line of defence against a
+        // malformed file the checks did not foresee, so that bad input is an error, not a crash.
+        let read = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let positions: Option<Vec<Vec3>> = reader.read_positions().map(|it| it.map(Vec3::from).collect());
+            let normals: Option<Vec<Vec3>> = reader.read_normals().map(|it| it.map(Vec3::from).collect());
+            let uvs: Option<Vec<Vec2>> = reader.read_tex_coords(0).map(|it| it.into_f32().map(Vec2::from).collect());
+            let indices: Option<Vec<u32>> = reader.read_indices().map(|it| it.into_u32().collect());
+            (positions, normals, uvs, indices)
+        }));
+        let (positions, normals, uvs, indices) = read.map_err(|_| self.err(jp.clone(), "the accessor data is malformed"))?;
+        let positions = positions.ok_or_else(|| self.err(jp.clone(), "its POSITION data could not be read"))?;
+        let n = positions.len() as u32;
+        let raw: Vec<u32> = indices.unwrap_or_else(|| (0..n).collect());
+        if let Some(bad) = raw.iter().find(|&&i| i >= n) {
+            return Err(self.err(format!("{jp}.indices"), format!("index {bad} is past the last of {n} vertices")));
+        }
+        let indices = match mode {
+            Mode::Triangles => raw[..raw.len() / 3 * 3].to_vec(),
+            Mode::TriangleStrip => {
+                let mut out = Vec::new();
+                for i in 2..raw.len() {
+                    let t = if i % 2 == 0 { [raw[i - 2], raw[i - 1], raw[i]] } else { [raw[i - 1], raw[i - 2], raw[i]] };
+                    out.extend(t);
+                }
+                out
+            }
+            Mode::TriangleFan => {
+                let mut out = Vec::new();
+                for i in 2..raw.len() {
+                    out.extend([raw[i - 1], raw[i], raw[0]]);
+                }
+                out
+            }
+            _ => unreachable!("points and lines returned above"),
+        };
+        if let Some(v) = positions.iter().position(|p| !p.is_finite()) {
+            return Err(self.err(
+                format!("accessors[{}]", pos_acc.index()),
+                format!("POSITION of vertex {v} is not finite ({})", positions[v]),
+            ));
+        }
+        let mut mesh = Mesh {
+            positions,
+            normals: Vec::new(),
+            uvs: uvs.filter(|u| u.len() == n as usize).unwrap_or_default(),
+            tangents: None,
+            indices,
+        };
+        match normals {
+            Some(nr) if nr.len() == n as usize && nr.iter().all(|v| v.is_finite() && v.length_squared() > 0.0) => mesh.normals = nr,
+            Some(_) => {
+                self.warnings.push(format!("{jp}: NORMAL data is unusable (zero, non-finite or miscounted); computed from the faces"));
+                mesh.compute_normals(NormalWeighting::AngleWeighted);
+            }
+            None => mesh.compute_normals(NormalWeighting::AngleWeighted),
+        }
+        Ok(Some(mesh))
+    }
+
+    /// Every triangle primitive of `scene` (the default scene if `None`, else the first) with
+    /// its node's world matrix, walking the hierarchy. Cycles (invalid glTF) are cut.
+    pub fn scene_primitives(&self, scene: Option<usize>) -> Result<Vec<(usize, usize, Mat4)>, GltfError> {
+        let scene = match scene {
+            Some(i) => self.document.scenes().nth(i).ok_or_else(|| self.err(format!("scenes[{i}]"), "no such scene"))?,
+            None => match self.document.default_scene().or_else(|| self.document.scenes().next()) {
+                Some(s) => s,
+                None => return Err(self.err(None, "the file has no scene")),
+            },
+        };
+        let mut out = Vec::new();
+        let mut stack: Vec<(gltf::Node<'_>, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+        let limit = self.document.nodes().len() + 1;
+        while let Some((node, parent, depth)) = stack.pop() {
+            if depth > limit {
+                return Err(self.err(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
+            }
+            let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+            let world = parent * local;
+            if !world.is_finite() {
+                return Err(self.err(format!("nodes[{}]", node.index()), "its transform is not finite"));
+            }
+            if let Some(mesh) = node.mesh() {
+                for p in mesh.primitives() {
+                    out.push((mesh.index(), p.index(), world));
+                }
+            }
+            for child in node.children() {
+                stack.push((child, world, depth + 1));
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Rejects GLB headers whose declared lengths do not fit the file (the `gltf` crate subtracts
+/// before it checks). Non-GLB input passes through to the JSON parser.
+fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let word = |at: usize| bytes.get(at..at + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    let (Some(version), Some(length)) = (word(4), word(8)) else {
+        return Err(format!("a truncated GLB header ({} bytes)", bytes.len()));
+    };
+    if version != 2 {
+        return Err(format!("GLB version {version} is not supported (only 2)"));
+    }
+    if length < 20 {
+        return Err(format!("the GLB header declares a total length of {length} bytes, less than a header and one chunk"));
+    }
+    if length > bytes.len() {
+        return Err(format!("the GLB header declares {length} bytes but the file has {}", bytes.len()));
+    }
+    let mut at = 12;
+    while at + 8 <= length {
+        let chunk = word(at).unwrap_or(0);
+        if at + 8 + chunk > length {
+            return Err(format!("a GLB chunk at byte {at} declares {chunk} bytes, past the end of the file"));
+        }
+        at += 8 + chunk;
+    }
+    Ok(())
+}
+
+/// Checks, before the `gltf` crate validates a document, the references its validation follows
+/// without a bounds check (a primitive's POSITION accessor), so that they give an error rather
+/// than an index panic inside the crate.
+fn precheck_json(bytes: &[u8]) -> Result<(), (Option<String>, String)> {
+    let json: std::borrow::Cow<'_, [u8]> = if bytes.starts_with(b"glTF") {
+        match gltf::binary::Glb::from_slice(bytes) {
+            Ok(glb) => glb.json,
+            Err(_) => return Ok(()), // the parser reports it properly
+        }
+    } else {
+        bytes.into()
+    };
+    let Ok(root) = gltf::json::Root::from_slice(&json) else {
+        return Ok(()); // a syntax error: the parser reports it properly
+    };
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            for (semantic, index) in &prim.attributes {
+                if index.value() >= root.accessors.len() {
+                    let name = match semantic {
+                        gltf::json::validation::Checked::Valid(s) => s.to_string(),
+                        gltf::json::validation::Checked::Invalid => "?".to_string(),
+                    };
+                    return Err((
+                        Some(format!("meshes[{m}].primitives[{p}].attributes.{name}")),
+                        format!("accessor {} does not exist (the file has {})", index.value(), root.accessors.len()),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The bytes behind a buffer URI: a base64 data URI or a file relative to `base`.
+fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let (_, data) = rest.split_once(";base64,").ok_or("a data URI that is not base64")?;
+        return base64::engine::general_purpose::STANDARD
+            .decode(data)
+            .map_err(|e| format!("its data URI is not valid base64: {e}"));
+    }
+    let decoded = percent_encoding::percent_decode_str(uri).decode_utf8_lossy().into_owned();
+    let path = base.join(&decoded);
+    std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
+
+/// The triangles of a glTF file's scene in world space, merged into one mesh, as the
+/// benchmark and the tracer's scene loading use them. Returns the mesh and any warnings.
+pub fn load_flattened(path: &Path, scene: Option<usize>) -> Result<(Mesh, Vec<String>), GltfError> {
+    let mut file = GltfFile::open(path)?;
+    let prims = file.scene_primitives(scene)?;
+    let mut merged = Mesh::default();
+    for (mesh, prim, world) in prims {
+        let Some(m) = file.read_primitive(mesh, prim)? else { continue };
+        let base = merged.positions.len() as u32;
+        let normal = glam::Mat3::from_mat4(world).inverse().transpose();
+        let flip = world.determinant() < 0.0;
+        merged.positions.extend(m.positions.iter().map(|p| world.transform_point3(*p)));
+        merged.normals.extend(m.normals.iter().map(|n| (normal * *n).normalize_or(Vec3::Y)));
+        for t in m.indices.chunks_exact(3) {
+            if flip {
+                merged.indices.extend([base + t[0], base + t[2], base + t[1]]);
+            } else {
+                merged.indices.extend([base + t[0], base + t[1], base + t[2]]);
+            }
+        }
+    }
+    if merged.indices.is_empty() {
+        return Err(file.err(None, "the scene has no triangles"));
+    }
+    Ok((merged, file.warnings))
+}

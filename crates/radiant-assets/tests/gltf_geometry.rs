@@ -1,0 +1,86 @@
+//! glTF geometry against the real sample models and the conformance suite's invalid files in
+//! `../shared/testdata/gltf` (read in place, never copied).
+
+use std::path::{Path, PathBuf};
+
+use radiant_assets::gltf::load_flattened;
+
+fn testdata() -> PathBuf {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata/gltf");
+    assert!(p.is_dir(), "the shared test data is missing at {}", p.display());
+    p
+}
+
+fn gltf_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            gltf_files(&p, out);
+        } else if matches!(p.extension().and_then(|e| e.to_str()), Some("gltf" | "glb")) {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn every_sample_model_flattens_to_triangles() {
+    let root = testdata();
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(&root).unwrap().flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if !name.starts_with('_') {
+            gltf_files(&entry.path(), &mut files);
+        }
+    }
+    assert!(files.len() > 60, "found only {} sample files", files.len());
+    let mut loaded = 0;
+    let mut without_triangles = Vec::new();
+    for f in &files {
+        match load_flattened(f, None) {
+            Ok((mesh, _)) => {
+                mesh.validate().unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                loaded += 1;
+            }
+            Err(e) if e.cause.contains("no triangles") => without_triangles.push(f.clone()),
+            Err(e) => panic!("{e}"),
+        }
+    }
+    println!("{loaded} of {} sample files flatten to triangles; {} hold only points or lines", files.len(), without_triangles.len());
+    for f in &without_triangles {
+        let name = f.to_string_lossy();
+        assert!(name.contains("PrimitiveMode"), "{name} should have triangles");
+    }
+    let helmet = root.join("DamagedHelmet/glTF-Binary/DamagedHelmet.glb");
+    let (mesh, _) = load_flattened(&helmet, None).unwrap();
+    assert_eq!(mesh.triangle_count(), 15_452);
+}
+
+#[test]
+fn no_invalid_file_panics() {
+    // Count every panic, including ones the loader catches as a last resort: there must be none.
+    static PANICS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        PANICS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        default_hook(info);
+    }));
+    let mut files = Vec::new();
+    gltf_files(&testdata().join("_tricky"), &mut files);
+    assert!(files.len() > 100, "found only {} files", files.len());
+    let (mut ok, mut errors) = (0, 0);
+    for f in &files {
+        match load_flattened(f, None) {
+            Ok(_) => ok += 1,
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(msg.starts_with(&f.display().to_string()), "the error must name the file: {msg}");
+                errors += 1;
+            }
+        }
+    }
+    let panics = PANICS.load(std::sync::atomic::Ordering::SeqCst);
+    println!("{} invalid or edge-case files: {ok} read, {errors} rejected with an error, {panics} panics", files.len());
+    assert_eq!(panics, 0, "{panics} panics (caught or not) while reading invalid files");
+}
