@@ -58,13 +58,18 @@ impl GltfFile {
             json_path,
             cause,
         };
-        let bytes = std::fs::read(path).map_err(|e| err(None, format!("cannot read the file: {e}")))?;
+        let bytes =
+            std::fs::read(path).map_err(|e| err(None, format!("cannot read the file: {e}")))?;
         check_glb_header(&bytes).map_err(|e| err(None, e))?;
         precheck_json(&bytes).map_err(|(jp, e)| err(jp, e))?;
         // The header check above covers the parser's known arithmetic on GLB lengths; the catch
         // is a last line of defence so that a malformed file is an error, never a crash.
-        let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(&bytes))
-            .map_err(|_| err(None, "not a valid glTF file: the parser failed on it".into()))?;
+        let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(&bytes)).map_err(|_| {
+            err(
+                None,
+                "not a valid glTF file: the parser failed on it".into(),
+            )
+        })?;
         let gltf = parsed.map_err(|e| err(None, format!("not a valid glTF file: {e}")))?;
         let base = path.parent().unwrap_or(Path::new("."));
         let mut blob = gltf.blob.clone();
@@ -72,15 +77,24 @@ impl GltfFile {
         for buffer in gltf.document.buffers() {
             let jp = Some(format!("buffers[{}]", buffer.index()));
             let data = match buffer.source() {
-                gltf::buffer::Source::Bin => blob
-                    .take()
-                    .ok_or_else(|| err(jp.clone(), "refers to the GLB binary chunk, but the file has none".into()))?,
-                gltf::buffer::Source::Uri(uri) => read_uri(base, uri).map_err(|e| err(jp.clone(), e))?,
+                gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                    err(
+                        jp.clone(),
+                        "refers to the GLB binary chunk, but the file has none".into(),
+                    )
+                })?,
+                gltf::buffer::Source::Uri(uri) => {
+                    read_uri(base, uri).map_err(|e| err(jp.clone(), e))?
+                }
             };
             if data.len() < buffer.length() {
                 return Err(err(
                     jp,
-                    format!("declares {} bytes but only {} could be read", buffer.length(), data.len()),
+                    format!(
+                        "declares {} bytes but only {} could be read",
+                        buffer.length(),
+                        data.len()
+                    ),
                 ));
             }
             buffers.push(data);
@@ -97,11 +111,18 @@ impl GltfFile {
     fn check_accessor(&self, a: &gltf::Accessor<'_>, jp: &str) -> Result<(), GltfError> {
         let elem = a.size();
         if let Some(view) = a.view() {
-            let buf_len = self.buffers.get(view.buffer().index()).map_or(0, |b| b.len());
+            let buf_len = self
+                .buffers
+                .get(view.buffer().index())
+                .map_or(0, |b| b.len());
             if view.offset() + view.length() > buf_len {
                 return Err(self.err(
                     format!("bufferViews[{}]", view.index()),
-                    format!("bytes {}..{} are past the end of its {buf_len}-byte buffer", view.offset(), view.offset() + view.length()),
+                    format!(
+                        "bytes {}..{} are past the end of its {buf_len}-byte buffer",
+                        view.offset(),
+                        view.offset() + view.length()
+                    ),
                 ));
             }
             let stride = view.stride().unwrap_or(elem);
@@ -117,13 +138,32 @@ impl GltfFile {
         }
         if let Some(sparse) = a.sparse() {
             for (what, view, offset, size) in [
-                ("indices", sparse.indices().view(), sparse.indices().offset(), sparse.indices().index_type().size()),
-                ("values", sparse.values().view(), sparse.values().offset(), elem),
+                (
+                    "indices",
+                    sparse.indices().view(),
+                    sparse.indices().offset(),
+                    sparse.indices().index_type().size(),
+                ),
+                (
+                    "values",
+                    sparse.values().view(),
+                    sparse.values().offset(),
+                    elem,
+                ),
             ] {
-                let buf_len = self.buffers.get(view.buffer().index()).map_or(0, |b| b.len());
+                let buf_len = self
+                    .buffers
+                    .get(view.buffer().index())
+                    .map_or(0, |b| b.len());
                 let end = view.offset() + offset + size * sparse.count();
-                if view.offset() + view.length() > buf_len || offset + size * sparse.count() > view.length() || end > buf_len {
-                    return Err(self.err(format!("{jp}.sparse.{what}"), "the sparse data is out of bounds".to_string()));
+                if view.offset() + view.length() > buf_len
+                    || offset + size * sparse.count() > view.length()
+                    || end > buf_len
+                {
+                    return Err(self.err(
+                        format!("{jp}.sparse.{what}"),
+                        "the sparse data is out of bounds".to_string(),
+                    ));
                 }
             }
         }
@@ -142,8 +182,12 @@ impl GltfFile {
             .ok_or_else(|| self.err(jp.clone(), "no such primitive"))?;
         use gltf::mesh::Mode;
         let mode = p.mode();
-        if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
-            self.warnings.push(format!("{jp}: {mode:?} primitives are not drawn; skipped"));
+        if matches!(
+            mode,
+            Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip
+        ) {
+            self.warnings
+                .push(format!("{jp}: {mode:?} primitives are not drawn; skipped"));
             return Ok(None);
         }
         let pos_acc = p
@@ -161,25 +205,39 @@ impl GltfFile {
         // The reader is bounds-checked above; the catch is a last line of defence against a
         // malformed file the checks did not foresee, so that bad input is an error, not a crash.
         let read = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            let positions: Option<Vec<Vec3>> = reader.read_positions().map(|it| it.map(Vec3::from).collect());
-            let normals: Option<Vec<Vec3>> = reader.read_normals().map(|it| it.map(Vec3::from).collect());
-            let uvs: Option<Vec<Vec2>> = reader.read_tex_coords(0).map(|it| it.into_f32().map(Vec2::from).collect());
+            let positions: Option<Vec<Vec3>> = reader
+                .read_positions()
+                .map(|it| it.map(Vec3::from).collect());
+            let normals: Option<Vec<Vec3>> =
+                reader.read_normals().map(|it| it.map(Vec3::from).collect());
+            let uvs: Option<Vec<Vec2>> = reader
+                .read_tex_coords(0)
+                .map(|it| it.into_f32().map(Vec2::from).collect());
             let indices: Option<Vec<u32>> = reader.read_indices().map(|it| it.into_u32().collect());
             (positions, normals, uvs, indices)
         }));
-        let (positions, normals, uvs, indices) = read.map_err(|_| self.err(jp.clone(), "the accessor data is malformed"))?;
-        let positions = positions.ok_or_else(|| self.err(jp.clone(), "its POSITION data could not be read"))?;
+        let (positions, normals, uvs, indices) =
+            read.map_err(|_| self.err(jp.clone(), "the accessor data is malformed"))?;
+        let positions =
+            positions.ok_or_else(|| self.err(jp.clone(), "its POSITION data could not be read"))?;
         let n = positions.len() as u32;
         let raw: Vec<u32> = indices.unwrap_or_else(|| (0..n).collect());
         if let Some(bad) = raw.iter().find(|&&i| i >= n) {
-            return Err(self.err(format!("{jp}.indices"), format!("index {bad} is past the last of {n} vertices")));
+            return Err(self.err(
+                format!("{jp}.indices"),
+                format!("index {bad} is past the last of {n} vertices"),
+            ));
         }
         let indices = match mode {
             Mode::Triangles => raw[..raw.len() / 3 * 3].to_vec(),
             Mode::TriangleStrip => {
                 let mut out = Vec::new();
                 for i in 2..raw.len() {
-                    let t = if i % 2 == 0 { [raw[i - 2], raw[i - 1], raw[i]] } else { [raw[i - 1], raw[i - 2], raw[i]] };
+                    let t = if i % 2 == 0 {
+                        [raw[i - 2], raw[i - 1], raw[i]]
+                    } else {
+                        [raw[i - 1], raw[i - 2], raw[i]]
+                    };
                     out.extend(t);
                 }
                 out
@@ -207,7 +265,12 @@ impl GltfFile {
             indices,
         };
         match normals {
-            Some(nr) if nr.len() == n as usize && nr.iter().all(|v| v.is_finite() && v.length_squared() > 0.0) => mesh.normals = nr,
+            Some(nr)
+                if nr.len() == n as usize
+                    && nr.iter().all(|v| v.is_finite() && v.length_squared() > 0.0) =>
+            {
+                mesh.normals = nr
+            }
             Some(_) => {
                 self.warnings.push(format!("{jp}: NORMAL data is unusable (zero, non-finite or miscounted); computed from the faces"));
                 mesh.compute_normals(NormalWeighting::AngleWeighted);
@@ -219,25 +282,43 @@ impl GltfFile {
 
     /// Every triangle primitive of `scene` (the default scene if `None`, else the first) with
     /// its node's world matrix, walking the hierarchy. Cycles (invalid glTF) are cut.
-    pub fn scene_primitives(&self, scene: Option<usize>) -> Result<Vec<(usize, usize, Mat4)>, GltfError> {
+    pub fn scene_primitives(
+        &self,
+        scene: Option<usize>,
+    ) -> Result<Vec<(usize, usize, Mat4)>, GltfError> {
         let scene = match scene {
-            Some(i) => self.document.scenes().nth(i).ok_or_else(|| self.err(format!("scenes[{i}]"), "no such scene"))?,
-            None => match self.document.default_scene().or_else(|| self.document.scenes().next()) {
+            Some(i) => self
+                .document
+                .scenes()
+                .nth(i)
+                .ok_or_else(|| self.err(format!("scenes[{i}]"), "no such scene"))?,
+            None => match self
+                .document
+                .default_scene()
+                .or_else(|| self.document.scenes().next())
+            {
                 Some(s) => s,
                 None => return Err(self.err(None, "the file has no scene")),
             },
         };
         let mut out = Vec::new();
-        let mut stack: Vec<(gltf::Node<'_>, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+        let mut stack: Vec<(gltf::Node<'_>, Mat4, usize)> =
+            scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
         let limit = self.document.nodes().len() + 1;
         while let Some((node, parent, depth)) = stack.pop() {
             if depth > limit {
-                return Err(self.err(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
+                return Err(self.err(
+                    format!("nodes[{}]", node.index()),
+                    "the node hierarchy has a cycle",
+                ));
             }
             let local = Mat4::from_cols_array_2d(&node.transform().matrix());
             let world = parent * local;
             if !world.is_finite() {
-                return Err(self.err(format!("nodes[{}]", node.index()), "its transform is not finite"));
+                return Err(self.err(
+                    format!("nodes[{}]", node.index()),
+                    "its transform is not finite",
+                ));
             }
             if let Some(mesh) = node.mesh() {
                 for p in mesh.primitives() {
@@ -258,7 +339,11 @@ fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
     if !bytes.starts_with(b"glTF") {
         return Ok(());
     }
-    let word = |at: usize| bytes.get(at..at + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    let word = |at: usize| {
+        bytes
+            .get(at..at + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    };
     let (Some(version), Some(length)) = (word(4), word(8)) else {
         return Err(format!("a truncated GLB header ({} bytes)", bytes.len()));
     };
@@ -266,16 +351,23 @@ fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
         return Err(format!("GLB version {version} is not supported (only 2)"));
     }
     if length < 20 {
-        return Err(format!("the GLB header declares a total length of {length} bytes, less than a header and one chunk"));
+        return Err(format!(
+            "the GLB header declares a total length of {length} bytes, less than a header and one chunk"
+        ));
     }
     if length > bytes.len() {
-        return Err(format!("the GLB header declares {length} bytes but the file has {}", bytes.len()));
+        return Err(format!(
+            "the GLB header declares {length} bytes but the file has {}",
+            bytes.len()
+        ));
     }
     let mut at = 12;
     while at + 8 <= length {
         let chunk = word(at).unwrap_or(0);
         if at + 8 + chunk > length {
-            return Err(format!("a GLB chunk at byte {at} declares {chunk} bytes, past the end of the file"));
+            return Err(format!(
+                "a GLB chunk at byte {at} declares {chunk} bytes, past the end of the file"
+            ));
         }
         at += 8 + chunk;
     }
@@ -307,7 +399,11 @@ fn precheck_json(bytes: &[u8]) -> Result<(), (Option<String>, String)> {
                     };
                     return Err((
                         Some(format!("meshes[{m}].primitives[{p}].attributes.{name}")),
-                        format!("accessor {} does not exist (the file has {})", index.value(), root.accessors.len()),
+                        format!(
+                            "accessor {} does not exist (the file has {})",
+                            index.value(),
+                            root.accessors.len()
+                        ),
                     ));
                 }
             }
@@ -319,12 +415,16 @@ fn precheck_json(bytes: &[u8]) -> Result<(), (Option<String>, String)> {
 /// The bytes behind a buffer URI: a base64 data URI or a file relative to `base`.
 fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
     if let Some(rest) = uri.strip_prefix("data:") {
-        let (_, data) = rest.split_once(";base64,").ok_or("a data URI that is not base64")?;
+        let (_, data) = rest
+            .split_once(";base64,")
+            .ok_or("a data URI that is not base64")?;
         return base64::engine::general_purpose::STANDARD
             .decode(data)
             .map_err(|e| format!("its data URI is not valid base64: {e}"));
     }
-    let decoded = percent_encoding::percent_decode_str(uri).decode_utf8_lossy().into_owned();
+    let decoded = percent_encoding::percent_decode_str(uri)
+        .decode_utf8_lossy()
+        .into_owned();
     let path = base.join(&decoded);
     std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
 }
@@ -336,17 +436,29 @@ pub fn load_flattened(path: &Path, scene: Option<usize>) -> Result<(Mesh, Vec<St
     let prims = file.scene_primitives(scene)?;
     let mut merged = Mesh::default();
     for (mesh, prim, world) in prims {
-        let Some(m) = file.read_primitive(mesh, prim)? else { continue };
+        let Some(m) = file.read_primitive(mesh, prim)? else {
+            continue;
+        };
         let base = merged.positions.len() as u32;
         let normal = glam::Mat3::from_mat4(world).inverse().transpose();
         let flip = world.determinant() < 0.0;
-        merged.positions.extend(m.positions.iter().map(|p| world.transform_point3(*p)));
-        merged.normals.extend(m.normals.iter().map(|n| (normal * *n).normalize_or(Vec3::Y)));
+        merged
+            .positions
+            .extend(m.positions.iter().map(|p| world.transform_point3(*p)));
+        merged.normals.extend(
+            m.normals
+                .iter()
+                .map(|n| (normal * *n).normalize_or(Vec3::Y)),
+        );
         for t in m.indices.chunks_exact(3) {
             if flip {
-                merged.indices.extend([base + t[0], base + t[2], base + t[1]]);
+                merged
+                    .indices
+                    .extend([base + t[0], base + t[2], base + t[1]]);
             } else {
-                merged.indices.extend([base + t[0], base + t[1], base + t[2]]);
+                merged
+                    .indices
+                    .extend([base + t[0], base + t[1], base + t[2]]);
             }
         }
     }

@@ -7,12 +7,18 @@ use radiant_assets::gltf::load_flattened;
 
 fn testdata() -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata/gltf");
-    assert!(p.is_dir(), "the shared test data is missing at {}", p.display());
+    assert!(
+        p.is_dir(),
+        "the shared test data is missing at {}",
+        p.display()
+    );
     p
 }
 
 fn gltf_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
     let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
     entries.sort();
     for p in entries {
@@ -40,17 +46,25 @@ fn every_sample_model_flattens_to_triangles() {
     for f in &files {
         match load_flattened(f, None) {
             Ok((mesh, _)) => {
-                mesh.validate().unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                mesh.validate()
+                    .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
                 loaded += 1;
             }
             Err(e) if e.cause.contains("no triangles") => without_triangles.push(f.clone()),
             Err(e) => panic!("{e}"),
         }
     }
-    println!("{loaded} of {} sample files flatten to triangles; {} hold only points or lines", files.len(), without_triangles.len());
+    println!(
+        "{loaded} of {} sample files flatten to triangles; {} hold only points or lines",
+        files.len(),
+        without_triangles.len()
+    );
     for f in &without_triangles {
         let name = f.to_string_lossy();
-        assert!(name.contains("PrimitiveMode"), "{name} should have triangles");
+        assert!(
+            name.contains("PrimitiveMode"),
+            "{name} should have triangles"
+        );
     }
     let helmet = root.join("DamagedHelmet/glTF-Binary/DamagedHelmet.glb");
     let (mesh, _) = load_flattened(&helmet, None).unwrap();
@@ -75,12 +89,21 @@ fn no_invalid_file_panics() {
             Ok(_) => ok += 1,
             Err(e) => {
                 let msg = e.to_string();
-                assert!(msg.starts_with(&f.display().to_string()), "the error must name the file: {msg}");
+                assert!(
+                    msg.starts_with(&f.display().to_string()),
+                    "the error must name the file: {msg}"
+                );
                 errors += 1;
             }
         }
     }
     let panics = PANICS.load(std::sync::atomic::Ordering::SeqCst);
-    println!("{} invalid or edge-case files: {ok} read, {errors} rejected with an error, {panics} panics", files.len());
-    assert_eq!(panics, 0, "{panics} panics (caught or not) while reading invalid files");
+    println!(
+        "{} invalid or edge-case files: {ok} read, {errors} rejected with an error, {panics} panics",
+        files.len()
+    );
+    assert_eq!(
+        panics, 0,
+        "{panics} panics (caught or not) while reading invalid files"
+    );
 }

@@ -4,7 +4,9 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use radiant::crates::assets::gltf::load_flattened;
-use radiant::crates::trace::bench::{bounce_rays, cast, grid_of_copies, primary_rays, read_rays, write_results};
+use radiant::crates::trace::bench::{
+    bounce_rays, cast, grid_of_copies, primary_rays, read_rays, write_results,
+};
 use radiant::crates::trace::triangle::TriangleBlas;
 
 pub struct Options {
@@ -26,7 +28,10 @@ fn median(mut v: Vec<Duration>) -> Duration {
 }
 
 pub fn run(opts: &Options) -> Result<(), String> {
-    let threads = opts.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let threads = opts
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -45,7 +50,11 @@ pub fn run(opts: &Options) -> Result<(), String> {
     println!(
         "model: {} ({}{tris} triangles), BVH built in {:.3} s on {threads} thread(s): {} nodes of 32 bytes, depth {}",
         opts.model.display(),
-        if opts.grid > 1 { format!("{0}×{0}×{0} copies, ", opts.grid) } else { String::new() },
+        if opts.grid > 1 {
+            format!("{0}×{0}×{0} copies, ", opts.grid)
+        } else {
+            String::new()
+        },
         build.as_secs_f64(),
         blas.bvh.nodes.len(),
         blas.bvh.depth
@@ -66,7 +75,11 @@ pub fn run(opts: &Options) -> Result<(), String> {
             ]
         }
     };
-    let mode = if opts.any_hit { "any-hit" } else { "closest-hit" };
+    let mode = if opts.any_hit {
+        "any-hit"
+    } else {
+        "closest-hit"
+    };
     let mut all_results = Vec::new();
     let (mut total_rays, mut total_time) = (0usize, Duration::ZERO);
     let mut per_set = Vec::new();
@@ -104,7 +117,10 @@ pub fn run(opts: &Options) -> Result<(), String> {
             total_rays as f64 / total_time.as_secs_f64().max(1e-12) / 1e6
         );
         if opts.rays.is_none() {
-            line.push_str(&format!(",\"primary_mrays_s\":{:.4},\"bounce_mrays_s\":{:.4}", per_set[0], per_set[1]));
+            line.push_str(&format!(
+                ",\"primary_mrays_s\":{:.4},\"bounce_mrays_s\":{:.4}",
+                per_set[0], per_set[1]
+            ));
         }
         line.push_str(&format!(",\"mode\":\"{mode}\"}}"));
         println!("{line}");

@@ -94,7 +94,8 @@ pub fn read_rays(path: &Path) -> Result<Vec<Ray>, String> {
     Ok(bytes
         .chunks_exact(24)
         .map(|r| {
-            let f = |i: usize| f32::from_le_bytes([r[4 * i], r[4 * i + 1], r[4 * i + 2], r[4 * i + 3]]);
+            let f =
+                |i: usize| f32::from_le_bytes([r[4 * i], r[4 * i + 1], r[4 * i + 2], r[4 * i + 3]]);
             Ray::new(Vec3::new(f(0), f(1), f(2)), Vec3::new(f(3), f(4), f(5)))
         })
         .collect())
@@ -131,9 +132,14 @@ pub fn cast(blas: &TriangleBlas, rays: &[Ray], any_hit: bool) -> (Vec<f32>, Dura
                 }
                 let prep = RayPrep::new(r);
                 *o = if any_hit {
-                    if blas.occluded(&prep, f32::INFINITY) { 0.0 } else { f32::INFINITY }
+                    if blas.occluded(&prep, f32::INFINITY) {
+                        0.0
+                    } else {
+                        f32::INFINITY
+                    }
                 } else {
-                    blas.intersect(&prep, f32::INFINITY).map_or(f32::INFINITY, |(_, h)| h.t)
+                    blas.intersect(&prep, f32::INFINITY)
+                        .map_or(f32::INFINITY, |(_, h)| h.t)
                 };
             }
         });
@@ -151,7 +157,8 @@ pub fn grid_of_copies(mesh: &Mesh, k: u32) -> Mesh {
             for l in 0..k {
                 let off = Vec3::new(i as f32, j as f32, l as f32) * step;
                 let base = out.positions.len() as u32;
-                out.positions.extend(mesh.positions.iter().map(|p| *p + off));
+                out.positions
+                    .extend(mesh.positions.iter().map(|p| *p + off));
                 out.normals.extend(mesh.normals.iter().copied());
                 out.indices.extend(mesh.indices.iter().map(|&x| x + base));
             }

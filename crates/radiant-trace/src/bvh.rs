@@ -178,16 +178,20 @@ impl Bvh {
 
     /// Bounds of the whole hierarchy, or `None` if it is empty.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
-        self.nodes
-            .first()
-            .map(|n| (n.min(), n.max()))
+        self.nodes.first().map(|n| (n.min(), n.max()))
     }
 
     /// Visits the leaves a ray may hit, nearest first, calling `leaf(first, count, t_max)` for
     /// each. `leaf` may shrink `t_max` (closest hit) and returns `true` to stop the walk
     /// (any hit).
     #[inline]
-    pub fn traverse(&self, o: Vec3, inv_d: Vec3, t_max: &mut f32, mut leaf: impl FnMut(usize, usize, &mut f32) -> bool) {
+    pub fn traverse(
+        &self,
+        o: Vec3,
+        inv_d: Vec3,
+        t_max: &mut f32,
+        mut leaf: impl FnMut(usize, usize, &mut f32) -> bool,
+    ) {
         if self.nodes.is_empty() {
             return;
         }
