@@ -71,6 +71,13 @@ impl GltfFile {
             )
         })?;
         let gltf = parsed.map_err(|e| err(None, format!("not a valid glTF file: {e}")))?;
+        let version = &gltf.document.as_json().asset.version;
+        if version.split('.').next() != Some("2") {
+            return Err(err(
+                Some("asset.version".into()),
+                format!("glTF version {version} is not supported (only 2.x)"),
+            ));
+        }
         let base = path.parent().unwrap_or(Path::new("."));
         let mut blob = gltf.blob.clone();
         let mut buffers = Vec::new();

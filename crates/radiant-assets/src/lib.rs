@@ -33,6 +33,16 @@
 //! ```
 
 pub mod gltf;
+pub mod model;
+mod server;
+pub mod texture;
+
+pub use model::Model;
+pub use server::{
+    AssetEvent, AssetEventKind, AssetServer, InstancePart, ModelInstance, QUIET, SceneAsset,
+    SceneInstance,
+};
+pub use texture::Texture;
 
 pub use radiant_scene::asset::{Assets, Handle};
 
@@ -46,6 +56,12 @@ pub struct AssetStore {
     pub meshes: Assets<Mesh>,
     /// Materials.
     pub materials: Assets<Material>,
+    /// Decoded textures.
+    pub textures: Assets<Texture>,
+    /// Imported glTF models.
+    pub models: Assets<Model>,
+    /// Parsed scene files.
+    pub scenes: Assets<SceneAsset>,
 }
 
 impl AssetStore {

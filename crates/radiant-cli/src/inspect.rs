@@ -2,24 +2,13 @@
 
 use std::path::Path;
 
-use radiant::{AssetStore, SceneSummary, propagate_transforms};
+use radiant::SceneSummary;
 
 /// Loads the scene (or the embedded showcase) and prints its summary.
 pub fn run(path: Option<&Path>) -> Result<(), String> {
-    let (scene, label) = crate::render::load_scene(path)?;
-    let mut world = radiant::hecs::World::new();
-    let mut store = AssetStore::new();
-    let spawned = store.spawn_scene(&scene, &mut world);
-    let report = propagate_transforms(&mut world);
-    let summary = SceneSummary::of(&world, &store, &spawned.materials);
-    print!("{}", render(&label, &summary));
-    if !report.cycles.is_empty() || !report.dangling_parents.is_empty() {
-        println!(
-            "warning: {} entities on parent cycles and {} with missing parents were placed as roots",
-            report.cycles.len(),
-            report.dangling_parents.len()
-        );
-    }
+    let loaded = crate::render::load(path, 16.0 / 9.0)?;
+    let summary = SceneSummary::of(&loaded.world, &loaded.server.store, &loaded.material_names);
+    print!("{}", render(&crate::render::label(path), &summary));
     Ok(())
 }
 

@@ -13,6 +13,7 @@ mod bench;
 mod inspect;
 mod render;
 mod trace_bench;
+mod watch;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -45,42 +46,19 @@ enum Command {
     /// adapter, the raster passes' statistics and the rays cast by kind. Runs on any wgpu
     /// adapter, including Mesa's software llvmpipe and lavapipe (WGPU_BACKEND=vulkan or gl
     /// chooses), or with no GPU at all with --backend cpu.
-    Render {
-        /// The scene file (.toml). Default: the embedded showcase.
-        scene: Option<PathBuf>,
-        /// The output image: .png (tone-mapped, sRGB) or .exr (linear radiance, untouched).
-        #[arg(short, long, default_value = "radiant.png")]
-        output: PathBuf,
-        /// Image width in pixels.
-        #[arg(long, default_value_t = 1280)]
-        width: u32,
-        /// Image height in pixels.
-        #[arg(long, default_value_t = 720)]
-        height: u32,
-        /// Draw every entity with this model: unlit, flat, gouraud, phong, blinn-phong or
-        /// raytrace (Whitted: shadows, mirrors, refraction); or `path` for the path tracer over
-        /// the whole image (global illumination, the reference).
-        #[arg(long)]
-        shading: Option<render::ShadingArg>,
-        /// Samples per pixel for the path tracer.
-        #[arg(long, default_value_t = 64)]
-        spp: u32,
-        /// Maximum bounces: reflection/refraction depth for Whitted, path length for `path`.
-        #[arg(long, default_value_t = 8)]
-        max_depth: u32,
-        /// Random seed of the path tracer; the image depends on it alone, not on threads.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Where the non-ray-traced entities are drawn: gpu (the wgpu raster passes) or cpu
-        /// (each entity's own model evaluated by the ray tracer, for machines without a GPU).
-        #[arg(long, default_value = "gpu")]
-        backend: BackendArg,
-        /// Exposure in stops for PNG output (radiance × 2^EV). Ignored for EXR.
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-        exposure: f32,
-        /// Tone curve for PNG output: clamp, reinhard or aces. Ignored for EXR.
-        #[arg(long, default_value = "clamp")]
-        tone_map: radiant::ToneMap,
+    Render(RenderArgs),
+    /// Render, then render again after every change to the scene file or anything it uses
+    /// (models, their buffers and textures), until Ctrl-C.
+    ///
+    /// Prints one line per change: `reloaded <path> in <ms> ms`, or
+    /// `error: <path>: <cause> (keeping the last good version)`. The output image is written to
+    /// a temporary file and renamed, so it is only ever replaced by a complete, good render.
+    Watch {
+        #[command(flatten)]
+        args: RenderArgs,
+        /// Stop after this many renders (for tests).
+        #[arg(long, hide = true)]
+        max_renders: Option<u64>,
     },
     /// Ray-casting benchmark: build a BVH over a glTF model's default scene (flattened with its
     /// node transforms) and cast rays at it, closest-hit or any-hit.
@@ -151,6 +129,64 @@ impl std::str::FromStr for BackendArg {
             "gpu" => Ok(BackendArg(radiant::Backend::Gpu)),
             "cpu" => Ok(BackendArg(radiant::Backend::Cpu)),
             _ => Err(format!("unknown backend `{s}` (expected gpu or cpu)")),
+        }
+    }
+}
+
+/// The options of `render` and `watch`.
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// The scene file (.toml) or glTF model (.gltf, .glb). Default: the embedded showcase.
+    scene: Option<PathBuf>,
+    /// The output image: .png (tone-mapped, sRGB) or .exr (linear radiance, untouched).
+    #[arg(short, long, default_value = "radiant.png")]
+    output: PathBuf,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+    /// Draw every entity with this model: unlit, flat, gouraud, phong, blinn-phong or
+    /// raytrace (Whitted: shadows, mirrors, refraction); or `path` for the path tracer over
+    /// the whole image (global illumination, the reference).
+    #[arg(long)]
+    shading: Option<render::ShadingArg>,
+    /// Samples per pixel for the path tracer.
+    #[arg(long, default_value_t = 64)]
+    spp: u32,
+    /// Maximum bounces: reflection/refraction depth for Whitted, path length for `path`.
+    #[arg(long, default_value_t = 8)]
+    max_depth: u32,
+    /// Random seed of the path tracer; the image depends on it alone, not on threads.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Where the non-ray-traced entities are drawn: gpu (the wgpu raster passes) or cpu
+    /// (each entity's own model evaluated by the ray tracer, for machines without a GPU).
+    #[arg(long, default_value = "gpu")]
+    backend: BackendArg,
+    /// Exposure in stops for PNG output (radiance × 2^EV). Ignored for EXR.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    exposure: f32,
+    /// Tone curve for PNG output: clamp, reinhard or aces. Ignored for EXR.
+    #[arg(long, default_value = "clamp")]
+    tone_map: radiant::ToneMap,
+}
+
+impl RenderArgs {
+    fn options(self) -> render::Options {
+        render::Options {
+            scene: self.scene,
+            output: self.output,
+            width: self.width,
+            height: self.height,
+            shading: self.shading,
+            exposure: self.exposure,
+            tone_map: self.tone_map,
+            backend: self.backend.0,
+            spp: self.spp,
+            max_depth: self.max_depth,
+            seed: self.seed,
         }
     }
 }
@@ -241,31 +277,8 @@ fn main() -> ExitCode {
             counts,
             models,
         }),
-        Command::Render {
-            scene,
-            output,
-            width,
-            height,
-            shading,
-            exposure,
-            tone_map,
-            spp,
-            max_depth,
-            seed,
-            backend,
-        } => render::run(&render::Options {
-            scene,
-            output,
-            width,
-            height,
-            shading,
-            exposure,
-            tone_map,
-            backend: backend.0,
-            spp,
-            max_depth,
-            seed,
-        }),
+        Command::Render(args) => render::run(&args.options()),
+        Command::Watch { args, max_renders } => watch::run(&args.options(), max_renders),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use radiant::{
-    AssetStore, Backend, Exposure, FrameSettings, Integrator, Renderer, Scene, SceneSummary,
-    Shading, ToneMap, TraceSettings, frame_bounds, propagate_transforms,
+    Backend, Exposure, FrameSettings, Integrator, LoadedWorld, Renderer, Shading, ToneMap,
+    TraceSettings, load_world, propagate_transforms,
 };
 
 /// `--shading`: a model for every entity, or the path tracer.
@@ -44,44 +44,38 @@ pub struct Options {
     pub seed: u64,
 }
 
-/// Loads a scene file, or the embedded showcase.
-pub fn load_scene(path: Option<&Path>) -> Result<(Scene, String), String> {
-    match path {
-        Some(p) => Ok((
-            Scene::load(p).map_err(|e| e.to_string())?,
-            p.display().to_string(),
-        )),
-        None => {
-            let label = "showcase.toml (embedded)";
-            Ok((
-                Scene::parse(radiant::SHOWCASE, label).map_err(|e| e.to_string())?,
-                label.to_string(),
-            ))
-        }
+/// A label for the scene in messages.
+pub fn label(path: Option<&Path>) -> String {
+    path.map_or("showcase.toml (embedded)".to_string(), |p| {
+        p.display().to_string()
+    })
+}
+
+/// Loads what `render`, `inspect` and `watch` are pointed at, printing what was assumed.
+pub fn load(path: Option<&Path>, aspect: f32) -> Result<LoadedWorld, String> {
+    let loaded = load_world(path, aspect)?;
+    for n in &loaded.notes {
+        println!("{n}");
     }
+    Ok(loaded)
 }
 
 pub fn run(opts: &Options) -> Result<(), String> {
-    let (scene, label) = load_scene(opts.scene.as_deref())?;
-    let mut world = radiant::hecs::World::new();
-    let mut store = AssetStore::new();
-    let spawned = store.spawn_scene(&scene, &mut world);
-    propagate_transforms(&mut world);
-    let camera = match spawned.camera {
-        Some(c) => c,
-        None => {
-            let summary = SceneSummary::of(&world, &store, &spawned.materials);
-            let aspect = opts.width as f32 / opts.height.max(1) as f32;
-            let (cam, t) = frame_bounds(&summary.bounds, aspect);
-            println!("the scene has no camera: framing its bounds automatically");
-            let e = world.spawn((cam, t));
-            propagate_transforms(&mut world);
-            e
-        }
-    };
+    let mut loaded = load(
+        opts.scene.as_deref(),
+        opts.width as f32 / opts.height.max(1) as f32,
+    )?;
+    let mut renderer = make_renderer(opts)?;
+    let image = render_once(&mut renderer, &mut loaded, opts)?;
+    save(&image, opts)?;
+    println!("wrote {}", opts.output.display());
+    Ok(())
+}
 
+/// The renderer `opts` asks for.
+pub fn make_renderer(opts: &Options) -> Result<Renderer, String> {
     let path = opts.shading == Some(ShadingArg::Path);
-    let mut renderer = if opts.backend == Backend::Cpu || path {
+    let renderer = if opts.backend == Backend::Cpu || path {
         Renderer::cpu_only()
     } else {
         Renderer::headless()
@@ -94,6 +88,34 @@ pub fn run(opts: &Options) -> Result<(), String> {
             radiant::crates::trace::rayon_threads()
         ),
     }
+    Ok(renderer)
+}
+
+/// Writes `image` as `opts` asks: to a temporary file beside the output, then renamed over it,
+/// so the output is only ever replaced by a complete image.
+pub fn save(image: &radiant::image::Rgba32FImage, opts: &Options) -> Result<(), String> {
+    let exposure = Exposure {
+        ev: opts.exposure,
+        tone_map: opts.tone_map,
+    };
+    let ext = opts
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("png");
+    let tmp = opts.output.with_extension(format!("partial.{ext}"));
+    radiant::output::save(image, &tmp, exposure).map_err(|e| e.to_string())?;
+    std::fs::rename(&tmp, &opts.output).map_err(|e| format!("{}: {e}", opts.output.display()))
+}
+
+/// Renders the loaded world once and prints the frame report.
+pub fn render_once(
+    renderer: &mut Renderer,
+    loaded: &mut LoadedWorld,
+    opts: &Options,
+) -> Result<radiant::image::Rgba32FImage, String> {
+    propagate_transforms(&mut loaded.world);
+    let path = opts.shading == Some(ShadingArg::Path);
     let settings = FrameSettings {
         force: match opts.shading {
             Some(ShadingArg::Model(m)) => Some(m),
@@ -111,7 +133,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
             seed: opts.seed,
             ..TraceSettings::default()
         },
-        background: scene.background,
+        background: loaded.background,
     };
     let bar = path.then(|| {
         let bar = indicatif::ProgressBar::new(settings.trace.spp as u64);
@@ -125,9 +147,9 @@ pub fn run(opts: &Options) -> Result<(), String> {
     });
     let (image, report) = renderer
         .render_image(
-            &world,
-            &store,
-            camera,
+            &loaded.world,
+            &loaded.server.store,
+            loaded.camera,
             (opts.width, opts.height),
             &settings,
             |done, _| {
@@ -140,13 +162,12 @@ pub fn run(opts: &Options) -> Result<(), String> {
     if let Some(b) = bar {
         b.finish();
     }
-    println!("scene: {label}, {}×{}", opts.width, opts.height);
+    println!(
+        "scene: {}, {}×{}",
+        label(loaded.path.as_deref()),
+        opts.width,
+        opts.height
+    );
     println!("{report}");
-    let exposure = Exposure {
-        ev: opts.exposure,
-        tone_map: opts.tone_map,
-    };
-    radiant::output::save(&image, &opts.output, exposure).map_err(|e| e.to_string())?;
-    println!("wrote {}", opts.output.display());
-    Ok(())
+    Ok(image)
 }

@@ -67,7 +67,8 @@ pub use mesh::{
     compute_vertex_normals,
 };
 pub use scene_file::{
-    Diagnostic, LightKind, Scene, SceneCamera, SceneEntity, SceneError, SceneLight, SpawnedScene,
+    Diagnostic, LightKind, ModelSource, Scene, SceneCamera, SceneEntity, SceneError, SceneGeometry,
+    SceneLight, SpawnedScene,
 };
 pub use shading::{Shading, UnknownShading};
 pub use tags::{Name, Visible};

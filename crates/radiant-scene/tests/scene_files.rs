@@ -20,7 +20,11 @@ fn showcase_parses_and_spawns() {
     let scene = Scene::parse(SHOWCASE, "showcase.toml").unwrap_or_else(|e| panic!("{e}"));
     let kinds: Vec<&str> = scene.lights.iter().map(|l| l.light.name()).collect();
     assert_eq!(kinds, ["directional", "point", "spot", "ambient"]);
-    let shadings: Vec<Shading> = scene.entities.iter().map(|e| e.shading).collect();
+    let shadings: Vec<Shading> = scene
+        .entities
+        .iter()
+        .map(|e| e.shading.unwrap_or_default())
+        .collect();
     use Shading::*;
     assert_eq!(
         shadings,
@@ -29,7 +33,10 @@ fn showcase_parses_and_spawns() {
         ]
     );
     // The four figure-5.7 spheres are one coarse mesh.
-    let fig: Vec<_> = scene.entities[1..5].iter().map(|e| e.shape).collect();
+    let fig: Vec<_> = scene.entities[1..5]
+        .iter()
+        .map(|e| e.geometry.clone())
+        .collect();
     assert!(fig.windows(2).all(|w| w[0] == w[1]));
     if let LightKind::Spot(s) = scene.lights[2].light {
         assert!((s.angle - 22f32.to_radians()).abs() < 1e-6);
@@ -155,7 +162,10 @@ fn missing_required_field() {
         "bad.toml:1:1: `lights[0]`: a directional light needs `irradiance`"
     );
     let e = invalid("[[entities]]\nname = \"x\"\n");
-    assert_eq!(e, "bad.toml:1:1: `entities[0]`: missing field `mesh`");
+    assert_eq!(
+        e,
+        "bad.toml:1:1: `entities[0]`: an entity needs a `mesh` (a procedural shape) or a `model` (a glTF file)"
+    );
 }
 
 #[test]
@@ -172,6 +182,30 @@ fn parents_must_exist_and_not_loop() {
     assert_eq!(
         e,
         "bad.toml:4:10: `entities[0].parent`: the parents form a cycle"
+    );
+}
+
+#[test]
+fn model_references() {
+    let scene = Scene::parse(
+        "[materials.gold]\nkd = [0.8, 0.6, 0.2]\n\n[[entities]]\nname = \"duck\"\nmodel = \"models/duck.glb\"\nmaterial = \"gold\"\ntranslation = [1, 0, 0]\n",
+        "m.toml",
+    )
+    .unwrap();
+    assert_eq!(scene.model_paths(), ["models/duck.glb"]);
+    let mut world = hecs::World::new();
+    let (mut meshes, mut materials) = (Assets::new(), Assets::new());
+    let spawned = scene.spawn(&mut world, &mut meshes, &mut materials);
+    let src = world
+        .get::<&radiant_scene::ModelSource>(spawned.entities[0])
+        .unwrap();
+    assert_eq!(src.path, "models/duck.glb");
+    assert_eq!(src.material, Some(spawned.materials["gold"]));
+    assert_eq!(src.shading, None);
+    let e = invalid("[[entities]]\nmesh = { shape = \"cube\" }\nmodel = \"x.glb\"\n");
+    assert_eq!(
+        e,
+        "bad.toml:3:1: `entities[0].model`: `model` does not apply to an entity that already has a `mesh`"
     );
 }
 

@@ -40,7 +40,10 @@ mod summary;
 
 pub use summary::{EntitySummary, LightSummary, SceneSummary};
 
-pub use radiant_assets::{AssetStore, Assets, Handle};
+pub use radiant_assets::{
+    AssetEvent, AssetEventKind, AssetServer, AssetStore, Assets, Handle, Model, ModelInstance,
+    SceneAsset, SceneInstance, Texture,
+};
 pub use radiant_raster::{
     AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, PassStats, RenderError,
     RenderSettings, RenderTarget, SkipReason, Substitution, Timing, ToneMap, Uploads,
@@ -60,7 +63,9 @@ pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport};
 
 mod framing;
+mod loader;
 pub use framing::frame_bounds;
+pub use loader::{LoadedWorld, load_world};
 
 /// The crates behind the facade, for everything it does not re-export.
 pub mod crates {
@@ -73,6 +78,7 @@ pub mod crates {
 
 pub use glam;
 pub use hecs;
+pub use image;
 
 /// The showcase scene file, `assets/scenes/showcase.toml`, embedded: the scene the CLI uses
 /// when given none.

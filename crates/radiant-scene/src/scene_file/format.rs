@@ -12,7 +12,7 @@ use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 
 use super::error::{Segment, nearest};
-use super::{LightKind, Scene, SceneCamera, SceneEntity, SceneLight};
+use super::{LightKind, Scene, SceneCamera, SceneEntity, SceneGeometry, SceneLight};
 use crate::camera::{Camera, Projection};
 use crate::light::{
     AmbientLight, DirectionalLight, Falloff, PointLight, SpotLight, direction_from_angles,
@@ -152,10 +152,10 @@ struct MeshDef {
 #[serde(deny_unknown_fields)]
 struct EntityDef {
     name: Option<String>,
-    mesh: MeshDef,
+    mesh: Option<MeshDef>,
+    model: Option<String>,
     material: Option<String>,
-    #[serde(default)]
-    shading: ShadingDef,
+    shading: Option<ShadingDef>,
     translation: Option<[f32; 3]>,
     rotation: Option<RotationDef>,
     look_at: Option<[f32; 3]>,
@@ -279,7 +279,7 @@ const SHADING_NAMES: &[&str] = &[
     "ray-traced",
 ];
 
-#[derive(Default, Clone, Copy)]
+#[derive(Clone, Copy)]
 struct ShadingDef(Shading);
 
 impl<'de> Deserialize<'de> for ShadingDef {
@@ -441,6 +441,7 @@ impl FileDef {
             None => Vec3::ZERO,
         };
         Ok(Scene {
+            base: None,
             background,
             camera,
             lights,
@@ -847,7 +848,26 @@ impl EntityDef {
         {
             return cx.fail("name", format!("another entity is already named `{name}`"));
         }
-        let shape = cx.with(Segment::Key("mesh".into()), |cx| self.mesh.resolve(cx))?;
+        let geometry = match (self.mesh, self.model) {
+            (Some(mesh), None) => {
+                SceneGeometry::Shape(cx.with(Segment::Key("mesh".into()), |cx| mesh.resolve(cx))?)
+            }
+            (None, Some(model)) => {
+                if model.trim().is_empty() {
+                    return cx.fail("model", "must name a .gltf or .glb file");
+                }
+                SceneGeometry::Model(model)
+            }
+            (Some(_), Some(_)) => {
+                return Err(cx.unexpected("model", "an entity that already has a `mesh`"));
+            }
+            (None, None) => {
+                return cx.fail(
+                    "",
+                    "an entity needs a `mesh` (a procedural shape) or a `model` (a glTF file)",
+                );
+            }
+        };
         if let Some(m) = &self.material
             && !materials.contains_key(m)
         {
@@ -883,9 +903,9 @@ impl EntityDef {
         }
         Ok(SceneEntity {
             name: self.name,
-            shape,
+            geometry,
             material: self.material,
-            shading: self.shading.0,
+            shading: self.shading.map(|s| s.0),
             transform,
             parent,
             visible: self.visible.unwrap_or(true),

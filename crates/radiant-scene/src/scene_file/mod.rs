@@ -26,6 +26,10 @@
 //! shininess = 50
 //!
 //! [[entities]]
+//! name = "duck"
+//! model = "models/duck.glb"      # a glTF model instead of a `mesh`, placed by the transform
+//!
+//! [[entities]]
 //! name = "ball"
 //! mesh = { shape = "icosphere", radius = 1, level = 2 }
 //! material = "red"
@@ -67,6 +71,8 @@ use crate::transform::{Parent, Transform};
 /// A parsed and validated scene file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
+    /// The directory of the file it was loaded from, against which model paths are resolved.
+    pub base: Option<std::path::PathBuf>,
     /// Radiance where no surface is seen (`background = [r, g, b]`; default black).
     pub background: glam::Vec3,
     /// The camera, if the file has one.
@@ -124,17 +130,42 @@ impl LightKind {
     }
 }
 
+/// What an entity of a scene file is made of.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SceneGeometry {
+    /// A procedural mesh.
+    Shape(Shape),
+    /// A glTF model (`model = "models/duck.glb"`): the path as written, resolved against the
+    /// scene file's directory, then the asset root, by the asset server that loads it.
+    Model(String),
+}
+
+/// A reference from an entity to a glTF model that an asset server resolves: it loads the model
+/// and spawns its nodes as children of this entity. Scene files create it for `model = …`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelSource {
+    /// The path as written.
+    pub path: String,
+    /// The directory of the file that referenced it, to resolve `path` against first.
+    pub base: Option<std::path::PathBuf>,
+    /// A shading model for every part of the model, instead of the model's own.
+    pub shading: Option<Shading>,
+    /// A material for every part, instead of the model's own.
+    pub material: Option<Handle<Material>>,
+}
+
 /// One entity of a scene file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneEntity {
     /// Its optional, unique name.
     pub name: Option<String>,
-    /// The procedural mesh.
-    pub shape: Shape,
-    /// The name of its material in [`Scene::materials`]; `None` uses [`Material::default`].
+    /// A procedural mesh or a model.
+    pub geometry: SceneGeometry,
+    /// The name of its material in [`Scene::materials`]; `None` uses [`Material::default`] for
+    /// a shape and the model's own materials for a model.
     pub material: Option<String>,
-    /// Its shading model.
-    pub shading: Shading,
+    /// Its shading model; `None` is Phong for a shape and the model's own for a model.
+    pub shading: Option<Shading>,
     /// Its placement relative to its parent.
     pub transform: Transform,
     /// The index of its parent in [`Scene::entities`].
@@ -254,7 +285,22 @@ impl Scene {
             file: file.clone(),
             source,
         })?;
-        Self::parse(&text, &file)
+        let mut scene = Self::parse(&text, &file)?;
+        scene.base = path.parent().map(|p| p.to_path_buf());
+        Ok(scene)
+    }
+
+    /// The model files the scene references, as written, in file order without repeats.
+    pub fn model_paths(&self) -> Vec<&str> {
+        let mut out: Vec<&str> = Vec::new();
+        for e in &self.entities {
+            if let SceneGeometry::Model(p) = &e.geometry
+                && !out.contains(&p.as_str())
+            {
+                out.push(p);
+            }
+        }
+        out
     }
 
     /// The first entity on a parent cycle, if any.
@@ -276,7 +322,8 @@ impl Scene {
     ///
     /// Each entity gets `Name` (if named), `Transform`, `Parent` (if it has one),
     /// `Handle<Mesh>`, `Handle<Material>`, `Shading` and `Visible`. Identical shapes share one
-    /// mesh. Call [`propagate_transforms`](crate::propagate_transforms) afterwards.
+    /// mesh. An entity made of a model gets a [`ModelSource`] instead, which an asset server
+    /// resolves. Call [`propagate_transforms`](crate::propagate_transforms) afterwards.
     pub fn spawn(
         &self,
         world: &mut World,
@@ -304,11 +351,32 @@ impl Scene {
             out.lights.push(e);
         }
         for ent in &self.entities {
-            let mesh = match out.meshes.iter().find(|(s, _)| *s == ent.shape) {
+            let shape = match &ent.geometry {
+                SceneGeometry::Shape(s) => *s,
+                SceneGeometry::Model(path) => {
+                    let source = ModelSource {
+                        path: path.clone(),
+                        base: self.base.clone(),
+                        shading: ent.shading,
+                        material: ent
+                            .material
+                            .as_ref()
+                            .and_then(|n| out.materials.get(n))
+                            .copied(),
+                    };
+                    let e = world.spawn((ent.transform, source, Visible(ent.visible)));
+                    if let Some(n) = &ent.name {
+                        let _ = world.insert_one(e, Name(n.clone()));
+                    }
+                    out.entities.push(e);
+                    continue;
+                }
+            };
+            let mesh = match out.meshes.iter().find(|(s, _)| *s == shape) {
                 Some((_, h)) => *h,
                 None => {
-                    let h = meshes.insert(ent.shape.build());
-                    out.meshes.push((ent.shape, h));
+                    let h = meshes.insert(shape.build());
+                    out.meshes.push((shape, h));
                     h
                 }
             };
@@ -324,7 +392,7 @@ impl Scene {
                 ent.transform,
                 mesh,
                 material,
-                ent.shading,
+                ent.shading.unwrap_or_default(),
                 Visible(ent.visible),
             ));
             if let Some(n) = &ent.name {

@@ -1,0 +1,592 @@
+//! glTF 2.0 import: a [`Model`] with meshes, materials, textures, cameras, lights and the node
+//! hierarchy of one scene, ready to be spawned as entities.
+//!
+//! ## The material mapping (metallic-roughness → radiant's Phong-family material)
+//!
+//! | glTF | radiant |
+//! |---|---|
+//! | `baseColorFactor` (linear RGB) and `metallicFactor` m | `kd = baseColor · (1 − m)` |
+//! | `KHR_materials_specular` factor s (default 1) and colour c (default 1) | `ks = mix(0.04 · s · c, baseColor, m)`, the Fresnel reflectance at normal incidence |
+//! | `roughnessFactor` r | Blinn-Phong exponent `e = 2/α² − 2` with `α = r²`, capped at 10 000 (r = 1 gives e = 0) |
+//! | `emissiveFactor` × `KHR_materials_emissive_strength` | `emission` (radiance) |
+//! | `KHR_materials_ior` | `ior` (default 1.5) |
+//! | `KHR_materials_transmission` factor t > 0 | `kt = t`, shading `RayTraced` |
+//! | `KHR_materials_unlit` | shading `Unlit`, `emission = baseColor` |
+//! | anything else | shading `BlinnPhong`, `ka = kd + ks` |
+//!
+//! So roughness 1, metallic 0 and specularFactor 0 give a pure Lambertian surface with
+//! `kd = baseColor`, as the design requires. Texture references (with `KHR_texture_transform`)
+//! and samplers are kept in [`ModelMaterial::textures`] for the texture-mapping work. The
+//! shading passes do not sample textures yet, so until they do, a texture's mean value
+//! multiplies its factor (base colour, emissive, metallic and roughness): a textured model gets
+//! its average colour instead of its untextured factor, which for an emissive texture such as
+//! DamagedHelmet's would otherwise be a glowing white.
+//!
+//! ## Lights and units
+//!
+//! `KHR_lights_punctual` lights keep glTF's units: point and spot intensity in candela become
+//! radiant's intensity, directional illuminance in lux its irradiance, with inverse-square
+//! falloff and glTF's range window. A spot's outer cone is the cone half-angle and
+//! `outer − inner` its soft edge. Radiance is then in the corresponding photometric unit; choose
+//! the exposure as a glTF viewer would.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use glam::{Quat, Vec3};
+use radiant_scene::{
+    Camera, DirectionalLight, Falloff, LightKind, Material, Mesh, PointLight, Projection, Shading,
+    SpotLight, Transform,
+};
+
+use crate::gltf::{GltfError, GltfFile};
+use crate::texture::{ColorSpace, Filter, Sampler, Texture, Wrap};
+
+/// Extensions the importer understands; a file that *requires* any other is rejected.
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_ior",
+    "KHR_materials_transmission",
+    "KHR_materials_specular",
+    "KHR_materials_unlit",
+    "KHR_texture_transform",
+];
+
+/// A texture reference of a material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureRef {
+    /// Index into [`Model::textures`].
+    pub texture: usize,
+    /// Which UV set.
+    pub tex_coord: u32,
+    /// `KHR_texture_transform`: offset, rotation (radians) and scale of the UVs.
+    pub transform: Option<([f32; 2], f32, [f32; 2])>,
+}
+
+/// The textures a material uses.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MaterialTextures {
+    /// Base colour (sRGB).
+    pub base_color: Option<TextureRef>,
+    /// Metallic (blue) and roughness (green), linear.
+    pub metallic_roughness: Option<TextureRef>,
+    /// Tangent-space normals, linear.
+    pub normal: Option<TextureRef>,
+    /// Ambient occlusion (red), linear.
+    pub occlusion: Option<TextureRef>,
+    /// Emission (sRGB).
+    pub emissive: Option<TextureRef>,
+}
+
+/// One imported material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelMaterial {
+    /// Its name in the file.
+    pub name: Option<String>,
+    /// The mapped material (see the [module docs](self)).
+    pub material: Material,
+    /// The shading model it asks for.
+    pub shading: Shading,
+    /// Its textures.
+    pub textures: MaterialTextures,
+    /// glTF's `doubleSided`.
+    pub double_sided: bool,
+}
+
+/// One drawable part of a mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelPrimitive {
+    /// The geometry, in the node's space.
+    pub mesh: Mesh,
+    /// Index into [`Model::materials`], or `None` for glTF's default material.
+    pub material: Option<usize>,
+}
+
+/// One node of the imported scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelNode {
+    /// Its name in the file.
+    pub name: Option<String>,
+    /// Its transform relative to its parent.
+    pub transform: Transform,
+    /// Index of its parent in [`Model::nodes`].
+    pub parent: Option<usize>,
+    /// Index into [`Model::meshes`].
+    pub mesh: Option<usize>,
+    /// Its camera.
+    pub camera: Option<Camera>,
+    /// Its light.
+    pub light: Option<LightKind>,
+}
+
+/// An imported glTF scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    /// The file.
+    pub source: PathBuf,
+    /// Meshes, each a list of primitives.
+    pub meshes: Vec<Vec<ModelPrimitive>>,
+    /// Materials.
+    pub materials: Vec<ModelMaterial>,
+    /// Decoded textures.
+    pub textures: Vec<Texture>,
+    /// The nodes of the chosen scene, parents before children.
+    pub nodes: Vec<ModelNode>,
+    /// What was skipped or repaired, one line each.
+    pub warnings: Vec<String>,
+    /// Every other file the model was read from (external buffers and images).
+    pub dependencies: Vec<PathBuf>,
+}
+
+impl Model {
+    /// Imports the default scene of `path` (or scene `scene`).
+    pub fn load(path: &Path, scene: Option<usize>) -> Result<Model, GltfError> {
+        let mut file = GltfFile::open(path)?;
+        let err = |jp: Option<String>, cause: String| GltfError {
+            file: path.to_path_buf(),
+            json_path: jp,
+            cause,
+        };
+        for ext in file.document.extensions_required() {
+            if !SUPPORTED_EXTENSIONS.contains(&ext) {
+                return Err(err(
+                    Some("extensionsRequired".into()),
+                    format!(
+                        "requires the extension {ext}, which radiant does not support (supported: {})",
+                        SUPPORTED_EXTENSIONS.join(", ")
+                    ),
+                ));
+            }
+        }
+        let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let mut dependencies: Vec<PathBuf> = file
+            .document
+            .buffers()
+            .filter_map(|b| match b.source() {
+                gltf::buffer::Source::Uri(u) if !u.starts_with("data:") => {
+                    Some(base.join(decode_uri(u)))
+                }
+                _ => None,
+            })
+            .collect();
+
+        // Textures, decoded once per (image, colour space) they are used with.
+        let document = file.document.clone();
+        let mut textures: Vec<Texture> = Vec::new();
+        let mut textures_mean: Vec<[f32; 4]> = Vec::new();
+        let mut texture_index: HashMap<(usize, bool), usize> = HashMap::new();
+        let mut warnings = Vec::new();
+        let mut texture_ref = |info: Option<TexInfo<'_>>,
+                               srgb: bool,
+                               jp: String,
+                               file: &GltfFile,
+                               dependencies: &mut Vec<PathBuf>,
+                               warnings: &mut Vec<String>|
+         -> Result<Option<TextureRef>, GltfError> {
+            let Some((tex, tex_coord, transform)) = info else {
+                return Ok(None);
+            };
+            let image = tex.source();
+            let key = (image.index(), srgb);
+            if let Some(&i) = texture_index.get(&key) {
+                return Ok(Some(TextureRef {
+                    texture: i,
+                    tex_coord,
+                    transform,
+                }));
+            }
+            let bytes = match image.source() {
+                gltf::image::Source::View { view, .. } => {
+                    let data = &file.buffers[view.buffer().index()];
+                    let end = view.offset() + view.length();
+                    if end > data.len() {
+                        return Err(err(
+                            Some(format!("images[{}]", image.index())),
+                            "its buffer view is out of bounds".into(),
+                        ));
+                    }
+                    data[view.offset()..end].to_vec()
+                }
+                gltf::image::Source::Uri { uri, .. } => {
+                    if let Some(rest) = uri.strip_prefix("data:") {
+                        use base64::Engine;
+                        let (_, b64) = rest.split_once(";base64,").ok_or_else(|| {
+                            err(
+                                Some(format!("images[{}]", image.index())),
+                                "a data URI that is not base64".into(),
+                            )
+                        })?;
+                        base64::engine::general_purpose::STANDARD
+                            .decode(b64)
+                            .map_err(|e| {
+                                err(
+                                    Some(format!("images[{}]", image.index())),
+                                    format!("invalid base64: {e}"),
+                                )
+                            })?
+                    } else {
+                        let p = base.join(decode_uri(uri));
+                        dependencies.push(p.clone());
+                        std::fs::read(&p).map_err(|e| {
+                            err(
+                                Some(format!("images[{}]", image.index())),
+                                format!("cannot read {}: {e}", p.display()),
+                            )
+                        })?
+                    }
+                }
+            };
+            let s = tex.sampler();
+            let wrap = |w: gltf::texture::WrappingMode| match w {
+                gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+                gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+                gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+            };
+            use gltf::texture::{MagFilter, MinFilter};
+            let sampler = Sampler {
+                wrap_u: wrap(s.wrap_s()),
+                wrap_v: wrap(s.wrap_t()),
+                mag: match s.mag_filter() {
+                    Some(MagFilter::Nearest) => Filter::Nearest,
+                    _ => Filter::Linear,
+                },
+                min: match s.min_filter() {
+                    Some(
+                        MinFilter::Nearest
+                        | MinFilter::NearestMipmapNearest
+                        | MinFilter::NearestMipmapLinear,
+                    ) => Filter::Nearest,
+                    _ => Filter::Linear,
+                },
+                mipmaps: !matches!(s.min_filter(), Some(MinFilter::Nearest | MinFilter::Linear)),
+            };
+            let color_space = if srgb {
+                ColorSpace::Srgb
+            } else {
+                ColorSpace::Linear
+            };
+            match Texture::decode(&bytes, color_space, sampler) {
+                Ok(t) => {
+                    let n = t.texels.len().max(1) as f64;
+                    let sum = t.texels.iter().fold([0f64; 4], |a, x| {
+                        [
+                            a[0] + x[0] as f64,
+                            a[1] + x[1] as f64,
+                            a[2] + x[2] as f64,
+                            a[3] + x[3] as f64,
+                        ]
+                    });
+                    textures_mean.push(sum.map(|v| (v / n) as f32));
+                    textures.push(t);
+                    texture_index.insert(key, textures.len() - 1);
+                    Ok(Some(TextureRef {
+                        texture: textures.len() - 1,
+                        tex_coord,
+                        transform,
+                    }))
+                }
+                Err(e) => {
+                    warnings.push(format!(
+                        "{jp}: image {} could not be decoded ({e}); the texture is left out",
+                        image.index()
+                    ));
+                    let _ = jp;
+                    Ok(None)
+                }
+            }
+        };
+
+        // First every material's textures (decoding them), then the factors.
+        let mut material_textures = Vec::new();
+        for m in document.materials() {
+            let jp = format!("materials[{}]", m.index().unwrap_or(0));
+            let pbr = m.pbr_metallic_roughness();
+            material_textures.push(MaterialTextures {
+                base_color: texture_ref(
+                    info_of(pbr.base_color_texture()),
+                    true,
+                    jp.clone(),
+                    &file,
+                    &mut dependencies,
+                    &mut warnings,
+                )?,
+                metallic_roughness: texture_ref(
+                    info_of(pbr.metallic_roughness_texture()),
+                    false,
+                    jp.clone(),
+                    &file,
+                    &mut dependencies,
+                    &mut warnings,
+                )?,
+                normal: texture_ref(
+                    m.normal_texture()
+                        .map(|n| (n.texture(), n.tex_coord(), None)),
+                    false,
+                    jp.clone(),
+                    &file,
+                    &mut dependencies,
+                    &mut warnings,
+                )?,
+                occlusion: texture_ref(
+                    m.occlusion_texture()
+                        .map(|n| (n.texture(), n.tex_coord(), None)),
+                    false,
+                    jp.clone(),
+                    &file,
+                    &mut dependencies,
+                    &mut warnings,
+                )?,
+                emissive: texture_ref(
+                    info_of(m.emissive_texture()),
+                    true,
+                    jp.clone(),
+                    &file,
+                    &mut dependencies,
+                    &mut warnings,
+                )?,
+            });
+        }
+        let mut materials = Vec::new();
+        for (m, textures) in document.materials().zip(material_textures) {
+            let jp = format!("materials[{}]", m.index().unwrap_or(0));
+            let pbr = m.pbr_metallic_roughness();
+            // Until the passes sample textures, a texture's mean stands in for it.
+            let mean = |t: &Option<TextureRef>| {
+                t.as_ref()
+                    .and_then(|r| textures_mean.get(r.texture).copied())
+            };
+            let mut base = Vec3::from_slice(&pbr.base_color_factor()[..3]).max(Vec3::ZERO);
+            if let Some(m) = mean(&textures.base_color) {
+                base *= Vec3::new(m[0], m[1], m[2]);
+            }
+            let (mut metallic, mut roughness) = (
+                pbr.metallic_factor().clamp(0.0, 1.0),
+                pbr.roughness_factor().clamp(0.0, 1.0),
+            );
+            if let Some(m) = mean(&textures.metallic_roughness) {
+                metallic *= m[2];
+                roughness *= m[1];
+            }
+            let (spec_factor, spec_color) = match m.specular() {
+                Some(s) => (s.specular_factor(), Vec3::from(s.specular_color_factor())),
+                None => (1.0, Vec3::ONE),
+            };
+            let f0 = (Vec3::splat(0.04) * spec_factor * spec_color).lerp(base, metallic);
+            let alpha = (roughness * roughness).max(1e-4);
+            let shininess = (2.0 / (alpha * alpha) - 2.0).clamp(0.0, 10_000.0);
+            let mut emission =
+                Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
+            if let Some(m) = mean(&textures.emissive) {
+                emission *= Vec3::new(m[0], m[1], m[2]);
+            }
+            let transmission = m
+                .transmission()
+                .map_or(0.0, |t| t.transmission_factor())
+                .clamp(0.0, 1.0);
+            let kd = base * (1.0 - metallic) * (1.0 - transmission);
+            let mut material = Material {
+                ka: kd + f0,
+                kd,
+                ks: f0,
+                shininess,
+                emission,
+                kr: Vec3::ZERO,
+                kt: Vec3::splat(transmission),
+                ior: m.ior().unwrap_or(1.5).max(1e-3),
+                normalization: radiant_scene::Normalization::Normalized,
+            };
+            let shading = if m.unlit() {
+                material.emission = base;
+                Shading::Unlit
+            } else if transmission > 0.0 {
+                Shading::RayTraced
+            } else {
+                Shading::BlinnPhong
+            };
+            if material.validate().is_err() {
+                warnings.push(format!(
+                    "{jp}: parameters out of range; the default material is used"
+                ));
+                material = Material::default();
+            }
+            materials.push(ModelMaterial {
+                name: m.name().map(str::to_string),
+                material,
+                shading,
+                textures,
+                double_sided: m.double_sided(),
+            });
+        }
+
+        let mut meshes = Vec::new();
+        for mesh in document.meshes() {
+            let mut prims = Vec::new();
+            for p in mesh.primitives() {
+                if let Some(m) = file.read_primitive(mesh.index(), p.index())? {
+                    prims.push(ModelPrimitive {
+                        mesh: m,
+                        material: p.material().index(),
+                    });
+                }
+            }
+            meshes.push(prims);
+        }
+
+        // The chosen scene's nodes, parents first.
+        let scene = match scene {
+            Some(i) => Some(
+                document
+                    .scenes()
+                    .nth(i)
+                    .ok_or_else(|| err(Some(format!("scenes[{i}]")), "no such scene".into()))?,
+            ),
+            None => document
+                .default_scene()
+                .or_else(|| document.scenes().next()),
+        };
+        if scene.is_none() {
+            warnings.push("the file has no scene, so nothing is placed (its meshes and materials are still imported)".into());
+        }
+        let mut nodes = Vec::new();
+        let mut stack: Vec<(gltf::Node<'_>, Option<usize>, usize)> = scene
+            .iter()
+            .flat_map(|s| s.nodes())
+            .map(|n| (n, None, 0))
+            .collect();
+        stack.reverse();
+        let limit = document.nodes().len() + 1;
+        while let Some((node, parent, depth)) = stack.pop() {
+            if depth > limit {
+                return Err(err(
+                    Some(format!("nodes[{}]", node.index())),
+                    "the node hierarchy has a cycle".into(),
+                ));
+            }
+            let transform = match node.transform() {
+                gltf::scene::Transform::Decomposed {
+                    translation,
+                    rotation,
+                    scale,
+                } => Transform {
+                    translation: Vec3::from(translation),
+                    rotation: Quat::from_array(rotation).normalize(),
+                    scale: Vec3::from(scale),
+                },
+                gltf::scene::Transform::Matrix { matrix } => {
+                    Transform::from_matrix(glam::Mat4::from_cols_array_2d(&matrix))
+                }
+            };
+            if !(transform.translation.is_finite()
+                && transform.rotation.is_finite()
+                && transform.scale.is_finite())
+            {
+                return Err(err(
+                    Some(format!("nodes[{}]", node.index())),
+                    "its transform is not finite".into(),
+                ));
+            }
+            let camera = node.camera().map(|c| match c.projection() {
+                gltf::camera::Projection::Perspective(p) => Camera {
+                    projection: Projection::Perspective {
+                        yfov: p.yfov().clamp(1e-3, 3.1),
+                        near: p.znear().max(1e-4),
+                        far: p.zfar().filter(|f| *f > p.znear()).unwrap_or(f32::INFINITY),
+                    },
+                    aspect: p.aspect_ratio().filter(|a| *a > 0.0),
+                },
+                gltf::camera::Projection::Orthographic(o) => Camera {
+                    projection: Projection::Orthographic {
+                        height: (2.0 * o.ymag()).abs().max(1e-4),
+                        near: o.znear(),
+                        far: o.zfar().max(o.znear() + 1e-4),
+                    },
+                    aspect: (o.ymag() != 0.0).then(|| (o.xmag() / o.ymag()).abs()),
+                },
+            });
+            let light = node.light().map(|l| {
+                let color = Vec3::from(l.color()) * l.intensity().max(0.0);
+                let range = l.range().filter(|r| *r > 0.0);
+                match l.kind() {
+                    gltf::khr_lights_punctual::Kind::Point => LightKind::Point(PointLight {
+                        intensity: color,
+                        falloff: Falloff::InverseSquare,
+                        range,
+                    }),
+                    gltf::khr_lights_punctual::Kind::Spot {
+                        inner_cone_angle,
+                        outer_cone_angle,
+                    } => {
+                        let outer = outer_cone_angle.clamp(0.0, std::f32::consts::FRAC_PI_2);
+                        LightKind::Spot(SpotLight {
+                            intensity: color,
+                            falloff: Falloff::InverseSquare,
+                            range,
+                            direction: Vec3::NEG_Z,
+                            angle: outer,
+                            exponent: 0.0,
+                            soft_edge: (outer - inner_cone_angle.clamp(0.0, outer)).max(0.0),
+                        })
+                    }
+                    gltf::khr_lights_punctual::Kind::Directional => {
+                        LightKind::Directional(DirectionalLight::new(color, Vec3::NEG_Z))
+                    }
+                }
+            });
+            let index = nodes.len();
+            nodes.push(ModelNode {
+                name: node.name().map(str::to_string),
+                transform,
+                parent,
+                mesh: node.mesh().map(|m| m.index()),
+                camera,
+                light,
+            });
+            for child in node.children().collect::<Vec<_>>().into_iter().rev() {
+                stack.push((child, Some(index), depth + 1));
+            }
+        }
+        warnings.append(&mut file.warnings);
+        dependencies.sort();
+        dependencies.dedup();
+        Ok(Model {
+            source: path.to_path_buf(),
+            meshes,
+            materials,
+            textures,
+            nodes,
+            warnings,
+            dependencies,
+        })
+    }
+
+    /// The number of triangles in the meshes the scene's nodes use.
+    pub fn triangle_count(&self) -> usize {
+        self.nodes
+            .iter()
+            .filter_map(|n| n.mesh)
+            .map(|m| {
+                self.meshes.get(m).map_or(0, |p| {
+                    p.iter().map(|p| p.mesh.triangle_count()).sum::<usize>()
+                })
+            })
+            .sum()
+    }
+}
+
+type TexInfo<'a> = (gltf::Texture<'a>, u32, Option<([f32; 2], f32, [f32; 2])>);
+
+fn info_of(i: Option<gltf::texture::Info<'_>>) -> Option<TexInfo<'_>> {
+    i.map(|i| {
+        let t = i
+            .texture_transform()
+            .map(|t| (t.offset(), t.rotation(), t.scale()));
+        (i.texture(), i.tex_coord(), t)
+    })
+}
+
+fn decode_uri(uri: &str) -> String {
+    percent_encoding::percent_decode_str(uri)
+        .decode_utf8_lossy()
+        .into_owned()
+}

@@ -1,0 +1,990 @@
+//! The asset server: loading on worker threads, hot reload, and keeping spawned scenes and
+//! models in step with their files.
+//!
+//! - **Loading.** [`AssetServer::load_model`], [`load_scene`](AssetServer::load_scene) and
+//!   [`load_texture`](AssetServer::load_texture) return a handle at once; two worker threads
+//!   read and parse the file. [`AssetServer::update`] applies what has finished, at a frame
+//!   boundary, and returns [`AssetEvent`]s: loads, reloads and errors, as values.
+//! - **Hot reload.** [`AssetServer::watch`] watches the asset root recursively with `notify`. A
+//!   file is reloaded once it has been quiet for [`QUIET`] (25 ms), so an editor's burst of
+//!   writes, a write to a temporary file followed by a rename, and a delete followed by a create
+//!   all end in one reload of the final content. A glTF file's buffers and images are watched
+//!   with it: changing a `.bin` or a texture reloads the model.
+//! - **Nothing is lost.** A file that fails to load or reload leaves the last good version in
+//!   use and reports the file and the cause. When it is fixed, it loads, even if it never loaded
+//!   before. Results of superseded reloads are dropped, so the last write wins.
+//! - **Instances.** [`AssetServer::spawn_scene`] and [`spawn_model`](AssetServer::spawn_model)
+//!   put an asset into a world under a root entity. When a scene file changes, its lights,
+//!   materials, cameras and entities are updated in place (matched by name, or by position for
+//!   unnamed ones); entities the application spawned itself are never touched. When a model
+//!   changes, its parts are respawned and only meshes and materials whose data changed get a
+//!   new generation, so renderers re-upload only those.
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Component, Path, PathBuf};
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Mutex};
+use std::thread;
+use std::time::{Duration, Instant};
+
+use hecs::{Entity, World};
+use radiant_scene::{
+    AmbientLight, Camera, DirectionalLight, Handle, LightKind, Material, Mesh, ModelSource, Name,
+    Parent, PointLight, Scene, SceneGeometry, Shading, Shape, SpotLight, Transform, Visible,
+};
+
+use crate::AssetStore;
+use crate::model::Model;
+use crate::texture::{ColorSpace, Sampler, Texture};
+
+/// How long a file must be quiet before it is reloaded.
+pub const QUIET: Duration = Duration::from_millis(25);
+
+/// A parsed scene file and the models it references.
+#[derive(Clone, Debug)]
+pub struct SceneAsset {
+    /// The scene.
+    pub scene: Scene,
+    /// The file it came from.
+    pub path: PathBuf,
+}
+
+/// What happened to an asset file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AssetEventKind {
+    /// Its first successful load.
+    Loaded,
+    /// A successful reload after a change.
+    Reloaded,
+    /// A load or reload failed.
+    Failed {
+        /// The cause, naming the file (and the JSON path or line, where known).
+        error: String,
+        /// Whether an earlier good version stays in use.
+        kept_last_good: bool,
+    },
+}
+
+/// One event, as returned by [`AssetServer::update`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct AssetEvent {
+    /// The asset's file.
+    pub path: PathBuf,
+    /// What happened.
+    pub kind: AssetEventKind,
+    /// For a reload: from the first file-system event of the change to the new data being
+    /// applied. For a load: from the request.
+    pub latency: Duration,
+    /// What the loader skipped or repaired.
+    pub warnings: Vec<String>,
+}
+
+/// Marks the root entity of a spawned scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneInstance {
+    /// The scene.
+    pub scene: Handle<SceneAsset>,
+}
+
+/// Marks the root entity of a spawned model (for scene-file `model = …` entities too).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelInstance {
+    /// The model.
+    pub model: Handle<Model>,
+}
+
+/// Marks an entity the server spawned for a scene or model instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InstancePart {
+    /// The instance's root entity.
+    pub root: Entity,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Key {
+    Model(Handle<Model>),
+    Scene(Handle<SceneAsset>),
+    Texture(Handle<Texture>, ColorSpace),
+}
+
+enum Loaded {
+    Model(Model),
+    Scene(Scene),
+    Texture(Texture),
+}
+
+struct Job {
+    key: Key,
+    path: PathBuf,
+    seq: u64,
+    since: Instant,
+    reload: bool,
+}
+
+struct Done {
+    key: Key,
+    path: PathBuf,
+    seq: u64,
+    since: Instant,
+    reload: bool,
+    result: Result<Loaded, String>,
+}
+
+/// What the watcher thread needs: which asset a changed file belongs to, and the sequence
+/// counter shared with the server.
+#[derive(Default)]
+struct Index {
+    by_path: HashMap<PathBuf, Vec<Key>>,
+    path_of: HashMap<Key, PathBuf>,
+    seq: u64,
+}
+
+#[derive(Default)]
+struct Status {
+    loaded: bool,
+    applied_seq: u64,
+    error: Option<String>,
+}
+
+/// The store handles of a loaded model's parts.
+struct ModelParts {
+    meshes: Vec<Vec<Handle<Mesh>>>,
+    materials: Vec<Handle<Material>>,
+    /// glTF's default material (white, rough), for primitives without one.
+    default_material: Handle<Material>,
+    generation: u64,
+}
+
+/// What a scene instance owns.
+#[derive(Default)]
+struct SceneState {
+    generation: u64,
+    materials: BTreeMap<String, Handle<Material>>,
+    default_material: Option<Handle<Material>>,
+    shapes: Vec<(Shape, Handle<Mesh>)>,
+    members: HashMap<String, Entity>,
+}
+
+/// Loads assets from an asset root, keeps them up to date, and applies them to worlds.
+pub struct AssetServer {
+    root: PathBuf,
+    /// The stores renderers read.
+    pub store: AssetStore,
+    index: Arc<Mutex<Index>>,
+    jobs: Sender<Job>,
+    done: Receiver<Done>,
+    done_tx: Sender<Done>,
+    status: HashMap<Key, Status>,
+    in_flight: usize,
+    models: HashMap<Handle<Model>, ModelParts>,
+    instances: HashMap<Entity, (u64, Key)>,
+    scenes: HashMap<Entity, SceneState>,
+    watcher: Option<notify::RecommendedWatcher>,
+}
+
+impl AssetServer {
+    /// A server for the files under `root` (relative paths are resolved against it).
+    pub fn new(root: impl Into<PathBuf>) -> Self {
+        let root: PathBuf = root.into();
+        let root = std::fs::canonicalize(&root).unwrap_or(root);
+        let (jobs, job_rx) = channel::<Job>();
+        let (done_tx, done) = channel::<Done>();
+        let job_rx = Arc::new(Mutex::new(job_rx));
+        for i in 0..2 {
+            let rx = job_rx.clone();
+            let tx = done_tx.clone();
+            let _ = thread::Builder::new()
+                .name(format!("radiant-assets-{i}"))
+                .spawn(move || worker(rx, tx));
+        }
+        Self {
+            root,
+            store: AssetStore::new(),
+            index: Arc::new(Mutex::new(Index::default())),
+            jobs,
+            done,
+            done_tx,
+            status: HashMap::new(),
+            in_flight: 0,
+            models: HashMap::new(),
+            instances: HashMap::new(),
+            scenes: HashMap::new(),
+            watcher: None,
+        }
+    }
+
+    /// The asset root.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// `path` made absolute (against the root) and normalised.
+    pub fn resolve(&self, path: impl AsRef<Path>) -> PathBuf {
+        normalize(&self.root.join(path.as_ref()))
+    }
+
+    fn request(&mut self, key: Key, path: PathBuf) {
+        let seq = {
+            let mut index = self.index.lock().unwrap_or_else(|e| e.into_inner());
+            index.by_path.entry(path.clone()).or_default().push(key);
+            index.path_of.insert(key, path.clone());
+            index.seq += 1;
+            index.seq
+        };
+        self.in_flight += 1;
+        let _ = self.jobs.send(Job {
+            key,
+            path,
+            seq,
+            since: Instant::now(),
+            reload: false,
+        });
+    }
+
+    fn find(&self, path: &Path, pred: impl Fn(&Key) -> bool) -> Option<Key> {
+        let index = self.index.lock().unwrap_or_else(|e| e.into_inner());
+        index
+            .path_of
+            .iter()
+            .find(|(k, p)| p.as_path() == path && pred(k))
+            .map(|(k, _)| *k)
+    }
+
+    /// Starts loading a glTF model (`.gltf` or `.glb`); the same path gives the same handle.
+    pub fn load_model(&mut self, path: impl AsRef<Path>) -> Handle<Model> {
+        let path = self.resolve(path);
+        if let Some(Key::Model(h)) = self.find(&path, |k| matches!(k, Key::Model(_))) {
+            return h;
+        }
+        let h = self.store.models.reserve();
+        self.request(Key::Model(h), path);
+        h
+    }
+
+    /// Starts loading a scene file (`.toml`) and the models it references.
+    pub fn load_scene(&mut self, path: impl AsRef<Path>) -> Handle<SceneAsset> {
+        let path = self.resolve(path);
+        if let Some(Key::Scene(h)) = self.find(&path, |k| matches!(k, Key::Scene(_))) {
+            return h;
+        }
+        let h = self.store.scenes.reserve();
+        self.request(Key::Scene(h), path);
+        h
+    }
+
+    /// Starts loading an image (PNG or JPEG) as a texture in `color_space`.
+    pub fn load_texture(
+        &mut self,
+        path: impl AsRef<Path>,
+        color_space: ColorSpace,
+    ) -> Handle<Texture> {
+        let path = self.resolve(path);
+        if let Some(Key::Texture(h, _)) = self.find(
+            &path,
+            |k| matches!(k, Key::Texture(_, c) if *c == color_space),
+        ) {
+            return h;
+        }
+        let h = self.store.textures.reserve();
+        self.request(Key::Texture(h, color_space), path);
+        h
+    }
+
+    /// Spawns a root entity for `scene`; its contents appear (and follow the file) at
+    /// [`update`](Self::update).
+    pub fn spawn_scene(&mut self, world: &mut World, scene: Handle<SceneAsset>) -> Entity {
+        world.spawn((Transform::IDENTITY, SceneInstance { scene }))
+    }
+
+    /// Spawns a root entity placing `model` at `transform`; its nodes appear (and follow the
+    /// file) at [`update`](Self::update).
+    pub fn spawn_model(
+        &mut self,
+        world: &mut World,
+        model: Handle<Model>,
+        transform: Transform,
+    ) -> Entity {
+        world.spawn((transform, ModelInstance { model }))
+    }
+
+    /// Starts watching the asset root for changes.
+    pub fn watch(&mut self) -> Result<(), String> {
+        use notify::Watcher;
+        if self.watcher.is_some() {
+            return Ok(());
+        }
+        let (tx, rx) = channel::<notify::Result<notify::Event>>();
+        let mut watcher = notify::recommended_watcher(tx)
+            .map_err(|e| format!("{}: cannot watch: {e}", self.root.display()))?;
+        watcher
+            .watch(&self.root, notify::RecursiveMode::Recursive)
+            .map_err(|e| format!("{}: cannot watch: {e}", self.root.display()))?;
+        let index = self.index.clone();
+        let jobs = self.jobs.clone();
+        let done = self.done_tx.clone();
+        thread::Builder::new()
+            .name("radiant-assets-watch".into())
+            .spawn(move || debounce(rx, index, jobs, done))
+            .map_err(|e| format!("cannot start the watcher thread: {e}"))?;
+        self.watcher = Some(watcher);
+        Ok(())
+    }
+
+    /// Names of the materials the server holds: those of scene files (by their table name) and
+    /// of models (by their glTF name, or `model#index`). For display; the first of equal
+    /// names wins.
+    pub fn material_names(&self) -> BTreeMap<String, Handle<Material>> {
+        let mut out = BTreeMap::new();
+        for state in self.scenes.values() {
+            for (n, h) in &state.materials {
+                out.entry(n.clone()).or_insert(*h);
+            }
+        }
+        for (mh, parts) in &self.models {
+            let Some(model) = self.store.models.get(*mh) else {
+                continue;
+            };
+            let stem = model
+                .source
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            for (i, h) in parts.materials.iter().enumerate() {
+                let name = model
+                    .materials
+                    .get(i)
+                    .and_then(|m| m.name.clone())
+                    .unwrap_or_else(|| format!("{stem}#{i}"));
+                out.entry(name).or_insert(*h);
+            }
+        }
+        out
+    }
+
+    /// Whether no load or reload is in progress.
+    pub fn is_idle(&self) -> bool {
+        self.in_flight == 0
+    }
+
+    /// The last error of the asset at `path`, if its latest load failed.
+    pub fn error(&self, path: impl AsRef<Path>) -> Option<&str> {
+        let path = self.resolve(path);
+        let index = self.index.lock().unwrap_or_else(|e| e.into_inner());
+        let key = index
+            .path_of
+            .iter()
+            .find(|(_, p)| **p == path)
+            .map(|(k, _)| *k)?;
+        drop(index);
+        self.status.get(&key)?.error.as_deref()
+    }
+
+    /// Calls [`update`](Self::update) until nothing is loading or `timeout` passes.
+    pub fn update_until_idle(&mut self, world: &mut World, timeout: Duration) -> Vec<AssetEvent> {
+        let start = Instant::now();
+        let mut events = self.update(world);
+        while !self.is_idle() && start.elapsed() < timeout {
+            thread::sleep(Duration::from_millis(1));
+            events.extend(self.update(world));
+        }
+        events
+    }
+
+    /// Applies every finished load and reload, then brings spawned instances up to date.
+    /// Call it once per frame, before rendering.
+    pub fn update(&mut self, world: &mut World) -> Vec<AssetEvent> {
+        let mut events = Vec::new();
+        while let Ok(done) = self.done.try_recv() {
+            if !done.reload {
+                self.in_flight = self.in_flight.saturating_sub(1);
+            }
+            let status = self.status.entry(done.key).or_default();
+            if done.seq < status.applied_seq {
+                continue; // a newer load of this asset has already been applied
+            }
+            status.applied_seq = done.seq;
+            let was_loaded = status.loaded;
+            match done.result {
+                Ok(loaded) => {
+                    status.loaded = true;
+                    status.error = None;
+                    let warnings = self.apply(done.key, &done.path, loaded);
+                    events.push(AssetEvent {
+                        path: done.path,
+                        kind: if was_loaded {
+                            AssetEventKind::Reloaded
+                        } else {
+                            AssetEventKind::Loaded
+                        },
+                        latency: done.since.elapsed(),
+                        warnings,
+                    });
+                }
+                Err(error) => {
+                    status.error = Some(error.clone());
+                    events.push(AssetEvent {
+                        path: done.path,
+                        kind: AssetEventKind::Failed {
+                            error,
+                            kept_last_good: was_loaded,
+                        },
+                        latency: done.since.elapsed(),
+                        warnings: Vec::new(),
+                    });
+                }
+            }
+        }
+        self.sync_instances(world);
+        events
+    }
+
+    fn apply(&mut self, key: Key, path: &Path, loaded: Loaded) -> Vec<String> {
+        match (key, loaded) {
+            (Key::Texture(h, _), Loaded::Texture(t)) => {
+                self.store.textures.replace(h, t);
+                Vec::new()
+            }
+            (Key::Scene(h), Loaded::Scene(scene)) => {
+                // Models the scene references start loading now.
+                let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+                for m in scene.model_paths() {
+                    let p = resolve_model(&base, &self.root, m);
+                    self.load_model(p);
+                }
+                self.store.scenes.replace(
+                    h,
+                    SceneAsset {
+                        scene,
+                        path: path.to_path_buf(),
+                    },
+                );
+                Vec::new()
+            }
+            (Key::Model(h), Loaded::Model(model)) => {
+                // Watch the model's buffers and images too.
+                {
+                    let mut index = self.index.lock().unwrap_or_else(|e| e.into_inner());
+                    for dep in &model.dependencies {
+                        let dep = normalize(dep);
+                        let keys = index.by_path.entry(dep).or_default();
+                        if !keys.contains(&key) {
+                            keys.push(key);
+                        }
+                    }
+                }
+                let store = &mut self.store;
+                let parts = self.models.entry(h).or_insert_with(|| ModelParts {
+                    meshes: Vec::new(),
+                    materials: Vec::new(),
+                    default_material: store.materials.insert(Material {
+                        ka: glam::Vec3::ONE,
+                        kd: glam::Vec3::ONE,
+                        ks: glam::Vec3::splat(0.04),
+                        shininess: 0.0,
+                        ..Material::default()
+                    }),
+                    generation: 0,
+                });
+                // Reuse handles slot by slot; replace only what changed.
+                let mut materials = Vec::new();
+                for (i, m) in model.materials.iter().enumerate() {
+                    materials.push(match parts.materials.get(i) {
+                        Some(&old) => {
+                            if store.materials.get(old) != Some(&m.material) {
+                                store.materials.replace(old, m.material);
+                            }
+                            old
+                        }
+                        None => store.materials.insert(m.material),
+                    });
+                }
+                for &extra in parts.materials.iter().skip(model.materials.len()) {
+                    store.materials.remove(extra);
+                }
+                let mut meshes = Vec::new();
+                for (i, prims) in model.meshes.iter().enumerate() {
+                    let mut hs = Vec::new();
+                    for (j, p) in prims.iter().enumerate() {
+                        hs.push(match parts.meshes.get(i).and_then(|v| v.get(j)) {
+                            Some(&old) => {
+                                if store.meshes.get(old) != Some(&p.mesh) {
+                                    store.meshes.replace(old, p.mesh.clone());
+                                }
+                                old
+                            }
+                            None => store.meshes.insert(p.mesh.clone()),
+                        });
+                    }
+                    meshes.push(hs);
+                }
+                for (i, old) in parts.meshes.iter().enumerate() {
+                    for (j, &h) in old.iter().enumerate() {
+                        if meshes.get(i).and_then(|v| v.get(j)) != Some(&h) {
+                            store.meshes.remove(h);
+                        }
+                    }
+                }
+                parts.meshes = meshes;
+                parts.materials = materials;
+                let warnings = model.warnings.clone();
+                store.models.replace(h, model);
+                parts.generation = store.models.generation(h).unwrap_or(0);
+                warnings
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// Spawns or updates every scene and model instance whose asset changed.
+    fn sync_instances(&mut self, world: &mut World) {
+        // Entities from scene files that reference a model become model instances.
+        let sources: Vec<(Entity, ModelSource)> = world
+            .query::<(Entity, &ModelSource)>()
+            .without::<&ModelInstance>()
+            .iter()
+            .map(|(e, s)| (e, s.clone()))
+            .collect();
+        for (e, src) in sources {
+            let base = src.base.clone().unwrap_or_else(|| self.root.clone());
+            let path = resolve_model(&base, &self.root, &src.path);
+            let model = self.load_model(path);
+            let _ = world.insert_one(e, ModelInstance { model });
+        }
+
+        let scene_roots: Vec<(Entity, Handle<SceneAsset>)> = world
+            .query::<(Entity, &SceneInstance)>()
+            .iter()
+            .map(|(e, s)| (e, s.scene))
+            .collect();
+        for (root, h) in scene_roots {
+            let generation = self.store.scenes.generation(h).unwrap_or(0);
+            let Some(asset) = self.store.scenes.get(h) else {
+                continue;
+            };
+            let state = self.scenes.entry(root).or_default();
+            if state.generation == generation {
+                continue;
+            }
+            state.generation = generation;
+            let scene = asset.scene.clone();
+            sync_scene(world, &mut self.store, state, root, &scene);
+        }
+
+        let model_roots: Vec<(Entity, Handle<Model>)> = world
+            .query::<(Entity, &ModelInstance)>()
+            .iter()
+            .map(|(e, m)| (e, m.model))
+            .collect();
+        for (root, h) in model_roots {
+            let Some(parts) = self.models.get(&h) else {
+                continue;
+            };
+            let key = Key::Model(h);
+            if self.instances.get(&root) == Some(&(parts.generation, key)) {
+                continue;
+            }
+            let Some(model) = self.store.models.get(h) else {
+                continue;
+            };
+            let overrides = world
+                .get::<&ModelSource>(root)
+                .ok()
+                .map(|s| (s.shading, s.material));
+            spawn_model_parts(world, root, model, parts, overrides.unwrap_or((None, None)));
+            self.instances.insert(root, (parts.generation, key));
+        }
+        // Forget instances whose root is gone.
+        self.instances.retain(|e, _| world.contains(*e));
+        self.scenes.retain(|e, _| world.contains(*e));
+    }
+}
+
+/// Resolves a model path from a scene file: against the file's directory if the file is there,
+/// else against the asset root.
+fn resolve_model(base: &Path, root: &Path, path: &str) -> PathBuf {
+    let p = Path::new(path);
+    if p.is_absolute() {
+        return normalize(p);
+    }
+    let near = normalize(&base.join(p));
+    if near.exists() {
+        near
+    } else {
+        normalize(&root.join(p))
+    }
+}
+
+/// Removes `.` and resolves `..` lexically.
+fn normalize(p: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in p.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
+}
+
+fn load(key: Key, path: &Path) -> Result<Loaded, String> {
+    match key {
+        Key::Model(_) => Model::load(path, None)
+            .map(Loaded::Model)
+            .map_err(|e| e.to_string()),
+        Key::Scene(_) => Scene::load(path)
+            .map(Loaded::Scene)
+            .map_err(|e| e.to_string()),
+        Key::Texture(_, cs) => Texture::load(path, cs, Sampler::default())
+            .map(Loaded::Texture)
+            .map_err(|e| format!("{}: {e}", path.display())),
+    }
+}
+
+fn worker(jobs: Arc<Mutex<Receiver<Job>>>, done: Sender<Done>) {
+    loop {
+        let job = {
+            let rx = jobs.lock().unwrap_or_else(|e| e.into_inner());
+            match rx.recv() {
+                Ok(j) => j,
+                Err(_) => return,
+            }
+        };
+        // A loader bug must not take the server down: report it as a failed load.
+        let result =
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| load(job.key, &job.path)))
+                .unwrap_or_else(|_| {
+                    Err(format!(
+                        "{}: the loader failed on this file",
+                        job.path.display()
+                    ))
+                });
+        if done
+            .send(Done {
+                key: job.key,
+                path: job.path,
+                seq: job.seq,
+                since: job.since,
+                reload: job.reload,
+                result,
+            })
+            .is_err()
+        {
+            return;
+        }
+    }
+}
+
+/// Collects file-system events and, once a file has been quiet for [`QUIET`], queues a reload
+/// of every asset that depends on it.
+fn debounce(
+    events: Receiver<notify::Result<notify::Event>>,
+    index: Arc<Mutex<Index>>,
+    jobs: Sender<Job>,
+    _done: Sender<Done>,
+) {
+    let mut pending: HashMap<PathBuf, (Instant, Instant)> = HashMap::new();
+    loop {
+        match events.recv_timeout(Duration::from_millis(5)) {
+            Ok(Ok(ev)) => {
+                use notify::EventKind::*;
+                if matches!(ev.kind, Access(_)) {
+                    continue;
+                }
+                let now = Instant::now();
+                for p in ev.paths {
+                    let p = normalize(&p);
+                    let first = pending.get(&p).map_or(now, |(f, _)| *f);
+                    pending.insert(p, (first, now));
+                }
+            }
+            Ok(Err(_)) => {}
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return,
+        }
+        let now = Instant::now();
+        let ready: Vec<PathBuf> = pending
+            .iter()
+            .filter(|(_, (_, last))| now.duration_since(*last) >= QUIET)
+            .map(|(p, _)| p.clone())
+            .collect();
+        for p in ready {
+            let Some((first, _)) = pending.remove(&p) else {
+                continue;
+            };
+            let mut idx = index.lock().unwrap_or_else(|e| e.into_inner());
+            let keys = idx.by_path.get(&p).cloned().unwrap_or_default();
+            for key in keys {
+                let Some(path) = idx.path_of.get(&key).cloned() else {
+                    continue;
+                };
+                idx.seq += 1;
+                let seq = idx.seq;
+                if jobs
+                    .send(Job {
+                        key,
+                        path,
+                        seq,
+                        since: first,
+                        reload: true,
+                    })
+                    .is_err()
+                {
+                    return;
+                }
+            }
+        }
+    }
+}
+
+/// Spawns (or respawns) the entities of a model under `root`.
+fn spawn_model_parts(
+    world: &mut World,
+    root: Entity,
+    model: &Model,
+    parts: &ModelParts,
+    overrides: (Option<Shading>, Option<Handle<Material>>),
+) {
+    despawn_parts(world, root);
+    let mut node_entities: Vec<Entity> = Vec::with_capacity(model.nodes.len());
+    for node in &model.nodes {
+        let parent = node
+            .parent
+            .and_then(|p| node_entities.get(p).copied())
+            .unwrap_or(root);
+        let e = world.spawn((node.transform, Parent(parent), InstancePart { root }));
+        if let Some(n) = &node.name {
+            let _ = world.insert_one(e, Name(n.clone()));
+        }
+        if let Some(c) = node.camera {
+            let _ = world.insert_one(e, c);
+        }
+        match node.light {
+            Some(LightKind::Point(l)) => drop(world.insert_one(e, l)),
+            Some(LightKind::Spot(l)) => drop(world.insert_one(e, l)),
+            Some(LightKind::Directional(l)) => drop(world.insert_one(e, l)),
+            Some(LightKind::Ambient(l)) => drop(world.insert_one(e, l)),
+            None => {}
+        }
+        if let Some(mesh) = node.mesh {
+            for (j, prim) in model.meshes.get(mesh).into_iter().flatten().enumerate() {
+                let Some(&mesh_h) = parts.meshes.get(mesh).and_then(|v| v.get(j)) else {
+                    continue;
+                };
+                let (material, shading) = match prim
+                    .material
+                    .and_then(|m| model.materials.get(m).map(|mm| (m, mm)))
+                {
+                    Some((m, mm)) => (parts.materials[m], mm.shading),
+                    None => (parts.default_material, Shading::BlinnPhong),
+                };
+                let material = overrides.1.unwrap_or(material);
+                let shading = overrides.0.unwrap_or(shading);
+                world.spawn((
+                    Transform::IDENTITY,
+                    Parent(e),
+                    InstancePart { root },
+                    mesh_h,
+                    material,
+                    shading,
+                ));
+            }
+        }
+        node_entities.push(e);
+    }
+}
+
+/// Despawns the entities spawned for the instance rooted at `root`.
+fn despawn_parts(world: &mut World, root: Entity) {
+    let parts: Vec<Entity> = world
+        .query::<(Entity, &InstancePart)>()
+        .iter()
+        .filter(|(_, p)| p.root == root)
+        .map(|(e, _)| e)
+        .collect();
+    for e in parts {
+        let _ = world.despawn(e);
+    }
+}
+
+/// Brings a scene instance in line with `scene`, updating members in place.
+fn sync_scene(
+    world: &mut World,
+    store: &mut AssetStore,
+    state: &mut SceneState,
+    root: Entity,
+    scene: &Scene,
+) {
+    // Materials: one handle per name, contents replaced only when they changed.
+    for (name, m) in &scene.materials {
+        match state.materials.get(name) {
+            Some(&h) => {
+                if store.materials.get(h) != Some(m) {
+                    store.materials.replace(h, *m);
+                }
+            }
+            None => {
+                state
+                    .materials
+                    .insert(name.clone(), store.materials.insert(*m));
+            }
+        }
+    }
+    let default_material = *state
+        .default_material
+        .get_or_insert_with(|| store.materials.insert(Material::default()));
+    let mut seen: Vec<String> = Vec::new();
+    let mut upsert =
+        |world: &mut World, state: &mut SceneState, key: String, transform: Transform| -> Entity {
+            seen.push(key.clone());
+            match state
+                .members
+                .get(&key)
+                .copied()
+                .filter(|e| world.contains(*e))
+            {
+                Some(e) => {
+                    if let Ok(mut t) = world.get::<&mut Transform>(e)
+                        && *t != transform
+                    {
+                        *t = transform;
+                    }
+                    e
+                }
+                None => {
+                    let e = world.spawn((transform, Parent(root), InstancePart { root }));
+                    state.members.insert(key, e);
+                    e
+                }
+            }
+        };
+    fn set<T: hecs::Component + PartialEq>(world: &mut World, e: Entity, v: T) {
+        let same = world.get::<&T>(e).map(|c| *c == v).unwrap_or(false);
+        if !same {
+            let _ = world.insert_one(e, v);
+        }
+    }
+    fn clear_lights(world: &mut World, e: Entity) {
+        let _ = world.remove_one::<PointLight>(e);
+        let _ = world.remove_one::<SpotLight>(e);
+        let _ = world.remove_one::<DirectionalLight>(e);
+        let _ = world.remove_one::<AmbientLight>(e);
+    }
+
+    if let Some(c) = &scene.camera {
+        let e = upsert(world, state, "camera".into(), c.transform);
+        set::<Camera>(world, e, c.camera);
+        set(world, e, Name("camera".into()));
+    }
+    for (i, l) in scene.lights.iter().enumerate() {
+        let key = format!(
+            "light:{}",
+            l.name.clone().unwrap_or_else(|| format!("#{i}"))
+        );
+        let e = upsert(world, state, key, l.transform);
+        let kind_matches = match l.light {
+            LightKind::Point(p) => world
+                .get::<&PointLight>(e)
+                .map(|c| *c == p)
+                .unwrap_or(false),
+            LightKind::Spot(p) => world.get::<&SpotLight>(e).map(|c| *c == p).unwrap_or(false),
+            LightKind::Directional(p) => world
+                .get::<&DirectionalLight>(e)
+                .map(|c| *c == p)
+                .unwrap_or(false),
+            LightKind::Ambient(p) => world
+                .get::<&AmbientLight>(e)
+                .map(|c| *c == p)
+                .unwrap_or(false),
+        };
+        if !kind_matches {
+            clear_lights(world, e);
+            let _ = match l.light {
+                LightKind::Point(p) => world.insert_one(e, p),
+                LightKind::Spot(p) => world.insert_one(e, p),
+                LightKind::Directional(p) => world.insert_one(e, p),
+                LightKind::Ambient(p) => world.insert_one(e, p),
+            };
+        }
+        if let Some(n) = &l.name {
+            set(world, e, Name(n.clone()));
+        }
+    }
+    let mut entity_of: Vec<Entity> = Vec::with_capacity(scene.entities.len());
+    for (i, ent) in scene.entities.iter().enumerate() {
+        let key = format!(
+            "entity:{}",
+            ent.name.clone().unwrap_or_else(|| format!("#{i}"))
+        );
+        let e = upsert(world, state, key, ent.transform);
+        set(world, e, Visible(ent.visible));
+        if let Some(n) = &ent.name {
+            set(world, e, Name(n.clone()));
+        }
+        let material = ent
+            .material
+            .as_ref()
+            .and_then(|n| state.materials.get(n))
+            .copied();
+        match &ent.geometry {
+            SceneGeometry::Shape(shape) => {
+                let mesh = match state.shapes.iter().find(|(s, _)| s == shape) {
+                    Some((_, h)) => *h,
+                    None => {
+                        let h = store.meshes.insert(shape.build());
+                        state.shapes.push((*shape, h));
+                        h
+                    }
+                };
+                let _ = world.remove_one::<ModelSource>(e);
+                let _ = world.remove_one::<ModelInstance>(e);
+                set(world, e, mesh);
+                set(world, e, material.unwrap_or(default_material));
+                set(world, e, ent.shading.unwrap_or_default());
+            }
+            SceneGeometry::Model(path) => {
+                let _ = world.remove_one::<Handle<Mesh>>(e);
+                let source = ModelSource {
+                    path: path.clone(),
+                    base: scene.base.clone(),
+                    shading: ent.shading,
+                    material,
+                };
+                let changed = world
+                    .get::<&ModelSource>(e)
+                    .map(|s| *s != source)
+                    .unwrap_or(true);
+                if changed {
+                    // Re-resolve: drop the instance so the next sync attaches the right model.
+                    let _ = world.remove_one::<ModelInstance>(e);
+                    despawn_parts(world, e);
+                    let _ = world.insert_one(e, source);
+                }
+            }
+        }
+        entity_of.push(e);
+    }
+    // Parents within the scene (entities whose parent is another scene entity).
+    for (i, ent) in scene.entities.iter().enumerate() {
+        let parent = ent
+            .parent
+            .and_then(|p| entity_of.get(p).copied())
+            .unwrap_or(root);
+        set(world, entity_of[i], Parent(parent));
+    }
+    // Members no longer in the file.
+    let gone: Vec<String> = state
+        .members
+        .keys()
+        .filter(|k| !seen.contains(k))
+        .cloned()
+        .collect();
+    for k in gone {
+        if let Some(e) = state.members.remove(&k) {
+            despawn_parts(world, e);
+            let _ = world.despawn(e);
+        }
+    }
+}

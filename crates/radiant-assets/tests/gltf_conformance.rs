@@ -1,0 +1,286 @@
+//! The glTF importer against every sample model, the glTF-Validator conformance suite (with its
+//! reports of expected issues) and other projects' regression files, plus a mutation fuzzer.
+//! Files are read in place from `../shared/testdata/gltf`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use proptest::prelude::*;
+use radiant_assets::Model;
+
+static PANICS: AtomicUsize = AtomicUsize::new(0);
+
+/// Counts every panic, caught or not: reading files must cause none.
+fn count_panics() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let default_hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            PANICS.fetch_add(1, Ordering::SeqCst);
+            default_hook(info);
+        }));
+    });
+}
+
+fn testdata() -> PathBuf {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata/gltf");
+    assert!(
+        p.is_dir(),
+        "the shared test data is missing at {}",
+        p.display()
+    );
+    p
+}
+
+fn files(dir: &Path, out: &mut Vec<PathBuf>, suffixes: &[&str]) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            files(&p, out, suffixes);
+        } else if suffixes.iter().any(|s| p.to_string_lossy().ends_with(s)) {
+            out.push(p);
+        }
+    }
+}
+
+/// What an accepted file must satisfy: every mesh, material and transform is usable.
+fn assert_sane(m: &Model, file: &Path) {
+    for (i, prims) in m.meshes.iter().enumerate() {
+        for (j, p) in prims.iter().enumerate() {
+            if let Err(e) = p.mesh.validate() {
+                panic!(
+                    "{}: meshes[{i}].primitives[{j}] imported but invalid: {e}",
+                    file.display()
+                );
+            }
+            assert!(
+                p.material.is_none_or(|k| k < m.materials.len()),
+                "{}: bad material index",
+                file.display()
+            );
+        }
+    }
+    for mat in &m.materials {
+        mat.material
+            .validate()
+            .unwrap_or_else(|e| panic!("{}: material imported but invalid: {e}", file.display()));
+    }
+    for n in &m.nodes {
+        let t = &n.transform;
+        assert!(
+            t.translation.is_finite() && t.rotation.is_finite() && t.scale.is_finite(),
+            "{}: non-finite transform",
+            file.display()
+        );
+        assert!(n.mesh.is_none_or(|k| k < m.meshes.len()));
+    }
+}
+
+#[test]
+fn every_sample_model_imports() {
+    count_panics();
+    let root = testdata();
+    let mut all = Vec::new();
+    for entry in std::fs::read_dir(&root).unwrap().flatten() {
+        if !entry.file_name().to_string_lossy().starts_with('_') {
+            files(&entry.path(), &mut all, &[".gltf", ".glb"]);
+        }
+    }
+    let mut table = Vec::new();
+    for f in &all {
+        let m = Model::load(f, None).unwrap_or_else(|e| panic!("{e}"));
+        assert_sane(&m, f);
+        let name = f.strip_prefix(&root).unwrap().display().to_string();
+        let points_or_lines_only = m.triangle_count() == 0;
+        assert!(
+            !points_or_lines_only || name.contains("PrimitiveMode"),
+            "{name}: no triangles"
+        );
+        table.push((
+            name,
+            m.triangle_count(),
+            m.materials.len(),
+            m.textures.len(),
+            m.warnings.len(),
+        ));
+    }
+    println!("{} sample files imported:", table.len());
+    for (name, tris, mats, texs, warns) in &table {
+        println!("  {name}: {tris} triangles, {mats} materials, {texs} textures, {warns} warnings");
+    }
+    let helmet = Model::load(
+        &root.join("DamagedHelmet/glTF-Binary/DamagedHelmet.glb"),
+        None,
+    )
+    .unwrap();
+    assert_eq!(helmet.triangle_count(), 15_452);
+    assert_eq!(
+        helmet.textures.len(),
+        5,
+        "base colour, metal-rough, normal, occlusion, emissive"
+    );
+    assert_eq!(PANICS.load(Ordering::SeqCst), 0);
+}
+
+#[test]
+fn the_validator_suite_gives_errors_or_sane_models() {
+    count_panics();
+    let suite = testdata().join("_tricky/glTF-Validator");
+    let mut reports = Vec::new();
+    files(&suite, &mut reports, &[".report.json"]);
+    assert!(reports.len() > 300, "found {} reports", reports.len());
+    let (mut invalid, mut rejected, mut tolerated, mut valid, mut valid_loaded) = (0, 0, 0, 0, 0);
+    let mut tolerated_codes: BTreeMap<String, usize> = BTreeMap::new();
+    let mut valid_rejections: BTreeMap<String, usize> = BTreeMap::new();
+    for r in &reports {
+        let file = PathBuf::from(r.to_string_lossy().trim_end_matches(".report.json"));
+        if !file.exists() {
+            continue;
+        }
+        let text = std::fs::read_to_string(r).unwrap();
+        let num_errors: usize = text
+            .split("\"numErrors\":")
+            .nth(1)
+            .and_then(|s| s.trim().split(',').next())
+            .and_then(|s| s.trim().parse().ok())
+            .unwrap_or(0);
+        let result = Model::load(&file, None);
+        if num_errors > 0 {
+            invalid += 1;
+            match result {
+                Err(e) => {
+                    assert!(
+                        e.to_string().starts_with(&file.display().to_string()),
+                        "the error names the file: {e}"
+                    );
+                    rejected += 1;
+                }
+                Ok(m) => {
+                    // A documented tolerance: the error is in something radiant does not read.
+                    assert_sane(&m, &file);
+                    tolerated += 1;
+                    for chunk in text.split("\"code\": \"").skip(1) {
+                        let code = chunk.split('"').next().unwrap_or("?");
+                        let error = chunk
+                            .split("\"severity\": ")
+                            .nth(1)
+                            .is_some_and(|s| s.starts_with('0'));
+                        if error {
+                            *tolerated_codes.entry(code.to_string()).or_default() += 1;
+                        }
+                    }
+                }
+            }
+        } else {
+            valid += 1;
+            match result {
+                Ok(m) => {
+                    assert_sane(&m, &file);
+                    valid_loaded += 1;
+                }
+                Err(e) => {
+                    let cause = e.cause.split(':').next().unwrap_or("").to_string();
+                    *valid_rejections.entry(cause).or_default() += 1;
+                }
+            }
+        }
+    }
+    println!(
+        "glTF-Validator suite: {invalid} invalid files: {rejected} rejected with an error, {tolerated} imported (errors in data radiant does not read)"
+    );
+    println!("  error codes of the imported invalid files: {tolerated_codes:?}");
+    println!("  {valid} valid files: {valid_loaded} imported; rejected: {valid_rejections:?}");
+    assert_eq!(
+        PANICS.load(Ordering::SeqCst),
+        0,
+        "panics while reading the suite"
+    );
+}
+
+#[test]
+fn other_projects_regression_files_never_panic() {
+    count_panics();
+    let mut all = Vec::new();
+    for dir in ["assimp", "glTF-SDK", "gltf-rs", "tinygltf"] {
+        files(
+            &testdata().join("_tricky").join(dir),
+            &mut all,
+            &[".gltf", ".glb"],
+        );
+    }
+    let (mut ok, mut err) = (0, 0);
+    for f in &all {
+        match Model::load(f, None) {
+            Ok(m) => {
+                assert_sane(&m, f);
+                ok += 1;
+            }
+            Err(e) => {
+                assert!(e.to_string().starts_with(&f.display().to_string()));
+                err += 1;
+            }
+        }
+    }
+    println!(
+        "{} regression files from assimp, glTF-SDK, gltf-rs and tinygltf: {ok} imported, {err} rejected, 0 panics",
+        all.len()
+    );
+    assert!(all.len() > 20);
+    assert_eq!(PANICS.load(Ordering::SeqCst), 0);
+}
+
+fn fuzz_inputs() -> Vec<(PathBuf, Vec<u8>)> {
+    let root = testdata();
+    [
+        "Box/glTF-Binary/Box.glb",
+        "Box/glTF-Embedded/Box.gltf",
+        "Duck/glTF-Binary/Duck.glb",
+        "SimpleSparseAccessor/glTF-Embedded/SimpleSparseAccessor.gltf",
+        "MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf",
+    ]
+    .iter()
+    .map(|p| {
+        let path = root.join(p);
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        (path, bytes)
+    })
+    .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Mutation fuzzing: flipped bytes, overwritten runs, truncations and insertions in real
+    /// sample files never make the importer panic.
+    #[test]
+    fn mutated_files_never_panic(file in 0usize..5, edits in proptest::collection::vec((any::<u32>(), any::<u8>(), 0u8..4), 1..8)) {
+        count_panics();
+        let inputs = fuzz_inputs();
+        let (path, original) = &inputs[file];
+        let mut bytes = original.clone();
+        for (at, value, kind) in edits {
+            if bytes.is_empty() { break; }
+            let i = at as usize % bytes.len();
+            match kind {
+                0 => bytes[i] ^= value | 1,
+                1 => { let end = (i + 1 + value as usize % 16).min(bytes.len()); bytes[i..end].fill(value); }
+                2 => bytes.truncate(i),
+                _ => bytes.insert(i, value),
+            }
+        }
+        let dir = std::env::temp_dir().join(format!("radiant-fuzz-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join(path.file_name().unwrap());
+        std::fs::write(&out, &bytes).unwrap();
+        let before = PANICS.load(Ordering::SeqCst);
+        if let Ok(m) = Model::load(&out, None) {
+            assert_sane(&m, &out);
+        }
+        prop_assert_eq!(PANICS.load(Ordering::SeqCst), before, "the importer panicked on a mutation of {}", path.display());
+    }
+}

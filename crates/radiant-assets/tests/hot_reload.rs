@@ -1,0 +1,368 @@
+//! Hot reload on a real file system, in temporary directories, with the real watcher.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use glam::Vec3;
+use hecs::World;
+use radiant_assets::{AssetEvent, AssetEventKind, AssetServer};
+use radiant_scene::{Material, Name, PointLight, Transform};
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> Self {
+        let p = std::env::temp_dir().join(format!("radiant-hot-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        Self(p)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn scene_text(intensity: f32, kd: f32) -> String {
+    format!(
+        "[[lights]]\nname = \"bulb\"\ntype = \"point\"\nposition = [0, 2, 0]\nintensity = {intensity}\n\n\
+         [materials.paint]\nkd = {kd}\n\n\
+         [[entities]]\nname = \"box\"\nmesh = {{ shape = \"cube\" }}\nmaterial = \"paint\"\ntranslation = [1, 0, 0]\n"
+    )
+}
+
+/// Calls `update` until `done` says so (or 5 s pass), collecting events.
+fn wait(
+    server: &mut AssetServer,
+    world: &mut World,
+    mut done: impl FnMut(&World, &[AssetEvent]) -> bool,
+) -> Vec<AssetEvent> {
+    let start = Instant::now();
+    let mut events = Vec::new();
+    loop {
+        events.extend(server.update(world));
+        if done(world, &events) {
+            return events;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "timed out; events so far: {events:#?}"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+fn light_of(world: &World) -> Option<(hecs::Entity, f32)> {
+    world
+        .query::<(hecs::Entity, &PointLight, &Name)>()
+        .iter()
+        .find(|(_, _, n)| n.0 == "bulb")
+        .map(|(e, l, _)| (e, l.intensity.x))
+}
+
+fn write(path: &Path, text: &str) {
+    std::fs::write(path, text).unwrap();
+}
+
+fn is_reload_of(e: &AssetEvent, path: &Path) -> bool {
+    e.path == path && e.kind == AssetEventKind::Reloaded
+}
+
+#[test]
+fn edits_garbage_and_fixes_on_a_scene_file() {
+    let dir = TempDir::new("edit");
+    let file = dir.0.join("scene.toml");
+    write(&file, &scene_text(5.0, 0.5));
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let file = server.resolve("scene.toml");
+    let mut world = World::new();
+    let scene = server.load_scene("scene.toml");
+    server.spawn_scene(&mut world, scene);
+    let mine = world.spawn((
+        Name("mine".into()),
+        Transform::from_translation(Vec3::splat(7.0)),
+        PointLight::new(1.0),
+    ));
+    wait(&mut server, &mut world, |w, _| light_of(w).is_some());
+    let (light, intensity) = light_of(&world).unwrap();
+    assert_eq!(intensity, 5.0);
+
+    // An edit shows the new data, on the same entity; the application's own light is untouched.
+    write(&file, &scene_text(9.0, 0.5));
+    let events = wait(&mut server, &mut world, |w, _| {
+        light_of(w).is_some_and(|(_, i)| i == 9.0)
+    });
+    assert_eq!(
+        light_of(&world).unwrap().0,
+        light,
+        "updated in place, not respawned"
+    );
+    assert!(events.iter().any(|e| is_reload_of(e, &file)), "{events:#?}");
+    assert_eq!(world.get::<&PointLight>(mine).unwrap().intensity.x, 1.0);
+    let latency = events
+        .iter()
+        .find(|e| is_reload_of(e, &file))
+        .unwrap()
+        .latency;
+    println!("scene edit visible after {latency:?}");
+
+    // Garbage: an error naming the file and the cause; the old data stays.
+    write(&file, "[[lights]\nthis is not toml");
+    let events = wait(&mut server, &mut world, |_, ev| {
+        ev.iter()
+            .any(|e| matches!(e.kind, AssetEventKind::Failed { .. }))
+    });
+    let failed = events
+        .iter()
+        .find(|e| matches!(e.kind, AssetEventKind::Failed { .. }))
+        .unwrap();
+    let AssetEventKind::Failed {
+        error,
+        kept_last_good,
+    } = &failed.kind
+    else {
+        unreachable!()
+    };
+    assert!(*kept_last_good);
+    assert!(error.contains("scene.toml:1:"), "{error}");
+    assert_eq!(
+        light_of(&world).unwrap().1,
+        9.0,
+        "the last good version stays in use"
+    );
+    assert!(server.error("scene.toml").is_some());
+
+    // The fix recovers.
+    write(&file, &scene_text(3.0, 0.25));
+    wait(&mut server, &mut world, |w, _| {
+        light_of(w).is_some_and(|(_, i)| i == 3.0)
+    });
+    assert!(server.error("scene.toml").is_none());
+    let kd: Vec<f32> = world
+        .query::<&Handle<Material>>()
+        .iter()
+        .filter_map(|h| server.store.materials.get(*h).map(|m| m.kd.x))
+        .collect();
+    assert!(kd.contains(&0.25), "the material was updated: {kd:?}");
+}
+
+use radiant_scene::Handle;
+
+#[test]
+fn a_first_load_failure_recovers() {
+    let dir = TempDir::new("first");
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let mut world = World::new();
+    // The file does not exist yet.
+    let scene = server.load_scene("late.toml");
+    server.spawn_scene(&mut world, scene);
+    let events = wait(&mut server, &mut world, |_, ev| !ev.is_empty());
+    assert!(
+        matches!(&events[0].kind, AssetEventKind::Failed { kept_last_good: false, error } if error.contains("late.toml: cannot read")),
+        "{events:#?}"
+    );
+    // Then it appears, broken: still an error.
+    write(
+        &dir.0.join("late.toml"),
+        "[[entities]]\nmesh = { shape = \"cube\", radius = 1 }\n",
+    );
+    wait(&mut server, &mut world, |_, ev| {
+        ev.iter().any(|e| matches!(&e.kind, AssetEventKind::Failed { error, .. } if error.contains("`radius` does not apply")))
+    });
+    // Then fixed: it loads.
+    write(&dir.0.join("late.toml"), &scene_text(2.0, 0.5));
+    let events = wait(&mut server, &mut world, |w, _| light_of(w).is_some());
+    assert!(
+        events.iter().any(|e| e.kind == AssetEventKind::Loaded),
+        "{events:#?}"
+    );
+}
+
+#[test]
+fn rename_and_delete_create_saves_are_seen() {
+    let dir = TempDir::new("rename");
+    let file = dir.0.join("scene.toml");
+    write(&file, &scene_text(1.0, 0.5));
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let mut world = World::new();
+    let scene = server.load_scene("scene.toml");
+    server.spawn_scene(&mut world, scene);
+    wait(&mut server, &mut world, |w, _| light_of(w).is_some());
+
+    // Write a temporary file, then rename it over the original (vim, many IDEs).
+    let tmp = dir.0.join(".scene.toml.swp");
+    write(&tmp, &scene_text(2.0, 0.5));
+    std::fs::rename(&tmp, &file).unwrap();
+    wait(&mut server, &mut world, |w, _| {
+        light_of(w).is_some_and(|(_, i)| i == 2.0)
+    });
+
+    // Delete, then create (some editors and build tools).
+    std::fs::remove_file(&file).unwrap();
+    std::thread::sleep(Duration::from_millis(5));
+    write(&file, &scene_text(4.0, 0.5));
+    wait(&mut server, &mut world, |w, _| {
+        light_of(w).is_some_and(|(_, i)| i == 4.0)
+    });
+}
+
+#[test]
+fn a_hundred_rapid_writes_give_few_reloads_and_the_last_wins() {
+    let dir = TempDir::new("rapid");
+    let file = dir.0.join("scene.toml");
+    write(&file, &scene_text(0.0, 0.5));
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let resolved = server.resolve("scene.toml");
+    let mut world = World::new();
+    let scene = server.load_scene("scene.toml");
+    server.spawn_scene(&mut world, scene);
+    wait(&mut server, &mut world, |w, _| light_of(w).is_some());
+    for i in 1..=100 {
+        write(&file, &scene_text(i as f32, 0.5));
+    }
+    let events = wait(&mut server, &mut world, |w, _| {
+        light_of(w).is_some_and(|(_, i)| i == 100.0)
+    });
+    // Give any stragglers time to arrive, then count.
+    std::thread::sleep(Duration::from_millis(100));
+    let mut all = events;
+    all.extend(server.update(&mut world));
+    let reloads = all.iter().filter(|e| is_reload_of(e, &resolved)).count();
+    println!("100 rapid writes: {reloads} reloads");
+    assert!(reloads <= 5, "{reloads} reloads for one burst of writes");
+    assert_eq!(light_of(&world).unwrap().1, 100.0, "the last content wins");
+}
+
+/// A minimal glTF with an external buffer: one triangle.
+fn write_triangle_gltf(dir: &Path, z: f32) {
+    let mut bin = Vec::new();
+    for v in [[0.0f32, 0.0, z], [1.0, 0.0, z], [0.0, 1.0, z]] {
+        for c in v {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    std::fs::write(dir.join("tri.bin"), &bin).unwrap();
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,{z}],"max":[1,1,{z}]}}],
+        "bufferViews":[{{"buffer":0,"byteLength":36}}],
+        "buffers":[{{"uri":"tri.bin","byteLength":36}}]}}"#
+    );
+    std::fs::write(dir.join("tri.gltf"), json).unwrap();
+}
+
+#[test]
+fn a_changed_bin_reloads_its_gltf() {
+    let dir = TempDir::new("bin");
+    write_triangle_gltf(&dir.0, 0.0);
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let mut world = World::new();
+    let model = server.load_model("tri.gltf");
+    server.spawn_model(&mut world, model, Transform::IDENTITY);
+    let z_of = |server: &AssetServer, world: &World| -> Option<f32> {
+        world
+            .query::<&Handle<radiant_scene::Mesh>>()
+            .iter()
+            .find_map(|h| server.store.meshes.get(*h).map(|m| m.positions[0].z))
+    };
+    let start = Instant::now();
+    while z_of(&server, &world).is_none() {
+        server.update(&mut world);
+        assert!(start.elapsed() < Duration::from_secs(5));
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert_eq!(z_of(&server, &world), Some(0.0));
+    // Only the .bin changes.
+    let mut bin = Vec::new();
+    for v in [[0.0f32, 0.0, 2.0], [1.0, 0.0, 2.0], [0.0, 1.0, 2.0]] {
+        for c in v {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    std::fs::write(dir.0.join("tri.bin"), &bin).unwrap();
+    let start = Instant::now();
+    while z_of(&server, &world) != Some(2.0) {
+        server.update(&mut world);
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "the .bin edit never reached the model"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    // A broken .bin keeps the last good model.
+    std::fs::write(dir.0.join("tri.bin"), [1u8, 2, 3]).unwrap();
+    let events = wait(&mut server, &mut world, |_, ev| {
+        ev.iter()
+            .any(|e| matches!(e.kind, AssetEventKind::Failed { .. }))
+    });
+    let err = events.iter().find_map(|e| match &e.kind {
+        AssetEventKind::Failed { error, .. } => Some(error.clone()),
+        _ => None,
+    });
+    assert!(
+        err.as_deref()
+            .is_some_and(|e| e.contains("tri.gltf") && e.contains("buffers[0]")),
+        "{err:?}"
+    );
+    assert_eq!(z_of(&server, &world), Some(2.0));
+}
+
+#[test]
+fn scene_files_place_and_override_models() {
+    let dir = TempDir::new("models");
+    std::fs::create_dir_all(dir.0.join("models")).unwrap();
+    write_triangle_gltf(&dir.0.join("models"), 0.0);
+    let scene = |x: f32| {
+        format!(
+            "[materials.gold]\nkd = [0.8, 0.6, 0.2]\n\n[[entities]]\nname = \"tri\"\nmodel = \"models/tri.gltf\"\nmaterial = \"gold\"\nshading = \"flat\"\ntranslation = [{x}, 0, 0]\n"
+        )
+    };
+    std::fs::create_dir_all(dir.0.join("scenes")).unwrap();
+    write(&dir.0.join("scenes/s.toml"), &scene(1.0));
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let mut world = World::new();
+    let h = server.load_scene("scenes/s.toml");
+    server.spawn_scene(&mut world, h);
+    // The model path is resolved against the asset root (there is no scenes/models/ directory).
+    let parts = |w: &World| -> Vec<(radiant_scene::Shading, Handle<Material>)> {
+        w.query::<(
+            &Handle<radiant_scene::Mesh>,
+            &radiant_scene::Shading,
+            &Handle<Material>,
+        )>()
+        .iter()
+        .map(|(_, s, m)| (*s, *m))
+        .collect()
+    };
+    wait(&mut server, &mut world, |w, _| !parts(w).is_empty());
+    let (shading, material) = parts(&world)[0];
+    assert_eq!(
+        shading,
+        radiant_scene::Shading::Flat,
+        "the scene's shading overrides the model's"
+    );
+    assert_eq!(
+        server.store.materials.get(material).unwrap().kd,
+        Vec3::new(0.8, 0.6, 0.2)
+    );
+    let root_x = |w: &World| {
+        w.query::<(&Transform, &Name)>()
+            .iter()
+            .find(|(_, n)| n.0 == "tri")
+            .map(|(t, _)| t.translation.x)
+    };
+    assert_eq!(root_x(&world), Some(1.0));
+    // Moving it in the scene file moves it in place.
+    write(&dir.0.join("scenes/s.toml"), &scene(3.0));
+    wait(&mut server, &mut world, |w, _| root_x(w) == Some(3.0));
+    assert_eq!(parts(&world).len(), 1, "still one triangle entity, not two");
+}
