@@ -1,6 +1,6 @@
 //! `radiant bench raster`: frame time against entity count, instanced and distinct, per model.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use radiant::glam::Vec3;
 use radiant::{
@@ -157,5 +157,165 @@ pub fn raster(opts: &RasterOptions) -> Result<(), String> {
         );
     }
     println!("\nadapter: {adapter}");
+    Ok(())
+}
+
+/// Options of `bench reload`.
+pub struct ReloadOptions {
+    pub runs: usize,
+}
+
+/// A GLB of about `bytes` bytes: one mesh of non-indexed triangles, positions and normals,
+/// its vertices shifted by `shift` (so that two versions differ).
+fn glb(bytes: usize, shift: f32) -> Vec<u8> {
+    let vertices = (bytes / 24 / 3) * 3;
+    let mut bin = Vec::with_capacity(vertices * 24);
+    for i in 0..vertices {
+        let t = i as f32 * 0.001;
+        for v in [t.sin() + shift, t.cos(), (i % 3) as f32 * 0.01] {
+            bin.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    for _ in 0..vertices {
+        for v in [0.0f32, 0.0, 1.0] {
+            bin.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let n = vertices;
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1}}}}]}}],"accessors":[{{"bufferView":0,"componentType":5126,"count":{n},"type":"VEC3","min":[-2,-2,-1],"max":[3,2,1]}},{{"bufferView":1,"componentType":5126,"count":{n},"type":"VEC3"}}],"bufferViews":[{{"buffer":0,"byteLength":{a}}},{{"buffer":0,"byteOffset":{a},"byteLength":{a}}}],"buffers":[{{"byteLength":{b}}}]}}"#,
+        a = n * 12,
+        b = n * 24
+    );
+    let mut json = json.into_bytes();
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
+/// A PNG of random noise (incompressible), `side × side` RGBA: 4 MB at 1024.
+fn noise_png(side: u32, seed: u32) -> Vec<u8> {
+    let mut s = seed.wrapping_mul(2_654_435_761).max(1);
+    let img = radiant::image::RgbaImage::from_fn(side, side, |_, _| {
+        s ^= s << 13;
+        s ^= s >> 17;
+        s ^= s << 5;
+        radiant::image::Rgba(s.to_le_bytes())
+    });
+    let mut out = std::io::Cursor::new(Vec::new());
+    let _ = img.write_to(&mut out, radiant::image::ImageFormat::Png);
+    out.into_inner()
+}
+
+fn percentile(sorted: &[Duration], p: f64) -> Duration {
+    sorted[((sorted.len() as f64 * p).ceil() as usize).clamp(1, sorted.len()) - 1]
+}
+
+pub fn reload(opts: &ReloadOptions) -> Result<(), String> {
+    use radiant::{AssetEventKind, AssetServer};
+    let dir = std::env::temp_dir().join(format!("radiant-bench-reload-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let model_path = dir.join("model.glb");
+    let texture_path = dir.join("texture.png");
+    std::fs::write(&model_path, glb(1 << 20, 0.0)).map_err(|e| e.to_string())?;
+    std::fs::write(&texture_path, noise_png(1024, 1)).map_err(|e| e.to_string())?;
+    let model_size = std::fs::metadata(&model_path)
+        .map_err(|e| e.to_string())?
+        .len();
+    let texture_size = std::fs::metadata(&texture_path)
+        .map_err(|e| e.to_string())?
+        .len();
+    let mut server = AssetServer::new(&dir);
+    server.watch()?;
+    let mut world = radiant::hecs::World::new();
+    let model = server.load_model("model.glb");
+    server.spawn_model(&mut world, model, Transform::IDENTITY);
+    let texture = server.load_texture(
+        "texture.png",
+        radiant::crates::assets::texture::ColorSpace::Srgb,
+    );
+    server.update_until_idle(&mut world, Duration::from_secs(30));
+    println!(
+        "reload latency: from the write returning to the new data being visible after update(), polling update() every 0.5 ms; the watcher waits for {} ms of quiet",
+        radiant::crates::assets::QUIET.as_millis()
+    );
+    let mut results = Vec::new();
+    for (name, size) in [("glTF (GLB)", model_size), ("texture (PNG)", texture_size)] {
+        let mut times = Vec::new();
+        for run in 0..opts.runs.max(1) {
+            let (generation_before, path, bytes) = if name.starts_with("glTF") {
+                (
+                    server.store.models.generation(model).unwrap_or(0),
+                    &model_path,
+                    glb(1 << 20, (run + 1) as f32 * 0.001),
+                )
+            } else {
+                (
+                    server.store.textures.generation(texture).unwrap_or(0),
+                    &texture_path,
+                    noise_png(1024, run as u32 + 2),
+                )
+            };
+            let start = Instant::now();
+            std::fs::write(path, &bytes).map_err(|e| e.to_string())?;
+            loop {
+                let events = server.update(&mut world);
+                if let Some(e) = events
+                    .iter()
+                    .find(|e| matches!(e.kind, AssetEventKind::Failed { .. }))
+                {
+                    return Err(format!("{e:?}"));
+                }
+                let now_gen = if name.starts_with("glTF") {
+                    server.store.models.generation(model).unwrap_or(0)
+                } else {
+                    server.store.textures.generation(texture).unwrap_or(0)
+                };
+                if now_gen != generation_before {
+                    break;
+                }
+                if start.elapsed() > Duration::from_secs(10) {
+                    return Err(format!("{name}: no reload within 10 s"));
+                }
+                std::thread::sleep(Duration::from_micros(500));
+            }
+            times.push(start.elapsed());
+            // Let the file settle before the next run.
+            std::thread::sleep(Duration::from_millis(60));
+            server.update(&mut world);
+        }
+        times.sort();
+        results.push((
+            name,
+            size,
+            percentile(&times, 0.5),
+            percentile(&times, 0.95),
+            times.len(),
+        ));
+    }
+    println!("| asset | file size | p50 | p95 | runs |");
+    println!("|---|---:|---:|---:|---:|");
+    for (name, size, p50, p95, n) in results {
+        println!(
+            "| {name} | {:.2} MB | {:.1} ms | {:.1} ms | {n} |",
+            size as f64 / 1e6,
+            p50.as_secs_f64() * 1e3,
+            p95.as_secs_f64() * 1e3
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }

@@ -193,6 +193,14 @@ impl RenderArgs {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// Hot-reload latency: from a file being written to the new data being visible after
+    /// `AssetServer::update()`, for a 1 MB glTF (GLB) and a 4 MB PNG texture, with the real
+    /// watcher on the real file system. Reports p50 and p95.
+    Reload {
+        /// Writes per asset.
+        #[arg(long, default_value_t = 40)]
+        runs: usize,
+    },
     /// Frame time of the raster passes against entity count (1, 100, 10 000 by default), with
     /// one shared mesh and material (instanced) and with one of each per entity (distinct),
     /// for each shading model. Entities are 320-triangle spheres in a grid that fills the view.
@@ -263,6 +271,9 @@ fn main() -> ExitCode {
                 }
                 Err(e) => Err(e.to_string()),
             }
+        }
+        Command::Bench(BenchCommand::Reload { runs }) => {
+            bench::reload(&bench::ReloadOptions { runs })
         }
         Command::Bench(BenchCommand::Raster {
             width,
