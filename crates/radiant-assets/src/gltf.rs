@@ -221,9 +221,11 @@ impl GltfFile {
                 .read_tex_coords(0)
                 .map(|it| it.into_f32().map(Vec2::from).collect());
             let indices: Option<Vec<u32>> = reader.read_indices().map(|it| it.into_u32().collect());
-            (positions, normals, uvs, indices)
+            let tangents: Option<Vec<glam::Vec4>> =
+                reader.read_tangents().map(|it| it.map(glam::Vec4::from).collect());
+            (positions, normals, uvs, indices, tangents)
         }));
-        let (positions, normals, uvs, indices) =
+        let (positions, normals, uvs, indices, tangents) =
             read.map_err(|_| self.err(jp.clone(), "the accessor data is malformed"))?;
         let positions =
             positions.ok_or_else(|| self.err(jp.clone(), "its POSITION data could not be read"))?;
@@ -267,7 +269,7 @@ impl GltfFile {
         let mut mesh = Mesh {
             positions,
             normals: Vec::new(),
-            uvs: uvs.filter(|u| u.len() == n as usize).unwrap_or_default(),
+            uvs: uvs.filter(|u| u.len() == n as usize && u.iter().all(|v| v.is_finite())).unwrap_or_default(),
             tangents: None,
             indices,
         };
@@ -284,6 +286,11 @@ impl GltfFile {
             }
             None => mesh.compute_normals(NormalWeighting::AngleWeighted),
         }
+        mesh.tangents = match tangents {
+            Some(t) if t.len() == n as usize && t.iter().all(|v| v.is_finite()) => Some(t),
+            _ if !mesh.uvs.is_empty() => Some(compute_tangents(&mesh)),
+            _ => None,
+        };
         Ok(Some(mesh))
     }
 
@@ -338,6 +345,45 @@ impl GltfFile {
         }
         Ok(out)
     }
+}
+
+/// Per-vertex tangents from positions, normals and UVs: each triangle's UV-space derivative
+/// accumulated at its corners, made orthogonal to the normal (Gram–Schmidt), with the
+/// bitangent's handedness in w, as glTF defines it. Degenerate UV mappings get any tangent
+/// perpendicular to the normal.
+pub fn compute_tangents(mesh: &Mesh) -> Vec<glam::Vec4> {
+    let n = mesh.positions.len();
+    let mut tan = vec![Vec3::ZERO; n];
+    let mut bit = vec![Vec3::ZERO; n];
+    for t in mesh.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
+        if a >= n || b >= n || c >= n {
+            continue;
+        }
+        let (e1, e2) = (mesh.positions[b] - mesh.positions[a], mesh.positions[c] - mesh.positions[a]);
+        let (d1, d2) = (mesh.uvs[b] - mesh.uvs[a], mesh.uvs[c] - mesh.uvs[a]);
+        let det = d1.x * d2.y - d2.x * d1.y;
+        if det.abs() < 1e-20 || !det.is_finite() {
+            continue;
+        }
+        let r = 1.0 / det;
+        let t_dir = (e1 * d2.y - e2 * d1.y) * r;
+        let b_dir = (e2 * d1.x - e1 * d2.x) * r;
+        for v in [a, b, c] {
+            tan[v] += t_dir;
+            bit[v] += b_dir;
+        }
+    }
+    (0..n)
+        .map(|i| {
+            let nrm = mesh.normals.get(i).copied().filter(|v| v.is_finite()).unwrap_or(Vec3::Y).normalize_or(Vec3::Y);
+            let t = (tan[i] - nrm * nrm.dot(tan[i])).normalize_or_zero();
+            // Overflowing UV derivatives (absurd UVs) count as degenerate too.
+            let t = if t == Vec3::ZERO || !t.is_finite() { nrm.any_orthonormal_vector() } else { t };
+            let w = if nrm.cross(t).dot(bit[i]) < 0.0 { -1.0 } else { 1.0 };
+            t.extend(w)
+        })
+        .collect()
 }
 
 /// Rejects GLB headers whose declared lengths do not fit the file (the `gltf` crate subtracts

@@ -253,7 +253,7 @@ fn fuzz_inputs() -> Vec<(PathBuf, Vec<u8>)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// Mutation fuzzing: flipped bytes, overwritten runs, truncations and insertions in real
     /// sample files never make the importer panic.
