@@ -1,0 +1,94 @@
+//! Each way a glTF file can be broken gives an error naming the file and the cause, with the
+//! JSON path where one applies.
+
+use std::path::{Path, PathBuf};
+
+use radiant_assets::Model;
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("radiant-gltf-errors-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A triangle with an embedded buffer; `f` edits the pieces first.
+fn triangle(dir: &Path, name: &str, positions: [[f32; 3]; 3], indices: [u16; 3], extra_json: &str, view_len: usize) -> PathBuf {
+    let mut bin = Vec::new();
+    for p in positions {
+        for c in p {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for i in indices {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    use base64::Engine;
+    let b64 = base64::engine::general_purpose::STANDARD.encode(&bin);
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},{extra_json}"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+                     {{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}}],
+        "bufferViews":[{{"buffer":0,"byteLength":{view_len}}},{{"buffer":0,"byteOffset":36,"byteLength":6}}],
+        "buffers":[{{"uri":"data:application/octet-stream;base64,{b64}","byteLength":{}}}]}}"#,
+        bin.len()
+    );
+    let p = dir.join(name);
+    std::fs::write(&p, json).unwrap();
+    p
+}
+
+fn error(p: &Path) -> String {
+    let e = Model::load(p, None).expect_err("expected an error").to_string();
+    assert!(e.starts_with(&p.display().to_string()), "the error must name the file: {e}");
+    e
+}
+
+const TRI: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+#[test]
+fn each_failure_names_the_file_and_the_cause() {
+    let d = dir("all");
+    let good = triangle(&d, "good.gltf", TRI, [0, 1, 2], "", 36);
+    assert_eq!(Model::load(&good, None).unwrap().triangle_count(), 1);
+
+    let missing = d.join("missing.gltf");
+    assert!(error(&missing).ends_with("cannot read the file: No such file or directory (os error 2)"), "{}", error(&missing));
+
+    let bytes = std::fs::read(&good).unwrap();
+    let truncated = d.join("truncated.gltf");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    assert!(error(&truncated).contains(": not a valid glTF file: EOF while parsing"), "{}", error(&truncated));
+
+    let malformed = d.join("malformed.gltf");
+    std::fs::write(&malformed, b"{ \"asset\": 12 }").unwrap();
+    assert!(error(&malformed).contains(": not a valid glTF file: invalid type"), "{}", error(&malformed));
+
+    let oob = triangle(&d, "oob.gltf", TRI, [0, 1, 2], "", 48);
+    assert_eq!(
+        error(&oob),
+        format!("{}: bufferViews[0]: bytes 0..48 are past the end of its 42-byte buffer", oob.display())
+    );
+
+    let index = triangle(&d, "index.gltf", TRI, [0, 1, 7], "", 36);
+    assert_eq!(
+        error(&index),
+        format!("{}: meshes[0].primitives[0].indices: index 7 is past the last of 3 vertices", index.display())
+    );
+
+    let nan = triangle(&d, "nan.gltf", [[0.0, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]], [0, 1, 2], "", 36);
+    assert_eq!(error(&nan), format!("{}: accessors[0]: POSITION of vertex 1 is not finite ([NaN, 0, 0])", nan.display()));
+
+    let inf = triangle(&d, "inf.gltf", [[0.0, 0.0, 0.0], [0.0, f32::INFINITY, 0.0], [0.0, 1.0, 0.0]], [0, 1, 2], "", 36);
+    assert!(error(&inf).contains("accessors[0]: POSITION of vertex 1 is not finite"), "{}", error(&inf));
+
+    let ext = triangle(&d, "ext.gltf", TRI, [0, 1, 2], r#""extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"#, 36);
+    assert_eq!(
+        error(&ext),
+        format!(
+            "{}: not a valid glTF file: invalid glTF: extensionsRequired[0] = \"KHR_draco_mesh_compression\": Unsupported extension;",
+            ext.display()
+        )
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
