@@ -221,8 +221,9 @@ impl GltfFile {
                 .read_tex_coords(0)
                 .map(|it| it.into_f32().map(Vec2::from).collect());
             let indices: Option<Vec<u32>> = reader.read_indices().map(|it| it.into_u32().collect());
-            let tangents: Option<Vec<glam::Vec4>> =
-                reader.read_tangents().map(|it| it.map(glam::Vec4::from).collect());
+            let tangents: Option<Vec<glam::Vec4>> = reader
+                .read_tangents()
+                .map(|it| it.map(glam::Vec4::from).collect());
             (positions, normals, uvs, indices, tangents)
         }));
         let (positions, normals, uvs, indices, tangents) =
@@ -269,7 +270,9 @@ impl GltfFile {
         let mut mesh = Mesh {
             positions,
             normals: Vec::new(),
-            uvs: uvs.filter(|u| u.len() == n as usize && u.iter().all(|v| v.is_finite())).unwrap_or_default(),
+            uvs: uvs
+                .filter(|u| u.len() == n as usize && u.iter().all(|v| v.is_finite()))
+                .unwrap_or_default(),
             tangents: None,
             indices,
         };
@@ -360,7 +363,10 @@ pub fn compute_tangents(mesh: &Mesh) -> Vec<glam::Vec4> {
         if a >= n || b >= n || c >= n {
             continue;
         }
-        let (e1, e2) = (mesh.positions[b] - mesh.positions[a], mesh.positions[c] - mesh.positions[a]);
+        let (e1, e2) = (
+            mesh.positions[b] - mesh.positions[a],
+            mesh.positions[c] - mesh.positions[a],
+        );
         let (d1, d2) = (mesh.uvs[b] - mesh.uvs[a], mesh.uvs[c] - mesh.uvs[a]);
         let det = d1.x * d2.y - d2.x * d1.y;
         if det.abs() < 1e-20 || !det.is_finite() {
@@ -376,11 +382,25 @@ pub fn compute_tangents(mesh: &Mesh) -> Vec<glam::Vec4> {
     }
     (0..n)
         .map(|i| {
-            let nrm = mesh.normals.get(i).copied().filter(|v| v.is_finite()).unwrap_or(Vec3::Y).normalize_or(Vec3::Y);
+            let nrm = mesh
+                .normals
+                .get(i)
+                .copied()
+                .filter(|v| v.is_finite())
+                .unwrap_or(Vec3::Y)
+                .normalize_or(Vec3::Y);
             let t = (tan[i] - nrm * nrm.dot(tan[i])).normalize_or_zero();
             // Overflowing UV derivatives (absurd UVs) count as degenerate too.
-            let t = if t == Vec3::ZERO || !t.is_finite() { nrm.any_orthonormal_vector() } else { t };
-            let w = if nrm.cross(t).dot(bit[i]) < 0.0 { -1.0 } else { 1.0 };
+            let t = if t == Vec3::ZERO || !t.is_finite() {
+                nrm.any_orthonormal_vector()
+            } else {
+                t
+            };
+            let w = if nrm.cross(t).dot(bit[i]) < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
             t.extend(w)
         })
         .collect()

@@ -12,7 +12,14 @@ fn dir(name: &str) -> PathBuf {
 }
 
 /// A triangle with an embedded buffer; `f` edits the pieces first.
-fn triangle(dir: &Path, name: &str, positions: [[f32; 3]; 3], indices: [u16; 3], extra_json: &str, view_len: usize) -> PathBuf {
+fn triangle(
+    dir: &Path,
+    name: &str,
+    positions: [[f32; 3]; 3],
+    indices: [u16; 3],
+    extra_json: &str,
+    view_len: usize,
+) -> PathBuf {
     let mut bin = Vec::new();
     for p in positions {
         for c in p {
@@ -39,8 +46,13 @@ fn triangle(dir: &Path, name: &str, positions: [[f32; 3]; 3], indices: [u16; 3],
 }
 
 fn error(p: &Path) -> String {
-    let e = Model::load(p, None).expect_err("expected an error").to_string();
-    assert!(e.starts_with(&p.display().to_string()), "the error must name the file: {e}");
+    let e = Model::load(p, None)
+        .expect_err("expected an error")
+        .to_string();
+    assert!(
+        e.starts_with(&p.display().to_string()),
+        "the error must name the file: {e}"
+    );
     e
 }
 
@@ -53,36 +65,85 @@ fn each_failure_names_the_file_and_the_cause() {
     assert_eq!(Model::load(&good, None).unwrap().triangle_count(), 1);
 
     let missing = d.join("missing.gltf");
-    assert!(error(&missing).ends_with("cannot read the file: No such file or directory (os error 2)"), "{}", error(&missing));
+    assert!(
+        error(&missing).ends_with("cannot read the file: No such file or directory (os error 2)"),
+        "{}",
+        error(&missing)
+    );
 
     let bytes = std::fs::read(&good).unwrap();
     let truncated = d.join("truncated.gltf");
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
-    assert!(error(&truncated).contains(": not a valid glTF file: EOF while parsing"), "{}", error(&truncated));
+    assert!(
+        error(&truncated).contains(": not a valid glTF file: EOF while parsing"),
+        "{}",
+        error(&truncated)
+    );
 
     let malformed = d.join("malformed.gltf");
     std::fs::write(&malformed, b"{ \"asset\": 12 }").unwrap();
-    assert!(error(&malformed).contains(": not a valid glTF file: invalid type"), "{}", error(&malformed));
+    assert!(
+        error(&malformed).contains(": not a valid glTF file: invalid type"),
+        "{}",
+        error(&malformed)
+    );
 
     let oob = triangle(&d, "oob.gltf", TRI, [0, 1, 2], "", 48);
     assert_eq!(
         error(&oob),
-        format!("{}: bufferViews[0]: bytes 0..48 are past the end of its 42-byte buffer", oob.display())
+        format!(
+            "{}: bufferViews[0]: bytes 0..48 are past the end of its 42-byte buffer",
+            oob.display()
+        )
     );
 
     let index = triangle(&d, "index.gltf", TRI, [0, 1, 7], "", 36);
     assert_eq!(
         error(&index),
-        format!("{}: meshes[0].primitives[0].indices: index 7 is past the last of 3 vertices", index.display())
+        format!(
+            "{}: meshes[0].primitives[0].indices: index 7 is past the last of 3 vertices",
+            index.display()
+        )
     );
 
-    let nan = triangle(&d, "nan.gltf", [[0.0, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]], [0, 1, 2], "", 36);
-    assert_eq!(error(&nan), format!("{}: accessors[0]: POSITION of vertex 1 is not finite ([NaN, 0, 0])", nan.display()));
+    let nan = triangle(
+        &d,
+        "nan.gltf",
+        [[0.0, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        [0, 1, 2],
+        "",
+        36,
+    );
+    assert_eq!(
+        error(&nan),
+        format!(
+            "{}: accessors[0]: POSITION of vertex 1 is not finite ([NaN, 0, 0])",
+            nan.display()
+        )
+    );
 
-    let inf = triangle(&d, "inf.gltf", [[0.0, 0.0, 0.0], [0.0, f32::INFINITY, 0.0], [0.0, 1.0, 0.0]], [0, 1, 2], "", 36);
-    assert!(error(&inf).contains("accessors[0]: POSITION of vertex 1 is not finite"), "{}", error(&inf));
+    let inf = triangle(
+        &d,
+        "inf.gltf",
+        [[0.0, 0.0, 0.0], [0.0, f32::INFINITY, 0.0], [0.0, 1.0, 0.0]],
+        [0, 1, 2],
+        "",
+        36,
+    );
+    assert!(
+        error(&inf).contains("accessors[0]: POSITION of vertex 1 is not finite"),
+        "{}",
+        error(&inf)
+    );
 
-    let ext = triangle(&d, "ext.gltf", TRI, [0, 1, 2], r#""extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"#, 36);
+    let ext = triangle(
+        &d,
+        "ext.gltf",
+        TRI,
+        [0, 1, 2],
+        r#""extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"#,
+        36,
+    );
     assert_eq!(
         error(&ext),
         format!(
