@@ -49,7 +49,7 @@ fn hostile_mesh(seed: u32) -> Mesh {
     let mut m = Mesh::from_triangles(positions, indices);
     let n = m.normals.len();
     m.normals[seed as usize % n] = Vec3::ZERO;
-    if seed % 3 == 0 {
+    if seed.is_multiple_of(3) {
         // A NaN normal makes the mesh invalid: it must be reported and skipped, not drawn.
         m.normals[(seed as usize + 1) % n] = Vec3::NAN;
     }
@@ -270,7 +270,7 @@ proptest! {
         let mut c = cases_run().lock().unwrap_or_else(|e| e.into_inner());
         c.0 += 1;
         c.1 += passes;
-        if c.0 % 16 == 0 {
+        if c.0.is_multiple_of(16) {
             println!("stress suite: {} scenes, {} renders, no NaN or Inf pixel", c.0, c.1);
         }
     }
@@ -336,7 +336,7 @@ fn wrongly_shadowed(scale: f32, offset: Vec3, integrator: Integrator) -> (u64, u
             let (o64, d64, n64, c64) =
                 (o.as_dvec3(), d.as_dvec3(), up.as_dvec3(), offset.as_dvec3());
             let tt = (c64 - o64).dot(n64) / d64.dot(n64);
-            if !(tt > 0.0) {
+            if tt.is_nan() || tt <= 0.0 {
                 continue;
             }
             let p = (o64 + d64 * tt).as_vec3();
