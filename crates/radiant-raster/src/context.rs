@@ -74,6 +74,8 @@ pub struct GpuContext {
     pub adapter: AdapterSummary,
     /// The adapter's capabilities below full WebGPU (relevant on GL).
     pub downlevel: wgpu::DownlevelCapabilities,
+    /// Whether the HDR colour and depth formats can be 4× multisampled.
+    pub msaa4: bool,
 }
 
 impl GpuContext {
@@ -81,9 +83,16 @@ impl GpuContext {
     /// timestamps if the device was created with `Features::TIMESTAMP_QUERY`.
     pub fn from_device(adapter: &wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Self {
         let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let can = |f| {
+            adapter
+                .get_texture_format_features(f)
+                .flags
+                .sample_count_supported(4)
+        };
         Self {
             adapter: summarize(&adapter.get_info(), timestamps),
             downlevel: adapter.get_downlevel_capabilities(),
+            msaa4: can(crate::passes::HDR_FORMAT) && can(crate::passes::DEPTH_FORMAT),
             device,
             queue,
         }

@@ -32,6 +32,9 @@ pub struct RenderSettings {
     pub ray_traced_stand_in: Option<Shading>,
     /// Radiance of the background, where no entity is drawn.
     pub background: Vec3,
+    /// 4× multisample anti-aliasing. Ignored (and reported in [`FrameStats::msaa`]) where
+    /// the adapter cannot multisample the HDR format.
+    pub msaa: bool,
 }
 
 impl Default for RenderSettings {
@@ -40,6 +43,7 @@ impl Default for RenderSettings {
             force: None,
             ray_traced_stand_in: Some(Shading::Phong),
             background: Vec3::ZERO,
+            msaa: false,
         }
     }
 }
@@ -485,9 +489,22 @@ impl Renderer {
             b: clear.z as f64,
             a: 1.0,
         };
+        let samples = if settings.msaa && self.ctx.msaa4 {
+            crate::target::MSAA_SAMPLES
+        } else {
+            1
+        };
+        stats.msaa = samples > 1;
         if models.is_empty() {
             let mut encoder = device.create_command_encoder(&Default::default());
-            drop(begin_pass(&mut encoder, target, Some(clear), None));
+            drop(begin_pass(
+                &mut encoder,
+                &device,
+                target,
+                samples,
+                Some(clear),
+                None,
+            ));
             queue.submit([encoder.finish()]);
         }
         let mut cpu_times = Vec::new();
@@ -511,16 +528,22 @@ impl Renderer {
                         beginning_of_pass_write_index: Some(2 * pass_index as u32),
                         end_of_pass_write_index: Some(2 * pass_index as u32 + 1),
                     });
-                let mut pass =
-                    begin_pass(&mut encoder, target, (pass_index == 0).then_some(clear), ts);
+                let mut pass = begin_pass(
+                    &mut encoder,
+                    &device,
+                    target,
+                    samples,
+                    (pass_index == 0).then_some(clear),
+                    ts,
+                );
                 pass.set_bind_group(0, &self.frame_group.as_ref().expect("created above").0, &[]);
                 for (key, range) in ranges.iter().filter(|(k, _)| k.model == model) {
                     let MeshSlot::Ready(gpu) = &self.meshes[&key.mesh] else {
                         continue;
                     };
-                    let pipeline = self
-                        .pipelines
-                        .get(&device, &self.layouts, model, key.mirrored);
+                    let pipeline =
+                        self.pipelines
+                            .get(&device, &self.layouts, model, key.mirrored, samples);
                     pass.set_pipeline(pipeline);
                     let instance_bytes =
                         range.start as u64 * INSTANCE_STRIDE..range.end as u64 * INSTANCE_STRIDE;
@@ -604,10 +627,20 @@ fn instance_words(global: &GlobalTransform, material: u32, mirrored: bool) -> [f
 
 fn begin_pass<'e>(
     encoder: &'e mut wgpu::CommandEncoder,
+    device: &wgpu::Device,
     target: &RenderTarget,
+    samples: u32,
     clear: Option<wgpu::Color>,
     timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
 ) -> wgpu::RenderPass<'e> {
+    // With MSAA every pass draws into the multisampled attachments and resolves into the HDR
+    // target, so the target always holds the frame so far.
+    let (color_view, resolve_target, depth_view) = if samples > 1 {
+        let (c, d) = target.msaa_views(device);
+        (c, Some(&target.color_view), d)
+    } else {
+        (&target.color_view, None, &target.depth_view)
+    };
     let color_load = match clear {
         Some(c) => wgpu::LoadOp::Clear(c),
         None => wgpu::LoadOp::Load,
@@ -619,16 +652,16 @@ fn begin_pass<'e>(
     encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some("radiant raster"),
         color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-            view: &target.color_view,
+            view: color_view,
             depth_slice: None,
-            resolve_target: None,
+            resolve_target,
             ops: wgpu::Operations {
                 load: color_load,
                 store: wgpu::StoreOp::Store,
             },
         })],
         depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-            view: &target.depth_view,
+            view: depth_view,
             depth_ops: Some(wgpu::Operations {
                 load: depth_load,
                 store: wgpu::StoreOp::Store,

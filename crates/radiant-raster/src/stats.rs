@@ -117,6 +117,8 @@ pub struct FrameStats {
     pub uploads: Uploads,
     /// How pass times were measured.
     pub timing: Timing,
+    /// Whether the frame was drawn with 4× MSAA.
+    pub msaa: bool,
     /// CPU time for the whole frame: gather, sync, encode, submit and wait.
     pub frame_time: Duration,
 }

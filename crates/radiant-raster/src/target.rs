@@ -6,6 +6,9 @@ use crate::context::GpuContext;
 use crate::error::RenderError;
 use crate::passes::{DEPTH_FORMAT, HDR_FORMAT};
 
+/// The sample count of multisampled rendering.
+pub const MSAA_SAMPLES: u32 = 4;
+
 /// An HDR colour texture (`Rgba16Float`, linear radiance) with its depth buffer.
 ///
 /// Every frame is drawn into one. Read it back with [`read`](Self::read), or put it on a
@@ -14,6 +17,9 @@ pub struct RenderTarget {
     pub(crate) color: wgpu::Texture,
     pub(crate) color_view: wgpu::TextureView,
     pub(crate) depth_view: wgpu::TextureView,
+    /// 4× multisampled colour and depth, made the first time a frame asks for MSAA; passes
+    /// draw into them and resolve into `color`.
+    msaa: std::sync::OnceLock<(wgpu::TextureView, wgpu::TextureView)>,
     width: u32,
     height: u32,
 }
@@ -59,8 +65,38 @@ impl RenderTarget {
             color_view: color.create_view(&Default::default()),
             depth_view: depth.create_view(&Default::default()),
             color,
+            msaa: std::sync::OnceLock::new(),
             width,
             height,
+        })
+    }
+
+    /// The multisampled colour and depth views, created on first use.
+    pub(crate) fn msaa_views(
+        &self,
+        device: &wgpu::Device,
+    ) -> &(wgpu::TextureView, wgpu::TextureView) {
+        self.msaa.get_or_init(|| {
+            let size = wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            };
+            let make = |format| {
+                device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some("radiant msaa"),
+                        size,
+                        mip_level_count: 1,
+                        sample_count: MSAA_SAMPLES,
+                        dimension: wgpu::TextureDimension::D2,
+                        format,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+            };
+            (make(HDR_FORMAT), make(DEPTH_FORMAT))
         })
     }
 

@@ -446,3 +446,38 @@ fn read_rgba8(
     }
     img
 }
+
+#[test]
+fn msaa_smooths_edges_and_keeps_interiors() {
+    let Some(mut r) = renderer_or_skip("msaa_smooths_edges_and_keeps_interiors") else {
+        return;
+    };
+    if !r.context().msaa4 {
+        eprintln!("the adapter cannot multisample Rgba16Float: nothing to test");
+        return;
+    }
+    let mut s = setup();
+    let ball = s.store.meshes.insert(Mesh::icosphere(1.2, 4));
+    let m = s.store.materials.insert(Material::diffuse(Vec3::ONE));
+    s.world
+        .spawn((Transform::IDENTITY, ball, m, Shading::Phong));
+    let (plain, a) = s.render(&mut r, &RenderSettings::default());
+    let (smooth, b) = s.render(
+        &mut r,
+        &RenderSettings {
+            msaa: true,
+            ..Default::default()
+        },
+    );
+    assert!(!a.msaa && b.msaa);
+    // Edge pixels change; interior pixels stay (almost) the same.
+    let mut diffs: Vec<f32> = plain
+        .pixels()
+        .zip(smooth.pixels())
+        .map(|(a, b)| (a.0[0] - b.0[0]).abs())
+        .collect();
+    let st = error_stats(&mut diffs);
+    println!("MSAA vs none: {st}");
+    assert!(st.max > 0.01, "MSAA changed nothing");
+    assert!(st.mean < 0.01, "MSAA changed interiors: {st}");
+}

@@ -48,6 +48,8 @@ pub struct FrameSettings {
     pub trace: TraceSettings,
     /// Background radiance.
     pub background: Vec3,
+    /// 4× MSAA for the raster passes (ray-traced pixels are traced once, at the centre).
+    pub msaa: bool,
 }
 
 /// What the ray-traced part of a frame did.
@@ -355,6 +357,7 @@ fn raster_settings(settings: &FrameSettings) -> RenderSettings {
         // Ray-traced entities are left to the tracer, which composites them in.
         ray_traced_stand_in: None,
         background: settings.background,
+        msaa: settings.msaa,
     }
 }
 

@@ -136,10 +136,10 @@ impl Layouts {
     }
 }
 
-/// Pipelines, created the first time a (model, winding) pair is drawn and kept.
+/// Pipelines, created the first time a (model, winding, sample count) is drawn, and kept.
 #[derive(Default)]
 pub(crate) struct Pipelines {
-    cache: HashMap<(RasterModel, bool), wgpu::RenderPipeline>,
+    cache: HashMap<(RasterModel, bool, u32), wgpu::RenderPipeline>,
 }
 
 impl Pipelines {
@@ -149,17 +149,18 @@ impl Pipelines {
     }
 
     /// The pipeline for `model`; `mirrored` selects clockwise front faces, for instances whose
-    /// transform has a negative determinant.
+    /// transform has a negative determinant; `samples` is the MSAA sample count (1 or 4).
     pub(crate) fn get(
         &mut self,
         device: &wgpu::Device,
         layouts: &Layouts,
         model: RasterModel,
         mirrored: bool,
+        samples: u32,
     ) -> &wgpu::RenderPipeline {
         self.cache
-            .entry((model, mirrored))
-            .or_insert_with(|| create(device, layouts, model, mirrored))
+            .entry((model, mirrored, samples))
+            .or_insert_with(|| create(device, layouts, model, mirrored, samples))
     }
 }
 
@@ -187,6 +188,7 @@ fn create(
     layouts: &Layouts,
     model: RasterModel,
     mirrored: bool,
+    samples: u32,
 ) -> wgpu::RenderPipeline {
     let source = format!(
         "{}\n{}\n{}",
@@ -263,7 +265,10 @@ fn create(
             stencil: Default::default(),
             bias: Default::default(),
         }),
-        multisample: Default::default(),
+        multisample: wgpu::MultisampleState {
+            count: samples,
+            ..Default::default()
+        },
         fragment: Some(wgpu::FragmentState {
             module: &module,
             entry_point: Some("fs"),
