@@ -10,6 +10,7 @@
 //! panic.
 
 mod bench;
+mod bench_accuracy;
 mod inspect;
 mod render;
 mod trace_bench;
@@ -171,6 +172,9 @@ struct RenderArgs {
     /// Tone curve for PNG output: clamp, reinhard or aces. Ignored for EXR.
     #[arg(long, default_value = "clamp")]
     tone_map: radiant::ToneMap,
+    /// Draw the raster passes with 4x multisampling (smoother silhouettes).
+    #[arg(long)]
+    msaa: bool,
 }
 
 impl RenderArgs {
@@ -187,12 +191,29 @@ impl RenderArgs {
             spp: self.spp,
             max_depth: self.max_depth,
             seed: self.seed,
+            msaa: self.msaa,
         }
     }
 }
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// Time against error for every pass: raster models against tessellation and MSAA on
+    /// spheres under each light type (against the analytic sphere), the coarse sphere of the
+    /// textbook's comparison, and the path tracer against spp, Whitted against depth and the
+    /// raster models on a Cornell box, a glass-and-mirror scene and the showcase (against a
+    /// cached 16 384-spp path-traced reference, 4096 spp with --quick). Writes accuracy.csv, accuracy.md and a log-log
+    /// plot per scene; fails if flat > Gouraud > Phong does not hold on the coarse sphere or
+    /// the path tracer's error does not fall as spp^-1/2.
+    Accuracy {
+        /// Fewer knobs and smaller images: about 10 s on 2 cores (plus 20 s for the references,
+        /// once).
+        #[arg(long)]
+        quick: bool,
+        /// Where to write the results (and cache the references).
+        #[arg(long, default_value = "target/radiant-bench")]
+        out: PathBuf,
+    },
     /// Hot-reload latency: from a file being written to the new data being visible after
     /// `AssetServer::update()`, for a 1 MB glTF (GLB) and a 4 MB PNG texture, with the real
     /// watcher on the real file system. Reports p50 and p95.
@@ -271,6 +292,9 @@ fn main() -> ExitCode {
                 }
                 Err(e) => Err(e.to_string()),
             }
+        }
+        Command::Bench(BenchCommand::Accuracy { quick, out }) => {
+            bench_accuracy::run(&bench_accuracy::Options { quick, out })
         }
         Command::Bench(BenchCommand::Reload { runs }) => {
             bench::reload(&bench::ReloadOptions { runs })

@@ -42,6 +42,7 @@ pub struct Options {
     pub spp: u32,
     pub max_depth: u32,
     pub seed: u64,
+    pub msaa: bool,
 }
 
 /// A label for the scene in messages.
@@ -134,6 +135,7 @@ pub fn render_once(
             ..TraceSettings::default()
         },
         background: loaded.background,
+        msaa: opts.msaa,
     };
     let bar = path.then(|| {
         let bar = indicatif::ProgressBar::new(settings.trace.spp as u64);

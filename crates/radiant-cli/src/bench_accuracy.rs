@@ -1,0 +1,1010 @@
+//! `radiant bench accuracy`: every pass swept over its knobs, timed, and measured against a
+//! reference, as a CSV file, a Markdown table and log-log plots of error against time.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use radiant::crates::trace::{AnalyticSphere, intersect_sphere};
+use radiant::glam::{Quat, Vec2, Vec3};
+use radiant::image::Rgba32FImage;
+use radiant::{
+    AmbientLight, AssetStore, Backend, Camera, DirectionalLight, FrameSettings, GlobalTransform,
+    Integrator, Lobe, Material, Mesh, PointLight, Renderer, Scene, Shading, SpotLight, Surface,
+    TraceSettings, Transform, collect_lights, propagate_transforms, shade,
+};
+
+/// Options of `bench accuracy`.
+pub struct Options {
+    pub quick: bool,
+    pub out: PathBuf,
+}
+
+/// One measured configuration.
+#[derive(Clone, Debug)]
+struct Row {
+    scene: String,
+    pass: String,
+    knob: String,
+    value: f64,
+    msaa: bool,
+    time: Duration,
+    rmse: f64,
+    relmse: f64,
+    max: f64,
+}
+
+struct World {
+    world: radiant::hecs::World,
+    store: AssetStore,
+    camera: radiant::hecs::Entity,
+    background: Vec3,
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+/// RMSE, relative MSE `mean((x−ref)²/(ref²+0.01))` and maximum absolute error, over the RGB
+/// channels of every pixel, in linear radiance.
+fn errors(img: &Rgba32FImage, reference: &[Vec3]) -> (f64, f64, f64) {
+    let (mut se, mut rel, mut max) = (0.0f64, 0.0f64, 0.0f64);
+    let mut n = 0.0;
+    for (p, r) in img.pixels().zip(reference) {
+        for c in 0..3 {
+            let (x, y) = (p.0[c] as f64, r[c] as f64);
+            let d = x - y;
+            se += d * d;
+            rel += d * d / (y * y + 0.01);
+            max = max.max(d.abs());
+            n += 1.0;
+        }
+    }
+    ((se / n).sqrt(), rel / n, max)
+}
+
+/// Times `frames` renders (after one warm-up) and returns the last image and the median time.
+fn time_render(
+    renderer: &mut Renderer,
+    w: &World,
+    size: (u32, u32),
+    settings: &FrameSettings,
+    frames: usize,
+) -> Result<(Rgba32FImage, Duration), String> {
+    renderer
+        .render_image(&w.world, &w.store, w.camera, size, settings, |_, _| {})
+        .map_err(|e| e.to_string())?;
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..frames {
+        let t0 = Instant::now();
+        let (img, _) = renderer
+            .render_image(&w.world, &w.store, w.camera, size, settings, |_, _| {})
+            .map_err(|e| e.to_string())?;
+        times.push(t0.elapsed());
+        last = Some(img);
+    }
+    Ok((last.expect("at least one frame"), median(times)))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenes
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Clone, Copy, Debug)]
+enum LightType {
+    Point,
+    Spot,
+    Directional,
+}
+
+/// A unit sphere (mesh at `level`, or the analytic one for references) under one light type.
+fn sphere_scene(
+    light: LightType,
+    level: u32,
+    rotation: Quat,
+    material: Material,
+    analytic: bool,
+) -> World {
+    let mut world = radiant::hecs::World::new();
+    let mut store = AssetStore::new();
+    let mesh = store.meshes.insert(Mesh::icosphere(1.0, level));
+    let m = store.materials.insert(material);
+    let e = world.spawn((Transform::from_rotation(rotation), mesh, m, Shading::Phong));
+    if analytic {
+        let _ = world.insert_one(e, AnalyticSphere { radius: 1.0 });
+    }
+    match light {
+        LightType::Point => drop(world.spawn((
+            PointLight::new(8.0),
+            Transform::from_translation(Vec3::new(-1.5, 1.5, 2.5)),
+        ))),
+        LightType::Spot => drop(world.spawn((
+            SpotLight {
+                soft_edge: 6f32.to_radians(),
+                ..SpotLight::new(14.0, 24f32.to_radians(), 4.0)
+            },
+            Transform::looking_at(Vec3::new(1.5, 2.0, 2.5), Vec3::ZERO, Vec3::Y),
+        ))),
+        LightType::Directional => drop(world.spawn((DirectionalLight::new(
+            Vec3::splat(2.0),
+            Vec3::new(-1.0, -1.0, -0.6),
+        ),))),
+    }
+    world.spawn((AmbientLight {
+        radiance: Vec3::splat(0.03),
+    },));
+    let camera = world.spawn((
+        Camera::perspective(32f32.to_radians(), 0.1, 100.0),
+        Transform::looking_at(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO, Vec3::Y),
+    ));
+    propagate_transforms(&mut world);
+    World {
+        world,
+        store,
+        camera,
+        background: Vec3::ZERO,
+    }
+}
+
+/// The analytic reference of a sphere scene: local shading with `lobe` at the exact sphere,
+/// averaged over a 4 × 4 grid in each pixel (the box-filtered image that MSAA approximates).
+fn sphere_reference(w: &World, material: &Material, lobe: Lobe, size: (u32, u32)) -> Vec<Vec3> {
+    let lights = collect_lights(&w.world);
+    let cam = *w.world.get::<&Camera>(w.camera).expect("camera");
+    let g = *w
+        .world
+        .get::<&GlobalTransform>(w.camera)
+        .expect("camera transform");
+    let eye = g.translation();
+    let mut out = Vec::with_capacity((size.0 * size.1) as usize);
+    for y in 0..size.1 {
+        for x in 0..size.0 {
+            let mut sum = Vec3::ZERO;
+            for sy in 0..4 {
+                for sx in 0..4 {
+                    let px = Vec2::new(
+                        x as f32 + (sx as f32 + 0.5) / 4.0,
+                        y as f32 + (sy as f32 + 0.5) / 4.0,
+                    );
+                    let (o, d) = cam.primary_ray(&g, px, size.0, size.1);
+                    sum += match intersect_sphere(o, d, 1.0, f32::INFINITY) {
+                        Some(t) => {
+                            let p = o + d * t;
+                            shade(
+                                &Surface {
+                                    position: p,
+                                    normal: p.normalize(),
+                                },
+                                eye,
+                                material,
+                                lobe,
+                                &lights,
+                            )
+                        }
+                        None => w.background,
+                    };
+                }
+            }
+            out.push(sum / 16.0);
+        }
+    }
+    out
+}
+
+/// The Cornell box from `../shared/testdata/cornell`: the measured geometry (mm, here metres),
+/// Mitsuba 3's RGB reflectances for the walls (white for both blocks, as in the Cornell data),
+/// and its area light, 0.5 mm below the ceiling.
+fn cornell_box() -> World {
+    let mut world = radiant::hecs::World::new();
+    let mut store = AssetStore::new();
+    let s = 0.001;
+    let white = store
+        .materials
+        .insert(Material::diffuse(Vec3::new(0.885809, 0.698859, 0.666422)));
+    let red = store
+        .materials
+        .insert(Material::diffuse(Vec3::new(0.570068, 0.0430135, 0.0443706)));
+    let green = store
+        .materials
+        .insert(Material::diffuse(Vec3::new(0.105421, 0.37798, 0.076425)));
+    let light = store.materials.insert(Material {
+        emission: Vec3::new(18.387, 10.9873, 2.75357),
+        ..Material::diffuse(Vec3::new(0.936461, 0.740433, 0.705267))
+    });
+    let quad = |v: [[f32; 3]; 4]| -> Mesh {
+        let p: Vec<Vec3> = v.iter().map(|a| Vec3::from(*a) * s).collect();
+        Mesh::from_triangles(p, vec![0, 1, 2, 0, 2, 3])
+    };
+    let add = |mesh: Mesh, m, world: &mut radiant::hecs::World, store: &mut AssetStore| {
+        // Orient every face towards the inside of the box (the camera's side).
+        let h = store.meshes.insert(mesh);
+        world.spawn((Transform::IDENTITY, h, m, Shading::Phong));
+    };
+    let floor = quad([
+        [552.8, 0.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [0.0, 0.0, 559.2],
+        [549.6, 0.0, 559.2],
+    ]);
+    let ceiling = quad([
+        [556.0, 548.8, 0.0],
+        [556.0, 548.8, 559.2],
+        [0.0, 548.8, 559.2],
+        [0.0, 548.8, 0.0],
+    ]);
+    let back = quad([
+        [549.6, 0.0, 559.2],
+        [0.0, 0.0, 559.2],
+        [0.0, 548.8, 559.2],
+        [556.0, 548.8, 559.2],
+    ]);
+    let green_wall = quad([
+        [0.0, 0.0, 559.2],
+        [0.0, 0.0, 0.0],
+        [0.0, 548.8, 0.0],
+        [0.0, 548.8, 559.2],
+    ]);
+    let red_wall = quad([
+        [552.8, 0.0, 0.0],
+        [549.6, 0.0, 559.2],
+        [556.0, 548.8, 559.2],
+        [556.0, 548.8, 0.0],
+    ]);
+    let lamp = quad([
+        [343.0, 548.3, 227.0],
+        [343.0, 548.3, 332.0],
+        [213.0, 548.3, 332.0],
+        [213.0, 548.3, 227.0],
+    ]);
+    add(floor, white, &mut world, &mut store);
+    add(ceiling, white, &mut world, &mut store);
+    add(back, white, &mut world, &mut store);
+    add(green_wall, green, &mut world, &mut store);
+    add(red_wall, red, &mut world, &mut store);
+    add(lamp, light, &mut world, &mut store);
+    let block = |top: [[f32; 2]; 4], hgt: f32| -> Mesh {
+        let mut p = Vec::new();
+        for [x, z] in top {
+            p.push(Vec3::new(x, hgt, z) * s);
+        }
+        for [x, z] in top {
+            p.push(Vec3::new(x, 0.0, z) * s);
+        }
+        let mut idx = vec![0, 1, 2, 0, 2, 3];
+        for i in 0..4u32 {
+            let j = (i + 1) % 4;
+            idx.extend([i, 4 + i, 4 + j, i, 4 + j, j]);
+        }
+        Mesh::from_triangles(p, idx)
+    };
+    add(
+        block(
+            [[130.0, 65.0], [82.0, 225.0], [240.0, 272.0], [290.0, 114.0]],
+            165.0,
+        ),
+        white,
+        &mut world,
+        &mut store,
+    );
+    add(
+        block(
+            [
+                [423.0, 247.0],
+                [265.0, 296.0],
+                [314.0, 456.0],
+                [472.0, 406.0],
+            ],
+            330.0,
+        ),
+        white,
+        &mut world,
+        &mut store,
+    );
+    let camera = world.spawn((
+        Camera::perspective(39.3077f32.to_radians(), 0.01, 3.0),
+        Transform::looking_at(
+            Vec3::new(278.0, 273.0, -800.0) * s,
+            Vec3::new(278.0, 273.0, -799.0) * s,
+            Vec3::Y,
+        ),
+    ));
+    propagate_transforms(&mut world);
+    World {
+        world,
+        store,
+        camera,
+        background: Vec3::ZERO,
+    }
+}
+
+/// Glass and mirror spheres on a checker of two diffuse tiles, under a small area light and a
+/// point light: refraction, reflection and caustics.
+fn glass_and_mirror() -> World {
+    let mut world = radiant::hecs::World::new();
+    let mut store = AssetStore::new();
+    let floor = store.meshes.insert(Mesh::plane(6.0, 6.0, 2));
+    let ball = store.meshes.insert(Mesh::icosphere(0.7, 4));
+    let lamp = store.meshes.insert(Mesh::plane(0.8, 0.8, 1));
+    let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.6)));
+    let glass = store.materials.insert(Material::glass(1.5));
+    let mirror = store.materials.insert(Material::mirror(Vec3::splat(0.9)));
+    let light = store
+        .materials
+        .insert(Material::emissive(Vec3::splat(12.0)));
+    world.spawn((Transform::IDENTITY, floor, grey, Shading::Phong));
+    world.spawn((
+        Transform::from_translation(Vec3::new(-0.8, 0.7, 0.0)),
+        ball,
+        glass,
+        Shading::RayTraced,
+    ));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.9, 0.7, -0.6)),
+        ball,
+        mirror,
+        Shading::RayTraced,
+    ));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.0, 2.6, 0.5))
+            .with_rotation(Quat::from_rotation_x(std::f32::consts::PI)),
+        lamp,
+        light,
+        Shading::Unlit,
+    ));
+    world.spawn((
+        PointLight::new(3.0),
+        Transform::from_translation(Vec3::new(2.0, 2.0, 2.0)),
+    ));
+    world.spawn((AmbientLight {
+        radiance: Vec3::splat(0.05),
+    },));
+    let camera = world.spawn((
+        Camera::perspective(45f32.to_radians(), 0.05, 50.0),
+        Transform::looking_at(Vec3::new(0.0, 1.6, 4.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y),
+    ));
+    propagate_transforms(&mut world);
+    World {
+        world,
+        store,
+        camera,
+        background: Vec3::ZERO,
+    }
+}
+
+fn showcase() -> Result<World, String> {
+    let scene = Scene::parse(radiant::SHOWCASE, "showcase.toml").map_err(|e| e.to_string())?;
+    let mut world = radiant::hecs::World::new();
+    let mut store = AssetStore::new();
+    let spawned = store.spawn_scene(&scene, &mut world);
+    propagate_transforms(&mut world);
+    Ok(World {
+        world,
+        store,
+        camera: spawned.camera.ok_or("the showcase has no camera")?,
+        background: scene.background,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// References
+// ---------------------------------------------------------------------------------------------
+
+/// A converged path-traced reference of `spp` samples, cached under `cache`, as two independent
+/// halves whose difference estimates its own error (the RMSE of the mean ≈ RMSE(h₁ − h₂)/2).
+fn path_reference(
+    renderer: &mut Renderer,
+    w: &World,
+    name: &str,
+    size: (u32, u32),
+    spp: u32,
+    cache: &Path,
+) -> Result<(Vec<Vec3>, f64), String> {
+    let file = cache.join(format!("{name}-{}x{}-{spp}spp.exr", size.0, size.1));
+    let err_file = file.with_extension("error.txt");
+    if let (Ok(img), Ok(err)) = (
+        radiant::image::open(&file),
+        std::fs::read_to_string(&err_file),
+    ) {
+        let img = img.into_rgba32f();
+        if img.dimensions() == size
+            && let Ok(e) = err.trim().parse::<f64>()
+        {
+            println!(
+                "  reference: {} (cached; estimated RMSE {e:.5})",
+                file.display()
+            );
+            return Ok((
+                img.pixels()
+                    .map(|p| Vec3::new(p.0[0], p.0[1], p.0[2]))
+                    .collect(),
+                e,
+            ));
+        }
+    }
+    let t0 = Instant::now();
+    let half = |seed: u64, renderer: &mut Renderer| -> Result<Rgba32FImage, String> {
+        let settings = FrameSettings {
+            integrator: Integrator::Path,
+            backend: Backend::Cpu,
+            trace: TraceSettings {
+                spp: spp / 2,
+                max_depth: 32,
+                seed,
+                ..TraceSettings::default()
+            },
+            background: w.background,
+            ..FrameSettings::default()
+        };
+        Ok(renderer
+            .render_image(&w.world, &w.store, w.camera, size, &settings, |_, _| {})
+            .map_err(|e| e.to_string())?
+            .0)
+    };
+    let a = half(0xa11ce, renderer)?;
+    let b = half(0xb0b, renderer)?;
+    let mut mean = Rgba32FImage::new(size.0, size.1);
+    let (mut se, mut n) = (0.0f64, 0.0f64);
+    for ((pa, pb), pm) in a.pixels().zip(b.pixels()).zip(mean.pixels_mut()) {
+        for c in 0..3 {
+            let d = pa.0[c] as f64 - pb.0[c] as f64;
+            se += d * d;
+            n += 1.0;
+            pm.0[c] = 0.5 * (pa.0[c] + pb.0[c]);
+        }
+        pm.0[3] = 1.0;
+    }
+    let est = (se / n).sqrt() / 2.0;
+    std::fs::create_dir_all(cache).map_err(|e| e.to_string())?;
+    radiant::output::save(&mean, &file, Default::default()).map_err(|e| e.to_string())?;
+    std::fs::write(&err_file, format!("{est}\n")).map_err(|e| e.to_string())?;
+    println!(
+        "  reference: {} ({spp} spp in {:.1} s; estimated RMSE {est:.5})",
+        file.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok((
+        mean.pixels()
+            .map(|p| Vec3::new(p.0[0], p.0[1], p.0[2]))
+            .collect(),
+        est,
+    ))
+}
+
+// ---------------------------------------------------------------------------------------------
+// The benchmark
+// ---------------------------------------------------------------------------------------------
+
+pub fn run(opts: &Options) -> Result<(), String> {
+    let start = Instant::now();
+    std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
+    let cache = opts.out.join("cache");
+    let mut gpu =
+        Renderer::headless().map_err(|e| format!("{e}: the raster sweeps need a GPU adapter"))?;
+    let adapter = gpu
+        .context()
+        .map(|c| c.adapter.to_string())
+        .unwrap_or_default();
+    let mut cpu = Renderer::cpu_only();
+    println!(
+        "adapter: {adapter}; CPU: {} threads",
+        radiant::crates::trace::rayon_threads()
+    );
+    let frames = 5;
+    let mut rows: Vec<Row> = Vec::new();
+    let raster_models = [
+        Shading::Flat,
+        Shading::Gouraud,
+        Shading::Phong,
+        Shading::BlinnPhong,
+    ];
+
+    // 1. Local shading: raster models against tessellation and MSAA, on a sphere under each
+    //    light type, against the analytic sphere.
+    let size = if opts.quick { (64, 64) } else { (160, 160) };
+    let levels: &[u32] = if opts.quick {
+        &[0, 1, 2, 4]
+    } else {
+        &[0, 1, 2, 3, 4, 5, 6]
+    };
+    let material = Material {
+        ka: Vec3::new(0.6, 0.3, 0.2),
+        ..Material::phong(Vec3::new(0.6, 0.3, 0.2), Vec3::splat(0.3), 40.0)
+    };
+    for light in [LightType::Point, LightType::Spot, LightType::Directional] {
+        let name = format!("sphere, {light:?} light").to_lowercase();
+        println!("{name}");
+        // Each model against the exact sphere under its own lobe: Blinn-Phong's highlight is a
+        // different function, not an error of Phong's.
+        let exact = sphere_scene(light, 0, Quat::IDENTITY, material, true);
+        let reference = |lobe| sphere_reference(&exact, &material, lobe, size);
+        let references = [reference(Lobe::Phong), reference(Lobe::BlinnPhong)];
+        for &level in levels {
+            let w = sphere_scene(light, level, Quat::IDENTITY, material, false);
+            for model in raster_models {
+                let reference =
+                    &references[(Lobe::for_shading(model) == Lobe::BlinnPhong) as usize];
+                for msaa in [false, true] {
+                    let settings = FrameSettings {
+                        force: Some(model),
+                        msaa,
+                        ..FrameSettings::default()
+                    };
+                    let (img, time) = time_render(&mut gpu, &w, size, &settings, frames)?;
+                    let (rmse, relmse, max) = errors(&img, reference);
+                    rows.push(Row {
+                        scene: name.clone(),
+                        pass: model.name().into(),
+                        knob: "icosphere level".into(),
+                        value: level as f64,
+                        msaa,
+                        time,
+                        rmse,
+                        relmse,
+                        max,
+                    });
+                }
+            }
+        }
+        // The tracer's own evaluation (Whitted on the analytic sphere) as the exact end.
+        let w = sphere_scene(light, 0, Quat::IDENTITY, material, true);
+        let settings = FrameSettings {
+            force: Some(Shading::Phong),
+            backend: Backend::Cpu,
+            ..FrameSettings::default()
+        };
+        let (img, time) = time_render(&mut cpu, &w, size, &settings, frames)?;
+        let (rmse, relmse, max) = errors(&img, &references[0]);
+        rows.push(Row {
+            scene: name.clone(),
+            pass: "cpu phong (analytic sphere)".into(),
+            knob: "-".into(),
+            value: 0.0,
+            msaa: false,
+            time,
+            rmse,
+            relmse,
+            max,
+        });
+    }
+
+    // 2. The coarse sphere of the textbook's comparison: icosphere level 1, e = 100, errors
+    //    averaged over 8 orientations (where the highlight falls decides Gouraud's error).
+    println!("coarse sphere (icosphere level 1, e = 100, 8 orientations)");
+    let coarse_material = Material::phong(Vec3::new(0.6, 0.3, 0.2), Vec3::splat(0.1), 100.0);
+    let coarse_size = (96, 96);
+    let mut coarse: BTreeMap<&str, (f64, f64, f64, Duration)> = BTreeMap::new();
+    for k in 0..8 {
+        let k = k as f32;
+        let rotation = Quat::from_euler(radiant::glam::EulerRot::XYZ, k * 0.7, k * 1.3, k * 0.4);
+        let reference = sphere_reference(
+            &sphere_scene(LightType::Directional, 0, rotation, coarse_material, true),
+            &coarse_material,
+            Lobe::Phong,
+            coarse_size,
+        );
+        let w = sphere_scene(LightType::Directional, 1, rotation, coarse_material, false);
+        for model in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
+            let settings = FrameSettings {
+                force: Some(model),
+                ..FrameSettings::default()
+            };
+            let (img, time) = time_render(
+                &mut gpu,
+                &w,
+                coarse_size,
+                &settings,
+                if opts.quick { 1 } else { frames },
+            )?;
+            let (rmse, relmse, max) = errors(&img, &reference);
+            let e = coarse.entry(model.name()).or_default();
+            e.0 += rmse / 8.0;
+            e.1 += relmse / 8.0;
+            e.2 += max / 8.0;
+            e.3 += time / 8;
+        }
+    }
+    for (model, (rmse, relmse, max, time)) in &coarse {
+        rows.push(Row {
+            scene: "coarse sphere".into(),
+            pass: (*model).into(),
+            knob: "icosphere level".into(),
+            value: 1.0,
+            msaa: false,
+            time: *time,
+            rmse: *rmse,
+            relmse: *relmse,
+            max: *max,
+        });
+    }
+
+    // 3. Global illumination: the path tracer against spp, Whitted against depth, and the
+    //    raster models, against a converged path-traced reference.
+    let gi_size = if opts.quick { (48, 36) } else { (128, 96) };
+    let spps: &[u32] = if opts.quick {
+        &[1, 4, 16, 64, 256]
+    } else {
+        &[1, 4, 16, 64, 256, 1024, 4096]
+    };
+    let depths: &[u32] = if opts.quick {
+        &[1, 2, 4]
+    } else {
+        &[1, 2, 3, 4, 6, 8]
+    };
+    let reference_spp = if opts.quick { 4096 } else { 16384 };
+    let mut slopes = Vec::new();
+    for (name, w) in [
+        ("cornell box", cornell_box()),
+        ("glass and mirror", glass_and_mirror()),
+        ("showcase", showcase()?),
+    ] {
+        println!("{name}");
+        let (reference, ref_err) = path_reference(
+            &mut cpu,
+            &w,
+            &name.replace(' ', "-"),
+            gi_size,
+            reference_spp,
+            &cache,
+        )?;
+        let mut fit = Vec::new();
+        for &spp in spps {
+            let settings = FrameSettings {
+                integrator: Integrator::Path,
+                backend: Backend::Cpu,
+                trace: TraceSettings {
+                    spp,
+                    max_depth: 32,
+                    seed: 7,
+                    ..TraceSettings::default()
+                },
+                background: w.background,
+                ..FrameSettings::default()
+            };
+            let runs = if spp >= 1024 { 3 } else { frames };
+            let (img, time) = time_render(&mut cpu, &w, gi_size, &settings, runs)?;
+            let (rmse, relmse, max) = errors(&img, &reference);
+            fit.push(((spp as f64).ln(), rmse.ln()));
+            rows.push(Row {
+                scene: name.into(),
+                pass: "path".into(),
+                knob: "spp".into(),
+                value: spp as f64,
+                msaa: false,
+                time,
+                rmse,
+                relmse,
+                max,
+            });
+        }
+        let n = fit.len() as f64;
+        let (mx, my) = (
+            fit.iter().map(|p| p.0).sum::<f64>() / n,
+            fit.iter().map(|p| p.1).sum::<f64>() / n,
+        );
+        let slope = fit.iter().map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
+            / fit.iter().map(|(x, _)| (x - mx).powi(2)).sum::<f64>();
+        println!(
+            "  path tracer: log-log slope of RMSE against spp {slope:.3} (expected −0.5); reference error {ref_err:.5}"
+        );
+        slopes.push((name, slope));
+        for &depth in depths {
+            let settings = FrameSettings {
+                force: Some(Shading::RayTraced),
+                backend: Backend::Cpu,
+                trace: TraceSettings {
+                    max_depth: depth,
+                    ..TraceSettings::default()
+                },
+                background: w.background,
+                ..FrameSettings::default()
+            };
+            let (img, time) = time_render(&mut cpu, &w, gi_size, &settings, frames)?;
+            let (rmse, relmse, max) = errors(&img, &reference);
+            rows.push(Row {
+                scene: name.into(),
+                pass: "whitted".into(),
+                knob: "max depth".into(),
+                value: depth as f64,
+                msaa: false,
+                time,
+                rmse,
+                relmse,
+                max,
+            });
+        }
+        for model in raster_models {
+            for msaa in [false, true] {
+                let settings = FrameSettings {
+                    force: Some(model),
+                    msaa,
+                    background: w.background,
+                    ..FrameSettings::default()
+                };
+                let (img, time) = time_render(&mut gpu, &w, gi_size, &settings, frames)?;
+                let (rmse, relmse, max) = errors(&img, &reference);
+                rows.push(Row {
+                    scene: name.into(),
+                    pass: model.name().into(),
+                    knob: "-".into(),
+                    value: 0.0,
+                    msaa,
+                    time,
+                    rmse,
+                    relmse,
+                    max,
+                });
+            }
+        }
+    }
+
+    // Outputs.
+    let csv = opts.out.join("accuracy.csv");
+    let mut text = String::from("scene,pass,knob,value,msaa,time_ms,rmse,relmse,max_error\n");
+    for r in &rows {
+        text.push_str(&format!(
+            "{},{},{},{},{},{:.4},{:.6e},{:.6e},{:.6e}\n",
+            r.scene,
+            r.pass,
+            r.knob,
+            r.value,
+            r.msaa,
+            r.time.as_secs_f64() * 1e3,
+            r.rmse,
+            r.relmse,
+            r.max
+        ));
+    }
+    std::fs::write(&csv, text).map_err(|e| format!("{}: {e}", csv.display()))?;
+    let md = opts.out.join("accuracy.md");
+    let mut table = String::from(
+        "| scene | pass | knob | value | MSAA | time (ms) | RMSE | relMSE | max |\n|---|---|---|---:|---|---:|---:|---:|---:|\n",
+    );
+    for r in &rows {
+        table.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {:.2} | {:.5} | {:.5} | {:.4} |\n",
+            r.scene,
+            r.pass,
+            r.knob,
+            r.value,
+            if r.msaa { "4×" } else { "-" },
+            r.time.as_secs_f64() * 1e3,
+            r.rmse,
+            r.relmse,
+            r.max
+        ));
+    }
+    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
+    let scenes: Vec<String> = rows
+        .iter()
+        .map(|r| r.scene.clone())
+        .fold(Vec::new(), |mut v, s| {
+            if !v.contains(&s) {
+                v.push(s);
+            }
+            v
+        });
+    let font = load_font();
+    for scene in &scenes {
+        let file = opts.out.join(format!(
+            "{}.png",
+            scene.replace([' ', ','], "-").replace("--", "-")
+        ));
+        plot(
+            &file,
+            scene,
+            rows.iter().filter(|r| &r.scene == scene),
+            font,
+        )?;
+    }
+    println!(
+        "\nwrote {}, {} and {} plots in {}",
+        csv.display(),
+        md.display(),
+        scenes.len(),
+        opts.out.display()
+    );
+
+    // The orderings the engine promises.
+    let c = |m: &str| coarse[m];
+    println!(
+        "coarse sphere, e = 100: RMSE flat {:.5} > Gouraud {:.5} > Phong {:.5}; relMSE flat {:.5} > Gouraud {:.5} > Phong {:.5}",
+        c("flat").0,
+        c("gouraud").0,
+        c("phong").0,
+        c("flat").1,
+        c("gouraud").1,
+        c("phong").1
+    );
+    let mut failures = Vec::new();
+    if !(c("flat").0 > c("gouraud").0 && c("gouraud").0 > c("phong").0) {
+        failures
+            .push("RMSE on the coarse sphere is not ordered flat > Gouraud > Phong".to_string());
+    }
+    if !(c("flat").1 > c("gouraud").1 && c("gouraud").1 > c("phong").1) {
+        failures
+            .push("relMSE on the coarse sphere is not ordered flat > Gouraud > Phong".to_string());
+    }
+    for (scene, slope) in &slopes {
+        if !(-0.7..=-0.3).contains(slope) {
+            failures.push(format!(
+                "{scene}: the path tracer's RMSE falls with slope {slope:.3}, not about −0.5"
+            ));
+        }
+    }
+    println!("total time {:.1} s", start.elapsed().as_secs_f64());
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(failures.join("; "))
+    }
+}
+
+/// DejaVu Sans from the system, for the plots' text; without it the plots have no labels.
+fn load_font() -> bool {
+    for p in [
+        "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+        "/usr/share/fonts/TTF/DejaVuSans.ttf",
+        "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    ] {
+        if let Ok(bytes) = std::fs::read(p) {
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            if plotters::style::register_font(
+                "sans-serif",
+                plotters::style::FontStyle::Normal,
+                bytes,
+            )
+            .is_ok()
+            {
+                return true;
+            }
+        }
+    }
+    eprintln!(
+        "warning: DejaVu Sans was not found (package fonts-dejavu-core); the plots have no text"
+    );
+    false
+}
+
+/// A tick label with at most three significant digits (a log axis's ticks are not round in
+/// binary).
+fn tick(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    if !(1e-3..1e5).contains(&v.abs()) {
+        return format!("{v:.0e}");
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// Error (RMSE) against time, log-log, one colour per pass, each pass's Pareto front drawn as a
+/// line through its non-dominated points.
+fn plot<'a>(
+    file: &Path,
+    title: &str,
+    rows: impl Iterator<Item = &'a Row>,
+    font: bool,
+) -> Result<(), String> {
+    use plotters::prelude::*;
+    let rows: Vec<&Row> = rows.collect();
+    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", file.display());
+    let (mut t0, mut t1, mut e0, mut e1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for r in &rows {
+        let t = r.time.as_secs_f64() * 1e3;
+        t0 = t0.min(t);
+        t1 = t1.max(t);
+        e0 = e0.min(r.rmse.max(1e-6));
+        e1 = e1.max(r.rmse.max(1e-6));
+    }
+    let root = BitMapBackend::new(file, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut builder = ChartBuilder::on(&root);
+    builder.margin(20);
+    if font {
+        builder
+            .caption(
+                format!("{title}: RMSE against frame time"),
+                ("sans-serif", 22),
+            )
+            .x_label_area_size(45)
+            .y_label_area_size(70);
+    }
+    let mut chart = builder
+        .build_cartesian_2d(
+            (t0 * 0.7..t1 * 1.4).log_scale(),
+            (e0 * 0.7..e1 * 1.4).log_scale(),
+        )
+        .map_err(|e| err(&e))?;
+    let mut mesh = chart.configure_mesh();
+    if font {
+        mesh.x_desc("time (ms, median)")
+            .y_desc("RMSE (linear radiance)")
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v));
+    } else {
+        mesh.disable_x_axis().disable_y_axis();
+    }
+    mesh.draw().map_err(|e| err(&e))?;
+    let mut passes: Vec<String> = Vec::new();
+    for r in &rows {
+        let p = if r.msaa {
+            format!("{} + MSAA", r.pass)
+        } else {
+            r.pass.clone()
+        };
+        if !passes.contains(&p) {
+            passes.push(p);
+        }
+    }
+    for (i, pass) in passes.iter().enumerate() {
+        // Ten distinguishable colours (Tableau 10), then plotters' palette.
+        const COLOURS: [(u8, u8, u8); 10] = [
+            (31, 119, 180),
+            (255, 127, 14),
+            (44, 160, 44),
+            (214, 39, 40),
+            (148, 103, 189),
+            (140, 86, 75),
+            (227, 119, 194),
+            (127, 127, 127),
+            (188, 189, 34),
+            (23, 190, 207),
+        ];
+        let colour = COLOURS
+            .get(i)
+            .map_or(Palette99::pick(i).to_rgba(), |&(r, g, b)| {
+                RGBColor(r, g, b).to_rgba()
+            });
+        let mut pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| {
+                &(if r.msaa {
+                    format!("{} + MSAA", r.pass)
+                } else {
+                    r.pass.clone()
+                }) == pass
+            })
+            .map(|r| (r.time.as_secs_f64() * 1e3, r.rmse.max(1e-6)))
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Pareto front: points no faster point beats in error.
+        let mut front = Vec::new();
+        let mut best = f64::MAX;
+        for p in &pts {
+            if p.1 < best {
+                best = p.1;
+                front.push(*p);
+            }
+        }
+        chart
+            .draw_series(pts.iter().map(|p| Circle::new(*p, 3, colour.filled())))
+            .map_err(|e| err(&e))?;
+        let line = chart
+            .draw_series(LineSeries::new(front, colour.stroke_width(2)))
+            .map_err(|e| err(&e))?;
+        if font {
+            line.label(pass.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+            });
+        }
+    }
+    if font {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
