@@ -64,17 +64,22 @@ fn errors(img: &Rgba32FImage, reference: &[Vec3]) -> (f64, f64, f64) {
     ((se / n).sqrt(), rel / n, max)
 }
 
-/// Times `frames` renders (after one warm-up) and returns the last image and the median time.
+/// Times `frames` renders and returns the last image and the median time. With `warm_up`, one
+/// untimed frame first (the GPU's pipelines and buffers); the CPU passes need none, their BVH
+/// build falls to the first frame, which the median discards.
 fn time_render(
     renderer: &mut Renderer,
     w: &World,
     size: (u32, u32),
     settings: &FrameSettings,
     frames: usize,
+    warm_up: bool,
 ) -> Result<(Rgba32FImage, Duration), String> {
-    renderer
-        .render_image(&w.world, &w.store, w.camera, size, settings, |_, _| {})
-        .map_err(|e| e.to_string())?;
+    if warm_up {
+        renderer
+            .render_image(&w.world, &w.store, w.camera, size, settings, |_, _| {})
+            .map_err(|e| e.to_string())?;
+    }
     let mut times = Vec::new();
     let mut last = None;
     for _ in 0..frames {
@@ -531,7 +536,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
                         msaa,
                         ..FrameSettings::default()
                     };
-                    let (img, time) = time_render(&mut gpu, &w, size, &settings, frames)?;
+                    let (img, time) = time_render(&mut gpu, &w, size, &settings, frames, true)?;
                     let (rmse, relmse, max) = errors(&img, reference);
                     rows.push(Row {
                         scene: name.clone(),
@@ -554,7 +559,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
             backend: Backend::Cpu,
             ..FrameSettings::default()
         };
-        let (img, time) = time_render(&mut cpu, &w, size, &settings, frames)?;
+        let (img, time) = time_render(&mut cpu, &w, size, &settings, frames, false)?;
         let (rmse, relmse, max) = errors(&img, &references[0]);
         rows.push(Row {
             scene: name.clone(),
@@ -590,13 +595,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
                 force: Some(model),
                 ..FrameSettings::default()
             };
-            let (img, time) = time_render(
-                &mut gpu,
-                &w,
-                coarse_size,
-                &settings,
-                if opts.quick { 1 } else { frames },
-            )?;
+            let (img, time) = time_render(&mut gpu, &w, coarse_size, &settings, frames, true)?;
             let (rmse, relmse, max) = errors(&img, &reference);
             let e = coarse.entry(model.name()).or_default();
             e.0 += rmse / 8.0;
@@ -621,7 +620,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
 
     // 3. Global illumination: the path tracer against spp, Whitted against depth, and the
     //    raster models, against a converged path-traced reference.
-    let gi_size = if opts.quick { (48, 36) } else { (128, 96) };
+    let gi_size = if opts.quick { (40, 30) } else { (128, 96) };
     let spps: &[u32] = if opts.quick {
         &[1, 4, 16, 64, 256]
     } else {
@@ -632,7 +631,8 @@ pub fn run(opts: &Options) -> Result<(), String> {
     } else {
         &[1, 2, 3, 4, 6, 8]
     };
-    let reference_spp = if opts.quick { 4096 } else { 16384 };
+    // The reference has 16 384 spp in both modes; --quick makes it cheap by its size.
+    let reference_spp = 16384;
     let mut slopes = Vec::new();
     for (name, w) in [
         ("cornell box", cornell_box()),
@@ -662,8 +662,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
                 background: w.background,
                 ..FrameSettings::default()
             };
-            let runs = if spp >= 1024 { 3 } else { frames };
-            let (img, time) = time_render(&mut cpu, &w, gi_size, &settings, runs)?;
+            let (img, time) = time_render(&mut cpu, &w, gi_size, &settings, frames, false)?;
             let (rmse, relmse, max) = errors(&img, &reference);
             fit.push(((spp as f64).ln(), rmse.ln()));
             rows.push(Row {
@@ -700,7 +699,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
                 background: w.background,
                 ..FrameSettings::default()
             };
-            let (img, time) = time_render(&mut cpu, &w, gi_size, &settings, frames)?;
+            let (img, time) = time_render(&mut cpu, &w, gi_size, &settings, frames, false)?;
             let (rmse, relmse, max) = errors(&img, &reference);
             rows.push(Row {
                 scene: name.into(),
@@ -722,7 +721,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
                     background: w.background,
                     ..FrameSettings::default()
                 };
-                let (img, time) = time_render(&mut gpu, &w, gi_size, &settings, frames)?;
+                let (img, time) = time_render(&mut gpu, &w, gi_size, &settings, frames, true)?;
                 let (rmse, relmse, max) = errors(&img, &reference);
                 rows.push(Row {
                     scene: name.into(),

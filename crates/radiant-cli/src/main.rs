@@ -202,11 +202,11 @@ enum BenchCommand {
     /// spheres under each light type (against the analytic sphere), the coarse sphere of the
     /// textbook's comparison, and the path tracer against spp, Whitted against depth and the
     /// raster models on a Cornell box, a glass-and-mirror scene and the showcase (against a
-    /// cached 16 384-spp path-traced reference, 4096 spp with --quick). Writes accuracy.csv, accuracy.md and a log-log
+    /// cached 16 384-spp path-traced reference). Writes accuracy.csv, accuracy.md and a log-log
     /// plot per scene; fails if flat > Gouraud > Phong does not hold on the coarse sphere or
     /// the path tracer's error does not fall as spp^-1/2.
     Accuracy {
-        /// Fewer knobs and smaller images: about 10 s on 2 cores (plus 20 s for the references,
+        /// Fewer knobs and smaller images: about 15 s on 2 cores (plus 45 s for the references,
         /// once).
         #[arg(long)]
         quick: bool,
