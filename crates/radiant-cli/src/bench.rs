@@ -27,7 +27,8 @@ struct Row {
     passes: Duration,
 }
 
-fn median(mut v: Vec<Duration>) -> Duration {
+/// The median of `v` (the upper one for an even count). `v` must not be empty.
+pub fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
 }

@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use crate::bench::median;
 use radiant::crates::trace::{AnalyticSphere, intersect_sphere};
 use radiant::glam::{Quat, Vec2, Vec3};
 use radiant::image::Rgba32FImage;
@@ -39,11 +40,6 @@ struct World {
     store: AssetStore,
     camera: radiant::hecs::Entity,
     background: Vec3,
-}
-
-fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v[v.len() / 2]
 }
 
 /// RMSE, relative MSE `mean((x−ref)²/(ref²+0.01))` and maximum absolute error, over the RGB

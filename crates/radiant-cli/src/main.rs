@@ -11,6 +11,7 @@
 
 mod bench;
 mod bench_accuracy;
+mod bench_skip;
 mod inspect;
 mod render;
 mod trace_bench;
@@ -92,7 +93,7 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         grid: u32,
         /// Timed runs per ray set; the median is reported.
-        #[arg(long, default_value_t = 5)]
+        #[arg(long, default_value_t = 5, value_parser = at_least_one())]
         runs: usize,
         /// Side of the square image of built-in primary rays.
         #[arg(long, default_value_t = 1024)]
@@ -219,7 +220,7 @@ enum BenchCommand {
     /// watcher on the real file system. Reports p50 and p95.
     Reload {
         /// Writes per asset.
-        #[arg(long, default_value_t = 40)]
+        #[arg(long, default_value_t = 40, value_parser = at_least_one())]
         runs: usize,
     },
     /// Frame time of the raster passes against entity count (1, 100, 10 000 by default), with
@@ -235,7 +236,7 @@ enum BenchCommand {
         #[arg(long, default_value_t = 720)]
         height: u32,
         /// Timed frames per configuration (after two warm-up frames); the median is reported.
-        #[arg(long, default_value_t = 7)]
+        #[arg(long, default_value_t = 7, value_parser = at_least_one())]
         frames: usize,
         /// Entity counts, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "1,100,10000")]
@@ -248,6 +249,29 @@ enum BenchCommand {
         )]
         models: Vec<radiant::Shading>,
     },
+    /// What unneeded work costs: the showcase's frame time and frame report, then with every
+    /// ray-traced entity removed, with one light, with every ks = 0, and a second frame with
+    /// nothing changed and one after one entity moved (only the TLAS is rebuilt). Fails if a
+    /// skipped piece of work was done. Writes skip.md.
+    Skip {
+        /// Image width.
+        #[arg(long, default_value_t = 1280)]
+        width: u32,
+        /// Image height.
+        #[arg(long, default_value_t = 720)]
+        height: u32,
+        /// Timed frames (and fresh renderers for the first-frame variants); medians reported.
+        #[arg(long, default_value_t = 7, value_parser = at_least_one())]
+        frames: usize,
+        /// Where to write skip.md.
+        #[arg(long, default_value = "target/radiant-bench")]
+        out: PathBuf,
+    },
+}
+
+/// A count of at least one (a median of nothing is undefined).
+fn at_least_one() -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
 }
 
 fn main() -> ExitCode {
@@ -296,6 +320,17 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Accuracy { quick, out }) => {
             bench_accuracy::run(&bench_accuracy::Options { quick, out })
         }
+        Command::Bench(BenchCommand::Skip {
+            width,
+            height,
+            frames,
+            out,
+        }) => bench_skip::run(&bench_skip::Options {
+            width,
+            height,
+            frames,
+            out,
+        }),
         Command::Bench(BenchCommand::Reload { runs }) => {
             bench::reload(&bench::ReloadOptions { runs })
         }

@@ -181,6 +181,24 @@ impl Renderer {
         self.pipelines.len()
     }
 
+    /// Compiles every pipeline a frame could need (each model, both windings; with `msaa`, the
+    /// multisampled ones too, where the device can), so that no later frame stalls on shader
+    /// compilation. Pipelines are otherwise created the first time they are drawn.
+    pub fn prepare_pipelines(&mut self, msaa: bool) {
+        let mut counts = vec![1];
+        if msaa && self.ctx.msaa4 {
+            counts.push(crate::target::MSAA_SAMPLES);
+        }
+        for samples in counts {
+            for model in RasterModel::ALL {
+                for mirrored in [false, true] {
+                    self.pipelines
+                        .get(&self.ctx.device, &self.layouts, model, mirrored, samples);
+                }
+            }
+        }
+    }
+
     /// Renders `world` as seen from `camera` into `target`, and reports what it did.
     ///
     /// Run [`propagate_transforms`](radiant_scene::propagate_transforms) first. Entities need a

@@ -190,6 +190,40 @@ fn instancing_groups_by_mesh_and_pipelines_are_cached() {
 }
 
 #[test]
+fn prepared_pipelines_cover_every_frame() {
+    let Some(mut r) = renderer_or_skip("prepared_pipelines_cover_every_frame") else {
+        return;
+    };
+    r.prepare_pipelines(false);
+    let prepared = r.pipeline_count();
+    assert_eq!(prepared, 10, "five models, two windings");
+    let mut s = setup();
+    let ball = s.store.meshes.insert(Mesh::icosphere(0.3, 1));
+    let m = s.store.materials.insert(Material::default());
+    let raster = Shading::ALL
+        .into_iter()
+        .filter(|m| *m != Shading::RayTraced);
+    for (i, model) in raster.enumerate() {
+        let x = i as f32 * 0.7 - 1.4;
+        for sx in [1.0, -1.0] {
+            s.world.spawn((
+                Transform::from_translation(Vec3::new(x, 0.5 * sx, 0.0))
+                    .with_scale(Vec3::new(sx, 1.0, 1.0)),
+                ball,
+                m,
+                model,
+            ));
+        }
+    }
+    s.render(&mut r, &RenderSettings::default());
+    assert_eq!(
+        r.pipeline_count(),
+        prepared,
+        "a frame after prepare_pipelines compiled a pipeline"
+    );
+}
+
+#[test]
 fn mirrored_instances_are_drawn_front_side_out() {
     let Some(mut r) = renderer_or_skip("mirrored_instances_are_drawn_front_side_out") else {
         return;

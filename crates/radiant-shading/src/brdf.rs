@@ -95,6 +95,14 @@ pub fn reflected(
     if cos_l <= 0.0 {
         return Vec3::ZERO;
     }
+    // Without a specular coefficient the lobe is not evaluated at all (the WGSL twin skips it
+    // the same way).
+    if material.ks == Vec3::ZERO {
+        return match material.normalization {
+            Normalization::Normalized => material.kd / PI * e_light * cos_l,
+            Normalization::Classic => e_light * material.kd * cos_l,
+        };
+    }
     let e = material.shininess.max(0.0);
     let lobe_pow = safe_pow(lobe_cosine(lobe, n, l, v), e);
     match material.normalization {
@@ -147,6 +155,34 @@ mod tests {
         let want = 2.0 * (0.6 * n.dot(l) + 0.3 * r.dot(v).powf(10.0));
         let got = reflected(&m, Lobe::Phong, n, l, v, Vec3::splat(2.0)).x;
         assert!((got - want).abs() < 1e-6, "expected {want}, got {got}");
+    }
+
+    #[test]
+    fn no_specular_coefficient_is_the_diffuse_term_alone() {
+        // The ks = 0 fast path must agree with the full formula's diffuse part, for both
+        // normalisations, both lobes, and an exponent whose lobe would overflow.
+        let n = Vec3::Y;
+        let l = Vec3::new(0.3, 0.9, 0.1).normalize();
+        let v = reflect(-l, n);
+        for normalization in [Normalization::Normalized, Normalization::Classic] {
+            for lobe in [Lobe::Phong, Lobe::BlinnPhong] {
+                let m = Material {
+                    kd: Vec3::new(0.2, 0.5, 0.7),
+                    ks: Vec3::ZERO,
+                    shininess: 1e30,
+                    normalization,
+                    ..Material::default()
+                };
+                let got = reflected(&m, lobe, n, l, v, Vec3::splat(2.0));
+                let scale = match normalization {
+                    Normalization::Normalized => 1.0 / PI,
+                    Normalization::Classic => 1.0,
+                };
+                let want = m.kd * scale * 2.0 * n.dot(l);
+                assert!(got.is_finite(), "{normalization:?} {lobe:?}: {got}");
+                assert!((got - want).abs().max_element() < 1e-6, "{got} vs {want}");
+            }
+        }
     }
 
     #[test]

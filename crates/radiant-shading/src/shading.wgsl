@@ -143,6 +143,14 @@ fn rd_reflected(m: RdMaterial, lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f3
     if (cos_l <= 0.0) {
         return vec3<f32>(0.0);
     }
+    // Without a specular coefficient the lobe costs nothing: no reflection, no pow. The
+    // branch is uniform over a draw (one material), so it does not diverge.
+    if (all(m.ks == vec3<f32>(0.0))) {
+        if (m.classic > 0.5) {
+            return e_light * m.kd * cos_l;
+        }
+        return m.kd / RD_PI * e_light * cos_l;
+    }
     let e = max(m.shininess, 0.0);
     let lobe_pow = rd_safe_pow(rd_lobe_cosine(lobe, n, l, v), e);
     if (m.classic > 0.5) {

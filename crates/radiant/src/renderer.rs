@@ -165,6 +165,15 @@ impl Renderer {
         self.gpu.as_ref().map(|g| g.context())
     }
 
+    /// Compiles every raster pipeline up front (see
+    /// [`radiant_raster::Renderer::prepare_pipelines`]), so that the first frames do not
+    /// stall on shader compilation. Does nothing without a GPU.
+    pub fn prepare_pipelines(&mut self, msaa: bool) {
+        if let Some(gpu) = &mut self.gpu {
+            gpu.prepare_pipelines(msaa);
+        }
+    }
+
     /// Meshes whose BLAS the tracer holds.
     pub fn traced_meshes(&self) -> usize {
         self.cache.meshes()

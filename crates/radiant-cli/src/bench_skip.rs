@@ -1,0 +1,335 @@
+//! `radiant bench skip`: what the showcase costs, and what each piece of work it does not need
+//! costs once it is gone: ray-traced entities, lights, specular lobes, and the uploads and
+//! hierarchy builds of a frame in which nothing (or one thing) changed.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use radiant::glam::Vec3;
+use radiant::hecs::{Entity, World};
+use radiant::{
+    AssetStore, FrameReport, FrameSettings, GpuContext, Name, PointLight, Renderer, Scene, Shading,
+    Transform, propagate_transforms,
+};
+
+use crate::bench::median;
+
+/// Options of `bench skip`.
+pub struct Options {
+    pub width: u32,
+    pub height: u32,
+    pub frames: usize,
+    pub out: PathBuf,
+}
+
+/// The showcase, spawned.
+struct Showcase {
+    world: World,
+    store: AssetStore,
+    camera: Entity,
+    lights: Vec<Entity>,
+    entities: Vec<Entity>,
+}
+
+fn showcase() -> Result<Showcase, String> {
+    let scene = Scene::parse(radiant::SHOWCASE, "showcase.toml").map_err(|e| e.to_string())?;
+    let mut world = World::new();
+    let mut store = AssetStore::new();
+    let spawned = store.spawn_scene(&scene, &mut world);
+    propagate_transforms(&mut world);
+    Ok(Showcase {
+        world,
+        store,
+        camera: spawned.camera.ok_or("the showcase has no camera")?,
+        lights: spawned.lights,
+        entities: spawned.entities,
+    })
+}
+
+/// One measured variant.
+struct Row {
+    variant: &'static str,
+    time: Duration,
+    report: FrameReport,
+}
+
+impl Row {
+    fn raster_ms(&self) -> f64 {
+        self.report.raster.as_ref().map_or(0.0, |r| {
+            r.passes
+                .iter()
+                .map(|p| p.time)
+                .sum::<Duration>()
+                .as_secs_f64()
+                * 1e3
+        })
+    }
+
+    fn trace_ms(&self) -> f64 {
+        self.report
+            .trace
+            .as_ref()
+            .map_or(0.0, |t| (t.time + t.build.build_time).as_secs_f64() * 1e3)
+    }
+}
+
+fn render(
+    renderer: &mut Renderer,
+    s: &Showcase,
+    size: (u32, u32),
+    settings: &FrameSettings,
+) -> Result<FrameReport, String> {
+    renderer
+        .render_image(&s.world, &s.store, s.camera, size, settings, |_, _| {})
+        .map(|(_, report)| report)
+        .map_err(|e| e.to_string())
+}
+
+/// A warmed-up renderer's median frame on an unchanged world, and the last frame's report.
+fn steady(
+    ctx: &GpuContext,
+    variant: &'static str,
+    s: &Showcase,
+    opts: &Options,
+) -> Result<Row, String> {
+    let mut renderer = Renderer::new(ctx.clone());
+    let settings = FrameSettings::default();
+    let size = (opts.width, opts.height);
+    // One untimed frame: pipelines, uploads and BVH builds.
+    render(&mut renderer, s, size, &settings)?;
+    let mut times = Vec::new();
+    let mut report = FrameReport::default();
+    for _ in 0..opts.frames {
+        report = render(&mut renderer, s, size, &settings)?;
+        times.push(report.total);
+    }
+    Ok(Row {
+        variant,
+        time: median(times),
+        report,
+    })
+}
+
+fn entity_named(s: &Showcase, name: &str) -> Result<Entity, String> {
+    s.entities
+        .iter()
+        .copied()
+        .find(|&e| s.world.get::<&Name>(e).is_ok_and(|n| n.0 == name))
+        .ok_or_else(|| format!("the showcase has no entity named {name:?}"))
+}
+
+pub fn run(opts: &Options) -> Result<(), String> {
+    let ctx = GpuContext::headless().map_err(|e| format!("{e}: bench skip needs a GPU adapter"))?;
+    println!(
+        "adapter: {}; {}×{}, median of {} frames",
+        ctx.adapter, opts.width, opts.height, opts.frames
+    );
+    let size = (opts.width, opts.height);
+    let settings = FrameSettings::default();
+    let mut rows = Vec::new();
+
+    // The first three frames of a fresh renderer, repeated: everything built and uploaded;
+    // then nothing changed; then one raster entity moved (its instance is uploaded, the
+    // tracer's TLAS is rebuilt around it, no mesh and no BLAS is touched).
+    let (mut first, mut second, mut moved) = (Vec::new(), Vec::new(), Vec::new());
+    let mut reports = [
+        FrameReport::default(),
+        FrameReport::default(),
+        FrameReport::default(),
+    ];
+    for run in 0..opts.frames {
+        let mut s = showcase()?;
+        let mover = entity_named(&s, "phong")?;
+        // Pipelines compiled, caches empty: the first frame measures the scene's own work
+        // (uploads and BVH builds), not shader compilation.
+        let mut renderer = Renderer::new(ctx.clone());
+        renderer.prepare_pipelines(false);
+        reports[0] = render(&mut renderer, &s, size, &settings)?;
+        first.push(reports[0].total);
+        reports[1] = render(&mut renderer, &s, size, &settings)?;
+        second.push(reports[1].total);
+        let offset = if run % 2 == 0 { 0.05 } else { -0.05 };
+        if let Ok(mut t) = s.world.get::<&mut Transform>(mover) {
+            t.translation += Vec3::new(offset, 0.0, 0.0);
+        }
+        propagate_transforms(&mut s.world);
+        reports[2] = render(&mut renderer, &s, size, &settings)?;
+        moved.push(reports[2].total);
+    }
+    let [r_first, r_second, r_moved] = reports;
+
+    rows.push(steady(&ctx, "showcase", &showcase()?, opts)?);
+
+    let mut no_rt = showcase()?;
+    let traced: Vec<Entity> = no_rt
+        .entities
+        .iter()
+        .copied()
+        .filter(|&e| {
+            no_rt
+                .world
+                .get::<&Shading>(e)
+                .is_ok_and(|s| *s == Shading::RayTraced)
+        })
+        .collect();
+    for e in &traced {
+        let _ = no_rt.world.despawn(*e);
+    }
+    rows.push(steady(&ctx, "no ray-traced entity", &no_rt, opts)?);
+
+    let mut one_light = showcase()?;
+    let keep = one_light
+        .lights
+        .iter()
+        .copied()
+        .find(|&e| one_light.world.get::<&PointLight>(e).is_ok())
+        .ok_or("the showcase has no point light")?;
+    for e in one_light.lights.clone() {
+        if e != keep {
+            let _ = one_light.world.despawn(e);
+        }
+    }
+    rows.push(steady(&ctx, "one light (of 4)", &one_light, opts)?);
+
+    let mut matte = showcase()?;
+    let handles: Vec<_> = matte.store.materials.iter().map(|(h, _)| h).collect();
+    for h in handles {
+        if let Some(m) = matte.store.materials.get_mut(h) {
+            m.ks = Vec3::ZERO;
+        }
+    }
+    rows.push(steady(&ctx, "every ks = 0", &matte, opts)?);
+
+    rows.insert(
+        0,
+        Row {
+            variant: "showcase, first frame",
+            time: median(first),
+            report: r_first,
+        },
+    );
+    rows.push(Row {
+        variant: "second frame, nothing changed",
+        time: median(second),
+        report: r_second,
+    });
+    rows.push(Row {
+        variant: "one entity moved",
+        time: median(moved),
+        report: r_moved,
+    });
+
+    for r in &rows {
+        println!(
+            "\n== {} ({:.2} ms median)\n{}",
+            r.variant,
+            ms(r.time),
+            r.report
+        );
+    }
+    let table = table(&rows);
+    println!("\n{table}");
+    std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
+    let file = opts.out.join("skip.md");
+    std::fs::write(&file, &table).map_err(|e| format!("{}: {e}", file.display()))?;
+    println!("wrote {}", file.display());
+    check(&rows)
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+fn table(rows: &[Row]) -> String {
+    let mut t = String::from(
+        "| variant | frame (ms) | raster passes (ms) | tracer + BVH (ms) | passes run | passes skipped | draws | lights | uploaded (bytes) | rays | BLAS built | TLAS |\n\
+         |---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---|\n",
+    );
+    for r in rows {
+        let raster = r.report.raster.as_ref();
+        let names = |v: Vec<&str>| {
+            if v.is_empty() {
+                "-".to_string()
+            } else {
+                v.join(", ")
+            }
+        };
+        let run = names(raster.map_or(Vec::new(), |s| {
+            s.passes.iter().map(|p| p.model.name()).collect()
+        }));
+        let skipped = names(raster.map_or(Vec::new(), |s| {
+            s.skipped.iter().map(|(m, _)| m.name()).collect()
+        }));
+        let trace = r.report.trace.as_ref();
+        t.push_str(&format!(
+            "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            r.variant,
+            ms(r.time),
+            r.raster_ms(),
+            r.trace_ms(),
+            run,
+            skipped,
+            raster.map_or(0, |s| s.draws()),
+            raster.map_or(0, |s| s.lights),
+            raster.map_or(0, |s| s.uploads.total()),
+            trace.map_or(0, |t| t.rays.total()),
+            trace.map_or(0, |t| t.build.blas_builds),
+            match trace {
+                None => "none",
+                Some(t) if t.build.tlas_rebuilt => "rebuilt",
+                Some(_) => "reused",
+            }
+        ));
+    }
+    t
+}
+
+/// What "costs nothing" means, checked: the bench fails if a skipped piece of work was done.
+fn check(rows: &[Row]) -> Result<(), String> {
+    let row = |v: &str| {
+        rows.iter()
+            .find(|r| r.variant == v)
+            .expect("variant measured")
+    };
+    let mut failures = Vec::new();
+    let no_rt = row("no ray-traced entity");
+    if no_rt.report.trace.is_some() {
+        failures.push("without ray-traced entities the tracer still ran".to_string());
+    }
+    if row("one light (of 4)")
+        .report
+        .raster
+        .as_ref()
+        .map(|r| r.lights)
+        != Some(1)
+    {
+        failures.push("the one-light frame did not shade with one light".to_string());
+    }
+    let second = &row("second frame, nothing changed").report;
+    if second.raster.as_ref().map(|r| r.uploads.total()) != Some(0) {
+        failures.push("an unchanged frame uploaded data".to_string());
+    }
+    if second
+        .trace
+        .as_ref()
+        .is_some_and(|t| t.build.blas_builds > 0 || t.build.tlas_rebuilt)
+    {
+        failures.push("an unchanged frame rebuilt a hierarchy".to_string());
+    }
+    let moved = &row("one entity moved").report;
+    match &moved.trace {
+        Some(t) if t.build.blas_builds == 0 && t.build.tlas_rebuilt => {}
+        _ => failures.push("moving one entity did not rebuild exactly the TLAS".to_string()),
+    }
+    match &moved.raster {
+        Some(r) if r.uploads.meshes == 0 && r.uploads.instance_bytes > 0 => {}
+        _ => failures.push(
+            "moving one entity did not upload exactly its instance (and no mesh)".to_string(),
+        ),
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(failures.join("; "))
+    }
+}
