@@ -734,72 +734,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
         }
     }
 
-    // Outputs.
-    let csv = opts.out.join("accuracy.csv");
-    let mut text = String::from("scene,pass,knob,value,msaa,time_ms,rmse,relmse,max_error\n");
-    for r in &rows {
-        text.push_str(&format!(
-            "{},{},{},{},{},{:.4},{:.6e},{:.6e},{:.6e}\n",
-            r.scene,
-            r.pass,
-            r.knob,
-            r.value,
-            r.msaa,
-            r.time.as_secs_f64() * 1e3,
-            r.rmse,
-            r.relmse,
-            r.max
-        ));
-    }
-    std::fs::write(&csv, text).map_err(|e| format!("{}: {e}", csv.display()))?;
-    let md = opts.out.join("accuracy.md");
-    let mut table = String::from(
-        "| scene | pass | knob | value | MSAA | time (ms) | RMSE | relMSE | max |\n|---|---|---|---:|---|---:|---:|---:|---:|\n",
-    );
-    for r in &rows {
-        table.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {:.2} | {:.5} | {:.5} | {:.4} |\n",
-            r.scene,
-            r.pass,
-            r.knob,
-            r.value,
-            if r.msaa { "4×" } else { "-" },
-            r.time.as_secs_f64() * 1e3,
-            r.rmse,
-            r.relmse,
-            r.max
-        ));
-    }
-    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
-    let scenes: Vec<String> = rows
-        .iter()
-        .map(|r| r.scene.clone())
-        .fold(Vec::new(), |mut v, s| {
-            if !v.contains(&s) {
-                v.push(s);
-            }
-            v
-        });
-    let font = load_font();
-    for scene in &scenes {
-        let file = opts.out.join(format!(
-            "{}.png",
-            scene.replace([' ', ','], "-").replace("--", "-")
-        ));
-        plot(
-            &file,
-            scene,
-            rows.iter().filter(|r| &r.scene == scene),
-            font,
-        )?;
-    }
-    println!(
-        "\nwrote {}, {} and {} plots in {}",
-        csv.display(),
-        md.display(),
-        scenes.len(),
-        opts.out.display()
-    );
+    write_outputs(&rows, &opts.out)?;
 
     // The orderings the engine promises.
     let c = |m: &str| coarse[m];
@@ -834,6 +769,141 @@ pub fn run(opts: &Options) -> Result<(), String> {
     } else {
         Err(failures.join("; "))
     }
+}
+
+/// A CSV field, quoted when it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Splits one CSV line into fields, honouring quotes (`""` inside quotes is a quote).
+fn csv_split(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                fields.last_mut().expect("one field").push('"');
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => fields.push(String::new()),
+            (c, _) => fields.last_mut().expect("one field").push(c),
+        }
+    }
+    fields
+}
+
+/// Reads the rows back from an `accuracy.csv` this command wrote.
+fn read_csv(file: &Path) -> Result<Vec<Row>, String> {
+    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let bad = |what: &str| format!("{}:{}: {what}", file.display(), i + 1);
+        let f = csv_split(line);
+        if f.len() != 9 {
+            return Err(bad(&format!("expected 9 fields, found {}", f.len())));
+        }
+        let num = |k: usize| -> Result<f64, String> {
+            f[k].parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite() && *v >= 0.0)
+                .ok_or_else(|| bad(&format!("field {} is not a number: {:?}", k + 1, f[k])))
+        };
+        rows.push(Row {
+            scene: f[0].clone(),
+            pass: f[1].clone(),
+            knob: f[2].clone(),
+            value: num(3)?,
+            msaa: f[4] == "true",
+            time: Duration::from_secs_f64(num(5)? / 1e3),
+            rmse: num(6)?,
+            relmse: num(7)?,
+            max: num(8)?,
+        });
+    }
+    if rows.is_empty() {
+        return Err(format!("{}: no rows", file.display()));
+    }
+    Ok(rows)
+}
+
+/// Writes accuracy.csv, accuracy.md and one plot per scene under `out`.
+fn write_outputs(rows: &[Row], out: &Path) -> Result<(), String> {
+    let csv = out.join("accuracy.csv");
+    let mut text = String::from("scene,pass,knob,value,msaa,time_ms,rmse,relmse,max_error\n");
+    for r in rows {
+        text.push_str(&format!(
+            "{},{},{},{},{},{:.4},{:.6e},{:.6e},{:.6e}\n",
+            csv_field(&r.scene),
+            csv_field(&r.pass),
+            csv_field(&r.knob),
+            r.value,
+            r.msaa,
+            r.time.as_secs_f64() * 1e3,
+            r.rmse,
+            r.relmse,
+            r.max
+        ));
+    }
+    std::fs::write(&csv, text).map_err(|e| format!("{}: {e}", csv.display()))?;
+    let md = out.join("accuracy.md");
+    let mut table = String::from(
+        "| scene | pass | knob | value | MSAA | time (ms) | RMSE | relMSE | max |\n|---|---|---|---:|---|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        table.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {:.2} | {:.5} | {:.5} | {:.4} |\n",
+            r.scene,
+            r.pass,
+            r.knob,
+            r.value,
+            if r.msaa { "4×" } else { "-" },
+            r.time.as_secs_f64() * 1e3,
+            r.rmse,
+            r.relmse,
+            r.max
+        ));
+    }
+    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
+    let mut scenes: Vec<&str> = Vec::new();
+    for r in rows {
+        if !scenes.contains(&r.scene.as_str()) {
+            scenes.push(&r.scene);
+        }
+    }
+    let font = load_font();
+    for scene in &scenes {
+        let file = out.join(format!(
+            "{}.png",
+            scene.replace([' ', ','], "-").replace("--", "-")
+        ));
+        plot(
+            &file,
+            scene,
+            rows.iter().filter(|r| r.scene == *scene),
+            font,
+        )?;
+    }
+    println!(
+        "\nwrote {}, {} and {} plots in {}",
+        csv.display(),
+        md.display(),
+        scenes.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// `--replot`: the table and plots again from `accuracy.csv`, without measuring.
+pub fn replot(out: &Path) -> Result<(), String> {
+    let rows = read_csv(&out.join("accuracy.csv"))?;
+    write_outputs(&rows, out)
 }
 
 /// DejaVu Sans from the system, for the plots' text; without it the plots have no labels.
@@ -880,6 +950,22 @@ fn tick(v: f64) -> String {
     }
 }
 
+/// The 1-2-5 values of each decade that fall in `(lo, hi)`: a log axis's ticks.
+fn ticks_125((lo, hi): (f64, f64)) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut decade = 10f64.powi(lo.max(1e-12).log10().floor() as i32);
+    while decade <= hi {
+        for m in [1.0, 2.0, 5.0] {
+            let v = m * decade;
+            if v >= lo && v <= hi {
+                out.push(v);
+            }
+        }
+        decade *= 10.0;
+    }
+    out
+}
+
 /// Error (RMSE) against time, log-log, one colour per pass, each pass's Pareto front drawn as a
 /// line through its non-dominated points.
 fn plot<'a>(
@@ -899,9 +985,11 @@ fn plot<'a>(
         e0 = e0.min(r.rmse.max(1e-6));
         e1 = e1.max(r.rmse.max(1e-6));
     }
-    let root = BitMapBackend::new(file, (900, 600)).into_drawing_area();
+    let root = BitMapBackend::new(file, (1000, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let mut builder = ChartBuilder::on(&root);
+    // The legend gets its own column, so it never covers a point.
+    let (chart_area, legend_area) = root.split_horizontally(790);
+    let mut builder = ChartBuilder::on(&chart_area);
     builder.margin(20);
     if font {
         builder
@@ -912,10 +1000,11 @@ fn plot<'a>(
             .x_label_area_size(45)
             .y_label_area_size(70);
     }
+    let (x, y) = ((t0 * 0.7, t1 * 1.4), (e0 * 0.7, e1 * 1.4));
     let mut chart = builder
         .build_cartesian_2d(
-            (t0 * 0.7..t1 * 1.4).log_scale(),
-            (e0 * 0.7..e1 * 1.4).log_scale(),
+            (x.0..x.1).log_scale().with_key_points(ticks_125(x)),
+            (y.0..y.1).log_scale().with_key_points(ticks_125(y)),
         )
         .map_err(|e| err(&e))?;
     let mut mesh = chart.configure_mesh();
@@ -982,24 +1071,83 @@ fn plot<'a>(
         chart
             .draw_series(pts.iter().map(|p| Circle::new(*p, 3, colour.filled())))
             .map_err(|e| err(&e))?;
-        let line = chart
+        chart
             .draw_series(LineSeries::new(front, colour.stroke_width(2)))
             .map_err(|e| err(&e))?;
-        if font {
-            line.label(pass.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
-            });
-        }
-    }
-    if font {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
+        let y = 70 + 24 * i as i32;
+        legend_area
+            .draw(&PathElement::new(
+                vec![(0, y), (22, y)],
+                colour.stroke_width(3),
+            ))
             .map_err(|e| err(&e))?;
+        if font {
+            legend_area
+                .draw(&Text::new(
+                    pass.clone(),
+                    (30, y - 8),
+                    ("sans-serif", 15).into_font(),
+                ))
+                .map_err(|e| err(&e))?;
+        }
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_round_trip_keeps_commas_and_quotes() {
+        let row = Row {
+            scene: "sphere, point light".into(),
+            pass: "say \"cheese\"".into(),
+            knob: "spp".into(),
+            value: 16.0,
+            msaa: true,
+            time: Duration::from_micros(1500),
+            rmse: 0.25,
+            relmse: 0.125,
+            max: 2.0,
+        };
+        let dir = std::env::temp_dir().join(format!("radiant-csv-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        write_outputs(std::slice::from_ref(&row), &dir).unwrap();
+        let back = read_csv(&dir.join("accuracy.csv")).unwrap();
+        assert_eq!(back.len(), 1);
+        let b = &back[0];
+        assert_eq!(
+            (b.scene.as_str(), b.pass.as_str()),
+            ("sphere, point light", "say \"cheese\"")
+        );
+        assert_eq!(
+            (b.value, b.msaa, b.rmse, b.relmse, b.max),
+            (16.0, true, 0.25, 0.125, 2.0)
+        );
+        assert!((b.time.as_secs_f64() - 0.0015).abs() < 1e-9);
+        assert!(dir.join("sphere-point-light.png").is_file());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_damaged_csv_is_an_error_naming_the_line() {
+        let dir = std::env::temp_dir().join(format!("radiant-csv-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("accuracy.csv");
+        std::fs::write(&file, "header\na,b,c,1,false,NaN,1,1,1\n").unwrap();
+        let err = read_csv(&file).err().unwrap();
+        assert!(
+            err.contains("accuracy.csv:2: field 6 is not a number"),
+            "{err}"
+        );
+        std::fs::write(&file, "header\na,b\n").unwrap();
+        let err = read_csv(&file).err().unwrap();
+        assert!(
+            err.contains("accuracy.csv:2: expected 9 fields, found 2"),
+            "{err}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

@@ -46,30 +46,51 @@ fn showcase() -> Result<Showcase, String> {
     })
 }
 
-/// One measured variant.
+/// One measured variant: medians of the frame, its raster passes and its tracer (with the
+/// BVH build), and the last frame's report for the counts.
 struct Row {
     variant: &'static str,
     time: Duration,
+    raster: Duration,
+    trace: Duration,
     report: FrameReport,
 }
 
-impl Row {
-    fn raster_ms(&self) -> f64 {
-        self.report.raster.as_ref().map_or(0.0, |r| {
-            r.passes
-                .iter()
-                .map(|p| p.time)
-                .sum::<Duration>()
-                .as_secs_f64()
-                * 1e3
-        })
+/// The times of one variant's frames, gathered until the medians are taken.
+#[derive(Default)]
+struct Samples {
+    total: Vec<Duration>,
+    raster: Vec<Duration>,
+    trace: Vec<Duration>,
+    report: FrameReport,
+}
+
+impl Samples {
+    fn push(&mut self, report: FrameReport) {
+        self.total.push(report.total);
+        self.raster.push(
+            report
+                .raster
+                .as_ref()
+                .map_or(Duration::ZERO, |r| r.passes.iter().map(|p| p.time).sum()),
+        );
+        self.trace.push(
+            report
+                .trace
+                .as_ref()
+                .map_or(Duration::ZERO, |t| t.time + t.build.build_time),
+        );
+        self.report = report;
     }
 
-    fn trace_ms(&self) -> f64 {
-        self.report
-            .trace
-            .as_ref()
-            .map_or(0.0, |t| (t.time + t.build.build_time).as_secs_f64() * 1e3)
+    fn row(self, variant: &'static str) -> Row {
+        Row {
+            variant,
+            time: median(self.total),
+            raster: median(self.raster),
+            trace: median(self.trace),
+            report: self.report,
+        }
     }
 }
 
@@ -83,31 +104,6 @@ fn render(
         .render_image(&s.world, &s.store, s.camera, size, settings, |_, _| {})
         .map(|(_, report)| report)
         .map_err(|e| e.to_string())
-}
-
-/// A warmed-up renderer's median frame on an unchanged world, and the last frame's report.
-fn steady(
-    ctx: &GpuContext,
-    variant: &'static str,
-    s: &Showcase,
-    opts: &Options,
-) -> Result<Row, String> {
-    let mut renderer = Renderer::new(ctx.clone());
-    let settings = FrameSettings::default();
-    let size = (opts.width, opts.height);
-    // One untimed frame: pipelines, uploads and BVH builds.
-    render(&mut renderer, s, size, &settings)?;
-    let mut times = Vec::new();
-    let mut report = FrameReport::default();
-    for _ in 0..opts.frames {
-        report = render(&mut renderer, s, size, &settings)?;
-        times.push(report.total);
-    }
-    Ok(Row {
-        variant,
-        time: median(times),
-        report,
-    })
 }
 
 fn entity_named(s: &Showcase, name: &str) -> Result<Entity, String> {
@@ -126,17 +122,11 @@ pub fn run(opts: &Options) -> Result<(), String> {
     );
     let size = (opts.width, opts.height);
     let settings = FrameSettings::default();
-    let mut rows = Vec::new();
 
     // The first three frames of a fresh renderer, repeated: everything built and uploaded;
     // then nothing changed; then one raster entity moved (its instance is uploaded, the
     // tracer's TLAS is rebuilt around it, no mesh and no BLAS is touched).
-    let (mut first, mut second, mut moved) = (Vec::new(), Vec::new(), Vec::new());
-    let mut reports = [
-        FrameReport::default(),
-        FrameReport::default(),
-        FrameReport::default(),
-    ];
+    let mut cold: [Samples; 3] = Default::default();
     for run in 0..opts.frames {
         let mut s = showcase()?;
         let mover = entity_named(&s, "phong")?;
@@ -144,22 +134,18 @@ pub fn run(opts: &Options) -> Result<(), String> {
         // (uploads and BVH builds), not shader compilation.
         let mut renderer = Renderer::new(ctx.clone());
         renderer.prepare_pipelines(false);
-        reports[0] = render(&mut renderer, &s, size, &settings)?;
-        first.push(reports[0].total);
-        reports[1] = render(&mut renderer, &s, size, &settings)?;
-        second.push(reports[1].total);
+        cold[0].push(render(&mut renderer, &s, size, &settings)?);
+        cold[1].push(render(&mut renderer, &s, size, &settings)?);
         let offset = if run % 2 == 0 { 0.05 } else { -0.05 };
         if let Ok(mut t) = s.world.get::<&mut Transform>(mover) {
             t.translation += Vec3::new(offset, 0.0, 0.0);
         }
         propagate_transforms(&mut s.world);
-        reports[2] = render(&mut renderer, &s, size, &settings)?;
-        moved.push(reports[2].total);
+        cold[2].push(render(&mut renderer, &s, size, &settings)?);
     }
-    let [r_first, r_second, r_moved] = reports;
 
-    rows.push(steady(&ctx, "showcase", &showcase()?, opts)?);
-
+    // The variants in the steady state, each on its own warmed-up renderer, their frames
+    // interleaved so that the machine's drift falls on all of them alike.
     let mut no_rt = showcase()?;
     let traced: Vec<Entity> = no_rt
         .entities
@@ -175,7 +161,6 @@ pub fn run(opts: &Options) -> Result<(), String> {
     for e in &traced {
         let _ = no_rt.world.despawn(*e);
     }
-    rows.push(steady(&ctx, "no ray-traced entity", &no_rt, opts)?);
 
     let mut one_light = showcase()?;
     let keep = one_light
@@ -189,7 +174,6 @@ pub fn run(opts: &Options) -> Result<(), String> {
             let _ = one_light.world.despawn(e);
         }
     }
-    rows.push(steady(&ctx, "one light (of 4)", &one_light, opts)?);
 
     let mut matte = showcase()?;
     let handles: Vec<_> = matte.store.materials.iter().map(|(h, _)| h).collect();
@@ -198,26 +182,34 @@ pub fn run(opts: &Options) -> Result<(), String> {
             m.ks = Vec3::ZERO;
         }
     }
-    rows.push(steady(&ctx, "every ks = 0", &matte, opts)?);
 
-    rows.insert(
-        0,
-        Row {
-            variant: "showcase, first frame",
-            time: median(first),
-            report: r_first,
-        },
+    let mut steady: Vec<(&'static str, Showcase, Renderer, Samples)> = Vec::new();
+    for (name, world) in [
+        ("showcase", showcase()?),
+        ("no ray-traced entity", no_rt),
+        ("one light (a point light; no ambient)", one_light),
+        ("every ks = 0", matte),
+    ] {
+        let mut renderer = Renderer::new(ctx.clone());
+        // One untimed frame: pipelines, uploads and BVH builds.
+        render(&mut renderer, &world, size, &settings)?;
+        steady.push((name, world, renderer, Samples::default()));
+    }
+    for _ in 0..opts.frames {
+        for (_, world, renderer, samples) in &mut steady {
+            samples.push(render(renderer, world, size, &settings)?);
+        }
+    }
+
+    let [first, second, moved] = cold;
+    let mut rows = vec![first.row("showcase, first frame")];
+    rows.extend(
+        steady
+            .into_iter()
+            .map(|(name, _, _, samples)| samples.row(name)),
     );
-    rows.push(Row {
-        variant: "second frame, nothing changed",
-        time: median(second),
-        report: r_second,
-    });
-    rows.push(Row {
-        variant: "one entity moved",
-        time: median(moved),
-        report: r_moved,
-    });
+    rows.push(second.row("second frame, nothing changed"));
+    rows.push(moved.row("one entity moved"));
 
     for r in &rows {
         println!(
@@ -265,8 +257,8 @@ fn table(rows: &[Row]) -> String {
             "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.variant,
             ms(r.time),
-            r.raster_ms(),
-            r.trace_ms(),
+            ms(r.raster),
+            ms(r.trace),
             run,
             skipped,
             raster.map_or(0, |s| s.draws()),
@@ -296,7 +288,7 @@ fn check(rows: &[Row]) -> Result<(), String> {
     if no_rt.report.trace.is_some() {
         failures.push("without ray-traced entities the tracer still ran".to_string());
     }
-    if row("one light (of 4)")
+    if row("one light (a point light; no ambient)")
         .report
         .raster
         .as_ref()

@@ -214,6 +214,9 @@ enum BenchCommand {
         /// Where to write the results (and cache the references).
         #[arg(long, default_value = "target/radiant-bench")]
         out: PathBuf,
+        /// Measure nothing: rewrite accuracy.md and the plots from OUT/accuracy.csv.
+        #[arg(long)]
+        replot: bool,
     },
     /// Hot-reload latency: from a file being written to the new data being visible after
     /// `AssetServer::update()`, for a 1 MB glTF (GLB) and a 4 MB PNG texture, with the real
@@ -317,7 +320,10 @@ fn main() -> ExitCode {
                 Err(e) => Err(e.to_string()),
             }
         }
-        Command::Bench(BenchCommand::Accuracy { quick, out }) => {
+        Command::Bench(BenchCommand::Accuracy {
+            replot: true, out, ..
+        }) => bench_accuracy::replot(&out),
+        Command::Bench(BenchCommand::Accuracy { quick, out, .. }) => {
             bench_accuracy::run(&bench_accuracy::Options { quick, out })
         }
         Command::Bench(BenchCommand::Skip {
