@@ -366,7 +366,7 @@ fn wrongly_shadowed(scale: f32, offset: Vec3, integrator: Integrator) -> (u64, u
 
 #[test]
 fn no_self_shadowing_at_any_scale_or_offset() {
-    let mut cases = 0;
+    let (mut cases, mut unrepresentable) = (0, 0);
     for integrator in [Integrator::PerEntity, Integrator::Path] {
         for exp in -4..=6 {
             let scale = 10f32.powi(exp);
@@ -374,6 +374,7 @@ fn no_self_shadowing_at_any_scale_or_offset() {
                 // f32 cannot place a surface smaller than ~10⁴ ulps of its distance from the
                 // origin; such combinations are skipped (and counted).
                 if offset > 0.0 && scale < offset * 1e-4 {
+                    unrepresentable += 1;
                     continue;
                 }
                 let off = Vec3::new(offset, -offset * 0.4, offset * 0.7);
@@ -395,6 +396,7 @@ fn no_self_shadowing_at_any_scale_or_offset() {
         }
     }
     println!(
-        "self-shadowing: 0 wrongly shadowed pixels in {cases} (scale, offset, integrator) cases"
+        "self-shadowing: 0 wrongly shadowed pixels in {cases} (scale, offset, integrator) cases; \
+         {unrepresentable} skipped where f32 cannot place the surface (scale < 1e-4 × offset)"
     );
 }
