@@ -48,7 +48,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let build = t0.elapsed();
     let tris = blas.tris.len();
     println!(
-        "model: {} ({}{tris} triangles), BVH built in {:.3} s on {threads} thread(s): {} nodes of 32 bytes, depth {}",
+        "model: {} ({}{tris} triangles), BVH built in {:.3} s on {threads} thread(s): {} nodes of 32 bytes, depth {}, collapsed to {} four-wide nodes of 128 bytes",
         opts.model.display(),
         if opts.grid > 1 {
             format!("{0}×{0}×{0} copies, ", opts.grid)
@@ -57,7 +57,8 @@ pub fn run(opts: &Options) -> Result<(), String> {
         },
         build.as_secs_f64(),
         blas.bvh.nodes.len(),
-        blas.bvh.depth
+        blas.bvh.depth,
+        blas.wide.node_count()
     );
     let sets = match &opts.rays {
         Some(path) => vec![(path.display().to_string(), read_rays(path)?)],

@@ -4,7 +4,8 @@
 //! `RayTraced`, for machines with no GPU, and as the ground truth of every other pass.
 //!
 //! - **Acceleration** ([`bvh`]): a binned-SAH BVH built in parallel with rayon, stored as a
-//!   flat array of 32-byte nodes, with ordered closest-hit and any-hit traversal. Two levels
+//!   flat array of 32-byte nodes, with ordered closest-hit and any-hit traversal; meshes are
+//!   walked through the same tree collapsed to four children per node ([`wide`]). Two levels
 //!   ([`SceneCache`]): a BLAS per mesh asset, rebuilt only when the mesh changes, and a TLAS
 //!   over entity instances, rebuilt only when an instance moves.
 //! - **Intersection**: the watertight ray–triangle test of Woop, Benthin and Wald
@@ -57,6 +58,7 @@ pub mod sampling;
 mod scene;
 mod sphere;
 pub mod triangle;
+pub mod wide;
 
 pub use integrator::{PathTracer, RayCounts, TraceSettings, Whitted, raster_equivalent};
 pub use render::{Region, View, render_path, render_whitted};

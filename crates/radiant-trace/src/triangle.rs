@@ -1,11 +1,12 @@
 //! Watertight ray–triangle intersection (Woop, Benthin and Wald 2013, as in pbrt-v4), and a
 //! triangle mesh's bottom-level hierarchy.
 
-use glam::Vec3;
+use glam::{Mat3A, Vec3, Vec3A};
 use radiant_scene::Mesh;
 
 use crate::bvh::{Bvh, PrimBounds};
 use crate::ray::{ErrPoint, Ray, gamma};
+use crate::wide::Bvh4;
 
 /// A ray prepared for watertight triangle tests: the axis permutation and the shear that map
 /// its direction onto +Z.
@@ -23,6 +24,10 @@ pub struct RayPrep {
     sx: f32,
     sy: f32,
     sz: f32,
+    /// The permutation and shear as a matrix, for the f32 pre-test: `shear * (p − o)` is
+    /// `(p[kx] + sx·p[kz], p[ky] + sy·p[kz], p[kz])` relative to the origin, with no indexing.
+    shear: Mat3A,
+    o_a: Vec3A,
 }
 
 impl RayPrep {
@@ -41,6 +46,15 @@ impl RayPrep {
         let kx = (kz + 1) % 3;
         let ky = (kx + 1) % 3;
         let dz = d[kz];
+        let (sx, sy) = (-d[kx] / dz, -d[ky] / dz);
+        // Rows: x' = q[kx] + sx·q[kz], y' = q[ky] + sy·q[kz], z' = q[kz].
+        let mut rows = [[0.0f32; 3]; 3];
+        rows[0][kx] = 1.0;
+        rows[0][kz] = sx;
+        rows[1][ky] = 1.0;
+        rows[1][kz] = sy;
+        rows[2][kz] = 1.0;
+        let shear = Mat3A::from_cols_array_2d(&rows).transpose();
         Self {
             o: ray.o,
             d,
@@ -48,9 +62,11 @@ impl RayPrep {
             kx,
             ky,
             kz,
-            sx: -d[kx] / dz,
-            sy: -d[ky] / dz,
+            sx,
+            sy,
             sz: 1.0 / dz,
+            shear,
+            o_a: Vec3A::from(ray.o),
         }
     }
 }
@@ -156,10 +172,9 @@ pub fn intersect_triangle(
 /// watertightness is kept; most triangles a ray is tested against are rejected here.
 #[inline(always)]
 fn certainly_misses(r: &RayPrep, p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
-    let (kx, ky, kz) = (r.kx, r.ky, r.kz);
     let tf = |p: Vec3| {
-        let q = p - r.o;
-        (q[kx] + r.sx * q[kz], q[ky] + r.sy * q[kz], q[kz])
+        let t = r.shear * (Vec3A::from(p) - r.o_a);
+        (t.x, t.y, t.z)
     };
     let (x0, y0, z0) = tf(p0);
     let (x1, y1, z1) = tf(p1);
@@ -195,6 +210,8 @@ pub fn hit_point(b: [f32; 3], p0: Vec3, p1: Vec3, p2: Vec3) -> ErrPoint {
 pub struct TriangleBlas {
     /// The hierarchy.
     pub bvh: Bvh,
+    /// The same hierarchy collapsed to four children per node, which rays traverse.
+    pub wide: Bvh4,
     /// Triangle corners, in leaf order.
     pub tris: Vec<[Vec3; 3]>,
     /// Leaf slot → the triangle's index in the mesh.
@@ -239,6 +256,7 @@ impl TriangleBlas {
         let tris_ordered = bvh.order.iter().map(|&i| tris[i as usize]).collect();
         let prim = bvh.order.iter().map(|&i| ids[i as usize]).collect();
         Self {
+            wide: Bvh4::from_binary(&bvh),
             bvh,
             tris: tris_ordered,
             prim,
@@ -250,7 +268,7 @@ impl TriangleBlas {
     pub fn intersect(&self, r: &RayPrep, t_max: f32) -> Option<(usize, TriangleHit)> {
         let mut best = None;
         let mut t = t_max;
-        self.bvh
+        self.wide
             .traverse(r.o, r.inv_d, &mut t, |first, count, t_max| {
                 for slot in first..first + count {
                     let [a, b, c] = self.tris[slot];
@@ -269,7 +287,7 @@ impl TriangleBlas {
     pub fn occluded(&self, r: &RayPrep, t_max: f32) -> bool {
         let mut hit = false;
         let mut t = t_max;
-        self.bvh
+        self.wide
             .traverse(r.o, r.inv_d, &mut t, |first, count, t_max| {
                 for slot in first..first + count {
                     let [a, b, c] = self.tris[slot];
