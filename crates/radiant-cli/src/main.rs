@@ -101,6 +101,10 @@ enum Command {
         /// Number of built-in bounce rays.
         #[arg(long, default_value_t = 1 << 20)]
         bounces: usize,
+        /// Write the built-in ray sets to DIR/primary.rays and DIR/bounce.rays (in the --rays
+        /// format), so that another ray tracer can cast exactly the same rays.
+        #[arg(long, value_name = "DIR", conflicts_with = "rays")]
+        save_rays: Option<PathBuf>,
     },
     /// List the GPU adapters wgpu can see (honouring WGPU_BACKEND), and the one `render` picks.
     Adapters,
@@ -292,9 +296,11 @@ fn main() -> ExitCode {
             runs,
             primary_size,
             bounces,
+            save_rays,
         } => trace_bench::run(&trace_bench::Options {
             primary_size: primary_size.clamp(1, 16384),
             bounces,
+            save_rays,
             model,
             rays,
             out,

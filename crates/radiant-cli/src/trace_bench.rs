@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use radiant::crates::assets::gltf::load_flattened;
 use radiant::crates::trace::bench::{
-    bounce_rays, cast, grid_of_copies, primary_rays, read_rays, write_results,
+    bounce_rays, cast, grid_of_copies, primary_rays, read_rays, write_rays, write_results,
 };
 use radiant::crates::trace::triangle::TriangleBlas;
 
@@ -20,6 +20,7 @@ pub struct Options {
     pub runs: usize,
     pub primary_size: u32,
     pub bounces: usize,
+    pub save_rays: Option<PathBuf>,
 }
 
 fn median(mut v: Vec<Duration>) -> Duration {
@@ -46,7 +47,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let t0 = Instant::now();
     let blas = pool.install(|| TriangleBlas::new(&mesh));
     let build = t0.elapsed();
-    let tris = blas.tris.len();
+    let tris = blas.triangle_count();
     println!(
         "model: {} ({}{tris} triangles), BVH built in {:.3} s on {threads} thread(s): {} nodes of 32 bytes, depth {}, collapsed to {} four-wide nodes of 128 bytes",
         opts.model.display(),
@@ -64,14 +65,24 @@ pub fn run(opts: &Options) -> Result<(), String> {
         Some(path) => vec![(path.display().to_string(), read_rays(path)?)],
         None => {
             let (min, max) = blas.bvh.bounds().ok_or("the model has no triangles")?;
+            let primary = primary_rays(min, max, opts.primary_size, opts.primary_size);
+            let bounce = bounce_rays(&mesh, opts.bounces, 7);
+            if let Some(dir) = &opts.save_rays {
+                std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                for (file, rays) in [("primary.rays", &primary), ("bounce.rays", &bounce)] {
+                    let path = dir.join(file);
+                    write_rays(&path, rays)?;
+                    println!("wrote {} rays to {}", rays.len(), path.display());
+                }
+            }
             vec![
                 (
                     format!("primary ({0}×{0}, tiled)", opts.primary_size),
-                    primary_rays(min, max, opts.primary_size, opts.primary_size),
+                    primary,
                 ),
                 (
                     "bounce (cosine, from random surface points)".to_string(),
-                    bounce_rays(&mesh, opts.bounces, 7),
+                    bounce,
                 ),
             ]
         }

@@ -18,8 +18,12 @@ pub const MAX_DEPTH: usize = 64;
 const BINS: usize = 16;
 /// SAH cost of visiting a node (testing its two children's boxes), relative to...
 const TRAVERSE_COST: f32 = 1.0;
-/// ...the cost of one triangle test.
+/// ...the cost of one triangle test...
 const INTERSECT_COST: f32 = 2.0;
+/// ...and of one test of a block (four triangles at once). Chosen by measurement: on
+/// DamagedHelmet, 3 gave 8 % more bounce rays per second than unblocked costs; 2 cost 20 % of
+/// the primary rays' speed, and 4 and 6 were no better.
+const BLOCK_INTERSECT_COST: f32 = 3.0;
 /// Subtrees with more primitives than this are built on two threads.
 const PARALLEL_THRESHOLD: usize = 8192;
 
@@ -149,6 +153,22 @@ impl Bvh {
     /// Builds a hierarchy over primitives with the given bounds. Non-finite bounds are treated
     /// as empty boxes at the origin, so NaN input cannot break the build.
     pub fn build(prims: &[PrimBounds]) -> Self {
+        Self::build_blocked(prims, 1)
+    }
+
+    /// As [`build`](Self::build), for primitives that are tested `block` at a time (triangle
+    /// packets): the SAH charges a leaf or a side of a split by its number of blocks,
+    /// `⌈count / block⌉`, not by its count.
+    pub fn build_blocked(prims: &[PrimBounds], block: usize) -> Self {
+        let cost = Cost {
+            block: block.max(1),
+            // A block's test costs more than one primitive's, less than `block` of them.
+            intersect: if block > 1 {
+                BLOCK_INTERSECT_COST
+            } else {
+                INTERSECT_COST
+            },
+        };
         if prims.is_empty() {
             return Self::default();
         }
@@ -164,7 +184,7 @@ impl Bvh {
                 }
             })
             .collect();
-        let root = build(&mut refs, 0, 0);
+        let root = build(&mut refs, 0, 0, cost);
         let mut nodes = Vec::with_capacity(prims.len() * 2 / MAX_LEAF.max(1) + 2);
         nodes.push(BvhNode::new(Vec3::ZERO, 0, Vec3::ZERO, 0));
         let mut depth = 0;
@@ -247,10 +267,21 @@ impl Bvh {
     }
 }
 
+/// What a slab test's far distances are enlarged by, folded into the inverse direction
+/// (`inv_far = fl(inv · FAR_GROW)`), so that rounding never misses a grazed box.
+///
+/// pbrt-v4 multiplies the computed far distance by 1 + 2γ₃: the near and far distances each
+/// carry a relative error of at most γ₃ (the subtraction, the reciprocal and the product).
+/// Folding the factor into the reciprocal adds one rounding to the far side, γ₄ in all, so
+/// the factor must cover (1 + γ₃)/(1 − γ₄) ≈ 1 + 7ε/2; 1 + 2γ₄ ≈ 1 + 8ε/2 does, and stays
+/// above it after rounding to f32 (it is 1 + 4 ulps).
+pub(crate) const FAR_GROW: f32 = 1.0 + 2.0 * gamma(4);
+
 /// A ray prepared for slab tests: per axis, which of a box's planes it meets first.
 struct Slabs {
     o: Vec3A,
     inv: Vec3A,
+    inv_far: Vec3A,
     neg: BVec3A,
 }
 
@@ -261,6 +292,7 @@ impl Slabs {
         Self {
             o: Vec3A::from(o),
             inv,
+            inv_far: inv * FAR_GROW,
             neg: inv.cmplt(Vec3A::ZERO),
         }
     }
@@ -268,7 +300,7 @@ impl Slabs {
     /// The ray's entry distance into a node's box, if it enters before `t_max`.
     ///
     /// The near and far planes are chosen by the direction's signs (Williams et al. 2005), the
-    /// far distance is enlarged by 2γ₃ so that rounding never misses a grazed box (pbrt-v4),
+    /// far distance is enlarged (see [`FAR_GROW`]) so that rounding never misses a grazed box,
     /// and a NaN distance (`0 · ∞`: an axis-parallel ray in a slab's plane) leaves the interval
     /// unconstrained, as pbrt's comparisons do.
     #[inline(always)]
@@ -278,7 +310,7 @@ impl Slabs {
         let near_planes = Vec3A::select(self.neg, hi, lo);
         let far_planes = Vec3A::select(self.neg, lo, hi);
         let near = (near_planes - self.o) * self.inv;
-        let far = (far_planes - self.o) * self.inv * (1.0 + 2.0 * gamma(3));
+        let far = (far_planes - self.o) * self.inv_far;
         let near = Vec3A::select(near.cmpeq(near), near, Vec3A::NEG_INFINITY);
         let far = Vec3A::select(far.cmpeq(far), far, Vec3A::INFINITY);
         let t0 = near.max_element().max(0.0);
@@ -299,7 +331,21 @@ fn leaf(refs: &[PrimRef], first: usize) -> Build {
     }
 }
 
-fn build(refs: &mut [PrimRef], first: usize, depth: usize) -> Build {
+/// What the SAH charges.
+#[derive(Clone, Copy)]
+struct Cost {
+    block: usize,
+    intersect: f32,
+}
+
+impl Cost {
+    #[inline]
+    fn prims(&self, count: usize) -> f32 {
+        count.div_ceil(self.block) as f32 * self.intersect
+    }
+}
+
+fn build(refs: &mut [PrimRef], first: usize, depth: usize, cost_of: Cost) -> Build {
     let n = refs.len();
     if n <= 2 {
         return leaf(refs, first);
@@ -319,7 +365,7 @@ fn build(refs: &mut [PrimRef], first: usize, depth: usize) -> Build {
 
     if !force_median && extent.max_element() > 0.0 {
         // Binned SAH over all three axes.
-        let leaf_cost = n as f32 * INTERSECT_COST;
+        let leaf_cost = cost_of.prims(n);
         let mut best = (f32::INFINITY, 0usize, 0usize);
         for axis in 0..3 {
             if extent[axis] <= 0.0 {
@@ -353,8 +399,8 @@ fn build(refs: &mut [PrimRef], first: usize, depth: usize) -> Build {
                     continue;
                 }
                 let cost = TRAVERSE_COST
-                    + INTERSECT_COST
-                        * (acc.area() * cnt as f32 + right_area[i + 1] * right_count[i + 1] as f32)
+                    + (acc.area() * cost_of.prims(cnt)
+                        + right_area[i + 1] * cost_of.prims(right_count[i + 1]))
                         / bounds.area().max(f32::MIN_POSITIVE);
                 if cost < best.0 {
                     best = (cost, axis, i + 1);
@@ -396,13 +442,13 @@ fn build(refs: &mut [PrimRef], first: usize, depth: usize) -> Build {
     let (left, right) = refs.split_at_mut(mid);
     let (l, r) = if n > PARALLEL_THRESHOLD {
         rayon::join(
-            || build(left, first, depth + 1),
-            || build(right, first + mid, depth + 1),
+            || build(left, first, depth + 1, cost_of),
+            || build(right, first + mid, depth + 1, cost_of),
         )
     } else {
         (
-            build(left, first, depth + 1),
-            build(right, first + mid, depth + 1),
+            build(left, first, depth + 1, cost_of),
+            build(right, first + mid, depth + 1, cost_of),
         )
     };
     Build::Interior {

@@ -1,7 +1,7 @@
 //! Watertight ray–triangle intersection (Woop, Benthin and Wald 2013, as in pbrt-v4), and a
 //! triangle mesh's bottom-level hierarchy.
 
-use glam::{Mat3A, Vec3, Vec3A};
+use glam::{Vec3, Vec3A, Vec4};
 use radiant_scene::Mesh;
 
 use crate::bvh::{Bvh, PrimBounds};
@@ -24,10 +24,10 @@ pub struct RayPrep {
     sx: f32,
     sy: f32,
     sz: f32,
-    /// The permutation and shear as a matrix, for the f32 pre-test: `shear * (p − o)` is
-    /// `(p[kx] + sx·p[kz], p[ky] + sy·p[kz], p[kz])` relative to the origin, with no indexing.
-    shear: Mat3A,
-    o_a: Vec3A,
+    /// For the four-wide pre-test: the origin's permuted coordinates `o[kx], o[ky], o[kz]`
+    /// and the shear `sx, sy`, each splatted.
+    o4: [Vec4; 3],
+    s4: [Vec4; 2],
 }
 
 impl RayPrep {
@@ -47,26 +47,22 @@ impl RayPrep {
         let ky = (kx + 1) % 3;
         let dz = d[kz];
         let (sx, sy) = (-d[kx] / dz, -d[ky] / dz);
-        // Rows: x' = q[kx] + sx·q[kz], y' = q[ky] + sy·q[kz], z' = q[kz].
-        let mut rows = [[0.0f32; 3]; 3];
-        rows[0][kx] = 1.0;
-        rows[0][kz] = sx;
-        rows[1][ky] = 1.0;
-        rows[1][kz] = sy;
-        rows[2][kz] = 1.0;
-        let shear = Mat3A::from_cols_array_2d(&rows).transpose();
         Self {
             o: ray.o,
             d,
-            inv_d: Vec3::ONE / d,
+            inv_d: (Vec3A::ONE / Vec3A::from(d)).into(),
             kx,
             ky,
             kz,
             sx,
             sy,
             sz: 1.0 / dz,
-            shear,
-            o_a: Vec3A::from(ray.o),
+            o4: [
+                Vec4::splat(ray.o[kx]),
+                Vec4::splat(ray.o[ky]),
+                Vec4::splat(ray.o[kz]),
+            ],
+            s4: [Vec4::splat(sx), Vec4::splat(sy)],
         }
     }
 }
@@ -107,6 +103,12 @@ pub fn intersect_triangle(
     if certainly_misses(r, p0, p1, p2) {
         return None;
     }
+    intersect_exact(r, t_max, p0, p1, p2)
+}
+
+/// The exact (f64) part of [`intersect_triangle`], for triangles the f32 pre-test kept.
+#[inline(always)]
+fn intersect_exact(r: &RayPrep, t_max: f32, p0: Vec3, p1: Vec3, p2: Vec3) -> Option<TriangleHit> {
     let (kx, ky, kz) = (r.kx, r.ky, r.kz);
     let (ox, oy, oz) = (r.o[kx] as f64, r.o[ky] as f64, r.o[kz] as f64);
     let (sx, sy, sz) = (r.sx as f64, r.sy as f64, r.sz as f64);
@@ -173,8 +175,12 @@ pub fn intersect_triangle(
 #[inline(always)]
 fn certainly_misses(r: &RayPrep, p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
     let tf = |p: Vec3| {
-        let t = r.shear * (Vec3A::from(p) - r.o_a);
-        (t.x, t.y, t.z)
+        let z = p[r.kz] - r.o[r.kz];
+        (
+            (p[r.kx] - r.o[r.kx]) + r.sx * z,
+            (p[r.ky] - r.o[r.ky]) + r.sy * z,
+            z,
+        )
     };
     let (x0, y0, z0) = tf(p0);
     let (x1, y1, z1) = tf(p1);
@@ -195,6 +201,80 @@ fn certainly_misses(r: &RayPrep, p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
     neg && pos
 }
 
+/// Four triangles in structure-of-arrays form: `p[vertex][axis]` holds that coordinate of
+/// that vertex for each of the four, one per lane. Unused lanes hold zeros.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+pub struct TrianglePacket {
+    p: [[Vec4; 3]; 3],
+}
+
+impl TrianglePacket {
+    /// Packs up to four triangles.
+    fn new(tris: &[[Vec3; 3]]) -> Self {
+        let mut p = [[[0.0f32; 4]; 3]; 3];
+        for (lane, t) in tris.iter().take(4).enumerate() {
+            for (v, corner) in t.iter().enumerate() {
+                for axis in 0..3 {
+                    p[v][axis][lane] = corner[axis];
+                }
+            }
+        }
+        Self {
+            p: p.map(|v| v.map(Vec4::from_array)),
+        }
+    }
+
+    /// Corner `v` of the triangle in `lane`.
+    #[inline(always)]
+    fn corner(&self, v: usize, lane: usize) -> Vec3 {
+        let c = &self.p[v];
+        Vec3::new(c[0][lane], c[1][lane], c[2][lane])
+    }
+
+    /// The triangle in `lane`.
+    #[inline(always)]
+    fn triangle(&self, lane: usize) -> [Vec3; 3] {
+        [
+            self.corner(0, lane),
+            self.corner(1, lane),
+            self.corner(2, lane),
+        ]
+    }
+}
+
+/// [`certainly_misses`] for four triangles at once, lane for lane the same arithmetic: a bit
+/// per lane in `lanes` whose triangle the ray may hit.
+#[inline(always)]
+fn packet_candidates(r: &RayPrep, pk: &TrianglePacket, lanes: u32) -> u32 {
+    let (kx, ky, kz) = (r.kx, r.ky, r.kz);
+    assert!(kx < 3 && ky < 3 && kz < 3);
+    let tf = |v: &[Vec4; 3]| {
+        let z = v[kz] - r.o4[2];
+        (
+            (v[kx] - r.o4[0]) + r.s4[0] * z,
+            (v[ky] - r.o4[1]) + r.s4[1] * z,
+            z,
+        )
+    };
+    let (x0, y0, z0) = tf(&pk.p[0]);
+    let (x1, y1, z1) = tf(&pk.p[1]);
+    let (x2, y2, z2) = tf(&pk.p[2]);
+    let e0 = x1 * y2 - y1 * x2;
+    let e1 = x2 * y0 - y2 * x0;
+    let e2 = x0 * y1 - y0 * x1;
+    let max_z = z0.abs().max(z1.abs()).max(z2.abs());
+    let max_x = x0.abs().max(x1.abs()).max(x2.abs());
+    let max_y = y0.abs().max(y1.abs()).max(y2.abs());
+    let dx = gamma(6) * (max_x + max_z);
+    let dy = gamma(6) * (max_y + max_z);
+    let de = 4.0 * (gamma(3) * max_x * max_y + dy * max_x + dx * max_y) + f32::MIN_POSITIVE;
+    let nde = -de;
+    let neg = e0.cmplt(nde) | e1.cmplt(nde) | e2.cmplt(nde);
+    let pos = e0.cmpgt(de) | e1.cmpgt(de) | e2.cmpgt(de);
+    !(neg & pos).bitmask() & lanes
+}
+
 /// The hit point `Σ bᵢ pᵢ` with its error bound `γ₇ Σ |bᵢ pᵢ|` (pbrt-v4).
 pub fn hit_point(b: [f32; 3], p0: Vec3, p1: Vec3, p2: Vec3) -> ErrPoint {
     let p = p0 * b[0] + p1 * b[1] + p2 * b[2];
@@ -205,15 +285,19 @@ pub fn hit_point(b: [f32; 3], p0: Vec3, p1: Vec3, p2: Vec3) -> ErrPoint {
     }
 }
 
-/// A mesh ready for ray casting: its triangles in BVH leaf order, and their original indices.
+/// A mesh ready for ray casting: its triangles in BVH leaf order, four to a packet, and their
+/// original indices.
 #[derive(Clone, Debug, Default)]
 pub struct TriangleBlas {
     /// The hierarchy.
     pub bvh: Bvh,
     /// The same hierarchy collapsed to four children per node, which rays traverse.
     pub wide: Bvh4,
-    /// Triangle corners, in leaf order.
-    pub tris: Vec<[Vec3; 3]>,
+    /// The triangles, in packets of four: each leaf of `wide` starts a new packet, so leaf
+    /// slot `first + 4k + lane` is lane `lane` of packet `leaf_packets[leaf] + k`.
+    packets: Vec<TrianglePacket>,
+    /// Each leaf's first packet.
+    leaf_packets: Vec<u32>,
     /// Leaf slot → the triangle's index in the mesh.
     pub prim: Vec<u32>,
 }
@@ -252,15 +336,59 @@ impl TriangleBlas {
                 max: c[0].max(c[1]).max(c[2]),
             })
             .collect();
-        let bvh = Bvh::build(&bounds);
-        let tris_ordered = bvh.order.iter().map(|&i| tris[i as usize]).collect();
+        let bvh = Bvh::build_blocked(&bounds, 4);
+        let ordered: Vec<[Vec3; 3]> = bvh.order.iter().map(|&i| tris[i as usize]).collect();
+        drop(tris);
         let prim = bvh.order.iter().map(|&i| ids[i as usize]).collect();
+        let wide = Bvh4::from_binary(&bvh);
+        let mut packets = Vec::with_capacity(ordered.len() / 2 + 1);
+        let mut leaf_packets = Vec::with_capacity(wide.leaves().len());
+        for &(first, count) in wide.leaves() {
+            leaf_packets.push(packets.len() as u32);
+            let leaf = &ordered[first as usize..(first + count) as usize];
+            packets.extend(leaf.chunks(4).map(TrianglePacket::new));
+        }
         Self {
-            wide: Bvh4::from_binary(&bvh),
+            wide,
             bvh,
-            tris: tris_ordered,
+            packets,
+            leaf_packets,
             prim,
         }
+    }
+
+    /// The number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.prim.len()
+    }
+
+    /// Calls `hit(slot, p0, p1, p2)` for each triangle of leaf `leaf` (slots `first..first +
+    /// count`) that the f32 pre-test cannot rule out, in slot order; stops when it returns
+    /// `true`.
+    #[inline(always)]
+    fn candidates(
+        &self,
+        r: &RayPrep,
+        leaf: usize,
+        first: usize,
+        count: usize,
+        mut hit: impl FnMut(usize, Vec3, Vec3, Vec3) -> bool,
+    ) -> bool {
+        let base = self.leaf_packets[leaf] as usize;
+        let packets = &self.packets[base..base + count.div_ceil(4)];
+        for (k, pk) in packets.iter().enumerate() {
+            let lanes = (1u32 << (count - 4 * k).min(4)) - 1;
+            let mut m = packet_candidates(r, pk, lanes);
+            while m != 0 {
+                let lane = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let [a, b, c] = pk.triangle(lane);
+                if hit(first + 4 * k + lane, a, b, c) {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// The nearest hit on `(0, t_max)`: the leaf slot and the hit.
@@ -269,15 +397,14 @@ impl TriangleBlas {
         let mut best = None;
         let mut t = t_max;
         self.wide
-            .traverse(r.o, r.inv_d, &mut t, |first, count, t_max| {
-                for slot in first..first + count {
-                    let [a, b, c] = self.tris[slot];
-                    if let Some(h) = intersect_triangle(r, *t_max, a, b, c) {
+            .traverse(r.o, r.inv_d, &mut t, |leaf, first, count, t_max| {
+                self.candidates(r, leaf, first, count, |slot, a, b, c| {
+                    if let Some(h) = intersect_exact(r, *t_max, a, b, c) {
                         *t_max = h.t;
                         best = Some((slot, h));
                     }
-                }
-                false
+                    false
+                })
             });
         best
     }
@@ -285,19 +412,52 @@ impl TriangleBlas {
     /// Whether anything is hit on `(0, t_max)`; stops at the first hit found.
     #[inline]
     pub fn occluded(&self, r: &RayPrep, t_max: f32) -> bool {
-        let mut hit = false;
         let mut t = t_max;
+        let mut hit = false;
         self.wide
-            .traverse(r.o, r.inv_d, &mut t, |first, count, t_max| {
-                for slot in first..first + count {
-                    let [a, b, c] = self.tris[slot];
-                    if intersect_triangle(r, *t_max, a, b, c).is_some() {
-                        hit = true;
-                        return true;
-                    }
-                }
-                false
+            .traverse(r.o, r.inv_d, &mut t, |leaf, first, count, t_max| {
+                hit = self.candidates(r, leaf, first, count, |_, a, b, c| {
+                    intersect_exact(r, *t_max, a, b, c).is_some()
+                });
+                hit
             });
         hit
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::Rng;
+
+    /// The four-wide pre-test keeps every triangle the scalar one keeps, lane for lane.
+    #[test]
+    fn packet_pre_test_agrees_with_the_scalar_one() {
+        let mut rng = Rng::new(11, 3);
+        let mut v = || Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 2.0 - Vec3::ONE;
+        let mut kept = 0;
+        for i in 0..20_000 {
+            let tris: Vec<[Vec3; 3]> = (0..1 + i % 4).map(|_| [v(), v(), v()]).collect();
+            // Aimed near the first triangle, so that many rays pass close to an edge.
+            let o = v() * 3.0;
+            let aim = (tris[0][0] + tris[0][1] + tris[0][2]) / 3.0 + v() * 0.3;
+            let ray = Ray::new(o, aim - o);
+            let r = RayPrep::new(&ray);
+            let pk = TrianglePacket::new(&tris);
+            let lanes = (1u32 << tris.len()) - 1;
+            let m = packet_candidates(&r, &pk, lanes);
+            for (lane, t) in tris.iter().enumerate() {
+                let scalar = !certainly_misses(&r, t[0], t[1], t[2]);
+                assert_eq!(m >> lane & 1 == 1, scalar, "triangle {t:?}, ray {ray:?}");
+                assert_eq!(pk.triangle(lane), *t);
+                kept += scalar as usize;
+            }
+            assert_eq!(m & !lanes, 0);
+        }
+        println!(
+            "four-wide pre-test: {kept} of the triangles kept, in agreement with the scalar one"
+        );
+        // Neither all nor none: the test decides something.
+        assert!(kept > 5000 && kept < 40_000, "{kept} kept");
     }
 }

@@ -3,17 +3,20 @@
 //!
 //! A binary traversal of an incoherent ray on a real model visits about 28 nodes, and each
 //! visit is a short chain of dependent arithmetic ending in a hard-to-predict branch. Four
-//! children per node cut the visits to about 12 (on DamagedHelmet) and test the boxes side
-//! by side. The
-//! slab test is the binary one's, lane for lane: near and far planes chosen by the direction's
-//! signs, the far distance enlarged by 2γ₃, and a NaN distance (`0 · ∞`) leaving the interval
-//! unconstrained. Leaves are the binary tree's leaves, unchanged, so which primitives a ray is
-//! tested against, and therefore every hit, is decided by the same boxes.
+//! children per node cut the visits to about 11 (bounce rays on DamagedHelmet) and test the
+//! boxes side by side. The walk is compiled once per octant of ray directions, so which plane
+//! of each slab is near is a constant, and, as in Embree's single-ray kernels, a node with one
+//! hit child goes on without touching the stack and one with two pushes only the farther.
+//!
+//! The slab test is the binary one's, lane for lane: near and far planes chosen by the
+//! direction's signs, the far distance enlarged by 1 + 2γ₄ (folded into the inverse
+//! direction), and a NaN distance (`0 · ∞`) leaving the interval unconstrained. Leaves are the
+//! binary tree's leaves, unchanged, so which primitives a ray is tested against, and
+//! therefore every hit, is decided by the same boxes.
 
 use glam::{Vec3, Vec4};
 
-use crate::bvh::{Bvh, MAX_DEPTH};
-use crate::ray::gamma;
+use crate::bvh::{Bvh, FAR_GROW, MAX_DEPTH};
 
 /// A child reference: an interior node's index, or (with this bit) a leaf's index.
 const LEAF: u32 = 0x8000_0000;
@@ -27,7 +30,9 @@ const EMPTY: u32 = u32::MAX;
 struct Node4 {
     planes: [[f32; 4]; 6],
     child: [u32; 4],
-    _pad: [u32; 4],
+    /// A bit per lane that holds a child.
+    valid: u32,
+    _pad: [u32; 3],
 }
 
 /// A four-wide hierarchy over the same leaves (and leaf order) as a [`Bvh`].
@@ -90,7 +95,7 @@ impl Bvh4 {
         }
         let at = self.nodes.len();
         self.nodes.push(Node4 {
-            // Unused slots: an inverted box, and EMPTY, which traversal also checks.
+            // Unused slots: an inverted box, EMPTY, and no bit in `valid`.
             planes: [
                 [f32::INFINITY; 4],
                 [f32::INFINITY; 4],
@@ -100,7 +105,8 @@ impl Bvh4 {
                 [f32::NEG_INFINITY; 4],
             ],
             child: [EMPTY; 4],
-            _pad: [0; 4],
+            valid: 0,
+            _pad: [0; 3],
         });
         for (lane, &k) in kids.iter().enumerate() {
             let (lo, hi) = (bvh.nodes[k].min(), bvh.nodes[k].max());
@@ -111,105 +117,160 @@ impl Bvh4 {
                 node.planes[3 + axis][lane] = hi[axis];
             }
             node.child[lane] = r;
+            node.valid |= 1 << lane;
         }
         at as u32
     }
 
     /// As [`Bvh::traverse`]: visits the leaves a ray may hit, nearest box first, calling
-    /// `leaf(first, count, t_max)`; `leaf` may shrink `t_max` and returns `true` to stop.
+    /// `leaf(index, first, count, t_max)` with the leaf's index (its position in
+    /// [`leaves`](Self::leaves)) and its primitive slots; `leaf` may shrink `t_max` and returns
+    /// `true` to stop.
+    ///
+    /// As in Embree's single-ray kernels, a node with one hit child is descended into without
+    /// touching the stack, one with two pushes only the farther, and only three or four hits
+    /// are sorted.
     #[inline]
     pub fn traverse(
         &self,
         o: Vec3,
         inv_d: Vec3,
         t_max: &mut f32,
-        mut leaf: impl FnMut(usize, usize, &mut f32) -> bool,
+        leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
     ) {
         if self.root == EMPTY {
             return;
         }
-        if self.root & LEAF != 0 {
-            // One leaf and no box of its own: the caller's primitive tests decide.
-            let (first, count) = self.leaves[(self.root & !LEAF) as usize];
-            leaf(first as usize, count as usize, t_max);
-            return;
+        // One walk per octant of directions, so that which plane of each slab is near is a
+        // constant (a negative zero counts as negative: its inverse is −∞).
+        let neg = |a: usize| inv_d[a] < 0.0 || (inv_d[a] == 0.0 && inv_d[a].is_sign_negative());
+        match (neg(0), neg(1), neg(2)) {
+            (false, false, false) => self.walk::<0, 0, 0>(o, inv_d, t_max, leaf),
+            (true, false, false) => self.walk::<3, 0, 0>(o, inv_d, t_max, leaf),
+            (false, true, false) => self.walk::<0, 3, 0>(o, inv_d, t_max, leaf),
+            (true, true, false) => self.walk::<3, 3, 0>(o, inv_d, t_max, leaf),
+            (false, false, true) => self.walk::<0, 0, 3>(o, inv_d, t_max, leaf),
+            (true, false, true) => self.walk::<3, 0, 3>(o, inv_d, t_max, leaf),
+            (false, true, true) => self.walk::<0, 3, 3>(o, inv_d, t_max, leaf),
+            (true, true, true) => self.walk::<3, 3, 3>(o, inv_d, t_max, leaf),
         }
+    }
+
+    /// The walk for one octant: `X`, `Y` and `Z` are 3 where the direction is negative on that
+    /// axis (the near plane is the maximum) and 0 elsewhere.
+    #[inline(always)]
+    fn walk<const X: usize, const Y: usize, const Z: usize>(
+        &self,
+        o: Vec3,
+        inv_d: Vec3,
+        t_max: &mut f32,
+        mut leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
+    ) {
         let rays = Rays::new(o, inv_d);
+        // A ray that misses the root's four boxes (most primary rays around a model) returns
+        // before the stack is cleared.
+        if self.root & LEAF == 0 {
+            let n = &self.nodes[self.root as usize];
+            if rays.enter::<X, Y, Z>(n, *t_max).1 & n.valid == 0 {
+                return;
+            }
+        }
         // Each four-wide level replaces at least one binary level, so the binary depth bounds
         // the stack; each visit pushes at most three entries.
         let mut stack = [(0u32, 0f32); 3 * MAX_DEPTH + 4];
         let mut sp = 0usize;
-        let mut node = self.root;
-        loop {
-            let n = &self.nodes[node as usize];
-            let (t0, mask) = rays.enter(n, *t_max);
-            // The hit children, nearest first (insertion sort of at most four).
-            let mut hits = [(0u32, 0f32); 4];
-            let mut count = 0usize;
-            let mut bits = mask;
-            while bits != 0 {
-                let lane = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                let c = n.child[lane];
-                if c == EMPTY {
+        // A lone leaf at the root has no box of its own: the caller's primitive tests decide.
+        let mut cur = self.root;
+        'walk: loop {
+            // Descend through interior nodes to a leaf, or to a node whose boxes all miss.
+            while cur & LEAF == 0 {
+                let n = &self.nodes[cur as usize];
+                let (t0, hit) = rays.enter::<X, Y, Z>(n, *t_max);
+                let mut mask = hit & n.valid;
+                if mask == 0 {
+                    break;
+                }
+                let a = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if mask == 0 {
+                    cur = n.child[a];
                     continue;
                 }
-                let t = t0[lane];
-                let mut j = count;
-                while j > 0 && hits[j - 1].1 > t {
-                    hits[j] = hits[j - 1];
-                    j -= 1;
+                let b = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let (ca, cb) = (n.child[a], n.child[b]);
+                let (ta, tb) = (t0[a], t0[b]);
+                if mask == 0 {
+                    if ta <= tb {
+                        stack[sp] = (cb, tb);
+                        cur = ca;
+                    } else {
+                        stack[sp] = (ca, ta);
+                        cur = cb;
+                    }
+                    sp += 1;
+                    continue;
                 }
-                hits[j] = (c, t);
-                count += 1;
+                // Three or four: sort by entry distance (at most six compare-swaps), push all
+                // but the nearest, farthest first.
+                let mut hits = [(ca, ta), (cb, tb), (0, f32::INFINITY), (0, f32::INFINITY)];
+                let mut count = 2;
+                while mask != 0 {
+                    let l = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    hits[count] = (n.child[l], t0[l]);
+                    count += 1;
+                }
+                for i in 1..count {
+                    let mut j = i;
+                    while j > 0 && hits[j - 1].1 > hits[j].1 {
+                        hits.swap(j - 1, j);
+                        j -= 1;
+                    }
+                }
+                for &e in hits[1..count].iter().rev() {
+                    stack[sp] = e;
+                    sp += 1;
+                }
+                cur = hits[0].0;
             }
-            // Onto the stack farthest first, so that the nearest is popped next.
-            let mut stop = false;
-            for &(c, t) in hits[..count].iter().rev() {
-                stack[sp] = (c, t);
-                sp += 1;
-            }
-            // Pop entries until an interior node that can still hold a nearer hit.
-            loop {
-                if sp == 0 {
+            if cur & LEAF != 0 {
+                let index = (cur & !LEAF) as usize;
+                let (first, count) = self.leaves[index];
+                if leaf(index, first as usize, count as usize, t_max) {
                     return;
                 }
+            }
+            // Pop the next entry that can still hold a nearer hit.
+            while sp > 0 {
                 sp -= 1;
                 let (c, t) = stack[sp];
-                if t > *t_max {
-                    continue;
+                if t <= *t_max {
+                    cur = c;
+                    continue 'walk;
                 }
-                if c & LEAF != 0 {
-                    let (first, count) = self.leaves[(c & !LEAF) as usize];
-                    if leaf(first as usize, count as usize, t_max) {
-                        stop = true;
-                        break;
-                    }
-                    continue;
-                }
-                node = c;
-                break;
             }
-            if stop {
-                return;
-            }
+            return;
         }
+    }
+
+    /// The leaves, as (first primitive slot, count), in the order of their indices.
+    pub fn leaves(&self) -> &[(u32, u32)] {
+        &self.leaves
     }
 }
 
-/// A ray prepared for four-wide slab tests: origin and inverse direction splatted per axis,
-/// and per axis which plane row it meets first.
+/// A ray prepared for four-wide slab tests: origin and inverse direction splatted per axis.
 struct Rays {
     o: [Vec4; 3],
     inv: [Vec4; 3],
-    near: [usize; 3],
-    far: [usize; 3],
+    /// `inv · FAR_GROW`, for the far planes.
+    inv_far: [Vec4; 3],
 }
 
 impl Rays {
     #[inline(always)]
     fn new(o: Vec3, inv_d: Vec3) -> Self {
-        let neg = |a: usize| inv_d[a] < 0.0 || (inv_d[a] == 0.0 && inv_d[a].is_sign_negative());
         Self {
             o: [Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z)],
             inv: [
@@ -217,27 +278,35 @@ impl Rays {
                 Vec4::splat(inv_d.y),
                 Vec4::splat(inv_d.z),
             ],
-            near: [0, 1, 2].map(|a| if neg(a) { 3 + a } else { a }),
-            far: [0, 1, 2].map(|a| if neg(a) { a } else { 3 + a }),
+            inv_far: [
+                Vec4::splat(inv_d.x * FAR_GROW),
+                Vec4::splat(inv_d.y * FAR_GROW),
+                Vec4::splat(inv_d.z * FAR_GROW),
+            ],
         }
     }
 
     /// The entry distances into the four boxes, and a bit per lane whose box the ray enters
-    /// before `t_max`.
+    /// before `t_max`; `X`, `Y`, `Z` as in [`Bvh4::walk`].
     #[inline(always)]
-    fn enter(&self, n: &Node4, t_max: f32) -> ([f32; 4], u32) {
-        let grow = Vec4::splat(1.0 + 2.0 * gamma(3));
+    fn enter<const X: usize, const Y: usize, const Z: usize>(
+        &self,
+        n: &Node4,
+        t_max: f32,
+    ) -> ([f32; 4], u32) {
+        let near = [X, 1 + Y, 2 + Z];
+        let far = [3 - X, 4 - Y, 5 - Z];
         let mut t0 = Vec4::ZERO;
         let mut t1 = Vec4::splat(t_max);
         for a in 0..3 {
-            let near = (Vec4::from_array(n.planes[self.near[a]]) - self.o[a]) * self.inv[a];
-            let far = (Vec4::from_array(n.planes[self.far[a]]) - self.o[a]) * self.inv[a] * grow;
+            let tn = (Vec4::from_array(n.planes[near[a]]) - self.o[a]) * self.inv[a];
+            let tf = (Vec4::from_array(n.planes[far[a]]) - self.o[a]) * self.inv_far[a];
             // A NaN distance (0 · ∞) leaves the interval unconstrained on this axis: glam's
             // `max` and `min` return the other operand when `self` is NaN (SSE's maxps and
             // minps return their second operand; the scalar fallback ignores a NaN), which
             // `nan_distances_leave_the_interval_unconstrained` pins down.
-            t0 = near.max(t0);
-            t1 = far.min(t1);
+            t0 = tn.max(t0);
+            t1 = tf.min(t1);
         }
         (t0.to_array(), t0.cmple(t1).bitmask())
     }
@@ -250,7 +319,7 @@ mod tests {
     use crate::sampling::Rng;
 
     /// A leaf callback, and a walk that calls it.
-    type Visit<'a> = &'a mut dyn FnMut(usize, usize, &mut f32) -> bool;
+    type Visit<'a> = &'a mut dyn FnMut(usize, usize, usize, &mut f32) -> bool;
     type Walk<'a> = &'a dyn Fn(Visit<'_>);
 
     fn boxes(n: usize, seed: u64) -> Vec<PrimBounds> {
@@ -285,14 +354,22 @@ mod tests {
                 let inv = Vec3::ONE / d;
                 let collect = |visit: Walk<'_>| {
                     let mut v = Vec::new();
-                    visit(&mut |f, c, _| {
+                    visit(&mut |i, f, c, _| {
+                        // The binary walk has no leaf indices; the wide one's must match.
+                        if i != usize::MAX {
+                            assert_eq!(wide.leaves()[i], (f as u32, c as u32));
+                        }
                         v.push((f, c));
                         false
                     });
                     v.sort();
                     v
                 };
-                let a = collect(&|f| bvh.traverse(o, inv, &mut { f32::INFINITY }, f));
+                let a = collect(&|f| {
+                    bvh.traverse(o, inv, &mut { f32::INFINITY }, |a, b, t| {
+                        f(usize::MAX, a, b, t)
+                    })
+                });
                 let b = collect(&|f| wide.traverse(o, inv, &mut { f32::INFINITY }, f));
                 if bvh.nodes[0].is_leaf() {
                     // A lone leaf has no box in the wide tree; it is always visited.
@@ -331,13 +408,14 @@ mod tests {
             let inv = Vec3::ONE / d;
             let count = |t: Walk<'_>| {
                 let mut n = 0;
-                t(&mut |_, c, _| {
+                t(&mut |_, _, c, _| {
                     n += c;
                     false
                 });
                 n
             };
-            let a = count(&|f| bvh.traverse(o, inv, &mut { f32::INFINITY }, f));
+            let a =
+                count(&|f| bvh.traverse(o, inv, &mut { f32::INFINITY }, |a, b, t| f(0, a, b, t)));
             let b = count(&|f| wide.traverse(o, inv, &mut { f32::INFINITY }, f));
             assert_eq!((a, b), (6, 6), "d = {d}, o = {o}");
         }

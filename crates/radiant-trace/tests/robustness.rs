@@ -354,13 +354,13 @@ fn bvh_build_of_ten_million_triangles() {
     let build = t0.elapsed();
     println!(
         "{} triangles: built in {build:?} on {} threads, {} nodes ({} MB), depth {}",
-        blas.tris.len(),
+        blas.triangle_count(),
         rayon::current_num_threads(),
         blas.bvh.nodes.len(),
         blas.bvh.nodes.len() * 32 / 1_000_000,
         blas.bvh.depth
     );
-    assert!(blas.tris.len() >= 10_000_000);
+    assert!(blas.triangle_count() >= 10_000_000);
     assert!(blas.bvh.depth <= MAX_DEPTH);
     // Sanity: rays straight down hit the grid where they should.
     let mut rng = Rng::new(1, 1);
