@@ -20,9 +20,9 @@ const BINS: usize = 16;
 const TRAVERSE_COST: f32 = 1.0;
 /// ...the cost of one triangle test...
 const INTERSECT_COST: f32 = 2.0;
-/// ...and of one test of a block (four triangles at once). Chosen by measurement: on
-/// DamagedHelmet, 3 gave 8 % more bounce rays per second than unblocked costs; 2 cost 20 % of
-/// the primary rays' speed, and 4 and 6 were no better.
+/// ...and of one test of a block (four triangles at once). Chosen by measurement on
+/// DamagedHelmet: charging blocks at 3 instead of triangles at 2 gave about 8 % more bounce
+/// rays per second; 2, 4 and 6 per block were within this machine's noise of 3.
 const BLOCK_INTERSECT_COST: f32 = 3.0;
 /// Subtrees with more primitives than this are built on two threads.
 const PARALLEL_THRESHOLD: usize = 8192;

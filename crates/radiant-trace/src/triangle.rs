@@ -205,7 +205,7 @@ fn certainly_misses(r: &RayPrep, p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
 /// that vertex for each of the four, one per lane. Unused lanes hold zeros.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(16))]
-pub struct TrianglePacket {
+struct TrianglePacket {
     p: [[Vec4; 3]; 3],
 }
 
