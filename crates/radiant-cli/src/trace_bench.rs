@@ -49,7 +49,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let build = t0.elapsed();
     let tris = blas.triangle_count();
     println!(
-        "model: {} ({}{tris} triangles), BVH built in {:.3} s on {threads} thread(s): {} nodes of 32 bytes, depth {}, collapsed to {} four-wide nodes of 128 bytes",
+        "model: {} ({}{tris} triangles), BVH built in {:.3} s on {threads} thread(s): {} nodes of 32 bytes, depth {}, collapsed to {} four-wide nodes of 128 bytes, {} levels",
         opts.model.display(),
         if opts.grid > 1 {
             format!("{0}×{0}×{0} copies, ", opts.grid)
@@ -59,7 +59,8 @@ pub fn run(opts: &Options) -> Result<(), String> {
         build.as_secs_f64(),
         blas.bvh.nodes.len(),
         blas.bvh.depth,
-        blas.wide.node_count()
+        blas.wide.node_count(),
+        blas.wide.depth()
     );
     let sets = match &opts.rays {
         Some(path) => vec![(path.display().to_string(), read_rays(path)?)],

@@ -179,3 +179,18 @@ fn watch_rerenders_after_a_change_and_reports_errors() {
     assert!(out_png.exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_closed_stdout_ends_the_program_quietly() {
+    // `radiant inspect | head -1`, with the reader gone before the first line is written.
+    let (reader, writer) = std::io::pipe().expect("pipe");
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_radiant"))
+        .arg("inspect")
+        .stdout(writer)
+        .output()
+        .expect("run radiant");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "stderr: {err}");
+    assert!(!err.contains("panicked"), "stderr: {err}");
+}

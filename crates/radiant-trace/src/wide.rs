@@ -18,6 +18,12 @@ use glam::{Vec3, Vec4};
 
 use crate::bvh::{Bvh, FAR_GROW, MAX_DEPTH};
 
+/// The traversal stack of a tree of at most ten interior levels.
+const SHORT_STACK: usize = 30;
+/// The traversal stack of any tree: each four-wide level replaces at least one binary level,
+/// so the binary depth bounds the four-wide one.
+const FULL_STACK: usize = 3 * MAX_DEPTH;
+
 /// A child reference: an interior node's index, or (with this bit) a leaf's index.
 const LEAF: u32 = 0x8000_0000;
 /// An unused child slot.
@@ -43,6 +49,9 @@ pub struct Bvh4 {
     leaves: Vec<(u32, u32)>,
     /// The root: an interior node, a leaf (a hierarchy of one leaf), or [`EMPTY`].
     root: u32,
+    /// Interior levels on the longest path from the root: a walk pushes at most three entries
+    /// per level, so it needs at most `3 · depth` stack entries.
+    depth: usize,
 }
 
 impl Bvh4 {
@@ -53,11 +62,12 @@ impl Bvh4 {
             nodes: Vec::with_capacity(bvh.nodes.len() / 3 + 1),
             leaves: Vec::with_capacity(bvh.nodes.len() / 2 + 1),
             root: EMPTY,
+            depth: 0,
         };
         if bvh.nodes.is_empty() {
             return out;
         }
-        out.root = out.collapse(bvh, 0);
+        out.root = out.collapse(bvh, 0, 1);
         out
     }
 
@@ -66,8 +76,13 @@ impl Bvh4 {
         self.nodes.len()
     }
 
+    /// Interior levels on the longest path from the root (0 for an empty tree or a lone leaf).
+    pub fn depth(&self) -> usize {
+        self.depth
+    }
+
     /// Emits binary node `i` and everything below it; returns its reference.
-    fn collapse(&mut self, bvh: &Bvh, i: usize) -> u32 {
+    fn collapse(&mut self, bvh: &Bvh, i: usize, level: usize) -> u32 {
         let n = &bvh.nodes[i];
         if n.is_leaf() {
             let r = self.leaves.len() as u32 | LEAF;
@@ -93,6 +108,7 @@ impl Bvh4 {
             let first = bvh.nodes[k].a() as usize;
             kids.extend([first, first + 1]);
         }
+        self.depth = self.depth.max(level);
         let at = self.nodes.len();
         self.nodes.push(Node4 {
             // Unused slots: an inverted box, EMPTY, and no bit in `valid`.
@@ -110,7 +126,7 @@ impl Bvh4 {
         });
         for (lane, &k) in kids.iter().enumerate() {
             let (lo, hi) = (bvh.nodes[k].min(), bvh.nodes[k].max());
-            let r = self.collapse(bvh, k);
+            let r = self.collapse(bvh, k, level + 1);
             let node = &mut self.nodes[at];
             for axis in 0..3 {
                 node.planes[axis][lane] = lo[axis];
@@ -136,31 +152,59 @@ impl Bvh4 {
         o: Vec3,
         inv_d: Vec3,
         t_max: &mut f32,
-        leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
+        mut leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
     ) {
         if self.root == EMPTY {
+            return;
+        }
+        if self.root & LEAF != 0 {
+            // A lone leaf (a mesh of a few triangles) has no box of its own: the caller's
+            // primitive tests decide, and no stack is needed.
+            let index = (self.root & !LEAF) as usize;
+            let (first, count) = self.leaves[index];
+            leaf(index, first as usize, count as usize, t_max);
             return;
         }
         // One walk per octant of directions, so that which plane of each slab is near is a
         // constant (a negative zero counts as negative: its inverse is −∞).
         let neg = |a: usize| inv_d[a] < 0.0 || (inv_d[a] == 0.0 && inv_d[a].is_sign_negative());
-        match (neg(0), neg(1), neg(2)) {
-            (false, false, false) => self.walk::<0, 0, 0>(o, inv_d, t_max, leaf),
-            (true, false, false) => self.walk::<3, 0, 0>(o, inv_d, t_max, leaf),
-            (false, true, false) => self.walk::<0, 3, 0>(o, inv_d, t_max, leaf),
-            (true, true, false) => self.walk::<3, 3, 0>(o, inv_d, t_max, leaf),
-            (false, false, true) => self.walk::<0, 0, 3>(o, inv_d, t_max, leaf),
-            (true, false, true) => self.walk::<3, 0, 3>(o, inv_d, t_max, leaf),
-            (false, true, true) => self.walk::<0, 3, 3>(o, inv_d, t_max, leaf),
-            (true, true, true) => self.walk::<3, 3, 3>(o, inv_d, t_max, leaf),
+        let octant = (neg(0), neg(1), neg(2));
+        // Clearing the stack is a cost per ray: shallow trees (up to ten levels, a few hundred
+        // thousand triangles) get a short one.
+        if 3 * self.depth <= SHORT_STACK {
+            self.octant::<SHORT_STACK>(octant, o, inv_d, t_max, leaf);
+        } else {
+            self.octant::<FULL_STACK>(octant, o, inv_d, t_max, leaf);
+        }
+    }
+
+    #[inline(always)]
+    fn octant<const N: usize>(
+        &self,
+        octant: (bool, bool, bool),
+        o: Vec3,
+        inv_d: Vec3,
+        t_max: &mut f32,
+        leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
+    ) {
+        match octant {
+            (false, false, false) => self.walk::<0, 0, 0, N>(o, inv_d, t_max, leaf),
+            (true, false, false) => self.walk::<3, 0, 0, N>(o, inv_d, t_max, leaf),
+            (false, true, false) => self.walk::<0, 3, 0, N>(o, inv_d, t_max, leaf),
+            (true, true, false) => self.walk::<3, 3, 0, N>(o, inv_d, t_max, leaf),
+            (false, false, true) => self.walk::<0, 0, 3, N>(o, inv_d, t_max, leaf),
+            (true, false, true) => self.walk::<3, 0, 3, N>(o, inv_d, t_max, leaf),
+            (false, true, true) => self.walk::<0, 3, 3, N>(o, inv_d, t_max, leaf),
+            (true, true, true) => self.walk::<3, 3, 3, N>(o, inv_d, t_max, leaf),
         }
     }
 
     /// The walk for one octant: `X`, `Y` and `Z` are 3 where the direction is negative on that
     /// axis (the near plane is the maximum) and 0 elsewhere.
     #[inline(always)]
-    fn walk<const X: usize, const Y: usize, const Z: usize>(
+    fn walk<const X: usize, const Y: usize, const Z: usize, const N: usize>(
         &self,
+        // The root is an interior node here.
         o: Vec3,
         inv_d: Vec3,
         t_max: &mut f32,
@@ -169,17 +213,13 @@ impl Bvh4 {
         let rays = Rays::new(o, inv_d);
         // A ray that misses the root's four boxes (most primary rays around a model) returns
         // before the stack is cleared.
-        if self.root & LEAF == 0 {
-            let n = &self.nodes[self.root as usize];
-            if rays.enter::<X, Y, Z>(n, *t_max).1 & n.valid == 0 {
-                return;
-            }
+        let n = &self.nodes[self.root as usize];
+        if rays.enter::<X, Y, Z>(n, *t_max).1 & n.valid == 0 {
+            return;
         }
-        // Each four-wide level replaces at least one binary level, so the binary depth bounds
-        // the stack; each visit pushes at most three entries.
-        let mut stack = [(0u32, 0f32); 3 * MAX_DEPTH + 4];
+        // At most three entries per interior level: N ≥ 3 · depth, which `traverse` checks.
+        let mut stack = [(0u32, 0f32); N];
         let mut sp = 0usize;
-        // A lone leaf at the root has no box of its own: the caller's primitive tests decide.
         let mut cur = self.root;
         'walk: loop {
             // Descend through interior nodes to a leaf, or to a node whose boxes all miss.
@@ -336,17 +376,47 @@ mod tests {
             .collect()
     }
 
+    /// Tiny boxes at exponentially growing distances: the SAH peels them off one at a time,
+    /// so the tree is as deep as the builder allows.
+    fn deep_boxes() -> Vec<PrimBounds> {
+        (0..400)
+            .map(|i| {
+                let c = Vec3::new(1.05f32.powi(i) - 1.0, 0.5, 0.5);
+                PrimBounds {
+                    min: c - 0.01,
+                    max: c + 0.01,
+                }
+            })
+            .collect()
+    }
+
     /// Every leaf a ray reaches through one hierarchy it reaches through the other: the
-    /// four-wide tree tests the same boxes.
+    /// four-wide tree tests the same boxes, with the short stack and with the full one.
     #[test]
     fn visits_the_same_leaves_as_the_binary_tree() {
-        for n in [1usize, 2, 3, 7, 100, 5000] {
-            let bvh = Bvh::build(&boxes(n, n as u64));
+        let shallow = Bvh4::from_binary(&Bvh::build(&boxes(5000, 5000)));
+        let deep = Bvh4::from_binary(&Bvh::build(&deep_boxes()));
+        assert!(3 * shallow.depth() <= SHORT_STACK, "{}", shallow.depth());
+        assert!(3 * deep.depth() > SHORT_STACK, "{}", deep.depth());
+        for n in [1usize, 2, 3, 7, 100, 5000, 0] {
+            // n = 0 stands for the deep tree.
+            let prims = if n == 0 {
+                deep_boxes()
+            } else {
+                boxes(n, n as u64)
+            };
+            let bvh = Bvh::build(&prims);
             let wide = Bvh4::from_binary(&bvh);
             let mut rng = Rng::new(7, n as u64);
+            let mut reached = 0;
             for _ in 0..500 {
-                let o = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 14.0 - 2.0;
+                let mut o = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 14.0 - 2.0;
                 let mut d = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 2.0 - 1.0;
+                if n == 0 {
+                    // Along the row of boxes, both ways, grazing many of them.
+                    o = Vec3::new(if d.x > 0.0 { -1.0 } else { 3e8 }, 0.5, 0.5);
+                    d = Vec3::new(d.x, d.y * 1e-3, d.z * 1e-3);
+                }
                 // Axis-parallel rays, with signed zeros, as well.
                 if rng.f32() < 0.3 {
                     d = Vec3::new(d.x, 0.0, -0.0);
@@ -377,7 +447,9 @@ mod tests {
                 } else {
                     assert_eq!(a, b, "n = {n}, o = {o}, d = {d}");
                 }
+                reached += b.len();
             }
+            assert!(reached > 0, "n = {n}: no ray reached a leaf");
         }
     }
 
