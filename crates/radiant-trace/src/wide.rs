@@ -16,13 +16,12 @@
 
 use glam::{Vec3, Vec4};
 
-use crate::bvh::{Bvh, FAR_GROW, MAX_DEPTH};
+use crate::bvh::{Bvh, FAR_GROW};
 
-/// The traversal stack of a tree of at most ten interior levels.
-const SHORT_STACK: usize = 30;
-/// The traversal stack of any tree: each four-wide level replaces at least one binary level,
-/// so the binary depth bounds the four-wide one.
-const FULL_STACK: usize = 3 * MAX_DEPTH;
+/// Stack entries kept in place: enough for any walk of a tree of up to ten levels (three
+/// entries per level at most), and few enough that clearing them for each ray is a handful of
+/// stores rather than a call to `memset` (a 48-entry stack measured as slow as 192).
+const STACK: usize = 30;
 
 /// A child reference: an interior node's index, or (with this bit) a leaf's index.
 const LEAF: u32 = 0x8000_0000;
@@ -168,14 +167,7 @@ impl Bvh4 {
         // One walk per octant of directions, so that which plane of each slab is near is a
         // constant (a negative zero counts as negative: its inverse is −∞).
         let neg = |a: usize| inv_d[a] < 0.0 || (inv_d[a] == 0.0 && inv_d[a].is_sign_negative());
-        let octant = (neg(0), neg(1), neg(2));
-        // Clearing the stack is a cost per ray: shallow trees (up to ten levels, a few hundred
-        // thousand triangles) get a short one.
-        if 3 * self.depth <= SHORT_STACK {
-            self.octant::<SHORT_STACK>(octant, o, inv_d, t_max, leaf);
-        } else {
-            self.octant::<FULL_STACK>(octant, o, inv_d, t_max, leaf);
-        }
+        self.octant::<STACK>((neg(0), neg(1), neg(2)), o, inv_d, t_max, leaf);
     }
 
     #[inline(always)]
@@ -199,12 +191,12 @@ impl Bvh4 {
         }
     }
 
-    /// The walk for one octant: `X`, `Y` and `Z` are 3 where the direction is negative on that
-    /// axis (the near plane is the maximum) and 0 elsewhere.
+    /// The walk for one octant, from an interior root: `X`, `Y` and `Z` are 3 where the
+    /// direction is negative on that axis (the near plane is the maximum) and 0 elsewhere; `N`
+    /// stack entries are kept in place.
     #[inline(always)]
     fn walk<const X: usize, const Y: usize, const Z: usize, const N: usize>(
         &self,
-        // The root is an interior node here.
         o: Vec3,
         inv_d: Vec3,
         t_max: &mut f32,
@@ -217,9 +209,7 @@ impl Bvh4 {
         if rays.enter::<X, Y, Z>(n, *t_max).1 & n.valid == 0 {
             return;
         }
-        // At most three entries per interior level: N ≥ 3 · depth, which `traverse` checks.
-        let mut stack = [(0u32, 0f32); N];
-        let mut sp = 0usize;
+        let mut stack = Stack::<N>::new();
         let mut cur = self.root;
         'walk: loop {
             // Descend through interior nodes to a leaf, or to a node whose boxes all miss.
@@ -242,13 +232,12 @@ impl Bvh4 {
                 let (ta, tb) = (t0[a], t0[b]);
                 if mask == 0 {
                     if ta <= tb {
-                        stack[sp] = (cb, tb);
+                        stack.push((cb, tb));
                         cur = ca;
                     } else {
-                        stack[sp] = (ca, ta);
+                        stack.push((ca, ta));
                         cur = cb;
                     }
-                    sp += 1;
                     continue;
                 }
                 // Three or four: sort by entry distance (at most six compare-swaps), push all
@@ -269,8 +258,7 @@ impl Bvh4 {
                     }
                 }
                 for &e in hits[1..count].iter().rev() {
-                    stack[sp] = e;
-                    sp += 1;
+                    stack.push(e);
                 }
                 cur = hits[0].0;
             }
@@ -282,9 +270,7 @@ impl Bvh4 {
                 }
             }
             // Pop the next entry that can still hold a nearer hit.
-            while sp > 0 {
-                sp -= 1;
-                let (c, t) = stack[sp];
+            while let Some((c, t)) = stack.pop() {
                 if t <= *t_max {
                     cur = c;
                     continue 'walk;
@@ -294,9 +280,79 @@ impl Bvh4 {
         }
     }
 
+    /// [`traverse`](Self::traverse) with `N` stack entries in place, to test the spill.
+    #[cfg(test)]
+    fn traverse_with_stack<const N: usize>(
+        &self,
+        o: Vec3,
+        inv_d: Vec3,
+        t_max: &mut f32,
+        mut leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
+    ) {
+        if self.root == EMPTY {
+            return;
+        }
+        if self.root & LEAF != 0 {
+            let (first, count) = self.leaves[(self.root & !LEAF) as usize];
+            leaf(
+                (self.root & !LEAF) as usize,
+                first as usize,
+                count as usize,
+                t_max,
+            );
+            return;
+        }
+        let neg = |a: usize| inv_d[a] < 0.0 || (inv_d[a] == 0.0 && inv_d[a].is_sign_negative());
+        self.octant::<N>((neg(0), neg(1), neg(2)), o, inv_d, t_max, leaf);
+    }
+
     /// The leaves, as (first primitive slot, count), in the order of their indices.
     pub fn leaves(&self) -> &[(u32, u32)] {
         &self.leaves
+    }
+}
+
+/// A walk's stack of (node, entry distance): `N` entries in place, and more on the heap only
+/// when a walk needs them (a tree deeper than `N / 3` levels, and a ray that hits three or
+/// four children at many of its nodes), so that it never overflows and costs no allocation in
+/// the usual case.
+struct Stack<const N: usize> {
+    near: [(u32, f32); N],
+    spill: Vec<(u32, f32)>,
+    len: usize,
+}
+
+impl<const N: usize> Stack<N> {
+    #[inline(always)]
+    fn new() -> Self {
+        Self {
+            near: [(0, 0.0); N],
+            spill: Vec::new(),
+            len: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, e: (u32, f32)) {
+        if self.len < N {
+            self.near[self.len] = e;
+        } else {
+            self.spill.push(e);
+        }
+        self.len += 1;
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(u32, f32)> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        if self.len < N {
+            Some(self.near[self.len])
+        } else {
+            self.spill.pop()
+        }
     }
 }
 
@@ -391,13 +447,13 @@ mod tests {
     }
 
     /// Every leaf a ray reaches through one hierarchy it reaches through the other: the
-    /// four-wide tree tests the same boxes, with the short stack and with the full one.
+    /// four-wide tree tests the same boxes, whether its stack spills to the heap or not.
     #[test]
     fn visits_the_same_leaves_as_the_binary_tree() {
         let shallow = Bvh4::from_binary(&Bvh::build(&boxes(5000, 5000)));
         let deep = Bvh4::from_binary(&Bvh::build(&deep_boxes()));
-        assert!(3 * shallow.depth() <= SHORT_STACK, "{}", shallow.depth());
-        assert!(3 * deep.depth() > SHORT_STACK, "{}", deep.depth());
+        assert!(3 * shallow.depth() <= STACK, "{}", shallow.depth());
+        assert!(3 * deep.depth() > STACK, "{}", deep.depth());
         for n in [1usize, 2, 3, 7, 100, 5000, 0] {
             // n = 0 stands for the deep tree.
             let prims = if n == 0 {
@@ -441,6 +497,10 @@ mod tests {
                     })
                 });
                 let b = collect(&|f| wide.traverse(o, inv, &mut { f32::INFINITY }, f));
+                // With two entries in place, most walks spill to the heap.
+                let spilled =
+                    collect(&|f| wide.traverse_with_stack::<2>(o, inv, &mut { f32::INFINITY }, f));
+                assert_eq!(b, spilled, "n = {n}, o = {o}, d = {d}");
                 if bvh.nodes[0].is_leaf() {
                     // A lone leaf has no box in the wide tree; it is always visited.
                     assert!(b.len() == 1 && a.len() <= 1, "n = {n}");
