@@ -6,6 +6,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+mod common;
+
+use common::{files, sample_files, testdata};
 use proptest::prelude::*;
 use radiant_assets::Model;
 
@@ -21,31 +24,6 @@ fn count_panics() {
             default_hook(info);
         }));
     });
-}
-
-fn testdata() -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata/gltf");
-    assert!(
-        p.is_dir(),
-        "the shared test data is missing at {}",
-        p.display()
-    );
-    p
-}
-
-fn files(dir: &Path, out: &mut Vec<PathBuf>, suffixes: &[&str]) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            files(&p, out, suffixes);
-        } else if suffixes.iter().any(|s| p.to_string_lossy().ends_with(s)) {
-            out.push(p);
-        }
-    }
 }
 
 /// What an accepted file must satisfy: every mesh, material and transform is usable.
@@ -85,12 +63,7 @@ fn assert_sane(m: &Model, file: &Path) {
 fn every_sample_model_imports() {
     count_panics();
     let root = testdata();
-    let mut all = Vec::new();
-    for entry in std::fs::read_dir(&root).unwrap().flatten() {
-        if !entry.file_name().to_string_lossy().starts_with('_') {
-            files(&entry.path(), &mut all, &[".gltf", ".glb"]);
-        }
-    }
+    let all = sample_files();
     let mut table = Vec::new();
     for f in &all {
         let m = Model::load(f, None).unwrap_or_else(|e| panic!("{e}"));

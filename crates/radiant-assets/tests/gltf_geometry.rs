@@ -1,45 +1,15 @@
 //! glTF geometry against the real sample models and the conformance suite's invalid files in
 //! `../shared/testdata/gltf` (read in place, never copied).
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use common::{files, sample_files, testdata};
 use radiant_assets::gltf::load_flattened;
-
-fn testdata() -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata/gltf");
-    assert!(
-        p.is_dir(),
-        "the shared test data is missing at {}",
-        p.display()
-    );
-    p
-}
-
-fn gltf_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            gltf_files(&p, out);
-        } else if matches!(p.extension().and_then(|e| e.to_str()), Some("gltf" | "glb")) {
-            out.push(p);
-        }
-    }
-}
 
 #[test]
 fn every_sample_model_flattens_to_triangles() {
     let root = testdata();
-    let mut files = Vec::new();
-    for entry in std::fs::read_dir(&root).unwrap().flatten() {
-        let name = entry.file_name().to_string_lossy().into_owned();
-        if !name.starts_with('_') {
-            gltf_files(&entry.path(), &mut files);
-        }
-    }
+    let files = sample_files();
     assert!(files.len() > 60, "found only {} sample files", files.len());
     let mut loaded = 0;
     let mut without_triangles = Vec::new();
@@ -80,11 +50,11 @@ fn no_invalid_file_panics() {
         PANICS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
         default_hook(info);
     }));
-    let mut files = Vec::new();
-    gltf_files(&testdata().join("_tricky"), &mut files);
-    assert!(files.len() > 100, "found only {} files", files.len());
+    let mut paths = Vec::new();
+    files(&testdata().join("_tricky"), &mut paths, &[".gltf", ".glb"]);
+    assert!(paths.len() > 100, "found only {} files", paths.len());
     let (mut ok, mut errors) = (0, 0);
-    for f in &files {
+    for f in &paths {
         match load_flattened(f, None) {
             Ok(_) => ok += 1,
             Err(e) => {
@@ -100,7 +70,7 @@ fn no_invalid_file_panics() {
     let panics = PANICS.load(std::sync::atomic::Ordering::SeqCst);
     println!(
         "{} invalid or edge-case files: {ok} read, {errors} rejected with an error, {panics} panics",
-        files.len()
+        paths.len()
     );
     assert_eq!(
         panics, 0,

@@ -100,7 +100,8 @@ pub fn intersect_triangle(
     p1: Vec3,
     p2: Vec3,
 ) -> Option<TriangleHit> {
-    if certainly_misses(r, p0, p1, p2) {
+    // The f32 pre-test that meshes run four at a time, on this triangle alone.
+    if packet_candidates(r, &TrianglePacket::new(&[[p0, p1, p2]]), 1) == 0 {
         return None;
     }
     intersect_exact(r, t_max, p0, p1, p2)
@@ -168,39 +169,6 @@ fn intersect_exact(r: &RayPrep, t_max: f32, p0: Vec3, p1: Vec3, p2: Vec3) -> Opt
     })
 }
 
-/// A quick f32 test: `true` only when the exact (f64) edge functions would surely have mixed
-/// signs, because two f32 edge functions of opposite signs both exceed the bound on their
-/// rounding error (pbrt-v4's δe). The answer never contradicts the exact test, so
-/// watertightness is kept; most triangles a ray is tested against are rejected here.
-#[inline(always)]
-fn certainly_misses(r: &RayPrep, p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
-    let tf = |p: Vec3| {
-        let z = p[r.kz] - r.o[r.kz];
-        (
-            (p[r.kx] - r.o[r.kx]) + r.sx * z,
-            (p[r.ky] - r.o[r.ky]) + r.sy * z,
-            z,
-        )
-    };
-    let (x0, y0, z0) = tf(p0);
-    let (x1, y1, z1) = tf(p1);
-    let (x2, y2, z2) = tf(p2);
-    let e0 = x1 * y2 - y1 * x2;
-    let e1 = x2 * y0 - y2 * x0;
-    let e2 = x0 * y1 - y0 * x1;
-    let max_z = z0.abs().max(z1.abs()).max(z2.abs());
-    let max_x = x0.abs().max(x1.abs()).max(x2.abs());
-    let max_y = y0.abs().max(y1.abs()).max(y2.abs());
-    // Errors of the f32 shear (γ₅ as in pbrt, one more γ for the subtraction from the origin),
-    // then of the edge function's products and difference; doubled for margin.
-    let dx = gamma(6) * (max_x + max_z);
-    let dy = gamma(6) * (max_y + max_z);
-    let de = 4.0 * (gamma(3) * max_x * max_y + dy * max_x + dx * max_y) + f32::MIN_POSITIVE;
-    let neg = e0 < -de || e1 < -de || e2 < -de;
-    let pos = e0 > de || e1 > de || e2 > de;
-    neg && pos
-}
-
 /// Four triangles in structure-of-arrays form: `p[vertex][axis]` holds that coordinate of
 /// that vertex for each of the four, one per lane. Unused lanes hold zeros.
 #[derive(Clone, Copy, Debug)]
@@ -243,8 +211,11 @@ impl TrianglePacket {
     }
 }
 
-/// [`certainly_misses`] for four triangles at once, lane for lane the same arithmetic: a bit
-/// per lane in `lanes` whose triangle the ray may hit.
+/// A quick f32 test of four triangles at once: a bit per lane in `lanes` whose triangle the ray
+/// may hit. A lane is dropped only when the exact (f64) edge functions would surely have mixed
+/// signs, because two f32 edge functions of opposite signs both exceed the bound on their
+/// rounding error (pbrt-v4's δe). The answer never contradicts the exact test, so
+/// watertightness is kept; most triangles a ray is tested against are dropped here.
 #[inline(always)]
 fn packet_candidates(r: &RayPrep, pk: &TrianglePacket, lanes: u32) -> u32 {
     let (kx, ky, kz) = (r.kx, r.ky, r.kz);
@@ -266,6 +237,8 @@ fn packet_candidates(r: &RayPrep, pk: &TrianglePacket, lanes: u32) -> u32 {
     let max_z = z0.abs().max(z1.abs()).max(z2.abs());
     let max_x = x0.abs().max(x1.abs()).max(x2.abs());
     let max_y = y0.abs().max(y1.abs()).max(y2.abs());
+    // Errors of the f32 shear (γ₅ as in pbrt, one more γ for the subtraction from the origin),
+    // then of the edge function's products and difference; doubled for margin.
     let dx = gamma(6) * (max_x + max_z);
     let dy = gamma(6) * (max_y + max_z);
     let de = 4.0 * (gamma(3) * max_x * max_y + dy * max_x + dx * max_y) + f32::MIN_POSITIVE;
@@ -430,9 +403,10 @@ mod tests {
     use super::*;
     use crate::sampling::Rng;
 
-    /// The four-wide pre-test keeps every triangle the scalar one keeps, lane for lane.
+    /// The four-wide pre-test decides each lane as it decides that triangle alone, and never
+    /// drops a triangle the exact test hits.
     #[test]
-    fn packet_pre_test_agrees_with_the_scalar_one() {
+    fn packet_pre_test_is_lane_for_lane_and_conservative() {
         let mut rng = Rng::new(11, 3);
         let mut v = || Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 2.0 - Vec3::ONE;
         let mut kept = 0;
@@ -447,16 +421,17 @@ mod tests {
             let lanes = (1u32 << tris.len()) - 1;
             let m = packet_candidates(&r, &pk, lanes);
             for (lane, t) in tris.iter().enumerate() {
-                let scalar = !certainly_misses(&r, t[0], t[1], t[2]);
-                assert_eq!(m >> lane & 1 == 1, scalar, "triangle {t:?}, ray {ray:?}");
+                let alone = packet_candidates(&r, &TrianglePacket::new(&[*t]), 1) == 1;
+                assert_eq!(m >> lane & 1 == 1, alone, "triangle {t:?}, ray {ray:?}");
                 assert_eq!(pk.triangle(lane), *t);
-                kept += scalar as usize;
+                // Never a triangle that the exact test hits.
+                let exact = intersect_exact(&r, f32::INFINITY, t[0], t[1], t[2]).is_some();
+                assert!(alone || !exact, "triangle {t:?}, ray {ray:?}");
+                kept += alone as usize;
             }
             assert_eq!(m & !lanes, 0);
         }
-        println!(
-            "four-wide pre-test: {kept} of the triangles kept, in agreement with the scalar one"
-        );
+        println!("four-wide pre-test: {kept} of the triangles kept, each as when tested alone");
         // Neither all nor none: the test decides something.
         assert!(kept > 5000 && kept < 40_000, "{kept} kept");
     }

@@ -151,6 +151,19 @@ impl Bvh4 {
         o: Vec3,
         inv_d: Vec3,
         t_max: &mut f32,
+        leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
+    ) {
+        self.traverse_with_stack::<STACK>(o, inv_d, t_max, leaf);
+    }
+
+    /// [`traverse`](Self::traverse) with `N` stack entries in place (tests use few, so that
+    /// walks spill).
+    #[inline(always)]
+    fn traverse_with_stack<const N: usize>(
+        &self,
+        o: Vec3,
+        inv_d: Vec3,
+        t_max: &mut f32,
         mut leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
     ) {
         if self.root == EMPTY {
@@ -167,7 +180,7 @@ impl Bvh4 {
         // One walk per octant of directions, so that which plane of each slab is near is a
         // constant (a negative zero counts as negative: its inverse is −∞).
         let neg = |a: usize| inv_d[a] < 0.0 || (inv_d[a] == 0.0 && inv_d[a].is_sign_negative());
-        self.octant::<STACK>((neg(0), neg(1), neg(2)), o, inv_d, t_max, leaf);
+        self.octant::<N>((neg(0), neg(1), neg(2)), o, inv_d, t_max, leaf);
     }
 
     #[inline(always)]
@@ -278,32 +291,6 @@ impl Bvh4 {
             }
             return;
         }
-    }
-
-    /// [`traverse`](Self::traverse) with `N` stack entries in place, to test the spill.
-    #[cfg(test)]
-    fn traverse_with_stack<const N: usize>(
-        &self,
-        o: Vec3,
-        inv_d: Vec3,
-        t_max: &mut f32,
-        mut leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
-    ) {
-        if self.root == EMPTY {
-            return;
-        }
-        if self.root & LEAF != 0 {
-            let (first, count) = self.leaves[(self.root & !LEAF) as usize];
-            leaf(
-                (self.root & !LEAF) as usize,
-                first as usize,
-                count as usize,
-                t_max,
-            );
-            return;
-        }
-        let neg = |a: usize| inv_d[a] < 0.0 || (inv_d[a] == 0.0 && inv_d[a].is_sign_negative());
-        self.octant::<N>((neg(0), neg(1), neg(2)), o, inv_d, t_max, leaf);
     }
 
     /// The leaves, as (first primitive slot, count), in the order of their indices.
