@@ -34,8 +34,10 @@ impl RayPrep {
     /// Prepares `ray`. A zero direction gives a ray that hits nothing.
     #[inline]
     pub fn new(ray: &Ray) -> Self {
-        let d = ray.d;
-        let a = d.abs();
+        // Arrays, not `Vec3`s: glam indexes a `Vec3` with a `match`, a branch per access.
+        let d = ray.d.to_array();
+        let o = ray.o.to_array();
+        let a = ray.d.abs();
         let kz = if a.x > a.y {
             if a.x > a.z { 0 } else { 2 }
         } else if a.y > a.z {
@@ -49,19 +51,15 @@ impl RayPrep {
         let (sx, sy) = (-d[kx] / dz, -d[ky] / dz);
         Self {
             o: ray.o,
-            d,
-            inv_d: (Vec3A::ONE / Vec3A::from(d)).into(),
+            d: ray.d,
+            inv_d: (Vec3A::ONE / Vec3A::from(ray.d)).into(),
             kx,
             ky,
             kz,
             sx,
             sy,
             sz: 1.0 / dz,
-            o4: [
-                Vec4::splat(ray.o[kx]),
-                Vec4::splat(ray.o[ky]),
-                Vec4::splat(ray.o[kz]),
-            ],
+            o4: [Vec4::splat(o[kx]), Vec4::splat(o[ky]), Vec4::splat(o[kz])],
             s4: [Vec4::splat(sx), Vec4::splat(sy)],
         }
     }
@@ -104,22 +102,23 @@ pub fn intersect_triangle(
     if packet_candidates(r, &TrianglePacket::new(&[[p0, p1, p2]]), 1) == 0 {
         return None;
     }
-    intersect_exact(r, t_max, p0, p1, p2)
+    intersect_exact(r, t_max, &[p0.to_array(), p1.to_array(), p2.to_array()])
 }
 
 /// The exact (f64) part of [`intersect_triangle`], for triangles the f32 pre-test kept.
 #[inline(always)]
-fn intersect_exact(r: &RayPrep, t_max: f32, p0: Vec3, p1: Vec3, p2: Vec3) -> Option<TriangleHit> {
+fn intersect_exact(r: &RayPrep, t_max: f32, p: &Tri) -> Option<TriangleHit> {
     let (kx, ky, kz) = (r.kx, r.ky, r.kz);
-    let (ox, oy, oz) = (r.o[kx] as f64, r.o[ky] as f64, r.o[kz] as f64);
+    let o = r.o.to_array();
+    let (ox, oy, oz) = (o[kx] as f64, o[ky] as f64, o[kz] as f64);
     let (sx, sy, sz) = (r.sx as f64, r.sy as f64, r.sz as f64);
-    let tf = |p: Vec3| {
+    let tf = |p: &[f32; 3]| {
         let z = p[kz] as f64 - oz;
         (p[kx] as f64 - ox + sx * z, p[ky] as f64 - oy + sy * z, z)
     };
-    let (x0, y0, z0) = tf(p0);
-    let (x1, y1, z1) = tf(p1);
-    let (x2, y2, z2) = tf(p2);
+    let (x0, y0, z0) = tf(&p[0]);
+    let (x1, y1, z1) = tf(&p[1]);
+    let (x2, y2, z2) = tf(&p[2]);
     let e0 = x1 * y2 - y1 * x2;
     let e1 = x2 * y0 - y2 * x0;
     let e2 = x0 * y1 - y0 * x1;
@@ -169,12 +168,15 @@ fn intersect_exact(r: &RayPrep, t_max: f32, p0: Vec3, p1: Vec3, p2: Vec3) -> Opt
     })
 }
 
+/// A triangle's corners, as arrays (indexed by a runtime axis without a branch).
+type Tri = [[f32; 3]; 3];
+
 /// Four triangles in structure-of-arrays form: `p[vertex][axis]` holds that coordinate of
 /// that vertex for each of the four, one per lane. Unused lanes hold zeros.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(16))]
 struct TrianglePacket {
-    p: [[Vec4; 3]; 3],
+    p: [[[f32; 4]; 3]; 3],
 }
 
 impl TrianglePacket {
@@ -188,21 +190,19 @@ impl TrianglePacket {
                 }
             }
         }
-        Self {
-            p: p.map(|v| v.map(Vec4::from_array)),
-        }
+        Self { p }
     }
 
     /// Corner `v` of the triangle in `lane`.
     #[inline(always)]
-    fn corner(&self, v: usize, lane: usize) -> Vec3 {
+    fn corner(&self, v: usize, lane: usize) -> [f32; 3] {
         let c = &self.p[v];
-        Vec3::new(c[0][lane], c[1][lane], c[2][lane])
+        [c[0][lane], c[1][lane], c[2][lane]]
     }
 
     /// The triangle in `lane`.
     #[inline(always)]
-    fn triangle(&self, lane: usize) -> [Vec3; 3] {
+    fn triangle(&self, lane: usize) -> Tri {
         [
             self.corner(0, lane),
             self.corner(1, lane),
@@ -220,11 +220,11 @@ impl TrianglePacket {
 fn packet_candidates(r: &RayPrep, pk: &TrianglePacket, lanes: u32) -> u32 {
     let (kx, ky, kz) = (r.kx, r.ky, r.kz);
     assert!(kx < 3 && ky < 3 && kz < 3);
-    let tf = |v: &[Vec4; 3]| {
-        let z = v[kz] - r.o4[2];
+    let tf = |v: &[[f32; 4]; 3]| {
+        let z = Vec4::from_array(v[kz]) - r.o4[2];
         (
-            (v[kx] - r.o4[0]) + r.s4[0] * z,
-            (v[ky] - r.o4[1]) + r.s4[1] * z,
+            (Vec4::from_array(v[kx]) - r.o4[0]) + r.s4[0] * z,
+            (Vec4::from_array(v[ky]) - r.o4[1]) + r.s4[1] * z,
             z,
         )
     };
@@ -345,7 +345,7 @@ impl TriangleBlas {
         leaf: usize,
         first: usize,
         count: usize,
-        mut hit: impl FnMut(usize, Vec3, Vec3, Vec3) -> bool,
+        mut hit: impl FnMut(usize, &Tri) -> bool,
     ) -> bool {
         let base = self.leaf_packets[leaf] as usize;
         let packets = &self.packets[base..base + count.div_ceil(4)];
@@ -355,8 +355,7 @@ impl TriangleBlas {
             while m != 0 {
                 let lane = m.trailing_zeros() as usize;
                 m &= m - 1;
-                let [a, b, c] = pk.triangle(lane);
-                if hit(first + 4 * k + lane, a, b, c) {
+                if hit(first + 4 * k + lane, &pk.triangle(lane)) {
                     return true;
                 }
             }
@@ -371,8 +370,8 @@ impl TriangleBlas {
         let mut t = t_max;
         self.wide
             .traverse(r.o, r.inv_d, &mut t, |leaf, first, count, t_max| {
-                self.candidates(r, leaf, first, count, |slot, a, b, c| {
-                    if let Some(h) = intersect_exact(r, *t_max, a, b, c) {
+                self.candidates(r, leaf, first, count, |slot, tri| {
+                    if let Some(h) = intersect_exact(r, *t_max, tri) {
                         *t_max = h.t;
                         best = Some((slot, h));
                     }
@@ -389,8 +388,8 @@ impl TriangleBlas {
         let mut hit = false;
         self.wide
             .traverse(r.o, r.inv_d, &mut t, |leaf, first, count, t_max| {
-                hit = self.candidates(r, leaf, first, count, |_, a, b, c| {
-                    intersect_exact(r, *t_max, a, b, c).is_some()
+                hit = self.candidates(r, leaf, first, count, |_, tri| {
+                    intersect_exact(r, *t_max, tri).is_some()
                 });
                 hit
             });
@@ -423,9 +422,10 @@ mod tests {
             for (lane, t) in tris.iter().enumerate() {
                 let alone = packet_candidates(&r, &TrianglePacket::new(&[*t]), 1) == 1;
                 assert_eq!(m >> lane & 1 == 1, alone, "triangle {t:?}, ray {ray:?}");
-                assert_eq!(pk.triangle(lane), *t);
+                let tri = t.map(|c| c.to_array());
+                assert_eq!(pk.triangle(lane), tri);
                 // Never a triangle that the exact test hits.
-                let exact = intersect_exact(&r, f32::INFINITY, t[0], t[1], t[2]).is_some();
+                let exact = intersect_exact(&r, f32::INFINITY, &tri).is_some();
                 assert!(alone || !exact, "triangle {t:?}, ray {ray:?}");
                 kept += alone as usize;
             }

@@ -178,9 +178,16 @@ impl Bvh4 {
             return;
         }
         // One walk per octant of directions, so that which plane of each slab is near is a
-        // constant (a negative zero counts as negative: its inverse is −∞).
-        let neg = |a: usize| inv_d[a] < 0.0 || (inv_d[a] == 0.0 && inv_d[a].is_sign_negative());
-        self.octant::<N>((neg(0), neg(1), neg(2)), o, inv_d, t_max, leaf);
+        // constant. The sign bits decide, without a branch (a negative zero counts as
+        // negative: its inverse is −∞).
+        let neg = inv_d.is_negative_bitmask();
+        self.octant::<N>(
+            (neg & 1 != 0, neg & 2 != 0, neg & 4 != 0),
+            o,
+            inv_d,
+            t_max,
+            leaf,
+        );
     }
 
     #[inline(always)]
