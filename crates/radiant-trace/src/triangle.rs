@@ -335,7 +335,7 @@ impl TriangleBlas {
         self.prim.len()
     }
 
-    /// Calls `hit(slot, p0, p1, p2)` for each triangle of leaf `leaf` (slots `first..first +
+    /// Calls `hit(slot, triangle)` for each triangle of leaf `leaf` (slots `first..first +
     /// count`) that the f32 pre-test cannot rule out, in slot order; stops when it returns
     /// `true`.
     #[inline(always)]
@@ -431,7 +431,6 @@ mod tests {
             }
             assert_eq!(m & !lanes, 0);
         }
-        println!("four-wide pre-test: {kept} of the triangles kept, each as when tested alone");
         // Neither all nor none: the test decides something.
         assert!(kept > 5000 && kept < 40_000, "{kept} kept");
     }

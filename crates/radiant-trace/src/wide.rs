@@ -178,36 +178,17 @@ impl Bvh4 {
             return;
         }
         // One walk per octant of directions, so that which plane of each slab is near is a
-        // constant. The sign bits decide, without a branch (a negative zero counts as
-        // negative: its inverse is −∞).
-        let neg = inv_d.is_negative_bitmask();
-        self.octant::<N>(
-            (neg & 1 != 0, neg & 2 != 0, neg & 4 != 0),
-            o,
-            inv_d,
-            t_max,
-            leaf,
-        );
-    }
-
-    #[inline(always)]
-    fn octant<const N: usize>(
-        &self,
-        octant: (bool, bool, bool),
-        o: Vec3,
-        inv_d: Vec3,
-        t_max: &mut f32,
-        leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
-    ) {
-        match octant {
-            (false, false, false) => self.walk::<0, 0, 0, N>(o, inv_d, t_max, leaf),
-            (true, false, false) => self.walk::<3, 0, 0, N>(o, inv_d, t_max, leaf),
-            (false, true, false) => self.walk::<0, 3, 0, N>(o, inv_d, t_max, leaf),
-            (true, true, false) => self.walk::<3, 3, 0, N>(o, inv_d, t_max, leaf),
-            (false, false, true) => self.walk::<0, 0, 3, N>(o, inv_d, t_max, leaf),
-            (true, false, true) => self.walk::<3, 0, 3, N>(o, inv_d, t_max, leaf),
-            (false, true, true) => self.walk::<0, 3, 3, N>(o, inv_d, t_max, leaf),
-            (true, true, true) => self.walk::<3, 3, 3, N>(o, inv_d, t_max, leaf),
+        // constant. The sign bits (x in bit 0, y in 1, z in 2) pick it, without a branch per
+        // axis; a negative zero counts as negative, since its inverse is −∞.
+        match inv_d.is_negative_bitmask() {
+            0 => self.walk::<0, 0, 0, N>(o, inv_d, t_max, leaf),
+            1 => self.walk::<3, 0, 0, N>(o, inv_d, t_max, leaf),
+            2 => self.walk::<0, 3, 0, N>(o, inv_d, t_max, leaf),
+            3 => self.walk::<3, 3, 0, N>(o, inv_d, t_max, leaf),
+            4 => self.walk::<0, 0, 3, N>(o, inv_d, t_max, leaf),
+            5 => self.walk::<3, 0, 3, N>(o, inv_d, t_max, leaf),
+            6 => self.walk::<0, 3, 3, N>(o, inv_d, t_max, leaf),
+            _ => self.walk::<3, 3, 3, N>(o, inv_d, t_max, leaf),
         }
     }
 
@@ -444,10 +425,6 @@ mod tests {
     /// four-wide tree tests the same boxes, whether its stack spills to the heap or not.
     #[test]
     fn visits_the_same_leaves_as_the_binary_tree() {
-        let shallow = Bvh4::from_binary(&Bvh::build(&boxes(5000, 5000)));
-        let deep = Bvh4::from_binary(&Bvh::build(&deep_boxes()));
-        assert!(3 * shallow.depth() <= STACK, "{}", shallow.depth());
-        assert!(3 * deep.depth() > STACK, "{}", deep.depth());
         for n in [1usize, 2, 3, 7, 100, 5000, 0] {
             // n = 0 stands for the deep tree.
             let prims = if n == 0 {
@@ -457,6 +434,12 @@ mod tests {
             };
             let bvh = Bvh::build(&prims);
             let wide = Bvh4::from_binary(&bvh);
+            // The shallow tree's walks fit in place; the deep tree's can spill.
+            match n {
+                5000 => assert!(3 * wide.depth() <= STACK, "{}", wide.depth()),
+                0 => assert!(3 * wide.depth() > STACK, "{}", wide.depth()),
+                _ => {}
+            }
             let mut rng = Rng::new(7, n as u64);
             let mut reached = 0;
             for _ in 0..500 {
