@@ -251,7 +251,10 @@ proptest! {
         let out = dir.join(path.file_name().unwrap());
         std::fs::write(&out, &bytes).unwrap();
         let before = PANICS.load(Ordering::SeqCst);
-        if let Ok(m) = Model::load(&out, None) {
+        let loaded = Model::load(&out, None);
+        // Nothing is left in the temporary directory, whatever the case's outcome.
+        std::fs::remove_dir_all(&dir).ok();
+        if let Ok(m) = loaded {
             assert_sane(&m, &out);
         }
         prop_assert_eq!(PANICS.load(Ordering::SeqCst), before, "the importer panicked on a mutation of {}", path.display());
