@@ -252,7 +252,8 @@ proptest! {
         std::fs::write(&out, &bytes).unwrap();
         let before = PANICS.load(Ordering::SeqCst);
         let loaded = Model::load(&out, None);
-        // Nothing is left in the temporary directory, whatever the case's outcome.
+        // Nothing is left in the temporary directory; a failing case is reported by its file
+        // and edits, which reproduce it.
         std::fs::remove_dir_all(&dir).ok();
         if let Ok(m) = loaded {
             assert_sane(&m, &out);
