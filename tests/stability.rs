@@ -235,8 +235,18 @@ fn all_finite(img: &radiant::image::Rgba32FImage) -> Result<(), String> {
     }
 }
 
+/// The seed of the random cases: fixed, so that every run (CI's included) tests the same
+/// cases and a failure reproduces, unless `PROPTEST_RNG_SEED` asks for others.
+fn seed() -> proptest::test_runner::RngSeed {
+    use proptest::test_runner::RngSeed;
+    match ProptestConfig::default().rng_seed {
+        RngSeed::Random => RngSeed::Fixed(0x57ab_1e00),
+        chosen => chosen,
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 192, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 192, failure_persistence: None, rng_seed: seed(), ..ProptestConfig::default() })]
 
     #[test]
     fn every_pass_gives_finite_pixels_on_hostile_scenes(

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 
 use base64::Engine;
 use glam::{Mat4, Vec2, Vec3};
+use gltf::accessor::{DataType, Dimensions};
 use radiant_scene::{Mesh, NormalWeighting};
 use thiserror::Error;
 
@@ -133,6 +134,15 @@ impl GltfFile {
                 ));
             }
             let stride = view.stride().unwrap_or(elem);
+            if stride < elem {
+                return Err(self.err(
+                    format!("bufferViews[{}]", view.index()),
+                    format!(
+                        "its byteStride of {stride} is less than the {elem}-byte elements of accessors[{}]",
+                        a.index()
+                    ),
+                ));
+            }
             if a.count() > 0 {
                 let end = a.offset() + stride * (a.count() - 1) + elem;
                 if end > view.length() {
@@ -205,8 +215,50 @@ impl GltfFile {
             self.check_accessor(&a, &format!("accessors[{}]", a.index()))?;
         }
         if let Some(a) = p.indices() {
-            self.check_accessor(&a, &format!("{jp}.indices (accessors[{}])", a.index()))?;
+            let at = format!("{jp}.indices (accessors[{}])", a.index());
+            self.check_accessor(&a, &at)?;
+            if !accessor_is(
+                &a,
+                &[DataType::U8, DataType::U16, DataType::U32],
+                Dimensions::Scalar,
+            ) {
+                return Err(self.err(
+                    at,
+                    format!(
+                        "is {}; indices must be SCALAR of unsigned byte, short or int",
+                        describe(&a)
+                    ),
+                ));
+            }
         }
+        if !accessor_is(&pos_acc, &[DataType::F32], Dimensions::Vec3) {
+            return Err(self.err(
+                format!("accessors[{}]", pos_acc.index()),
+                format!("is {}; POSITION must be VEC3 of float", describe(&pos_acc)),
+            ));
+        }
+        // The optional attributes radiant reads: one of the wrong type is left out with a
+        // warning (and computed where it can be), as unusable data is below.
+        let mut usable = |semantic: gltf::Semantic, types: &[DataType], dims: Dimensions| {
+            let a = p.get(&semantic)?;
+            if accessor_is(&a, types, dims) {
+                return Some(());
+            }
+            self.warnings.push(format!(
+                "{jp}: {} (accessors[{}]) is {}, which glTF does not allow; ignored",
+                semantic.to_string(),
+                a.index(),
+                describe(&a)
+            ));
+            None
+        };
+        let read_normals = usable(gltf::Semantic::Normals, &[DataType::F32], Dimensions::Vec3);
+        let read_uvs = usable(
+            gltf::Semantic::TexCoords(0),
+            &[DataType::F32, DataType::U8, DataType::U16],
+            Dimensions::Vec2,
+        );
+        let read_tangents = usable(gltf::Semantic::Tangents, &[DataType::F32], Dimensions::Vec4);
         let buffers = &self.buffers;
         let reader = p.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
         // The reader is bounds-checked above; the catch is a last line of defence against a
@@ -215,14 +267,15 @@ impl GltfFile {
             let positions: Option<Vec<Vec3>> = reader
                 .read_positions()
                 .map(|it| it.map(Vec3::from).collect());
-            let normals: Option<Vec<Vec3>> =
-                reader.read_normals().map(|it| it.map(Vec3::from).collect());
-            let uvs: Option<Vec<Vec2>> = reader
-                .read_tex_coords(0)
+            let normals: Option<Vec<Vec3>> = read_normals
+                .and_then(|()| reader.read_normals())
+                .map(|it| it.map(Vec3::from).collect());
+            let uvs: Option<Vec<Vec2>> = read_uvs
+                .and_then(|()| reader.read_tex_coords(0))
                 .map(|it| it.into_f32().map(Vec2::from).collect());
             let indices: Option<Vec<u32>> = reader.read_indices().map(|it| it.into_u32().collect());
-            let tangents: Option<Vec<glam::Vec4>> = reader
-                .read_tangents()
+            let tangents: Option<Vec<glam::Vec4>> = read_tangents
+                .and_then(|()| reader.read_tangents())
                 .map(|it| it.map(glam::Vec4::from).collect());
             (positions, normals, uvs, indices, tangents)
         }));
@@ -539,4 +592,32 @@ pub fn load_flattened(path: &Path, scene: Option<usize>) -> Result<(Mesh, Vec<St
         return Err(file.err(None, "the scene has no triangles"));
     }
     Ok((merged, file.warnings))
+}
+
+/// Whether accessor `a` holds `dims` of one of `types`. The `gltf` crate's readers assume the
+/// types glTF allows for each use, and panic on others.
+fn accessor_is(a: &gltf::Accessor<'_>, types: &[DataType], dims: Dimensions) -> bool {
+    types.contains(&a.data_type()) && a.dimensions() == dims
+}
+
+/// An accessor's shape and component type, as glTF names them: "VEC3 of float".
+fn describe(a: &gltf::Accessor<'_>) -> String {
+    let dims = match a.dimensions() {
+        Dimensions::Scalar => "SCALAR",
+        Dimensions::Vec2 => "VEC2",
+        Dimensions::Vec3 => "VEC3",
+        Dimensions::Vec4 => "VEC4",
+        Dimensions::Mat2 => "MAT2",
+        Dimensions::Mat3 => "MAT3",
+        Dimensions::Mat4 => "MAT4",
+    };
+    let ty = match a.data_type() {
+        DataType::I8 => "byte",
+        DataType::U8 => "unsigned byte",
+        DataType::I16 => "short",
+        DataType::U16 => "unsigned short",
+        DataType::U32 => "unsigned int",
+        DataType::F32 => "float",
+    };
+    format!("{dims} of {ty}")
 }

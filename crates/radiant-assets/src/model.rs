@@ -196,6 +196,20 @@ impl Model {
                     transform,
                 }));
             }
+            // `Image::source` unwraps these two, so they are checked first.
+            let json = &file.document.as_json().images[image.index()];
+            if json.buffer_view.is_some() && json.mime_type.is_none() {
+                return Err(err(
+                    Some(format!("images[{}]", image.index())),
+                    "is stored in a buffer view but has no mimeType".into(),
+                ));
+            }
+            if json.buffer_view.is_none() && json.uri.is_none() {
+                return Err(err(
+                    Some(format!("images[{}]", image.index())),
+                    "has neither a uri nor a bufferView".into(),
+                ));
+            }
             let bytes = match image.source() {
                 gltf::image::Source::View { view, .. } => {
                     let data = &file.buffers[view.buffer().index()];

@@ -225,8 +225,18 @@ fn fuzz_inputs() -> Vec<(PathBuf, Vec<u8>)> {
     .collect()
 }
 
+/// The seed of the random cases: fixed, so that every run (CI's included) tests the same
+/// cases and a failure reproduces, unless `PROPTEST_RNG_SEED` asks for others.
+fn seed() -> proptest::test_runner::RngSeed {
+    use proptest::test_runner::RngSeed;
+    match ProptestConfig::default().rng_seed {
+        RngSeed::Random => RngSeed::Fixed(0x6c7f_f022),
+        chosen => chosen,
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, rng_seed: seed(), ..ProptestConfig::default() })]
 
     /// Mutation fuzzing: flipped bytes, overwritten runs, truncations and insertions in real
     /// sample files never make the importer panic.

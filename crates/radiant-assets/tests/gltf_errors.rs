@@ -136,6 +136,109 @@ fn each_failure_names_the_file_and_the_cause() {
         error(&inf)
     );
 
+    // An accessor of a type glTF does not allow where it is used (the `gltf` crate's readers
+    // panic on these): the indices pointed at the float positions, a bit flip away in a real
+    // file.
+    let text = std::fs::read_to_string(&good).unwrap();
+    let float_indices = d.join("float-indices.gltf");
+    std::fs::write(
+        &float_indices,
+        text.replace(r#""indices":1"#, r#""indices":0"#),
+    )
+    .unwrap();
+    assert_eq!(
+        error(&float_indices),
+        format!(
+            "{}: meshes[0].primitives[0].indices (accessors[0]): is VEC3 of float; indices must be SCALAR of unsigned byte, short or int",
+            float_indices.display()
+        )
+    );
+    let int_positions = d.join("int-positions.gltf");
+    std::fs::write(
+        &int_positions,
+        text.replace(
+            r#""attributes":{"POSITION":0},"indices":1"#,
+            r#""attributes":{"POSITION":1}"#,
+        )
+        .replace(
+            r#""count":3,"type":"SCALAR"}"#,
+            r#""count":1,"type":"VEC3","min":[0,0,0],"max":[2,2,2]}"#,
+        ),
+    )
+    .unwrap();
+    assert_eq!(
+        error(&int_positions),
+        format!(
+            "{}: accessors[1]: is VEC3 of unsigned short; POSITION must be VEC3 of float",
+            int_positions.display()
+        )
+    );
+    let short_stride = d.join("short-stride.gltf");
+    std::fs::write(
+        &short_stride,
+        text.replace(
+            r#"{"buffer":0,"byteLength":36}"#,
+            r#"{"buffer":0,"byteLength":36,"byteStride":8}"#,
+        ),
+    )
+    .unwrap();
+    assert_eq!(
+        error(&short_stride),
+        format!(
+            "{}: bufferViews[0]: its byteStride of 8 is less than the 12-byte elements of accessors[0]",
+            short_stride.display()
+        )
+    );
+    for (image, cause) in [
+        (
+            r#"{"bufferView":1}"#,
+            "is stored in a buffer view but has no mimeType",
+        ),
+        (
+            r#"{"name":"nothing"}"#,
+            "has neither a uri nor a bufferView",
+        ),
+    ] {
+        let textured = triangle(
+            &d,
+            "image.gltf",
+            TRI,
+            [0, 1, 2],
+            &format!(
+                r#""images":[{image}],"textures":[{{"source":0}}],"materials":[{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}}}}],"#
+            ),
+            36,
+        );
+        assert_eq!(
+            error(&textured),
+            format!("{}: images[0]: {cause}", textured.display())
+        );
+    }
+    // An optional attribute of the wrong type is left out with a warning, and the normals are
+    // computed from the faces instead.
+    let bad_normals = d.join("bad-normals.gltf");
+    std::fs::write(
+        &bad_normals,
+        text.replace(
+            r#""attributes":{"POSITION":0}"#,
+            r#""attributes":{"POSITION":0,"NORMAL":1,"TEXCOORD_0":1}"#,
+        ),
+    )
+    .unwrap();
+    let m = Model::load(&bad_normals, None).unwrap();
+    assert_eq!(m.triangle_count(), 1);
+    let warned = |what: &str| {
+        m.warnings.iter().any(|w| {
+            w.contains(what)
+                && w.contains("(accessors[1]) is SCALAR of unsigned short, which glTF does not allow; ignored")
+        })
+    };
+    assert!(
+        warned(": NORMAL (") && warned(": TEXCOORD_0 ("),
+        "{:?}",
+        m.warnings
+    );
+
     let ext = triangle(
         &d,
         "ext.gltf",

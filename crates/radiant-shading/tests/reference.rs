@@ -254,8 +254,18 @@ fn scene() -> impl Strategy<Value = (Surface, Vec3, Material, Lobe, LightSet)> {
         })
 }
 
+/// The seed of the random cases: fixed, so that every run (CI's included) tests the same
+/// cases and a failure reproduces, unless `PROPTEST_RNG_SEED` asks for others.
+fn seed() -> proptest::test_runner::RngSeed {
+    use proptest::test_runner::RngSeed;
+    match ProptestConfig::default().rng_seed {
+        RngSeed::Random => RngSeed::Fixed(0x5ead_e125),
+        chosen => chosen,
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 4000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 4000, rng_seed: seed(), ..ProptestConfig::default() })]
 
     /// Finite, non-negative radiance for any finite input, including d → 0, grazing angles,
     /// zero-length vectors and e up to 10 000.
