@@ -266,13 +266,15 @@ pub struct TriangleBlas {
     pub bvh: Bvh,
     /// The same hierarchy collapsed to four children per node, which rays traverse.
     pub wide: Bvh4,
-    /// The triangles, in packets of four: each leaf of `wide` starts a new packet, so leaf
-    /// slot `first + 4k + lane` is lane `lane` of packet `leaf_packets[leaf] + k`.
+    /// The triangles, in packets of four: each leaf of `wide` starts a new packet (its
+    /// [`start`](crate::wide::WideLeaf::start)), and slot `4k + lane` is lane `lane` of
+    /// packet `k`.
     packets: Vec<TrianglePacket>,
-    /// Each leaf's first packet.
-    leaf_packets: Vec<u32>,
-    /// Leaf slot → the triangle's index in the mesh.
+    /// Slot → the triangle's index in the mesh; `u32::MAX` for the unused lanes of a leaf's
+    /// last packet.
     pub prim: Vec<u32>,
+    /// The number of triangles.
+    triangles: usize,
 }
 
 impl TriangleBlas {
@@ -310,52 +312,55 @@ impl TriangleBlas {
             })
             .collect();
         let bvh = Bvh::build_blocked(&bounds, 4);
-        let ordered: Vec<[Vec3; 3]> = bvh.order.iter().map(|&i| tris[i as usize]).collect();
-        drop(tris);
-        let prim = bvh.order.iter().map(|&i| ids[i as usize]).collect();
-        let wide = Bvh4::from_binary(&bvh);
-        let mut packets = Vec::with_capacity(ordered.len() / 2 + 1);
-        let mut leaf_packets = Vec::with_capacity(wide.leaves().len());
-        for &(first, count) in wide.leaves() {
-            leaf_packets.push(packets.len() as u32);
-            let leaf = &ordered[first as usize..(first + count) as usize];
-            packets.extend(leaf.chunks(4).map(TrianglePacket::new));
+        let wide = Bvh4::from_binary(&bvh, 4);
+        let mut packets = Vec::with_capacity(wide.block_count());
+        let mut prim = Vec::with_capacity(4 * wide.block_count());
+        for l in wide.leaves() {
+            debug_assert_eq!(packets.len(), l.start as usize);
+            let slots = &bvh.order[l.first as usize..(l.first + l.count) as usize];
+            for chunk in slots.chunks(4) {
+                let mut corners = [[Vec3::ZERO; 3]; 4];
+                for (c, &i) in corners.iter_mut().zip(chunk) {
+                    *c = tris[i as usize];
+                }
+                packets.push(TrianglePacket::new(&corners[..chunk.len()]));
+                prim.extend(chunk.iter().map(|&i| ids[i as usize]));
+                prim.extend(std::iter::repeat_n(u32::MAX, 4 - chunk.len()));
+            }
         }
         Self {
             wide,
             bvh,
             packets,
-            leaf_packets,
             prim,
+            triangles: tris.len(),
         }
     }
 
     /// The number of triangles.
     pub fn triangle_count(&self) -> usize {
-        self.prim.len()
+        self.triangles
     }
 
-    /// Calls `hit(slot, triangle)` for each triangle of leaf `leaf` (slots `first..first +
-    /// count`) that the f32 pre-test cannot rule out, in slot order; stops when it returns
-    /// `true`.
+    /// Calls `hit(slot, triangle)` for each triangle of the leaf whose `count` triangles
+    /// start at packet `start` that the f32 pre-test cannot rule out, in slot order; stops
+    /// when it returns `true`.
     #[inline(always)]
     fn candidates(
         &self,
         r: &RayPrep,
-        leaf: usize,
-        first: usize,
+        start: usize,
         count: usize,
         mut hit: impl FnMut(usize, &Tri) -> bool,
     ) -> bool {
-        let base = self.leaf_packets[leaf] as usize;
-        let packets = &self.packets[base..base + count.div_ceil(4)];
+        let packets = &self.packets[start..start + count.div_ceil(4)];
         for (k, pk) in packets.iter().enumerate() {
             let lanes = (1u32 << (count - 4 * k).min(4)) - 1;
             let mut m = packet_candidates(r, pk, lanes);
             while m != 0 {
                 let lane = m.trailing_zeros() as usize;
                 m &= m - 1;
-                if hit(first + 4 * k + lane, &pk.triangle(lane)) {
+                if hit(4 * (start + k) + lane, &pk.triangle(lane)) {
                     return true;
                 }
             }
@@ -363,14 +368,14 @@ impl TriangleBlas {
         false
     }
 
-    /// The nearest hit on `(0, t_max)`: the leaf slot and the hit.
+    /// The nearest hit on `(0, t_max)`: the slot (see [`prim`](Self::prim)) and the hit.
     #[inline]
     pub fn intersect(&self, r: &RayPrep, t_max: f32) -> Option<(usize, TriangleHit)> {
         let mut best = None;
         let mut t = t_max;
         self.wide
-            .traverse(r.o, r.inv_d, &mut t, |leaf, first, count, t_max| {
-                self.candidates(r, leaf, first, count, |slot, tri| {
+            .traverse(r.o, r.inv_d, &mut t, |start, count, t_max| {
+                self.candidates(r, start, count, |slot, tri| {
                     if let Some(h) = intersect_exact(r, *t_max, tri) {
                         *t_max = h.t;
                         best = Some((slot, h));
@@ -387,8 +392,8 @@ impl TriangleBlas {
         let mut t = t_max;
         let mut hit = false;
         self.wide
-            .traverse(r.o, r.inv_d, &mut t, |leaf, first, count, t_max| {
-                hit = self.candidates(r, leaf, first, count, |_, tri| {
+            .traverse(r.o, r.inv_d, &mut t, |start, count, t_max| {
+                hit = self.candidates(r, start, count, |_, tri| {
                     intersect_exact(r, *t_max, tri).is_some()
                 });
                 hit

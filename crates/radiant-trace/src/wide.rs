@@ -16,15 +16,23 @@
 
 use glam::{Vec3, Vec4};
 
-use crate::bvh::{Bvh, FAR_GROW};
+use crate::bvh::{Bvh, FAR_GROW, MAX_LEAF};
 
 /// Stack entries kept in place: enough for any walk of a tree of up to ten levels (three
 /// entries per level at most), and few enough that clearing them for each ray is a handful of
 /// stores rather than a call to `memset` (a 48-entry stack measured as slow as 192).
 const STACK: usize = 30;
 
-/// A child reference: an interior node's index, or (with this bit) a leaf's index.
+/// A child reference: an interior node's index, or (with this bit) a leaf. A leaf's reference
+/// holds its count less one in the three bits below this one, and its first block in the
+/// rest, so that reaching a leaf's primitives takes no lookup.
 const LEAF: u32 = 0x8000_0000;
+/// Where a leaf reference's count starts.
+const COUNT_SHIFT: u32 = 28;
+/// A leaf reference's first block.
+const START: u32 = (1 << COUNT_SHIFT) - 1;
+// Counts of 1 to 8 fit in the reference's three bits.
+const _: () = assert!(MAX_LEAF <= 8);
 /// An unused child slot.
 const EMPTY: u32 = u32::MAX;
 
@@ -40,12 +48,29 @@ struct Node4 {
     _pad: [u32; 3],
 }
 
-/// A four-wide hierarchy over the same leaves (and leaf order) as a [`Bvh`].
+/// One leaf of a [`Bvh4`]: a binary leaf, and where its blocks start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WideLeaf {
+    /// The binary leaf's first primitive slot (in [`Bvh::order`]).
+    pub first: u32,
+    /// Its number of primitives, 1 to [`MAX_LEAF`].
+    pub count: u32,
+    /// Its first block: the leaves' primitives are laid out in blocks of the size given to
+    /// [`Bvh4::from_binary`], each leaf starting a new block, in the order of
+    /// [`Bvh4::leaves`]. The walk hands a leaf to its caller by this and the count.
+    pub start: u32,
+}
+
+/// A four-wide hierarchy over the same leaves as a [`Bvh`].
 #[derive(Clone, Debug, Default)]
 pub struct Bvh4 {
     nodes: Vec<Node4>,
-    /// Leaves: the first primitive slot and the count.
-    leaves: Vec<(u32, u32)>,
+    /// The leaves, in the order their blocks are laid out.
+    leaves: Vec<WideLeaf>,
+    /// Primitives per block.
+    block: u32,
+    /// Blocks used so far.
+    blocks: u32,
     /// The root: an interior node, a leaf (a hierarchy of one leaf), or [`EMPTY`].
     root: u32,
     /// Interior levels on the longest path from the root: a walk pushes at most three entries
@@ -55,11 +80,19 @@ pub struct Bvh4 {
 
 impl Bvh4 {
     /// Collapses `bvh`: every interior node takes the children of its largest interior
-    /// children until it has four.
-    pub fn from_binary(bvh: &Bvh) -> Self {
+    /// children until it has four. Each leaf's primitives will be stored from a new block of
+    /// `block` primitives (see [`WideLeaf::start`]).
+    ///
+    /// # Panics
+    ///
+    /// If the leaves need 2²⁸ blocks or more (a mesh of more than a billion triangles in
+    /// blocks of four), which a leaf reference cannot address.
+    pub fn from_binary(bvh: &Bvh, block: usize) -> Self {
         let mut out = Self {
             nodes: Vec::with_capacity(bvh.nodes.len() / 3 + 1),
             leaves: Vec::with_capacity(bvh.nodes.len() / 2 + 1),
+            block: block.max(1) as u32,
+            blocks: 0,
             root: EMPTY,
             depth: 0,
         };
@@ -80,13 +113,29 @@ impl Bvh4 {
         self.depth
     }
 
+    /// The number of blocks the leaves take, each starting a new one.
+    pub fn block_count(&self) -> usize {
+        self.blocks as usize
+    }
+
     /// Emits binary node `i` and everything below it; returns its reference.
     fn collapse(&mut self, bvh: &Bvh, i: usize, level: usize) -> u32 {
         let n = &bvh.nodes[i];
         if n.is_leaf() {
-            let r = self.leaves.len() as u32 | LEAF;
-            self.leaves.push((n.a(), n.b()));
-            return r;
+            let (first, count) = (n.a(), n.b());
+            debug_assert!((1..=MAX_LEAF as u32).contains(&count));
+            let start = self.blocks;
+            assert!(
+                start <= START,
+                "a four-wide BVH addresses at most 2^28 blocks of primitives"
+            );
+            self.blocks += count.div_ceil(self.block);
+            self.leaves.push(WideLeaf {
+                first,
+                count,
+                start,
+            });
+            return LEAF | (count.max(1) - 1) << COUNT_SHIFT | start;
         }
         // Open the child with the largest surface area until there are four.
         let mut kids: Vec<usize> = vec![n.a() as usize, n.a() as usize + 1];
@@ -138,9 +187,8 @@ impl Bvh4 {
     }
 
     /// As [`Bvh::traverse`]: visits the leaves a ray may hit, nearest box first, calling
-    /// `leaf(index, first, count, t_max)` with the leaf's index (its position in
-    /// [`leaves`](Self::leaves)) and its primitive slots; `leaf` may shrink `t_max` and returns
-    /// `true` to stop.
+    /// `leaf(start, count, t_max)` with the leaf's first block and its number of primitives
+    /// (see [`WideLeaf`]); `leaf` may shrink `t_max` and returns `true` to stop.
     ///
     /// As in Embree's single-ray kernels, a node with one hit child is descended into without
     /// touching the stack, one with two pushes only the farther, and only three or four hits
@@ -151,7 +199,7 @@ impl Bvh4 {
         o: Vec3,
         inv_d: Vec3,
         t_max: &mut f32,
-        leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
+        leaf: impl FnMut(usize, usize, &mut f32) -> bool,
     ) {
         self.traverse_with_stack::<STACK>(o, inv_d, t_max, leaf);
     }
@@ -164,7 +212,7 @@ impl Bvh4 {
         o: Vec3,
         inv_d: Vec3,
         t_max: &mut f32,
-        mut leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
+        mut leaf: impl FnMut(usize, usize, &mut f32) -> bool,
     ) {
         if self.root == EMPTY {
             return;
@@ -172,9 +220,8 @@ impl Bvh4 {
         if self.root & LEAF != 0 {
             // A lone leaf (a mesh of a few triangles) has no box of its own: the caller's
             // primitive tests decide, and no stack is needed.
-            let index = (self.root & !LEAF) as usize;
-            let (first, count) = self.leaves[index];
-            leaf(index, first as usize, count as usize, t_max);
+            let (start, count) = leaf_of(self.root);
+            leaf(start, count, t_max);
             return;
         }
         // One walk per octant of directions, so that which plane of each slab is near is a
@@ -201,7 +248,7 @@ impl Bvh4 {
         o: Vec3,
         inv_d: Vec3,
         t_max: &mut f32,
-        mut leaf: impl FnMut(usize, usize, usize, &mut f32) -> bool,
+        mut leaf: impl FnMut(usize, usize, &mut f32) -> bool,
     ) {
         let rays = Rays::new(o, inv_d);
         // A ray that misses the root's four boxes (most primary rays around a model) returns
@@ -264,9 +311,8 @@ impl Bvh4 {
                 cur = hits[0].0;
             }
             if cur & LEAF != 0 {
-                let index = (cur & !LEAF) as usize;
-                let (first, count) = self.leaves[index];
-                if leaf(index, first as usize, count as usize, t_max) {
+                let (start, count) = leaf_of(cur);
+                if leaf(start, count, t_max) {
                     return;
                 }
             }
@@ -281,10 +327,16 @@ impl Bvh4 {
         }
     }
 
-    /// The leaves, as (first primitive slot, count), in the order of their indices.
-    pub fn leaves(&self) -> &[(u32, u32)] {
+    /// The leaves, in the order their blocks are laid out.
+    pub fn leaves(&self) -> &[WideLeaf] {
         &self.leaves
     }
+}
+
+/// A leaf reference's first block and count.
+#[inline(always)]
+fn leaf_of(r: u32) -> (usize, usize) {
+    ((r & START) as usize, ((r >> COUNT_SHIFT & 7) + 1) as usize)
 }
 
 /// A walk's stack of (node, entry distance): `N` entries in place, and more on the heap only
@@ -390,7 +442,7 @@ mod tests {
     use crate::sampling::Rng;
 
     /// A leaf callback, and a walk that calls it.
-    type Visit<'a> = &'a mut dyn FnMut(usize, usize, usize, &mut f32) -> bool;
+    type Visit<'a> = &'a mut dyn FnMut(usize, usize, &mut f32) -> bool;
     type Walk<'a> = &'a dyn Fn(Visit<'_>);
 
     fn boxes(n: usize, seed: u64) -> Vec<PrimBounds> {
@@ -433,7 +485,19 @@ mod tests {
                 boxes(n, n as u64)
             };
             let bvh = Bvh::build(&prims);
-            let wide = Bvh4::from_binary(&bvh);
+            let wide = Bvh4::from_binary(&bvh, 4);
+            // Blocks of four, each leaf starting its own, in the order of `leaves`.
+            let mut next = 0;
+            for l in wide.leaves() {
+                assert_eq!(l.start, next);
+                next += l.count.div_ceil(4);
+            }
+            assert_eq!(wide.block_count(), next as usize);
+            let by_start: std::collections::HashMap<usize, WideLeaf> = wide
+                .leaves()
+                .iter()
+                .map(|l| (l.start as usize, *l))
+                .collect();
             // The shallow tree's walks fit in place; the deep tree's can spill.
             match n {
                 5000 => assert!(3 * wide.depth() <= STACK, "{}", wide.depth()),
@@ -455,28 +519,31 @@ mod tests {
                     d = Vec3::new(d.x, 0.0, -0.0);
                 }
                 let inv = Vec3::ONE / d;
-                let collect = |visit: Walk<'_>| {
+                // Leaves as the binary tree knows them, (first slot, count); the wide walk's
+                // (first block, count) is mapped to its binary leaf.
+                let collect = |visit: Walk<'_>, wide_walk: bool| {
                     let mut v = Vec::new();
-                    visit(&mut |i, f, c, _| {
-                        // The binary walk has no leaf indices; the wide one's must match.
-                        if i != usize::MAX {
-                            assert_eq!(wide.leaves()[i], (f as u32, c as u32));
-                        }
-                        v.push((f, c));
+                    visit(&mut |x, c, _| {
+                        let first = if wide_walk {
+                            let l = by_start[&x];
+                            assert_eq!(l.count as usize, c);
+                            l.first as usize
+                        } else {
+                            x
+                        };
+                        v.push((first, c));
                         false
                     });
                     v.sort();
                     v
                 };
-                let a = collect(&|f| {
-                    bvh.traverse(o, inv, &mut { f32::INFINITY }, |a, b, t| {
-                        f(usize::MAX, a, b, t)
-                    })
-                });
-                let b = collect(&|f| wide.traverse(o, inv, &mut { f32::INFINITY }, f));
+                let a = collect(&|f| bvh.traverse(o, inv, &mut { f32::INFINITY }, f), false);
+                let b = collect(&|f| wide.traverse(o, inv, &mut { f32::INFINITY }, f), true);
                 // With two entries in place, most walks spill to the heap.
-                let spilled =
-                    collect(&|f| wide.traverse_with_stack::<2>(o, inv, &mut { f32::INFINITY }, f));
+                let spilled = collect(
+                    &|f| wide.traverse_with_stack::<2>(o, inv, &mut { f32::INFINITY }, f),
+                    true,
+                );
                 assert_eq!(b, spilled, "n = {n}, o = {o}, d = {d}");
                 if bvh.nodes[0].is_leaf() {
                     // A lone leaf has no box in the wide tree; it is always visited.
@@ -505,7 +572,7 @@ mod tests {
             })
             .collect();
         let bvh = Bvh::build(&prims);
-        let wide = Bvh4::from_binary(&bvh);
+        let wide = Bvh4::from_binary(&bvh, 1);
         // On the bottom face the near distance is NaN, on the top face the far one.
         for (d, y) in [
             (Vec3::X, 0.0),
@@ -517,14 +584,13 @@ mod tests {
             let inv = Vec3::ONE / d;
             let count = |t: Walk<'_>| {
                 let mut n = 0;
-                t(&mut |_, _, c, _| {
+                t(&mut |_, c, _| {
                     n += c;
                     false
                 });
                 n
             };
-            let a =
-                count(&|f| bvh.traverse(o, inv, &mut { f32::INFINITY }, |a, b, t| f(0, a, b, t)));
+            let a = count(&|f| bvh.traverse(o, inv, &mut { f32::INFINITY }, f));
             let b = count(&|f| wide.traverse(o, inv, &mut { f32::INFINITY }, f));
             assert_eq!((a, b), (6, 6), "d = {d}, o = {o}");
         }
@@ -534,13 +600,13 @@ mod tests {
     fn nodes_are_two_cache_lines_and_at_most_half_as_many() {
         assert_eq!(std::mem::size_of::<Node4>(), 128);
         let bvh = Bvh::build(&boxes(20_000, 3));
-        let wide = Bvh4::from_binary(&bvh);
+        let wide = Bvh4::from_binary(&bvh, 1);
         let interior = bvh.nodes.iter().filter(|n| !n.is_leaf()).count();
         assert!(
             wide.node_count() * 2 < interior,
             "{} four-wide nodes for {interior} binary interior nodes",
             wide.node_count()
         );
-        assert!(Bvh4::from_binary(&Bvh::default()).node_count() == 0);
+        assert!(Bvh4::from_binary(&Bvh::default(), 4).node_count() == 0);
     }
 }
