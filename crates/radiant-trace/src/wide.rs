@@ -86,7 +86,8 @@ impl Bvh4 {
     /// # Panics
     ///
     /// If the leaves need 2²⁸ blocks or more (a mesh of more than a billion triangles in
-    /// blocks of four), which a leaf reference cannot address.
+    /// blocks of four), which a leaf reference cannot address; or if a leaf of `bvh` holds no
+    /// primitive or more than [`MAX_LEAF`], which [`Bvh::build`] never makes.
     pub fn from_binary(bvh: &Bvh, block: usize) -> Self {
         let mut out = Self {
             nodes: Vec::with_capacity(bvh.nodes.len() / 3 + 1),
@@ -123,7 +124,10 @@ impl Bvh4 {
         let n = &bvh.nodes[i];
         if n.is_leaf() {
             let (first, count) = (n.a(), n.b());
-            debug_assert!((1..=MAX_LEAF as u32).contains(&count));
+            assert!(
+                (1..=MAX_LEAF as u32).contains(&count),
+                "a binary leaf holds 1 to MAX_LEAF primitives"
+            );
             let start = self.blocks;
             assert!(
                 start <= START,
@@ -135,7 +139,7 @@ impl Bvh4 {
                 count,
                 start,
             });
-            return LEAF | (count.max(1) - 1) << COUNT_SHIFT | start;
+            return LEAF | (count - 1) << COUNT_SHIFT | start;
         }
         // Open the child with the largest surface area until there are four.
         let mut kids: Vec<usize> = vec![n.a() as usize, n.a() as usize + 1];
