@@ -140,12 +140,17 @@ fn each_failure_names_the_file_and_the_cause() {
     // panic on these): the indices pointed at the float positions, a bit flip away in a real
     // file.
     let text = std::fs::read_to_string(&good).unwrap();
-    let float_indices = d.join("float-indices.gltf");
-    std::fs::write(
-        &float_indices,
-        text.replace(r#""indices":1"#, r#""indices":0"#),
-    )
-    .unwrap();
+    // The good file with each `(from, to)` replaced, written as `name`.
+    let edited = |name: &str, edits: &[(&str, &str)]| {
+        let p = d.join(name);
+        let json = edits.iter().fold(text.clone(), |t, (a, b)| t.replace(a, b));
+        std::fs::write(&p, json).unwrap();
+        p
+    };
+    let float_indices = edited(
+        "float-indices.gltf",
+        &[(r#""indices":1"#, r#""indices":0"#)],
+    );
     assert_eq!(
         error(&float_indices),
         format!(
@@ -153,19 +158,19 @@ fn each_failure_names_the_file_and_the_cause() {
             float_indices.display()
         )
     );
-    let int_positions = d.join("int-positions.gltf");
-    std::fs::write(
-        &int_positions,
-        text.replace(
-            r#""attributes":{"POSITION":0},"indices":1"#,
-            r#""attributes":{"POSITION":1}"#,
-        )
-        .replace(
-            r#""count":3,"type":"SCALAR"}"#,
-            r#""count":1,"type":"VEC3","min":[0,0,0],"max":[2,2,2]}"#,
-        ),
-    )
-    .unwrap();
+    let int_positions = edited(
+        "int-positions.gltf",
+        &[
+            (
+                r#""attributes":{"POSITION":0},"indices":1"#,
+                r#""attributes":{"POSITION":1}"#,
+            ),
+            (
+                r#""count":3,"type":"SCALAR"}"#,
+                r#""count":1,"type":"VEC3","min":[0,0,0],"max":[2,2,2]}"#,
+            ),
+        ],
+    );
     assert_eq!(
         error(&int_positions),
         format!(
@@ -173,15 +178,13 @@ fn each_failure_names_the_file_and_the_cause() {
             int_positions.display()
         )
     );
-    let short_stride = d.join("short-stride.gltf");
-    std::fs::write(
-        &short_stride,
-        text.replace(
+    let short_stride = edited(
+        "short-stride.gltf",
+        &[(
             r#"{"buffer":0,"byteLength":36}"#,
             r#"{"buffer":0,"byteLength":36,"byteStride":8}"#,
-        ),
-    )
-    .unwrap();
+        )],
+    );
     assert_eq!(
         error(&short_stride),
         format!(
@@ -216,15 +219,13 @@ fn each_failure_names_the_file_and_the_cause() {
     }
     // An optional attribute of the wrong type is left out with a warning, and the normals are
     // computed from the faces instead.
-    let bad_normals = d.join("bad-normals.gltf");
-    std::fs::write(
-        &bad_normals,
-        text.replace(
+    let bad_normals = edited(
+        "bad-normals.gltf",
+        &[(
             r#""attributes":{"POSITION":0}"#,
             r#""attributes":{"POSITION":0,"NORMAL":1,"TEXCOORD_0":1}"#,
-        ),
-    )
-    .unwrap();
+        )],
+    );
     let m = Model::load(&bad_normals, None).unwrap();
     assert_eq!(m.triangle_count(), 1);
     let warned = |what: &str| {
