@@ -19,6 +19,8 @@ use gltf::accessor::{DataType, Dimensions};
 use radiant_scene::{Mesh, NormalWeighting};
 use thiserror::Error;
 
+use crate::paths::AssetRoots;
+
 /// Why a glTF file could not be read.
 #[derive(Debug, Error)]
 #[error("{file}: {}{cause}", json_path.as_ref().map(|p| format!("{p}: ")).unwrap_or_default())]
@@ -39,6 +41,11 @@ pub struct GltfFile {
     pub document: gltf::Document,
     /// Buffer data, by buffer index.
     pub buffers: Vec<Vec<u8>>,
+    /// The files the buffers were read from (not the glTF itself; nothing for data URIs or
+    /// the GLB chunk).
+    pub dependencies: Vec<PathBuf>,
+    /// The folders its files may come from.
+    pub roots: AssetRoots,
     /// Things that were skipped (unsupported primitive modes and the like).
     pub warnings: Vec<String>,
 }
@@ -52,15 +59,28 @@ impl GltfFile {
         }
     }
 
-    /// Reads and parses `path` and loads every buffer it references.
+    /// Reads and parses `path` and loads every buffer it references, from the file's own
+    /// folder and below. See [`open_in`](Self::open_in).
     pub fn open(path: &Path) -> Result<Self, GltfError> {
+        Self::open_in(
+            path,
+            &AssetRoots::new(path.parent().unwrap_or(Path::new("."))),
+        )
+    }
+
+    /// Reads and parses `path` and loads every buffer it references, refusing any file outside
+    /// `roots`: the glTF itself, and every buffer URI (see [`paths`](crate::paths)).
+    pub fn open_in(path: &Path, roots: &AssetRoots) -> Result<Self, GltfError> {
         let err = |json_path: Option<String>, cause: String| GltfError {
             file: path.to_path_buf(),
             json_path,
             cause,
         };
+        let real = roots
+            .confine(path, &path.display().to_string())
+            .map_err(|e| err(None, e.to_string()))?;
         let bytes =
-            std::fs::read(path).map_err(|e| err(None, format!("cannot read the file: {e}")))?;
+            std::fs::read(real).map_err(|e| err(None, format!("cannot read the file: {e}")))?;
         check_glb_header(&bytes).map_err(|e| err(None, e))?;
         precheck_json(&bytes).map_err(|(jp, e)| err(jp, e))?;
         // The header check above covers the parser's known arithmetic on GLB lengths; the catch
@@ -82,6 +102,7 @@ impl GltfFile {
         let base = path.parent().unwrap_or(Path::new("."));
         let mut blob = gltf.blob.clone();
         let mut buffers = Vec::new();
+        let mut dependencies = Vec::new();
         for buffer in gltf.document.buffers() {
             let jp = Some(format!("buffers[{}]", buffer.index()));
             let data = match buffer.source() {
@@ -92,7 +113,10 @@ impl GltfFile {
                     )
                 })?,
                 gltf::buffer::Source::Uri(uri) => {
-                    read_uri(base, uri).map_err(|e| err(jp.clone(), e))?
+                    let (data, file) =
+                        read_uri(roots, base, uri).map_err(|e| err(jp.clone(), e))?;
+                    dependencies.extend(file);
+                    data
                 }
             };
             if data.len() < buffer.length() {
@@ -111,6 +135,8 @@ impl GltfFile {
             path: path.to_path_buf(),
             document: gltf.document,
             buffers,
+            dependencies,
+            roots: roots.clone(),
             warnings: Vec::new(),
         })
     }
@@ -538,21 +564,25 @@ fn precheck_json(bytes: &[u8]) -> Result<(), (Option<String>, String)> {
     Ok(())
 }
 
-/// The bytes behind a buffer URI: a base64 data URI or a file relative to `base`.
-fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
+/// The bytes behind a buffer or image URI: a base64 data URI, or a file relative to `base`
+/// inside `roots` (returned too, so that it can be watched).
+pub(crate) fn read_uri(
+    roots: &AssetRoots,
+    base: &Path,
+    uri: &str,
+) -> Result<(Vec<u8>, Option<PathBuf>), String> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, data) = rest
             .split_once(";base64,")
             .ok_or("a data URI that is not base64")?;
         return base64::engine::general_purpose::STANDARD
             .decode(data)
+            .map(|bytes| (bytes, None))
             .map_err(|e| format!("its data URI is not valid base64: {e}"));
     }
-    let decoded = percent_encoding::percent_decode_str(uri)
-        .decode_utf8_lossy()
-        .into_owned();
-    let path = base.join(&decoded);
-    std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+    let path = roots.resolve_uri(base, uri).map_err(|e| e.to_string())?;
+    let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    Ok((bytes, Some(path)))
 }
 
 /// The triangles of a glTF file's scene in world space, merged into one mesh, as the

@@ -34,10 +34,12 @@
 
 pub mod gltf;
 pub mod model;
+pub mod paths;
 mod server;
 pub mod texture;
 
 pub use model::Model;
+pub use paths::{AssetRoots, PathError};
 pub use server::{
     AssetEvent, AssetEventKind, AssetServer, InstancePart, ModelInstance, QUIET, SceneAsset,
     SceneInstance,

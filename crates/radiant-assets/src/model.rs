@@ -39,7 +39,8 @@ use radiant_scene::{
     SpotLight, Transform,
 };
 
-use crate::gltf::{GltfError, GltfFile};
+use crate::gltf::{GltfError, GltfFile, read_uri};
+use crate::paths::AssetRoots;
 use crate::texture::{ColorSpace, Filter, Sampler, Texture, Wrap};
 
 /// Extensions the importer understands; a file that *requires* any other is rejected.
@@ -140,9 +141,24 @@ pub struct Model {
 }
 
 impl Model {
-    /// Imports the default scene of `path` (or scene `scene`).
+    /// Imports the default scene of `path` (or scene `scene`), reading only files in the
+    /// model's own folder and below. See [`load_in`](Self::load_in).
     pub fn load(path: &Path, scene: Option<usize>) -> Result<Model, GltfError> {
-        let mut file = GltfFile::open(path)?;
+        Self::load_in(
+            path,
+            scene,
+            &AssetRoots::new(path.parent().unwrap_or(Path::new("."))),
+        )
+    }
+
+    /// Imports the default scene of `path` (or scene `scene`), refusing every file outside
+    /// `roots`: the model itself, its buffers and its images (see [`paths`](crate::paths)).
+    pub fn load_in(
+        path: &Path,
+        scene: Option<usize>,
+        roots: &AssetRoots,
+    ) -> Result<Model, GltfError> {
+        let mut file = GltfFile::open_in(path, roots)?;
         let err = |jp: Option<String>, cause: String| GltfError {
             file: path.to_path_buf(),
             json_path: jp,
@@ -160,16 +176,7 @@ impl Model {
             }
         }
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let mut dependencies: Vec<PathBuf> = file
-            .document
-            .buffers()
-            .filter_map(|b| match b.source() {
-                gltf::buffer::Source::Uri(u) if !u.starts_with("data:") => {
-                    Some(base.join(decode_uri(u)))
-                }
-                _ => None,
-            })
-            .collect();
+        let mut dependencies: Vec<PathBuf> = file.dependencies.clone();
 
         // Textures, decoded once per (image, colour space) they are used with.
         let document = file.document.clone();
@@ -223,32 +230,10 @@ impl Model {
                     data[view.offset()..end].to_vec()
                 }
                 gltf::image::Source::Uri { uri, .. } => {
-                    if let Some(rest) = uri.strip_prefix("data:") {
-                        use base64::Engine;
-                        let (_, b64) = rest.split_once(";base64,").ok_or_else(|| {
-                            err(
-                                Some(format!("images[{}]", image.index())),
-                                "a data URI that is not base64".into(),
-                            )
-                        })?;
-                        base64::engine::general_purpose::STANDARD
-                            .decode(b64)
-                            .map_err(|e| {
-                                err(
-                                    Some(format!("images[{}]", image.index())),
-                                    format!("invalid base64: {e}"),
-                                )
-                            })?
-                    } else {
-                        let p = base.join(decode_uri(uri));
-                        dependencies.push(p.clone());
-                        std::fs::read(&p).map_err(|e| {
-                            err(
-                                Some(format!("images[{}]", image.index())),
-                                format!("cannot read {}: {e}", p.display()),
-                            )
-                        })?
-                    }
+                    let (bytes, path) = read_uri(&file.roots, &base, uri)
+                        .map_err(|e| err(Some(format!("images[{}]", image.index())), e))?;
+                    dependencies.extend(path);
+                    bytes
                 }
             };
             let s = tex.sampler();
@@ -597,10 +582,4 @@ fn info_of(i: Option<gltf::texture::Info<'_>>) -> Option<TexInfo<'_>> {
             .map(|t| (t.offset(), t.rotation(), t.scale()));
         (i.texture(), i.tex_coord(), t)
     })
-}
-
-fn decode_uri(uri: &str) -> String {
-    percent_encoding::percent_decode_str(uri)
-        .decode_utf8_lossy()
-        .into_owned()
 }
