@@ -21,7 +21,7 @@
 //!   new generation, so renderers re-upload only those.
 
 use std::collections::{BTreeMap, HashMap};
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
 use std::thread;
@@ -35,6 +35,7 @@ use radiant_scene::{
 
 use crate::AssetStore;
 use crate::model::Model;
+use crate::paths::{AssetRoots, PathError, normalize};
 use crate::texture::{ColorSpace, Sampler, Texture};
 
 /// How long a file must be quiet before it is reloaded.
@@ -119,6 +120,8 @@ struct Job {
     seq: u64,
     since: Instant,
     reload: bool,
+    /// The folders the load may read from, as approved when the job was made.
+    roots: Arc<AssetRoots>,
 }
 
 struct Done {
@@ -130,13 +133,21 @@ struct Done {
     result: Result<Loaded, String>,
 }
 
-/// What the watcher thread needs: which asset a changed file belongs to, and the sequence
-/// counter shared with the server.
-#[derive(Default)]
+/// What the watcher thread needs: which asset a changed file belongs to, the sequence
+/// counter shared with the server, and the approved folders that loads may read.
 struct Index {
     by_path: HashMap<PathBuf, Vec<Key>>,
     path_of: HashMap<Key, PathBuf>,
     seq: u64,
+    roots: Arc<AssetRoots>,
+}
+
+impl Index {
+    /// The next sequence number: a load with a higher one supersedes a lower one.
+    fn next_seq(&mut self) -> u64 {
+        self.seq += 1;
+        self.seq
+    }
 }
 
 #[derive(Default)]
@@ -183,10 +194,12 @@ pub struct AssetServer {
 }
 
 impl AssetServer {
-    /// A server for the files under `root` (relative paths are resolved against it).
+    /// A server for the files under `root`: relative paths are resolved against it, and no
+    /// file outside it is read unless the application [approves](Self::approve) its folder or
+    /// [allows any path](Self::allow_any_path) (see [`paths`](crate::paths)).
     pub fn new(root: impl Into<PathBuf>) -> Self {
-        let root: PathBuf = root.into();
-        let root = std::fs::canonicalize(&root).unwrap_or(root);
+        let roots = AssetRoots::new(root.into());
+        let root = roots.folders()[0].clone();
         let (jobs, job_rx) = channel::<Job>();
         let (done_tx, done) = channel::<Done>();
         let job_rx = Arc::new(Mutex::new(job_rx));
@@ -200,7 +213,12 @@ impl AssetServer {
         Self {
             root,
             store: AssetStore::new(),
-            index: Arc::new(Mutex::new(Index::default())),
+            index: Arc::new(Mutex::new(Index {
+                by_path: HashMap::new(),
+                path_of: HashMap::new(),
+                seq: 0,
+                roots: Arc::new(roots),
+            })),
             jobs,
             done,
             done_tx,
@@ -218,18 +236,37 @@ impl AssetServer {
         &self.root
     }
 
+    /// Also lets assets read files in `dir` and below it, for loads started from now on. A
+    /// game that keeps shared textures beside its levels approves that folder.
+    pub fn approve(&mut self, dir: impl AsRef<Path>) {
+        let mut index = self.index.lock().unwrap_or_else(|e| e.into_inner());
+        Arc::make_mut(&mut index.roots).approve(dir);
+    }
+
+    /// Lets assets read any file on the machine, for loads started from now on: for tools
+    /// whose user names the files, never for data that came from elsewhere.
+    pub fn allow_any_path(&mut self) {
+        let mut index = self.index.lock().unwrap_or_else(|e| e.into_inner());
+        Arc::make_mut(&mut index.roots).allow_any();
+    }
+
+    /// The folders assets may be read from.
+    pub fn roots(&self) -> AssetRoots {
+        let index = self.index.lock().unwrap_or_else(|e| e.into_inner());
+        (*index.roots).clone()
+    }
+
     /// `path` made absolute (against the root) and normalised.
     pub fn resolve(&self, path: impl AsRef<Path>) -> PathBuf {
         normalize(&self.root.join(path.as_ref()))
     }
 
     fn request(&mut self, key: Key, path: PathBuf) {
-        let seq = {
+        let (seq, roots) = {
             let mut index = self.index.lock().unwrap_or_else(|e| e.into_inner());
             index.by_path.entry(path.clone()).or_default().push(key);
             index.path_of.insert(key, path.clone());
-            index.seq += 1;
-            index.seq
+            (index.next_seq(), index.roots.clone())
         };
         self.in_flight += 1;
         let _ = self.jobs.send(Job {
@@ -238,7 +275,28 @@ impl AssetServer {
             seq,
             since: Instant::now(),
             reload: false,
+            roots,
         });
+    }
+
+    /// Reports, at the next [`update`](Self::update), that the model at `path` cannot be
+    /// loaded, and returns the handle that failed (so that nothing asks for it again).
+    fn refuse_model(&mut self, path: PathBuf, error: String) -> Handle<Model> {
+        let h = self.store.models.reserve();
+        let seq = {
+            let mut index = self.index.lock().unwrap_or_else(|e| e.into_inner());
+            index.next_seq()
+        };
+        self.in_flight += 1;
+        let _ = self.done_tx.send(Done {
+            key: Key::Model(h),
+            path,
+            seq,
+            since: Instant::now(),
+            reload: false,
+            result: Err(error),
+        });
+        h
     }
 
     fn find(&self, path: &Path, pred: impl Fn(&Key) -> bool) -> Option<Key> {
@@ -314,17 +372,23 @@ impl AssetServer {
             return Ok(());
         }
         let (tx, rx) = channel::<notify::Result<notify::Event>>();
-        let mut watcher = notify::recommended_watcher(tx)
-            .map_err(|e| format!("{}: cannot watch: {e}", self.root.display()))?;
+        // Only changes to content and names: opening or reading a file, and its access time,
+        // are not edits, and a process that reads the tree in a loop would flood the channel.
+        let kinds = notify::EventKindMask::CREATE
+            | notify::EventKindMask::REMOVE
+            | notify::EventKindMask::MODIFY_DATA
+            | notify::EventKindMask::MODIFY_NAME;
+        let mut watcher =
+            notify::RecommendedWatcher::new(tx, notify::Config::default().with_event_kinds(kinds))
+                .map_err(|e| format!("{}: cannot watch: {e}", self.root.display()))?;
         watcher
             .watch(&self.root, notify::RecursiveMode::Recursive)
             .map_err(|e| format!("{}: cannot watch: {e}", self.root.display()))?;
         let index = self.index.clone();
         let jobs = self.jobs.clone();
-        let done = self.done_tx.clone();
         thread::Builder::new()
             .name("radiant-assets-watch".into())
-            .spawn(move || debounce(rx, index, jobs, done))
+            .spawn(move || debounce(rx, index, jobs))
             .map_err(|e| format!("cannot start the watcher thread: {e}"))?;
         self.watcher = Some(watcher);
         Ok(())
@@ -404,7 +468,11 @@ impl AssetServer {
             }
             status.applied_seq = done.seq;
             let was_loaded = status.loaded;
-            match done.result {
+            let result = done
+                .result
+                .and_then(|loaded| self.check_references(&done.path, loaded));
+            let status = self.status.entry(done.key).or_default();
+            match result {
                 Ok(loaded) => {
                     status.loaded = true;
                     status.error = None;
@@ -438,6 +506,22 @@ impl AssetServer {
         events
     }
 
+    /// Refuses a scene file whose `model = …` paths leave the approved folders, naming the
+    /// entity and the path, so that the last good version stays in use.
+    fn check_references(&self, path: &Path, loaded: Loaded) -> Result<Loaded, String> {
+        if let Loaded::Scene(scene) = &loaded {
+            let roots = self.roots();
+            let base = path.parent().unwrap_or(Path::new(""));
+            for (i, ent) in scene.entities.iter().enumerate() {
+                if let SceneGeometry::Model(m) = &ent.geometry {
+                    resolve_model(&roots, base, &self.root, m)
+                        .map_err(|e| format!("{}: entities[{i}].model: {e}", path.display()))?;
+                }
+            }
+        }
+        Ok(loaded)
+    }
+
     fn apply(&mut self, key: Key, path: &Path, loaded: Loaded) -> Vec<String> {
         match (key, loaded) {
             (Key::Texture(h, _), Loaded::Texture(t)) => {
@@ -447,9 +531,12 @@ impl AssetServer {
             (Key::Scene(h), Loaded::Scene(scene)) => {
                 // Models the scene references start loading now.
                 let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+                let roots = self.roots();
                 for m in scene.model_paths() {
-                    let p = resolve_model(&base, &self.root, m);
-                    self.load_model(p);
+                    // Checked by `check_references`; a refusal here is reported there.
+                    if let Ok(p) = resolve_model(&roots, &base, &self.root, m) {
+                        self.load_model(p);
+                    }
                 }
                 self.store.scenes.replace(
                     h,
@@ -544,10 +631,13 @@ impl AssetServer {
             .iter()
             .map(|(e, s)| (e, s.clone()))
             .collect();
+        let roots = self.roots();
         for (e, src) in sources {
             let base = src.base.clone().unwrap_or_else(|| self.root.clone());
-            let path = resolve_model(&base, &self.root, &src.path);
-            let model = self.load_model(path);
+            let model = match resolve_model(&roots, &base, &self.root, &src.path) {
+                Ok(path) => self.load_model(path),
+                Err(error) => self.refuse_model(base.join(&src.path), error.to_string()),
+            };
             let _ = world.insert_one(e, ModelInstance { model });
         }
 
@@ -599,45 +689,36 @@ impl AssetServer {
     }
 }
 
-/// Resolves a model path from a scene file: against the file's directory if the file is there,
-/// else against the asset root.
-fn resolve_model(base: &Path, root: &Path, path: &str) -> PathBuf {
+/// Resolves a model path from a scene file: against the file's folder if the model is there,
+/// else against the asset root. A path that leaves the approved folders is refused.
+fn resolve_model(
+    roots: &AssetRoots,
+    base: &Path,
+    root: &Path,
+    path: &str,
+) -> Result<PathBuf, PathError> {
     let p = Path::new(path);
-    if p.is_absolute() {
-        return normalize(p);
-    }
-    let near = normalize(&base.join(p));
-    if near.exists() {
-        near
-    } else {
-        normalize(&root.join(p))
+    match roots.resolve_path(base, p) {
+        Ok(near) if near.exists() => Ok(near),
+        _ => roots.resolve_path(root, p),
     }
 }
 
-/// Removes `.` and resolves `..` lexically.
-fn normalize(p: &Path) -> PathBuf {
-    let mut out = PathBuf::new();
-    for c in p.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir => {
-                out.pop();
-            }
-            other => out.push(other.as_os_str()),
-        }
-    }
-    out
-}
-
-fn load(key: Key, path: &Path) -> Result<Loaded, String> {
+/// Reads and parses one asset file, refusing it if it lies outside `roots`.
+fn load(key: Key, path: &Path, roots: &AssetRoots) -> Result<Loaded, String> {
+    let confined = || {
+        roots
+            .confine(path, &path.display().to_string())
+            .map_err(|e| format!("{}: {e}", path.display()))
+    };
     match key {
-        Key::Model(_) => Model::load(path, None)
+        Key::Model(_) => Model::load_in(path, None, roots)
             .map(Loaded::Model)
             .map_err(|e| e.to_string()),
-        Key::Scene(_) => Scene::load(path)
+        Key::Scene(_) => Scene::load(confined()?)
             .map(Loaded::Scene)
             .map_err(|e| e.to_string()),
-        Key::Texture(_, cs) => Texture::load(path, cs, Sampler::default())
+        Key::Texture(_, cs) => Texture::load(&confined()?, cs, Sampler::default())
             .map(Loaded::Texture)
             .map_err(|e| format!("{}: {e}", path.display())),
     }
@@ -653,14 +734,15 @@ fn worker(jobs: Arc<Mutex<Receiver<Job>>>, done: Sender<Done>) {
             }
         };
         // A loader bug must not take the server down: report it as a failed load.
-        let result =
-            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| load(job.key, &job.path)))
-                .unwrap_or_else(|_| {
-                    Err(format!(
-                        "{}: the loader failed on this file",
-                        job.path.display()
-                    ))
-                });
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            load(job.key, &job.path, &job.roots)
+        }))
+        .unwrap_or_else(|_| {
+            Err(format!(
+                "{}: the loader failed on this file",
+                job.path.display()
+            ))
+        });
         if done
             .send(Done {
                 key: job.key,
@@ -677,61 +759,101 @@ fn worker(jobs: Arc<Mutex<Receiver<Job>>>, done: Sender<Done>) {
     }
 }
 
+/// Files that changed, each with the time of its first and its latest event, until it has
+/// been quiet for [`QUIET`].
+#[derive(Default)]
+struct Pending {
+    files: HashMap<PathBuf, (Instant, Instant)>,
+}
+
+impl Pending {
+    /// Records an event on `path` at `now`.
+    fn touch(&mut self, path: PathBuf, now: Instant) {
+        let first = self.files.get(&path).map_or(now, |(first, _)| *first);
+        self.files.insert(path, (first, now));
+    }
+
+    /// When the next file becomes quiet, if any is pending.
+    fn next_due(&self) -> Option<Instant> {
+        self.files.values().map(|(_, last)| *last + QUIET).min()
+    }
+
+    /// Removes and returns the files quiet at `now`, each with the time of its first event.
+    fn take_quiet(&mut self, now: Instant) -> Vec<(PathBuf, Instant)> {
+        let quiet: Vec<PathBuf> = self
+            .files
+            .iter()
+            .filter(|(_, (_, last))| now.saturating_duration_since(*last) >= QUIET)
+            .map(|(p, _)| p.clone())
+            .collect();
+        quiet
+            .into_iter()
+            .filter_map(|p| self.files.remove(&p).map(|(first, _)| (p, first)))
+            .collect()
+    }
+}
+
+/// Whether an event can change what a file holds. Opening, reading and closing a file that
+/// was read, and changes to its metadata alone (an access time, a mode), cannot.
+fn is_edit(kind: &notify::EventKind) -> bool {
+    use notify::EventKind::{Access, Modify};
+    use notify::event::{AccessKind, AccessMode, ModifyKind};
+    match kind {
+        Access(AccessKind::Close(AccessMode::Write)) => true,
+        Access(_) | Modify(ModifyKind::Metadata(_)) => false,
+        _ => true,
+    }
+}
+
 /// Collects file-system events and, once a file has been quiet for [`QUIET`], queues a reload
 /// of every asset that depends on it.
+///
+/// The quiet files are flushed after every event and whenever the next one falls due, so no
+/// stream of events (a process reading or writing the tree in a loop) can hold a reload back.
+/// Events on files no asset depends on, such as the images a `radiant watch` writes into the
+/// tree it watches, are dropped as they arrive.
 fn debounce(
     events: Receiver<notify::Result<notify::Event>>,
     index: Arc<Mutex<Index>>,
     jobs: Sender<Job>,
-    _done: Sender<Done>,
 ) {
-    let mut pending: HashMap<PathBuf, (Instant, Instant)> = HashMap::new();
+    use std::sync::mpsc::RecvTimeoutError;
+    let mut pending = Pending::default();
     loop {
-        match events.recv_timeout(Duration::from_millis(5)) {
-            Ok(Ok(ev)) => {
-                use notify::EventKind::*;
-                if matches!(ev.kind, Access(_)) {
-                    continue;
-                }
+        let received = match pending.next_due() {
+            Some(due) => events.recv_timeout(due.saturating_duration_since(Instant::now())),
+            None => events.recv().map_err(|_| RecvTimeoutError::Disconnected),
+        };
+        match received {
+            Ok(Ok(ev)) if is_edit(&ev.kind) => {
                 let now = Instant::now();
+                let idx = index.lock().unwrap_or_else(|e| e.into_inner());
                 for p in ev.paths {
                     let p = normalize(&p);
-                    let first = pending.get(&p).map_or(now, |(f, _)| *f);
-                    pending.insert(p, (first, now));
+                    if idx.by_path.contains_key(&p) {
+                        pending.touch(p, now);
+                    }
                 }
             }
-            Ok(Err(_)) => {}
-            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
-            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return,
+            Ok(_) | Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => return,
         }
-        let now = Instant::now();
-        let ready: Vec<PathBuf> = pending
-            .iter()
-            .filter(|(_, (_, last))| now.duration_since(*last) >= QUIET)
-            .map(|(p, _)| p.clone())
-            .collect();
-        for p in ready {
-            let Some((first, _)) = pending.remove(&p) else {
-                continue;
-            };
+        for (path, first) in pending.take_quiet(Instant::now()) {
             let mut idx = index.lock().unwrap_or_else(|e| e.into_inner());
-            let keys = idx.by_path.get(&p).cloned().unwrap_or_default();
+            let keys = idx.by_path.get(&path).cloned().unwrap_or_default();
             for key in keys {
                 let Some(path) = idx.path_of.get(&key).cloned() else {
                     continue;
                 };
-                idx.seq += 1;
-                let seq = idx.seq;
-                if jobs
-                    .send(Job {
-                        key,
-                        path,
-                        seq,
-                        since: first,
-                        reload: true,
-                    })
-                    .is_err()
-                {
+                let job = Job {
+                    key,
+                    path,
+                    seq: idx.next_seq(),
+                    since: first,
+                    reload: true,
+                    roots: idx.roots.clone(),
+                };
+                if jobs.send(job).is_err() {
                     return;
                 }
             }
@@ -985,6 +1107,74 @@ fn sync_scene(
         if let Some(e) = state.members.remove(&k) {
             despawn_parts(world, e);
             let _ = world.despawn(e);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MS: Duration = Duration::from_millis(1);
+
+    #[test]
+    fn a_busy_file_does_not_hold_back_a_quiet_one() {
+        let t0 = Instant::now();
+        let mut pending = Pending::default();
+        pending.touch("a.gltf".into(), t0);
+        // Another file changes every millisecond, for longer than the quiet window.
+        let mut ready = Vec::new();
+        for i in 1..=100u32 {
+            let now = t0 + i * MS;
+            pending.touch("busy.log".into(), now);
+            ready.extend(pending.take_quiet(now));
+        }
+        assert_eq!(ready, vec![(PathBuf::from("a.gltf"), t0)]);
+        assert_eq!(pending.next_due(), Some(t0 + 100 * MS + QUIET));
+    }
+
+    #[test]
+    fn a_file_is_ready_once_quiet_and_reports_its_first_event() {
+        let t0 = Instant::now();
+        let mut pending = Pending::default();
+        assert_eq!(pending.next_due(), None);
+        pending.touch("a.gltf".into(), t0);
+        pending.touch("a.gltf".into(), t0 + 10 * MS);
+        assert_eq!(pending.next_due(), Some(t0 + 10 * MS + QUIET));
+        assert!(pending.take_quiet(t0 + 10 * MS + QUIET - MS).is_empty());
+        assert_eq!(
+            pending.take_quiet(t0 + 10 * MS + QUIET),
+            vec![(PathBuf::from("a.gltf"), t0)]
+        );
+        assert_eq!(pending.next_due(), None);
+    }
+
+    #[test]
+    fn reads_and_metadata_are_not_edits() {
+        use notify::EventKind;
+        use notify::event::{
+            AccessKind, AccessMode, CreateKind, DataChange, MetadataKind, ModifyKind, RemoveKind,
+            RenameMode,
+        };
+        for kind in [
+            EventKind::Access(AccessKind::Open(AccessMode::Read)),
+            EventKind::Access(AccessKind::Read),
+            EventKind::Access(AccessKind::Close(AccessMode::Read)),
+            EventKind::Modify(ModifyKind::Metadata(MetadataKind::AccessTime)),
+            EventKind::Modify(ModifyKind::Metadata(MetadataKind::Any)),
+        ] {
+            assert!(!is_edit(&kind), "{kind:?}");
+        }
+        for kind in [
+            EventKind::Access(AccessKind::Close(AccessMode::Write)),
+            EventKind::Create(CreateKind::File),
+            EventKind::Remove(RemoveKind::File),
+            EventKind::Modify(ModifyKind::Data(DataChange::Any)),
+            EventKind::Modify(ModifyKind::Name(RenameMode::To)),
+            EventKind::Modify(ModifyKind::Any),
+            EventKind::Any,
+        ] {
+            assert!(is_edit(&kind), "{kind:?}");
         }
     }
 }

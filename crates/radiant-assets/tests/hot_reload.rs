@@ -366,3 +366,123 @@ fn scene_files_place_and_override_models() {
     wait(&mut server, &mut world, |w, _| root_x(w) == Some(3.0));
     assert_eq!(parts(&world).len(), 1, "still one triangle entity, not two");
 }
+
+/// A one-triangle glTF whose node is translated by `z`, with its buffer in `tri.bin`.
+fn triangle_at(z: f32) -> String {
+    format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0,"translation":[0,0,{z}]}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}}],
+        "bufferViews":[{{"buffer":0,"byteLength":36}}],
+        "buffers":[{{"uri":"tri.bin","byteLength":36}}]}}"#
+    )
+}
+
+/// The three ways editors and tools save a file.
+#[derive(Clone, Copy, Debug)]
+enum Save {
+    TruncateAndWrite,
+    TempThenRename,
+    DeleteThenCreate,
+}
+
+impl Save {
+    fn write(self, path: &Path, text: &str) {
+        match self {
+            Save::TruncateAndWrite => write(path, text),
+            Save::TempThenRename => {
+                let tmp = path.with_extension("gltf.tmp");
+                write(&tmp, text);
+                std::fs::rename(&tmp, path).unwrap();
+            }
+            Save::DeleteThenCreate => {
+                std::fs::remove_file(path).unwrap();
+                write(path, text);
+            }
+        }
+    }
+}
+
+/// Issue 12: a process that reads files in the watched tree (an image viewer polling the
+/// output, a game reading its assets) must not delay or swallow reloads. Real watcher, real
+/// files: a thread reads the model every millisecond while the model is saved 20 times in
+/// each of three ways. (Before the fix, each read's open event restarted the watcher's wait
+/// and no reload ran until the reader stopped.)
+#[test]
+fn every_save_is_reloaded_while_another_thread_reads_the_tree() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    let dir = TempDir::new("busy");
+    let file = dir.0.join("tri.gltf");
+    write_triangle_gltf(&dir.0, 0.0);
+    write(&file, &triangle_at(0.0));
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let mut world = World::new();
+    let model = server.load_model("tri.gltf");
+    server.spawn_model(&mut world, model, Transform::IDENTITY);
+    let z_of = |server: &AssetServer| {
+        server
+            .store
+            .models
+            .get(model)
+            .map(|m| m.nodes[0].transform.translation.z)
+    };
+    server.update_until_idle(&mut world, Duration::from_secs(5));
+    assert_eq!(z_of(&server), Some(0.0));
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let reads = Arc::new(AtomicU64::new(0));
+    let reader = {
+        let (stop, reads, file) = (stop.clone(), reads.clone(), file.clone());
+        std::thread::spawn(move || {
+            while !stop.load(Ordering::Relaxed) {
+                if std::fs::read(&file).is_ok() {
+                    reads.fetch_add(1, Ordering::Relaxed);
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        })
+    };
+    let mut report = Vec::new();
+    let mut z = 0.0;
+    for save in [
+        Save::TruncateAndWrite,
+        Save::TempThenRename,
+        Save::DeleteThenCreate,
+    ] {
+        let mut latencies = Vec::new();
+        for _ in 0..20 {
+            z += 1.0;
+            let start = Instant::now();
+            save.write(&file, &triangle_at(z));
+            while z_of(&server) != Some(z) {
+                server.update(&mut world);
+                assert!(
+                    start.elapsed() < Duration::from_secs(5),
+                    "{save:?}: save {z} was not reloaded within 5 s (the model is at {:?})",
+                    z_of(&server)
+                );
+                std::thread::sleep(Duration::from_micros(500));
+            }
+            latencies.push(start.elapsed());
+        }
+        latencies.sort();
+        report.push(format!(
+            "{save:?}: 20 of 20 reloaded, p50 {:.1} ms, p95 {:.1} ms",
+            latencies[9].as_secs_f64() * 1e3,
+            latencies[18].as_secs_f64() * 1e3
+        ));
+    }
+    stop.store(true, Ordering::Relaxed);
+    reader.join().unwrap();
+    let reads = reads.load(Ordering::Relaxed);
+    println!("with a thread reading the model every millisecond ({reads} reads):");
+    for line in report {
+        println!("  {line}");
+    }
+    assert!(
+        reads > 100,
+        "the reader must have run during the saves: {reads} reads"
+    );
+}
