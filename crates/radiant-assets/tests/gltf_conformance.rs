@@ -61,9 +61,11 @@ fn assert_sane(m: &Model, file: &Path) {
 
 #[test]
 fn every_sample_model_imports() {
+    let Some(root) = testdata("every_sample_model_imports") else {
+        return;
+    };
     count_panics();
-    let root = testdata();
-    let all = sample_files();
+    let all = sample_files(&root);
     let mut table = Vec::new();
     for f in &all {
         let m = Model::load(f, None).unwrap_or_else(|e| panic!("{e}"));
@@ -102,8 +104,11 @@ fn every_sample_model_imports() {
 
 #[test]
 fn the_validator_suite_gives_errors_or_sane_models() {
+    let Some(root) = testdata("the_validator_suite_gives_errors_or_sane_models") else {
+        return;
+    };
     count_panics();
-    let suite = testdata().join("_tricky/glTF-Validator");
+    let suite = root.join("_tricky/glTF-Validator");
     let mut reports = Vec::new();
     files(&suite, &mut reports, &[".report.json"]);
     assert!(reports.len() > 300, "found {} reports", reports.len());
@@ -177,11 +182,14 @@ fn the_validator_suite_gives_errors_or_sane_models() {
 
 #[test]
 fn other_projects_regression_files_never_panic() {
+    let Some(root) = testdata("other_projects_regression_files_never_panic") else {
+        return;
+    };
     count_panics();
     let mut all = Vec::new();
     for dir in ["assimp", "glTF-SDK", "gltf-rs", "tinygltf"] {
         files(
-            &testdata().join("_tricky").join(dir),
+            &root.join("_tricky").join(dir),
             &mut all,
             &[".gltf", ".glb"],
         );
@@ -207,8 +215,18 @@ fn other_projects_regression_files_never_panic() {
     assert_eq!(PANICS.load(Ordering::SeqCst), 0);
 }
 
-fn fuzz_inputs() -> Vec<(PathBuf, Vec<u8>)> {
-    let root = testdata();
+/// A sample file and its bytes.
+type Input = (PathBuf, Vec<u8>);
+
+/// The sample files the fuzzer mutates, read once; `None` (said once) without the test data.
+fn fuzz_inputs() -> Option<&'static [Input]> {
+    static INPUTS: std::sync::OnceLock<Option<Vec<Input>>> = std::sync::OnceLock::new();
+    INPUTS
+        .get_or_init(|| testdata("mutated_files_never_panic").map(|root| read_fuzz_inputs(&root)))
+        .as_deref()
+}
+
+fn read_fuzz_inputs(root: &Path) -> Vec<Input> {
     [
         "Box/glTF-Binary/Box.glb",
         "Box/glTF-Embedded/Box.gltf",
@@ -242,8 +260,10 @@ proptest! {
     /// sample files never make the importer panic.
     #[test]
     fn mutated_files_never_panic(file in 0usize..5, edits in proptest::collection::vec((any::<u32>(), any::<u8>(), 0u8..4), 1..8)) {
+        let Some(inputs) = fuzz_inputs() else {
+            return Ok(());
+        };
         count_panics();
-        let inputs = fuzz_inputs();
         let (path, original) = &inputs[file];
         let mut bytes = original.clone();
         for (at, value, kind) in edits {

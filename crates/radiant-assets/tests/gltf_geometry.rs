@@ -8,8 +8,10 @@ use radiant_assets::gltf::load_flattened;
 
 #[test]
 fn every_sample_model_flattens_to_triangles() {
-    let root = testdata();
-    let files = sample_files();
+    let Some(root) = testdata("every_sample_model_flattens_to_triangles") else {
+        return;
+    };
+    let files = sample_files(&root);
     assert!(files.len() > 60, "found only {} sample files", files.len());
     let mut loaded = 0;
     let mut without_triangles = Vec::new();
@@ -43,6 +45,9 @@ fn every_sample_model_flattens_to_triangles() {
 
 #[test]
 fn no_invalid_file_panics() {
+    let Some(root) = testdata("no_invalid_file_panics") else {
+        return;
+    };
     // Count every panic, including ones the loader catches as a last resort: there must be none.
     static PANICS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let default_hook = std::panic::take_hook();
@@ -51,7 +56,7 @@ fn no_invalid_file_panics() {
         default_hook(info);
     }));
     let mut paths = Vec::new();
-    files(&testdata().join("_tricky"), &mut paths, &[".gltf", ".glb"]);
+    files(&root.join("_tricky"), &mut paths, &[".gltf", ".glb"]);
     assert!(paths.len() > 100, "found only {} files", paths.len());
     let (mut ok, mut errors) = (0, 0);
     for f in &paths {

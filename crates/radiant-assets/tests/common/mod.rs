@@ -4,15 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
-/// `../shared/testdata/gltf`, read in place; a test fails if it is missing.
-pub fn testdata() -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata/gltf");
-    assert!(
-        p.is_dir(),
-        "the shared test data is missing at {}",
-        p.display()
-    );
-    p
+/// The glTF test data (`gltf/` of the shared test data, read in place), or `None` when test
+/// `test` is to be skipped without it. See `radiant_testdata::dir`.
+pub fn testdata(test: &str) -> Option<PathBuf> {
+    radiant_testdata::dir("gltf", test)
 }
 
 /// Every file below `dir` whose name ends with one of `suffixes`, in sorted order.
@@ -33,9 +28,9 @@ pub fn files(dir: &Path, out: &mut Vec<PathBuf>, suffixes: &[&str]) {
 
 /// The sample models' `.gltf` and `.glb` files: everything outside the `_`-prefixed folders
 /// (which hold the conformance and regression suites).
-pub fn sample_files() -> Vec<PathBuf> {
+pub fn sample_files(testdata: &Path) -> Vec<PathBuf> {
     let mut all = Vec::new();
-    for entry in std::fs::read_dir(testdata()).unwrap().flatten() {
+    for entry in std::fs::read_dir(testdata).unwrap().flatten() {
         if !entry.file_name().to_string_lossy().starts_with('_') {
             files(&entry.path(), &mut all, &[".gltf", ".glb"]);
         }
