@@ -2,11 +2,11 @@
 
 use std::path::Path;
 
-use radiant::SceneSummary;
+use radiant::{LoadOptions, SceneSummary};
 
 /// Loads the scene (or the embedded showcase) and prints its summary.
-pub fn run(path: Option<&Path>) -> Result<(), String> {
-    let loaded = crate::render::load(path, 16.0 / 9.0)?;
+pub fn run(path: Option<&Path>, options: &LoadOptions) -> Result<(), String> {
+    let loaded = crate::render::load(path, options)?;
     let summary = SceneSummary::of(&loaded.world, &loaded.server.store, &loaded.material_names);
     print!("{}", render(&crate::render::label(path), &summary));
     Ok(())

@@ -11,6 +11,7 @@
 
 mod bench;
 mod bench_accuracy;
+mod bench_reload;
 mod bench_skip;
 mod inspect;
 mod render;
@@ -118,9 +119,45 @@ enum Command {
     /// also the quickest way to check a scene file: a bad file prints the error (file, line,
     /// column, field, and a suggestion for a misspelt name) and exits with status 1.
     Inspect {
-        /// The scene file (.toml). Default: the embedded showcase.
+        /// The scene file (.toml) or glTF model (.gltf, .glb). Default: the embedded showcase.
         scene: Option<PathBuf>,
+        #[command(flatten)]
+        load: LoadArgs,
     },
+}
+
+/// How `render`, `watch` and `inspect` open a file.
+#[derive(clap::Args)]
+struct LoadArgs {
+    /// Never add the default light rig, even to a scene with no light of any kind.
+    #[arg(long, conflicts_with = "default_lights")]
+    no_default_lights: bool,
+    /// Add the default light rig (a key directional light and ambient light) even to a scene
+    /// that has lights. Without either flag, the rig is added only to a scene with no point,
+    /// spot, directional or ambient light and no emissive surface.
+    #[arg(long)]
+    default_lights: bool,
+    /// The folder the scene's assets may be read from. By default it is the file's own
+    /// folder: a model, buffer or texture outside it is refused. DIR must contain the file;
+    /// a scene's `model = …` paths not found beside it are resolved against DIR.
+    #[arg(long, value_name = "DIR")]
+    asset_root: Option<PathBuf>,
+}
+
+impl LoadArgs {
+    fn options(&self, aspect: f32) -> radiant::LoadOptions {
+        radiant::LoadOptions {
+            aspect,
+            default_lights: if self.no_default_lights {
+                radiant::DefaultLights::Off
+            } else if self.default_lights {
+                radiant::DefaultLights::On
+            } else {
+                radiant::DefaultLights::Auto
+            },
+            asset_root: self.asset_root.clone(),
+        }
+    }
 }
 
 /// `--backend`.
@@ -180,11 +217,16 @@ struct RenderArgs {
     /// Draw the raster passes with 4x multisampling (smoother silhouettes).
     #[arg(long)]
     msaa: bool,
+    #[command(flatten)]
+    load: LoadArgs,
 }
 
 impl RenderArgs {
     fn options(self) -> render::Options {
         render::Options {
+            load: self
+                .load
+                .options(self.width as f32 / self.height.max(1) as f32),
             scene: self.scene,
             output: self.output,
             width: self.width,
@@ -224,7 +266,8 @@ enum BenchCommand {
     },
     /// Hot-reload latency: from a file being written to the new data being visible after
     /// `AssetServer::update()`, for a 1 MB glTF (GLB) and a 4 MB PNG texture, with the real
-    /// watcher on the real file system. Reports p50 and p95.
+    /// watcher on the real file system, each without and then with another thread reading the
+    /// file every millisecond. Reports p50 and p95.
     Reload {
         /// Writes per asset.
         #[arg(long, default_value_t = 40, value_parser = at_least_one())]
@@ -299,7 +342,9 @@ fn main() -> ExitCode {
     exit_quietly_on_broken_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Inspect { scene } => inspect::run(scene.as_deref()),
+        Command::Inspect { scene, load } => {
+            inspect::run(scene.as_deref(), &load.options(16.0 / 9.0))
+        }
         Command::TraceBench {
             model,
             rays,
@@ -359,7 +404,7 @@ fn main() -> ExitCode {
             out,
         }),
         Command::Bench(BenchCommand::Reload { runs }) => {
-            bench::reload(&bench::ReloadOptions { runs })
+            bench_reload::reload(&bench_reload::ReloadOptions { runs })
         }
         Command::Bench(BenchCommand::Raster {
             width,

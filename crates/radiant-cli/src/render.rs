@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use radiant::{
-    Backend, Exposure, FrameSettings, Integrator, LoadedWorld, Renderer, Shading, ToneMap,
-    TraceSettings, load_world, propagate_transforms,
+    Backend, Exposure, FrameSettings, Integrator, LoadOptions, LoadedWorld, Renderer, Shading,
+    ToneMap, TraceSettings, load_world, propagate_transforms,
 };
 
 /// `--shading`: a model for every entity, or the path tracer.
@@ -32,6 +32,7 @@ impl std::str::FromStr for ShadingArg {
 /// What `render` was asked to do.
 pub struct Options {
     pub scene: Option<PathBuf>,
+    pub load: LoadOptions,
     pub output: PathBuf,
     pub width: u32,
     pub height: u32,
@@ -53,8 +54,8 @@ pub fn label(path: Option<&Path>) -> String {
 }
 
 /// Loads what `render`, `inspect` and `watch` are pointed at, printing what was assumed.
-pub fn load(path: Option<&Path>, aspect: f32) -> Result<LoadedWorld, String> {
-    let loaded = load_world(path, aspect)?;
+pub fn load(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWorld, String> {
+    let loaded = load_world(path, options)?;
     for n in &loaded.notes {
         println!("{n}");
     }
@@ -62,10 +63,7 @@ pub fn load(path: Option<&Path>, aspect: f32) -> Result<LoadedWorld, String> {
 }
 
 pub fn run(opts: &Options) -> Result<(), String> {
-    let mut loaded = load(
-        opts.scene.as_deref(),
-        opts.width as f32 / opts.height.max(1) as f32,
-    )?;
+    let mut loaded = load(opts.scene.as_deref(), &opts.load)?;
     let mut renderer = make_renderer(opts)?;
     let image = render_once(&mut renderer, &mut loaded, opts)?;
     save(&image, opts)?;

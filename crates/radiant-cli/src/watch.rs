@@ -11,7 +11,7 @@ pub fn run(opts: &Options, max_renders: Option<u64>) -> Result<(), String> {
     let Some(path) = opts.scene.as_deref() else {
         return Err("watch needs a scene file or glTF model to watch, e.g. `radiant watch assets/scenes/showcase.toml -o out.png`".into());
     };
-    let mut loaded = load(Some(path), opts.width as f32 / opts.height.max(1) as f32)?;
+    let mut loaded = load(Some(path), &opts.load)?;
     loaded.server.watch()?;
     let mut renderer = make_renderer(opts)?;
     let image = render_once(&mut renderer, &mut loaded, opts)?;

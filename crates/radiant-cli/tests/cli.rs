@@ -69,10 +69,14 @@ fn help_explains_each_command() {
 
 #[test]
 fn inspect_and_render_accept_gltf_with_a_default_camera_and_rig() {
-    let model = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/testdata/gltf/Duck/glTF-Binary/Duck.glb"
-    );
+    let Some(gltf) = radiant_testdata::dir(
+        "gltf",
+        "inspect_and_render_accept_gltf_with_a_default_camera_and_rig",
+    ) else {
+        return;
+    };
+    let model = gltf.join("Duck/glTF-Binary/Duck.glb");
+    let model = model.to_str().unwrap();
     let (code, out, err) = radiant(&["inspect", model]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("added a default rig"), "{out}");
@@ -81,11 +85,8 @@ fn inspect_and_render_accept_gltf_with_a_default_camera_and_rig() {
         "the duck's own camera: {out}"
     );
     assert!(out.contains("4212"), "the duck's triangles: {out}");
-    let boxed = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/testdata/gltf/Box/glTF/Box.gltf"
-    );
-    let (code, out, err) = radiant(&["inspect", boxed]);
+    let boxed = gltf.join("Box/glTF/Box.gltf");
+    let (code, out, err) = radiant(&["inspect", boxed.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("framing its bounds automatically"), "{out}");
     let dir = std::env::temp_dir().join(format!("radiant-cli-gltf-{}", std::process::id()));
@@ -193,4 +194,128 @@ fn a_closed_stdout_ends_the_program_quietly() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(141), "stderr: {err}");
     assert!(!err.contains("panicked"), "stderr: {err}");
+}
+
+/// A temporary folder, removed on drop.
+struct TempDir(std::path::PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> Self {
+        let p = std::env::temp_dir().join(format!("radiant-cli-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        Self(p)
+    }
+
+    fn write(&self, name: &str, text: &str) -> String {
+        let p = self.0.join(name);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+#[test]
+fn the_default_rig_follows_the_scenes_lights_and_the_flags() {
+    let dir = TempDir::new("rig");
+    let glowing = dir.write(
+        "glowing.toml",
+        "[materials.lamp]\nkd = 0.5\nemission = [4, 4, 4]\n\n[[entities]]\nmesh = { shape = \"cube\" }\nmaterial = \"lamp\"\n",
+    );
+    let dark = dir.write("dark.toml", "[[entities]]\nmesh = { shape = \"cube\" }\n");
+    let cases: [(&str, &[&str], &str); 5] = [
+        (
+            &glowing,
+            &[],
+            "the scene is lit by its own 1 emissive entity: no default rig",
+        ),
+        (
+            &glowing,
+            &["--default-lights"],
+            "added the default rig as asked",
+        ),
+        (&dark, &[], "the scene has no lights: added a default rig"),
+        (
+            &dark,
+            &["--no-default-lights"],
+            "the scene has no lights and the default rig is off",
+        ),
+        (
+            &glowing,
+            &["--no-default-lights"],
+            "the default rig is off: the scene is lit by its own 1 emissive entity",
+        ),
+    ];
+    for (scene, flags, note) in cases {
+        let mut args = vec!["inspect", scene];
+        args.extend_from_slice(flags);
+        let (code, out, err) = radiant(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        assert!(out.contains(note), "{args:?}: expected {note:?} in\n{out}");
+        let lights = if note.contains("added") {
+            "lights (2):"
+        } else {
+            "lights (0):"
+        };
+        assert!(
+            out.contains(lights),
+            "{args:?}: expected {lights:?} in\n{out}"
+        );
+    }
+    let (code, _, err) = radiant(&["inspect", &dark, "--default-lights", "--no-default-lights"]);
+    assert_eq!(code, 2, "the two flags contradict each other: {err}");
+    assert!(err.contains("cannot be used with"), "{err}");
+}
+
+#[test]
+fn a_scene_cannot_reach_outside_its_folder_unless_asset_root_widens_it() {
+    let dir = TempDir::new("root");
+    let bin: Vec<u8> = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+        .iter()
+        .flatten()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    std::fs::create_dir_all(dir.0.join("models")).unwrap();
+    std::fs::write(dir.0.join("models/tri.bin"), bin).unwrap();
+    dir.write(
+        "models/tri.gltf",
+        r#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+        "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+        "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],
+        "bufferViews":[{"buffer":0,"byteLength":36}],"buffers":[{"uri":"tri.bin","byteLength":36}]}"#,
+    );
+    let scene = dir.write(
+        "scenes/level.toml",
+        "[[entities]]\nmodel = \"../models/tri.gltf\"\n",
+    );
+    let (code, out, err) = radiant(&["inspect", &scene]);
+    assert_eq!(code, 1, "{out}");
+    assert!(
+        err.contains("level.toml: entities[0].model: `../models/tri.gltf` is outside the approved asset folders"),
+        "{err}"
+    );
+    assert!(err.trim_end().ends_with("refused"), "{err}");
+    let root = dir.0.to_str().unwrap();
+    let (code, out, err) = radiant(&["inspect", &scene, "--asset-root", root]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("entities (1):"), "{out}");
+    // The file itself must lie inside the root it is given.
+    let elsewhere = TempDir::new("elsewhere");
+    let (code, _, err) = radiant(&[
+        "inspect",
+        &scene,
+        "--asset-root",
+        elsewhere.0.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("level.toml") && err.contains("refused"),
+        "{err}"
+    );
 }

@@ -5,10 +5,13 @@
 //! - Without an adapter, a test is skipped with a message, unless `RADIANT_REQUIRE_GPU=1`, in
 //!   which case it fails: CI sets it so that GPU tests can never pass silently.
 //! - A missing reference image fails the test unless `RADIANT_BLESS=1`, which writes it.
+//! - [`compare_with_reference`] compares 8-bit sRGB images with PNG references;
+//!   [`compare_hdr_with_reference`] compares linear radiance with EXR references, for the
+//!   tracers, whose noise and brightness are measured in radiance.
 
 use std::path::{Path, PathBuf};
 
-use image::RgbaImage;
+use image::{Rgba32FImage, RgbaImage};
 
 use crate::renderer::Renderer;
 
@@ -109,8 +112,7 @@ pub fn compare_with_reference(
     tolerance: Tolerance,
 ) -> Result<ErrorStats, String> {
     let reference_path = reference_dir.join(format!("{name}.png"));
-    let bless = std::env::var("RADIANT_BLESS").as_deref() == Ok("1");
-    if bless {
+    if blessing() {
         std::fs::create_dir_all(reference_dir).map_err(|e| e.to_string())?;
         actual
             .save(&reference_path)
@@ -127,16 +129,7 @@ pub fn compare_with_reference(
         }
     };
     let write_outputs = |diff: Option<&RgbaImage>| -> String {
-        let stem: String = format!("{name}-{adapter}")
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || c == '-' {
-                    c
-                } else {
-                    '_'
-                }
-            })
-            .collect();
+        let stem = output_stem(name, adapter);
         let _ = std::fs::create_dir_all(out_dir);
         let a: PathBuf = out_dir.join(format!("{stem}-actual.png"));
         let _ = actual.save(&a);
@@ -184,6 +177,163 @@ pub fn compare_with_reference(
     Ok(stats)
 }
 
+/// Whether `RADIANT_BLESS=1` asks the image tests to write their references.
+pub fn blessing() -> bool {
+    std::env::var("RADIANT_BLESS").as_deref() == Ok("1")
+}
+
+/// `<name>-<adapter>` with everything but letters, digits and `-` made `_`, for file names.
+fn output_stem(name: &str, adapter: &str) -> String {
+    format!("{name}-{adapter}")
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// Limits for comparing linear-radiance images.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HdrTolerance {
+    /// Largest relative difference of the two images' mean radiance, in any channel: what
+    /// catches a wrong exposure or an extra light.
+    pub image_mean: f32,
+    /// Largest mean of the per-pixel error (see [`HdrStats::pixels`]).
+    pub pixel_mean: f32,
+    /// Largest 99th percentile of the per-pixel error.
+    pub pixel_p99: f32,
+}
+
+/// How two linear-radiance images differ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HdrStats {
+    /// The largest relative difference of the images' mean radiance, over the channels.
+    pub image_mean: f32,
+    /// Per pixel, the largest channel's `|actual − reference| / (reference + floor)`, where
+    /// the floor is a tenth of the reference's mean radiance, so that dark pixels do not
+    /// dominate.
+    pub pixels: ErrorStats,
+}
+
+impl std::fmt::Display for HdrStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "image mean {:+.3} %, relative pixel error {}",
+            self.image_mean * 100.0,
+            self.pixels
+        )
+    }
+}
+
+/// The mean of each colour channel.
+fn channel_means(img: &Rgba32FImage) -> [f64; 3] {
+    let n = (img.width() as f64 * img.height() as f64).max(1.0);
+    let mut sum = [0f64; 3];
+    for p in img.pixels() {
+        for (s, v) in sum.iter_mut().zip(p.0) {
+            *s += v as f64;
+        }
+    }
+    sum.map(|s| s / n)
+}
+
+/// Compares linear radiance `actual` with the reference `<dir>/<name>.exr`.
+///
+/// On failure it writes `<name>-<adapter>-actual.exr` and `-difference.png` (the per-pixel
+/// error, white at 25 %) into `out_dir` and says where. A missing reference is a failure unless
+/// [`blessing`], when `actual` is written as the reference: render it converged when blessing.
+pub fn compare_hdr_with_reference(
+    name: &str,
+    actual: &Rgba32FImage,
+    reference_dir: &Path,
+    out_dir: &Path,
+    adapter: &str,
+    tolerance: HdrTolerance,
+) -> Result<HdrStats, String> {
+    let reference_path = reference_dir.join(format!("{name}.exr"));
+    if blessing() {
+        std::fs::create_dir_all(reference_dir).map_err(|e| e.to_string())?;
+        actual
+            .save(&reference_path)
+            .map_err(|e| format!("{}: {e}", reference_path.display()))?;
+        eprintln!("{name}: blessed {}", reference_path.display());
+    }
+    let reference = match image::open(&reference_path) {
+        Ok(i) => i.into_rgba32f(),
+        Err(e) => {
+            return Err(format!(
+                "{name}: no usable reference image at {} ({e}); run with RADIANT_BLESS=1 to create it",
+                reference_path.display()
+            ));
+        }
+    };
+    let stem = output_stem(name, adapter);
+    let write_outputs = |diff: Option<&RgbaImage>| -> String {
+        let _ = std::fs::create_dir_all(out_dir);
+        let a = out_dir.join(format!("{stem}-actual.exr"));
+        let _ = actual.save(&a);
+        let mut msg = format!("actual image: {}", a.display());
+        if let Some(d) = diff {
+            let p = out_dir.join(format!("{stem}-difference.png"));
+            let _ = d.save(&p);
+            msg.push_str(&format!(", difference image: {}", p.display()));
+        }
+        msg
+    };
+    if reference.dimensions() != actual.dimensions() {
+        return Err(format!(
+            "{name}: size {:?} differs from the reference's {:?}; {}",
+            actual.dimensions(),
+            reference.dimensions(),
+            write_outputs(None)
+        ));
+    }
+    let (a_mean, r_mean) = (channel_means(actual), channel_means(&reference));
+    // `f32::max` drops a NaN, so a non-finite value is made an infinite error first.
+    let finite_or_inf = |e: f32| if e.is_finite() { e } else { f32::INFINITY };
+    let image_mean = (0..3)
+        .map(|c| finite_or_inf(((a_mean[c] - r_mean[c]) / r_mean[c].max(1e-12)).abs() as f32))
+        .fold(0.0, f32::max);
+    let floor = 0.1 * (r_mean.iter().sum::<f64>() / 3.0) as f32;
+    let mut errors = Vec::with_capacity((actual.width() * actual.height()) as usize);
+    let mut diff = RgbaImage::new(actual.width(), actual.height());
+    for ((a, r), d) in actual
+        .pixels()
+        .zip(reference.pixels())
+        .zip(diff.pixels_mut())
+    {
+        let e = (0..3)
+            .map(|c| finite_or_inf((a.0[c] - r.0[c]).abs() / (r.0[c].max(0.0) + floor)))
+            .fold(0.0, f32::max);
+        errors.push(e);
+        let v = (e * 4.0 * 255.0).clamp(0.0, 255.0) as u8;
+        d.0 = [v, v, v, 255];
+    }
+    let stats = HdrStats {
+        image_mean,
+        pixels: error_stats(&mut errors),
+    };
+    let within = stats.image_mean <= tolerance.image_mean
+        && stats.pixels.mean <= tolerance.pixel_mean
+        && stats.pixels.p99 <= tolerance.pixel_p99;
+    if !within {
+        return Err(format!(
+            "{name}: differs from {}: {stats}; tolerance image mean {} %, pixel mean {} and p99 {}; {}",
+            reference_path.display(),
+            tolerance.image_mean * 100.0,
+            tolerance.pixel_mean,
+            tolerance.pixel_p99,
+            write_outputs(Some(&diff))
+        ));
+    }
+    Ok(stats)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -215,6 +365,44 @@ mod tests {
         );
         let missing = compare_with_reference("nope", &img, &refs, &out, "test", tol).unwrap_err();
         assert!(missing.contains("RADIANT_BLESS=1"), "{missing}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn the_hdr_comparison_catches_a_brighter_image_and_noise() {
+        let dir = std::env::temp_dir().join(format!("radiant-testing-hdr-{}", std::process::id()));
+        let (refs, out) = (dir.join("refs"), dir.join("out"));
+        std::fs::create_dir_all(&refs).unwrap();
+        let reference = Rgba32FImage::from_fn(16, 16, |x, y| {
+            image::Rgba([0.1 + x as f32 * 0.05, 0.2, 0.05 + y as f32 * 0.1, 1.0])
+        });
+        reference.save(refs.join("r.exr")).unwrap();
+        let tol = HdrTolerance {
+            image_mean: 0.01,
+            pixel_mean: 0.02,
+            pixel_p99: 0.1,
+        };
+        let same = compare_hdr_with_reference("r", &reference, &refs, &out, "t", tol).unwrap();
+        assert_eq!((same.image_mean, same.pixels.max), (0.0, 0.0));
+        // 2 % brighter everywhere: within the pixel limits, but not the mean's.
+        let mut brighter = reference.clone();
+        brighter.pixels_mut().for_each(|p| p.0[0] *= 1.02);
+        let err = compare_hdr_with_reference("r", &brighter, &refs, &out, "t", tol).unwrap_err();
+        assert!(err.contains("image mean +2.000 %"), "{err}");
+        assert!(out.join("r-t-actual.exr").exists() && out.join("r-t-difference.png").exists());
+        // Noise that averages out: the mean holds, the percentile catches it.
+        let mut noisy = reference.clone();
+        for (i, p) in noisy.pixels_mut().enumerate() {
+            p.0[1] *= if i % 2 == 0 { 1.5 } else { 0.5 };
+        }
+        let err = compare_hdr_with_reference("r", &noisy, &refs, &out, "t", tol).unwrap_err();
+        assert!(err.contains("image mean +0.000 %"), "{err}");
+        // A NaN pixel fails.
+        let mut nan = reference.clone();
+        nan.get_pixel_mut(3, 3).0[2] = f32::NAN;
+        assert!(compare_hdr_with_reference("r", &nan, &refs, &out, "t", tol).is_err());
+        let missing = compare_hdr_with_reference("nope", &reference, &refs, &out, "t", tol);
+        assert!(missing.unwrap_err().contains("RADIANT_BLESS=1"));
         std::fs::remove_dir_all(&dir).ok();
     }
 

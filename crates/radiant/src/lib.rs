@@ -65,7 +65,7 @@ pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, Tr
 mod framing;
 mod loader;
 pub use framing::frame_bounds;
-pub use loader::{LoadedWorld, load_world};
+pub use loader::{DefaultLights, LoadOptions, LoadedWorld, SceneLights, load_world};
 
 /// The crates behind the facade, for everything it does not re-export.
 pub mod crates {

@@ -1,5 +1,14 @@
 //! Opening anything the CLI and tools are pointed at: a scene file, a glTF model, or the
 //! embedded showcase, with a camera and lights even when the file has none.
+//!
+//! ## The default light rig
+//!
+//! A scene with no light of any kind gets a key directional light (E = π, from θ 40°, φ 60°)
+//! and ambient light (La = 0.15), so that a bare glTF model is visible. Every kind counts as a
+//! light ([`SceneLights`]): a point, spot or directional light, an ambient light, and a visible
+//! entity whose material emits. A Cornell box lit only by its emissive ceiling therefore gets
+//! no rig. [`DefaultLights`] turns the rig off, or forces it, whatever the scene holds. The
+//! case that applied is one of [`LoadedWorld::notes`].
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -7,10 +16,10 @@ use std::time::Duration;
 
 use glam::Vec3;
 use hecs::{Entity, World};
-use radiant_assets::{AssetEventKind, AssetServer};
+use radiant_assets::{AssetEventKind, AssetServer, Assets};
 use radiant_scene::{
-    AmbientLight, Camera, DirectionalLight, Handle, Material, PointLight, Scene, SpotLight,
-    Transform, propagate_transforms,
+    AmbientLight, Camera, DirectionalLight, Handle, Material, Mesh, PointLight, Scene, SpotLight,
+    Transform, Visible, propagate_transforms,
 };
 
 use crate::framing::frame_bounds;
@@ -34,9 +43,163 @@ pub struct LoadedWorld {
     pub material_names: BTreeMap<String, Handle<Material>>,
 }
 
+/// Whether [`load_world`] adds the default light rig. See the [module docs](self).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DefaultLights {
+    /// Only when the scene has no light of any kind (the default).
+    #[default]
+    Auto,
+    /// Never: the scene's own lights only, even if it has none.
+    Off,
+    /// Always, on top of the scene's own lights.
+    On,
+}
+
+impl DefaultLights {
+    /// Whether the rig is added to a world lit by `lights`.
+    pub fn applies(self, lights: SceneLights) -> bool {
+        match self {
+            DefaultLights::Auto => lights.is_empty(),
+            DefaultLights::Off => false,
+            DefaultLights::On => true,
+        }
+    }
+}
+
+/// The lights of a world, counted as the default-rig rule counts them: components whose entity
+/// is visible (no [`Visible`], or `Visible(true)`), whatever their power.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SceneLights {
+    /// Point, spot and directional lights.
+    pub punctual: usize,
+    /// Ambient lights.
+    pub ambient: usize,
+    /// Drawn entities (with a mesh) whose material has a non-zero emission.
+    pub emissive: usize,
+}
+
+impl SceneLights {
+    /// Counts the lights of `world`, whose materials are in `materials`.
+    pub fn of(world: &World, materials: &Assets<Material>) -> Self {
+        fn shining<T: hecs::Component>(world: &World) -> usize {
+            world
+                .query::<(&T, Option<&Visible>)>()
+                .iter()
+                .filter(|(_, v)| v.is_none_or(|v| v.0))
+                .count()
+        }
+        let emissive = world
+            .query::<(&Handle<Mesh>, &Handle<Material>, Option<&Visible>)>()
+            .iter()
+            .filter(|(_, m, v)| {
+                v.is_none_or(|v| v.0)
+                    && materials
+                        .get(**m)
+                        .is_some_and(|m| m.emission.cmpgt(Vec3::ZERO).any())
+            })
+            .count();
+        Self {
+            punctual: shining::<PointLight>(world)
+                + shining::<SpotLight>(world)
+                + shining::<DirectionalLight>(world),
+            ambient: shining::<AmbientLight>(world),
+            emissive,
+        }
+    }
+
+    /// Whether there is no light of any kind.
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+impl std::fmt::Display for SceneLights {
+    /// `2 punctual lights, 1 ambient light and 1 emissive entity`, or `no lights`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let plural =
+            |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+        let parts: Vec<String> = [
+            (self.punctual, "punctual light", "punctual lights"),
+            (self.ambient, "ambient light", "ambient lights"),
+            (self.emissive, "emissive entity", "emissive entities"),
+        ]
+        .into_iter()
+        .filter(|(n, _, _)| *n > 0)
+        .map(|(n, one, many)| plural(n, one, many))
+        .collect();
+        match parts.as_slice() {
+            [] => f.write_str("no lights"),
+            [one] => f.write_str(one),
+            [init @ .., last] => write!(f, "{} and {last}", init.join(", ")),
+        }
+    }
+}
+
+/// The rig itself, and what it is, for the notes.
+const RIG: &str =
+    "a key directional light (E = π, from θ 40°, φ 60°) and ambient light (La = 0.15)";
+
+/// Adds the default rig to `world` if `mode` says so for its `lights`, and says which case
+/// applied.
+fn light_world(world: &mut World, lights: SceneLights, mode: DefaultLights) -> String {
+    if mode.applies(lights) {
+        world.spawn((DirectionalLight::from_angles(
+            Vec3::splat(std::f32::consts::PI),
+            40f32.to_radians(),
+            60f32.to_radians(),
+        ),));
+        world.spawn((AmbientLight {
+            radiance: Vec3::splat(0.15),
+        },));
+    }
+    match (mode, lights.is_empty()) {
+        (DefaultLights::Auto, true) => {
+            format!("the scene has no lights: added a default rig, {RIG}")
+        }
+        (DefaultLights::Auto, false) => {
+            format!("the scene is lit by its own {lights}: no default rig")
+        }
+        (DefaultLights::Off, true) => {
+            "the scene has no lights and the default rig is off: only the background will show"
+                .to_string()
+        }
+        (DefaultLights::Off, false) => {
+            format!("the default rig is off: the scene is lit by its own {lights}")
+        }
+        (DefaultLights::On, _) => {
+            format!("added the default rig as asked, {RIG}, to the scene's own {lights}")
+        }
+    }
+}
+
+/// How [`load_world`] opens a file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadOptions {
+    /// The aspect ratio (width / height) of the automatic camera, for a scene without one.
+    pub aspect: f32,
+    /// Whether to add the default light rig.
+    pub default_lights: DefaultLights,
+    /// The folder the file's assets may be read from, if wider than the file's own folder
+    /// (which must lie inside it). Relative `model = …` paths of a scene file that are not
+    /// found beside it are resolved against it too.
+    pub asset_root: Option<PathBuf>,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self {
+            aspect: 16.0 / 9.0,
+            default_lights: DefaultLights::Auto,
+            asset_root: None,
+        }
+    }
+}
+
 /// Loads `path` (`.toml` scene file, `.gltf` or `.glb`), or the embedded showcase if `None`,
-/// waiting for every asset it needs. `aspect` frames the automatic camera.
-pub fn load_world(path: Option<&Path>, aspect: f32) -> Result<LoadedWorld, String> {
+/// waiting for every asset it needs. Nothing outside the file's folder (or
+/// [`LoadOptions::asset_root`]) is read.
+pub fn load_world(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWorld, String> {
+    let aspect = options.aspect;
     let mut world = World::new();
     let mut notes = Vec::new();
     let mut background = Vec3::ZERO;
@@ -66,8 +229,8 @@ pub fn load_world(path: Option<&Path>, aspect: f32) -> Result<LoadedWorld, Strin
                 .parent()
                 .filter(|d| !d.as_os_str().is_empty())
                 .unwrap_or(Path::new("."));
-            let mut server = AssetServer::new(dir);
-            let file = p.file_name().map(PathBuf::from).unwrap_or_default();
+            let mut server = AssetServer::new(options.asset_root.as_deref().unwrap_or(dir));
+            let file = std::path::absolute(p).map_err(|e| format!("{}: {e}", p.display()))?;
             match ext.as_deref() {
                 Some("gltf" | "glb") => {
                     let model = server.load_model(&file);
@@ -110,21 +273,8 @@ pub fn load_world(path: Option<&Path>, aspect: f32) -> Result<LoadedWorld, Strin
     };
     propagate_transforms(&mut world);
 
-    let has_lights = world.query::<&PointLight>().iter().next().is_some()
-        || world.query::<&SpotLight>().iter().next().is_some()
-        || world.query::<&DirectionalLight>().iter().next().is_some()
-        || world.query::<&AmbientLight>().iter().next().is_some();
-    if !has_lights {
-        world.spawn((DirectionalLight::from_angles(
-            Vec3::splat(std::f32::consts::PI),
-            40f32.to_radians(),
-            60f32.to_radians(),
-        ),));
-        world.spawn((AmbientLight {
-            radiance: Vec3::splat(0.15),
-        },));
-        notes.push("the scene has no lights: added a default rig, a key directional light (E = π, from θ 40°, φ 60°) and ambient light (La = 0.15)".into());
-    }
+    let lights = SceneLights::of(&world, &server.store.materials);
+    notes.push(light_world(&mut world, lights, options.default_lights));
     let found = world
         .query::<(Entity, &Camera)>()
         .iter()
@@ -149,4 +299,154 @@ pub fn load_world(path: Option<&Path>, aspect: f32) -> Result<LoadedWorld, Strin
         path: path.map(Path::to_path_buf),
         material_names,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A world with one cube of `material`, and the store holding the material.
+    fn world_with(material: Material, visible: bool) -> (World, Assets<Mesh>, Assets<Material>) {
+        let mut world = World::new();
+        let mut meshes = Assets::default();
+        let mut materials = Assets::default();
+        let mesh = meshes.insert(Mesh::cube(1.0));
+        let m = materials.insert(material);
+        world.spawn((Transform::IDENTITY, mesh, m, Visible(visible)));
+        (world, meshes, materials)
+    }
+
+    fn emissive() -> Material {
+        Material {
+            emission: Vec3::new(0.0, 0.0, 2.0),
+            ..Material::diffuse(Vec3::splat(0.5))
+        }
+    }
+
+    /// How many lights the rig rule leaves in the world, and the note.
+    fn apply(
+        mut world: World,
+        materials: &Assets<Material>,
+        mode: DefaultLights,
+    ) -> (usize, String) {
+        let lights = SceneLights::of(&world, materials);
+        let note = light_world(&mut world, lights, mode);
+        let after = SceneLights::of(&world, materials);
+        (after.punctual + after.ambient, note)
+    }
+
+    #[test]
+    fn each_kind_of_light_counts_and_only_an_unlit_scene_gets_the_rig() {
+        // Nothing at all: the rig.
+        let (world, _, materials) = world_with(Material::diffuse(Vec3::ONE), true);
+        assert!(SceneLights::of(&world, &materials).is_empty());
+        let (n, note) = apply(world, &materials, DefaultLights::Auto);
+        assert_eq!(n, 2, "a directional and an ambient light");
+        assert!(
+            note.starts_with("the scene has no lights: added a default rig"),
+            "{note}"
+        );
+
+        // Each kind of light on its own: no rig.
+        type Spawn = fn(&mut World) -> Entity;
+        let cases: [(&str, Spawn); 4] = [
+            ("point", |w| w.spawn((PointLight::new(1.0),))),
+            ("spot", |w| w.spawn((SpotLight::new(1.0, 0.5, 1.0),))),
+            ("directional", |w| {
+                w.spawn((DirectionalLight::from_angles(Vec3::ONE, 0.0, 0.0),))
+            }),
+            ("ambient", |w| {
+                w.spawn((AmbientLight {
+                    radiance: Vec3::splat(0.1),
+                },))
+            }),
+        ];
+        for (name, add) in cases {
+            let (mut world, _, materials) = world_with(Material::diffuse(Vec3::ONE), true);
+            add(&mut world);
+            let (n, note) = apply(world, &materials, DefaultLights::Auto);
+            assert_eq!(n, 1, "{name}: only its own light");
+            assert!(note.ends_with(": no default rig"), "{name}: {note}");
+        }
+
+        // An emissive surface is a light.
+        let (world, _, materials) = world_with(emissive(), true);
+        let lights = SceneLights::of(&world, &materials);
+        assert_eq!(lights.emissive, 1);
+        let (n, note) = apply(world, &materials, DefaultLights::Auto);
+        assert_eq!(n, 0);
+        assert_eq!(
+            note,
+            "the scene is lit by its own 1 emissive entity: no default rig"
+        );
+    }
+
+    #[test]
+    fn hidden_lights_and_emitters_do_not_count() {
+        let (world, _, materials) = world_with(emissive(), false);
+        assert!(
+            SceneLights::of(&world, &materials).is_empty(),
+            "a hidden emitter"
+        );
+        let (mut world, _, materials) = world_with(Material::diffuse(Vec3::ONE), true);
+        world.spawn((PointLight::new(1.0), Visible(false)));
+        assert!(
+            SceneLights::of(&world, &materials).is_empty(),
+            "a hidden light"
+        );
+        assert_eq!(apply(world, &materials, DefaultLights::Auto).0, 2);
+        // An emissive material that no drawn entity uses is not a light either.
+        let mut world = World::new();
+        let mut materials = Assets::default();
+        let m = materials.insert(emissive());
+        world.spawn((Transform::IDENTITY, m));
+        assert!(SceneLights::of(&world, &materials).is_empty());
+    }
+
+    #[test]
+    fn the_rig_can_be_turned_off_or_forced() {
+        let (world, _, materials) = world_with(Material::diffuse(Vec3::ONE), true);
+        let (n, note) = apply(world, &materials, DefaultLights::Off);
+        assert_eq!(n, 0);
+        assert!(
+            note.contains("no lights and the default rig is off"),
+            "{note}"
+        );
+
+        let (world, _, materials) = world_with(emissive(), true);
+        let (n, note) = apply(world, &materials, DefaultLights::Off);
+        assert_eq!(n, 0);
+        assert!(
+            note.contains("is off: the scene is lit by its own 1 emissive entity"),
+            "{note}"
+        );
+
+        let (mut world, _, materials) = world_with(emissive(), true);
+        world.spawn((PointLight::new(1.0),));
+        let (n, note) = apply(world, &materials, DefaultLights::On);
+        assert_eq!(n, 3, "its point light and the rig's two");
+        assert!(
+            note.ends_with("to the scene's own 1 punctual light and 1 emissive entity"),
+            "{note}"
+        );
+    }
+
+    #[test]
+    fn light_counts_read_as_a_list() {
+        let text = |punctual, ambient, emissive| {
+            SceneLights {
+                punctual,
+                ambient,
+                emissive,
+            }
+            .to_string()
+        };
+        assert_eq!(text(0, 0, 0), "no lights");
+        assert_eq!(text(2, 0, 0), "2 punctual lights");
+        assert_eq!(text(1, 1, 0), "1 punctual light and 1 ambient light");
+        assert_eq!(
+            text(3, 1, 2),
+            "3 punctual lights, 1 ambient light and 2 emissive entities"
+        );
+    }
 }

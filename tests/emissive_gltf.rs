@@ -1,0 +1,326 @@
+//! An emissive surface is a light: the Cornell box, lit only by its emissive ceiling quad, as a
+//! glTF file, gets no default light rig, and its path-traced image matches a converged
+//! reference.
+//!
+//! The box comes from the shared test data (`cornell/mitsuba3-cbox`: Mitsuba 3's OBJ meshes,
+//! RGB reflectances, area emitter and camera), turned into a glTF at test time in a temporary
+//! folder, so that nothing of it is copied into the repository. The lamp's radiance is
+//! `emissiveFactor × KHR_materials_emissive_strength`, and every surface is Lambertian
+//! (`KHR_materials_specular` factor 0, roughness 1).
+//!
+//! The reference, `tests/references/cornell-emissive.exr`, is this test's own render at
+//! 8192 spp (`RADIANT_BLESS=1 cargo test --release --test emissive_gltf`). Metric: linear
+//! radiance, the relative difference of the image means and the per-pixel relative error
+//! (`radiant::crates::raster::testing::compare_hdr_with_reference`).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use radiant::crates::raster::testing::{HdrTolerance, blessing, compare_hdr_with_reference};
+use radiant::{
+    DefaultLights, FrameSettings, Integrator, LoadOptions, Renderer, TraceSettings, load_world,
+};
+
+/// The image's side, in pixels.
+const SIDE: u32 = 64;
+/// Samples per pixel of the test's render, and of the reference when blessing.
+const SPP: u32 = 64;
+const REFERENCE_SPP: u32 = 8192;
+
+/// One shape of the Cornell box: its polygons' corners, reflectance and emitted radiance.
+struct Shape {
+    name: String,
+    positions: Vec<[f32; 3]>,
+    indices: Vec<u32>,
+    reflectance: [f32; 3],
+    emission: [f32; 3],
+}
+
+/// The `value` attribute of the first `<tag … name="name" …/>` in `xml`.
+fn attribute_of<'a>(xml: &'a str, tag: &str, name: &str) -> Option<&'a str> {
+    let at = xml.find(&format!("<{tag} name=\"{name}\""))?;
+    let rest = &xml[at..];
+    let v = rest.find("value=\"")? + 7;
+    Some(&rest[v..v + rest[v..].find('"')?])
+}
+
+fn numbers(s: &str) -> Vec<f32> {
+    s.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse().unwrap_or_else(|_| panic!("not a number: {t:?}")))
+        .collect()
+}
+
+fn rgb(s: &str) -> [f32; 3] {
+    numbers(s).try_into().expect("three numbers")
+}
+
+/// The quoted value of `key="…"` in `text`.
+fn quoted<'a>(text: &'a str, key: &str) -> Option<&'a str> {
+    let at = text.find(&format!("{key}=\""))? + key.len() + 2;
+    Some(&text[at..at + text[at..].find('"')?])
+}
+
+/// An OBJ file's vertices and its polygons, fanned into triangles.
+fn read_obj(path: &Path) -> (Vec<[f32; 3]>, Vec<u32>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let (mut positions, mut indices) = (Vec::new(), Vec::new());
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                let v = numbers(&words.collect::<Vec<_>>().join(" "));
+                positions.push([v[0], v[1], v[2]]);
+            }
+            Some("f") => {
+                let corners: Vec<u32> = words
+                    .map(|w| w.split('/').next().unwrap().parse::<u32>().unwrap() - 1)
+                    .collect();
+                for i in 1..corners.len() - 1 {
+                    indices.extend([corners[0], corners[i], corners[i + 1]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    (positions, indices)
+}
+
+/// The shapes of `mitsuba3-cbox`: meshes from `fragments/shapes.xml`, reflectances from
+/// `fragments/bsdfs-rgb.xml`, the area emitter's radiance from `cbox-rgb.xml`.
+fn cornell_shapes(cbox: &Path) -> Vec<Shape> {
+    let read = |p: &str| std::fs::read_to_string(cbox.join(p)).unwrap();
+    let bsdfs = read("fragments/bsdfs-rgb.xml");
+    let reflectance = |id: &str| -> [f32; 3] {
+        let block = bsdfs
+            .split("<bsdf")
+            .find(|b| quoted(b, "id") == Some(id))
+            .unwrap_or_else(|| panic!("no bsdf {id}"));
+        rgb(attribute_of(block, "rgb", "reflectance").unwrap())
+    };
+    let radiance = rgb(attribute_of(&read("cbox-rgb.xml"), "rgb", "radiance").unwrap());
+    let mut shapes = Vec::new();
+    for block in read("fragments/shapes.xml").split("<shape").skip(1) {
+        let file = attribute_of(block, "string", "filename").unwrap();
+        let (mut positions, indices) = read_obj(&cbox.join(file));
+        if let Some(t) = block.find("<translate") {
+            let t = &block[t..];
+            let offset = ["x", "y", "z"].map(|k| quoted(t, k).map_or(0.0, |v| v.parse().unwrap()));
+            for p in &mut positions {
+                for (c, o) in p.iter_mut().zip(offset) {
+                    *c += o;
+                }
+            }
+        }
+        let refs: Vec<&str> = block
+            .split("<ref id=\"")
+            .skip(1)
+            .map(|r| &r[..r.find('"').unwrap()])
+            .collect();
+        let bsdf = refs.iter().find(|r| !r.contains("emitter")).unwrap();
+        let emits = refs.iter().any(|r| r.contains("emitter"));
+        shapes.push(Shape {
+            name: file
+                .rsplit('/')
+                .next()
+                .unwrap()
+                .trim_end_matches(".obj")
+                .into(),
+            positions,
+            indices,
+            reflectance: reflectance(bsdf),
+            emission: if emits { radiance } else { [0.0; 3] },
+        });
+    }
+    assert_eq!(shapes.len(), 8, "the box has eight shapes");
+    assert_eq!(shapes.iter().filter(|s| s.emission != [0.0; 3]).count(), 1);
+    shapes
+}
+
+/// Writes the box as `dir/cornell.gltf` (+ `cornell.bin`), with Mitsuba's camera, and returns
+/// the glTF's path.
+fn write_gltf(cbox: &Path, dir: &Path) -> PathBuf {
+    let base = std::fs::read_to_string(cbox.join("fragments/base.xml")).unwrap();
+    let fov: f32 = attribute_of(&base, "float", "fov")
+        .unwrap()
+        .parse()
+        .unwrap();
+    let lookat = &base[base.find("<lookat").unwrap()..];
+    let origin = rgb(quoted(lookat, "origin").unwrap());
+    let target = rgb(quoted(lookat, "target").unwrap());
+    assert_eq!(
+        [target[0] - origin[0], target[1] - origin[1]],
+        [0.0, 0.0],
+        "the camera looks along +z, which a half turn about y gives a glTF camera"
+    );
+    let shapes = cornell_shapes(cbox);
+    let mut bin: Vec<u8> = Vec::new();
+    let (mut accessors, mut views, mut meshes, mut materials, mut nodes) = (
+        String::new(),
+        String::new(),
+        String::new(),
+        String::new(),
+        String::new(),
+    );
+    for (i, s) in shapes.iter().enumerate() {
+        let sep = if i == 0 { "" } else { "," };
+        let (lo, hi) = s
+            .positions
+            .iter()
+            .fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
+                (
+                    [lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])],
+                    [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])],
+                )
+            });
+        let at = bin.len();
+        bin.extend(s.positions.iter().flatten().flat_map(|c| c.to_le_bytes()));
+        let at_indices = bin.len();
+        bin.extend(s.indices.iter().flat_map(|c| c.to_le_bytes()));
+        let _ = write!(
+            views,
+            r#"{sep}{{"buffer":0,"byteOffset":{at},"byteLength":{}}},{{"buffer":0,"byteOffset":{at_indices},"byteLength":{}}}"#,
+            s.positions.len() * 12,
+            s.indices.len() * 4
+        );
+        let _ = write!(
+            accessors,
+            r#"{sep}{{"bufferView":{},"componentType":5126,"count":{},"type":"VEC3","min":{lo:?},"max":{hi:?}}},{{"bufferView":{},"componentType":5125,"count":{},"type":"SCALAR"}}"#,
+            2 * i,
+            s.positions.len(),
+            2 * i + 1,
+            s.indices.len()
+        );
+        let _ = write!(
+            meshes,
+            r#"{sep}{{"name":"{}","primitives":[{{"attributes":{{"POSITION":{}}},"indices":{},"material":{i}}}]}}"#,
+            s.name,
+            2 * i,
+            2 * i + 1
+        );
+        let strength = s.emission.iter().cloned().fold(0.0, f32::max);
+        let emissive = if strength > 0.0 {
+            format!(
+                r#","emissiveFactor":{:?},"extensions":{{"KHR_materials_specular":{{"specularFactor":0}},"KHR_materials_emissive_strength":{{"emissiveStrength":{strength}}}}}"#,
+                s.emission.map(|e| e / strength)
+            )
+        } else {
+            r#","extensions":{"KHR_materials_specular":{"specularFactor":0}}"#.to_string()
+        };
+        let [r, g, b] = s.reflectance;
+        let _ = write!(
+            materials,
+            r#"{sep}{{"name":"{}","pbrMetallicRoughness":{{"baseColorFactor":[{r},{g},{b},1],"metallicFactor":0,"roughnessFactor":1}}{emissive}}}"#,
+            s.name
+        );
+        let _ = write!(nodes, r#"{{"name":"{}","mesh":{i}}},"#, s.name);
+    }
+    let camera_node = shapes.len();
+    let scene_nodes: Vec<usize> = (0..=camera_node).collect();
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0","generator":"radiant tests/emissive_gltf.rs from mitsuba3-cbox"}},
+        "extensionsUsed":["KHR_materials_specular","KHR_materials_emissive_strength"],
+        "scene":0,"scenes":[{{"nodes":{scene_nodes:?}}}],
+        "nodes":[{nodes}{{"name":"camera","camera":0,"translation":{origin:?},"rotation":[0,1,0,0]}}],
+        "cameras":[{{"type":"perspective","perspective":{{"yfov":{},"aspectRatio":1,"znear":10,"zfar":2800}}}}],
+        "meshes":[{meshes}],"materials":[{materials}],
+        "accessors":[{accessors}],"bufferViews":[{views}],
+        "buffers":[{{"uri":"cornell.bin","byteLength":{}}}]}}"#,
+        fov.to_radians(),
+        bin.len()
+    );
+    std::fs::write(dir.join("cornell.bin"), &bin).unwrap();
+    let path = dir.join("cornell.gltf");
+    std::fs::write(&path, json).unwrap();
+    path
+}
+
+/// The mean radiance of an image, over pixels and channels.
+fn mean(img: &radiant::image::Rgba32FImage) -> f64 {
+    let sum: f64 = img
+        .pixels()
+        .flat_map(|p| &p.0[..3])
+        .map(|&v| v as f64)
+        .sum();
+    sum / (img.width() * img.height() * 3) as f64
+}
+
+/// Loads the glTF as `radiant render` does and path-traces it.
+fn render(
+    gltf: &Path,
+    default_lights: DefaultLights,
+    spp: u32,
+) -> (radiant::image::Rgba32FImage, Vec<String>) {
+    let options = LoadOptions {
+        aspect: 1.0,
+        default_lights,
+        asset_root: None,
+    };
+    let loaded = load_world(Some(gltf), &options).unwrap_or_else(|e| panic!("{e}"));
+    let settings = FrameSettings {
+        integrator: Integrator::Path,
+        trace: TraceSettings {
+            spp,
+            max_depth: 64,
+            seed: 1,
+            ..TraceSettings::default()
+        },
+        ..FrameSettings::default()
+    };
+    let (image, _) = Renderer::cpu_only()
+        .render_image(
+            &loaded.world,
+            &loaded.server.store,
+            loaded.camera,
+            (SIDE, SIDE),
+            &settings,
+            |_, _| {},
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+    (image, loaded.notes)
+}
+
+#[test]
+fn an_emissive_cornell_box_gets_no_default_rig_and_matches_its_reference() {
+    let name = "an_emissive_cornell_box_gets_no_default_rig_and_matches_its_reference";
+    let Some(cornell) = radiant_testdata::dir("cornell", name) else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("radiant-cornell-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gltf = write_gltf(&cornell.join("mitsuba3-cbox"), &dir);
+
+    let spp = if blessing() { REFERENCE_SPP } else { SPP };
+    let (image, notes) = render(&gltf, DefaultLights::Auto, spp);
+    assert!(
+        notes
+            .iter()
+            .any(|n| n == "the scene is lit by its own 1 emissive entity: no default rig"),
+        "{notes:?}"
+    );
+    let refs = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references");
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("image-tests");
+    // Measured at 64 spp (seed 1, the same on any thread count): image mean +0.22 %, per-pixel
+    // relative error 0.096 on average and 0.39 at the 99th percentile.
+    let tolerance = HdrTolerance {
+        image_mean: 0.03,
+        pixel_mean: 0.15,
+        pixel_p99: 0.6,
+    };
+    let stats =
+        compare_hdr_with_reference("cornell-emissive", &image, &refs, &out, "cpu", tolerance)
+            .unwrap_or_else(|e| panic!("{e}"));
+    println!("{name}: {spp} spp against the 8192-spp reference: {stats}");
+
+    // The defect this guards against: the rig on top of the lamp (1.30× as bright here).
+    let (rigged, notes) = render(&gltf, DefaultLights::On, 4);
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.starts_with("added the default rig as asked"))
+    );
+    let ratio = mean(&rigged) / mean(&image);
+    println!("{name}: with the default rig forced, the mean is {ratio:.2}× the lamp's alone");
+    assert!(ratio > 1.1, "the rig must show: {ratio:.2}×");
+    let _ = std::fs::remove_dir_all(&dir);
+}
