@@ -11,9 +11,14 @@
 //!
 //! Loading from files and hot reload build on this store: a handle can be
 //! [reserved](Assets::reserve) before its data exists and filled when a load finishes, without
-//! the handle changing. Today, assets come from code, from scene files, and glTF geometry can
-//! be read with the [`gltf`](mod@gltf) module (used by the ray-casting benchmark); the full importer
-//! (materials, lights, cameras, textures) and hot reload are still to come.
+//! the handle changing.
+//!
+//! - [`Model`] imports a glTF 2.0 file (meshes, materials, textures, cameras, lights, the node
+//!   hierarchy); [`gltf`](mod@gltf) reads its geometry alone.
+//! - [`AssetServer`] loads models, scene files and textures on worker threads, watches them,
+//!   reloads what changed and applies it to worlds at [`AssetServer::update`].
+//! - [`AssetRoots`] decides which files an asset may read: every URI and path is resolved
+//!   inside approved folders, and one that leaves them is refused (see [`paths`]).
 //!
 //! # Example
 //!

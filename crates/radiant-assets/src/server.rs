@@ -9,7 +9,12 @@
 //!   file is reloaded once it has been quiet for [`QUIET`] (25 ms), so an editor's burst of
 //!   writes, a write to a temporary file followed by a rename, and a delete followed by a create
 //!   all end in one reload of the final content. A glTF file's buffers and images are watched
-//!   with it: changing a `.bin` or a texture reloads the model.
+//!   with it: changing a `.bin` or a texture reloads the model. Quiet files are flushed on a
+//!   clock, and reads, metadata changes and files no asset depends on are ignored, so another
+//!   process reading or writing the tree cannot hold a reload back.
+//! - **Approved folders.** Nothing outside the root is read, whether the application, a scene
+//!   file or a glTF names it, unless the application [approves](AssetServer::approve) its
+//!   folder (see [`paths`](crate::paths)).
 //! - **Nothing is lost.** A file that fails to load or reload leaves the last good version in
 //!   use and reports the file and the cause. When it is fixed, it loads, even if it never loaded
 //!   before. Results of superseded reloads are dropped, so the last write wins.

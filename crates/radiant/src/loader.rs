@@ -43,7 +43,23 @@ pub struct LoadedWorld {
     pub material_names: BTreeMap<String, Handle<Material>>,
 }
 
-/// Whether [`load_world`] adds the default light rig. See the [module docs](self).
+/// Whether [`load_world`] adds the default light rig: a key directional light (E = π, from
+/// θ 40°, φ 60°) and ambient light (La = 0.15), so that a bare glTF model is visible.
+///
+/// By default ([`Auto`](Self::Auto)) the rig is added only to a scene with no light of any
+/// kind, as [`SceneLights`] counts them: a point, spot, directional or ambient light, or a
+/// visible entity whose material emits. A Cornell box lit only by its emissive ceiling gets
+/// none. The case that applied is one of [`LoadedWorld::notes`].
+///
+/// ```
+/// use radiant::{DefaultLights, SceneLights};
+///
+/// let lamp_only = SceneLights { punctual: 0, ambient: 0, emissive: 1 };
+/// assert!(!DefaultLights::Auto.applies(lamp_only));
+/// assert!(DefaultLights::Auto.applies(SceneLights::default()));
+/// assert!(!DefaultLights::Off.applies(SceneLights::default()));
+/// assert!(DefaultLights::On.applies(lamp_only));
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum DefaultLights {
     /// Only when the scene has no light of any kind (the default).
