@@ -257,8 +257,13 @@ impl AssetServer {
 
     /// The folders assets may be read from.
     pub fn roots(&self) -> AssetRoots {
+        (*self.shared_roots()).clone()
+    }
+
+    /// The approved folders as the loads share them (a reference count, not a copy).
+    fn shared_roots(&self) -> Arc<AssetRoots> {
         let index = self.index.lock().unwrap_or_else(|e| e.into_inner());
-        (*index.roots).clone()
+        index.roots.clone()
     }
 
     /// `path` made absolute (against the root) and normalised.
@@ -515,7 +520,7 @@ impl AssetServer {
     /// entity and the path, so that the last good version stays in use.
     fn check_references(&self, path: &Path, loaded: Loaded) -> Result<Loaded, String> {
         if let Loaded::Scene(scene) = &loaded {
-            let roots = self.roots();
+            let roots = self.shared_roots();
             let base = path.parent().unwrap_or(Path::new(""));
             for (i, ent) in scene.entities.iter().enumerate() {
                 if let SceneGeometry::Model(m) = &ent.geometry {
@@ -536,7 +541,7 @@ impl AssetServer {
             (Key::Scene(h), Loaded::Scene(scene)) => {
                 // Models the scene references start loading now.
                 let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-                let roots = self.roots();
+                let roots = self.shared_roots();
                 for m in scene.model_paths() {
                     // Checked by `check_references`; a refusal here is reported there.
                     if let Ok(p) = resolve_model(&roots, &base, &self.root, m) {
@@ -636,7 +641,7 @@ impl AssetServer {
             .iter()
             .map(|(e, s)| (e, s.clone()))
             .collect();
-        let roots = self.roots();
+        let roots = self.shared_roots();
         for (e, src) in sources {
             let base = src.base.clone().unwrap_or_else(|| self.root.clone());
             let model = match resolve_model(&roots, &base, &self.root, &src.path) {
