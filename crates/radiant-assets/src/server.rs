@@ -34,8 +34,8 @@ use std::time::{Duration, Instant};
 
 use hecs::{Entity, World};
 use radiant_scene::{
-    AmbientLight, Camera, DirectionalLight, Handle, LightKind, Material, Mesh, ModelSource, Name,
-    Parent, PointLight, Scene, SceneGeometry, Shading, Shape, SpotLight, Transform, Visible,
+    Handle, Material, Mesh, ModelSource, Name, Parent, Scene, SceneGeometry, SceneMapping, Shading,
+    Transform,
 };
 
 use crate::AssetStore;
@@ -171,14 +171,12 @@ struct ModelParts {
     generation: u64,
 }
 
-/// What a scene instance owns.
+/// What a scene instance owns: the generation of the scene it shows, and what the scene
+/// became in the world.
 #[derive(Default)]
 struct SceneState {
     generation: u64,
-    materials: BTreeMap<String, Handle<Material>>,
-    default_material: Option<Handle<Material>>,
-    shapes: Vec<(Shape, Handle<Mesh>)>,
-    members: HashMap<String, Entity>,
+    mapping: SceneMapping,
 }
 
 /// Loads assets from an asset root, keeps them up to date, and applies them to worlds.
@@ -410,7 +408,7 @@ impl AssetServer {
     pub fn material_names(&self) -> BTreeMap<String, Handle<Material>> {
         let mut out = BTreeMap::new();
         for state in self.scenes.values() {
-            for (n, h) in &state.materials {
+            for (n, h) in state.mapping.materials() {
                 out.entry(n.clone()).or_insert(*h);
             }
         }
@@ -667,7 +665,25 @@ impl AssetServer {
             }
             state.generation = generation;
             let scene = asset.scene.clone();
-            sync_scene(world, &mut self.store, state, root, &scene);
+            let applied = state.mapping.apply(
+                &scene,
+                world,
+                &mut self.store.meshes,
+                &mut self.store.materials,
+                Some(root),
+            );
+            for e in applied.spawned {
+                let _ = world.insert_one(e, InstancePart { root });
+            }
+            // A model placed by an entity that changed or left is despawned with its parts;
+            // the entity's new source, if any, is loaded at the next sync.
+            for e in applied.models_changed {
+                let _ = world.remove_one::<ModelInstance>(e);
+                despawn_parts(world, e);
+            }
+            for e in applied.removed {
+                despawn_parts(world, e);
+            }
         }
 
         let model_roots: Vec<(Entity, Handle<Model>)> = world
@@ -893,12 +909,8 @@ fn spawn_model_parts(
         if let Some(c) = node.camera {
             let _ = world.insert_one(e, c);
         }
-        match node.light {
-            Some(LightKind::Point(l)) => drop(world.insert_one(e, l)),
-            Some(LightKind::Spot(l)) => drop(world.insert_one(e, l)),
-            Some(LightKind::Directional(l)) => drop(world.insert_one(e, l)),
-            Some(LightKind::Ambient(l)) => drop(world.insert_one(e, l)),
-            None => {}
+        if let Some(light) = node.light {
+            light.insert(world, e);
         }
         if let Some(mesh) = node.mesh {
             for (j, prim) in model.meshes.get(mesh).into_iter().flatten().enumerate() {
@@ -938,186 +950,6 @@ fn despawn_parts(world: &mut World, root: Entity) {
         .collect();
     for e in parts {
         let _ = world.despawn(e);
-    }
-}
-
-/// Brings a scene instance in line with `scene`, updating members in place.
-fn sync_scene(
-    world: &mut World,
-    store: &mut AssetStore,
-    state: &mut SceneState,
-    root: Entity,
-    scene: &Scene,
-) {
-    // Materials: one handle per name, contents replaced only when they changed.
-    for (name, m) in &scene.materials {
-        match state.materials.get(name) {
-            Some(&h) => {
-                if store.materials.get(h) != Some(m) {
-                    store.materials.replace(h, *m);
-                }
-            }
-            None => {
-                state
-                    .materials
-                    .insert(name.clone(), store.materials.insert(*m));
-            }
-        }
-    }
-    let default_material = *state
-        .default_material
-        .get_or_insert_with(|| store.materials.insert(Material::default()));
-    let mut seen: Vec<String> = Vec::new();
-    let mut upsert =
-        |world: &mut World, state: &mut SceneState, key: String, transform: Transform| -> Entity {
-            seen.push(key.clone());
-            match state
-                .members
-                .get(&key)
-                .copied()
-                .filter(|e| world.contains(*e))
-            {
-                Some(e) => {
-                    if let Ok(mut t) = world.get::<&mut Transform>(e)
-                        && *t != transform
-                    {
-                        *t = transform;
-                    }
-                    e
-                }
-                None => {
-                    let e = world.spawn((transform, Parent(root), InstancePart { root }));
-                    state.members.insert(key, e);
-                    e
-                }
-            }
-        };
-    fn set<T: hecs::Component + PartialEq>(world: &mut World, e: Entity, v: T) {
-        let same = world.get::<&T>(e).map(|c| *c == v).unwrap_or(false);
-        if !same {
-            let _ = world.insert_one(e, v);
-        }
-    }
-    fn clear_lights(world: &mut World, e: Entity) {
-        let _ = world.remove_one::<PointLight>(e);
-        let _ = world.remove_one::<SpotLight>(e);
-        let _ = world.remove_one::<DirectionalLight>(e);
-        let _ = world.remove_one::<AmbientLight>(e);
-    }
-
-    if let Some(c) = &scene.camera {
-        let e = upsert(world, state, "camera".into(), c.transform);
-        set::<Camera>(world, e, c.camera);
-        set(world, e, Name("camera".into()));
-    }
-    for (i, l) in scene.lights.iter().enumerate() {
-        let key = format!(
-            "light:{}",
-            l.name.clone().unwrap_or_else(|| format!("#{i}"))
-        );
-        let e = upsert(world, state, key, l.transform);
-        let kind_matches = match l.light {
-            LightKind::Point(p) => world
-                .get::<&PointLight>(e)
-                .map(|c| *c == p)
-                .unwrap_or(false),
-            LightKind::Spot(p) => world.get::<&SpotLight>(e).map(|c| *c == p).unwrap_or(false),
-            LightKind::Directional(p) => world
-                .get::<&DirectionalLight>(e)
-                .map(|c| *c == p)
-                .unwrap_or(false),
-            LightKind::Ambient(p) => world
-                .get::<&AmbientLight>(e)
-                .map(|c| *c == p)
-                .unwrap_or(false),
-        };
-        if !kind_matches {
-            clear_lights(world, e);
-            let _ = match l.light {
-                LightKind::Point(p) => world.insert_one(e, p),
-                LightKind::Spot(p) => world.insert_one(e, p),
-                LightKind::Directional(p) => world.insert_one(e, p),
-                LightKind::Ambient(p) => world.insert_one(e, p),
-            };
-        }
-        if let Some(n) = &l.name {
-            set(world, e, Name(n.clone()));
-        }
-    }
-    let mut entity_of: Vec<Entity> = Vec::with_capacity(scene.entities.len());
-    for (i, ent) in scene.entities.iter().enumerate() {
-        let key = format!(
-            "entity:{}",
-            ent.name.clone().unwrap_or_else(|| format!("#{i}"))
-        );
-        let e = upsert(world, state, key, ent.transform);
-        set(world, e, Visible(ent.visible));
-        if let Some(n) = &ent.name {
-            set(world, e, Name(n.clone()));
-        }
-        let material = ent
-            .material
-            .as_ref()
-            .and_then(|n| state.materials.get(n))
-            .copied();
-        match &ent.geometry {
-            SceneGeometry::Shape(shape) => {
-                let mesh = match state.shapes.iter().find(|(s, _)| s == shape) {
-                    Some((_, h)) => *h,
-                    None => {
-                        let h = store.meshes.insert(shape.build());
-                        state.shapes.push((*shape, h));
-                        h
-                    }
-                };
-                let _ = world.remove_one::<ModelSource>(e);
-                let _ = world.remove_one::<ModelInstance>(e);
-                set(world, e, mesh);
-                set(world, e, material.unwrap_or(default_material));
-                set(world, e, ent.shading.unwrap_or_default());
-            }
-            SceneGeometry::Model(path) => {
-                let _ = world.remove_one::<Handle<Mesh>>(e);
-                let source = ModelSource {
-                    path: path.clone(),
-                    base: scene.base.clone(),
-                    shading: ent.shading,
-                    material,
-                };
-                let changed = world
-                    .get::<&ModelSource>(e)
-                    .map(|s| *s != source)
-                    .unwrap_or(true);
-                if changed {
-                    // Re-resolve: drop the instance so the next sync attaches the right model.
-                    let _ = world.remove_one::<ModelInstance>(e);
-                    despawn_parts(world, e);
-                    let _ = world.insert_one(e, source);
-                }
-            }
-        }
-        entity_of.push(e);
-    }
-    // Parents within the scene (entities whose parent is another scene entity).
-    for (i, ent) in scene.entities.iter().enumerate() {
-        let parent = ent
-            .parent
-            .and_then(|p| entity_of.get(p).copied())
-            .unwrap_or(root);
-        set(world, entity_of[i], Parent(parent));
-    }
-    // Members no longer in the file.
-    let gone: Vec<String> = state
-        .members
-        .keys()
-        .filter(|k| !seen.contains(k))
-        .cloned()
-        .collect();
-    for k in gone {
-        if let Some(e) = state.members.remove(&k) {
-            despawn_parts(world, e);
-            let _ = world.despawn(e);
-        }
     }
 }
 

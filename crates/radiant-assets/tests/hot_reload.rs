@@ -486,3 +486,40 @@ fn every_save_is_reloaded_while_another_thread_reads_the_tree() {
         "the reader must have run during the saves: {reads} reads"
     );
 }
+
+#[test]
+fn an_entity_that_stops_placing_a_model_loses_its_parts() {
+    let dir = TempDir::new("unmodel");
+    write_triangle_gltf(&dir.0, 0.0);
+    let scene = |geometry: &str| format!("[[entities]]\nname = \"thing\"\n{geometry}\n");
+    write(&dir.0.join("s.toml"), &scene("model = \"tri.gltf\""));
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let mut world = World::new();
+    let h = server.load_scene("s.toml");
+    server.spawn_scene(&mut world, h);
+    // The triangle counts of the world's meshes, once `done` holds for them (or 5 s pass).
+    let mut meshes_once = |server: &mut AssetServer, done: &dyn Fn(&[usize]) -> bool| {
+        let start = Instant::now();
+        loop {
+            server.update(&mut world);
+            let counts: Vec<usize> = world
+                .query::<&Handle<radiant_scene::Mesh>>()
+                .iter()
+                .filter_map(|m| server.store.meshes.get(*m).map(|m| m.triangle_count()))
+                .collect();
+            if done(&counts) || start.elapsed() > Duration::from_secs(5) {
+                return counts;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    };
+    let counts = meshes_once(&mut server, &|c| !c.is_empty());
+    assert_eq!(counts, vec![1], "the model's one triangle");
+    // The same entity becomes a cube: the triangle must go with the model.
+    write(&dir.0.join("s.toml"), &scene("mesh = { shape = \"cube\" }"));
+    meshes_once(&mut server, &|c| c.contains(&12));
+    std::thread::sleep(Duration::from_millis(50));
+    let counts = meshes_once(&mut server, &|_| true);
+    assert_eq!(counts, vec![12], "only the cube is left");
+}

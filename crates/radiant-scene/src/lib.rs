@@ -67,8 +67,8 @@ pub use mesh::{
     compute_vertex_normals,
 };
 pub use scene_file::{
-    Diagnostic, LightKind, ModelSource, Scene, SceneCamera, SceneEntity, SceneError, SceneGeometry,
-    SceneLight, SpawnedScene,
+    Applied, Diagnostic, LightKind, ModelSource, Scene, SceneCamera, SceneEntity, SceneError,
+    SceneGeometry, SceneLight, SceneMapping, SpawnedScene,
 };
 pub use shading::{Shading, UnknownShading};
 pub use tags::{Name, Visible};

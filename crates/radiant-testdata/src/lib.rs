@@ -39,7 +39,12 @@ pub const REQUIRE_VAR: &str = "RADIANT_REQUIRE_TESTDATA";
 /// Where the data is looked for when [`DIR_VAR`] is not set: `../shared/testdata` beside the
 /// workspace root.
 pub fn default_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata")
+    // crates/radiant-testdata → the workspace → the folder holding it.
+    let mut p = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    for _ in 0..3 {
+        p.pop();
+    }
+    p.join("shared/testdata")
 }
 
 /// Where the test data was looked for, and whether it was there.

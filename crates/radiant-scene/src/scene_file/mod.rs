@@ -50,6 +50,9 @@
 
 mod error;
 mod format;
+mod mapping;
+
+pub use mapping::{Applied, SceneMapping};
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -65,8 +68,7 @@ use crate::light::{AmbientLight, DirectionalLight, PointLight, SpotLight};
 use crate::material::Material;
 use crate::mesh::{Mesh, Shape};
 use crate::shading::Shading;
-use crate::tags::{Name, Visible};
-use crate::transform::{Parent, Transform};
+use crate::transform::Transform;
 
 /// A parsed and validated scene file.
 #[derive(Clone, Debug, PartialEq)]
@@ -119,6 +121,38 @@ pub enum LightKind {
 }
 
 impl LightKind {
+    /// Makes `e` this light: inserts its component and removes any other light component.
+    /// Does nothing if `e` does not exist.
+    pub fn insert(self, world: &mut World, e: Entity) {
+        let _ = world.remove_one::<PointLight>(e);
+        let _ = world.remove_one::<SpotLight>(e);
+        let _ = world.remove_one::<DirectionalLight>(e);
+        let _ = world.remove_one::<AmbientLight>(e);
+        let _ = match self {
+            LightKind::Point(l) => world.insert_one(e, l),
+            LightKind::Spot(l) => world.insert_one(e, l),
+            LightKind::Directional(l) => world.insert_one(e, l),
+            LightKind::Ambient(l) => world.insert_one(e, l),
+        };
+    }
+
+    /// The light `e` holds, if it holds one (the first of point, spot, directional, ambient).
+    pub fn of(world: &World, e: Entity) -> Option<LightKind> {
+        let entity = world.entity(e).ok()?;
+        (entity.get::<&PointLight>().map(|l| LightKind::Point(*l)))
+            .or_else(|| entity.get::<&SpotLight>().map(|l| LightKind::Spot(*l)))
+            .or_else(|| {
+                entity
+                    .get::<&DirectionalLight>()
+                    .map(|l| LightKind::Directional(*l))
+            })
+            .or_else(|| {
+                entity
+                    .get::<&AmbientLight>()
+                    .map(|l| LightKind::Ambient(*l))
+            })
+    }
+
     /// The type's name as written in scene files.
     pub fn name(&self) -> &'static str {
         match self {
@@ -330,82 +364,9 @@ impl Scene {
         meshes: &mut Assets<Mesh>,
         materials: &mut Assets<Material>,
     ) -> SpawnedScene {
-        let mut out = SpawnedScene::default();
-        for (name, m) in &self.materials {
-            out.materials.insert(name.clone(), materials.insert(*m));
-        }
-        if let Some(c) = &self.camera {
-            out.camera = Some(world.spawn((c.camera, c.transform, Name("camera".into()))));
-        }
-        for l in &self.lights {
-            let e = world.spawn((l.transform,));
-            if let Some(n) = &l.name {
-                let _ = world.insert_one(e, Name(n.clone()));
-            }
-            let _ = match l.light {
-                LightKind::Point(p) => world.insert_one(e, p),
-                LightKind::Spot(s) => world.insert_one(e, s),
-                LightKind::Directional(d) => world.insert_one(e, d),
-                LightKind::Ambient(a) => world.insert_one(e, a),
-            };
-            out.lights.push(e);
-        }
-        for ent in &self.entities {
-            let shape = match &ent.geometry {
-                SceneGeometry::Shape(s) => *s,
-                SceneGeometry::Model(path) => {
-                    let source = ModelSource {
-                        path: path.clone(),
-                        base: self.base.clone(),
-                        shading: ent.shading,
-                        material: ent
-                            .material
-                            .as_ref()
-                            .and_then(|n| out.materials.get(n))
-                            .copied(),
-                    };
-                    let e = world.spawn((ent.transform, source, Visible(ent.visible)));
-                    if let Some(n) = &ent.name {
-                        let _ = world.insert_one(e, Name(n.clone()));
-                    }
-                    out.entities.push(e);
-                    continue;
-                }
-            };
-            let mesh = match out.meshes.iter().find(|(s, _)| *s == shape) {
-                Some((_, h)) => *h,
-                None => {
-                    let h = meshes.insert(shape.build());
-                    out.meshes.push((shape, h));
-                    h
-                }
-            };
-            // `Scene::parse` guarantees the name exists; a hand-built scene may not.
-            let material = match ent.material.as_ref().and_then(|n| out.materials.get(n)) {
-                Some(h) => *h,
-                None => *out
-                    .materials
-                    .entry("default".to_string())
-                    .or_insert_with(|| materials.insert(Material::default())),
-            };
-            let e = world.spawn((
-                ent.transform,
-                mesh,
-                material,
-                ent.shading.unwrap_or_default(),
-                Visible(ent.visible),
-            ));
-            if let Some(n) = &ent.name {
-                let _ = world.insert_one(e, Name(n.clone()));
-            }
-            out.entities.push(e);
-        }
-        for (ent, &e) in self.entities.iter().zip(&out.entities) {
-            if let Some(&parent) = ent.parent.and_then(|p| out.entities.get(p)) {
-                let _ = world.insert_one(e, Parent(parent));
-            }
-        }
-        out
+        let mut mapping = SceneMapping::default();
+        mapping.apply(self, world, meshes, materials, None);
+        mapping.spawned()
     }
 }
 

@@ -1,0 +1,349 @@
+//! The one mapping from a [`Scene`] to entities: what [`Scene::spawn`] does once, and what an
+//! asset server does again each time the file changes.
+//!
+//! A [`SceneMapping`] remembers which entity each member of the scene became (the camera,
+//! each light and each entity, by name, or by position when unnamed), which mesh each shape
+//! became and which material each name became. Applying a scene again updates those entities
+//! and stores in place: a component is written only when its value changed, a material only
+//! when it differs, and a member that left the file is despawned. The entities an application
+//! spawned itself are never touched.
+
+use std::collections::{BTreeMap, HashMap};
+
+use hecs::{Entity, World};
+
+use super::{LightKind, ModelSource, Scene, SceneGeometry, SpawnedScene};
+use crate::asset::{Assets, Handle};
+use crate::camera::Camera;
+use crate::material::Material;
+use crate::mesh::{Mesh, Shape};
+use crate::tags::{Name, Visible};
+use crate::transform::{Parent, Transform};
+
+/// What a scene became in a world, so that applying it again updates it in place. See the
+/// [module docs](self).
+#[derive(Debug, Default)]
+pub struct SceneMapping {
+    materials: BTreeMap<String, Handle<Material>>,
+    /// [`Material::default`], for entities that name none.
+    default_material: Option<Handle<Material>>,
+    shapes: Vec<(Shape, Handle<Mesh>)>,
+    /// Each member's entity, by key (`camera`, `light:NAME`, `entity:#3`).
+    members: HashMap<String, Entity>,
+    camera: Option<Entity>,
+    lights: Vec<Entity>,
+    entities: Vec<Entity>,
+}
+
+/// What one [`SceneMapping::apply`] changed, for a caller that keeps more than the mapping
+/// does (an asset server tags what it spawned, and owns the models placed by `model = …`).
+#[derive(Debug, Default, PartialEq)]
+pub struct Applied {
+    /// Entities spawned by this call.
+    pub spawned: Vec<Entity>,
+    /// Members no longer in the scene, despawned by this call.
+    pub removed: Vec<Entity>,
+    /// Entities whose [`ModelSource`] changed or went away: whatever was spawned for their
+    /// old model is stale.
+    pub models_changed: Vec<Entity>,
+}
+
+impl SceneMapping {
+    /// Brings the world in line with `scene`, spawning members the first time and updating
+    /// them in place after that. Top-level members get `Parent(root)` when `root` is given.
+    pub fn apply(
+        &mut self,
+        scene: &Scene,
+        world: &mut World,
+        meshes: &mut Assets<Mesh>,
+        materials: &mut Assets<Material>,
+        root: Option<Entity>,
+    ) -> Applied {
+        let mut applied = Applied::default();
+        self.sync_materials(scene, materials);
+        let mut seen: Vec<String> = Vec::new();
+
+        self.camera = scene.camera.as_ref().map(|c| {
+            let e = self.upsert(
+                world,
+                &mut applied,
+                &mut seen,
+                root,
+                "camera".into(),
+                c.transform,
+            );
+            set::<Camera>(world, e, c.camera);
+            set(world, e, Name("camera".into()));
+            e
+        });
+
+        self.lights.clear();
+        for (i, l) in scene.lights.iter().enumerate() {
+            let key = format!("light:{}", member_name(&l.name, i));
+            let e = self.upsert(world, &mut applied, &mut seen, root, key, l.transform);
+            if LightKind::of(world, e) != Some(l.light) {
+                l.light.insert(world, e);
+            }
+            if let Some(n) = &l.name {
+                set(world, e, Name(n.clone()));
+            }
+            self.lights.push(e);
+        }
+
+        self.entities.clear();
+        for (i, ent) in scene.entities.iter().enumerate() {
+            let key = format!("entity:{}", member_name(&ent.name, i));
+            let e = self.upsert(world, &mut applied, &mut seen, root, key, ent.transform);
+            set(world, e, Visible(ent.visible));
+            if let Some(n) = &ent.name {
+                set(world, e, Name(n.clone()));
+            }
+            let material = ent
+                .material
+                .as_ref()
+                .and_then(|n| self.materials.get(n))
+                .copied();
+            match &ent.geometry {
+                SceneGeometry::Shape(shape) => {
+                    if world.remove_one::<ModelSource>(e).is_ok() {
+                        applied.models_changed.push(e);
+                    }
+                    let mesh = self.mesh_of(*shape, meshes);
+                    let material = material.unwrap_or_else(|| self.default_material(materials));
+                    set(world, e, mesh);
+                    set(world, e, material);
+                    set(world, e, ent.shading.unwrap_or_default());
+                }
+                SceneGeometry::Model(path) => {
+                    let _ = world.remove_one::<Handle<Mesh>>(e);
+                    let source = ModelSource {
+                        path: path.clone(),
+                        base: scene.base.clone(),
+                        shading: ent.shading,
+                        material,
+                    };
+                    let changed = world
+                        .get::<&ModelSource>(e)
+                        .map(|s| *s != source)
+                        .unwrap_or(true);
+                    if changed {
+                        let _ = world.insert_one(e, source);
+                        applied.models_changed.push(e);
+                    }
+                }
+            }
+            self.entities.push(e);
+        }
+        // Parents within the scene, or the root.
+        for (i, ent) in scene.entities.iter().enumerate() {
+            let parent = ent.parent.and_then(|p| self.entities.get(p).copied());
+            if let Some(parent) = parent.or(root) {
+                set(world, self.entities[i], Parent(parent));
+            } else {
+                let _ = world.remove_one::<Parent>(self.entities[i]);
+            }
+        }
+
+        // Members no longer in the file.
+        let gone: Vec<String> = self
+            .members
+            .keys()
+            .filter(|k| !seen.contains(k))
+            .cloned()
+            .collect();
+        for k in gone {
+            if let Some(e) = self.members.remove(&k) {
+                let _ = world.despawn(e);
+                applied.removed.push(e);
+            }
+        }
+        applied
+    }
+
+    /// The entities and handles the scene became, as [`Scene::spawn`] returns them.
+    pub fn spawned(&self) -> SpawnedScene {
+        let mut materials = self.materials.clone();
+        if let Some(h) = self.default_material {
+            materials.entry("default".into()).or_insert(h);
+        }
+        SpawnedScene {
+            camera: self.camera,
+            lights: self.lights.clone(),
+            entities: self.entities.clone(),
+            materials,
+            meshes: self.shapes.clone(),
+        }
+    }
+
+    /// The handle of each named material.
+    pub fn materials(&self) -> &BTreeMap<String, Handle<Material>> {
+        &self.materials
+    }
+
+    /// One handle per name; a changed material replaces its value under the same handle.
+    fn sync_materials(&mut self, scene: &Scene, materials: &mut Assets<Material>) {
+        for (name, m) in &scene.materials {
+            match self.materials.get(name) {
+                Some(&h) => {
+                    if materials.get(h) != Some(m) {
+                        materials.replace(h, *m);
+                    }
+                }
+                None => {
+                    self.materials.insert(name.clone(), materials.insert(*m));
+                }
+            }
+        }
+    }
+
+    fn default_material(&mut self, materials: &mut Assets<Material>) -> Handle<Material> {
+        *self
+            .default_material
+            .get_or_insert_with(|| materials.insert(Material::default()))
+    }
+
+    /// One mesh per distinct shape.
+    fn mesh_of(&mut self, shape: Shape, meshes: &mut Assets<Mesh>) -> Handle<Mesh> {
+        match self.shapes.iter().find(|(s, _)| *s == shape) {
+            Some((_, h)) => *h,
+            None => {
+                let h = meshes.insert(shape.build());
+                self.shapes.push((shape, h));
+                h
+            }
+        }
+    }
+
+    /// The member's entity with its transform set, spawned (under `root`, if given) if it is
+    /// new or was despawned.
+    fn upsert(
+        &mut self,
+        world: &mut World,
+        applied: &mut Applied,
+        seen: &mut Vec<String>,
+        root: Option<Entity>,
+        key: String,
+        transform: Transform,
+    ) -> Entity {
+        seen.push(key.clone());
+        match self
+            .members
+            .get(&key)
+            .copied()
+            .filter(|e| world.contains(*e))
+        {
+            Some(e) => {
+                set(world, e, transform);
+                e
+            }
+            None => {
+                let e = world.spawn((transform,));
+                if let Some(root) = root {
+                    let _ = world.insert_one(e, Parent(root));
+                }
+                applied.spawned.push(e);
+                self.members.insert(key, e);
+                e
+            }
+        }
+    }
+}
+
+/// A member's name for its key: its own, or `#index` when unnamed.
+fn member_name(name: &Option<String>, index: usize) -> String {
+    name.clone().unwrap_or_else(|| format!("#{index}"))
+}
+
+/// Sets `v` on `e` unless it already holds an equal value (so change detection sees only real
+/// changes).
+fn set<T: hecs::Component + PartialEq>(world: &mut World, e: Entity, v: T) {
+    let same = world.get::<&T>(e).map(|c| *c == v).unwrap_or(false);
+    if !same {
+        let _ = world.insert_one(e, v);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::light::PointLight;
+
+    fn scene(text: &str) -> Scene {
+        Scene::parse(text, "test.toml").unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn applying_a_changed_scene_updates_members_in_place() {
+        let first = scene(
+            "[[lights]]\nname = \"bulb\"\ntype = \"point\"\nintensity = 5\n\n\
+             [[lights]]\nname = \"fill\"\ntype = \"ambient\"\nradiance = 0.1\n\n\
+             [materials.paint]\nkd = 0.5\n\n\
+             [[entities]]\nname = \"box\"\nmesh = { shape = \"cube\" }\nmaterial = \"paint\"\n\n\
+             [[entities]]\nmesh = { shape = \"cube\" }\n",
+        );
+        let (mut world, mut meshes, mut materials) =
+            (World::new(), Assets::default(), Assets::default());
+        let mine = world.spawn((PointLight::new(1.0),));
+        let mut mapping = SceneMapping::default();
+        let applied = mapping.apply(&first, &mut world, &mut meshes, &mut materials, None);
+        assert_eq!(applied.spawned.len(), 4);
+        let spawned = mapping.spawned();
+        let (bulb, boxed) = (spawned.lights[0], spawned.entities[0]);
+        assert_eq!(spawned.meshes.len(), 1, "two cubes share one mesh");
+        let paint = spawned.materials["paint"];
+
+        // The bulb brightens, the fill light and the unnamed cube go, the paint darkens.
+        let second = scene(
+            "[[lights]]\nname = \"bulb\"\ntype = \"point\"\nintensity = 9\n\n\
+             [materials.paint]\nkd = 0.25\n\n\
+             [[entities]]\nname = \"box\"\nmesh = { shape = \"cube\" }\nmaterial = \"paint\"\ntranslation = [1, 0, 0]\n",
+        );
+        let applied = mapping.apply(&second, &mut world, &mut meshes, &mut materials, None);
+        assert!(applied.spawned.is_empty(), "{applied:?}");
+        assert_eq!(applied.removed.len(), 2, "{applied:?}");
+        assert!(applied.removed.iter().all(|e| !world.contains(*e)));
+        let spawned = mapping.spawned();
+        assert_eq!(
+            (spawned.lights[0], spawned.entities[0]),
+            (bulb, boxed),
+            "same entities"
+        );
+        assert_eq!(
+            LightKind::of(&world, bulb),
+            Some(LightKind::Point(PointLight::new(9.0)))
+        );
+        assert_eq!(world.get::<&Transform>(boxed).unwrap().translation.x, 1.0);
+        assert_eq!(spawned.materials["paint"], paint, "same handle");
+        assert_eq!(materials.get(paint).unwrap().kd.x, 0.25);
+        assert!(
+            world.contains(mine),
+            "the application's own light is untouched"
+        );
+        assert_eq!(world.get::<&PointLight>(mine).unwrap().intensity.x, 1.0);
+    }
+
+    #[test]
+    fn a_root_parents_the_top_level_members() {
+        let s = scene(
+            "[camera]\nposition = [0, 0, 5]\n\n[[lights]]\ntype = \"ambient\"\nradiance = 1\n\n\
+             [[entities]]\nname = \"a\"\nmesh = { shape = \"cube\" }\n\n\
+             [[entities]]\nmesh = { shape = \"cube\" }\nparent = \"a\"\n",
+        );
+        let (mut world, mut meshes, mut materials) =
+            (World::new(), Assets::default(), Assets::default());
+        let root = world.spawn((Transform::IDENTITY,));
+        let mut mapping = SceneMapping::default();
+        mapping.apply(&s, &mut world, &mut meshes, &mut materials, Some(root));
+        let spawned = mapping.spawned();
+        let parent = |e: Entity| world.get::<&Parent>(e).ok().map(|p| p.0);
+        assert_eq!(parent(spawned.camera.unwrap()), Some(root));
+        assert_eq!(parent(spawned.lights[0]), Some(root));
+        assert_eq!(parent(spawned.entities[0]), Some(root));
+        assert_eq!(parent(spawned.entities[1]), Some(spawned.entities[0]));
+        // Without a root, only the scene's own parenting.
+        let mut fresh = World::new();
+        let spawned = s.spawn(&mut fresh, &mut meshes, &mut materials);
+        assert!(fresh.get::<&Parent>(spawned.entities[0]).is_err());
+        assert!(fresh.get::<&Parent>(spawned.lights[0]).is_err());
+    }
+}
