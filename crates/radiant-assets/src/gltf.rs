@@ -22,7 +22,7 @@ use thiserror::Error;
 use crate::paths::AssetRoots;
 
 /// Why a glTF file could not be read.
-#[derive(Debug, Error)]
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
 #[error("{file}: {}{cause}", json_path.as_ref().map(|p| format!("{p}: ")).unwrap_or_default())]
 pub struct GltfError {
     /// The file.

@@ -37,19 +37,21 @@
 //! assert_eq!(store.meshes.get(mesh).unwrap().triangle_count(), 12);
 //! ```
 
+mod error;
 pub mod gltf;
 pub mod model;
 pub mod paths;
 mod server;
 pub mod texture;
 
+pub use error::{AssetError, WatchError};
 pub use model::Model;
 pub use paths::{AssetRoots, PathError};
 pub use server::{
     AssetEvent, AssetEventKind, AssetServer, InstancePart, ModelInstance, QUIET, SceneAsset,
     SceneInstance,
 };
-pub use texture::Texture;
+pub use texture::{Texture, TextureError};
 
 pub use radiant_scene::asset::{Assets, Handle};
 

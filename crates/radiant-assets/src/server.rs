@@ -39,6 +39,7 @@ use radiant_scene::{
 };
 
 use crate::AssetStore;
+use crate::error::{AssetError, WatchError};
 use crate::model::Model;
 use crate::paths::{AssetRoots, PathError, normalize};
 use crate::texture::{ColorSpace, Sampler, Texture};
@@ -65,7 +66,7 @@ pub enum AssetEventKind {
     /// A load or reload failed.
     Failed {
         /// The cause, naming the file (and the JSON path or line, where known).
-        error: String,
+        error: AssetError,
         /// Whether an earlier good version stays in use.
         kept_last_good: bool,
     },
@@ -135,7 +136,7 @@ struct Done {
     seq: u64,
     since: Instant,
     reload: bool,
-    result: Result<Loaded, String>,
+    result: Result<Loaded, AssetError>,
 }
 
 /// What the watcher thread needs: which asset a changed file belongs to, the sequence
@@ -159,7 +160,7 @@ impl Index {
 struct Status {
     loaded: bool,
     applied_seq: u64,
-    error: Option<String>,
+    error: Option<AssetError>,
 }
 
 /// The store handles of a loaded model's parts.
@@ -289,7 +290,7 @@ impl AssetServer {
 
     /// Reports, at the next [`update`](Self::update), that the model at `path` cannot be
     /// loaded, and returns the handle that failed (so that nothing asks for it again).
-    fn refuse_model(&mut self, path: PathBuf, error: String) -> Handle<Model> {
+    fn refuse_model(&mut self, path: PathBuf, error: AssetError) -> Handle<Model> {
         let h = self.store.models.reserve();
         let seq = {
             let mut index = self.index.lock().unwrap_or_else(|e| e.into_inner());
@@ -374,7 +375,7 @@ impl AssetServer {
     }
 
     /// Starts watching the asset root for changes.
-    pub fn watch(&mut self) -> Result<(), String> {
+    pub fn watch(&mut self) -> Result<(), WatchError> {
         use notify::Watcher;
         if self.watcher.is_some() {
             return Ok(());
@@ -388,16 +389,22 @@ impl AssetServer {
             | notify::EventKindMask::MODIFY_NAME;
         let mut watcher =
             notify::RecommendedWatcher::new(tx, notify::Config::default().with_event_kinds(kinds))
-                .map_err(|e| format!("{}: cannot watch: {e}", self.root.display()))?;
+                .map_err(|source| WatchError::Watcher {
+                    root: self.root.clone(),
+                    source,
+                })?;
         watcher
             .watch(&self.root, notify::RecursiveMode::Recursive)
-            .map_err(|e| format!("{}: cannot watch: {e}", self.root.display()))?;
+            .map_err(|source| WatchError::Watcher {
+                root: self.root.clone(),
+                source,
+            })?;
         let index = self.index.clone();
         let jobs = self.jobs.clone();
         thread::Builder::new()
             .name("radiant-assets-watch".into())
             .spawn(move || debounce(rx, index, jobs))
-            .map_err(|e| format!("cannot start the watcher thread: {e}"))?;
+            .map_err(WatchError::Thread)?;
         self.watcher = Some(watcher);
         Ok(())
     }
@@ -439,7 +446,7 @@ impl AssetServer {
     }
 
     /// The last error of the asset at `path`, if its latest load failed.
-    pub fn error(&self, path: impl AsRef<Path>) -> Option<&str> {
+    pub fn error(&self, path: impl AsRef<Path>) -> Option<&AssetError> {
         let path = self.resolve(path);
         let index = self.index.lock().unwrap_or_else(|e| e.into_inner());
         let key = index
@@ -448,7 +455,7 @@ impl AssetServer {
             .find(|(_, p)| **p == path)
             .map(|(k, _)| *k)?;
         drop(index);
-        self.status.get(&key)?.error.as_deref()
+        self.status.get(&key)?.error.as_ref()
     }
 
     /// Calls [`update`](Self::update) until nothing is loading or `timeout` passes.
@@ -516,14 +523,19 @@ impl AssetServer {
 
     /// Refuses a scene file whose `model = …` paths leave the approved folders, naming the
     /// entity and the path, so that the last good version stays in use.
-    fn check_references(&self, path: &Path, loaded: Loaded) -> Result<Loaded, String> {
+    fn check_references(&self, path: &Path, loaded: Loaded) -> Result<Loaded, AssetError> {
         if let Loaded::Scene(scene) = &loaded {
             let roots = self.shared_roots();
             let base = path.parent().unwrap_or(Path::new(""));
             for (i, ent) in scene.entities.iter().enumerate() {
                 if let SceneGeometry::Model(m) = &ent.geometry {
-                    resolve_model(&roots, base, &self.root, m)
-                        .map_err(|e| format!("{}: entities[{i}].model: {e}", path.display()))?;
+                    resolve_model(&roots, base, &self.root, m).map_err(|error| {
+                        AssetError::ModelReference {
+                            file: path.to_path_buf(),
+                            entity: i,
+                            error,
+                        }
+                    })?;
                 }
             }
         }
@@ -644,7 +656,10 @@ impl AssetServer {
             let base = src.base.clone().unwrap_or_else(|| self.root.clone());
             let model = match resolve_model(&roots, &base, &self.root, &src.path) {
                 Ok(path) => self.load_model(path),
-                Err(error) => self.refuse_model(base.join(&src.path), error.to_string()),
+                Err(error) => {
+                    let file = base.join(&src.path);
+                    self.refuse_model(file.clone(), AssetError::Refused { file, error })
+                }
             };
             let _ = world.insert_one(e, ModelInstance { model });
         }
@@ -730,23 +745,28 @@ fn resolve_model(
     }
 }
 
-/// Reads and parses one asset file, refusing it if it lies outside `roots`.
-fn load(key: Key, path: &Path, roots: &AssetRoots) -> Result<Loaded, String> {
+/// Reads and parses one asset file, refusing it first if it lies outside `roots`.
+fn load(key: Key, path: &Path, roots: &AssetRoots) -> Result<Loaded, AssetError> {
     let confined = || {
         roots
             .confine(path, &path.display().to_string())
-            .map_err(|e| format!("{}: {e}", path.display()))
+            .map_err(|error| AssetError::Refused {
+                file: path.to_path_buf(),
+                error,
+            })
     };
     match key {
-        Key::Model(_) => Model::load_in(path, None, roots)
-            .map(Loaded::Model)
-            .map_err(|e| e.to_string()),
-        Key::Scene(_) => Scene::load(confined()?)
-            .map(Loaded::Scene)
-            .map_err(|e| e.to_string()),
+        Key::Model(_) => {
+            confined()?;
+            Ok(Loaded::Model(Model::load_in(path, None, roots)?))
+        }
+        Key::Scene(_) => Ok(Loaded::Scene(Scene::load(confined()?)?)),
         Key::Texture(_, cs) => Texture::load(&confined()?, cs, Sampler::default())
             .map(Loaded::Texture)
-            .map_err(|e| format!("{}: {e}", path.display())),
+            .map_err(|error| AssetError::Texture {
+                file: path.to_path_buf(),
+                error,
+            }),
     }
 }
 
@@ -764,10 +784,9 @@ fn worker(jobs: Arc<Mutex<Receiver<Job>>>, done: Sender<Done>) {
             load(job.key, &job.path, &job.roots)
         }))
         .unwrap_or_else(|_| {
-            Err(format!(
-                "{}: the loader failed on this file",
-                job.path.display()
-            ))
+            Err(AssetError::LoaderFailed {
+                file: job.path.clone(),
+            })
         });
         if done
             .send(Done {

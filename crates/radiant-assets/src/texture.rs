@@ -2,6 +2,26 @@
 
 use std::path::Path;
 
+use thiserror::Error;
+
+/// Why an image could not be made a texture. The causes are kept as text, since the image
+/// decoder's and the file system's errors cannot be cloned.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+pub enum TextureError {
+    /// The file could not be read.
+    #[error("cannot read the file: {0}")]
+    Read(String),
+    /// The bytes are not an image format the decoder knows.
+    #[error("not a recognised image: {0}")]
+    Unrecognised(String),
+    /// A known format other than PNG and JPEG.
+    #[error("{0} images are not supported (PNG and JPEG are)")]
+    Unsupported(String),
+    /// A PNG or JPEG that does not decode.
+    #[error("cannot decode the image: {0}")]
+    Decode(String),
+}
+
 /// How the texture's stored values map to linear values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ColorSpace {
@@ -73,17 +93,19 @@ fn srgb_to_linear(x: f32) -> f32 {
 }
 
 impl Texture {
-    /// Decodes a PNG or JPEG from memory. `what` names the source in errors.
-    pub fn decode(bytes: &[u8], color_space: ColorSpace, sampler: Sampler) -> Result<Self, String> {
+    /// Decodes a PNG or JPEG from memory.
+    pub fn decode(
+        bytes: &[u8],
+        color_space: ColorSpace,
+        sampler: Sampler,
+    ) -> Result<Self, TextureError> {
         let format =
-            image::guess_format(bytes).map_err(|e| format!("not a recognised image: {e}"))?;
+            image::guess_format(bytes).map_err(|e| TextureError::Unrecognised(e.to_string()))?;
         if !matches!(format, image::ImageFormat::Png | image::ImageFormat::Jpeg) {
-            return Err(format!(
-                "{format:?} images are not supported (PNG and JPEG are)"
-            ));
+            return Err(TextureError::Unsupported(format!("{format:?}")));
         }
         let img = image::load_from_memory_with_format(bytes, format)
-            .map_err(|e| format!("cannot decode the image: {e}"))?;
+            .map_err(|e| TextureError::Decode(e.to_string()))?;
         let rgba = img.to_rgba32f();
         let (width, height) = rgba.dimensions();
         let texels = rgba
@@ -108,8 +130,12 @@ impl Texture {
     }
 
     /// Reads and decodes an image file.
-    pub fn load(path: &Path, color_space: ColorSpace, sampler: Sampler) -> Result<Self, String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("cannot read the file: {e}"))?;
+    pub fn load(
+        path: &Path,
+        color_space: ColorSpace,
+        sampler: Sampler,
+    ) -> Result<Self, TextureError> {
+        let bytes = std::fs::read(path).map_err(|e| TextureError::Read(e.to_string()))?;
         Self::decode(&bytes, color_space, sampler)
     }
 }
@@ -139,7 +165,7 @@ mod tests {
     fn garbage_is_an_error() {
         let e = Texture::decode(b"not an image at all", ColorSpace::Srgb, Sampler::default())
             .unwrap_err();
-        assert!(e.contains("not a recognised image"), "{e}");
+        assert!(e.to_string().contains("not a recognised image"), "{e}");
         let mut truncated = png([1, 2, 3, 4]);
         truncated.truncate(30);
         assert!(Texture::decode(&truncated, ColorSpace::Srgb, Sampler::default()).is_err());

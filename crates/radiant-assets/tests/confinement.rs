@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use hecs::World;
-use radiant_assets::{AssetEventKind, AssetRoots, AssetServer, Model};
+use radiant_assets::{AssetError, AssetEventKind, AssetRoots, AssetServer, Model};
 
 /// `outside/secret.bin` (648 bytes) and `outside/secret.png` beside `assets/`, which holds
 /// `textures/a.png` and `tri.bin`.
@@ -206,7 +206,7 @@ fn approving_a_folder_or_any_path_lets_it_through() {
 }
 
 /// Runs `update` until an event for `path` arrives (or 10 s pass), and returns its error.
-fn failure(server: &mut AssetServer, world: &mut World, path: &Path) -> Option<String> {
+fn failure(server: &mut AssetServer, world: &mut World, path: &Path) -> Option<AssetError> {
     let start = Instant::now();
     while start.elapsed() < Duration::from_secs(10) {
         for e in server.update(world) {
@@ -251,7 +251,11 @@ fn scene_file_models_that_leave_the_root_are_refused() {
         server.spawn_scene(&mut world, h);
         let path = server.resolve(&name);
         let error = failure(&mut server, &mut world, &path).expect(way);
-        assert_refusal(&error, &path, "entities[0].model", way);
+        assert!(
+            matches!(error, AssetError::ModelReference { entity: 0, .. }),
+            "{error:?}"
+        );
+        assert_refusal(&error.to_string(), &path, "entities[0].model", way);
     }
     // A model inside the root, whose buffer is inside too, loads.
     std::fs::write(tree.assets().join("ok.toml"), scene("models/tri.gltf")).unwrap();
@@ -279,7 +283,8 @@ fn the_server_refuses_top_level_paths_outside_its_root_unless_approved() {
     let h = server.load_model(&outside);
     server.spawn_model(&mut world, h, Default::default());
     let error = failure(&mut server, &mut world, &outside).expect("refused");
-    assert!(error.contains("refused"), "{error}");
+    assert!(matches!(error, AssetError::Refused { .. }), "{error:?}");
+    assert!(error.to_string().ends_with("; refused"), "{error}");
 
     let mut server = AssetServer::new(tree.assets());
     server.approve(&tree.top);

@@ -127,7 +127,7 @@ fn edits_garbage_and_fixes_on_a_scene_file() {
         unreachable!()
     };
     assert!(*kept_last_good);
-    assert!(error.contains("scene.toml:1:"), "{error}");
+    assert!(error.to_string().contains("scene.toml:1:"), "{error}");
     assert_eq!(
         light_of(&world).unwrap().1,
         9.0,
@@ -162,7 +162,7 @@ fn a_first_load_failure_recovers() {
     server.spawn_scene(&mut world, scene);
     let events = wait(&mut server, &mut world, |_, ev| !ev.is_empty());
     assert!(
-        matches!(&events[0].kind, AssetEventKind::Failed { kept_last_good: false, error } if error.contains("late.toml: cannot read")),
+        matches!(&events[0].kind, AssetEventKind::Failed { kept_last_good: false, error } if error.to_string().contains("late.toml: cannot read")),
         "{events:#?}"
     );
     // Then it appears, broken: still an error.
@@ -171,7 +171,7 @@ fn a_first_load_failure_recovers() {
         "[[entities]]\nmesh = { shape = \"cube\", radius = 1 }\n",
     );
     wait(&mut server, &mut world, |_, ev| {
-        ev.iter().any(|e| matches!(&e.kind, AssetEventKind::Failed { error, .. } if error.contains("`radius` does not apply")))
+        ev.iter().any(|e| matches!(&e.kind, AssetEventKind::Failed { error, .. } if error.to_string().contains("`radius` does not apply")))
     });
     // Then fixed: it loads.
     write(&dir.0.join("late.toml"), &scene_text(2.0, 0.5));
@@ -304,7 +304,7 @@ fn a_changed_bin_reloads_its_gltf() {
             .any(|e| matches!(e.kind, AssetEventKind::Failed { .. }))
     });
     let err = events.iter().find_map(|e| match &e.kind {
-        AssetEventKind::Failed { error, .. } => Some(error.clone()),
+        AssetEventKind::Failed { error, .. } => Some(error.to_string()),
         _ => None,
     });
     assert!(

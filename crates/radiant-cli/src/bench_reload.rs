@@ -133,7 +133,7 @@ fn run(dir: &Path, opts: &ReloadOptions) -> Result<Vec<Row>, String> {
     write(Asset::Model, 0)?;
     write(Asset::Texture, 0)?;
     let mut server = AssetServer::new(dir);
-    server.watch()?;
+    server.watch().map_err(|e| e.to_string())?;
     let mut world = radiant::hecs::World::new();
     let model = server.load_model(Asset::Model.file());
     server.spawn_model(&mut world, model, Transform::IDENTITY);

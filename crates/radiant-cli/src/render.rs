@@ -55,7 +55,7 @@ pub fn label(path: Option<&Path>) -> String {
 
 /// Loads what `render`, `inspect` and `watch` are pointed at, printing what was assumed.
 pub fn load(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWorld, String> {
-    let loaded = load_world(path, options)?;
+    let loaded = load_world(path, options).map_err(|e| e.to_string())?;
     for n in &loaded.notes {
         println!("{n}");
     }

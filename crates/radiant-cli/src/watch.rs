@@ -12,7 +12,7 @@ pub fn run(opts: &Options, max_renders: Option<u64>) -> Result<(), String> {
         return Err("watch needs a scene file or glTF model to watch, e.g. `radiant watch assets/scenes/showcase.toml -o out.png`".into());
     };
     let mut loaded = load(Some(path), &opts.load)?;
-    loaded.server.watch()?;
+    loaded.server.watch().map_err(|e| e.to_string())?;
     let mut renderer = make_renderer(opts)?;
     let image = render_once(&mut renderer, &mut loaded, opts)?;
     save(&image, opts)?;

@@ -41,8 +41,8 @@ mod summary;
 pub use summary::{EntitySummary, LightSummary, SceneSummary};
 
 pub use radiant_assets::{
-    AssetEvent, AssetEventKind, AssetServer, AssetStore, Assets, Handle, Model, ModelInstance,
-    SceneAsset, SceneInstance, Texture,
+    AssetError, AssetEvent, AssetEventKind, AssetRoots, AssetServer, AssetStore, Assets, Handle,
+    Model, ModelInstance, PathError, SceneAsset, SceneInstance, Texture, WatchError,
 };
 pub use radiant_raster::{
     AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, PassStats, RenderError,
@@ -65,7 +65,9 @@ pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, Tr
 mod framing;
 mod loader;
 pub use framing::frame_bounds;
-pub use loader::{DefaultLights, LoadOptions, LoadedWorld, SceneLights, load_world};
+pub use loader::{
+    DefaultLights, LOAD_TIMEOUT, LoadError, LoadOptions, LoadedWorld, SceneLights, load_world,
+};
 
 /// The crates behind the facade, for everything it does not re-export.
 pub mod crates {

@@ -16,10 +16,10 @@ use std::time::Duration;
 
 use glam::Vec3;
 use hecs::{Entity, World};
-use radiant_assets::{AssetEventKind, AssetServer, Assets};
+use radiant_assets::{AssetError, AssetEventKind, AssetServer, Assets};
 use radiant_scene::{
-    AmbientLight, Camera, DirectionalLight, Handle, Material, Mesh, PointLight, Scene, SpotLight,
-    Transform, Visible, propagate_transforms,
+    AmbientLight, Camera, DirectionalLight, Handle, Material, Mesh, PointLight, Scene, SceneError,
+    SpotLight, Transform, Visible, propagate_transforms,
 };
 
 use crate::framing::frame_bounds;
@@ -188,6 +188,40 @@ fn light_world(world: &mut World, lights: SceneLights, mode: DefaultLights) -> S
     }
 }
 
+/// How long [`load_world`] waits for a file and everything it references.
+pub const LOAD_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// Why [`load_world`] could not open a file.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// Neither a scene file nor a glTF model, by its extension.
+    #[error("{}: not a scene file (.toml) or a glTF model (.gltf, .glb)", .0.display())]
+    UnknownKind(PathBuf),
+    /// The path cannot be made absolute (the working directory is gone).
+    #[error("{}: {source}", path.display())]
+    Path {
+        /// The path as given.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The embedded showcase does not parse (a bug in the binary).
+    #[error(transparent)]
+    Showcase(#[from] SceneError),
+    /// The file, or an asset it references, failed to load: every failure, one per line.
+    #[error("{}", .0.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n"))]
+    Assets(Vec<AssetError>),
+    /// Something was still loading when the time ran out.
+    #[error("{}: still loading after {} s", path.display(), waited.as_secs())]
+    Timeout {
+        /// The file.
+        path: PathBuf,
+        /// How long it waited.
+        waited: Duration,
+    },
+}
+
 /// How [`load_world`] opens a file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadOptions {
@@ -214,7 +248,7 @@ impl Default for LoadOptions {
 /// Loads `path` (`.toml` scene file, `.gltf` or `.glb`), or the embedded showcase if `None`,
 /// waiting for every asset it needs. Nothing outside the file's folder (or
 /// [`LoadOptions::asset_root`]) is read.
-pub fn load_world(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWorld, String> {
+pub fn load_world(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWorld, LoadError> {
     let aspect = options.aspect;
     let mut world = World::new();
     let mut notes = Vec::new();
@@ -223,8 +257,7 @@ pub fn load_world(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWo
     let server = match path {
         None => {
             let mut server = AssetServer::new(std::env::current_dir().unwrap_or_default());
-            let scene = Scene::parse(crate::SHOWCASE, "showcase.toml (embedded)")
-                .map_err(|e| e.to_string())?;
+            let scene = Scene::parse(crate::SHOWCASE, "showcase.toml (embedded)")?;
             background = scene.background;
             material_names = scene
                 .spawn(
@@ -246,7 +279,10 @@ pub fn load_world(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWo
                 .filter(|d| !d.as_os_str().is_empty())
                 .unwrap_or(Path::new("."));
             let mut server = AssetServer::new(options.asset_root.as_deref().unwrap_or(dir));
-            let file = std::path::absolute(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            let file = std::path::absolute(p).map_err(|source| LoadError::Path {
+                path: p.to_path_buf(),
+                source,
+            })?;
             match ext.as_deref() {
                 Some("gltf" | "glb") => {
                     let model = server.load_model(&file);
@@ -256,29 +292,29 @@ pub fn load_world(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWo
                     let scene = server.load_scene(&file);
                     server.spawn_scene(&mut world, scene);
                 }
-                _ => {
-                    return Err(format!(
-                        "{}: not a scene file (.toml) or a glTF model (.gltf, .glb)",
-                        p.display()
-                    ));
-                }
+                _ => return Err(LoadError::UnknownKind(p.to_path_buf())),
             }
-            // Loading a scene starts the loads of its models; wait for all of them.
+            // A scene's models start loading when the scene is applied, and each load counts
+            // until its event arrives: idle means every file has loaded or failed.
             let mut errors = Vec::new();
-            for _ in 0..4 {
-                for e in server.update_until_idle(&mut world, Duration::from_secs(120)) {
-                    match e.kind {
-                        AssetEventKind::Failed { error, .. } => errors.push(error),
-                        _ => notes.extend(
-                            e.warnings
-                                .iter()
-                                .map(|w| format!("warning: {}: {w}", e.path.display())),
-                        ),
-                    }
+            for e in server.update_until_idle(&mut world, LOAD_TIMEOUT) {
+                match e.kind {
+                    AssetEventKind::Failed { error, .. } => errors.push(error),
+                    _ => notes.extend(
+                        e.warnings
+                            .iter()
+                            .map(|w| format!("warning: {}: {w}", e.path.display())),
+                    ),
                 }
             }
             if !errors.is_empty() {
-                return Err(errors.join("\n"));
+                return Err(LoadError::Assets(errors));
+            }
+            if !server.is_idle() {
+                return Err(LoadError::Timeout {
+                    path: p.to_path_buf(),
+                    waited: LOAD_TIMEOUT,
+                });
             }
             if let Some(asset) = server.store.scenes.iter().next().map(|(_, a)| a) {
                 background = asset.scene.background;
