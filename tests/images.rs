@@ -10,7 +10,7 @@ use std::path::Path;
 
 use radiant::crates::raster::testing::{Tolerance, compare_with_reference, renderer_or_skip};
 use radiant::{
-    AssetStore, Exposure, FrameSettings, Renderer, Scene, SceneSummary, frame_bounds, output,
+    AssetStore, Exposure, FrameSettings, Renderer, Scene, camera_or_framed, output,
     propagate_transforms,
 };
 
@@ -23,14 +23,9 @@ fn render_scene(name: &str, toml: &str, width: u32, height: u32, tolerance: Tole
     let scene = Scene::parse(toml, name).unwrap_or_else(|e| panic!("{e}"));
     let mut world = radiant::hecs::World::new();
     let mut store = AssetStore::new();
-    let spawned = store.spawn_scene(&scene, &mut world);
+    store.spawn_scene(&scene, &mut world);
     propagate_transforms(&mut world);
-    let camera = spawned.camera.unwrap_or_else(|| {
-        let bounds = SceneSummary::of(&world, &store, &spawned.materials).bounds;
-        let e = world.spawn(frame_bounds(&bounds, width as f32 / height as f32));
-        propagate_transforms(&mut world);
-        e
-    });
+    let (camera, _) = camera_or_framed(&mut world, &store, width as f32 / height as f32);
     let settings = FrameSettings {
         background: scene.background,
         ..FrameSettings::default()

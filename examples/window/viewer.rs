@@ -16,7 +16,7 @@ use std::time::Instant;
 use radiant::glam::{Vec2, Vec3};
 use radiant::{
     AssetStore, Exposure, FrameSettings, GpuContext, RenderTarget, Renderer, Scene, SceneSummary,
-    Shading, Transform, frame_bounds, propagate_transforms,
+    Shading, Transform, camera_or_framed, propagate_transforms,
 };
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
@@ -128,19 +128,17 @@ impl App {
         let spawned = store.spawn_scene(&self.scene, &mut world);
         propagate_transforms(&mut world);
         let bounds = SceneSummary::of(&world, &store, &spawned.materials).bounds;
-        let (camera, orbit) = match spawned.camera {
-            Some(c) => {
-                let t = *world.get::<&Transform>(c).map_err(|e| e.to_string())?;
-                let look = t.translation
-                    + t.rotation * Vec3::NEG_Z * (t.translation - bounds.center()).length();
-                (c, Orbit::from_transform(&t, look))
-            }
-            None => {
-                let (cam, t) = frame_bounds(&bounds, config.width as f32 / config.height as f32);
-                let orbit = Orbit::from_transform(&t, bounds.center());
-                (world.spawn((cam, t)), orbit)
-            }
+        let aspect = config.width as f32 / config.height as f32;
+        let (camera, framed) = camera_or_framed(&mut world, &store, aspect);
+        let t = *world.get::<&Transform>(camera).map_err(|e| e.to_string())?;
+        // Orbit about what the camera looks at: the framed centre, or the point on its axis
+        // as far away as the centre is.
+        let look = if framed {
+            bounds.center()
+        } else {
+            t.translation + t.rotation * Vec3::NEG_Z * (t.translation - bounds.center()).length()
         };
+        let orbit = Orbit::from_transform(&t, look);
         Ok(View {
             window,
             surface,

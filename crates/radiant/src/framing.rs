@@ -1,7 +1,31 @@
 //! Framing a scene that has no camera.
 
 use glam::Vec3;
-use radiant_scene::{Aabb, Camera, Transform};
+use hecs::{Entity, World};
+use radiant_assets::AssetStore;
+use radiant_scene::{Aabb, Camera, GlobalTransform, Transform};
+
+use crate::summary::SceneSummary;
+
+/// The world's camera (the first entity with a [`Camera`]), or, if it has none, a new one
+/// spawned by [`frame_bounds`] to show every visible entity at `aspect`. Returns the camera
+/// and whether it was made here. Transforms must have been propagated.
+pub fn camera_or_framed(world: &mut World, store: &AssetStore, aspect: f32) -> (Entity, bool) {
+    let found = world
+        .query::<(Entity, &Camera)>()
+        .iter()
+        .next()
+        .map(|(e, _)| e);
+    match found {
+        Some(c) => (c, false),
+        None => {
+            let bounds = SceneSummary::of(world, store, &Default::default()).bounds;
+            let (camera, transform) = frame_bounds(&bounds, aspect);
+            let global = GlobalTransform(transform.to_affine());
+            (world.spawn((camera, transform, global)), true)
+        }
+    }
+}
 
 /// A camera that shows all of `bounds`: a 40° perspective camera looking at the box's centre
 /// from the front (+Z), a little above, far enough for the bounding sphere to fit the view at

@@ -64,7 +64,7 @@ pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, Tr
 
 mod framing;
 mod loader;
-pub use framing::frame_bounds;
+pub use framing::{camera_or_framed, frame_bounds};
 pub use loader::{
     DefaultLights, LOAD_TIMEOUT, LoadError, LoadOptions, LoadedWorld, SceneLights, load_world,
 };

@@ -18,12 +18,11 @@ use glam::Vec3;
 use hecs::{Entity, World};
 use radiant_assets::{AssetError, AssetEventKind, AssetServer, Assets};
 use radiant_scene::{
-    AmbientLight, Camera, DirectionalLight, Handle, Material, Mesh, PointLight, Scene, SceneError,
+    AmbientLight, DirectionalLight, Handle, Material, Mesh, PointLight, Scene, SceneError,
     SpotLight, Transform, Visible, propagate_transforms,
 };
 
-use crate::framing::frame_bounds;
-use crate::summary::SceneSummary;
+use crate::framing::camera_or_framed;
 
 /// A world loaded from a file, with the server that keeps it up to date.
 pub struct LoadedWorld {
@@ -327,20 +326,10 @@ pub fn load_world(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWo
 
     let lights = SceneLights::of(&world, &server.store.materials);
     notes.push(light_world(&mut world, lights, options.default_lights));
-    let found = world
-        .query::<(Entity, &Camera)>()
-        .iter()
-        .next()
-        .map(|(e, _)| e);
-    let camera = match found {
-        Some(c) => c,
-        None => {
-            let bounds = SceneSummary::of(&world, &server.store, &Default::default()).bounds;
-            let e = world.spawn(frame_bounds(&bounds, aspect));
-            notes.push("the scene has no camera: framing its bounds automatically".into());
-            e
-        }
-    };
+    let (camera, framed) = camera_or_framed(&mut world, &server.store, aspect);
+    if framed {
+        notes.push("the scene has no camera: framing its bounds automatically".into());
+    }
     propagate_transforms(&mut world);
     Ok(LoadedWorld {
         world,
