@@ -550,7 +550,12 @@ impl AssetServer {
             }
             (Key::Scene(h), Loaded::Scene(scene)) => {
                 // Models the scene references start loading now.
-                let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+                // The folder the scene's `ModelSource`s carry, so both resolve alike.
+                let base = scene
+                    .base
+                    .clone()
+                    .or_else(|| path.parent().map(Path::to_path_buf))
+                    .unwrap_or_default();
                 let roots = self.shared_roots();
                 for m in scene.model_paths() {
                     // Checked by `check_references`; a refusal here is reported there.
@@ -644,26 +649,9 @@ impl AssetServer {
 
     /// Spawns or updates every scene and model instance whose asset changed.
     fn sync_instances(&mut self, world: &mut World) {
-        // Entities from scene files that reference a model become model instances.
-        let sources: Vec<(Entity, ModelSource)> = world
-            .query::<(Entity, &ModelSource)>()
-            .without::<&ModelInstance>()
-            .iter()
-            .map(|(e, s)| (e, s.clone()))
-            .collect();
-        let roots = self.shared_roots();
-        for (e, src) in sources {
-            let base = src.base.clone().unwrap_or_else(|| self.root.clone());
-            let model = match resolve_model(&roots, &base, &self.root, &src.path) {
-                Ok(path) => self.load_model(path),
-                Err(error) => {
-                    let file = base.join(&src.path);
-                    self.refuse_model(file.clone(), AssetError::Refused { file, error })
-                }
-            };
-            let _ = world.insert_one(e, ModelInstance { model });
-        }
-
+        // Scenes first, so that the entities they place models with exist below. Within one
+        // `update` a scene's model may load before the scene is applied; if the model's
+        // instance were made only at the next update, an idle server would still lack it.
         let scene_roots: Vec<(Entity, Handle<SceneAsset>)> = world
             .query::<(Entity, &SceneInstance)>()
             .iter()
@@ -691,7 +679,7 @@ impl AssetServer {
                 let _ = world.insert_one(e, InstancePart { root });
             }
             // A model placed by an entity that changed or left is despawned with its parts;
-            // the entity's new source, if any, is loaded at the next sync.
+            // the entity's new source, if any, is loaded below.
             for e in applied.models_changed {
                 let _ = world.remove_one::<ModelInstance>(e);
                 despawn_parts(world, e);
@@ -699,6 +687,26 @@ impl AssetServer {
             for e in applied.removed {
                 despawn_parts(world, e);
             }
+        }
+
+        // Entities from scene files that reference a model become model instances.
+        let sources: Vec<(Entity, ModelSource)> = world
+            .query::<(Entity, &ModelSource)>()
+            .without::<&ModelInstance>()
+            .iter()
+            .map(|(e, s)| (e, s.clone()))
+            .collect();
+        let roots = self.shared_roots();
+        for (e, src) in sources {
+            let base = src.base.clone().unwrap_or_else(|| self.root.clone());
+            let model = match resolve_model(&roots, &base, &self.root, &src.path) {
+                Ok(path) => self.load_model(path),
+                Err(error) => {
+                    let file = base.join(&src.path);
+                    self.refuse_model(file.clone(), AssetError::Refused { file, error })
+                }
+            };
+            let _ = world.insert_one(e, ModelInstance { model });
         }
 
         let model_roots: Vec<(Entity, Handle<Model>)> = world

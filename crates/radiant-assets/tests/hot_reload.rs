@@ -523,3 +523,43 @@ fn an_entity_that_stops_placing_a_model_loses_its_parts() {
     let counts = meshes_once(&mut server, &|_| true);
     assert_eq!(counts, vec![12], "only the cube is left");
 }
+
+/// A scene and the model it places, both parsed before one `update`: when that update returns
+/// the model is placed, so a loader that waits for the server to be idle sees it. (Seen in CI:
+/// the model's instance used to be made only at the next update, after the idle server had
+/// been read, and `radiant inspect` printed no entities.)
+#[test]
+fn one_update_that_applies_a_scene_and_its_model_places_the_model() {
+    let dir = TempDir::new("oneupdate");
+    write_triangle_gltf(&dir.0, 0.0);
+    write(
+        &dir.0.join("s.toml"),
+        "[[entities]]\nmodel = \"tri.gltf\"\n",
+    );
+    let mut server = AssetServer::new(&dir.0);
+    let mut world = World::new();
+    // The application asks for the model itself first, so both loads are in flight at once.
+    let model = server.load_model("tri.gltf");
+    let scene = server.load_scene("s.toml");
+    server.spawn_scene(&mut world, scene);
+    // Let both parse (each takes well under a millisecond), then apply both in one update.
+    std::thread::sleep(Duration::from_millis(300));
+    let events = server.update(&mut world);
+    assert_eq!(events.len(), 2, "the scene and the model: {events:#?}");
+    assert!(server.is_idle());
+    let placed = world
+        .query::<&radiant_assets::ModelInstance>()
+        .iter()
+        .filter(|m| m.model == model)
+        .count();
+    let triangles: usize = world
+        .query::<&Handle<radiant_scene::Mesh>>()
+        .iter()
+        .filter_map(|h| server.store.meshes.get(*h).map(|m| m.triangle_count()))
+        .sum();
+    assert_eq!(
+        (placed, triangles),
+        (1, 1),
+        "placed once, its triangle drawn"
+    );
+}
