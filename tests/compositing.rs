@@ -6,7 +6,7 @@ use radiant::crates::raster::testing::{error_stats, renderer_or_skip};
 use radiant::glam::{Quat, Vec3};
 use radiant::{
     AssetStore, Backend, Camera, DirectionalLight, FrameSettings, Material, Mesh, PointLight,
-    Renderer, Scene, Shading, Transform, propagate_transforms,
+    Renderer, Scene, Shading, ShadingModel, Transform, propagate_transforms,
 };
 
 fn facade(test: &str) -> Option<Renderer> {
@@ -168,13 +168,14 @@ fn cpu_shading_agrees_with_the_raster_passes_on_the_showcase() {
     let camera = spawned.camera.unwrap();
     let (w, h) = (240, 135);
     for model in [
-        Shading::Phong,
-        Shading::Flat,
-        Shading::Gouraud,
-        Shading::BlinnPhong,
+        ShadingModel::of(Shading::Phong),
+        ShadingModel::of(Shading::Flat),
+        ShadingModel::of(Shading::Gouraud),
+        ShadingModel::BLINN_PHONG,
     ] {
         let gpu_settings = FrameSettings {
-            force: Some(model),
+            force: Some(model.shading),
+            force_lobe: model.lobe,
             ..FrameSettings::default()
         };
         let cpu_settings = FrameSettings {

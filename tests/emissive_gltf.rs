@@ -9,8 +9,10 @@
 //! (`KHR_materials_specular` factor 0, roughness 1).
 //!
 //! The reference, `tests/references/cornell-emissive.exr`, is this test's own render at
-//! 8192 spp (`RADIANT_BLESS=1 cargo test --release --test emissive_gltf`). Metric: linear
-//! radiance, the relative difference of the image means and the per-pixel relative error
+//! 8192 spp (`RADIANT_BLESS=1 cargo test --release --test emissive_gltf`). Its image mean,
+//! 0.11502, is within 0.04 % of Mitsuba 3's (`scalar_rgb`, 1024 spp, on the same
+//! `cbox-rgb.xml` at 64×64: 0.11507), measured once by hand. Metric: linear radiance, the
+//! relative difference of the image means and the per-pixel relative error
 //! (`radiant::crates::raster::testing::compare_hdr_with_reference`).
 
 use std::fmt::Write as _;

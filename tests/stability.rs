@@ -7,8 +7,9 @@ use proptest::prelude::*;
 use radiant::crates::raster::testing::renderer_or_skip;
 use radiant::glam::{Quat, Vec3};
 use radiant::{
-    AssetStore, Backend, Camera, DirectionalLight, FrameSettings, Integrator, Material, Mesh,
-    PointLight, Renderer, Shading, SpotLight, TraceSettings, Transform, propagate_transforms,
+    AssetStore, Backend, Camera, DirectionalLight, FrameSettings, Integrator, Lobe, Material, Mesh,
+    PointLight, Renderer, Shading, ShadingModel, SpotLight, TraceSettings, Transform,
+    propagate_transforms,
 };
 
 /// One GPU renderer for the whole suite (`None` without an adapter, when the CPU passes still
@@ -63,7 +64,7 @@ struct Entity {
     offset: Vec3,
     rotation: Quat,
     shininess: f32,
-    shading: Shading,
+    shading: ShadingModel,
     mirror: bool,
 }
 
@@ -99,13 +100,14 @@ fn entity() -> impl Strategy<Value = Entity> {
         10.0f32..10_000.0,
         Just(10_000.0)
     ];
+    // The six models, in the order (and so with the random draws) they have always had.
     let shading = prop_oneof![
-        Just(Shading::Unlit),
-        Just(Shading::Flat),
-        Just(Shading::Gouraud),
-        Just(Shading::Phong),
-        Just(Shading::BlinnPhong),
-        Just(Shading::RayTraced),
+        Just(ShadingModel::of(Shading::Unlit)),
+        Just(ShadingModel::of(Shading::Flat)),
+        Just(ShadingModel::of(Shading::Gouraud)),
+        Just(ShadingModel::of(Shading::Phong)),
+        Just(ShadingModel::BLINN_PHONG),
+        Just(ShadingModel::of(Shading::RayTraced)),
     ];
     (
         shape,
@@ -168,13 +170,14 @@ fn build(
                 Vec3::ZERO
             },
             ..Material::phong(Vec3::splat(0.6), Vec3::splat(0.4), e.shininess)
+                .with_lobe(e.shading.lobe.unwrap_or(Lobe::Phong))
         });
         let t = Transform {
             translation: e.offset,
             rotation: e.rotation,
             scale: Vec3::splat(e.scale),
         };
-        world.spawn((t, m, mat, e.shading));
+        world.spawn((t, m, mat, e.shading.shading));
         if let Some(l) = lights.get(i) {
             match *l {
                 LightSpec::PointInside(intensity) => {
@@ -270,8 +273,8 @@ proptest! {
         // ray-traced ones composited.
         let mut guard = gpu().lock().unwrap_or_else(|e| e.into_inner());
         if let Some(r) = guard.as_mut() {
-            for force in [Some(Shading::Unlit), Some(Shading::Flat), Some(Shading::Gouraud), Some(Shading::Phong), Some(Shading::BlinnPhong), None] {
-                let settings = FrameSettings { force, trace, ..FrameSettings::default() };
+            for force in [Shading::Unlit, Shading::Flat, Shading::Gouraud, Shading::Phong].map(|s| Some(ShadingModel::of(s))).into_iter().chain([Some(ShadingModel::BLINN_PHONG), None]) {
+                let settings = FrameSettings { force: force.map(|m| m.shading), force_lobe: force.and_then(|m| m.lobe), trace, ..FrameSettings::default() };
                 let (img, _) = r.render_image(&world, &store, camera, size, &settings, |_, _| {}).map_err(|e| TestCaseError::fail(e.to_string()))?;
                 all_finite(&img).map_err(|e| TestCaseError::fail(format!("{force:?}: {e}")))?;
                 passes += 1;

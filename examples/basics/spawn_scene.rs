@@ -10,8 +10,9 @@ use std::collections::BTreeMap;
 
 use radiant::glam::{Quat, Vec3};
 use radiant::{
-    AmbientLight, AssetStore, Camera, DirectionalLight, Material, Mesh, Name, Parent, PointLight,
-    SceneSummary, Shading, SpotLight, Transform, collect_lights, propagate_transforms,
+    AmbientLight, AssetStore, Camera, DirectionalLight, Lobe, Material, Mesh, Name, Parent,
+    PointLight, SceneSummary, Shading, ShadingModel, SpotLight, Transform, collect_lights,
+    propagate_transforms,
 };
 
 fn main() {
@@ -44,22 +45,30 @@ fn main() {
         Transform::from_translation(Vec3::new(0.0, 0.5, 0.0))
             .with_rotation(Quat::from_rotation_y(0.3)),
     ));
-    for (i, shading) in [
-        Shading::Flat,
-        Shading::Gouraud,
-        Shading::Phong,
-        Shading::BlinnPhong,
-    ]
-    .into_iter()
-    .enumerate()
-    {
+    // Flat, Gouraud, Phong and Blinn-Phong: Blinn-Phong is Phong shading of a material with
+    // the half-vector lobe.
+    let gold_blinn = store.materials.insert(
+        store
+            .materials
+            .get(gold)
+            .copied()
+            .unwrap_or_default()
+            .with_lobe(Lobe::BlinnPhong),
+    );
+    names.insert("gold (blinn-phong)".to_string(), gold_blinn);
+    for (i, model) in ShadingModel::ALL[1..5].iter().enumerate() {
+        let material = if model.lobe == Some(Lobe::BlinnPhong) {
+            gold_blinn
+        } else {
+            gold
+        };
         world.spawn((
-            Name(format!("ball-{}", shading.name())),
+            Name(format!("ball-{}", model.name())),
             Transform::from_translation(Vec3::new(i as f32 * 1.2 - 1.8, 0.0, 0.0)),
             Parent(rack),
             sphere,
-            gold,
-            shading,
+            material,
+            model.shading,
         ));
     }
 

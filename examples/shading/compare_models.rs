@@ -9,8 +9,8 @@
 
 use radiant::glam::Vec3;
 use radiant::{
-    AmbientLight, AssetStore, Camera, DirectionalLight, Exposure, FrameSettings, Material, Mesh,
-    PointLight, Renderer, Shading, Transform, propagate_transforms,
+    AmbientLight, AssetStore, Camera, DirectionalLight, Exposure, FrameSettings, Lobe, Material,
+    Mesh, PointLight, Renderer, Shading, Transform, propagate_transforms,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -21,23 +21,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut store = AssetStore::new();
 
     let sphere = store.meshes.insert(Mesh::uv_sphere(0.9, 16, 8));
-    let plastic = store.materials.insert(Material {
+    let plastic_material = Material {
         ka: Vec3::new(0.7, 0.15, 0.1),
         ..Material::phong(Vec3::new(0.7, 0.15, 0.1), Vec3::splat(0.5), 60.0)
-    });
+    };
+    let plastic = store.materials.insert(plastic_material);
+    // Blinn-Phong shading is Phong shading of the same plastic with the half-vector lobe.
+    let blinn = store
+        .materials
+        .insert(plastic_material.with_lobe(Lobe::BlinnPhong));
     let models = [
-        Shading::Flat,
-        Shading::Gouraud,
-        Shading::Phong,
-        Shading::BlinnPhong,
+        (Shading::Flat, plastic),
+        (Shading::Gouraud, plastic),
+        (Shading::Phong, plastic),
+        (Shading::Phong, blinn),
     ];
-    for (i, model) in models.into_iter().enumerate() {
+    for (i, (shading, material)) in models.into_iter().enumerate() {
         let x = (i as f32 - 1.5) * 2.1;
         world.spawn((
             Transform::from_translation(Vec3::new(x, 0.0, 0.0)),
             sphere,
-            plastic,
-            model,
+            material,
+            shading,
         ));
     }
     world.spawn((DirectionalLight::new(

@@ -7,12 +7,12 @@
 //! |---|---|
 //! | `baseColorFactor` (linear RGB) and `metallicFactor` m | `kd = baseColor · (1 − m)` |
 //! | `KHR_materials_specular` factor s (default 1) and colour c (default 1) | `ks = mix(0.04 · s · c, baseColor, m)`, the Fresnel reflectance at normal incidence |
-//! | `roughnessFactor` r | Blinn-Phong exponent `e = 2/α² − 2` with `α = r²`, capped at 10 000 (r = 1 gives e = 0) |
+//! | `roughnessFactor` r | Blinn-Phong exponent `e = 2/α² − 2` with `α = r²`, capped at 10 000 (r = 1 gives e = 0), on the Blinn-Phong lobe (`lobe = BlinnPhong`), in every pass |
 //! | `emissiveFactor` × `KHR_materials_emissive_strength` | `emission` (radiance) |
 //! | `KHR_materials_ior` | `ior` (default 1.5) |
 //! | `KHR_materials_transmission` factor t > 0 | `kt = t`, shading `RayTraced` |
 //! | `KHR_materials_unlit` | shading `Unlit`, `emission = baseColor` |
-//! | anything else | shading `BlinnPhong`, `ka = kd + ks` |
+//! | anything else | shading `Phong` (with the Blinn-Phong lobe: Blinn-Phong shading), `ka = kd + ks` |
 //!
 //! So roughness 1, metallic 0 and specularFactor 0 give a pure Lambertian surface with
 //! `kd = baseColor`, as the design requires. Texture references (with `KHR_texture_transform`)
@@ -35,8 +35,8 @@ use std::path::{Path, PathBuf};
 
 use glam::{Quat, Vec3};
 use radiant_scene::{
-    Camera, DirectionalLight, Falloff, LightKind, Material, Mesh, PointLight, Projection, Shading,
-    SpotLight, Transform,
+    Camera, DirectionalLight, Falloff, LightKind, Lobe, Material, Mesh, PointLight, Projection,
+    Shading, SpotLight, Transform,
 };
 
 use crate::gltf::{GltfError, GltfFile, read_uri};
@@ -389,6 +389,7 @@ impl Model {
                 kd,
                 ks: f0,
                 shininess,
+                lobe: Lobe::BlinnPhong,
                 emission,
                 kr: Vec3::ZERO,
                 kt: Vec3::splat(transmission),
@@ -401,7 +402,7 @@ impl Model {
             } else if transmission > 0.0 {
                 Shading::RayTraced
             } else {
-                Shading::BlinnPhong
+                Shading::Phong
             };
             if material.validate().is_err() {
                 warnings.push(format!(

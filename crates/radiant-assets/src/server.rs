@@ -416,7 +416,7 @@ impl AssetServer {
         let mut out = BTreeMap::new();
         for state in self.scenes.values() {
             for (n, h) in state.mapping.materials() {
-                out.entry(n.clone()).or_insert(*h);
+                out.entry(n).or_insert(h);
             }
         }
         for (mh, parts) in &self.models {
@@ -593,6 +593,7 @@ impl AssetServer {
                         kd: glam::Vec3::ONE,
                         ks: glam::Vec3::splat(0.04),
                         shininess: 0.0,
+                        lobe: radiant_scene::Lobe::BlinnPhong,
                         ..Material::default()
                     }),
                     generation: 0,
@@ -949,10 +950,10 @@ fn spawn_model_parts(
                     .and_then(|m| model.materials.get(m).map(|mm| (m, mm)))
                 {
                     Some((m, mm)) => (parts.materials[m], mm.shading),
-                    None => (parts.default_material, Shading::BlinnPhong),
+                    None => (parts.default_material, Shading::Phong),
                 };
                 let material = overrides.1.unwrap_or(material);
-                let shading = overrides.0.unwrap_or(shading);
+                let shading = Shading::in_frame(Some(&shading), overrides.0);
                 world.spawn((
                     Transform::IDENTITY,
                     Parent(e),

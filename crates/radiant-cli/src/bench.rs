@@ -4,8 +4,8 @@ use std::time::Duration;
 
 use radiant::glam::Vec3;
 use radiant::{
-    AmbientLight, AssetStore, Camera, DirectionalLight, Material, Mesh, PointLight, RenderSettings,
-    Shading, Transform, propagate_transforms,
+    AmbientLight, AssetStore, Camera, DirectionalLight, Lobe, Material, Mesh, PointLight,
+    RenderSettings, ShadingModel, Transform, propagate_transforms,
 };
 
 /// Options of `bench raster`.
@@ -14,11 +14,11 @@ pub struct RasterOptions {
     pub height: u32,
     pub frames: usize,
     pub counts: Vec<usize>,
-    pub models: Vec<Shading>,
+    pub models: Vec<ShadingModel>,
 }
 
 struct Row {
-    model: Shading,
+    model: ShadingModel,
     entities: usize,
     instanced: bool,
     draws: u32,
@@ -37,19 +37,19 @@ pub fn median(mut v: Vec<Duration>) -> Duration {
 /// `instanced`.
 fn grid_world(
     n: usize,
-    model: Shading,
+    model: ShadingModel,
     instanced: bool,
 ) -> (radiant::hecs::World, AssetStore, radiant::hecs::Entity) {
+    // Blinn-Phong is Phong shading of materials with the Blinn-Phong lobe.
+    let lobe = model.lobe.unwrap_or(Lobe::Phong);
     let mut world = radiant::hecs::World::new();
     let mut store = AssetStore::new();
     let side = (n as f32).sqrt().ceil() as usize;
     let cell = 4.0 / side as f32;
     let shared_mesh = store.meshes.insert(Mesh::icosphere(cell * 0.4, 2));
-    let shared_material = store.materials.insert(Material::phong(
-        Vec3::new(0.7, 0.3, 0.2),
-        Vec3::splat(0.4),
-        40.0,
-    ));
+    let shared_material = store
+        .materials
+        .insert(Material::phong(Vec3::new(0.7, 0.3, 0.2), Vec3::splat(0.4), 40.0).with_lobe(lobe));
     for i in 0..n {
         let (x, y) = ((i % side) as f32, (i / side) as f32);
         let p = Vec3::new((x + 0.5) * cell - 2.0, (y + 0.5) * cell - 2.0, 0.0);
@@ -59,14 +59,22 @@ fn grid_world(
             let hue = i as f32 * 0.618;
             (
                 store.meshes.insert(Mesh::icosphere(cell * 0.4, 2)),
-                store.materials.insert(Material::phong(
-                    Vec3::new(hue.sin().abs(), hue.cos().abs(), 0.3),
-                    Vec3::splat(0.4),
-                    40.0,
-                )),
+                store.materials.insert(
+                    Material::phong(
+                        Vec3::new(hue.sin().abs(), hue.cos().abs(), 0.3),
+                        Vec3::splat(0.4),
+                        40.0,
+                    )
+                    .with_lobe(lobe),
+                ),
             )
         };
-        world.spawn((Transform::from_translation(p), mesh, material, model));
+        world.spawn((
+            Transform::from_translation(p),
+            mesh,
+            material,
+            model.shading,
+        ));
     }
     world.spawn((DirectionalLight::new(
         Vec3::splat(2.0),

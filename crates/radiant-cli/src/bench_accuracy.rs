@@ -11,8 +11,8 @@ use radiant::glam::{Quat, Vec2, Vec3};
 use radiant::image::Rgba32FImage;
 use radiant::{
     AmbientLight, AssetStore, Backend, Camera, DirectionalLight, FrameSettings, GlobalTransform,
-    Integrator, Lobe, Material, Mesh, PointLight, Renderer, Scene, Shading, SpotLight, Surface,
-    TraceSettings, Transform, collect_lights, propagate_transforms, shade,
+    Integrator, Lobe, Material, Mesh, PointLight, Renderer, Scene, Shading, ShadingModel,
+    SpotLight, Surface, TraceSettings, Transform, collect_lights, propagate_transforms, shade,
 };
 
 /// Options of `bench accuracy`.
@@ -494,11 +494,12 @@ pub fn run(opts: &Options) -> Result<(), String> {
     );
     let frames = 5;
     let mut rows: Vec<Row> = Vec::new();
+    // Each forces its frequency, and Blinn-Phong its lobe too.
     let raster_models = [
-        Shading::Flat,
-        Shading::Gouraud,
-        Shading::Phong,
-        Shading::BlinnPhong,
+        ShadingModel::of(Shading::Flat),
+        ShadingModel::of(Shading::Gouraud),
+        ShadingModel::of(Shading::Phong),
+        ShadingModel::BLINN_PHONG,
     ];
 
     // 1. Local shading: raster models against tessellation and MSAA, on a sphere under each
@@ -524,11 +525,11 @@ pub fn run(opts: &Options) -> Result<(), String> {
         for &level in levels {
             let w = sphere_scene(light, level, Quat::IDENTITY, material, false);
             for model in raster_models {
-                let reference =
-                    &references[(Lobe::for_shading(model) == Lobe::BlinnPhong) as usize];
+                let reference = &references[(model.lobe == Some(Lobe::BlinnPhong)) as usize];
                 for msaa in [false, true] {
                     let settings = FrameSettings {
-                        force: Some(model),
+                        force: Some(model.shading),
+                        force_lobe: model.lobe,
                         msaa,
                         ..FrameSettings::default()
                     };
@@ -712,7 +713,8 @@ pub fn run(opts: &Options) -> Result<(), String> {
         for model in raster_models {
             for msaa in [false, true] {
                 let settings = FrameSettings {
-                    force: Some(model),
+                    force: Some(model.shading),
+                    force_lobe: model.lobe,
                     msaa,
                     background: w.background,
                     ..FrameSettings::default()

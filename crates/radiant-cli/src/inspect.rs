@@ -102,14 +102,14 @@ fn render(label: &str, s: &SceneSummary) -> String {
         }
         let _ = writeln!(out, "{line}");
     }
-    let mut by_model: Vec<(radiant::Shading, usize)> = Vec::new();
+    let mut by_model: Vec<(radiant::ShadingModel, usize)> = Vec::new();
     for e in &s.entities {
         match by_model.iter_mut().find(|(m, _)| *m == e.shading) {
             Some((_, n)) => *n += 1,
             None => by_model.push((e.shading, 1)),
         }
     }
-    by_model.sort();
+    by_model.sort_by_key(|(m, _)| radiant::ShadingModel::ALL.iter().position(|a| a == m));
     let models: Vec<String> = by_model.iter().map(|(m, n)| format!("{m} {n}")).collect();
     let _ = writeln!(
         out,

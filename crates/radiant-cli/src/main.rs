@@ -297,7 +297,7 @@ enum BenchCommand {
             value_delimiter = ',',
             default_value = "unlit,flat,gouraud,phong,blinn-phong"
         )]
-        models: Vec<radiant::Shading>,
+        models: Vec<radiant::ShadingModel>,
     },
     /// What unneeded work costs: the showcase's frame time and frame report, then with every
     /// ray-traced entity removed, with one light, with every ks = 0, and a second frame with

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use radiant::{
-    Backend, Exposure, FrameSettings, Integrator, LoadOptions, LoadedWorld, Renderer, Shading,
+    Backend, Exposure, FrameSettings, Integrator, LoadOptions, LoadedWorld, Renderer, ShadingModel,
     ToneMap, TraceSettings, load_world, propagate_transforms,
 };
 
@@ -11,7 +11,7 @@ use radiant::{
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ShadingArg {
     /// Force every entity to this model (`ray-traced`, alias `raytrace`, means Whitted).
-    Model(Shading),
+    Model(ShadingModel),
     /// The path tracer.
     Path,
 }
@@ -23,7 +23,7 @@ impl std::str::FromStr for ShadingArg {
         if s.eq_ignore_ascii_case("path") {
             return Ok(ShadingArg::Path);
         }
-        s.parse::<Shading>()
+        s.parse::<ShadingModel>()
             .map(ShadingArg::Model)
             .map_err(|e| format!("{e}, or path"))
     }
@@ -117,7 +117,11 @@ pub fn render_once(
     let path = opts.shading == Some(ShadingArg::Path);
     let settings = FrameSettings {
         force: match opts.shading {
-            Some(ShadingArg::Model(m)) => Some(m),
+            Some(ShadingArg::Model(m)) => Some(m.shading),
+            _ => None,
+        },
+        force_lobe: match opts.shading {
+            Some(ShadingArg::Model(m)) => m.lobe,
             _ => None,
         },
         integrator: if path {

@@ -7,7 +7,7 @@ use glam::{Mat3, Vec3};
 use hecs::{Entity, World};
 use radiant_assets::{AssetStore, Handle};
 use radiant_scene::{
-    Camera, GlobalTransform, Material, Mesh, Projection, Shading, Transform, Visible,
+    Camera, GlobalTransform, Lobe, Material, Mesh, Projection, Shading, Transform, Visible,
     collect_lights,
 };
 use radiant_shading::{LIGHT_WORDS, MATERIAL_WORDS, pack_light, pack_material};
@@ -25,8 +25,11 @@ use crate::tonemap::Presenter;
 /// Per-frame choices.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
-    /// Draw every entity with this model instead of its own (the CLI's `--shading`).
+    /// Draw every entity at this frequency instead of its own (the CLI's `--shading`).
     pub force: Option<Shading>,
+    /// Evaluate every material with this lobe instead of its own (the CLI's
+    /// `--shading blinn-phong`, with `force: Some(Shading::Phong)`).
+    pub force_lobe: Option<Lobe>,
     /// What to do with [`Shading::RayTraced`] entities: draw them with this raster model, or
     /// (with `None`) leave them out, for a caller that traces them itself.
     pub ray_traced_stand_in: Option<Shading>,
@@ -41,6 +44,7 @@ impl Default for RenderSettings {
     fn default() -> Self {
         Self {
             force: None,
+            force_lobe: None,
             ray_traced_stand_in: Some(Shading::Phong),
             background: Vec3::ZERO,
             msaa: false,
@@ -299,11 +303,13 @@ impl Renderer {
             self.frame_buf
                 .sync(&device, &queue, bytemuck::cast_slice(&frame_words));
 
-        // Materials: index 0 is the default material, then every material in the store.
-        let mut material_words: Vec<f32> = pack_material(&Material::default()).to_vec();
+        // Materials: index 0 is the default material, then every material in the store, each
+        // with the frame's lobe if it forces one.
+        let lobe = |m: &Material| m.with_lobe(settings.force_lobe.unwrap_or(m.lobe));
+        let mut material_words: Vec<f32> = pack_material(&lobe(&Material::default())).to_vec();
         let mut material_index: HashMap<Handle<Material>, u32> = HashMap::new();
         for (i, (h, m)) in assets.materials.iter().enumerate() {
-            material_words.extend_from_slice(&pack_material(m));
+            material_words.extend_from_slice(&pack_material(&lobe(m)));
             material_index.insert(h, i as u32 + 1);
         }
         stats.uploads.material_bytes =
@@ -328,9 +334,7 @@ impl Renderer {
             )>()
             .iter()
         {
-            let requested = settings
-                .force
-                .unwrap_or(shading.copied().unwrap_or_default());
+            let requested = Shading::in_frame(shading, settings.force);
             let model = match RasterModel::from_shading(requested) {
                 Some(m) => m,
                 None => match settings

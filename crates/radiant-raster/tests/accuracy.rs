@@ -378,7 +378,7 @@ fn plane_matches_cpu(
     assert_eq!(stats.lights, spawned_lights);
     let set: LightSet = collect_lights(&s.world);
     let eye = s.camera().1.translation();
-    let lobe = Lobe::for_shading(shading);
+    let lobe = material.lobe;
     let reference = |px: f32, py: f32| -> Option<Vec3> {
         let (o, d) = s.ray_at(px, py);
         if d.y >= -1e-6 {
@@ -600,12 +600,13 @@ fn classic_and_blinn_specular_match_cpu() {
         Shading::Phong,
         0.01,
     );
-    let shiny = Material::phong(Vec3::new(0.5, 0.4, 0.3), Vec3::splat(0.6), 60.0);
+    // Blinn-Phong shading: the Phong pass with a Blinn-Phong material.
+    let shiny = Material::blinn_phong(Vec3::new(0.5, 0.4, 0.3), Vec3::splat(0.6), 60.0);
     plane_matches_cpu(
         "normalised Blinn-Phong",
         lights,
         shiny,
-        Shading::BlinnPhong,
+        Shading::Phong,
         0.01,
     );
 }

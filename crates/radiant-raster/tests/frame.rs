@@ -7,7 +7,7 @@ use glam::{Quat, Vec3};
 use radiant_raster::output::{Exposure, ToneMap, to_srgb8};
 use radiant_raster::{RenderSettings, SkipReason, Timing};
 use radiant_scene::{
-    Camera, Material, Mesh, PointLight, Shading, Transform, Visible, propagate_transforms,
+    Camera, Lobe, Material, Mesh, PointLight, Shading, Transform, Visible, propagate_transforms,
 };
 use support::*;
 
@@ -77,7 +77,8 @@ fn skips_what_the_scene_does_not_need() {
     assert_eq!(first.hidden_entities, 1);
     let reason = |m| first.skipped.iter().find(|(s, _)| *s == m).map(|(_, r)| *r);
     assert_eq!(reason(Shading::Unlit), Some(SkipReason::NoEntities));
-    assert_eq!(reason(Shading::BlinnPhong), Some(SkipReason::NoEntities));
+    // Four passes, one per frequency (Blinn-Phong is the Phong pass): three skipped.
+    assert_eq!(first.skipped.len(), 3, "{:?}", first.skipped);
     assert_eq!(reason(Shading::Gouraud), Some(SkipReason::AllCulled));
     assert_eq!(reason(Shading::Flat), Some(SkipReason::AllHidden));
     assert_eq!(first.uploads.meshes, 1, "one shared mesh, uploaded once");
@@ -149,8 +150,15 @@ fn instancing_groups_by_mesh_and_pipelines_are_cached() {
     let mut s = setup();
     let ball = s.store.meshes.insert(Mesh::icosphere(0.2, 1));
     let cube = s.store.meshes.insert(Mesh::cube(0.3));
-    let a = s.store.materials.insert(Material::default());
-    let b = s.store.materials.insert(Material::diffuse(Vec3::X));
+    // Blinn-Phong materials, drawn by the Phong pass.
+    let a = s
+        .store
+        .materials
+        .insert(Material::default().with_lobe(Lobe::BlinnPhong));
+    let b = s
+        .store
+        .materials
+        .insert(Material::diffuse(Vec3::X).with_lobe(Lobe::BlinnPhong));
     for i in 0..50 {
         let x = (i % 10) as f32 * 0.5 - 2.25;
         let y = (i / 10) as f32 * 0.5 - 1.0;
@@ -160,11 +168,11 @@ fn instancing_groups_by_mesh_and_pipelines_are_cached() {
             Transform::from_translation(Vec3::new(x, y, 0.0)),
             mesh,
             mat,
-            Shading::BlinnPhong,
+            Shading::Phong,
         ));
     }
     let (_, stats) = s.render(&mut r, &RenderSettings::default());
-    let p = stats.pass(Shading::BlinnPhong).unwrap();
+    let p = stats.pass(Shading::Phong).unwrap();
     assert_eq!(
         (p.draws, p.instances),
         (2, 50),
@@ -196,7 +204,10 @@ fn prepared_pipelines_cover_every_frame() {
     };
     r.prepare_pipelines(false);
     let prepared = r.pipeline_count();
-    assert_eq!(prepared, 10, "five models, two windings");
+    assert_eq!(
+        prepared, 8,
+        "four frequencies (Blinn-Phong is the Phong pass), two windings"
+    );
     let mut s = setup();
     let ball = s.store.meshes.insert(Mesh::icosphere(0.3, 1));
     let m = s.store.materials.insert(Material::default());
@@ -313,12 +324,16 @@ fn extreme_values_never_produce_nan_or_inf() {
         .store
         .materials
         .insert(Material::phong(Vec3::ONE, Vec3::ONE, 10_000.0));
-    for (i, model) in [
-        Shading::Unlit,
-        Shading::Flat,
-        Shading::Gouraud,
-        Shading::Phong,
-        Shading::BlinnPhong,
+    let shiny_blinn =
+        s.store
+            .materials
+            .insert(Material::blinn_phong(Vec3::ONE, Vec3::ONE, 10_000.0));
+    for (i, (model, material)) in [
+        (Shading::Unlit, shiny),
+        (Shading::Flat, shiny),
+        (Shading::Gouraud, shiny),
+        (Shading::Phong, shiny),
+        (Shading::Phong, shiny_blinn),
     ]
     .into_iter()
     .enumerate()
@@ -327,7 +342,7 @@ fn extreme_values_never_produce_nan_or_inf() {
             Transform::from_translation(Vec3::new(i as f32 - 2.0, 0.0, 0.0))
                 .with_rotation(Quat::from_rotation_y(0.3)),
             ball,
-            shiny,
+            material,
             model,
         ));
         // A blinding light right on the surface.
@@ -337,7 +352,7 @@ fn extreme_values_never_produce_nan_or_inf() {
         ));
     }
     let (img, stats) = s.render(&mut r, &RenderSettings::default());
-    assert_eq!(stats.passes.len(), 5);
+    assert_eq!(stats.passes.len(), 4, "one pass per frequency");
     let bad = img
         .pixels()
         .filter(|p| p.0.iter().any(|v| !v.is_finite()))

@@ -61,7 +61,7 @@ pub use light::{
     AmbientLight, DirectionalLight, Falloff, LightSet, PointLight, SpotLight, WorldLight,
     collect_lights, direction_from_angles,
 };
-pub use material::{Material, MaterialError, Normalization};
+pub use material::{Lobe, Material, MaterialError, Normalization};
 pub use mesh::{
     Aabb, BoundingSphere, Mesh, MeshError, MeshReport, NormalWeighting, Shape,
     compute_vertex_normals,
@@ -70,7 +70,7 @@ pub use scene_file::{
     Applied, Diagnostic, LightKind, ModelSource, Scene, SceneCamera, SceneEntity, SceneError,
     SceneGeometry, SceneLight, SceneMapping, SpawnedScene,
 };
-pub use shading::{Shading, UnknownShading};
+pub use shading::{Shading, ShadingModel, UnknownShading};
 pub use tags::{Name, Visible};
 pub use transform::{GlobalTransform, HierarchyReport, Parent, Transform, propagate_transforms};
 

@@ -1,8 +1,9 @@
 //! Surface materials: the textbook's coefficients plus emission, mirror, transmission and IOR.
 //!
-//! One [`Material`] drives every pass. The raster passes and the Whitted tracer use `ka`, `kd`,
-//! `ks` and the shininess `e` with the lobe of the entity's [`Shading`](crate::Shading); the
-//! tracers add `kr` (mirror), `kt` (transmission) and `ior`; every pass adds `emission`.
+//! One [`Material`] drives every pass. Every pass evaluates `ka`, `kd`, `ks` and the shininess
+//! `e` with the material's [`Lobe`]; the entity's [`Shading`](crate::Shading) says only where
+//! and how often (per face, per vertex, per pixel, or by the tracer). The tracers add `kr`
+//! (mirror), `kt` (transmission) and `ior`; every pass adds `emission`.
 //!
 //! The formulas, for light `i` with irradiance `Eᵢ` at normal incidence:
 //!
@@ -27,6 +28,16 @@ pub enum Normalization {
     Classic,
 }
 
+/// The specular lobe of the Phong family: which cosine the exponent `e` is applied to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Lobe {
+    /// `max(0, r·v)^e`, with `r` the mirror direction of the light.
+    #[default]
+    Phong,
+    /// `max(0, n·h)^e`, with `h` the half vector of light and view.
+    BlinnPhong,
+}
+
 /// A surface material. All colours are linear RGB.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
@@ -38,6 +49,10 @@ pub struct Material {
     pub ks: Vec3,
     /// Specular exponent `e` (≥ 0).
     pub shininess: f32,
+    /// The specular lobe `e` applies to. A scene file's `shading = "blinn-phong"` gives its
+    /// entity [`Lobe::BlinnPhong`]; glTF materials, whose roughness becomes a Blinn-Phong
+    /// exponent, have it too.
+    pub lobe: Lobe,
     /// Emitted radiance `Le`, W/(m²·sr). A non-zero emission makes the surface an area light
     /// for the ray tracer, the path tracer and radiosity.
     pub emission: Vec3,
@@ -58,6 +73,7 @@ impl Default for Material {
             kd: Vec3::splat(0.8),
             ks: Vec3::ZERO,
             shininess: 32.0,
+            lobe: Lobe::Phong,
             emission: Vec3::ZERO,
             kr: Vec3::ZERO,
             kt: Vec3::ZERO,
@@ -108,6 +124,16 @@ impl Material {
             shininess,
             ..Self::default()
         }
+    }
+
+    /// A Blinn-Phong surface: albedo `kd`, specular `ks`, exponent `shininess` on `n·h`.
+    pub fn blinn_phong(kd: Vec3, ks: Vec3, shininess: f32) -> Self {
+        Self::phong(kd, ks, shininess).with_lobe(Lobe::BlinnPhong)
+    }
+
+    /// The same material with the specular lobe `lobe`.
+    pub fn with_lobe(self, lobe: Lobe) -> Self {
+        Self { lobe, ..self }
     }
 
     /// A perfect mirror of reflectance `kr`.

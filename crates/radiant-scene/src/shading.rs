@@ -1,10 +1,18 @@
-//! The per-entity choice of shading technique.
+//! Where and how often an entity's material is evaluated, and the shading models scene files
+//! and the command line name.
 
 use std::fmt;
 use std::str::FromStr;
 
-/// Which technique renders an entity. Renderers group entities by this component and run one
-/// pass per model that is present; an entity without it is drawn with [`Shading::Phong`].
+use crate::material::Lobe;
+
+/// Where and how often an entity's material is evaluated: its evaluation frequency, or the
+/// tracer. What is evaluated, the BRDF and its lobe, is the material's. Renderers group
+/// entities by this component and run one pass per frequency that is present; an entity
+/// without it is drawn with [`Shading::Phong`].
+///
+/// The textbook's Blinn-Phong shading is Phong shading of a material with the Blinn-Phong
+/// lobe ([`Lobe::BlinnPhong`]); [`ShadingModel`] spells it `blinn-phong`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub enum Shading {
     /// Emission and `ka·La` only; no light sources.
@@ -13,42 +21,38 @@ pub enum Shading {
     Flat,
     /// The full BRDF per vertex, colour interpolated across the triangle.
     Gouraud,
-    /// The normal interpolated and renormalised, the BRDF (with the Phong lobe) per fragment.
+    /// The normal interpolated and renormalised, the BRDF per fragment.
     #[default]
     Phong,
-    /// As [`Shading::Phong`], with the Blinn-Phong half-vector lobe.
-    BlinnPhong,
     /// Shaded by the CPU ray tracer: shadows, mirror reflection and refraction.
     RayTraced,
 }
 
 impl Shading {
-    /// Every model, in a fixed order.
-    pub const ALL: [Shading; 6] = [
+    /// Every frequency, in a fixed order.
+    pub const ALL: [Shading; 5] = [
         Shading::Unlit,
         Shading::Flat,
         Shading::Gouraud,
         Shading::Phong,
-        Shading::BlinnPhong,
         Shading::RayTraced,
     ];
 
-    /// The model's name as written in scene files and on the command line.
+    /// The frequency's name as written in scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Shading::Unlit => "unlit",
             Shading::Flat => "flat",
             Shading::Gouraud => "gouraud",
             Shading::Phong => "phong",
-            Shading::BlinnPhong => "blinn-phong",
             Shading::RayTraced => "ray-traced",
         }
     }
 
-    /// Whether the specular lobe is Blinn-Phong's half vector (`true`) or Phong's mirror
-    /// direction (`false`). Flat, Gouraud, Phong and ray-traced shading use Phong's lobe.
-    pub fn uses_half_vector(self) -> bool {
-        self == Shading::BlinnPhong
+    /// What an entity is shaded with in a frame: `force` if the frame forces one, else the
+    /// entity's own component, else [`Shading::Phong`].
+    pub fn in_frame(own: Option<&Shading>, force: Option<Shading>) -> Shading {
+        force.unwrap_or_else(|| own.copied().unwrap_or_default())
     }
 }
 
@@ -58,27 +62,113 @@ impl fmt::Display for Shading {
     }
 }
 
-/// The error for a shading name that is not one of [`Shading::ALL`].
+/// A shading model as scene files, the command line and the textbook name it: a frequency,
+/// and, for `blinn-phong`, a lobe as well. `phong` and the others leave the lobe to the
+/// material.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ShadingModel {
+    /// Where and how often.
+    pub shading: Shading,
+    /// The lobe it imposes, if any.
+    pub lobe: Option<Lobe>,
+}
+
+impl ShadingModel {
+    /// Blinn-Phong: Phong shading with the half-vector lobe.
+    pub const BLINN_PHONG: ShadingModel = ShadingModel {
+        shading: Shading::Phong,
+        lobe: Some(Lobe::BlinnPhong),
+    };
+
+    /// Every model, in a fixed order: the five frequencies, with `blinn-phong` after `phong`.
+    pub const ALL: [ShadingModel; 6] = [
+        ShadingModel::of(Shading::Unlit),
+        ShadingModel::of(Shading::Flat),
+        ShadingModel::of(Shading::Gouraud),
+        ShadingModel::of(Shading::Phong),
+        ShadingModel::BLINN_PHONG,
+        ShadingModel::of(Shading::RayTraced),
+    ];
+
+    /// The model of a frequency alone.
+    pub const fn of(shading: Shading) -> Self {
+        Self {
+            shading,
+            lobe: None,
+        }
+    }
+
+    /// The model an entity shaded at `shading` with a material of lobe `lobe` shows:
+    /// [`BLINN_PHONG`](Self::BLINN_PHONG) for Phong shading of a Blinn-Phong lobe, else the
+    /// frequency alone.
+    pub fn seen(shading: Shading, lobe: Lobe) -> Self {
+        if shading == Shading::Phong && lobe == Lobe::BlinnPhong {
+            Self::BLINN_PHONG
+        } else {
+            Self::of(shading)
+        }
+    }
+
+    /// The model's name as written in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match (self.shading, self.lobe) {
+            (Shading::Phong, Some(Lobe::BlinnPhong)) => "blinn-phong",
+            (s, _) => s.name(),
+        }
+    }
+}
+
+impl From<Shading> for ShadingModel {
+    fn from(shading: Shading) -> Self {
+        Self::of(shading)
+    }
+}
+
+impl fmt::Display for ShadingModel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The error for a shading name that is not one of [`ShadingModel::ALL`].
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error(
     "unknown shading model `{0}` (expected one of: unlit, flat, gouraud, phong, blinn-phong, ray-traced)"
 )]
 pub struct UnknownShading(pub String);
 
-impl FromStr for Shading {
+impl FromStr for ShadingModel {
     type Err = UnknownShading;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let lower = s.to_ascii_lowercase().replace('_', "-");
-        Shading::ALL
+        ShadingModel::ALL
             .into_iter()
             .find(|m| m.name() == lower)
             .or(match lower.as_str() {
-                "blinnphong" | "blinn" => Some(Shading::BlinnPhong),
-                "raytraced" | "raytrace" | "ray-trace" => Some(Shading::RayTraced),
+                "blinnphong" | "blinn" => Some(ShadingModel::BLINN_PHONG),
+                "raytraced" | "raytrace" | "ray-trace" => {
+                    Some(ShadingModel::of(Shading::RayTraced))
+                }
                 _ => None,
             })
             .ok_or_else(|| UnknownShading(s.to_string()))
+    }
+}
+
+/// A frequency by name; `blinn-phong`, which also names a lobe, is a [`ShadingModel`] and
+/// not a `Shading`.
+impl FromStr for Shading {
+    type Err = UnknownShading;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.parse::<ShadingModel>()? {
+            ShadingModel {
+                shading,
+                lobe: None,
+            } => Ok(shading),
+            _ => Err(UnknownShading(s.to_string())),
+        }
     }
 }
 
@@ -88,10 +178,31 @@ mod tests {
 
     #[test]
     fn names_round_trip() {
-        for m in Shading::ALL {
-            assert_eq!(m.name().parse::<Shading>(), Ok(m));
+        for m in ShadingModel::ALL {
+            assert_eq!(m.name().parse::<ShadingModel>(), Ok(m));
         }
-        assert_eq!("Blinn_Phong".parse::<Shading>(), Ok(Shading::BlinnPhong));
-        assert!("toon".parse::<Shading>().is_err());
+        for s in Shading::ALL {
+            assert_eq!(s.name().parse::<Shading>(), Ok(s));
+        }
+        assert_eq!(
+            "Blinn_Phong".parse::<ShadingModel>(),
+            Ok(ShadingModel::BLINN_PHONG)
+        );
+        assert!("blinn-phong".parse::<Shading>().is_err());
+        assert!("toon".parse::<ShadingModel>().is_err());
+    }
+
+    #[test]
+    fn blinn_phong_is_phong_shading_of_a_blinn_lobe() {
+        let seen = |s, l| ShadingModel::seen(s, l).name();
+        assert_eq!(seen(Shading::Phong, Lobe::BlinnPhong), "blinn-phong");
+        assert_eq!(seen(Shading::Gouraud, Lobe::BlinnPhong), "gouraud");
+        assert_eq!(seen(Shading::Phong, Lobe::Phong), "phong");
+        assert_eq!(Shading::in_frame(Some(&Shading::Flat), None), Shading::Flat);
+        assert_eq!(
+            Shading::in_frame(Some(&Shading::Flat), Some(Shading::Gouraud)),
+            Shading::Gouraud
+        );
+        assert_eq!(Shading::in_frame(None, None), Shading::Phong);
     }
 }

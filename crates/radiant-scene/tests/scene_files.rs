@@ -20,16 +20,21 @@ fn showcase_parses_and_spawns() {
     let scene = Scene::parse(SHOWCASE, "showcase.toml").unwrap_or_else(|e| panic!("{e}"));
     let kinds: Vec<&str> = scene.lights.iter().map(|l| l.light.name()).collect();
     assert_eq!(kinds, ["directional", "point", "spot", "ambient"]);
-    let shadings: Vec<Shading> = scene
+    let models: Vec<&str> = scene
         .entities
         .iter()
-        .map(|e| e.shading.unwrap_or_default())
+        .map(|e| e.shading.map_or(Shading::Phong.name(), |m| m.name()))
         .collect();
-    use Shading::*;
     assert_eq!(
-        shadings,
+        models,
         [
-            Phong, Flat, Gouraud, Phong, BlinnPhong, RayTraced, RayTraced
+            "phong",
+            "flat",
+            "gouraud",
+            "phong",
+            "blinn-phong",
+            "ray-traced",
+            "ray-traced"
         ]
     );
     // The four figure-5.7 spheres are one coarse mesh.
@@ -53,7 +58,24 @@ fn showcase_parses_and_spawns() {
         3,
         "plane, coarse sphere and icosphere are shared"
     );
-    assert_eq!(materials.len(), 4);
+    // The four named materials, and the Blinn-Phong sphere's: its named material with the
+    // Blinn-Phong lobe (Blinn-Phong shading is Phong shading of such a material).
+    assert_eq!(materials.len(), 5);
+    let material_of = |e| {
+        let h = *world
+            .get::<&radiant_scene::Handle<radiant_scene::Material>>(e)
+            .unwrap();
+        *materials.get(h).unwrap()
+    };
+    let (phong, blinn) = (
+        material_of(spawned.entities[3]),
+        material_of(spawned.entities[4]),
+    );
+    assert_eq!(blinn, phong.with_lobe(radiant_scene::Lobe::BlinnPhong));
+    assert_eq!(
+        *world.get::<&Shading>(spawned.entities[4]).unwrap(),
+        Shading::Phong
+    );
     propagate_transforms(&mut world);
     let g = world.get::<&GlobalTransform>(spawned.entities[1]).unwrap();
     assert_eq!(g.translation(), glam::Vec3::new(-3.3, 0.8, 0.8));
@@ -68,7 +90,7 @@ fn typo_in_a_field_names_line_column_and_suggests() {
     assert_eq!(
         e,
         "bad.toml:3:1: `materials.red.shinines`: unknown field `shinines`, expected one of `ka`, \
-         `kd`, `ks`, `shininess`, `emission`, `kr`, `kt`, `ior`, `normalization` \
+         `kd`, `ks`, `shininess`, `emission`, `kr`, `kt`, `ior`, `normalization`, `lobe` \
          (did you mean `shininess`?)"
     );
 }

@@ -3,32 +3,12 @@
 use std::f32::consts::PI;
 
 use glam::Vec3;
-use radiant_scene::{Material, Normalization, Shading};
+use radiant_scene::{Material, Normalization};
 
 use crate::light::safe_pow;
 use crate::optics::reflect;
 
-/// The specular lobe of the Phong family.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Lobe {
-    /// `max(0, r·v)^e`, with `r` the mirror direction of the light.
-    #[default]
-    Phong,
-    /// `max(0, n·h)^e`, with `h` the half vector of light and view.
-    BlinnPhong,
-}
-
-impl Lobe {
-    /// The lobe an entity's shading model uses: Blinn-Phong for [`Shading::BlinnPhong`], Phong
-    /// for every other model.
-    pub fn for_shading(shading: Shading) -> Self {
-        if shading.uses_half_vector() {
-            Lobe::BlinnPhong
-        } else {
-            Lobe::Phong
-        }
-    }
-}
+pub use radiant_scene::Lobe;
 
 /// The normalisation of the Phong lobe, `(e + 2) / 2π`: with it, `∫ cos^e α · cos θ dω = 1` for
 /// light arriving along the normal.

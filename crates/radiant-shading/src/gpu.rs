@@ -5,7 +5,7 @@
 //! crate can upload them with `bytemuck::cast_slice`.
 
 use glam::Vec3;
-use radiant_scene::{Falloff, Material, Normalization, WorldLight};
+use radiant_scene::{Falloff, Lobe, Material, Normalization, WorldLight};
 
 /// The WGSL twin of this crate's light and BRDF math. Prepend it to a pass's shader source.
 pub const WGSL: &str = include_str!("shading.wgsl");
@@ -67,6 +67,26 @@ pub fn pack_light(light: &WorldLight) -> [f32; LIGHT_WORDS] {
     w
 }
 
+/// The WGSL's `RD_LOBE_PHONG` and `RD_LOBE_BLINN`.
+pub fn lobe_id(lobe: Lobe) -> u32 {
+    match lobe {
+        Lobe::Phong => 0,
+        Lobe::BlinnPhong => 1,
+    }
+}
+
+/// Where each member of `RdMaterial` starts, in `f32` words, as [`pack_material`] fills it.
+pub const MATERIAL_LAYOUT: [(&str, usize); 8] = [
+    ("ka", 0),
+    ("shininess", 3),
+    ("kd", 4),
+    ("classic", 7),
+    ("ks", 8),
+    ("lobe", 11),
+    ("emission", 12),
+    ("pad1", 15),
+];
+
 /// Packs a material into the WGSL `RdMaterial` layout.
 pub fn pack_material(m: &Material) -> [f32; MATERIAL_WORDS] {
     let mut w = [0.0f32; MATERIAL_WORDS];
@@ -78,6 +98,7 @@ pub fn pack_material(m: &Material) -> [f32; MATERIAL_WORDS] {
         Normalization::Classic => 1.0,
     };
     w[8..11].copy_from_slice(&m.ks.to_array());
+    w[11] = f32::from_bits(lobe_id(m.lobe));
     w[12..15].copy_from_slice(&m.emission.to_array());
     w
 }

@@ -52,7 +52,9 @@ mod optics;
 mod shade;
 
 pub use brdf::{Lobe, blinn_normalization, brdf, lobe_cosine, phong_normalization, reflected};
-pub use gpu::{LIGHT_WORDS, MATERIAL_WORDS, WGSL, pack_light, pack_material};
+pub use gpu::{
+    LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_WORDS, WGSL, lobe_id, pack_light, pack_material,
+};
 pub use light::{Incident, MIN_DISTANCE, falloff, incident, range_window, safe_pow, spot_factor};
 pub use optics::{fresnel_dielectric, fresnel_schlick, reflect, refract, schlick_f0};
 pub use shade::{Surface, sanitize, shade, unit_or_zero};

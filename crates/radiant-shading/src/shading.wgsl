@@ -38,7 +38,8 @@ struct RdMaterial {
     // 1.0 for the classic (5.3) form, 0.0 for the normalised one.
     classic: f32,
     ks: vec3<f32>,
-    pad0: f32,
+    // RD_LOBE_PHONG or RD_LOBE_BLINN: the lobe `shininess` applies to.
+    lobe: u32,
     emission: vec3<f32>,
     pad1: f32,
 }

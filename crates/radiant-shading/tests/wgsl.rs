@@ -2,7 +2,7 @@
 //! have the sizes `pack_light` and `pack_material` fill. Whether it computes the same numbers
 //! as the Rust is checked on a GPU by radiant-raster's tests.
 
-use radiant_shading::{LIGHT_WORDS, MATERIAL_WORDS, WGSL};
+use radiant_shading::{LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_WORDS, WGSL};
 
 /// A compute entry point that calls every function, so the validator checks them all.
 const HARNESS: &str = r#"
@@ -57,5 +57,26 @@ fn wgsl_twin_validates_and_matches_the_packed_layout() {
         size_of("RdMaterial"),
         MATERIAL_WORDS * 4,
         "RdMaterial size vs pack_material"
+    );
+    // And each member where pack_material writes it.
+    let (_, material) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some("RdMaterial"))
+        .unwrap();
+    let naga::TypeInner::Struct { members, .. } = &material.inner else {
+        panic!("RdMaterial is not a struct");
+    };
+    let wgsl: Vec<(String, usize)> = members
+        .iter()
+        .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize / 4))
+        .collect();
+    let rust: Vec<(String, usize)> = MATERIAL_LAYOUT
+        .iter()
+        .map(|(n, w)| (n.to_string(), *w))
+        .collect();
+    assert_eq!(
+        wgsl, rust,
+        "RdMaterial members (name, word) vs pack_material"
     );
 }

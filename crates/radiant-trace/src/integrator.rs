@@ -98,7 +98,7 @@ pub fn raster_equivalent(scene: &TraceScene, inst: &Instance, it: &Interaction, 
                 position: c,
                 normal: it.ng * flip,
             };
-            shade(&s, eye, m, Lobe::Phong, lights)
+            shade(&s, eye, m, m.lobe, lights)
         }
         Shading::Gouraud => {
             let b = gouraud_weights(it);
@@ -108,16 +108,16 @@ pub fn raster_equivalent(scene: &TraceScene, inst: &Instance, it: &Interaction, 
                         position: it.corners[k],
                         normal: it.vertex_normals[k] * flip,
                     };
-                    shade(&s, eye, m, Lobe::Phong, lights) * b[k]
+                    shade(&s, eye, m, m.lobe, lights) * b[k]
                 })
                 .sum()
         }
-        other => {
+        Shading::Phong | Shading::RayTraced => {
             let s = Surface {
                 position: it.p.p,
                 normal: it.ns * flip,
             };
-            shade(&s, eye, m, Lobe::for_shading(other), lights)
+            shade(&s, eye, m, m.lobe, lights)
         }
     }
 }
@@ -247,7 +247,7 @@ impl Whitted<'_> {
             n_sh,
             wo,
         };
-        l += direct_delta(scene, m, Lobe::Phong, &sp, counts, false);
+        l += direct_delta(scene, m, m.lobe, &sp, counts, false);
         if depth >= self.settings.max_depth {
             return l;
         }
@@ -396,11 +396,7 @@ impl PathTracer<'_> {
             let d = ray.d.normalize();
             let wo = -d;
             let (n_geo, n_sh) = facing(&it);
-            let lobe = if inst.shading == Shading::BlinnPhong {
-                Lobe::BlinnPhong
-            } else {
-                Lobe::Phong
-            };
+            let lobe = m.lobe;
             let lobes = Lobes::of(m);
             if lobes.total <= 0.0 {
                 break;

@@ -12,7 +12,9 @@ use std::time::{Duration, Instant};
 use glam::{Affine3A, Mat3, Vec3};
 use hecs::{Entity, World};
 use radiant_assets::{AssetStore, Handle};
-use radiant_scene::{GlobalTransform, LightSet, Material, Mesh, Shading, Visible, collect_lights};
+use radiant_scene::{
+    GlobalTransform, LightSet, Lobe, Material, Mesh, Shading, Visible, collect_lights,
+};
 
 use crate::bvh::{Bvh, PrimBounds};
 use crate::ray::{ErrPoint, Ray, gamma};
@@ -161,24 +163,26 @@ impl SceneCache {
         self.meshes.len()
     }
 
-    /// Gathers the visible entities of `world` into a traced scene. `force` replaces every
-    /// entity's shading model (the CLI's `--shading`); `include` then chooses the entities by
-    /// model.
+    /// Gathers the visible entities of `world` into a traced scene; `include` chooses the
+    /// entities by shading.
     pub fn build(
         &mut self,
         world: &World,
         assets: &AssetStore,
         include: impl Fn(Shading) -> bool,
     ) -> (TraceScene, BuildStats) {
-        self.build_with(world, assets, None, include)
+        self.build_with(world, assets, None, None, include)
     }
 
-    /// [`build`](Self::build), with every entity's model replaced by `force` if given.
+    /// [`build`](Self::build), with every entity's shading replaced by `force` and every
+    /// material's lobe by `force_lobe`, where given (the CLI's `--shading`). `include` sees the
+    /// forced shading.
     pub fn build_with(
         &mut self,
         world: &World,
         assets: &AssetStore,
         force: Option<Shading>,
+        force_lobe: Option<Lobe>,
         include: impl Fn(Shading) -> bool,
     ) -> (TraceScene, BuildStats) {
         let start = Instant::now();
@@ -200,7 +204,7 @@ impl SceneCache {
             if visible.is_some_and(|v| !v.0) || (mesh_h.is_none() && sphere.is_none()) {
                 continue;
             }
-            let shading = force.unwrap_or(shading.copied().unwrap_or_default());
+            let shading = Shading::in_frame(shading, force);
             if !include(shading) {
                 continue;
             }
@@ -213,6 +217,7 @@ impl SceneCache {
                 .and_then(|h| assets.materials.get(*h))
                 .copied()
                 .unwrap_or_default();
+            let material = material.with_lobe(force_lobe.unwrap_or(material.lobe));
             let geometry = match (sphere, mesh_h) {
                 (Some(s), _) => Geometry::Sphere {
                     radius: s.radius.abs(),

@@ -499,3 +499,72 @@ fn path_tracer_error_falls_as_one_over_root_spp() {
         "slope {slope} outside −0.5 ± 0.1"
     );
 }
+
+/// Issue 13's Whitted-lobe bug: a ray-traced entity's material is evaluated with its own lobe.
+/// A glTF material's roughness becomes a Blinn-Phong exponent; when transmission made such an
+/// entity ray-traced, Whitted applied that exponent to the Phong lobe. Here an exact sphere of a
+/// Blinn-Phong material under one directional light, Whitted-traced (direct light only), must
+/// equal `shade()` with the Blinn-Phong lobe at every exact hit.
+#[test]
+fn whitted_evaluates_the_materials_own_lobe() {
+    use radiant_scene::Lobe;
+    use radiant_shading::{Surface, shade};
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let material = Material::blinn_phong(Vec3::new(0.3, 0.2, 0.1), Vec3::splat(0.6), 60.0);
+    let m = store.materials.insert(material);
+    world.spawn((
+        Transform::IDENTITY,
+        AnalyticSphere { radius: 1.0 },
+        m,
+        Shading::RayTraced,
+    ));
+    world.spawn((DirectionalLight::new(
+        Vec3::splat(2.0),
+        Vec3::new(-0.3, -0.6, -1.0),
+    ),));
+    let scene = scene_of(&mut world, &store);
+    let size = 64;
+    let eye = Vec3::new(0.0, 0.5, 4.0);
+    let v = view(eye, Vec3::ZERO, size, 40.0);
+    let settings = TraceSettings {
+        max_depth: 1,
+        ..Default::default()
+    };
+    let (whitted, _) = render_whitted(&scene, &v, &settings, Region::full(size, size), false);
+    let (mut worst, mut worst_phong, mut hits) = (0.0f32, 0.0f32, 0);
+    for y in 0..size {
+        for x in 0..size {
+            // The exact hit on the unit sphere around the origin, in f64.
+            let ray = v.ray(x as f32 + 0.5, y as f32 + 0.5);
+            let (o, d) = (ray.o.as_dvec3(), ray.d.as_dvec3().normalize());
+            let b = o.dot(d);
+            let disc = b * b - (o.length_squared() - 1.0);
+            if disc <= 0.0 {
+                continue;
+            }
+            let p = (o + d * (-b - disc.sqrt())).as_vec3();
+            let surface = Surface {
+                position: p,
+                normal: p.normalize(),
+            };
+            let expected = shade(&surface, eye, &material, Lobe::BlinnPhong, &scene.lights);
+            let phong = shade(&surface, eye, &material, Lobe::Phong, &scene.lights);
+            let got = whitted[(y * size + x) as usize].unwrap();
+            let scale = expected.max_element().max(1e-3);
+            worst = worst.max((got - expected).abs().max_element() / scale);
+            worst_phong = worst_phong.max((phong - expected).abs().max_element() / scale);
+            hits += 1;
+        }
+    }
+    println!(
+        "Whitted of a Blinn-Phong sphere: {hits} hits, worst relative error {worst:.2e} against the \
+         Blinn-Phong lobe (the Phong lobe would be {worst_phong:.2} off)"
+    );
+    assert!(hits > 500, "{hits} hits");
+    assert!(
+        worst_phong > 0.1,
+        "the two lobes must differ here: {worst_phong}"
+    );
+    assert!(worst <= 1e-4, "worst relative error {worst} > 1e-4");
+}

@@ -56,8 +56,8 @@ pub use radiant_scene::{
     Aabb, AmbientLight, BoundingSphere, Camera, Diagnostic, DirectionalLight, Falloff,
     GlobalTransform, HierarchyReport, LightKind, LightSet, Material, MaterialError, Mesh,
     MeshError, MeshReport, Name, NormalWeighting, Normalization, Parent, PointLight, Projection,
-    Scene, SceneError, Shading, Shape, SpawnedScene, SpotLight, Transform, Visible, WorldLight,
-    collect_lights, compute_vertex_normals, propagate_transforms,
+    Scene, SceneError, Shading, ShadingModel, Shape, SpawnedScene, SpotLight, Transform, Visible,
+    WorldLight, collect_lights, compute_vertex_normals, propagate_transforms,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport};

@@ -8,7 +8,7 @@ use hecs::{Entity, World};
 use image::Rgba32FImage;
 use radiant_assets::{AssetStore, Handle};
 use radiant_raster::{FrameStats, GpuContext, RenderError, RenderSettings, RenderTarget};
-use radiant_scene::{Aabb, Camera, GlobalTransform, Mesh, Shading, Transform, Visible};
+use radiant_scene::{Aabb, Camera, GlobalTransform, Lobe, Mesh, Shading, Transform, Visible};
 use radiant_trace::{
     AnalyticSphere, BuildStats, RayCounts, Region, SceneCache, TraceSettings, View, render_path,
     render_whitted,
@@ -38,8 +38,10 @@ pub enum Integrator {
 /// Everything a frame can be asked to do.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct FrameSettings {
-    /// Force every entity to one model (the CLI's `--shading`).
+    /// Shade every entity at this frequency instead of its own (the CLI's `--shading`).
     pub force: Option<Shading>,
+    /// Evaluate every material with this lobe instead of its own (`--shading blinn-phong`).
+    pub force_lobe: Option<Lobe>,
     /// Per-entity models or the path tracer.
     pub integrator: Integrator,
     /// GPU or CPU for the raster models.
@@ -224,9 +226,13 @@ impl Renderer {
         let mut report = FrameReport::default();
         let image = match (settings.integrator, settings.backend) {
             (Integrator::Path, _) => {
-                let (scene, build) = self
-                    .cache
-                    .build_with(world, assets, settings.force, |_| true);
+                let (scene, build) = self.cache.build_with(
+                    world,
+                    assets,
+                    settings.force,
+                    settings.force_lobe,
+                    |_| true,
+                );
                 let t0 = Instant::now();
                 let (pixels, rays) = render_path(&scene, &view, &settings.trace, progress);
                 report.trace = Some(TraceReport {
@@ -245,9 +251,13 @@ impl Renderer {
                 )
             }
             (Integrator::PerEntity, Backend::Cpu) => {
-                let (scene, build) = self
-                    .cache
-                    .build_with(world, assets, settings.force, |_| true);
+                let (scene, build) = self.cache.build_with(
+                    world,
+                    assets,
+                    settings.force,
+                    settings.force_lobe,
+                    |_| true,
+                );
                 let t0 = Instant::now();
                 let trace = TraceSettings {
                     background: settings.background,
@@ -299,9 +309,9 @@ impl Renderer {
         let view = view_of(world, camera, width, height)?;
         // Every entity goes into the BVH: reflections and refractions see the whole scene, and
         // primary rays find the nearest surface, so occlusion is exact both ways.
-        let (scene, build) = self
-            .cache
-            .build_with(world, assets, settings.force, |_| true);
+        let (scene, build) =
+            self.cache
+                .build_with(world, assets, settings.force, settings.force_lobe, |_| true);
         let region = covered_region(world, assets, &view, settings.force);
         let t0 = Instant::now();
         let trace = TraceSettings {
@@ -363,6 +373,7 @@ impl Renderer {
 fn raster_settings(settings: &FrameSettings) -> RenderSettings {
     RenderSettings {
         force: settings.force,
+        force_lobe: settings.force_lobe,
         // Ray-traced entities are left to the tracer, which composites them in.
         ray_traced_stand_in: None,
         background: settings.background,
@@ -445,7 +456,7 @@ fn covered_region(
         )>()
         .iter()
     {
-        let s = force.unwrap_or(shading.copied().unwrap_or_default());
+        let s = Shading::in_frame(shading, force);
         if s != Shading::RayTraced || visible.is_some_and(|v| !v.0) {
             continue;
         }

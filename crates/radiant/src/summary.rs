@@ -6,8 +6,8 @@ use glam::Vec3;
 use hecs::{Entity, World};
 use radiant_assets::{AssetStore, Handle};
 use radiant_scene::{
-    Aabb, AmbientLight, Camera, DirectionalLight, GlobalTransform, Material, Mesh, Name,
-    PointLight, Projection, Shading, SpotLight, Visible,
+    Aabb, AmbientLight, Camera, DirectionalLight, GlobalTransform, Lobe, Material, Mesh, Name,
+    PointLight, Projection, Shading, ShadingModel, SpotLight, Visible,
 };
 
 /// One renderable entity.
@@ -17,8 +17,9 @@ pub struct EntitySummary {
     pub entity: Entity,
     /// Its [`Name`], if any.
     pub name: Option<String>,
-    /// Its shading model (Phong if it has none).
-    pub shading: Shading,
+    /// Its shading model as the textbook names it: its frequency (Phong if it has none),
+    /// `blinn-phong` for Phong shading of a Blinn-Phong material.
+    pub shading: ShadingModel,
     /// Its material's name, when known.
     pub material: Option<String>,
     /// Triangles in its mesh.
@@ -232,7 +233,12 @@ impl SceneSummary {
             entities.push(EntitySummary {
                 entity: e,
                 name: name_of(e),
-                shading: shading.copied().unwrap_or_default(),
+                shading: ShadingModel::seen(
+                    shading.copied().unwrap_or_default(),
+                    material
+                        .and_then(|h| store.materials.get(*h))
+                        .map_or(Lobe::Phong, |m| m.lobe),
+                ),
                 material: material
                     .and_then(|h| material_name.get(h))
                     .map(|s| s.to_string()),

@@ -39,7 +39,7 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
     }
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(mine, 1.0);
-    out.color = shade_point(materials[inst.info.x], RD_LOBE_PHONG, centroid, n, view_vector(centroid));
+    out.color = shade_point(materials[inst.info.x], centroid, n, view_vector(centroid));
     return out;
 }
 

@@ -11,7 +11,7 @@ fn vs(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, inst: In
     let n = rd_normalize_or_zero(normal_matrix(inst) * normal);
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
-    out.color = shade_point(materials[inst.info.x], RD_LOBE_PHONG, world, n, view_vector(world));
+    out.color = shade_point(materials[inst.info.x], world, n, view_vector(world));
     return out;
 }
 

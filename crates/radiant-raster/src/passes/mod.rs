@@ -4,7 +4,6 @@
 //! Every pass's shader is radiant-shading's [`WGSL`](radiant_shading::WGSL), then
 //! `frame.wgsl` (the bindings and the light loop they share), then the pass's own file.
 
-mod blinn_phong;
 mod flat;
 mod gouraud;
 mod phong;
@@ -27,23 +26,22 @@ pub(crate) const VERTEX_STRIDE: u64 = 24;
 /// Bytes per instance: model matrix (4 × vec4), normal matrix (3 × vec4), info (vec4<u32>).
 pub(crate) const INSTANCE_STRIDE: u64 = 128;
 
-/// The shading models the rasteriser draws.
+/// The evaluation frequencies the rasteriser draws; each material's lobe is evaluated within
+/// them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub(crate) enum RasterModel {
     Unlit,
     Flat,
     Gouraud,
     Phong,
-    BlinnPhong,
 }
 
 impl RasterModel {
-    pub(crate) const ALL: [RasterModel; 5] = [
+    pub(crate) const ALL: [RasterModel; 4] = [
         RasterModel::Unlit,
         RasterModel::Flat,
         RasterModel::Gouraud,
         RasterModel::Phong,
-        RasterModel::BlinnPhong,
     ];
 
     /// The model for a shading choice; `None` for [`Shading::RayTraced`].
@@ -53,7 +51,6 @@ impl RasterModel {
             Shading::Flat => Some(RasterModel::Flat),
             Shading::Gouraud => Some(RasterModel::Gouraud),
             Shading::Phong => Some(RasterModel::Phong),
-            Shading::BlinnPhong => Some(RasterModel::BlinnPhong),
             Shading::RayTraced => None,
         }
     }
@@ -64,7 +61,6 @@ impl RasterModel {
             RasterModel::Flat => Shading::Flat,
             RasterModel::Gouraud => Shading::Gouraud,
             RasterModel::Phong => Shading::Phong,
-            RasterModel::BlinnPhong => Shading::BlinnPhong,
         }
     }
 
@@ -74,7 +70,6 @@ impl RasterModel {
             RasterModel::Flat => flat::SOURCE,
             RasterModel::Gouraud => gouraud::SOURCE,
             RasterModel::Phong => phong::SOURCE,
-            RasterModel::BlinnPhong => blinn_phong::SOURCE,
         }
     }
 

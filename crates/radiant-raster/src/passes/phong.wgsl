@@ -1,4 +1,4 @@
-// Phong: the normal is interpolated and renormalised, and the BRDF (Phong lobe, r·v) is evaluated per fragment.
+// Phong: the normal is interpolated and renormalised, and the BRDF (with the material's lobe) is evaluated per fragment.
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -21,5 +21,5 @@ fn vs(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, inst: In
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let n = rd_normalize_or_zero(in.normal);
-    return to_target(shade_point(materials[in.material], RD_LOBE_PHONG, in.world, n, view_vector(in.world)));
+    return to_target(shade_point(materials[in.material], in.world, n, view_vector(in.world)));
 }

@@ -17,9 +17,9 @@ use crate::camera::{Camera, Projection};
 use crate::light::{
     AmbientLight, DirectionalLight, Falloff, PointLight, SpotLight, direction_from_angles,
 };
-use crate::material::{Material, Normalization};
+use crate::material::{Lobe, Material, Normalization};
 use crate::mesh::Shape;
-use crate::shading::Shading;
+use crate::shading::ShadingModel;
 use crate::transform::Transform;
 
 #[derive(Deserialize)]
@@ -111,6 +111,8 @@ struct MaterialDef {
     ior: Option<f32>,
     #[serde(default)]
     normalization: NormalizationDef,
+    #[serde(default)]
+    lobe: LobeDef,
 }
 
 #[derive(Deserialize, Default, Clone, Copy)]
@@ -119,6 +121,14 @@ enum NormalizationDef {
     #[default]
     Normalized,
     Classic,
+}
+
+#[derive(Deserialize, Default, Clone, Copy)]
+#[serde(rename_all = "kebab-case")]
+enum LobeDef {
+    #[default]
+    Phong,
+    BlinnPhong,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -280,12 +290,12 @@ const SHADING_NAMES: &[&str] = &[
 ];
 
 #[derive(Clone, Copy)]
-struct ShadingDef(Shading);
+struct ShadingDef(ShadingModel);
 
 impl<'de> Deserialize<'de> for ShadingDef {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let s = String::deserialize(d)?;
-        Shading::ALL
+        ShadingModel::ALL
             .into_iter()
             .find(|m| m.name() == s)
             .map(ShadingDef)
@@ -729,6 +739,10 @@ impl MaterialDef {
             kd: colour(cx, "kd", self.kd, d.kd)?,
             ks: colour(cx, "ks", self.ks, d.ks)?,
             shininess,
+            lobe: match self.lobe {
+                LobeDef::Phong => Lobe::Phong,
+                LobeDef::BlinnPhong => Lobe::BlinnPhong,
+            },
             emission: colour(cx, "emission", self.emission, d.emission)?,
             kr: colour(cx, "kr", self.kr, d.kr)?,
             kt: colour(cx, "kt", self.kt, d.kt)?,

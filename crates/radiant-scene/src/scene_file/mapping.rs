@@ -15,19 +15,46 @@ use hecs::{Entity, World};
 use super::{LightKind, ModelSource, Scene, SceneGeometry, SpawnedScene};
 use crate::asset::{Assets, Handle};
 use crate::camera::Camera;
-use crate::material::Material;
+use crate::material::{Lobe, Material};
 use crate::mesh::{Mesh, Shape};
 use crate::tags::{Name, Visible};
 use crate::transform::{Parent, Transform};
 
-/// What a scene became in a world, so that applying it again updates it in place. See the
-/// [module docs](self).
+/// What a scene became in a world, so that applying it again updates it in place: the one
+/// mapping from a [`Scene`] to entities, which [`Scene::spawn`] applies once and an asset
+/// server again each time the file changes.
+///
+/// It remembers which entity each member of the scene became (the camera, each light and each
+/// entity, by name, or by position when unnamed), which mesh each shape became and which
+/// material each name became. Applying a scene again updates those entities and stores in
+/// place: a component is written only when its value changed, a material only when it differs,
+/// and a member that left the file is despawned. Entities the application spawned itself are
+/// never touched. An entity whose shading model names a lobe (`blinn-phong`) gets a variant of
+/// its material with that lobe, kept equal to it in everything else.
+///
+/// ```
+/// use radiant_scene::{Assets, Scene, SceneMapping};
+///
+/// let (mut meshes, mut materials) = (Assets::new(), Assets::new());
+/// let mut world = hecs::World::new();
+/// let mut mapping = SceneMapping::default();
+/// let v1 = Scene::parse("[[entities]]\nname = \"box\"\nmesh = { shape = \"cube\" }\n", "a.toml").unwrap();
+/// mapping.apply(&v1, &mut world, &mut meshes, &mut materials, None);
+/// let boxed = mapping.spawned().entities[0];
+/// let v2 = Scene::parse("[[entities]]\nname = \"box\"\nmesh = { shape = \"cube\" }\ntranslation = [1, 0, 0]\n", "a.toml").unwrap();
+/// let applied = mapping.apply(&v2, &mut world, &mut meshes, &mut materials, None);
+/// assert!(applied.spawned.is_empty());
+/// assert_eq!(mapping.spawned().entities[0], boxed, "moved in place");
+/// ```
 #[derive(Debug, Default)]
 pub struct SceneMapping {
     materials: BTreeMap<String, Handle<Material>>,
     /// [`Material::default`], for entities that name none.
     default_material: Option<Handle<Material>>,
     shapes: Vec<(Shape, Handle<Mesh>)>,
+    /// A material with another lobe, for entities whose shading model names one
+    /// (`blinn-phong`), by the material it varies and the lobe.
+    variants: HashMap<(Handle<Material>, Lobe), Handle<Material>>,
     /// Each member's entity, by key (`camera`, `light:NAME`, `entity:#3`).
     members: HashMap<String, Entity>,
     camera: Option<Entity>,
@@ -98,28 +125,36 @@ impl SceneMapping {
             if let Some(n) = &ent.name {
                 set(world, e, Name(n.clone()));
             }
-            let material = ent
+            let lobe = ent.shading.and_then(|m| m.lobe);
+            let named = ent
                 .material
                 .as_ref()
                 .and_then(|n| self.materials.get(n))
                 .copied();
+            let material = named.map(|h| self.with_lobe(h, lobe, materials));
             match &ent.geometry {
                 SceneGeometry::Shape(shape) => {
                     if world.remove_one::<ModelSource>(e).is_ok() {
                         applied.models_changed.push(e);
                     }
                     let mesh = self.mesh_of(*shape, meshes);
-                    let material = material.unwrap_or_else(|| self.default_material(materials));
+                    let material = match material {
+                        Some(m) => m,
+                        None => {
+                            let default = self.default_material(materials);
+                            self.with_lobe(default, lobe, materials)
+                        }
+                    };
                     set(world, e, mesh);
                     set(world, e, material);
-                    set(world, e, ent.shading.unwrap_or_default());
+                    set(world, e, ent.shading.map(|m| m.shading).unwrap_or_default());
                 }
                 SceneGeometry::Model(path) => {
                     let _ = world.remove_one::<Handle<Mesh>>(e);
                     let source = ModelSource {
                         path: path.clone(),
                         base: scene.base.clone(),
-                        shading: ent.shading,
+                        shading: ent.shading.map(|m| m.shading),
                         material,
                     };
                     let changed = world
@@ -162,22 +197,36 @@ impl SceneMapping {
 
     /// The entities and handles the scene became, as [`Scene::spawn`] returns them.
     pub fn spawned(&self) -> SpawnedScene {
-        let mut materials = self.materials.clone();
-        if let Some(h) = self.default_material {
-            materials.entry("default".into()).or_insert(h);
-        }
         SpawnedScene {
             camera: self.camera,
             lights: self.lights.clone(),
             entities: self.entities.clone(),
-            materials,
+            materials: self.materials(),
             meshes: self.shapes.clone(),
         }
     }
 
-    /// The handle of each named material.
-    pub fn materials(&self) -> &BTreeMap<String, Handle<Material>> {
-        &self.materials
+    /// The handle of each named material, of `default` if an entity needed it, and of each
+    /// variant with another lobe, named after its material (`red (blinn-phong)`).
+    pub fn materials(&self) -> BTreeMap<String, Handle<Material>> {
+        let mut out = self.materials.clone();
+        if let Some(h) = self.default_material {
+            out.entry("default".into()).or_insert(h);
+        }
+        for (&(base, lobe), &v) in &self.variants {
+            if let Some(name) = out
+                .iter()
+                .find(|(_, h)| **h == base)
+                .map(|(n, _)| n.clone())
+            {
+                let lobe = match lobe {
+                    Lobe::Phong => "phong",
+                    Lobe::BlinnPhong => "blinn-phong",
+                };
+                out.insert(format!("{name} ({lobe})"), v);
+            }
+        }
+        out
     }
 
     /// One handle per name; a changed material replaces its value under the same handle.
@@ -200,6 +249,35 @@ impl SceneMapping {
         *self
             .default_material
             .get_or_insert_with(|| materials.insert(Material::default()))
+    }
+
+    /// `base`, or the variant of it with `lobe` (kept equal to `base` in everything else).
+    fn with_lobe(
+        &mut self,
+        base: Handle<Material>,
+        lobe: Option<Lobe>,
+        materials: &mut Assets<Material>,
+    ) -> Handle<Material> {
+        let (Some(lobe), Some(m)) = (lobe, materials.get(base).copied()) else {
+            return base;
+        };
+        if m.lobe == lobe {
+            return base;
+        }
+        let want = m.with_lobe(lobe);
+        match self.variants.get(&(base, lobe)) {
+            Some(&v) => {
+                if materials.get(v) != Some(&want) {
+                    materials.replace(v, want);
+                }
+                v
+            }
+            None => {
+                let v = materials.insert(want);
+                self.variants.insert((base, lobe), v);
+                v
+            }
+        }
     }
 
     /// One mesh per distinct shape.

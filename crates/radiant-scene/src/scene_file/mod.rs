@@ -67,7 +67,7 @@ use crate::camera::Camera;
 use crate::light::{AmbientLight, DirectionalLight, PointLight, SpotLight};
 use crate::material::Material;
 use crate::mesh::{Mesh, Shape};
-use crate::shading::Shading;
+use crate::shading::{Shading, ShadingModel};
 use crate::transform::Transform;
 
 /// A parsed and validated scene file.
@@ -199,7 +199,8 @@ pub struct SceneEntity {
     /// a shape and the model's own materials for a model.
     pub material: Option<String>,
     /// Its shading model; `None` is Phong for a shape and the model's own for a model.
-    pub shading: Option<Shading>,
+    /// `blinn-phong` gives the entity its material with the Blinn-Phong lobe.
+    pub shading: Option<ShadingModel>,
     /// Its placement relative to its parent.
     pub transform: Transform,
     /// The index of its parent in [`Scene::entities`].
@@ -233,7 +234,8 @@ impl Scene {
     /// assert_eq!(
     ///     err.to_string(),
     ///     "demo.toml:2:1: `materials.red.kdd`: unknown field `kdd`, expected one of `ka`, `kd`, \
-    ///      `ks`, `shininess`, `emission`, `kr`, `kt`, `ior`, `normalization` (did you mean `kd`?)"
+    ///      `ks`, `shininess`, `emission`, `kr`, `kt`, `ior`, `normalization`, `lobe` (did you mean \
+    ///      `kd`?)"
     /// );
     /// ```
     pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
