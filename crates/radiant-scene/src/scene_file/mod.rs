@@ -24,6 +24,7 @@
 //! kd = [0.7, 0.1, 0.1]
 //! ks = 0.3
 //! shininess = 50
+//! lobe = "phong"                 # phong (r·v, the default) | blinn-phong (n·h)
 //!
 //! [[entities]]
 //! name = "duck"
@@ -33,7 +34,8 @@
 //! name = "ball"
 //! mesh = { shape = "icosphere", radius = 1, level = 2 }
 //! material = "red"
-//! shading = "phong"              # unlit | flat | gouraud | phong | blinn-phong | ray-traced
+//! shading = "phong"              # unlit | flat | gouraud | phong | blinn-phong | ray-traced;
+//!                                # blinn-phong: phong, with the material's blinn-phong variant
 //! translation = [0, 1, 0]
 //! rotation = { euler = [0, 45, 0] }  # degrees, X then Y then Z; or { quat = [x, y, z, w] }
 //! scale = 1
