@@ -73,6 +73,16 @@ pub struct AssetStore {
     pub scenes: Assets<SceneAsset>,
 }
 
+impl radiant_scene::RenderAssets for AssetStore {
+    fn meshes(&self) -> &Assets<Mesh> {
+        &self.meshes
+    }
+
+    fn materials(&self) -> &Assets<Material> {
+        &self.materials
+    }
+}
+
 impl AssetStore {
     /// Empty stores.
     pub fn new() -> Self {

@@ -5,10 +5,9 @@ use std::time::{Duration, Instant};
 
 use glam::{Mat3, Vec3};
 use hecs::{Entity, World};
-use radiant_assets::{AssetStore, Handle};
 use radiant_scene::{
-    Camera, GlobalTransform, Lobe, Material, Mesh, Projection, Shading, Transform, Visible,
-    collect_lights,
+    Camera, GlobalTransform, Handle, Lobe, Material, Mesh, Projection, RenderAssets, Shading,
+    Transform, Visible, collect_lights,
 };
 use radiant_shading::{LIGHT_WORDS, MATERIAL_WORDS, pack_light, pack_material};
 
@@ -213,7 +212,7 @@ impl Renderer {
     pub fn render(
         &mut self,
         world: &World,
-        assets: &AssetStore,
+        assets: &impl RenderAssets,
         camera: Entity,
         target: &RenderTarget,
         settings: &RenderSettings,
@@ -241,7 +240,7 @@ impl Renderer {
     fn render_inner(
         &mut self,
         world: &World,
-        assets: &AssetStore,
+        assets: &impl RenderAssets,
         camera: Entity,
         target: &RenderTarget,
         settings: &RenderSettings,
@@ -308,7 +307,7 @@ impl Renderer {
         let lobe = |m: &Material| m.with_lobe(settings.force_lobe.unwrap_or(m.lobe));
         let mut material_words: Vec<f32> = pack_material(&lobe(&Material::default())).to_vec();
         let mut material_index: HashMap<Handle<Material>, u32> = HashMap::new();
-        for (i, (h, m)) in assets.materials.iter().enumerate() {
+        for (i, (h, m)) in assets.materials().iter().enumerate() {
             material_words.extend_from_slice(&pack_material(&lobe(m)));
             material_index.insert(h, i as u32 + 1);
         }
@@ -317,7 +316,7 @@ impl Renderer {
                 .sync(&device, &queue, bytemuck::cast_slice(&material_words));
 
         // Meshes: upload what is new or changed; forget what left the store.
-        self.meshes.retain(|h, _| assets.meshes.contains(*h));
+        self.meshes.retain(|h, _| assets.meshes().contains(*h));
 
         // Gather: group visible entities by (model, winding, mesh).
         let mut groups: BTreeMap<GroupKey, Vec<[f32; 32]>> = BTreeMap::new();
@@ -354,13 +353,13 @@ impl Renderer {
                 stats.hidden_entities += 1;
                 continue;
             }
-            let Some(mesh) = assets.meshes.get(*mesh_h) else {
+            let Some(mesh) = assets.meshes().get(*mesh_h) else {
                 *invalid
                     .entry(format!("{mesh_h:?}: the mesh is not in the store"))
                     .or_default() += 1;
                 continue;
             };
-            let generation = assets.meshes.generation(*mesh_h).unwrap_or(0);
+            let generation = assets.meshes().generation(*mesh_h).unwrap_or(0);
             if self
                 .meshes
                 .get(mesh_h)

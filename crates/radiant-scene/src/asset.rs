@@ -255,6 +255,16 @@ impl<T> Assets<T> {
     }
 }
 
+/// What a renderer reads from an application's assets: its meshes and materials. The raster
+/// passes and the tracer take any `impl RenderAssets`, so they need no asset server;
+/// `radiant_assets::AssetStore` implements it.
+pub trait RenderAssets {
+    /// The meshes, by handle.
+    fn meshes(&self) -> &Assets<crate::Mesh>;
+    /// The materials, by handle.
+    fn materials(&self) -> &Assets<crate::Material>;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

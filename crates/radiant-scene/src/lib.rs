@@ -55,7 +55,7 @@ pub mod shading;
 pub mod tags;
 pub mod transform;
 
-pub use asset::{Assets, Handle};
+pub use asset::{Assets, Handle, RenderAssets};
 pub use camera::{Camera, Projection};
 pub use light::{
     AmbientLight, DirectionalLight, Falloff, LightSet, PointLight, SpotLight, WorldLight,

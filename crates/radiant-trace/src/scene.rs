@@ -11,9 +11,9 @@ use std::time::{Duration, Instant};
 
 use glam::{Affine3A, Mat3, Vec3};
 use hecs::{Entity, World};
-use radiant_assets::{AssetStore, Handle};
 use radiant_scene::{
-    GlobalTransform, LightSet, Lobe, Material, Mesh, Shading, Visible, collect_lights,
+    GlobalTransform, Handle, LightSet, Lobe, Material, Mesh, RenderAssets, Shading, Visible,
+    collect_lights,
 };
 
 use crate::bvh::{Bvh, PrimBounds};
@@ -168,7 +168,7 @@ impl SceneCache {
     pub fn build(
         &mut self,
         world: &World,
-        assets: &AssetStore,
+        assets: &impl RenderAssets,
         include: impl Fn(Shading) -> bool,
     ) -> (TraceScene, BuildStats) {
         self.build_with(world, assets, None, None, include)
@@ -180,14 +180,14 @@ impl SceneCache {
     pub fn build_with(
         &mut self,
         world: &World,
-        assets: &AssetStore,
+        assets: &impl RenderAssets,
         force: Option<Shading>,
         force_lobe: Option<Lobe>,
         include: impl Fn(Shading) -> bool,
     ) -> (TraceScene, BuildStats) {
         let start = Instant::now();
         let mut stats = BuildStats::default();
-        self.meshes.retain(|h, _| assets.meshes.contains(*h));
+        self.meshes.retain(|h, _| assets.meshes().contains(*h));
         let mut gathered: Vec<(InstanceKey, Instance)> = Vec::new();
         for (entity, mesh_h, material_h, shading, global, visible, sphere) in world
             .query::<(
@@ -214,7 +214,7 @@ impl SceneCache {
                 continue;
             }
             let material = material_h
-                .and_then(|h| assets.materials.get(*h))
+                .and_then(|h| assets.materials().get(*h))
                 .copied()
                 .unwrap_or_default();
             let material = material.with_lobe(force_lobe.unwrap_or(material.lobe));
@@ -223,13 +223,13 @@ impl SceneCache {
                     radius: s.radius.abs(),
                 },
                 (None, Some(h)) => {
-                    let Some(mesh) = assets.meshes.get(*h) else {
+                    let Some(mesh) = assets.meshes().get(*h) else {
                         continue;
                     };
                     if mesh.validate().is_err() {
                         continue;
                     }
-                    let generation = assets.meshes.generation(*h).unwrap_or(0);
+                    let generation = assets.meshes().generation(*h).unwrap_or(0);
                     let geom = match self.meshes.get(h) {
                         Some((g, geom)) if *g == generation => geom.clone(),
                         _ => {
