@@ -2,21 +2,24 @@
 //!
 //! ```text
 //! radiant render [SCENE] [-o out.png|out.exr] [--width W --height H] [--shading MODEL]
-//! radiant inspect [SCENE]     describe a scene: entities, lights, materials, triangles, bounds
+//! radiant watch SCENE -o out.png      render again after every change to it or its assets
+//! radiant inspect [SCENE]             entities, lights, materials, triangles, bounds
+//! radiant adapters                    the GPU adapters wgpu sees, and the one it picks
+//! radiant bench raster|accuracy|skip|reload
+//! radiant trace-bench MODEL.glb       ray casting, closest and any hit
 //! ```
 //!
-//! Without a SCENE, commands use the showcase embedded in the binary. Errors go to stderr with
-//! the file, line, column and field, and the exit status is non-zero; no input makes the tool
-//! panic.
+//! Without a SCENE, commands use the showcase embedded in the binary. `--asset-root`,
+//! `--no-default-lights` and `--default-lights` choose how a file is opened. Errors go to
+//! stderr with the file, line, column and field, and the exit status is non-zero; no input
+//! makes the tool panic. The benchmarks live in the `radiant-bench` crate; this binary parses
+//! their options.
 
-mod bench;
-mod bench_accuracy;
-mod bench_reload;
-mod bench_skip;
 mod inspect;
 mod render;
-mod trace_bench;
 mod watch;
+
+use radiant_bench::{accuracy, raster, reload, skip, trace};
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -357,7 +360,7 @@ fn main() -> ExitCode {
             primary_size,
             bounces,
             save_rays,
-        } => trace_bench::run(&trace_bench::Options {
+        } => trace::run(&trace::Options {
             primary_size: primary_size.clamp(1, 16384),
             bounces,
             save_rays,
@@ -388,23 +391,23 @@ fn main() -> ExitCode {
         }
         Command::Bench(BenchCommand::Accuracy {
             replot: true, out, ..
-        }) => bench_accuracy::replot(&out),
+        }) => accuracy::replot(&out),
         Command::Bench(BenchCommand::Accuracy { quick, out, .. }) => {
-            bench_accuracy::run(&bench_accuracy::Options { quick, out })
+            accuracy::run(&accuracy::Options { quick, out })
         }
         Command::Bench(BenchCommand::Skip {
             width,
             height,
             frames,
             out,
-        }) => bench_skip::run(&bench_skip::Options {
+        }) => skip::run(&skip::Options {
             width,
             height,
             frames,
             out,
         }),
         Command::Bench(BenchCommand::Reload { runs }) => {
-            bench_reload::reload(&bench_reload::ReloadOptions { runs })
+            reload::reload(&reload::ReloadOptions { runs })
         }
         Command::Bench(BenchCommand::Raster {
             width,
@@ -412,7 +415,7 @@ fn main() -> ExitCode {
             frames,
             counts,
             models,
-        }) => bench::raster(&bench::RasterOptions {
+        }) => raster::raster(&raster::RasterOptions {
             width,
             height,
             frames: frames.max(1),

@@ -68,6 +68,9 @@ pub use passes::{DEPTH_FORMAT, HDR_FORMAT};
 pub use renderer::{RAY_TRACED_STAND_IN_REASON, RenderSettings, Renderer};
 pub use stats::{FrameStats, PassStats, SkipReason, Substitution, Timing, Uploads};
 pub use target::RenderTarget;
+/// Helpers for GPU tests: a renderer or a skip, image comparisons against references. Behind
+/// the `testing` feature, which only test builds enable.
+#[cfg(feature = "testing")]
 pub mod testing;
 
 /// The wgpu this crate is built on, for hosts that embed it.

@@ -49,7 +49,6 @@
 //! assert!(rays.primary == 1024 && rays.reflection > 0);
 //! ```
 
-pub mod bench;
 pub mod bvh;
 mod integrator;
 pub mod ray;

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use crate::bench::median;
+use crate::median;
 use radiant::crates::trace::{AnalyticSphere, intersect_sphere};
 use radiant::glam::{Quat, Vec2, Vec3};
 use radiant::image::Rgba32FImage;
@@ -17,7 +17,9 @@ use radiant::{
 
 /// Options of `bench accuracy`.
 pub struct Options {
+    /// Fewer knobs and smaller images (about a minute; what CI runs).
     pub quick: bool,
+    /// Where to write the results and cache the references.
     pub out: PathBuf,
 }
 
@@ -477,6 +479,8 @@ fn path_reference(
 // The benchmark
 // ---------------------------------------------------------------------------------------------
 
+/// Sweeps every pass over its knob, writes `accuracy.csv`, `accuracy.md` and the plots, and
+/// fails if the error orderings or the path tracer's convergence rate do not hold.
 pub fn run(opts: &Options) -> Result<(), String> {
     let start = Instant::now();
     std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;

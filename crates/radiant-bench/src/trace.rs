@@ -3,31 +3,41 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use radiant::crates::assets::gltf::load_flattened;
-use radiant::crates::trace::bench::{
+use crate::median;
+
+use crate::rays::{
     bounce_rays, cast, grid_of_copies, primary_rays, read_rays, write_rays, write_results,
 };
+use radiant::crates::assets::gltf::load_flattened;
 use radiant::crates::trace::triangle::TriangleBlas;
 
+/// Options of `trace-bench`.
 pub struct Options {
+    /// The model: `.gltf` or `.glb`, its default scene flattened with its node transforms.
     pub model: PathBuf,
+    /// A ray file to cast instead of the built-in sets.
     pub rays: Option<PathBuf>,
+    /// Where to write the results (one little-endian f32 per ray).
     pub out: Option<PathBuf>,
+    /// Threads (default: all cores).
     pub threads: Option<usize>,
+    /// Any-hit queries (shadow rays) instead of closest-hit.
     pub any_hit: bool,
+    /// End with one JSON line of the figures.
     pub json: bool,
+    /// Replicate the model on a K×K×K grid.
     pub grid: u32,
+    /// Timed runs per ray set; the median is reported.
     pub runs: usize,
+    /// Side of the square image of built-in primary rays.
     pub primary_size: u32,
+    /// Number of built-in bounce rays.
     pub bounces: usize,
+    /// Write the built-in ray sets to `DIR/primary.rays` and `DIR/bounce.rays`.
     pub save_rays: Option<PathBuf>,
 }
 
-fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v[v.len() / 2]
-}
-
+/// Builds the BVH, casts the ray sets and prints Mrays/s for each.
 pub fn run(opts: &Options) -> Result<(), String> {
     let threads = opts
         .threads

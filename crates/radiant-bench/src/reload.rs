@@ -13,6 +13,7 @@ use radiant::{AssetEventKind, AssetServer, Transform};
 
 /// Options of `bench reload`.
 pub struct ReloadOptions {
+    /// Writes per asset and row.
     pub runs: usize,
 }
 

@@ -12,13 +12,17 @@ use radiant::{
     Transform, propagate_transforms,
 };
 
-use crate::bench::median;
+use crate::median;
 
 /// Options of `bench skip`.
 pub struct Options {
+    /// Image width.
     pub width: u32,
+    /// Image height.
     pub height: u32,
+    /// Timed frames (and fresh renderers for the first-frame variants); medians reported.
     pub frames: usize,
+    /// Where to write `skip.md`.
     pub out: PathBuf,
 }
 
@@ -114,6 +118,8 @@ fn entity_named(s: &Showcase, name: &str) -> Result<Entity, String> {
         .ok_or_else(|| format!("the showcase has no entity named {name:?}"))
 }
 
+/// Renders the showcase's variants, checks that skipped work was not done, and writes
+/// `skip.md`. Fails if a check does not hold.
 pub fn run(opts: &Options) -> Result<(), String> {
     let ctx = GpuContext::headless().map_err(|e| format!("{e}: bench skip needs a GPU adapter"))?;
     println!(

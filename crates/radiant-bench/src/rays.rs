@@ -11,11 +11,10 @@ use std::time::{Duration, Instant};
 
 use glam::Vec3;
 use radiant_scene::Mesh;
+use radiant_trace::ray::{ErrPoint, Ray, gamma, offset_ray_origin};
+use radiant_trace::sampling::{Rng, cosine_hemisphere, triangle_point};
+use radiant_trace::triangle::{RayPrep, TriangleBlas};
 use rayon::prelude::*;
-
-use crate::ray::{ErrPoint, Ray, gamma, offset_ray_origin};
-use crate::sampling::{Rng, cosine_hemisphere, triangle_point};
-use crate::triangle::{RayPrep, TriangleBlas};
 
 /// Tiled primary rays from a camera that frames `bounds` from the front and above:
 /// `width × height` rays, in 16 × 16 tiles (the order a renderer casts them).

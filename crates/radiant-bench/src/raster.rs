@@ -2,6 +2,8 @@
 
 use std::time::Duration;
 
+use crate::median;
+
 use radiant::glam::Vec3;
 use radiant::{
     AmbientLight, AssetStore, Camera, DirectionalLight, Lobe, Material, Mesh, PointLight,
@@ -10,10 +12,15 @@ use radiant::{
 
 /// Options of `bench raster`.
 pub struct RasterOptions {
+    /// Image width.
     pub width: u32,
+    /// Image height.
     pub height: u32,
+    /// Timed frames per configuration (after two warm-up frames); the median is reported.
     pub frames: usize,
+    /// Entity counts.
     pub counts: Vec<usize>,
+    /// Shading models (`blinn-phong` draws Blinn-Phong materials with the Phong pass).
     pub models: Vec<ShadingModel>,
 }
 
@@ -25,12 +32,6 @@ struct Row {
     triangles: u64,
     frame: Duration,
     passes: Duration,
-}
-
-/// The median of `v` (the upper one for an even count). `v` must not be empty.
-pub fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v[v.len() / 2]
 }
 
 /// A grid of `n` small spheres filling the view, each its own mesh and material unless
@@ -95,6 +96,7 @@ fn grid_world(
     (world, store, camera)
 }
 
+/// Times every model at every count, instanced and distinct, and prints the table.
 pub fn raster(opts: &RasterOptions) -> Result<(), String> {
     // The raster renderer itself: this benchmark measures the GPU passes alone.
     let mut renderer = radiant::crates::raster::Renderer::headless().map_err(|e| e.to_string())?;
