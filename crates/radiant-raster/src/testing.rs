@@ -111,36 +111,12 @@ pub fn compare_with_reference(
     adapter: &str,
     tolerance: Tolerance,
 ) -> Result<ErrorStats, String> {
-    let reference_path = reference_dir.join(format!("{name}.png"));
-    if blessing() {
-        std::fs::create_dir_all(reference_dir).map_err(|e| e.to_string())?;
-        actual
-            .save(&reference_path)
-            .map_err(|e| format!("{}: {e}", reference_path.display()))?;
-        eprintln!("{name}: blessed {}", reference_path.display());
-    }
-    let reference = match image::open(&reference_path) {
-        Ok(i) => i.into_rgba8(),
-        Err(e) => {
-            return Err(format!(
-                "{name}: no usable reference image at {} ({e}); run with RADIANT_BLESS=1 to create it",
-                reference_path.display()
-            ));
-        }
-    };
-    let write_outputs = |diff: Option<&RgbaImage>| -> String {
-        let stem = output_stem(name, adapter);
-        let _ = std::fs::create_dir_all(out_dir);
-        let a: PathBuf = out_dir.join(format!("{stem}-actual.png"));
-        let _ = actual.save(&a);
-        let mut msg = format!("actual image: {}", a.display());
-        if let Some(d) = diff {
-            let p = out_dir.join(format!("{stem}-difference.png"));
-            let _ = d.save(&p);
-            msg.push_str(&format!(", difference image: {}", p.display()));
-        }
-        msg
-    };
+    let dynamic = image::DynamicImage::ImageRgba8(actual.clone());
+    let (reference_path, reference) = reference_image(name, reference_dir, "png", &dynamic)?;
+    let reference = reference.into_rgba8();
+    let stem = output_stem(name, adapter);
+    let write_outputs =
+        |diff: Option<&RgbaImage>| write_failure_images(out_dir, &stem, "png", &dynamic, diff);
     if reference.dimensions() != actual.dimensions() {
         return Err(format!(
             "{name}: size {:?} differs from the reference's {:?}; {}",
@@ -194,6 +170,52 @@ fn output_stem(name: &str, adapter: &str) -> String {
             }
         })
         .collect()
+}
+
+/// The reference `<dir>/<name>.<ext>` and its path, written from `actual` first when
+/// [`blessing`]. A missing or unreadable reference is an error that says how to make one.
+fn reference_image(
+    name: &str,
+    dir: &Path,
+    ext: &str,
+    actual: &image::DynamicImage,
+) -> Result<(PathBuf, image::DynamicImage), String> {
+    let path = dir.join(format!("{name}.{ext}"));
+    if blessing() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        actual
+            .save(&path)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        eprintln!("{name}: blessed {}", path.display());
+    }
+    match image::open(&path) {
+        Ok(reference) => Ok((path, reference)),
+        Err(e) => Err(format!(
+            "{name}: no usable reference image at {} ({e}); run with RADIANT_BLESS=1 to create it",
+            path.display()
+        )),
+    }
+}
+
+/// Writes `actual` as `<stem>-actual.<ext>` and `diff` as `<stem>-difference.png` into
+/// `out_dir`, and says where, for a failure message.
+fn write_failure_images(
+    out_dir: &Path,
+    stem: &str,
+    ext: &str,
+    actual: &image::DynamicImage,
+    diff: Option<&RgbaImage>,
+) -> String {
+    let _ = std::fs::create_dir_all(out_dir);
+    let a = out_dir.join(format!("{stem}-actual.{ext}"));
+    let _ = actual.save(&a);
+    let mut msg = format!("actual image: {}", a.display());
+    if let Some(d) = diff {
+        let p = out_dir.join(format!("{stem}-difference.png"));
+        let _ = d.save(&p);
+        msg.push_str(&format!(", difference image: {}", p.display()));
+    }
+    msg
 }
 
 /// Limits for comparing linear-radiance images.
@@ -255,36 +277,12 @@ pub fn compare_hdr_with_reference(
     adapter: &str,
     tolerance: HdrTolerance,
 ) -> Result<HdrStats, String> {
-    let reference_path = reference_dir.join(format!("{name}.exr"));
-    if blessing() {
-        std::fs::create_dir_all(reference_dir).map_err(|e| e.to_string())?;
-        actual
-            .save(&reference_path)
-            .map_err(|e| format!("{}: {e}", reference_path.display()))?;
-        eprintln!("{name}: blessed {}", reference_path.display());
-    }
-    let reference = match image::open(&reference_path) {
-        Ok(i) => i.into_rgba32f(),
-        Err(e) => {
-            return Err(format!(
-                "{name}: no usable reference image at {} ({e}); run with RADIANT_BLESS=1 to create it",
-                reference_path.display()
-            ));
-        }
-    };
+    let dynamic = image::DynamicImage::ImageRgba32F(actual.clone());
+    let (reference_path, reference) = reference_image(name, reference_dir, "exr", &dynamic)?;
+    let reference = reference.into_rgba32f();
     let stem = output_stem(name, adapter);
-    let write_outputs = |diff: Option<&RgbaImage>| -> String {
-        let _ = std::fs::create_dir_all(out_dir);
-        let a = out_dir.join(format!("{stem}-actual.exr"));
-        let _ = actual.save(&a);
-        let mut msg = format!("actual image: {}", a.display());
-        if let Some(d) = diff {
-            let p = out_dir.join(format!("{stem}-difference.png"));
-            let _ = d.save(&p);
-            msg.push_str(&format!(", difference image: {}", p.display()));
-        }
-        msg
-    };
+    let write_outputs =
+        |diff: Option<&RgbaImage>| write_failure_images(out_dir, &stem, "exr", &dynamic, diff);
     if reference.dimensions() != actual.dimensions() {
         return Err(format!(
             "{name}: size {:?} differs from the reference's {:?}; {}",

@@ -210,6 +210,18 @@ impl Renderer {
         Ok(report)
     }
 
+    /// Every visible entity of `world` gathered for the tracer, with the frame's forced
+    /// shading and lobe applied; hierarchies come from the cache.
+    fn trace_scene(
+        &mut self,
+        world: &World,
+        assets: &AssetStore,
+        settings: &FrameSettings,
+    ) -> (radiant_trace::TraceScene, BuildStats) {
+        self.cache
+            .build_with(world, assets, settings.force, settings.force_lobe, |_| true)
+    }
+
     /// Renders a `(width, height)` image in memory, on the GPU or the CPU as `settings` asks.
     /// `progress` hears `(samples done, samples total)` from the path tracer.
     pub fn render_image(
@@ -226,13 +238,7 @@ impl Renderer {
         let mut report = FrameReport::default();
         let image = match (settings.integrator, settings.backend) {
             (Integrator::Path, _) => {
-                let (scene, build) = self.cache.build_with(
-                    world,
-                    assets,
-                    settings.force,
-                    settings.force_lobe,
-                    |_| true,
-                );
+                let (scene, build) = self.trace_scene(world, assets, settings);
                 let t0 = Instant::now();
                 let (pixels, rays) = render_path(&scene, &view, &settings.trace, progress);
                 report.trace = Some(TraceReport {
@@ -251,13 +257,7 @@ impl Renderer {
                 )
             }
             (Integrator::PerEntity, Backend::Cpu) => {
-                let (scene, build) = self.cache.build_with(
-                    world,
-                    assets,
-                    settings.force,
-                    settings.force_lobe,
-                    |_| true,
-                );
+                let (scene, build) = self.trace_scene(world, assets, settings);
                 let t0 = Instant::now();
                 let trace = TraceSettings {
                     background: settings.background,
@@ -309,9 +309,7 @@ impl Renderer {
         let view = view_of(world, camera, width, height)?;
         // Every entity goes into the BVH: reflections and refractions see the whole scene, and
         // primary rays find the nearest surface, so occlusion is exact both ways.
-        let (scene, build) =
-            self.cache
-                .build_with(world, assets, settings.force, settings.force_lobe, |_| true);
+        let (scene, build) = self.trace_scene(world, assets, settings);
         let region = covered_region(world, assets, &view, settings.force);
         let t0 = Instant::now();
         let trace = TraceSettings {
