@@ -15,7 +15,7 @@ use crate::context::GpuContext;
 use crate::cull::Frustum;
 use crate::error::RenderError;
 use crate::output::Exposure;
-use crate::passes::{INSTANCE_STRIDE, Layouts, Pipelines, RasterModel};
+use crate::passes::{INSTANCE_STRIDE, Layouts, PipelineKey, Pipelines, RasterModel};
 use crate::stats::{FrameStats, PassStats, SkipReason, Substitution, Timing};
 use crate::sync::{MeshSlot, SyncedBuffer, upload_mesh};
 use crate::target::{RenderTarget, map_read};
@@ -85,6 +85,7 @@ struct Timestamps {
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 struct GroupKey {
     model: RasterModel,
+    lobe: Lobe,
     mirrored: bool,
     mesh: Handle<Mesh>,
 }
@@ -194,9 +195,16 @@ impl Renderer {
         }
         for samples in counts {
             for model in RasterModel::ALL {
-                for mirrored in [false, true] {
-                    self.pipelines
-                        .get(&self.ctx.device, &self.layouts, model, mirrored, samples);
+                for lobe in [Lobe::Phong, Lobe::BlinnPhong] {
+                    for mirrored in [false, true] {
+                        let key = PipelineKey {
+                            model,
+                            lobe: model.pipeline_lobe(lobe),
+                            mirrored,
+                            samples,
+                        };
+                        self.pipelines.get(&self.ctx.device, &self.layouts, key);
+                    }
                 }
             }
         }
@@ -407,10 +415,16 @@ impl Renderer {
                     }
                 },
             };
+            let lobe = settings.force_lobe.unwrap_or_else(|| {
+                material_h
+                    .and_then(|h| assets.materials().get(*h))
+                    .map_or(Material::default().lobe, |m| m.lobe)
+            });
             let mirrored = global.flips_winding();
             groups
                 .entry(GroupKey {
                     model,
+                    lobe: model.pipeline_lobe(lobe),
                     mirrored,
                     mesh: *mesh_h,
                 })
@@ -562,9 +576,16 @@ impl Renderer {
                     let MeshSlot::Ready(gpu) = &self.meshes[&key.mesh] else {
                         continue;
                     };
-                    let pipeline =
-                        self.pipelines
-                            .get(&device, &self.layouts, model, key.mirrored, samples);
+                    let pipeline = self.pipelines.get(
+                        &device,
+                        &self.layouts,
+                        PipelineKey {
+                            model,
+                            lobe: key.lobe,
+                            mirrored: key.mirrored,
+                            samples,
+                        },
+                    );
                     pass.set_pipeline(pipeline);
                     let instance_bytes =
                         range.start as u64 * INSTANCE_STRIDE..range.end as u64 * INSTANCE_STRIDE;

@@ -205,20 +205,25 @@ fn prepared_pipelines_cover_every_frame() {
     r.prepare_pipelines(false);
     let prepared = r.pipeline_count();
     assert_eq!(
-        prepared, 8,
-        "four frequencies (Blinn-Phong is the Phong pass), two windings"
+        prepared, 14,
+        "unlit, and flat, Gouraud and Phong for each lobe, each for two windings"
     );
     let mut s = setup();
     let ball = s.store.meshes.insert(Mesh::icosphere(0.3, 1));
-    let m = s.store.materials.insert(Material::default());
+    let phong = s.store.materials.insert(Material::default());
+    let blinn = s
+        .store
+        .materials
+        .insert(Material::default().with_lobe(Lobe::BlinnPhong));
     let raster = Shading::ALL
         .into_iter()
         .filter(|m| *m != Shading::RayTraced);
     for (i, model) in raster.enumerate() {
         let x = i as f32 * 0.7 - 1.4;
-        for sx in [1.0, -1.0] {
+        for (sx, z) in [(1.0, 0.0), (-1.0, 0.0), (1.0, -1.0), (-1.0, -1.0)] {
+            let m = if z == 0.0 { phong } else { blinn };
             s.world.spawn((
-                Transform::from_translation(Vec3::new(x, 0.5 * sx, 0.0))
+                Transform::from_translation(Vec3::new(x, 0.5 * sx, z))
                     .with_scale(Vec3::new(sx, 1.0, 1.0)),
                 ball,
                 m,

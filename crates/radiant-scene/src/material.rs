@@ -29,7 +29,7 @@ pub enum Normalization {
 }
 
 /// The specular lobe of the Phong family: which cosine the exponent `e` is applied to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub enum Lobe {
     /// `max(0, r·v)^e`, with `r` the mirror direction of the light.
     #[default]

@@ -44,12 +44,17 @@ fn view_vector(p: vec3<f32>) -> vec3<f32> {
     return rd_normalize_or_zero(frame.eye - p);
 }
 
-// radiant-shading's shade(): Le + ka La + the sum over all lights, with the material's lobe.
+// The lobe of the materials this pipeline draws (RD_LOBE_PHONG or RD_LOBE_BLINN), set when the
+// pipeline is made: draws are grouped by it, so the branch on it is resolved at compile time
+// instead of per fragment.
+override LOBE: u32 = 0u;
+
+// radiant-shading's shade(): Le + ka La + the sum over all lights, with the pipeline's lobe.
 fn shade_point(m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     var c = rd_shade_base(m, frame.ambient);
     if (dot(n, n) > 0.0) {
         for (var i = 0u; i < frame.light_count; i++) {
-            c += rd_shade_light(m, m.lobe, lights[i], p, n, v);
+            c += rd_shade_light(m, LOBE, lights[i], p, n, v);
         }
     }
     return rd_finish(c);

@@ -11,7 +11,7 @@ mod unlit;
 
 use std::collections::HashMap;
 
-use radiant_scene::Shading;
+use radiant_scene::{Lobe, Shading};
 
 /// The WGSL shared by every pass: bindings, instance input, the light loop.
 const FRAME_WGSL: &str = include_str!("frame.wgsl");
@@ -73,6 +73,16 @@ impl RasterModel {
         }
     }
 
+    /// The lobe a pipeline of this model is made for, given the material's: unlit shading
+    /// evaluates no lobe, so one pipeline serves every material.
+    pub(crate) fn pipeline_lobe(self, lobe: Lobe) -> Lobe {
+        if self == RasterModel::Unlit {
+            Lobe::Phong
+        } else {
+            lobe
+        }
+    }
+
     /// Flat shading pulls its vertices from storage buffers instead of a vertex buffer.
     pub(crate) fn pulls_vertices(self) -> bool {
         self == RasterModel::Flat
@@ -131,10 +141,23 @@ impl Layouts {
     }
 }
 
-/// Pipelines, created the first time a (model, winding, sample count) is drawn, and kept.
+/// What a pipeline is made for: the pipeline key of a draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) struct PipelineKey {
+    /// The evaluation frequency.
+    pub model: RasterModel,
+    /// The lobe of the materials it draws (see [`RasterModel::pipeline_lobe`]).
+    pub lobe: Lobe,
+    /// Clockwise front faces, for instances whose transform has a negative determinant.
+    pub mirrored: bool,
+    /// The MSAA sample count (1 or 4).
+    pub samples: u32,
+}
+
+/// Pipelines, created the first time a key is drawn, and kept.
 #[derive(Default)]
 pub(crate) struct Pipelines {
-    cache: HashMap<(RasterModel, bool, u32), wgpu::RenderPipeline>,
+    cache: HashMap<PipelineKey, wgpu::RenderPipeline>,
 }
 
 impl Pipelines {
@@ -143,19 +166,16 @@ impl Pipelines {
         self.cache.len()
     }
 
-    /// The pipeline for `model`; `mirrored` selects clockwise front faces, for instances whose
-    /// transform has a negative determinant; `samples` is the MSAA sample count (1 or 4).
+    /// The pipeline for `key`.
     pub(crate) fn get(
         &mut self,
         device: &wgpu::Device,
         layouts: &Layouts,
-        model: RasterModel,
-        mirrored: bool,
-        samples: u32,
+        key: PipelineKey,
     ) -> &wgpu::RenderPipeline {
         self.cache
-            .entry((model, mirrored, samples))
-            .or_insert_with(|| create(device, layouts, model, mirrored, samples))
+            .entry(key)
+            .or_insert_with(|| create(device, layouts, key))
     }
 }
 
@@ -178,20 +198,26 @@ fn instance_attributes() -> [wgpu::VertexAttribute; 8] {
     ]
 }
 
-fn create(
-    device: &wgpu::Device,
-    layouts: &Layouts,
-    model: RasterModel,
-    mirrored: bool,
-    samples: u32,
-) -> wgpu::RenderPipeline {
+fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::RenderPipeline {
+    let PipelineKey {
+        model,
+        lobe,
+        mirrored,
+        samples,
+    } = key;
+    // The lobe is a pipeline constant in both stages: Gouraud and flat shade per vertex.
+    let constants = [("LOBE", radiant_shading::lobe_id(lobe) as f64)];
+    let compilation_options = wgpu::PipelineCompilationOptions {
+        constants: &constants,
+        ..Default::default()
+    };
     let source = format!(
         "{}\n{}\n{}",
         radiant_shading::WGSL,
         FRAME_WGSL,
         model.source()
     );
-    let label = format!("radiant {model:?}");
+    let label = format!("radiant {model:?} {lobe:?}");
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(&label),
         source: wgpu::ShaderSource::Wgsl(source.into()),
@@ -240,7 +266,7 @@ fn create(
         vertex: wgpu::VertexState {
             module: &module,
             entry_point: Some("vs"),
-            compilation_options: Default::default(),
+            compilation_options: compilation_options.clone(),
             buffers: &buffers,
         },
         primitive: wgpu::PrimitiveState {
@@ -267,7 +293,7 @@ fn create(
         fragment: Some(wgpu::FragmentState {
             module: &module,
             entry_point: Some("fs"),
-            compilation_options: Default::default(),
+            compilation_options,
             targets: &[Some(wgpu::ColorTargetState {
                 format: HDR_FORMAT,
                 blend: None,
