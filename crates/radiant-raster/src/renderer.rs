@@ -310,13 +310,13 @@ impl Renderer {
             self.frame_buf
                 .sync(&device, &queue, bytemuck::cast_slice(&frame_words));
 
-        // Materials: index 0 is the default material, then every material in the store, each
-        // with the frame's lobe if it forces one.
-        let lobe = |m: &Material| m.with_lobe(settings.force_lobe.unwrap_or(m.lobe));
-        let mut material_words: Vec<f32> = pack_material(&lobe(&Material::default())).to_vec();
+        // Materials: index 0 is the default material, then every material in the store. The
+        // lobe a draw evaluates (the frame's forced one, or the material's) is its pipeline's,
+        // so forcing a lobe changes no material bytes.
+        let mut material_words: Vec<f32> = pack_material(&Material::default()).to_vec();
         let mut material_index: HashMap<Handle<Material>, u32> = HashMap::new();
         for (i, (h, m)) in assets.materials().iter().enumerate() {
-            material_words.extend_from_slice(&pack_material(&lobe(m)));
+            material_words.extend_from_slice(&pack_material(m));
             material_index.insert(h, i as u32 + 1);
         }
         stats.uploads.material_bytes =
