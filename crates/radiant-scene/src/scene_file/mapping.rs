@@ -8,7 +8,7 @@
 //! when it differs, and a member that left the file is despawned. The entities an application
 //! spawned itself are never touched.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, HashSet};
 
 use hecs::{Entity, World};
 
@@ -88,7 +88,7 @@ impl SceneMapping {
     ) -> Applied {
         let mut applied = Applied::default();
         self.sync_materials(scene, materials);
-        let mut seen: Vec<String> = Vec::new();
+        let mut seen: HashSet<String> = HashSet::new();
 
         self.camera = scene.camera.as_ref().map(|c| {
             let e = self.upsert(
@@ -183,7 +183,7 @@ impl SceneMapping {
         let gone: Vec<String> = self
             .members
             .keys()
-            .filter(|k| !seen.contains(k))
+            .filter(|k| !seen.contains(*k))
             .cloned()
             .collect();
         for k in gone {
@@ -298,12 +298,12 @@ impl SceneMapping {
         &mut self,
         world: &mut World,
         applied: &mut Applied,
-        seen: &mut Vec<String>,
+        seen: &mut HashSet<String>,
         root: Option<Entity>,
         key: String,
         transform: Transform,
     ) -> Entity {
-        seen.push(key.clone());
+        seen.insert(key.clone());
         match self
             .members
             .get(&key)
