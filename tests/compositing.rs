@@ -155,6 +155,59 @@ fn traced_and_rasterised_entities_occlude_each_other_exactly() {
     assert!(st.mean <= 0.003, "mean difference {} > 0.003", st.mean);
 }
 
+/// A window's frame (`render` into a GPU target) blends the traced pixels over the target on
+/// the GPU; a one-shot image (`render_image`) composites them in memory. Both give the same
+/// image, up to the target's f16 rounding of the traced pixels, and the GPU blend reads
+/// nothing back. Across frames the target keeps no stale overlay.
+#[test]
+fn the_gpu_overlay_matches_the_in_memory_composite() {
+    let Some(mut r) = facade("the_gpu_overlay_matches_the_in_memory_composite") else {
+        return;
+    };
+    let (mut world, store, camera) =
+        world_with([Shading::RayTraced, Shading::Phong, Shading::RayTraced]);
+    let (w, h) = (160, 120);
+    let settings = FrameSettings::default();
+    let target = r.create_target(w, h).unwrap();
+    for frame in 0..2 {
+        let report = r
+            .render(&world, &store, camera, &target, &settings)
+            .unwrap();
+        let trace = report.trace.expect("ray-traced entities are traced");
+        assert!(trace.composited_pixels > 0);
+        let gpu = target.read(r.context().unwrap()).unwrap();
+        let (memory, one_shot) = r
+            .render_image(&world, &store, camera, (w, h), &settings, |_, _| {})
+            .unwrap();
+        assert_eq!(
+            one_shot.trace.map(|t| t.composited_pixels),
+            Some(trace.composited_pixels)
+        );
+        // f16 keeps 11 significant bits: a relative error of at most 2⁻¹¹ per channel.
+        let worst = gpu
+            .pixels()
+            .zip(memory.pixels())
+            .map(|(p, q)| {
+                (0..3)
+                    .map(|c| (p.0[c] - q.0[c]).abs() / q.0[c].abs().max(1e-3))
+                    .fold(0.0, f32::max)
+            })
+            .fold(0.0, f32::max);
+        println!("frame {frame}: worst relative difference {worst:.2e}");
+        assert!(worst <= 1.0 / 2048.0, "frame {frame}: {worst} > 2⁻¹¹");
+        // The second frame moves the mirror sphere, so the overlay's rectangle moves with it.
+        let first = world
+            .query_mut::<(&mut Transform, &Shading)>()
+            .into_iter()
+            .find(|(_, s)| **s == Shading::RayTraced)
+            .map(|(t, _)| t);
+        if let Some(t) = first {
+            t.translation.x += 0.3;
+        }
+        propagate_transforms(&mut world);
+    }
+}
+
 #[test]
 fn cpu_shading_agrees_with_the_raster_passes_on_the_showcase() {
     let Some(mut r) = facade("cpu_shading_agrees_with_the_raster_passes_on_the_showcase") else {

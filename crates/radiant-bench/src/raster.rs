@@ -1,6 +1,6 @@
 //! `radiant bench raster`: frame time against entity count, instanced and distinct, per model.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::median;
 
@@ -119,12 +119,15 @@ pub fn raster(opts: &RasterOptions) -> Result<(), String> {
                 let mut passes = Vec::new();
                 let mut last = None;
                 for i in 0..opts.frames + 2 {
+                    // A frame does not wait for the GPU; `finish` does, and brings its times.
+                    let t0 = Instant::now();
                     let stats = renderer
                         .render(&world, &store, camera, &target, &settings)
                         .map_err(|e| e.to_string())?;
+                    let times = renderer.finish().map_err(|e| e.to_string())?;
                     if i >= 2 {
-                        frames.push(stats.frame_time);
-                        passes.push(stats.passes.iter().map(|p| p.time).sum());
+                        frames.push(t0.elapsed());
+                        passes.push(times.map_or(Duration::ZERO, |t| t.total));
                     }
                     last = Some(stats);
                 }

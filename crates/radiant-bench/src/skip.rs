@@ -76,7 +76,8 @@ impl Samples {
             report
                 .raster
                 .as_ref()
-                .map_or(Duration::ZERO, |r| r.passes.iter().map(|p| p.time).sum()),
+                .and_then(|r| r.pass_times.as_ref())
+                .map_or(Duration::ZERO, |t| t.total),
         );
         self.trace.push(
             report

@@ -25,6 +25,24 @@ pub enum RenderError {
         /// The device's limit.
         max: u32,
     },
+    /// An overlay rectangle that does not fit in its target.
+    #[error("the overlay rectangle {rect:?} does not fit in a {width}×{height} target")]
+    OverlayRect {
+        /// The rectangle.
+        rect: crate::overlay::Rect,
+        /// The target's width.
+        width: u32,
+        /// The target's height.
+        height: u32,
+    },
+    /// An overlay whose pixels do not fill its rectangle.
+    #[error("an overlay rectangle of {expected} pixels was given {got}")]
+    OverlayPixels {
+        /// Pixels in the rectangle.
+        expected: u64,
+        /// Pixels given.
+        got: usize,
+    },
     /// The GPU reported an error (validation, out of memory, device lost).
     #[error("GPU error: {0}")]
     Gpu(String),

@@ -4,8 +4,10 @@
 //! per entity by its [`Shading`](radiant_scene::Shading) component.
 //!
 //! - [`Renderer`] draws a world into a [`RenderTarget`] (linear HDR, `Rgba16Float`) and reports
-//!   [`FrameStats`]: passes run and skipped (and why), draws, instances, triangles, bytes
-//!   uploaded and time per pass.
+//!   [`FrameStats`]: passes run and skipped (and why), draws, instances, triangles and bytes
+//!   uploaded; GPU time per pass arrives a frame later ([`PassTimes`]).
+//! - [`Renderer::composite`] blends CPU-made pixels (the ray tracer's) over a target on the
+//!   GPU, with coverage in alpha, without reading the target back.
 //! - [`RenderTarget::read`] returns the image as linear f32; [`output::save`] writes PNG
 //!   (tone-mapped, sRGB) or EXR (linear radiance, untouched); [`Renderer::present`] puts it on
 //!   a window's surface.
@@ -14,12 +16,19 @@
 //!
 //! ## What a frame does
 //!
-//! 1. **Gather**: every entity with a `Handle<Mesh>` is grouped by (model, winding, mesh),
-//!    after frustum culling on its bounding sphere. Hidden and culled entities are counted.
-//! 2. **Sync**: meshes are uploaded once per asset generation; lights, materials, instance
-//!    transforms and the camera are written only in the 256-byte blocks that changed.
-//! 3. **Passes**: one render pass per model present, in a fixed order, sharing depth. A model
-//!    with no entity in view is not encoded. Each (mesh, winding) is one instanced draw.
+//! 1. **Extract** (`extract.rs`): the world becomes plain frame data: views (the camera's,
+//!    found once), packed lights and materials, and one draw item per visible entity with a
+//!    `Handle<Mesh>`. Hidden entities are counted.
+//! 2. **Prepare** (`prepare.rs`): meshes are uploaded once per asset generation; views,
+//!    lights and materials are written only in the 256-byte blocks that changed. The bytes are
+//!    `#[repr(C)]` structs (`layout.rs`) checked against the WGSL with naga.
+//! 3. **Queue** (`queue.rs`), per view: draw items are culled on their bounding spheres and
+//!    grouped by pipeline key (model, lobe, winding) and mesh; each group is one instanced
+//!    draw. Then the instances every view queued are written, again only where they changed.
+//! 4. **Encode** (`encode.rs`), per view: one render pass per model present, in a fixed
+//!    order, sharing depth. A model with no entity in view is not encoded. The whole frame is
+//!    one submission and the CPU does not wait: timestamps are resolved into one of a few
+//!    readback slots and read by a later frame (`timer.rs`), or by [`Renderer::finish`].
 //!
 //! All passes share radiant-shading's WGSL; each model's own shader is beside its module in
 //! `passes/`.
@@ -52,21 +61,29 @@
 
 mod context;
 mod cull;
+mod encode;
 mod error;
+mod extract;
+mod layout;
 pub mod output;
+mod overlay;
 mod passes;
+mod prepare;
+mod queue;
 mod renderer;
 mod stats;
 mod sync;
 mod target;
+mod timer;
 mod tonemap;
 
 pub use context::{AdapterSummary, GpuContext, GpuError, list_adapters};
 pub use error::RenderError;
 pub use output::{Exposure, ToneMap};
+pub use overlay::{OverlayStats, Rect};
 pub use passes::{DEPTH_FORMAT, HDR_FORMAT};
 pub use renderer::{RAY_TRACED_STAND_IN_REASON, RenderSettings, Renderer};
-pub use stats::{FrameStats, PassStats, SkipReason, Substitution, Timing, Uploads};
+pub use stats::{FrameStats, PassStats, PassTimes, SkipReason, Substitution, Timing, Uploads};
 pub use target::RenderTarget;
 /// Helpers for GPU tests: a renderer or a skip, image comparisons against references. Behind
 /// the `testing` feature, which only test builds enable.

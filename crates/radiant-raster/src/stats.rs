@@ -10,10 +10,63 @@ use radiant_scene::Shading;
 pub enum Timing {
     /// GPU timestamp queries around each pass.
     GpuTimestamps,
-    /// Wall-clock time from submitting a pass to the GPU finishing it (adapters without
-    /// timestamp queries, such as llvmpipe on GL).
+    /// Adapters without timestamp queries (llvmpipe on GL): wall-clock time from submitting a
+    /// frame to the renderer hearing that the GPU finished it, for the whole frame only. It is
+    /// exact after [`Renderer::finish`](crate::Renderer::finish), which waits; otherwise it
+    /// includes the time until the next frame looked.
     #[default]
     CpuClock,
+}
+
+/// The GPU time of one frame's passes, read back after the GPU finished it: frames do not wait
+/// for their own times (see [`FrameStats::pass_times`] and
+/// [`Renderer::finish`](crate::Renderer::finish)).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PassTimes {
+    /// The frame they belong to ([`FrameStats::frame`]).
+    pub frame: u64,
+    /// How they were measured.
+    pub timing: Timing,
+    /// Each timed pass, in order (empty with [`Timing::CpuClock`], which times whole frames).
+    pub passes: Vec<(Shading, Duration)>,
+    /// The whole frame's GPU time: the passes' sum, or the frame with [`Timing::CpuClock`].
+    pub total: Duration,
+}
+
+impl PassTimes {
+    /// The time of the pass for `model`, if it was timed.
+    pub fn pass(&self, model: Shading) -> Option<Duration> {
+        self.passes
+            .iter()
+            .find(|(m, _)| *m == model)
+            .map(|(_, t)| *t)
+    }
+}
+
+impl fmt::Display for PassTimes {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        match self.timing {
+            Timing::GpuTimestamps => {
+                write!(
+                    f,
+                    "GPU time of frame {}: {:.3} ms",
+                    self.frame,
+                    ms(self.total)
+                )?;
+                for (m, t) in &self.passes {
+                    write!(f, ", {} {:.3} ms", m.name(), ms(*t))?;
+                }
+                Ok(())
+            }
+            Timing::CpuClock => write!(
+                f,
+                "frame {} took {:.3} ms from submit to done (CPU clock)",
+                self.frame,
+                ms(self.total)
+            ),
+        }
+    }
 }
 
 /// One pass that ran.
@@ -27,8 +80,6 @@ pub struct PassStats {
     pub instances: u32,
     /// Triangles submitted (instances × triangles per mesh).
     pub triangles: u64,
-    /// Time taken, measured as [`FrameStats::timing`] says.
-    pub time: Duration,
 }
 
 /// Why a pass was not encoded.
@@ -96,6 +147,8 @@ impl Uploads {
 /// What a frame did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FrameStats {
+    /// This frame's number: 1 for a renderer's first frame, then counting up.
+    pub frame: u64,
     /// The passes that ran, in order.
     pub passes: Vec<PassStats>,
     /// The passes that were not encoded, and why.
@@ -115,11 +168,16 @@ pub struct FrameStats {
     pub lights: usize,
     /// Data written to the GPU.
     pub uploads: Uploads,
-    /// How pass times were measured.
+    /// How this renderer times passes.
     pub timing: Timing,
+    /// The GPU times of the latest earlier frame that had finished when this one was encoded
+    /// (usually the one before). A frame never waits for its own; call
+    /// [`Renderer::finish`](crate::Renderer::finish) for those.
+    pub pass_times: Option<PassTimes>,
     /// Whether the frame was drawn with 4× MSAA.
     pub msaa: bool,
-    /// CPU time for the whole frame: gather, sync, encode, submit and wait.
+    /// CPU time for the whole frame: extract, prepare, queue, encode and submit. The CPU does
+    /// not wait for the GPU.
     pub frame_time: Duration,
 }
 
@@ -145,27 +203,26 @@ impl fmt::Display for FrameStats {
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
         writeln!(
             f,
-            "frame: {:.2} ms, {} entities drawn, {} culled, {} hidden, {} lights",
+            "frame {}: {:.2} ms on the CPU, {} entities drawn, {} culled, {} hidden, {} lights",
+            self.frame,
             ms(self.frame_time),
             self.visible_entities,
             self.culled_entities,
             self.hidden_entities,
             self.lights
         )?;
-        let timing = match self.timing {
-            Timing::GpuTimestamps => "GPU",
-            Timing::CpuClock => "CPU",
-        };
         for p in &self.passes {
             writeln!(
                 f,
-                "  pass {:<12} {:>3} draws {:>6} instances {:>9} triangles  {:>8.3} ms ({timing})",
+                "  pass {:<12} {:>3} draws {:>6} instances {:>9} triangles",
                 p.model.name(),
                 p.draws,
                 p.instances,
                 p.triangles,
-                ms(p.time)
             )?;
+        }
+        if let Some(t) = &self.pass_times {
+            writeln!(f, "  {t}")?;
         }
         for (model, reason) in &self.skipped {
             writeln!(f, "  skipped {:<9} {reason}", model.name())?;

@@ -2,7 +2,7 @@
 
 use radiant_scene::{BoundingSphere, Mesh};
 
-use crate::passes::VERTEX_STRIDE;
+use crate::layout::GpuVertex;
 
 /// A GPU buffer with a CPU shadow copy of its contents. [`sync`](Self::sync) writes only the
 /// 256-byte blocks that differ from the shadow, so an unchanged frame writes nothing.
@@ -134,16 +134,17 @@ pub(crate) fn upload_mesh(
             0,
         );
     }
-    let mut vertex_words: Vec<f32> = Vec::with_capacity(mesh.positions.len() * 6);
-    for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
-        vertex_words.extend_from_slice(&[p.x, p.y, p.z, n.x, n.y, n.z]);
-    }
-    let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertex_words);
+    let vertices: Vec<GpuVertex> = mesh
+        .positions
+        .iter()
+        .zip(&mesh.normals)
+        .map(|(p, n)| GpuVertex {
+            position: p.to_array(),
+            normal: n.to_array(),
+        })
+        .collect();
+    let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertices);
     let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
-    debug_assert_eq!(
-        vertex_bytes.len() as u64,
-        mesh.positions.len() as u64 * VERTEX_STRIDE
-    );
     let create = |label, usage, bytes: &[u8]| {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),

@@ -142,6 +142,74 @@ fn skips_what_the_scene_does_not_need() {
     assert_eq!(rgb(&img, 10, 10), Vec3::new(0.25, 0.5, 1.0));
 }
 
+/// A frame never waits for the GPU, so its own pass times are not in its stats: they come with
+/// a later frame's, or from `finish`, which waits. Timestamps time each pass; the CPU clock
+/// (adapters without timestamp queries, here the same device told not to use them) times the
+/// whole frame.
+#[test]
+fn pass_times_arrive_later_and_finish_brings_the_last_frames() {
+    let Some(r) = renderer_or_skip("pass_times_arrive_later_and_finish_brings_the_last_frames")
+    else {
+        return;
+    };
+    let mut s = setup();
+    let ball = s.store.meshes.insert(Mesh::icosphere(0.5, 2));
+    s.world.spawn((Transform::IDENTITY, ball, Shading::Phong));
+    s.world
+        .spawn((Transform::from_translation(Vec3::X), ball, Shading::Gouraud));
+    propagate_transforms(&mut s.world);
+    let mut without_timestamps = r.context().clone();
+    without_timestamps.adapter.timestamps = false;
+    let timestamps = r.context().adapter.timestamps;
+    check_pass_times(r, &s, timestamps);
+    check_pass_times(radiant_raster::Renderer::new(without_timestamps), &s, false);
+}
+
+fn check_pass_times(mut r: radiant_raster::Renderer, s: &Setup, timestamps: bool) {
+    let target = r.create_target(s.width, s.height).expect("target");
+    let settings = RenderSettings::default();
+    let render = |r: &mut radiant_raster::Renderer| {
+        r.render(&s.world, &s.store, s.camera, &target, &settings)
+            .expect("render")
+    };
+
+    let first = render(&mut r);
+    assert_eq!(first.frame, 1);
+    assert_eq!(first.pass_times, None, "no earlier frame to report");
+    let times = r
+        .finish()
+        .expect("finish")
+        .expect("the first frame was timed");
+    println!("{times}");
+    assert_eq!(times.frame, 1);
+    assert_eq!(times.timing, first.timing);
+    if timestamps {
+        assert_eq!(times.timing, Timing::GpuTimestamps);
+        let models: Vec<Shading> = times.passes.iter().map(|(m, _)| *m).collect();
+        assert_eq!(models, vec![Shading::Gouraud, Shading::Phong]);
+        assert_eq!(times.total, times.passes.iter().map(|(_, t)| *t).sum());
+    } else {
+        assert_eq!(times.timing, Timing::CpuClock);
+        assert!(times.passes.is_empty());
+        assert!(times.total > std::time::Duration::ZERO);
+    }
+
+    // Once finished, the next frame carries it; frames that do not wait only ever carry
+    // earlier ones, and every frame is timed (a frame waits for a slot rather than go untimed).
+    let second = render(&mut r);
+    assert_eq!(second.pass_times.as_ref().map(|t| t.frame), Some(1));
+    for _ in 0..8 {
+        let later = render(&mut r);
+        let seen = later.pass_times.as_ref().map(|t| t.frame);
+        assert!(
+            seen.is_some_and(|f| f < later.frame),
+            "{seen:?} in frame {}",
+            later.frame
+        );
+    }
+    assert_eq!(r.finish().expect("finish").map(|t| t.frame), Some(10));
+}
+
 #[test]
 fn instancing_groups_by_mesh_and_pipelines_are_cached() {
     let Some(mut r) = renderer_or_skip("instancing_groups_by_mesh_and_pipelines_are_cached") else {
@@ -534,4 +602,64 @@ fn msaa_smooths_edges_and_keeps_interiors() {
     println!("MSAA vs none: {st}");
     assert!(st.max > 0.01, "MSAA changed nothing");
     assert!(st.mean < 0.01, "MSAA changed interiors: {st}");
+}
+
+/// `composite` replaces exactly the covered pixels of its rectangle, keeps the rest, and
+/// refuses a rectangle outside the target or pixels that do not fill it.
+#[test]
+fn composite_replaces_covered_pixels_only_and_checks_its_input() {
+    let Some(mut r) =
+        renderer_or_skip("composite_replaces_covered_pixels_only_and_checks_its_input")
+    else {
+        return;
+    };
+    let mut s = setup();
+    let settings = RenderSettings {
+        background: Vec3::new(0.25, 0.5, 1.0),
+        ..RenderSettings::default()
+    };
+    propagate_transforms(&mut s.world);
+    let target = r.create_target(8, 6).expect("target");
+    r.render(&s.world, &s.store, s.camera, &target, &settings)
+        .expect("render");
+    let rect = radiant_raster::Rect {
+        x: 5,
+        y: 2,
+        width: 3,
+        height: 2,
+    };
+    let red = Some(Vec3::new(3.0, 0.0, 0.0));
+    let pixels = [red, None, red, None, red, Some(Vec3::splat(1e9))];
+    let stats = r.composite(&target, rect, &pixels).expect("composite");
+    assert_eq!(stats.covered, 4);
+    assert_eq!(stats.bytes, 6 * 8);
+    let image = target.read(r.context()).expect("read back");
+    for y in 0..6 {
+        for x in 0..8 {
+            let inside = (5..8).contains(&x) && (2..4).contains(&y);
+            let expected = if inside {
+                match pixels[((y - 2) * 3 + (x - 5)) as usize] {
+                    Some(c) => c.min(Vec3::splat(65504.0)),
+                    None => settings.background,
+                }
+            } else {
+                settings.background
+            };
+            assert_eq!(rgb(&image, x, y), expected, "pixel ({x}, {y})");
+            assert_eq!(image.get_pixel(x, y).0[3], 1.0, "alpha at ({x}, {y})");
+        }
+    }
+
+    let outside = radiant_raster::Rect { x: 6, ..rect };
+    assert!(matches!(
+        r.composite(&target, outside, &pixels),
+        Err(radiant_raster::RenderError::OverlayRect { .. })
+    ));
+    assert!(matches!(
+        r.composite(&target, rect, &pixels[..5]),
+        Err(radiant_raster::RenderError::OverlayPixels {
+            expected: 6,
+            got: 5
+        })
+    ));
 }

@@ -7,8 +7,9 @@
 
 use glam::camera::rh::proj::directx;
 use glam::{Mat4, Vec2, Vec3};
+use hecs::{Entity, World};
 
-use crate::transform::GlobalTransform;
+use crate::transform::{GlobalTransform, Transform};
 
 /// How a camera maps the view volume onto the image.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,6 +89,31 @@ impl Camera {
                 directx::orthographic(-w, w, -h, h, near, far)
             }
         }
+    }
+
+    /// The camera component of `entity` and where it is: its [`GlobalTransform`], or its
+    /// [`Transform`] where transforms have not been propagated yet, or the origin. `None` if
+    /// `entity` has no camera. This is the one camera lookup the renderers share.
+    ///
+    /// ```
+    /// use radiant_scene::{Camera, Transform};
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn((Camera::default(), Transform::from_translation(glam::Vec3::Z)));
+    /// let (_, placed) = Camera::placed(&world, e).unwrap();
+    /// assert_eq!(placed.translation(), glam::Vec3::Z);
+    /// ```
+    pub fn placed(world: &World, entity: Entity) -> Option<(Camera, GlobalTransform)> {
+        let camera = *world.get::<&Camera>(entity).ok()?;
+        let global = world
+            .get::<&GlobalTransform>(entity)
+            .map(|g| *g)
+            .or_else(|_| {
+                world
+                    .get::<&Transform>(entity)
+                    .map(|t| GlobalTransform(t.to_affine()))
+            })
+            .unwrap_or_default();
+        Some((camera, global))
     }
 
     /// The view matrix (world to camera) for a camera placed at `global`.

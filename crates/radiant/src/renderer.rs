@@ -7,8 +7,8 @@ use glam::{Mat4, Vec3, Vec4};
 use hecs::{Entity, World};
 use image::Rgba32FImage;
 use radiant_assets::{AssetStore, Handle};
-use radiant_raster::{FrameStats, GpuContext, RenderError, RenderSettings, RenderTarget};
-use radiant_scene::{Aabb, Camera, GlobalTransform, Lobe, Mesh, Shading, Transform, Visible};
+use radiant_raster::{FrameStats, GpuContext, Rect, RenderError, RenderSettings, RenderTarget};
+use radiant_scene::{Aabb, Camera, GlobalTransform, Lobe, Mesh, Shading, Visible};
 use radiant_trace::{
     AnalyticSphere, BuildStats, RayCounts, Region, SceneCache, TraceSettings, View, render_path,
     render_whitted,
@@ -181,9 +181,10 @@ impl Renderer {
         self.cache.meshes()
     }
 
-    /// Renders into a GPU target: raster passes, then the ray-traced pixels composited in and
-    /// written back, so the target holds the whole frame (for [`present`](Self::present) or
-    /// [`RenderTarget::read`]).
+    /// Renders into a GPU target: raster passes, then the ray-traced pixels blended over them
+    /// on the GPU ([`radiant_raster::Renderer::composite`]), so the target holds the whole
+    /// frame (for [`present`](Self::present) or [`RenderTarget::read`]). Nothing is read back
+    /// and the CPU does not wait for the raster passes: it traces while they run.
     pub fn render(
         &mut self,
         world: &World,
@@ -202,9 +203,17 @@ impl Renderer {
             ..FrameReport::default()
         };
         if has_ray_traced(world, settings.force) {
-            let mut image = target.read(self.gpu_mut()?.context())?;
-            report.trace = Some(self.composite(world, assets, camera, w, h, settings, &mut image)?);
-            target.write(self.gpu_mut()?.context(), &image)?;
+            // The traced pixels are blended over the target on the GPU: nothing is read back.
+            let (mut trace, region, pixels) =
+                self.trace_covered(world, assets, camera, (w, h), settings)?;
+            let rect = Rect {
+                x: region.x0,
+                y: region.y0,
+                width: region.x1 - region.x0,
+                height: region.y1 - region.y0,
+            };
+            trace.composited_pixels = self.gpu_mut()?.composite(target, rect, &pixels)?.covered;
+            report.trace = Some(trace);
         }
         report.total = start.elapsed();
         Ok(report)
@@ -278,13 +287,18 @@ impl Renderer {
             (Integrator::PerEntity, Backend::Gpu) => {
                 let gpu = self.gpu_mut()?;
                 let target = gpu.create_target(width, height)?;
-                report.raster =
-                    Some(gpu.render(world, assets, camera, &target, &raster_settings(settings))?);
+                let mut stats =
+                    gpu.render(world, assets, camera, &target, &raster_settings(settings))?;
                 let mut image = target.read(gpu.context())?;
+                // The read-back waited for the GPU anyway: this frame's own times are in.
+                stats.pass_times = gpu.finish()?;
+                report.raster = Some(stats);
                 if has_ray_traced(world, settings.force) {
-                    report.trace = Some(
-                        self.composite(world, assets, camera, width, height, settings, &mut image)?,
-                    );
+                    // The image is in memory already: composite there, in f32.
+                    let (mut trace, region, pixels) =
+                        self.trace_covered(world, assets, camera, (width, height), settings)?;
+                    trace.composited_pixels = put_pixels(&mut image, region, &pixels);
+                    report.trace = Some(trace);
                 }
                 image
             }
@@ -293,19 +307,16 @@ impl Renderer {
         Ok((image, report))
     }
 
-    /// Traces the pixels that ray-traced entities cover and writes those whose nearest hit is
-    /// ray-traced into `image`.
-    #[allow(clippy::too_many_arguments)]
-    fn composite(
+    /// Traces the pixels that ray-traced entities can cover: the region, and in it (row by
+    /// row) the radiance of each pixel whose nearest hit is ray-traced, `None` elsewhere.
+    fn trace_covered(
         &mut self,
         world: &World,
         assets: &AssetStore,
         camera: Entity,
-        width: u32,
-        height: u32,
+        (width, height): (u32, u32),
         settings: &FrameSettings,
-        image: &mut Rgba32FImage,
-    ) -> Result<TraceReport, RenderError> {
+    ) -> Result<(TraceReport, Region, Vec<Option<Vec3>>), RenderError> {
         let view = view_of(world, camera, width, height)?;
         // Every entity goes into the BVH: reflections and refractions see the whole scene, and
         // primary rays find the nearest surface, so occlusion is exact both ways.
@@ -317,26 +328,15 @@ impl Renderer {
             ..settings.trace
         };
         let (pixels, rays) = render_whitted(&scene, &view, &trace, region, true);
-        let rw = region.x1 - region.x0;
-        let mut composited = 0;
-        for (i, p) in pixels.iter().enumerate() {
-            if let Some(c) = p {
-                let (x, y) = (
-                    region.x0 + i as u32 % rw.max(1),
-                    region.y0 + i as u32 / rw.max(1),
-                );
-                image.put_pixel(x, y, image::Rgba([c.x, c.y, c.z, 1.0]));
-                composited += 1;
-            }
-        }
-        Ok(TraceReport {
+        let report = TraceReport {
             integrator: "whitted",
             rays,
             build,
             traced_pixels: region.area(),
-            composited_pixels: composited,
+            composited_pixels: pixels.iter().filter(|p| p.is_some()).count() as u64,
             time: t0.elapsed(),
-        })
+        };
+        Ok((report, region, pixels))
     }
 
     /// Tone-maps a target onto a window's surface; see
@@ -379,6 +379,20 @@ fn raster_settings(settings: &FrameSettings) -> RenderSettings {
     }
 }
 
+/// Writes each `Some` pixel of `region` (row by row) into `image`; returns how many.
+fn put_pixels(image: &mut Rgba32FImage, region: Region, pixels: &[Option<Vec3>]) -> u64 {
+    let rw = (region.x1 - region.x0).max(1);
+    let mut written = 0;
+    for (i, p) in pixels.iter().enumerate() {
+        if let Some(c) = p {
+            let (x, y) = (region.x0 + i as u32 % rw, region.y0 + i as u32 / rw);
+            image.put_pixel(x, y, image::Rgba([c.x, c.y, c.z, 1.0]));
+            written += 1;
+        }
+    }
+    written
+}
+
 fn to_image(
     width: u32,
     height: u32,
@@ -394,20 +408,10 @@ fn to_image(
 }
 
 fn view_of(world: &World, camera: Entity, width: u32, height: u32) -> Result<View, RenderError> {
-    let cam = *world
-        .get::<&Camera>(camera)
-        .map_err(|_| RenderError::NoCamera(camera))?;
-    let transform = world
-        .get::<&GlobalTransform>(camera)
-        .map(|g| *g)
-        .or_else(|_| {
-            world
-                .get::<&Transform>(camera)
-                .map(|t| GlobalTransform(t.to_affine()))
-        })
-        .unwrap_or_default();
+    let (camera_component, transform) =
+        Camera::placed(world, camera).ok_or(RenderError::NoCamera(camera))?;
     Ok(View {
-        camera: cam,
+        camera: camera_component,
         transform,
         width,
         height,

@@ -13,7 +13,7 @@ struct VsOut {
 }
 
 fn corner(model: mat4x4<f32>, index: u32) -> vec3<f32> {
-    let b = index * 6u;
+    let b = index * VERTEX_WORDS;
     let p = vec3<f32>(mesh_vertices[b], mesh_vertices[b + 1u], mesh_vertices[b + 2u]);
     return (model * vec4<f32>(p, 1.0)).xyz;
 }

@@ -1,6 +1,10 @@
 // Shared by every raster pass, after radiant-shading's WGSL and before the pass's own file:
 // the frame's bindings, the per-instance vertex input, and the light loop.
 
+// Floats per mesh vertex in the vertex buffer (`GpuVertex`): position, then normal.
+const VERTEX_WORDS: u32 = 6u;
+
+// One per view (`FrameUniform`), bound at a dynamic offset.
 struct Frame {
     view_proj: mat4x4<f32>,
     eye: vec3<f32>,

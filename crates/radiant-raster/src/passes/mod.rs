@@ -16,15 +16,12 @@ use radiant_scene::{Lobe, Shading};
 /// The WGSL shared by every pass: bindings, instance input, the light loop.
 const FRAME_WGSL: &str = include_str!("frame.wgsl");
 
+use crate::layout::{FrameUniform, GpuVertex, INSTANCE_STRIDE, InstanceData, VERTEX_STRIDE};
+
 /// The colour format every pass renders into: linear HDR radiance.
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// The depth format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-
-/// Bytes per vertex in a mesh's vertex buffer: position and normal, 3 × f32 each.
-pub(crate) const VERTEX_STRIDE: u64 = 24;
-/// Bytes per instance: model matrix (4 × vec4), normal matrix (3 × vec4), info (vec4<u32>).
-pub(crate) const INSTANCE_STRIDE: u64 = 128;
 
 /// The evaluation frequencies the rasteriser draws; each material's lobe is evaluated within
 /// them.
@@ -91,7 +88,7 @@ impl RasterModel {
 
 /// The bind group layouts shared by all pipelines.
 pub(crate) struct Layouts {
-    /// Group 0: frame uniform, lights, materials.
+    /// Group 0: the view's uniform (at a dynamic offset), lights, materials.
     pub frame: wgpu::BindGroupLayout,
     /// Group 1 of the flat pass: the mesh's vertices and indices as storage.
     pub mesh_storage: wgpu::BindGroupLayout,
@@ -116,10 +113,13 @@ impl Layouts {
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
                     visibility: vf,
+                    // One `FrameUniform` per view, each at its own offset.
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
+                        has_dynamic_offset: true,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<FrameUniform>() as u64,
+                        ),
                     },
                     count: None,
                 },
@@ -179,23 +179,14 @@ impl Pipelines {
     }
 }
 
-fn instance_attributes() -> [wgpu::VertexAttribute; 8] {
-    let f = wgpu::VertexFormat::Float32x4;
-    let at = |i: u64, shader_location, format| wgpu::VertexAttribute {
-        format,
-        offset: i * 16,
-        shader_location,
-    };
-    [
-        at(0, 2, f),
-        at(1, 3, f),
-        at(2, 4, f),
-        at(3, 5, f),
-        at(4, 6, f),
-        at(5, 7, f),
-        at(6, 8, f),
-        at(7, 9, wgpu::VertexFormat::Uint32x4),
-    ]
+/// A pass's whole shader: radiant-shading's WGSL, the shared frame WGSL, the pass's own.
+pub(crate) fn shader_source(model: RasterModel) -> String {
+    format!(
+        "{}\n{}\n{}",
+        radiant_shading::WGSL,
+        FRAME_WGSL,
+        model.source()
+    )
 }
 
 fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::RenderPipeline {
@@ -211,12 +202,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         constants: &constants,
         ..Default::default()
     };
-    let source = format!(
-        "{}\n{}\n{}",
-        radiant_shading::WGSL,
-        FRAME_WGSL,
-        model.source()
-    );
+    let source = shader_source(model);
     let label = format!("radiant {model:?} {lobe:?}");
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(&label),
@@ -232,19 +218,8 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         bind_group_layouts: &groups,
         immediate_size: 0,
     });
-    let vertex_attributes = [
-        wgpu::VertexAttribute {
-            format: wgpu::VertexFormat::Float32x3,
-            offset: 0,
-            shader_location: 0,
-        },
-        wgpu::VertexAttribute {
-            format: wgpu::VertexFormat::Float32x3,
-            offset: 12,
-            shader_location: 1,
-        },
-    ];
-    let instance_attributes = instance_attributes();
+    let vertex_attributes = GpuVertex::attributes();
+    let instance_attributes = InstanceData::attributes();
     let vertex_layout = wgpu::VertexBufferLayout {
         array_stride: VERTEX_STRIDE,
         step_mode: wgpu::VertexStepMode::Vertex,

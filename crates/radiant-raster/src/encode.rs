@@ -1,0 +1,175 @@
+//! Stage 4, *encode*: one view's queued draws as render passes, one per model present, in a
+//! fixed order and sharing depth. The renderer records every pass of a frame into one
+//! encoder and submits it once; nothing here waits for the GPU.
+
+use glam::Vec3;
+
+use crate::context::GpuContext;
+use crate::layout::INSTANCE_STRIDE;
+use crate::passes::{Layouts, PipelineKey, Pipelines};
+use crate::prepare::{FrameBuffers, MeshCache};
+use crate::queue::ViewQueue;
+use crate::stats::PassStats;
+use crate::target::RenderTarget;
+use crate::timer::GpuTimer;
+
+/// What the encode stage draws with: the renderer's GPU state, borrowed for one frame.
+pub(crate) struct Encoder<'a> {
+    pub ctx: &'a GpuContext,
+    pub layouts: &'a Layouts,
+    pub pipelines: &'a mut Pipelines,
+    pub meshes: &'a MeshCache,
+    pub buffers: &'a FrameBuffers,
+    pub timer: &'a GpuTimer,
+}
+
+/// How a view's target is cleared and sampled.
+pub(crate) struct TargetSetup {
+    pub samples: u32,
+    pub background: Vec3,
+}
+
+impl Encoder<'_> {
+    /// Records the passes of view `view` (its index in the frame) into `encoder`, drawing into
+    /// `target`. The first pass clears it to the background; a view with nothing to draw gets
+    /// one clearing pass. `timed_so_far` passes of this frame already hold timestamps.
+    pub(crate) fn encode_view(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        view: usize,
+        queue: &ViewQueue,
+        target: &RenderTarget,
+        setup: &TargetSetup,
+        timed_so_far: usize,
+    ) -> Vec<PassStats> {
+        let clear = clear_color(setup.background);
+        let models: Vec<_> = queue.models().collect();
+        if models.is_empty() {
+            drop(begin_pass(
+                encoder,
+                &self.ctx.device,
+                target,
+                setup.samples,
+                Some(clear),
+                None,
+            ));
+            return Vec::new();
+        }
+        let (group, offset) = self.buffers.group(view);
+        let mut stats = Vec::with_capacity(models.len());
+        for (i, &model) in models.iter().enumerate() {
+            let mut ps = PassStats {
+                model: model.shading(),
+                draws: 0,
+                instances: 0,
+                triangles: 0,
+            };
+            let writes = self.timer.pass_writes(timed_so_far + i);
+            let mut pass = begin_pass(
+                encoder,
+                &self.ctx.device,
+                target,
+                setup.samples,
+                (i == 0).then_some(clear),
+                writes,
+            );
+            pass.set_bind_group(0, group, &[offset]);
+            for draw in queue.draws_of(model) {
+                let Some(gpu) = self.meshes.ready(draw.mesh) else {
+                    continue;
+                };
+                let pipeline = self.pipelines.get(
+                    &self.ctx.device,
+                    self.layouts,
+                    PipelineKey {
+                        model,
+                        lobe: draw.key.lobe,
+                        mirrored: draw.key.mirrored,
+                        samples: setup.samples,
+                    },
+                );
+                pass.set_pipeline(pipeline);
+                let range = &draw.instances;
+                let bytes =
+                    range.start as u64 * INSTANCE_STRIDE..range.end as u64 * INSTANCE_STRIDE;
+                let instances = self.buffers.instances.buffer.slice(bytes);
+                if model.pulls_vertices() {
+                    pass.set_bind_group(1, &gpu.storage_group, &[]);
+                    pass.set_vertex_buffer(0, instances);
+                    pass.draw(0..gpu.index_count, 0..range.len() as u32);
+                } else {
+                    pass.set_vertex_buffer(0, gpu.vertices.slice(..));
+                    pass.set_vertex_buffer(1, instances);
+                    pass.set_index_buffer(gpu.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..gpu.index_count, 0, 0..range.len() as u32);
+                }
+                ps.draws += 1;
+                ps.instances += range.len() as u32;
+                ps.triangles += (gpu.index_count / 3) as u64 * range.len() as u64;
+            }
+            drop(pass);
+            stats.push(ps);
+        }
+        stats
+    }
+}
+
+/// The background as a clear colour, clamped to what `Rgba16Float` holds.
+fn clear_color(background: Vec3) -> wgpu::Color {
+    let c = background.min(Vec3::splat(65504.0)).max(Vec3::ZERO);
+    wgpu::Color {
+        r: c.x as f64,
+        g: c.y as f64,
+        b: c.z as f64,
+        a: 1.0,
+    }
+}
+
+fn begin_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    device: &wgpu::Device,
+    target: &RenderTarget,
+    samples: u32,
+    clear: Option<wgpu::Color>,
+    timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+) -> wgpu::RenderPass<'e> {
+    // With MSAA every pass draws into the multisampled attachments and resolves into the HDR
+    // target, so the target always holds the frame so far.
+    let (color_view, resolve_target, depth_view) = if samples > 1 {
+        let (c, d) = target.msaa_views(device);
+        (c, Some(&target.color_view), d)
+    } else {
+        (&target.color_view, None, &target.depth_view)
+    };
+    let color_load = match clear {
+        Some(c) => wgpu::LoadOp::Clear(c),
+        None => wgpu::LoadOp::Load,
+    };
+    let depth_load = match clear {
+        Some(_) => wgpu::LoadOp::Clear(1.0),
+        None => wgpu::LoadOp::Load,
+    };
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("radiant raster"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: color_view,
+            depth_slice: None,
+            resolve_target,
+            ops: wgpu::Operations {
+                load: color_load,
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth_view,
+            depth_ops: Some(wgpu::Operations {
+                load: depth_load,
+                store: wgpu::StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}

@@ -1,0 +1,243 @@
+//! Stage 1, *extract*: what the world holds, copied into plain frame data (views, lights,
+//! materials, draw items), with one camera lookup. Nothing here touches the GPU.
+
+use std::collections::{BTreeMap, HashMap};
+
+use glam::{Mat4, Vec3};
+use hecs::{Entity, World};
+use radiant_scene::{
+    Camera, GlobalTransform, Handle, Lobe, Material, Mesh, Projection, RenderAssets, Shading,
+    Visible, collect_lights,
+};
+use radiant_shading::{LIGHT_WORDS, pack_light, pack_material};
+
+use crate::cull::Frustum;
+use crate::error::RenderError;
+use crate::layout::FrameUniform;
+use crate::passes::RasterModel;
+use crate::renderer::RenderSettings;
+
+/// One view of the scene: where it is seen from and what it sees. The camera's view today; a
+/// light's shadow view or another offscreen target is another `View` through the same stages.
+pub(crate) struct View {
+    pub view_proj: Mat4,
+    pub eye: Vec3,
+    /// Unit vector towards the viewer, for orthographic views.
+    pub toward_viewer: Vec3,
+    pub orthographic: bool,
+    pub frustum: Frustum,
+}
+
+impl View {
+    /// The view of `camera` into a `width × height` target.
+    pub(crate) fn of_camera(
+        world: &World,
+        camera: Entity,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, RenderError> {
+        let (cam, global) = Camera::placed(world, camera).ok_or(RenderError::NoCamera(camera))?;
+        let view_proj =
+            cam.projection_matrix(cam.aspect_for(width, height)) * Camera::view_matrix(&global);
+        Ok(Self {
+            view_proj,
+            eye: global.translation(),
+            toward_viewer: global.transform_vector(Vec3::Z).normalize_or(Vec3::Z),
+            orthographic: matches!(cam.projection, Projection::Orthographic { .. }),
+            frustum: Frustum::new(&view_proj),
+        })
+    }
+
+    /// The view's uniform, with the frame's light count and ambient radiance.
+    pub(crate) fn uniform(&self, lights: &Lights) -> FrameUniform {
+        FrameUniform {
+            view_proj: self.view_proj.to_cols_array(),
+            eye: self.eye.to_array(),
+            light_count: lights.count,
+            ambient: lights.ambient.to_array(),
+            orthographic: self.orthographic as u32,
+            view_dir: self.toward_viewer.to_array(),
+            pad: 0.0,
+        }
+    }
+}
+
+/// The frame's lights, packed as radiant-shading's `RdLight` array.
+pub(crate) struct Lights {
+    pub count: u32,
+    pub ambient: Vec3,
+    /// At least one light's worth of words (zeros if there is no light): a storage buffer may
+    /// not be empty.
+    pub words: Vec<f32>,
+}
+
+/// One visible entity to draw: its mesh, how it is drawn and where.
+pub(crate) struct DrawItem {
+    pub mesh: Handle<Mesh>,
+    pub model: RasterModel,
+    /// The lobe its pipeline evaluates (see [`RasterModel::pipeline_lobe`]).
+    pub lobe: Lobe,
+    /// Its index in the material buffer.
+    pub material: u32,
+    pub transform: GlobalTransform,
+}
+
+/// Entities per model that never reach a view: hidden by [`Visible`].
+pub(crate) type Hidden = HashMap<RasterModel, usize>;
+
+/// Problems worth a line each in [`FrameStats::invalid`](crate::FrameStats::invalid), counted.
+#[derive(Default)]
+pub(crate) struct Problems(BTreeMap<String, usize>);
+
+impl Problems {
+    pub(crate) fn add(&mut self, what: String) {
+        *self.0.entry(what).or_default() += 1;
+    }
+
+    pub(crate) fn into_lines(self) -> Vec<String> {
+        self.0
+            .into_iter()
+            .map(|(what, n)| {
+                if n > 1 {
+                    format!("{what} ({n} entities)")
+                } else {
+                    what
+                }
+            })
+            .collect()
+    }
+}
+
+/// Everything a frame draws, as plain data.
+pub(crate) struct FrameData {
+    /// The views, the camera's first.
+    pub views: Vec<View>,
+    pub lights: Lights,
+    /// Packed materials: index 0 is [`Material::default`], then the store's, in its order.
+    pub material_words: Vec<f32>,
+    pub items: Vec<DrawItem>,
+    /// Each model that some entity asked for, with the entities hidden.
+    pub hidden: Hidden,
+    /// Ray-traced entities drawn with a raster stand-in: `(requested, drawn with) → entities`.
+    pub substituted: BTreeMap<(Shading, Shading), usize>,
+    pub problems: Problems,
+}
+
+/// Extracts the frame `camera` sees in a `width × height` target.
+pub(crate) fn extract(
+    world: &World,
+    assets: &impl RenderAssets,
+    camera: Entity,
+    (width, height): (u32, u32),
+    settings: &RenderSettings,
+) -> Result<FrameData, RenderError> {
+    let views = vec![View::of_camera(world, camera, width, height)?];
+    let (material_words, material_index) = materials(assets);
+    let mut frame = FrameData {
+        views,
+        lights: lights(world),
+        material_words,
+        items: Vec::new(),
+        hidden: Hidden::new(),
+        substituted: BTreeMap::new(),
+        problems: Problems::default(),
+    };
+    for (mesh, material, shading, global, visible) in world
+        .query::<(
+            &Handle<Mesh>,
+            Option<&Handle<Material>>,
+            Option<&Shading>,
+            Option<&GlobalTransform>,
+            Option<&Visible>,
+        )>()
+        .iter()
+    {
+        let Some(model) = frame.raster_model(Shading::in_frame(shading, settings.force), settings)
+        else {
+            continue;
+        };
+        let hidden = frame.hidden.entry(model).or_default();
+        if visible.is_some_and(|v| !v.0) {
+            *hidden += 1;
+            continue;
+        }
+        if !assets.meshes().contains(*mesh) {
+            frame
+                .problems
+                .add(format!("{mesh:?}: the mesh is not in the store"));
+            continue;
+        }
+        let index = match material {
+            None => 0,
+            Some(h) => material_index.get(h).copied().unwrap_or_else(|| {
+                frame.problems.add(format!(
+                    "{h:?}: the material is not in the store; drawn with the default material"
+                ));
+                0
+            }),
+        };
+        let lobe = settings.force_lobe.unwrap_or_else(|| {
+            material
+                .and_then(|h| assets.materials().get(*h))
+                .map_or(Material::default().lobe, |m| m.lobe)
+        });
+        frame.items.push(DrawItem {
+            mesh: *mesh,
+            model,
+            lobe: model.pipeline_lobe(lobe),
+            material: index,
+            transform: global.copied().unwrap_or_default(),
+        });
+    }
+    Ok(frame)
+}
+
+impl FrameData {
+    /// The raster model an entity asking for `requested` is drawn with, noting a stand-in;
+    /// `None` if the rasteriser leaves it out.
+    fn raster_model(
+        &mut self,
+        requested: Shading,
+        settings: &RenderSettings,
+    ) -> Option<RasterModel> {
+        if let Some(m) = RasterModel::from_shading(requested) {
+            return Some(m);
+        }
+        let m = settings
+            .ray_traced_stand_in
+            .and_then(RasterModel::from_shading)?;
+        *self
+            .substituted
+            .entry((requested, m.shading()))
+            .or_default() += 1;
+        Some(m)
+    }
+}
+
+fn lights(world: &World) -> Lights {
+    let set = collect_lights(world);
+    let mut words: Vec<f32> = Vec::with_capacity(set.lights.len().max(1) * LIGHT_WORDS);
+    for l in &set.lights {
+        words.extend_from_slice(&pack_light(l));
+    }
+    if words.is_empty() {
+        words.extend_from_slice(&[0.0; LIGHT_WORDS]);
+    }
+    Lights {
+        count: set.lights.len() as u32,
+        ambient: set.ambient,
+        words,
+    }
+}
+
+/// The packed materials and each handle's index among them. A draw's lobe is its pipeline's,
+/// so forcing a lobe changes no material bytes.
+fn materials(assets: &impl RenderAssets) -> (Vec<f32>, HashMap<Handle<Material>, u32>) {
+    let mut words: Vec<f32> = pack_material(&Material::default()).to_vec();
+    let mut index = HashMap::new();
+    for (i, (h, m)) in assets.materials().iter().enumerate() {
+        words.extend_from_slice(&pack_material(m));
+        index.insert(h, i as u32 + 1);
+    }
+    (words, index)
+}

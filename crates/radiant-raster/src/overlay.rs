@@ -1,0 +1,271 @@
+//! Compositing CPU-made pixels into a target on the GPU, without reading the target back.
+//!
+//! The caller (the ray tracer, through the facade) hands over a rectangle of pixels, each
+//! either a radiance or `None` where the target's own pixel stays. They are written into an
+//! overlay texture with coverage in alpha (1 or 0), only over that rectangle, and one
+//! full-screen pass, scissored to it, blends the overlay over the target: `src·α + dst·(1−α)`.
+//! With coverage 0 or 1 that is an exact replacement, so the result is the one a read-back,
+//! CPU composite and upload gave, without the two whole-target copies.
+
+use glam::Vec3;
+
+use crate::context::GpuContext;
+use crate::error::RenderError;
+use crate::passes::HDR_FORMAT;
+use crate::target::RenderTarget;
+
+const SOURCE: &str = include_str!("overlay.wgsl");
+
+/// A rectangle of a target, in pixels, `(x, y)` its top-left corner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rect {
+    /// First column.
+    pub x: u32,
+    /// First row.
+    pub y: u32,
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+}
+
+impl Rect {
+    /// Pixels in the rectangle.
+    pub fn area(&self) -> u64 {
+        self.width as u64 * self.height as u64
+    }
+}
+
+/// What one composite wrote.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OverlayStats {
+    /// Pixels that replaced the target's.
+    pub covered: u64,
+    /// Bytes written to the GPU (the rectangle of the overlay, 8 bytes a pixel).
+    pub bytes: u64,
+}
+
+pub(crate) struct Overlay {
+    layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::RenderPipeline,
+    /// The overlay texture and its bind group, sized to the last target.
+    texture: Option<(wgpu::Texture, wgpu::BindGroup)>,
+}
+
+impl Overlay {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("radiant overlay"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("radiant overlay"),
+            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("radiant overlay"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("radiant overlay"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: HDR_FORMAT,
+                    // Colour: over, by coverage. Alpha: the target keeps its own.
+                    blend: Some(wgpu::BlendState {
+                        color: wgpu::BlendComponent {
+                            src_factor: wgpu::BlendFactor::SrcAlpha,
+                            dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                            operation: wgpu::BlendOperation::Add,
+                        },
+                        alpha: wgpu::BlendComponent {
+                            src_factor: wgpu::BlendFactor::Zero,
+                            dst_factor: wgpu::BlendFactor::One,
+                            operation: wgpu::BlendOperation::Add,
+                        },
+                    }),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        Self {
+            layout,
+            pipeline,
+            texture: None,
+        }
+    }
+
+    /// Blends `pixels` (row by row over `rect`; `None` leaves the target's pixel) over
+    /// `target`.
+    pub(crate) fn composite(
+        &mut self,
+        ctx: &GpuContext,
+        target: &RenderTarget,
+        rect: Rect,
+        pixels: &[Option<Vec3>],
+    ) -> Result<OverlayStats, RenderError> {
+        let (w, h) = (target.width(), target.height());
+        if rect.x.checked_add(rect.width).is_none_or(|x1| x1 > w)
+            || rect.y.checked_add(rect.height).is_none_or(|y1| y1 > h)
+        {
+            return Err(RenderError::OverlayRect {
+                rect,
+                width: w,
+                height: h,
+            });
+        }
+        if pixels.len() as u64 != rect.area() {
+            return Err(RenderError::OverlayPixels {
+                expected: rect.area(),
+                got: pixels.len(),
+            });
+        }
+        if rect.area() == 0 {
+            return Ok(OverlayStats::default());
+        }
+        let device = &ctx.device;
+        if self
+            .texture
+            .as_ref()
+            .is_some_and(|(t, _)| t.width() != w || t.height() != h)
+        {
+            self.texture = None;
+        }
+        let layout = &self.layout;
+        let (texture, group) = self
+            .texture
+            .get_or_insert_with(|| overlay_texture(device, layout, w, h));
+
+        let mut bytes = Vec::with_capacity(pixels.len() * 8);
+        let mut covered = 0;
+        for p in pixels {
+            let rgba = match p {
+                Some(c) => {
+                    covered += 1;
+                    [c.x, c.y, c.z, 1.0]
+                }
+                None => [0.0; 4],
+            };
+            for v in rgba {
+                // The target's own clamp: finite f16, never negative or NaN.
+                let v = if v.is_nan() {
+                    0.0
+                } else {
+                    v.clamp(0.0, 65504.0)
+                };
+                bytes.extend_from_slice(&half::f16::from_f32(v).to_bits().to_le_bytes());
+            }
+        }
+        ctx.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d {
+                    x: rect.x,
+                    y: rect.y,
+                    z: 0,
+                },
+                aspect: wgpu::TextureAspect::All,
+            },
+            &bytes,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(rect.width * 8),
+                rows_per_image: Some(rect.height),
+            },
+            wgpu::Extent3d {
+                width: rect.width,
+                height: rect.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("radiant overlay"),
+        });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("radiant overlay"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &target.color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_scissor_rect(rect.x, rect.y, rect.width, rect.height);
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &*group, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        ctx.queue.submit([encoder.finish()]);
+        Ok(OverlayStats {
+            covered,
+            bytes: bytes.len() as u64,
+        })
+    }
+}
+
+/// A `width × height` overlay texture and its bind group.
+fn overlay_texture(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    width: u32,
+    height: u32,
+) -> (wgpu::Texture, wgpu::BindGroup) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("radiant overlay"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: HDR_FORMAT,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&Default::default());
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("radiant overlay"),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::TextureView(&view),
+        }],
+    });
+    (texture, group)
+}

@@ -1,0 +1,197 @@
+//! Stage 2, *prepare*: the frame data on the GPU. Meshes are uploaded once per asset
+//! generation; views, lights, materials and instances are written only in the blocks that
+//! changed (see [`SyncedBuffer`]).
+
+use std::collections::HashMap;
+
+use radiant_scene::{Handle, Mesh, RenderAssets};
+
+use crate::extract::{DrawItem, FrameData, Problems};
+use crate::layout::{FrameUniform, INSTANCE_STRIDE, InstanceData};
+use crate::passes::Layouts;
+use crate::stats::Uploads;
+use crate::sync::{GpuMesh, MeshSlot, SyncedBuffer, upload_mesh};
+
+/// The GPU copies of every mesh drawn so far, by handle.
+pub(crate) struct MeshCache {
+    slots: HashMap<Handle<Mesh>, MeshSlot>,
+    /// Where an index buffer may not also be bound as storage, the flat pass gets a copy.
+    separate_index_storage: bool,
+}
+
+impl MeshCache {
+    pub(crate) fn new(separate_index_storage: bool) -> Self {
+        Self {
+            slots: HashMap::new(),
+            separate_index_storage,
+        }
+    }
+
+    /// Uploads the meshes of `items` that are new or changed, forgets those that left the
+    /// store, and names each item whose mesh failed validation.
+    pub(crate) fn prepare(
+        &mut self,
+        (device, queue): (&wgpu::Device, &wgpu::Queue),
+        layouts: &Layouts,
+        assets: &impl RenderAssets,
+        items: &[DrawItem],
+        uploads: &mut Uploads,
+        problems: &mut Problems,
+    ) {
+        self.slots.retain(|h, _| assets.meshes().contains(*h));
+        for item in items {
+            let Some(mesh) = assets.meshes().get(item.mesh) else {
+                continue;
+            };
+            let generation = assets.meshes().generation(item.mesh).unwrap_or(0);
+            if self
+                .slots
+                .get(&item.mesh)
+                .is_none_or(|s| s.generation() != generation)
+            {
+                let (slot, bytes) = upload_mesh(
+                    device,
+                    queue,
+                    &layouts.mesh_storage,
+                    self.separate_index_storage,
+                    mesh,
+                    generation,
+                );
+                if bytes > 0 {
+                    uploads.mesh_bytes += bytes;
+                    uploads.meshes += 1;
+                }
+                self.slots.insert(item.mesh, slot);
+            }
+            if let Some(MeshSlot::Invalid { error, .. }) = self.slots.get(&item.mesh) {
+                problems.add(format!("{:?}: {error}", item.mesh));
+            }
+        }
+    }
+
+    /// The mesh on the GPU, if it is there and valid.
+    pub(crate) fn ready(&self, mesh: Handle<Mesh>) -> Option<&GpuMesh> {
+        match self.slots.get(&mesh)? {
+            MeshSlot::Ready(m) => Some(m),
+            MeshSlot::Invalid { .. } => None,
+        }
+    }
+}
+
+/// The per-frame buffers and the bind group over them.
+pub(crate) struct FrameBuffers {
+    /// One [`FrameUniform`] per view, `view_stride` bytes apart.
+    views: SyncedBuffer,
+    view_stride: u64,
+    lights: SyncedBuffer,
+    materials: SyncedBuffer,
+    pub instances: SyncedBuffer,
+    group: Option<(wgpu::BindGroup, [u64; 3])>,
+}
+
+impl FrameBuffers {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        let size = std::mem::size_of::<FrameUniform>() as u64;
+        let align = device.limits().min_uniform_buffer_offset_alignment as u64;
+        let storage = wgpu::BufferUsages::STORAGE;
+        Self {
+            views: SyncedBuffer::new(device, "radiant views", wgpu::BufferUsages::UNIFORM, size),
+            view_stride: size.next_multiple_of(align.max(1)),
+            lights: SyncedBuffer::new(
+                device,
+                "radiant lights",
+                storage,
+                (radiant_shading::LIGHT_WORDS * 4) as u64,
+            ),
+            materials: SyncedBuffer::new(
+                device,
+                "radiant materials",
+                storage,
+                (radiant_shading::MATERIAL_WORDS * 4) as u64,
+            ),
+            instances: SyncedBuffer::new(
+                device,
+                "radiant instances",
+                wgpu::BufferUsages::VERTEX,
+                INSTANCE_STRIDE,
+            ),
+            group: None,
+        }
+    }
+
+    /// Writes the views, lights and materials of `frame`, and makes the bind group follow any
+    /// buffer that was reallocated.
+    pub(crate) fn prepare(
+        &mut self,
+        (device, queue): (&wgpu::Device, &wgpu::Queue),
+        layouts: &Layouts,
+        frame: &FrameData,
+        uploads: &mut Uploads,
+    ) {
+        let mut view_bytes = Vec::new();
+        for (i, view) in frame.views.iter().enumerate() {
+            if i > 0 {
+                view_bytes.resize(i * self.view_stride as usize, 0);
+            }
+            view_bytes.extend_from_slice(bytemuck::bytes_of(&view.uniform(&frame.lights)));
+        }
+        uploads.frame_bytes = self.views.sync(device, queue, &view_bytes);
+        uploads.light_bytes =
+            self.lights
+                .sync(device, queue, bytemuck::cast_slice(&frame.lights.words));
+        uploads.material_bytes =
+            self.materials
+                .sync(device, queue, bytemuck::cast_slice(&frame.material_words));
+        let generations = [
+            self.views.generation,
+            self.lights.generation,
+            self.materials.generation,
+        ];
+        if self.group.as_ref().is_none_or(|(_, g)| *g != generations) {
+            let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("radiant frame"),
+                layout: &layouts.frame,
+                entries: &[
+                    entry(
+                        0,
+                        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: &self.views.buffer,
+                            offset: 0,
+                            size: wgpu::BufferSize::new(std::mem::size_of::<FrameUniform>() as u64),
+                        }),
+                    ),
+                    entry(1, self.lights.buffer.as_entire_binding()),
+                    entry(2, self.materials.buffer.as_entire_binding()),
+                ],
+            });
+            self.group = Some((group, generations));
+        }
+    }
+
+    /// Writes the instances the views queued; returns the bytes written.
+    pub(crate) fn upload_instances(
+        &mut self,
+        (device, queue): (&wgpu::Device, &wgpu::Queue),
+        instances: &[InstanceData],
+    ) -> u64 {
+        if instances.is_empty() {
+            // A vertex buffer may not be empty.
+            let none = <InstanceData as bytemuck::Zeroable>::zeroed();
+            return self
+                .instances
+                .sync(device, queue, bytemuck::bytes_of(&none));
+        }
+        self.instances
+            .sync(device, queue, bytemuck::cast_slice(instances))
+    }
+
+    /// The bind group of group 0 and the dynamic offset of view `index`'s uniform in it.
+    pub(crate) fn group(&self, index: usize) -> (&wgpu::BindGroup, u32) {
+        let (group, _) = self
+            .group
+            .as_ref()
+            .expect("FrameBuffers::prepare runs before any pass is encoded");
+        (group, (index as u64 * self.view_stride) as u32)
+    }
+}

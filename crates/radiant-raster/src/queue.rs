@@ -1,0 +1,133 @@
+//! Stage 3, *queue*: for one view, the draw items it can see, culled on their bounding
+//! spheres and grouped into instanced draws by pipeline and mesh.
+
+use std::collections::{BTreeMap, HashMap};
+use std::ops::Range;
+
+use radiant_scene::{Handle, Lobe, Mesh};
+
+use crate::extract::{DrawItem, Hidden, View};
+use crate::layout::InstanceData;
+use crate::passes::RasterModel;
+use crate::prepare::MeshCache;
+use crate::stats::SkipReason;
+
+/// What a draw's pipeline is made for, apart from the target's sample count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub(crate) struct DrawKey {
+    pub model: RasterModel,
+    pub lobe: Lobe,
+    /// Clockwise front faces, for instances whose transform has a negative determinant.
+    pub mirrored: bool,
+}
+
+/// One instanced draw: every instance of one mesh with one key.
+pub(crate) struct Draw {
+    pub key: DrawKey,
+    pub mesh: Handle<Mesh>,
+    /// The instances' range in the frame's instance buffer.
+    pub instances: Range<u32>,
+}
+
+/// How a model's entities fared in one view.
+#[derive(Default, Clone, Copy)]
+pub(crate) struct ModelCount {
+    pub drawn: usize,
+    pub culled: usize,
+}
+
+/// One view's draws, in key order (so each model's draws are consecutive).
+pub(crate) struct ViewQueue {
+    pub draws: Vec<Draw>,
+    pub counts: HashMap<RasterModel, ModelCount>,
+}
+
+impl ViewQueue {
+    /// The models with something to draw, in the fixed pass order.
+    pub(crate) fn models(&self) -> impl Iterator<Item = RasterModel> + '_ {
+        RasterModel::ALL
+            .into_iter()
+            .filter(|m| self.counts.get(m).is_some_and(|c| c.drawn > 0))
+    }
+
+    /// The draws of `model`.
+    pub(crate) fn draws_of(&self, model: RasterModel) -> impl Iterator<Item = &Draw> {
+        self.draws.iter().filter(move |d| d.key.model == model)
+    }
+
+    /// Each model with nothing to draw in this view, and why.
+    pub(crate) fn skipped(&self, hidden: &Hidden) -> Vec<(RasterModel, SkipReason)> {
+        RasterModel::ALL
+            .into_iter()
+            .filter_map(|m| {
+                let c = self.counts.get(&m).copied().unwrap_or_default();
+                let reason = if c.drawn > 0 {
+                    return None;
+                } else if c.culled > 0 {
+                    SkipReason::AllCulled
+                } else if hidden.get(&m).is_some_and(|&n| n > 0) {
+                    SkipReason::AllHidden
+                } else {
+                    SkipReason::NoEntities
+                };
+                Some((m, reason))
+            })
+            .collect()
+    }
+
+    /// Entities this view culled.
+    pub(crate) fn culled(&self) -> usize {
+        self.counts.values().map(|c| c.culled).sum()
+    }
+
+    /// Entities this view draws.
+    pub(crate) fn drawn(&self) -> usize {
+        self.counts.values().map(|c| c.drawn).sum()
+    }
+}
+
+/// Queues what `view` sees of `items`, appending their instances to `instances`. Items whose
+/// mesh is not on the GPU (it failed validation) are left out.
+pub(crate) fn queue(
+    view: &View,
+    items: &[DrawItem],
+    meshes: &MeshCache,
+    instances: &mut Vec<InstanceData>,
+) -> ViewQueue {
+    let mut groups: BTreeMap<(DrawKey, Handle<Mesh>), Vec<InstanceData>> = BTreeMap::new();
+    let mut counts: HashMap<RasterModel, ModelCount> = HashMap::new();
+    for item in items {
+        let Some(gpu) = meshes.ready(item.mesh) else {
+            continue;
+        };
+        let count = counts.entry(item.model).or_default();
+        let sphere = gpu.sphere.transformed(&item.transform.0);
+        if !view.frustum.intersects_sphere(sphere.center, sphere.radius) {
+            count.culled += 1;
+            continue;
+        }
+        count.drawn += 1;
+        let key = DrawKey {
+            model: item.model,
+            lobe: item.lobe,
+            mirrored: item.transform.flips_winding(),
+        };
+        groups
+            .entry((key, item.mesh))
+            .or_default()
+            .push(InstanceData::new(&item.transform, item.material));
+    }
+    let draws = groups
+        .into_iter()
+        .map(|((key, mesh), list)| {
+            let first = instances.len() as u32;
+            instances.extend(list);
+            Draw {
+                key,
+                mesh,
+                instances: first..instances.len() as u32,
+            }
+        })
+        .collect();
+    ViewQueue { draws, counts }
+}
