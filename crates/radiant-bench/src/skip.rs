@@ -241,8 +241,8 @@ fn ms(d: Duration) -> f64 {
 
 fn table(rows: &[Row]) -> String {
     let mut t = String::from(
-        "| variant | frame (ms) | raster passes (ms) | tracer + BVH (ms) | passes run | passes skipped | draws | lights | uploaded (bytes) | rays | BLAS built | TLAS |\n\
-         |---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---|\n",
+        "| variant | frame (ms) | raster passes (ms) | tracer + BVH (ms) | passes run | passes skipped | draws | lights | uploaded (bytes) | rays | BLAS built | TLAS | instances updated | emitters |\n\
+         |---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---|---:|---|\n",
     );
     for r in rows {
         let raster = r.report.raster.as_ref();
@@ -261,7 +261,7 @@ fn table(rows: &[Row]) -> String {
         }));
         let trace = r.report.trace.as_ref();
         t.push_str(&format!(
-            "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.variant,
             ms(r.time),
             ms(r.raster),
@@ -277,6 +277,12 @@ fn table(rows: &[Row]) -> String {
                 None => "none",
                 Some(t) if t.build.tlas_rebuilt => "rebuilt",
                 Some(_) => "reused",
+            },
+            trace.map_or(0, |t| t.build.instances_updated),
+            match trace {
+                None => "none",
+                Some(t) if t.build.emitters_rebuilt => "gathered",
+                Some(_) => "kept",
             }
         ));
     }
@@ -315,10 +321,21 @@ fn check(rows: &[Row]) -> Result<(), String> {
     {
         failures.push("an unchanged frame rebuilt a hierarchy".to_string());
     }
+    if second
+        .trace
+        .as_ref()
+        .is_some_and(|t| t.build.instances_updated > 0 || t.build.emitters_rebuilt)
+    {
+        failures.push("an unchanged frame remade traced instances or emitters".to_string());
+    }
     let moved = &row("one entity moved").report;
     match &moved.trace {
-        Some(t) if t.build.blas_builds == 0 && t.build.tlas_rebuilt => {}
-        _ => failures.push("moving one entity did not rebuild exactly the TLAS".to_string()),
+        Some(t)
+            if t.build.blas_builds == 0
+                && t.build.tlas_rebuilt
+                && t.build.instances_updated == 1 => {}
+        _ => failures
+            .push("moving one entity did not remake exactly its instance and the TLAS".to_string()),
     }
     match &moved.raster {
         Some(r) if r.uploads.meshes == 0 && r.uploads.instance_bytes > 0 => {}

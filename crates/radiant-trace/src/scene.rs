@@ -1,9 +1,11 @@
 //! The traced scene: a bottom-level hierarchy per mesh, a top-level one over entity instances,
 //! and what shading needs at a hit.
 //!
-//! [`SceneCache`] keeps the hierarchies between frames. It rebuilds a mesh's BLAS only when the
-//! mesh's generation changes, the TLAS only when an instance moved, appeared or disappeared,
-//! and nothing when nothing changed; [`BuildStats`] says what it did.
+//! [`SceneCache`] keeps the scene between frames. It rebuilds a mesh's BLAS only when the
+//! mesh's generation changes, an instance (its inverse transforms, bounds and material) only
+//! when its inputs change, the TLAS only when an instance moved, appeared or disappeared, the
+//! emitters only when an emissive instance changed, and nothing when nothing changed;
+//! [`BuildStats`] says what it did.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -70,6 +72,12 @@ pub struct BuildStats {
     pub blas_builds: u32,
     /// Whether the top-level hierarchy was rebuilt.
     pub tlas_rebuilt: bool,
+    /// Instances made anew (new entities, or a changed transform, material, shading or mesh);
+    /// every other instance was the previous frame's.
+    pub instances_updated: u32,
+    /// Whether the emissive triangles were gathered again (an emissive instance changed, came
+    /// or went).
+    pub emitters_rebuilt: bool,
     /// Time spent building.
     pub build_time: Duration,
 }
@@ -95,12 +103,13 @@ pub struct TraceScene {
     tlas: Arc<Bvh>,
     /// Point, spot and directional lights, and the ambient radiance.
     pub lights: LightSet,
-    /// Emissive triangles.
-    pub emitters: Vec<Emitter>,
+    /// Emissive triangles (shared with the cache, which keeps them while nothing emissive
+    /// changes).
+    pub emitters: Arc<Vec<Emitter>>,
     /// Cumulative emitted power of `emitters`, for sampling them in proportion to power.
-    pub emitter_cdf: Vec<f32>,
-    /// Per instance, the index of its first emitter (for MIS when a ray hits one).
-    pub emitter_of: HashMap<(u32, u32), u32>,
+    pub emitter_cdf: Arc<Vec<f32>>,
+    /// The emitter of each emissive `(instance, triangle)` (for MIS when a ray hits one).
+    pub emitter_of: Arc<HashMap<(u32, u32), u32>>,
 }
 
 /// A ray's nearest hit.
@@ -134,14 +143,17 @@ pub struct Interaction {
     pub vertex_normals: [Vec3; 3],
 }
 
-/// Keeps hierarchies between frames. It rebuilds a mesh's BLAS only when the mesh's generation
-/// changes, the TLAS only when an instance's world bounds change or instances come and go, and
-/// nothing when nothing changed; [`BuildStats`] says what it did.
+/// Keeps the traced scene between frames: each mesh's BLAS (by generation), each entity's
+/// instance (by its inputs), the TLAS (by the instances' bounds) and the emitters (by the
+/// emissive instances). [`BuildStats`] says what a build redid.
 #[derive(Default)]
 pub struct SceneCache {
-    meshes: HashMap<Handle<Mesh>, (u64, Arc<MeshGeometry>)>,
+    /// Per mesh, the generation seen and its geometry (`None`: it failed validation then).
+    meshes: HashMap<Handle<Mesh>, (u64, Option<Arc<MeshGeometry>>)>,
+    instances: HashMap<Entity, CachedInstance>,
     tlas_key: Vec<InstanceKey>,
     tlas: Option<(Arc<Bvh>, Vec<u32>)>,
+    emitters: Option<CachedEmitters>,
 }
 
 /// What the TLAS depends on: which instances there are and their world bounds. A mesh edit
@@ -152,6 +164,54 @@ struct InstanceKey {
     bounds: [u32; 6],
 }
 
+/// What an instance is made from; the same inputs make the same instance.
+#[derive(Clone, PartialEq)]
+struct InstanceInputs {
+    /// The transform's bits (so a NaN never compares equal to itself and is always redone).
+    to_world: [u32; 12],
+    material: Material,
+    shading: Shading,
+    geometry: GeometryInputs,
+}
+
+#[derive(Clone, PartialEq)]
+enum GeometryInputs {
+    Mesh(Handle<Mesh>, u64),
+    Sphere(u32),
+}
+
+struct CachedInstance {
+    inputs: InstanceInputs,
+    instance: Instance,
+    key: InstanceKey,
+}
+
+/// The emitters and what they were gathered from.
+struct CachedEmitters {
+    key: Vec<EmissiveInstance>,
+    emitters: Arc<Vec<Emitter>>,
+    cdf: Arc<Vec<f32>>,
+    of: Arc<HashMap<(u32, u32), u32>>,
+}
+
+/// What an emissive instance's emitters depend on: its place in the scene, entity, transform,
+/// emission and mesh (held, so the comparison is by identity and the address is never reused).
+struct EmissiveInstance {
+    index: u32,
+    entity: Entity,
+    to_world: [u32; 12],
+    emission: [u32; 3],
+    mesh: Arc<MeshGeometry>,
+}
+
+impl PartialEq for EmissiveInstance {
+    fn eq(&self, other: &Self) -> bool {
+        (self.index, self.entity, self.to_world, self.emission)
+            == (other.index, other.entity, other.to_world, other.emission)
+            && Arc::ptr_eq(&self.mesh, &other.mesh)
+    }
+}
+
 impl SceneCache {
     /// An empty cache.
     pub fn new() -> Self {
@@ -160,7 +220,7 @@ impl SceneCache {
 
     /// How many meshes have a hierarchy in the cache.
     pub fn meshes(&self) -> usize {
-        self.meshes.len()
+        self.meshes.values().filter(|(_, g)| g.is_some()).count()
     }
 
     /// Gathers the visible entities of `world` into a traced scene; `include` chooses the
@@ -189,6 +249,8 @@ impl SceneCache {
         let mut stats = BuildStats::default();
         self.meshes.retain(|h, _| assets.meshes().contains(*h));
         let mut gathered: Vec<(InstanceKey, Instance)> = Vec::new();
+        let mut seen: HashMap<Entity, CachedInstance> =
+            HashMap::with_capacity(self.instances.len());
         for (entity, mesh_h, material_h, shading, global, visible, sphere) in world
             .query::<(
                 Entity,
@@ -209,60 +271,39 @@ impl SceneCache {
                 continue;
             }
             let to_world = global.copied().unwrap_or_default().0;
-            let det = Mat3::from(to_world.matrix3).determinant();
-            if !det.is_finite() || det.abs() < 1e-30 || !to_world.translation.is_finite() {
-                continue;
-            }
             let material = material_h
                 .and_then(|h| assets.materials().get(*h))
                 .copied()
                 .unwrap_or_default();
             let material = material.with_lobe(force_lobe.unwrap_or(material.lobe));
             let geometry = match (sphere, mesh_h) {
-                (Some(s), _) => Geometry::Sphere {
-                    radius: s.radius.abs(),
-                },
+                (Some(s), _) => GeometryInputs::Sphere(s.radius.abs().to_bits()),
                 (None, Some(h)) => {
-                    let Some(mesh) = assets.meshes().get(*h) else {
-                        continue;
-                    };
-                    if mesh.validate().is_err() {
-                        continue;
-                    }
-                    let generation = assets.meshes().generation(*h).unwrap_or(0);
-                    let geom = match self.meshes.get(h) {
-                        Some((g, geom)) if *g == generation => geom.clone(),
-                        _ => {
-                            let geom = Arc::new(MeshGeometry {
-                                blas: TriangleBlas::new(mesh),
-                                mesh: mesh.clone(),
-                            });
-                            stats.blas_builds += 1;
-                            self.meshes.insert(*h, (generation, geom.clone()));
-                            geom
-                        }
-                    };
-                    Geometry::Mesh(geom)
+                    GeometryInputs::Mesh(*h, assets.meshes().generation(*h).unwrap_or(0))
                 }
                 (None, None) => continue,
             };
-            let instance = Instance {
-                entity,
-                geometry,
-                to_world,
-                to_object: to_world.inverse(),
-                normal_matrix: Mat3::from(to_world.matrix3).inverse().transpose(),
-                mirrored: det < 0.0,
+            let inputs = InstanceInputs {
+                to_world: affine_bits(&to_world),
                 material,
                 shading,
+                geometry,
             };
-            let b = world_bounds(&instance);
-            let key = InstanceKey {
-                entity,
-                bounds: [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits),
+            let cached = match self.instances.remove(&entity) {
+                Some(c) if c.inputs == inputs => c,
+                _ => {
+                    let Some(c) = self.instance(entity, inputs, to_world, assets, &mut stats)
+                    else {
+                        continue;
+                    };
+                    stats.instances_updated += 1;
+                    c
+                }
             };
-            gathered.push((key, instance));
+            gathered.push((cached.key.clone(), cached.instance.clone()));
+            seen.insert(entity, cached);
         }
+        self.instances = seen;
         gathered.sort_by_key(|(k, _)| k.entity.to_bits());
         let keys: Vec<InstanceKey> = gathered.iter().map(|(k, _)| k.clone()).collect();
         let (tlas, order) = match &self.tlas {
@@ -291,10 +332,160 @@ impl SceneCache {
             lights: collect_lights(world),
             ..TraceScene::default()
         };
-        scene.collect_emitters();
+        stats.emitters_rebuilt = self.emitters_of(&mut scene);
         stats.build_time = start.elapsed();
         (scene, stats)
     }
+
+    /// A new instance of `entity` from `inputs`, building its mesh's BLAS if that mesh is new
+    /// or changed. `None` if it cannot be traced: a degenerate or non-finite transform, or a
+    /// mesh that is missing or fails validation.
+    fn instance(
+        &mut self,
+        entity: Entity,
+        inputs: InstanceInputs,
+        to_world: Affine3A,
+        assets: &impl RenderAssets,
+        stats: &mut BuildStats,
+    ) -> Option<CachedInstance> {
+        let det = Mat3::from(to_world.matrix3).determinant();
+        if !det.is_finite() || det.abs() < 1e-30 || !to_world.translation.is_finite() {
+            return None;
+        }
+        let geometry = match inputs.geometry {
+            GeometryInputs::Sphere(radius) => Geometry::Sphere {
+                radius: f32::from_bits(radius),
+            },
+            GeometryInputs::Mesh(h, generation) => {
+                let geom = match self.meshes.get(&h) {
+                    Some((g, geom)) if *g == generation => geom.clone(),
+                    _ => {
+                        let mesh = assets.meshes().get(h)?;
+                        let geom = mesh.validate().is_ok().then(|| {
+                            stats.blas_builds += 1;
+                            Arc::new(MeshGeometry {
+                                blas: TriangleBlas::new(mesh),
+                                mesh: mesh.clone(),
+                            })
+                        });
+                        self.meshes.insert(h, (generation, geom.clone()));
+                        geom
+                    }
+                };
+                Geometry::Mesh(geom?)
+            }
+        };
+        let instance = Instance {
+            entity,
+            geometry,
+            to_world,
+            to_object: to_world.inverse(),
+            normal_matrix: Mat3::from(to_world.matrix3).inverse().transpose(),
+            mirrored: det < 0.0,
+            material: inputs.material,
+            shading: inputs.shading,
+        };
+        let b = world_bounds(&instance);
+        let key = InstanceKey {
+            entity,
+            bounds: [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits),
+        };
+        Some(CachedInstance {
+            inputs,
+            instance,
+            key,
+        })
+    }
+
+    /// Gives `scene` its emitters: the cached ones if the emissive instances are as they were,
+    /// otherwise gathered anew. Returns whether they were gathered.
+    fn emitters_of(&mut self, scene: &mut TraceScene) -> bool {
+        let key: Vec<EmissiveInstance> = scene
+            .instances
+            .iter()
+            .enumerate()
+            .filter(|(_, i)| i.material.emission.max_element() > 0.0)
+            .filter_map(|(index, i)| {
+                let Geometry::Mesh(g) = &i.geometry else {
+                    return None;
+                };
+                Some(EmissiveInstance {
+                    index: index as u32,
+                    entity: i.entity,
+                    to_world: affine_bits(&i.to_world),
+                    emission: i.material.emission.to_array().map(f32::to_bits),
+                    mesh: g.clone(),
+                })
+            })
+            .collect();
+        let rebuilt = !self.emitters.as_ref().is_some_and(|c| c.key == key);
+        if rebuilt {
+            let (emitters, cdf, of) = gather_emitters(&scene.instances);
+            self.emitters = Some(CachedEmitters {
+                key,
+                emitters: Arc::new(emitters),
+                cdf: Arc::new(cdf),
+                of: Arc::new(of),
+            });
+        }
+        if let Some(c) = &self.emitters {
+            scene.emitters = c.emitters.clone();
+            scene.emitter_cdf = c.cdf.clone();
+            scene.emitter_of = c.of.clone();
+        }
+        rebuilt
+    }
+}
+
+/// The bits of an affine transform, for comparing inputs exactly.
+fn affine_bits(a: &Affine3A) -> [u32; 12] {
+    let mut bits = [0u32; 12];
+    for (b, v) in bits.iter_mut().zip(a.to_cols_array()) {
+        *b = v.to_bits();
+    }
+    bits
+}
+
+/// The emissive triangles of `instances` in world space, their cumulative power, and each
+/// one's `(instance, triangle)`.
+#[allow(clippy::type_complexity)]
+fn gather_emitters(instances: &[Instance]) -> (Vec<Emitter>, Vec<f32>, HashMap<(u32, u32), u32>) {
+    let (mut emitters, mut cdf, mut of) = (Vec::new(), Vec::new(), HashMap::new());
+    let mut power = 0.0f32;
+    for (ii, inst) in instances.iter().enumerate() {
+        let e = inst.material.emission;
+        if e.max_element() <= 0.0 {
+            continue;
+        }
+        let Geometry::Mesh(g) = &inst.geometry else {
+            continue;
+        };
+        for (ti, t) in g.mesh.indices.chunks_exact(3).enumerate() {
+            let p = [0, 1, 2].map(|k| {
+                inst.to_world
+                    .transform_point3(g.mesh.positions[t[k] as usize])
+            });
+            let mut n = (p[1] - p[0]).cross(p[2] - p[0]);
+            let area = 0.5 * n.length();
+            if !area.is_finite() || area <= 0.0 {
+                continue;
+            }
+            n = n.normalize();
+            if inst.mirrored {
+                n = -n;
+            }
+            power += area * (e.x + e.y + e.z);
+            of.insert((ii as u32, ti as u32), emitters.len() as u32);
+            emitters.push(Emitter {
+                p,
+                n,
+                area,
+                radiance: e,
+            });
+            cdf.push(power);
+        }
+    }
+    (emitters, cdf, of)
 }
 
 fn world_bounds(i: &Instance) -> PrimBounds {
@@ -323,44 +514,6 @@ impl TraceScene {
     /// Whether the scene has no instance.
     pub fn is_empty(&self) -> bool {
         self.instances.is_empty()
-    }
-
-    fn collect_emitters(&mut self) {
-        let mut power = 0.0f32;
-        for (ii, inst) in self.instances.iter().enumerate() {
-            let e = inst.material.emission;
-            if e.max_element() <= 0.0 {
-                continue;
-            }
-            let Geometry::Mesh(g) = &inst.geometry else {
-                continue;
-            };
-            for (ti, t) in g.mesh.indices.chunks_exact(3).enumerate() {
-                let p = [0, 1, 2].map(|k| {
-                    inst.to_world
-                        .transform_point3(g.mesh.positions[t[k] as usize])
-                });
-                let mut n = (p[1] - p[0]).cross(p[2] - p[0]);
-                let area = 0.5 * n.length();
-                if !area.is_finite() || area <= 0.0 {
-                    continue;
-                }
-                n = n.normalize();
-                if inst.mirrored {
-                    n = -n;
-                }
-                power += area * (e.x + e.y + e.z);
-                self.emitter_of
-                    .insert((ii as u32, ti as u32), self.emitters.len() as u32);
-                self.emitters.push(Emitter {
-                    p,
-                    n,
-                    area,
-                    radiance: e,
-                });
-                self.emitter_cdf.push(power);
-            }
-        }
     }
 
     /// The probability of choosing emitter `i` when sampling by power.

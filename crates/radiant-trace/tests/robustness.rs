@@ -399,10 +399,11 @@ fn rebuilds_only_what_changed() {
 
     let (_, first) = build(&mut cache, &world, &store);
     assert_eq!((first.blas_builds, first.tlas_rebuilt), (2, true));
+    assert_eq!(first.instances_updated, 2);
     let (_, same) = build(&mut cache, &world, &store);
     assert_eq!(
-        (same.blas_builds, same.tlas_rebuilt),
-        (0, false),
+        (same.blas_builds, same.tlas_rebuilt, same.instances_updated),
+        (0, false, 0),
         "nothing changed: nothing rebuilt"
     );
 
@@ -410,9 +411,13 @@ fn rebuilds_only_what_changed() {
     propagate_transforms(&mut world);
     let (scene, moved) = build(&mut cache, &world, &store);
     assert_eq!(
-        (moved.blas_builds, moved.tlas_rebuilt),
-        (0, true),
-        "moving rebuilds only the TLAS"
+        (
+            moved.blas_builds,
+            moved.tlas_rebuilt,
+            moved.instances_updated
+        ),
+        (0, true, 1),
+        "moving remakes its instance and the TLAS only"
     );
     let ray = Ray::new(Vec3::new(0.0, 1.0, 5.0), Vec3::NEG_Z);
     assert!(
@@ -428,6 +433,89 @@ fn rebuilds_only_what_changed() {
     store.meshes.replace(cube, edited);
     let (_, remeshed) = build(&mut cache, &world, &store);
     assert_eq!((remeshed.blas_builds, remeshed.tlas_rebuilt), (1, false));
+    assert_eq!(
+        remeshed.instances_updated, 1,
+        "the cube's instance holds the new mesh"
+    );
+}
+
+/// The cache keeps instances and emitters until what they are made from changes, and what it
+/// returns is always what a fresh cache builds.
+#[test]
+fn cached_instances_and_emitters_match_a_fresh_build() {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let panel = store.meshes.insert(Mesh::plane(1.0, 1.0, 2));
+    let ball = store.meshes.insert(Mesh::icosphere(0.5, 1));
+    let lamp = store.materials.insert(Material {
+        emission: Vec3::splat(4.0),
+        ..Material::default()
+    });
+    let paint = store.materials.insert(Material::diffuse(Vec3::splat(0.5)));
+    let light = world.spawn((
+        Transform::from_translation(Vec3::Y * 2.0),
+        panel,
+        lamp,
+        Shading::RayTraced,
+    ));
+    let thing = world.spawn((Transform::IDENTITY, ball, paint, Shading::RayTraced));
+    let mut cache = SceneCache::new();
+    let mut step = |world: &mut hecs::World, store: &AssetStore, what: &str| {
+        propagate_transforms(world);
+        let (cached, stats) = cache.build(world, store, |_| true);
+        let (fresh, _) = SceneCache::new().build(world, store, |_| true);
+        assert_eq!(cached.len(), fresh.len(), "{what}");
+        for (c, f) in cached.instances.iter().zip(&fresh.instances) {
+            assert_eq!(
+                (c.entity, c.to_world, c.to_object, c.material, c.shading),
+                (f.entity, f.to_world, f.to_object, f.material, f.shading),
+                "{what}"
+            );
+        }
+        assert_eq!(cached.emitter_cdf, fresh.emitter_cdf, "{what}");
+        assert_eq!(cached.emitter_of, fresh.emitter_of, "{what}");
+        let corners = |s: &TraceScene| s.emitters.iter().map(|e| e.p).collect::<Vec<_>>();
+        assert_eq!(corners(&cached), corners(&fresh), "{what}");
+        stats
+    };
+
+    let first = step(&mut world, &store, "first");
+    assert!(first.emitters_rebuilt);
+    assert_eq!(first.instances_updated, 2);
+    let same = step(&mut world, &store, "unchanged");
+    assert_eq!((same.instances_updated, same.emitters_rebuilt), (0, false));
+
+    // A non-emissive material edit remakes that instance, not the emitters.
+    store.materials.get_mut(paint).unwrap().kd = Vec3::splat(0.9);
+    let painted = step(&mut world, &store, "repainted");
+    assert_eq!(
+        (painted.instances_updated, painted.emitters_rebuilt),
+        (1, false)
+    );
+
+    // Moving the thing keeps the emitters (unless the instance order changes, which the key
+    // covers); moving the light or changing its emission gathers them again.
+    world.get::<&mut Transform>(thing).unwrap().translation.x = 0.5;
+    step(&mut world, &store, "thing moved");
+    world.get::<&mut Transform>(light).unwrap().translation.y = 3.0;
+    let moved = step(&mut world, &store, "light moved");
+    assert!(moved.emitters_rebuilt);
+    store.materials.get_mut(lamp).unwrap().emission = Vec3::splat(8.0);
+    let brighter = step(&mut world, &store, "brighter");
+    assert!(brighter.emitters_rebuilt);
+    assert_eq!(brighter.instances_updated, 1);
+
+    // Hiding and despawning drop instances; a hidden light takes its emitters with it.
+    world
+        .insert_one(light, radiant_scene::Visible(false))
+        .unwrap();
+    let hidden = step(&mut world, &store, "light hidden");
+    assert!(hidden.emitters_rebuilt);
+    world.despawn(thing).unwrap();
+    step(&mut world, &store, "thing despawned");
+    world.remove_one::<radiant_scene::Visible>(light).unwrap();
+    let back = step(&mut world, &store, "light shown");
+    assert_eq!(back.instances_updated, 1, "a returning entity is made anew");
 }
 
 #[test]

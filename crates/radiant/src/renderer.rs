@@ -95,7 +95,7 @@ impl fmt::Display for FrameReport {
             Some(t) => {
                 writeln!(
                     f,
-                    "ray tracing ({}): {:.2} ms over {} pixels, {} composited; BVH: {} BLAS built, TLAS {} ({:.2} ms)",
+                    "ray tracing ({}): {:.2} ms over {} pixels, {} composited; scene: {} BLAS built, TLAS {}, {} instances updated, emitters {} ({:.2} ms)",
                     t.integrator,
                     t.time.as_secs_f64() * 1e3,
                     t.traced_pixels,
@@ -105,6 +105,12 @@ impl fmt::Display for FrameReport {
                         "rebuilt"
                     } else {
                         "reused"
+                    },
+                    t.build.instances_updated,
+                    if t.build.emitters_rebuilt {
+                        "gathered"
+                    } else {
+                        "kept"
                     },
                     t.build.build_time.as_secs_f64() * 1e3
                 )?;
