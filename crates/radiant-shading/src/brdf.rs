@@ -27,6 +27,15 @@ pub fn blinn_normalization(e: f32) -> f32 {
     (e + 2.0) * (e + 4.0) / (8.0 * PI * ((-0.5 * e).exp2() + e))
 }
 
+/// The specular normalisation of `lobe` for exponent `e`: [`phong_normalization`] or
+/// [`blinn_normalization`].
+pub fn lobe_normalization(lobe: Lobe, e: f32) -> f32 {
+    match lobe {
+        Lobe::Phong => phong_normalization(e),
+        Lobe::BlinnPhong => blinn_normalization(e),
+    }
+}
+
 /// The lobe's cosine: `r·v` for Phong, `n·h` for Blinn-Phong. All vectors are unit, `l` and
 /// `v` point away from the surface.
 pub fn lobe_cosine(lobe: Lobe, n: Vec3, l: Vec3, v: Vec3) -> f32 {
@@ -47,11 +56,7 @@ pub fn brdf(material: &Material, lobe: Lobe, n: Vec3, l: Vec3, v: Vec3) -> Vec3 
         return Vec3::ZERO;
     }
     let e = material.shininess.max(0.0);
-    let norm = match lobe {
-        Lobe::Phong => phong_normalization(e),
-        Lobe::BlinnPhong => blinn_normalization(e),
-    };
-    let spec = norm * safe_pow(lobe_cosine(lobe, n, l, v), e);
+    let spec = lobe_normalization(lobe, e) * safe_pow(lobe_cosine(lobe, n, l, v), e);
     material.kd / PI + material.ks * spec
 }
 
@@ -87,10 +92,7 @@ pub fn reflected(
     let lobe_pow = safe_pow(lobe_cosine(lobe, n, l, v), e);
     match material.normalization {
         Normalization::Normalized => {
-            let norm = match lobe {
-                Lobe::Phong => phong_normalization(e),
-                Lobe::BlinnPhong => blinn_normalization(e),
-            };
+            let norm = lobe_normalization(lobe, e);
             (material.kd / PI + material.ks * (norm * lobe_pow)) * e_light * cos_l
         }
         Normalization::Classic => e_light * (material.kd * cos_l + material.ks * lobe_pow),

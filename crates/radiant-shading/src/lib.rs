@@ -12,6 +12,10 @@
 //!   [spot cone](spot_factor).
 //! - **BRDFs** ([`brdf`], [`reflected`]): Lambert, Phong and Blinn-Phong, normalised and
 //!   classic.
+//! - **BSDFs** ([`Bsdf`]): a material at a point in a [`ShadingFrame`] with a tangent, with
+//!   `f`, `sample_f` and `pdf` together (pbrt-v4's `BxDF` interface), Whitted's
+//!   [specular split](Bsdf::specular_split) and the textbook light loop. Every integrator
+//!   goes through it; [`sampling`] has the direction samplers it uses.
 //! - **[`shade`]**: `Le + ka·La + Σ f·Eᵢ·max(0, n·lᵢ)`, local shading without shadows.
 //! - **Optics**: [`reflect`], [`refract`] (Snell's law, total internal reflection),
 //!   [`fresnel_schlick`] and [`fresnel_dielectric`].
@@ -46,12 +50,18 @@
 //! ```
 
 mod brdf;
+mod bsdf;
 mod gpu;
 mod light;
 mod optics;
+pub mod sampling;
 mod shade;
 
-pub use brdf::{Lobe, blinn_normalization, brdf, lobe_cosine, phong_normalization, reflected};
+pub use brdf::{
+    Lobe, blinn_normalization, brdf, lobe_cosine, lobe_normalization, phong_normalization,
+    reflected,
+};
+pub use bsdf::{Bsdf, BsdfSample, SampleKind, ShadingFrame, SpecularSplit};
 pub use gpu::{
     LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_WORDS, WGSL, lobe_id, pack_light, pack_material,
 };

@@ -1,16 +1,14 @@
 //! The integrators: Whitted ray tracing (the textbook's section 5.4) and path tracing (the
-//! reference for global illumination), and the shading they share.
+//! reference for global illumination), and the shading they share. Both see a material only
+//! through radiant-shading's [`Bsdf`]: its `f`, `pdf` and `sample_f`, its specular split and
+//! its local light model.
 
 use glam::Vec3;
-use radiant_scene::{Material, Shading, WorldLight};
-use radiant_shading::{
-    Lobe, Surface, brdf, fresnel_dielectric, incident, reflect, refract, sanitize, shade,
-};
+use radiant_scene::{Shading, WorldLight};
+use radiant_shading::{Bsdf, ShadingFrame, Surface, incident, sanitize, shade};
 
 use crate::ray::{ErrPoint, Ray, spawn_ray, spawn_ray_between, spawn_ray_to};
-use crate::sampling::{
-    INV_PI, Rng, cosine_hemisphere, power_cosine, power_cosine_pdf, power_heuristic, triangle_point,
-};
+use crate::sampling::{Rng, power_heuristic, triangle_point};
 use crate::scene::{Instance, Interaction, TraceScene};
 
 /// Settings shared by the integrators.
@@ -172,12 +170,12 @@ struct ShadingPoint {
     wo: Vec3,
 }
 
-/// Direct light from the point, spot and directional lights at a hit, with shadow rays.
-/// `normalized_only` ignores the material's classic form (the path tracer's rule).
+/// Direct light from the point, spot and directional lights at a hit, with shadow rays:
+/// `bsdf`'s normalised BRDF (`normalized_only`, the path tracer's rule) or its textbook local
+/// model in the material's own form (Whitted).
 fn direct_delta(
     scene: &TraceScene,
-    m: &Material,
-    lobe: Lobe,
+    bsdf: &Bsdf<'_>,
     sp: &ShadingPoint,
     counts: &mut RayCounts,
     normalized_only: bool,
@@ -194,9 +192,9 @@ fn direct_delta(
             continue;
         }
         let f = if normalized_only {
-            brdf(m, lobe, n_sh, l, wo) * inc.irradiance * n_sh.dot(l)
+            bsdf.f(wo, l) * inc.irradiance * n_sh.dot(l)
         } else {
-            radiant_shading::reflected(m, lobe, n_sh, l, wo, inc.irradiance)
+            bsdf.reflected(wo, l, inc.irradiance)
         };
         if f.max_element() <= 0.0 {
             continue;
@@ -234,8 +232,7 @@ impl Whitted<'_> {
             return raster_equivalent(scene, inst, &it, ray.o);
         }
         let m = &inst.material;
-        let d = ray.d.normalize();
-        let wo = -d;
+        let wo = -ray.d.normalize();
         let (n_geo, n_sh) = facing(&it);
         let mut l = m.ka * scene.lights.ambient;
         if it.front {
@@ -247,41 +244,24 @@ impl Whitted<'_> {
             n_sh,
             wo,
         };
-        l += direct_delta(scene, m, m.lobe, &sp, counts, false);
+        let bsdf = Bsdf::new(m, ShadingFrame::from_normal(n_sh), n_geo, it.front);
+        l += direct_delta(scene, &bsdf, &sp, counts, false);
         if depth >= self.settings.max_depth {
             return l;
         }
-        let mirror_dir = {
-            let r = reflect(d, n_sh);
-            if r.dot(n_geo) > 0.0 {
-                r
-            } else {
-                reflect(d, n_geo)
-            }
-        };
-        let mut reflect_weight = m.kr;
-        if m.kt.max_element() > 0.0 {
-            let eta_rel = if it.front { 1.0 / m.ior } else { m.ior };
-            let cos_i = wo.dot(n_sh).clamp(0.0, 1.0);
-            let f = fresnel_dielectric(cos_i, 1.0 / eta_rel);
-            match refract(d, n_sh, eta_rel).filter(|t| t.dot(n_geo) < 0.0) {
-                Some(t) => {
-                    reflect_weight += m.kt * f;
-                    let w = m.kt * (1.0 - f);
-                    if weight * w.max_element() > self.settings.cutoff {
-                        counts.refraction += 1;
-                        let r = spawn_ray(&it.p, n_geo, t);
-                        l += w * self.trace(&r, depth + 1, weight * w.max_element(), counts);
-                    }
-                }
-                None => reflect_weight += m.kt,
-            }
+        let split = bsdf.specular_split(wo);
+        if let Some((t, w)) = split.transmission
+            && weight * w.max_element() > self.settings.cutoff
+        {
+            counts.refraction += 1;
+            let r = spawn_ray(&it.p, n_geo, t);
+            l += w * self.trace(&r, depth + 1, weight * w.max_element(), counts);
         }
-        if weight * reflect_weight.max_element() > self.settings.cutoff {
+        let rw = split.reflection_weight;
+        if weight * rw.max_element() > self.settings.cutoff {
             counts.reflection += 1;
-            let r = spawn_ray(&it.p, n_geo, mirror_dir);
-            l += reflect_weight
-                * self.trace(&r, depth + 1, weight * reflect_weight.max_element(), counts);
+            let r = spawn_ray(&it.p, n_geo, split.reflection);
+            l += rw * self.trace(&r, depth + 1, weight * rw.max_element(), counts);
         }
         l
     }
@@ -293,59 +273,6 @@ pub struct PathTracer<'a> {
     pub scene: &'a TraceScene,
     /// Settings.
     pub settings: &'a TraceSettings,
-}
-
-/// Luminance weights for choosing a lobe.
-fn weight(c: Vec3) -> f32 {
-    (0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z).max(0.0)
-}
-
-struct Lobes {
-    diffuse: f32,
-    glossy: f32,
-    mirror: f32,
-    glass: f32,
-    total: f32,
-}
-
-impl Lobes {
-    fn of(m: &Material) -> Self {
-        let (diffuse, glossy, mirror, glass) =
-            (weight(m.kd), weight(m.ks), weight(m.kr), weight(m.kt));
-        Self {
-            diffuse,
-            glossy,
-            mirror,
-            glass,
-            total: diffuse + glossy + mirror + glass,
-        }
-    }
-
-    /// The density of sampling `wi` through the continuous lobes (including choosing them).
-    fn pdf(&self, m: &Material, lobe: Lobe, n: Vec3, wo: Vec3, wi: Vec3) -> f32 {
-        if self.total <= 0.0 {
-            return 0.0;
-        }
-        let cos = n.dot(wi);
-        if cos <= 0.0 {
-            return 0.0;
-        }
-        let e = m.shininess.max(0.0);
-        let pd = cos * INV_PI;
-        let pg = match lobe {
-            Lobe::Phong => power_cosine_pdf(e, reflect(-wo, n).dot(wi)),
-            Lobe::BlinnPhong => {
-                let h = (wo + wi).normalize_or_zero();
-                let woh = wo.dot(h);
-                if woh <= 0.0 {
-                    0.0
-                } else {
-                    power_cosine_pdf(e, n.dot(h)) / (4.0 * woh)
-                }
-            }
-        };
-        (self.diffuse * pd + self.glossy * pg) / self.total
-    }
 }
 
 impl PathTracer<'_> {
@@ -393,24 +320,22 @@ impl PathTracer<'_> {
             if depth == self.settings.max_depth {
                 break;
             }
-            let d = ray.d.normalize();
-            let wo = -d;
+            let wo = -ray.d.normalize();
             let (n_geo, n_sh) = facing(&it);
-            let lobe = m.lobe;
-            let lobes = Lobes::of(m);
-            if lobes.total <= 0.0 {
+            let bsdf = Bsdf::new(m, ShadingFrame::from_normal(n_sh), n_geo, it.front);
+            if bsdf.is_black() {
                 break;
             }
 
             // Next-event estimation: every delta light, and one emitter chosen by power.
-            if lobes.diffuse + lobes.glossy > 0.0 {
+            if bsdf.has_density() {
                 let sp = ShadingPoint {
                     p: it.p,
                     n_geo,
                     n_sh,
                     wo,
                 };
-                l += beta * direct_delta(scene, m, lobe, &sp, counts, true);
+                l += beta * direct_delta(scene, &bsdf, &sp, counts, true);
                 if let Some(e) = scene.sample_emitter(rng.f32()) {
                     let em = &scene.emitters[e];
                     let (q, _) = triangle_point(&em.p, rng.f32(), rng.f32());
@@ -420,7 +345,7 @@ impl PathTracer<'_> {
                     let cos_l = em.n.dot(-wi);
                     let cos_s = n_sh.dot(wi);
                     if cos_l > 0.0 && cos_s > 0.0 && n_geo.dot(wi) > 0.0 && d2 > 0.0 {
-                        let f = brdf(m, lobe, n_sh, wi, wo) * cos_s;
+                        let f = bsdf.f(wo, wi) * cos_s;
                         if f.max_element() > 0.0 {
                             let light_pdf = scene.emitter_probability(e) * d2 / (cos_l * em.area);
                             counts.shadow += 1;
@@ -430,8 +355,7 @@ impl PathTracer<'_> {
                             };
                             let r = spawn_ray_between(&it.p, n_geo, &target, em.n);
                             if !scene.occluded(&r) {
-                                let w =
-                                    power_heuristic(light_pdf, lobes.pdf(m, lobe, n_sh, wo, wi));
+                                let w = power_heuristic(light_pdf, bsdf.pdf(wo, wi));
                                 l += beta * f * em.radiance * (w / light_pdf);
                             }
                         }
@@ -439,53 +363,16 @@ impl PathTracer<'_> {
                 }
             }
 
-            // Sample the BRDF.
-            let u = rng.f32() * lobes.total;
-            let (wi, is_specular) = if u < lobes.diffuse + lobes.glossy {
-                let wi = if u < lobes.diffuse {
-                    cosine_hemisphere(n_sh, rng.f32(), rng.f32())
-                } else {
-                    let e = m.shininess.max(0.0);
-                    match lobe {
-                        Lobe::Phong => power_cosine(reflect(d, n_sh), e, rng.f32(), rng.f32()),
-                        Lobe::BlinnPhong => {
-                            let h = power_cosine(n_sh, e, rng.f32(), rng.f32());
-                            reflect(d, h)
-                        }
-                    }
-                };
-                let pdf = lobes.pdf(m, lobe, n_sh, wo, wi);
-                let cos = n_sh.dot(wi);
-                if pdf <= 0.0 || cos <= 0.0 || n_geo.dot(wi) <= 0.0 {
-                    break;
-                }
-                let f = brdf(m, lobe, n_sh, wi, wo);
-                beta *= f * (cos / pdf);
-                prev_pdf = pdf;
-                (wi, false)
-            } else if u < lobes.diffuse + lobes.glossy + lobes.mirror {
-                let r = reflect(d, n_sh);
-                let r = if r.dot(n_geo) > 0.0 {
-                    r
-                } else {
-                    reflect(d, n_geo)
-                };
-                beta *= m.kr * (lobes.total / lobes.mirror);
-                (r, true)
-            } else {
-                let eta_rel = if it.front { 1.0 / m.ior } else { m.ior };
-                let cos_i = wo.dot(n_sh).clamp(0.0, 1.0);
-                let f = fresnel_dielectric(cos_i, 1.0 / eta_rel);
-                let t = refract(d, n_sh, eta_rel).filter(|t| t.dot(n_geo) < 0.0);
-                let wi = match t {
-                    Some(t) if rng.f32() >= f => t,
-                    _ => reflect(d, n_sh),
-                };
-                beta *= m.kt * (lobes.total / lobes.glass);
-                (wi, true)
+            // Sample the BSDF: one number chooses the part, two the direction.
+            let uc = rng.f32();
+            let u = [rng.f32(), rng.f32()];
+            let Some(sample) = bsdf.sample_f(wo, uc, u) else {
+                break;
             };
-            specular = is_specular;
-            if is_specular {
+            beta *= sample.weight;
+            let wi = sample.wi;
+            specular = sample.kind.is_specular();
+            if specular {
                 prev_pdf = 0.0;
                 if wi.dot(n_geo) < 0.0 {
                     counts.refraction += 1;
@@ -493,6 +380,7 @@ impl PathTracer<'_> {
                     counts.reflection += 1;
                 }
             } else {
+                prev_pdf = sample.pdf;
                 counts.bounce += 1;
             }
             // Russian roulette once the path is long enough to matter little.
