@@ -450,7 +450,12 @@ mod tests {
         let split = bsdf.specular_split(wo);
         let (t, tw) = split.transmission.expect("glass refracts from outside");
         assert!(t.z < 0.0);
-        assert!((split.reflection_weight + tw - Vec3::ONE).abs().max_element() < 1e-6);
+        assert!(
+            (split.reflection_weight + tw - Vec3::ONE)
+                .abs()
+                .max_element()
+                < 1e-6
+        );
         let refracted = bsdf.sample_f(wo, 0.5, [0.99, 0.5]).unwrap();
         assert_eq!(refracted.kind, SampleKind::SpecularTransmission);
         assert_eq!(refracted.wi, t);

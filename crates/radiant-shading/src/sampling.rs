@@ -46,4 +46,3 @@ pub fn power_cosine_pdf(e: f32, c: f32) -> f32 {
         (e + 1.0) / TAU * c.powf(e)
     }
 }
-

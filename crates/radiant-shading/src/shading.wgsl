@@ -1,4 +1,5 @@
-// radiant-shading's light and BRDF math in WGSL: the twin of light.rs, brdf.rs and shade.rs.
+// radiant-shading's light and BRDF math in WGSL: the twin of light.rs, brdf.rs, bsdf.rs (its
+// frame and f) and shade.rs.
 // Every raster pass includes this file; none has a copy. Keep the two in step: the raster
 // crate's GPU tests compare them pixel by pixel.
 //
@@ -157,11 +158,60 @@ fn rd_reflected(m: RdMaterial, lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f3
     if (m.classic > 0.5) {
         return e_light * (m.kd * cos_l + m.ks * lobe_pow);
     }
-    var norm = (e + 2.0) / (2.0 * RD_PI);
+    return (m.kd / RD_PI + m.ks * (rd_lobe_normalization(lobe, e) * lobe_pow)) * e_light * cos_l;
+}
+
+// The twin of brdf::lobe_normalization.
+fn rd_lobe_normalization(lobe: u32, e: f32) -> f32 {
     if (lobe == RD_LOBE_BLINN) {
-        norm = (e + 2.0) * (e + 4.0) / (8.0 * RD_PI * (exp2(-0.5 * e) + e));
+        return (e + 2.0) * (e + 4.0) / (8.0 * RD_PI * (exp2(-0.5 * e) + e));
     }
-    return (m.kd / RD_PI + m.ks * (norm * lobe_pow)) * e_light * cos_l;
+    return (e + 2.0) / (2.0 * RD_PI);
+}
+
+// The twin of bsdf::ShadingFrame: tangent, bitangent, unit normal.
+struct RdFrame {
+    t: vec3<f32>,
+    b: vec3<f32>,
+    n: vec3<f32>,
+}
+
+// The twin of ShadingFrame::from_normal (Duff et al. 2017).
+fn rd_frame_from_normal(n: vec3<f32>) -> RdFrame {
+    // copysign(1, n.z), as the Rust does: −0 counts as negative.
+    let sign = select(1.0, -1.0, (bitcast<u32>(n.z) >> 31u) == 1u);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    return RdFrame(
+        vec3<f32>(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        vec3<f32>(b, sign + n.y * n.y * a, -n.y),
+        n,
+    );
+}
+
+// The twin of ShadingFrame::from_normal_tangent: xyz the tangent, w its handedness.
+fn rd_frame_from_normal_tangent(n: vec3<f32>, tangent: vec4<f32>) -> RdFrame {
+    let given = tangent.xyz;
+    let t = given - n * dot(n, given);
+    let len2 = dot(t, t);
+    if (!(len2 > 1e-8 * dot(given, given)) || len2 > RD_FLT_MAX) {
+        return rd_frame_from_normal(n);
+    }
+    let tu = t * inverseSqrt(len2);
+    return RdFrame(tu, cross(n, tu) * select(1.0, -1.0, tangent.w < 0.0), n);
+}
+
+// The twin of Bsdf::f: the normalised BRDF of the diffuse and glossy parts, with wo and wi
+// unit, pointing away from the surface; zero when either is below the frame's normal. (Only
+// `f` has a twin: no GPU pass samples directions, so sample_f and pdf stay on the CPU.)
+fn rd_bsdf_f(m: RdMaterial, lobe: u32, frame: RdFrame, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
+    let n = frame.n;
+    if (dot(n, wi) <= 0.0 || dot(n, wo) <= 0.0) {
+        return vec3<f32>(0.0);
+    }
+    let e = max(m.shininess, 0.0);
+    let spec = rd_lobe_normalization(lobe, e) * rd_safe_pow(rd_lobe_cosine(lobe, n, wi, wo), e);
+    return m.kd / RD_PI + m.ks * spec;
 }
 
 // One light's contribution at p, normal n (unit or zero), towards unit view direction v.

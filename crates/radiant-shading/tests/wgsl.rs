@@ -21,6 +21,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         c += rd_shade_light(m, RD_LOBE_PHONG, lights[i], p, n, v);
         c += rd_shade_light(m, RD_LOBE_BLINN, lights[i], p, n, v);
     }
+    let frame = rd_frame_from_normal_tangent(n, vec4<f32>(1.0, 0.0, 0.0, -1.0));
+    c += rd_bsdf_f(m, RD_LOBE_BLINN, frame, v, n) + rd_frame_from_normal(n).t;
     out[id.x] = vec4<f32>(rd_finish(c), 1.0);
 }
 "#;
