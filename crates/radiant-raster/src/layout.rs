@@ -83,29 +83,62 @@ impl InstanceData {
 /// Bytes per instance.
 pub(crate) const INSTANCE_STRIDE: u64 = std::mem::size_of::<InstanceData>() as u64;
 
-/// One mesh vertex: locations 0 and 1 of the vertex-buffer passes, and `VERTEX_WORDS` floats
-/// of the flat pass's storage view.
+/// One mesh vertex: the vertex input `VertexIn` in `passes/frame.wgsl`, and `VERTEX_WORDS`
+/// floats of the flat pass's storage view.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub(crate) struct GpuVertex {
+    /// Location 0.
     pub position: [f32; 3],
+    /// Location 1.
     pub normal: [f32; 3],
+    /// Texture coordinates (location 10); zero where the mesh has none.
+    pub uv: [f32; 2],
+    /// Tangent, handedness in w (location 11); zero where the mesh has none, which the
+    /// shading frame takes as "no tangent".
+    pub tangent: [f32; 4],
 }
 
 impl GpuVertex {
+    /// Vertex `i` of `mesh` (which has passed validation).
+    pub(crate) fn of(mesh: &radiant_scene::Mesh, i: usize) -> Self {
+        Self {
+            position: mesh.positions[i].to_array(),
+            normal: mesh.normals[i].to_array(),
+            uv: mesh.uvs.get(i).map_or([0.0; 2], |uv| uv.to_array()),
+            tangent: mesh
+                .tangents
+                .as_ref()
+                .and_then(|t| t.get(i))
+                .map_or([0.0; 4], |t| t.to_array()),
+        }
+    }
+
     /// The vertex attributes, at the offsets of this struct's fields.
-    pub(crate) fn attributes() -> [wgpu::VertexAttribute; 2] {
+    pub(crate) fn attributes() -> [wgpu::VertexAttribute; 4] {
+        let at = |offset: usize, shader_location, format| wgpu::VertexAttribute {
+            format,
+            offset: offset as u64,
+            shader_location,
+        };
+        use std::mem::offset_of;
         [
-            wgpu::VertexAttribute {
-                format: wgpu::VertexFormat::Float32x3,
-                offset: std::mem::offset_of!(GpuVertex, position) as u64,
-                shader_location: 0,
-            },
-            wgpu::VertexAttribute {
-                format: wgpu::VertexFormat::Float32x3,
-                offset: std::mem::offset_of!(GpuVertex, normal) as u64,
-                shader_location: 1,
-            },
+            at(
+                offset_of!(GpuVertex, position),
+                0,
+                wgpu::VertexFormat::Float32x3,
+            ),
+            at(
+                offset_of!(GpuVertex, normal),
+                1,
+                wgpu::VertexFormat::Float32x3,
+            ),
+            at(offset_of!(GpuVertex, uv), 10, wgpu::VertexFormat::Float32x2),
+            at(
+                offset_of!(GpuVertex, tangent),
+                11,
+                wgpu::VertexFormat::Float32x4,
+            ),
         ]
     }
 }
@@ -228,33 +261,62 @@ mod tests {
         assert_eq!(INSTANCE_STRIDE, 128);
     }
 
-    /// The vertex buffer's attributes are the Phong pass's `vs` inputs, and the flat pass reads
-    /// a vertex's position at the same word stride as the buffer holds.
+    /// The vertex buffer's attributes are the `VertexIn` members, location and type, and the
+    /// flat pass reads a vertex at the same word stride as the buffer holds.
     #[test]
-    fn the_vertex_layout_matches_the_wgsl_inputs() {
+    fn the_vertex_layout_matches_the_wgsl_vertex_input() {
         let module = validated(RasterModel::Phong);
-        let vs = module
-            .entry_points
+        let (_, ty) = module
+            .types
             .iter()
-            .find(|e| e.name == "vs")
-            .expect("vs in phong.wgsl");
-        let locations: Vec<u32> = vs
-            .function
-            .arguments
-            .iter()
-            .filter_map(|a| match a.binding {
-                Some(naga::Binding::Location { location, .. }) => Some(location),
-                _ => None,
-            })
-            .collect();
-        let attributes: Vec<u32> = GpuVertex::attributes()
-            .iter()
-            .map(|a| a.shader_location)
-            .collect();
-        assert_eq!(locations, attributes);
-
+            .find(|(_, t)| t.name.as_deref() == Some("VertexIn"))
+            .expect("VertexIn in frame.wgsl");
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+            panic!("VertexIn is not a struct");
+        };
+        let attributes = GpuVertex::attributes();
+        assert_eq!(members.len(), attributes.len());
+        for (m, a) in members.iter().zip(&attributes) {
+            let Some(naga::Binding::Location { location, .. }) = m.binding else {
+                panic!("{:?} has no location", m.name);
+            };
+            assert_eq!(location, a.shader_location, "{:?}", m.name);
+            let size = match a.format {
+                wgpu::VertexFormat::Float32x2 => naga::VectorSize::Bi,
+                wgpu::VertexFormat::Float32x3 => naga::VectorSize::Tri,
+                wgpu::VertexFormat::Float32x4 => naga::VectorSize::Quad,
+                other => panic!("unexpected format {other:?}"),
+            };
+            assert_eq!(
+                module.types[m.ty].inner,
+                naga::TypeInner::Vector {
+                    size,
+                    scalar: naga::Scalar::F32
+                },
+                "{:?}",
+                m.name
+            );
+        }
         let words = module_constant(&validated(RasterModel::Flat), "VERTEX_WORDS");
         assert_eq!(words as u64 * 4, VERTEX_STRIDE);
+        // Packing writes what the attributes read, zeros where the mesh has no UVs.
+        let mut mesh = radiant_scene::Mesh::cube(1.0);
+        mesh.uvs.clear();
+        mesh.tangents = None;
+        let v = GpuVertex::of(&mesh, 3);
+        assert_eq!((v.uv, v.tangent), ([0.0; 2], [0.0; 4]));
+        mesh.uvs = vec![glam::Vec2::new(0.25, 0.75); mesh.positions.len()];
+        mesh.tangents = Some(vec![
+            glam::Vec4::new(1.0, 0.0, 0.0, -1.0);
+            mesh.positions.len()
+        ]);
+        let v = GpuVertex::of(&mesh, 3);
+        let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&v));
+        assert_eq!(
+            &words[attributes[2].offset as usize / 4..][..2],
+            &[0.25, 0.75]
+        );
+        assert_eq!(words[attributes[3].offset as usize / 4 + 3], -1.0);
     }
 
     fn module_constant(module: &naga::Module, name: &str) -> u32 {

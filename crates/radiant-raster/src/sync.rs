@@ -134,14 +134,8 @@ pub(crate) fn upload_mesh(
             0,
         );
     }
-    let vertices: Vec<GpuVertex> = mesh
-        .positions
-        .iter()
-        .zip(&mesh.normals)
-        .map(|(p, n)| GpuVertex {
-            position: p.to_array(),
-            normal: n.to_array(),
-        })
+    let vertices: Vec<GpuVertex> = (0..mesh.positions.len())
+        .map(|i| GpuVertex::of(mesh, i))
         .collect();
     let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertices);
     let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);

@@ -6,9 +6,9 @@ struct VsOut {
 }
 
 @vertex
-fn vs(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, inst: InstanceIn) -> VsOut {
-    let world = (model_matrix(inst) * vec4<f32>(position, 1.0)).xyz;
-    let n = rd_normalize_or_zero(normal_matrix(inst) * normal);
+fn vs(vertex: VertexIn, inst: InstanceIn) -> VsOut {
+    let world = (model_matrix(inst) * vec4<f32>(vertex.position, 1.0)).xyz;
+    let n = rd_normalize_or_zero(normal_matrix(inst) * vertex.normal);
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
     out.color = shade_point(materials[inst.info.x], world, n, view_vector(world));

@@ -8,12 +8,12 @@ struct VsOut {
 }
 
 @vertex
-fn vs(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, inst: InstanceIn) -> VsOut {
-    let world = (model_matrix(inst) * vec4<f32>(position, 1.0)).xyz;
+fn vs(vertex: VertexIn, inst: InstanceIn) -> VsOut {
+    let world = (model_matrix(inst) * vec4<f32>(vertex.position, 1.0)).xyz;
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
     out.world = world;
-    out.normal = normal_matrix(inst) * normal;
+    out.normal = normal_matrix(inst) * vertex.normal;
     out.material = inst.info.x;
     return out;
 }

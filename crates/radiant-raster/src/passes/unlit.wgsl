@@ -6,9 +6,9 @@ struct VsOut {
 }
 
 @vertex
-fn vs(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, inst: InstanceIn) -> VsOut {
+fn vs(vertex: VertexIn, inst: InstanceIn) -> VsOut {
     var out: VsOut;
-    out.clip = frame.view_proj * (model_matrix(inst) * vec4<f32>(position, 1.0));
+    out.clip = frame.view_proj * (model_matrix(inst) * vec4<f32>(vertex.position, 1.0));
     out.material = inst.info.x;
     return out;
 }
