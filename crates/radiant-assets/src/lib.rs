@@ -51,7 +51,9 @@ pub use server::{
     AssetEvent, AssetEventKind, AssetServer, InstancePart, ModelInstance, QUIET, SceneAsset,
     SceneInstance,
 };
-pub use texture::{Texture, TextureError};
+pub use texture::{
+    ColorSpace, Filter, Sampler, Texture, TextureError, Wrap, decode_texture, load_texture,
+};
 
 pub use radiant_scene::asset::{Assets, Handle};
 
@@ -80,6 +82,10 @@ impl radiant_scene::RenderAssets for AssetStore {
 
     fn materials(&self) -> &Assets<Material> {
         &self.materials
+    }
+
+    fn textures(&self) -> &Assets<Texture> {
+        &self.textures
     }
 }
 

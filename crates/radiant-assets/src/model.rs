@@ -16,7 +16,8 @@
 //!
 //! So roughness 1, metallic 0 and specularFactor 0 give a pure Lambertian surface with
 //! `kd = baseColor`, as the design requires. Texture references (with `KHR_texture_transform`)
-//! and samplers are kept in [`ModelMaterial::textures`] for the texture-mapping work. The
+//! and samplers are kept in [`ModelMaterial::textures`]; the asset server turns them into
+//! handles in the stored material's [`maps`](radiant_scene::Material::maps). The
 //! shading passes do not sample textures yet, so until they do, a texture's mean value
 //! multiplies its factor (base colour, emissive, metallic and roughness): a textured model gets
 //! its average colour instead of its untextured factor, which for an emissive texture such as
@@ -41,7 +42,7 @@ use radiant_scene::{
 
 use crate::gltf::{GltfError, GltfFile, read_uri};
 use crate::paths::AssetRoots;
-use crate::texture::{ColorSpace, Filter, Sampler, Texture, Wrap};
+use crate::texture::{ColorSpace, Filter, Sampler, Texture, Wrap, decode_texture};
 
 /// Extensions the importer understands; a file that *requires* any other is rejected.
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
@@ -265,18 +266,9 @@ impl Model {
             } else {
                 ColorSpace::Linear
             };
-            match Texture::decode(&bytes, color_space, sampler) {
+            match decode_texture(&bytes, color_space, sampler) {
                 Ok(t) => {
-                    let n = t.texels.len().max(1) as f64;
-                    let sum = t.texels.iter().fold([0f64; 4], |a, x| {
-                        [
-                            a[0] + x[0] as f64,
-                            a[1] + x[1] as f64,
-                            a[2] + x[2] as f64,
-                            a[3] + x[3] as f64,
-                        ]
-                    });
-                    textures_mean.push(sum.map(|v| (v / n) as f32));
+                    textures_mean.push(t.mean());
                     textures.push(t);
                     texture_index.insert(key, textures.len() - 1);
                     Ok(Some(TextureRef {
@@ -395,6 +387,9 @@ impl Model {
                 kt: Vec3::splat(transmission),
                 ior: m.ior().unwrap_or(1.5).max(1e-3),
                 normalization: radiant_scene::Normalization::Normalized,
+                // Texture indices become handles when the asset server stores the model
+                // (`ModelMaterial::textures` keeps them until then).
+                maps: Default::default(),
             };
             let shading = if m.unlit() {
                 material.emission = base;

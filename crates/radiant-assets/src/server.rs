@@ -34,15 +34,15 @@ use std::time::{Duration, Instant};
 
 use hecs::{Entity, World};
 use radiant_scene::{
-    Handle, Material, Mesh, ModelSource, Name, Parent, Scene, SceneGeometry, SceneMapping, Shading,
-    Transform,
+    Handle, Material, MaterialMaps, Mesh, ModelSource, Name, Parent, Scene, SceneGeometry,
+    SceneMapping, Shading, TextureSlot, Transform, UvTransform,
 };
 
 use crate::AssetStore;
 use crate::error::{AssetError, WatchError};
-use crate::model::Model;
+use crate::model::{MaterialTextures, Model, TextureRef};
 use crate::paths::{AssetRoots, PathError, normalize};
-use crate::texture::{ColorSpace, Sampler, Texture};
+use crate::texture::{ColorSpace, Sampler, Texture, load_texture};
 
 /// How long a file must be quiet before it is reloaded.
 pub const QUIET: Duration = Duration::from_millis(25);
@@ -167,6 +167,8 @@ struct Status {
 struct ModelParts {
     meshes: Vec<Vec<Handle<Mesh>>>,
     materials: Vec<Handle<Material>>,
+    /// The model's textures in the store, which its materials' maps name.
+    textures: Vec<Handle<Texture>>,
     /// glTF's default material (white, rough), for primitives without one.
     default_material: Handle<Material>,
     generation: u64,
@@ -588,6 +590,7 @@ impl AssetServer {
                 let parts = self.models.entry(h).or_insert_with(|| ModelParts {
                     meshes: Vec::new(),
                     materials: Vec::new(),
+                    textures: Vec::new(),
                     default_material: store.materials.insert(Material {
                         ka: glam::Vec3::ONE,
                         kd: glam::Vec3::ONE,
@@ -599,18 +602,38 @@ impl AssetServer {
                     generation: 0,
                 });
                 // Reuse handles slot by slot; replace only what changed.
-                let mut materials = Vec::new();
-                for (i, m) in model.materials.iter().enumerate() {
-                    materials.push(match parts.materials.get(i) {
+                let mut textures = Vec::new();
+                for (i, t) in model.textures.iter().enumerate() {
+                    textures.push(match parts.textures.get(i) {
                         Some(&old) => {
-                            if store.materials.get(old) != Some(&m.material) {
-                                store.materials.replace(old, m.material);
+                            if store.textures.get(old) != Some(t) {
+                                store.textures.replace(old, t.clone());
                             }
                             old
                         }
-                        None => store.materials.insert(m.material),
+                        None => store.textures.insert(t.clone()),
                     });
                 }
+                for &extra in parts.textures.iter().skip(model.textures.len()) {
+                    store.textures.remove(extra);
+                }
+                let mut materials = Vec::new();
+                for (i, m) in model.materials.iter().enumerate() {
+                    let material = Material {
+                        maps: maps_of(&m.textures, &textures),
+                        ..m.material
+                    };
+                    materials.push(match parts.materials.get(i) {
+                        Some(&old) => {
+                            if store.materials.get(old) != Some(&material) {
+                                store.materials.replace(old, material);
+                            }
+                            old
+                        }
+                        None => store.materials.insert(material),
+                    });
+                }
+                parts.textures = textures;
                 for &extra in parts.materials.iter().skip(model.materials.len()) {
                     store.materials.remove(extra);
                 }
@@ -739,6 +762,33 @@ impl AssetServer {
     }
 }
 
+/// A model material's texture references as slots naming the stored textures (`handles`, in
+/// the model's texture order). A reference to a texture that is not there is left out.
+fn maps_of(refs: &MaterialTextures, handles: &[Handle<Texture>]) -> MaterialMaps {
+    let slot = |r: &Option<TextureRef>| {
+        let r = r.as_ref()?;
+        Some(TextureSlot {
+            texture: *handles.get(r.texture)?,
+            uv_set: r.tex_coord,
+            transform: r.transform.map_or_else(
+                UvTransform::default,
+                |(offset, rotation, scale)| UvTransform {
+                    offset,
+                    rotation,
+                    scale,
+                },
+            ),
+        })
+    };
+    MaterialMaps {
+        base_color: slot(&refs.base_color),
+        metallic_roughness: slot(&refs.metallic_roughness),
+        normal: slot(&refs.normal),
+        occlusion: slot(&refs.occlusion),
+        emissive: slot(&refs.emissive),
+    }
+}
+
 /// Resolves a model path from a scene file: against the file's folder if the model is there,
 /// else against the asset root. A path that leaves the approved folders is refused.
 fn resolve_model(
@@ -770,7 +820,7 @@ fn load(key: Key, path: &Path, roots: &AssetRoots) -> Result<Loaded, AssetError>
             Ok(Loaded::Model(Model::load_in(path, None, roots)?))
         }
         Key::Scene(_) => Ok(Loaded::Scene(Scene::load(confined()?)?)),
-        Key::Texture(_, cs) => Texture::load(&confined()?, cs, Sampler::default())
+        Key::Texture(_, cs) => load_texture(&confined()?, cs, Sampler::default())
             .map(Loaded::Texture)
             .map_err(|error| AssetError::Texture {
                 file: path.to_path_buf(),

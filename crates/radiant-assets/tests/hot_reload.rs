@@ -563,3 +563,72 @@ fn one_update_that_applies_a_scene_and_its_model_places_the_model() {
         "placed once, its triangle drawn"
     );
 }
+
+/// A 2×2 PNG of one colour.
+fn png_of(rgba: [u8; 4]) -> Vec<u8> {
+    let img = image::RgbaImage::from_pixel(2, 2, image::Rgba(rgba));
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .unwrap();
+    bytes
+}
+
+/// A glTF material's textures are stored beside its meshes, and the stored material names
+/// them by handle (its maps). Editing the image replaces the texture under the same handle.
+#[test]
+fn a_textured_models_material_names_its_stored_texture() {
+    let dir = TempDir::new("textured");
+    write_triangle_gltf(&dir.0, 0.0);
+    std::fs::write(dir.0.join("a.png"), png_of([255, 0, 0, 255])).unwrap();
+    let json = std::fs::read_to_string(dir.0.join("tri.gltf")).unwrap();
+    let json = json
+        .replace(
+            r#""attributes":{"POSITION":0}"#,
+            r#""attributes":{"POSITION":0},"material":0"#,
+        )
+        .trim_end()
+        .trim_end_matches('}')
+        .to_string()
+        + r#","materials":[{"pbrMetallicRoughness":{"baseColorTexture":{"index":0,"extensions":{"KHR_texture_transform":{"scale":[2,3]}}}}}],"textures":[{"source":0}],"images":[{"uri":"a.png"}],"extensionsUsed":["KHR_texture_transform"]}"#;
+    std::fs::write(dir.0.join("tri.gltf"), json).unwrap();
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let mut world = World::new();
+    let model = server.load_model("tri.gltf");
+    server.spawn_model(&mut world, model, Transform::IDENTITY);
+    let red_of =
+        |server: &AssetServer, world: &World| -> Option<(Handle<radiant_scene::Texture>, f32)> {
+            let material = world
+                .query::<&Handle<Material>>()
+                .iter()
+                .find_map(|h| server.store.materials.get(*h).copied())?;
+            let slot = material.maps.base_color?;
+            assert_eq!(slot.transform.scale, [2.0, 3.0], "the UV transform is kept");
+            let texture = server.store.textures.get(slot.texture)?;
+            Some((slot.texture, texture.texel(0, 0)[0]))
+        };
+    let until = |server: &mut AssetServer, world: &mut World, want: &dyn Fn(f32) -> bool| {
+        let start = Instant::now();
+        while !red_of(server, world).is_some_and(|(_, r)| want(r)) {
+            server.update(world);
+            assert!(
+                start.elapsed() < Duration::from_secs(5),
+                "the texture never arrived"
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    };
+    until(&mut server, &mut world, &|_| true);
+    let (handle, red) = red_of(&server, &world).unwrap();
+    assert!((red - 1.0).abs() < 1e-6, "red texel {red}");
+    assert_eq!(server.store.textures.len(), 1);
+
+    std::fs::write(dir.0.join("a.png"), png_of([0, 0, 255, 255])).unwrap();
+    until(&mut server, &mut world, &|r| r == 0.0);
+    let (again, _) = red_of(&server, &world).unwrap();
+    assert_eq!(again, handle, "the texture keeps its handle");
+    assert_eq!(server.store.textures.len(), 1, "replaced, not added");
+}

@@ -144,10 +144,11 @@ impl Renderer {
     /// Renders `world` as seen from `camera` into `target`, and reports what it did.
     ///
     /// Run [`propagate_transforms`](radiant_scene::propagate_transforms) first. Entities need a
-    /// `Handle<Mesh>`; those without a `Handle<Material>` use [`Material::default`](radiant_scene::Material::default), those
-    /// without a `GlobalTransform` sit at the origin, and those without [`Shading`] are drawn
-    /// with Phong. Errors are returned, never panicked: a mesh that fails validation is left out
-    /// and named in [`FrameStats::invalid`].
+    /// `Handle<Mesh>`; those without a `Handle<Material>` use
+    /// [`Material::default`](radiant_scene::Material::default), those without a
+    /// `GlobalTransform` sit at the origin, and those without [`Shading`] are drawn with Phong.
+    /// Errors are returned, never panicked: a mesh that fails validation is left out and named
+    /// in [`FrameStats::invalid`]. The frame is submitted, not waited for.
     pub fn render(
         &mut self,
         world: &World,

@@ -263,6 +263,8 @@ pub trait RenderAssets {
     fn meshes(&self) -> &Assets<crate::Mesh>;
     /// The materials, by handle.
     fn materials(&self) -> &Assets<crate::Material>;
+    /// The textures, by handle, that materials' [`TextureSlot`](crate::TextureSlot)s name.
+    fn textures(&self) -> &Assets<crate::Texture>;
 }
 
 #[cfg(test)]

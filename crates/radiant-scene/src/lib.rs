@@ -13,9 +13,9 @@
 //! | placement | [`Transform`], [`Parent`], [`GlobalTransform`], [`propagate_transforms`] |
 //! | viewing | [`Camera`], [`Projection`] |
 //! | light sources | [`PointLight`], [`SpotLight`], [`DirectionalLight`], [`AmbientLight`], [`Falloff`]; [`collect_lights`] resolves them to [`WorldLight`]s |
-//! | surfaces | [`Material`], [`Normalization`], [`Shading`] |
+//! | surfaces | [`Material`], [`Normalization`], [`Shading`]; textures a material names: [`Texture`], [`MaterialMaps`], [`TextureSlot`] |
 //! | geometry | [`Mesh`], [`Shape`], [`Aabb`], [`BoundingSphere`], [`compute_vertex_normals`] |
-//! | assets | [`Handle`], [`Assets`] |
+//! | assets | [`Handle`], [`Assets`], [`RenderAssets`] (what renderers read: meshes, materials, textures) |
 //! | files | [`Scene`] (TOML scene files), [`SceneError`] |
 //! | labels | [`Name`], [`Visible`] |
 //!
@@ -53,6 +53,7 @@ pub mod mesh;
 pub mod scene_file;
 pub mod shading;
 pub mod tags;
+pub mod texture;
 pub mod transform;
 
 pub use asset::{Assets, Handle, RenderAssets};
@@ -72,6 +73,9 @@ pub use scene_file::{
 };
 pub use shading::{Shading, ShadingModel, UnknownShading};
 pub use tags::{Name, Visible};
+pub use texture::{
+    ColorSpace, Filter, MaterialMaps, Sampler, Texture, TextureSlot, UvTransform, Wrap,
+};
 pub use transform::{GlobalTransform, HierarchyReport, Parent, Transform, propagate_transforms};
 
 pub use glam;

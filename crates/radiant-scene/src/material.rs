@@ -64,6 +64,10 @@ pub struct Material {
     pub ior: f32,
     /// Normalised or classic reflection model.
     pub normalization: Normalization,
+    /// The textures the material reads, by handle. Recorded from glTF; the passes sample them
+    /// once texture mapping lands, and until then a texture's mean is folded into the factors
+    /// by the importer.
+    pub maps: crate::texture::MaterialMaps,
 }
 
 impl Default for Material {
@@ -79,6 +83,7 @@ impl Default for Material {
             kt: Vec3::ZERO,
             ior: 1.5,
             normalization: Normalization::Normalized,
+            maps: Default::default(),
         }
     }
 }

@@ -751,6 +751,8 @@ impl MaterialDef {
                 NormalizationDef::Normalized => Normalization::Normalized,
                 NormalizationDef::Classic => Normalization::Classic,
             },
+            // Scene files name no textures; glTF materials bring theirs.
+            maps: Default::default(),
         })
     }
 }
