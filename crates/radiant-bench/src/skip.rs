@@ -3,13 +3,13 @@
 //! hierarchy builds of a frame in which nothing (or one thing) changed.
 
 use std::path::PathBuf;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use radiant::glam::Vec3;
 use radiant::hecs::{Entity, World};
 use radiant::{
-    AssetStore, FrameReport, FrameSettings, GpuContext, Name, PointLight, Renderer, Scene, Shading,
-    Transform, propagate_transforms,
+    AssetStore, FrameReport, FrameSettings, GpuContext, Name, PointLight, RenderTarget, Renderer,
+    Scene, Shading, Transform, propagate_transforms,
 };
 
 use crate::median;
@@ -111,6 +111,43 @@ fn render(
         .map_err(|e| e.to_string())
 }
 
+/// Where a variant's frames go.
+enum Output {
+    /// An image in memory (`render_image`: the raster target is read back).
+    Image,
+    /// A GPU target, as a window's frame (`render`, then a wait for the GPU so that the frame
+    /// is timed whole).
+    Target(Box<RenderTarget>),
+}
+
+impl Output {
+    fn render(
+        &self,
+        renderer: &mut Renderer,
+        s: &Showcase,
+        size: (u32, u32),
+        settings: &FrameSettings,
+    ) -> Result<FrameReport, String> {
+        let Output::Target(target) = self else {
+            return render(renderer, s, size, settings);
+        };
+        let start = Instant::now();
+        let mut report = renderer
+            .render(&s.world, &s.store, s.camera, target, settings)
+            .map_err(|e| e.to_string())?;
+        let times = renderer
+            .raster()
+            .ok_or("bench skip needs a GPU")?
+            .finish()
+            .map_err(|e| e.to_string())?;
+        if let Some(r) = report.raster.as_mut() {
+            r.pass_times = times;
+        }
+        report.total = start.elapsed();
+        Ok(report)
+    }
+}
+
 fn entity_named(s: &Showcase, name: &str) -> Result<Entity, String> {
     s.entities
         .iter()
@@ -190,21 +227,35 @@ pub fn run(opts: &Options) -> Result<(), String> {
         }
     }
 
-    let mut steady: Vec<(&'static str, Showcase, Renderer, Samples)> = Vec::new();
-    for (name, world) in [
-        ("showcase", showcase()?),
-        ("no ray-traced entity", no_rt),
-        ("one light (a point light; no ambient)", one_light),
-        ("every ks = 0", matte),
+    let mut steady: Vec<(&'static str, Showcase, Renderer, Output, Samples)> = Vec::new();
+    let window = Output::Target(Box::new(
+        Renderer::new(ctx.clone())
+            .create_target(opts.width, opts.height)
+            .map_err(|e| e.to_string())?,
+    ));
+    for (name, world, output) in [
+        ("showcase", showcase()?, Output::Image),
+        (
+            "showcase, into a window's target (GPU composite)",
+            showcase()?,
+            window,
+        ),
+        ("no ray-traced entity", no_rt, Output::Image),
+        (
+            "one light (a point light; no ambient)",
+            one_light,
+            Output::Image,
+        ),
+        ("every ks = 0", matte, Output::Image),
     ] {
         let mut renderer = Renderer::new(ctx.clone());
         // One untimed frame: pipelines, uploads and BVH builds.
-        render(&mut renderer, &world, size, &settings)?;
-        steady.push((name, world, renderer, Samples::default()));
+        output.render(&mut renderer, &world, size, &settings)?;
+        steady.push((name, world, renderer, output, Samples::default()));
     }
     for _ in 0..opts.frames {
-        for (_, world, renderer, samples) in &mut steady {
-            samples.push(render(renderer, world, size, &settings)?);
+        for (_, world, renderer, output, samples) in &mut steady {
+            samples.push(output.render(renderer, world, size, &settings)?);
         }
     }
 
@@ -213,7 +264,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
     rows.extend(
         steady
             .into_iter()
-            .map(|(name, _, _, samples)| samples.row(name)),
+            .map(|(name, _, _, _, samples)| samples.row(name)),
     );
     rows.push(second.row("second frame, nothing changed"));
     rows.push(moved.row("one entity moved"));
