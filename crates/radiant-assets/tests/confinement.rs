@@ -3,6 +3,8 @@
 //! symbolic links. A refusal names the file, the JSON path and the URI, and nothing about the
 //! file it refused.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -82,14 +84,7 @@ fn triangle_bin() -> Vec<u8> {
 }
 
 fn png() -> Vec<u8> {
-    let img = image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255]));
-    let mut bytes = Vec::new();
-    img.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )
-    .unwrap();
-    bytes
+    common::png_of([200, 100, 50, 255])
 }
 
 /// The ways out of `assets/` to `outside/NAME`, as URIs. The symbolic link is made here.

@@ -1,5 +1,7 @@
 //! Hot reload on a real file system, in temporary directories, with the real watcher.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -564,25 +566,13 @@ fn one_update_that_applies_a_scene_and_its_model_places_the_model() {
     );
 }
 
-/// A 2×2 PNG of one colour.
-fn png_of(rgba: [u8; 4]) -> Vec<u8> {
-    let img = image::RgbaImage::from_pixel(2, 2, image::Rgba(rgba));
-    let mut bytes = Vec::new();
-    img.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )
-    .unwrap();
-    bytes
-}
-
 /// A glTF material's textures are stored beside its meshes, and the stored material names
 /// them by handle (its maps). Editing the image replaces the texture under the same handle.
 #[test]
 fn a_textured_models_material_names_its_stored_texture() {
     let dir = TempDir::new("textured");
     write_triangle_gltf(&dir.0, 0.0);
-    std::fs::write(dir.0.join("a.png"), png_of([255, 0, 0, 255])).unwrap();
+    std::fs::write(dir.0.join("a.png"), common::png_of([255, 0, 0, 255])).unwrap();
     let json = std::fs::read_to_string(dir.0.join("tri.gltf")).unwrap();
     let json = json
         .replace(
@@ -626,7 +616,7 @@ fn a_textured_models_material_names_its_stored_texture() {
     assert!((red - 1.0).abs() < 1e-6, "red texel {red}");
     assert_eq!(server.store.textures.len(), 1);
 
-    std::fs::write(dir.0.join("a.png"), png_of([0, 0, 255, 255])).unwrap();
+    std::fs::write(dir.0.join("a.png"), common::png_of([0, 0, 255, 255])).unwrap();
     until(&mut server, &mut world, &|r| r == 0.0);
     let (again, _) = red_of(&server, &world).unwrap();
     assert_eq!(again, handle, "the texture keeps its handle");

@@ -83,8 +83,8 @@ impl InstanceData {
 /// Bytes per instance.
 pub(crate) const INSTANCE_STRIDE: u64 = std::mem::size_of::<InstanceData>() as u64;
 
-/// One mesh vertex: the vertex input `VertexIn` in `passes/frame.wgsl`, and `VERTEX_WORDS`
-/// floats of the flat pass's storage view.
+/// One mesh vertex as every raster pass reads it: the vertex input `VertexIn` in
+/// `passes/frame.wgsl`, and `VERTEX_WORDS` floats of the flat pass's storage view.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub(crate) struct GpuVertex {
@@ -92,11 +92,6 @@ pub(crate) struct GpuVertex {
     pub position: [f32; 3],
     /// Location 1.
     pub normal: [f32; 3],
-    /// Texture coordinates (location 10); zero where the mesh has none.
-    pub uv: [f32; 2],
-    /// Tangent, handedness in w (location 11); zero where the mesh has none, which the
-    /// shading frame takes as "no tangent".
-    pub tangent: [f32; 4],
 }
 
 impl GpuVertex {
@@ -105,6 +100,45 @@ impl GpuVertex {
         Self {
             position: mesh.positions[i].to_array(),
             normal: mesh.normals[i].to_array(),
+        }
+    }
+
+    /// The vertex attributes, at the offsets of this struct's fields.
+    pub(crate) fn attributes() -> [wgpu::VertexAttribute; 2] {
+        use std::mem::offset_of;
+        [
+            attribute(
+                offset_of!(GpuVertex, position),
+                0,
+                wgpu::VertexFormat::Float32x3,
+            ),
+            attribute(
+                offset_of!(GpuVertex, normal),
+                1,
+                wgpu::VertexFormat::Float32x3,
+            ),
+        ]
+    }
+}
+
+/// What texture mapping adds to a vertex, in a second stream beside [`GpuVertex`]: the vertex
+/// input `SurfaceIn` in `passes/frame.wgsl`. A pass that samples no texture binds only the
+/// first stream, so it fetches 24 bytes a vertex, not 48 (measured in `bench raster`: see
+/// ARCHITECTURE.md).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub(crate) struct GpuSurface {
+    /// Texture coordinates (location 10); zero where the mesh has none.
+    pub uv: [f32; 2],
+    /// Tangent, handedness in w (location 11); zero where the mesh has none, which the
+    /// shading frame takes as "no tangent".
+    pub tangent: [f32; 4],
+}
+
+impl GpuSurface {
+    /// Vertex `i` of `mesh` (which has passed validation).
+    pub(crate) fn of(mesh: &radiant_scene::Mesh, i: usize) -> Self {
+        Self {
             uv: mesh.uvs.get(i).map_or([0.0; 2], |uv| uv.to_array()),
             tangent: mesh
                 .tangents
@@ -115,27 +149,17 @@ impl GpuVertex {
     }
 
     /// The vertex attributes, at the offsets of this struct's fields.
-    pub(crate) fn attributes() -> [wgpu::VertexAttribute; 4] {
-        let at = |offset: usize, shader_location, format| wgpu::VertexAttribute {
-            format,
-            offset: offset as u64,
-            shader_location,
-        };
+    #[cfg_attr(not(test), allow(dead_code))] // Bound by the texture-mapping pipelines.
+    pub(crate) fn attributes() -> [wgpu::VertexAttribute; 2] {
         use std::mem::offset_of;
         [
-            at(
-                offset_of!(GpuVertex, position),
-                0,
-                wgpu::VertexFormat::Float32x3,
+            attribute(
+                offset_of!(GpuSurface, uv),
+                10,
+                wgpu::VertexFormat::Float32x2,
             ),
-            at(
-                offset_of!(GpuVertex, normal),
-                1,
-                wgpu::VertexFormat::Float32x3,
-            ),
-            at(offset_of!(GpuVertex, uv), 10, wgpu::VertexFormat::Float32x2),
-            at(
-                offset_of!(GpuVertex, tangent),
+            attribute(
+                offset_of!(GpuSurface, tangent),
                 11,
                 wgpu::VertexFormat::Float32x4,
             ),
@@ -143,7 +167,19 @@ impl GpuVertex {
     }
 }
 
-/// Bytes per vertex.
+fn attribute(
+    offset: usize,
+    shader_location: u32,
+    format: wgpu::VertexFormat,
+) -> wgpu::VertexAttribute {
+    wgpu::VertexAttribute {
+        format,
+        offset: offset as u64,
+        shader_location,
+    }
+}
+
+/// Bytes per vertex in the first stream.
 pub(crate) const VERTEX_STRIDE: u64 = std::mem::size_of::<GpuVertex>() as u64;
 
 #[cfg(test)]
@@ -210,38 +246,8 @@ mod tests {
     /// by member of `InstanceIn`, and the struct's fields sit where the attributes read them.
     #[test]
     fn the_instance_attributes_match_the_wgsl_instance_input() {
-        let module = validated(RasterModel::Phong);
-        let (_, ty) = module
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some("InstanceIn"))
-            .expect("InstanceIn in frame.wgsl");
-        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
-            panic!("InstanceIn is not a struct");
-        };
         let attributes = InstanceData::attributes();
-        assert_eq!(members.len(), attributes.len());
-        for (m, a) in members.iter().zip(&attributes) {
-            let Some(naga::Binding::Location { location, .. }) = m.binding else {
-                panic!("{:?} has no location", m.name);
-            };
-            assert_eq!(location, a.shader_location, "{:?}", m.name);
-            let inner = &module.types[m.ty].inner;
-            let expected = match a.format {
-                wgpu::VertexFormat::Float32x4 => naga::Scalar::F32,
-                wgpu::VertexFormat::Uint32x4 => naga::Scalar::U32,
-                other => panic!("unexpected format {other:?}"),
-            };
-            assert_eq!(
-                inner,
-                &naga::TypeInner::Vector {
-                    size: naga::VectorSize::Quad,
-                    scalar: expected
-                },
-                "{:?}",
-                m.name
-            );
-        }
+        assert_attributes_match(&validated(RasterModel::Phong), "InstanceIn", &attributes);
         // Packing writes what the attributes read.
         let g = GlobalTransform(glam::Affine3A::from_scale_rotation_translation(
             Vec3::new(-1.0, 2.0, 3.0),
@@ -261,62 +267,68 @@ mod tests {
         assert_eq!(INSTANCE_STRIDE, 128);
     }
 
-    /// The vertex buffer's attributes are the `VertexIn` members, location and type, and the
-    /// flat pass reads a vertex at the same word stride as the buffer holds.
+    /// The vertex streams' attributes are the `VertexIn` and `SurfaceIn` members, location and
+    /// type, and the flat pass reads a vertex at the same word stride as the buffer holds.
     #[test]
     fn the_vertex_layout_matches_the_wgsl_vertex_input() {
-        let module = validated(RasterModel::Phong);
-        let (_, ty) = module
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some("VertexIn"))
-            .expect("VertexIn in frame.wgsl");
-        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
-            panic!("VertexIn is not a struct");
-        };
-        let attributes = GpuVertex::attributes();
-        assert_eq!(members.len(), attributes.len());
-        for (m, a) in members.iter().zip(&attributes) {
-            let Some(naga::Binding::Location { location, .. }) = m.binding else {
-                panic!("{:?} has no location", m.name);
-            };
-            assert_eq!(location, a.shader_location, "{:?}", m.name);
-            let size = match a.format {
-                wgpu::VertexFormat::Float32x2 => naga::VectorSize::Bi,
-                wgpu::VertexFormat::Float32x3 => naga::VectorSize::Tri,
-                wgpu::VertexFormat::Float32x4 => naga::VectorSize::Quad,
-                other => panic!("unexpected format {other:?}"),
-            };
-            assert_eq!(
-                module.types[m.ty].inner,
-                naga::TypeInner::Vector {
-                    size,
-                    scalar: naga::Scalar::F32
-                },
-                "{:?}",
-                m.name
-            );
-        }
+        let phong = validated(RasterModel::Phong);
+        assert_attributes_match(&phong, "VertexIn", &GpuVertex::attributes());
+        let surface = GpuSurface::attributes();
+        assert_attributes_match(&phong, "SurfaceIn", &surface);
         let words = module_constant(&validated(RasterModel::Flat), "VERTEX_WORDS");
         assert_eq!(words as u64 * 4, VERTEX_STRIDE);
         // Packing writes what the attributes read, zeros where the mesh has no UVs.
         let mut mesh = radiant_scene::Mesh::cube(1.0);
         mesh.uvs.clear();
         mesh.tangents = None;
-        let v = GpuVertex::of(&mesh, 3);
+        let v = GpuSurface::of(&mesh, 3);
         assert_eq!((v.uv, v.tangent), ([0.0; 2], [0.0; 4]));
         mesh.uvs = vec![glam::Vec2::new(0.25, 0.75); mesh.positions.len()];
         mesh.tangents = Some(vec![
             glam::Vec4::new(1.0, 0.0, 0.0, -1.0);
             mesh.positions.len()
         ]);
-        let v = GpuVertex::of(&mesh, 3);
+        let v = GpuSurface::of(&mesh, 3);
         let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&v));
-        assert_eq!(
-            &words[attributes[2].offset as usize / 4..][..2],
-            &[0.25, 0.75]
-        );
-        assert_eq!(words[attributes[3].offset as usize / 4 + 3], -1.0);
+        assert_eq!(&words[surface[0].offset as usize / 4..][..2], &[0.25, 0.75]);
+        assert_eq!(words[surface[1].offset as usize / 4 + 3], -1.0);
+    }
+
+    /// Each member of the WGSL vertex-input struct `name` has the location and the type of
+    /// the attribute in the same place.
+    fn assert_attributes_match(
+        module: &naga::Module,
+        name: &str,
+        attributes: &[wgpu::VertexAttribute],
+    ) {
+        let (_, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no struct {name} in the WGSL"));
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+            panic!("{name} is not a struct");
+        };
+        assert_eq!(members.len(), attributes.len(), "{name}");
+        for (m, a) in members.iter().zip(attributes) {
+            let Some(naga::Binding::Location { location, .. }) = m.binding else {
+                panic!("{name}.{:?} has no location", m.name);
+            };
+            assert_eq!(location, a.shader_location, "{name}.{:?}", m.name);
+            let (size, scalar) = match a.format {
+                wgpu::VertexFormat::Float32x2 => (naga::VectorSize::Bi, naga::Scalar::F32),
+                wgpu::VertexFormat::Float32x3 => (naga::VectorSize::Tri, naga::Scalar::F32),
+                wgpu::VertexFormat::Float32x4 => (naga::VectorSize::Quad, naga::Scalar::F32),
+                wgpu::VertexFormat::Uint32x4 => (naga::VectorSize::Quad, naga::Scalar::U32),
+                other => panic!("unexpected format {other:?}"),
+            };
+            assert_eq!(
+                module.types[m.ty].inner,
+                naga::TypeInner::Vector { size, scalar },
+                "{name}.{:?}",
+                m.name
+            );
+        }
     }
 
     fn module_constant(module: &naga::Module, name: &str) -> u32 {

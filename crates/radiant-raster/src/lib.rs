@@ -64,6 +64,7 @@ mod cull;
 mod encode;
 mod error;
 mod extract;
+mod fullscreen;
 mod layout;
 pub mod output;
 mod overlay;

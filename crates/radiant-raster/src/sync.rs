@@ -2,7 +2,7 @@
 
 use radiant_scene::{BoundingSphere, Mesh};
 
-use crate::layout::GpuVertex;
+use crate::layout::{GpuSurface, GpuVertex};
 
 /// A GPU buffer with a CPU shadow copy of its contents. [`sync`](Self::sync) writes only the
 /// 256-byte blocks that differ from the shadow, so an unchanged frame writes nothing.
@@ -89,7 +89,11 @@ impl SyncedBuffer {
 /// A mesh on the GPU.
 pub(crate) struct GpuMesh {
     pub generation: u64,
+    /// Positions and normals ([`GpuVertex`]).
     pub vertices: wgpu::Buffer,
+    /// UVs and tangents ([`GpuSurface`]), the stream texture mapping binds.
+    #[allow(dead_code)] // Bound by the texture-mapping pipelines.
+    pub surface: wgpu::Buffer,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
     pub sphere: BoundingSphere,
@@ -138,6 +142,10 @@ pub(crate) fn upload_mesh(
         .map(|i| GpuVertex::of(mesh, i))
         .collect();
     let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertices);
+    let surfaces: Vec<GpuSurface> = (0..mesh.positions.len())
+        .map(|i| GpuSurface::of(mesh, i))
+        .collect();
+    let surface_bytes: &[u8] = bytemuck::cast_slice(&surfaces);
     let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
     let create = |label, usage, bytes: &[u8]| {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -150,6 +158,11 @@ pub(crate) fn upload_mesh(
         buffer
     };
     let storage = wgpu::BufferUsages::STORAGE;
+    let surface = create(
+        "radiant vertex surface",
+        wgpu::BufferUsages::VERTEX,
+        surface_bytes,
+    );
     let vertices = create(
         "radiant vertices",
         wgpu::BufferUsages::VERTEX | storage,
@@ -187,11 +200,13 @@ pub(crate) fn upload_mesh(
             },
         ],
     });
-    let bytes = vertex_bytes.len() as u64 + index_bytes.len() as u64 + extra;
+    let bytes =
+        vertex_bytes.len() as u64 + surface_bytes.len() as u64 + index_bytes.len() as u64 + extra;
     (
         MeshSlot::Ready(GpuMesh {
             generation,
             vertices,
+            surface,
             indices,
             index_count: mesh.indices.len() as u32,
             sphere: mesh.bounding_sphere(),

@@ -65,36 +65,7 @@ impl Presenter {
         let device = &ctx.device;
         let layout = &self.layout;
         let pipeline = self.pipelines.entry(format).or_insert_with(|| {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("radiant present"),
-                source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
-            });
-            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("radiant present"),
-                bind_group_layouts: &[Some(layout)],
-                immediate_size: 0,
-            });
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("radiant present"),
-                layout: Some(&pl),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(format.into())],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            crate::fullscreen::pipeline(device, "radiant present", SOURCE, layout, format.into())
         });
         let curve = match exposure.tone_map {
             ToneMap::Clamp => 0u32,

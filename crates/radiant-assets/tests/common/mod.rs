@@ -1,4 +1,4 @@
-//! What the glTF tests share: where the test data is, and walking it.
+//! What the asset tests share: where the test data is, walking it, and small images.
 
 #![allow(dead_code)] // Each test file uses part of it.
 
@@ -36,4 +36,16 @@ pub fn sample_files(testdata: &Path) -> Vec<PathBuf> {
         }
     }
     all
+}
+
+/// A 2×2 PNG of one colour.
+pub fn png_of(rgba: [u8; 4]) -> Vec<u8> {
+    let img = image::RgbaImage::from_pixel(2, 2, image::Rgba(rgba));
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .unwrap();
+    bytes
 }

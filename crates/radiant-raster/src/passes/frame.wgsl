@@ -1,15 +1,19 @@
 // Shared by every raster pass, after radiant-shading's WGSL and before the pass's own file:
 // the frame's bindings, the per-instance vertex input, and the light loop.
 
-// Floats per mesh vertex in the vertex buffer (`GpuVertex`): position, normal, UV, tangent.
-const VERTEX_WORDS: u32 = 12u;
+// Floats per mesh vertex in the first vertex stream (`GpuVertex`): position, then normal.
+const VERTEX_WORDS: u32 = 6u;
 
-// One mesh vertex (`GpuVertex`). The UV and the tangent (handedness in w) are zero where the
-// mesh has none; a zero tangent makes rd_frame_from_normal_tangent fall back to the normal's
-// own frame.
+// One mesh vertex (`GpuVertex`), as every pass reads it.
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
+}
+
+// The second vertex stream (`GpuSurface`), for the passes that map textures: the UV and the
+// tangent (handedness in w), zero where the mesh has none (a zero tangent makes
+// rd_frame_from_normal_tangent fall back to the normal's own frame).
+struct SurfaceIn {
     @location(10) uv: vec2<f32>,
     @location(11) tangent: vec4<f32>,
 }
