@@ -98,7 +98,7 @@ impl Encoder<'_> {
                     pass.set_vertex_buffer(0, instances);
                     pass.draw(0..gpu.index_count, 0..range.len() as u32);
                 } else {
-                    pass.set_vertex_buffer(0, gpu.vertices.slice(..));
+                    pass.set_vertex_buffer(0, gpu.vertices.slice(..gpu.surface_offset));
                     pass.set_vertex_buffer(1, instances);
                     pass.set_index_buffer(gpu.indices.slice(..), wgpu::IndexFormat::Uint32);
                     pass.draw_indexed(0..gpu.index_count, 0, 0..range.len() as u32);

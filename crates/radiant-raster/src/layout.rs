@@ -123,8 +123,7 @@ impl GpuVertex {
 
 /// What texture mapping adds to a vertex, in a second stream beside [`GpuVertex`]: the vertex
 /// input `SurfaceIn` in `passes/frame.wgsl`. A pass that samples no texture binds only the
-/// first stream, so it fetches 24 bytes a vertex, not 48 (measured in `bench raster`: see
-/// ARCHITECTURE.md).
+/// first stream, so it fetches 24 bytes a vertex, not 48.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub(crate) struct GpuSurface {

@@ -89,11 +89,12 @@ impl SyncedBuffer {
 /// A mesh on the GPU.
 pub(crate) struct GpuMesh {
     pub generation: u64,
-    /// Positions and normals ([`GpuVertex`]).
+    /// Both vertex streams in one buffer: positions and normals ([`GpuVertex`]) from 0 to
+    /// `surface_offset`, then UVs and tangents ([`GpuSurface`]), the stream texture mapping
+    /// binds. One allocation per mesh keeps a mesh's vertex data together.
     pub vertices: wgpu::Buffer,
-    /// UVs and tangents ([`GpuSurface`]), the stream texture mapping binds.
-    #[allow(dead_code)] // Bound by the texture-mapping pipelines.
-    pub surface: wgpu::Buffer,
+    /// Where the second stream starts, in bytes (the first stream's length).
+    pub surface_offset: u64,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
     pub sphere: BoundingSphere,
@@ -158,16 +159,12 @@ pub(crate) fn upload_mesh(
         buffer
     };
     let storage = wgpu::BufferUsages::STORAGE;
-    let surface = create(
-        "radiant vertex surface",
-        wgpu::BufferUsages::VERTEX,
-        surface_bytes,
-    );
     let vertices = create(
         "radiant vertices",
         wgpu::BufferUsages::VERTEX | storage,
-        vertex_bytes,
+        &[vertex_bytes, surface_bytes].concat(),
     );
+    let surface_offset = vertex_bytes.len() as u64;
     let (indices, index_storage, extra) = if separate_index_storage {
         let i = create("radiant indices", wgpu::BufferUsages::INDEX, index_bytes);
         let s = create("radiant index storage", storage, index_bytes);
@@ -189,7 +186,11 @@ pub(crate) fn upload_mesh(
         entries: &[
             wgpu::BindGroupEntry {
                 binding: 0,
-                resource: vertices.as_entire_binding(),
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &vertices,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(surface_offset),
+                }),
             },
             wgpu::BindGroupEntry {
                 binding: 1,
@@ -206,7 +207,7 @@ pub(crate) fn upload_mesh(
         MeshSlot::Ready(GpuMesh {
             generation,
             vertices,
-            surface,
+            surface_offset,
             indices,
             index_count: mesh.indices.len() as u32,
             sphere: mesh.bounding_sphere(),
