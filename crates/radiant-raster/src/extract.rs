@@ -16,6 +16,7 @@ use crate::error::RenderError;
 use crate::layout::FrameUniform;
 use crate::passes::RasterModel;
 use crate::renderer::RenderSettings;
+use crate::stats::{Invalid, Problem};
 
 /// One view of the scene: where it is seen from and what it sees. The camera's view today; a
 /// light's shadow view or another offscreen target is another `View` through the same stages.
@@ -85,26 +86,23 @@ pub(crate) struct DrawItem {
 /// Entities per model that never reach a view: hidden by [`Visible`].
 pub(crate) type Hidden = HashMap<RasterModel, usize>;
 
-/// Problems worth a line each in [`FrameStats::invalid`](crate::FrameStats::invalid), counted.
+/// The problems met so far, each with its count, for [`FrameStats::invalid`](crate::FrameStats::invalid).
 #[derive(Default)]
-pub(crate) struct Problems(BTreeMap<String, usize>);
+pub(crate) struct Problems(Vec<Invalid>);
 
 impl Problems {
-    pub(crate) fn add(&mut self, what: String) {
-        *self.0.entry(what).or_default() += 1;
+    pub(crate) fn add(&mut self, problem: Problem) {
+        match self.0.iter_mut().find(|i| i.problem == problem) {
+            Some(i) => i.entities += 1,
+            None => self.0.push(Invalid {
+                problem,
+                entities: 1,
+            }),
+        }
     }
 
-    pub(crate) fn into_lines(self) -> Vec<String> {
+    pub(crate) fn into_list(self) -> Vec<Invalid> {
         self.0
-            .into_iter()
-            .map(|(what, n)| {
-                if n > 1 {
-                    format!("{what} ({n} entities)")
-                } else {
-                    what
-                }
-            })
-            .collect()
     }
 }
 
@@ -162,17 +160,13 @@ pub(crate) fn extract(
             continue;
         }
         if !assets.meshes().contains(*mesh) {
-            frame
-                .problems
-                .add(format!("{mesh:?}: the mesh is not in the store"));
+            frame.problems.add(Problem::MissingMesh(*mesh));
             continue;
         }
         let index = match material {
             None => 0,
             Some(h) => material_index.get(h).copied().unwrap_or_else(|| {
-                frame.problems.add(format!(
-                    "{h:?}: the material is not in the store; drawn with the default material"
-                ));
+                frame.problems.add(Problem::MissingMaterial(*h));
                 0
             }),
         };

@@ -84,7 +84,9 @@ pub use output::{Exposure, ToneMap};
 pub use overlay::{OverlayStats, Rect};
 pub use passes::{DEPTH_FORMAT, HDR_FORMAT};
 pub use renderer::{RAY_TRACED_STAND_IN_REASON, RenderSettings, Renderer};
-pub use stats::{FrameStats, PassStats, PassTimes, SkipReason, Substitution, Timing, Uploads};
+pub use stats::{
+    FrameStats, Invalid, PassStats, PassTimes, Problem, SkipReason, Substitution, Timing, Uploads,
+};
 pub use target::RenderTarget;
 /// Helpers for GPU tests: a renderer or a skip, image comparisons against references. Behind
 /// the `testing` feature, which only test builds enable.

@@ -9,7 +9,7 @@ use radiant_scene::{Handle, Mesh, RenderAssets};
 use crate::extract::{DrawItem, FrameData, Problems};
 use crate::layout::{FrameUniform, INSTANCE_STRIDE, InstanceData};
 use crate::passes::Layouts;
-use crate::stats::Uploads;
+use crate::stats::{Problem, Uploads};
 use crate::sync::{GpuMesh, MeshSlot, SyncedBuffer, upload_mesh};
 
 /// The GPU copies of every mesh drawn so far, by handle.
@@ -64,7 +64,10 @@ impl MeshCache {
                 self.slots.insert(item.mesh, slot);
             }
             if let Some(MeshSlot::Invalid { error, .. }) = self.slots.get(&item.mesh) {
-                problems.add(format!("{:?}: {error}", item.mesh));
+                problems.add(Problem::InvalidMesh {
+                    mesh: item.mesh,
+                    error: error.clone(),
+                });
             }
         }
     }

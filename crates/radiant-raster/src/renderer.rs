@@ -280,7 +280,7 @@ impl Renderer {
             visible_entities: camera_view.drawn(),
             culled_entities: camera_view.culled(),
             hidden_entities: frame.hidden.values().sum(),
-            invalid: frame.problems.into_lines(),
+            invalid: frame.problems.into_list(),
             lights: frame.lights.count as usize,
             uploads,
             timing: self.timer.timing(),

@@ -3,7 +3,7 @@
 use std::fmt;
 use std::time::Duration;
 
-use radiant_scene::Shading;
+use radiant_scene::{Handle, Material, Mesh, MeshError, Shading};
 
 /// How pass times were measured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -116,6 +116,55 @@ pub struct Substitution {
     pub reason: &'static str,
 }
 
+/// Something wrong with what an entity names, found while drawing it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Problem {
+    /// Its mesh handle names no mesh in the store: it is not drawn.
+    MissingMesh(Handle<Mesh>),
+    /// Its mesh failed validation: it is not drawn until the mesh changes.
+    InvalidMesh {
+        /// The mesh.
+        mesh: Handle<Mesh>,
+        /// What is wrong with it.
+        error: MeshError,
+    },
+    /// Its material handle names no material in the store: it is drawn with
+    /// [`Material::default`].
+    MissingMaterial(Handle<Material>),
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Problem::MissingMesh(h) => write!(f, "{h:?}: the mesh is not in the store"),
+            Problem::InvalidMesh { mesh, error } => write!(f, "{mesh:?}: {error}"),
+            Problem::MissingMaterial(h) => write!(
+                f,
+                "{h:?}: the material is not in the store; drawn with the default material"
+            ),
+        }
+    }
+}
+
+/// One [`Problem`] and how many entities had it this frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Invalid {
+    /// What was wrong.
+    pub problem: Problem,
+    /// How many entities.
+    pub entities: usize,
+}
+
+impl fmt::Display for Invalid {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.problem)?;
+        if self.entities > 1 {
+            write!(f, " ({} entities)", self.entities)?;
+        }
+        Ok(())
+    }
+}
+
 /// Bytes written to the GPU this frame, by kind.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct Uploads {
@@ -161,9 +210,9 @@ pub struct FrameStats {
     pub culled_entities: usize,
     /// Entities hidden by `Visible(false)`.
     pub hidden_entities: usize,
-    /// Entities not drawn because their mesh or material is missing or invalid, with the
-    /// reason (one line per distinct problem).
-    pub invalid: Vec<String>,
+    /// Entities whose mesh or material is missing or invalid: one entry per distinct problem,
+    /// in the order first met.
+    pub invalid: Vec<Invalid>,
     /// Point, spot and directional lights in the frame.
     pub lights: usize,
     /// Data written to the GPU.

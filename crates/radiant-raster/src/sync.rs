@@ -1,6 +1,6 @@
 //! Keeping GPU buffers in step with the world, uploading only what changed.
 
-use radiant_scene::{BoundingSphere, Mesh};
+use radiant_scene::{BoundingSphere, Mesh, MeshError};
 
 use crate::layout::{GpuSurface, GpuVertex};
 
@@ -108,7 +108,7 @@ pub(crate) enum MeshSlot {
     /// The mesh at this generation failed validation; it is not drawn until it changes.
     Invalid {
         generation: u64,
-        error: String,
+        error: MeshError,
     },
 }
 
@@ -134,7 +134,7 @@ pub(crate) fn upload_mesh(
         return (
             MeshSlot::Invalid {
                 generation,
-                error: e.to_string(),
+                error: e,
             },
             0,
         );

@@ -253,7 +253,14 @@ impl GpuTimer {
                         passes,
                     }
                 }
-                _ => PassTimes {
+                // A frame with nothing to draw ran no timed pass.
+                Some(_) => PassTimes {
+                    frame: frame.number,
+                    timing: Timing::GpuTimestamps,
+                    passes: Vec::new(),
+                    total: Duration::ZERO,
+                },
+                None => PassTimes {
                     frame: frame.number,
                     timing: Timing::CpuClock,
                     total: done_at.saturating_duration_since(frame.submitted),

@@ -140,6 +140,14 @@ fn skips_what_the_scene_does_not_need() {
     );
     assert!(stats.passes.is_empty());
     assert_eq!(rgb(&img, 10, 10), Vec3::new(0.25, 0.5, 1.0));
+    // Its times say so, measured the renderer's way.
+    let times = r
+        .finish()
+        .expect("finish")
+        .expect("the empty frame was timed");
+    assert_eq!(times.frame, stats.frame);
+    assert_eq!(times.timing, stats.timing);
+    assert!(times.passes.is_empty());
 }
 
 /// A frame never waits for the GPU, so its own pass times are not in its stats: they come with
@@ -374,7 +382,14 @@ fn bad_meshes_are_reported_not_drawn_and_never_panic() {
     println!("{stats}");
     assert_eq!(stats.visible_entities, 2);
     assert_eq!(stats.invalid.len(), 4, "{:#?}", stats.invalid);
-    let all = stats.invalid.join("\n");
+    let all: Vec<String> = stats.invalid.iter().map(|i| i.to_string()).collect();
+    let all = all.join("\n");
+    assert!(
+        stats.invalid.iter().any(|i| i.problem
+            == radiant_raster::Problem::MissingMaterial(missing_material)
+            && i.entities == 1),
+        "the missing material is named by handle: {all}"
+    );
     assert!(all.contains("vertex 9999"), "{all}");
     assert!(all.contains("position of vertex 3 is not finite"), "{all}");
     assert!(all.contains("the mesh is empty"), "{all}");

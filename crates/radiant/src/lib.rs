@@ -47,9 +47,9 @@ pub use radiant_assets::{
     Model, ModelInstance, PathError, SceneAsset, SceneInstance, Texture, WatchError,
 };
 pub use radiant_raster::{
-    AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, PassStats, RenderError,
-    RenderSettings, RenderTarget, SkipReason, Substitution, Timing, ToneMap, Uploads,
-    list_adapters, output,
+    AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, Invalid, PassStats, PassTimes,
+    Problem, RenderError, RenderSettings, RenderTarget, SkipReason, Substitution, Timing, ToneMap,
+    Uploads, list_adapters, output,
 };
 pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
 
