@@ -288,7 +288,7 @@ impl fmt::Display for FrameStats {
             )?;
         }
         for i in &self.invalid {
-            writeln!(f, "  not drawn: {i}")?;
+            writeln!(f, "  problem: {i}")?;
         }
         let u = &self.uploads;
         write!(
