@@ -31,7 +31,11 @@ pub fn renderer_or_skip(test: &str) -> Option<Renderer> {
             if std::env::var("RADIANT_REQUIRE_GPU").as_deref() == Ok("1") {
                 panic!("{test}: RADIANT_REQUIRE_GPU=1 but no GPU device could be made: {e}");
             }
-            eprintln!(
+            // Straight to the stream, past the test harness's capture, so that the skip is
+            // seen in a plain `cargo test`.
+            use std::io::Write as _;
+            let _ = writeln!(
+                std::io::stderr(),
                 "{test}: SKIPPED, no GPU device ({e}); set RADIANT_REQUIRE_GPU=1 to make this a failure"
             );
             None
