@@ -53,6 +53,14 @@ pub fn run(opts: &Options, max_renders: Option<u64>) -> Result<(), String> {
             loaded
                 .server
                 .update_until_idle(&mut loaded.world, Duration::from_secs(30));
+            // The scene may have gained or lost its own lights: the rig follows the rule.
+            if let Some(note) = radiant::relight(
+                &mut loaded.world,
+                &loaded.server.store.materials,
+                opts.load.default_lights,
+            ) {
+                println!("{note}");
+            }
             match render_once(&mut renderer, &mut loaded, opts) {
                 Ok(image) => {
                     save(&image, opts)?;

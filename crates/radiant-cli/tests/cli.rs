@@ -181,6 +181,59 @@ fn watch_rerenders_after_a_change_and_reports_errors() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A watched scene that gains a light of its own loses the default rig, as a fresh load would
+/// give it.
+#[test]
+fn watch_removes_the_default_rig_once_the_scene_has_lights() {
+    use std::io::{BufRead, BufReader};
+    let dir = TempDir::new("watch-rig");
+    let ball = "[[entities]]\nmesh = { shape = \"icosphere\", level = 2 }\n";
+    let scene = dir.write("s.toml", ball);
+    let out_png = dir.0.join("out.png");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_radiant"))
+        .args([
+            "watch",
+            &scene,
+            "--backend",
+            "cpu",
+            "--width",
+            "16",
+            "--height",
+            "12",
+            "-o",
+            out_png.to_str().unwrap(),
+            "--max-renders",
+            "2",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    let mut seen = Vec::new();
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        seen.push(line.clone());
+        if line.starts_with("watching") {
+            break;
+        }
+    }
+    dir.write(
+        "s.toml",
+        &format!("[[lights]]\ntype = \"point\"\nposition = [0, 3, 3]\nintensity = 10\n\n{ball}"),
+    );
+    for line in lines {
+        seen.push(line.unwrap());
+    }
+    let status = child.wait().unwrap();
+    let all = seen.join("\n");
+    assert!(status.success(), "{all}");
+    assert!(all.contains("added a default rig"), "{all}");
+    assert!(
+        all.contains("lit by its own 1 punctual light now: removed the default rig"),
+        "{all}"
+    );
+}
+
 #[test]
 fn a_closed_stdout_ends_the_program_quietly() {
     // `radiant inspect | head -1`, with the reader gone before the first line is written.

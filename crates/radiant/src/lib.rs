@@ -68,7 +68,8 @@ mod framing;
 mod loader;
 pub use framing::{camera_or_framed, frame_bounds};
 pub use loader::{
-    DefaultLights, LOAD_TIMEOUT, LoadError, LoadOptions, LoadedWorld, SceneLights, load_world,
+    DefaultLights, DefaultRig, LOAD_TIMEOUT, LoadError, LoadOptions, LoadedWorld, SceneLights,
+    load_world, relight,
 };
 
 /// The crates behind the facade, for everything it does not re-export.

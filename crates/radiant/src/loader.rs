@@ -99,6 +99,7 @@ impl SceneLights {
         fn shining<T: hecs::Component>(world: &World) -> usize {
             world
                 .query::<(&T, Option<&Visible>)>()
+                .without::<&DefaultRig>()
                 .iter()
                 .filter(|(_, v)| v.is_none_or(|v| v.0))
                 .count()
@@ -154,18 +155,78 @@ impl std::fmt::Display for SceneLights {
 const RIG: &str =
     "a key directional light (E = π, from θ 40°, φ 60°) and ambient light (La = 0.15)";
 
+/// Marks the entities of the default light rig, so that the rule never counts them as the
+/// scene's own lights and [`relight`] can take them away again.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DefaultRig;
+
+fn spawn_rig(world: &mut World) {
+    world.spawn((
+        DefaultRig,
+        DirectionalLight::from_angles(
+            Vec3::splat(std::f32::consts::PI),
+            40f32.to_radians(),
+            60f32.to_radians(),
+        ),
+    ));
+    world.spawn((
+        DefaultRig,
+        AmbientLight {
+            radiance: Vec3::splat(0.15),
+        },
+    ));
+}
+
+/// Applies the default-rig rule again to a world whose lights may have changed (a scene
+/// reloaded with lights added or removed): adds the rig if `mode` now wants it and it is not
+/// there, and takes it away if `mode` no longer wants it. Returns what it did, for the user,
+/// or `None` if nothing changed.
+///
+/// ```
+/// use radiant::{DefaultLights, DefaultRig, PointLight, relight};
+/// let mut world = hecs::World::new();
+/// let materials = radiant::Assets::new();
+/// assert!(relight(&mut world, &materials, DefaultLights::Auto).is_some(), "no light: rig added");
+/// world.spawn((PointLight::new(10.0),));
+/// assert!(relight(&mut world, &materials, DefaultLights::Auto).is_some(), "lit: rig removed");
+/// assert_eq!(world.query::<&DefaultRig>().iter().count(), 0);
+/// ```
+pub fn relight(
+    world: &mut World,
+    materials: &Assets<Material>,
+    mode: DefaultLights,
+) -> Option<String> {
+    let lights = SceneLights::of(world, materials);
+    let rig: Vec<Entity> = world
+        .query::<(Entity, &DefaultRig)>()
+        .iter()
+        .map(|(e, _)| e)
+        .collect();
+    let wanted = mode.applies(lights);
+    let present = !rig.is_empty();
+    if wanted == present {
+        return None;
+    }
+    if wanted {
+        spawn_rig(world);
+        Some(format!(
+            "the scene has no lights now: added the default rig, {RIG}"
+        ))
+    } else {
+        for e in rig {
+            let _ = world.despawn(e);
+        }
+        Some(format!(
+            "the scene is lit by its own {lights} now: removed the default rig"
+        ))
+    }
+}
+
 /// Adds the default rig to `world` if `mode` says so for its `lights`, and says which case
 /// applied.
 fn light_world(world: &mut World, lights: SceneLights, mode: DefaultLights) -> String {
     if mode.applies(lights) {
-        world.spawn((DirectionalLight::from_angles(
-            Vec3::splat(std::f32::consts::PI),
-            40f32.to_radians(),
-            60f32.to_radians(),
-        ),));
-        world.spawn((AmbientLight {
-            radiance: Vec3::splat(0.15),
-        },));
+        spawn_rig(world);
     }
     match (mode, lights.is_empty()) {
         (DefaultLights::Auto, true) => {
