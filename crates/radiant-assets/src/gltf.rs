@@ -31,6 +31,36 @@ pub struct GltfError {
     pub json_path: Option<String>,
     /// What is wrong.
     pub cause: String,
+    /// A file the glTF references that could not be read (one that is missing, say), so that
+    /// a watcher can wait for it to appear.
+    pub unreadable: Option<PathBuf>,
+}
+
+/// Why a URI could not be read: the cause, and the file it named, if it names one.
+pub(crate) struct UriError {
+    pub cause: String,
+    pub unreadable: Option<PathBuf>,
+}
+
+impl From<&str> for UriError {
+    fn from(cause: &str) -> Self {
+        Self {
+            cause: cause.to_string(),
+            unreadable: None,
+        }
+    }
+}
+
+impl UriError {
+    /// The glTF error for this URI of `file`, at `json_path`.
+    pub(crate) fn at(self, file: &Path, json_path: Option<String>) -> GltfError {
+        GltfError {
+            file: file.to_path_buf(),
+            json_path,
+            cause: self.cause,
+            unreadable: self.unreadable,
+        }
+    }
 }
 
 /// A parsed glTF document with its buffers loaded.
@@ -56,6 +86,7 @@ impl GltfFile {
             file: self.path.clone(),
             json_path: json_path.into(),
             cause: cause.into(),
+            unreadable: None,
         }
     }
 
@@ -75,6 +106,7 @@ impl GltfFile {
             file: path.to_path_buf(),
             json_path,
             cause,
+            unreadable: None,
         };
         let real = roots
             .confine(path, &path.display().to_string())
@@ -114,7 +146,7 @@ impl GltfFile {
                 })?,
                 gltf::buffer::Source::Uri(uri) => {
                     let (data, file) =
-                        read_uri(roots, base, uri).map_err(|e| err(jp.clone(), e))?;
+                        read_uri(roots, base, uri).map_err(|e| e.at(path, jp.clone()))?;
                     dependencies.extend(file);
                     data
                 }
@@ -570,7 +602,7 @@ pub(crate) fn read_uri(
     roots: &AssetRoots,
     base: &Path,
     uri: &str,
-) -> Result<(Vec<u8>, Option<PathBuf>), String> {
+) -> Result<(Vec<u8>, Option<PathBuf>), UriError> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, data) = rest
             .split_once(";base64,")
@@ -578,11 +610,22 @@ pub(crate) fn read_uri(
         return base64::engine::general_purpose::STANDARD
             .decode(data)
             .map(|bytes| (bytes, None))
-            .map_err(|e| format!("its data URI is not valid base64: {e}"));
+            .map_err(|e| UriError {
+                cause: format!("its data URI is not valid base64: {e}"),
+                unreadable: None,
+            });
     }
-    let path = roots.resolve_uri(base, uri).map_err(|e| e.to_string())?;
-    let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    Ok((bytes, Some(path)))
+    let path = roots.resolve_uri(base, uri).map_err(|e| UriError {
+        cause: e.to_string(),
+        unreadable: None,
+    })?;
+    match std::fs::read(&path) {
+        Ok(bytes) => Ok((bytes, Some(path))),
+        Err(e) => Err(UriError {
+            cause: format!("cannot read {}: {e}", path.display()),
+            unreadable: Some(path),
+        }),
+    }
 }
 
 /// The triangles of a glTF file's scene in world space, merged into one mesh, as the

@@ -164,6 +164,7 @@ impl Model {
             file: path.to_path_buf(),
             json_path: jp,
             cause,
+            unreadable: None,
         };
         for ext in file.document.extensions_required() {
             if !SUPPORTED_EXTENSIONS.contains(&ext) {
@@ -231,8 +232,9 @@ impl Model {
                     data[view.offset()..end].to_vec()
                 }
                 gltf::image::Source::Uri { uri, .. } => {
-                    let (bytes, path) = read_uri(&file.roots, &base, uri)
-                        .map_err(|e| err(Some(format!("images[{}]", image.index())), e))?;
+                    let (bytes, path) = read_uri(&file.roots, &base, uri).map_err(|e| {
+                        e.at(&file.path, Some(format!("images[{}]", image.index())))
+                    })?;
                     dependencies.extend(path);
                     bytes
                 }

@@ -40,6 +40,7 @@ use radiant_scene::{
 
 use crate::AssetStore;
 use crate::error::{AssetError, WatchError};
+use crate::gltf::GltfError;
 use crate::model::{MaterialTextures, Model, TextureRef};
 use crate::paths::{AssetRoots, PathError, normalize};
 use crate::texture::{ColorSpace, Sampler, Texture, load_texture};
@@ -507,6 +508,15 @@ impl AssetServer {
                 }
                 Err(error) => {
                     status.error = Some(error.clone());
+                    // A file the model needs but could not read (not there yet, say): its
+                    // arrival retries the load.
+                    if let AssetError::Model(GltfError {
+                        unreadable: Some(missing),
+                        ..
+                    }) = &error
+                    {
+                        self.watch_dependency(done.key, missing);
+                    }
                     events.push(AssetEvent {
                         path: done.path,
                         kind: AssetEventKind::Failed {
@@ -521,6 +531,15 @@ impl AssetServer {
         }
         self.sync_instances(world);
         events
+    }
+
+    /// Makes an event on `path` reload the asset `key`.
+    fn watch_dependency(&self, key: Key, path: &Path) {
+        let mut index = self.index.lock().unwrap_or_else(|e| e.into_inner());
+        let keys = index.by_path.entry(normalize(path)).or_default();
+        if !keys.contains(&key) {
+            keys.push(key);
+        }
     }
 
     /// Refuses a scene file whose `model = …` paths leave the approved folders, naming the
@@ -576,15 +595,8 @@ impl AssetServer {
             }
             (Key::Model(h), Loaded::Model(model)) => {
                 // Watch the model's buffers and images too.
-                {
-                    let mut index = self.index.lock().unwrap_or_else(|e| e.into_inner());
-                    for dep in &model.dependencies {
-                        let dep = normalize(dep);
-                        let keys = index.by_path.entry(dep).or_default();
-                        if !keys.contains(&key) {
-                            keys.push(key);
-                        }
-                    }
+                for dep in &model.dependencies {
+                    self.watch_dependency(key, dep);
                 }
                 let store = &mut self.store;
                 let parts = self.models.entry(h).or_insert_with(|| ModelParts {

@@ -622,3 +622,42 @@ fn a_textured_models_material_names_its_stored_texture() {
     assert_eq!(again, handle, "the texture keeps its handle");
     assert_eq!(server.store.textures.len(), 1, "replaced, not added");
 }
+
+/// A model whose first load fails because a file it references is missing loads once that
+/// file appears, without touching the model itself.
+#[test]
+fn a_missing_bin_that_appears_later_loads_its_model() {
+    let dir = TempDir::new("late-bin");
+    write_triangle_gltf(&dir.0, 1.5);
+    let bin = std::fs::read(dir.0.join("tri.bin")).unwrap();
+    std::fs::remove_file(dir.0.join("tri.bin")).unwrap();
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let mut world = World::new();
+    let model = server.load_model("tri.gltf");
+    server.spawn_model(&mut world, model, Transform::IDENTITY);
+    let events = wait(&mut server, &mut world, |_, ev| {
+        ev.iter()
+            .any(|e| matches!(e.kind, AssetEventKind::Failed { .. }))
+    });
+    let failed = events
+        .iter()
+        .find_map(|e| match &e.kind {
+            AssetEventKind::Failed { error, .. } => Some(error.to_string()),
+            _ => None,
+        })
+        .unwrap();
+    assert!(failed.contains("tri.bin"), "{failed}");
+    std::fs::write(dir.0.join("tri.bin"), &bin).unwrap();
+    wait(&mut server, &mut world, |w, _| {
+        w.query::<&Handle<radiant_scene::Mesh>>()
+            .iter()
+            .next()
+            .is_some()
+    });
+    let z = world
+        .query::<&Handle<radiant_scene::Mesh>>()
+        .iter()
+        .find_map(|h| server.store.meshes.get(*h).map(|m| m.positions[0].z));
+    assert_eq!(z, Some(1.5));
+}
