@@ -89,6 +89,7 @@ impl SceneMapping {
         let mut applied = Applied::default();
         self.sync_materials(scene, materials);
         let mut seen: HashSet<String> = HashSet::new();
+        let mut variants_used: HashSet<(Handle<Material>, Lobe)> = HashSet::new();
 
         self.camera = scene.camera.as_ref().map(|c| {
             let e = self.upsert(
@@ -131,7 +132,7 @@ impl SceneMapping {
                 .as_ref()
                 .and_then(|n| self.materials.get(n))
                 .copied();
-            let material = named.map(|h| self.with_lobe(h, lobe, materials));
+            let material = named.map(|h| self.with_lobe(h, lobe, materials, &mut variants_used));
             match &ent.geometry {
                 SceneGeometry::Shape(shape) => {
                     if world.remove_one::<ModelSource>(e).is_ok() {
@@ -142,7 +143,7 @@ impl SceneMapping {
                         Some(m) => m,
                         None => {
                             let default = self.default_material(materials);
-                            self.with_lobe(default, lobe, materials)
+                            self.with_lobe(default, lobe, materials, &mut variants_used)
                         }
                     };
                     set(world, e, mesh);
@@ -169,6 +170,16 @@ impl SceneMapping {
             }
             self.entities.push(e);
         }
+        // Variants no entity asks for any more (it changed its shading model, or its material
+        // now has that lobe itself) leave the store.
+        self.variants.retain(|key, &mut v| {
+            let keep = variants_used.contains(key);
+            if !keep {
+                materials.remove(v);
+            }
+            keep
+        });
+
         // Parents within the scene, or the root.
         for (i, ent) in scene.entities.iter().enumerate() {
             let parent = ent.parent.and_then(|p| self.entities.get(p).copied());
@@ -251,12 +262,14 @@ impl SceneMapping {
             .get_or_insert_with(|| materials.insert(Material::default()))
     }
 
-    /// `base`, or the variant of it with `lobe` (kept equal to `base` in everything else).
+    /// `base`, or the variant of it with `lobe` (kept equal to `base` in everything else),
+    /// noted in `used`.
     fn with_lobe(
         &mut self,
         base: Handle<Material>,
         lobe: Option<Lobe>,
         materials: &mut Assets<Material>,
+        used: &mut HashSet<(Handle<Material>, Lobe)>,
     ) -> Handle<Material> {
         let (Some(lobe), Some(m)) = (lobe, materials.get(base).copied()) else {
             return base;
@@ -264,6 +277,7 @@ impl SceneMapping {
         if m.lobe == lobe {
             return base;
         }
+        used.insert((base, lobe));
         let want = m.with_lobe(lobe);
         match self.variants.get(&(base, lobe)) {
             Some(&v) => {
@@ -423,5 +437,64 @@ mod tests {
         let spawned = s.spawn(&mut fresh, &mut meshes, &mut materials);
         assert!(fresh.get::<&Parent>(spawned.entities[0]).is_err());
         assert!(fresh.get::<&Parent>(spawned.lights[0]).is_err());
+    }
+
+    /// A variant lives while an entity asks for it: switching the entity back, or giving the
+    /// base material the lobe itself, takes the variant out of the store.
+    #[test]
+    fn lobe_variants_leave_the_store_when_no_entity_needs_them() {
+        let text = |material_lobe: &str, shading: &str| {
+            scene(&format!(
+                "[materials.paint]\nkd = 0.5\nlobe = \"{material_lobe}\"\n\n\
+                 [[entities]]\nmesh = {{ shape = \"cube\" }}\nmaterial = \"paint\"\nshading = \"{shading}\"\n"
+            ))
+        };
+        let (mut world, mut meshes, mut materials) =
+            (World::new(), Assets::default(), Assets::default());
+        let mut mapping = SceneMapping::default();
+        mapping.apply(
+            &text("phong", "blinn-phong"),
+            &mut world,
+            &mut meshes,
+            &mut materials,
+            None,
+        );
+        assert_eq!(materials.len(), 2, "the paint and its Blinn-Phong variant");
+        let e = mapping.spawned().entities[0];
+        let variant = *world.get::<&Handle<Material>>(e).unwrap();
+        assert_eq!(materials.get(variant).unwrap().lobe, Lobe::BlinnPhong);
+
+        mapping.apply(
+            &text("phong", "phong"),
+            &mut world,
+            &mut meshes,
+            &mut materials,
+            None,
+        );
+        assert_eq!(materials.len(), 1, "back to Phong: the variant is gone");
+        assert!(materials.get(variant).is_none());
+
+        mapping.apply(
+            &text("phong", "blinn-phong"),
+            &mut world,
+            &mut meshes,
+            &mut materials,
+            None,
+        );
+        assert_eq!(materials.len(), 2);
+        mapping.apply(
+            &text("blinn-phong", "blinn-phong"),
+            &mut world,
+            &mut meshes,
+            &mut materials,
+            None,
+        );
+        assert_eq!(
+            materials.len(),
+            1,
+            "the paint has the lobe itself: no variant"
+        );
+        let paint = mapping.spawned().materials["paint"];
+        assert_eq!(*world.get::<&Handle<Material>>(e).unwrap(), paint);
     }
 }
