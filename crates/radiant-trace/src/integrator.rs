@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 use radiant_scene::{Shading, WorldLight};
-use radiant_shading::{Bsdf, ShadingFrame, Surface, incident, sanitize, shade};
+use radiant_shading::{Bsdf, Surface, incident, sanitize, shade};
 
 use crate::ray::{ErrPoint, Ray, spawn_ray, spawn_ray_between, spawn_ray_to};
 use crate::sampling::{Rng, power_heuristic, triangle_point};
@@ -244,7 +244,7 @@ impl Whitted<'_> {
             n_sh,
             wo,
         };
-        let bsdf = Bsdf::new(m, ShadingFrame::from_normal(n_sh), n_geo, it.front);
+        let bsdf = Bsdf::new(m, it.frame(n_sh), n_geo, it.front);
         l += direct_delta(scene, &bsdf, &sp, counts, false);
         if depth >= self.settings.max_depth {
             return l;
@@ -322,7 +322,7 @@ impl PathTracer<'_> {
             }
             let wo = -ray.d.normalize();
             let (n_geo, n_sh) = facing(&it);
-            let bsdf = Bsdf::new(m, ShadingFrame::from_normal(n_sh), n_geo, it.front);
+            let bsdf = Bsdf::new(m, it.frame(n_sh), n_geo, it.front);
             if bsdf.is_black() {
                 break;
             }

@@ -11,12 +11,14 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use glam::{Affine3A, Mat3, Vec3};
+use glam::{Affine3A, Mat3, Vec3, Vec4};
 use hecs::{Entity, World};
 use radiant_scene::{
     GlobalTransform, Handle, LightSet, Lobe, Material, Mesh, RenderAssets, Shading, Visible,
     collect_lights,
 };
+
+use radiant_shading::ShadingFrame;
 
 use crate::bvh::{Bvh, PrimBounds};
 use crate::ray::{ErrPoint, Ray, gamma};
@@ -141,6 +143,20 @@ pub struct Interaction {
     pub corners: [Vec3; 3],
     /// The vertices' world normals.
     pub vertex_normals: [Vec3; 3],
+    /// The interpolated world tangent (xyz, handedness in w), where the mesh has tangents;
+    /// the BSDF's shading frame follows it (see `radiant_shading::ShadingFrame`).
+    pub tangent: Option<Vec4>,
+}
+
+impl Interaction {
+    /// The shading frame around `n` (the shading normal on the side being shaded): the
+    /// mesh's tangent where it has one, otherwise any frame around `n`.
+    pub fn frame(&self, n: Vec3) -> ShadingFrame {
+        match self.tangent {
+            Some(t) => ShadingFrame::from_normal_tangent(n, t),
+            None => ShadingFrame::from_normal(n),
+        }
+    }
 }
 
 /// Keeps the traced scene between frames: each mesh's BLAS (by generation), each entity's
@@ -654,10 +670,26 @@ impl TraceScene {
             // from behind; bring it to the front side.
             ns = (ns - ng * (1.0001 * ns.dot(ng))).normalize_or(ng);
         }
+        // Tangents are directions in the surface: they transform as vectors, and a mirroring
+        // transform flips the handedness.
+        let tangent = match &inst.geometry {
+            Geometry::Mesh(g) => g.mesh.tangents.as_ref().and_then(|ts| {
+                let t = &g.mesh.indices[hit.prim as usize * 3..hit.prim as usize * 3 + 3];
+                let v = [0, 1, 2].map(|k| ts.get(t[k] as usize).copied().unwrap_or(Vec4::ZERO));
+                let xyz = v[0].truncate() * hit.b[0]
+                    + v[1].truncate() * hit.b[1]
+                    + v[2].truncate() * hit.b[2];
+                let w = if inst.mirrored { -v[0].w } else { v[0].w };
+                let world = lin * xyz;
+                (world.is_finite() && world != Vec3::ZERO).then(|| world.extend(w))
+            }),
+            Geometry::Sphere { .. } => None,
+        };
         Interaction {
             p: ErrPoint { p, err },
             ng,
             ns,
+            tangent,
             front: ray.d.dot(ng) < 0.0,
             corners: corners.map(|c| m.transform_point3(c)),
             vertex_normals: vn.map(|n| {

@@ -568,3 +568,58 @@ fn whitted_evaluates_the_materials_own_lobe() {
     );
     assert!(worst <= 1e-4, "worst relative error {worst} > 1e-4");
 }
+
+/// A hit on a mesh with tangents carries the world tangent, transformed as a direction, with
+/// its handedness flipped by a mirroring transform; the BSDF's frame follows it.
+#[test]
+fn hits_carry_the_mesh_tangent_into_the_shading_frame() {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let mut plane = Mesh::plane(2.0, 2.0, 1);
+    plane.tangents = Some(vec![
+        glam::Vec4::new(1.0, 0.0, 0.0, 1.0);
+        plane.positions.len()
+    ]);
+    let turned = store.meshes.insert(plane.clone());
+    let m = store.materials.insert(Material::default());
+    // A quarter turn about y: the tangent +x goes to −z.
+    world.spawn((
+        Transform::from_rotation(Quat::from_rotation_y(std::f32::consts::FRAC_PI_2)),
+        turned,
+        m,
+        Shading::RayTraced,
+    ));
+    // Mirrored in x, far to the side.
+    world.spawn((
+        Transform::from_translation(Vec3::new(10.0, 0.0, 0.0))
+            .with_scale(Vec3::new(-1.0, 1.0, 1.0)),
+        turned,
+        m,
+        Shading::RayTraced,
+    ));
+    let scene = scene_of(&mut world, &store);
+    let down = |x: f32| Ray::new(Vec3::new(x, 1.0, 0.1), Vec3::NEG_Y);
+    let it = |x: f32| {
+        let r = down(x);
+        let hit = scene.intersect(&r).expect("the plane is below");
+        scene.interaction(&r, &hit)
+    };
+    let a = it(0.1).tangent.expect("the mesh has tangents");
+    assert!((a.truncate() - Vec3::NEG_Z).length() < 1e-5, "{a}");
+    assert_eq!(a.w, 1.0);
+    let b = it(10.1).tangent.expect("the mesh has tangents");
+    assert!((b.truncate() - Vec3::NEG_X).length() < 1e-5, "{b}");
+    assert_eq!(b.w, -1.0, "a mirroring transform flips the handedness");
+    let hit = it(0.1);
+    let frame = hit.frame(hit.ns);
+    assert!((frame.t - Vec3::NEG_Z).length() < 1e-5, "{frame:?}");
+    // Without tangents, the frame is the normal's own.
+    plane.tangents = None;
+    let bare = store.meshes.insert(plane);
+    let mut world = hecs::World::new();
+    world.spawn((Transform::IDENTITY, bare, m, Shading::RayTraced));
+    let scene = scene_of(&mut world, &store);
+    let r = down(0.1);
+    let hit = scene.intersect(&r).unwrap();
+    assert_eq!(scene.interaction(&r, &hit).tangent, None);
+}
