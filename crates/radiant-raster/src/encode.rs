@@ -63,6 +63,7 @@ impl Encoder<'_> {
                 draws: 0,
                 instances: 0,
                 triangles: 0,
+                per_pixel_draws: 0,
             };
             let writes = self.timer.pass_writes(timed_so_far + i);
             let mut pass = begin_pass(
@@ -86,6 +87,7 @@ impl Encoder<'_> {
                         lobe: draw.key.lobe,
                         mirrored: draw.key.mirrored,
                         samples: setup.samples,
+                        flat_per_pixel: draw.key.flat_per_pixel,
                     },
                 );
                 pass.set_pipeline(pipeline);
@@ -104,6 +106,7 @@ impl Encoder<'_> {
                     pass.draw_indexed(0..gpu.index_count, 0, 0..range.len() as u32);
                 }
                 ps.draws += 1;
+                ps.per_pixel_draws += draw.key.flat_per_pixel as u32;
                 ps.instances += range.len() as u32;
                 ps.triangles += (gpu.index_count / 3) as u64 * range.len() as u64;
             }

@@ -27,6 +27,8 @@ pub(crate) struct View {
     pub toward_viewer: Vec3,
     pub orthographic: bool,
     pub frustum: Frustum,
+    /// The target's size in pixels.
+    pub size: (u32, u32),
 }
 
 impl View {
@@ -46,7 +48,32 @@ impl View {
             toward_viewer: global.transform_vector(Vec3::Z).normalize_or(Vec3::Z),
             orthographic: matches!(cam.projection, Projection::Orthographic { .. }),
             frustum: Frustum::new(&view_proj),
+            size: (width, height),
         })
+    }
+
+    /// About how many pixels a sphere covers in this view: the area of its projected disc,
+    /// at most the whole target (also when the eye is inside or next to it).
+    pub(crate) fn pixels_covered(&self, center: Vec3, radius: f32) -> f32 {
+        let (w, h) = (self.size.0 as f32, self.size.1 as f32);
+        let full = w * h;
+        let depth = if self.orthographic {
+            1.0
+        } else {
+            let clip_w = (self.view_proj * center.extend(1.0)).w;
+            if clip_w <= radius {
+                return full;
+            }
+            clip_w
+        };
+        let scale = |row: usize| self.view_proj.row(row).truncate().length() * radius / depth;
+        let (rx, ry) = (scale(0) * w * 0.5, scale(1) * h * 0.5);
+        let area = std::f32::consts::PI * rx * ry;
+        if area.is_finite() {
+            area.min(full)
+        } else {
+            full
+        }
     }
 
     /// The view's uniform, with the frame's light count and ambient radiance.

@@ -83,7 +83,7 @@ pub use error::RenderError;
 pub use output::{Exposure, ToneMap};
 pub use overlay::{OverlayStats, Rect};
 pub use passes::{DEPTH_FORMAT, HDR_FORMAT};
-pub use renderer::{RAY_TRACED_STAND_IN_REASON, RenderSettings, Renderer};
+pub use renderer::{FlatStage, RAY_TRACED_STAND_IN_REASON, RenderSettings, Renderer};
 pub use stats::{
     FrameStats, Invalid, PassStats, PassTimes, Problem, SkipReason, Substitution, Timing, Uploads,
 };

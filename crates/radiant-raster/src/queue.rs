@@ -10,6 +10,7 @@ use crate::extract::{DrawItem, Hidden, View};
 use crate::layout::InstanceData;
 use crate::passes::RasterModel;
 use crate::prepare::MeshCache;
+use crate::renderer::FlatStage;
 use crate::stats::SkipReason;
 
 /// What a draw's pipeline is made for, apart from the target's sample count.
@@ -19,6 +20,8 @@ pub(crate) struct DrawKey {
     pub lobe: Lobe,
     /// Clockwise front faces, for instances whose transform has a negative determinant.
     pub mirrored: bool,
+    /// Flat only: the face colour is computed per covered pixel rather than per corner.
+    pub flat_per_pixel: bool,
 }
 
 /// One instanced draw: every instance of one mesh with one key.
@@ -87,14 +90,22 @@ impl ViewQueue {
 }
 
 /// Queues what `view` sees of `items`, appending their instances to `instances`. Items whose
-/// mesh is not on the GPU (it failed validation) are left out.
+/// mesh is not on the GPU (it failed validation) are left out. `flat` says in which stage the
+/// flat draws compute their face colours.
 pub(crate) fn queue(
     view: &View,
     items: &[DrawItem],
     meshes: &MeshCache,
+    flat: FlatStage,
     instances: &mut Vec<InstanceData>,
 ) -> ViewQueue {
-    let mut groups: BTreeMap<(DrawKey, Handle<Mesh>), Vec<InstanceData>> = BTreeMap::new();
+    /// One draw's instances, and the pixels they are estimated to cover.
+    #[derive(Default)]
+    struct Group {
+        instances: Vec<InstanceData>,
+        pixels: f32,
+    }
+    let mut groups: BTreeMap<(DrawKey, Handle<Mesh>), Group> = BTreeMap::new();
     let mut counts: HashMap<RasterModel, ModelCount> = HashMap::new();
     for item in items {
         let Some(gpu) = meshes.ready(item.mesh) else {
@@ -111,17 +122,32 @@ pub(crate) fn queue(
             model: item.model,
             lobe: item.lobe,
             mirrored: item.transform.flips_winding(),
+            flat_per_pixel: false,
         };
-        groups
-            .entry((key, item.mesh))
-            .or_default()
+        let group = groups.entry((key, item.mesh)).or_default();
+        if item.model == RasterModel::Flat {
+            group.pixels += view.pixels_covered(sphere.center, sphere.radius);
+        }
+        group
+            .instances
             .push(InstanceData::new(&item.transform, item.material));
     }
     let draws = groups
         .into_iter()
-        .map(|((key, mesh), list)| {
+        .map(|((mut key, mesh), group)| {
+            if key.model == RasterModel::Flat {
+                // Per corner, a draw evaluates index_count times an instance; per pixel, about
+                // once a covered pixel.
+                let corners = meshes.ready(mesh).map_or(0, |g| g.index_count) as f32
+                    * group.instances.len() as f32;
+                key.flat_per_pixel = match flat {
+                    FlatStage::Auto => group.pixels < corners,
+                    FlatStage::Vertex => false,
+                    FlatStage::Fragment => true,
+                };
+            }
             let first = instances.len() as u32;
-            instances.extend(list);
+            instances.extend(group.instances);
             Draw {
                 key,
                 mesh,

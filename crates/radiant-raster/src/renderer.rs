@@ -36,6 +36,24 @@ pub struct RenderSettings {
     /// 4× multisample anti-aliasing. Ignored (and reported in [`FrameStats::msaa`]) where
     /// the adapter cannot multisample the HDR format.
     pub msaa: bool,
+    /// Where the flat pass computes its face colours.
+    pub flat_stage: FlatStage,
+}
+
+/// Where the flat pass computes a face's colour. The colour is the same either way (the same
+/// function of the same per-face inputs); only the cost differs: per corner it is evaluated
+/// three times a face, per pixel once a covered pixel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FlatStage {
+    /// Per draw, whichever is estimated to evaluate less: per pixel when the instances'
+    /// projected bounding discs cover fewer pixels than the draw has corners (many small
+    /// instances), per corner otherwise.
+    #[default]
+    Auto,
+    /// Always in the vertex stage, per corner.
+    Vertex,
+    /// Always in the fragment stage, per covered pixel.
+    Fragment,
 }
 
 impl Default for RenderSettings {
@@ -46,6 +64,7 @@ impl Default for RenderSettings {
             ray_traced_stand_in: Some(Shading::Phong),
             background: Vec3::ZERO,
             msaa: false,
+            flat_stage: FlatStage::Auto,
         }
     }
 }
@@ -128,13 +147,21 @@ impl Renderer {
             for model in RasterModel::ALL {
                 for lobe in [Lobe::Phong, Lobe::BlinnPhong] {
                     for mirrored in [false, true] {
-                        let key = PipelineKey {
-                            model,
-                            lobe: model.pipeline_lobe(lobe),
-                            mirrored,
-                            samples,
+                        let stages: &[bool] = if model == RasterModel::Flat {
+                            &[false, true]
+                        } else {
+                            &[false]
                         };
-                        self.pipelines.get(&self.ctx.device, &self.layouts, key);
+                        for &flat_per_pixel in stages {
+                            let key = PipelineKey {
+                                model,
+                                lobe: model.pipeline_lobe(lobe),
+                                mirrored,
+                                samples,
+                                flat_per_pixel,
+                            };
+                            self.pipelines.get(&self.ctx.device, &self.layouts, key);
+                        }
                     }
                 }
             }
@@ -211,7 +238,15 @@ impl Renderer {
         let queues: Vec<ViewQueue> = frame
             .views
             .iter()
-            .map(|view| queue(view, &frame.items, &self.meshes, &mut instances))
+            .map(|view| {
+                queue(
+                    view,
+                    &frame.items,
+                    &self.meshes,
+                    settings.flat_stage,
+                    &mut instances,
+                )
+            })
             .collect();
         uploads.instance_bytes = self.buffers.upload_instances(gpu, &instances);
 

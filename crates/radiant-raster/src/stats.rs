@@ -80,6 +80,10 @@ pub struct PassStats {
     pub instances: u32,
     /// Triangles submitted (instances × triangles per mesh).
     pub triangles: u64,
+    /// Flat pass only: draws whose face colours were computed per covered pixel instead of
+    /// per corner (the renderer picks the stage with fewer evaluations; see
+    /// [`FlatStage`](crate::FlatStage)).
+    pub per_pixel_draws: u32,
 }
 
 /// Why a pass was not encoded.

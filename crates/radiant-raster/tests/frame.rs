@@ -281,8 +281,8 @@ fn prepared_pipelines_cover_every_frame() {
     r.prepare_pipelines(false);
     let prepared = r.pipeline_count();
     assert_eq!(
-        prepared, 14,
-        "unlit, and flat, Gouraud and Phong for each lobe, each for two windings"
+        prepared, 18,
+        "unlit, and flat (in either stage), Gouraud and Phong for each lobe, each for two windings"
     );
     let mut s = setup();
     let ball = s.store.meshes.insert(Mesh::icosphere(0.3, 1));
@@ -677,4 +677,82 @@ fn composite_replaces_covered_pixels_only_and_checks_its_input() {
             got: 5
         })
     ));
+}
+
+/// The flat pass computes the same face colours in either stage, and by default picks the
+/// fragment stage only where instances are small on screen (fewer covered pixels than
+/// corners).
+#[test]
+fn flat_face_colours_are_the_same_in_either_stage() {
+    let Some(mut r) = renderer_or_skip("flat_face_colours_are_the_same_in_either_stage") else {
+        return;
+    };
+    let mut s = setup();
+    let red = s.store.materials.insert(Material::phong(
+        Vec3::new(0.8, 0.2, 0.1),
+        Vec3::splat(0.5),
+        40.0,
+    ));
+    let big = s.store.meshes.insert(Mesh::icosphere(1.0, 1));
+    let small = s.store.meshes.insert(Mesh::icosphere(0.05, 2));
+    s.world
+        .spawn((Transform::IDENTITY, big, red, Shading::Flat));
+    // A mirrored copy, whose normals the shader flips.
+    s.world.spawn((
+        Transform::from_translation(Vec3::new(-2.2, 0.0, 0.0))
+            .with_scale(Vec3::new(-1.0, 1.0, 1.0)),
+        big,
+        red,
+        Shading::Flat,
+    ));
+    for i in 0..20 {
+        for j in 0..10 {
+            s.world.spawn((
+                Transform::from_translation(Vec3::new(
+                    1.4 + i as f32 * 0.12,
+                    -1.0 + j as f32 * 0.2,
+                    0.0,
+                )),
+                small,
+                red,
+                Shading::Flat,
+            ));
+        }
+    }
+    let render = |s: &mut Setup, r: &mut radiant_raster::Renderer, flat_stage| {
+        s.render(
+            r,
+            &RenderSettings {
+                flat_stage,
+                ..RenderSettings::default()
+            },
+        )
+    };
+    let (per_corner, a) = render(&mut s, &mut r, radiant_raster::FlatStage::Vertex);
+    let (per_pixel, b) = render(&mut s, &mut r, radiant_raster::FlatStage::Fragment);
+    let (_, auto) = render(&mut s, &mut r, radiant_raster::FlatStage::Auto);
+    let flat = |st: &radiant_raster::FrameStats| {
+        let p = st.pass(Shading::Flat).expect("a flat pass");
+        (p.draws, p.per_pixel_draws)
+    };
+    assert_eq!(flat(&a), (3, 0), "big, big mirrored, small");
+    assert_eq!(flat(&b), (3, 3));
+    assert_eq!(
+        flat(&auto),
+        (3, 1),
+        "only the 200 small spheres go per pixel"
+    );
+    let mut lit = 0;
+    let mut worst = 0.0f32;
+    for (p, q) in per_corner.pixels().zip(per_pixel.pixels()) {
+        let (p, q) = (Vec3::from_slice(&p.0[..3]), Vec3::from_slice(&q.0[..3]));
+        if p.max_element() > 0.0 {
+            lit += 1;
+        }
+        worst = worst.max(((p - q).abs() / (p.abs() + Vec3::splat(1e-3))).max_element());
+    }
+    println!("{lit} lit pixels; worst relative difference between the stages {worst:.2e}");
+    assert!(lit > 800, "{lit} lit pixels");
+    // Both stages round to the same f16 nearly everywhere; allow one f16 step.
+    assert!(worst <= 1e-3, "the stages differ by {worst}");
 }

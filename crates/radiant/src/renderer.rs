@@ -382,6 +382,7 @@ fn raster_settings(settings: &FrameSettings) -> RenderSettings {
         ray_traced_stand_in: None,
         background: settings.background,
         msaa: settings.msaa,
+        ..RenderSettings::default()
     }
 }
 

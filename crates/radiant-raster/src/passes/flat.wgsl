@@ -1,15 +1,26 @@
-// Flat: one evaluation per face, with the face's geometric normal at its centroid.
+// Flat: one colour per face, the face's geometric normal evaluated at its centroid.
 //
 // The mesh stays indexed and unsplit: the vertex shader reads the triangle's three corners
-// from the index and vertex buffers (bound as storage), so each of its three invocations
-// computes the same face colour, passed on without interpolation.
+// from the index and vertex buffers (bound as storage), so each of its three invocations has
+// the same centroid and normal. Where the colour is computed is the pipeline's choice
+// (FLAT_PER_PIXEL, chosen per draw by the renderer): in the vertex stage, three times a face,
+// or in the fragment stage from those flat-interpolated inputs, once a covered pixel. The
+// inputs are the same, so the face gets the same colour either way; the renderer picks the
+// stage with fewer evaluations.
 
 @group(1) @binding(0) var<storage, read> mesh_vertices: array<f32>;
 @group(1) @binding(1) var<storage, read> mesh_indices: array<u32>;
 
+// 1: shade in the fragment stage; 0: in the vertex stage.
+override FLAT_PER_PIXEL: bool = false;
+
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
+    // The face colour (vertex stage), or its inputs (fragment stage).
     @location(0) @interpolate(flat) color: vec3<f32>,
+    @location(1) @interpolate(flat) centroid: vec3<f32>,
+    @location(2) @interpolate(flat) normal: vec3<f32>,
+    @location(3) @interpolate(flat) material: u32,
 }
 
 fn corner(model: mat4x4<f32>, index: u32) -> vec3<f32> {
@@ -39,11 +50,21 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
     }
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(mine, 1.0);
-    out.color = shade_point(materials[inst.info.x], centroid, n, view_vector(centroid));
+    if (FLAT_PER_PIXEL) {
+        out.color = vec3<f32>(0.0);
+    } else {
+        out.color = shade_point(materials[inst.info.x], centroid, n, view_vector(centroid));
+    }
+    out.centroid = centroid;
+    out.normal = n;
+    out.material = inst.info.x;
     return out;
 }
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    if (FLAT_PER_PIXEL) {
+        return to_target(shade_point(materials[in.material], in.centroid, in.normal, view_vector(in.centroid)));
+    }
     return to_target(in.color);
 }

@@ -152,6 +152,8 @@ pub(crate) struct PipelineKey {
     pub mirrored: bool,
     /// The MSAA sample count (1 or 4).
     pub samples: u32,
+    /// Flat only: compute the face colour in the fragment stage (see `flat.wgsl`).
+    pub flat_per_pixel: bool,
 }
 
 /// Pipelines, created the first time a key is drawn, and kept.
@@ -195,15 +197,22 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         lobe,
         mirrored,
         samples,
+        flat_per_pixel,
     } = key;
     // The lobe is a pipeline constant in both stages: Gouraud and flat shade per vertex.
-    let constants = [("LOBE", radiant_shading::lobe_id(lobe) as f64)];
+    let mut constants = vec![("LOBE", radiant_shading::lobe_id(lobe) as f64)];
+    if model == RasterModel::Flat {
+        constants.push(("FLAT_PER_PIXEL", flat_per_pixel as u32 as f64));
+    }
     let compilation_options = wgpu::PipelineCompilationOptions {
         constants: &constants,
         ..Default::default()
     };
     let source = shader_source(model);
-    let label = format!("radiant {model:?} {lobe:?}");
+    let label = format!(
+        "radiant {model:?} {lobe:?}{}",
+        if flat_per_pixel { " per pixel" } else { "" }
+    );
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(&label),
         source: wgpu::ShaderSource::Wgsl(source.into()),
