@@ -425,7 +425,8 @@ mod tests {
         }
     }
 
-    /// How many lights the rig rule leaves in the world, and the note.
+    /// How many lights the rig rule leaves in the world (the scene's own, which
+    /// `SceneLights` counts, and the rig's, which it does not), and the note.
     fn apply(
         mut world: World,
         materials: &Assets<Material>,
@@ -434,7 +435,8 @@ mod tests {
         let lights = SceneLights::of(&world, materials);
         let note = light_world(&mut world, lights, mode);
         let after = SceneLights::of(&world, materials);
-        (after.punctual + after.ambient, note)
+        let rig = world.query::<&DefaultRig>().iter().count();
+        (after.punctual + after.ambient + rig, note)
     }
 
     #[test]
