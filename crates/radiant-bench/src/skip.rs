@@ -229,9 +229,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
 
     let mut steady: Vec<(&'static str, Showcase, Renderer, Output, Samples)> = Vec::new();
     let window = Output::Target(Box::new(
-        Renderer::new(ctx.clone())
-            .create_target(opts.width, opts.height)
-            .map_err(|e| e.to_string())?,
+        RenderTarget::new(&ctx, opts.width, opts.height).map_err(|e| e.to_string())?,
     ));
     for (name, world, output) in [
         ("showcase", showcase()?, Output::Image),

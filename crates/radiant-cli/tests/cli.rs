@@ -111,9 +111,51 @@ fn inspect_and_render_accept_gltf_with_a_default_camera_and_rig() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+type Lines = std::io::Lines<std::io::BufReader<std::process::ChildStdout>>;
+
+/// `radiant watch SCENE` on the CPU backend, stopping after two renders, with its stdout.
+fn spawn_watch(
+    scene: &str,
+    out: &std::path::Path,
+    (w, h): (u32, u32),
+) -> (std::process::Child, Lines) {
+    use std::io::BufRead;
+    let (w, h) = (w.to_string(), h.to_string());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_radiant"))
+        .args([
+            "watch",
+            scene,
+            "--backend",
+            "cpu",
+            "--width",
+            &w,
+            "--height",
+            &h,
+            "-o",
+            out.to_str().unwrap(),
+            "--max-renders",
+            "2",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let lines = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+    (child, lines)
+}
+
+/// Reads lines into `seen` up to and including the first that starts with `prefix`.
+fn read_until(lines: &mut Lines, seen: &mut Vec<String>, prefix: &str) {
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        seen.push(line.clone());
+        if line.starts_with(prefix) {
+            break;
+        }
+    }
+}
+
 #[test]
 fn watch_rerenders_after_a_change_and_reports_errors() {
-    use std::io::{BufRead, BufReader};
     let dir = std::env::temp_dir().join(format!("radiant-cli-watch-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -125,42 +167,12 @@ fn watch_rerenders_after_a_change_and_reports_errors() {
     };
     std::fs::write(&scene, text(10.0)).unwrap();
     let out_png = dir.join("out.png");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_radiant"))
-        .args([
-            "watch",
-            scene.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--width",
-            "32",
-            "--height",
-            "24",
-            "-o",
-            out_png.to_str().unwrap(),
-            "--max-renders",
-            "2",
-        ])
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    let (mut child, mut lines) = spawn_watch(scene.to_str().unwrap(), &out_png, (32, 24));
     let mut seen = Vec::new();
     // Wait until it watches, then break the file, then fix it.
-    for line in lines.by_ref() {
-        let line = line.unwrap();
-        seen.push(line.clone());
-        if line.starts_with("watching") {
-            break;
-        }
-    }
+    read_until(&mut lines, &mut seen, "watching");
     std::fs::write(&scene, "[[lights]\nbroken").unwrap();
-    for line in lines.by_ref() {
-        let line = line.unwrap();
-        seen.push(line.clone());
-        if line.starts_with("error:") {
-            break;
-        }
-    }
+    read_until(&mut lines, &mut seen, "error:");
     std::fs::write(&scene, text(20.0)).unwrap();
     for line in lines {
         seen.push(line.unwrap());
@@ -185,38 +197,13 @@ fn watch_rerenders_after_a_change_and_reports_errors() {
 /// give it.
 #[test]
 fn watch_removes_the_default_rig_once_the_scene_has_lights() {
-    use std::io::{BufRead, BufReader};
     let dir = TempDir::new("watch-rig");
     let ball = "[[entities]]\nmesh = { shape = \"icosphere\", level = 2 }\n";
     let scene = dir.write("s.toml", ball);
     let out_png = dir.0.join("out.png");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_radiant"))
-        .args([
-            "watch",
-            &scene,
-            "--backend",
-            "cpu",
-            "--width",
-            "16",
-            "--height",
-            "12",
-            "-o",
-            out_png.to_str().unwrap(),
-            "--max-renders",
-            "2",
-        ])
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    let (mut child, mut lines) = spawn_watch(&scene, &out_png, (16, 12));
     let mut seen = Vec::new();
-    for line in lines.by_ref() {
-        let line = line.unwrap();
-        seen.push(line.clone());
-        if line.starts_with("watching") {
-            break;
-        }
-    }
+    read_until(&mut lines, &mut seen, "watching");
     dir.write(
         "s.toml",
         &format!("[[lights]]\ntype = \"point\"\nposition = [0, 3, 3]\nintensity = 10\n\n{ball}"),

@@ -44,3 +44,18 @@ pub(crate) fn pipeline(
         cache: None,
     })
 }
+
+/// The layout entry of the texture a full-screen pass reads at its own pixel (`textureLoad`,
+/// so unfilterable), at `binding`, in the fragment stage.
+pub(crate) fn source_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}

@@ -50,22 +50,15 @@ pub(crate) struct Overlay {
     pipeline: wgpu::RenderPipeline,
     /// The overlay texture and its bind group, sized to the last target.
     texture: Option<(wgpu::Texture, wgpu::BindGroup)>,
+    /// The f16 texels of the last rectangle, kept so that a frame does not allocate them.
+    staging: Vec<u8>,
 }
 
 impl Overlay {
     pub(crate) fn new(device: &wgpu::Device) -> Self {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("radiant overlay"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
+            entries: &[crate::fullscreen::source_texture_entry(0)],
         });
         let pipeline = crate::fullscreen::pipeline(
             device,
@@ -94,6 +87,7 @@ impl Overlay {
             layout,
             pipeline,
             texture: None,
+            staging: Vec::new(),
         }
     }
 
@@ -138,7 +132,8 @@ impl Overlay {
             .texture
             .get_or_insert_with(|| overlay_texture(device, layout, w, h));
 
-        let mut bytes = Vec::with_capacity(pixels.len() * 8);
+        let bytes = &mut self.staging;
+        bytes.clear();
         let mut covered = 0;
         for p in pixels {
             let rgba = match p {
@@ -169,7 +164,7 @@ impl Overlay {
                 },
                 aspect: wgpu::TextureAspect::All,
             },
-            &bytes,
+            bytes,
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
                 bytes_per_row: Some(rect.width * 8),

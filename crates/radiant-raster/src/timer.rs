@@ -179,11 +179,10 @@ impl GpuTimer {
         submitted: Instant,
     ) {
         let s = &mut self.slots[slot.0];
-        *s.signal.lock().unwrap_or_else(|p| p.into_inner()) = Signal::Waiting;
+        *lock(&s.signal) = Signal::Waiting;
         let signal = Arc::clone(&s.signal);
         let done = move |ok: bool| {
-            let mut g = signal.lock().unwrap_or_else(|p| p.into_inner());
-            *g = if ok {
+            *lock(&signal) = if ok {
                 Signal::Done(Instant::now())
             } else {
                 Signal::Failed
@@ -213,17 +212,15 @@ impl GpuTimer {
             .map_err(|e| RenderError::Gpu(format!("polling the GPU: {e}")))?;
         let period = ctx.queue.get_timestamp_period() as f64;
         for slot in &mut self.slots {
-            let signal = *slot.signal.lock().unwrap_or_else(|p| p.into_inner());
-            let done_at = match signal {
+            // Read the signal and re-arm it in one step.
+            let done_at = match std::mem::replace(&mut *lock(&slot.signal), Signal::Waiting) {
                 Signal::Waiting => continue,
                 Signal::Failed => {
                     slot.frame = None;
-                    *slot.signal.lock().unwrap_or_else(|p| p.into_inner()) = Signal::Waiting;
                     continue;
                 }
                 Signal::Done(at) => at,
             };
-            *slot.signal.lock().unwrap_or_else(|p| p.into_inner()) = Signal::Waiting;
             let Some(frame) = slot.frame.take() else {
                 continue;
             };
@@ -281,6 +278,11 @@ impl GpuTimer {
             .map_err(|e| RenderError::Gpu(format!("waiting for the GPU: {e}")))?;
         self.collect(ctx)
     }
+}
+
+/// The signal's lock; a callback that panicked while holding it left a valid value.
+fn lock(signal: &Mutex<Signal>) -> std::sync::MutexGuard<'_, Signal> {
+    signal.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 fn timed(passes: usize) -> u32 {
