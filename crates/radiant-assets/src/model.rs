@@ -1,21 +1,24 @@
 //! glTF 2.0 import: a [`Model`] with meshes, materials, textures, cameras, lights and the node
 //! hierarchy of one scene, ready to be spawned as entities.
 //!
-//! ## The material mapping (metallic-roughness → radiant's Phong-family material)
+//! ## The material mapping (metallic-roughness → radiant's glTF BRDF)
+//!
+//! Every glTF material imports as a [`Brdf::MetallicRoughness`] material, the specification's
+//! appendix-B BRDF, evaluated by `radiant-shading` in every pass:
 //!
 //! | glTF | radiant |
 //! |---|---|
-//! | `baseColorFactor` (linear RGB) and `metallicFactor` m | `kd = baseColor · (1 − m)` |
-//! | `KHR_materials_specular` factor s (default 1) and colour c (default 1) | `ks = mix(0.04 · s · c, baseColor, m)`, the Fresnel reflectance at normal incidence |
-//! | `roughnessFactor` r | Blinn-Phong exponent `e = 2/α² − 2` with `α = r²`, capped at 10 000 (r = 1 gives e = 0), on the Blinn-Phong lobe (`lobe = BlinnPhong`), in every pass |
+//! | `baseColorFactor` (linear RGB) | `kd`, the base colour |
+//! | `metallicFactor`, `roughnessFactor` | [`MetallicRoughness`]'s `metallic`, `roughness` |
+//! | `KHR_materials_specular` factor and colour (default 1) | its `specular`, `specular_color` |
+//! | `KHR_materials_ior` | `ior` (default 1.5, so `f0 = 0.04`) |
 //! | `emissiveFactor` × `KHR_materials_emissive_strength` | `emission` (radiance) |
-//! | `KHR_materials_ior` | `ior` (default 1.5) |
-//! | `KHR_materials_transmission` factor t > 0 | `kt = t`, shading `RayTraced` |
+//! | `KHR_materials_transmission` factor t > 0 | `kt = t`, `kd = baseColor·(1 − t)`, shading `RayTraced` |
 //! | `KHR_materials_unlit` | shading `Unlit`, `emission = baseColor` |
-//! | anything else | shading `Phong` (with the Blinn-Phong lobe: Blinn-Phong shading), `ka = kd + ks` |
+//! | anything else | shading `Phong` (per pixel), `ka = baseColor·(1 − m) + mix(f0, baseColor, m)` |
 //!
-//! So roughness 1, metallic 0 and specularFactor 0 give a pure Lambertian surface with
-//! `kd = baseColor`, as the design requires. Texture references (with `KHR_texture_transform`)
+//! Transmission is a perfectly smooth refraction in the tracers; the glTF's rough
+//! transmission is not modelled. Texture references (with `KHR_texture_transform`)
 //! and samplers are kept in [`ModelMaterial::textures`]; the asset server turns them into
 //! handles in the stored material's [`maps`](radiant_scene::Material::maps). The
 //! shading passes do not sample textures yet, so until they do, a texture's mean value
@@ -36,13 +39,19 @@ use std::path::{Path, PathBuf};
 
 use glam::{Quat, Vec3};
 use radiant_scene::{
-    Camera, DirectionalLight, Falloff, LightKind, Lobe, Material, Mesh, PointLight, Projection,
-    Shading, SpotLight, Transform,
+    Brdf, Camera, DirectionalLight, Falloff, LightKind, Material, Mesh, MetallicRoughness,
+    PointLight, Projection, Shading, SpotLight, Transform,
 };
 
 use crate::gltf::{GltfError, GltfFile, read_uri};
 use crate::paths::AssetRoots;
 use crate::texture::{ColorSpace, Filter, Sampler, Texture, Wrap, decode_texture};
+
+/// The dielectric Fresnel reflectance at normal incidence of index `ior` in air.
+fn dielectric_f0(ior: f32) -> f32 {
+    let r = (ior - 1.0) / (ior + 1.0);
+    r * r
+}
 
 /// Extensions the importer understands; a file that *requires* any other is rejected.
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
@@ -361,13 +370,10 @@ impl Model {
                 metallic *= m[2];
                 roughness *= m[1];
             }
-            let (spec_factor, spec_color) = match m.specular() {
+            let (specular, specular_color) = match m.specular() {
                 Some(s) => (s.specular_factor(), Vec3::from(s.specular_color_factor())),
                 None => (1.0, Vec3::ONE),
             };
-            let f0 = (Vec3::splat(0.04) * spec_factor * spec_color).lerp(base, metallic);
-            let alpha = (roughness * roughness).max(1e-4);
-            let shininess = (2.0 / (alpha * alpha) - 2.0).clamp(0.0, 10_000.0);
             let mut emission =
                 Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
             if let Some(m) = mean(&textures.emissive) {
@@ -377,21 +383,25 @@ impl Model {
                 .transmission()
                 .map_or(0.0, |t| t.transmission_factor())
                 .clamp(0.0, 1.0);
-            let kd = base * (1.0 - metallic) * (1.0 - transmission);
+            let ior = m.ior().unwrap_or(1.5).max(1e-3);
+            let base = base * (1.0 - transmission);
+            let f0 = (specular_color * specular * dielectric_f0(ior)).lerp(base, metallic);
             let mut material = Material {
-                ka: kd + f0,
-                kd,
-                ks: f0,
-                shininess,
-                lobe: Lobe::BlinnPhong,
+                brdf: Brdf::MetallicRoughness(MetallicRoughness {
+                    metallic,
+                    roughness,
+                    specular: specular.clamp(0.0, 1.0),
+                    specular_color: specular_color.max(Vec3::ZERO),
+                }),
+                ka: base * (1.0 - metallic) + f0,
+                kd: base,
                 emission,
-                kr: Vec3::ZERO,
                 kt: Vec3::splat(transmission),
-                ior: m.ior().unwrap_or(1.5).max(1e-3),
-                normalization: radiant_scene::Normalization::Normalized,
+                ior,
                 // Texture indices become handles when the asset server stores the model
                 // (`ModelMaterial::textures` keeps them until then).
                 maps: Default::default(),
+                ..Material::default()
             };
             let shading = if m.unlit() {
                 material.emission = base;

@@ -1,11 +1,11 @@
 //! The WGSL twin of the BSDF (`rd_frame_from_normal_tangent`, `rd_bsdf_f`) against the Rust
 //! (`ShadingFrame::from_normal_tangent`, `Bsdf::f`), case by case on the GPU: random
 //! materials, normals, tangents and directions, including directions below the surface and
-//! tangents along the normal.
+//! tangents along the normal; empirical and metallic-roughness materials.
 
 use glam::{Vec3, Vec4};
 use radiant_raster::testing::renderer_or_skip;
-use radiant_scene::{Lobe, Material};
+use radiant_scene::{Brdf, Lobe, Material};
 use radiant_shading::{Bsdf, MATERIAL_WORDS, ShadingFrame, WGSL, pack_material};
 
 const HARNESS: &str = r#"
@@ -86,6 +86,27 @@ fn cases(count: usize) -> Vec<Case> {
             } else {
                 above(r.unit())
             };
+            // Every third case is a metallic-roughness material, roughness from the clamp
+            // floor to 1, some with KHR_materials_specular and another index.
+            if i % 3 == 2 {
+                let base = Vec3::new(r.f32(), r.f32(), r.f32());
+                let mut material =
+                    Material::metallic_roughness(base, [0.0, 1.0, r.f32()][i % 4 % 3], r.f32());
+                if let Brdf::MetallicRoughness(p) = &mut material.brdf {
+                    if i % 5 == 0 {
+                        p.specular = r.f32();
+                        p.specular_color = Vec3::new(r.f32(), r.f32(), r.f32()) * 2.0;
+                        material.ior = 1.0 + 2.0 * r.f32();
+                    }
+                }
+                return Case {
+                    material,
+                    n,
+                    tangent,
+                    wo,
+                    wi,
+                };
+            }
             let material = Material {
                 kd: Vec3::new(r.f32(), r.f32(), r.f32()),
                 ks: if i % 4 == 0 {

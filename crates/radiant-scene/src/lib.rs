@@ -62,7 +62,7 @@ pub use light::{
     AmbientLight, DirectionalLight, Falloff, LightSet, PointLight, SpotLight, WorldLight,
     collect_lights, direction_from_angles,
 };
-pub use material::{Lobe, Material, MaterialError, Normalization};
+pub use material::{Brdf, Lobe, Material, MaterialError, MetallicRoughness, Normalization};
 pub use mesh::{
     Aabb, BoundingSphere, Mesh, MeshError, MeshReport, NormalWeighting, Shape,
     compute_vertex_normals,

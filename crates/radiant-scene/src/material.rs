@@ -1,11 +1,21 @@
-//! Surface materials: the textbook's coefficients plus emission, mirror, transmission and IOR.
+//! Surface materials: a BRDF of one of the textbook's families, plus emission, mirror,
+//! transmission and IOR.
 //!
-//! One [`Material`] drives every pass. Every pass evaluates `ka`, `kd`, `ks` and the shininess
-//! `e` with the material's [`Lobe`]; the entity's [`Shading`](crate::Shading) says only where
-//! and how often (per face, per vertex, per pixel, or by the tracer). The tracers add `kr`
-//! (mirror), `kt` (transmission) and `ior`; every pass adds `emission`.
+//! One [`Material`] drives every pass. Its [`Brdf`] says what is evaluated; the entity's
+//! [`Shading`](crate::Shading) says only where and how often (per face, per vertex, per pixel,
+//! or by the tracer). The tracers add `kr` (mirror), `kt` (transmission) and `ior`; every pass
+//! adds `emission`.
 //!
-//! The formulas, for light `i` with irradiance `Eᵢ` at normal incidence:
+//! ## The BRDF families (the textbook's 5.2.1)
+//!
+//! - **Empirical** ([`Brdf::Empirical`], the default): Lambert `kd` plus the Phong or
+//!   Blinn-Phong lobe (`ks`, shininess `e`, [`Lobe`]), in the material's [`Normalization`].
+//! - **Physical** ([`Brdf::MetallicRoughness`]): the glTF 2.0 metallic-roughness BRDF of the
+//!   specification's appendix B, with base colour `kd`; `ks`, `shininess`, `lobe` and
+//!   `normalization` are not read. `ior` sets the dielectric's Fresnel reflectance
+//!   (`KHR_materials_ior`), as it sets the glass part's.
+//!
+//! The empirical formulas, for light `i` with irradiance `Eᵢ` at normal incidence:
 //!
 //! - [`Normalization::Normalized`] (the default, and the only form the path tracer uses):
 //!   `L = Le + ka·La + Σ f·Eᵢ·max(0, n·lᵢ)` with
@@ -38,12 +48,59 @@ pub enum Lobe {
     BlinnPhong,
 }
 
+/// The glTF 2.0 metallic-roughness BRDF's parameters besides the base colour (which is the
+/// material's `kd`) and the IOR (the material's `ior`).
+///
+/// `f = mix(dielectric, metal, metallic)` with `α = roughness²`: the specular term is GGX `D`
+/// times the height-correlated Smith `V`; the metal's Fresnel term is Schlick's with
+/// `f0 = baseColor`, the dielectric's `fresnel_mix` of Lambert and the specular term with
+/// `f0 = ((ior − 1)/(ior + 1))²·specular_color` (capped at 1) and weight `specular`
+/// (`KHR_materials_specular`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MetallicRoughness {
+    /// Metalness in `[0, 1]`.
+    pub metallic: f32,
+    /// Perceptual roughness in `[0, 1]`; `α = roughness²`.
+    pub roughness: f32,
+    /// `KHR_materials_specular`'s `specularFactor` in `[0, 1]` (1 without the extension).
+    pub specular: f32,
+    /// `KHR_materials_specular`'s `specularColorFactor` (1 without the extension).
+    pub specular_color: Vec3,
+}
+
+impl Default for MetallicRoughness {
+    /// glTF's defaults for a material that names none: metallic 1, roughness 1.
+    fn default() -> Self {
+        Self {
+            metallic: 1.0,
+            roughness: 1.0,
+            specular: 1.0,
+            specular_color: Vec3::ONE,
+        }
+    }
+}
+
+/// What a material's reflectance is: one of the textbook's BRDF families. See the
+/// [module docs](self).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Brdf {
+    /// Lambert `kd` plus the Phong or Blinn-Phong lobe (`ks`, `shininess`, `lobe`), in the
+    /// material's normalisation.
+    #[default]
+    Empirical,
+    /// The glTF 2.0 metallic-roughness BRDF, with base colour `kd`.
+    MetallicRoughness(MetallicRoughness),
+}
+
 /// A surface material. All colours are linear RGB.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
+    /// The BRDF family, and the parameters that only it has.
+    pub brdf: Brdf,
     /// Ambient reflectance, multiplied by the ambient radiance `La`.
     pub ka: Vec3,
-    /// Diffuse reflectance (albedo), in `[0, 1]` for a physical surface.
+    /// Diffuse reflectance (albedo), in `[0, 1]` for a physical surface; the base colour of
+    /// a [`Brdf::MetallicRoughness`] material.
     pub kd: Vec3,
     /// Specular reflectance.
     pub ks: Vec3,
@@ -73,6 +130,7 @@ pub struct Material {
 impl Default for Material {
     fn default() -> Self {
         Self {
+            brdf: Brdf::Empirical,
             ka: Vec3::ZERO,
             kd: Vec3::splat(0.8),
             ks: Vec3::ZERO,
@@ -107,6 +165,14 @@ pub enum MaterialError {
         /// Its value, formatted.
         value: String,
     },
+    /// A parameter that must lie in `[0, 1]` does not.
+    #[error("`{field}` must lie in [0, 1] (got {value})")]
+    OutOfUnit {
+        /// The parameter's name.
+        field: &'static str,
+        /// Its value, formatted.
+        value: String,
+    },
     /// The index of refraction is not positive.
     #[error("`ior` must be greater than 0 (got {0})")]
     Ior(f32),
@@ -134,6 +200,29 @@ impl Material {
     /// A Blinn-Phong surface: albedo `kd`, specular `ks`, exponent `shininess` on `n·h`.
     pub fn blinn_phong(kd: Vec3, ks: Vec3, shininess: f32) -> Self {
         Self::phong(kd, ks, shininess).with_lobe(Lobe::BlinnPhong)
+    }
+
+    /// A glTF metallic-roughness surface of base colour `base_color`, without
+    /// `KHR_materials_specular`, and with ambient reflectance equal to the base colour.
+    pub fn metallic_roughness(base_color: Vec3, metallic: f32, roughness: f32) -> Self {
+        Self {
+            brdf: Brdf::MetallicRoughness(MetallicRoughness {
+                metallic,
+                roughness,
+                ..MetallicRoughness::default()
+            }),
+            ka: base_color,
+            kd: base_color,
+            ..Self::default()
+        }
+    }
+
+    /// The metallic-roughness parameters, for a [`Brdf::MetallicRoughness`] material.
+    pub fn metallic_roughness_params(&self) -> Option<&MetallicRoughness> {
+        match &self.brdf {
+            Brdf::MetallicRoughness(p) => Some(p),
+            Brdf::Empirical => None,
+        }
     }
 
     /// The same material with the specular lobe `lobe`.
@@ -214,6 +303,47 @@ impl Material {
         if !(self.ior > 0.0 && self.ior.is_finite()) {
             return Err(MaterialError::Ior(self.ior));
         }
+        if let Brdf::MetallicRoughness(p) = &self.brdf {
+            p.validate()?;
+        }
+        Ok(())
+    }
+}
+
+impl MetallicRoughness {
+    /// Checks that every parameter is finite and in `[0, 1]` (the colour non-negative).
+    pub fn validate(&self) -> Result<(), MaterialError> {
+        for (field, v) in [
+            ("metallic", self.metallic),
+            ("roughness", self.roughness),
+            ("specular", self.specular),
+        ] {
+            if !v.is_finite() {
+                return Err(MaterialError::NotFinite {
+                    field,
+                    value: v.to_string(),
+                });
+            }
+            if !(0.0..=1.0).contains(&v) {
+                return Err(MaterialError::OutOfUnit {
+                    field,
+                    value: v.to_string(),
+                });
+            }
+        }
+        let c = self.specular_color;
+        if !c.is_finite() {
+            return Err(MaterialError::NotFinite {
+                field: "specular_color",
+                value: format!("{c}"),
+            });
+        }
+        if c.min_element() < 0.0 {
+            return Err(MaterialError::Negative {
+                field: "specular_color",
+                value: format!("{c}"),
+            });
+        }
         Ok(())
     }
 }
@@ -248,5 +378,23 @@ mod tests {
             Material::glass(0.0).validate(),
             Err(MaterialError::Ior(0.0))
         );
+        assert_eq!(
+            Material::metallic_roughness(Vec3::ONE, 1.0, 0.3).validate(),
+            Ok(())
+        );
+        assert!(matches!(
+            Material::metallic_roughness(Vec3::ONE, 1.5, 0.3).validate(),
+            Err(MaterialError::OutOfUnit {
+                field: "metallic",
+                ..
+            })
+        ));
+        assert!(matches!(
+            Material::metallic_roughness(Vec3::ONE, 0.0, f32::NAN).validate(),
+            Err(MaterialError::NotFinite {
+                field: "roughness",
+                ..
+            })
+        ));
     }
 }

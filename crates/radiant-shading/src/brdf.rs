@@ -1,4 +1,5 @@
-//! The Lambert, Phong and Blinn-Phong reflection models, normalised and classic.
+//! The Lambert, Phong and Blinn-Phong reflection models, normalised and classic, and the
+//! dispatch to the material's BRDF family.
 
 use std::f32::consts::PI;
 
@@ -6,6 +7,7 @@ use glam::Vec3;
 use radiant_scene::{Material, Normalization};
 
 use crate::light::safe_pow;
+use crate::metallic_roughness::GltfBrdf;
 use crate::optics::reflect;
 
 pub use radiant_scene::Lobe;
@@ -48,12 +50,18 @@ pub fn lobe_cosine(lobe: Lobe, n: Vec3, l: Vec3, v: Vec3) -> f32 {
     }
 }
 
-/// The normalised BRDF `f(l, v)`, per channel, 1/sr:
+/// The normalised BRDF `f(l, v)`, per channel, 1/sr, of the material's family. For the
+/// empirical family, with `lobe`:
 /// `kd/π + ks·(e+2)/(2π)·max(0, r·v)^e` (Phong) or
-/// `kd/π + ks·`[`blinn_normalization`]`(e)·max(0, n·h)^e` (Blinn-Phong). Zero when `l` or `v` is below the surface.
+/// `kd/π + ks·`[`blinn_normalization`]`(e)·max(0, n·h)^e` (Blinn-Phong); for the
+/// metallic-roughness family, [`GltfBrdf::f`] (`lobe` is not read). Zero when `l` or `v` is
+/// below the surface.
 pub fn brdf(material: &Material, lobe: Lobe, n: Vec3, l: Vec3, v: Vec3) -> Vec3 {
     if n.dot(l) <= 0.0 || n.dot(v) <= 0.0 {
         return Vec3::ZERO;
+    }
+    if let Some(gltf) = GltfBrdf::of(material) {
+        return gltf.f(n, l, v);
     }
     let e = material.shininess.max(0.0);
     let spec = lobe_normalization(lobe, e) * safe_pow(lobe_cosine(lobe, n, l, v), e);
@@ -65,6 +73,9 @@ pub fn brdf(material: &Material, lobe: Lobe, n: Vec3, l: Vec3, v: Vec3) -> Vec3 
 ///
 /// - normalised: `f(l, v) · E · max(0, n·l)`;
 /// - classic (5.3): `E · (kd·max(0, n·l) + ks·max(0, lobe)^e)`, for `n·l > 0`.
+///
+/// A metallic-roughness material is always normalised: `f · E · max(0, n·l)`, with its
+/// `n·v` clamped at 0.
 ///
 /// Unlike [`brdf`], this does not require `v` above the surface: raster passes evaluate it at
 /// vertices that may face away from the eye, and the classic model has always lit those.
@@ -79,6 +90,9 @@ pub fn reflected(
     let cos_l = n.dot(l);
     if cos_l <= 0.0 {
         return Vec3::ZERO;
+    }
+    if let Some(gltf) = GltfBrdf::of(material) {
+        return gltf.f(n, l, v) * e_light * cos_l;
     }
     // Without a specular coefficient the lobe is not evaluated at all (the WGSL twin skips it
     // the same way).

@@ -7,6 +7,8 @@
 //! - **diffuse** (`kd`), Lambert, sampled by the cosine;
 //! - **glossy** (`ks`, `shininess`), the material's [`Lobe`], sampled by its power cosine
 //!   (around the mirror direction for Phong, around the normal for the Blinn half vector);
+//!   for a metallic-roughness material, the Lambert base and the GGX lobe of [`GltfBrdf`],
+//!   the lobe sampled by its visible normals;
 //! - **mirror** (`kr`), a perfect reflection;
 //! - **glass** (`kt`, `ior`), a dielectric interface that reflects or refracts by Fresnel.
 //!
@@ -39,6 +41,7 @@ use glam::{Vec3, Vec4};
 use radiant_scene::{Lobe, Material};
 
 use crate::brdf::{brdf, reflected};
+use crate::metallic_roughness::{GltfBrdf, sample_visible_normal, visible_normal_pdf};
 use crate::optics::{fresnel_dielectric, reflect, refract};
 use crate::sampling::{basis, cosine_hemisphere, power_cosine, power_cosine_pdf};
 
@@ -155,6 +158,8 @@ pub struct Bsdf<'m> {
     ng: Vec3,
     /// Whether the ray arrived at the front side (for the glass part's relative IOR).
     front: bool,
+    /// The metallic-roughness BRDF, for a material of that family.
+    gltf: Option<GltfBrdf>,
     diffuse: f32,
     glossy: f32,
     mirror: f32,
@@ -166,17 +171,18 @@ impl<'m> Bsdf<'m> {
     /// The BSDF of `material` at a point with shading `frame` and geometric normal `ng`, both
     /// on the side the ray came from; `front` says whether that is the front side.
     pub fn new(material: &'m Material, frame: ShadingFrame, ng: Vec3, front: bool) -> Self {
-        let (diffuse, glossy, mirror, glass) = (
-            luminance(material.kd),
-            luminance(material.ks),
-            luminance(material.kr),
-            luminance(material.kt),
-        );
+        let gltf = GltfBrdf::of(material);
+        let (diffuse, glossy) = match &gltf {
+            Some(g) => (g.diffuse_weight(), g.specular_weight()),
+            None => (luminance(material.kd), luminance(material.ks)),
+        };
+        let (mirror, glass) = (luminance(material.kr), luminance(material.kt));
         Self {
             material,
             frame,
             ng,
             front,
+            gltf,
             diffuse,
             glossy,
             mirror,
@@ -228,8 +234,12 @@ impl<'m> Bsdf<'m> {
         if cos <= 0.0 {
             return 0.0;
         }
-        let e = self.material.shininess.max(0.0);
         let pd = cos / PI;
+        if let Some(g) = &self.gltf {
+            let pg = visible_normal_pdf(self.frame.to_local(wo), self.frame.to_local(wi), g.alpha);
+            return (self.diffuse * pd + self.glossy * pg) / self.total;
+        }
+        let e = self.material.shininess.max(0.0);
         let pg = match self.material.lobe {
             Lobe::Phong => power_cosine_pdf(e, reflect(-wo, n).dot(wi)),
             Lobe::BlinnPhong => {
@@ -258,12 +268,7 @@ impl<'m> Bsdf<'m> {
             let (wi, kind) = if pick < self.diffuse {
                 (cosine_hemisphere(n, u[0], u[1]), SampleKind::Diffuse)
             } else {
-                let e = self.material.shininess.max(0.0);
-                let wi = match self.material.lobe {
-                    Lobe::Phong => power_cosine(reflect(-wo, n), e, u[0], u[1]),
-                    Lobe::BlinnPhong => reflect(-wo, power_cosine(n, e, u[0], u[1])),
-                };
-                (wi, SampleKind::Glossy)
+                (self.sample_glossy(wo, u), SampleKind::Glossy)
             };
             let pdf = self.pdf(wo, wi);
             let cos = n.dot(wi);
@@ -297,6 +302,26 @@ impl<'m> Bsdf<'m> {
             pdf: self.glass / self.total,
             kind,
         })
+    }
+
+    /// A direction from the glossy lobe alone: its power cosine, or GGX's visible normals.
+    fn sample_glossy(&self, wo: Vec3, u: [f32; 2]) -> Vec3 {
+        let n = self.frame.n;
+        if let Some(g) = &self.gltf {
+            let wo_local = self.frame.to_local(wo);
+            if wo_local.z <= 0.0 {
+                return -n;
+            }
+            let h = self
+                .frame
+                .to_world(sample_visible_normal(wo_local, g.alpha, u));
+            return reflect(-wo, h);
+        }
+        let e = self.material.shininess.max(0.0);
+        match self.material.lobe {
+            Lobe::Phong => power_cosine(reflect(-wo, n), e, u[0], u[1]),
+            Lobe::BlinnPhong => reflect(-wo, power_cosine(n, e, u[0], u[1])),
+        }
     }
 
     /// The textbook's local model for one light of irradiance `e_light` (at normal incidence)
@@ -390,11 +415,15 @@ mod tests {
     /// `∫ f cos dω` by importance sampling equals the one by uniform hemisphere sampling.
     #[test]
     fn sample_f_is_distributed_as_pdf_says() {
-        for lobe in [Lobe::Phong, Lobe::BlinnPhong] {
-            let m = Material {
-                lobe,
-                ..Material::phong(Vec3::splat(0.3), Vec3::splat(0.5), 40.0)
-            };
+        let materials = [
+            Material::phong(Vec3::splat(0.3), Vec3::splat(0.5), 40.0),
+            Material::blinn_phong(Vec3::splat(0.3), Vec3::splat(0.5), 40.0),
+            Material::metallic_roughness(Vec3::new(1.0, 0.78, 0.34), 1.0, 0.3),
+            Material::metallic_roughness(Vec3::new(0.1, 0.2, 0.8), 0.0, 0.5),
+            Material::metallic_roughness(Vec3::splat(0.6), 0.5, 0.8),
+        ];
+        for m in materials {
+            let lobe = m.lobe;
             let n = Vec3::Z;
             let bsdf = Bsdf::new(&m, ShadingFrame::from_normal(n), n, true);
             let wo = unit(0.5, 0.1, 0.8);
@@ -416,7 +445,11 @@ mod tests {
                 }
             }
             let (a, b) = (importance / (k * k) as f64, uniform / (k * k) as f64);
-            assert!((a - b).abs() < 3e-3 * b.max(0.1), "{lobe:?}: {a} vs {b}");
+            assert!(
+                (a - b).abs() < 3e-3 * b.max(0.1),
+                "{lobe:?} {:?}: {a} vs {b}",
+                m.brdf
+            );
         }
     }
 

@@ -5,7 +5,9 @@
 //! crate can upload them with `bytemuck::cast_slice`.
 
 use glam::Vec3;
-use radiant_scene::{Falloff, Lobe, Material, Normalization, WorldLight};
+use radiant_scene::{Brdf, Falloff, Lobe, Material, Normalization, WorldLight};
+
+use crate::metallic_roughness::GltfBrdf;
 
 /// The WGSL twin of this crate's light and BRDF math. Prepend it to a pass's shader source.
 pub const WGSL: &str = include_str!("shading.wgsl");
@@ -13,8 +15,8 @@ pub const WGSL: &str = include_str!("shading.wgsl");
 /// `f32` words per `RdLight` (80 bytes).
 pub const LIGHT_WORDS: usize = 20;
 
-/// `f32` words per `RdMaterial` (64 bytes).
-pub const MATERIAL_WORDS: usize = 16;
+/// `f32` words per `RdMaterial` (96 bytes).
+pub const MATERIAL_WORDS: usize = 24;
 
 /// Packs one world-space light into the WGSL `RdLight` layout.
 pub fn pack_light(light: &WorldLight) -> [f32; LIGHT_WORDS] {
@@ -75,8 +77,16 @@ pub fn lobe_id(lobe: Lobe) -> u32 {
     }
 }
 
+/// The WGSL's `RD_BRDF_EMPIRICAL` and `RD_BRDF_GLTF`.
+pub fn brdf_id(brdf: &Brdf) -> u32 {
+    match brdf {
+        Brdf::Empirical => 0,
+        Brdf::MetallicRoughness(_) => 1,
+    }
+}
+
 /// Where each member of `RdMaterial` starts, in `f32` words, as [`pack_material`] fills it.
-pub const MATERIAL_LAYOUT: [(&str, usize); 8] = [
+pub const MATERIAL_LAYOUT: [(&str, usize); 14] = [
     ("ka", 0),
     ("shininess", 3),
     ("kd", 4),
@@ -85,6 +95,12 @@ pub const MATERIAL_LAYOUT: [(&str, usize); 8] = [
     ("lobe", 11),
     ("emission", 12),
     ("pad1", 15),
+    ("f0", 16),
+    ("brdf", 19),
+    ("metallic", 20),
+    ("alpha", 21),
+    ("specular", 22),
+    ("pad2", 23),
 ];
 
 /// Packs a material into the WGSL `RdMaterial` layout.
@@ -100,5 +116,12 @@ pub fn pack_material(m: &Material) -> [f32; MATERIAL_WORDS] {
     w[8..11].copy_from_slice(&m.ks.to_array());
     w[11] = f32::from_bits(lobe_id(m.lobe));
     w[12..15].copy_from_slice(&m.emission.to_array());
+    w[19] = f32::from_bits(brdf_id(&m.brdf));
+    if let Some(g) = GltfBrdf::of(m) {
+        w[16..19].copy_from_slice(&g.f0.to_array());
+        w[20] = g.metallic;
+        w[21] = g.alpha;
+        w[22] = g.specular;
+    }
     w
 }

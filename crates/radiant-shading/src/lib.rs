@@ -10,8 +10,9 @@
 //! - **Lights** ([`incident`]): irradiance at a point from each light type, with every
 //!   [`Falloff`](radiant_scene::Falloff), the [range window](range_window) and the
 //!   [spot cone](spot_factor).
-//! - **BRDFs** ([`brdf`], [`reflected`]): Lambert, Phong and Blinn-Phong, normalised and
-//!   classic.
+//! - **BRDFs** ([`brdf`], [`reflected`]), the textbook's families: empirical (Lambert, Phong
+//!   and Blinn-Phong, normalised and classic) and physical (the glTF 2.0 metallic-roughness
+//!   BRDF, [`GltfBrdf`], with GGX visible-normal sampling in [`metallic_roughness`]).
 //! - **BSDFs** ([`Bsdf`]): a material at a point in a [`ShadingFrame`] with a tangent, with
 //!   `f`, `sample_f` and `pdf` together (pbrt-v4's `BxDF` interface), Whitted's
 //!   [specular split](Bsdf::specular_split) and the textbook light loop. Every integrator
@@ -53,6 +54,7 @@ mod brdf;
 mod bsdf;
 mod gpu;
 mod light;
+pub mod metallic_roughness;
 mod optics;
 pub mod sampling;
 mod shade;
@@ -63,8 +65,9 @@ pub use brdf::{
 };
 pub use bsdf::{Bsdf, BsdfSample, SampleKind, ShadingFrame, SpecularSplit};
 pub use gpu::{
-    LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_WORDS, WGSL, lobe_id, pack_light, pack_material,
+    LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_WORDS, WGSL, brdf_id, lobe_id, pack_light, pack_material,
 };
 pub use light::{Incident, MIN_DISTANCE, falloff, incident, range_window, safe_pow, spot_factor};
+pub use metallic_roughness::GltfBrdf;
 pub use optics::{fresnel_dielectric, fresnel_schlick, reflect, refract, schlick_f0};
 pub use shade::{Surface, sanitize, shade, unit_or_zero};

@@ -16,6 +16,9 @@ const RD_LIGHT_DIRECTIONAL: u32 = 2u;
 const RD_LOBE_PHONG: u32 = 0u;
 const RD_LOBE_BLINN: u32 = 1u;
 
+const RD_BRDF_EMPIRICAL: u32 = 0u;
+const RD_BRDF_GLTF: u32 = 1u;
+
 struct RdLight {
     position: vec3<f32>,
     kind: u32,
@@ -43,6 +46,16 @@ struct RdMaterial {
     lobe: u32,
     emission: vec3<f32>,
     pad1: f32,
+    // The metallic-roughness BRDF's dielectric Fresnel reflectance at normal incidence.
+    f0: vec3<f32>,
+    // RD_BRDF_EMPIRICAL (kd, ks, shininess, lobe) or RD_BRDF_GLTF (base colour kd and below).
+    brdf: u32,
+    metallic: f32,
+    // GGX alpha, roughness squared, at least metallic_roughness::MIN_ALPHA.
+    alpha: f32,
+    // KHR_materials_specular's specularFactor.
+    specular: f32,
+    pad2: f32,
 }
 
 struct RdIncident {
@@ -139,11 +152,55 @@ fn rd_lobe_cosine(lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> f32 {
     return dot(rd_reflect(-l, n), v);
 }
 
+// The twin of metallic_roughness::ggx_d.
+fn rd_ggx_d(alpha: f32, n_h: f32) -> f32 {
+    if (n_h <= 0.0) {
+        return 0.0;
+    }
+    let a2 = alpha * alpha;
+    let t = n_h * n_h * (a2 - 1.0) + 1.0;
+    return a2 / (RD_PI * t * t);
+}
+
+// The twin of metallic_roughness::smith_v (height-correlated).
+fn rd_smith_v(alpha: f32, n_l_in: f32, n_v_in: f32) -> f32 {
+    let n_l = clamp(n_l_in, 0.0, 1.0);
+    let n_v = clamp(n_v_in, 0.0, 1.0);
+    let a2 = alpha * alpha;
+    let sum = n_l * sqrt(n_v * n_v * (1.0 - a2) + a2) + n_v * sqrt(n_l * n_l * (1.0 - a2) + a2);
+    if (sum <= 0.0) {
+        return 0.0;
+    }
+    return 0.5 / sum;
+}
+
+// The twin of GltfBrdf::f: glTF 2.0 appendix B, zero for n.l <= 0, n.v clamped at 0.
+fn rd_gltf_f(m: RdMaterial, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let n_l = dot(n, l);
+    if (n_l <= 0.0) {
+        return vec3<f32>(0.0);
+    }
+    let h = rd_normalize_or_zero(l + v);
+    let spec = rd_smith_v(m.alpha, n_l, dot(n, v)) * rd_ggx_d(m.alpha, dot(n, h));
+    let x = 1.0 - min(abs(dot(v, h)), 1.0);
+    let x2 = x * x;
+    let schlick = x2 * x2 * x;
+    let metal = (m.kd + (vec3<f32>(1.0) - m.kd) * schlick) * spec;
+    let fr = m.f0 + (vec3<f32>(1.0) - m.f0) * schlick;
+    let dielectric = m.kd * ((1.0 - m.specular * max(fr.x, max(fr.y, fr.z))) / RD_PI)
+        + fr * (m.specular * spec);
+    return mix(dielectric, metal, m.metallic);
+}
+
 // The twin of brdf::reflected.
 fn rd_reflected(m: RdMaterial, lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, e_light: vec3<f32>) -> vec3<f32> {
     let cos_l = dot(n, l);
     if (cos_l <= 0.0) {
         return vec3<f32>(0.0);
+    }
+    // The family is uniform over a draw (one material), so the branch does not diverge.
+    if (m.brdf == RD_BRDF_GLTF) {
+        return rd_gltf_f(m, n, l, v) * e_light * cos_l;
     }
     // Without a specular coefficient the lobe costs nothing: no reflection, no pow. The
     // branch is uniform over a draw (one material), so it does not diverge.
@@ -208,6 +265,9 @@ fn rd_bsdf_f(m: RdMaterial, lobe: u32, frame: RdFrame, wo: vec3<f32>, wi: vec3<f
     let n = frame.n;
     if (dot(n, wi) <= 0.0 || dot(n, wo) <= 0.0) {
         return vec3<f32>(0.0);
+    }
+    if (m.brdf == RD_BRDF_GLTF) {
+        return rd_gltf_f(m, n, wi, wo);
     }
     let e = max(m.shininess, 0.0);
     let spec = rd_lobe_normalization(lobe, e) * rd_safe_pow(rd_lobe_cosine(lobe, n, wi, wo), e);

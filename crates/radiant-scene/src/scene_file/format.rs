@@ -17,7 +17,7 @@ use crate::camera::{Camera, Projection};
 use crate::light::{
     AmbientLight, DirectionalLight, Falloff, PointLight, SpotLight, direction_from_angles,
 };
-use crate::material::{Lobe, Material, Normalization};
+use crate::material::{Brdf, Lobe, Material, Normalization};
 use crate::mesh::Shape;
 use crate::shading::ShadingModel;
 use crate::transform::Transform;
@@ -113,9 +113,22 @@ struct MaterialDef {
     normalization: NormalizationDef,
     #[serde(default)]
     lobe: LobeDef,
+    #[serde(default)]
+    brdf: BrdfDef,
+    base_color: Option<Vec3Def>,
+    metallic: Option<f32>,
+    roughness: Option<f32>,
 }
 
-#[derive(Deserialize, Default, Clone, Copy)]
+#[derive(Deserialize, Default, Clone, Copy, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+enum BrdfDef {
+    #[default]
+    Empirical,
+    Gltf,
+}
+
+#[derive(Deserialize, Default, Clone, Copy, PartialEq)]
 #[serde(rename_all = "kebab-case")]
 enum NormalizationDef {
     #[default]
@@ -123,7 +136,7 @@ enum NormalizationDef {
     Classic,
 }
 
-#[derive(Deserialize, Default, Clone, Copy)]
+#[derive(Deserialize, Default, Clone, Copy, PartialEq)]
 #[serde(rename_all = "kebab-case")]
 enum LobeDef {
     #[default]
@@ -722,6 +735,61 @@ impl LightDef {
 
 impl MaterialDef {
     fn resolve(self, cx: &mut Cx) -> Check<Material> {
+        match self.brdf {
+            BrdfDef::Empirical => self.resolve_empirical(cx),
+            BrdfDef::Gltf => self.resolve_gltf(cx),
+        }
+    }
+
+    /// `brdf = "gltf"`: base colour, metallic and roughness (glTF's defaults: white, 1, 1),
+    /// plus what every material has. The empirical lobe's fields do not apply.
+    fn resolve_gltf(self, cx: &mut Cx) -> Check<Material> {
+        const WHAT: &str =
+            "a `brdf = \"gltf\"` material (it has `base_color`, `metallic` and `roughness`)";
+        let empirical = [
+            ("kd", self.kd.is_some()),
+            ("ks", self.ks.is_some()),
+            ("shininess", self.shininess.is_some()),
+            (
+                "normalization",
+                self.normalization != NormalizationDef::Normalized,
+            ),
+            ("lobe", self.lobe != LobeDef::Phong),
+        ];
+        if let Some((field, _)) = empirical.iter().find(|(_, set)| *set) {
+            return Err(cx.unexpected(field, WHAT));
+        }
+        let base = match self.base_color {
+            Some(v) => cx.non_negative("base_color", v.0)?,
+            None => Vec3::ONE,
+        };
+        let metallic = cx.in_range("metallic", self.metallic.unwrap_or(1.0), 0.0, 1.0)?;
+        let roughness = cx.in_range("roughness", self.roughness.unwrap_or(1.0), 0.0, 1.0)?;
+        let d = Material::metallic_roughness(base, metallic, roughness);
+        let colour = |cx: &Cx, field: &str, v: Option<Vec3Def>, default: Vec3| match v {
+            Some(v) => cx.non_negative(field, v.0),
+            None => Ok(default),
+        };
+        Ok(Material {
+            ka: colour(cx, "ka", self.ka, d.ka)?,
+            emission: colour(cx, "emission", self.emission, d.emission)?,
+            kr: colour(cx, "kr", self.kr, d.kr)?,
+            kt: colour(cx, "kt", self.kt, d.kt)?,
+            ior: cx.positive("ior", self.ior.unwrap_or(d.ior))?,
+            ..d
+        })
+    }
+
+    fn resolve_empirical(self, cx: &mut Cx) -> Check<Material> {
+        const WHAT: &str = "an empirical material (write `brdf = \"gltf\"` for the glTF BRDF)";
+        let gltf = [
+            ("base_color", self.base_color.is_some()),
+            ("metallic", self.metallic.is_some()),
+            ("roughness", self.roughness.is_some()),
+        ];
+        if let Some((field, _)) = gltf.iter().find(|(_, set)| *set) {
+            return Err(cx.unexpected(field, WHAT));
+        }
         let d = Material::default();
         let colour = |cx: &Cx, field: &str, v: Option<Vec3Def>, default: Vec3| match v {
             Some(v) => cx.non_negative(field, v.0),
@@ -735,6 +803,7 @@ impl MaterialDef {
             );
         }
         Ok(Material {
+            brdf: Brdf::Empirical,
             ka: colour(cx, "ka", self.ka, d.ka)?,
             kd: colour(cx, "kd", self.kd, d.kd)?,
             ks: colour(cx, "ks", self.ks, d.ks)?,
