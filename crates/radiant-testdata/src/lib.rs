@@ -17,6 +17,9 @@
 //! With `RADIANT_REQUIRE_TESTDATA=1` (CI sets it) the test fails instead, so that tests
 //! needing the data can never pass silently.
 //!
+//! [`reference`] holds known answers written from specifications, for the tests of every
+//! pass.
+//!
 //! ```
 //! fn every_sample_model_imports() {
 //!     let Some(gltf) = radiant_testdata::dir("gltf", "every_sample_model_imports") else {
@@ -26,6 +29,8 @@
 //! }
 //! # every_sample_model_imports();
 //! ```
+
+pub mod reference;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

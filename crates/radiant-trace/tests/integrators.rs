@@ -623,3 +623,95 @@ fn hits_carry_the_mesh_tangent_into_the_shading_frame() {
     let hit = scene.intersect(&r).unwrap();
     assert_eq!(scene.interaction(&r, &hit).tangent, None);
 }
+
+/// Spheres of the glTF 2.0 metallic-roughness BRDF under a point light, path traced, against
+/// the specification's appendix-B formula in f64 at the exact sphere
+/// (`radiant_testdata::reference::gltf_brdf`, no code shared with radiant-shading). The
+/// sphere is convex and the world black, so every path's radiance is direct light; the
+/// reference is averaged over the pixel on an 8×8 grid, as the tracer jitters within it.
+/// What is left is that jitter's noise: at 1024 spp the errors are a quarter of those at 64.
+#[test]
+fn path_traced_gltf_spheres_match_appendix_b() {
+    use radiant_testdata::reference::gltf_brdf;
+    let light = Vec3::new(-2.0, 2.0, 3.0);
+    let intensity = 20.0f32;
+    let size = 48;
+    for (name, base, metallic, roughness) in [
+        ("gold", Vec3::new(1.0, 0.766, 0.336), 1.0f32, 0.3f32),
+        ("blue plastic", Vec3::new(0.05, 0.15, 0.8), 0.0, 0.5),
+        ("half metal", Vec3::splat(0.6), 0.5, 0.8),
+    ] {
+        let mut world = hecs::World::new();
+        let mut store = AssetStore::new();
+        let m = store
+            .materials
+            .insert(Material::metallic_roughness(base, metallic, roughness));
+        world.spawn((
+            Transform::IDENTITY,
+            AnalyticSphere { radius: 1.0 },
+            m,
+            Shading::RayTraced,
+        ));
+        world.spawn((
+            PointLight::new(intensity),
+            Transform::from_translation(light),
+        ));
+        let scene = scene_of(&mut world, &store);
+        let v = view(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO, size, 32.0);
+        let settings = TraceSettings {
+            spp: 256,
+            max_depth: 4,
+            seed: 5,
+            ..Default::default()
+        };
+        let (img, _) = render_path(&scene, &v, &settings, |_, _| {});
+        let reference_at = |px: f32, py: f32| -> Option<glam::DVec3> {
+            let r = v.ray(px, py);
+            let t = radiant_trace::intersect_sphere(r.o, r.d, 1.0, f32::INFINITY)?;
+            let p = (r.o + r.d * t).as_dvec3();
+            let n = p.normalize();
+            let wo = -r.d.as_dvec3().normalize();
+            if n.dot(wo) < 0.2 {
+                return None;
+            }
+            let to = light.as_dvec3() - p;
+            let l = to.normalize();
+            let f = glam::DVec3::from(gltf_brdf(
+                base.as_dvec3().to_array(),
+                metallic as f64,
+                roughness as f64,
+                n.to_array(),
+                l.to_array(),
+                wo.to_array(),
+            ));
+            Some(f * (intensity as f64 / to.length_squared()) * n.dot(l).max(0.0))
+        };
+        let mut pairs = Vec::new();
+        for y in 0..size {
+            'pixel: for x in 0..size {
+                let mut sum = glam::DVec3::ZERO;
+                for k in 0..64 {
+                    let (dx, dy) = ((k % 8) as f32 + 0.5, (k / 8) as f32 + 0.5);
+                    match reference_at(x as f32 + dx / 8.0, y as f32 + dy / 8.0) {
+                        Some(w) => sum += w,
+                        None => continue 'pixel,
+                    }
+                }
+                let got = img[(y * size + x) as usize].as_dvec3();
+                pairs.push((sum / 64.0, got));
+            }
+        }
+        let peak = pairs.iter().map(|(w, _)| w.max_element()).fold(0.0, f64::max);
+        let errors: Vec<f64> = pairs
+            .iter()
+            .map(|(w, g)| ((*g - *w).abs() / w.max(glam::DVec3::splat(0.02 * peak))).max_element())
+            .collect();
+        let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+        println!(
+            "path-traced {name} (metallic {metallic}, roughness {roughness}), {} pixels, 256 spp: mean relative error {mean:.5}",
+            errors.len()
+        );
+        assert!(errors.len() > 600, "{name}: too few interior pixels");
+        assert!(mean < 0.01, "{name}: mean relative error {mean} ≥ 0.01");
+    }
+}
