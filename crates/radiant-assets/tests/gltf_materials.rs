@@ -1,12 +1,12 @@
-//! glTF materials import onto the Blinn-Phong lobe, whatever pass draws them: roughness
-//! becomes a Blinn-Phong exponent, so a transmissive material, which makes its entity
-//! ray-traced, keeps that lobe in the tracer too.
+//! glTF materials import as the glTF metallic-roughness BRDF, whatever pass draws them: a
+//! transmissive material, which makes its entity ray-traced, keeps it in the tracer too.
 
+use glam::Vec3;
 use radiant_assets::Model;
-use radiant_scene::{Lobe, Shading};
+use radiant_scene::{Brdf, MetallicRoughness, Shading};
 
 #[test]
-fn metallic_roughness_materials_carry_the_blinn_phong_lobe_into_every_pass() {
+fn metallic_roughness_materials_import_as_the_gltf_brdf_in_every_pass() {
     let dir = std::env::temp_dir().join(format!("radiant-gltf-materials-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bin: Vec<u8> = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
@@ -32,20 +32,27 @@ fn metallic_roughness_materials_carry_the_blinn_phong_lobe_into_every_pass() {
     .unwrap();
     let model = Model::load(&path, None).unwrap_or_else(|e| panic!("{e}"));
     let [plastic, glass] = [&model.materials[0], &model.materials[1]];
-    assert_eq!(
-        plastic.shading,
-        Shading::Phong,
-        "Blinn-Phong shading is Phong shading…"
-    );
+    assert_eq!(plastic.shading, Shading::Phong, "evaluated per pixel");
     assert_eq!(glass.shading, Shading::RayTraced, "transmission is traced");
-    for m in [plastic, glass] {
-        assert_eq!(
-            m.material.lobe,
-            Lobe::BlinnPhong,
-            "…of the Blinn-Phong lobe: {m:?}"
-        );
-        // roughness 0.5: α = 0.25, e = 2/α² − 2 = 30.
-        assert!((m.material.shininess - 30.0).abs() < 1e-3, "{m:?}");
-    }
+    let brdf = |metallic, roughness| {
+        Brdf::MetallicRoughness(MetallicRoughness {
+            metallic,
+            roughness,
+            ..MetallicRoughness::default()
+        })
+    };
+    assert_eq!(plastic.material.brdf, brdf(0.0, 0.5), "{plastic:?}");
+    assert_eq!(
+        plastic.material.kd,
+        Vec3::new(0.8, 0.2, 0.1),
+        "the base colour"
+    );
+    assert_eq!(glass.material.brdf, brdf(0.0, 0.5), "{glass:?}");
+    assert_eq!(glass.material.kt, Vec3::ONE);
+    assert_eq!(
+        glass.material.kd,
+        Vec3::ZERO,
+        "all of the base is transmitted"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

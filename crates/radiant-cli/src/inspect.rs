@@ -59,14 +59,25 @@ fn render(label: &str, s: &SceneSummary) -> String {
         if m.normalization == radiant::Normalization::Classic {
             extras.push("classic (5.3)".to_string());
         }
+        let brdf = match m.metallic_roughness_params() {
+            Some(p) => format!(
+                "gltf base {} metallic {} roughness {}",
+                v3(m.kd),
+                p.metallic,
+                p.roughness
+            ),
+            None => format!(
+                "ka {} kd {} ks {} e {}",
+                v3(m.ka),
+                v3(m.kd),
+                v3(m.ks),
+                m.shininess
+            ),
+        };
         let _ = writeln!(
             out,
-            "  {:<12} ka {} kd {} ks {} e {}{}{}",
+            "  {:<12} {brdf}{}{}",
             name,
-            v3(m.ka),
-            v3(m.kd),
-            v3(m.ks),
-            m.shininess,
             if extras.is_empty() { "" } else { ", " },
             extras.join(", ")
         );

@@ -30,7 +30,12 @@ pub fn spheres() -> [(&'static str, Vec3, f32, f32); 3] {
 /// Mean and 99th percentile, over the sphere's interior pixels (exact hit with `n·v ≥ 0.2`),
 /// of the largest channel's `|raster − reference| / max(reference, 2 % of the peak)`: a
 /// relative error that does not divide by the near-black terminator.
-fn relative_errors(shading: Shading, base: Vec3, metallic: f32, roughness: f32) -> Option<(f32, f32, usize)> {
+fn relative_errors(
+    shading: Shading,
+    base: Vec3,
+    metallic: f32,
+    roughness: f32,
+) -> Option<(f32, f32, usize)> {
     let mut r = renderer_or_skip("gltf_spheres_match_appendix_b")?;
     let size = 160;
     let mut s = Setup::new(
@@ -80,12 +85,13 @@ fn relative_errors(shading: Shading, base: Vec3, metallic: f32, roughness: f32) 
             pairs.push((want, rgb(&img, x, y).as_dvec3()));
         }
     }
-    let peak = pairs.iter().map(|(w, _)| w.max_element()).fold(0.0, f64::max);
+    let peak = pairs
+        .iter()
+        .map(|(w, _)| w.max_element())
+        .fold(0.0, f64::max);
     let mut errors: Vec<f32> = pairs
         .iter()
-        .map(|(w, g)| {
-            ((*g - *w).abs() / w.max(DVec3::splat(0.02 * peak))).max_element() as f32
-        })
+        .map(|(w, g)| ((*g - *w).abs() / w.max(DVec3::splat(0.02 * peak))).max_element() as f32)
         .collect();
     let st = error_stats(&mut errors);
     Some((st.mean, st.p99, st.count))
@@ -107,6 +113,9 @@ fn gltf_spheres_match_appendix_b() {
         assert!(mean < 0.01, "{name}: mean relative error {mean} ≥ 0.01");
         assert!(p99 < 0.05, "{name}: p99 relative error {p99} ≥ 0.05");
         // Per-vertex evaluation is what Gouraud is: it must be worse, not broken.
-        assert!(g_mean >= mean, "{name}: Gouraud {g_mean} better than Phong {mean}?");
+        assert!(
+            g_mean >= mean,
+            "{name}: Gouraud {g_mean} better than Phong {mean}?"
+        );
     }
 }

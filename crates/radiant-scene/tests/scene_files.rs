@@ -90,8 +90,8 @@ fn typo_in_a_field_names_line_column_and_suggests() {
     assert_eq!(
         e,
         "bad.toml:3:1: `materials.red.shinines`: unknown field `shinines`, expected one of `ka`, \
-         `kd`, `ks`, `shininess`, `emission`, `kr`, `kt`, `ior`, `normalization`, `lobe` \
-         (did you mean `shininess`?)"
+         `kd`, `ks`, `shininess`, `emission`, `kr`, `kt`, `ior`, `normalization`, `lobe`, \
+         `brdf`, `base_color`, `metallic`, `roughness` (did you mean `shininess`?)"
     );
 }
 
@@ -238,5 +238,51 @@ fn unreadable_file_names_the_path() {
     assert!(
         s.starts_with("/definitely/not/here.toml: cannot read the scene file: "),
         "{s}"
+    );
+}
+
+#[test]
+fn gltf_brdf_materials() {
+    let scene = Scene::parse(
+        "[materials.gold]\nbrdf = \"gltf\"\nbase_color = [1.0, 0.766, 0.336]\nmetallic = 1\nroughness = 0.3\n\n\
+         [materials.chalk]\nbrdf = \"gltf\"\n\n\
+         [[entities]]\nmesh = { shape = \"cube\" }\nmaterial = \"gold\"\n",
+        "m.toml",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let mut world = hecs::World::new();
+    let (mut meshes, mut materials) = (Assets::new(), Assets::new());
+    let spawned = scene.spawn(&mut world, &mut meshes, &mut materials);
+    let gold = materials.get(spawned.materials["gold"]).unwrap();
+    let p = gold.metallic_roughness_params().expect("a glTF BRDF");
+    assert_eq!((p.metallic, p.roughness), (1.0, 0.3));
+    assert_eq!(gold.kd, glam::Vec3::new(1.0, 0.766, 0.336));
+    // glTF's defaults: white, metallic 1, roughness 1.
+    let chalk = materials.get(spawned.materials["chalk"]).unwrap();
+    let p = chalk.metallic_roughness_params().unwrap();
+    assert_eq!(
+        (p.metallic, p.roughness, chalk.kd),
+        (1.0, 1.0, glam::Vec3::ONE)
+    );
+
+    let e = invalid("[materials.m]\nbrdf = \"gltf\"\nks = 0.5\n");
+    assert_eq!(
+        e,
+        "bad.toml:3:1: `materials.m.ks`: `ks` does not apply to a `brdf = \"gltf\"` material (it has `base_color`, `metallic` and `roughness`)"
+    );
+    let e = invalid("[materials.m]\nmetallic = 1\n");
+    assert_eq!(
+        e,
+        "bad.toml:2:1: `materials.m.metallic`: `metallic` does not apply to an empirical material (write `brdf = \"gltf\"` for the glTF BRDF)"
+    );
+    let e = invalid("[materials.m]\nbrdf = \"gltf\"\nroughness = 1.5\n");
+    assert_eq!(
+        e,
+        "bad.toml:3:13: `materials.m.roughness`: must be between 0 and 1, got 1.5"
+    );
+    let e = invalid("[materials.m]\nbrdf = \"ggx\"\n");
+    assert!(
+        e.starts_with("bad.toml:2:8: `materials.m.brdf`: unknown variant `ggx`, expected `empirical` or `gltf`"),
+        "{e}"
     );
 }

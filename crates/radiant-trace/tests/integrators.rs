@@ -701,7 +701,10 @@ fn path_traced_gltf_spheres_match_appendix_b() {
                 pairs.push((sum / 64.0, got));
             }
         }
-        let peak = pairs.iter().map(|(w, _)| w.max_element()).fold(0.0, f64::max);
+        let peak = pairs
+            .iter()
+            .map(|(w, _)| w.max_element())
+            .fold(0.0, f64::max);
         let errors: Vec<f64> = pairs
             .iter()
             .map(|(w, g)| ((*g - *w).abs() / w.max(glam::DVec3::splat(0.02 * peak))).max_element())

@@ -236,8 +236,8 @@ impl Scene {
     /// assert_eq!(
     ///     err.to_string(),
     ///     "demo.toml:2:1: `materials.red.kdd`: unknown field `kdd`, expected one of `ka`, `kd`, \
-    ///      `ks`, `shininess`, `emission`, `kr`, `kt`, `ior`, `normalization`, `lobe` (did you mean \
-    ///      `kd`?)"
+    ///      `ks`, `shininess`, `emission`, `kr`, `kt`, `ior`, `normalization`, `lobe`, `brdf`, \
+    ///      `base_color`, `metallic`, `roughness` (did you mean `kd`?)"
     /// );
     /// ```
     pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
