@@ -88,13 +88,23 @@ pub(crate) struct FrameBuffers {
     view_stride: u64,
     lights: SyncedBuffer,
     materials: SyncedBuffer,
+    /// radiant-shading's [`AmbientTable`](radiant_shading::AmbientTable), written once.
+    ambient_table: wgpu::Buffer,
     pub instances: SyncedBuffer,
     group: Option<(wgpu::BindGroup, [u64; 3])>,
 }
 
 impl FrameBuffers {
-    pub(crate) fn new(device: &wgpu::Device) -> Self {
+    pub(crate) fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
         let size = std::mem::size_of::<FrameUniform>() as u64;
+        let table = radiant_shading::AmbientTable::get().words();
+        let ambient_table = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("radiant ambient table"),
+            size: std::mem::size_of_val(table) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        queue.write_buffer(&ambient_table, 0, bytemuck::cast_slice(table));
         let align = device.limits().min_uniform_buffer_offset_alignment as u64;
         let storage = wgpu::BufferUsages::STORAGE;
         Self {
@@ -112,6 +122,7 @@ impl FrameBuffers {
                 storage,
                 (radiant_shading::MATERIAL_WORDS * 4) as u64,
             ),
+            ambient_table,
             instances: SyncedBuffer::new(
                 device,
                 "radiant instances",
@@ -166,6 +177,7 @@ impl FrameBuffers {
                     ),
                     entry(1, self.lights.buffer.as_entire_binding()),
                     entry(2, self.materials.buffer.as_entire_binding()),
+                    entry(3, self.ambient_table.as_entire_binding()),
                 ],
             });
             self.group = Some((group, generations));

@@ -106,7 +106,7 @@ impl Renderer {
             layouts: Layouts::new(device),
             pipelines: Pipelines::default(),
             meshes: MeshCache::new(separate_index_storage),
-            buffers: FrameBuffers::new(device),
+            buffers: FrameBuffers::new(device, &ctx.queue),
             timer: GpuTimer::new(&ctx),
             frames: 0,
             presenter: Presenter::new(device),

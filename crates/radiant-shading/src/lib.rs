@@ -17,7 +17,11 @@
 //!   `f`, `sample_f` and `pdf` together (pbrt-v4's `BxDF` interface), Whitted's
 //!   [specular split](Bsdf::specular_split) and the textbook light loop. Every integrator
 //!   goes through it; [`sampling`] has the direction samplers it uses.
-//! - **[`shade`]**: `Le + ka·La + Σ f·Eᵢ·max(0, n·lᵢ)`, local shading without shadows.
+//! - **Ambient light** ([`ambient_response`]): a uniform environment of radiance `La`, to
+//!   which an empirical material responds with its `ka` and a metallic-roughness one with its
+//!   exact directional albedo ([`AmbientTable`], the split-sum table).
+//! - **[`shade`]**: `Le + E_a·La + Σ f·Eᵢ·max(0, n·lᵢ)`, local shading without shadows, with
+//!   `E_a` the ambient response.
 //! - **Optics**: [`reflect`], [`refract`] (Snell's law, total internal reflection),
 //!   [`fresnel_schlick`] and [`fresnel_dielectric`].
 //! - **GPU layout**: [`pack_light`] and [`pack_material`] match the WGSL structs.
@@ -50,6 +54,7 @@
 //! assert!((l.x - 0.8 * 3.0 / std::f32::consts::PI).abs() < 1e-6);
 //! ```
 
+mod ambient;
 mod brdf;
 mod bsdf;
 mod gpu;
@@ -59,6 +64,7 @@ mod optics;
 pub mod sampling;
 mod shade;
 
+pub use ambient::{AMBIENT_TABLE_SIZE, AmbientTable, ambient_response};
 pub use brdf::{
     Lobe, blinn_normalization, brdf, lobe_cosine, lobe_normalization, phong_normalization,
     reflected,

@@ -178,7 +178,7 @@ pub fn visible_normal_pdf(wo: Vec3, wi: Vec3, alpha: f32) -> f32 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn dir(theta: f32, phi: f32) -> Vec3 {
@@ -193,12 +193,16 @@ mod tests {
     /// with the balance heuristic: light directions drawn by the cosine, and half vectors drawn
     /// by `D(h) n·h` (not by the visible normals, whose sampler another test checks), so both
     /// the broad base and a narrow lobe are resolved.
-    fn albedo(b: &GltfBrdf, wo: Vec3) -> Vec3 {
+    pub(crate) fn albedo(b: &GltfBrdf, wo: Vec3) -> Vec3 {
         let k = 300;
         let pdf_cos = |wi: Vec3| wi.z.max(0.0) / PI;
         let pdf_d = |wi: Vec3| {
             let h = (wi + wo).normalize();
-            ggx_d(b.alpha, h.z) * h.z / (4.0 * wo.dot(h)).max(1e-12)
+            let v_h = wo.dot(h);
+            if v_h <= 0.0 {
+                return 0.0;
+            }
+            ggx_d(b.alpha, h.z) * h.z / (4.0 * v_h)
         };
         let mut sum = glam::DVec3::ZERO;
         for i in 0..k {
@@ -209,9 +213,9 @@ mod tests {
                 // D(h) n·h sampling: tan²θ = α² u / (1 − u).
                 let theta_h = (b.alpha * (u0 / (1.0 - u0)).sqrt()).atan();
                 let h = dir(theta_h, phi);
-                let from_d = 2.0 * wo.dot(h) * h - wo;
-                for wi in [from_cos, from_d] {
-                    if wi.z <= 0.0 || wo.dot(h) <= 0.0 {
+                let from_d = (wo.dot(h) > 0.0).then(|| 2.0 * wo.dot(h) * h - wo);
+                for wi in std::iter::once(from_cos).chain(from_d) {
+                    if wi.z <= 0.0 {
                         continue;
                     }
                     let p = pdf_cos(wi) + pdf_d(wi);

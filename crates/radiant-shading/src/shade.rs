@@ -3,6 +3,7 @@
 use glam::Vec3;
 use radiant_scene::{LightSet, Material};
 
+use crate::ambient::ambient_response;
 use crate::brdf::{Lobe, reflected};
 use crate::light::incident;
 
@@ -17,7 +18,8 @@ pub struct Surface {
 }
 
 /// The radiance leaving `surface` towards the eye at `eye`:
-/// `Le + ka·La + Σ reflected(lightᵢ)`, with [`reflected`] in the material's normalisation.
+/// `Le + E_a·La + Σ reflected(lightᵢ)`, with [`reflected`] in the material's normalisation
+/// and `E_a` the material's [`ambient_response`] (`ka` for an empirical material).
 ///
 /// No shadows: this is local shading, what the raster passes compute. The result is always
 /// finite and non-negative for finite, non-negative material and light parameters.
@@ -50,7 +52,7 @@ pub fn shade(
 ) -> Vec3 {
     let n = unit_or_zero(surface.normal);
     let v = unit_or_zero(eye - surface.position);
-    let mut l_out = material.emission + material.ka * lights.ambient;
+    let mut l_out = material.emission + ambient_response(material, n, v) * lights.ambient;
     if n != Vec3::ZERO {
         for light in &lights.lights {
             if let Some(inc) = incident(light, surface.position) {

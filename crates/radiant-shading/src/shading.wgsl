@@ -283,7 +283,36 @@ fn rd_shade_light(m: RdMaterial, lobe: u32, light: RdLight, p: vec3<f32>, n: vec
     return rd_reflected(m, lobe, n, inc.direction, v, inc.irradiance);
 }
 
-// Le + ka La: the part of shade() that does not depend on the light sources.
+// The ambient table (ambient.rs): AmbientTable::words, A and B on RD_AMBIENT_N x RD_AMBIENT_N
+// points of (mu, sqrt(alpha)), then C on RD_AMBIENT_N points of mu. A pass binds it as a
+// storage buffer and reads it with rd_ambient_tap; the formulas are here.
+const RD_AMBIENT_N: u32 = 32u;
+
+// The twin of ambient.rs's tap: the lower grid index and the weight of the next one.
+struct RdTap {
+    i0: u32,
+    t: f32,
+}
+
+fn rd_ambient_tap(x: f32) -> RdTap {
+    let last = f32(RD_AMBIENT_N - 1u);
+    let t = clamp(clamp(x, 0.0, 1.0) * last, 0.0, last);
+    let i0 = min(u32(floor(t)), RD_AMBIENT_N - 2u);
+    return RdTap(i0, t - f32(i0));
+}
+
+// The twin of GltfBrdf::albedo_from: the directional albedo from the table's A, B and C.
+fn rd_gltf_albedo_from(m: RdMaterial, a: f32, b: f32, c: f32) -> vec3<f32> {
+    let metal = m.kd * a + vec3<f32>(b);
+    let f0_max = max(m.f0.x, max(m.f0.y, m.f0.z));
+    let s = m.specular;
+    let dielectric = m.kd * ((1.0 - s * f0_max) - s * (1.0 - f0_max) * c)
+        + (m.f0 * a + vec3<f32>(b)) * s;
+    return mix(dielectric, metal, m.metallic);
+}
+
+// Le + ka La: the part of shade() that does not depend on the light sources, for an empirical
+// material (and for unlit shading, which is defined as emission and ka La).
 fn rd_shade_base(m: RdMaterial, ambient: vec3<f32>) -> vec3<f32> {
     return m.emission + m.ka * ambient;
 }

@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 use radiant_scene::{Shading, WorldLight};
-use radiant_shading::{Bsdf, Surface, incident, sanitize, shade};
+use radiant_shading::{Bsdf, Surface, ambient_response, incident, sanitize, shade};
 
 use crate::ray::{ErrPoint, Ray, spawn_ray, spawn_ray_between, spawn_ray_to};
 use crate::sampling::{Rng, power_heuristic, triangle_point};
@@ -234,7 +234,7 @@ impl Whitted<'_> {
         let m = &inst.material;
         let wo = -ray.d.normalize();
         let (n_geo, n_sh) = facing(&it);
-        let mut l = m.ka * scene.lights.ambient;
+        let mut l = ambient_response(m, n_sh, wo) * scene.lights.ambient;
         if it.front {
             l += m.emission;
         }

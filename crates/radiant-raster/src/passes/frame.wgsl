@@ -33,6 +33,35 @@ struct Frame {
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<RdLight>;
 @group(0) @binding(2) var<storage, read> materials: array<RdMaterial>;
+// radiant-shading's AmbientTable::words, uploaded once.
+@group(0) @binding(3) var<storage, read> ambient_table: array<f32>;
+
+// The twin of AmbientTable::lookup: (A, B, C) at mu = n.v and GGX alpha.
+fn ambient_lookup(mu: f32, alpha: f32) -> vec3<f32> {
+    let n = RD_AMBIENT_N;
+    let x = rd_ambient_tap(mu);
+    let y = rd_ambient_tap(sqrt(max(alpha, 0.0)));
+    let r0 = 2u * (y.i0 * n + x.i0);
+    let r1 = 2u * ((y.i0 + 1u) * n + x.i0);
+    var ab: vec2<f32>;
+    for (var c = 0u; c < 2u; c++) {
+        let lo = ambient_table[r0 + c] + (ambient_table[r0 + 2u + c] - ambient_table[r0 + c]) * x.t;
+        let hi = ambient_table[r1 + c] + (ambient_table[r1 + 2u + c] - ambient_table[r1 + c]) * x.t;
+        ab[c] = lo + (hi - lo) * y.t;
+    }
+    let cs = 2u * n * n;
+    let cc = ambient_table[cs + x.i0] + (ambient_table[cs + x.i0 + 1u] - ambient_table[cs + x.i0]) * x.t;
+    return vec3<f32>(ab, cc);
+}
+
+// The twin of radiant-shading's ambient_response: ka, or the glTF BRDF's directional albedo.
+fn ambient_response(m: RdMaterial, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    if (m.brdf != RD_BRDF_GLTF) {
+        return m.ka;
+    }
+    let t = ambient_lookup(clamp(dot(n, v), 0.0, 1.0), m.alpha);
+    return rd_gltf_albedo_from(m, t.x, t.y, t.z);
+}
 
 struct InstanceIn {
     @location(2) m0: vec4<f32>,
@@ -67,9 +96,9 @@ fn view_vector(p: vec3<f32>) -> vec3<f32> {
 // instead of per fragment.
 override LOBE: u32 = 0u;
 
-// radiant-shading's shade(): Le + ka La + the sum over all lights, with the pipeline's lobe.
+// radiant-shading's shade(): Le + E_a La + the sum over all lights, with the pipeline's lobe.
 fn shade_point(m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
-    var c = rd_shade_base(m, frame.ambient);
+    var c = m.emission + ambient_response(m, n, v) * frame.ambient;
     if (dot(n, n) > 0.0) {
         for (var i = 0u; i < frame.light_count; i++) {
             c += rd_shade_light(m, LOBE, lights[i], p, n, v);

@@ -88,7 +88,8 @@ impl RasterModel {
 
 /// The bind group layouts shared by all pipelines.
 pub(crate) struct Layouts {
-    /// Group 0: the view's uniform (at a dynamic offset), lights, materials.
+    /// Group 0: the view's uniform (at a dynamic offset), lights, materials, the ambient
+    /// table.
     pub frame: wgpu::BindGroupLayout,
     /// Group 1 of the flat pass: the mesh's vertices and indices as storage.
     pub mesh_storage: wgpu::BindGroupLayout,
@@ -125,6 +126,7 @@ impl Layouts {
                 },
                 storage(1, vf),
                 storage(2, vf),
+                storage(3, vf),
             ],
         });
         let mesh_storage = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

@@ -1,0 +1,136 @@
+//! The ambient light is one uniform environment in every pass: a glTF-BRDF sphere under
+//! ambient light alone looks the same in the per-pixel raster pass (the BRDF's exact albedo
+//! from radiant-shading's split-sum table) and in the path tracer (which samples the
+//! environment with the BSDF), and in Whitted's tracer, which uses the same table.
+
+use radiant::crates::raster::testing::{error_stats, renderer_or_skip};
+use radiant::glam::{Vec2, Vec3};
+use radiant::{
+    AmbientLight, AssetStore, Backend, Camera, FrameSettings, GlobalTransform, Integrator,
+    Material, Mesh, Renderer, Shading, TraceSettings, Transform, propagate_transforms,
+};
+
+const SIDE: u32 = 96;
+
+fn world(material: Material, shading: Shading) -> (hecs::World, AssetStore, hecs::Entity) {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let mesh = store.meshes.insert(Mesh::icosphere(1.0, 5));
+    let mat = store.materials.insert(material);
+    world.spawn((Transform::IDENTITY, mesh, mat, shading));
+    world.spawn((AmbientLight {
+        radiance: Vec3::new(0.8, 0.9, 1.0),
+    },));
+    let camera = world.spawn((
+        Camera::perspective(32f32.to_radians(), 0.1, 100.0),
+        Transform::looking_at(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO, Vec3::Y),
+    ));
+    propagate_transforms(&mut world);
+    (world, store, camera)
+}
+
+/// Whether pixel (x, y) lies well inside the sphere: every corner's ray hits it with
+/// `n·v ≥ 0.3`.
+fn interior(world: &hecs::World, camera: hecs::Entity, x: u32, y: u32) -> bool {
+    let c = *world.get::<&Camera>(camera).unwrap();
+    let g = *world.get::<&GlobalTransform>(camera).unwrap();
+    [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+        .iter()
+        .all(|(dx, dy)| {
+            let (o, d) = c.primary_ray(&g, Vec2::new(x as f32 + dx, y as f32 + dy), SIDE, SIDE);
+            let d = d.normalize();
+            let b = o.dot(d);
+            let disc = b * b - (o.length_squared() - 1.0);
+            if disc <= 0.0 {
+                return false;
+            }
+            let p = o + d * (-b - disc.sqrt());
+            p.normalize().dot(-d) >= 0.3
+        })
+}
+
+#[test]
+fn a_gltf_sphere_under_ambient_light_matches_in_raster_and_path_traced_images() {
+    let name = "a_gltf_sphere_under_ambient_light_matches_in_raster_and_path_traced_images";
+    let Some(gpu) = renderer_or_skip(name) else {
+        return;
+    };
+    let mut facade = Renderer::new(gpu.context().clone());
+    for (label, base, metallic, roughness) in [
+        ("gold", Vec3::new(1.0, 0.766, 0.336), 1.0, 0.3),
+        ("blue plastic", Vec3::new(0.05, 0.15, 0.8), 0.0, 0.5),
+        ("half metal", Vec3::splat(0.6), 0.5, 0.8),
+    ] {
+        let material = Material::metallic_roughness(base, metallic, roughness);
+        let render = |facade: &mut Renderer, shading, integrator, backend| {
+            let (w, store, camera) = world(material, shading);
+            let settings = FrameSettings {
+                integrator,
+                backend,
+                trace: TraceSettings {
+                    spp: 256,
+                    max_depth: 8,
+                    seed: 3,
+                    ..TraceSettings::default()
+                },
+                ..FrameSettings::default()
+            };
+            let (img, _) = facade
+                .render_image(&w, &store, camera, (SIDE, SIDE), &settings, |_, _| {})
+                .unwrap_or_else(|e| panic!("{e}"));
+            (img, w, camera)
+        };
+        let (raster, w, camera) =
+            render(&mut facade, Shading::Phong, Integrator::PerEntity, Backend::Gpu);
+        let (whitted, _, _) = render(
+            &mut facade,
+            Shading::RayTraced,
+            Integrator::PerEntity,
+            Backend::Cpu,
+        );
+        let (path, _, _) = render(&mut facade, Shading::Phong, Integrator::Path, Backend::Cpu);
+        // Compared in 4×4 blocks of interior pixels: the path tracer's noise at 256 spp is a
+        // few per cent per pixel, a quarter of that per block, while a wrong albedo (a
+        // missing Fresnel term, a wrong table) moves whole regions.
+        let blocks = |img: &radiant::image::Rgba32FImage| {
+            let mut out = Vec::new();
+            for by in 0..SIDE / 4 {
+                for bx in 0..SIDE / 4 {
+                    let pixels: Vec<(u32, u32)> = (0..16)
+                        .map(|k| (bx * 4 + k % 4, by * 4 + k / 4))
+                        .collect();
+                    if !pixels.iter().all(|&(x, y)| interior(&w, camera, x, y)) {
+                        continue;
+                    }
+                    let sum: Vec3 = pixels
+                        .iter()
+                        .map(|&(x, y)| Vec3::from_slice(&img.get_pixel(x, y).0[..3]))
+                        .sum();
+                    out.push(sum / 16.0);
+                }
+            }
+            out
+        };
+        let compare = |a: &radiant::image::Rgba32FImage| {
+            let (a, p) = (blocks(a), blocks(&path));
+            let mut errors: Vec<f32> = a
+                .iter()
+                .zip(&p)
+                .map(|(a, p)| ((*a - *p).abs() / p.max(Vec3::splat(1e-3))).max_element())
+                .collect();
+            let (sa, sp) = (a.iter().sum::<Vec3>(), p.iter().sum::<Vec3>());
+            let overall = ((sa - sp).abs() / sp).max_element();
+            (error_stats(&mut errors), overall)
+        };
+        let ((r, r_all), (wt, w_all)) = (compare(&raster), compare(&whitted));
+        println!(
+            "{label}: raster vs path traced (256 spp), 4×4 blocks: {r}, whole sphere {r_all:.5}; \
+             Whitted vs path traced: {wt}, whole sphere {w_all:.5}"
+        );
+        assert!(r.count > 200, "{label}: too few interior blocks ({})", r.count);
+        for (pass, st, all) in [("raster", r, r_all), ("Whitted", wt, w_all)] {
+            assert!(all < 0.005, "{label}: {pass}'s whole sphere differs by {all:.4}");
+            assert!(st.mean < 0.01, "{label}: {pass} differs by {:.4} per block", st.mean);
+        }
+    }
+}
