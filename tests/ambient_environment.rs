@@ -1,7 +1,8 @@
 //! The ambient light is one uniform environment in every pass: a glTF-BRDF sphere under
 //! ambient light alone looks the same in the per-pixel raster pass (the BRDF's exact albedo
 //! from radiant-shading's split-sum table) and in the path tracer (which samples the
-//! environment with the BSDF), and in Whitted's tracer, which uses the same table.
+//! environment with the BSDF), and in Whitted's tracer, which uses the same table; and every
+//! pass shows that environment as the background.
 
 use radiant::crates::raster::testing::{error_stats, renderer_or_skip};
 use radiant::glam::{Vec2, Vec3};
@@ -80,8 +81,12 @@ fn a_gltf_sphere_under_ambient_light_matches_in_raster_and_path_traced_images() 
                 .unwrap_or_else(|e| panic!("{e}"));
             (img, w, camera)
         };
-        let (raster, w, camera) =
-            render(&mut facade, Shading::Phong, Integrator::PerEntity, Backend::Gpu);
+        let (raster, w, camera) = render(
+            &mut facade,
+            Shading::Phong,
+            Integrator::PerEntity,
+            Backend::Gpu,
+        );
         let (whitted, _, _) = render(
             &mut facade,
             Shading::RayTraced,
@@ -96,9 +101,8 @@ fn a_gltf_sphere_under_ambient_light_matches_in_raster_and_path_traced_images() 
             let mut out = Vec::new();
             for by in 0..SIDE / 4 {
                 for bx in 0..SIDE / 4 {
-                    let pixels: Vec<(u32, u32)> = (0..16)
-                        .map(|k| (bx * 4 + k % 4, by * 4 + k / 4))
-                        .collect();
+                    let pixels: Vec<(u32, u32)> =
+                        (0..16).map(|k| (bx * 4 + k % 4, by * 4 + k / 4)).collect();
                     if !pixels.iter().all(|&(x, y)| interior(&w, camera, x, y)) {
                         continue;
                     }
@@ -122,15 +126,34 @@ fn a_gltf_sphere_under_ambient_light_matches_in_raster_and_path_traced_images() 
             let overall = ((sa - sp).abs() / sp).max_element();
             (error_stats(&mut errors), overall)
         };
+        // Without a `background`, every pass shows the environment where nothing is hit.
+        for (pass, img) in [("raster", &raster), ("Whitted", &whitted), ("path", &path)] {
+            let corner = Vec3::from_slice(&img.get_pixel(0, 0).0[..3]);
+            assert!(
+                (corner - Vec3::new(0.8, 0.9, 1.0)).abs().max_element() < 1e-3,
+                "{label}: the {pass} background is {corner}, not the environment"
+            );
+        }
         let ((r, r_all), (wt, w_all)) = (compare(&raster), compare(&whitted));
         println!(
             "{label}: raster vs path traced (256 spp), 4×4 blocks: {r}, whole sphere {r_all:.5}; \
              Whitted vs path traced: {wt}, whole sphere {w_all:.5}"
         );
-        assert!(r.count > 200, "{label}: too few interior blocks ({})", r.count);
+        assert!(
+            r.count > 200,
+            "{label}: too few interior blocks ({})",
+            r.count
+        );
         for (pass, st, all) in [("raster", r, r_all), ("Whitted", wt, w_all)] {
-            assert!(all < 0.005, "{label}: {pass}'s whole sphere differs by {all:.4}");
-            assert!(st.mean < 0.01, "{label}: {pass} differs by {:.4} per block", st.mean);
+            assert!(
+                all < 0.005,
+                "{label}: {pass}'s whole sphere differs by {all:.4}"
+            );
+            assert!(
+                st.mean < 0.01,
+                "{label}: {pass} differs by {:.4} per block",
+                st.mean
+            );
         }
     }
 }

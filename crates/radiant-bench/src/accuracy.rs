@@ -41,7 +41,8 @@ struct World {
     world: radiant::hecs::World,
     store: AssetStore,
     camera: radiant::hecs::Entity,
-    background: Vec3,
+    /// `None`: the environment, as in every pass.
+    background: Option<Vec3>,
 }
 
 /// RMSE, relative MSE `mean((x−ref)²/(ref²+0.01))` and maximum absolute error, over the RGB
@@ -147,7 +148,7 @@ fn sphere_scene(
         world,
         store,
         camera,
-        background: Vec3::ZERO,
+        background: Some(Vec3::ZERO),
     }
 }
 
@@ -186,7 +187,7 @@ fn sphere_reference(w: &World, material: &Material, lobe: Lobe, size: (u32, u32)
                                 &lights,
                             )
                         }
-                        None => w.background,
+                        None => w.background.unwrap_or(lights.ambient),
                     };
                 }
             }
@@ -318,7 +319,7 @@ fn cornell_box() -> World {
         world,
         store,
         camera,
-        background: Vec3::ZERO,
+        background: Some(Vec3::ZERO),
     }
 }
 
@@ -372,7 +373,7 @@ fn glass_and_mirror() -> World {
         world,
         store,
         camera,
-        background: Vec3::ZERO,
+        background: Some(Vec3::ZERO),
     }
 }
 

@@ -31,8 +31,9 @@ pub struct RenderSettings {
     /// What to do with [`Shading::RayTraced`] entities: draw them with this raster model, or
     /// (with `None`) leave them out, for a caller that traces them itself.
     pub ray_traced_stand_in: Option<Shading>,
-    /// Radiance of the background, where no entity is drawn.
-    pub background: Vec3,
+    /// Radiance of the background, where no entity is drawn; `None` shows the environment,
+    /// the ambient light's radiance `La` (black without an ambient light), as the tracers do.
+    pub background: Option<Vec3>,
     /// 4× multisample anti-aliasing. Ignored (and reported in [`FrameStats::msaa`]) where
     /// the adapter cannot multisample the HDR format.
     pub msaa: bool,
@@ -62,7 +63,7 @@ impl Default for RenderSettings {
             force: None,
             force_lobe: None,
             ray_traced_stand_in: Some(Shading::Phong),
-            background: Vec3::ZERO,
+            background: None,
             msaa: false,
             flat_stage: FlatStage::Auto,
         }
@@ -279,7 +280,7 @@ impl Renderer {
             target,
             &TargetSetup {
                 samples,
-                background: settings.background,
+                background: settings.background.unwrap_or(frame.lights.ambient),
             },
             0,
         );

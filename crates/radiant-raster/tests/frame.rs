@@ -134,7 +134,7 @@ fn skips_what_the_scene_does_not_need() {
     let (img, stats) = empty.render(
         &mut r,
         &RenderSettings {
-            background: Vec3::new(0.25, 0.5, 1.0),
+            background: Some(Vec3::new(0.25, 0.5, 1.0)),
             ..Default::default()
         },
     );
@@ -630,7 +630,7 @@ fn composite_replaces_covered_pixels_only_and_checks_its_input() {
     };
     let mut s = setup();
     let settings = RenderSettings {
-        background: Vec3::new(0.25, 0.5, 1.0),
+        background: Some(Vec3::new(0.25, 0.5, 1.0)),
         ..RenderSettings::default()
     };
     propagate_transforms(&mut s.world);
@@ -655,10 +655,10 @@ fn composite_replaces_covered_pixels_only_and_checks_its_input() {
             let expected = if inside {
                 match pixels[((y - 2) * 3 + (x - 5)) as usize] {
                     Some(c) => c.min(Vec3::splat(65504.0)),
-                    None => settings.background,
+                    None => settings.background.unwrap(),
                 }
             } else {
-                settings.background
+                settings.background.unwrap()
             };
             assert_eq!(rgb(&image, x, y), expected, "pixel ({x}, {y})");
             assert_eq!(image.get_pixel(x, y).0[3], 1.0, "alpha at ({x}, {y})");

@@ -132,11 +132,7 @@ impl AmbientTable {
             lo + (hi - lo) * ty
         };
         let cs = &self.words[2 * n * n..];
-        (
-            bilinear(0),
-            bilinear(1),
-            cs[i0] + (cs[i1] - cs[i0]) * tx,
-        )
+        (bilinear(0), bilinear(1), cs[i0] + (cs[i1] - cs[i0]) * tx)
     }
 }
 

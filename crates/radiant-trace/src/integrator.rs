@@ -21,9 +21,10 @@ pub struct TraceSettings {
     /// Random seed (path tracer). The image is a function of the seed alone, whatever the
     /// number of threads.
     pub seed: u64,
-    /// Radiance seen by Whitted rays that leave the scene. (The path tracer sees the ambient
-    /// light as its environment instead.)
-    pub background: Vec3,
+    /// Radiance seen by primary rays that leave the scene, in both tracers; `None` shows the
+    /// environment. Every other ray that leaves the scene sees the environment, the ambient
+    /// light's uniform radiance `La`.
+    pub background: Option<Vec3>,
     /// A Whitted path stops once its remaining weight falls below this.
     pub cutoff: f32,
 }
@@ -34,7 +35,7 @@ impl Default for TraceSettings {
             max_depth: 8,
             spp: 64,
             seed: 0,
-            background: Vec3::ZERO,
+            background: None,
             cutoff: 1e-3,
         }
     }
@@ -224,7 +225,10 @@ impl Whitted<'_> {
     fn trace(&self, ray: &Ray, depth: u32, weight: f32, counts: &mut RayCounts) -> Vec3 {
         let scene = self.scene;
         let Some(hit) = scene.intersect(ray) else {
-            return self.settings.background;
+            return match depth {
+                0 => self.settings.background.unwrap_or(scene.lights.ambient),
+                _ => scene.lights.ambient,
+            };
         };
         let it = scene.interaction(ray, &hit);
         let inst = scene.instance(hit.instance);
@@ -291,7 +295,11 @@ impl PathTracer<'_> {
         let mut prev_p = ray.o;
         for depth in 0..=self.settings.max_depth {
             let Some(hit) = scene.intersect(&ray) else {
-                l += beta * env;
+                l += beta
+                    * match depth {
+                        0 => self.settings.background.unwrap_or(env),
+                        _ => env,
+                    };
                 break;
             };
             let it = scene.interaction(&ray, &hit);

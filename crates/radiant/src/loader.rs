@@ -32,8 +32,9 @@ pub struct LoadedWorld {
     pub server: AssetServer,
     /// The camera to render from.
     pub camera: Entity,
-    /// The scene's background radiance.
-    pub background: Vec3,
+    /// The scene's background radiance, if it sets one (else every pass shows the
+    /// environment).
+    pub background: Option<Vec3>,
     /// What was added or assumed, for the user: an automatic camera, a default light rig.
     pub notes: Vec<String>,
     /// The file, if it was one.
@@ -312,7 +313,7 @@ pub fn load_world(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWo
     let aspect = options.aspect;
     let mut world = World::new();
     let mut notes = Vec::new();
-    let mut background = Vec3::ZERO;
+    let mut background = None;
     let material_names;
     let server = match path {
         None => {

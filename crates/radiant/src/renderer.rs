@@ -48,8 +48,9 @@ pub struct FrameSettings {
     pub backend: Backend,
     /// Depth, samples, seed and cut-off of the tracers.
     pub trace: TraceSettings,
-    /// Background radiance.
-    pub background: Vec3,
+    /// Background radiance; `None` shows the environment (the ambient light's radiance) in
+    /// every pass.
+    pub background: Option<Vec3>,
     /// 4× MSAA for the raster passes (ray-traced pixels are traced once, at the centre).
     pub msaa: bool,
 }
@@ -268,7 +269,7 @@ impl Renderer {
                     width,
                     height,
                     pixels.into_iter().map(Some),
-                    settings.background,
+                    settings.background.unwrap_or(scene.lights.ambient),
                 )
             }
             (Integrator::PerEntity, Backend::Cpu) => {
@@ -288,7 +289,12 @@ impl Renderer {
                     composited_pixels: pixels.len() as u64,
                     time: t0.elapsed(),
                 });
-                to_image(width, height, pixels.into_iter(), settings.background)
+                to_image(
+                    width,
+                    height,
+                    pixels.into_iter(),
+                    settings.background.unwrap_or(scene.lights.ambient),
+                )
             }
             (Integrator::PerEntity, Backend::Gpu) => {
                 let gpu = self.gpu_mut()?;

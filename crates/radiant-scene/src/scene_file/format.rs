@@ -460,8 +460,8 @@ impl FileDef {
             })?);
         }
         let background = match self.background {
-            Some(b) => cx.non_negative("background", b.0)?,
-            None => Vec3::ZERO,
+            Some(b) => Some(cx.non_negative("background", b.0)?),
+            None => None,
         };
         Ok(Scene {
             base: None,

@@ -1,7 +1,7 @@
 //! Scene files: a camera, lights, named materials and entities, in TOML.
 //!
 //! ```toml
-//! background = [0.1, 0.12, 0.15]  # radiance where nothing is hit
+//! background = [0.1, 0.12, 0.15]  # radiance where nothing is hit (default: the environment)
 //!
 //! [camera]
 //! position = [0, 1.5, 6]
@@ -77,8 +77,9 @@ use crate::transform::Transform;
 pub struct Scene {
     /// The directory of the file it was loaded from, against which model paths are resolved.
     pub base: Option<std::path::PathBuf>,
-    /// Radiance where no surface is seen (`background = [r, g, b]`; default black).
-    pub background: glam::Vec3,
+    /// Radiance where no surface is seen (`background = [r, g, b]`). Without it every pass
+    /// shows the environment: the ambient light's radiance, or black.
+    pub background: Option<glam::Vec3>,
     /// The camera, if the file has one.
     pub camera: Option<SceneCamera>,
     /// The lights, in file order.
