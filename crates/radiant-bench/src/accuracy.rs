@@ -519,8 +519,29 @@ pub fn run(opts: &Options) -> Result<(), String> {
         ka: Vec3::new(0.6, 0.3, 0.2),
         ..Material::phong(Vec3::new(0.6, 0.3, 0.2), Vec3::splat(0.3), 40.0)
     };
-    for light in [LightType::Point, LightType::Spot, LightType::Directional] {
-        let name = format!("sphere, {light:?} light").to_lowercase();
+    // The Phong-family sphere under each light type, and a gold sphere of the glTF BRDF
+    // (metallic 1, roughness 0.3) under the point light, whose lobe no model can force.
+    let gold = Material::metallic_roughness(Vec3::new(1.0, 0.766, 0.336), 1.0, 0.3);
+    let cases = [
+        (LightType::Point, material, "sphere, point light"),
+        (LightType::Spot, material, "sphere, spot light"),
+        (
+            LightType::Directional,
+            material,
+            "sphere, directional light",
+        ),
+        (
+            LightType::Point,
+            gold,
+            "gold sphere, gltf brdf, point light",
+        ),
+    ];
+    for (light, material, name) in cases {
+        let name = name.to_string();
+        let models: &[ShadingModel] = match material.brdf {
+            radiant::Brdf::Empirical => &raster_models,
+            radiant::Brdf::MetallicRoughness(_) => &raster_models[..3],
+        };
         println!("{name}");
         // Each model against the exact sphere under its own lobe: Blinn-Phong's highlight is a
         // different function, not an error of Phong's.
@@ -529,7 +550,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
         let references = [reference(Lobe::Phong), reference(Lobe::BlinnPhong)];
         for &level in levels {
             let w = sphere_scene(light, level, Quat::IDENTITY, material, false);
-            for model in raster_models {
+            for &model in models {
                 let reference = &references[(model.lobe == Some(Lobe::BlinnPhong)) as usize];
                 for msaa in [false, true] {
                     let settings = FrameSettings {

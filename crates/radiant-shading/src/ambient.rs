@@ -55,7 +55,8 @@ fn tap(x: f32) -> (usize, usize, f32) {
 }
 
 impl AmbientTable {
-    /// The table, integrated on first use (a few milliseconds) and shared afterwards.
+    /// The table, integrated on first use (0.1 to 0.2 s in a release build) and shared
+    /// afterwards.
     pub fn get() -> &'static AmbientTable {
         static TABLE: OnceLock<AmbientTable> = OnceLock::new();
         TABLE.get_or_init(AmbientTable::integrate)
@@ -177,6 +178,14 @@ mod tests {
 
     #[test]
     fn the_table_gives_the_albedo() {
+        let t0 = std::time::Instant::now();
+        let table = AmbientTable::integrate();
+        println!("integrating the table took {:?}", t0.elapsed());
+        assert_eq!(
+            &table,
+            AmbientTable::get(),
+            "the integration is deterministic"
+        );
         let mut worst = 0.0f32;
         for (base, metallic, roughness, specular) in [
             (Vec3::new(1.0, 0.766, 0.336), 1.0, 0.3, 1.0),

@@ -55,11 +55,12 @@ pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
 
 mod renderer;
 pub use radiant_scene::{
-    Aabb, AmbientLight, BoundingSphere, Camera, Diagnostic, DirectionalLight, Falloff,
+    Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Falloff,
     GlobalTransform, HierarchyReport, LightKind, LightSet, Material, MaterialError, Mesh,
-    MeshError, MeshReport, Name, NormalWeighting, Normalization, Parent, PointLight, Projection,
-    Scene, SceneError, Shading, ShadingModel, Shape, SpawnedScene, SpotLight, Transform, Visible,
-    WorldLight, collect_lights, compute_vertex_normals, propagate_transforms,
+    MeshError, MeshReport, MetallicRoughness, Name, NormalWeighting, Normalization, Parent,
+    PointLight, Projection, Scene, SceneError, Shading, ShadingModel, Shape, SpawnedScene,
+    SpotLight, Transform, Visible, WorldLight, collect_lights, compute_vertex_normals,
+    propagate_transforms,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport};

@@ -26,6 +26,12 @@
 //! shininess = 50
 //! lobe = "phong"                 # phong (r·v, the default) | blinn-phong (n·h)
 //!
+//! [materials.gold]
+//! brdf = "gltf"                  # the glTF 2.0 metallic-roughness BRDF (default: empirical)
+//! base_color = [1.0, 0.77, 0.34] # glTF's defaults: white, metallic 1, roughness 1
+//! metallic = 1
+//! roughness = 0.3
+//!
 //! [[entities]]
 //! name = "duck"
 //! model = "models/duck.glb"      # a glTF model instead of a `mesh`, placed by the transform
