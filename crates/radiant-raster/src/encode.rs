@@ -84,7 +84,7 @@ impl Encoder<'_> {
                     self.layouts,
                     PipelineKey {
                         model,
-                        lobe: draw.key.lobe,
+                        brdf: draw.key.brdf,
                         mirrored: draw.key.mirrored,
                         samples: setup.samples,
                         flat_per_pixel: draw.key.flat_per_pixel,

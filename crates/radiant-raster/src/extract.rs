@@ -6,15 +6,15 @@ use std::collections::{BTreeMap, HashMap};
 use glam::{Mat4, Vec3};
 use hecs::{Entity, World};
 use radiant_scene::{
-    Camera, GlobalTransform, Handle, Lobe, Material, Mesh, Projection, RenderAssets, Shading,
-    Visible, collect_lights,
+    Camera, GlobalTransform, Handle, Material, Mesh, Projection, RenderAssets, Shading, Visible,
+    collect_lights,
 };
 use radiant_shading::{LIGHT_WORDS, pack_light, pack_material};
 
 use crate::cull::Frustum;
 use crate::error::RenderError;
 use crate::layout::FrameUniform;
-use crate::passes::RasterModel;
+use crate::passes::{PipelineBrdf, RasterModel};
 use crate::renderer::RenderSettings;
 use crate::stats::{Invalid, Problem};
 
@@ -103,8 +103,8 @@ pub(crate) struct Lights {
 pub(crate) struct DrawItem {
     pub mesh: Handle<Mesh>,
     pub model: RasterModel,
-    /// The lobe its pipeline evaluates (see [`RasterModel::pipeline_lobe`]).
-    pub lobe: Lobe,
+    /// The BRDF its pipeline evaluates (see [`RasterModel::pipeline_brdf`]).
+    pub brdf: PipelineBrdf,
     /// Its index in the material buffer.
     pub material: u32,
     pub transform: GlobalTransform,
@@ -197,15 +197,16 @@ pub(crate) fn extract(
                 0
             }),
         };
-        let lobe = settings.force_lobe.unwrap_or_else(|| {
+        let brdf = PipelineBrdf::of(
             material
                 .and_then(|h| assets.materials().get(*h))
-                .map_or(Material::default().lobe, |m| m.lobe)
-        });
+                .unwrap_or(&Material::default()),
+            settings.force_lobe,
+        );
         frame.items.push(DrawItem {
             mesh: *mesh,
             model,
-            lobe: model.pipeline_lobe(lobe),
+            brdf: model.pipeline_brdf(brdf),
             material: index,
             transform: global.copied().unwrap_or_default(),
         });

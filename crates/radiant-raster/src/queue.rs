@@ -4,11 +4,11 @@
 use std::collections::{BTreeMap, HashMap};
 use std::ops::Range;
 
-use radiant_scene::{Handle, Lobe, Mesh};
+use radiant_scene::{Handle, Mesh};
 
 use crate::extract::{DrawItem, Hidden, View};
 use crate::layout::InstanceData;
-use crate::passes::RasterModel;
+use crate::passes::{PipelineBrdf, RasterModel};
 use crate::prepare::MeshCache;
 use crate::renderer::FlatStage;
 use crate::stats::SkipReason;
@@ -17,7 +17,7 @@ use crate::stats::SkipReason;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub(crate) struct DrawKey {
     pub model: RasterModel,
-    pub lobe: Lobe,
+    pub brdf: PipelineBrdf,
     /// Clockwise front faces, for instances whose transform has a negative determinant.
     pub mirrored: bool,
     /// Flat only: the face colour is computed per covered pixel rather than per corner.
@@ -120,7 +120,7 @@ pub(crate) fn queue(
         count.drawn += 1;
         let key = DrawKey {
             model: item.model,
-            lobe: item.lobe,
+            brdf: item.brdf,
             mirrored: item.transform.flips_winding(),
             flat_per_pixel: false,
         };

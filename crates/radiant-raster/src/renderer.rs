@@ -12,7 +12,7 @@ use crate::error::RenderError;
 use crate::extract::extract;
 use crate::output::Exposure;
 use crate::overlay::{Overlay, OverlayStats, Rect};
-use crate::passes::{Layouts, PipelineKey, Pipelines, RasterModel};
+use crate::passes::{Layouts, PipelineBrdf, PipelineKey, Pipelines, RasterModel};
 use crate::prepare::{FrameBuffers, MeshCache};
 use crate::queue::{ViewQueue, queue};
 use crate::stats::{FrameStats, PassTimes, Substitution, Uploads};
@@ -146,7 +146,7 @@ impl Renderer {
         }
         for samples in counts {
             for model in RasterModel::ALL {
-                for lobe in [Lobe::Phong, Lobe::BlinnPhong] {
+                for brdf in PipelineBrdf::ALL {
                     for mirrored in [false, true] {
                         let stages: &[bool] = if model == RasterModel::Flat {
                             &[false, true]
@@ -156,7 +156,7 @@ impl Renderer {
                         for &flat_per_pixel in stages {
                             let key = PipelineKey {
                                 model,
-                                lobe: model.pipeline_lobe(lobe),
+                                brdf: model.pipeline_brdf(brdf),
                                 mirrored,
                                 samples,
                                 flat_per_pixel,

@@ -28,7 +28,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let c = cases[i];
     let m = materials[i];
     let frame = rd_frame_from_normal_tangent(c.n.xyz, c.tangent);
-    out[3u * i] = vec4<f32>(rd_bsdf_f(m, m.lobe, frame, c.wo.xyz, c.wi.xyz), 0.0);
+    out[3u * i] = vec4<f32>(rd_bsdf_f(m, m.brdf, m.lobe, frame, c.wo.xyz, c.wi.xyz), 0.0);
     out[3u * i + 1u] = vec4<f32>(frame.t, 0.0);
     out[3u * i + 2u] = vec4<f32>(frame.b, 0.0);
 }
@@ -92,12 +92,12 @@ fn cases(count: usize) -> Vec<Case> {
                 let base = Vec3::new(r.f32(), r.f32(), r.f32());
                 let mut material =
                     Material::metallic_roughness(base, [0.0, 1.0, r.f32()][i % 4 % 3], r.f32());
-                if let Brdf::MetallicRoughness(p) = &mut material.brdf {
-                    if i % 5 == 0 {
-                        p.specular = r.f32();
-                        p.specular_color = Vec3::new(r.f32(), r.f32(), r.f32()) * 2.0;
-                        material.ior = 1.0 + 2.0 * r.f32();
-                    }
+                if let Brdf::MetallicRoughness(p) = &mut material.brdf
+                    && i % 5 == 0
+                {
+                    p.specular = r.f32();
+                    p.specular_color = Vec3::new(r.f32(), r.f32(), r.f32()) * 2.0;
+                    material.ior = 1.0 + 2.0 * r.f32();
                 }
                 return Case {
                     material,

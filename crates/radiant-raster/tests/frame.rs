@@ -281,8 +281,9 @@ fn prepared_pipelines_cover_every_frame() {
     r.prepare_pipelines(false);
     let prepared = r.pipeline_count();
     assert_eq!(
-        prepared, 18,
-        "unlit, and flat (in either stage), Gouraud and Phong for each lobe, each for two windings"
+        prepared, 26,
+        "unlit, and flat (in either stage), Gouraud and Phong for each lobe and the glTF BRDF, \
+         each for two windings"
     );
     let mut s = setup();
     let ball = s.store.meshes.insert(Mesh::icosphere(0.3, 1));
@@ -291,13 +292,24 @@ fn prepared_pipelines_cover_every_frame() {
         .store
         .materials
         .insert(Material::default().with_lobe(Lobe::BlinnPhong));
+    let gltf = s
+        .store
+        .materials
+        .insert(Material::metallic_roughness(Vec3::ONE, 0.5, 0.5));
     let raster = Shading::ALL
         .into_iter()
         .filter(|m| *m != Shading::RayTraced);
     for (i, model) in raster.enumerate() {
         let x = i as f32 * 0.7 - 1.4;
-        for (sx, z) in [(1.0, 0.0), (-1.0, 0.0), (1.0, -1.0), (-1.0, -1.0)] {
-            let m = if z == 0.0 { phong } else { blinn };
+        for (sx, z) in [
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (1.0, -1.0),
+            (-1.0, -1.0),
+            (1.0, -2.0),
+            (-1.0, -2.0),
+        ] {
+            let m = [phong, blinn, gltf][(-z) as usize];
             s.world.spawn((
                 Transform::from_translation(Vec3::new(x, 0.5 * sx, z))
                     .with_scale(Vec3::new(sx, 1.0, 1.0)),

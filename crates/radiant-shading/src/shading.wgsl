@@ -192,14 +192,15 @@ fn rd_gltf_f(m: RdMaterial, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> vec3<f3
     return mix(dielectric, metal, m.metallic);
 }
 
-// The twin of brdf::reflected.
-fn rd_reflected(m: RdMaterial, lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, e_light: vec3<f32>) -> vec3<f32> {
+// The twin of brdf::reflected, for a material of family `brdf` (RD_BRDF_*; a raster pass
+// passes its pipeline constant, so the branch is resolved at compile time) and, for the
+// empirical family, lobe `lobe`.
+fn rd_reflected(m: RdMaterial, brdf: u32, lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, e_light: vec3<f32>) -> vec3<f32> {
     let cos_l = dot(n, l);
     if (cos_l <= 0.0) {
         return vec3<f32>(0.0);
     }
-    // The family is uniform over a draw (one material), so the branch does not diverge.
-    if (m.brdf == RD_BRDF_GLTF) {
+    if (brdf == RD_BRDF_GLTF) {
         return rd_gltf_f(m, n, l, v) * e_light * cos_l;
     }
     // Without a specular coefficient the lobe costs nothing: no reflection, no pow. The
@@ -261,12 +262,12 @@ fn rd_frame_from_normal_tangent(n: vec3<f32>, tangent: vec4<f32>) -> RdFrame {
 // The twin of Bsdf::f: the normalised BRDF of the diffuse and glossy parts, with wo and wi
 // unit, pointing away from the surface; zero when either is below the frame's normal. (Only
 // `f` has a twin: no GPU pass samples directions, so sample_f and pdf stay on the CPU.)
-fn rd_bsdf_f(m: RdMaterial, lobe: u32, frame: RdFrame, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
+fn rd_bsdf_f(m: RdMaterial, brdf: u32, lobe: u32, frame: RdFrame, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
     let n = frame.n;
     if (dot(n, wi) <= 0.0 || dot(n, wo) <= 0.0) {
         return vec3<f32>(0.0);
     }
-    if (m.brdf == RD_BRDF_GLTF) {
+    if (brdf == RD_BRDF_GLTF) {
         return rd_gltf_f(m, n, wi, wo);
     }
     let e = max(m.shininess, 0.0);
@@ -275,12 +276,12 @@ fn rd_bsdf_f(m: RdMaterial, lobe: u32, frame: RdFrame, wo: vec3<f32>, wi: vec3<f
 }
 
 // One light's contribution at p, normal n (unit or zero), towards unit view direction v.
-fn rd_shade_light(m: RdMaterial, lobe: u32, light: RdLight, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+fn rd_shade_light(m: RdMaterial, brdf: u32, lobe: u32, light: RdLight, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let inc = rd_incident(light, p);
     if (max(inc.irradiance.x, max(inc.irradiance.y, inc.irradiance.z)) <= 0.0) {
         return vec3<f32>(0.0);
     }
-    return rd_reflected(m, lobe, n, inc.direction, v, inc.irradiance);
+    return rd_reflected(m, brdf, lobe, n, inc.direction, v, inc.irradiance);
 }
 
 // The ambient table (ambient.rs): AmbientTable::words, A and B on RD_AMBIENT_N x RD_AMBIENT_N

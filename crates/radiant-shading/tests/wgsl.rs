@@ -18,11 +18,14 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let v = rd_normalize_or_zero(vec3<f32>(0.0, 1.0, 1.0));
     var c = rd_shade_base(m, vec3<f32>(0.1));
     for (var i = 0u; i < arrayLength(&lights); i++) {
-        c += rd_shade_light(m, RD_LOBE_PHONG, lights[i], p, n, v);
-        c += rd_shade_light(m, RD_LOBE_BLINN, lights[i], p, n, v);
+        c += rd_shade_light(m, RD_BRDF_EMPIRICAL, RD_LOBE_PHONG, lights[i], p, n, v);
+        c += rd_shade_light(m, RD_BRDF_EMPIRICAL, RD_LOBE_BLINN, lights[i], p, n, v);
+        c += rd_shade_light(m, RD_BRDF_GLTF, RD_LOBE_PHONG, lights[i], p, n, v);
     }
     let frame = rd_frame_from_normal_tangent(n, vec4<f32>(1.0, 0.0, 0.0, -1.0));
-    c += rd_bsdf_f(m, RD_LOBE_BLINN, frame, v, n) + rd_frame_from_normal(n).t;
+    c += rd_bsdf_f(m, m.brdf, RD_LOBE_BLINN, frame, v, n) + rd_frame_from_normal(n).t;
+    let tap = rd_ambient_tap(0.5);
+    c += rd_gltf_albedo_from(m, f32(tap.i0), tap.t, 0.5);
     out[id.x] = vec4<f32>(rd_finish(c), 1.0);
 }
 "#;

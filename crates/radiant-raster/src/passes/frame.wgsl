@@ -54,9 +54,10 @@ fn ambient_lookup(mu: f32, alpha: f32) -> vec3<f32> {
     return vec3<f32>(ab, cc);
 }
 
-// The twin of radiant-shading's ambient_response: ka, or the glTF BRDF's directional albedo.
-fn ambient_response(m: RdMaterial, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
-    if (m.brdf != RD_BRDF_GLTF) {
+// The twin of radiant-shading's ambient_response: ka, or the glTF BRDF's directional albedo,
+// for a material of family `brdf`.
+fn ambient_response(m: RdMaterial, brdf: u32, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    if (brdf != RD_BRDF_GLTF) {
         return m.ka;
     }
     let t = ambient_lookup(clamp(dot(n, v), 0.0, 1.0), m.alpha);
@@ -91,17 +92,19 @@ fn view_vector(p: vec3<f32>) -> vec3<f32> {
     return rd_normalize_or_zero(frame.eye - p);
 }
 
-// The lobe of the materials this pipeline draws (RD_LOBE_PHONG or RD_LOBE_BLINN), set when the
-// pipeline is made: draws are grouped by it, so the branch on it is resolved at compile time
+// The BRDF family of the materials this pipeline draws (RD_BRDF_EMPIRICAL or RD_BRDF_GLTF) and,
+// for the empirical family, their lobe (RD_LOBE_PHONG or RD_LOBE_BLINN), set when the pipeline
+// is made: draws are grouped by them, so the branches on them are resolved at compile time
 // instead of per fragment.
+override BRDF: u32 = 0u;
 override LOBE: u32 = 0u;
 
 // radiant-shading's shade(): Le + E_a La + the sum over all lights, with the pipeline's lobe.
 fn shade_point(m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
-    var c = m.emission + ambient_response(m, n, v) * frame.ambient;
+    var c = m.emission + ambient_response(m, BRDF, n, v) * frame.ambient;
     if (dot(n, n) > 0.0) {
         for (var i = 0u; i < frame.light_count; i++) {
-            c += rd_shade_light(m, LOBE, lights[i], p, n, v);
+            c += rd_shade_light(m, BRDF, LOBE, lights[i], p, n, v);
         }
     }
     return rd_finish(c);

@@ -11,7 +11,7 @@ mod unlit;
 
 use std::collections::HashMap;
 
-use radiant_scene::{Lobe, Shading};
+use radiant_scene::{Brdf, Lobe, Material, Shading};
 
 /// The WGSL shared by every pass: bindings, instance input, the light loop.
 const FRAME_WGSL: &str = include_str!("frame.wgsl");
@@ -70,13 +70,13 @@ impl RasterModel {
         }
     }
 
-    /// The lobe a pipeline of this model is made for, given the material's: unlit shading
-    /// evaluates no lobe, so one pipeline serves every material.
-    pub(crate) fn pipeline_lobe(self, lobe: Lobe) -> Lobe {
+    /// The BRDF a pipeline of this model is made for, given the material's: unlit shading
+    /// evaluates none, so one pipeline serves every material.
+    pub(crate) fn pipeline_brdf(self, brdf: PipelineBrdf) -> PipelineBrdf {
         if self == RasterModel::Unlit {
-            Lobe::Phong
+            PipelineBrdf::Empirical(Lobe::Phong)
         } else {
-            lobe
+            brdf
         }
     }
 
@@ -143,13 +143,56 @@ impl Layouts {
     }
 }
 
+/// The BRDF a pipeline evaluates: an empirical lobe, or the glTF metallic-roughness BRDF. The
+/// WGSL sees it as the `BRDF` and `LOBE` override constants, so a pipeline's branch on the
+/// family is resolved when it is compiled (llvmpipe runs both sides of a per-material branch),
+/// and draws are grouped by it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) enum PipelineBrdf {
+    /// The empirical family, with its lobe.
+    Empirical(Lobe),
+    /// The glTF metallic-roughness BRDF (it has no lobe to choose).
+    MetallicRoughness,
+}
+
+impl PipelineBrdf {
+    /// Every BRDF a pipeline can be made for.
+    pub(crate) const ALL: [PipelineBrdf; 3] = [
+        PipelineBrdf::Empirical(Lobe::Phong),
+        PipelineBrdf::Empirical(Lobe::BlinnPhong),
+        PipelineBrdf::MetallicRoughness,
+    ];
+
+    /// What a material is evaluated with, `force_lobe` replacing an empirical material's lobe.
+    pub(crate) fn of(material: &Material, force_lobe: Option<Lobe>) -> Self {
+        match material.brdf {
+            Brdf::Empirical => PipelineBrdf::Empirical(force_lobe.unwrap_or(material.lobe)),
+            Brdf::MetallicRoughness(_) => PipelineBrdf::MetallicRoughness,
+        }
+    }
+
+    /// The `BRDF` and `LOBE` override constants.
+    fn constants(self) -> (u32, u32) {
+        match self {
+            PipelineBrdf::Empirical(lobe) => (
+                radiant_shading::brdf_id(&Brdf::Empirical),
+                radiant_shading::lobe_id(lobe),
+            ),
+            PipelineBrdf::MetallicRoughness => (
+                radiant_shading::brdf_id(&Brdf::MetallicRoughness(Default::default())),
+                radiant_shading::lobe_id(Lobe::Phong),
+            ),
+        }
+    }
+}
+
 /// What a pipeline is made for: the pipeline key of a draw.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub(crate) struct PipelineKey {
     /// The evaluation frequency.
     pub model: RasterModel,
-    /// The lobe of the materials it draws (see [`RasterModel::pipeline_lobe`]).
-    pub lobe: Lobe,
+    /// The BRDF of the materials it draws (see [`RasterModel::pipeline_brdf`]).
+    pub brdf: PipelineBrdf,
     /// Clockwise front faces, for instances whose transform has a negative determinant.
     pub mirrored: bool,
     /// The MSAA sample count (1 or 4).
@@ -196,13 +239,14 @@ pub(crate) fn shader_source(model: RasterModel) -> String {
 fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::RenderPipeline {
     let PipelineKey {
         model,
-        lobe,
+        brdf,
         mirrored,
         samples,
         flat_per_pixel,
     } = key;
-    // The lobe is a pipeline constant in both stages: Gouraud and flat shade per vertex.
-    let mut constants = vec![("LOBE", radiant_shading::lobe_id(lobe) as f64)];
+    // The BRDF is a pipeline constant in both stages: Gouraud and flat shade per vertex.
+    let (brdf_id, lobe_id) = brdf.constants();
+    let mut constants = vec![("BRDF", brdf_id as f64), ("LOBE", lobe_id as f64)];
     if model == RasterModel::Flat {
         constants.push(("FLAT_PER_PIXEL", flat_per_pixel as u32 as f64));
     }
@@ -212,7 +256,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
     };
     let source = shader_source(model);
     let label = format!(
-        "radiant {model:?} {lobe:?}{}",
+        "radiant {model:?} {brdf:?}{}",
         if flat_per_pixel { " per pixel" } else { "" }
     );
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
