@@ -54,7 +54,7 @@
 //! assert!((l.x - 0.8 * 3.0 / std::f32::consts::PI).abs() < 1e-6);
 //! ```
 
-mod ambient;
+pub mod ambient;
 mod brdf;
 mod bsdf;
 mod gpu;
