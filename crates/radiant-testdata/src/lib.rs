@@ -17,7 +17,7 @@
 //! With `RADIANT_REQUIRE_TESTDATA=1` (CI sets it) the test fails instead, so that tests
 //! needing the data can never pass silently.
 //!
-//! [`reference`] holds known answers written from specifications, for the tests of every
+//! [`reference`](mod@reference) holds known answers written from specifications, for the tests of every
 //! pass.
 //!
 //! ```
