@@ -117,13 +117,14 @@ impl GltfFile {
         precheck_json(&bytes).map_err(|(jp, e)| err(jp, e))?;
         // The header check above covers the parser's known arithmetic on GLB lengths; the catch
         // is a last line of defence so that a malformed file is an error, never a crash.
-        let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(&bytes)).map_err(|_| {
+        let parsed = std::panic::catch_unwind(|| parse_lenient(&bytes)).map_err(|_| {
             err(
                 None,
                 "not a valid glTF file: the parser failed on it".into(),
             )
         })?;
-        let gltf = parsed.map_err(|e| err(None, format!("not a valid glTF file: {e}")))?;
+        let (gltf, mut warnings) =
+            parsed.map_err(|e| err(None, format!("not a valid glTF file: {e}")))?;
         let version = &gltf.document.as_json().asset.version;
         if version.split('.').next() != Some("2") {
             return Err(err(
@@ -138,12 +139,28 @@ impl GltfFile {
         for buffer in gltf.document.buffers() {
             let jp = Some(format!("buffers[{}]", buffer.index()));
             let data = match buffer.source() {
-                gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
-                    err(
-                        jp.clone(),
-                        "refers to the GLB binary chunk, but the file has none".into(),
-                    )
-                })?,
+                gltf::buffer::Source::Bin => match blob.take() {
+                    Some(data) => data,
+                    // A buffer without a URI in a .gltf, or after the first in a GLB, is a
+                    // placeholder the validator accepts: its bytes are read as zeros. A GLB's
+                    // first buffer without its binary chunk is data that is missing.
+                    None if buffer.length() <= MAX_PLACEHOLDER_BYTES
+                        && (!bytes.starts_with(b"glTF") || buffer.index() > 0) =>
+                    {
+                        warnings.push(format!(
+                            "{}: has no URI and the file no binary chunk; its {} bytes are read as zeros",
+                            jp.as_deref().unwrap_or("buffers"),
+                            buffer.length()
+                        ));
+                        vec![0; buffer.length()]
+                    }
+                    None => {
+                        return Err(err(
+                            jp,
+                            "refers to the GLB binary chunk, but the file has none".into(),
+                        ));
+                    }
+                },
                 gltf::buffer::Source::Uri(uri) => {
                     let (data, file) =
                         read_uri(roots, base, uri).map_err(|e| e.at(path, jp.clone()))?;
@@ -169,7 +186,7 @@ impl GltfFile {
             buffers,
             dependencies,
             roots: roots.clone(),
-            warnings: Vec::new(),
+            warnings,
         })
     }
 
@@ -265,9 +282,12 @@ impl GltfFile {
                 .push(format!("{jp}: {mode:?} primitives are not drawn; skipped"));
             return Ok(None);
         }
-        let pos_acc = p
-            .get(&gltf::Semantic::Positions)
-            .ok_or_else(|| self.err(jp.clone(), "has no POSITION attribute"))?;
+        let Some(pos_acc) = p.get(&gltf::Semantic::Positions) else {
+            // glTF allows it, and asks that such a primitive not be drawn.
+            self.warnings
+                .push(format!("{jp}: has no POSITION attribute; skipped"));
+            return Ok(None);
+        };
         self.check_accessor(&pos_acc, &format!("accessors[{}]", pos_acc.index()))?;
         for (_, a) in p.attributes() {
             self.check_accessor(&a, &format!("accessors[{}]", a.index()))?;
@@ -317,6 +337,13 @@ impl GltfFile {
             Dimensions::Vec2,
         );
         let read_tangents = usable(gltf::Semantic::Tangents, &[DataType::F32], Dimensions::Vec4);
+        // An accessor without a buffer view (nor sparse data) holds zeros.
+        let zeros = |a: Option<gltf::Accessor<'_>>| {
+            a.filter(|a| a.view().is_none() && a.sparse().is_none())
+                .map(|a| a.count())
+        };
+        let zero_positions = zeros(Some(pos_acc.clone()));
+        let zero_indices = zeros(p.indices());
         let buffers = &self.buffers;
         let reader = p.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
         // The reader is bounds-checked above; the catch is a last line of defence against a
@@ -339,6 +366,8 @@ impl GltfFile {
         }));
         let (positions, normals, uvs, indices, tangents) =
             read.map_err(|_| self.err(jp.clone(), "the accessor data is malformed"))?;
+        let positions = positions.or_else(|| zero_positions.map(|n| vec![Vec3::ZERO; n]));
+        let indices = indices.or_else(|| zero_indices.map(|n| vec![0; n]));
         let positions =
             positions.ok_or_else(|| self.err(jp.clone(), "its POSITION data could not be read"))?;
         let n = positions.len() as u32;
@@ -596,6 +625,173 @@ fn precheck_json(bytes: &[u8]) -> Result<(), (Option<String>, String)> {
     Ok(())
 }
 
+/// The largest buffer without data (no URI, no binary chunk) read as zeros; a larger one is
+/// an error rather than an allocation a hostile file chose.
+const MAX_PLACEHOLDER_BYTES: usize = 1 << 26;
+
+/// Parses a glTF or GLB as the specification allows, where the `gltf` crate's stricter
+/// types and validation would refuse it, and returns the document with what was tolerated:
+///
+/// - a file that parses as is goes on as is; otherwise integers written as floats (`1.0`)
+///   become integers, a scene without `nodes` gets an empty list, and animation channels
+///   without a target node (`KHR_animation_pointer`'s) are dropped, since radiant plays no
+///   animation. If the file still does not parse, the first error is the one reported;
+/// - validation runs as the crate's does, except that an accessor without a buffer view (its
+///   data is zeros) and a texture without a source (ignored, with a warning) are allowed.
+///   Every other validation error rejects the file, with the crate's message.
+fn parse_lenient(bytes: &[u8]) -> Result<(gltf::Gltf, Vec<String>), String> {
+    use gltf::json::validation::{Error as Invalid, Validate};
+    let mut warnings = Vec::new();
+    let (json, blob): (std::borrow::Cow<'_, [u8]>, Option<Vec<u8>>) = if bytes.starts_with(b"glTF")
+    {
+        // Bytes after the length the header declares are not part of the file (the header
+        // check has made sure the declared length is there).
+        let declared = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
+        let glb_bytes = if bytes.len() > declared {
+            warnings.push(format!(
+                "{} bytes after the GLB's declared length are ignored",
+                bytes.len() - declared
+            ));
+            &bytes[..declared]
+        } else {
+            bytes
+        };
+        let mut glb = gltf::binary::Glb::from_slice(glb_bytes).map_err(|e| e.to_string())?;
+        let blob = glb.bin.take().map(|b| b.into_owned());
+        (glb.json, blob)
+    } else {
+        (bytes.into(), None)
+    };
+    // Parsed as is first, for the error with its line and column if the file is bad.
+    let direct = gltf::json::deserialize::from_slice::<gltf::json::Root>(&json).err();
+    let mut value: gltf::json::Value = gltf::json::deserialize::from_slice(&json)
+        .map_err(|e| direct.as_ref().map_or(e.to_string(), |d| d.to_string()))?;
+    normalize_json(&mut value, &mut warnings);
+    let root: gltf::json::Root = gltf::json::deserialize::from_value(value)
+        .map_err(|e| direct.as_ref().map_or(e.to_string(), |d| d.to_string()))?;
+    let mut fatal = Vec::new();
+    root.validate(&root, gltf::json::Path::new, &mut |path, error| {
+        let at = path().to_string();
+        let allowed = matches!(error, Invalid::Missing)
+            && ((at.starts_with("accessors[") && at.ends_with("].bufferView"))
+                || (at.starts_with("textures[") && at.ends_with("].source"))
+                || (at.starts_with("meshes[") && at.ends_with(".attributes[\"POSITION\"]")));
+        if allowed {
+            if at.starts_with("textures[") {
+                warnings.push(format!(
+                    "{}: the texture has no image source; it is ignored",
+                    at.trim_end_matches(".source")
+                ));
+            }
+        } else {
+            fatal.push((path(), error));
+        }
+    });
+    if !fatal.is_empty() {
+        return Err(gltf::Error::Validation(fatal).to_string());
+    }
+    Ok((
+        gltf::Gltf {
+            document: gltf::Document::from_json_without_validation(root),
+            blob,
+        },
+        warnings,
+    ))
+}
+
+/// What [`parse_lenient`] changes in JSON the crate's types refuse but glTF allows.
+fn normalize_json(value: &mut gltf::json::Value, warnings: &mut Vec<String>) {
+    use gltf::json::Value;
+    fn integers(v: &mut Value) {
+        match v {
+            Value::Number(n) => {
+                if let Some(f) = n.as_f64()
+                    && !n.is_i64()
+                    && !n.is_u64()
+                    && f.fract() == 0.0
+                    && f.abs() < 9.0e15
+                {
+                    *v = if f < 0.0 {
+                        Value::from(f as i64)
+                    } else {
+                        Value::from(f as u64)
+                    };
+                }
+            }
+            Value::Array(items) => items.iter_mut().for_each(integers),
+            Value::Object(map) => map.values_mut().for_each(integers),
+            _ => {}
+        }
+    }
+    integers(value);
+    let Value::Object(root) = value else {
+        return;
+    };
+    // Enumerations glTF leaves open: an accessor type or a light type this version does not
+    // know. The crate's readers would panic on them, so the accessor becomes a SCALAR (any use
+    // of it then fails the importer's type checks with a message) and the light emits nothing.
+    if let Some(Value::Array(accessors)) = root.get_mut("accessors") {
+        const TYPES: [&str; 7] = ["SCALAR", "VEC2", "VEC3", "VEC4", "MAT2", "MAT3", "MAT4"];
+        for (i, a) in accessors.iter_mut().enumerate() {
+            if let Some(t) = a.get_mut("type")
+                && !t.as_str().is_some_and(|t| TYPES.contains(&t))
+            {
+                warnings.push(format!("accessors[{i}]: unknown type {t}; read as SCALAR"));
+                *t = Value::from("SCALAR");
+            }
+        }
+    }
+    if let Some(Value::Array(lights)) = root
+        .get_mut("extensions")
+        .and_then(|e| e.get_mut("KHR_lights_punctual"))
+        .and_then(|l| l.get_mut("lights"))
+    {
+        for (i, light) in lights.iter_mut().enumerate() {
+            if let Value::Object(light) = light
+                && !light
+                    .get("type")
+                    .and_then(Value::as_str)
+                    .is_some_and(|t| ["point", "spot", "directional"].contains(&t))
+            {
+                warnings.push(format!(
+                    "KHR_lights_punctual.lights[{i}]: unknown type {}; the light emits nothing",
+                    light
+                        .get("type")
+                        .map_or("(none)".to_string(), |t| t.to_string())
+                ));
+                light.insert("type".into(), Value::from("point"));
+                light.insert("intensity".into(), Value::from(0));
+                light.remove("spot");
+            }
+        }
+    }
+    if let Some(Value::Array(scenes)) = root.get_mut("scenes") {
+        for scene in scenes.iter_mut() {
+            if let Value::Object(scene) = scene {
+                scene
+                    .entry("nodes")
+                    .or_insert_with(|| Value::Array(Vec::new()));
+            }
+        }
+    }
+    if let Some(Value::Array(animations)) = root.get_mut("animations") {
+        for (a, animation) in animations.iter_mut().enumerate() {
+            let Some(Value::Array(channels)) = animation.get_mut("channels") else {
+                continue;
+            };
+            let before = channels.len();
+            channels.retain(|c| c.get("target").and_then(|t| t.get("node")).is_some());
+            if channels.len() < before {
+                warnings.push(format!(
+                    "animations[{a}]: {} of its channels have no target node and are dropped \
+                     (animations are not played)",
+                    before - channels.len()
+                ));
+            }
+        }
+    }
+}
+
 /// The bytes behind a buffer or image URI: a base64 data URI, or a file relative to `base`
 /// inside `roots` (returned too, so that it can be watched).
 pub(crate) fn read_uri(
@@ -604,9 +800,11 @@ pub(crate) fn read_uri(
     uri: &str,
 ) -> Result<(Vec<u8>, Option<PathBuf>), UriError> {
     if let Some(rest) = uri.strip_prefix("data:") {
-        let (_, data) = rest
-            .split_once(";base64,")
-            .ok_or("a data URI that is not base64")?;
+        let Some((_, data)) = rest.split_once(";base64,") else {
+            // RFC 2397 without `;base64`: the data are the percent-decoded characters.
+            let (_, data) = rest.split_once(',').ok_or("a data URI without a `,`")?;
+            return Ok((percent_encoding::percent_decode_str(data).collect(), None));
+        };
         return base64::engine::general_purpose::STANDARD
             .decode(data)
             .map(|bytes| (bytes, None))
@@ -693,4 +891,48 @@ fn describe(a: &gltf::Accessor<'_>) -> String {
         DataType::F32 => "float",
     };
     format!("{dims} of {ty}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lenient_parsing_accepts_what_the_specification_allows() {
+        let json = br#"{"asset":{"version":"2.0"},"scene":0.0,"scenes":[{}],
+            "accessors":[{"componentType":5126,"count":3.0,"type":"VEC5"}],
+            "textures":[{}],
+            "animations":[{"channels":[{"sampler":0,"target":{"path":"pointer"}}],
+                           "samplers":[{"input":0,"output":0}]}],
+            "extensions":{"KHR_lights_punctual":{"lights":[{"type":"area","intensity":5}]}}}"#;
+        let (gltf, warnings) = parse_lenient(json).unwrap_or_else(|e| panic!("{e}"));
+        let root = gltf.document.as_json();
+        assert_eq!(
+            root.accessors[0].count.0, 3,
+            "an integer written as a float"
+        );
+        assert_eq!(root.scenes[0].nodes.len(), 0, "a scene without nodes");
+        assert_eq!(
+            root.animations[0].channels.len(),
+            0,
+            "a channel without a node"
+        );
+        let text = warnings.join("\n");
+        for expected in [
+            "accessors[0]: unknown type \"VEC5\"; read as SCALAR",
+            "textures[0]: the texture has no image source; it is ignored",
+            "animations[0]: 1 of its channels have no target node",
+            "KHR_lights_punctual.lights[0]: unknown type \"area\"; the light emits nothing",
+        ] {
+            assert!(text.contains(expected), "missing {expected:?} in:\n{text}");
+        }
+        // A genuine error keeps the parser's own message, with its line and column.
+        let bad = br#"{"asset":{"version":"2.0"},"accessors":[{"componentType":5126,"count":1.5,"type":"SCALAR"}]}"#;
+        let e = parse_lenient(bad).unwrap_err();
+        assert!(e.contains("1.5") && e.contains("line 1"), "{e}");
+        // Every other validation error still rejects the file.
+        let dangling = br#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[4]}]}"#;
+        let e = parse_lenient(dangling).unwrap_err();
+        assert!(e.starts_with("invalid glTF: scenes[0].nodes[0]"), "{e}");
+    }
 }

@@ -205,6 +205,13 @@ impl Model {
             let Some((tex, tex_coord, transform)) = info else {
                 return Ok(None);
             };
+            // A texture without a source is valid glTF (the parser warned about it); the
+            // crate's `Texture::source` would panic on it.
+            if file.document.as_json().textures[tex.index()].source.value()
+                >= file.document.as_json().images.len()
+            {
+                return Ok(None);
+            }
             let image = tex.source();
             let key = (image.index(), srgb);
             if let Some(&i) = texture_index.get(&key) {

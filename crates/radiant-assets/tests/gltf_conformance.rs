@@ -114,7 +114,7 @@ fn the_validator_suite_gives_errors_or_sane_models() {
     assert!(reports.len() > 300, "found {} reports", reports.len());
     let (mut invalid, mut rejected, mut tolerated, mut valid, mut valid_loaded) = (0, 0, 0, 0, 0);
     let mut tolerated_codes: BTreeMap<String, usize> = BTreeMap::new();
-    let mut valid_rejections: BTreeMap<String, usize> = BTreeMap::new();
+    let mut valid_rejections: BTreeMap<String, String> = BTreeMap::new();
     for r in &reports {
         let file = PathBuf::from(r.to_string_lossy().trim_end_matches(".report.json"));
         if !file.exists() {
@@ -162,8 +162,12 @@ fn the_validator_suite_gives_errors_or_sane_models() {
                     valid_loaded += 1;
                 }
                 Err(e) => {
-                    let cause = e.cause.split(':').next().unwrap_or("").to_string();
-                    *valid_rejections.entry(cause).or_default() += 1;
+                    let name = file
+                        .strip_prefix(&suite)
+                        .unwrap_or(&file)
+                        .to_string_lossy()
+                        .replace('\\', "/");
+                    valid_rejections.insert(name, e.cause.clone());
                 }
             }
         }
@@ -173,6 +177,18 @@ fn the_validator_suite_gives_errors_or_sane_models() {
     );
     println!("  error codes of the imported invalid files: {tolerated_codes:?}");
     println!("  {valid} valid files: {valid_loaded} imported; rejected: {valid_rejections:?}");
+    // The valid files radiant cannot import, each for a reason of its own: it fetches nothing
+    // from the network, and it does not read quantized (integer) positions.
+    let known: Vec<&str> = valid_rejections.keys().map(String::as_str).collect();
+    assert_eq!(
+        known,
+        [
+            "test/base/data/buffer/non_relative_uri.gltf",
+            "test/ext/KHR_mesh_quantization/data/primitive/valid.gltf",
+        ],
+        "valid files rejected: {valid_rejections:?}"
+    );
+    assert_eq!(valid, 129, "the suite's valid files");
     assert_eq!(
         PANICS.load(Ordering::SeqCst),
         0,

@@ -74,7 +74,7 @@ pub use scene_file::{
 pub use shading::{Shading, ShadingModel, UnknownShading};
 pub use tags::{Name, Visible};
 pub use texture::{
-    ColorSpace, Filter, MaterialMaps, Sampler, Texture, TextureSlot, UvTransform, Wrap,
+    ColorSpace, Filter, MaterialMaps, MipLevel, Sampler, Texture, TextureSlot, UvTransform, Wrap,
 };
 pub use transform::{GlobalTransform, HierarchyReport, Parent, Transform, propagate_transforms};
 

@@ -99,6 +99,183 @@ impl Texture {
     }
 }
 
+/// One level of a texture's mip chain: linear RGBA texels, row by row from the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MipLevel {
+    /// Width in texels (at least 1).
+    pub width: u32,
+    /// Height in texels (at least 1).
+    pub height: u32,
+    /// `width × height` linear RGBA texels.
+    pub texels: Vec<[f32; 4]>,
+}
+
+/// The weights with which `n0` source texels fall into `n` texels of a coarser level, for
+/// each coarse texel: `(first source texel, weights)`, each coarse texel covering
+/// `n0 / n` source texels exactly (a box filter, fractional at the ends).
+fn box_weights(n0: u32, n: u32) -> Vec<(usize, Vec<f32>)> {
+    let scale = n0 as f64 / n as f64;
+    (0..n)
+        .map(|i| {
+            let (lo, hi) = (i as f64 * scale, (i + 1) as f64 * scale);
+            let first = lo.floor() as usize;
+            let last = (hi.ceil() as usize).min(n0 as usize);
+            let weights = (first..last)
+                .map(|k| ((hi.min(k as f64 + 1.0) - lo.max(k as f64)) / scale) as f32)
+                .collect();
+            (first, weights)
+        })
+        .collect()
+}
+
+impl MipLevel {
+    /// `self` box-filtered to `width × height`: each texel is the exact, area-weighted mean of
+    /// the texels it covers (rows, then columns; the filter is separable).
+    fn box_filtered(&self, width: u32, height: u32) -> MipLevel {
+        let (w0, h0) = (self.width as usize, self.height as usize);
+        let columns = box_weights(self.width, width);
+        let mut rows = vec![[0.0f32; 4]; width as usize * h0];
+        for y in 0..h0 {
+            for (x, (first, weights)) in columns.iter().enumerate() {
+                let mut acc = [0.0f32; 4];
+                for (k, w) in weights.iter().enumerate() {
+                    let t = self.texels[y * w0 + first + k];
+                    for c in 0..4 {
+                        acc[c] += t[c] * w;
+                    }
+                }
+                rows[y * width as usize + x] = acc;
+            }
+        }
+        let lines = box_weights(self.height, height);
+        let mut texels = vec![[0.0f32; 4]; (width * height) as usize];
+        for (y, (first, weights)) in lines.iter().enumerate() {
+            for x in 0..width as usize {
+                let mut acc = [0.0f32; 4];
+                for (k, w) in weights.iter().enumerate() {
+                    let t = rows[(first + k) * width as usize + x];
+                    for c in 0..4 {
+                        acc[c] += t[c] * w;
+                    }
+                }
+                texels[y * width as usize + x] = acc;
+            }
+        }
+        MipLevel {
+            width,
+            height,
+            texels,
+        }
+    }
+}
+
+impl Texture {
+    /// The number of levels in a full mip chain: down to 1 × 1, halving (rounding down) each
+    /// step, as wgpu and glTF viewers count them.
+    pub fn mip_count(&self) -> u32 {
+        32 - self.width.max(self.height).max(1).leading_zeros()
+    }
+
+    /// The full mip chain, level 0 first, averaged in linear light (so sRGB textures darken
+    /// nothing). Level `l` is `max(1, w >> l) × max(1, h >> l)`, and each of its texels is
+    /// the exact box filter of the level-0 texels it covers, also for sizes that are not powers
+    /// of two: a level is made from the previous one where that halves exactly, else from
+    /// level 0.
+    pub fn mip_chain(&self) -> Vec<MipLevel> {
+        let (w, h) = (self.width.max(1), self.height.max(1));
+        let base = MipLevel {
+            width: w,
+            height: h,
+            texels: if self.texels.len() == (w * h) as usize {
+                self.texels.clone()
+            } else {
+                vec![[0.0; 4]; (w * h) as usize]
+            },
+        };
+        let mut levels = vec![base];
+        for l in 1..self.mip_count() {
+            let (lw, lh) = ((w >> l).max(1), (h >> l).max(1));
+            let prev = levels.last().expect("level 0 exists");
+            let halves = |n: u32, m: u32| n == m * 2 || (n == 1 && m == 1);
+            let next = if halves(prev.width, lw) && halves(prev.height, lh) {
+                prev.box_filtered(lw, lh)
+            } else {
+                levels[0].box_filtered(lw, lh)
+            };
+            levels.push(next);
+        }
+        levels
+    }
+
+    /// Bilinear sample of level 0 at `uv` (`(0, 0)` the top-left corner of the image, as in
+    /// glTF), with the sampler's wrap modes; a nearest magnification filter picks the nearest
+    /// texel instead. Transparent black for an empty texture.
+    pub fn sample(&self, uv: [f32; 2]) -> [f32; 4] {
+        if self.width == 0
+            || self.height == 0
+            || self.texels.len() < (self.width * self.height) as usize
+        {
+            return [0.0; 4];
+        }
+        let (w, h) = (self.width as i64, self.height as i64);
+        let x = uv[0] * self.width as f32 - 0.5;
+        let y = uv[1] * self.height as f32 - 0.5;
+        if !x.is_finite() || !y.is_finite() {
+            return [0.0; 4];
+        }
+        let at = |xi: i64, yi: i64| {
+            let xi = wrap(xi, w, self.sampler.wrap_u);
+            let yi = wrap(yi, h, self.sampler.wrap_v);
+            self.texels[(yi * w + xi) as usize]
+        };
+        if self.sampler.mag == Filter::Nearest {
+            return at(x.round() as i64, y.round() as i64);
+        }
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let (a, b, c, d) = (
+            at(x0, y0),
+            at(x0 + 1, y0),
+            at(x0, y0 + 1),
+            at(x0 + 1, y0 + 1),
+        );
+        std::array::from_fn(|k| {
+            let top = a[k] + (b[k] - a[k]) * fx;
+            let bottom = c[k] + (d[k] - c[k]) * fx;
+            top + (bottom - top) * fy
+        })
+    }
+}
+
+/// Texel index `i` of `n` under `mode`.
+fn wrap(i: i64, n: i64, mode: Wrap) -> i64 {
+    match mode {
+        Wrap::Repeat => i.rem_euclid(n),
+        Wrap::ClampToEdge => i.clamp(0, n - 1),
+        Wrap::MirroredRepeat => {
+            let period = i.rem_euclid(2 * n);
+            if period < n {
+                period
+            } else {
+                2 * n - 1 - period
+            }
+        }
+    }
+}
+
+impl UvTransform {
+    /// `uv` scaled, rotated and offset, as `KHR_texture_transform` orders it.
+    pub fn apply(&self, uv: [f32; 2]) -> [f32; 2] {
+        let (s, c) = self.rotation.sin_cos();
+        let (x, y) = (uv[0] * self.scale[0], uv[1] * self.scale[1]);
+        [
+            c * x + s * y + self.offset[0],
+            -s * x + c * y + self.offset[1],
+        ]
+    }
+}
+
 /// `KHR_texture_transform`: the UVs are scaled, then rotated (radians, counter-clockwise),
 /// then offset.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -165,6 +342,103 @@ impl MaterialMaps {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn texture(width: u32, height: u32, f: impl Fn(u32, u32) -> f32) -> Texture {
+        Texture {
+            width,
+            height,
+            texels: (0..width * height)
+                .map(|i| {
+                    let v = f(i % width, i / width);
+                    [v, 1.0 - v, 0.5 * v, 1.0]
+                })
+                .collect(),
+            color_space: ColorSpace::Linear,
+            sampler: Sampler::default(),
+        }
+    }
+
+    /// Every level of a non-power-of-two chain is the box filter of level 0 over the texel's
+    /// footprint, computed here by brute force.
+    #[test]
+    fn mip_levels_are_box_filters_of_level_0() {
+        for (w, h) in [(8, 8), (13, 7), (1, 5), (6, 9)] {
+            let t = texture(w, h, |x, y| ((x * 7 + y * 13) % 11) as f32 / 10.0);
+            let chain = t.mip_chain();
+            assert_eq!(chain.len() as u32, t.mip_count());
+            assert_eq!(
+                (chain.last().unwrap().width, chain.last().unwrap().height),
+                (1, 1)
+            );
+            for level in &chain {
+                let (sx, sy) = (
+                    w as f64 / level.width as f64,
+                    h as f64 / level.height as f64,
+                );
+                for ly in 0..level.height {
+                    for lx in 0..level.width {
+                        let mut acc = 0.0f64;
+                        // 64 × 64 points over the footprint, each in a level-0 texel.
+                        for j in 0..64 {
+                            for i in 0..64 {
+                                let x = (lx as f64 + (i as f64 + 0.5) / 64.0) * sx;
+                                let y = (ly as f64 + (j as f64 + 0.5) / 64.0) * sy;
+                                acc += t.texel(x as u32, y as u32)[0] as f64;
+                            }
+                        }
+                        let want = acc / 4096.0;
+                        let got = level.texels[(ly * level.width + lx) as usize][0] as f64;
+                        // The sampled brute force is exact to 1/64 of a texel's share.
+                        assert!(
+                            (got - want).abs() < 0.02,
+                            "{w}x{h} level {}x{} texel ({lx}, {ly}): {got} vs {want}",
+                            level.width,
+                            level.height
+                        );
+                    }
+                }
+            }
+            // The last level is the mean of the whole image.
+            let mean = t.mean()[0];
+            assert!((chain.last().unwrap().texels[0][0] - mean).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn bilinear_sampling_wraps_as_the_sampler_says() {
+        let mut t = texture(2, 2, |x, y| (x + 2 * y) as f32 / 3.0);
+        // Texel centres return their texel; half-way between two, their mean.
+        assert_eq!(t.sample([0.25, 0.25])[0], 0.0);
+        assert_eq!(t.sample([0.75, 0.75])[0], 1.0);
+        assert!((t.sample([0.5, 0.25])[0] - 1.0 / 6.0).abs() < 1e-6);
+        // Repeat: u = 1.25 is u = 0.25.
+        assert_eq!(t.sample([1.25, 0.25]), t.sample([0.25, 0.25]));
+        // At u = 0, repeat blends the first column with the last; clamping does not.
+        assert!((t.sample([0.0, 0.25])[0] - 1.0 / 6.0).abs() < 1e-6);
+        t.sampler.wrap_u = Wrap::ClampToEdge;
+        assert_eq!(t.sample([0.0, 0.25])[0], 0.0);
+        assert_eq!(t.sample([-3.0, 0.25])[0], 0.0);
+        t.sampler.wrap_u = Wrap::MirroredRepeat;
+        assert_eq!(t.sample([-0.25, 0.25]), t.sample([0.25, 0.25]));
+        assert_eq!(t.sample([1.25, 0.25]), t.sample([0.75, 0.25]));
+        t.sampler.mag = Filter::Nearest;
+        assert_eq!(t.sample([0.45, 0.3])[0], 0.0);
+        assert_eq!(t.sample([f32::NAN, 0.3]), [0.0; 4]);
+    }
+
+    #[test]
+    fn uv_transforms_scale_then_rotate_then_offset() {
+        let t = UvTransform {
+            offset: [0.5, 0.0],
+            rotation: std::f32::consts::FRAC_PI_2,
+            scale: [2.0, 1.0],
+        };
+        // (1, 0) scaled to (2, 0); rotated by +90° as KHR_texture_transform's matrix does
+        // (x' = cos·x + sin·y, y' = −sin·x + cos·y) to (0, −2); offset to (0.5, −2).
+        let [u, v] = t.apply([1.0, 0.0]);
+        assert!((u - 0.5).abs() < 1e-6 && (v + 2.0).abs() < 1e-6, "{u} {v}");
+        assert_eq!(UvTransform::default().apply([0.3, 0.7]), [0.3, 0.7]);
+    }
 
     #[test]
     fn texels_clamp_and_the_mean_averages() {
