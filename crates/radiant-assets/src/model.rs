@@ -20,11 +20,11 @@
 //! Transmission is a perfectly smooth refraction in the tracers; the glTF's rough
 //! transmission is not modelled. Texture references (with `KHR_texture_transform`)
 //! and samplers are kept in [`ModelMaterial::textures`]; the asset server turns them into
-//! handles in the stored material's [`maps`](radiant_scene::Material::maps). The
-//! shading passes do not sample textures yet, so until they do, a texture's mean value
-//! multiplies its factor (base colour, emissive, metallic and roughness): a textured model gets
-//! its average colour instead of its untextured factor, which for an emissive texture such as
-//! DamagedHelmet's would otherwise be a glowing white.
+//! handles in the stored material's [`maps`](radiant_scene::Material::maps). Every pass
+//! samples the base-colour texture (times `kd`, the factor). The other maps are not sampled
+//! yet, so until they are, a texture's mean value multiplies its factor (emissive, metallic
+//! and roughness), which for an emissive texture such as DamagedHelmet's would otherwise be a
+//! glowing white; normal and occlusion maps are not applied.
 //!
 //! ## Lights and units
 //!
@@ -365,10 +365,8 @@ impl Model {
                 t.as_ref()
                     .and_then(|r| textures_mean.get(r.texture).copied())
             };
-            let mut base = Vec3::from_slice(&pbr.base_color_factor()[..3]).max(Vec3::ZERO);
-            if let Some(m) = mean(&textures.base_color) {
-                base *= Vec3::new(m[0], m[1], m[2]);
-            }
+            // The base-colour texture is sampled by every pass; the factor alone is `kd`.
+            let base = Vec3::from_slice(&pbr.base_color_factor()[..3]).max(Vec3::ZERO);
             let (mut metallic, mut roughness) = (
                 pbr.metallic_factor().clamp(0.0, 1.0),
                 pbr.roughness_factor().clamp(0.0, 1.0),

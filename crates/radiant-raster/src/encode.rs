@@ -6,7 +6,8 @@ use glam::Vec3;
 
 use crate::context::GpuContext;
 use crate::layout::INSTANCE_STRIDE;
-use crate::passes::{Layouts, PipelineKey, Pipelines};
+use crate::maps::MapsCache;
+use crate::passes::{Layouts, PipelineKey, Pipelines, RasterModel};
 use crate::prepare::{FrameBuffers, MeshCache};
 use crate::queue::ViewQueue;
 use crate::stats::PassStats;
@@ -20,6 +21,7 @@ pub(crate) struct Encoder<'a> {
     pub pipelines: &'a mut Pipelines,
     pub meshes: &'a MeshCache,
     pub buffers: &'a FrameBuffers,
+    pub maps: &'a MapsCache,
     pub timer: &'a GpuTimer,
 }
 
@@ -95,13 +97,17 @@ impl Encoder<'_> {
                 let bytes =
                     range.start as u64 * INSTANCE_STRIDE..range.end as u64 * INSTANCE_STRIDE;
                 let instances = self.buffers.instances.buffer.slice(bytes);
+                pass.set_bind_group(1, self.maps.group(draw.maps), &[]);
                 if model.pulls_vertices() {
-                    pass.set_bind_group(1, &gpu.storage_group, &[]);
+                    pass.set_bind_group(2, &gpu.storage_group, &[]);
                     pass.set_vertex_buffer(0, instances);
                     pass.draw(0..gpu.index_count, 0..range.len() as u32);
                 } else {
-                    pass.set_vertex_buffer(0, gpu.vertices.slice(..gpu.surface_offset));
+                    pass.set_vertex_buffer(0, gpu.vertices.slice(..gpu.vertex_bytes));
                     pass.set_vertex_buffer(1, instances);
+                    if model != RasterModel::Unlit {
+                        pass.set_vertex_buffer(2, gpu.vertices.slice(gpu.surface_offset..));
+                    }
                     pass.set_index_buffer(gpu.indices.slice(..), wgpu::IndexFormat::Uint32);
                     pass.draw_indexed(0..gpu.index_count, 0, 0..range.len() as u32);
                 }

@@ -14,6 +14,7 @@ use radiant_shading::{LIGHT_WORDS, pack_light, pack_material};
 use crate::cull::Frustum;
 use crate::error::RenderError;
 use crate::layout::FrameUniform;
+use crate::maps::MapsKey;
 use crate::passes::{PipelineBrdf, RasterModel};
 use crate::renderer::RenderSettings;
 use crate::stats::{Invalid, Problem};
@@ -107,6 +108,8 @@ pub(crate) struct DrawItem {
     pub brdf: PipelineBrdf,
     /// Its index in the material buffer.
     pub material: u32,
+    /// Its material's base-colour texture, if any.
+    pub maps: Option<MapsKey>,
     pub transform: GlobalTransform,
 }
 
@@ -197,17 +200,18 @@ pub(crate) fn extract(
                 0
             }),
         };
-        let brdf = PipelineBrdf::of(
-            material
-                .and_then(|h| assets.materials().get(*h))
-                .unwrap_or(&Material::default()),
-            settings.force_lobe,
-        );
+        let default = Material::default();
+        let m = material
+            .and_then(|h| assets.materials().get(*h))
+            .unwrap_or(&default);
+        let brdf = PipelineBrdf::of(m, settings.force_lobe);
+        let maps = MapsKey::of(m).filter(|k| assets.textures().contains(k.texture()));
         frame.items.push(DrawItem {
             mesh: *mesh,
             model,
             brdf: model.pipeline_brdf(brdf),
             material: index,
+            maps,
             transform: global.copied().unwrap_or_default(),
         });
     }

@@ -148,7 +148,6 @@ impl GpuSurface {
     }
 
     /// The vertex attributes, at the offsets of this struct's fields.
-    #[cfg_attr(not(test), allow(dead_code))] // Bound by the texture-mapping pipelines.
     pub(crate) fn attributes() -> [wgpu::VertexAttribute; 2] {
         use std::mem::offset_of;
         [
@@ -180,6 +179,9 @@ fn attribute(
 
 /// Bytes per vertex in the first stream.
 pub(crate) const VERTEX_STRIDE: u64 = std::mem::size_of::<GpuVertex>() as u64;
+
+/// Bytes per [`GpuSurface`].
+pub(crate) const SURFACE_STRIDE: u64 = std::mem::size_of::<GpuSurface>() as u64;
 
 #[cfg(test)]
 mod tests {

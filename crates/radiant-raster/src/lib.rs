@@ -66,6 +66,7 @@ mod error;
 mod extract;
 mod fullscreen;
 mod layout;
+mod maps;
 pub mod output;
 mod overlay;
 mod passes;

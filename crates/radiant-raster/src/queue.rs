@@ -8,6 +8,7 @@ use radiant_scene::{Handle, Mesh};
 
 use crate::extract::{DrawItem, Hidden, View};
 use crate::layout::InstanceData;
+use crate::maps::MapsKey;
 use crate::passes::{PipelineBrdf, RasterModel};
 use crate::prepare::MeshCache;
 use crate::renderer::FlatStage;
@@ -28,6 +29,8 @@ pub(crate) struct DrawKey {
 pub(crate) struct Draw {
     pub key: DrawKey,
     pub mesh: Handle<Mesh>,
+    /// The base-colour texture its group 1 binds.
+    pub maps: Option<MapsKey>,
     /// The instances' range in the frame's instance buffer.
     pub instances: Range<u32>,
 }
@@ -105,7 +108,7 @@ pub(crate) fn queue(
         instances: Vec<InstanceData>,
         pixels: f32,
     }
-    let mut groups: BTreeMap<(DrawKey, Handle<Mesh>), Group> = BTreeMap::new();
+    let mut groups: BTreeMap<(DrawKey, Handle<Mesh>, Option<MapsKey>), Group> = BTreeMap::new();
     let mut counts: HashMap<RasterModel, ModelCount> = HashMap::new();
     for item in items {
         let Some(gpu) = meshes.ready(item.mesh) else {
@@ -124,7 +127,7 @@ pub(crate) fn queue(
             mirrored: item.transform.flips_winding(),
             flat_per_pixel: false,
         };
-        let group = groups.entry((key, item.mesh)).or_default();
+        let group = groups.entry((key, item.mesh, item.maps)).or_default();
         if item.model == RasterModel::Flat {
             group.pixels += view.pixels_covered(sphere.center, sphere.radius);
         }
@@ -134,7 +137,7 @@ pub(crate) fn queue(
     }
     let draws = groups
         .into_iter()
-        .map(|((mut key, mesh), group)| {
+        .map(|((mut key, mesh, maps), group)| {
             if key.model == RasterModel::Flat {
                 // Per corner, a draw evaluates index_count times an instance; per pixel, about
                 // once a covered pixel.
@@ -151,6 +154,7 @@ pub(crate) fn queue(
             Draw {
                 key,
                 mesh,
+                maps,
                 instances: first..instances.len() as u32,
             }
         })

@@ -10,6 +10,7 @@ use crate::context::GpuContext;
 use crate::encode::{Encoder, TargetSetup};
 use crate::error::RenderError;
 use crate::extract::extract;
+use crate::maps::MapsCache;
 use crate::output::Exposure;
 use crate::overlay::{Overlay, OverlayStats, Rect};
 use crate::passes::{Layouts, PipelineBrdf, PipelineKey, Pipelines, RasterModel};
@@ -88,6 +89,7 @@ pub struct Renderer {
     pipelines: Pipelines,
     meshes: MeshCache,
     buffers: FrameBuffers,
+    maps: MapsCache,
     timer: GpuTimer,
     /// Frames rendered so far.
     frames: u64,
@@ -103,11 +105,21 @@ impl Renderer {
             .downlevel
             .flags
             .contains(wgpu::DownlevelFlags::UNRESTRICTED_INDEX_BUFFER);
+        let layouts = Layouts::new(device);
+        let maps = MapsCache::new(
+            device,
+            &ctx.queue,
+            &layouts.maps,
+            ctx.downlevel
+                .flags
+                .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING),
+        );
         Self {
-            layouts: Layouts::new(device),
+            layouts,
             pipelines: Pipelines::default(),
             meshes: MeshCache::new(separate_index_storage),
             buffers: FrameBuffers::new(device, &ctx.queue),
+            maps,
             timer: GpuTimer::new(&ctx),
             frames: 0,
             presenter: Presenter::new(device),
@@ -233,6 +245,13 @@ impl Renderer {
         );
         self.buffers
             .prepare(gpu, &self.layouts, &frame, &mut uploads);
+        self.maps.prepare(
+            gpu,
+            &self.layouts.maps,
+            assets,
+            frame.items.iter().filter_map(|i| i.maps),
+            &mut uploads,
+        );
 
         // Queue, per view; then the instances every view queued.
         let mut instances = Vec::new();
@@ -271,6 +290,7 @@ impl Renderer {
             pipelines: &mut self.pipelines,
             meshes: &self.meshes,
             buffers: &self.buffers,
+            maps: &self.maps,
             timer: &self.timer,
         }
         .encode_view(

@@ -184,6 +184,10 @@ pub struct Uploads {
     pub light_bytes: u64,
     /// The per-frame uniform (camera, ambient), if it changed.
     pub frame_bytes: u64,
+    /// Texels of textures that were new or changed, with their mip chains.
+    pub texture_bytes: u64,
+    /// Textures uploaded.
+    pub textures: u32,
 }
 
 impl Uploads {
@@ -194,6 +198,7 @@ impl Uploads {
             + self.material_bytes
             + self.light_bytes
             + self.frame_bytes
+            + self.texture_bytes
     }
 }
 

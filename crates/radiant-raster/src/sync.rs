@@ -93,8 +93,11 @@ pub(crate) struct GpuMesh {
     /// `surface_offset`, then UVs and tangents ([`GpuSurface`]), the stream texture mapping
     /// binds. One allocation per mesh keeps a mesh's vertex data together.
     pub vertices: wgpu::Buffer,
-    /// Where the second stream starts, in bytes (the first stream's length).
+    /// Where the second stream starts, in bytes: the first stream's length, rounded up to
+    /// the device's storage offset alignment so that the flat pass can bind it.
     pub surface_offset: u64,
+    /// The first stream's length in bytes.
+    pub vertex_bytes: u64,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
     pub sphere: BoundingSphere,
@@ -159,12 +162,17 @@ pub(crate) fn upload_mesh(
         buffer
     };
     let storage = wgpu::BufferUsages::STORAGE;
+    // The surfaces start at an offset the flat pass can bind as storage.
+    let align = device.limits().min_storage_buffer_offset_alignment.max(4) as usize;
+    let surface_offset = vertex_bytes.len().next_multiple_of(align) as u64;
+    let mut stream = vertex_bytes.to_vec();
+    stream.resize(surface_offset as usize, 0);
+    stream.extend_from_slice(surface_bytes);
     let vertices = create(
         "radiant vertices",
         wgpu::BufferUsages::VERTEX | storage,
-        &[vertex_bytes, surface_bytes].concat(),
+        &stream,
     );
-    let surface_offset = vertex_bytes.len() as u64;
     let (indices, index_storage, extra) = if separate_index_storage {
         let i = create("radiant indices", wgpu::BufferUsages::INDEX, index_bytes);
         let s = create("radiant index storage", storage, index_bytes);
@@ -189,7 +197,15 @@ pub(crate) fn upload_mesh(
                 resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                     buffer: &vertices,
                     offset: 0,
-                    size: wgpu::BufferSize::new(surface_offset),
+                    size: wgpu::BufferSize::new(vertex_bytes.len() as u64),
+                }),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &vertices,
+                    offset: surface_offset,
+                    size: wgpu::BufferSize::new(surface_bytes.len() as u64),
                 }),
             },
             wgpu::BindGroupEntry {
@@ -208,6 +224,7 @@ pub(crate) fn upload_mesh(
             generation,
             vertices,
             surface_offset,
+            vertex_bytes: vertex_bytes.len() as u64,
             indices,
             index_count: mesh.indices.len() as u32,
             sphere: mesh.bounding_sphere(),

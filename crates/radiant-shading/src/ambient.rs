@@ -29,7 +29,9 @@ use std::sync::OnceLock;
 use glam::Vec3;
 use radiant_scene::Material;
 
-use crate::metallic_roughness::{GltfBrdf, ggx_alpha, sample_visible_normal, smith_g1, smith_v};
+use crate::metallic_roughness::{
+    BaseSplit, GltfBrdf, ggx_alpha, sample_visible_normal, smith_g1, smith_v,
+};
 use crate::sampling::cosine_hemisphere;
 
 /// Grid points along `μ = n·v` and along `√α`.
@@ -146,12 +148,19 @@ impl GltfBrdf {
 
     /// The albedo from the table's three values at this material's `μ` and `α`.
     pub fn albedo_from(&self, a: f32, b: f32, c: f32) -> Vec3 {
-        let metal = self.base * a + Vec3::splat(b);
+        self.albedo_split(a, b, c).at(self.base)
+    }
+
+    /// [`albedo_from`](Self::albedo_from) as an affine function of the base colour (see
+    /// [`BaseSplit`]): `metal = base·A + B`, `dielectric = base·((1 − s·max f0) −
+    /// s·(1 − max f0)·C) + s·(f0·A + B)`, mixed by metalness.
+    pub fn albedo_split(&self, a: f32, b: f32, c: f32) -> BaseSplit {
         let f0_max = self.f0.max_element();
-        let s = self.specular;
-        let dielectric = self.base * ((1.0 - s * f0_max) - s * (1.0 - f0_max) * c)
-            + (self.f0 * a + Vec3::splat(b)) * s;
-        dielectric.lerp(metal, self.metallic)
+        let (s, m) = (self.specular, self.metallic);
+        BaseSplit {
+            scale: Vec3::splat((1.0 - m) * ((1.0 - s * f0_max) - s * (1.0 - f0_max) * c) + m * a),
+            offset: (self.f0 * a + Vec3::splat(b)) * ((1.0 - m) * s) + Vec3::splat(m * b),
+        }
     }
 }
 
@@ -159,9 +168,21 @@ impl GltfBrdf {
 /// unit direction `v`: `ka` for an empirical material, the directional albedo for a
 /// metallic-roughness one (see the [module docs](self)).
 pub fn ambient_response(material: &Material, n: Vec3, v: Vec3) -> Vec3 {
+    ambient_split(material, n, v).at(material.kd)
+}
+
+/// [`ambient_response`] as an affine function of the base colour `kd` (see [`BaseSplit`]):
+/// an empirical material's `ka` does not depend on it.
+pub fn ambient_split(material: &Material, n: Vec3, v: Vec3) -> BaseSplit {
     match GltfBrdf::of(material) {
-        Some(g) => g.albedo(n.dot(v).clamp(0.0, 1.0)),
-        None => material.ka,
+        Some(g) => {
+            let (a, b, c) = AmbientTable::get().lookup(n.dot(v).clamp(0.0, 1.0), g.alpha);
+            g.albedo_split(a, b, c)
+        }
+        None => BaseSplit {
+            scale: Vec3::ZERO,
+            offset: material.ka,
+        },
     }
 }
 

@@ -7,7 +7,7 @@ use glam::Vec3;
 use radiant_scene::{Material, Normalization};
 
 use crate::light::safe_pow;
-use crate::metallic_roughness::GltfBrdf;
+use crate::metallic_roughness::{BaseSplit, GltfBrdf};
 use crate::optics::reflect;
 
 pub use radiant_scene::Lobe;
@@ -87,29 +87,51 @@ pub fn reflected(
     v: Vec3,
     e_light: Vec3,
 ) -> Vec3 {
+    reflected_split(material, lobe, n, l, v, e_light).at(material.kd)
+}
+
+/// [`reflected`] as an affine function of the material's base colour `kd`: the result is
+/// `kd ⊙ scale + offset`, neither part depending on `kd`. The per-vertex and per-face raster
+/// passes interpolate the two parts and multiply a base-colour texture in per pixel.
+pub fn reflected_split(
+    material: &Material,
+    lobe: Lobe,
+    n: Vec3,
+    l: Vec3,
+    v: Vec3,
+    e_light: Vec3,
+) -> BaseSplit {
     let cos_l = n.dot(l);
     if cos_l <= 0.0 {
-        return Vec3::ZERO;
+        return BaseSplit::ZERO;
     }
     if let Some(gltf) = GltfBrdf::of(material) {
-        return gltf.f(n, l, v) * e_light * cos_l;
+        let h = (l + v).normalize_or_zero();
+        return gltf.eval_split(cos_l, n.dot(v), n.dot(h), v.dot(h)) * (e_light * cos_l);
     }
+    let diffuse = match material.normalization {
+        Normalization::Normalized => e_light * (cos_l / PI),
+        Normalization::Classic => e_light * cos_l,
+    };
     // Without a specular coefficient the lobe is not evaluated at all (the WGSL twin skips it
     // the same way).
     if material.ks == Vec3::ZERO {
-        return match material.normalization {
-            Normalization::Normalized => material.kd / PI * e_light * cos_l,
-            Normalization::Classic => e_light * material.kd * cos_l,
+        return BaseSplit {
+            scale: diffuse,
+            offset: Vec3::ZERO,
         };
     }
     let e = material.shininess.max(0.0);
     let lobe_pow = safe_pow(lobe_cosine(lobe, n, l, v), e);
-    match material.normalization {
+    let specular = match material.normalization {
         Normalization::Normalized => {
-            let norm = lobe_normalization(lobe, e);
-            (material.kd / PI + material.ks * (norm * lobe_pow)) * e_light * cos_l
+            material.ks * (lobe_normalization(lobe, e) * lobe_pow) * e_light * cos_l
         }
-        Normalization::Classic => e_light * (material.kd * cos_l + material.ks * lobe_pow),
+        Normalization::Classic => e_light * material.ks * lobe_pow,
+    };
+    BaseSplit {
+        scale: diffuse,
+        offset: specular,
     }
 }
 

@@ -64,16 +64,16 @@ mod optics;
 pub mod sampling;
 mod shade;
 
-pub use ambient::{AMBIENT_TABLE_SIZE, AmbientTable, ambient_response};
+pub use ambient::{AMBIENT_TABLE_SIZE, AmbientTable, ambient_response, ambient_split};
 pub use brdf::{
     Lobe, blinn_normalization, brdf, lobe_cosine, lobe_normalization, phong_normalization,
-    reflected,
+    reflected, reflected_split,
 };
 pub use bsdf::{Bsdf, BsdfSample, SampleKind, ShadingFrame, SpecularSplit};
 pub use gpu::{
     LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_WORDS, WGSL, brdf_id, lobe_id, pack_light, pack_material,
 };
 pub use light::{Incident, MIN_DISTANCE, falloff, incident, range_window, safe_pow, spot_factor};
-pub use metallic_roughness::GltfBrdf;
+pub use metallic_roughness::{BaseSplit, GltfBrdf};
 pub use optics::{fresnel_dielectric, fresnel_schlick, reflect, refract, schlick_f0};
-pub use shade::{Surface, sanitize, shade, unit_or_zero};
+pub use shade::{Surface, sanitize, shade, shade_split, unit_or_zero};

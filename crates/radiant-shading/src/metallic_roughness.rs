@@ -106,16 +106,29 @@ impl GltfBrdf {
     /// `h`: zero for `n·l ≤ 0`; `n·v` is clamped to `[0, 1]`, so a raster pass may evaluate
     /// it at a vertex that faces away from the eye.
     pub fn eval(&self, n_l: f32, n_v: f32, n_h: f32, v_h: f32) -> Vec3 {
+        self.eval_split(n_l, n_v, n_h, v_h).at(self.base)
+    }
+
+    /// [`eval`](Self::eval) as an affine function of the base colour: `f = base ⊙ scale +
+    /// offset`, with neither part depending on the base colour (the metal's Schlick term and
+    /// the dielectric's Lambert term are linear in it). This is where the module's formula is
+    /// written; `eval` applies it to the material's own base colour. A raster pass that evaluates lighting
+    /// per vertex uses it to multiply a texture's base colour in per pixel.
+    pub fn eval_split(&self, n_l: f32, n_v: f32, n_h: f32, v_h: f32) -> BaseSplit {
         if n_l <= 0.0 {
-            return Vec3::ZERO;
+            return BaseSplit::ZERO;
         }
         let spec = smith_v(self.alpha, n_l, n_v) * ggx_d(self.alpha, n_h);
         let schlick = (1.0 - v_h.abs().min(1.0)).powi(5);
-        let metal = (self.base + (Vec3::ONE - self.base) * schlick) * spec;
         let fr = self.f0 + (Vec3::ONE - self.f0) * schlick;
-        let dielectric = self.base * ((1.0 - self.specular * fr.max_element()) / PI)
-            + fr * (self.specular * spec);
-        dielectric.lerp(metal, self.metallic)
+        let m = self.metallic;
+        let scale =
+            (1.0 - m) * (1.0 - self.specular * fr.max_element()) / PI + m * (1.0 - schlick) * spec;
+        let offset = fr * ((1.0 - m) * self.specular * spec) + Vec3::splat(m * schlick * spec);
+        BaseSplit {
+            scale: Vec3::splat(scale),
+            offset,
+        }
     }
 
     /// `f(l, v)` for unit world vectors around unit normal `n` (see [`eval`](Self::eval)).
@@ -135,6 +148,48 @@ impl GltfBrdf {
     pub fn specular_weight(&self) -> f32 {
         let f0 = (self.f0 * self.specular).lerp(self.base, self.metallic);
         luminance(f0).max(0.05)
+    }
+}
+
+/// A value affine in the base colour: `base ⊙ scale + offset`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaseSplit {
+    /// What the base colour is multiplied by.
+    pub scale: Vec3,
+    /// What does not depend on it.
+    pub offset: Vec3,
+}
+
+impl BaseSplit {
+    /// Nothing at all.
+    pub const ZERO: BaseSplit = BaseSplit {
+        scale: Vec3::ZERO,
+        offset: Vec3::ZERO,
+    };
+
+    /// The value for base colour `base`.
+    pub fn at(&self, base: Vec3) -> Vec3 {
+        base * self.scale + self.offset
+    }
+}
+
+impl std::ops::Add for BaseSplit {
+    type Output = BaseSplit;
+    fn add(self, o: BaseSplit) -> BaseSplit {
+        BaseSplit {
+            scale: self.scale + o.scale,
+            offset: self.offset + o.offset,
+        }
+    }
+}
+
+impl std::ops::Mul<Vec3> for BaseSplit {
+    type Output = BaseSplit;
+    fn mul(self, k: Vec3) -> BaseSplit {
+        BaseSplit {
+            scale: self.scale * k,
+            offset: self.offset * k,
+        }
     }
 }
 
@@ -290,6 +345,28 @@ pub(crate) mod tests {
         let a = albedo(&b, Vec3::Z).x;
         let want = 1.0 - 2f32.ln();
         assert!((a - want).abs() < 1e-3, "{a} vs {want}");
+    }
+
+    #[test]
+    fn the_split_in_the_base_colour_is_the_brdf() {
+        for (metallic, roughness, specular) in [(0.0, 0.5, 1.0), (1.0, 0.3, 1.0), (0.4, 0.8, 0.6)] {
+            let p = MetallicRoughness {
+                metallic,
+                roughness,
+                specular,
+                specular_color: Vec3::new(1.0, 0.8, 0.6),
+            };
+            for base in [Vec3::ZERO, Vec3::new(0.9, 0.5, 0.1), Vec3::ONE] {
+                let b = GltfBrdf::new(base, &p, 1.4);
+                for (nl, nv, nh, vh) in [(0.9, 0.7, 0.95, 0.8), (0.2, 0.9, 0.6, 0.3)] {
+                    let whole = b.eval(nl, nv, nh, vh);
+                    let split = b.eval_split(nl, nv, nh, vh).at(base);
+                    assert!(
+                        (whole - split).abs().max_element() < 1e-5 * whole.max_element().max(1.0)
+                    );
+                }
+            }
+        }
     }
 
     #[test]

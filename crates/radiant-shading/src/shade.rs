@@ -3,9 +3,10 @@
 use glam::Vec3;
 use radiant_scene::{LightSet, Material};
 
-use crate::ambient::ambient_response;
-use crate::brdf::{Lobe, reflected};
+use crate::ambient::ambient_split;
+use crate::brdf::{Lobe, reflected_split};
 use crate::light::incident;
+use crate::metallic_roughness::BaseSplit;
 
 /// A surface point to shade.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,8 +19,9 @@ pub struct Surface {
 }
 
 /// The radiance leaving `surface` towards the eye at `eye`:
-/// `Le + E_a·La + Σ reflected(lightᵢ)`, with [`reflected`] in the material's normalisation
-/// and `E_a` the material's [`ambient_response`] (`ka` for an empirical material).
+/// `Le + E_a·La + Σ reflected(lightᵢ)`, with [`reflected`](crate::reflected) in the
+/// material's normalisation and `E_a` the material's
+/// [`ambient_response`](crate::ambient_response) (`ka` for an empirical material).
 ///
 /// No shadows: this is local shading, what the raster passes compute. The result is always
 /// finite and non-negative for finite, non-negative material and light parameters.
@@ -50,17 +52,32 @@ pub fn shade(
     lobe: Lobe,
     lights: &LightSet,
 ) -> Vec3 {
+    sanitize(shade_split(surface, eye, material, lobe, lights).at(material.kd))
+}
+
+/// [`shade`] as an affine function of the base colour `kd`, before [`sanitize`]: the radiance
+/// for base colour `base` is `shade_split(…).at(base)`. The raster passes that evaluate per
+/// vertex or per face interpolate its two parts and multiply a base-colour texture in per
+/// pixel; the tracers do the same where they stand in for those passes.
+pub fn shade_split(
+    surface: &Surface,
+    eye: Vec3,
+    material: &Material,
+    lobe: Lobe,
+    lights: &LightSet,
+) -> BaseSplit {
     let n = unit_or_zero(surface.normal);
     let v = unit_or_zero(eye - surface.position);
-    let mut l_out = material.emission + ambient_response(material, n, v) * lights.ambient;
+    let mut out = ambient_split(material, n, v) * lights.ambient;
+    out.offset += material.emission;
     if n != Vec3::ZERO {
         for light in &lights.lights {
             if let Some(inc) = incident(light, surface.position) {
-                l_out += reflected(material, lobe, n, inc.direction, v, inc.irradiance);
+                out = out + reflected_split(material, lobe, n, inc.direction, v, inc.irradiance);
             }
         }
     }
-    sanitize(l_out)
+    out
 }
 
 /// `v / |v|`, or zero for a zero or non-finite vector. Scaling by the largest component first

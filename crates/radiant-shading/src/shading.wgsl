@@ -174,49 +174,77 @@ fn rd_smith_v(alpha: f32, n_l_in: f32, n_v_in: f32) -> f32 {
     return 0.5 / sum;
 }
 
-// The twin of GltfBrdf::f: glTF 2.0 appendix B, zero for n.l <= 0, n.v clamped at 0.
-fn rd_gltf_f(m: RdMaterial, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+// The twin of BaseSplit: a value affine in the base colour kd, kd * scale + offset.
+struct RdSplit {
+    scale: vec3<f32>,
+    offset: vec3<f32>,
+}
+
+fn rd_split_at(s: RdSplit, base: vec3<f32>) -> vec3<f32> {
+    return base * s.scale + s.offset;
+}
+
+fn rd_split_add(a: RdSplit, b: RdSplit) -> RdSplit {
+    return RdSplit(a.scale + b.scale, a.offset + b.offset);
+}
+
+// The twin of GltfBrdf::eval_split: glTF 2.0 appendix B as an affine function of the base
+// colour, zero for n.l <= 0, n.v clamped at 0.
+fn rd_gltf_split(m: RdMaterial, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> RdSplit {
     let n_l = dot(n, l);
     if (n_l <= 0.0) {
-        return vec3<f32>(0.0);
+        return RdSplit(vec3<f32>(0.0), vec3<f32>(0.0));
     }
     let h = rd_normalize_or_zero(l + v);
     let spec = rd_smith_v(m.alpha, n_l, dot(n, v)) * rd_ggx_d(m.alpha, dot(n, h));
     let x = 1.0 - min(abs(dot(v, h)), 1.0);
     let x2 = x * x;
     let schlick = x2 * x2 * x;
-    let metal = (m.kd + (vec3<f32>(1.0) - m.kd) * schlick) * spec;
     let fr = m.f0 + (vec3<f32>(1.0) - m.f0) * schlick;
-    let dielectric = m.kd * ((1.0 - m.specular * max(fr.x, max(fr.y, fr.z))) / RD_PI)
-        + fr * (m.specular * spec);
-    return mix(dielectric, metal, m.metallic);
+    let k = m.metallic;
+    let scale = (1.0 - k) * (1.0 - m.specular * max(fr.x, max(fr.y, fr.z))) / RD_PI
+        + k * (1.0 - schlick) * spec;
+    let offset = fr * ((1.0 - k) * m.specular * spec) + vec3<f32>(k * schlick * spec);
+    return RdSplit(vec3<f32>(scale), offset);
 }
 
-// The twin of brdf::reflected, for a material of family `brdf` (RD_BRDF_*; a raster pass
-// passes its pipeline constant, so the branch is resolved at compile time) and, for the
+// The twin of GltfBrdf::f.
+fn rd_gltf_f(m: RdMaterial, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    return rd_split_at(rd_gltf_split(m, n, l, v), m.kd);
+}
+
+// The twin of brdf::reflected_split, for a material of family `brdf` (RD_BRDF_*; a raster
+// pass passes its pipeline constant, so the branch is resolved at compile time) and, for the
 // empirical family, lobe `lobe`.
-fn rd_reflected(m: RdMaterial, brdf: u32, lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, e_light: vec3<f32>) -> vec3<f32> {
+fn rd_reflected_split(m: RdMaterial, brdf: u32, lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, e_light: vec3<f32>) -> RdSplit {
     let cos_l = dot(n, l);
     if (cos_l <= 0.0) {
-        return vec3<f32>(0.0);
+        return RdSplit(vec3<f32>(0.0), vec3<f32>(0.0));
     }
     if (brdf == RD_BRDF_GLTF) {
-        return rd_gltf_f(m, n, l, v) * e_light * cos_l;
+        let s = rd_gltf_split(m, n, l, v);
+        return RdSplit(s.scale * e_light * cos_l, s.offset * e_light * cos_l);
+    }
+    var diffuse = e_light * (cos_l / RD_PI);
+    if (m.classic > 0.5) {
+        diffuse = e_light * cos_l;
     }
     // Without a specular coefficient the lobe costs nothing: no reflection, no pow. The
     // branch is uniform over a draw (one material), so it does not diverge.
     if (all(m.ks == vec3<f32>(0.0))) {
-        if (m.classic > 0.5) {
-            return e_light * m.kd * cos_l;
-        }
-        return m.kd / RD_PI * e_light * cos_l;
+        return RdSplit(diffuse, vec3<f32>(0.0));
     }
     let e = max(m.shininess, 0.0);
     let lobe_pow = rd_safe_pow(rd_lobe_cosine(lobe, n, l, v), e);
     if (m.classic > 0.5) {
-        return e_light * (m.kd * cos_l + m.ks * lobe_pow);
+        return RdSplit(diffuse, e_light * m.ks * lobe_pow);
     }
-    return (m.kd / RD_PI + m.ks * (rd_lobe_normalization(lobe, e) * lobe_pow)) * e_light * cos_l;
+    return RdSplit(diffuse, m.ks * (rd_lobe_normalization(lobe, e) * lobe_pow) * e_light * cos_l);
+}
+
+// The twin of brdf::reflected.
+fn rd_reflected(m: RdMaterial, brdf: u32, lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, e_light: vec3<f32>) -> vec3<f32> {
+    return rd_split_at(rd_reflected_split(m, brdf, lobe, n, l, v, e_light), m.kd);
 }
 
 // The twin of brdf::lobe_normalization.
@@ -275,13 +303,19 @@ fn rd_bsdf_f(m: RdMaterial, brdf: u32, lobe: u32, frame: RdFrame, wo: vec3<f32>,
     return m.kd / RD_PI + m.ks * spec;
 }
 
-// One light's contribution at p, normal n (unit or zero), towards unit view direction v.
-fn rd_shade_light(m: RdMaterial, brdf: u32, lobe: u32, light: RdLight, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+// One light's contribution at p, normal n (unit or zero), towards unit view direction v, as
+// an affine function of the base colour.
+fn rd_shade_light_split(m: RdMaterial, brdf: u32, lobe: u32, light: RdLight, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
     let inc = rd_incident(light, p);
     if (max(inc.irradiance.x, max(inc.irradiance.y, inc.irradiance.z)) <= 0.0) {
-        return vec3<f32>(0.0);
+        return RdSplit(vec3<f32>(0.0), vec3<f32>(0.0));
     }
-    return rd_reflected(m, brdf, lobe, n, inc.direction, v, inc.irradiance);
+    return rd_reflected_split(m, brdf, lobe, n, inc.direction, v, inc.irradiance);
+}
+
+// One light's contribution at p.
+fn rd_shade_light(m: RdMaterial, brdf: u32, lobe: u32, light: RdLight, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    return rd_split_at(rd_shade_light_split(m, brdf, lobe, light, p, n, v), m.kd);
 }
 
 // The ambient table (ambient.rs): AmbientTable::words, A and B on RD_AMBIENT_N x RD_AMBIENT_N
@@ -302,14 +336,20 @@ fn rd_ambient_tap(x: f32) -> RdTap {
     return RdTap(i0, t - f32(i0));
 }
 
-// The twin of GltfBrdf::albedo_from: the directional albedo from the table's A, B and C.
-fn rd_gltf_albedo_from(m: RdMaterial, a: f32, b: f32, c: f32) -> vec3<f32> {
-    let metal = m.kd * a + vec3<f32>(b);
+// The twin of GltfBrdf::albedo_split: the directional albedo from the table's A, B and C, as
+// an affine function of the base colour.
+fn rd_gltf_albedo_split(m: RdMaterial, a: f32, b: f32, c: f32) -> RdSplit {
     let f0_max = max(m.f0.x, max(m.f0.y, m.f0.z));
     let s = m.specular;
-    let dielectric = m.kd * ((1.0 - s * f0_max) - s * (1.0 - f0_max) * c)
-        + (m.f0 * a + vec3<f32>(b)) * s;
-    return mix(dielectric, metal, m.metallic);
+    let k = m.metallic;
+    let scale = (1.0 - k) * ((1.0 - s * f0_max) - s * (1.0 - f0_max) * c) + k * a;
+    let offset = (m.f0 * a + vec3<f32>(b)) * ((1.0 - k) * s) + vec3<f32>(k * b);
+    return RdSplit(vec3<f32>(scale), offset);
+}
+
+// The twin of GltfBrdf::albedo_from.
+fn rd_gltf_albedo_from(m: RdMaterial, a: f32, b: f32, c: f32) -> vec3<f32> {
+    return rd_split_at(rd_gltf_albedo_split(m, a, b, c), m.kd);
 }
 
 // Le + ka La: the part of shade() that does not depend on the light sources, for an empirical

@@ -5,7 +5,9 @@
 
 use glam::Vec3;
 use radiant_scene::{Shading, WorldLight};
-use radiant_shading::{Bsdf, Surface, ambient_response, incident, sanitize, shade};
+use radiant_shading::{
+    BaseSplit, Bsdf, Surface, ambient_response, incident, sanitize, shade_split,
+};
 
 use crate::ray::{ErrPoint, Ray, spawn_ray, spawn_ray_between, spawn_ray_to};
 use crate::sampling::{Rng, power_heuristic, triangle_point};
@@ -89,15 +91,19 @@ pub fn raster_equivalent(scene: &TraceScene, inst: &Instance, it: &Interaction, 
     let m = &inst.material;
     let lights = &scene.lights;
     let flip = if it.front { 1.0 } else { -1.0 };
-    match inst.shading {
-        Shading::Unlit => sanitize(m.emission + m.ka * lights.ambient),
+    // The base colour is multiplied in per pixel in every lit pass, as the GPU does it: the
+    // flat and Gouraud passes interpolate the two parts of the lighting (what the base colour
+    // multiplies and the rest), and the texture is read at the pixel's own uv.
+    let base = inst.base_color_at(it);
+    let split = match inst.shading {
+        Shading::Unlit => return sanitize(m.emission + m.ka * lights.ambient),
         Shading::Flat => {
             let c = (it.corners[0] + it.corners[1] + it.corners[2]) / 3.0;
             let s = Surface {
                 position: c,
                 normal: it.ng * flip,
             };
-            shade(&s, eye, m, m.lobe, lights)
+            shade_split(&s, eye, m, m.lobe, lights)
         }
         Shading::Gouraud => {
             let b = gouraud_weights(it);
@@ -107,18 +113,19 @@ pub fn raster_equivalent(scene: &TraceScene, inst: &Instance, it: &Interaction, 
                         position: it.corners[k],
                         normal: it.vertex_normals[k] * flip,
                     };
-                    shade(&s, eye, m, m.lobe, lights) * b[k]
+                    shade_split(&s, eye, m, m.lobe, lights) * Vec3::splat(b[k])
                 })
-                .sum()
+                .fold(BaseSplit::ZERO, |a, b| a + b)
         }
         Shading::Phong | Shading::RayTraced => {
             let s = Surface {
                 position: it.p.p,
                 normal: it.ns * flip,
             };
-            shade(&s, eye, m, m.lobe, lights)
+            shade_split(&s, eye, m, m.lobe, lights)
         }
-    }
+    };
+    sanitize(split.at(base))
 }
 
 /// Barycentric weights of the hit point in its triangle (recovered from the world corners).
@@ -235,7 +242,7 @@ impl Whitted<'_> {
         if inst.shading != Shading::RayTraced {
             return raster_equivalent(scene, inst, &it, ray.o);
         }
-        let m = &inst.material;
+        let m = &inst.material_at(&it);
         let wo = -ray.d.normalize();
         let (n_geo, n_sh) = facing(&it);
         let mut l = ambient_response(m, n_sh, wo) * scene.lights.ambient;
@@ -304,7 +311,7 @@ impl PathTracer<'_> {
             };
             let it = scene.interaction(&ray, &hit);
             let inst = scene.instance(hit.instance);
-            let m = &inst.material;
+            let m = &inst.material_at(&it);
             // Emission, weighted against light sampling unless the last bounce was specular.
             if it.front && m.emission.max_element() > 0.0 {
                 let w = if specular {

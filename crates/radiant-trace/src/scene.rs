@@ -11,11 +11,11 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use glam::{Affine3A, Mat3, Vec3, Vec4};
+use glam::{Affine3A, Mat3, Vec2, Vec3, Vec4};
 use hecs::{Entity, World};
 use radiant_scene::{
-    GlobalTransform, Handle, LightSet, Lobe, Material, Mesh, RenderAssets, Shading, Visible,
-    collect_lights,
+    GlobalTransform, Handle, LightSet, Lobe, Material, Mesh, RenderAssets, Shading, Texture,
+    UvTransform, Visible, collect_lights,
 };
 
 use radiant_shading::ShadingFrame;
@@ -63,8 +63,32 @@ pub struct Instance {
     pub mirrored: bool,
     /// Its material.
     pub material: Material,
+    /// Its material's base-colour texture, if it has one (shared with the cache).
+    pub base_color: Option<(Arc<Texture>, UvTransform)>,
     /// Its shading model.
     pub shading: Shading,
+}
+
+impl Instance {
+    /// The base colour at a hit: the material's `kd`, times its texture at the hit's uv
+    /// (bilinear, level 0) where it has one.
+    pub fn base_color_at(&self, it: &Interaction) -> Vec3 {
+        match (&self.base_color, it.uv) {
+            (Some((texture, transform)), Some(uv)) => {
+                let t = texture.sample(transform.apply(uv.to_array()));
+                self.material.kd * Vec3::new(t[0], t[1], t[2])
+            }
+            _ => self.material.kd,
+        }
+    }
+
+    /// The material at a hit: its own, with the base colour of [`base_color_at`](Self::base_color_at).
+    pub fn material_at(&self, it: &Interaction) -> Material {
+        Material {
+            kd: self.base_color_at(it),
+            ..self.material
+        }
+    }
 }
 
 /// What the cache rebuilt for a scene.
@@ -146,6 +170,8 @@ pub struct Interaction {
     /// The interpolated world tangent (xyz, handedness in w), where the mesh has tangents;
     /// the BSDF's shading frame follows it (see `radiant_shading::ShadingFrame`).
     pub tangent: Option<Vec4>,
+    /// The interpolated texture coordinates, where the mesh has them.
+    pub uv: Option<Vec2>,
 }
 
 impl Interaction {
@@ -166,6 +192,8 @@ impl Interaction {
 pub struct SceneCache {
     /// Per mesh, the generation seen and its geometry (`None`: it failed validation then).
     meshes: HashMap<Handle<Mesh>, (u64, Option<Arc<MeshGeometry>>)>,
+    /// Per texture, the generation seen and a shared copy.
+    textures: HashMap<Handle<Texture>, (u64, Arc<Texture>)>,
     instances: HashMap<Entity, CachedInstance>,
     tlas_key: Vec<InstanceKey>,
     tlas: Option<(Arc<Bvh>, Vec<u32>)>,
@@ -186,6 +214,8 @@ struct InstanceInputs {
     /// The transform's bits (so a NaN never compares equal to itself and is always redone).
     to_world: [u32; 12],
     material: Material,
+    /// The base-colour texture's handle and generation.
+    base_color: Option<(Handle<Texture>, u64)>,
     shading: Shading,
     geometry: GeometryInputs,
 }
@@ -264,6 +294,7 @@ impl SceneCache {
         let start = Instant::now();
         let mut stats = BuildStats::default();
         self.meshes.retain(|h, _| assets.meshes().contains(*h));
+        self.textures.retain(|h, _| assets.textures().contains(*h));
         let mut gathered: Vec<(InstanceKey, Instance)> = Vec::new();
         let mut seen: HashMap<Entity, CachedInstance> =
             HashMap::with_capacity(self.instances.len());
@@ -299,9 +330,14 @@ impl SceneCache {
                 }
                 (None, None) => continue,
             };
+            let base_color = material.maps.base_color.and_then(|slot| {
+                let g = assets.textures().generation(slot.texture)?;
+                Some((slot.texture, g))
+            });
             let inputs = InstanceInputs {
                 to_world: affine_bits(&to_world),
                 material,
+                base_color,
                 shading,
                 geometry,
             };
@@ -391,6 +427,18 @@ impl SceneCache {
                 Geometry::Mesh(geom?)
             }
         };
+        let base_color = inputs.base_color.and_then(|(h, generation)| {
+            let texture = match self.textures.get(&h) {
+                Some((g, t)) if *g == generation => t.clone(),
+                _ => {
+                    let t = Arc::new(assets.textures().get(h)?.clone());
+                    self.textures.insert(h, (generation, t.clone()));
+                    t
+                }
+            };
+            let transform = inputs.material.maps.base_color?.transform;
+            Some((texture, transform))
+        });
         let instance = Instance {
             entity,
             geometry,
@@ -399,6 +447,7 @@ impl SceneCache {
             normal_matrix: Mat3::from(to_world.matrix3).inverse().transpose(),
             mirrored: det < 0.0,
             material: inputs.material,
+            base_color,
             shading: inputs.shading,
         };
         let b = world_bounds(&instance);
@@ -685,11 +734,21 @@ impl TraceScene {
             }),
             Geometry::Sphere { .. } => None,
         };
+        let uv = match &inst.geometry {
+            Geometry::Mesh(g) if !g.mesh.uvs.is_empty() => {
+                let t = &g.mesh.indices[hit.prim as usize * 3..hit.prim as usize * 3 + 3];
+                let uv =
+                    [0, 1, 2].map(|k| g.mesh.uvs.get(t[k] as usize).copied().unwrap_or_default());
+                Some(uv[0] * hit.b[0] + uv[1] * hit.b[1] + uv[2] * hit.b[2])
+            }
+            _ => None,
+        };
         Interaction {
             p: ErrPoint { p, err },
             ng,
             ns,
             tangent,
+            uv,
             front: ray.d.dot(ng) < 0.0,
             corners: corners.map(|c| m.transform_point3(c)),
             vertex_normals: vn.map(|n| {

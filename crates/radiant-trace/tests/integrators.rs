@@ -718,3 +718,96 @@ fn path_traced_gltf_spheres_match_appendix_b() {
         assert!(mean < 0.01, "{name}: mean relative error {mean} ≥ 0.01");
     }
 }
+
+/// The base-colour texture in both tracers: a quad facing the camera, lit straight on, shows
+/// `kd · texture(uv) · E/π`, with the texture read bilinearly at the hit's interpolated uv.
+#[test]
+fn the_tracers_map_the_base_colour_texture() {
+    use radiant_scene::{ColorSpace, Sampler, Texture, TextureSlot, UvTransform, Wrap};
+    let texture = Texture {
+        width: 2,
+        height: 2,
+        texels: vec![
+            [0.9, 0.1, 0.1, 1.0],
+            [0.1, 0.9, 0.1, 1.0],
+            [0.1, 0.1, 0.9, 1.0],
+            [0.9, 0.9, 0.1, 1.0],
+        ],
+        color_space: ColorSpace::Linear,
+        sampler: Sampler {
+            wrap_u: Wrap::ClampToEdge,
+            wrap_v: Wrap::ClampToEdge,
+            ..Sampler::default()
+        },
+    };
+    let mut quad = Mesh::plane(1.0, 1.0, 1);
+    for p in &mut quad.positions {
+        *p = Vec3::new(p.x, -p.z, 0.0);
+    }
+    for n in &mut quad.normals {
+        *n = Vec3::Z;
+    }
+    quad.uvs = quad
+        .positions
+        .iter()
+        .map(|p| glam::Vec2::new(p.x + 0.5, 0.5 - p.y))
+        .collect();
+    for shading in [Shading::RayTraced, Shading::Phong] {
+        let mut world = hecs::World::new();
+        let mut store = AssetStore::new();
+        let mesh = store.meshes.insert(quad.clone());
+        let tex = store.textures.insert(texture.clone());
+        let kd = Vec3::new(0.8, 0.9, 1.0);
+        let mut material = Material::diffuse(kd);
+        material.maps.base_color = Some(TextureSlot {
+            texture: tex,
+            uv_set: 0,
+            transform: UvTransform::default(),
+        });
+        let m = store.materials.insert(material);
+        world.spawn((Transform::IDENTITY, mesh, m, shading));
+        world.spawn((DirectionalLight::new(Vec3::splat(3.0), Vec3::NEG_Z),));
+        let scene = scene_of(&mut world, &store);
+        let size = 32;
+        let v = View {
+            camera: Camera::orthographic(1.0, 0.1, 10.0),
+            transform: GlobalTransform(
+                Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y).to_affine(),
+            ),
+            width: size,
+            height: size,
+        };
+        let settings = TraceSettings {
+            spp: 64,
+            max_depth: 2,
+            seed: 9,
+            ..Default::default()
+        };
+        let (whitted, _) = render_whitted(&scene, &v, &settings, Region::full(size, size), false);
+        let (path, _) = render_path(&scene, &v, &settings, |_, _| {});
+        let (mut worst_w, mut mean_p, mut n) = (0.0f32, 0.0f32, 0);
+        for y in 2..size - 2 {
+            for x in 2..size - 2 {
+                let r = v.ray(x as f32 + 0.5, y as f32 + 0.5);
+                let p = r.o + r.d * (-r.o.z / r.d.z);
+                let t = texture.sample([p.x + 0.5, 0.5 - p.y]);
+                let want = kd * Vec3::new(t[0], t[1], t[2]) * (3.0 / std::f32::consts::PI);
+                let i = (y * size + x) as usize;
+                let w = whitted[i].expect("the quad covers the pixel");
+                worst_w = worst_w.max(((w - want).abs() / want).max_element());
+                mean_p += ((path[i] - want).abs() / want).max_element();
+                n += 1;
+            }
+        }
+        mean_p /= n as f32;
+        println!(
+            "{shading:?} textured quad: Whitted worst relative error {worst_w:.5}, path tracer mean {mean_p:.5}"
+        );
+        assert!(worst_w < 1e-3, "{shading:?}: Whitted is off by {worst_w}");
+        // The path tracer jitters within the pixel, across the bilinear gradient.
+        assert!(
+            mean_p < 0.02,
+            "{shading:?}: the path tracer is off by {mean_p} on average"
+        );
+    }
+}

@@ -6,21 +6,31 @@
 // (FLAT_PER_PIXEL, chosen per draw by the renderer): in the vertex stage, three times a face,
 // or in the fragment stage from those flat-interpolated inputs, once a covered pixel. The
 // inputs are the same, so the face gets the same colour either way; the renderer picks the
-// stage with fewer evaluations.
+// stage with fewer evaluations. The colour is kept as its two parts, what the base colour
+// multiplies and the rest, so that the base-colour texture is multiplied in per pixel at the
+// pixel's own uv.
 
-@group(1) @binding(0) var<storage, read> mesh_vertices: array<f32>;
-@group(1) @binding(1) var<storage, read> mesh_indices: array<u32>;
+@group(2) @binding(0) var<storage, read> mesh_vertices: array<f32>;
+@group(2) @binding(1) var<storage, read> mesh_indices: array<u32>;
+// The second vertex stream (`GpuSurface`): uv, then the tangent.
+@group(2) @binding(2) var<storage, read> mesh_surfaces: array<f32>;
+
+// Floats per vertex in `mesh_surfaces`.
+const SURFACE_WORDS: u32 = 6u;
 
 // 1: shade in the fragment stage; 0: in the vertex stage.
 override FLAT_PER_PIXEL: bool = false;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
-    // The face colour (vertex stage), or its inputs (fragment stage).
-    @location(0) @interpolate(flat) color: vec3<f32>,
+    // The face colour's parts (vertex stage), or their inputs (fragment stage).
+    @location(0) @interpolate(flat) scale: vec3<f32>,
+    @location(4) @interpolate(flat) offset: vec3<f32>,
     @location(1) @interpolate(flat) centroid: vec3<f32>,
     @location(2) @interpolate(flat) normal: vec3<f32>,
     @location(3) @interpolate(flat) material: u32,
+    // The corner's uv, interpolated: the texture varies across the face.
+    @location(5) uv: vec2<f32>,
 }
 
 fn corner(model: mat4x4<f32>, index: u32) -> vec3<f32> {
@@ -48,12 +58,18 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
     } else if (vi % 3u == 2u) {
         mine = p2;
     }
+    let s_at = mesh_indices[t + vi % 3u] * SURFACE_WORDS;
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(mine, 1.0);
+    out.uv = vec2<f32>(mesh_surfaces[s_at], mesh_surfaces[s_at + 1u]);
     if (FLAT_PER_PIXEL) {
-        out.color = vec3<f32>(0.0);
+        out.scale = vec3<f32>(0.0);
+        out.offset = vec3<f32>(0.0);
     } else {
-        out.color = shade_point(materials[inst.info.x], centroid, n, view_vector(centroid));
+        let m = materials[inst.info.x];
+        let s = shade_point_split(m, centroid, n, view_vector(centroid));
+        out.scale = m.kd * s.scale;
+        out.offset = s.offset;
     }
     out.centroid = centroid;
     out.normal = n;
@@ -63,8 +79,11 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    let texel = base_color_at(in.uv);
     if (FLAT_PER_PIXEL) {
-        return to_target(shade_point(materials[in.material], in.centroid, in.normal, view_vector(in.centroid)));
+        let m = materials[in.material];
+        let s = shade_point_split(m, in.centroid, in.normal, view_vector(in.centroid));
+        return to_target(rd_finish(texel * m.kd * s.scale + s.offset));
     }
-    return to_target(in.color);
+    return to_target(rd_finish(texel * in.scale + in.offset));
 }

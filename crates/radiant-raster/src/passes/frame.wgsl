@@ -33,6 +33,26 @@ struct Frame {
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<RdLight>;
 @group(0) @binding(2) var<storage, read> materials: array<RdMaterial>;
+// Group 1: the draw's base-colour texture, its sampler and its KHR_texture_transform (a white
+// 1x1 texture and the identity for a material without one).
+struct Maps {
+    // uv' = (dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z).
+    base_r0: vec4<f32>,
+    base_r1: vec4<f32>,
+}
+@group(1) @binding(0) var<uniform> maps: Maps;
+@group(1) @binding(1) var base_color_texture: texture_2d<f32>;
+@group(1) @binding(2) var base_color_sampler: sampler;
+
+// The base-colour texture at the mesh's uv (linear; an sRGB texture is decoded by the sampler).
+fn base_color_at(uv: vec2<f32>) -> vec3<f32> {
+    let t = vec2<f32>(
+        dot(maps.base_r0.xy, uv) + maps.base_r0.z,
+        dot(maps.base_r1.xy, uv) + maps.base_r1.z,
+    );
+    return textureSample(base_color_texture, base_color_sampler, t).rgb;
+}
+
 // radiant-shading's AmbientTable::words, uploaded once.
 @group(0) @binding(3) var<storage, read> ambient_table: array<f32>;
 
@@ -54,14 +74,14 @@ fn ambient_lookup(mu: f32, alpha: f32) -> vec3<f32> {
     return vec3<f32>(ab, cc);
 }
 
-// The twin of radiant-shading's ambient_response: ka, or the glTF BRDF's directional albedo,
-// for a material of family `brdf`.
-fn ambient_response(m: RdMaterial, brdf: u32, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+// The twin of radiant-shading's ambient_split: ka, or the glTF BRDF's directional albedo,
+// for a material of family `brdf`, as an affine function of the base colour.
+fn ambient_split(m: RdMaterial, brdf: u32, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
     if (brdf != RD_BRDF_GLTF) {
-        return m.ka;
+        return RdSplit(vec3<f32>(0.0), m.ka);
     }
     let t = ambient_lookup(clamp(dot(n, v), 0.0, 1.0), m.alpha);
-    return rd_gltf_albedo_from(m, t.x, t.y, t.z);
+    return rd_gltf_albedo_split(m, t.x, t.y, t.z);
 }
 
 struct InstanceIn {
@@ -99,15 +119,23 @@ fn view_vector(p: vec3<f32>) -> vec3<f32> {
 override BRDF: u32 = 0u;
 override LOBE: u32 = 0u;
 
-// radiant-shading's shade(): Le + E_a La + the sum over all lights, with the pipeline's lobe.
-fn shade_point(m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
-    var c = m.emission + ambient_response(m, BRDF, n, v) * frame.ambient;
+// radiant-shading's shade(), Le + E_a La + the sum over all lights with the pipeline's BRDF,
+// as an affine function of the base colour: the per-vertex and per-face passes interpolate
+// it and multiply the base colour (and its texture) in per pixel.
+fn shade_point_split(m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
+    let a = ambient_split(m, BRDF, n, v);
+    var c = RdSplit(a.scale * frame.ambient, m.emission + a.offset * frame.ambient);
     if (dot(n, n) > 0.0) {
         for (var i = 0u; i < frame.light_count; i++) {
-            c += rd_shade_light(m, BRDF, LOBE, lights[i], p, n, v);
+            c = rd_split_add(c, rd_shade_light_split(m, BRDF, LOBE, lights[i], p, n, v));
         }
     }
-    return rd_finish(c);
+    return c;
+}
+
+// radiant-shading's shade() for base colour `base` (the material's kd times its texture).
+fn shade_point(m: RdMaterial, base: vec3<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    return rd_finish(rd_split_at(shade_point_split(m, p, n, v), base));
 }
 
 // The largest finite f16: the colour target is Rgba16Float, which must never hold an Inf.

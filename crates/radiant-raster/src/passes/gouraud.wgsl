@@ -1,21 +1,30 @@
-// Gouraud: the full BRDF, specular included, per vertex; the colour is interpolated.
+// Gouraud: the full BRDF, specular included, per vertex; the colour is interpolated. It is
+// interpolated as its two parts, what the base colour multiplies and the rest, so that the
+// base-colour texture is multiplied in per pixel.
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) color: vec3<f32>,
+    // kd times the part the base colour multiplies, and the rest.
+    @location(0) scale: vec3<f32>,
+    @location(1) offset: vec3<f32>,
+    @location(2) uv: vec2<f32>,
 }
 
 @vertex
-fn vs(vertex: VertexIn, inst: InstanceIn) -> VsOut {
+fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     let world = (model_matrix(inst) * vec4<f32>(vertex.position, 1.0)).xyz;
     let n = rd_normalize_or_zero(normal_matrix(inst) * vertex.normal);
+    let m = materials[inst.info.x];
+    let s = shade_point_split(m, world, n, view_vector(world));
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
-    out.color = shade_point(materials[inst.info.x], world, n, view_vector(world));
+    out.scale = m.kd * s.scale;
+    out.offset = s.offset;
+    out.uv = surface.uv;
     return out;
 }
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
-    return to_target(in.color);
+    return to_target(rd_finish(base_color_at(in.uv) * in.scale + in.offset));
 }

@@ -16,7 +16,10 @@ use radiant_scene::{Brdf, Lobe, Material, Shading};
 /// The WGSL shared by every pass: bindings, instance input, the light loop.
 const FRAME_WGSL: &str = include_str!("frame.wgsl");
 
-use crate::layout::{FrameUniform, GpuVertex, INSTANCE_STRIDE, InstanceData, VERTEX_STRIDE};
+use crate::layout::{
+    FrameUniform, GpuSurface, GpuVertex, INSTANCE_STRIDE, InstanceData, SURFACE_STRIDE,
+    VERTEX_STRIDE,
+};
 
 /// The colour format every pass renders into: linear HDR radiance.
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -91,7 +94,9 @@ pub(crate) struct Layouts {
     /// Group 0: the view's uniform (at a dynamic offset), lights, materials, the ambient
     /// table.
     pub frame: wgpu::BindGroupLayout,
-    /// Group 1 of the flat pass: the mesh's vertices and indices as storage.
+    /// Group 1: a draw's base-colour texture, sampler and UV transform ([`crate::maps`]).
+    pub maps: wgpu::BindGroupLayout,
+    /// Group 2 of the flat pass: the mesh's vertices, indices and surfaces as storage.
     pub mesh_storage: wgpu::BindGroupLayout,
 }
 
@@ -134,10 +139,44 @@ impl Layouts {
             entries: &[
                 storage(0, wgpu::ShaderStages::VERTEX),
                 storage(1, wgpu::ShaderStages::VERTEX),
+                storage(2, wgpu::ShaderStages::VERTEX),
+            ],
+        });
+        let fragment = wgpu::ShaderStages::FRAGMENT;
+        let maps = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("radiant maps"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: fragment,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(32),
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: fragment,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: fragment,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
             ],
         });
         Self {
             frame,
+            maps,
             mesh_storage,
         }
     }
@@ -264,9 +303,13 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         source: wgpu::ShaderSource::Wgsl(source.into()),
     });
     let groups: Vec<Option<&wgpu::BindGroupLayout>> = if model.pulls_vertices() {
-        vec![Some(&layouts.frame), Some(&layouts.mesh_storage)]
+        vec![
+            Some(&layouts.frame),
+            Some(&layouts.maps),
+            Some(&layouts.mesh_storage),
+        ]
     } else {
-        vec![Some(&layouts.frame)]
+        vec![Some(&layouts.frame), Some(&layouts.maps)]
     };
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(&label),
@@ -285,10 +328,21 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         step_mode: wgpu::VertexStepMode::Instance,
         attributes: &instance_attributes,
     };
-    let buffers: Vec<Option<wgpu::VertexBufferLayout<'_>>> = if model.pulls_vertices() {
-        vec![Some(instance_layout)]
-    } else {
-        vec![Some(vertex_layout), Some(instance_layout)]
+    let surface_attributes = GpuSurface::attributes();
+    let surface_layout = wgpu::VertexBufferLayout {
+        array_stride: SURFACE_STRIDE,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &surface_attributes,
+    };
+    // Slot 0 the vertices, 1 the instances, 2 the surfaces (for the passes that texture).
+    let buffers: Vec<Option<wgpu::VertexBufferLayout<'_>>> = match model {
+        RasterModel::Flat => vec![Some(instance_layout)],
+        RasterModel::Unlit => vec![Some(vertex_layout), Some(instance_layout)],
+        RasterModel::Gouraud | RasterModel::Phong => vec![
+            Some(vertex_layout),
+            Some(instance_layout),
+            Some(surface_layout),
+        ],
     };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(&label),

@@ -1,25 +1,29 @@
-// Phong: the normal is interpolated and renormalised, and the BRDF (with the material's lobe) is evaluated per fragment.
+// Phong: the normal is interpolated and renormalised, and the BRDF (with the material's lobe) is evaluated per fragment, with the base colour times its texture.
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) @interpolate(flat) material: u32,
+    @location(3) uv: vec2<f32>,
 }
 
 @vertex
-fn vs(vertex: VertexIn, inst: InstanceIn) -> VsOut {
+fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     let world = (model_matrix(inst) * vec4<f32>(vertex.position, 1.0)).xyz;
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
     out.world = world;
     out.normal = normal_matrix(inst) * vertex.normal;
     out.material = inst.info.x;
+    out.uv = surface.uv;
     return out;
 }
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let n = rd_normalize_or_zero(in.normal);
-    return to_target(shade_point(materials[in.material], in.world, n, view_vector(in.world)));
+    let m = materials[in.material];
+    let base = m.kd * base_color_at(in.uv);
+    return to_target(shade_point(m, base, in.world, n, view_vector(in.world)));
 }

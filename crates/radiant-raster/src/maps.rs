@@ -1,0 +1,377 @@
+//! Textures on the GPU: each texture uploaded once with its full mip chain (made on the CPU
+//! in linear light), one sampler per glTF sampler (trilinear, and anisotropic where the
+//! adapter can), and one bind group per base-colour slot, shared by every material that names
+//! the same texture and transform.
+//!
+//! A draw whose material has no base-colour texture binds the default group: a white 1×1
+//! texture and the identity transform, so every pass samples unconditionally and an
+//! untextured material renders as before.
+
+use std::collections::HashMap;
+
+use radiant_scene::{
+    ColorSpace, Filter, Handle, Material, RenderAssets, Sampler, Texture, TextureSlot, Wrap,
+};
+
+use crate::stats::Uploads;
+
+/// The most texels a side may have: wgpu's default limit for 2D textures.
+const MAX_SIDE: u32 = 8192;
+
+/// What a draw's group 1 holds: a base-colour texture and its transform.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) struct MapsKey {
+    texture: Handle<Texture>,
+    /// The transform's offset, rotation and scale, by their bits.
+    transform: [u32; 5],
+}
+
+impl MapsKey {
+    /// The key of a material's base-colour slot, if it has one.
+    pub(crate) fn of(material: &Material) -> Option<Self> {
+        material.maps.base_color.map(|slot: TextureSlot| {
+            let t = slot.transform;
+            MapsKey {
+                texture: slot.texture,
+                transform: [
+                    t.offset[0].to_bits(),
+                    t.offset[1].to_bits(),
+                    t.rotation.to_bits(),
+                    t.scale[0].to_bits(),
+                    t.scale[1].to_bits(),
+                ],
+            }
+        })
+    }
+
+    /// The texture.
+    pub(crate) fn texture(&self) -> Handle<Texture> {
+        self.texture
+    }
+
+    /// The transform as the two rows `Maps` holds in `frame.wgsl`.
+    fn rows(&self) -> [f32; 8] {
+        let [ox, oy, r, sx, sy] = self.transform.map(f32::from_bits);
+        let (s, c) = r.sin_cos();
+        // uv' = R·S·uv + offset with R = [[c, s], [−s, c]] (UvTransform::apply).
+        [c * sx, s * sy, ox, 0.0, -s * sx, c * sy, oy, 0.0]
+    }
+}
+
+struct GpuTexture {
+    generation: u64,
+    view: wgpu::TextureView,
+    sampler: Sampler,
+}
+
+/// The textures, samplers and bind groups of the frame's materials.
+pub(crate) struct MapsCache {
+    textures: HashMap<Handle<Texture>, GpuTexture>,
+    samplers: HashMap<Sampler, wgpu::Sampler>,
+    groups: HashMap<MapsKey, (u64, wgpu::BindGroup)>,
+    default_group: wgpu::BindGroup,
+    /// 16 where the adapter filters anisotropically, else 1.
+    anisotropy: u16,
+}
+
+impl MapsCache {
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        layout: &wgpu::BindGroupLayout,
+        anisotropic: bool,
+    ) -> Self {
+        let white = Texture {
+            width: 1,
+            height: 1,
+            texels: vec![[1.0; 4]],
+            color_space: ColorSpace::Linear,
+            sampler: Sampler::default(),
+        };
+        let (view, _) = upload(device, queue, &white);
+        let mut cache = Self {
+            textures: HashMap::new(),
+            samplers: HashMap::new(),
+            groups: HashMap::new(),
+            default_group: dummy_group((device, queue), layout, &view),
+            anisotropy: if anisotropic { 16 } else { 1 },
+        };
+        let sampler = cache.sampler(device, Sampler::default()).clone();
+        cache.default_group = bind_group((device, queue), layout, &view, &sampler, &IDENTITY);
+        cache
+    }
+
+    /// Uploads the textures `keys` name that are new or changed, and makes their groups.
+    /// Returns the bytes uploaded and the number of textures.
+    pub(crate) fn prepare(
+        &mut self,
+        (device, queue): (&wgpu::Device, &wgpu::Queue),
+        layout: &wgpu::BindGroupLayout,
+        assets: &impl RenderAssets,
+        keys: impl Iterator<Item = MapsKey>,
+        uploads: &mut Uploads,
+    ) {
+        let textures = assets.textures();
+        self.textures.retain(|h, _| textures.contains(*h));
+        for key in keys {
+            let Some(texture) = textures.get(key.texture) else {
+                continue;
+            };
+            let generation = textures.generation(key.texture).unwrap_or(0);
+            if self
+                .textures
+                .get(&key.texture)
+                .is_none_or(|t| t.generation != generation)
+            {
+                let (view, bytes) = upload(device, queue, texture);
+                uploads.texture_bytes += bytes;
+                uploads.textures += 1;
+                self.textures.insert(
+                    key.texture,
+                    GpuTexture {
+                        generation,
+                        view,
+                        sampler: texture.sampler,
+                    },
+                );
+            }
+            if self.groups.get(&key).is_none_or(|(g, _)| *g != generation) {
+                let t = &self.textures[&key.texture];
+                let (view, sampler_desc) = (t.view.clone(), t.sampler);
+                let sampler = self.sampler(device, sampler_desc).clone();
+                let group = bind_group((device, queue), layout, &view, &sampler, &key.rows());
+                self.groups.insert(key, (generation, group));
+            }
+        }
+        self.groups.retain(|k, _| textures.contains(k.texture));
+    }
+
+    /// The bind group for a draw: its texture's, or the default one.
+    pub(crate) fn group(&self, key: Option<MapsKey>) -> &wgpu::BindGroup {
+        key.and_then(|k| self.groups.get(&k))
+            .map_or(&self.default_group, |(_, g)| g)
+    }
+
+    fn sampler(&mut self, device: &wgpu::Device, s: Sampler) -> &wgpu::Sampler {
+        let anisotropy = self.anisotropy;
+        self.samplers.entry(s).or_insert_with(|| {
+            let mode = |w: Wrap| match w {
+                Wrap::Repeat => wgpu::AddressMode::Repeat,
+                Wrap::ClampToEdge => wgpu::AddressMode::ClampToEdge,
+                Wrap::MirroredRepeat => wgpu::AddressMode::MirrorRepeat,
+            };
+            let filter = |f: Filter| match f {
+                Filter::Nearest => wgpu::FilterMode::Nearest,
+                Filter::Linear => wgpu::FilterMode::Linear,
+            };
+            let mip = if s.mipmaps {
+                wgpu::MipmapFilterMode::Linear
+            } else {
+                wgpu::MipmapFilterMode::Nearest
+            };
+            // Anisotropy needs every filter linear (wgpu's rule).
+            let all_linear = s.mag == Filter::Linear && s.min == Filter::Linear && s.mipmaps;
+            device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("radiant texture sampler"),
+                address_mode_u: mode(s.wrap_u),
+                address_mode_v: mode(s.wrap_v),
+                address_mode_w: wgpu::AddressMode::Repeat,
+                mag_filter: filter(s.mag),
+                min_filter: filter(s.min),
+                mipmap_filter: mip,
+                lod_min_clamp: 0.0,
+                // Without mipmaps the sampler reads level 0 only.
+                lod_max_clamp: if s.mipmaps { 32.0 } else { 0.0 },
+                compare: None,
+                anisotropy_clamp: if all_linear { anisotropy } else { 1 },
+                border_color: None,
+            })
+        })
+    }
+}
+
+const IDENTITY: [f32; 8] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
+
+/// A group for the cache's construction, replaced before any use.
+fn dummy_group(
+    gpu: (&wgpu::Device, &wgpu::Queue),
+    layout: &wgpu::BindGroupLayout,
+    view: &wgpu::TextureView,
+) -> wgpu::BindGroup {
+    let sampler = gpu.0.create_sampler(&wgpu::SamplerDescriptor::default());
+    bind_group(gpu, layout, view, &sampler, &IDENTITY)
+}
+
+fn bind_group(
+    (device, queue): (&wgpu::Device, &wgpu::Queue),
+    layout: &wgpu::BindGroupLayout,
+    view: &wgpu::TextureView,
+    sampler: &wgpu::Sampler,
+    rows: &[f32; 8],
+) -> wgpu::BindGroup {
+    let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("radiant maps uniform"),
+        size: 32,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    queue.write_buffer(&uniform, 0, bytemuck::cast_slice(rows));
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("radiant maps"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
+        ],
+    })
+}
+
+/// `texture` with its full mip chain, in 8 bits per channel: sRGB-encoded for an sRGB
+/// texture (the sampler decodes it to linear before filtering), linear otherwise. Textures
+/// larger than 8192 texels a side are box-filtered down to fit first. Returns the view and
+/// the bytes uploaded.
+fn upload(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &Texture,
+) -> (wgpu::TextureView, u64) {
+    let mut chain = texture.mip_chain();
+    while chain[0].width > MAX_SIDE || chain[0].height > MAX_SIDE {
+        chain.remove(0);
+    }
+    let (width, height) = (chain[0].width, chain[0].height);
+    let srgb = texture.color_space == ColorSpace::Srgb;
+    let format = if srgb {
+        wgpu::TextureFormat::Rgba8UnormSrgb
+    } else {
+        wgpu::TextureFormat::Rgba8Unorm
+    };
+    let gpu = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("radiant texture"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: chain.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let mut bytes = 0;
+    for (level, mip) in chain.iter().enumerate() {
+        let data: Vec<u8> = mip
+            .texels
+            .iter()
+            .flat_map(|t| {
+                let colour = |v: f32| if srgb { encode_srgb(v) } else { unorm8(v) };
+                [colour(t[0]), colour(t[1]), colour(t[2]), unorm8(t[3])]
+            })
+            .collect();
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &gpu,
+                mip_level: level as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            &data,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(4 * mip.width),
+                rows_per_image: Some(mip.height),
+            },
+            wgpu::Extent3d {
+                width: mip.width,
+                height: mip.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        bytes += data.len() as u64;
+    }
+    (
+        gpu.create_view(&wgpu::TextureViewDescriptor::default()),
+        bytes,
+    )
+}
+
+fn unorm8(v: f32) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// Linear to 8-bit sRGB (IEC 61966-2-1).
+pub(crate) fn encode_srgb(v: f32) -> u8 {
+    let v = v.clamp(0.0, 1.0);
+    let s = if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    };
+    unorm8(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use radiant_scene::UvTransform;
+
+    #[test]
+    fn the_uniform_rows_apply_the_uv_transform() {
+        let t = UvTransform {
+            offset: [0.25, -0.5],
+            rotation: 0.7,
+            scale: [2.0, 0.5],
+        };
+        let mut store = radiant_scene::Assets::new();
+        let handle = store.insert(Texture {
+            width: 1,
+            height: 1,
+            texels: vec![[1.0; 4]],
+            color_space: ColorSpace::Linear,
+            sampler: Sampler::default(),
+        });
+        let key = MapsKey {
+            texture: handle,
+            transform: [
+                t.offset[0].to_bits(),
+                t.offset[1].to_bits(),
+                t.rotation.to_bits(),
+                t.scale[0].to_bits(),
+                t.scale[1].to_bits(),
+            ],
+        };
+        let r = key.rows();
+        let uv = [0.3f32, 0.8];
+        let gpu = [
+            r[0] * uv[0] + r[1] * uv[1] + r[2],
+            r[4] * uv[0] + r[5] * uv[1] + r[6],
+        ];
+        let cpu = t.apply(uv);
+        assert!((gpu[0] - cpu[0]).abs() < 1e-6 && (gpu[1] - cpu[1]).abs() < 1e-6);
+    }
+
+    #[test]
+    fn srgb_encoding_round_trips_8_bit_values() {
+        for v in 0..=255u8 {
+            let s = v as f32 / 255.0;
+            let linear = if s <= 0.04045 {
+                s / 12.92
+            } else {
+                ((s + 0.055) / 1.055).powf(2.4)
+            };
+            assert_eq!(encode_srgb(linear), v);
+        }
+    }
+}

@@ -1,0 +1,316 @@
+//! Texture mapping in the raster passes, against known answers: a magnified textured quad
+//! (UV orientation, sRGB decoding, bilinear filtering) in every lit pass; a checker plane
+//! receding to the horizon (minification), whose trilinear, anisotropic image must be far
+//! closer to the box-filtered truth than point sampling without mipmaps; and textures that
+//! upload once and again only when they change.
+//!
+//! Each runs on whatever adapter wgpu finds and is skipped without one, unless
+//! `RADIANT_REQUIRE_GPU=1` (as in CI), where no adapter is a failure.
+
+mod support;
+
+use glam::{Vec2, Vec3};
+use radiant_raster::RenderSettings;
+use radiant_scene::{
+    Camera, ColorSpace, DirectionalLight, Filter, Material, Mesh, Sampler, Shading, Texture,
+    TextureSlot, Transform, UvTransform, Wrap,
+};
+use support::*;
+
+/// An 8-bit sRGB value as linear light, as a decoder makes it.
+fn srgb(v: u8) -> f32 {
+    let s = v as f32 / 255.0;
+    if s <= 0.04045 {
+        s / 12.92
+    } else {
+        ((s + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// A 4 × 4 sRGB texture whose every texel differs, so that orientation, decoding and filtering
+/// all show: red rises to the right, green downwards, blue is a checker.
+fn test_texture(sampler: Sampler) -> Texture {
+    let texels = (0..16)
+        .map(|i| {
+            let (x, y) = (i % 4, i / 4);
+            [
+                srgb(40 + 60 * x as u8),
+                srgb(30 + 70 * y as u8),
+                srgb(if (x + y) % 2 == 0 { 220 } else { 20 }),
+                1.0,
+            ]
+        })
+        .collect();
+    Texture {
+        width: 4,
+        height: 4,
+        texels,
+        color_space: ColorSpace::Srgb,
+        sampler,
+    }
+}
+
+/// A unit quad in the z = 0 plane facing +z, uv (0, 0) at its top-left corner (−0.5, 0.5).
+fn quad() -> Mesh {
+    let mut m = Mesh::plane(1.0, 1.0, 1);
+    // The plane lies in y = 0 facing +y; turn it to face the camera on +z.
+    for p in &mut m.positions {
+        *p = Vec3::new(p.x, -p.z, 0.0);
+    }
+    for n in &mut m.normals {
+        *n = Vec3::Z;
+    }
+    m.uvs = m
+        .positions
+        .iter()
+        .map(|p| Vec2::new(p.x + 0.5, 0.5 - p.y))
+        .collect();
+    m.tangents = None;
+    m
+}
+
+#[test]
+fn a_magnified_textured_quad_matches_the_bilinear_texture_in_every_lit_pass() {
+    let Some(mut r) = renderer_or_skip(
+        "a_magnified_textured_quad_matches_the_bilinear_texture_in_every_lit_pass",
+    ) else {
+        return;
+    };
+    let size = 128;
+    let texture = test_texture(Sampler {
+        wrap_u: Wrap::ClampToEdge,
+        wrap_v: Wrap::ClampToEdge,
+        ..Sampler::default()
+    });
+    for shading in [Shading::Phong, Shading::Gouraud, Shading::Flat] {
+        let mut s = Setup::new(
+            Camera::orthographic(1.0, 0.1, 10.0),
+            Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y),
+            size,
+            size,
+        );
+        let mesh = s.store.meshes.insert(quad());
+        let tex = s.store.textures.insert(texture.clone());
+        let kd = Vec3::new(0.9, 0.8, 0.7);
+        let mut material = Material::diffuse(kd);
+        material.maps.base_color = Some(TextureSlot {
+            texture: tex,
+            uv_set: 0,
+            transform: UvTransform::default(),
+        });
+        let mat = s.store.materials.insert(material);
+        s.world.spawn((Transform::IDENTITY, mesh, mat, shading));
+        // Straight down the view axis: E cos = 3 everywhere on the quad.
+        s.world
+            .spawn((DirectionalLight::new(Vec3::splat(3.0), Vec3::NEG_Z),));
+        let (img, stats) = s.render(&mut r, &RenderSettings::default());
+        assert_eq!(stats.uploads.textures, 1, "the texture is uploaded");
+        assert!(stats.uploads.texture_bytes >= 4 * 16, "{:?}", stats.uploads);
+        let mut errors = Vec::new();
+        for y in 0..size {
+            for x in 0..size {
+                let (o, d) = s.ray(x, y);
+                let t = -o.z / d.z;
+                let p = o + d * t;
+                if p.x.abs() > 0.49 || p.y.abs() > 0.49 {
+                    continue;
+                }
+                let uv = [p.x + 0.5, 0.5 - p.y];
+                let texel = texture.sample(uv);
+                let want =
+                    kd * Vec3::new(texel[0], texel[1], texel[2]) * (3.0 / std::f32::consts::PI);
+                let got = rgb(&img, x, y);
+                errors.push(((got - want).abs() / want.max(Vec3::splat(0.01))).max_element());
+            }
+        }
+        let st = error_stats(&mut errors);
+        println!("{shading:?}: textured quad vs bilinear texture, relative error {st}");
+        assert!(st.count > 10_000, "{shading:?}: {} pixels", st.count);
+        assert!(
+            st.mean < 0.01,
+            "{shading:?}: mean relative error {}",
+            st.mean
+        );
+        assert!(st.p99 < 0.03, "{shading:?}: p99 relative error {}", st.p99);
+    }
+}
+
+/// The checker's value at a uv: 1 or 0 in squares of 1/16.
+fn checker(uv: Vec2) -> f32 {
+    let (i, j) = ((uv.x * 16.0).floor() as i64, (uv.y * 16.0).floor() as i64);
+    if (i + j).rem_euclid(2) == 0 { 1.0 } else { 0.0 }
+}
+
+fn checker_texture(sampler: Sampler) -> Texture {
+    let side = 256u32;
+    let texels = (0..side * side)
+        .map(|i| {
+            let uv = Vec2::new(
+                ((i % side) as f32 + 0.5) / side as f32,
+                ((i / side) as f32 + 0.5) / side as f32,
+            );
+            let v = checker(uv);
+            [v, v, v, 1.0]
+        })
+        .collect();
+    Texture {
+        width: side,
+        height: side,
+        texels,
+        color_space: ColorSpace::Linear,
+        sampler,
+    }
+}
+
+#[test]
+fn a_receding_checker_is_filtered_far_better_than_point_sampling() {
+    let Some(mut r) =
+        renderer_or_skip("a_receding_checker_is_filtered_far_better_than_point_sampling")
+    else {
+        return;
+    };
+    let (w, h) = (160u32, 120u32);
+    // A plane 200 × 200 with the checker repeated 50 times, seen from 1 above it, looking at
+    // the horizon: near squares are large, far ones far smaller than a pixel.
+    let repeats = 50.0;
+    let render = |r: &mut radiant_raster::Renderer, sampler: Sampler| {
+        let mut s = Setup::new(
+            Camera::perspective(50f32.to_radians(), 0.05, 500.0),
+            Transform::looking_at(
+                Vec3::new(0.0, 1.0, 0.0),
+                Vec3::new(0.0, 0.6, -10.0),
+                Vec3::Y,
+            ),
+            w,
+            h,
+        );
+        let mut plane = Mesh::plane(200.0, 200.0, 1);
+        plane.uvs = plane
+            .positions
+            .iter()
+            .map(|p| Vec2::new(p.x / 200.0 + 0.5, p.z / 200.0 + 0.5) * repeats)
+            .collect();
+        let mesh = s.store.meshes.insert(plane);
+        let tex = s.store.textures.insert(checker_texture(sampler));
+        let mut material = Material {
+            ka: Vec3::ONE,
+            kd: Vec3::ONE,
+            ..Material::diffuse(Vec3::ONE)
+        };
+        material.maps.base_color = Some(TextureSlot {
+            texture: tex,
+            uv_set: 0,
+            transform: UvTransform::default(),
+        });
+        let mat = s.store.materials.insert(material);
+        s.world
+            .spawn((Transform::IDENTITY, mesh, mat, Shading::Phong));
+        // Light from straight above, irradiance π: radiance = the checker's value.
+        s.world.spawn((DirectionalLight::new(
+            Vec3::splat(std::f32::consts::PI),
+            Vec3::NEG_Y,
+        ),));
+        let (img, _) = s.render(r, &RenderSettings::default());
+        (img, s)
+    };
+    let filtered = Sampler {
+        wrap_u: Wrap::Repeat,
+        wrap_v: Wrap::Repeat,
+        mag: Filter::Linear,
+        min: Filter::Linear,
+        mipmaps: true,
+    };
+    let point = Sampler {
+        mag: Filter::Nearest,
+        min: Filter::Nearest,
+        mipmaps: false,
+        ..filtered
+    };
+    let (good, s) = render(&mut r, filtered);
+    let (bad, _) = render(&mut r, point);
+    // The truth: the checker box-filtered over each pixel with 16 × 16 rays.
+    let (mut e_good, mut e_bad, mut n) = (0.0f64, 0.0f64, 0usize);
+    for y in 0..h {
+        for x in 0..w {
+            let mut sum = 0.0f64;
+            let mut hits = 0;
+            for k in 0..256 {
+                let (dx, dy) = ((k % 16) as f32 + 0.5, (k / 16) as f32 + 0.5);
+                let (o, d) = s.ray_at(x as f32 + dx / 16.0, y as f32 + dy / 16.0);
+                if d.y >= -1e-6 {
+                    continue;
+                }
+                let t = -o.y / d.y;
+                let p = o + d * t;
+                if p.x.abs() > 100.0 || p.z.abs() > 100.0 {
+                    continue;
+                }
+                let uv = Vec2::new(p.x / 200.0 + 0.5, p.z / 200.0 + 0.5) * repeats;
+                sum += checker(uv - uv.floor()) as f64;
+                hits += 1;
+            }
+            // Only pixels wholly on the plane.
+            if hits < 256 {
+                continue;
+            }
+            let want = sum / 256.0;
+            e_good += (rgb(&good, x, y).x as f64 - want).powi(2);
+            e_bad += (rgb(&bad, x, y).x as f64 - want).powi(2);
+            n += 1;
+        }
+    }
+    let (rmse_good, rmse_bad) = ((e_good / n as f64).sqrt(), (e_bad / n as f64).sqrt());
+    println!(
+        "receding checker, {n} pixels, against 256 rays a pixel: RMSE trilinear + anisotropic {rmse_good:.4}, point sampling without mipmaps {rmse_bad:.4}"
+    );
+    assert!(n > 5000, "{n} pixels on the plane");
+    assert!(
+        rmse_good < 0.5 * rmse_bad,
+        "filtering helps too little: {rmse_good} against {rmse_bad}"
+    );
+}
+
+#[test]
+fn textures_upload_once_and_again_when_they_change() {
+    let Some(mut r) = renderer_or_skip("textures_upload_once_and_again_when_they_change") else {
+        return;
+    };
+    let mut s = Setup::new(
+        Camera::orthographic(1.0, 0.1, 10.0),
+        Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y),
+        32,
+        32,
+    );
+    let mesh = s.store.meshes.insert(quad());
+    let tex = s.store.textures.insert(test_texture(Sampler::default()));
+    let slot = TextureSlot {
+        texture: tex,
+        uv_set: 0,
+        transform: UvTransform::default(),
+    };
+    // Two materials share the texture: it is uploaded once.
+    for kd in [Vec3::ONE, Vec3::splat(0.5)] {
+        let mut m = Material::diffuse(kd);
+        m.maps.base_color = Some(slot);
+        let mat = s.store.materials.insert(m);
+        s.world
+            .spawn((Transform::IDENTITY, mesh, mat, Shading::Phong));
+    }
+    let (_, first) = s.render(&mut r, &RenderSettings::default());
+    // 4×4, 2×2 and 1×1 levels, 4 bytes a texel.
+    assert_eq!(
+        (first.uploads.textures, first.uploads.texture_bytes),
+        (1, 4 * (16 + 4 + 1))
+    );
+    let (_, second) = s.render(&mut r, &RenderSettings::default());
+    assert_eq!(
+        (second.uploads.textures, second.uploads.texture_bytes),
+        (0, 0)
+    );
+    // A changed texture (as a hot reload makes it) is uploaded again.
+    if let Some(t) = s.store.textures.get_mut(tex) {
+        t.texels[0] = [0.0; 4];
+    }
+    let (_, third) = s.render(&mut r, &RenderSettings::default());
+    assert_eq!(third.uploads.textures, 1);
+}
