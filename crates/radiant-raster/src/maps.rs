@@ -123,7 +123,9 @@ impl MapsCache {
                 .get(&key.texture)
                 .is_none_or(|t| t.generation != generation)
             {
+                let start = std::time::Instant::now();
                 let (view, bytes) = upload(device, queue, texture);
+                uploads.texture_time += start.elapsed();
                 uploads.texture_bytes += bytes;
                 uploads.textures += 1;
                 self.textures.insert(
@@ -311,15 +313,26 @@ fn unorm8(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0).round() as u8
 }
 
-/// Linear to 8-bit sRGB (IEC 61966-2-1).
+/// Linear to 8-bit sRGB (IEC 61966-2-1), rounded to the nearest code: the code is the number
+/// of midpoints between codes that lie below `v`, found by binary search in a table of the
+/// 255 midpoints (decoded to linear once), which is exact and avoids a `powf` per channel.
 pub(crate) fn encode_srgb(v: f32) -> u8 {
-    let v = v.clamp(0.0, 1.0);
-    let s = if v <= 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    };
-    unorm8(s)
+    static MIDPOINTS: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
+    let mids = MIDPOINTS.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let s = (k as f64 + 0.5) / 255.0;
+            let linear = if s <= 0.04045 {
+                s / 12.92
+            } else {
+                ((s + 0.055) / 1.055).powf(2.4)
+            };
+            linear as f32
+        })
+    });
+    if v.is_nan() {
+        return 0;
+    }
+    mids.partition_point(|&m| m < v) as u8
 }
 
 #[cfg(test)]

@@ -188,6 +188,8 @@ pub struct Uploads {
     pub texture_bytes: u64,
     /// Textures uploaded.
     pub textures: u32,
+    /// CPU time spent making those textures' mip chains and writing them.
+    pub texture_time: std::time::Duration,
 }
 
 impl Uploads {
@@ -302,10 +304,13 @@ impl fmt::Display for FrameStats {
         let u = &self.uploads;
         write!(
             f,
-            "  uploaded {} bytes: mesh {} ({} meshes), instances {}, materials {}, lights {}, frame {}",
+            "  uploaded {} bytes: mesh {} ({} meshes), textures {} ({} textures, {:.1} ms with their mip chains), instances {}, materials {}, lights {}, frame {}",
             u.total(),
             u.mesh_bytes,
             u.meshes,
+            u.texture_bytes,
+            u.textures,
+            u.texture_time.as_secs_f64() * 1e3,
             u.instance_bytes,
             u.material_bytes,
             u.light_bytes,

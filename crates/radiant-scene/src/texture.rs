@@ -129,6 +129,37 @@ fn box_weights(n0: u32, n: u32) -> Vec<(usize, Vec<f32>)> {
 }
 
 impl MipLevel {
+    /// `self` halved exactly in both directions (or kept where a side is 1): each texel the
+    /// mean of the 2 × 2 (or 2 × 1) it covers.
+    fn halved(&self, width: u32, height: u32) -> MipLevel {
+        let (w0, sx, sy) = (
+            self.width as usize,
+            (self.width / width) as usize,
+            (self.height / height) as usize,
+        );
+        let scale = 1.0 / (sx * sy) as f32;
+        let mut texels = Vec::with_capacity((width * height) as usize);
+        for y in 0..height as usize {
+            for x in 0..width as usize {
+                let mut acc = [0.0f32; 4];
+                for dy in 0..sy {
+                    let row = &self.texels[(y * sy + dy) * w0 + x * sx..][..sx];
+                    for t in row {
+                        for c in 0..4 {
+                            acc[c] += t[c];
+                        }
+                    }
+                }
+                texels.push(acc.map(|a| a * scale));
+            }
+        }
+        MipLevel {
+            width,
+            height,
+            texels,
+        }
+    }
+
     /// `self` box-filtered to `width × height`: each texel is the exact, area-weighted mean of
     /// the texels it covers (rows, then columns; the filter is separable).
     fn box_filtered(&self, width: u32, height: u32) -> MipLevel {
@@ -198,7 +229,7 @@ impl Texture {
             let prev = levels.last().expect("level 0 exists");
             let halves = |n: u32, m: u32| n == m * 2 || (n == 1 && m == 1);
             let next = if halves(prev.width, lw) && halves(prev.height, lh) {
-                prev.box_filtered(lw, lh)
+                prev.halved(lw, lh)
             } else {
                 levels[0].box_filtered(lw, lh)
             };
