@@ -360,7 +360,7 @@ impl Model {
         for (m, textures) in document.materials().zip(material_textures) {
             let jp = format!("materials[{}]", m.index().unwrap_or(0));
             let pbr = m.pbr_metallic_roughness();
-            // Until the passes sample textures, a texture's mean stands in for it.
+            // Until the passes sample these maps, a texture's mean stands in for it.
             let mean = |t: &Option<TextureRef>| {
                 t.as_ref()
                     .and_then(|r| textures_mean.get(r.texture).copied())

@@ -121,9 +121,10 @@ pub struct Material {
     pub ior: f32,
     /// Normalised or classic reflection model.
     pub normalization: Normalization,
-    /// The textures the material reads, by handle. Recorded from glTF; the passes sample them
-    /// once texture mapping lands, and until then a texture's mean is folded into the factors
-    /// by the importer.
+    /// The textures the material reads, by handle, recorded from glTF. Every pass samples the
+    /// base-colour map (it multiplies `kd`); for the others the importer still folds the
+    /// texture's mean into the factor (emission, metalness, roughness), and normal and
+    /// occlusion maps are not applied yet.
     pub maps: crate::texture::MaterialMaps,
 }
 
