@@ -646,7 +646,9 @@ fn parse_lenient(bytes: &[u8]) -> Result<(gltf::Gltf, Vec<String>), String> {
     {
         // Bytes after the length the header declares are not part of the file (the header
         // check has made sure the declared length is there).
-        let declared = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
+        let declared = bytes.get(8..12).map_or(bytes.len(), |b| {
+            u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize
+        });
         let glb_bytes = if bytes.len() > declared {
             warnings.push(format!(
                 "{} bytes after the GLB's declared length are ignored",

@@ -355,16 +355,13 @@ mod tests {
             color_space: ColorSpace::Linear,
             sampler: Sampler::default(),
         });
-        let key = MapsKey {
+        let mut material = Material::default();
+        material.maps.base_color = Some(TextureSlot {
             texture: handle,
-            transform: [
-                t.offset[0].to_bits(),
-                t.offset[1].to_bits(),
-                t.rotation.to_bits(),
-                t.scale[0].to_bits(),
-                t.scale[1].to_bits(),
-            ],
-        };
+            uv_set: 0,
+            transform: t,
+        });
+        let key = MapsKey::of(&material).expect("a base-colour slot");
         let r = key.rows();
         let uv = [0.3f32, 0.8];
         let gpu = [
