@@ -21,10 +21,11 @@
 //! transmission is not modelled. Texture references (with `KHR_texture_transform`)
 //! and samplers are kept in [`ModelMaterial::textures`]; the asset server turns them into
 //! handles in the stored material's [`maps`](radiant_scene::Material::maps). Every pass
-//! samples the base-colour texture (times `kd`, the factor). The other maps are not sampled
-//! yet, so until they are, a texture's mean value multiplies its factor (emissive, metallic
-//! and roughness), which for an emissive texture such as DamagedHelmet's would otherwise be a
-//! glowing white; normal and occlusion maps are not applied.
+//! samples the base-colour texture (times `kd`, the factor) and the metallic-roughness texture
+//! (times the metallic and roughness factors). The emissive map is not sampled yet, so until it
+//! is, its mean multiplies the emissive factor, which for an emissive texture such as
+//! DamagedHelmet's would otherwise be a glowing white; normal and occlusion maps are not
+//! applied.
 //!
 //! ## Lights and units
 //!
@@ -367,14 +368,11 @@ impl Model {
             };
             // The base-colour texture is sampled by every pass; the factor alone is `kd`.
             let base = Vec3::from_slice(&pbr.base_color_factor()[..3]).max(Vec3::ZERO);
-            let (mut metallic, mut roughness) = (
+            // The metallic-roughness texture is sampled by every pass, like the base colour.
+            let (metallic, roughness) = (
                 pbr.metallic_factor().clamp(0.0, 1.0),
                 pbr.roughness_factor().clamp(0.0, 1.0),
             );
-            if let Some(m) = mean(&textures.metallic_roughness) {
-                metallic *= m[2];
-                roughness *= m[1];
-            }
             let (specular, specular_color) = match m.specular() {
                 Some(s) => (s.specular_factor(), Vec3::from(s.specular_color_factor())),
                 None => (1.0, Vec3::ONE),

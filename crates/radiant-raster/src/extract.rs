@@ -205,7 +205,7 @@ pub(crate) fn extract(
             .and_then(|h| assets.materials().get(*h))
             .unwrap_or(&default);
         let brdf = PipelineBrdf::of(m, settings.force_lobe);
-        let maps = MapsKey::of(m).filter(|k| assets.textures().contains(k.texture()));
+        let maps = MapsKey::of(m).filter(|k| k.textures().all(|h| assets.textures().contains(h)));
         frame.items.push(DrawItem {
             mesh: *mesh,
             model,

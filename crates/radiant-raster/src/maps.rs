@@ -1,11 +1,11 @@
 //! Textures on the GPU: each texture uploaded once with its full mip chain (made on the CPU
 //! in linear light), one sampler per glTF sampler (trilinear, and anisotropic where the
-//! adapter can), and one bind group per base-colour slot, shared by every material that names
-//! the same texture and transform.
+//! adapter can), and one bind group per pair of base-colour and metallic-roughness slots,
+//! shared by every material that names the same textures and transforms.
 //!
-//! A draw whose material has no base-colour texture binds the default group: a white 1×1
-//! texture and the identity transform, so every pass samples unconditionally and an
-//! untextured material renders as before.
+//! A missing map binds a white 1×1 texture with the identity transform (white multiplies
+//! nothing away), so every pass samples unconditionally and an untextured material renders as
+//! before.
 
 use std::collections::HashMap;
 
@@ -18,35 +18,30 @@ use crate::stats::Uploads;
 /// The most texels a side may have: wgpu's default limit for 2D textures.
 const MAX_SIDE: u32 = 8192;
 
-/// What a draw's group 1 holds: a base-colour texture and its transform.
+/// One map of a draw's group 1: a texture and its transform.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub(crate) struct MapsKey {
+pub(crate) struct SlotKey {
     texture: Handle<Texture>,
     /// The transform's offset, rotation and scale, by their bits.
     transform: [u32; 5],
 }
 
-impl MapsKey {
-    /// The key of a material's base-colour slot, if it has one.
-    pub(crate) fn of(material: &Material) -> Option<Self> {
-        material.maps.base_color.map(|slot: TextureSlot| {
-            let t = slot.transform;
-            MapsKey {
-                texture: slot.texture,
-                transform: [
-                    t.offset[0].to_bits(),
-                    t.offset[1].to_bits(),
-                    t.rotation.to_bits(),
-                    t.scale[0].to_bits(),
-                    t.scale[1].to_bits(),
-                ],
-            }
+impl SlotKey {
+    /// A slot on the mesh's UV set (radiant meshes have one UV set, so a slot on set 1 is not
+    /// applied).
+    fn of(slot: Option<TextureSlot>) -> Option<Self> {
+        let slot = slot.filter(|s| s.uv_set == 0)?;
+        let t = slot.transform;
+        Some(SlotKey {
+            texture: slot.texture,
+            transform: [
+                t.offset[0].to_bits(),
+                t.offset[1].to_bits(),
+                t.rotation.to_bits(),
+                t.scale[0].to_bits(),
+                t.scale[1].to_bits(),
+            ],
         })
-    }
-
-    /// The texture.
-    pub(crate) fn texture(&self) -> Handle<Texture> {
-        self.texture
     }
 
     /// The transform as the two rows `Maps` holds in `frame.wgsl`.
@@ -55,6 +50,41 @@ impl MapsKey {
         let (s, c) = r.sin_cos();
         // uv' = R·S·uv + offset with R = [[c, s], [−s, c]] (UvTransform::apply).
         [c * sx, s * sy, ox, 0.0, -s * sx, c * sy, oy, 0.0]
+    }
+}
+
+/// What a draw's group 1 holds: its material's base-colour and metallic-roughness maps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) struct MapsKey {
+    base_color: Option<SlotKey>,
+    metallic_roughness: Option<SlotKey>,
+}
+
+impl MapsKey {
+    /// The key of a material's maps, if it has any the passes sample.
+    pub(crate) fn of(material: &Material) -> Option<Self> {
+        let key = MapsKey {
+            base_color: SlotKey::of(material.maps.base_color),
+            metallic_roughness: SlotKey::of(material.maps.metallic_roughness),
+        };
+        (key.base_color.is_some() || key.metallic_roughness.is_some()).then_some(key)
+    }
+
+    /// The textures it names.
+    pub(crate) fn textures(&self) -> impl Iterator<Item = Handle<Texture>> {
+        [self.base_color, self.metallic_roughness]
+            .into_iter()
+            .flatten()
+            .map(|s| s.texture)
+    }
+
+    /// The uniform `Maps` in `frame.wgsl`: each slot's two rows, the identity where absent.
+    fn uniform(&self) -> [f32; 16] {
+        let mut u = [0.0; 16];
+        let rows = |s: Option<SlotKey>| s.map_or(IDENTITY, |s| s.rows());
+        u[..8].copy_from_slice(&rows(self.base_color));
+        u[8..].copy_from_slice(&rows(self.metallic_roughness));
+        u
     }
 }
 
@@ -68,8 +98,11 @@ struct GpuTexture {
 pub(crate) struct MapsCache {
     textures: HashMap<Handle<Texture>, GpuTexture>,
     samplers: HashMap<Sampler, wgpu::Sampler>,
+    /// Per key, a stamp of its textures' generations and the group.
     groups: HashMap<MapsKey, (u64, wgpu::BindGroup)>,
     default_group: wgpu::BindGroup,
+    /// The white 1×1 texture that stands in for a missing map.
+    white: wgpu::TextureView,
     /// 16 where the adapter filters anisotropically, else 1.
     anisotropy: u16,
 }
@@ -88,16 +121,30 @@ impl MapsCache {
             color_space: ColorSpace::Linear,
             sampler: Sampler::default(),
         };
-        let (view, _) = upload(device, queue, &white);
+        let (white, _) = upload(device, queue, &white);
+        let placeholder = device.create_sampler(&wgpu::SamplerDescriptor::default());
+        let identity = [IDENTITY, IDENTITY].concat();
         let mut cache = Self {
             textures: HashMap::new(),
             samplers: HashMap::new(),
             groups: HashMap::new(),
-            default_group: dummy_group((device, queue), layout, &view),
+            default_group: bind_group(
+                (device, queue),
+                layout,
+                [(&white, &placeholder), (&white, &placeholder)],
+                &identity,
+            ),
+            white,
             anisotropy: if anisotropic { 16 } else { 1 },
         };
         let sampler = cache.sampler(device, Sampler::default()).clone();
-        cache.default_group = bind_group((device, queue), layout, &view, &sampler, &IDENTITY);
+        let white = cache.white.clone();
+        cache.default_group = bind_group(
+            (device, queue),
+            layout,
+            [(&white, &sampler), (&white, &sampler)],
+            &identity,
+        );
         cache
     }
 
@@ -114,38 +161,60 @@ impl MapsCache {
         let textures = assets.textures();
         self.textures.retain(|h, _| textures.contains(*h));
         for key in keys {
-            let Some(texture) = textures.get(key.texture) else {
-                continue;
-            };
-            let generation = textures.generation(key.texture).unwrap_or(0);
-            if self
-                .textures
-                .get(&key.texture)
-                .is_none_or(|t| t.generation != generation)
-            {
-                let start = std::time::Instant::now();
-                let (view, bytes) = upload(device, queue, texture);
-                uploads.texture_time += start.elapsed();
-                uploads.texture_bytes += bytes;
-                uploads.textures += 1;
-                self.textures.insert(
-                    key.texture,
-                    GpuTexture {
-                        generation,
-                        view,
-                        sampler: texture.sampler,
-                    },
-                );
+            for handle in key.textures() {
+                let Some(texture) = textures.get(handle) else {
+                    continue;
+                };
+                let generation = textures.generation(handle).unwrap_or(0);
+                if self
+                    .textures
+                    .get(&handle)
+                    .is_none_or(|t| t.generation != generation)
+                {
+                    let start = std::time::Instant::now();
+                    let (view, bytes) = upload(device, queue, texture);
+                    uploads.texture_time += start.elapsed();
+                    uploads.texture_bytes += bytes;
+                    uploads.textures += 1;
+                    self.textures.insert(
+                        handle,
+                        GpuTexture {
+                            generation,
+                            view,
+                            sampler: texture.sampler,
+                        },
+                    );
+                }
             }
-            if self.groups.get(&key).is_none_or(|(g, _)| *g != generation) {
-                let t = &self.textures[&key.texture];
-                let (view, sampler_desc) = (t.view.clone(), t.sampler);
-                let sampler = self.sampler(device, sampler_desc).clone();
-                let group = bind_group((device, queue), layout, &view, &sampler, &key.rows());
-                self.groups.insert(key, (generation, group));
+            // The group follows its textures' generations.
+            let generations: Vec<u64> = key
+                .textures()
+                .map(|h| self.textures.get(&h).map_or(0, |t| t.generation))
+                .collect();
+            let stamp = generations
+                .iter()
+                .fold(0u64, |a, g| a.wrapping_mul(31).wrapping_add(*g));
+            if self.groups.get(&key).is_none_or(|(g, _)| *g != stamp) {
+                let slot = |s: Option<SlotKey>| match s.and_then(|s| self.textures.get(&s.texture))
+                {
+                    Some(t) => (t.view.clone(), t.sampler),
+                    None => (self.white.clone(), Sampler::default()),
+                };
+                let (base_view, base_sampler) = slot(key.base_color);
+                let (mr_view, mr_sampler) = slot(key.metallic_roughness);
+                let base_sampler = self.sampler(device, base_sampler).clone();
+                let mr_sampler = self.sampler(device, mr_sampler).clone();
+                let group = bind_group(
+                    (device, queue),
+                    layout,
+                    [(&base_view, &base_sampler), (&mr_view, &mr_sampler)],
+                    &key.uniform(),
+                );
+                self.groups.insert(key, (stamp, group));
             }
         }
-        self.groups.retain(|k, _| textures.contains(k.texture));
+        self.groups
+            .retain(|k, _| k.textures().all(|h| textures.contains(h)));
     }
 
     /// The bind group for a draw: its texture's, or the default one.
@@ -194,30 +263,20 @@ impl MapsCache {
 
 const IDENTITY: [f32; 8] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
 
-/// A group for the cache's construction, replaced before any use.
-fn dummy_group(
-    gpu: (&wgpu::Device, &wgpu::Queue),
-    layout: &wgpu::BindGroupLayout,
-    view: &wgpu::TextureView,
-) -> wgpu::BindGroup {
-    let sampler = gpu.0.create_sampler(&wgpu::SamplerDescriptor::default());
-    bind_group(gpu, layout, view, &sampler, &IDENTITY)
-}
-
 fn bind_group(
     (device, queue): (&wgpu::Device, &wgpu::Queue),
     layout: &wgpu::BindGroupLayout,
-    view: &wgpu::TextureView,
-    sampler: &wgpu::Sampler,
-    rows: &[f32; 8],
+    maps: [(&wgpu::TextureView, &wgpu::Sampler); 2],
+    uniform_words: &[f32],
 ) -> wgpu::BindGroup {
     let uniform = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("radiant maps uniform"),
-        size: 32,
+        size: (uniform_words.len() * 4) as u64,
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    queue.write_buffer(&uniform, 0, bytemuck::cast_slice(rows));
+    queue.write_buffer(&uniform, 0, bytemuck::cast_slice(uniform_words));
+    let [(base_view, base_sampler), (mr_view, mr_sampler)] = maps;
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("radiant maps"),
         layout,
@@ -228,11 +287,19 @@ fn bind_group(
             },
             wgpu::BindGroupEntry {
                 binding: 1,
-                resource: wgpu::BindingResource::TextureView(view),
+                resource: wgpu::BindingResource::TextureView(base_view),
             },
             wgpu::BindGroupEntry {
                 binding: 2,
-                resource: wgpu::BindingResource::Sampler(sampler),
+                resource: wgpu::BindingResource::Sampler(base_sampler),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::TextureView(mr_view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 4,
+                resource: wgpu::BindingResource::Sampler(mr_sampler),
             },
         ],
     })
@@ -362,7 +429,7 @@ mod tests {
             transform: t,
         });
         let key = MapsKey::of(&material).expect("a base-colour slot");
-        let r = key.rows();
+        let r = key.uniform();
         let uv = [0.3f32, 0.8];
         let gpu = [
             r[0] * uv[0] + r[1] * uv[1] + r[2],

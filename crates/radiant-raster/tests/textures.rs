@@ -314,3 +314,94 @@ fn textures_upload_once_and_again_when_they_change() {
     let (_, third) = s.render(&mut r, &RenderSettings::default());
     assert_eq!(third.uploads.textures, 1);
 }
+
+/// The metallic-roughness map (blue metalness, green roughness) changes the glTF BRDF per
+/// pixel in the Phong pass: a quad whose left half is a smooth metal and right half a rough
+/// dielectric matches radiant-shading's `shade` with the texel applied, pixel by pixel.
+#[test]
+fn the_metallic_roughness_map_changes_the_brdf_per_pixel() {
+    let Some(mut r) = renderer_or_skip("the_metallic_roughness_map_changes_the_brdf_per_pixel")
+    else {
+        return;
+    };
+    use radiant_scene::{LightSet, PointLight, WorldLight, collect_lights};
+    use radiant_shading::{Surface, shade};
+    let map = Texture {
+        width: 2,
+        height: 1,
+        // Left: metal, roughness 77/255 ≈ 0.3; right: dielectric, roughness 204/255 = 0.8
+        // (factors are 1; values an 8-bit texture holds exactly).
+        texels: vec![
+            [0.0, 77.0 / 255.0, 1.0, 1.0],
+            [0.0, 204.0 / 255.0, 0.0, 1.0],
+        ],
+        color_space: ColorSpace::Linear,
+        sampler: Sampler {
+            wrap_u: Wrap::ClampToEdge,
+            wrap_v: Wrap::ClampToEdge,
+            mag: Filter::Nearest,
+            min: Filter::Nearest,
+            mipmaps: false,
+        },
+    };
+    let size = 128;
+    let mut s = Setup::new(
+        Camera::orthographic(1.0, 0.1, 10.0),
+        Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y),
+        size,
+        size,
+    );
+    let mesh = s.store.meshes.insert(quad());
+    let tex = s.store.textures.insert(map.clone());
+    let mut material = Material::metallic_roughness(Vec3::new(0.95, 0.7, 0.3), 1.0, 1.0);
+    material.maps.metallic_roughness = Some(TextureSlot {
+        texture: tex,
+        uv_set: 0,
+        transform: UvTransform::default(),
+    });
+    let mat = s.store.materials.insert(material);
+    s.world
+        .spawn((Transform::IDENTITY, mesh, mat, Shading::Phong));
+    s.world.spawn((
+        PointLight::new(2.0),
+        Transform::from_translation(Vec3::new(0.1, 0.2, 1.0)),
+    ));
+    let (img, _) = s.render(&mut r, &RenderSettings::default());
+    let lights: LightSet = collect_lights(&s.world);
+    assert!(matches!(lights.lights[0], WorldLight::Point { .. }));
+    let (mut errors, mut halves) = (Vec::new(), [0.0f32; 2]);
+    for y in 0..size {
+        for x in 0..size {
+            let (o, d) = s.ray(x, y);
+            let p = o + d * (-o.z / d.z);
+            // Away from the quad's edge and from the seam between the two texels.
+            if p.x.abs() > 0.45 || p.y.abs() > 0.45 || p.x.abs() < 0.02 {
+                continue;
+            }
+            let uv = [p.x + 0.5, 0.5 - p.y];
+            let m = material.with_metallic_roughness_texel(map.sample(uv));
+            // The camera is orthographic, looking down −z: the eye is far along +z.
+            let want = shade(
+                &Surface {
+                    position: p,
+                    normal: Vec3::Z,
+                },
+                p + Vec3::Z * 1e6,
+                &m,
+                m.lobe,
+                &lights,
+            );
+            let got = rgb(&img, x, y);
+            errors.push(((got - want).abs() / want.max(Vec3::splat(0.01))).max_element());
+            halves[(p.x > 0.0) as usize] += got.x;
+        }
+    }
+    let st = error_stats(&mut errors);
+    println!("metallic-roughness map, Phong pass vs shade() with the texel: relative error {st}");
+    assert!(st.count > 10_000);
+    assert!(st.mean < 0.01 && st.p99 < 0.03, "{st}");
+    assert!(
+        (halves[0] - halves[1]).abs() > 0.1 * halves[0].max(halves[1]),
+        "the two halves look alike: {halves:?}"
+    );
+}

@@ -226,6 +226,17 @@ impl Material {
         }
     }
 
+    /// The material with a metallic-roughness texel applied: glTF's blue channel multiplies
+    /// the metalness, its green channel the roughness. An empirical material is unchanged.
+    pub fn with_metallic_roughness_texel(self, texel: [f32; 4]) -> Self {
+        let mut m = self;
+        if let Brdf::MetallicRoughness(p) = &mut m.brdf {
+            p.metallic *= texel[2].clamp(0.0, 1.0);
+            p.roughness *= texel[1].clamp(0.0, 1.0);
+        }
+        m
+    }
+
     /// The same material with the specular lobe `lobe`.
     pub fn with_lobe(self, lobe: Lobe) -> Self {
         Self { lobe, ..self }

@@ -100,7 +100,7 @@ pub const MATERIAL_LAYOUT: [(&str, usize); 14] = [
     ("metallic", 20),
     ("alpha", 21),
     ("specular", 22),
-    ("pad2", 23),
+    ("roughness", 23),
 ];
 
 /// Packs a material into the WGSL `RdMaterial` layout.
@@ -122,6 +122,9 @@ pub fn pack_material(m: &Material) -> [f32; MATERIAL_WORDS] {
         w[20] = g.metallic;
         w[21] = g.alpha;
         w[22] = g.specular;
+    }
+    if let Some(p) = m.metallic_roughness_params() {
+        w[23] = p.roughness.clamp(0.0, 1.0);
     }
     w
 }

@@ -55,7 +55,8 @@ struct RdMaterial {
     alpha: f32,
     // KHR_materials_specular's specularFactor.
     specular: f32,
-    pad2: f32,
+    // Perceptual roughness (alpha is its square, kept at or above the minimum).
+    roughness: f32,
 }
 
 struct RdIncident {
@@ -172,6 +173,20 @@ fn rd_smith_v(alpha: f32, n_l_in: f32, n_v_in: f32) -> f32 {
         return 0.0;
     }
     return 0.5 / sum;
+}
+
+// The twin of metallic_roughness::MIN_ALPHA.
+const RD_MIN_ALPHA: f32 = 1e-3;
+
+// The twin of Material::with_metallic_roughness_texel: a metallic-roughness texel (glTF: blue
+// metalness, green roughness) multiplies the material's factors.
+fn rd_with_metallic_roughness(m_in: RdMaterial, texel: vec4<f32>) -> RdMaterial {
+    var m = m_in;
+    m.metallic = m.metallic * texel.b;
+    let r = m.roughness * texel.g;
+    m.roughness = r;
+    m.alpha = max(r * r, RD_MIN_ALPHA);
+    return m;
 }
 
 // The twin of BaseSplit: a value affine in the base colour kd, kd * scale + offset.

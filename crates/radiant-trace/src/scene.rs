@@ -65,6 +65,8 @@ pub struct Instance {
     pub material: Material,
     /// Its material's base-colour texture, if it has one (shared with the cache).
     pub base_color: Option<(Arc<Texture>, UvTransform)>,
+    /// Its material's metallic-roughness texture, if it has one.
+    pub metallic_roughness: Option<(Arc<Texture>, UvTransform)>,
     /// Its shading model.
     pub shading: Shading,
 }
@@ -82,11 +84,18 @@ impl Instance {
         }
     }
 
-    /// The material at a hit: its own, with the base colour of [`base_color_at`](Self::base_color_at).
+    /// The material at a hit: its own, with the base colour of
+    /// [`base_color_at`](Self::base_color_at) and its metallic-roughness texel applied.
     pub fn material_at(&self, it: &Interaction) -> Material {
-        Material {
+        let m = Material {
             kd: self.base_color_at(it),
             ..self.material
+        };
+        match (&self.metallic_roughness, it.uv) {
+            (Some((texture, transform)), Some(uv)) => {
+                m.with_metallic_roughness_texel(texture.sample(transform.apply(uv.to_array())))
+            }
+            _ => m,
         }
     }
 }
@@ -214,8 +223,8 @@ struct InstanceInputs {
     /// The transform's bits (so a NaN never compares equal to itself and is always redone).
     to_world: [u32; 12],
     material: Material,
-    /// The base-colour texture's handle and generation.
-    base_color: Option<(Handle<Texture>, u64)>,
+    /// The base-colour and metallic-roughness textures' handles and generations.
+    maps: [Option<(Handle<Texture>, u64)>; 2],
     shading: Shading,
     geometry: GeometryInputs,
 }
@@ -330,14 +339,18 @@ impl SceneCache {
                 }
                 (None, None) => continue,
             };
-            let base_color = material.maps.base_color.and_then(|slot| {
-                let g = assets.textures().generation(slot.texture)?;
-                Some((slot.texture, g))
-            });
+            // Radiant meshes have one UV set: a slot on another is not applied (as on the GPU).
+            let slot = |s: Option<radiant_scene::TextureSlot>| {
+                let s = s.filter(|s| s.uv_set == 0)?;
+                Some((s.texture, assets.textures().generation(s.texture)?))
+            };
             let inputs = InstanceInputs {
                 to_world: affine_bits(&to_world),
                 material,
-                base_color,
+                maps: [
+                    slot(material.maps.base_color),
+                    slot(material.maps.metallic_roughness),
+                ],
                 shading,
                 geometry,
             };
@@ -427,7 +440,9 @@ impl SceneCache {
                 Geometry::Mesh(geom?)
             }
         };
-        let base_color = inputs.base_color.and_then(|(h, generation)| {
+        let mut texture = |key: Option<(Handle<Texture>, u64)>,
+                           slot: Option<radiant_scene::TextureSlot>| {
+            let (h, generation) = key?;
             let texture = match self.textures.get(&h) {
                 Some((g, t)) if *g == generation => t.clone(),
                 _ => {
@@ -436,9 +451,10 @@ impl SceneCache {
                     t
                 }
             };
-            let transform = inputs.material.maps.base_color?.transform;
-            Some((texture, transform))
-        });
+            Some((texture, slot?.transform))
+        };
+        let base_color = texture(inputs.maps[0], inputs.material.maps.base_color);
+        let metallic_roughness = texture(inputs.maps[1], inputs.material.maps.metallic_roughness);
         let instance = Instance {
             entity,
             geometry,
@@ -448,6 +464,7 @@ impl SceneCache {
             mirrored: det < 0.0,
             material: inputs.material,
             base_color,
+            metallic_roughness,
             shading: inputs.shading,
         };
         let b = world_bounds(&instance);

@@ -811,3 +811,82 @@ fn the_tracers_map_the_base_colour_texture() {
         );
     }
 }
+
+/// The metallic-roughness map in Whitted: each hit's BRDF is the glTF BRDF with the texel at
+/// its uv applied (blue metalness, green roughness), as `radiant_shading::shade` gives it.
+#[test]
+fn whitted_applies_the_metallic_roughness_map() {
+    use radiant_scene::{ColorSpace, Filter, Sampler, Texture, TextureSlot, UvTransform, Wrap};
+    use radiant_shading::{Surface, shade};
+    let map = Texture {
+        width: 2,
+        height: 1,
+        texels: vec![[0.0, 0.3, 1.0, 1.0], [0.0, 0.8, 0.0, 1.0]],
+        color_space: ColorSpace::Linear,
+        sampler: Sampler {
+            wrap_u: Wrap::ClampToEdge,
+            wrap_v: Wrap::ClampToEdge,
+            mag: Filter::Nearest,
+            min: Filter::Nearest,
+            mipmaps: false,
+        },
+    };
+    let mut quad = Mesh::plane(1.0, 1.0, 1);
+    for p in &mut quad.positions {
+        *p = Vec3::new(p.x, -p.z, 0.0);
+    }
+    for n in &mut quad.normals {
+        *n = Vec3::Z;
+    }
+    quad.uvs = quad
+        .positions
+        .iter()
+        .map(|p| glam::Vec2::new(p.x + 0.5, 0.5 - p.y))
+        .collect();
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let mesh = store.meshes.insert(quad);
+    let tex = store.textures.insert(map.clone());
+    let mut material = Material::metallic_roughness(Vec3::new(0.95, 0.7, 0.3), 1.0, 1.0);
+    material.maps.metallic_roughness = Some(TextureSlot {
+        texture: tex,
+        uv_set: 0,
+        transform: UvTransform::default(),
+    });
+    let m = store.materials.insert(material);
+    world.spawn((Transform::IDENTITY, mesh, m, Shading::RayTraced));
+    let light = Vec3::new(0.1, 0.2, 1.0);
+    world.spawn((PointLight::new(2.0), Transform::from_translation(light)));
+    let scene = scene_of(&mut world, &store);
+    let size = 32;
+    let eye = Vec3::new(0.0, 0.0, 2.0);
+    let v = view(eye, Vec3::ZERO, size, 40.0);
+    let settings = TraceSettings::default();
+    let (img, _) = render_whitted(&scene, &v, &settings, Region::full(size, size), false);
+    let lights = radiant_scene::collect_lights(&world);
+    let mut worst = 0.0f32;
+    for y in 0..size {
+        for x in 0..size {
+            let r = v.ray(x as f32 + 0.5, y as f32 + 0.5);
+            let p = r.o + r.d * (-r.o.z / r.d.z);
+            if p.x.abs() > 0.45 || p.y.abs() > 0.45 || p.x.abs() < 0.02 {
+                continue;
+            }
+            let m = material.with_metallic_roughness_texel(map.sample([p.x + 0.5, 0.5 - p.y]));
+            let want = shade(
+                &Surface {
+                    position: p,
+                    normal: Vec3::Z,
+                },
+                eye,
+                &m,
+                m.lobe,
+                &lights,
+            );
+            let got = img[(y * size + x) as usize].expect("the quad");
+            worst = worst.max(((got - want).abs() / want.max(Vec3::splat(1e-3))).max_element());
+        }
+    }
+    println!("Whitted with a metallic-roughness map vs shade(): worst relative error {worst:.2e}");
+    assert!(worst < 1e-3, "{worst}");
+}

@@ -29,8 +29,15 @@ struct VsOut {
     @location(1) @interpolate(flat) centroid: vec3<f32>,
     @location(2) @interpolate(flat) normal: vec3<f32>,
     @location(3) @interpolate(flat) material: u32,
-    // The corner's uv, interpolated: the texture varies across the face.
+    // The corner's uv, interpolated: the base-colour texture varies across the face.
     @location(5) uv: vec2<f32>,
+    // The face's centroid uv, where its metallic-roughness map is read.
+    @location(6) @interpolate(flat) centroid_uv: vec2<f32>,
+}
+
+fn corner_uv(index: u32) -> vec2<f32> {
+    let at = index * SURFACE_WORDS;
+    return vec2<f32>(mesh_surfaces[at], mesh_surfaces[at + 1u]);
 }
 
 fn corner(model: mat4x4<f32>, index: u32) -> vec3<f32> {
@@ -58,15 +65,16 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
     } else if (vi % 3u == 2u) {
         mine = p2;
     }
-    let s_at = mesh_indices[t + vi % 3u] * SURFACE_WORDS;
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(mine, 1.0);
-    out.uv = vec2<f32>(mesh_surfaces[s_at], mesh_surfaces[s_at + 1u]);
+    out.uv = corner_uv(mesh_indices[t + vi % 3u]);
+    out.centroid_uv = (corner_uv(mesh_indices[t]) + corner_uv(mesh_indices[t + 1u])
+        + corner_uv(mesh_indices[t + 2u])) / 3.0;
     if (FLAT_PER_PIXEL) {
         out.scale = vec3<f32>(0.0);
         out.offset = vec3<f32>(0.0);
     } else {
-        let m = materials[inst.info.x];
+        let m = material_at_level0(materials[inst.info.x], out.centroid_uv);
         let s = shade_point_split(m, centroid, n, view_vector(centroid));
         out.scale = m.kd * s.scale;
         out.offset = s.offset;
@@ -81,7 +89,7 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let texel = base_color_at(in.uv);
     if (FLAT_PER_PIXEL) {
-        let m = materials[in.material];
+        let m = material_at_level0(materials[in.material], in.centroid_uv);
         let s = shade_point_split(m, in.centroid, in.normal, view_vector(in.centroid));
         return to_target(rd_finish(texel * m.kd * s.scale + s.offset));
     }

@@ -33,24 +33,43 @@ struct Frame {
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<RdLight>;
 @group(0) @binding(2) var<storage, read> materials: array<RdMaterial>;
-// Group 1: the draw's base-colour texture, its sampler and its KHR_texture_transform (a white
-// 1x1 texture and the identity for a material without one).
+// Group 1: the draw's base-colour and metallic-roughness maps, their samplers and their
+// KHR_texture_transforms (a white 1x1 texture and the identity for a missing map).
 struct Maps {
     // uv' = (dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z).
     base_r0: vec4<f32>,
     base_r1: vec4<f32>,
+    mr_r0: vec4<f32>,
+    mr_r1: vec4<f32>,
 }
 @group(1) @binding(0) var<uniform> maps: Maps;
 @group(1) @binding(1) var base_color_texture: texture_2d<f32>;
 @group(1) @binding(2) var base_color_sampler: sampler;
+@group(1) @binding(3) var metallic_roughness_texture: texture_2d<f32>;
+@group(1) @binding(4) var metallic_roughness_sampler: sampler;
+
+fn transformed(r0: vec4<f32>, r1: vec4<f32>, uv: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z);
+}
 
 // The base-colour texture at the mesh's uv (linear; an sRGB texture is decoded by the sampler).
 fn base_color_at(uv: vec2<f32>) -> vec3<f32> {
-    let t = vec2<f32>(
-        dot(maps.base_r0.xy, uv) + maps.base_r0.z,
-        dot(maps.base_r1.xy, uv) + maps.base_r1.z,
-    );
+    let t = transformed(maps.base_r0, maps.base_r1, uv);
     return textureSample(base_color_texture, base_color_sampler, t).rgb;
+}
+
+// The material at uv with its metallic-roughness map applied, sampled with derivatives (the
+// fragment stage).
+fn material_at(m: RdMaterial, uv: vec2<f32>) -> RdMaterial {
+    let t = transformed(maps.mr_r0, maps.mr_r1, uv);
+    return rd_with_metallic_roughness(m, textureSample(metallic_roughness_texture, metallic_roughness_sampler, t));
+}
+
+// The same from the map's finest level, for the passes that evaluate the BRDF per vertex or
+// per face (and, as the tracers do, with no footprint to filter over).
+fn material_at_level0(m: RdMaterial, uv: vec2<f32>) -> RdMaterial {
+    let t = transformed(maps.mr_r0, maps.mr_r1, uv);
+    return rd_with_metallic_roughness(m, textureSampleLevel(metallic_roughness_texture, metallic_roughness_sampler, t, 0.0));
 }
 
 // radiant-shading's AmbientTable::words, uploaded once.

@@ -14,7 +14,7 @@ struct VsOut {
 fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     let world = (model_matrix(inst) * vec4<f32>(vertex.position, 1.0)).xyz;
     let n = rd_normalize_or_zero(normal_matrix(inst) * vertex.normal);
-    let m = materials[inst.info.x];
+    let m = material_at_level0(materials[inst.info.x], surface.uv);
     let s = shade_point_split(m, world, n, view_vector(world));
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
