@@ -14,18 +14,17 @@
 //! | `KHR_materials_ior` | `ior` (default 1.5, so `f0 = 0.04`) |
 //! | `emissiveFactor` × `KHR_materials_emissive_strength` | `emission` (radiance) |
 //! | `KHR_materials_transmission` factor t > 0 | `kt = t`, `kd = baseColor·(1 − t)`, shading `RayTraced` |
-//! | `KHR_materials_unlit` | shading `Unlit`, `emission = baseColor` |
+//! | `KHR_materials_unlit` | shading `Unlit`, `emission = baseColor`, the base-colour texture as the emissive map |
 //! | anything else | shading `Phong` (per pixel), `ka = baseColor·(1 − m) + mix(f0, baseColor, m)` |
 //!
 //! Transmission is a perfectly smooth refraction in the tracers; the glTF's rough
 //! transmission is not modelled. Texture references (with `KHR_texture_transform`)
 //! and samplers are kept in [`ModelMaterial::textures`]; the asset server turns them into
 //! handles in the stored material's [`maps`](radiant_scene::Material::maps). Every pass
-//! samples the base-colour texture (times `kd`, the factor) and the metallic-roughness texture
-//! (times the metallic and roughness factors). The emissive map is not sampled yet, so until it
-//! is, its mean multiplies the emissive factor, which for an emissive texture such as
-//! DamagedHelmet's would otherwise be a glowing white; normal and occlusion maps are not
-//! applied.
+//! samples the base-colour texture (times `kd`, the factor), the metallic-roughness texture
+//! (times the metallic and roughness factors) and the emissive texture (times the emission);
+//! an unlit material's emission is its base colour, with the base-colour texture as its
+//! emissive map. Normal and occlusion maps are not applied yet.
 //!
 //! ## Lights and units
 //!
@@ -193,7 +192,6 @@ impl Model {
         // Textures, decoded once per (image, colour space) they are used with.
         let document = file.document.clone();
         let mut textures: Vec<Texture> = Vec::new();
-        let mut textures_mean: Vec<[f32; 4]> = Vec::new();
         let mut texture_index: HashMap<(usize, bool), usize> = HashMap::new();
         let mut warnings = Vec::new();
         let mut texture_ref = |info: Option<TexInfo<'_>>,
@@ -287,7 +285,6 @@ impl Model {
             };
             match decode_texture(&bytes, color_space, sampler) {
                 Ok(t) => {
-                    textures_mean.push(t.mean());
                     textures.push(t);
                     texture_index.insert(key, textures.len() - 1);
                     Ok(Some(TextureRef {
@@ -358,17 +355,12 @@ impl Model {
             });
         }
         let mut materials = Vec::new();
-        for (m, textures) in document.materials().zip(material_textures) {
+        for (m, mut textures) in document.materials().zip(material_textures) {
             let jp = format!("materials[{}]", m.index().unwrap_or(0));
             let pbr = m.pbr_metallic_roughness();
-            // Until the passes sample these maps, a texture's mean stands in for it.
-            let mean = |t: &Option<TextureRef>| {
-                t.as_ref()
-                    .and_then(|r| textures_mean.get(r.texture).copied())
-            };
-            // The base-colour texture is sampled by every pass; the factor alone is `kd`.
+            // The base-colour, metallic-roughness and emissive textures are sampled by every
+            // pass; the factors alone go into the material.
             let base = Vec3::from_slice(&pbr.base_color_factor()[..3]).max(Vec3::ZERO);
-            // The metallic-roughness texture is sampled by every pass, like the base colour.
             let (metallic, roughness) = (
                 pbr.metallic_factor().clamp(0.0, 1.0),
                 pbr.roughness_factor().clamp(0.0, 1.0),
@@ -377,11 +369,7 @@ impl Model {
                 Some(s) => (s.specular_factor(), Vec3::from(s.specular_color_factor())),
                 None => (1.0, Vec3::ONE),
             };
-            let mut emission =
-                Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
-            if let Some(m) = mean(&textures.emissive) {
-                emission *= Vec3::new(m[0], m[1], m[2]);
-            }
+            let emission = Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
             let transmission = m
                 .transmission()
                 .map_or(0.0, |t| t.transmission_factor())
@@ -407,7 +395,9 @@ impl Model {
                 ..Material::default()
             };
             let shading = if m.unlit() {
+                // Unlit shading shows the emission: the base colour, with its texture.
                 material.emission = base;
+                textures.emissive = textures.base_color.clone();
                 Shading::Unlit
             } else if transmission > 0.0 {
                 Shading::RayTraced

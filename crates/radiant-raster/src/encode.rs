@@ -7,7 +7,7 @@ use glam::Vec3;
 use crate::context::GpuContext;
 use crate::layout::INSTANCE_STRIDE;
 use crate::maps::MapsCache;
-use crate::passes::{Layouts, PipelineKey, Pipelines, RasterModel};
+use crate::passes::{Layouts, PipelineKey, Pipelines};
 use crate::prepare::{FrameBuffers, MeshCache};
 use crate::queue::ViewQueue;
 use crate::stats::PassStats;
@@ -105,9 +105,7 @@ impl Encoder<'_> {
                 } else {
                     pass.set_vertex_buffer(0, gpu.vertices.slice(..gpu.vertex_bytes));
                     pass.set_vertex_buffer(1, instances);
-                    if model != RasterModel::Unlit {
-                        pass.set_vertex_buffer(2, gpu.vertices.slice(gpu.surface_offset..));
-                    }
+                    pass.set_vertex_buffer(2, gpu.vertices.slice(gpu.surface_offset..));
                     pass.set_index_buffer(gpu.indices.slice(..), wgpu::IndexFormat::Uint32);
                     pass.draw_indexed(0..gpu.index_count, 0, 0..range.len() as u32);
                 }

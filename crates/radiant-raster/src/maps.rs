@@ -53,11 +53,13 @@ impl SlotKey {
     }
 }
 
-/// What a draw's group 1 holds: its material's base-colour and metallic-roughness maps.
+/// What a draw's group 1 holds: its material's base-colour, metallic-roughness and emissive
+/// maps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub(crate) struct MapsKey {
     base_color: Option<SlotKey>,
     metallic_roughness: Option<SlotKey>,
+    emissive: Option<SlotKey>,
 }
 
 impl MapsKey {
@@ -66,24 +68,26 @@ impl MapsKey {
         let key = MapsKey {
             base_color: SlotKey::of(material.maps.base_color),
             metallic_roughness: SlotKey::of(material.maps.metallic_roughness),
+            emissive: SlotKey::of(material.maps.emissive),
         };
-        (key.base_color.is_some() || key.metallic_roughness.is_some()).then_some(key)
+        key.slots().iter().any(Option::is_some).then_some(key)
+    }
+
+    fn slots(&self) -> [Option<SlotKey>; 3] {
+        [self.base_color, self.metallic_roughness, self.emissive]
     }
 
     /// The textures it names.
     pub(crate) fn textures(&self) -> impl Iterator<Item = Handle<Texture>> {
-        [self.base_color, self.metallic_roughness]
-            .into_iter()
-            .flatten()
-            .map(|s| s.texture)
+        self.slots().into_iter().flatten().map(|s| s.texture)
     }
 
     /// The uniform `Maps` in `frame.wgsl`: each slot's two rows, the identity where absent.
-    fn uniform(&self) -> [f32; 16] {
-        let mut u = [0.0; 16];
-        let rows = |s: Option<SlotKey>| s.map_or(IDENTITY, |s| s.rows());
-        u[..8].copy_from_slice(&rows(self.base_color));
-        u[8..].copy_from_slice(&rows(self.metallic_roughness));
+    fn uniform(&self) -> [f32; 24] {
+        let mut u = [0.0; 24];
+        for (i, s) in self.slots().into_iter().enumerate() {
+            u[8 * i..8 * i + 8].copy_from_slice(&s.map_or(IDENTITY, |s| s.rows()));
+        }
         u
     }
 }
@@ -123,7 +127,7 @@ impl MapsCache {
         };
         let (white, _) = upload(device, queue, &white);
         let placeholder = device.create_sampler(&wgpu::SamplerDescriptor::default());
-        let identity = [IDENTITY, IDENTITY].concat();
+        let identity = [IDENTITY, IDENTITY, IDENTITY].concat();
         let mut cache = Self {
             textures: HashMap::new(),
             samplers: HashMap::new(),
@@ -131,7 +135,7 @@ impl MapsCache {
             default_group: bind_group(
                 (device, queue),
                 layout,
-                [(&white, &placeholder), (&white, &placeholder)],
+                [(&white, &placeholder); 3],
                 &identity,
             ),
             white,
@@ -139,12 +143,8 @@ impl MapsCache {
         };
         let sampler = cache.sampler(device, Sampler::default()).clone();
         let white = cache.white.clone();
-        cache.default_group = bind_group(
-            (device, queue),
-            layout,
-            [(&white, &sampler), (&white, &sampler)],
-            &identity,
-        );
+        cache.default_group =
+            bind_group((device, queue), layout, [(&white, &sampler); 3], &identity);
         cache
     }
 
@@ -200,14 +200,14 @@ impl MapsCache {
                     Some(t) => (t.view.clone(), t.sampler),
                     None => (self.white.clone(), Sampler::default()),
                 };
-                let (base_view, base_sampler) = slot(key.base_color);
-                let (mr_view, mr_sampler) = slot(key.metallic_roughness);
-                let base_sampler = self.sampler(device, base_sampler).clone();
-                let mr_sampler = self.sampler(device, mr_sampler).clone();
+                let views = key.slots().map(slot);
+                let samplers = views
+                    .each_ref()
+                    .map(|(_, s)| self.sampler(device, *s).clone());
                 let group = bind_group(
                     (device, queue),
                     layout,
-                    [(&base_view, &base_sampler), (&mr_view, &mr_sampler)],
+                    [0, 1, 2].map(|i| (&views[i].0, &samplers[i])),
                     &key.uniform(),
                 );
                 self.groups.insert(key, (stamp, group));
@@ -266,7 +266,7 @@ const IDENTITY: [f32; 8] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
 fn bind_group(
     (device, queue): (&wgpu::Device, &wgpu::Queue),
     layout: &wgpu::BindGroupLayout,
-    maps: [(&wgpu::TextureView, &wgpu::Sampler); 2],
+    maps: [(&wgpu::TextureView, &wgpu::Sampler); 3],
     uniform_words: &[f32],
 ) -> wgpu::BindGroup {
     let uniform = device.create_buffer(&wgpu::BufferDescriptor {
@@ -276,7 +276,11 @@ fn bind_group(
         mapped_at_creation: false,
     });
     queue.write_buffer(&uniform, 0, bytemuck::cast_slice(uniform_words));
-    let [(base_view, base_sampler), (mr_view, mr_sampler)] = maps;
+    let [
+        (base_view, base_sampler),
+        (mr_view, mr_sampler),
+        (emissive_view, emissive_sampler),
+    ] = maps;
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("radiant maps"),
         layout,
@@ -300,6 +304,14 @@ fn bind_group(
             wgpu::BindGroupEntry {
                 binding: 4,
                 resource: wgpu::BindingResource::Sampler(mr_sampler),
+            },
+            wgpu::BindGroupEntry {
+                binding: 5,
+                resource: wgpu::BindingResource::TextureView(emissive_view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 6,
+                resource: wgpu::BindingResource::Sampler(emissive_sampler),
             },
         ],
     })

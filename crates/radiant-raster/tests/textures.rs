@@ -405,3 +405,60 @@ fn the_metallic_roughness_map_changes_the_brdf_per_pixel() {
         "the two halves look alike: {halves:?}"
     );
 }
+
+/// The emissive map multiplies the emission per pixel in every pass, unlit included: a dark
+/// quad with no light shows `emission · texture(uv)`.
+#[test]
+fn the_emissive_map_is_applied_per_pixel_in_every_pass() {
+    let Some(mut r) = renderer_or_skip("the_emissive_map_is_applied_per_pixel_in_every_pass")
+    else {
+        return;
+    };
+    let size = 96;
+    let texture = test_texture(Sampler {
+        wrap_u: Wrap::ClampToEdge,
+        wrap_v: Wrap::ClampToEdge,
+        ..Sampler::default()
+    });
+    let emission = Vec3::new(2.0, 1.5, 1.0);
+    for shading in [
+        Shading::Unlit,
+        Shading::Flat,
+        Shading::Gouraud,
+        Shading::Phong,
+    ] {
+        let mut s = Setup::new(
+            Camera::orthographic(1.0, 0.1, 10.0),
+            Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y),
+            size,
+            size,
+        );
+        let mesh = s.store.meshes.insert(quad());
+        let tex = s.store.textures.insert(texture.clone());
+        let mut material = Material::emissive(emission);
+        material.maps.emissive = Some(TextureSlot {
+            texture: tex,
+            uv_set: 0,
+            transform: UvTransform::default(),
+        });
+        let mat = s.store.materials.insert(material);
+        s.world.spawn((Transform::IDENTITY, mesh, mat, shading));
+        let (img, _) = s.render(&mut r, &RenderSettings::default());
+        let mut errors = Vec::new();
+        for y in 0..size {
+            for x in 0..size {
+                let (o, d) = s.ray(x, y);
+                let p = o + d * (-o.z / d.z);
+                if p.x.abs() > 0.49 || p.y.abs() > 0.49 {
+                    continue;
+                }
+                let t = texture.sample([p.x + 0.5, 0.5 - p.y]);
+                let want = emission * Vec3::new(t[0], t[1], t[2]);
+                errors.push(((rgb(&img, x, y) - want).abs() / want).max_element());
+            }
+        }
+        let st = error_stats(&mut errors);
+        println!("{shading:?}: emissive map, relative error {st}");
+        assert!(st.mean < 0.01 && st.p99 < 0.03, "{shading:?}: {st}");
+    }
+}

@@ -122,9 +122,9 @@ pub struct Material {
     /// Normalised or classic reflection model.
     pub normalization: Normalization,
     /// The textures the material reads, by handle, recorded from glTF. Every pass samples the
-    /// base-colour map (it multiplies `kd`); for the others the importer still folds the
-    /// texture's mean into the factor (emission, metalness, roughness), and normal and
-    /// occlusion maps are not applied yet.
+    /// base-colour map (it multiplies `kd`), the metallic-roughness map (metalness and
+    /// roughness) and the emissive map (`emission`); normal and occlusion maps are not applied
+    /// yet.
     pub maps: crate::texture::MaterialMaps,
 }
 

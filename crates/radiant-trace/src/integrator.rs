@@ -355,7 +355,7 @@ impl PathTracer<'_> {
                 l += beta * direct_delta(scene, &bsdf, &sp, counts, true);
                 if let Some(e) = scene.sample_emitter(rng.f32()) {
                     let em = &scene.emitters[e];
-                    let (q, _) = triangle_point(&em.p, rng.f32(), rng.f32());
+                    let (q, b) = triangle_point(&em.p, rng.f32(), rng.f32());
                     let to = q - it.p.p;
                     let d2 = to.length_squared();
                     let wi = to / d2.sqrt();
@@ -373,7 +373,8 @@ impl PathTracer<'_> {
                             let r = spawn_ray_between(&it.p, n_geo, &target, em.n);
                             if !scene.occluded(&r) {
                                 let w = power_heuristic(light_pdf, bsdf.pdf(wo, wi));
-                                l += beta * f * em.radiance * (w / light_pdf);
+                                let radiance = scene.emitter_radiance(em, b);
+                                l += beta * f * radiance * (w / light_pdf);
                             }
                         }
                     }

@@ -67,6 +67,8 @@ pub struct Instance {
     pub base_color: Option<(Arc<Texture>, UvTransform)>,
     /// Its material's metallic-roughness texture, if it has one.
     pub metallic_roughness: Option<(Arc<Texture>, UvTransform)>,
+    /// Its material's emissive texture, if it has one.
+    pub emissive: Option<(Arc<Texture>, UvTransform)>,
     /// Its shading model.
     pub shading: Shading,
 }
@@ -84,11 +86,24 @@ impl Instance {
         }
     }
 
+    /// The emission at texture coordinates `uv`: the material's, times its emissive texture.
+    pub fn emission_at(&self, uv: Option<Vec2>) -> Vec3 {
+        match (&self.emissive, uv) {
+            (Some((texture, transform)), Some(uv)) => {
+                let t = texture.sample(transform.apply(uv.to_array()));
+                self.material.emission * Vec3::new(t[0], t[1], t[2])
+            }
+            _ => self.material.emission,
+        }
+    }
+
     /// The material at a hit: its own, with the base colour of
-    /// [`base_color_at`](Self::base_color_at) and its metallic-roughness texel applied.
+    /// [`base_color_at`](Self::base_color_at), the emission of
+    /// [`emission_at`](Self::emission_at) and its metallic-roughness texel applied.
     pub fn material_at(&self, it: &Interaction) -> Material {
         let m = Material {
             kd: self.base_color_at(it),
+            emission: self.emission_at(it.uv),
             ..self.material
         };
         match (&self.metallic_roughness, it.uv) {
@@ -126,8 +141,12 @@ pub struct Emitter {
     pub n: Vec3,
     /// Area, m².
     pub area: f32,
-    /// Emitted radiance.
+    /// Emitted radiance (the material's factor; see [`TraceScene::emitter_radiance`]).
     pub radiance: Vec3,
+    /// The instance it belongs to, in [`TraceScene::instances`].
+    pub instance: u32,
+    /// The corners' texture coordinates, where the mesh has them.
+    pub uv: Option<[Vec2; 3]>,
 }
 
 /// A scene ready for ray casting.
@@ -223,8 +242,8 @@ struct InstanceInputs {
     /// The transform's bits (so a NaN never compares equal to itself and is always redone).
     to_world: [u32; 12],
     material: Material,
-    /// The base-colour and metallic-roughness textures' handles and generations.
-    maps: [Option<(Handle<Texture>, u64)>; 2],
+    /// The base-colour, metallic-roughness and emissive textures' handles and generations.
+    maps: [Option<(Handle<Texture>, u64)>; 3],
     shading: Shading,
     geometry: GeometryInputs,
 }
@@ -350,6 +369,7 @@ impl SceneCache {
                 maps: [
                     slot(material.maps.base_color),
                     slot(material.maps.metallic_roughness),
+                    slot(material.maps.emissive),
                 ],
                 shading,
                 geometry,
@@ -455,6 +475,7 @@ impl SceneCache {
         };
         let base_color = texture(inputs.maps[0], inputs.material.maps.base_color);
         let metallic_roughness = texture(inputs.maps[1], inputs.material.maps.metallic_roughness);
+        let emissive = texture(inputs.maps[2], inputs.material.maps.emissive);
         let instance = Instance {
             entity,
             geometry,
@@ -465,6 +486,7 @@ impl SceneCache {
             material: inputs.material,
             base_color,
             metallic_roughness,
+            emissive,
             shading: inputs.shading,
         };
         let b = world_bounds(&instance);
@@ -558,11 +580,16 @@ fn gather_emitters(instances: &[Instance]) -> (Vec<Emitter>, Vec<f32>, HashMap<(
             }
             power += area * (e.x + e.y + e.z);
             of.insert((ii as u32, ti as u32), emitters.len() as u32);
+            let uv = (!g.mesh.uvs.is_empty()).then(|| {
+                [0, 1, 2].map(|k| g.mesh.uvs.get(t[k] as usize).copied().unwrap_or_default())
+            });
             emitters.push(Emitter {
                 p,
                 n,
                 area,
                 radiance: e,
+                instance: ii as u32,
+                uv,
             });
             cdf.push(power);
         }
@@ -778,5 +805,17 @@ impl TraceScene {
     /// The instance at `index`.
     pub fn instance(&self, index: u32) -> &Instance {
         &self.instances[index as usize]
+    }
+
+    /// The radiance an emitter sends from barycentric point `b`: its material's emission times
+    /// the emissive texture there, as a ray that hits the point sees it.
+    pub fn emitter_radiance(&self, emitter: &Emitter, b: [f32; 3]) -> Vec3 {
+        let uv = emitter
+            .uv
+            .map(|uv| uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2]);
+        match self.instances.get(emitter.instance as usize) {
+            Some(inst) if inst.emissive.is_some() => inst.emission_at(uv),
+            _ => emitter.radiance,
+        }
     }
 }

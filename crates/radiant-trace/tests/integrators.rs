@@ -890,3 +890,59 @@ fn whitted_applies_the_metallic_roughness_map() {
     println!("Whitted with a metallic-roughness map vs shade(): worst relative error {worst:.2e}");
     assert!(worst < 1e-3, "{worst}");
 }
+
+/// A textured emitter sends, to light sampling, the radiance a ray that hits the same point
+/// sees: the emission times the emissive map there. MIS between the two relies on it.
+#[test]
+fn light_sampling_sees_the_emissive_map_a_ray_sees() {
+    use radiant_scene::{ColorSpace, Sampler, Texture, TextureSlot, UvTransform};
+    let mut quad = Mesh::plane(1.0, 1.0, 1);
+    quad.uvs = quad
+        .positions
+        .iter()
+        .map(|p| glam::Vec2::new(p.x + 0.5, p.z + 0.5))
+        .collect();
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let mesh = store.meshes.insert(quad);
+    let tex = store.textures.insert(Texture {
+        width: 2,
+        height: 2,
+        texels: vec![
+            [1.0, 0.0, 0.0, 1.0],
+            [0.0, 1.0, 0.0, 1.0],
+            [0.0, 0.0, 1.0, 1.0],
+            [1.0, 1.0, 1.0, 1.0],
+        ],
+        color_space: ColorSpace::Linear,
+        sampler: Sampler::default(),
+    });
+    let mut material = Material::emissive(Vec3::splat(3.0));
+    material.maps.emissive = Some(TextureSlot {
+        texture: tex,
+        uv_set: 0,
+        transform: UvTransform::default(),
+    });
+    let m = store.materials.insert(material);
+    world.spawn((Transform::IDENTITY, mesh, m, Shading::RayTraced));
+    let scene = scene_of(&mut world, &store);
+    assert_eq!(scene.emitters.len(), 2);
+    for (k, b) in [[0.2f32, 0.3, 0.5], [0.7, 0.2, 0.1], [0.1, 0.1, 0.8]]
+        .iter()
+        .enumerate()
+    {
+        let em = &scene.emitters[k % 2];
+        let q = em.p[0] * b[0] + em.p[1] * b[1] + em.p[2] * b[2];
+        let ray = Ray::new(q + Vec3::Y, Vec3::NEG_Y);
+        let hit = scene.intersect(&ray).expect("the quad");
+        let it = scene.interaction(&ray, &hit);
+        let seen = scene.instance(hit.instance).material_at(&it).emission;
+        let sampled = scene.emitter_radiance(em, *b);
+        println!("point {q}: a ray sees {seen}, light sampling {sampled}");
+        assert!(
+            (seen - sampled).abs().max_element() < 1e-4,
+            "{seen} vs {sampled}"
+        );
+        assert!(seen != Vec3::splat(3.0), "the texture changes the emission");
+    }
+}

@@ -74,7 +74,9 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
         out.scale = vec3<f32>(0.0);
         out.offset = vec3<f32>(0.0);
     } else {
-        let m = material_at_level0(materials[inst.info.x], out.centroid_uv);
+        // The emission is added per pixel, with its texture.
+        var m = material_at_level0(materials[inst.info.x], out.centroid_uv);
+        m.emission = vec3<f32>(0.0);
         let s = shade_point_split(m, centroid, n, view_vector(centroid));
         out.scale = m.kd * s.scale;
         out.offset = s.offset;
@@ -88,10 +90,12 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let texel = base_color_at(in.uv);
+    let emission = emission_at(materials[in.material], in.uv);
     if (FLAT_PER_PIXEL) {
-        let m = material_at_level0(materials[in.material], in.centroid_uv);
+        var m = material_at_level0(materials[in.material], in.centroid_uv);
+        m.emission = vec3<f32>(0.0);
         let s = shade_point_split(m, in.centroid, in.normal, view_vector(in.centroid));
-        return to_target(rd_finish(texel * m.kd * s.scale + s.offset));
+        return to_target(rd_finish(texel * m.kd * s.scale + s.offset + emission));
     }
-    return to_target(rd_finish(texel * in.scale + in.offset));
+    return to_target(rd_finish(texel * in.scale + in.offset + emission));
 }

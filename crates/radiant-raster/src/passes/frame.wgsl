@@ -41,12 +41,22 @@ struct Maps {
     base_r1: vec4<f32>,
     mr_r0: vec4<f32>,
     mr_r1: vec4<f32>,
+    emissive_r0: vec4<f32>,
+    emissive_r1: vec4<f32>,
 }
 @group(1) @binding(0) var<uniform> maps: Maps;
 @group(1) @binding(1) var base_color_texture: texture_2d<f32>;
 @group(1) @binding(2) var base_color_sampler: sampler;
 @group(1) @binding(3) var metallic_roughness_texture: texture_2d<f32>;
 @group(1) @binding(4) var metallic_roughness_sampler: sampler;
+@group(1) @binding(5) var emissive_texture: texture_2d<f32>;
+@group(1) @binding(6) var emissive_sampler: sampler;
+
+// The material's emission times its emissive texture at uv (linear, as the base colour).
+fn emission_at(m: RdMaterial, uv: vec2<f32>) -> vec3<f32> {
+    let t = transformed(maps.emissive_r0, maps.emissive_r1, uv);
+    return m.emission * textureSample(emissive_texture, emissive_sampler, t).rgb;
+}
 
 fn transformed(r0: vec4<f32>, r1: vec4<f32>, uv: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z);

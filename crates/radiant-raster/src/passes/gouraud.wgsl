@@ -8,23 +8,28 @@ struct VsOut {
     @location(0) scale: vec3<f32>,
     @location(1) offset: vec3<f32>,
     @location(2) uv: vec2<f32>,
+    @location(3) @interpolate(flat) material: u32,
 }
 
 @vertex
 fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     let world = (model_matrix(inst) * vec4<f32>(vertex.position, 1.0)).xyz;
     let n = rd_normalize_or_zero(normal_matrix(inst) * vertex.normal);
-    let m = material_at_level0(materials[inst.info.x], surface.uv);
+    // The emission is added per pixel, with its texture.
+    var m = material_at_level0(materials[inst.info.x], surface.uv);
+    m.emission = vec3<f32>(0.0);
     let s = shade_point_split(m, world, n, view_vector(world));
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
     out.scale = m.kd * s.scale;
     out.offset = s.offset;
     out.uv = surface.uv;
+    out.material = inst.info.x;
     return out;
 }
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
-    return to_target(rd_finish(base_color_at(in.uv) * in.scale + in.offset));
+    let emission = emission_at(materials[in.material], in.uv);
+    return to_target(rd_finish(base_color_at(in.uv) * in.scale + in.offset + emission));
 }

@@ -170,7 +170,7 @@ impl Layouts {
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Uniform,
                         has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(64),
+                        min_binding_size: wgpu::BufferSize::new(96),
                     },
                     count: None,
                 },
@@ -178,6 +178,8 @@ impl Layouts {
                 sampler(2, fragment),
                 texture(3, vf),
                 sampler(4, vf),
+                texture(5, fragment),
+                sampler(6, fragment),
             ],
         });
         Self {
@@ -343,8 +345,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
     // Slot 0 the vertices, 1 the instances, 2 the surfaces (for the passes that texture).
     let buffers: Vec<Option<wgpu::VertexBufferLayout<'_>>> = match model {
         RasterModel::Flat => vec![Some(instance_layout)],
-        RasterModel::Unlit => vec![Some(vertex_layout), Some(instance_layout)],
-        RasterModel::Gouraud | RasterModel::Phong => vec![
+        RasterModel::Unlit | RasterModel::Gouraud | RasterModel::Phong => vec![
             Some(vertex_layout),
             Some(instance_layout),
             Some(surface_layout),

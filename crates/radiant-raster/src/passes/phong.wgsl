@@ -23,7 +23,8 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let n = rd_normalize_or_zero(in.normal);
-    let m = material_at(materials[in.material], in.uv);
+    var m = material_at(materials[in.material], in.uv);
+    m.emission = emission_at(m, in.uv);
     let base = m.kd * base_color_at(in.uv);
     return to_target(shade_point(m, base, in.world, n, view_vector(in.world)));
 }

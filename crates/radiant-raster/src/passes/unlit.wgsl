@@ -1,19 +1,23 @@
-// Unlit: emission and ka·La only.
+// Unlit: emission (times its emissive texture) and ka·La only.
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) @interpolate(flat) material: u32,
+    @location(1) uv: vec2<f32>,
 }
 
 @vertex
-fn vs(vertex: VertexIn, inst: InstanceIn) -> VsOut {
+fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     var out: VsOut;
     out.clip = frame.view_proj * (model_matrix(inst) * vec4<f32>(vertex.position, 1.0));
     out.material = inst.info.x;
+    out.uv = surface.uv;
     return out;
 }
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
-    return to_target(rd_finish(rd_shade_base(materials[in.material], frame.ambient)));
+    var m = materials[in.material];
+    m.emission = emission_at(m, in.uv);
+    return to_target(rd_finish(rd_shade_base(m, frame.ambient)));
 }
