@@ -102,8 +102,8 @@ struct GpuTexture {
 pub(crate) struct MapsCache {
     textures: HashMap<Handle<Texture>, GpuTexture>,
     samplers: HashMap<Sampler, wgpu::Sampler>,
-    /// Per key, a stamp of its textures' generations and the group.
-    groups: HashMap<MapsKey, (u64, wgpu::BindGroup)>,
+    /// Per key, its textures' generations when the group was made, and the group.
+    groups: HashMap<MapsKey, (Vec<u64>, wgpu::BindGroup)>,
     default_group: wgpu::BindGroup,
     /// The white 1×1 texture that stands in for a missing map.
     white: wgpu::TextureView,
@@ -126,30 +126,22 @@ impl MapsCache {
             sampler: Sampler::default(),
         };
         let (white, _) = upload(device, queue, &white);
-        let placeholder = device.create_sampler(&wgpu::SamplerDescriptor::default());
+        let anisotropy = if anisotropic { 16 } else { 1 };
+        let sampler = make_sampler(device, Sampler::default(), anisotropy);
         let identity = [IDENTITY, IDENTITY, IDENTITY].concat();
-        let mut cache = Self {
+        let default_group = bind_group((device, queue), layout, [(&white, &sampler); 3], &identity);
+        Self {
             textures: HashMap::new(),
-            samplers: HashMap::new(),
+            samplers: HashMap::from([(Sampler::default(), sampler)]),
             groups: HashMap::new(),
-            default_group: bind_group(
-                (device, queue),
-                layout,
-                [(&white, &placeholder); 3],
-                &identity,
-            ),
+            default_group,
             white,
-            anisotropy: if anisotropic { 16 } else { 1 },
-        };
-        let sampler = cache.sampler(device, Sampler::default()).clone();
-        let white = cache.white.clone();
-        cache.default_group =
-            bind_group((device, queue), layout, [(&white, &sampler); 3], &identity);
-        cache
+            anisotropy,
+        }
     }
 
-    /// Uploads the textures `keys` name that are new or changed, and makes their groups.
-    /// Returns the bytes uploaded and the number of textures.
+    /// Uploads the textures `keys` name that are new or changed (counting them in `uploads`),
+    /// and makes the groups that are new or whose textures changed.
     pub(crate) fn prepare(
         &mut self,
         (device, queue): (&wgpu::Device, &wgpu::Queue),
@@ -160,6 +152,7 @@ impl MapsCache {
     ) {
         let textures = assets.textures();
         self.textures.retain(|h, _| textures.contains(*h));
+        let keys: std::collections::BTreeSet<MapsKey> = keys.collect();
         for key in keys {
             for handle in key.textures() {
                 let Some(texture) = textures.get(handle) else {
@@ -191,10 +184,7 @@ impl MapsCache {
                 .textures()
                 .map(|h| self.textures.get(&h).map_or(0, |t| t.generation))
                 .collect();
-            let stamp = generations
-                .iter()
-                .fold(0u64, |a, g| a.wrapping_mul(31).wrapping_add(*g));
-            if self.groups.get(&key).is_none_or(|(g, _)| *g != stamp) {
+            if self.groups.get(&key).is_none_or(|(g, _)| *g != generations) {
                 let slot = |s: Option<SlotKey>| match s.and_then(|s| self.textures.get(&s.texture))
                 {
                     Some(t) => (t.view.clone(), t.sampler),
@@ -210,7 +200,7 @@ impl MapsCache {
                     [0, 1, 2].map(|i| (&views[i].0, &samplers[i])),
                     &key.uniform(),
                 );
-                self.groups.insert(key, (stamp, group));
+                self.groups.insert(key, (generations, group));
             }
         }
         self.groups
@@ -225,40 +215,45 @@ impl MapsCache {
 
     fn sampler(&mut self, device: &wgpu::Device, s: Sampler) -> &wgpu::Sampler {
         let anisotropy = self.anisotropy;
-        self.samplers.entry(s).or_insert_with(|| {
-            let mode = |w: Wrap| match w {
-                Wrap::Repeat => wgpu::AddressMode::Repeat,
-                Wrap::ClampToEdge => wgpu::AddressMode::ClampToEdge,
-                Wrap::MirroredRepeat => wgpu::AddressMode::MirrorRepeat,
-            };
-            let filter = |f: Filter| match f {
-                Filter::Nearest => wgpu::FilterMode::Nearest,
-                Filter::Linear => wgpu::FilterMode::Linear,
-            };
-            let mip = if s.mipmaps {
-                wgpu::MipmapFilterMode::Linear
-            } else {
-                wgpu::MipmapFilterMode::Nearest
-            };
-            // Anisotropy needs every filter linear (wgpu's rule).
-            let all_linear = s.mag == Filter::Linear && s.min == Filter::Linear && s.mipmaps;
-            device.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some("radiant texture sampler"),
-                address_mode_u: mode(s.wrap_u),
-                address_mode_v: mode(s.wrap_v),
-                address_mode_w: wgpu::AddressMode::Repeat,
-                mag_filter: filter(s.mag),
-                min_filter: filter(s.min),
-                mipmap_filter: mip,
-                lod_min_clamp: 0.0,
-                // Without mipmaps the sampler reads level 0 only.
-                lod_max_clamp: if s.mipmaps { 32.0 } else { 0.0 },
-                compare: None,
-                anisotropy_clamp: if all_linear { anisotropy } else { 1 },
-                border_color: None,
-            })
-        })
+        self.samplers
+            .entry(s)
+            .or_insert_with(|| make_sampler(device, s, anisotropy))
     }
+}
+
+/// The wgpu sampler for a glTF sampler: its wraps and filters, linear between mip levels where
+/// it asks for mipmaps, and `anisotropy` where every filter is linear (wgpu's rule).
+fn make_sampler(device: &wgpu::Device, s: Sampler, anisotropy: u16) -> wgpu::Sampler {
+    let mode = |w: Wrap| match w {
+        Wrap::Repeat => wgpu::AddressMode::Repeat,
+        Wrap::ClampToEdge => wgpu::AddressMode::ClampToEdge,
+        Wrap::MirroredRepeat => wgpu::AddressMode::MirrorRepeat,
+    };
+    let filter = |f: Filter| match f {
+        Filter::Nearest => wgpu::FilterMode::Nearest,
+        Filter::Linear => wgpu::FilterMode::Linear,
+    };
+    let mip = if s.mipmaps {
+        wgpu::MipmapFilterMode::Linear
+    } else {
+        wgpu::MipmapFilterMode::Nearest
+    };
+    let all_linear = s.mag == Filter::Linear && s.min == Filter::Linear && s.mipmaps;
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("radiant texture sampler"),
+        address_mode_u: mode(s.wrap_u),
+        address_mode_v: mode(s.wrap_v),
+        address_mode_w: wgpu::AddressMode::Repeat,
+        mag_filter: filter(s.mag),
+        min_filter: filter(s.min),
+        mipmap_filter: mip,
+        lod_min_clamp: 0.0,
+        // Without mipmaps the sampler reads level 0 only.
+        lod_max_clamp: if s.mipmaps { 32.0 } else { 0.0 },
+        compare: None,
+        anisotropy_clamp: if all_linear { anisotropy } else { 1 },
+        border_color: None,
+    })
 }
 
 const IDENTITY: [f32; 8] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
