@@ -243,6 +243,15 @@ mod tests {
         }
     }
 
+    /// The `Maps` uniform is as long as the words `maps.rs` writes into it.
+    #[test]
+    fn the_maps_uniform_matches_the_wgsl_maps_struct() {
+        for model in RasterModel::ALL {
+            let (_, size) = struct_members(&validated(model), "Maps");
+            assert_eq!(size as usize, crate::maps::UNIFORM_WORDS * 4, "{model:?}");
+        }
+    }
+
     /// The instance input's locations and formats are the ones `attributes` declares, member
     /// by member of `InstanceIn`, and the struct's fields sit where the attributes read them.
     #[test]

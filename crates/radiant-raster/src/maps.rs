@@ -53,6 +53,9 @@ impl SlotKey {
     }
 }
 
+/// `f32` words of the `Maps` uniform: two `vec4` rows for each of the three maps.
+pub(crate) const UNIFORM_WORDS: usize = 24;
+
 /// What a draw's group 1 holds: its material's base-colour, metallic-roughness and emissive
 /// maps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -83,8 +86,8 @@ impl MapsKey {
     }
 
     /// The uniform `Maps` in `frame.wgsl`: each slot's two rows, the identity where absent.
-    fn uniform(&self) -> [f32; 24] {
-        let mut u = [0.0; 24];
+    fn uniform(&self) -> [f32; UNIFORM_WORDS] {
+        let mut u = [0.0; UNIFORM_WORDS];
         for (i, s) in self.slots().into_iter().enumerate() {
             u[8 * i..8 * i + 8].copy_from_slice(&s.map_or(IDENTITY, |s| s.rows()));
         }

@@ -69,6 +69,16 @@ fn quad() -> Mesh {
     m
 }
 
+/// A world whose orthographic camera, 1 high, looks down −z at [`quad`] from z = 2.
+fn facing_quad_view(size: u32) -> Setup {
+    Setup::new(
+        Camera::orthographic(1.0, 0.1, 10.0),
+        Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y),
+        size,
+        size,
+    )
+}
+
 #[test]
 fn a_magnified_textured_quad_matches_the_bilinear_texture_in_every_lit_pass() {
     let Some(mut r) = renderer_or_skip(
@@ -83,12 +93,7 @@ fn a_magnified_textured_quad_matches_the_bilinear_texture_in_every_lit_pass() {
         ..Sampler::default()
     });
     for shading in [Shading::Phong, Shading::Gouraud, Shading::Flat] {
-        let mut s = Setup::new(
-            Camera::orthographic(1.0, 0.1, 10.0),
-            Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y),
-            size,
-            size,
-        );
+        let mut s = facing_quad_view(size);
         let mesh = s.store.meshes.insert(quad());
         let tex = s.store.textures.insert(texture.clone());
         let kd = Vec3::new(0.9, 0.8, 0.7);
@@ -275,12 +280,7 @@ fn textures_upload_once_and_again_when_they_change() {
     let Some(mut r) = renderer_or_skip("textures_upload_once_and_again_when_they_change") else {
         return;
     };
-    let mut s = Setup::new(
-        Camera::orthographic(1.0, 0.1, 10.0),
-        Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y),
-        32,
-        32,
-    );
+    let mut s = facing_quad_view(32);
     let mesh = s.store.meshes.insert(quad());
     let tex = s.store.textures.insert(test_texture(Sampler::default()));
     let slot = TextureSlot {
@@ -345,12 +345,7 @@ fn the_metallic_roughness_map_changes_the_brdf_per_pixel() {
         },
     };
     let size = 128;
-    let mut s = Setup::new(
-        Camera::orthographic(1.0, 0.1, 10.0),
-        Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y),
-        size,
-        size,
-    );
+    let mut s = facing_quad_view(size);
     let mesh = s.store.meshes.insert(quad());
     let tex = s.store.textures.insert(map.clone());
     let mut material = Material::metallic_roughness(Vec3::new(0.95, 0.7, 0.3), 1.0, 1.0);
@@ -427,12 +422,7 @@ fn the_emissive_map_is_applied_per_pixel_in_every_pass() {
         Shading::Gouraud,
         Shading::Phong,
     ] {
-        let mut s = Setup::new(
-            Camera::orthographic(1.0, 0.1, 10.0),
-            Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y),
-            size,
-            size,
-        );
+        let mut s = facing_quad_view(size);
         let mesh = s.store.meshes.insert(quad());
         let tex = s.store.textures.insert(texture.clone());
         let mut material = Material::emissive(emission);

@@ -88,15 +88,17 @@ fn facing(it: &Interaction) -> (Vec3, Vec3) {
 /// without shadows. This is how non-ray-traced entities look in reflections and with
 /// `--backend cpu`, so both agree with the raster image.
 pub fn raster_equivalent(scene: &TraceScene, inst: &Instance, it: &Interaction, eye: Vec3) -> Vec3 {
-    // The metallic-roughness map at the hit (the GPU reads it at the vertex in Gouraud and at
-    // the centroid in flat shading; at the hit is what those converge to on fine meshes).
+    // The material with its maps read at the hit (the GPU reads the metallic-roughness map at
+    // the vertex in Gouraud and at the centroid in flat shading; at the hit is what those
+    // converge to on fine meshes).
     let m = &inst.material_at(it);
     let lights = &scene.lights;
     let flip = if it.front { 1.0 } else { -1.0 };
     // The base colour is multiplied in per pixel in every lit pass, as the GPU does it: the
     // flat and Gouraud passes interpolate the two parts of the lighting (what the base colour
-    // multiplies and the rest), and the texture is read at the pixel's own uv.
-    let base = inst.base_color_at(it);
+    // multiplies and the rest), and the texture is read at the pixel's own uv: `m.kd`, which
+    // `material_at` read there.
+    let base = m.kd;
     let split = match inst.shading {
         Shading::Unlit => return sanitize(m.emission + m.ka * lights.ambient),
         Shading::Flat => {

@@ -719,6 +719,23 @@ fn path_traced_gltf_spheres_match_appendix_b() {
     }
 }
 
+/// A unit quad in the z = 0 plane facing +z, uv (0, 0) at its top-left corner (−0.5, 0.5).
+fn facing_quad() -> Mesh {
+    let mut quad = Mesh::plane(1.0, 1.0, 1);
+    for p in &mut quad.positions {
+        *p = Vec3::new(p.x, -p.z, 0.0);
+    }
+    for n in &mut quad.normals {
+        *n = Vec3::Z;
+    }
+    quad.uvs = quad
+        .positions
+        .iter()
+        .map(|p| glam::Vec2::new(p.x + 0.5, 0.5 - p.y))
+        .collect();
+    quad
+}
+
 /// The base-colour texture in both tracers: a quad facing the camera, lit straight on, shows
 /// `kd · texture(uv) · E/π`, with the texture read bilinearly at the hit's interpolated uv.
 #[test]
@@ -740,18 +757,7 @@ fn the_tracers_map_the_base_colour_texture() {
             ..Sampler::default()
         },
     };
-    let mut quad = Mesh::plane(1.0, 1.0, 1);
-    for p in &mut quad.positions {
-        *p = Vec3::new(p.x, -p.z, 0.0);
-    }
-    for n in &mut quad.normals {
-        *n = Vec3::Z;
-    }
-    quad.uvs = quad
-        .positions
-        .iter()
-        .map(|p| glam::Vec2::new(p.x + 0.5, 0.5 - p.y))
-        .collect();
+    let quad = facing_quad();
     for shading in [Shading::RayTraced, Shading::Phong] {
         let mut world = hecs::World::new();
         let mut store = AssetStore::new();
@@ -831,18 +837,7 @@ fn whitted_applies_the_metallic_roughness_map() {
             mipmaps: false,
         },
     };
-    let mut quad = Mesh::plane(1.0, 1.0, 1);
-    for p in &mut quad.positions {
-        *p = Vec3::new(p.x, -p.z, 0.0);
-    }
-    for n in &mut quad.normals {
-        *n = Vec3::Z;
-    }
-    quad.uvs = quad
-        .positions
-        .iter()
-        .map(|p| glam::Vec2::new(p.x + 0.5, 0.5 - p.y))
-        .collect();
+    let quad = facing_quad();
     let mut world = hecs::World::new();
     let mut store = AssetStore::new();
     let mesh = store.meshes.insert(quad);

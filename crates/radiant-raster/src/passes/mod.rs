@@ -170,7 +170,9 @@ impl Layouts {
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Uniform,
                         has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(96),
+                        min_binding_size: wgpu::BufferSize::new(
+                            (crate::maps::UNIFORM_WORDS * 4) as u64,
+                        ),
                     },
                     count: None,
                 },
