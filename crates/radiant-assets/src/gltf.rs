@@ -536,7 +536,9 @@ pub fn compute_tangents(mesh: &Mesh) -> Vec<glam::Vec4> {
             } else {
                 t
             };
-            let w = if nrm.cross(t).dot(bit[i]) < 0.0 {
+            // glTF's v runs down the image and a normal map's +y up it (the convention of
+            // MikkTSpace on glTF's flipped v): the bitangent `n × t · w` points along −∂p/∂v.
+            let w = if nrm.cross(t).dot(bit[i]) > 0.0 {
                 -1.0
             } else {
                 1.0

@@ -39,8 +39,8 @@ use std::path::{Path, PathBuf};
 
 use glam::{Quat, Vec3};
 use radiant_scene::{
-    Brdf, Camera, DirectionalLight, Falloff, LightKind, Material, Mesh, MetallicRoughness,
-    PointLight, Projection, Shading, SpotLight, Transform,
+    Brdf, Camera, DirectionalLight, Falloff, LightKind, Material, MaterialMaps, Mesh,
+    MetallicRoughness, PointLight, Projection, Shading, SpotLight, Transform,
 };
 
 use crate::gltf::{GltfError, GltfFile, read_uri};
@@ -327,8 +327,10 @@ impl Model {
                     &mut warnings,
                 )?,
                 normal: texture_ref(
-                    m.normal_texture()
-                        .map(|n| (n.texture(), n.tex_coord(), None)),
+                    m.normal_texture().map(|n| {
+                        let t = json_transform(n.extension_value("KHR_texture_transform"));
+                        (n.texture(), n.tex_coord(), t)
+                    }),
                     false,
                     jp.clone(),
                     &file,
@@ -336,8 +338,10 @@ impl Model {
                     &mut warnings,
                 )?,
                 occlusion: texture_ref(
-                    m.occlusion_texture()
-                        .map(|n| (n.texture(), n.tex_coord(), None)),
+                    m.occlusion_texture().map(|n| {
+                        let t = json_transform(n.extension_value("KHR_texture_transform"));
+                        (n.texture(), n.tex_coord(), t)
+                    }),
                     false,
                     jp.clone(),
                     &file,
@@ -390,8 +394,14 @@ impl Model {
                 kt: Vec3::splat(transmission),
                 ior,
                 // Texture indices become handles when the asset server stores the model
-                // (`ModelMaterial::textures` keeps them until then).
-                maps: Default::default(),
+                // (`ModelMaterial::textures` keeps them until then); the factors are kept.
+                maps: MaterialMaps {
+                    normal_scale: m.normal_texture().map_or(1.0, |n| n.scale()),
+                    occlusion_strength: m
+                        .occlusion_texture()
+                        .map_or(1.0, |o| o.strength().clamp(0.0, 1.0)),
+                    ..Default::default()
+                },
                 ..Material::default()
             };
             let shading = if m.unlit() {
@@ -575,6 +585,31 @@ impl Model {
 }
 
 type TexInfo<'a> = (gltf::Texture<'a>, u32, Option<([f32; 2], f32, [f32; 2])>);
+
+/// `KHR_texture_transform` from its JSON, for the normal and occlusion textures (whose
+/// `gltf` crate types do not parse it): offset, rotation and scale, each defaulted as the
+/// extension says.
+fn json_transform(v: Option<&gltf::json::Value>) -> Option<([f32; 2], f32, [f32; 2])> {
+    let v = v?;
+    let pair = |key: &str, default: [f32; 2]| {
+        v.get(key)
+            .and_then(|a| a.as_array())
+            .and_then(|a| Some([a.first()?.as_f64()? as f32, a.get(1)?.as_f64()? as f32]))
+            .filter(|p| p.iter().all(|x| x.is_finite()))
+            .unwrap_or(default)
+    };
+    let rotation = v
+        .get("rotation")
+        .and_then(gltf::json::Value::as_f64)
+        .map(|r| r as f32)
+        .filter(|r| r.is_finite())
+        .unwrap_or(0.0);
+    Some((
+        pair("offset", [0.0, 0.0]),
+        rotation,
+        pair("scale", [1.0, 1.0]),
+    ))
+}
 
 fn info_of(i: Option<gltf::texture::Info<'_>>) -> Option<TexInfo<'_>> {
     i.map(|i| {

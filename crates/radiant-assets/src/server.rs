@@ -632,7 +632,7 @@ impl AssetServer {
                 let mut materials = Vec::new();
                 for (i, m) in model.materials.iter().enumerate() {
                     let material = Material {
-                        maps: maps_of(&m.textures, &textures),
+                        maps: maps_of(&m.textures, &textures, m.material.maps),
                         ..m.material
                     };
                     materials.push(match parts.materials.get(i) {
@@ -775,8 +775,13 @@ impl AssetServer {
 }
 
 /// A model material's texture references as slots naming the stored textures (`handles`, in
-/// the model's texture order). A reference to a texture that is not there is left out.
-fn maps_of(refs: &MaterialTextures, handles: &[Handle<Texture>]) -> MaterialMaps {
+/// the model's texture order), with the factors of `imported`. A reference to a texture that
+/// is not there is left out.
+fn maps_of(
+    refs: &MaterialTextures,
+    handles: &[Handle<Texture>],
+    imported: MaterialMaps,
+) -> MaterialMaps {
     let slot = |r: &Option<TextureRef>| {
         let r = r.as_ref()?;
         Some(TextureSlot {
@@ -798,6 +803,7 @@ fn maps_of(refs: &MaterialTextures, handles: &[Handle<Texture>]) -> MaterialMaps
         normal: slot(&refs.normal),
         occlusion: slot(&refs.occlusion),
         emissive: slot(&refs.emissive),
+        ..imported
     }
 }
 

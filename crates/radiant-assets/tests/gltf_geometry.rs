@@ -82,3 +82,38 @@ fn no_invalid_file_panics() {
         "{panics} panics (caught or not) while reading invalid files"
     );
 }
+
+/// The tangents radiant computes for a mesh without them follow the convention of the ones
+/// the sample's author exported (MikkTSpace on glTF's v, which runs down the image): on
+/// NormalTangentMirrorTest, which has its own tangents and mirrored UVs, the computed
+/// handedness agrees with the file's almost everywhere, and the tangents point the same way.
+#[test]
+fn computed_tangents_agree_with_the_exported_ones() {
+    let Some(root) = testdata("computed_tangents_agree_with_the_exported_ones") else {
+        return;
+    };
+    let file = root.join("NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf");
+    let model = radiant_assets::Model::load(&file, None).unwrap_or_else(|e| panic!("{e}"));
+    let (mut same_w, mut same_dir, mut total) = (0usize, 0usize, 0usize);
+    let mut mirrored = 0usize;
+    for p in model.meshes.iter().flatten() {
+        let given = p.mesh.tangents.as_ref().expect("the file has tangents");
+        let computed = radiant_assets::gltf::compute_tangents(&p.mesh);
+        for (g, c) in given.iter().zip(&computed) {
+            total += 1;
+            same_w += (g.w.signum() == c.w.signum()) as usize;
+            same_dir += (g.truncate().dot(c.truncate()) > 0.5) as usize;
+            mirrored += (g.w < 0.0) as usize;
+        }
+    }
+    let w_share = same_w as f32 / total as f32;
+    let dir_share = same_dir as f32 / total as f32;
+    println!(
+        "NormalTangentMirrorTest: {total} vertices ({mirrored} mirrored), computed handedness agrees on {:.1} %, direction on {:.1} %",
+        100.0 * w_share,
+        100.0 * dir_share
+    );
+    assert!(mirrored > 0, "the file mirrors some UVs");
+    assert!(w_share > 0.98, "{w_share}");
+    assert!(dir_share > 0.95, "{dir_share}");
+}

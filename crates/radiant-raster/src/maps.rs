@@ -1,7 +1,8 @@
 //! Textures on the GPU: each texture uploaded once with its full mip chain (made on the CPU
 //! in linear light), one sampler per glTF sampler (trilinear, and anisotropic where the
-//! adapter can), and one bind group per pair of base-colour and metallic-roughness slots,
-//! shared by every material that names the same textures and transforms.
+//! adapter can), and one bind group per set of map slots (base colour, metallic-roughness,
+//! normal, occlusion, emissive), shared by every material that names the same textures,
+//! transforms and factors.
 //!
 //! A missing map binds a white 1×1 texture with the identity transform (white multiplies
 //! nothing away), so every pass samples unconditionally and an untextured material renders as
@@ -53,46 +54,71 @@ impl SlotKey {
     }
 }
 
-/// `f32` words of the `Maps` uniform: two `vec4` rows for each of the three maps.
-pub(crate) const UNIFORM_WORDS: usize = 24;
+/// `f32` words of the `Maps` uniform: two `vec4` rows for each of the five maps, then the
+/// factors (`vec4`).
+pub(crate) const UNIFORM_WORDS: usize = 8 * SLOTS + 4;
 
-/// What a draw's group 1 holds: its material's base-colour, metallic-roughness and emissive
-/// maps.
+/// How many maps a draw binds.
+const SLOTS: usize = 5;
+
+/// What a draw's group 1 holds: its material's maps, in the order of `Maps` in `frame.wgsl`
+/// (base colour, metallic-roughness, normal, occlusion, emissive), and the normal map's scale
+/// and occlusion map's strength by their bits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub(crate) struct MapsKey {
-    base_color: Option<SlotKey>,
-    metallic_roughness: Option<SlotKey>,
-    emissive: Option<SlotKey>,
+    slots: [Option<SlotKey>; SLOTS],
+    factors: [u32; 2],
 }
+
+/// Where each slot's texture and sampler are bound in group 1.
+const BINDINGS: [(u32, u32); SLOTS] = [(1, 2), (3, 4), (7, 8), (9, 10), (5, 6)];
 
 impl MapsKey {
     /// The key of a material's maps, if it has any the passes sample.
     pub(crate) fn of(material: &Material) -> Option<Self> {
+        let m = &material.maps;
+        let slots = [
+            m.base_color,
+            m.metallic_roughness,
+            m.normal,
+            m.occlusion,
+            m.emissive,
+        ]
+        .map(SlotKey::of);
         let key = MapsKey {
-            base_color: SlotKey::of(material.maps.base_color),
-            metallic_roughness: SlotKey::of(material.maps.metallic_roughness),
-            emissive: SlotKey::of(material.maps.emissive),
+            slots,
+            factors: [m.normal_scale.to_bits(), m.occlusion_strength.to_bits()],
         };
-        key.slots().iter().any(Option::is_some).then_some(key)
-    }
-
-    fn slots(&self) -> [Option<SlotKey>; 3] {
-        [self.base_color, self.metallic_roughness, self.emissive]
+        key.slots.iter().any(Option::is_some).then_some(key)
     }
 
     /// The textures it names.
     pub(crate) fn textures(&self) -> impl Iterator<Item = Handle<Texture>> {
-        self.slots().into_iter().flatten().map(|s| s.texture)
+        self.slots.into_iter().flatten().map(|s| s.texture)
     }
 
-    /// The uniform `Maps` in `frame.wgsl`: each slot's two rows, the identity where absent.
+    /// The uniform `Maps` in `frame.wgsl`: each slot's two rows, the identity where absent,
+    /// then the factors.
     fn uniform(&self) -> [f32; UNIFORM_WORDS] {
         let mut u = [0.0; UNIFORM_WORDS];
-        for (i, s) in self.slots().into_iter().enumerate() {
+        for (i, s) in self.slots.into_iter().enumerate() {
             u[8 * i..8 * i + 8].copy_from_slice(&s.map_or(IDENTITY, |s| s.rows()));
         }
+        let [scale, strength] = self.factors.map(f32::from_bits);
+        let has_normal_map = if self.slots[2].is_some() { 1.0 } else { 0.0 };
+        u[8 * SLOTS..].copy_from_slice(&[scale, strength, has_normal_map, 0.0]);
         u
     }
+}
+
+/// The uniform of a draw without maps.
+fn default_uniform() -> [f32; UNIFORM_WORDS] {
+    let mut u = [0.0; UNIFORM_WORDS];
+    for i in 0..SLOTS {
+        u[8 * i..8 * i + 8].copy_from_slice(&IDENTITY);
+    }
+    u[8 * SLOTS..].copy_from_slice(&[1.0, 1.0, 0.0, 0.0]);
+    u
 }
 
 struct GpuTexture {
@@ -131,8 +157,12 @@ impl MapsCache {
         let (white, _) = upload(device, queue, &white);
         let anisotropy = if anisotropic { 16 } else { 1 };
         let sampler = make_sampler(device, Sampler::default(), anisotropy);
-        let identity = [IDENTITY, IDENTITY, IDENTITY].concat();
-        let default_group = bind_group((device, queue), layout, [(&white, &sampler); 3], &identity);
+        let default_group = bind_group(
+            (device, queue),
+            layout,
+            [(&white, &sampler); SLOTS],
+            &default_uniform(),
+        );
         Self {
             textures: HashMap::new(),
             samplers: HashMap::from([(Sampler::default(), sampler)]),
@@ -193,14 +223,14 @@ impl MapsCache {
                     Some(t) => (t.view.clone(), t.sampler),
                     None => (self.white.clone(), Sampler::default()),
                 };
-                let views = key.slots().map(slot);
+                let views = key.slots.map(slot);
                 let samplers = views
                     .each_ref()
                     .map(|(_, s)| self.sampler(device, *s).clone());
                 let group = bind_group(
                     (device, queue),
                     layout,
-                    [0, 1, 2].map(|i| (&views[i].0, &samplers[i])),
+                    std::array::from_fn(|i| (&views[i].0, &samplers[i])),
                     &key.uniform(),
                 );
                 self.groups.insert(key, (generations, group));
@@ -264,7 +294,7 @@ const IDENTITY: [f32; 8] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
 fn bind_group(
     (device, queue): (&wgpu::Device, &wgpu::Queue),
     layout: &wgpu::BindGroupLayout,
-    maps: [(&wgpu::TextureView, &wgpu::Sampler); 3],
+    maps: [(&wgpu::TextureView, &wgpu::Sampler); SLOTS],
     uniform_words: &[f32],
 ) -> wgpu::BindGroup {
     let uniform = device.create_buffer(&wgpu::BufferDescriptor {
@@ -274,44 +304,24 @@ fn bind_group(
         mapped_at_creation: false,
     });
     queue.write_buffer(&uniform, 0, bytemuck::cast_slice(uniform_words));
-    let [
-        (base_view, base_sampler),
-        (mr_view, mr_sampler),
-        (emissive_view, emissive_sampler),
-    ] = maps;
+    let mut entries = vec![wgpu::BindGroupEntry {
+        binding: 0,
+        resource: uniform.as_entire_binding(),
+    }];
+    for ((view, sampler), (texture_binding, sampler_binding)) in maps.into_iter().zip(BINDINGS) {
+        entries.push(wgpu::BindGroupEntry {
+            binding: texture_binding,
+            resource: wgpu::BindingResource::TextureView(view),
+        });
+        entries.push(wgpu::BindGroupEntry {
+            binding: sampler_binding,
+            resource: wgpu::BindingResource::Sampler(sampler),
+        });
+    }
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("radiant maps"),
         layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::TextureView(base_view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: wgpu::BindingResource::Sampler(base_sampler),
-            },
-            wgpu::BindGroupEntry {
-                binding: 3,
-                resource: wgpu::BindingResource::TextureView(mr_view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 4,
-                resource: wgpu::BindingResource::Sampler(mr_sampler),
-            },
-            wgpu::BindGroupEntry {
-                binding: 5,
-                resource: wgpu::BindingResource::TextureView(emissive_view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 6,
-                resource: wgpu::BindingResource::Sampler(emissive_sampler),
-            },
-        ],
+        entries: &entries,
     })
 }
 

@@ -452,3 +452,123 @@ fn the_emissive_map_is_applied_per_pixel_in_every_pass() {
         assert!(st.mean < 0.01 && st.p99 < 0.03, "{shading:?}: {st}");
     }
 }
+
+/// The normal map in the Phong pass: a quad whose left half's map leans the normal towards
+/// +x, lit from +x, shows `shade()` at the mapped normal (`normal_mapped`, the Rust twin),
+/// with the tangent's handedness and the map's scale. The occlusion map scales the ambient
+/// term in every lit pass: per pixel in Phong, at the vertices in Gouraud and at the centroid
+/// in flat shading (here a uniform map, where the three agree).
+#[test]
+fn normal_and_occlusion_maps_match_the_rust_twin() {
+    let Some(mut r) = renderer_or_skip("normal_and_occlusion_maps_match_the_rust_twin") else {
+        return;
+    };
+    use glam::Vec4;
+    use radiant_scene::{AmbientLight, collect_lights};
+    use radiant_shading::{Surface, normal_mapped, shade};
+    let nearest = Sampler {
+        wrap_u: Wrap::ClampToEdge,
+        wrap_v: Wrap::ClampToEdge,
+        mag: Filter::Nearest,
+        min: Filter::Nearest,
+        mipmaps: false,
+    };
+    // Multiples of 1/255, which the 8-bit upload keeps exactly.
+    let normals = Texture {
+        width: 2,
+        height: 1,
+        texels: vec![
+            [204.0 / 255.0, 77.0 / 255.0, 230.0 / 255.0, 1.0],
+            [128.0 / 255.0, 128.0 / 255.0, 1.0, 1.0],
+        ],
+        color_space: ColorSpace::Linear,
+        sampler: nearest,
+    };
+    let occlusion = Texture {
+        width: 1,
+        height: 1,
+        texels: vec![[51.0 / 255.0, 0.0, 0.0, 1.0]],
+        color_space: ColorSpace::Linear,
+        sampler: nearest,
+    };
+    let size = 96;
+    for (shading, handedness) in [
+        (Shading::Phong, 1.0),
+        (Shading::Phong, -1.0),
+        (Shading::Gouraud, 1.0),
+        (Shading::Flat, 1.0),
+    ] {
+        let tangent = Vec4::new(1.0, 0.0, 0.0, handedness);
+        let mut s = facing_quad_view(size);
+        let mut mesh = quad();
+        mesh.tangents = Some(vec![tangent; mesh.positions.len()]);
+        let mesh = s.store.meshes.insert(mesh);
+        let slot = |texture| {
+            Some(TextureSlot {
+                texture,
+                uv_set: 0,
+                transform: UvTransform::default(),
+            })
+        };
+        let mut material = Material::metallic_roughness(Vec3::new(0.8, 0.7, 0.6), 0.0, 0.6);
+        material.maps.normal = slot(s.store.textures.insert(normals.clone()));
+        material.maps.occlusion = slot(s.store.textures.insert(occlusion.clone()));
+        material.maps.normal_scale = 0.7;
+        material.maps.occlusion_strength = 0.8;
+        let mat = s.store.materials.insert(material);
+        s.world.spawn((Transform::IDENTITY, mesh, mat, shading));
+        s.world.spawn((DirectionalLight::new(
+            Vec3::splat(3.0),
+            Vec3::new(-0.6, 0.1, -1.0),
+        ),));
+        s.world.spawn((AmbientLight {
+            radiance: Vec3::splat(0.6),
+        },));
+        let (img, _) = s.render(&mut r, &RenderSettings::default());
+        let lights = collect_lights(&s.world);
+        let (mut errors, mut halves) = (Vec::new(), [0.0f32; 2]);
+        for y in 0..size {
+            for x in 0..size {
+                let (o, d) = s.ray(x, y);
+                let p = o + d * (-o.z / d.z);
+                if p.x.abs() > 0.45 || p.y.abs() > 0.45 || p.x.abs() < 0.03 {
+                    continue;
+                }
+                let uv = [p.x + 0.5, 0.5 - p.y];
+                let n = if shading == Shading::Phong {
+                    normal_mapped(Vec3::Z, tangent, normals.sample(uv), 0.7)
+                } else {
+                    // Flat and Gouraud evaluate the BRDF per face or vertex, with the
+                    // geometric or vertex normal: the normal map is a per-pixel detail.
+                    Vec3::Z
+                };
+                let m = material.with_occlusion_texel(occlusion.sample(uv));
+                let want = shade(
+                    &Surface {
+                        position: p,
+                        normal: n,
+                    },
+                    p + Vec3::Z * 1e6,
+                    &m,
+                    m.lobe,
+                    &lights,
+                );
+                let got = rgb(&img, x, y);
+                errors.push(((got - want).abs() / want.max(Vec3::splat(0.01))).max_element());
+                halves[(p.x > 0.0) as usize] += got.x;
+            }
+        }
+        let st = error_stats(&mut errors);
+        println!(
+            "{shading:?}, handedness {handedness}: normal and occlusion maps vs the Rust twin, relative error {st}"
+        );
+        assert!(st.count > 5_000);
+        assert!(st.mean < 0.01 && st.p99 < 0.03, "{shading:?}: {st}");
+        if shading == Shading::Phong && handedness > 0.0 {
+            assert!(
+                halves[0] > 1.1 * halves[1],
+                "the leaning half is not brighter: {halves:?}"
+            );
+        }
+    }
+}

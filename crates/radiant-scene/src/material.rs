@@ -121,10 +121,14 @@ pub struct Material {
     pub ior: f32,
     /// Normalised or classic reflection model.
     pub normalization: Normalization,
+    /// The fraction of the ambient light that reaches the surface, in `[0, 1]`: it scales the
+    /// ambient term only. 1 (all of it) unless set; a material's occlusion map sets it per
+    /// point ([`with_occlusion_texel`](Self::with_occlusion_texel)).
+    pub occlusion: f32,
     /// The textures the material reads, by handle, recorded from glTF. Every pass samples the
     /// base-colour map (it multiplies `kd`), the metallic-roughness map (metalness and
-    /// roughness) and the emissive map (`emission`); normal and occlusion maps are not applied
-    /// yet.
+    /// roughness), the occlusion map (`occlusion`) and the emissive map (`emission`); the
+    /// passes that evaluate the BRDF per pixel, and the tracers, apply the normal map.
     pub maps: crate::texture::MaterialMaps,
 }
 
@@ -142,6 +146,7 @@ impl Default for Material {
             kt: Vec3::ZERO,
             ior: 1.5,
             normalization: Normalization::Normalized,
+            occlusion: 1.0,
             maps: Default::default(),
         }
     }
@@ -237,6 +242,17 @@ impl Material {
         m
     }
 
+    /// The material with an occlusion texel applied: glTF's red channel, weighted by the
+    /// maps' `occlusion_strength`, `occlusion = 1 + strength · (r − 1)`.
+    pub fn with_occlusion_texel(self, texel: [f32; 4]) -> Self {
+        let r = texel[0].clamp(0.0, 1.0);
+        let strength = self.maps.occlusion_strength.clamp(0.0, 1.0);
+        Self {
+            occlusion: self.occlusion * (1.0 + strength * (r - 1.0)),
+            ..self
+        }
+    }
+
     /// The same material with the specular lobe `lobe`.
     pub fn with_lobe(self, lobe: Lobe) -> Self {
         Self { lobe, ..self }
@@ -314,6 +330,23 @@ impl Material {
         }
         if !(self.ior > 0.0 && self.ior.is_finite()) {
             return Err(MaterialError::Ior(self.ior));
+        }
+        for (field, v) in [
+            ("occlusion", self.occlusion),
+            ("occlusion_strength", self.maps.occlusion_strength),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(MaterialError::OutOfUnit {
+                    field,
+                    value: v.to_string(),
+                });
+            }
+        }
+        if !self.maps.normal_scale.is_finite() {
+            return Err(MaterialError::NotFinite {
+                field: "normal_scale",
+                value: self.maps.normal_scale.to_string(),
+            });
         }
         if let Brdf::MetallicRoughness(p) = &self.brdf {
             p.validate()?;

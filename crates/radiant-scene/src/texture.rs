@@ -340,8 +340,9 @@ pub struct TextureSlot {
     pub transform: UvTransform,
 }
 
-/// The textures a material may read, by what they mean (glTF's set).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// The textures a material may read, by what they mean (glTF's set), with the two factors
+/// glTF gives its normal and occlusion maps.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MaterialMaps {
     /// Base colour (sRGB-encoded, stored linear): multiplies `kd`.
     pub base_color: Option<TextureSlot>,
@@ -353,6 +354,26 @@ pub struct MaterialMaps {
     pub occlusion: Option<TextureSlot>,
     /// Emission (sRGB-encoded, stored linear): multiplies `emission`.
     pub emissive: Option<TextureSlot>,
+    /// glTF's `normalTexture.scale`: the tangent-space normal's x and y are multiplied by it
+    /// (1 by default).
+    pub normal_scale: f32,
+    /// glTF's `occlusionTexture.strength`: the ambient light is scaled by
+    /// `1 + strength · (occlusion − 1)` (1 by default).
+    pub occlusion_strength: f32,
+}
+
+impl Default for MaterialMaps {
+    fn default() -> Self {
+        Self {
+            base_color: None,
+            metallic_roughness: None,
+            normal: None,
+            occlusion: None,
+            emissive: None,
+            normal_scale: 1.0,
+            occlusion_strength: 1.0,
+        }
+    }
 }
 
 impl MaterialMaps {

@@ -172,8 +172,17 @@ pub fn ambient_response(material: &Material, n: Vec3, v: Vec3) -> Vec3 {
 }
 
 /// [`ambient_response`] as an affine function of the base colour `kd` (see [`BaseSplit`]):
-/// an empirical material's `ka` does not depend on it.
+/// an empirical material's `ka` does not depend on it. Both are scaled by the material's
+/// `occlusion`, the fraction of the environment that reaches the point.
 pub fn ambient_split(material: &Material, n: Vec3, v: Vec3) -> BaseSplit {
+    let open = ambient_split_unoccluded(material, n, v);
+    BaseSplit {
+        scale: open.scale * material.occlusion,
+        offset: open.offset * material.occlusion,
+    }
+}
+
+fn ambient_split_unoccluded(material: &Material, n: Vec3, v: Vec3) -> BaseSplit {
     match GltfBrdf::of(material) {
         Some(g) => {
             let (a, b, c) = AmbientTable::get().lookup(n.dot(v).clamp(0.0, 1.0), g.alpha);

@@ -94,7 +94,7 @@ pub const MATERIAL_LAYOUT: [(&str, usize); 14] = [
     ("ks", 8),
     ("lobe", 11),
     ("emission", 12),
-    ("pad1", 15),
+    ("occlusion", 15),
     ("f0", 16),
     ("brdf", 19),
     ("metallic", 20),
@@ -116,6 +116,7 @@ pub fn pack_material(m: &Material) -> [f32; MATERIAL_WORDS] {
     w[8..11].copy_from_slice(&m.ks.to_array());
     w[11] = f32::from_bits(lobe_id(m.lobe));
     w[12..15].copy_from_slice(&m.emission.to_array());
+    w[15] = m.occlusion;
     w[19] = f32::from_bits(brdf_id(&m.brdf));
     if let Some(g) = GltfBrdf::of(m) {
         w[16..19].copy_from_slice(&g.f0.to_array());

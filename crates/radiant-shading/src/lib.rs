@@ -17,6 +17,9 @@
 //!   `f`, `sample_f` and `pdf` together (pbrt-v4's `BxDF` interface), Whitted's
 //!   [specular split](Bsdf::specular_split) and the textbook light loop. Every integrator
 //!   goes through it; [`sampling`] has the direction samplers it uses.
+//! - **Maps**: [`normal_mapped`] applies a tangent-space normal map to a shading normal;
+//!   [`Material::with_occlusion_texel`](radiant_scene::Material::with_occlusion_texel)
+//!   scales the ambient term, which [`ambient_split`] honours.
 //! - **Ambient light** ([`ambient_response`]): a uniform environment of radiance `La`, to
 //!   which an empirical material responds with its `ka` and a metallic-roughness one with its
 //!   exact directional albedo ([`AmbientTable`], the split-sum table).
@@ -60,6 +63,7 @@ mod bsdf;
 mod gpu;
 mod light;
 pub mod metallic_roughness;
+mod normal_map;
 mod optics;
 pub mod sampling;
 mod shade;
@@ -75,5 +79,6 @@ pub use gpu::{
 };
 pub use light::{Incident, MIN_DISTANCE, falloff, incident, range_window, safe_pow, spot_factor};
 pub use metallic_roughness::{BaseSplit, GltfBrdf};
+pub use normal_map::normal_mapped;
 pub use optics::{fresnel_dielectric, fresnel_schlick, reflect, refract, schlick_f0};
 pub use shade::{Surface, sanitize, shade, shade_split, unit_or_zero};

@@ -45,7 +45,9 @@ struct RdMaterial {
     // RD_LOBE_PHONG or RD_LOBE_BLINN: the lobe `shininess` applies to.
     lobe: u32,
     emission: vec3<f32>,
-    pad1: f32,
+    // The fraction of the ambient light that reaches the surface (Material::occlusion); an
+    // occlusion map replaces it per pixel (rd_with_occlusion).
+    occlusion: f32,
     // The metallic-roughness BRDF's dielectric Fresnel reflectance at normal incidence.
     f0: vec3<f32>,
     // RD_BRDF_EMPIRICAL (kd, ks, shininess, lobe) or RD_BRDF_GLTF (base colour kd and below).
@@ -187,6 +189,34 @@ fn rd_with_metallic_roughness(m_in: RdMaterial, texel: vec4<f32>) -> RdMaterial 
     m.roughness = r;
     m.alpha = max(r * r, RD_MIN_ALPHA);
     return m;
+}
+
+// The twin of Material::with_occlusion_texel, `strength` being the maps' occlusion_strength.
+fn rd_with_occlusion(m_in: RdMaterial, texel: vec4<f32>, strength: f32) -> RdMaterial {
+    var m = m_in;
+    let s = clamp(strength, 0.0, 1.0);
+    m.occlusion = m.occlusion * (1.0 + s * (clamp(texel.r, 0.0, 1.0) - 1.0));
+    return m;
+}
+
+// The twin of normal_mapped: unit n perturbed by a tangent-space normal-map texel (glTF's
+// convention, x and y times `scale`), n itself without a usable tangent.
+fn rd_normal_mapped(n: vec3<f32>, tangent: vec4<f32>, texel: vec4<f32>, scale: f32) -> vec3<f32> {
+    let given = tangent.xyz;
+    let t = given - n * dot(n, given);
+    let len2 = dot(t, t);
+    if (!(len2 > 1e-8 * dot(given, given)) || len2 > RD_FLT_MAX) {
+        return n;
+    }
+    let tu = t * inverseSqrt(len2);
+    let b = cross(n, tu) * select(1.0, -1.0, tangent.w < 0.0);
+    let local = vec3<f32>((2.0 * texel.xy - 1.0) * scale, 2.0 * texel.z - 1.0);
+    let mapped = tu * local.x + b * local.y + n * local.z;
+    let m2 = dot(mapped, mapped);
+    if (!(m2 > 0.0) || m2 > RD_FLT_MAX) {
+        return n;
+    }
+    return mapped * inverseSqrt(m2);
 }
 
 // The twin of BaseSplit: a value affine in the base colour kd, kd * scale + offset.

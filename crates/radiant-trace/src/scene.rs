@@ -69,6 +69,10 @@ pub struct Instance {
     pub metallic_roughness: Option<(Arc<Texture>, UvTransform)>,
     /// Its material's emissive texture, if it has one.
     pub emissive: Option<(Arc<Texture>, UvTransform)>,
+    /// Its material's normal map, if it has one ([`TraceScene::interaction`] applies it).
+    pub normal: Option<(Arc<Texture>, UvTransform)>,
+    /// Its material's occlusion map, if it has one.
+    pub occlusion: Option<(Arc<Texture>, UvTransform)>,
     /// Its shading model.
     pub shading: Shading,
 }
@@ -99,19 +103,31 @@ impl Instance {
 
     /// The material at a hit: its own, with the base colour of
     /// [`base_color_at`](Self::base_color_at), the emission of
-    /// [`emission_at`](Self::emission_at) and its metallic-roughness texel applied.
+    /// [`emission_at`](Self::emission_at) and its metallic-roughness and occlusion texels
+    /// applied.
     pub fn material_at(&self, it: &Interaction) -> Material {
-        let m = Material {
+        let mut m = Material {
             kd: self.base_color_at(it),
             emission: self.emission_at(it.uv),
             ..self.material
         };
-        match (&self.metallic_roughness, it.uv) {
-            (Some((texture, transform)), Some(uv)) => {
-                m.with_metallic_roughness_texel(texture.sample(transform.apply(uv.to_array())))
-            }
-            _ => m,
+        if let Some(texel) = texel_at(&self.metallic_roughness, it.uv) {
+            m = m.with_metallic_roughness_texel(texel);
         }
+        if let Some(texel) = texel_at(&self.occlusion, it.uv) {
+            m = m.with_occlusion_texel(texel);
+        }
+        m
+    }
+}
+
+/// A map's texel at `uv` (bilinear, level 0), where there are both.
+fn texel_at(map: &Option<(Arc<Texture>, UvTransform)>, uv: Option<Vec2>) -> Option<[f32; 4]> {
+    match (map, uv) {
+        (Some((texture, transform)), Some(uv)) => {
+            Some(texture.sample(transform.apply(uv.to_array())))
+        }
+        _ => None,
     }
 }
 
@@ -242,8 +258,9 @@ struct InstanceInputs {
     /// The transform's bits (so a NaN never compares equal to itself and is always redone).
     to_world: [u32; 12],
     material: Material,
-    /// The base-colour, metallic-roughness and emissive textures' handles and generations.
-    maps: [Option<(Handle<Texture>, u64)>; 3],
+    /// The base-colour, metallic-roughness, emissive, normal and occlusion textures' handles
+    /// and generations.
+    maps: [Option<(Handle<Texture>, u64)>; 5],
     shading: Shading,
     geometry: GeometryInputs,
 }
@@ -370,6 +387,8 @@ impl SceneCache {
                     slot(material.maps.base_color),
                     slot(material.maps.metallic_roughness),
                     slot(material.maps.emissive),
+                    slot(material.maps.normal),
+                    slot(material.maps.occlusion),
                 ],
                 shading,
                 geometry,
@@ -476,6 +495,8 @@ impl SceneCache {
         let base_color = texture(inputs.maps[0], inputs.material.maps.base_color);
         let metallic_roughness = texture(inputs.maps[1], inputs.material.maps.metallic_roughness);
         let emissive = texture(inputs.maps[2], inputs.material.maps.emissive);
+        let normal = texture(inputs.maps[3], inputs.material.maps.normal);
+        let occlusion = texture(inputs.maps[4], inputs.material.maps.occlusion);
         let instance = Instance {
             entity,
             geometry,
@@ -487,6 +508,8 @@ impl SceneCache {
             base_color,
             metallic_roughness,
             emissive,
+            normal,
+            occlusion,
             shading: inputs.shading,
         };
         let b = world_bounds(&instance);
@@ -787,6 +810,17 @@ impl TraceScene {
             }
             _ => None,
         };
+        // The normal map bends the shading normal (kept on the front side of the surface, as
+        // the interpolated one is).
+        if let (Some(texel), Some(t)) = (texel_at(&inst.normal, uv), tangent) {
+            let mapped =
+                radiant_shading::normal_mapped(ns, t, texel, inst.material.maps.normal_scale);
+            ns = if mapped.dot(ng) < 0.0 {
+                (mapped - ng * (1.0001 * mapped.dot(ng))).normalize_or(ng)
+            } else {
+                mapped
+            };
+        }
         Interaction {
             p: ErrPoint { p, err },
             ng,

@@ -941,3 +941,134 @@ fn light_sampling_sees_the_emissive_map_a_ray_sees() {
         assert!(seen != Vec3::splat(3.0), "the texture changes the emission");
     }
 }
+
+/// A two-texel normal map for [`facing_quad`]: the left half leans its normal towards +x
+/// (by about 35° at scale 1), the right half is flat. Texels are multiples of 1/255, which an
+/// 8-bit texture holds exactly.
+fn leaning_normal_map() -> radiant_scene::Texture {
+    use radiant_scene::{ColorSpace, Filter, Sampler, Texture, Wrap};
+    Texture {
+        width: 2,
+        height: 1,
+        texels: vec![
+            [204.0 / 255.0, 128.0 / 255.0, 230.0 / 255.0, 1.0],
+            [128.0 / 255.0, 128.0 / 255.0, 1.0, 1.0],
+        ],
+        color_space: ColorSpace::Linear,
+        sampler: Sampler {
+            wrap_u: Wrap::ClampToEdge,
+            wrap_v: Wrap::ClampToEdge,
+            mag: Filter::Nearest,
+            min: Filter::Nearest,
+            mipmaps: false,
+        },
+    }
+}
+
+/// Normal and occlusion maps in the tracers. Whitted (ray-traced and Phong entities) shows
+/// `shade()` at the mapped normal, with the ambient term scaled by
+/// `1 + strength·(occlusion − 1)`; the path tracer, without ambient light, shows the direct
+/// light at the mapped normal (it finds ambient occlusion itself, so the map is not applied
+/// there).
+#[test]
+fn the_tracers_apply_normal_and_occlusion_maps() {
+    use radiant_scene::{ColorSpace, Sampler, Texture, TextureSlot, UvTransform, collect_lights};
+    use radiant_shading::{Surface, normal_mapped, shade};
+    let normals = leaning_normal_map();
+    let occlusion = Texture {
+        width: 1,
+        height: 1,
+        texels: vec![[0.25, 0.0, 0.0, 1.0]],
+        color_space: ColorSpace::Linear,
+        sampler: Sampler::default(),
+    };
+    let mut quad = facing_quad();
+    quad.tangents = Some(vec![
+        glam::Vec4::new(1.0, 0.0, 0.0, 1.0);
+        quad.positions.len()
+    ]);
+    let tangent = glam::Vec4::new(1.0, 0.0, 0.0, 1.0);
+    let light_dir = Vec3::new(-0.6, 0.0, -1.0).normalize();
+    for (shading, ambient) in [
+        (Shading::RayTraced, 0.0),
+        (Shading::RayTraced, 0.5),
+        (Shading::Phong, 0.5),
+    ] {
+        let mut world = hecs::World::new();
+        let mut store = AssetStore::new();
+        let mesh = store.meshes.insert(quad.clone());
+        let slot = |texture| {
+            Some(TextureSlot {
+                texture,
+                uv_set: 0,
+                transform: UvTransform::default(),
+            })
+        };
+        let mut material = Material::diffuse(Vec3::new(0.8, 0.7, 0.6));
+        material.ka = Vec3::splat(0.4);
+        material.maps.normal = slot(store.textures.insert(normals.clone()));
+        material.maps.occlusion = slot(store.textures.insert(occlusion.clone()));
+        material.maps.normal_scale = 0.8;
+        material.maps.occlusion_strength = 0.6;
+        let m = store.materials.insert(material);
+        world.spawn((Transform::IDENTITY, mesh, m, shading));
+        world.spawn((DirectionalLight::new(Vec3::splat(3.0), light_dir),));
+        world.spawn((AmbientLight {
+            radiance: Vec3::splat(ambient),
+        },));
+        let scene = scene_of(&mut world, &store);
+        let lights = collect_lights(&world);
+        let size = 32;
+        let v = View {
+            camera: Camera::orthographic(1.0, 0.1, 10.0),
+            transform: GlobalTransform(
+                Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y).to_affine(),
+            ),
+            width: size,
+            height: size,
+        };
+        let settings = TraceSettings {
+            spp: 16,
+            max_depth: 2,
+            seed: 3,
+            ..Default::default()
+        };
+        let (whitted, _) = render_whitted(&scene, &v, &settings, Region::full(size, size), false);
+        let path = (ambient == 0.0).then(|| render_path(&scene, &v, &settings, |_, _| {}).0);
+        let (mut worst_w, mut worst_p, mut halves) = (0.0f32, 0.0f32, [0.0f32; 2]);
+        for y in 2..size - 2 {
+            for x in 2..size - 2 {
+                let r = v.ray(x as f32 + 0.5, y as f32 + 0.5);
+                let p = r.o + r.d * (-r.o.z / r.d.z);
+                if p.x.abs() < 0.05 {
+                    continue;
+                }
+                let uv = [p.x + 0.5, 0.5 - p.y];
+                let n = normal_mapped(Vec3::Z, tangent, normals.sample(uv), 0.8);
+                let m = material.with_occlusion_texel(occlusion.sample(uv));
+                let s = Surface {
+                    position: p,
+                    normal: n,
+                };
+                let want = shade(&s, p + Vec3::Z * 1e6, &m, m.lobe, &lights);
+                let i = (y * size + x) as usize;
+                let w = whitted[i].expect("the quad covers the pixel");
+                worst_w = worst_w.max(((w - want).abs() / want).max_element());
+                if let Some(path) = &path {
+                    worst_p = worst_p.max(((path[i] - want).abs() / want).max_element());
+                }
+                halves[(p.x > 0.0) as usize] += w.x;
+            }
+        }
+        println!(
+            "{shading:?}, ambient {ambient}: normal and occlusion maps, Whitted worst relative error {worst_w:.2e}, path {worst_p:.2e}"
+        );
+        assert!(worst_w < 1e-3, "{shading:?}: Whitted is off by {worst_w}");
+        assert!(
+            worst_p < 1e-3,
+            "{shading:?}: the path tracer is off by {worst_p}"
+        );
+        // The light comes from +x: the left half, whose normal leans that way, is brighter.
+        assert!(halves[0] > 1.1 * halves[1], "{halves:?}");
+    }
+}

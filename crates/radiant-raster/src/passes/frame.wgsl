@@ -33,16 +33,24 @@ struct Frame {
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<RdLight>;
 @group(0) @binding(2) var<storage, read> materials: array<RdMaterial>;
-// Group 1: the draw's base-colour and metallic-roughness maps, their samplers and their
-// KHR_texture_transforms (a white 1x1 texture and the identity for a missing map).
+// Group 1: the draw's maps (base colour, metallic-roughness, normal, occlusion, emissive),
+// their samplers and their KHR_texture_transforms (a white 1x1 texture and the identity for
+// a missing map; a missing normal map is not sampled).
 struct Maps {
     // uv' = (dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z).
     base_r0: vec4<f32>,
     base_r1: vec4<f32>,
     mr_r0: vec4<f32>,
     mr_r1: vec4<f32>,
+    normal_r0: vec4<f32>,
+    normal_r1: vec4<f32>,
+    occlusion_r0: vec4<f32>,
+    occlusion_r1: vec4<f32>,
     emissive_r0: vec4<f32>,
     emissive_r1: vec4<f32>,
+    // x: the normal map's scale; y: the occlusion map's strength; z: 1 if there is a normal
+    // map.
+    factors: vec4<f32>,
 }
 @group(1) @binding(0) var<uniform> maps: Maps;
 @group(1) @binding(1) var base_color_texture: texture_2d<f32>;
@@ -51,6 +59,22 @@ struct Maps {
 @group(1) @binding(4) var metallic_roughness_sampler: sampler;
 @group(1) @binding(5) var emissive_texture: texture_2d<f32>;
 @group(1) @binding(6) var emissive_sampler: sampler;
+@group(1) @binding(7) var normal_texture: texture_2d<f32>;
+@group(1) @binding(8) var normal_sampler: sampler;
+@group(1) @binding(9) var occlusion_texture: texture_2d<f32>;
+@group(1) @binding(10) var occlusion_sampler: sampler;
+
+// The shading normal n (unit) with the draw's normal map applied at uv, for the per-pixel
+// pass; n itself without a normal map or a tangent.
+fn normal_at(n: vec3<f32>, tangent: vec4<f32>, uv: vec2<f32>) -> vec3<f32> {
+    // Sampled before the branch: textureSample needs uniform control flow.
+    let t = transformed(maps.normal_r0, maps.normal_r1, uv);
+    let texel = textureSample(normal_texture, normal_sampler, t);
+    if (maps.factors.z == 0.0 || dot(n, n) == 0.0) {
+        return n;
+    }
+    return rd_normal_mapped(n, tangent, texel, maps.factors.x);
+}
 
 // The material's emission times its emissive texture at uv (linear, as the base colour).
 fn emission_at(m: RdMaterial, uv: vec2<f32>) -> vec3<f32> {
@@ -68,18 +92,22 @@ fn base_color_at(uv: vec2<f32>) -> vec3<f32> {
     return textureSample(base_color_texture, base_color_sampler, t).rgb;
 }
 
-// The material at uv with its metallic-roughness map applied, sampled with derivatives (the
-// fragment stage).
+// The material at uv with its metallic-roughness and occlusion maps applied, sampled with
+// derivatives (the fragment stage).
 fn material_at(m: RdMaterial, uv: vec2<f32>) -> RdMaterial {
     let t = transformed(maps.mr_r0, maps.mr_r1, uv);
-    return rd_with_metallic_roughness(m, textureSample(metallic_roughness_texture, metallic_roughness_sampler, t));
+    let o = transformed(maps.occlusion_r0, maps.occlusion_r1, uv);
+    let mr = rd_with_metallic_roughness(m, textureSample(metallic_roughness_texture, metallic_roughness_sampler, t));
+    return rd_with_occlusion(mr, textureSample(occlusion_texture, occlusion_sampler, o), maps.factors.y);
 }
 
-// The same from the map's finest level, for the passes that evaluate the BRDF per vertex or
+// The same from the maps' finest level, for the passes that evaluate the BRDF per vertex or
 // per face (and, as the tracers do, with no footprint to filter over).
 fn material_at_level0(m: RdMaterial, uv: vec2<f32>) -> RdMaterial {
     let t = transformed(maps.mr_r0, maps.mr_r1, uv);
-    return rd_with_metallic_roughness(m, textureSampleLevel(metallic_roughness_texture, metallic_roughness_sampler, t, 0.0));
+    let o = transformed(maps.occlusion_r0, maps.occlusion_r1, uv);
+    let mr = rd_with_metallic_roughness(m, textureSampleLevel(metallic_roughness_texture, metallic_roughness_sampler, t, 0.0));
+    return rd_with_occlusion(mr, textureSampleLevel(occlusion_texture, occlusion_sampler, o, 0.0), maps.factors.y);
 }
 
 // radiant-shading's AmbientTable::words, uploaded once.
@@ -105,12 +133,14 @@ fn ambient_lookup(mu: f32, alpha: f32) -> vec3<f32> {
 
 // The twin of radiant-shading's ambient_split: ka, or the glTF BRDF's directional albedo,
 // for a material of family `brdf`, as an affine function of the base colour.
+// Both scaled by the material's occlusion.
 fn ambient_split(m: RdMaterial, brdf: u32, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
     if (brdf != RD_BRDF_GLTF) {
-        return RdSplit(vec3<f32>(0.0), m.ka);
+        return RdSplit(vec3<f32>(0.0), m.ka * m.occlusion);
     }
     let t = ambient_lookup(clamp(dot(n, v), 0.0, 1.0), m.alpha);
-    return rd_gltf_albedo_split(m, t.x, t.y, t.z);
+    let s = rd_gltf_albedo_split(m, t.x, t.y, t.z);
+    return RdSplit(s.scale * m.occlusion, s.offset * m.occlusion);
 }
 
 struct InstanceIn {

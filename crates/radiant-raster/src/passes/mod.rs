@@ -182,6 +182,11 @@ impl Layouts {
                 sampler(4, vf),
                 texture(5, fragment),
                 sampler(6, fragment),
+                texture(7, fragment),
+                sampler(8, fragment),
+                // Occlusion scales the ambient term, evaluated per vertex in Gouraud shading.
+                texture(9, vf),
+                sampler(10, vf),
             ],
         });
         Self {

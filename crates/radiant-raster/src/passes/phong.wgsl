@@ -1,4 +1,4 @@
-// Phong: the normal is interpolated and renormalised, and the BRDF (with the material's lobe) is evaluated per fragment, with the base colour times its texture.
+// Phong: the normal is interpolated and renormalised (and the normal map applied), and the BRDF (with the material's lobe) is evaluated per fragment, with the base colour times its texture.
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -6,6 +6,8 @@ struct VsOut {
     @location(1) normal: vec3<f32>,
     @location(2) @interpolate(flat) material: u32,
     @location(3) uv: vec2<f32>,
+    // The world tangent, handedness in w (flipped by a mirroring transform).
+    @location(4) tangent: vec4<f32>,
 }
 
 @vertex
@@ -17,12 +19,14 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     out.normal = normal_matrix(inst) * vertex.normal;
     out.material = inst.info.x;
     out.uv = surface.uv;
+    let w = select(surface.tangent.w, -surface.tangent.w, inst.info.y != 0u);
+    out.tangent = vec4<f32>((model_matrix(inst) * vec4<f32>(surface.tangent.xyz, 0.0)).xyz, w);
     return out;
 }
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
-    let n = rd_normalize_or_zero(in.normal);
+    let n = normal_at(rd_normalize_or_zero(in.normal), in.tangent, in.uv);
     var m = material_at(materials[in.material], in.uv);
     m.emission = emission_at(m, in.uv);
     let base = m.kd * base_color_at(in.uv);

@@ -820,6 +820,7 @@ impl MaterialDef {
                 NormalizationDef::Normalized => Normalization::Normalized,
                 NormalizationDef::Classic => Normalization::Classic,
             },
+            occlusion: 1.0,
             // Scene files name no textures; glTF materials bring theirs.
             maps: Default::default(),
         })
