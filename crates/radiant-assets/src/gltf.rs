@@ -262,8 +262,9 @@ impl GltfFile {
         Ok(())
     }
 
-    /// Reads one primitive as a mesh (in the primitive's own space). `Ok(None)` for points and
-    /// lines, which are skipped with a warning.
+    /// Reads one primitive as a mesh (in the primitive's own space): triangles, or a line or
+    /// point list ([`Topology`](radiant_scene::Topology)), with strips, fans and loops
+    /// unrolled. `Ok(None)` for a primitive without positions, which glTF says is not drawn.
     pub fn read_primitive(&mut self, mesh: usize, prim: usize) -> Result<Option<Mesh>, GltfError> {
         let jp = format!("meshes[{mesh}].primitives[{prim}]");
         let document = self.document.clone();
@@ -274,14 +275,6 @@ impl GltfFile {
             .ok_or_else(|| self.err(jp.clone(), "no such primitive"))?;
         use gltf::mesh::Mode;
         let mode = p.mode();
-        if matches!(
-            mode,
-            Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip
-        ) {
-            self.warnings
-                .push(format!("{jp}: {mode:?} primitives are not drawn; skipped"));
-            return Ok(None);
-        }
         let Some(pos_acc) = p.get(&gltf::Semantic::Positions) else {
             // glTF allows it, and asks that such a primitive not be drawn.
             self.warnings
@@ -378,7 +371,23 @@ impl GltfFile {
                 format!("index {bad} is past the last of {n} vertices"),
             ));
         }
+        use radiant_scene::Topology;
+        let topology = match mode {
+            Mode::Points => Topology::Points,
+            Mode::Lines | Mode::LineLoop | Mode::LineStrip => Topology::Lines,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => Topology::Triangles,
+        };
         let indices = match mode {
+            Mode::Points => raw.clone(),
+            Mode::Lines => raw[..raw.len() / 2 * 2].to_vec(),
+            Mode::LineStrip => raw.windows(2).flatten().copied().collect(),
+            Mode::LineLoop => {
+                let mut out: Vec<u32> = raw.windows(2).flatten().copied().collect();
+                if raw.len() > 2 {
+                    out.extend([raw[raw.len() - 1], raw[0]]);
+                }
+                out
+            }
             Mode::Triangles => raw[..raw.len() / 3 * 3].to_vec(),
             Mode::TriangleStrip => {
                 let mut out = Vec::new();
@@ -399,7 +408,6 @@ impl GltfFile {
                 }
                 out
             }
-            _ => unreachable!("points and lines returned above"),
         };
         if let Some(v) = positions.iter().position(|p| !p.is_finite()) {
             return Err(self.err(
@@ -415,7 +423,13 @@ impl GltfFile {
                 .unwrap_or_default(),
             tangents: None,
             indices,
+            topology,
         };
+        if topology != Topology::Triangles {
+            // Lines and points have no surface: they are drawn unlit, and need no normals.
+            mesh.normals = vec![Vec3::ZERO; n as usize];
+            return Ok(Some(mesh));
+        }
         match normals {
             Some(nr)
                 if nr.len() == n as usize
@@ -837,7 +851,10 @@ pub fn load_flattened(path: &Path, scene: Option<usize>) -> Result<(Mesh, Vec<St
     let prims = file.scene_primitives(scene)?;
     let mut merged = Mesh::default();
     for (mesh, prim, world) in prims {
-        let Some(m) = file.read_primitive(mesh, prim)? else {
+        let Some(m) = file
+            .read_primitive(mesh, prim)?
+            .filter(|m| m.topology == radiant_scene::Topology::Triangles)
+        else {
             continue;
         };
         let base = merged.positions.len() as u32;

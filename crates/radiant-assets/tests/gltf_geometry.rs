@@ -117,3 +117,37 @@ fn computed_tangents_agree_with_the_exported_ones() {
     assert!(w_share > 0.98, "{w_share}");
     assert!(dir_share > 0.95, "{dir_share}");
 }
+
+/// Points and lines import as point and line lists: strips and loops unrolled into segments
+/// (a loop of n vertices has n segments, a strip n − 1), with zero normals and no triangles.
+#[test]
+fn points_and_lines_import_as_lists() {
+    let Some(root) = testdata("points_and_lines_import_as_lists") else {
+        return;
+    };
+    use radiant_scene::Topology;
+    let dir = root.join("glTF-Asset-Generator/Mesh_PrimitiveMode");
+    // Modes 0 points, 1 lines, 2 line loop, 3 line strip, without indices.
+    for (file, topology) in [
+        ("Mesh_PrimitiveMode_00.gltf", Topology::Points),
+        ("Mesh_PrimitiveMode_01.gltf", Topology::Lines),
+        ("Mesh_PrimitiveMode_02.gltf", Topology::Lines),
+        ("Mesh_PrimitiveMode_03.gltf", Topology::Lines),
+    ] {
+        let model =
+            radiant_assets::Model::load(&dir.join(file), None).unwrap_or_else(|e| panic!("{e}"));
+        let mesh = &model.meshes[0][0].mesh;
+        assert_eq!(mesh.topology, topology, "{file}");
+        assert_eq!(mesh.triangle_count(), 0, "{file}");
+        mesh.validate().unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert!(mesh.normals.iter().all(|n| *n == glam::Vec3::ZERO));
+        let n = mesh.positions.len();
+        let expected = match file {
+            "Mesh_PrimitiveMode_00.gltf" => n,
+            "Mesh_PrimitiveMode_01.gltf" => n / 2 * 2,
+            "Mesh_PrimitiveMode_02.gltf" => 2 * n,
+            _ => 2 * (n - 1),
+        };
+        assert_eq!(mesh.indices.len(), expected, "{file}: {n} vertices");
+    }
+}

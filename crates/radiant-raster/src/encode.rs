@@ -90,6 +90,7 @@ impl Encoder<'_> {
                         mirrored: draw.key.mirrored,
                         samples: setup.samples,
                         flat_per_pixel: draw.key.flat_per_pixel,
+                        topology: draw.key.topology,
                     },
                 );
                 pass.set_pipeline(pipeline);
@@ -112,7 +113,9 @@ impl Encoder<'_> {
                 ps.draws += 1;
                 ps.per_pixel_draws += draw.key.flat_per_pixel as u32;
                 ps.instances += range.len() as u32;
-                ps.triangles += (gpu.index_count / 3) as u64 * range.len() as u64;
+                if gpu.topology == radiant_scene::Topology::Triangles {
+                    ps.triangles += (gpu.index_count / 3) as u64 * range.len() as u64;
+                }
             }
             drop(pass);
             stats.push(ps);

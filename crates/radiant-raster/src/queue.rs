@@ -4,7 +4,7 @@
 use std::collections::{BTreeMap, HashMap};
 use std::ops::Range;
 
-use radiant_scene::{Handle, Mesh};
+use radiant_scene::{Handle, Mesh, Topology};
 
 use crate::extract::{DrawItem, Hidden, View};
 use crate::layout::InstanceData;
@@ -23,6 +23,8 @@ pub(crate) struct DrawKey {
     pub mirrored: bool,
     /// Flat only: the face colour is computed per covered pixel rather than per corner.
     pub flat_per_pixel: bool,
+    /// Triangles, lines or points (the last two always in the unlit model).
+    pub topology: Topology,
 }
 
 /// One instanced draw: every instance of one mesh with one key.
@@ -114,7 +116,13 @@ pub(crate) fn queue(
         let Some(gpu) = meshes.ready(item.mesh) else {
             continue;
         };
-        let count = counts.entry(item.model).or_default();
+        // Lines and points have no surface to light: they are drawn unlit, in their base
+        // colour, whatever the entity's shading model.
+        let model = match gpu.topology {
+            Topology::Triangles => item.model,
+            Topology::Lines | Topology::Points => RasterModel::Unlit,
+        };
+        let count = counts.entry(model).or_default();
         let sphere = gpu.sphere.transformed(&item.transform.0);
         if !view.frustum.intersects_sphere(sphere.center, sphere.radius) {
             count.culled += 1;
@@ -122,13 +130,14 @@ pub(crate) fn queue(
         }
         count.drawn += 1;
         let key = DrawKey {
-            model: item.model,
-            brdf: item.brdf,
+            model,
+            brdf: model.pipeline_brdf(item.brdf),
             mirrored: item.transform.flips_winding(),
             flat_per_pixel: false,
+            topology: gpu.topology,
         };
         let group = groups.entry((key, item.mesh, item.maps)).or_default();
-        if item.model == RasterModel::Flat {
+        if model == RasterModel::Flat {
             group.pixels += view.pixels_covered(sphere.center, sphere.radius);
         }
         group

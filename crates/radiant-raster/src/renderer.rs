@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use glam::Vec3;
 use hecs::{Entity, World};
-use radiant_scene::{Lobe, RenderAssets, Shading};
+use radiant_scene::{Lobe, RenderAssets, Shading, Topology};
 
 use crate::context::GpuContext;
 use crate::encode::{Encoder, TargetSetup};
@@ -172,6 +172,7 @@ impl Renderer {
                                 mirrored,
                                 samples,
                                 flat_per_pixel,
+                                topology: Topology::Triangles,
                             };
                             self.pipelines.get(&self.ctx.device, &self.layouts, key);
                         }

@@ -100,6 +100,8 @@ pub(crate) struct GpuMesh {
     pub vertex_bytes: u64,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
+    /// Triangles, lines or points.
+    pub topology: radiant_scene::Topology,
     pub sphere: BoundingSphere,
     /// The flat pass's view of the mesh: vertices and indices as storage buffers.
     pub storage_group: wgpu::BindGroup,
@@ -227,6 +229,7 @@ pub(crate) fn upload_mesh(
             vertex_bytes: vertex_bytes.len() as u64,
             indices,
             index_count: mesh.indices.len() as u32,
+            topology: mesh.topology,
             sphere: mesh.bounding_sphere(),
             storage_group,
         }),

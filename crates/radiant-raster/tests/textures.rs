@@ -572,3 +572,54 @@ fn normal_and_occlusion_maps_match_the_rust_twin() {
         }
     }
 }
+
+/// Lines and points have no surface to light: whatever the entity's shading model, they are
+/// drawn unlit in their base colour plus emission. A horizontal line across the view and a
+/// point show exactly `kd`, and nothing else is drawn.
+#[test]
+fn lines_and_points_show_their_base_colour() {
+    let Some(mut r) = renderer_or_skip("lines_and_points_show_their_base_colour") else {
+        return;
+    };
+    use radiant_scene::Topology;
+    let size = 64;
+    let kd = Vec3::new(0.2, 0.6, 0.9);
+    for (topology, positions) in [
+        (
+            Topology::Lines,
+            vec![Vec3::new(-0.4, 0.013, 0.0), Vec3::new(0.4, 0.013, 0.0)],
+        ),
+        (Topology::Points, vec![Vec3::new(0.0078, 0.0078, 0.0)]),
+    ] {
+        let mut s = facing_quad_view(size);
+        let n = positions.len();
+        let mesh = s.store.meshes.insert(Mesh {
+            normals: vec![Vec3::ZERO; n],
+            indices: (0..n as u32).collect(),
+            positions,
+            topology,
+            ..Mesh::default()
+        });
+        let mat = s.store.materials.insert(Material::diffuse(kd));
+        s.world
+            .spawn((Transform::IDENTITY, mesh, mat, Shading::Phong));
+        let (img, stats) = s.render(&mut r, &RenderSettings::default());
+        let lit: Vec<Vec3> = (0..size * size)
+            .map(|i| rgb(&img, i % size, i / size))
+            .filter(|c| c.max_element() > 0.0)
+            .collect();
+        let expected = match topology {
+            Topology::Lines => 40..=60,
+            _ => 1..=4,
+        };
+        assert!(
+            expected.contains(&lit.len()),
+            "{topology:?}: {} pixels drawn",
+            lit.len()
+        );
+        for c in &lit {
+            assert!((*c - kd).abs().max_element() < 2e-3, "{topology:?}: {c}");
+        }
+        assert_eq!(stats.triangles(), 0, "{topology:?}");
+    }
+}

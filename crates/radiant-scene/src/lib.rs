@@ -64,7 +64,7 @@ pub use light::{
 };
 pub use material::{Brdf, Lobe, Material, MaterialError, MetallicRoughness, Normalization};
 pub use mesh::{
-    Aabb, BoundingSphere, Mesh, MeshError, MeshReport, NormalWeighting, Shape,
+    Aabb, BoundingSphere, Mesh, MeshError, MeshReport, NormalWeighting, Shape, Topology,
     compute_vertex_normals,
 };
 pub use scene_file::{

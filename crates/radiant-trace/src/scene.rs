@@ -443,7 +443,7 @@ impl SceneCache {
 
     /// A new instance of `entity` from `inputs`, building its mesh's BLAS if that mesh is new
     /// or changed. `None` if it cannot be traced: a degenerate or non-finite transform, or a
-    /// mesh that is missing or fails validation.
+    /// mesh that is missing, fails validation, or is a line or point list.
     fn instance(
         &mut self,
         entity: Entity,
@@ -465,7 +465,10 @@ impl SceneCache {
                     Some((g, geom)) if *g == generation => geom.clone(),
                     _ => {
                         let mesh = assets.meshes().get(h)?;
-                        let geom = mesh.validate().is_ok().then(|| {
+                        // Lines and points have no surface for a ray to hit.
+                        let traceable = mesh.topology == radiant_scene::Topology::Triangles
+                            && mesh.validate().is_ok();
+                        let geom = traceable.then(|| {
                             stats.blas_builds += 1;
                             Arc::new(MeshGeometry {
                                 blas: TriangleBlas::new(mesh),

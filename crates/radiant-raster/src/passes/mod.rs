@@ -11,7 +11,7 @@ mod unlit;
 
 use std::collections::HashMap;
 
-use radiant_scene::{Brdf, Lobe, Material, Shading};
+use radiant_scene::{Brdf, Lobe, Material, Shading, Topology};
 
 /// The WGSL shared by every pass: bindings, instance input, the light loop.
 const FRAME_WGSL: &str = include_str!("frame.wgsl");
@@ -253,6 +253,8 @@ pub(crate) struct PipelineKey {
     pub samples: u32,
     /// Flat only: compute the face colour in the fragment stage (see `flat.wgsl`).
     pub flat_per_pixel: bool,
+    /// Triangles, or the lines and points the unlit pass draws in their base colour.
+    pub topology: Topology,
 }
 
 /// Pipelines, created the first time a key is drawn, and kept.
@@ -297,6 +299,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         mirrored,
         samples,
         flat_per_pixel,
+        topology,
     } = key;
     // The BRDF is a pipeline constant in both stages: Gouraud and flat shade per vertex.
     let (brdf_id, lobe_id) = brdf.constants();
@@ -304,14 +307,22 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
     if model == RasterModel::Flat {
         constants.push(("FLAT_PER_PIXEL", flat_per_pixel as u32 as f64));
     }
+    if model == RasterModel::Unlit {
+        constants.push(("STROKES", (topology != Topology::Triangles) as u32 as f64));
+    }
     let compilation_options = wgpu::PipelineCompilationOptions {
         constants: &constants,
         ..Default::default()
     };
     let source = shader_source(model);
     let label = format!(
-        "radiant {model:?} {brdf:?}{}",
-        if flat_per_pixel { " per pixel" } else { "" }
+        "radiant {model:?} {brdf:?}{}{}",
+        if flat_per_pixel { " per pixel" } else { "" },
+        match topology {
+            Topology::Triangles => "",
+            Topology::Lines => " lines",
+            Topology::Points => " points",
+        }
     );
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(&label),
@@ -368,13 +379,18 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
             buffers: &buffers,
         },
         primitive: wgpu::PrimitiveState {
-            topology: wgpu::PrimitiveTopology::TriangleList,
+            topology: match topology {
+                Topology::Triangles => wgpu::PrimitiveTopology::TriangleList,
+                Topology::Lines => wgpu::PrimitiveTopology::LineList,
+                Topology::Points => wgpu::PrimitiveTopology::PointList,
+            },
             front_face: if mirrored {
                 wgpu::FrontFace::Cw
             } else {
                 wgpu::FrontFace::Ccw
             },
-            cull_mode: Some(wgpu::Face::Back),
+            // Lines and points have no faces to cull.
+            cull_mode: (topology == Topology::Triangles).then_some(wgpu::Face::Back),
             ..Default::default()
         },
         depth_stencil: Some(wgpu::DepthStencilState {

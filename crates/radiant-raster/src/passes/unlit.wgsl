@@ -1,4 +1,8 @@
-// Unlit: emission (times its emissive texture) and ka·La only.
+// Unlit: emission (times its emissive texture) and ka·La only. Lines and points (STROKES),
+// which have no surface to light, show their base colour (kd times its texture) plus the
+// emission instead, as three.js draws glTF's lines and points.
+
+override STROKES: bool = false;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -19,5 +23,9 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
     var m = materials[in.material];
     m.emission = emission_at(m, in.uv);
+    let base = m.kd * base_color_at(in.uv);
+    if (STROKES) {
+        return to_target(rd_finish(base + m.emission));
+    }
     return to_target(rd_finish(rd_shade_base(m, frame.ambient)));
 }

@@ -1,8 +1,11 @@
 //! Triangle meshes: the [`Mesh`] asset, its validation, bounds, procedural generators and
 //! vertex-normal computation.
 //!
-//! A mesh is an indexed triangle list with counter-clockwise front faces (as in glTF). Every
-//! vertex has a position and a normal; UVs and tangents are optional. Meshes reach entities
+//! A mesh is an indexed triangle list with counter-clockwise front faces (as in glTF), or,
+//! with a [`Topology`] of lines or points, an indexed line or point list (glTF's other
+//! primitive modes, which have no surface: the raster passes draw them unlit, in their base
+//! colour, and the tracers leave them out). Every vertex has a position and a normal (zero
+//! for lines and points); UVs and tangents are optional. Meshes reach entities
 //! through [`Handle<Mesh>`](crate::Handle) components that point into an
 //! [`Assets<Mesh>`](crate::Assets) store.
 
@@ -17,7 +20,31 @@ pub use shapes::{MAX_ICOSPHERE_LEVEL, MAX_SEGMENTS, Shape};
 use glam::{Vec2, Vec3, Vec4};
 use thiserror::Error;
 
-/// An indexed triangle mesh.
+/// How a mesh's indices assemble into primitives: glTF's primitive `mode`, with strips, fans
+/// and loops unrolled into lists.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Topology {
+    /// Three indices per triangle (the default).
+    #[default]
+    Triangles,
+    /// Two indices per line segment.
+    Lines,
+    /// One index per point.
+    Points,
+}
+
+impl Topology {
+    /// Indices per primitive.
+    pub fn arity(self) -> usize {
+        match self {
+            Topology::Triangles => 3,
+            Topology::Lines => 2,
+            Topology::Points => 1,
+        }
+    }
+}
+
+/// An indexed triangle mesh, or line or point list (see [`Topology`]).
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Mesh {
     /// Vertex positions, in the entity's local space.
@@ -29,8 +56,11 @@ pub struct Mesh {
     pub uvs: Vec<Vec2>,
     /// Tangents (xyz, with the bitangent sign in w), one per position, if present.
     pub tangents: Option<Vec<Vec4>>,
-    /// Three indices per triangle, counter-clockwise seen from the front.
+    /// Three indices per triangle, counter-clockwise seen from the front (or two per line, one
+    /// per point, as `topology` says).
     pub indices: Vec<u32>,
+    /// How the indices assemble into primitives.
+    pub topology: Topology,
 }
 
 /// What is wrong with a mesh that cannot be rendered. See [`Mesh::validate`].
@@ -47,6 +77,9 @@ pub enum MeshError {
     /// The index count is not a multiple of three.
     #[error("{0} indices is not a whole number of triangles")]
     PartialTriangle(usize),
+    /// A line list's index count is odd.
+    #[error("{0} indices is not a whole number of line segments")]
+    PartialLine(usize),
     /// An index points past the last vertex.
     #[error(
         "triangle {triangle} uses vertex {index}, but the mesh has only {vertex_count} vertices"
@@ -124,14 +157,24 @@ impl Mesh {
         mesh
     }
 
-    /// The number of triangles.
+    /// The number of triangles (0 for lines and points).
     pub fn triangle_count(&self) -> usize {
-        self.indices.len() / 3
+        self.triangle_indices().len() / 3
     }
 
-    /// The three vertex indices of every triangle.
+    /// The three vertex indices of every triangle (none for lines and points).
     pub fn triangles(&self) -> impl Iterator<Item = [u32; 3]> + '_ {
-        self.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]])
+        self.triangle_indices()
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+    }
+
+    /// The indices, if they are triangles; empty for lines and points.
+    pub fn triangle_indices(&self) -> &[u32] {
+        match self.topology {
+            Topology::Triangles => &self.indices,
+            Topology::Lines | Topology::Points => &[],
+        }
     }
 
     /// Replaces the normals with ones computed from the faces. See [`compute_vertex_normals`].
@@ -160,8 +203,19 @@ impl Mesh {
                 indices: self.indices.len(),
             });
         }
-        if !self.indices.len().is_multiple_of(3) {
-            return Err(MeshError::PartialTriangle(self.indices.len()));
+        if !self.indices.len().is_multiple_of(self.topology.arity()) {
+            return Err(match self.topology {
+                Topology::Lines => MeshError::PartialLine(self.indices.len()),
+                _ => MeshError::PartialTriangle(self.indices.len()),
+            });
+        }
+        if let Some(&index) = self.indices.iter().find(|&&i| i as usize >= n) {
+            let at = self.indices.iter().position(|&i| i == index).unwrap_or(0);
+            return Err(MeshError::IndexOutOfRange {
+                triangle: at / self.topology.arity(),
+                index,
+                vertex_count: n,
+            });
         }
         let lengths = [
             ("normal", self.normals.len(), false),
