@@ -736,6 +736,18 @@ fn facing_quad() -> Mesh {
     quad
 }
 
+/// An orthographic view, 1 high, looking down −z at [`facing_quad`] from z = 2.
+fn facing_quad_view(size: u32) -> View {
+    View {
+        camera: Camera::orthographic(1.0, 0.1, 10.0),
+        transform: GlobalTransform(
+            Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y).to_affine(),
+        ),
+        width: size,
+        height: size,
+    }
+}
+
 /// The base-colour texture in both tracers: a quad facing the camera, lit straight on, shows
 /// `kd · texture(uv) · E/π`, with the texture read bilinearly at the hit's interpolated uv.
 #[test]
@@ -775,14 +787,7 @@ fn the_tracers_map_the_base_colour_texture() {
         world.spawn((DirectionalLight::new(Vec3::splat(3.0), Vec3::NEG_Z),));
         let scene = scene_of(&mut world, &store);
         let size = 32;
-        let v = View {
-            camera: Camera::orthographic(1.0, 0.1, 10.0),
-            transform: GlobalTransform(
-                Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y).to_affine(),
-            ),
-            width: size,
-            height: size,
-        };
+        let v = facing_quad_view(size);
         let settings = TraceSettings {
             spp: 64,
             max_depth: 2,
@@ -1019,14 +1024,7 @@ fn the_tracers_apply_normal_and_occlusion_maps() {
         let scene = scene_of(&mut world, &store);
         let lights = collect_lights(&world);
         let size = 32;
-        let v = View {
-            camera: Camera::orthographic(1.0, 0.1, 10.0),
-            transform: GlobalTransform(
-                Transform::looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y).to_affine(),
-            ),
-            width: size,
-            height: size,
-        };
+        let v = facing_quad_view(size);
         let settings = TraceSettings {
             spp: 16,
             max_depth: 2,

@@ -85,7 +85,7 @@ pub enum MeshError {
         "triangle {triangle} uses vertex {index}, but the mesh has only {vertex_count} vertices"
     )]
     IndexOutOfRange {
-        /// The triangle's number.
+        /// The number of the triangle (or, for lines and points, the segment or point).
         triangle: usize,
         /// The offending index.
         index: u32,
@@ -209,11 +209,10 @@ impl Mesh {
                 _ => MeshError::PartialTriangle(self.indices.len()),
             });
         }
-        if let Some(&index) = self.indices.iter().find(|&&i| i as usize >= n) {
-            let at = self.indices.iter().position(|&i| i == index).unwrap_or(0);
+        if let Some(at) = self.indices.iter().position(|&i| i as usize >= n) {
             return Err(MeshError::IndexOutOfRange {
                 triangle: at / self.topology.arity(),
-                index,
+                index: self.indices[at],
                 vertex_count: n,
             });
         }
@@ -254,16 +253,8 @@ impl Mesh {
                 .count(),
             ..MeshReport::default()
         };
+        // Every index is in range (checked above).
         for (triangle, [a, b, c]) in self.triangles().enumerate() {
-            for index in [a, b, c] {
-                if index as usize >= n {
-                    return Err(MeshError::IndexOutOfRange {
-                        triangle,
-                        index,
-                        vertex_count: n,
-                    });
-                }
-            }
             let p = |i: u32| self.positions[i as usize];
             if a == b || b == c || a == c || is_degenerate(p(a), p(b), p(c)) {
                 report.degenerate_triangles += 1;
