@@ -101,8 +101,6 @@ pub struct ModelMaterial {
     pub shading: Shading,
     /// Its textures.
     pub textures: MaterialTextures,
-    /// glTF's `doubleSided`.
-    pub double_sided: bool,
 }
 
 /// One drawable part of a mesh.
@@ -393,6 +391,7 @@ impl Model {
                 emission,
                 kt: Vec3::splat(transmission),
                 ior,
+                double_sided: m.double_sided(),
                 // Texture indices become handles when the asset server stores the model
                 // (`ModelMaterial::textures` keeps them until then); the factors are kept.
                 maps: MaterialMaps {
@@ -425,7 +424,6 @@ impl Model {
                 material,
                 shading,
                 textures,
-                double_sided: m.double_sided(),
             });
         }
 

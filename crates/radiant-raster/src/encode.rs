@@ -91,6 +91,7 @@ impl Encoder<'_> {
                         samples: setup.samples,
                         flat_per_pixel: draw.key.flat_per_pixel,
                         topology: draw.key.topology,
+                        double_sided: draw.key.double_sided,
                     },
                 );
                 pass.set_pipeline(pipeline);

@@ -108,8 +108,10 @@ pub(crate) struct DrawItem {
     pub brdf: PipelineBrdf,
     /// Its index in the material buffer.
     pub material: u32,
-    /// Its material's base-colour texture, if any.
+    /// Its material's maps, if any.
     pub maps: Option<MapsKey>,
+    /// Its material is drawn from both sides.
+    pub double_sided: bool,
     pub transform: GlobalTransform,
 }
 
@@ -212,6 +214,7 @@ pub(crate) fn extract(
             brdf: model.pipeline_brdf(brdf),
             material: index,
             maps,
+            double_sided: m.double_sided,
             transform: global.copied().unwrap_or_default(),
         });
     }

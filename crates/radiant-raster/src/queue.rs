@@ -25,6 +25,8 @@ pub(crate) struct DrawKey {
     pub flat_per_pixel: bool,
     /// Triangles, lines or points (the last two always in the unlit model).
     pub topology: Topology,
+    /// Not culled, and lit from behind with the normal reversed.
+    pub double_sided: bool,
 }
 
 /// One instanced draw: every instance of one mesh with one key.
@@ -135,6 +137,7 @@ pub(crate) fn queue(
             mirrored: item.transform.flips_winding(),
             flat_per_pixel: false,
             topology: gpu.topology,
+            double_sided: item.double_sided,
         };
         let group = groups.entry((key, item.mesh, item.maps)).or_default();
         if model == RasterModel::Flat {

@@ -173,6 +173,7 @@ impl Renderer {
                                 samples,
                                 flat_per_pixel,
                                 topology: Topology::Triangles,
+                                double_sided: false,
                             };
                             self.pipelines.get(&self.ctx.device, &self.layouts, key);
                         }

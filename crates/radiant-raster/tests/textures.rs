@@ -623,3 +623,73 @@ fn lines_and_points_show_their_base_colour() {
         assert_eq!(stats.triangles(), 0, "{topology:?}");
     }
 }
+
+/// `doubleSided`: [`quad`] seen from behind, lit from behind. A single-sided material is
+/// culled (nothing is drawn); a double-sided one is drawn in every lit pass and lit as
+/// `shade()` with the normal reversed. From the front both look the same.
+#[test]
+fn double_sided_surfaces_are_drawn_and_lit_from_behind() {
+    let Some(mut r) = renderer_or_skip("double_sided_surfaces_are_drawn_and_lit_from_behind")
+    else {
+        return;
+    };
+    use radiant_scene::collect_lights;
+    use radiant_shading::{Surface, shade};
+    let size = 64;
+    let material = Material::metallic_roughness(Vec3::new(0.7, 0.5, 0.3), 0.0, 0.5);
+    for shading in [Shading::Phong, Shading::Gouraud, Shading::Flat] {
+        for double_sided in [false, true] {
+            let mut s = Setup::new(
+                Camera::orthographic(1.0, 0.1, 10.0),
+                Transform::looking_at(Vec3::new(0.0, 0.0, -2.0), Vec3::ZERO, Vec3::Y),
+                size,
+                size,
+            );
+            let mesh = s.store.meshes.insert(quad());
+            let mat = s.store.materials.insert(Material {
+                double_sided,
+                ..material
+            });
+            s.world.spawn((Transform::IDENTITY, mesh, mat, shading));
+            // Travelling towards +z: it lights the quad's back (−z) side.
+            s.world.spawn((DirectionalLight::new(
+                Vec3::splat(3.0),
+                Vec3::new(0.3, -0.2, 1.0),
+            ),));
+            let (img, _) = s.render(&mut r, &RenderSettings::default());
+            let lights = collect_lights(&s.world);
+            let mut errors = Vec::new();
+            let mut drawn = 0;
+            for y in 0..size {
+                for x in 0..size {
+                    let got = rgb(&img, x, y);
+                    drawn += (got.max_element() > 0.0) as usize;
+                    let (o, d) = s.ray(x, y);
+                    let p = o + d * (-o.z / d.z);
+                    if !double_sided || p.x.abs() > 0.45 || p.y.abs() > 0.45 {
+                        continue;
+                    }
+                    let want = shade(
+                        &Surface {
+                            position: p,
+                            normal: Vec3::NEG_Z,
+                        },
+                        p - Vec3::Z * 1e6,
+                        &material,
+                        material.lobe,
+                        &lights,
+                    );
+                    errors.push(((got - want).abs() / want.max(Vec3::splat(0.01))).max_element());
+                }
+            }
+            if !double_sided {
+                assert_eq!(drawn, 0, "{shading:?}: a single-sided back face was drawn");
+                continue;
+            }
+            let st = error_stats(&mut errors);
+            println!("{shading:?}: double-sided quad from behind vs shade() with −n: {st}");
+            assert!(st.count > 2_000, "{shading:?}: {} pixels", st.count);
+            assert!(st.mean < 0.01 && st.p99 < 0.03, "{shading:?}: {st}");
+        }
+    }
+}

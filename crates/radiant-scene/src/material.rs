@@ -125,6 +125,11 @@ pub struct Material {
     /// ambient term only. 1 (all of it) unless set; a material's occlusion map sets it per
     /// point ([`with_occlusion_texel`](Self::with_occlusion_texel)).
     pub occlusion: f32,
+    /// Whether both sides of the surface are drawn and lit (glTF's `doubleSided`). A
+    /// single-sided surface (the default) is culled from behind in the raster passes; a
+    /// double-sided one is drawn from behind with its normal reversed. The tracers see both
+    /// sides of every surface.
+    pub double_sided: bool,
     /// The textures the material reads, by handle, recorded from glTF. Every pass samples the
     /// base-colour map (it multiplies `kd`), the metallic-roughness map (metalness and
     /// roughness), the occlusion map (`occlusion`) and the emissive map (`emission`); the
@@ -147,6 +152,7 @@ impl Default for Material {
             ior: 1.5,
             normalization: Normalization::Normalized,
             occlusion: 1.0,
+            double_sided: false,
             maps: Default::default(),
         }
     }

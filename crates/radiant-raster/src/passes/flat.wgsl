@@ -59,6 +59,7 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
         n = -n;
     }
     let centroid = (p0 + p1 + p2) / 3.0;
+    n = facing_normal(n, view_vector(centroid));
     var mine = p0;
     if (vi % 3u == 1u) {
         mine = p1;

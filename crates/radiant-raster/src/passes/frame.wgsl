@@ -177,6 +177,19 @@ fn view_vector(p: vec3<f32>) -> vec3<f32> {
 // instead of per fragment.
 override BRDF: u32 = 0u;
 override LOBE: u32 = 0u;
+// Whether the draw's materials are double-sided: not culled, and lit from behind with the
+// normal reversed (glTF's doubleSided).
+override DOUBLE_SIDED: bool = false;
+
+// The normal n of a surface seen along `v` (towards the eye): reversed where a double-sided
+// surface is seen from behind, for the passes that have no front_facing (per vertex, per
+// face).
+fn facing_normal(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    if (DOUBLE_SIDED && dot(n, v) < 0.0) {
+        return -n;
+    }
+    return n;
+}
 
 // radiant-shading's shade(), Le + E_a La + the sum over all lights with the pipeline's BRDF,
 // as an affine function of the base colour: the per-vertex and per-face passes interpolate

@@ -14,11 +14,12 @@ struct VsOut {
 @vertex
 fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     let world = (model_matrix(inst) * vec4<f32>(vertex.position, 1.0)).xyz;
-    let n = rd_normalize_or_zero(normal_matrix(inst) * vertex.normal);
+    let v = view_vector(world);
+    let n = facing_normal(rd_normalize_or_zero(normal_matrix(inst) * vertex.normal), v);
     // The emission is added per pixel, with its texture.
     var m = material_at_level0(materials[inst.info.x], surface.uv);
     m.emission = vec3<f32>(0.0);
-    let s = shade_point_split(m, world, n, view_vector(world));
+    let s = shade_point_split(m, world, n, v);
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
     out.scale = m.kd * s.scale;

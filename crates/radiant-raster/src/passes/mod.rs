@@ -255,6 +255,8 @@ pub(crate) struct PipelineKey {
     pub flat_per_pixel: bool,
     /// Triangles, or the lines and points the unlit pass draws in their base colour.
     pub topology: Topology,
+    /// No culling, and the WGSL's `DOUBLE_SIDED`: back faces are lit with the normal reversed.
+    pub double_sided: bool,
 }
 
 /// Pipelines, created the first time a key is drawn, and kept.
@@ -300,10 +302,15 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         samples,
         flat_per_pixel,
         topology,
+        double_sided,
     } = key;
     // The BRDF is a pipeline constant in both stages: Gouraud and flat shade per vertex.
     let (brdf_id, lobe_id) = brdf.constants();
-    let mut constants = vec![("BRDF", brdf_id as f64), ("LOBE", lobe_id as f64)];
+    let mut constants = vec![
+        ("BRDF", brdf_id as f64),
+        ("LOBE", lobe_id as f64),
+        ("DOUBLE_SIDED", double_sided as u32 as f64),
+    ];
     if model == RasterModel::Flat {
         constants.push(("FLAT_PER_PIXEL", flat_per_pixel as u32 as f64));
     }
@@ -316,8 +323,9 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
     };
     let source = shader_source(model);
     let label = format!(
-        "radiant {model:?} {brdf:?}{}{}",
+        "radiant {model:?} {brdf:?}{}{}{}",
         if flat_per_pixel { " per pixel" } else { "" },
+        if double_sided { " double-sided" } else { "" },
         match topology {
             Topology::Triangles => "",
             Topology::Lines => " lines",
@@ -389,8 +397,9 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
             } else {
                 wgpu::FrontFace::Ccw
             },
-            // Lines and points have no faces to cull.
-            cull_mode: (topology == Topology::Triangles).then_some(wgpu::Face::Back),
+            // Lines and points have no faces to cull, nor do double-sided surfaces.
+            cull_mode: (topology == Topology::Triangles && !double_sided)
+                .then_some(wgpu::Face::Back),
             ..Default::default()
         },
         depth_stencil: Some(wgpu::DepthStencilState {

@@ -25,8 +25,11 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
 }
 
 @fragment
-fn fs(in: VsOut) -> @location(0) vec4<f32> {
-    let n = normal_at(rd_normalize_or_zero(in.normal), in.tangent, in.uv);
+fn fs(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    // A double-sided surface seen from behind is lit on its back (its bitangent, n x t,
+    // reverses with it).
+    let side = select(-1.0, 1.0, front || !DOUBLE_SIDED);
+    let n = normal_at(side * rd_normalize_or_zero(in.normal), in.tangent, in.uv);
     var m = material_at(materials[in.material], in.uv);
     m.emission = emission_at(m, in.uv);
     let base = m.kd * base_color_at(in.uv);

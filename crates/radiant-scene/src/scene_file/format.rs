@@ -821,6 +821,7 @@ impl MaterialDef {
                 NormalizationDef::Classic => Normalization::Classic,
             },
             occlusion: 1.0,
+            double_sided: false,
             // Scene files name no textures; glTF materials bring theirs.
             maps: Default::default(),
         })
