@@ -330,6 +330,17 @@ impl GltfFile {
             Dimensions::Vec2,
         );
         let read_tangents = usable(gltf::Semantic::Tangents, &[DataType::F32], Dimensions::Vec4);
+        let colors_dims = p
+            .get(&gltf::Semantic::Colors(0))
+            .map_or(Dimensions::Vec4, |a| a.dimensions());
+        let read_colors = match colors_dims {
+            Dimensions::Vec3 | Dimensions::Vec4 => usable(
+                gltf::Semantic::Colors(0),
+                &[DataType::F32, DataType::U8, DataType::U16],
+                colors_dims,
+            ),
+            _ => usable(gltf::Semantic::Colors(0), &[], Dimensions::Vec4),
+        };
         // An accessor without a buffer view (nor sparse data) holds zeros.
         let zeros = |a: Option<gltf::Accessor<'_>>| {
             a.filter(|a| a.view().is_none() && a.sparse().is_none())
@@ -355,9 +366,12 @@ impl GltfFile {
             let tangents: Option<Vec<glam::Vec4>> = read_tangents
                 .and_then(|()| reader.read_tangents())
                 .map(|it| it.map(glam::Vec4::from).collect());
-            (positions, normals, uvs, indices, tangents)
+            let colors: Option<Vec<glam::Vec4>> = read_colors
+                .and_then(|()| reader.read_colors(0))
+                .map(|it| it.into_rgba_f32().map(glam::Vec4::from).collect());
+            (positions, normals, uvs, indices, tangents, colors)
         }));
-        let (positions, normals, uvs, indices, tangents) =
+        let (positions, normals, uvs, indices, tangents, colors) =
             read.map_err(|_| self.err(jp.clone(), "the accessor data is malformed"))?;
         let positions = positions.or_else(|| zero_positions.map(|n| vec![Vec3::ZERO; n]));
         let indices = indices.or_else(|| zero_indices.map(|n| vec![0; n]));
@@ -422,6 +436,9 @@ impl GltfFile {
                 .filter(|u| u.len() == n as usize && u.iter().all(|v| v.is_finite()))
                 .unwrap_or_default(),
             tangents: None,
+            colors: colors
+                .filter(|c| c.len() == n as usize && c.iter().all(|v| v.is_finite()))
+                .unwrap_or_default(),
             indices,
             topology,
         };

@@ -151,3 +151,45 @@ fn points_and_lines_import_as_lists() {
         assert_eq!(mesh.indices.len(), expected, "{file}: {n} vertices");
     }
 }
+
+/// `COLOR_0` is read, as floats or normalised integers, RGB or RGBA: BoxVertexColors and
+/// VertexColorTest import with vertex colours that are not all white.
+#[test]
+fn vertex_colours_import() {
+    let Some(root) = testdata("vertex_colours_import") else {
+        return;
+    };
+    for rel in [
+        "BoxVertexColors/glTF/BoxVertexColors.gltf",
+        "VertexColorTest/glTF/VertexColorTest.gltf",
+    ] {
+        let model =
+            radiant_assets::Model::load(&root.join(rel), None).unwrap_or_else(|e| panic!("{e}"));
+        let coloured: Vec<_> = model
+            .meshes
+            .iter()
+            .flatten()
+            .filter(|p| !p.mesh.colors.is_empty())
+            .collect();
+        assert!(!coloured.is_empty(), "{rel}: no vertex colours read");
+        for p in &coloured {
+            p.mesh.validate().unwrap_or_else(|e| panic!("{rel}: {e}"));
+            assert!(
+                p.mesh
+                    .colors
+                    .iter()
+                    .all(|c| c.min_element() >= 0.0 && c.max_element() <= 1.0)
+            );
+        }
+        let non_white = coloured
+            .iter()
+            .flat_map(|p| &p.mesh.colors)
+            .filter(|c| c.truncate().min_element() < 0.99)
+            .count();
+        println!(
+            "{rel}: {} coloured primitives, {non_white} non-white vertices",
+            coloured.len()
+        );
+        assert!(non_white > 0, "{rel}");
+    }
+}

@@ -123,7 +123,7 @@ impl GpuVertex {
 
 /// What texture mapping adds to a vertex, in a second stream beside [`GpuVertex`]: the vertex
 /// input `SurfaceIn` in `passes/frame.wgsl`. A pass that samples no texture binds only the
-/// first stream, so it fetches 24 bytes a vertex, not 48.
+/// first stream, so it fetches 24 bytes a vertex, not 64.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub(crate) struct GpuSurface {
@@ -132,6 +132,8 @@ pub(crate) struct GpuSurface {
     /// Tangent, handedness in w (location 11); zero where the mesh has none, which the
     /// shading frame takes as "no tangent".
     pub tangent: [f32; 4],
+    /// Vertex colour, linear RGBA (location 12); white where the mesh has none.
+    pub color: [f32; 4],
 }
 
 impl GpuSurface {
@@ -144,11 +146,12 @@ impl GpuSurface {
                 .as_ref()
                 .and_then(|t| t.get(i))
                 .map_or([0.0; 4], |t| t.to_array()),
+            color: mesh.colors.get(i).map_or([1.0; 4], |c| c.to_array()),
         }
     }
 
     /// The vertex attributes, at the offsets of this struct's fields.
-    pub(crate) fn attributes() -> [wgpu::VertexAttribute; 2] {
+    pub(crate) fn attributes() -> [wgpu::VertexAttribute; 3] {
         use std::mem::offset_of;
         [
             attribute(
@@ -159,6 +162,11 @@ impl GpuSurface {
             attribute(
                 offset_of!(GpuSurface, tangent),
                 11,
+                wgpu::VertexFormat::Float32x4,
+            ),
+            attribute(
+                offset_of!(GpuSurface, color),
+                12,
                 wgpu::VertexFormat::Float32x4,
             ),
         ]
@@ -287,12 +295,16 @@ mod tests {
         assert_attributes_match(&phong, "SurfaceIn", &surface);
         let words = module_constant(&validated(RasterModel::Flat), "VERTEX_WORDS");
         assert_eq!(words as u64 * 4, VERTEX_STRIDE);
+        let words = module_constant(&validated(RasterModel::Flat), "SURFACE_WORDS");
+        assert_eq!(words as u64 * 4, SURFACE_STRIDE);
+        // flat.wgsl's corner_color reads the colour 6 words into a vertex.
+        assert_eq!(surface[2].offset, 6 * 4);
         // Packing writes what the attributes read, zeros where the mesh has no UVs.
         let mut mesh = radiant_scene::Mesh::cube(1.0);
         mesh.uvs.clear();
         mesh.tangents = None;
         let v = GpuSurface::of(&mesh, 3);
-        assert_eq!((v.uv, v.tangent), ([0.0; 2], [0.0; 4]));
+        assert_eq!((v.uv, v.tangent, v.color), ([0.0; 2], [0.0; 4], [1.0; 4]));
         mesh.uvs = vec![glam::Vec2::new(0.25, 0.75); mesh.positions.len()];
         mesh.tangents = Some(vec![
             glam::Vec4::new(1.0, 0.0, 0.0, -1.0);

@@ -693,3 +693,48 @@ fn double_sided_surfaces_are_drawn_and_lit_from_behind() {
         }
     }
 }
+
+/// `COLOR_0` multiplies the base colour in every lit pass, interpolated per pixel. The
+/// colours are an affine function of the position, which any triangulation interpolates
+/// exactly, so a quad lit straight on shows `kd · colour(p) · E/π` everywhere.
+#[test]
+fn vertex_colours_multiply_the_base_colour_in_every_lit_pass() {
+    let Some(mut r) = renderer_or_skip("vertex_colours_multiply_the_base_colour_in_every_lit_pass")
+    else {
+        return;
+    };
+    let colour = |p: Vec3| Vec3::new(0.2 + 0.6 * (p.x + 0.5), 0.3 + 0.5 * (0.5 - p.y), 0.9);
+    let size = 64;
+    let kd = Vec3::new(0.9, 0.8, 0.7);
+    for shading in [Shading::Phong, Shading::Gouraud, Shading::Flat] {
+        let mut s = facing_quad_view(size);
+        let mut mesh = quad();
+        mesh.colors = mesh
+            .positions
+            .iter()
+            .map(|&p| colour(p).extend(1.0))
+            .collect();
+        let mesh = s.store.meshes.insert(mesh);
+        let mat = s.store.materials.insert(Material::diffuse(kd));
+        s.world.spawn((Transform::IDENTITY, mesh, mat, shading));
+        s.world
+            .spawn((DirectionalLight::new(Vec3::splat(3.0), Vec3::NEG_Z),));
+        let (img, _) = s.render(&mut r, &RenderSettings::default());
+        let mut errors = Vec::new();
+        for y in 0..size {
+            for x in 0..size {
+                let (o, d) = s.ray(x, y);
+                let p = o + d * (-o.z / d.z);
+                if p.x.abs() > 0.48 || p.y.abs() > 0.48 {
+                    continue;
+                }
+                let want = kd * colour(p) * (3.0 / std::f32::consts::PI);
+                errors.push(((rgb(&img, x, y) - want).abs() / want).max_element());
+            }
+        }
+        let st = error_stats(&mut errors);
+        println!("{shading:?}: vertex colours vs kd·colour(p)·E/π: {st}");
+        assert!(st.count > 3_000, "{shading:?}: {} pixels", st.count);
+        assert!(st.mean < 0.01 && st.p99 < 0.03, "{shading:?}: {st}");
+    }
+}

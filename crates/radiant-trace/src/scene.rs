@@ -78,15 +78,13 @@ pub struct Instance {
 }
 
 impl Instance {
-    /// The base colour at a hit: the material's `kd`, times its texture at the hit's uv
-    /// (bilinear, level 0) where it has one.
+    /// The base colour at a hit: the material's `kd` times the hit's vertex colour, times its
+    /// texture at the hit's uv (bilinear, level 0) where it has one.
     pub fn base_color_at(&self, it: &Interaction) -> Vec3 {
-        match (&self.base_color, it.uv) {
-            (Some((texture, transform)), Some(uv)) => {
-                let t = texture.sample(transform.apply(uv.to_array()));
-                self.material.kd * Vec3::new(t[0], t[1], t[2])
-            }
-            _ => self.material.kd,
+        let kd = self.material.kd * it.color;
+        match texel_at(&self.base_color, it.uv) {
+            Some(t) => kd * Vec3::new(t[0], t[1], t[2]),
+            None => kd,
         }
     }
 
@@ -216,6 +214,8 @@ pub struct Interaction {
     pub tangent: Option<Vec4>,
     /// The interpolated texture coordinates, where the mesh has them.
     pub uv: Option<Vec2>,
+    /// The interpolated vertex colour (RGB of `COLOR_0`), white where the mesh has none.
+    pub color: Vec3,
 }
 
 impl Interaction {
@@ -813,6 +813,19 @@ impl TraceScene {
             }
             _ => None,
         };
+        let color = match &inst.geometry {
+            Geometry::Mesh(g) if !g.mesh.colors.is_empty() => {
+                let t = &g.mesh.indices[hit.prim as usize * 3..hit.prim as usize * 3 + 3];
+                let c = [0, 1, 2].map(|k| {
+                    g.mesh
+                        .colors
+                        .get(t[k] as usize)
+                        .map_or(Vec3::ONE, |c| c.truncate())
+                });
+                c[0] * hit.b[0] + c[1] * hit.b[1] + c[2] * hit.b[2]
+            }
+            _ => Vec3::ONE,
+        };
         // The normal map bends the shading normal (kept on the front side of the surface, as
         // the interpolated one is).
         if let (Some(texel), Some(t)) = (texel_at(&inst.normal, uv), tangent) {
@@ -830,6 +843,7 @@ impl TraceScene {
             ns,
             tangent,
             uv,
+            color,
             front: ray.d.dot(ng) < 0.0,
             corners: corners.map(|c| m.transform_point3(c)),
             vertex_normals: vn.map(|n| {

@@ -947,6 +947,50 @@ fn light_sampling_sees_the_emissive_map_a_ray_sees() {
     }
 }
 
+/// `COLOR_0` in both tracers: the colours are an affine function of the position, so the
+/// quad lit straight on shows `kd · colour(p) · E/π` at every hit.
+#[test]
+fn the_tracers_multiply_the_base_colour_by_the_vertex_colour() {
+    let colour = |p: Vec3| Vec3::new(0.2 + 0.6 * (p.x + 0.5), 0.3 + 0.5 * (0.5 - p.y), 0.9);
+    let mut quad = facing_quad();
+    quad.colors = quad
+        .positions
+        .iter()
+        .map(|&p| colour(p).extend(1.0))
+        .collect();
+    let kd = Vec3::new(0.9, 0.8, 0.7);
+    for shading in [Shading::RayTraced, Shading::Phong, Shading::Gouraud] {
+        let mut world = hecs::World::new();
+        let mut store = AssetStore::new();
+        let mesh = store.meshes.insert(quad.clone());
+        let m = store.materials.insert(Material::diffuse(kd));
+        world.spawn((Transform::IDENTITY, mesh, m, shading));
+        world.spawn((DirectionalLight::new(Vec3::splat(3.0), Vec3::NEG_Z),));
+        let scene = scene_of(&mut world, &store);
+        let size = 24;
+        let v = facing_quad_view(size);
+        let settings = TraceSettings {
+            spp: 4,
+            max_depth: 2,
+            seed: 5,
+            ..Default::default()
+        };
+        let (whitted, _) = render_whitted(&scene, &v, &settings, Region::full(size, size), false);
+        let mut worst = 0.0f32;
+        for y in 1..size - 1 {
+            for x in 1..size - 1 {
+                let r = v.ray(x as f32 + 0.5, y as f32 + 0.5);
+                let p = r.o + r.d * (-r.o.z / r.d.z);
+                let want = kd * colour(p) * (3.0 / std::f32::consts::PI);
+                let got = whitted[(y * size + x) as usize].expect("the quad covers the pixel");
+                worst = worst.max(((got - want).abs() / want).max_element());
+            }
+        }
+        println!("{shading:?}: vertex colours in Whitted, worst relative error {worst:.2e}");
+        assert!(worst < 1e-3, "{shading:?}: {worst}");
+    }
+}
+
 /// A two-texel normal map for [`facing_quad`]: the left half leans its normal towards +x
 /// (by about 35° at scale 1), the right half is flat. Texels are multiples of 1/255, which an
 /// 8-bit texture holds exactly.

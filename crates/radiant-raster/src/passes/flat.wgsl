@@ -12,11 +12,11 @@
 
 @group(2) @binding(0) var<storage, read> mesh_vertices: array<f32>;
 @group(2) @binding(1) var<storage, read> mesh_indices: array<u32>;
-// The second vertex stream (`GpuSurface`): uv, then the tangent.
+// The second vertex stream (`GpuSurface`): uv, the tangent, the colour.
 @group(2) @binding(2) var<storage, read> mesh_surfaces: array<f32>;
 
 // Floats per vertex in `mesh_surfaces`.
-const SURFACE_WORDS: u32 = 6u;
+const SURFACE_WORDS: u32 = 10u;
 
 // 1: shade in the fragment stage; 0: in the vertex stage.
 override FLAT_PER_PIXEL: bool = false;
@@ -33,6 +33,13 @@ struct VsOut {
     @location(5) uv: vec2<f32>,
     // The face's centroid uv, where its metallic-roughness map is read.
     @location(6) @interpolate(flat) centroid_uv: vec2<f32>,
+    // The corner's vertex colour, interpolated like the uv: it multiplies the base colour.
+    @location(7) color: vec3<f32>,
+}
+
+fn corner_color(index: u32) -> vec3<f32> {
+    let at = index * SURFACE_WORDS + 6u;
+    return vec3<f32>(mesh_surfaces[at], mesh_surfaces[at + 1u], mesh_surfaces[at + 2u]);
 }
 
 fn corner_uv(index: u32) -> vec2<f32> {
@@ -69,6 +76,7 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(mine, 1.0);
     out.uv = corner_uv(mesh_indices[t + vi % 3u]);
+    out.color = corner_color(mesh_indices[t + vi % 3u]);
     out.centroid_uv = (corner_uv(mesh_indices[t]) + corner_uv(mesh_indices[t + 1u])
         + corner_uv(mesh_indices[t + 2u])) / 3.0;
     if (FLAT_PER_PIXEL) {
@@ -90,7 +98,7 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
-    let texel = base_color_at(in.uv);
+    let texel = in.color * base_color_at(in.uv);
     let emission = emission_at(materials[in.material], in.uv);
     if (FLAT_PER_PIXEL) {
         var m = material_at_level0(materials[in.material], in.centroid_uv);

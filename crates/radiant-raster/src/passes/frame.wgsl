@@ -13,9 +13,12 @@ struct VertexIn {
 // The second vertex stream (`GpuSurface`), for the passes that map textures: the UV and the
 // tangent (handedness in w), zero where the mesh has none (a zero tangent makes
 // rd_frame_from_normal_tangent fall back to the normal's own frame).
+// And the vertex colour (COLOR_0, white where the mesh has none), which multiplies the base
+// colour.
 struct SurfaceIn {
     @location(10) uv: vec2<f32>,
     @location(11) tangent: vec4<f32>,
+    @location(12) color: vec4<f32>,
 }
 
 // One per view (`FrameUniform`), bound at a dynamic offset.

@@ -8,6 +8,7 @@ struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) @interpolate(flat) material: u32,
     @location(1) uv: vec2<f32>,
+    @location(2) color: vec3<f32>,
 }
 
 @vertex
@@ -16,6 +17,7 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     out.clip = frame.view_proj * (model_matrix(inst) * vec4<f32>(vertex.position, 1.0));
     out.material = inst.info.x;
     out.uv = surface.uv;
+    out.color = surface.color.rgb;
     return out;
 }
 
@@ -23,7 +25,7 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
     var m = materials[in.material];
     m.emission = emission_at(m, in.uv);
-    let base = m.kd * base_color_at(in.uv);
+    let base = m.kd * in.color * base_color_at(in.uv);
     if (STROKES) {
         return to_target(rd_finish(base + m.emission));
     }

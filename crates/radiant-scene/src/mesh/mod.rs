@@ -56,6 +56,9 @@ pub struct Mesh {
     pub uvs: Vec<Vec2>,
     /// Tangents (xyz, with the bitangent sign in w), one per position, if present.
     pub tangents: Option<Vec<Vec4>>,
+    /// Linear RGBA vertex colours (glTF's `COLOR_0`), one per position, or empty. The colour
+    /// multiplies the material's base colour.
+    pub colors: Vec<Vec4>,
     /// Three indices per triangle, counter-clockwise seen from the front (or two per line, one
     /// per point, as `topology` says).
     pub indices: Vec<u32>,
@@ -219,6 +222,7 @@ impl Mesh {
         let lengths = [
             ("normal", self.normals.len(), false),
             ("uv", self.uvs.len(), true),
+            ("color", self.colors.len(), true),
             ("tangent", self.tangents.as_ref().map_or(n, Vec::len), false),
         ];
         for (attribute, len, may_be_empty) in lengths {
@@ -240,6 +244,7 @@ impl Mesh {
         )?;
         non_finite("normal", self.normals.iter().position(|p| !p.is_finite()))?;
         non_finite("uv", self.uvs.iter().position(|p| !p.is_finite()))?;
+        non_finite("color", self.colors.iter().position(|p| !p.is_finite()))?;
         if let Some(t) = &self.tangents {
             non_finite("tangent", t.iter().position(|p| !p.is_finite()))?;
         }
