@@ -39,7 +39,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{Quat, Vec3};
 use radiant_scene::{
-    Brdf, Camera, DirectionalLight, Falloff, LightKind, Material, MaterialMaps, Mesh,
+    AlphaMode, Brdf, Camera, DirectionalLight, Falloff, LightKind, Material, MaterialMaps, Mesh,
     MetallicRoughness, PointLight, Projection, Shading, SpotLight, Transform,
 };
 
@@ -392,6 +392,15 @@ impl Model {
                 kt: Vec3::splat(transmission),
                 ior,
                 double_sided: m.double_sided(),
+                alpha: pbr.base_color_factor()[3].clamp(0.0, 1.0),
+                alpha_mode: match m.alpha_mode() {
+                    gltf::material::AlphaMode::Mask => AlphaMode::Mask {
+                        cutoff: m.alpha_cutoff().filter(|c| c.is_finite()).unwrap_or(0.5),
+                    },
+                    gltf::material::AlphaMode::Opaque | gltf::material::AlphaMode::Blend => {
+                        AlphaMode::Opaque
+                    }
+                },
                 // Texture indices become handles when the asset server stores the model
                 // (`ModelMaterial::textures` keeps them until then); the factors are kept.
                 maps: MaterialMaps {
@@ -413,6 +422,11 @@ impl Model {
             } else {
                 Shading::Phong
             };
+            if m.alpha_mode() == gltf::material::AlphaMode::Blend {
+                warnings.push(format!(
+                    "{jp}: alphaMode BLEND is not supported yet; the material is drawn opaque"
+                ));
+            }
             if material.validate().is_err() {
                 warnings.push(format!(
                     "{jp}: parameters out of range; the default material is used"

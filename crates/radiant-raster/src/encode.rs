@@ -92,6 +92,7 @@ impl Encoder<'_> {
                         flat_per_pixel: draw.key.flat_per_pixel,
                         topology: draw.key.topology,
                         double_sided: draw.key.double_sided,
+                        alpha_mask: draw.key.alpha_mask,
                     },
                 );
                 pass.set_pipeline(pipeline);

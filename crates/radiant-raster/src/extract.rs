@@ -112,6 +112,8 @@ pub(crate) struct DrawItem {
     pub maps: Option<MapsKey>,
     /// Its material is drawn from both sides.
     pub double_sided: bool,
+    /// Its material is a cut-out (`AlphaMode::Mask`).
+    pub alpha_mask: bool,
     pub transform: GlobalTransform,
 }
 
@@ -215,6 +217,7 @@ pub(crate) fn extract(
             material: index,
             maps,
             double_sided: m.double_sided,
+            alpha_mask: matches!(m.alpha_mode, radiant_scene::AlphaMode::Mask { .. }),
             transform: global.copied().unwrap_or_default(),
         });
     }

@@ -27,6 +27,8 @@ pub(crate) struct DrawKey {
     pub topology: Topology,
     /// Not culled, and lit from behind with the normal reversed.
     pub double_sided: bool,
+    /// Cut out where alpha is below the material's cutoff.
+    pub alpha_mask: bool,
 }
 
 /// One instanced draw: every instance of one mesh with one key.
@@ -138,6 +140,7 @@ pub(crate) fn queue(
             flat_per_pixel: false,
             topology: gpu.topology,
             double_sided: item.double_sided,
+            alpha_mask: item.alpha_mask,
         };
         let group = groups.entry((key, item.mesh, item.maps)).or_default();
         if model == RasterModel::Flat {

@@ -174,6 +174,7 @@ impl Renderer {
                                 flat_per_pixel,
                                 topology: Topology::Triangles,
                                 double_sided: false,
+                                alpha_mask: false,
                             };
                             self.pipelines.get(&self.ctx.device, &self.layouts, key);
                         }

@@ -738,3 +738,75 @@ fn vertex_colours_multiply_the_base_colour_in_every_lit_pass() {
         assert!(st.mean < 0.01 && st.p99 < 0.03, "{shading:?}: {st}");
     }
 }
+
+/// `AlphaMode::Mask`: a quad whose base-colour texture has alpha 0.2 on its left half and 1 on
+/// its right, with cutoff 0.5, is cut out on the left in every pass (nothing drawn there) and
+/// drawn on the right; opaque, the same quad is drawn whole.
+#[test]
+fn mask_materials_are_cut_out_in_every_pass() {
+    let Some(mut r) = renderer_or_skip("mask_materials_are_cut_out_in_every_pass") else {
+        return;
+    };
+    use radiant_scene::AlphaMode;
+    let texture = Texture {
+        width: 2,
+        height: 1,
+        texels: vec![[1.0, 1.0, 1.0, 0.2], [1.0, 1.0, 1.0, 1.0]],
+        color_space: ColorSpace::Srgb,
+        sampler: Sampler {
+            wrap_u: Wrap::ClampToEdge,
+            wrap_v: Wrap::ClampToEdge,
+            mag: Filter::Nearest,
+            min: Filter::Nearest,
+            mipmaps: false,
+        },
+    };
+    let size = 64;
+    for shading in [
+        Shading::Unlit,
+        Shading::Flat,
+        Shading::Gouraud,
+        Shading::Phong,
+    ] {
+        for mode in [AlphaMode::Mask { cutoff: 0.5 }, AlphaMode::Opaque] {
+            let mut s = facing_quad_view(size);
+            let mesh = s.store.meshes.insert(quad());
+            let tex = s.store.textures.insert(texture.clone());
+            let mut material = Material::diffuse(Vec3::splat(0.8));
+            material.emission = Vec3::splat(0.5);
+            material.alpha_mode = mode;
+            material.maps.base_color = Some(TextureSlot {
+                texture: tex,
+                uv_set: 0,
+                transform: UvTransform::default(),
+            });
+            let mat = s.store.materials.insert(material);
+            s.world.spawn((Transform::IDENTITY, mesh, mat, shading));
+            s.world
+                .spawn((DirectionalLight::new(Vec3::splat(3.0), Vec3::NEG_Z),));
+            let (img, _) = s.render(&mut r, &RenderSettings::default());
+            let mut drawn = [0usize; 2];
+            let mut total = [0usize; 2];
+            for y in 0..size {
+                for x in 0..size {
+                    let (o, d) = s.ray(x, y);
+                    let p = o + d * (-o.z / d.z);
+                    if p.x.abs() > 0.45 || p.y.abs() > 0.45 || p.x.abs() < 0.05 {
+                        continue;
+                    }
+                    let half = (p.x > 0.0) as usize;
+                    total[half] += 1;
+                    drawn[half] += (rgb(&img, x, y).max_element() > 0.0) as usize;
+                }
+            }
+            println!("{shading:?} {mode:?}: drawn {drawn:?} of {total:?} pixels (left, right)");
+            assert_eq!(drawn[1], total[1], "{shading:?} {mode:?}: the right half");
+            let left = if mode == AlphaMode::Opaque {
+                total[0]
+            } else {
+                0
+            };
+            assert_eq!(drawn[0], left, "{shading:?} {mode:?}: the left half");
+        }
+    }
+}

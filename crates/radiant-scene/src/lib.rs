@@ -62,7 +62,9 @@ pub use light::{
     AmbientLight, DirectionalLight, Falloff, LightSet, PointLight, SpotLight, WorldLight,
     collect_lights, direction_from_angles,
 };
-pub use material::{Brdf, Lobe, Material, MaterialError, MetallicRoughness, Normalization};
+pub use material::{
+    AlphaMode, Brdf, Lobe, Material, MaterialError, MetallicRoughness, Normalization,
+};
 pub use mesh::{
     Aabb, BoundingSphere, Mesh, MeshError, MeshReport, NormalWeighting, Shape, Topology,
     compute_vertex_normals,

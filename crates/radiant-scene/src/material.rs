@@ -92,6 +92,21 @@ pub enum Brdf {
     MetallicRoughness(MetallicRoughness),
 }
 
+/// How a material's alpha (its `alpha` times the base-colour texture's and the vertex colour's
+/// alpha) is used: glTF's `alphaMode`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum AlphaMode {
+    /// Alpha is ignored: the surface is opaque (the default).
+    #[default]
+    Opaque,
+    /// A cut-out: where alpha is below `cutoff` there is no surface, for every pass and every
+    /// ray (glTF's `MASK` with `alphaCutoff`, 0.5 by default).
+    Mask {
+        /// The alpha below which the surface is cut out.
+        cutoff: f32,
+    },
+}
+
 /// A surface material. All colours are linear RGB.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
@@ -130,6 +145,11 @@ pub struct Material {
     /// double-sided one is drawn from behind with its normal reversed. The tracers see both
     /// sides of every surface.
     pub double_sided: bool,
+    /// The base colour's alpha (glTF's `baseColorFactor[3]`), in `[0, 1]`; what it means is
+    /// `alpha_mode`'s to say.
+    pub alpha: f32,
+    /// How alpha is used.
+    pub alpha_mode: AlphaMode,
     /// The textures the material reads, by handle, recorded from glTF. Every pass samples the
     /// base-colour map (it multiplies `kd`), the metallic-roughness map (metalness and
     /// roughness), the occlusion map (`occlusion`) and the emissive map (`emission`); the
@@ -153,6 +173,8 @@ impl Default for Material {
             normalization: Normalization::Normalized,
             occlusion: 1.0,
             double_sided: false,
+            alpha: 1.0,
+            alpha_mode: AlphaMode::Opaque,
             maps: Default::default(),
         }
     }
@@ -259,6 +281,15 @@ impl Material {
         }
     }
 
+    /// Whether the surface is cut out where the base-colour texture's and the vertex colour's
+    /// alphas multiply to `texture_alpha` (1 without either): only for [`AlphaMode::Mask`].
+    pub fn is_cut_out(&self, texture_alpha: f32) -> bool {
+        match self.alpha_mode {
+            AlphaMode::Opaque => false,
+            AlphaMode::Mask { cutoff } => self.alpha * texture_alpha < cutoff,
+        }
+    }
+
     /// The same material with the specular lobe `lobe`.
     pub fn with_lobe(self, lobe: Lobe) -> Self {
         Self { lobe, ..self }
@@ -337,7 +368,16 @@ impl Material {
         if !(self.ior > 0.0 && self.ior.is_finite()) {
             return Err(MaterialError::Ior(self.ior));
         }
+        if let AlphaMode::Mask { cutoff } = self.alpha_mode
+            && !cutoff.is_finite()
+        {
+            return Err(MaterialError::NotFinite {
+                field: "alpha_cutoff",
+                value: cutoff.to_string(),
+            });
+        }
         for (field, v) in [
+            ("alpha", self.alpha),
             ("occlusion", self.occlusion),
             ("occlusion_strength", self.maps.occlusion_strength),
         ] {

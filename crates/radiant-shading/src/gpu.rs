@@ -5,7 +5,7 @@
 //! crate can upload them with `bytemuck::cast_slice`.
 
 use glam::Vec3;
-use radiant_scene::{Brdf, Falloff, Lobe, Material, Normalization, WorldLight};
+use radiant_scene::{AlphaMode, Brdf, Falloff, Lobe, Material, Normalization, WorldLight};
 
 use crate::metallic_roughness::GltfBrdf;
 
@@ -15,8 +15,8 @@ pub const WGSL: &str = include_str!("shading.wgsl");
 /// `f32` words per `RdLight` (80 bytes).
 pub const LIGHT_WORDS: usize = 20;
 
-/// `f32` words per `RdMaterial` (96 bytes).
-pub const MATERIAL_WORDS: usize = 24;
+/// `f32` words per `RdMaterial` (112 bytes).
+pub const MATERIAL_WORDS: usize = 28;
 
 /// Packs one world-space light into the WGSL `RdLight` layout.
 pub fn pack_light(light: &WorldLight) -> [f32; LIGHT_WORDS] {
@@ -86,7 +86,7 @@ pub fn brdf_id(brdf: &Brdf) -> u32 {
 }
 
 /// Where each member of `RdMaterial` starts, in `f32` words, as [`pack_material`] fills it.
-pub const MATERIAL_LAYOUT: [(&str, usize); 14] = [
+pub const MATERIAL_LAYOUT: [(&str, usize); 18] = [
     ("ka", 0),
     ("shininess", 3),
     ("kd", 4),
@@ -101,6 +101,10 @@ pub const MATERIAL_LAYOUT: [(&str, usize); 14] = [
     ("alpha", 21),
     ("specular", 22),
     ("roughness", 23),
+    ("base_alpha", 24),
+    ("alpha_cutoff", 25),
+    ("pad2", 26),
+    ("pad3", 27),
 ];
 
 /// Packs a material into the WGSL `RdMaterial` layout.
@@ -127,5 +131,10 @@ pub fn pack_material(m: &Material) -> [f32; MATERIAL_WORDS] {
     if let Some(p) = m.metallic_roughness_params() {
         w[23] = p.roughness.clamp(0.0, 1.0);
     }
+    w[24] = m.alpha;
+    w[25] = match m.alpha_mode {
+        AlphaMode::Opaque => 0.0,
+        AlphaMode::Mask { cutoff } => cutoff,
+    };
     w
 }

@@ -59,6 +59,12 @@ struct RdMaterial {
     specular: f32,
     // Perceptual roughness (alpha is its square, kept at or above the minimum).
     roughness: f32,
+    // The base colour's alpha (Material::alpha, not the GGX alpha above), and the cut-out
+    // threshold of AlphaMode::Mask (0 otherwise).
+    base_alpha: f32,
+    alpha_cutoff: f32,
+    pad2: f32,
+    pad3: f32,
 }
 
 struct RdIncident {

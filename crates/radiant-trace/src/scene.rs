@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 use glam::{Affine3A, Mat3, Vec2, Vec3, Vec4};
 use hecs::{Entity, World};
 use radiant_scene::{
-    GlobalTransform, Handle, LightSet, Lobe, Material, Mesh, RenderAssets, Shading, Texture,
-    UvTransform, Visible, collect_lights,
+    AlphaMode, GlobalTransform, Handle, LightSet, Lobe, Material, Mesh, RenderAssets, Shading,
+    Texture, UvTransform, Visible, collect_lights,
 };
 
 use radiant_shading::ShadingFrame;
@@ -117,7 +117,68 @@ impl Instance {
         }
         m
     }
+
+    /// Whether a cut-out material ([`AlphaMode::Mask`](radiant_scene::AlphaMode::Mask)) has no
+    /// surface at barycentric point `b` of triangle `prim`: its alpha times the base-colour
+    /// texture's and the vertex colour's alpha there is below the cutoff. Always false for
+    /// an opaque material.
+    pub fn is_cut_out_at(&self, prim: u32, b: [f32; 3]) -> bool {
+        if self.material.alpha_mode == AlphaMode::Opaque {
+            return false;
+        }
+        let Geometry::Mesh(g) = &self.geometry else {
+            return self.material.is_cut_out(1.0);
+        };
+        let t = &g.mesh.indices[prim as usize * 3..prim as usize * 3 + 3];
+        let uv = (!g.mesh.uvs.is_empty()).then(|| {
+            let uv = [0, 1, 2].map(|k| g.mesh.uvs.get(t[k] as usize).copied().unwrap_or_default());
+            uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2]
+        });
+        let texture = texel_at(&self.base_color, uv).map_or(1.0, |t| t[3]);
+        let vertex = if g.mesh.colors.is_empty() {
+            1.0
+        } else {
+            let a = [0, 1, 2].map(|k| g.mesh.colors.get(t[k] as usize).map_or(1.0, |c| c.w));
+            a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+        };
+        self.material.is_cut_out(texture * vertex)
+    }
 }
+
+/// The nearest hit of (object-space) ray `o + t·d` on `g` that `inst` does not cut out, on
+/// `(0, t_max)`: for a cut-out material the ray is continued past each cut-out hit, from a
+/// point just beyond it, up to [`MAX_CUT_OUTS`] times. Returns the BLAS slot and the hit.
+fn nearest_uncut(
+    inst: &Instance,
+    g: &MeshGeometry,
+    o: Vec3,
+    d: Vec3,
+    t_max: f32,
+) -> Option<(usize, crate::triangle::TriangleHit)> {
+    let mut start = 0.0f32;
+    for _ in 0..MAX_CUT_OUTS {
+        let local = RayPrep::new(&Ray {
+            o: o + d * start,
+            d,
+            t_max: t_max - start,
+        });
+        let (slot, mut h) = g.blas.intersect(&local, t_max - start)?;
+        h.t += start;
+        if !inst.is_cut_out_at(g.blas.prim[slot], h.b) {
+            return Some((slot, h));
+        }
+        // Past the cut-out hit by a relative step, so the same triangle is not hit again.
+        start = h.t * (1.0 + 1e-5) + 1e-7;
+        if start >= t_max {
+            return None;
+        }
+    }
+    None
+}
+
+/// How many cut-out hits one ray passes through on one instance before it is taken to have
+/// missed it (foliage cards rarely stack this deep).
+const MAX_CUT_OUTS: usize = 64;
 
 /// A map's texel at `uv` (bilinear, level 0), where there are both.
 fn texel_at(map: &Option<(Arc<Texture>, UvTransform)>, uv: Option<Vec2>) -> Option<[f32; 4]> {
@@ -679,12 +740,17 @@ impl TraceScene {
                     let d = inst.to_object.transform_vector3(ray.d);
                     match &inst.geometry {
                         Geometry::Mesh(g) => {
-                            let local = RayPrep::new(&Ray {
-                                o,
-                                d,
-                                t_max: *t_max,
-                            });
-                            if let Some((s, h)) = g.blas.intersect(&local, *t_max) {
+                            let found = if inst.material.alpha_mode == AlphaMode::Opaque {
+                                let local = RayPrep::new(&Ray {
+                                    o,
+                                    d,
+                                    t_max: *t_max,
+                                });
+                                g.blas.intersect(&local, *t_max)
+                            } else {
+                                nearest_uncut(inst, g, o, d, *t_max)
+                            };
+                            if let Some((s, h)) = found {
                                 *t_max = h.t;
                                 best = Some(Hit {
                                     t: h.t,
@@ -724,6 +790,9 @@ impl TraceScene {
                     let o = inst.to_object.transform_point3(ray.o);
                     let d = inst.to_object.transform_vector3(ray.d);
                     let blocked = match &inst.geometry {
+                        Geometry::Mesh(g) if inst.material.alpha_mode != AlphaMode::Opaque => {
+                            nearest_uncut(inst, g, o, d, *t_max).is_some()
+                        }
                         Geometry::Mesh(g) => g.blas.occluded(
                             &RayPrep::new(&Ray {
                                 o,

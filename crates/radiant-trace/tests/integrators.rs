@@ -991,6 +991,83 @@ fn the_tracers_multiply_the_base_colour_by_the_vertex_colour() {
     }
 }
 
+/// `AlphaMode::Mask` in the tracers: a quad cut out on its left half (texture alpha 0.2,
+/// cutoff 0.5) in front of a larger opaque quad, lit straight on. Through the cut-out half,
+/// primary rays see the back quad and shadow rays let the light reach it (`E·kd/π`); the
+/// right half shows the front quad. Both Whitted and the path tracer.
+#[test]
+fn the_tracers_pass_through_cut_outs() {
+    use radiant_scene::{
+        AlphaMode, ColorSpace, Filter, Sampler, Texture, TextureSlot, UvTransform, Wrap,
+    };
+    let texture = Texture {
+        width: 2,
+        height: 1,
+        texels: vec![[1.0, 1.0, 1.0, 0.2], [1.0, 1.0, 1.0, 1.0]],
+        color_space: ColorSpace::Linear,
+        sampler: Sampler {
+            wrap_u: Wrap::ClampToEdge,
+            wrap_v: Wrap::ClampToEdge,
+            mag: Filter::Nearest,
+            min: Filter::Nearest,
+            mipmaps: false,
+        },
+    };
+    let (front_kd, back_kd) = (Vec3::new(0.8, 0.2, 0.2), Vec3::new(0.2, 0.3, 0.9));
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let front = store.meshes.insert(facing_quad());
+    let back = store.meshes.insert(facing_quad());
+    let tex = store.textures.insert(texture);
+    let mut cut = Material::diffuse(front_kd);
+    cut.alpha_mode = AlphaMode::Mask { cutoff: 0.5 };
+    cut.maps.base_color = Some(TextureSlot {
+        texture: tex,
+        uv_set: 0,
+        transform: UvTransform::default(),
+    });
+    let cut = store.materials.insert(cut);
+    let opaque = store.materials.insert(Material::diffuse(back_kd));
+    world.spawn((Transform::IDENTITY, front, cut, Shading::RayTraced));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.0, 0.0, -0.5)).with_scale(Vec3::splat(3.0)),
+        back,
+        opaque,
+        Shading::RayTraced,
+    ));
+    world.spawn((DirectionalLight::new(Vec3::splat(3.0), Vec3::NEG_Z),));
+    let scene = scene_of(&mut world, &store);
+    let size = 24;
+    let v = facing_quad_view(size);
+    let settings = TraceSettings {
+        spp: 4,
+        max_depth: 1,
+        seed: 11,
+        ..Default::default()
+    };
+    let (whitted, _) = render_whitted(&scene, &v, &settings, Region::full(size, size), false);
+    let (path, _) = render_path(&scene, &v, &settings, |_, _| {});
+    let e = 3.0 / std::f32::consts::PI;
+    let (mut worst_w, mut worst_p) = (0.0f32, 0.0f32);
+    for y in 2..size - 2 {
+        for x in 2..size - 2 {
+            let r = v.ray(x as f32 + 0.5, y as f32 + 0.5);
+            let p = r.o + r.d * (-r.o.z / r.d.z);
+            if p.x.abs() < 0.05 {
+                continue;
+            }
+            let want = if p.x < 0.0 { back_kd * e } else { front_kd * e };
+            let i = (y * size + x) as usize;
+            let w = whitted[i].expect("a quad covers the pixel");
+            worst_w = worst_w.max(((w - want).abs() / want).max_element());
+            worst_p = worst_p.max(((path[i] - want).abs() / want).max_element());
+        }
+    }
+    println!("cut-out quad: Whitted worst relative error {worst_w:.2e}, path {worst_p:.2e}");
+    assert!(worst_w < 1e-3, "Whitted: {worst_w}");
+    assert!(worst_p < 1e-3, "path tracer: {worst_p}");
+}
+
 /// A two-texel normal map for [`facing_quad`]: the left half leans its normal towards +x
 /// (by about 35° at scale 1), the right half is flat. Texels are multiples of 1/255, which an
 /// 8-bit texture holds exactly.

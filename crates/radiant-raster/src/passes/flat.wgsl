@@ -34,12 +34,12 @@ struct VsOut {
     // The face's centroid uv, where its metallic-roughness map is read.
     @location(6) @interpolate(flat) centroid_uv: vec2<f32>,
     // The corner's vertex colour, interpolated like the uv: it multiplies the base colour.
-    @location(7) color: vec3<f32>,
+    @location(7) color: vec4<f32>,
 }
 
-fn corner_color(index: u32) -> vec3<f32> {
+fn corner_color(index: u32) -> vec4<f32> {
     let at = index * SURFACE_WORDS + 6u;
-    return vec3<f32>(mesh_surfaces[at], mesh_surfaces[at + 1u], mesh_surfaces[at + 2u]);
+    return vec4<f32>(mesh_surfaces[at], mesh_surfaces[at + 1u], mesh_surfaces[at + 2u], mesh_surfaces[at + 3u]);
 }
 
 fn corner_uv(index: u32) -> vec2<f32> {
@@ -98,7 +98,8 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
-    let texel = in.color * base_color_at(in.uv);
+    cut_out(materials[in.material], in.uv, in.color.a);
+    let texel = in.color.rgb * base_color_at(in.uv);
     let emission = emission_at(materials[in.material], in.uv);
     if (FLAT_PER_PIXEL) {
         var m = material_at_level0(materials[in.material], in.centroid_uv);

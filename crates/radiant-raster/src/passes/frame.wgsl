@@ -183,6 +183,19 @@ override LOBE: u32 = 0u;
 // Whether the draw's materials are double-sided: not culled, and lit from behind with the
 // normal reversed (glTF's doubleSided).
 override DOUBLE_SIDED: bool = false;
+// Whether the draw's materials are cut-outs (AlphaMode::Mask). A constant, so that opaque
+// pipelines have no discard (which would cost them early depth testing).
+override ALPHA_MASK: bool = false;
+
+// Discards the fragment where a cut-out material has no surface: its alpha times the
+// base-colour texture's and the vertex colour's below the cutoff (Material::is_cut_out).
+fn cut_out(m: RdMaterial, uv: vec2<f32>, vertex_alpha: f32) {
+    let t = transformed(maps.base_r0, maps.base_r1, uv);
+    let a = textureSample(base_color_texture, base_color_sampler, t).a;
+    if (ALPHA_MASK && m.base_alpha * a * vertex_alpha < m.alpha_cutoff) {
+        discard;
+    }
+}
 
 // The normal n of a surface seen along `v` (towards the eye): reversed where a double-sided
 // surface is seen from behind, for the passes that have no front_facing (per vertex, per

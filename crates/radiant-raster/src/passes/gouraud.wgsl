@@ -9,7 +9,7 @@ struct VsOut {
     @location(1) offset: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) @interpolate(flat) material: u32,
-    @location(4) color: vec3<f32>,
+    @location(4) color: vec4<f32>,
 }
 
 @vertex
@@ -26,13 +26,14 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     out.scale = m.kd * s.scale;
     out.offset = s.offset;
     out.uv = surface.uv;
-    out.color = surface.color.rgb;
+    out.color = surface.color;
     out.material = inst.info.x;
     return out;
 }
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    cut_out(materials[in.material], in.uv, in.color.a);
     let emission = emission_at(materials[in.material], in.uv);
-    return to_target(rd_finish(in.color * base_color_at(in.uv) * in.scale + in.offset + emission));
+    return to_target(rd_finish(in.color.rgb * base_color_at(in.uv) * in.scale + in.offset + emission));
 }

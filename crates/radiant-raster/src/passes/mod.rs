@@ -257,6 +257,9 @@ pub(crate) struct PipelineKey {
     pub topology: Topology,
     /// No culling, and the WGSL's `DOUBLE_SIDED`: back faces are lit with the normal reversed.
     pub double_sided: bool,
+    /// The WGSL's `ALPHA_MASK`: fragments whose alpha is below the material's cutoff are
+    /// discarded.
+    pub alpha_mask: bool,
 }
 
 /// Pipelines, created the first time a key is drawn, and kept.
@@ -303,6 +306,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         flat_per_pixel,
         topology,
         double_sided,
+        alpha_mask,
     } = key;
     // The BRDF is a pipeline constant in both stages: Gouraud and flat shade per vertex.
     let (brdf_id, lobe_id) = brdf.constants();
@@ -310,6 +314,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         ("BRDF", brdf_id as f64),
         ("LOBE", lobe_id as f64),
         ("DOUBLE_SIDED", double_sided as u32 as f64),
+        ("ALPHA_MASK", alpha_mask as u32 as f64),
     ];
     if model == RasterModel::Flat {
         constants.push(("FLAT_PER_PIXEL", flat_per_pixel as u32 as f64));
@@ -323,9 +328,10 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
     };
     let source = shader_source(model);
     let label = format!(
-        "radiant {model:?} {brdf:?}{}{}{}",
+        "radiant {model:?} {brdf:?}{}{}{}{}",
         if flat_per_pixel { " per pixel" } else { "" },
         if double_sided { " double-sided" } else { "" },
+        if alpha_mask { " cut-out" } else { "" },
         match topology {
             Topology::Triangles => "",
             Topology::Lines => " lines",

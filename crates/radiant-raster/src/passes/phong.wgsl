@@ -8,7 +8,7 @@ struct VsOut {
     @location(3) uv: vec2<f32>,
     // The world tangent, handedness in w (flipped by a mirroring transform).
     @location(4) tangent: vec4<f32>,
-    @location(5) color: vec3<f32>,
+    @location(5) color: vec4<f32>,
 }
 
 @vertex
@@ -20,7 +20,7 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     out.normal = normal_matrix(inst) * vertex.normal;
     out.material = inst.info.x;
     out.uv = surface.uv;
-    out.color = surface.color.rgb;
+    out.color = surface.color;
     let w = select(surface.tangent.w, -surface.tangent.w, inst.info.y != 0u);
     out.tangent = vec4<f32>((model_matrix(inst) * vec4<f32>(surface.tangent.xyz, 0.0)).xyz, w);
     return out;
@@ -28,12 +28,13 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
 
 @fragment
 fn fs(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    cut_out(materials[in.material], in.uv, in.color.a);
     // A double-sided surface seen from behind is lit on its back (its bitangent, n x t,
     // reverses with it).
     let side = select(-1.0, 1.0, front || !DOUBLE_SIDED);
     let n = normal_at(side * rd_normalize_or_zero(in.normal), in.tangent, in.uv);
     var m = material_at(materials[in.material], in.uv);
     m.emission = emission_at(m, in.uv);
-    let base = m.kd * in.color * base_color_at(in.uv);
+    let base = m.kd * in.color.rgb * base_color_at(in.uv);
     return to_target(shade_point(m, base, in.world, n, view_vector(in.world)));
 }

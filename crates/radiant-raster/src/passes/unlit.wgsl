@@ -8,7 +8,7 @@ struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) @interpolate(flat) material: u32,
     @location(1) uv: vec2<f32>,
-    @location(2) color: vec3<f32>,
+    @location(2) color: vec4<f32>,
 }
 
 @vertex
@@ -17,15 +17,16 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     out.clip = frame.view_proj * (model_matrix(inst) * vec4<f32>(vertex.position, 1.0));
     out.material = inst.info.x;
     out.uv = surface.uv;
-    out.color = surface.color.rgb;
+    out.color = surface.color;
     return out;
 }
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    cut_out(materials[in.material], in.uv, in.color.a);
     var m = materials[in.material];
     m.emission = emission_at(m, in.uv);
-    let base = m.kd * in.color * base_color_at(in.uv);
+    let base = m.kd * in.color.rgb * base_color_at(in.uv);
     if (STROKES) {
         return to_target(rd_finish(base + m.emission));
     }

@@ -822,6 +822,8 @@ impl MaterialDef {
             },
             occlusion: 1.0,
             double_sided: false,
+            alpha: 1.0,
+            alpha_mode: crate::AlphaMode::Opaque,
             // Scene files name no textures; glTF materials bring theirs.
             maps: Default::default(),
         })
