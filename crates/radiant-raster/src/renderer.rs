@@ -148,9 +148,11 @@ impl Renderer {
         self.pipelines.len()
     }
 
-    /// Compiles every pipeline a frame could need (each model, both windings; with `msaa`, the
-    /// multisampled ones too, where the device can), so that no later frame stalls on shader
-    /// compilation. Pipelines are otherwise created the first time they are drawn.
+    /// Compiles every pipeline an opaque, single-sided triangle frame could need (each model,
+    /// BRDF and winding; with `msaa`, the multisampled ones too, where the device can), so that
+    /// such frames never stall on shader compilation. The rarer variants (double-sided,
+    /// cut-out, lines and points) and every other pipeline are created the first time they
+    /// are drawn.
     pub fn prepare_pipelines(&mut self, msaa: bool) {
         let mut counts = vec![1];
         if msaa && self.ctx.msaa4 {
