@@ -28,6 +28,14 @@ pub enum AssetError {
         /// The cause.
         error: TextureError,
     },
+    /// A measured BRDF table that cannot be read or parsed.
+    #[error("{}: {error}", file.display())]
+    Measured {
+        /// The table file.
+        file: PathBuf,
+        /// The cause.
+        error: crate::measured::MeasuredFileError,
+    },
     /// A file outside the approved folders (see [`paths`](crate::paths)).
     #[error("{}: {error}", file.display())]
     Refused {

@@ -15,7 +15,8 @@
 //!
 //! - [`Model`] imports a glTF 2.0 file (meshes, materials, textures, cameras, lights, the node
 //!   hierarchy); [`gltf`](mod@gltf) reads its geometry alone.
-//! - [`AssetServer`] loads models, scene files and textures on worker threads, watches them,
+//! - [`load_measured`] reads a measured BRDF table (MERL's binary layout).
+//! - [`AssetServer`] loads models, scene files, textures and measured tables on worker threads, watches them,
 //!   reloads what changed and applies it to worlds at [`AssetServer::update`].
 //! - [`AssetRoots`] decides which files an asset may read: every URI and path is resolved
 //!   inside approved folders, and one that leaves them is refused (see [`paths`]).
@@ -39,12 +40,14 @@
 
 mod error;
 pub mod gltf;
+pub mod measured;
 pub mod model;
 pub mod paths;
 mod server;
 pub mod texture;
 
 pub use error::{AssetError, WatchError};
+pub use measured::{MeasuredFileError, load_measured};
 pub use model::Model;
 pub use paths::{AssetRoots, PathError};
 pub use server::{
@@ -58,7 +61,7 @@ pub use texture::{
 pub use radiant_scene::asset::{Assets, Handle};
 
 use hecs::World;
-use radiant_scene::{Material, Mesh, Scene, SpawnedScene};
+use radiant_scene::{Material, MeasuredBrdf, Mesh, Scene, SpawnedScene};
 
 /// Every asset store an application needs, in one value to pass to renderers.
 #[derive(Debug, Default)]
@@ -69,6 +72,8 @@ pub struct AssetStore {
     pub materials: Assets<Material>,
     /// Decoded textures.
     pub textures: Assets<Texture>,
+    /// Measured BRDF tables.
+    pub measured: Assets<MeasuredBrdf>,
     /// Imported glTF models.
     pub models: Assets<Model>,
     /// Parsed scene files.
@@ -86,6 +91,10 @@ impl radiant_scene::RenderAssets for AssetStore {
 
     fn textures(&self) -> &Assets<Texture> {
         &self.textures
+    }
+
+    fn measured(&self) -> &Assets<MeasuredBrdf> {
+        &self.measured
     }
 }
 

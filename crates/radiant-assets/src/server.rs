@@ -34,8 +34,8 @@ use std::time::{Duration, Instant};
 
 use hecs::{Entity, World};
 use radiant_scene::{
-    Handle, Material, MaterialMaps, Mesh, ModelSource, Name, Parent, Scene, SceneGeometry,
-    SceneMapping, Shading, TextureSlot, Transform, UvTransform,
+    Handle, Material, MaterialMaps, MeasuredBrdf, Mesh, ModelSource, Name, Parent, Scene,
+    SceneGeometry, SceneMapping, Shading, TextureSlot, Transform, UvTransform,
 };
 
 use crate::AssetStore;
@@ -113,12 +113,14 @@ enum Key {
     Model(Handle<Model>),
     Scene(Handle<SceneAsset>),
     Texture(Handle<Texture>, ColorSpace),
+    Measured(Handle<MeasuredBrdf>),
 }
 
 enum Loaded {
     Model(Model),
     Scene(Scene),
     Texture(Texture),
+    Measured(MeasuredBrdf),
 }
 
 struct Job {
@@ -360,6 +362,19 @@ impl AssetServer {
         h
     }
 
+    /// Starts loading a measured BRDF table (MERL's binary layout, see
+    /// [`load_measured`](crate::load_measured)); the same path gives the same handle, and a
+    /// reload that fails keeps the last good table.
+    pub fn load_measured(&mut self, path: impl AsRef<Path>) -> Handle<MeasuredBrdf> {
+        let path = self.resolve(path);
+        if let Some(Key::Measured(h)) = self.find(&path, |k| matches!(k, Key::Measured(_))) {
+            return h;
+        }
+        let h = self.store.measured.reserve();
+        self.request(Key::Measured(h), path);
+        h
+    }
+
     /// Spawns a root entity for `scene`; its contents appear (and follow the file) at
     /// [`update`](Self::update).
     pub fn spawn_scene(&mut self, world: &mut World, scene: Handle<SceneAsset>) -> Entity {
@@ -567,6 +582,10 @@ impl AssetServer {
         match (key, loaded) {
             (Key::Texture(h, _), Loaded::Texture(t)) => {
                 self.store.textures.replace(h, t);
+                Vec::new()
+            }
+            (Key::Measured(h), Loaded::Measured(t)) => {
+                self.store.measured.replace(h, t);
                 Vec::new()
             }
             (Key::Scene(h), Loaded::Scene(scene)) => {
@@ -841,6 +860,12 @@ fn load(key: Key, path: &Path, roots: &AssetRoots) -> Result<Loaded, AssetError>
         Key::Texture(_, cs) => load_texture(&confined()?, cs, Sampler::default())
             .map(Loaded::Texture)
             .map_err(|error| AssetError::Texture {
+                file: path.to_path_buf(),
+                error,
+            }),
+        Key::Measured(_) => crate::measured::load_measured(&confined()?)
+            .map(Loaded::Measured)
+            .map_err(|error| AssetError::Measured {
                 file: path.to_path_buf(),
                 error,
             }),

@@ -540,7 +540,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
         let name = name.to_string();
         let models: &[ShadingModel] = match material.brdf {
             radiant::Brdf::Empirical => &raster_models,
-            radiant::Brdf::MetallicRoughness(_) => &raster_models[..3],
+            radiant::Brdf::MetallicRoughness(_) | radiant::Brdf::Measured(_) => &raster_models[..3],
         };
         println!("{name}");
         // Each model against the exact sphere under its own lobe: Blinn-Phong's highlight is a

@@ -6,10 +6,11 @@ use std::collections::{BTreeMap, HashMap};
 use glam::{Mat4, Vec3};
 use hecs::{Entity, World};
 use radiant_scene::{
-    Camera, GlobalTransform, Handle, Material, Mesh, Projection, RenderAssets, Shading, Visible,
-    collect_lights,
+    Camera, GlobalTransform, Handle, Material, MeasuredBrdf, Mesh, Projection, RenderAssets,
+    Shading, Visible, collect_lights,
 };
-use radiant_shading::{LIGHT_WORDS, pack_light, pack_material};
+use radiant_shading::measured::{GPU_HEADER_WORDS, gpu_words};
+use radiant_shading::{AmbientTable, LIGHT_WORDS, pack_light, pack_material_with_table};
 
 use crate::cull::Frustum;
 use crate::error::RenderError;
@@ -147,6 +148,8 @@ pub(crate) struct FrameData {
     pub lights: Lights,
     /// Packed materials: index 0 is [`Material::default`], then the store's, in its order.
     pub material_words: Vec<f32>,
+    /// Where the measured tables lie in the shading tables buffer.
+    pub tables: TableLayout,
     pub items: Vec<DrawItem>,
     /// Each model that some entity asked for, with the entities hidden.
     pub hidden: Hidden,
@@ -162,13 +165,16 @@ pub(crate) fn extract(
     camera: Entity,
     (width, height): (u32, u32),
     settings: &RenderSettings,
+    max_table_bytes: u64,
 ) -> Result<FrameData, RenderError> {
     let views = vec![View::of_camera(world, camera, width, height)?];
-    let (material_words, material_index) = materials(assets);
+    let tables = TableLayout::of(assets, max_table_bytes);
+    let (material_words, material_index) = materials(assets, &tables);
     let mut frame = FrameData {
         views,
         lights: lights(world),
         material_words,
+        tables,
         items: Vec::new(),
         hidden: Hidden::new(),
         substituted: BTreeMap::new(),
@@ -208,6 +214,11 @@ pub(crate) fn extract(
         let m = material
             .and_then(|h| assets.materials().get(*h))
             .unwrap_or(&default);
+        if let Some(t) = m.measured_table()
+            && frame.tables.offset(t).is_none()
+        {
+            frame.problems.add(Problem::MissingTable(t));
+        }
         let brdf = PipelineBrdf::of(m, settings.force_lobe);
         let maps = MapsKey::of(m).filter(|k| k.textures().all(|h| assets.textures().contains(h)));
         frame.items.push(DrawItem {
@@ -264,12 +275,70 @@ fn lights(world: &World) -> Lights {
 
 /// The packed materials and each handle's index among them. A draw's lobe is its pipeline's,
 /// so forcing a lobe changes no material bytes.
-fn materials(assets: &impl RenderAssets) -> (Vec<f32>, HashMap<Handle<Material>, u32>) {
-    let mut words: Vec<f32> = pack_material(&Material::default()).to_vec();
+fn materials(
+    assets: &impl RenderAssets,
+    tables: &TableLayout,
+) -> (Vec<f32>, HashMap<Handle<Material>, u32>) {
+    let mut words: Vec<f32> = pack_material_with_table(&Material::default(), 0).to_vec();
     let mut index = HashMap::new();
     for (i, (h, m)) in assets.materials().iter().enumerate() {
-        words.extend_from_slice(&pack_material(m));
+        let table = m
+            .measured_table()
+            .map_or(0, |t| tables.offset(t).unwrap_or(TableLayout::black()));
+        words.extend_from_slice(&pack_material_with_table(m, table));
         index.insert(h, i as u32 + 1);
     }
     (words, index)
+}
+
+/// Where the measured tables lie in the shading tables buffer (`rd_tables`): radiant-shading's
+/// ambient table first, then an all-black table, which a material whose table is missing
+/// reads, then every table of the store that fits, each with its generation and first word.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct TableLayout {
+    pub tables: Vec<(Handle<MeasuredBrdf>, u64, u32)>,
+}
+
+/// The black table: a 2 × 2 × 2 grid of zeros, with a zero albedo curve.
+const BLACK_TABLE_WORDS: usize = GPU_HEADER_WORDS + 3 * 8;
+
+impl TableLayout {
+    /// The store's tables, as many as fit in `max_bytes` (the device's storage binding limit).
+    fn of(assets: &impl RenderAssets, max_bytes: u64) -> Self {
+        let mut at = Self::black() as u64 + BLACK_TABLE_WORDS as u64;
+        let mut tables = Vec::new();
+        for (h, t) in assets.measured().iter() {
+            let words = (GPU_HEADER_WORDS + 3 * t.values().len()) as u64;
+            if (at + words) * 4 > max_bytes {
+                continue;
+            }
+            tables.push((h, assets.measured().generation(h).unwrap_or(0), at as u32));
+            at += words;
+        }
+        Self { tables }
+    }
+
+    /// The black table's first word.
+    pub(crate) fn black() -> u32 {
+        AmbientTable::get().words().len() as u32
+    }
+
+    /// The first word of table `h`, if it is in the buffer.
+    pub(crate) fn offset(&self, h: Handle<MeasuredBrdf>) -> Option<u32> {
+        self.tables.iter().find(|e| e.0 == h).map(|e| e.2)
+    }
+
+    /// The buffer's contents.
+    pub(crate) fn words(&self, assets: &impl RenderAssets) -> Vec<f32> {
+        let mut w = AmbientTable::get().words().to_vec();
+        w.extend([2u32, 2, 2, 0].map(f32::from_bits));
+        w.resize(w.len() + BLACK_TABLE_WORDS - 4, 0.0);
+        for (h, _, at) in &self.tables {
+            debug_assert_eq!(w.len(), *at as usize);
+            if let Some(t) = assets.measured().get(*h) {
+                w.extend(gpu_words(t));
+            }
+        }
+        w
+    }
 }

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 use radiant_scene::{Handle, Mesh, RenderAssets};
 
-use crate::extract::{DrawItem, FrameData, Problems};
+use crate::extract::{DrawItem, FrameData, Problems, TableLayout};
 use crate::layout::{FrameUniform, INSTANCE_STRIDE, InstanceData};
 use crate::passes::Layouts;
 use crate::stats::{Problem, Uploads};
@@ -88,23 +88,18 @@ pub(crate) struct FrameBuffers {
     view_stride: u64,
     lights: SyncedBuffer,
     materials: SyncedBuffer,
-    /// radiant-shading's [`AmbientTable`](radiant_shading::AmbientTable), written once.
-    ambient_table: wgpu::Buffer,
+    /// The shading tables (`rd_tables`): radiant-shading's
+    /// [`AmbientTable`](radiant_shading::AmbientTable), then the measured BRDFs, written when
+    /// the [`TableLayout`] changes.
+    tables: SyncedBuffer,
+    tables_layout: Option<TableLayout>,
     pub instances: SyncedBuffer,
-    group: Option<(wgpu::BindGroup, [u64; 3])>,
+    group: Option<(wgpu::BindGroup, [u64; 4])>,
 }
 
 impl FrameBuffers {
-    pub(crate) fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
         let size = std::mem::size_of::<FrameUniform>() as u64;
-        let table = radiant_shading::AmbientTable::get().words();
-        let ambient_table = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("radiant ambient table"),
-            size: std::mem::size_of_val(table) as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        queue.write_buffer(&ambient_table, 0, bytemuck::cast_slice(table));
         let align = device.limits().min_uniform_buffer_offset_alignment as u64;
         let storage = wgpu::BufferUsages::STORAGE;
         Self {
@@ -122,7 +117,13 @@ impl FrameBuffers {
                 storage,
                 (radiant_shading::MATERIAL_WORDS * 4) as u64,
             ),
-            ambient_table,
+            tables: SyncedBuffer::new(
+                device,
+                "radiant shading tables",
+                storage,
+                (TableLayout::black() as u64 + 1) * 4,
+            ),
+            tables_layout: None,
             instances: SyncedBuffer::new(
                 device,
                 "radiant instances",
@@ -140,8 +141,16 @@ impl FrameBuffers {
         (device, queue): (&wgpu::Device, &wgpu::Queue),
         layouts: &Layouts,
         frame: &FrameData,
+        assets: &impl RenderAssets,
         uploads: &mut Uploads,
     ) {
+        if self.tables_layout.as_ref() != Some(&frame.tables) {
+            let words = frame.tables.words(assets);
+            uploads.table_bytes = self
+                .tables
+                .sync(device, queue, bytemuck::cast_slice(&words));
+            self.tables_layout = Some(frame.tables.clone());
+        }
         let mut view_bytes = Vec::new();
         for (i, view) in frame.views.iter().enumerate() {
             if i > 0 {
@@ -160,6 +169,7 @@ impl FrameBuffers {
             self.views.generation,
             self.lights.generation,
             self.materials.generation,
+            self.tables.generation,
         ];
         if self.group.as_ref().is_none_or(|(_, g)| *g != generations) {
             let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
@@ -177,7 +187,7 @@ impl FrameBuffers {
                     ),
                     entry(1, self.lights.buffer.as_entire_binding()),
                     entry(2, self.materials.buffer.as_entire_binding()),
-                    entry(3, self.ambient_table.as_entire_binding()),
+                    entry(3, self.tables.buffer.as_entire_binding()),
                 ],
             });
             self.group = Some((group, generations));

@@ -118,7 +118,7 @@ impl Renderer {
             layouts,
             pipelines: Pipelines::default(),
             meshes: MeshCache::new(separate_index_storage),
-            buffers: FrameBuffers::new(device, &ctx.queue),
+            buffers: FrameBuffers::new(device),
             maps,
             timer: GpuTimer::new(&ctx),
             frames: 0,
@@ -236,7 +236,8 @@ impl Renderer {
         let size = (target.width(), target.height());
 
         // Extract.
-        let mut frame = extract(world, assets, camera, size, settings)?;
+        let max_table_bytes = self.ctx.device.limits().max_storage_buffer_binding_size as u64;
+        let mut frame = extract(world, assets, camera, size, settings, max_table_bytes)?;
 
         // Prepare.
         let mut uploads = Uploads::default();
@@ -249,7 +250,7 @@ impl Renderer {
             &mut frame.problems,
         );
         self.buffers
-            .prepare(gpu, &self.layouts, &frame, &mut uploads);
+            .prepare(gpu, &self.layouts, &frame, assets, &mut uploads);
         self.maps.prepare(
             gpu,
             &self.layouts.maps,

@@ -135,6 +135,9 @@ pub enum Problem {
     /// Its material handle names no material in the store: it is drawn with
     /// [`Material::default`].
     MissingMaterial(Handle<Material>),
+    /// Its material's measured BRDF table is not in the store, or does not fit in the
+    /// device's largest storage buffer: the material reflects nothing (as in the tracers).
+    MissingTable(Handle<radiant_scene::MeasuredBrdf>),
 }
 
 impl fmt::Display for Problem {
@@ -145,6 +148,10 @@ impl fmt::Display for Problem {
             Problem::MissingMaterial(h) => write!(
                 f,
                 "{h:?}: the material is not in the store; drawn with the default material"
+            ),
+            Problem::MissingTable(h) => write!(
+                f,
+                "{h:?}: the measured BRDF table is not in the store (or too large for a storage buffer); it reflects nothing"
             ),
         }
     }
@@ -190,6 +197,8 @@ pub struct Uploads {
     pub textures: u32,
     /// CPU time spent making those textures' mip chains and writing them.
     pub texture_time: std::time::Duration,
+    /// The shading tables (the ambient table and measured BRDFs) that were new or changed.
+    pub table_bytes: u64,
 }
 
 impl Uploads {
@@ -201,6 +210,7 @@ impl Uploads {
             + self.light_bytes
             + self.frame_bytes
             + self.texture_bytes
+            + self.table_bytes
     }
 }
 
@@ -304,13 +314,14 @@ impl fmt::Display for FrameStats {
         let u = &self.uploads;
         write!(
             f,
-            "  uploaded {} bytes: mesh {} ({} meshes), textures {} ({} textures, {:.1} ms with their mip chains), instances {}, materials {}, lights {}, frame {}",
+            "  uploaded {} bytes: mesh {} ({} meshes), textures {} ({} textures, {:.1} ms with their mip chains), shading tables {}, instances {}, materials {}, lights {}, frame {}",
             u.total(),
             u.mesh_bytes,
             u.meshes,
             u.texture_bytes,
             u.textures,
             u.texture_time.as_secs_f64() * 1e3,
+            u.table_bytes,
             u.instance_bytes,
             u.material_bytes,
             u.light_bytes,

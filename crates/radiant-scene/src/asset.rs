@@ -265,6 +265,9 @@ pub trait RenderAssets {
     fn materials(&self) -> &Assets<crate::Material>;
     /// The textures, by handle, that materials' [`TextureSlot`](crate::TextureSlot)s name.
     fn textures(&self) -> &Assets<crate::Texture>;
+    /// The measured BRDF tables, by handle, that [`Brdf::Measured`](crate::Brdf::Measured)
+    /// materials name.
+    fn measured(&self) -> &Assets<crate::MeasuredBrdf>;
 }
 
 #[cfg(test)]

@@ -13,9 +13,9 @@
 //! | placement | [`Transform`], [`Parent`], [`GlobalTransform`], [`propagate_transforms`] |
 //! | viewing | [`Camera`], [`Projection`] |
 //! | light sources | [`PointLight`], [`SpotLight`], [`DirectionalLight`], [`AmbientLight`], [`Falloff`]; [`collect_lights`] resolves them to [`WorldLight`]s |
-//! | surfaces | [`Material`], [`Normalization`], [`Shading`]; textures a material names: [`Texture`], [`MaterialMaps`], [`TextureSlot`] |
+//! | surfaces | [`Material`], [`Normalization`], [`Shading`]; textures a material names: [`Texture`], [`MaterialMaps`], [`TextureSlot`]; measured BRDF tables: [`MeasuredBrdf`] |
 //! | geometry | [`Mesh`], [`Shape`], [`Aabb`], [`BoundingSphere`], [`compute_vertex_normals`] |
-//! | assets | [`Handle`], [`Assets`], [`RenderAssets`] (what renderers read: meshes, materials, textures) |
+//! | assets | [`Handle`], [`Assets`], [`RenderAssets`] (what renderers read: meshes, materials, textures, measured tables) |
 //! | files | [`Scene`] (TOML scene files), [`SceneError`] |
 //! | labels | [`Name`], [`Visible`] |
 //!
@@ -49,6 +49,7 @@ pub mod asset;
 pub mod camera;
 pub mod light;
 pub mod material;
+pub mod measured;
 pub mod mesh;
 pub mod scene_file;
 pub mod shading;
@@ -65,6 +66,7 @@ pub use light::{
 pub use material::{
     AlphaMode, Brdf, Lobe, Material, MaterialError, MetallicRoughness, Normalization,
 };
+pub use measured::{MeasuredBrdf, MeasuredError};
 pub use mesh::{
     Aabb, BoundingSphere, Mesh, MeshError, MeshReport, NormalWeighting, Shape, Topology,
     compute_vertex_normals,

@@ -14,6 +14,8 @@
 //!   specification's appendix B, with base colour `kd`; `ks`, `shininess`, `lobe` and
 //!   `normalization` are not read. `ior` sets the dielectric's Fresnel reflectance
 //!   (`KHR_materials_ior`), as it sets the glass part's.
+//! - **Measured** ([`Brdf::Measured`]): a tabulated isotropic BRDF
+//!   ([`MeasuredBrdf`](crate::MeasuredBrdf), MERL's layout), tinted by `kd`.
 //!
 //! The empirical formulas, for light `i` with irradiance `Eᵢ` at normal incidence:
 //!
@@ -90,6 +92,12 @@ pub enum Brdf {
     Empirical,
     /// The glTF 2.0 metallic-roughness BRDF, with base colour `kd`.
     MetallicRoughness(MetallicRoughness),
+    /// A measured BRDF, tabulated ([`MeasuredBrdf`](crate::MeasuredBrdf)), tinted by `kd`
+    /// (white reproduces the table); `ks`, `shininess`, `lobe` and `normalization` are not
+    /// read. Renderers find the table through
+    /// [`RenderAssets::measured`](crate::RenderAssets::measured); a material whose table is
+    /// missing reflects nothing (and is reported).
+    Measured(crate::Handle<crate::MeasuredBrdf>),
 }
 
 /// How a material's alpha (its `alpha` times the base-colour texture's and the vertex colour's
@@ -251,11 +259,29 @@ impl Material {
         }
     }
 
+    /// A surface of the measured BRDF `table`, untinted (`kd` = 1), with `ka` = 0: its
+    /// ambient response is the table's own directional albedo.
+    pub fn measured(table: crate::Handle<crate::MeasuredBrdf>) -> Self {
+        Self {
+            brdf: Brdf::Measured(table),
+            kd: Vec3::ONE,
+            ..Self::default()
+        }
+    }
+
+    /// The measured table's handle, for a [`Brdf::Measured`] material.
+    pub fn measured_table(&self) -> Option<crate::Handle<crate::MeasuredBrdf>> {
+        match self.brdf {
+            Brdf::Measured(h) => Some(h),
+            _ => None,
+        }
+    }
+
     /// The metallic-roughness parameters, for a [`Brdf::MetallicRoughness`] material.
     pub fn metallic_roughness_params(&self) -> Option<&MetallicRoughness> {
         match &self.brdf {
             Brdf::MetallicRoughness(p) => Some(p),
-            Brdf::Empirical => None,
+            Brdf::Empirical | Brdf::Measured(_) => None,
         }
     }
 

@@ -29,6 +29,7 @@ use std::sync::OnceLock;
 use glam::Vec3;
 use radiant_scene::Material;
 
+use crate::measured::{self, ResolvedMaterial};
 use crate::metallic_roughness::{
     BaseSplit, GltfBrdf, ggx_alpha, sample_visible_normal, smith_g1, smith_v,
 };
@@ -166,16 +167,29 @@ impl GltfBrdf {
 
 /// What the ambient radiance `La` is multiplied by at a point with unit normal `n` seen from
 /// unit direction `v`: `ka` for an empirical material, the directional albedo for a
-/// metallic-roughness one (see the [module docs](self)).
-pub fn ambient_response(material: &Material, n: Vec3, v: Vec3) -> Vec3 {
-    ambient_split(material, n, v).at(material.kd)
+/// metallic-roughness one (see the [module docs](self)), and a measured one's `kd` times its
+/// table's [albedo](crate::measured::albedo).
+pub fn ambient_response<'a>(material: impl Into<ResolvedMaterial<'a>>, n: Vec3, v: Vec3) -> Vec3 {
+    let resolved = material.into();
+    ambient_split(resolved, n, v).at(resolved.material.kd)
 }
 
 /// [`ambient_response`] as an affine function of the base colour `kd` (see [`BaseSplit`]):
 /// an empirical material's `ka` does not depend on it. Both are scaled by the material's
 /// `occlusion`, the fraction of the environment that reaches the point.
-pub fn ambient_split(material: &Material, n: Vec3, v: Vec3) -> BaseSplit {
-    let open = ambient_split_unoccluded(material, n, v);
+pub fn ambient_split<'a>(material: impl Into<ResolvedMaterial<'a>>, n: Vec3, v: Vec3) -> BaseSplit {
+    let resolved = material.into();
+    let material = resolved.material;
+    let open = if resolved.is_measured() {
+        BaseSplit {
+            scale: resolved.table().map_or(Vec3::ZERO, |t| {
+                measured::albedo(t, n.dot(v).clamp(0.0, 1.0))
+            }),
+            offset: Vec3::ZERO,
+        }
+    } else {
+        ambient_split_unoccluded(material, n, v)
+    };
     BaseSplit {
         scale: open.scale * material.occlusion,
         offset: open.offset * material.occlusion,

@@ -4,9 +4,10 @@
 use std::f32::consts::PI;
 
 use glam::Vec3;
-use radiant_scene::{Material, Normalization};
+use radiant_scene::Normalization;
 
 use crate::light::safe_pow;
+use crate::measured::{self, ResolvedMaterial};
 use crate::metallic_roughness::{BaseSplit, GltfBrdf};
 use crate::optics::reflect;
 
@@ -54,11 +55,25 @@ pub fn lobe_cosine(lobe: Lobe, n: Vec3, l: Vec3, v: Vec3) -> f32 {
 /// empirical family, with `lobe`:
 /// `kd/π + ks·(e+2)/(2π)·max(0, r·v)^e` (Phong) or
 /// `kd/π + ks·`[`blinn_normalization`]`(e)·max(0, n·h)^e` (Blinn-Phong); for the
-/// metallic-roughness family, [`GltfBrdf::f`] (`lobe` is not read). Zero when `l` or `v` is
-/// below the surface.
-pub fn brdf(material: &Material, lobe: Lobe, n: Vec3, l: Vec3, v: Vec3) -> Vec3 {
+/// metallic-roughness family, [`GltfBrdf::f`]; for a measured one, `kd` times its table
+/// ([`measured::evaluate`]; zero without the table). `lobe` is read only for the empirical
+/// family. Zero when `l` or `v` is below the surface.
+pub fn brdf<'a>(
+    material: impl Into<ResolvedMaterial<'a>>,
+    lobe: Lobe,
+    n: Vec3,
+    l: Vec3,
+    v: Vec3,
+) -> Vec3 {
+    let resolved = material.into();
+    let material = resolved.material;
     if n.dot(l) <= 0.0 || n.dot(v) <= 0.0 {
         return Vec3::ZERO;
+    }
+    if resolved.is_measured() {
+        return resolved
+            .table()
+            .map_or(Vec3::ZERO, |t| material.kd * measured::evaluate(t, n, l, v));
     }
     if let Some(gltf) = GltfBrdf::of(material) {
         return gltf.f(n, l, v);
@@ -79,31 +94,49 @@ pub fn brdf(material: &Material, lobe: Lobe, n: Vec3, l: Vec3, v: Vec3) -> Vec3 
 ///
 /// Unlike [`brdf`], this does not require `v` above the surface: raster passes evaluate it at
 /// vertices that may face away from the eye, and the classic model has always lit those.
-pub fn reflected(
-    material: &Material,
+pub fn reflected<'a>(
+    material: impl Into<ResolvedMaterial<'a>>,
     lobe: Lobe,
     n: Vec3,
     l: Vec3,
     v: Vec3,
     e_light: Vec3,
 ) -> Vec3 {
-    reflected_split(material, lobe, n, l, v, e_light).at(material.kd)
+    let resolved = material.into();
+    reflected_split(resolved, lobe, n, l, v, e_light).at(resolved.material.kd)
 }
 
 /// [`reflected`] as an affine function of the material's base colour `kd`: the result is
 /// `kd ⊙ scale + offset`, neither part depending on `kd`. The per-vertex and per-face raster
 /// passes interpolate the two parts and multiply a base-colour texture in per pixel.
-pub fn reflected_split(
-    material: &Material,
+pub fn reflected_split<'a>(
+    material: impl Into<ResolvedMaterial<'a>>,
     lobe: Lobe,
     n: Vec3,
     l: Vec3,
     v: Vec3,
     e_light: Vec3,
 ) -> BaseSplit {
+    let resolved = material.into();
+    let material = resolved.material;
     let cos_l = n.dot(l);
     if cos_l <= 0.0 {
         return BaseSplit::ZERO;
+    }
+    if resolved.is_measured() {
+        // The table's n·v is clamped at 0, as the metallic-roughness BRDF's is: a vertex
+        // facing away from the eye reads the table at grazing view.
+        let v = v - n * n.dot(v).min(0.0);
+        let f = match resolved.table() {
+            Some(t) if v.length_squared() > 0.0 => {
+                measured::lookup(t, measured::half_diff(n, l, v.normalize()))
+            }
+            _ => Vec3::ZERO,
+        };
+        return BaseSplit {
+            scale: f * e_light * cos_l,
+            offset: Vec3::ZERO,
+        };
     }
     if let Some(gltf) = GltfBrdf::of(material) {
         let h = (l + v).normalize_or_zero();
@@ -138,6 +171,7 @@ pub fn reflected_split(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use radiant_scene::Material;
 
     #[test]
     fn lambert_at_normal_incidence() {

@@ -8,7 +8,9 @@
 //! - **glossy** (`ks`, `shininess`), the material's [`Lobe`], sampled by its power cosine
 //!   (around the mirror direction for Phong, around the normal for the Blinn half vector);
 //!   for a metallic-roughness material, the Lambert base and the GGX lobe of [`GltfBrdf`],
-//!   the lobe sampled by its visible normals;
+//!   the lobe sampled by its visible normals; for a measured material, its table (times
+//!   `kd`), sampled by the cosine, which the path tracer weighs against light sampling by
+//!   multiple importance;
 //! - **mirror** (`kr`), a perfect reflection;
 //! - **glass** (`kt`, `ior`), a dielectric interface that reflects or refracts by Fresnel.
 //!
@@ -41,6 +43,7 @@ use glam::{Vec3, Vec4};
 use radiant_scene::{Lobe, Material};
 
 use crate::brdf::{brdf, reflected};
+use crate::measured::{self, ResolvedMaterial};
 use crate::metallic_roughness::{GltfBrdf, sample_visible_normal, visible_normal_pdf};
 use crate::optics::{fresnel_dielectric, reflect, refract};
 use crate::sampling::{basis, cosine_hemisphere, power_cosine, power_cosine_pdf};
@@ -153,6 +156,8 @@ fn luminance(c: Vec3) -> f32 {
 #[derive(Clone, Copy, Debug)]
 pub struct Bsdf<'m> {
     material: &'m Material,
+    /// The material with its measured table, for a measured material.
+    resolved: ResolvedMaterial<'m>,
     frame: ShadingFrame,
     /// The geometric normal, on the frame normal's side.
     ng: Vec3,
@@ -169,16 +174,33 @@ pub struct Bsdf<'m> {
 
 impl<'m> Bsdf<'m> {
     /// The BSDF of `material` at a point with shading `frame` and geometric normal `ng`, both
-    /// on the side the ray came from; `front` says whether that is the front side.
-    pub fn new(material: &'m Material, frame: ShadingFrame, ng: Vec3, front: bool) -> Self {
+    /// on the side the ray came from; `front` says whether that is the front side. A measured
+    /// material needs its table ([`ResolvedMaterial::new`]); without it, it has only its delta
+    /// parts.
+    pub fn new(
+        material: impl Into<ResolvedMaterial<'m>>,
+        frame: ShadingFrame,
+        ng: Vec3,
+        front: bool,
+    ) -> Self {
+        let resolved = material.into();
+        let material = resolved.material;
         let gltf = GltfBrdf::of(material);
-        let (diffuse, glossy) = match &gltf {
-            Some(g) => (g.diffuse_weight(), g.specular_weight()),
-            None => (luminance(material.kd), luminance(material.ks)),
+        let (diffuse, glossy) = match (&gltf, resolved.is_measured()) {
+            (Some(g), _) => (g.diffuse_weight(), g.specular_weight()),
+            // The measured part is one glossy lobe, sampled by the cosine.
+            (None, true) => (
+                0.0,
+                resolved
+                    .table()
+                    .map_or(0.0, |t| luminance(material.kd * measured::mean_albedo(t))),
+            ),
+            (None, false) => (luminance(material.kd), luminance(material.ks)),
         };
         let (mirror, glass) = (luminance(material.kr), luminance(material.kt));
         Self {
             material,
+            resolved,
             frame,
             ng,
             front,
@@ -220,7 +242,7 @@ impl<'m> Bsdf<'m> {
     /// The normalised BRDF of the parts with a density, per channel, 1/sr; zero when either
     /// direction is below the shading surface.
     pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
-        brdf(self.material, self.material.lobe, self.frame.n, wi, wo)
+        brdf(self.resolved, self.material.lobe, self.frame.n, wi, wo)
     }
 
     /// The density with which [`sample_f`](Self::sample_f) picks `wi`, choosing the part
@@ -238,6 +260,9 @@ impl<'m> Bsdf<'m> {
         if let Some(g) = &self.gltf {
             let pg = visible_normal_pdf(self.frame.to_local(wo), self.frame.to_local(wi), g.alpha);
             return (self.diffuse * pd + self.glossy * pg) / self.total;
+        }
+        if self.resolved.is_measured() {
+            return (self.diffuse + self.glossy) * pd / self.total;
         }
         let e = self.material.shininess.max(0.0);
         let pg = match self.material.lobe {
@@ -304,7 +329,8 @@ impl<'m> Bsdf<'m> {
         })
     }
 
-    /// A direction from the glossy lobe alone: its power cosine, or GGX's visible normals.
+    /// A direction from the glossy lobe alone: its power cosine, GGX's visible normals, or
+    /// (for a measured table) the cosine.
     fn sample_glossy(&self, wo: Vec3, u: [f32; 2]) -> Vec3 {
         let n = self.frame.n;
         if let Some(g) = &self.gltf {
@@ -316,6 +342,9 @@ impl<'m> Bsdf<'m> {
                 .frame
                 .to_world(sample_visible_normal(wo_local, g.alpha, u));
             return reflect(-wo, h);
+        }
+        if self.resolved.is_measured() {
+            return cosine_hemisphere(n, u[0], u[1]);
         }
         let e = self.material.shininess.max(0.0);
         match self.material.lobe {
@@ -329,7 +358,7 @@ impl<'m> Bsdf<'m> {
     /// [`f`](Self::f) it does not require `wo` above the surface.
     pub fn reflected(&self, wo: Vec3, wi: Vec3, e_light: Vec3) -> Vec3 {
         reflected(
-            self.material,
+            self.resolved,
             self.material.lobe,
             self.frame.n,
             wi,
@@ -415,17 +444,25 @@ mod tests {
     /// `∫ f cos dω` by importance sampling equals the one by uniform hemisphere sampling.
     #[test]
     fn sample_f_is_distributed_as_pdf_says() {
+        // A measured table: the glTF BRDF of a rough plastic, tabulated.
+        let plastic = Material::metallic_roughness(Vec3::new(0.1, 0.2, 0.8), 0.0, 0.4);
+        let g = GltfBrdf::of(&plastic).unwrap();
+        let table = crate::measured::tabulate([16, 16, 8], |n, wi, wo| g.f(n, wi, wo)).unwrap();
+        let mut tables = radiant_scene::Assets::new();
+        let measured = Material::measured(tables.insert(table.clone()));
         let materials = [
             Material::phong(Vec3::splat(0.3), Vec3::splat(0.5), 40.0),
             Material::blinn_phong(Vec3::splat(0.3), Vec3::splat(0.5), 40.0),
             Material::metallic_roughness(Vec3::new(1.0, 0.78, 0.34), 1.0, 0.3),
             Material::metallic_roughness(Vec3::new(0.1, 0.2, 0.8), 0.0, 0.5),
             Material::metallic_roughness(Vec3::splat(0.6), 0.5, 0.8),
+            measured,
         ];
         for m in materials {
             let lobe = m.lobe;
             let n = Vec3::Z;
-            let bsdf = Bsdf::new(&m, ShadingFrame::from_normal(n), n, true);
+            let resolved = ResolvedMaterial::new(&m, Some(&table));
+            let bsdf = Bsdf::new(resolved, ShadingFrame::from_normal(n), n, true);
             let wo = unit(0.5, 0.1, 0.8);
             let k = 512;
             let (mut importance, mut uniform) = (0.0f64, 0.0f64);

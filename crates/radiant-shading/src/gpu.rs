@@ -77,11 +77,15 @@ pub fn lobe_id(lobe: Lobe) -> u32 {
     }
 }
 
-/// The WGSL's `RD_BRDF_EMPIRICAL` and `RD_BRDF_GLTF`.
+/// The WGSL's `RD_BRDF_MEASURED`: what [`brdf_id`] gives every measured material.
+pub const MEASURED_BRDF_ID: u32 = 2;
+
+/// The WGSL's `RD_BRDF_EMPIRICAL`, `RD_BRDF_GLTF` and `RD_BRDF_MEASURED`.
 pub fn brdf_id(brdf: &Brdf) -> u32 {
     match brdf {
         Brdf::Empirical => 0,
         Brdf::MetallicRoughness(_) => 1,
+        Brdf::Measured(_) => MEASURED_BRDF_ID,
     }
 }
 
@@ -103,12 +107,23 @@ pub const MATERIAL_LAYOUT: [(&str, usize); 18] = [
     ("roughness", 23),
     ("base_alpha", 24),
     ("alpha_cutoff", 25),
-    ("pad2", 26),
+    ("table", 26),
     ("pad3", 27),
 ];
 
-/// Packs a material into the WGSL `RdMaterial` layout.
+/// The word of `RdMaterial` that holds a measured material's table offset (see
+/// [`pack_material_with_table`]).
+pub const MATERIAL_TABLE_WORD: usize = 26;
+
+/// Packs a material into the WGSL `RdMaterial` layout, with no measured table (offset 0).
 pub fn pack_material(m: &Material) -> [f32; MATERIAL_WORDS] {
+    pack_material_with_table(m, 0)
+}
+
+/// Packs a material whose measured table starts at word `table` of the shading tables
+/// buffer (`rd_tables`: the [`AmbientTable`](crate::AmbientTable)'s words, then each
+/// table's [`gpu_words`](crate::measured::gpu_words)).
+pub fn pack_material_with_table(m: &Material, table: u32) -> [f32; MATERIAL_WORDS] {
     let mut w = [0.0f32; MATERIAL_WORDS];
     w[0..3].copy_from_slice(&m.ka.to_array());
     w[3] = m.shininess.max(0.0);
@@ -136,5 +151,6 @@ pub fn pack_material(m: &Material) -> [f32; MATERIAL_WORDS] {
         AlphaMode::Opaque => 0.0,
         AlphaMode::Mask { cutoff } => cutoff,
     };
+    w[MATERIAL_TABLE_WORD] = f32::from_bits(table);
     w
 }

@@ -12,7 +12,10 @@
 //!   [spot cone](spot_factor).
 //! - **BRDFs** ([`brdf`], [`reflected`]), the textbook's families: empirical (Lambert, Phong
 //!   and Blinn-Phong, normalised and classic) and physical (the glTF 2.0 metallic-roughness
-//!   BRDF, [`GltfBrdf`], with GGX visible-normal sampling in [`metallic_roughness`]).
+//!   BRDF, [`GltfBrdf`], with GGX visible-normal sampling in [`metallic_roughness`]) and
+//!   measured (a tabulated [`MeasuredBrdf`](radiant_scene::MeasuredBrdf), read in
+//!   [`measured`]). A measured material is evaluated with its table: every function that
+//!   takes a material takes a [`ResolvedMaterial`], which a `&Material` converts into.
 //! - **BSDFs** ([`Bsdf`]): a material at a point in a [`ShadingFrame`] with a tangent, with
 //!   `f`, `sample_f` and `pdf` together (pbrt-v4's `BxDF` interface), Whitted's
 //!   [specular split](Bsdf::specular_split) and the textbook light loop. Every integrator
@@ -62,6 +65,7 @@ mod brdf;
 mod bsdf;
 mod gpu;
 mod light;
+pub mod measured;
 pub mod metallic_roughness;
 mod normal_map;
 mod optics;
@@ -75,9 +79,11 @@ pub use brdf::{
 };
 pub use bsdf::{Bsdf, BsdfSample, SampleKind, ShadingFrame, SpecularSplit};
 pub use gpu::{
-    LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_WORDS, WGSL, brdf_id, lobe_id, pack_light, pack_material,
+    LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_TABLE_WORD, MATERIAL_WORDS, MEASURED_BRDF_ID, WGSL,
+    brdf_id, lobe_id, pack_light, pack_material, pack_material_with_table,
 };
 pub use light::{Incident, MIN_DISTANCE, falloff, incident, range_window, safe_pow, spot_factor};
+pub use measured::ResolvedMaterial;
 pub use metallic_roughness::{BaseSplit, GltfBrdf};
 pub use normal_map::normal_mapped;
 pub use optics::{fresnel_dielectric, fresnel_schlick, reflect, refract, schlick_f0};

@@ -1,11 +1,12 @@
 //! `shade`: the reflected radiance of a surface point under a set of lights.
 
 use glam::Vec3;
-use radiant_scene::{LightSet, Material};
+use radiant_scene::LightSet;
 
 use crate::ambient::ambient_split;
 use crate::brdf::{Lobe, reflected_split};
 use crate::light::incident;
+use crate::measured::ResolvedMaterial;
 use crate::metallic_roughness::BaseSplit;
 
 /// A surface point to shade.
@@ -45,31 +46,33 @@ pub struct Surface {
 /// let l = shade(&s, Vec3::ZERO, &Material::diffuse(Vec3::splat(0.5)), Lobe::Phong, &lights);
 /// assert!((l - Vec3::splat(0.5)).abs().max_element() < 1e-6);
 /// ```
-pub fn shade(
+pub fn shade<'a>(
     surface: &Surface,
     eye: Vec3,
-    material: &Material,
+    material: impl Into<ResolvedMaterial<'a>>,
     lobe: Lobe,
     lights: &LightSet,
 ) -> Vec3 {
-    sanitize(shade_split(surface, eye, material, lobe, lights).at(material.kd))
+    let resolved = material.into();
+    sanitize(shade_split(surface, eye, resolved, lobe, lights).at(resolved.material.kd))
 }
 
 /// [`shade`] as an affine function of the base colour `kd`, before [`sanitize`]: the radiance
 /// for base colour `base` is `shade_split(…).at(base)`. The raster passes that evaluate per
 /// vertex or per face interpolate its two parts and multiply a base-colour texture in per
 /// pixel; the tracers do the same where they stand in for those passes.
-pub fn shade_split(
+pub fn shade_split<'a>(
     surface: &Surface,
     eye: Vec3,
-    material: &Material,
+    material: impl Into<ResolvedMaterial<'a>>,
     lobe: Lobe,
     lights: &LightSet,
 ) -> BaseSplit {
+    let material = material.into();
     let n = unit_or_zero(surface.normal);
     let v = unit_or_zero(eye - surface.position);
     let mut out = ambient_split(material, n, v) * lights.ambient;
-    out.offset += material.emission;
+    out.offset += material.material.emission;
     if n != Vec3::ZERO {
         for light in &lights.lights {
             if let Some(inc) = incident(light, surface.position) {

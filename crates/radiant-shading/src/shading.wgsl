@@ -18,6 +18,11 @@ const RD_LOBE_BLINN: u32 = 1u;
 
 const RD_BRDF_EMPIRICAL: u32 = 0u;
 const RD_BRDF_GLTF: u32 = 1u;
+const RD_BRDF_MEASURED: u32 = 2u;
+
+// The shading tables every pass binds here: ambient.rs's AmbientTable::words first, then
+// each measured BRDF's measured::gpu_words at the offset its materials' `table` gives.
+@group(0) @binding(3) var<storage, read> rd_tables: array<f32>;
 
 struct RdLight {
     position: vec3<f32>,
@@ -50,7 +55,8 @@ struct RdMaterial {
     occlusion: f32,
     // The metallic-roughness BRDF's dielectric Fresnel reflectance at normal incidence.
     f0: vec3<f32>,
-    // RD_BRDF_EMPIRICAL (kd, ks, shininess, lobe) or RD_BRDF_GLTF (base colour kd and below).
+    // RD_BRDF_EMPIRICAL (kd, ks, shininess, lobe), RD_BRDF_GLTF (base colour kd and below)
+    // or RD_BRDF_MEASURED (tint kd, and `table`).
     brdf: u32,
     metallic: f32,
     // GGX alpha, roughness squared, at least metallic_roughness::MIN_ALPHA.
@@ -63,7 +69,8 @@ struct RdMaterial {
     // threshold of AlphaMode::Mask (0 otherwise).
     base_alpha: f32,
     alpha_cutoff: f32,
-    pad2: f32,
+    // RD_BRDF_MEASURED: where the material's table starts in rd_tables, in words.
+    table: u32,
     pad3: f32,
 }
 
@@ -276,6 +283,15 @@ fn rd_reflected_split(m: RdMaterial, brdf: u32, lobe: u32, n: vec3<f32>, l: vec3
         let s = rd_gltf_split(m, n, l, v);
         return RdSplit(s.scale * e_light * cos_l, s.offset * e_light * cos_l);
     }
+    if (brdf == RD_BRDF_MEASURED) {
+        // n.v clamped at 0: a view from below reads the table at grazing view.
+        let vh = v - n * min(dot(n, v), 0.0);
+        var f = vec3<f32>(0.0);
+        if (dot(vh, vh) > 0.0) {
+            f = rd_measured_value(m.table, rd_half_diff(n, l, normalize(vh)));
+        }
+        return RdSplit(f * e_light * cos_l, vec3<f32>(0.0));
+    }
     var diffuse = e_light * (cos_l / RD_PI);
     if (m.classic > 0.5) {
         diffuse = e_light * cos_l;
@@ -349,6 +365,9 @@ fn rd_bsdf_f(m: RdMaterial, brdf: u32, lobe: u32, frame: RdFrame, wo: vec3<f32>,
     if (brdf == RD_BRDF_GLTF) {
         return rd_gltf_f(m, n, wi, wo);
     }
+    if (brdf == RD_BRDF_MEASURED) {
+        return m.kd * rd_measured_value(m.table, rd_half_diff(n, wi, wo));
+    }
     let e = max(m.shininess, 0.0);
     let spec = rd_lobe_normalization(lobe, e) * rd_safe_pow(rd_lobe_cosine(lobe, n, wi, wo), e);
     return m.kd / RD_PI + m.ks * spec;
@@ -411,4 +430,84 @@ fn rd_shade_base(m: RdMaterial, ambient: vec3<f32>) -> vec3<f32> {
 
 fn rd_finish(c: vec3<f32>) -> vec3<f32> {
     return clamp(c, vec3<f32>(0.0), vec3<f32>(RD_FLT_MAX));
+}
+
+// Measured BRDFs (measured.rs): a table at word `o` of rd_tables is its sizes (u32 bits) and
+// a pad, the albedo curve (RGB at RD_MEASURED_ALBEDO_N values of cos(theta_o) from 0 to 1),
+// then each cell's RGB, phi_d fastest.
+const RD_MEASURED_ALBEDO_N: u32 = 32u;
+const RD_MEASURED_HEADER: u32 = 100u;
+
+// The twin of measured::half_diff: (theta_h, theta_d, phi_d) of wi and wo about unit n.
+fn rd_half_diff(n: vec3<f32>, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
+    let h = rd_normalize_or_zero(wi + wo);
+    if (all(h == vec3<f32>(0.0))) {
+        return vec3<f32>(0.5 * RD_PI, 0.5 * RD_PI, 0.0);
+    }
+    let theta_h = acos(clamp(dot(n, h), -1.0, 1.0));
+    let theta_d = acos(clamp(dot(wi, h), -1.0, 1.0));
+    var ey = cross(n, h);
+    if (dot(ey, ey) < 1e-12) {
+        ey = rd_frame_from_normal(n).b;
+    }
+    ey = normalize(ey);
+    let ex = cross(ey, h);
+    var phi_d = atan2(dot(wi, ey), dot(wi, ex));
+    if (phi_d < 0.0) {
+        phi_d += RD_PI;
+    }
+    return vec3<f32>(theta_h, theta_d, phi_d);
+}
+
+struct RdAxisTap {
+    i0: u32,
+    i1: u32,
+    t: f32,
+}
+
+// The twin of measured.rs's clamped: a coordinate on an axis of n samples, ends clamped
+// (and anything not finite read as 0).
+fn rd_clamped_tap(x: f32, n: u32) -> RdAxisTap {
+    let last = f32(n - 1u);
+    let t = select(0.0, clamp(x, 0.0, last), abs(x) <= RD_FLT_MAX);
+    let i0 = min(u32(floor(t)), n - 2u);
+    return RdAxisTap(i0, i0 + 1u, t - f32(i0));
+}
+
+// The twin of measured.rs's periodic.
+fn rd_periodic_tap(x: f32, n: u32) -> RdAxisTap {
+    let nf = f32(n);
+    let xf = select(0.0, x, abs(x) <= RD_FLT_MAX);
+    let t = xf - nf * floor(xf / nf);
+    let i0 = min(u32(floor(t)), n - 1u);
+    return RdAxisTap(i0, (i0 + 1u) % n, clamp(t - f32(i0), 0.0, 1.0));
+}
+
+fn rd_measured_cell(o: u32, dims: vec3<u32>, h: u32, d: u32, p: u32) -> vec3<f32> {
+    let i = o + RD_MEASURED_HEADER + 3u * ((h * dims.y + d) * dims.z + p);
+    return vec3<f32>(rd_tables[i], rd_tables[i + 1u], rd_tables[i + 2u]);
+}
+
+// The twin of measured::lookup: the table at `o` at half-difference angles `a`, trilinear.
+fn rd_measured_value(o: u32, a: vec3<f32>) -> vec3<f32> {
+    let dims = vec3<u32>(bitcast<u32>(rd_tables[o]), bitcast<u32>(rd_tables[o + 1u]), bitcast<u32>(rd_tables[o + 2u]));
+    let th = rd_clamped_tap(sqrt(max(a.x, 0.0) / (0.5 * RD_PI)) * f32(dims.x), dims.x);
+    let td = rd_clamped_tap(a.y / (0.5 * RD_PI) * f32(dims.y), dims.y);
+    let tp = rd_periodic_tap(a.z / RD_PI * f32(dims.z), dims.z);
+    var along_d: array<vec3<f32>, 2>;
+    for (var k = 0u; k < 2u; k++) {
+        let h = select(th.i0, th.i1, k == 1u);
+        let a0 = mix(rd_measured_cell(o, dims, h, td.i0, tp.i0), rd_measured_cell(o, dims, h, td.i0, tp.i1), tp.t);
+        let a1 = mix(rd_measured_cell(o, dims, h, td.i1, tp.i0), rd_measured_cell(o, dims, h, td.i1, tp.i1), tp.t);
+        along_d[k] = mix(a0, a1, td.t);
+    }
+    return mix(along_d[0], along_d[1], th.t);
+}
+
+// The twin of measured::albedo: the table's directional albedo at cos(theta_o) = mu.
+fn rd_measured_albedo(o: u32, mu: f32) -> vec3<f32> {
+    let t = rd_clamped_tap(mu * f32(RD_MEASURED_ALBEDO_N - 1u), RD_MEASURED_ALBEDO_N);
+    let a = o + 4u + 3u * t.i0;
+    let b = o + 4u + 3u * t.i1;
+    return mix(vec3<f32>(rd_tables[a], rd_tables[a + 1u], rd_tables[a + 2u]), vec3<f32>(rd_tables[b], rd_tables[b + 1u], rd_tables[b + 2u]), t.t);
 }

@@ -2,7 +2,7 @@
 //! have the sizes `pack_light` and `pack_material` fill. Whether it computes the same numbers
 //! as the Rust is checked on a GPU by radiant-raster's tests.
 
-use radiant_shading::{LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_WORDS, WGSL};
+use radiant_shading::{LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_WORDS, WGSL, measured};
 
 /// A compute entry point that calls every function, so the validator checks them all.
 const HARNESS: &str = r#"
@@ -21,7 +21,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         c += rd_shade_light(m, RD_BRDF_EMPIRICAL, RD_LOBE_PHONG, lights[i], p, n, v);
         c += rd_shade_light(m, RD_BRDF_EMPIRICAL, RD_LOBE_BLINN, lights[i], p, n, v);
         c += rd_shade_light(m, RD_BRDF_GLTF, RD_LOBE_PHONG, lights[i], p, n, v);
+        c += rd_shade_light(m, RD_BRDF_MEASURED, RD_LOBE_PHONG, lights[i], p, n, v);
     }
+    c += rd_measured_albedo(m.table, 0.5);
     let frame = rd_frame_from_normal_tangent(n, vec4<f32>(1.0, 0.0, 0.0, -1.0));
     c += rd_bsdf_f(m, m.brdf, RD_LOBE_BLINN, frame, v, n) + rd_frame_from_normal(n).t;
     let tap = rd_ambient_tap(0.5);
@@ -84,4 +86,19 @@ fn wgsl_twin_validates_and_matches_the_packed_layout() {
         wgsl, rust,
         "RdMaterial members (name, word) vs pack_material"
     );
+
+    // The measured tables' layout constants are gpu_words'.
+    let constant = |name: &str| {
+        let (_, c) = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no constant {name} in the WGSL"));
+        match module.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(v)) => v as usize,
+            ref e => panic!("{name} is {e:?}"),
+        }
+    };
+    assert_eq!(constant("RD_MEASURED_HEADER"), measured::GPU_HEADER_WORDS);
+    assert_eq!(constant("RD_MEASURED_ALBEDO_N"), measured::ALBEDO_SIZE);
 }

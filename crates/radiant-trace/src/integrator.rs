@@ -107,7 +107,7 @@ pub fn raster_equivalent(scene: &TraceScene, inst: &Instance, it: &Interaction, 
                 position: c,
                 normal: it.ng * flip,
             };
-            shade_split(&s, eye, m, m.lobe, lights)
+            shade_split(&s, eye, inst.resolved(m), m.lobe, lights)
         }
         Shading::Gouraud => {
             let b = gouraud_weights(it);
@@ -117,7 +117,7 @@ pub fn raster_equivalent(scene: &TraceScene, inst: &Instance, it: &Interaction, 
                         position: it.corners[k],
                         normal: it.vertex_normals[k] * flip,
                     };
-                    shade_split(&s, eye, m, m.lobe, lights) * Vec3::splat(b[k])
+                    shade_split(&s, eye, inst.resolved(m), m.lobe, lights) * Vec3::splat(b[k])
                 })
                 .fold(BaseSplit::ZERO, |a, b| a + b)
         }
@@ -126,7 +126,7 @@ pub fn raster_equivalent(scene: &TraceScene, inst: &Instance, it: &Interaction, 
                 position: it.p.p,
                 normal: it.ns * flip,
             };
-            shade_split(&s, eye, m, m.lobe, lights)
+            shade_split(&s, eye, inst.resolved(m), m.lobe, lights)
         }
     };
     sanitize(split.at(base))
@@ -249,7 +249,7 @@ impl Whitted<'_> {
         let m = &inst.material_at(&it);
         let wo = -ray.d.normalize();
         let (n_geo, n_sh) = facing(&it);
-        let mut l = ambient_response(m, n_sh, wo) * scene.lights.ambient;
+        let mut l = ambient_response(inst.resolved(m), n_sh, wo) * scene.lights.ambient;
         if it.front {
             l += m.emission;
         }
@@ -259,7 +259,7 @@ impl Whitted<'_> {
             n_sh,
             wo,
         };
-        let bsdf = Bsdf::new(m, it.frame(n_sh), n_geo, it.front);
+        let bsdf = Bsdf::new(inst.resolved(m), it.frame(n_sh), n_geo, it.front);
         l += direct_delta(scene, &bsdf, &sp, counts, false);
         if depth >= self.settings.max_depth {
             return l;
@@ -341,7 +341,7 @@ impl PathTracer<'_> {
             }
             let wo = -ray.d.normalize();
             let (n_geo, n_sh) = facing(&it);
-            let bsdf = Bsdf::new(m, it.frame(n_sh), n_geo, it.front);
+            let bsdf = Bsdf::new(inst.resolved(m), it.frame(n_sh), n_geo, it.front);
             if bsdf.is_black() {
                 break;
             }

@@ -14,11 +14,11 @@ use std::time::{Duration, Instant};
 use glam::{Affine3A, Mat3, Vec2, Vec3, Vec4};
 use hecs::{Entity, World};
 use radiant_scene::{
-    AlphaMode, GlobalTransform, Handle, LightSet, Lobe, Material, Mesh, RenderAssets, Shading,
-    Texture, UvTransform, Visible, collect_lights,
+    AlphaMode, GlobalTransform, Handle, LightSet, Lobe, Material, MeasuredBrdf, Mesh, RenderAssets,
+    Shading, Texture, UvTransform, Visible, collect_lights,
 };
 
-use radiant_shading::ShadingFrame;
+use radiant_shading::{ResolvedMaterial, ShadingFrame};
 
 use crate::bvh::{Bvh, PrimBounds};
 use crate::ray::{ErrPoint, Ray, gamma};
@@ -73,6 +73,9 @@ pub struct Instance {
     pub normal: Option<(Arc<Texture>, UvTransform)>,
     /// Its material's occlusion map, if it has one.
     pub occlusion: Option<(Arc<Texture>, UvTransform)>,
+    /// Its material's measured BRDF table, for a measured material whose table is in the
+    /// store (shared with the cache).
+    pub measured: Option<Arc<MeasuredBrdf>>,
     /// Its shading model.
     pub shading: Shading,
 }
@@ -97,6 +100,12 @@ impl Instance {
             }
             _ => self.material.emission,
         }
+    }
+
+    /// `material` (this instance's, as [`material_at`](Self::material_at) gives it) with the
+    /// instance's measured table: what the shading functions and the BSDF evaluate.
+    pub fn resolved<'a>(&'a self, material: &'a Material) -> ResolvedMaterial<'a> {
+        ResolvedMaterial::new(material, self.measured.as_deref())
     }
 
     /// The material at a hit: its own, with the base colour of
@@ -299,6 +308,8 @@ pub struct SceneCache {
     meshes: HashMap<Handle<Mesh>, (u64, Option<Arc<MeshGeometry>>)>,
     /// Per texture, the generation seen and a shared copy.
     textures: HashMap<Handle<Texture>, (u64, Arc<Texture>)>,
+    /// Per measured table, the generation seen and a shared copy.
+    measured: HashMap<Handle<MeasuredBrdf>, (u64, Arc<MeasuredBrdf>)>,
     instances: HashMap<Entity, CachedInstance>,
     tlas_key: Vec<InstanceKey>,
     tlas: Option<(Arc<Bvh>, Vec<u32>)>,
@@ -322,6 +333,8 @@ struct InstanceInputs {
     /// The base-colour, metallic-roughness, emissive, normal and occlusion textures' handles
     /// and generations.
     maps: [Option<(Handle<Texture>, u64)>; 5],
+    /// The measured table's handle and generation.
+    measured: Option<(Handle<MeasuredBrdf>, u64)>,
     shading: Shading,
     geometry: GeometryInputs,
 }
@@ -401,6 +414,7 @@ impl SceneCache {
         let mut stats = BuildStats::default();
         self.meshes.retain(|h, _| assets.meshes().contains(*h));
         self.textures.retain(|h, _| assets.textures().contains(*h));
+        self.measured.retain(|h, _| assets.measured().contains(*h));
         let mut gathered: Vec<(InstanceKey, Instance)> = Vec::new();
         let mut seen: HashMap<Entity, CachedInstance> =
             HashMap::with_capacity(self.instances.len());
@@ -451,6 +465,9 @@ impl SceneCache {
                     slot(material.maps.normal),
                     slot(material.maps.occlusion),
                 ],
+                measured: material
+                    .measured_table()
+                    .and_then(|h| Some((h, assets.measured().generation(h)?))),
                 shading,
                 geometry,
             };
@@ -561,6 +578,16 @@ impl SceneCache {
         let emissive = texture(inputs.maps[2], inputs.material.maps.emissive);
         let normal = texture(inputs.maps[3], inputs.material.maps.normal);
         let occlusion = texture(inputs.maps[4], inputs.material.maps.occlusion);
+        let measured = inputs.measured.and_then(|(h, generation)| {
+            Some(match self.measured.get(&h) {
+                Some((g, t)) if *g == generation => t.clone(),
+                _ => {
+                    let t = Arc::new(assets.measured().get(h)?.clone());
+                    self.measured.insert(h, (generation, t.clone()));
+                    t
+                }
+            })
+        });
         let instance = Instance {
             entity,
             geometry,
@@ -574,6 +601,7 @@ impl SceneCache {
             emissive,
             normal,
             occlusion,
+            measured,
             shading: inputs.shading,
         };
         let b = world_bounds(&instance);

@@ -113,9 +113,7 @@ fn material_at_level0(m: RdMaterial, uv: vec2<f32>) -> RdMaterial {
     return rd_with_occlusion(mr, textureSampleLevel(occlusion_texture, occlusion_sampler, o, 0.0), maps.factors.y);
 }
 
-// radiant-shading's AmbientTable::words, uploaded once.
-@group(0) @binding(3) var<storage, read> ambient_table: array<f32>;
-
+// The ambient table is the start of radiant-shading's rd_tables (AmbientTable::words).
 // The twin of AmbientTable::lookup: (A, B, C) at mu = n.v and GGX alpha.
 fn ambient_lookup(mu: f32, alpha: f32) -> vec3<f32> {
     let n = RD_AMBIENT_N;
@@ -125,19 +123,22 @@ fn ambient_lookup(mu: f32, alpha: f32) -> vec3<f32> {
     let r1 = 2u * ((y.i0 + 1u) * n + x.i0);
     var ab: vec2<f32>;
     for (var c = 0u; c < 2u; c++) {
-        let lo = ambient_table[r0 + c] + (ambient_table[r0 + 2u + c] - ambient_table[r0 + c]) * x.t;
-        let hi = ambient_table[r1 + c] + (ambient_table[r1 + 2u + c] - ambient_table[r1 + c]) * x.t;
+        let lo = rd_tables[r0 + c] + (rd_tables[r0 + 2u + c] - rd_tables[r0 + c]) * x.t;
+        let hi = rd_tables[r1 + c] + (rd_tables[r1 + 2u + c] - rd_tables[r1 + c]) * x.t;
         ab[c] = lo + (hi - lo) * y.t;
     }
     let cs = 2u * n * n;
-    let cc = ambient_table[cs + x.i0] + (ambient_table[cs + x.i0 + 1u] - ambient_table[cs + x.i0]) * x.t;
+    let cc = rd_tables[cs + x.i0] + (rd_tables[cs + x.i0 + 1u] - rd_tables[cs + x.i0]) * x.t;
     return vec3<f32>(ab, cc);
 }
 
-// The twin of radiant-shading's ambient_split: ka, or the glTF BRDF's directional albedo,
-// for a material of family `brdf`, as an affine function of the base colour.
-// Both scaled by the material's occlusion.
+// The twin of radiant-shading's ambient_split: ka, the glTF BRDF's directional albedo, or a
+// measured table's, for a material of family `brdf`, as an affine function of the base
+// colour. All scaled by the material's occlusion.
 fn ambient_split(m: RdMaterial, brdf: u32, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
+    if (brdf == RD_BRDF_MEASURED) {
+        return RdSplit(rd_measured_albedo(m.table, clamp(dot(n, v), 0.0, 1.0)) * m.occlusion, vec3<f32>(0.0));
+    }
     if (brdf != RD_BRDF_GLTF) {
         return RdSplit(vec3<f32>(0.0), m.ka * m.occlusion);
     }

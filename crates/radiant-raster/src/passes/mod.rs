@@ -91,8 +91,8 @@ impl RasterModel {
 
 /// The bind group layouts shared by all pipelines.
 pub(crate) struct Layouts {
-    /// Group 0: the view's uniform (at a dynamic offset), lights, materials, the ambient
-    /// table.
+    /// Group 0: the view's uniform (at a dynamic offset), lights, materials, the shading
+    /// tables (the ambient table and measured BRDFs).
     pub frame: wgpu::BindGroupLayout,
     /// Group 1: a draw's base-colour texture, sampler and UV transform ([`crate::maps`]).
     pub maps: wgpu::BindGroupLayout,
@@ -197,7 +197,8 @@ impl Layouts {
     }
 }
 
-/// The BRDF a pipeline evaluates: an empirical lobe, or the glTF metallic-roughness BRDF. The
+/// The BRDF a pipeline evaluates: an empirical lobe, the glTF metallic-roughness BRDF, or a
+/// measured table. The
 /// WGSL sees it as the `BRDF` and `LOBE` override constants, so a pipeline's branch on the
 /// family is resolved when it is compiled (llvmpipe runs both sides of a per-material branch),
 /// and draws are grouped by it.
@@ -207,14 +208,17 @@ pub(crate) enum PipelineBrdf {
     Empirical(Lobe),
     /// The glTF metallic-roughness BRDF (it has no lobe to choose).
     MetallicRoughness,
+    /// A measured BRDF, read from the shading tables buffer.
+    Measured,
 }
 
 impl PipelineBrdf {
     /// Every BRDF a pipeline can be made for.
-    pub(crate) const ALL: [PipelineBrdf; 3] = [
+    pub(crate) const ALL: [PipelineBrdf; 4] = [
         PipelineBrdf::Empirical(Lobe::Phong),
         PipelineBrdf::Empirical(Lobe::BlinnPhong),
         PipelineBrdf::MetallicRoughness,
+        PipelineBrdf::Measured,
     ];
 
     /// What a material is evaluated with, `force_lobe` replacing an empirical material's lobe.
@@ -222,6 +226,7 @@ impl PipelineBrdf {
         match material.brdf {
             Brdf::Empirical => PipelineBrdf::Empirical(force_lobe.unwrap_or(material.lobe)),
             Brdf::MetallicRoughness(_) => PipelineBrdf::MetallicRoughness,
+            Brdf::Measured(_) => PipelineBrdf::Measured,
         }
     }
 
@@ -234,6 +239,10 @@ impl PipelineBrdf {
             ),
             PipelineBrdf::MetallicRoughness => (
                 radiant_shading::brdf_id(&Brdf::MetallicRoughness(Default::default())),
+                radiant_shading::lobe_id(Lobe::Phong),
+            ),
+            PipelineBrdf::Measured => (
+                radiant_shading::MEASURED_BRDF_ID,
                 radiant_shading::lobe_id(Lobe::Phong),
             ),
         }
