@@ -8,15 +8,25 @@ use radiant::crates::raster::testing::{error_stats, renderer_or_skip};
 use radiant::glam::{Vec2, Vec3};
 use radiant::{
     AmbientLight, AssetStore, Backend, Camera, FrameSettings, GlobalTransform, Integrator,
-    Material, Mesh, Renderer, Shading, TraceSettings, Transform, propagate_transforms,
+    Material, MeasuredBrdf, Mesh, Renderer, Shading, TraceSettings, Transform,
+    propagate_transforms,
 };
 
 const SIDE: u32 = 96;
 
-fn world(material: Material, shading: Shading) -> (hecs::World, AssetStore, hecs::Entity) {
+/// The sphere of `material`, or of the measured `table` where given.
+fn world(
+    material: Material,
+    table: Option<&MeasuredBrdf>,
+    shading: Shading,
+) -> (hecs::World, AssetStore, hecs::Entity) {
     let mut world = hecs::World::new();
     let mut store = AssetStore::new();
     let mesh = store.meshes.insert(Mesh::icosphere(1.0, 5));
+    let material = match table {
+        Some(t) => Material::measured(store.measured.insert(t.clone())),
+        None => material,
+    };
     let mat = store.materials.insert(material);
     world.spawn((Transform::IDENTITY, mesh, mat, shading));
     world.spawn((AmbientLight {
@@ -57,14 +67,22 @@ fn a_gltf_sphere_under_ambient_light_matches_in_raster_and_path_traced_images() 
         return;
     };
     let mut facade = Renderer::new(gpu.context().clone());
-    for (label, base, metallic, roughness) in [
-        ("gold", Vec3::new(1.0, 0.766, 0.336), 1.0, 0.3),
-        ("blue plastic", Vec3::new(0.05, 0.15, 0.8), 0.0, 0.5),
-        ("half metal", Vec3::splat(0.6), 0.5, 0.8),
+    // And the shipped measured table (gold of roughness 0.5), whose albedo curve the raster
+    // pass and Whitted read, and which the path tracer samples by the cosine.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/brdfs/gltf-gold-roughness-0.5.binary"
+    );
+    let table = MeasuredBrdf::from_merl(&std::fs::read(path).expect(path)).expect(path);
+    for (label, base, metallic, roughness, measured) in [
+        ("gold", Vec3::new(1.0, 0.766, 0.336), 1.0, 0.3, None),
+        ("blue plastic", Vec3::new(0.05, 0.15, 0.8), 0.0, 0.5, None),
+        ("half metal", Vec3::splat(0.6), 0.5, 0.8, None),
+        ("measured gold", Vec3::ONE, 1.0, 0.5, Some(&table)),
     ] {
         let material = Material::metallic_roughness(base, metallic, roughness);
         let render = |facade: &mut Renderer, shading, integrator, backend| {
-            let (w, store, camera) = world(material, shading);
+            let (w, store, camera) = world(material, measured, shading);
             let settings = FrameSettings {
                 integrator,
                 backend,

@@ -1,14 +1,23 @@
 //! The WGSL twin of the BSDF (`rd_frame_from_normal_tangent`, `rd_bsdf_f`) against the Rust
 //! (`ShadingFrame::from_normal_tangent`, `Bsdf::f`), case by case on the GPU: random
 //! materials, normals, tangents and directions, including directions below the surface and
-//! tangents along the normal; empirical and metallic-roughness materials.
+//! tangents along the normal; empirical, metallic-roughness and measured materials (the
+//! shipped table, read by the WGSL from `rd_tables`). Also `rd_reflected` against
+//! `reflected` (the per-vertex passes' form, which lights views from below the surface) and
+//! the measured albedo.
 
 use glam::{Vec3, Vec4};
 use radiant_raster::testing::renderer_or_skip;
-use radiant_scene::{Brdf, Lobe, Material};
-use radiant_shading::{Bsdf, MATERIAL_WORDS, ShadingFrame, WGSL, pack_material};
+use radiant_scene::{Assets, Brdf, Handle, Lobe, Material, MeasuredBrdf};
+use radiant_shading::{
+    Bsdf, MATERIAL_WORDS, ResolvedMaterial, ShadingFrame, WGSL, measured, pack_material,
+};
+
+/// `vec4`s the harness writes per case.
+const OUT: usize = 5;
 
 const HARNESS: &str = r#"
+const OUT: u32 = 5u;
 struct Case {
     n: vec4<f32>,
     tangent: vec4<f32>,
@@ -18,6 +27,7 @@ struct Case {
 @group(0) @binding(0) var<storage, read> materials: array<RdMaterial>;
 @group(0) @binding(1) var<storage, read> cases: array<Case>;
 @group(0) @binding(2) var<storage, read_write> out: array<vec4<f32>>;
+// rd_tables, the shipped table's gpu_words, is shading.wgsl's binding 3.
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -28,9 +38,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let c = cases[i];
     let m = materials[i];
     let frame = rd_frame_from_normal_tangent(c.n.xyz, c.tangent);
-    out[3u * i] = vec4<f32>(rd_bsdf_f(m, m.brdf, m.lobe, frame, c.wo.xyz, c.wi.xyz), 0.0);
-    out[3u * i + 1u] = vec4<f32>(frame.t, 0.0);
-    out[3u * i + 2u] = vec4<f32>(frame.b, 0.0);
+    out[OUT * i] = vec4<f32>(rd_bsdf_f(m, m.brdf, m.lobe, frame, c.wo.xyz, c.wi.xyz), 0.0);
+    out[OUT * i + 1u] = vec4<f32>(frame.t, 0.0);
+    out[OUT * i + 2u] = vec4<f32>(frame.b, 0.0);
+    out[OUT * i + 3u] = vec4<f32>(rd_reflected(m, m.brdf, m.lobe, c.n.xyz, c.wi.xyz, c.wo.xyz, vec3<f32>(1.0)), 0.0);
+    out[OUT * i + 4u] = vec4<f32>(rd_measured_albedo(m.table, clamp(dot(c.n.xyz, c.wo.xyz), 0.0, 1.0)), 0.0);
 }
 "#;
 
@@ -64,7 +76,7 @@ struct Case {
     wi: Vec3,
 }
 
-fn cases(count: usize) -> Vec<Case> {
+fn cases(count: usize, measured: Handle<MeasuredBrdf>) -> Vec<Case> {
     let mut r = Lcg(17);
     (0..count)
         .map(|i| {
@@ -86,6 +98,20 @@ fn cases(count: usize) -> Vec<Case> {
             } else {
                 above(r.unit())
             };
+            // Every seventh a measured one, tinted.
+            if i % 7 == 4 {
+                let material = Material {
+                    kd: Vec3::new(r.f32(), r.f32(), r.f32()) * 1.5,
+                    ..Material::measured(measured)
+                };
+                return Case {
+                    material,
+                    n,
+                    tangent,
+                    wo,
+                    wi,
+                };
+            }
             // Every third case is a metallic-roughness material, roughness from the clamp
             // floor to 1, some with KHR_materials_specular and another index.
             if i % 3 == 2 {
@@ -140,7 +166,13 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
     };
     let ctx = r.context();
     let device = &ctx.device;
-    let cases = cases(4096);
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/brdfs/gltf-gold-roughness-0.5.binary"
+    );
+    let table = MeasuredBrdf::from_merl(&std::fs::read(path).expect(path)).expect(path);
+    let mut tables = Assets::new();
+    let cases = cases(4096, tables.insert(table.clone()));
     let mut material_words: Vec<f32> = Vec::with_capacity(cases.len() * MATERIAL_WORDS);
     let mut case_words: Vec<f32> = Vec::with_capacity(cases.len() * 16);
     for c in &cases {
@@ -163,7 +195,8 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
     };
     let materials = storage("materials", &material_words);
     let inputs = storage("cases", &case_words);
-    let out_bytes = (cases.len() * 3 * 16) as u64;
+    let table_buffer = storage("tables", &measured::gpu_words(&table));
+    let out_bytes = (cases.len() * OUT * 16) as u64;
     let out = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("out"),
         size: out_bytes,
@@ -205,6 +238,10 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
                 binding: 2,
                 resource: out.as_entire_binding(),
             },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: table_buffer.as_entire_binding(),
+            },
         ],
     });
     let mut encoder = device.create_command_encoder(&Default::default());
@@ -228,10 +265,37 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
     let gpu: Vec<f32> = bytemuck::cast_slice(&slice.get_mapped_range().expect("mapped")).to_vec();
 
     let (mut worst_f, mut worst_frame, mut zeros) = (0.0f32, 0.0f32, 0);
+    let (mut worst_reflected, mut measured_cases) = (0.0f32, 0);
+    // Relative to the value, with a floor: high exponents amplify pow's last-bit
+    // differences.
+    let relative = |got: Vec3, want: Vec3| {
+        ((got - want).abs() / (want.abs() + Vec3::splat(1e-3))).max_element()
+    };
     for (i, c) in cases.iter().enumerate() {
         let frame = ShadingFrame::from_normal_tangent(c.n, c.tangent);
-        let want = Bsdf::new(&c.material, frame, c.n, true).f(c.wo, c.wi);
-        let at = |k: usize| Vec3::from_slice(&gpu[(3 * i + k) * 4..(3 * i + k) * 4 + 3]);
+        let resolved = ResolvedMaterial::new(&c.material, Some(&table));
+        let want = Bsdf::new(resolved, frame, c.n, true).f(c.wo, c.wi);
+        let at = |k: usize| Vec3::from_slice(&gpu[(OUT * i + k) * 4..(OUT * i + k) * 4 + 3]);
+        let reflected =
+            radiant_shading::reflected(resolved, c.material.lobe, c.n, c.wi, c.wo, Vec3::ONE);
+        let err = relative(at(3), reflected);
+        worst_reflected = worst_reflected.max(err);
+        assert!(
+            err <= 2e-3,
+            "case {i} ({:?}): reflected {} on the GPU, {reflected} on the CPU ({err:.2e})",
+            c.material.brdf,
+            at(3)
+        );
+        if resolved.table().is_some() {
+            measured_cases += 1;
+            let albedo = measured::albedo(&table, c.n.dot(c.wo).clamp(0.0, 1.0));
+            let err = relative(at(4), albedo);
+            assert!(
+                err <= 1e-4,
+                "case {i}: albedo {} on the GPU, {albedo} on the CPU",
+                at(4)
+            );
+        }
         let frame_err = (at(1) - frame.t).length().max((at(2) - frame.b).length());
         worst_frame = worst_frame.max(frame_err);
         assert!(
@@ -248,9 +312,7 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
             );
             continue;
         }
-        // Relative to the value, with a floor: high exponents amplify pow's last-bit
-        // differences.
-        let err = ((got - want).abs() / (want.abs() + Vec3::splat(1e-3))).max_element();
+        let err = relative(got, want);
         worst_f = worst_f.max(err);
         assert!(
             err <= 2e-3,
@@ -258,9 +320,10 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
         );
     }
     println!(
-        "{} cases ({zeros} zero on both sides): worst relative error of f {worst_f:.2e}, of the frame {worst_frame:.2e}",
+        "{} cases ({zeros} zero on both sides, {measured_cases} measured): worst relative error of f {worst_f:.2e}, of reflected {worst_reflected:.2e}, of the frame {worst_frame:.2e}",
         cases.len()
     );
+    assert!(measured_cases > 500, "the cases cover measured materials");
     assert!(
         zeros > 100 && zeros < cases.len() / 2,
         "the cases cover both sides"

@@ -10,7 +10,7 @@ mod support;
 
 use glam::{DVec3, Vec3};
 use radiant_raster::RenderSettings;
-use radiant_scene::{Camera, Material, Mesh, PointLight, Shading, Transform};
+use radiant_scene::{Camera, Material, MeasuredBrdf, Mesh, PointLight, Shading, Transform};
 use radiant_testdata::reference::gltf_brdf;
 use support::*;
 
@@ -36,6 +36,17 @@ fn relative_errors(
     metallic: f32,
     roughness: f32,
 ) -> Option<(f32, f32, usize)> {
+    relative_errors_of(shading, base, metallic, roughness, None)
+}
+
+/// The same, with the sphere drawn in `measured` (a table of that BRDF) where given.
+fn relative_errors_of(
+    shading: Shading,
+    base: Vec3,
+    metallic: f32,
+    roughness: f32,
+    measured: Option<&MeasuredBrdf>,
+) -> Option<(f32, f32, usize)> {
     let mut r = renderer_or_skip("gltf_spheres_match_appendix_b")?;
     let size = 160;
     let mut s = Setup::new(
@@ -45,10 +56,11 @@ fn relative_errors(
         size,
     );
     let mesh = s.store.meshes.insert(Mesh::icosphere(1.0, 6));
-    let mat = s
-        .store
-        .materials
-        .insert(Material::metallic_roughness(base, metallic, roughness));
+    let material = match measured {
+        Some(t) => Material::measured(s.store.measured.insert(t.clone())),
+        None => Material::metallic_roughness(base, metallic, roughness),
+    };
+    let mat = s.store.materials.insert(material);
     s.world.spawn((Transform::IDENTITY, mesh, mat, shading));
     s.world.spawn((
         PointLight::new(INTENSITY),
@@ -118,4 +130,34 @@ fn gltf_spheres_match_appendix_b() {
             "{name}: Gouraud {g_mean} better than Phong {mean}?"
         );
     }
+}
+
+/// The shipped measured table (a 32 × 32 × 16 tabulation of gold of roughness 0.5, see
+/// radiant-shading's `tests/measured.rs`) drawn per pixel and per vertex, against the
+/// appendix-B formula of the BRDF it tabulates: what is left is the table's interpolation.
+#[test]
+fn a_measured_table_renders_as_the_brdf_it_tabulates() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/brdfs/gltf-gold-roughness-0.5.binary"
+    );
+    let table = MeasuredBrdf::from_merl(&std::fs::read(path).expect(path)).expect(path);
+    let gold = (Vec3::new(1.0, 0.71, 0.29), 1.0, 0.5);
+    let Some((mean, p99, count)) =
+        relative_errors_of(Shading::Phong, gold.0, gold.1, gold.2, Some(&table))
+    else {
+        return;
+    };
+    let (g_mean, g_p99, _) =
+        relative_errors_of(Shading::Gouraud, gold.0, gold.1, gold.2, Some(&table))
+            .expect("adapter");
+    let (a_mean, a_p99, _) =
+        relative_errors_of(Shading::Phong, gold.0, gold.1, gold.2, None).expect("adapter");
+    println!(
+        "measured gold, {count} pixels: Phong pass mean relative error {mean:.5}, p99 {p99:.5}; Gouraud mean {g_mean:.5}, p99 {g_p99:.5}; the analytic BRDF in the Phong pass: mean {a_mean:.5}, p99 {a_p99:.5}"
+    );
+    assert!(count > 5000, "too few interior pixels ({count})");
+    assert!(mean < 0.01, "mean relative error {mean} ≥ 0.01");
+    assert!(p99 < 0.03, "p99 relative error {p99} ≥ 0.03");
+    assert!(g_mean >= mean, "Gouraud {g_mean} better than Phong {mean}?");
 }

@@ -9,8 +9,9 @@
 //!   (around the mirror direction for Phong, around the normal for the Blinn half vector);
 //!   for a metallic-roughness material, the Lambert base and the GGX lobe of [`GltfBrdf`],
 //!   the lobe sampled by its visible normals; for a measured material, its table (times
-//!   `kd`), sampled by the cosine, which the path tracer weighs against light sampling by
-//!   multiple importance;
+//!   `kd`), sampled half by the cosine and half by GGX's visible normals of the table's
+//!   [fitted width](crate::measured::sampling_alpha), which the path tracer weighs against
+//!   light sampling by multiple importance;
 //! - **mirror** (`kr`), a perfect reflection;
 //! - **glass** (`kt`, `ior`), a dielectric interface that reflects or refracts by Fresnel.
 //!
@@ -261,8 +262,10 @@ impl<'m> Bsdf<'m> {
             let pg = visible_normal_pdf(self.frame.to_local(wo), self.frame.to_local(wi), g.alpha);
             return (self.diffuse * pd + self.glossy * pg) / self.total;
         }
-        if self.resolved.is_measured() {
-            return (self.diffuse + self.glossy) * pd / self.total;
+        if let Some(t) = self.resolved.table() {
+            let alpha = measured::sampling_alpha(t);
+            let pv = visible_normal_pdf(self.frame.to_local(wo), self.frame.to_local(wi), alpha);
+            return self.glossy * 0.5 * (pd + pv) / self.total;
         }
         let e = self.material.shininess.max(0.0);
         let pg = match self.material.lobe {
@@ -330,7 +333,7 @@ impl<'m> Bsdf<'m> {
     }
 
     /// A direction from the glossy lobe alone: its power cosine, GGX's visible normals, or
-    /// (for a measured table) the cosine.
+    /// (for a measured table) the mixture of the cosine and fitted visible normals.
     fn sample_glossy(&self, wo: Vec3, u: [f32; 2]) -> Vec3 {
         let n = self.frame.n;
         if let Some(g) = &self.gltf {
@@ -343,8 +346,22 @@ impl<'m> Bsdf<'m> {
                 .to_world(sample_visible_normal(wo_local, g.alpha, u));
             return reflect(-wo, h);
         }
-        if self.resolved.is_measured() {
-            return cosine_hemisphere(n, u[0], u[1]);
+        if let Some(t) = self.resolved.table() {
+            // Half the samples by the cosine, half by GGX's visible normals of the table's
+            // fitted width (u[0] chooses, then is stretched back over [0, 1)).
+            if u[0] < 0.5 {
+                return cosine_hemisphere(n, 2.0 * u[0], u[1]);
+            }
+            let wo_local = self.frame.to_local(wo);
+            if wo_local.z <= 0.0 {
+                return -n;
+            }
+            let alpha = measured::sampling_alpha(t);
+            let u = [(2.0 * u[0] - 1.0).min(1.0 - f32::EPSILON), u[1]];
+            let h = self
+                .frame
+                .to_world(sample_visible_normal(wo_local, alpha, u));
+            return reflect(-wo, h);
         }
         let e = self.material.shininess.max(0.0);
         match self.material.lobe {

@@ -15,9 +15,11 @@
 //! MERL file's nearest-sample reader and this agree there.
 //!
 //! The measured material's response to the ambient environment is its directional albedo,
-//! integrated once per table ([`albedo_curve`], 32 values of `cos θo`, kept with the table)
+//! integrated once per table ([`derived`], 32 values of `cos θo`, kept with the table)
 //! over the half vector with the table's own `√θh` spacing, so the specular peak is
-//! resolved.
+//! resolved. The path tracer samples a table half by the cosine and half by GGX's visible
+//! normals of an `α` fitted to the table's peak ([`sampling_alpha`]), weighing both by
+//! their mixture's density.
 //!
 //! The WGSL twin is `rd_half_diff`, `rd_measured_value` and `rd_measured_albedo` in
 //! [`WGSL`](crate::WGSL), reading [`gpu_words`] from the shading tables buffer.
@@ -157,9 +159,58 @@ pub fn evaluate(table: &MeasuredBrdf, n: Vec3, wi: Vec3, wo: Vec3) -> Vec3 {
     lookup(table, half_diff(n, wi, wo))
 }
 
-/// The directional albedo `∫ f cos θi dωi` at [`ALBEDO_SIZE`] values of `cos θo` from 0 to 1,
-/// by midpoint quadrature over the half vector (`√θh` and `φh` in even steps).
-pub fn albedo_curve(table: &MeasuredBrdf) -> Vec<Vec3> {
+/// What is derived from a table once and kept with it: the directional albedo
+/// `∫ f cos θi dωi` at [`ALBEDO_SIZE`] values of `cos θo` from 0 to 1, by midpoint quadrature
+/// over the half vector (`√θh` and `φh` in even steps), then the [`sampling_alpha`] (in x).
+pub fn derived(table: &MeasuredBrdf) -> Vec<Vec3> {
+    let mut out = albedo_curve(table);
+    out.push(Vec3::new(fit_alpha(table), 0.0, 0.0));
+    out
+}
+
+/// The GGX `α` whose distribution of normals has the table's width: from the table's
+/// retro-reflection profile (`θd = 0`), less its floor (a diffuse part), the `θh` where it
+/// falls to half its peak, and the `α` for which GGX's `D(θh)/D(0)` is ½ there. The path
+/// tracer samples the table by GGX's visible normals of this `α`, mixed with the cosine:
+/// any `α` gives the right answer, a close one less noise. 1 for a table with no peak.
+pub fn sampling_alpha(table: &MeasuredBrdf) -> f32 {
+    table.albedo_or_init(derived)[ALBEDO_SIZE].x
+}
+
+fn fit_alpha(table: &MeasuredBrdf) -> f32 {
+    let [nh, _, _] = table.dims();
+    let g: Vec<f32> = (0..nh)
+        .map(|i| {
+            let v = table.value(i, 0, 0);
+            0.2126 * v[0] + 0.7152 * v[1] + 0.0722 * v[2]
+        })
+        .collect();
+    let floor = g.iter().copied().fold(f32::INFINITY, f32::min);
+    let peak = g[0] - floor;
+    if !(peak > 0.0) {
+        return 1.0;
+    }
+    let Some(i) = (1..g.len()).find(|&i| g[i] - floor <= 0.5 * peak) else {
+        return 1.0;
+    };
+    // Between samples i − 1 and i, in θh.
+    let (a, b) = (g[i - 1] - floor, g[i] - floor);
+    let t = if a > b {
+        (a - 0.5 * peak) / (a - b)
+    } else {
+        0.0
+    };
+    let angle = |k: f32| (k / nh as f32).powi(2) * FRAC_PI_2;
+    let theta = angle(i as f32 - 1.0 + t.clamp(0.0, 1.0));
+    // D(θ)/D(0) = α⁴ / (cos⁴θ (α² + tan²θ)²) = ½  ⇔  α² = s·tan²θ / (1 − s), s = cos²θ/√2.
+    let (c2, t2) = (theta.cos().powi(2), theta.tan().powi(2));
+    let s = c2 / std::f32::consts::SQRT_2;
+    let alpha2 = s * t2 / (1.0 - s);
+    alpha2.sqrt().clamp(0.02, 1.0)
+}
+
+/// The directional albedo curve alone (see [`derived`]).
+fn albedo_curve(table: &MeasuredBrdf) -> Vec<Vec3> {
     let k = ALBEDO_SAMPLES;
     (0..ALBEDO_SIZE)
         .map(|j| {
@@ -194,7 +245,7 @@ pub fn albedo_curve(table: &MeasuredBrdf) -> Vec<Vec3> {
 /// The table's directional albedo at `cos θo = mu`, interpolated from its curve (integrated
 /// on first use and kept with the table).
 pub fn albedo(table: &MeasuredBrdf, mu: f32) -> Vec3 {
-    let curve = table.albedo_or_init(albedo_curve);
+    let curve = &table.albedo_or_init(derived)[..ALBEDO_SIZE];
     let (i0, i1, t) = clamped(mu * (ALBEDO_SIZE - 1) as f32, ALBEDO_SIZE as u32);
     curve[i0 as usize].lerp(curve[i1 as usize], t)
 }
@@ -202,7 +253,7 @@ pub fn albedo(table: &MeasuredBrdf, mu: f32) -> Vec3 {
 /// The mean of the albedo curve: how much a measured part reflects, for choosing among a
 /// BSDF's parts.
 pub fn mean_albedo(table: &MeasuredBrdf) -> Vec3 {
-    let curve = table.albedo_or_init(albedo_curve);
+    let curve = &table.albedo_or_init(derived)[..ALBEDO_SIZE];
     curve.iter().copied().sum::<Vec3>() / curve.len() as f32
 }
 
@@ -251,7 +302,7 @@ pub fn gpu_words(table: &MeasuredBrdf) -> Vec<f32> {
     let [nh, nd, np] = table.dims();
     let mut w = Vec::with_capacity(GPU_HEADER_WORDS + 3 * table.values().len());
     w.extend([nh, nd, np, 0].map(f32::from_bits));
-    for a in table.albedo_or_init(albedo_curve) {
+    for a in &table.albedo_or_init(derived)[..ALBEDO_SIZE] {
         w.extend(a.to_array());
     }
     for v in table.values() {
@@ -357,6 +408,19 @@ mod tests {
                 .table()
                 .is_none()
         );
+    }
+
+    #[test]
+    fn the_sampling_alpha_follows_the_peak() {
+        for alpha in [0.05f32, 0.2, 0.5] {
+            let m = Material::metallic_roughness(Vec3::ONE, 1.0, alpha.sqrt());
+            let g = GltfBrdf::of(&m).unwrap();
+            let t = tabulate([90, 8, 8], |n, wi, wo| g.f(n, wi, wo)).unwrap();
+            let fit = sampling_alpha(&t);
+            assert!((fit / alpha - 1.0).abs() < 0.25, "α {alpha}: fitted {fit}");
+        }
+        let flat = MeasuredBrdf::from_fn([8, 4, 4], |_, _, _| [0.2; 3]).unwrap();
+        assert_eq!(sampling_alpha(&flat), 1.0);
     }
 
     #[test]

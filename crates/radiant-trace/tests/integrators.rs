@@ -3,8 +3,8 @@
 use glam::{Quat, Vec3};
 use radiant_assets::AssetStore;
 use radiant_scene::{
-    AmbientLight, Camera, DirectionalLight, GlobalTransform, Material, Mesh, PointLight, Shading,
-    SpotLight, Transform, propagate_transforms,
+    AmbientLight, Camera, DirectionalLight, GlobalTransform, Material, MeasuredBrdf, Mesh,
+    PointLight, Shading, SpotLight, Transform, propagate_transforms,
 };
 use radiant_trace::ray::{Ray, spawn_ray};
 use radiant_trace::{
@@ -636,16 +636,47 @@ fn path_traced_gltf_spheres_match_appendix_b() {
     let light = Vec3::new(-2.0, 2.0, 3.0);
     let intensity = 20.0f32;
     let size = 48;
-    for (name, base, metallic, roughness) in [
-        ("gold", Vec3::new(1.0, 0.766, 0.336), 1.0f32, 0.3f32),
-        ("blue plastic", Vec3::new(0.05, 0.15, 0.8), 0.0, 0.5),
-        ("half metal", Vec3::splat(0.6), 0.5, 0.8),
+    // The shipped measured table, a tabulation of gold of roughness 0.5: its error is the
+    // table's interpolation (0.4 % in the raster pass) plus the jitter's noise.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/brdfs/gltf-gold-roughness-0.5.binary"
+    );
+    let table = MeasuredBrdf::from_merl(&std::fs::read(path).expect(path)).expect(path);
+    for (name, base, metallic, roughness, measured, tolerance) in [
+        (
+            "gold",
+            Vec3::new(1.0, 0.766, 0.336),
+            1.0f32,
+            0.3f32,
+            None,
+            0.01,
+        ),
+        (
+            "blue plastic",
+            Vec3::new(0.05, 0.15, 0.8),
+            0.0,
+            0.5,
+            None,
+            0.01,
+        ),
+        ("half metal", Vec3::splat(0.6), 0.5, 0.8, None, 0.01),
+        (
+            "measured gold",
+            Vec3::new(1.0, 0.71, 0.29),
+            1.0,
+            0.5,
+            Some(&table),
+            0.015,
+        ),
     ] {
         let mut world = hecs::World::new();
         let mut store = AssetStore::new();
-        let m = store
-            .materials
-            .insert(Material::metallic_roughness(base, metallic, roughness));
+        let material = match measured {
+            Some(t) => Material::measured(store.measured.insert(t.clone())),
+            None => Material::metallic_roughness(base, metallic, roughness),
+        };
+        let m = store.materials.insert(material);
         world.spawn((
             Transform::IDENTITY,
             AnalyticSphere { radius: 1.0 },

@@ -44,7 +44,8 @@ pub use summary::{EntitySummary, LightSummary, SceneSummary};
 
 pub use radiant_assets::{
     AssetError, AssetEvent, AssetEventKind, AssetRoots, AssetServer, AssetStore, Assets, Handle,
-    Model, ModelInstance, PathError, SceneAsset, SceneInstance, Texture, WatchError,
+    MeasuredFileError, Model, ModelInstance, PathError, SceneAsset, SceneInstance, Texture,
+    WatchError, load_measured,
 };
 pub use radiant_raster::{
     AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, Invalid, PassStats, PassTimes,
@@ -56,11 +57,11 @@ pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
 mod renderer;
 pub use radiant_scene::{
     Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Falloff,
-    GlobalTransform, HierarchyReport, LightKind, LightSet, Material, MaterialError, Mesh,
-    MeshError, MeshReport, MetallicRoughness, Name, NormalWeighting, Normalization, Parent,
-    PointLight, Projection, Scene, SceneError, Shading, ShadingModel, Shape, SpawnedScene,
-    SpotLight, Transform, Visible, WorldLight, collect_lights, compute_vertex_normals,
-    propagate_transforms,
+    GlobalTransform, HierarchyReport, LightKind, LightSet, Material, MaterialError, MeasuredBrdf,
+    MeasuredError, Mesh, MeshError, MeshReport, MetallicRoughness, Name, NormalWeighting,
+    Normalization, Parent, PointLight, Projection, Scene, SceneError, Shading, ShadingModel, Shape,
+    SpawnedScene, SpotLight, Transform, Visible, WorldLight, collect_lights,
+    compute_vertex_normals, propagate_transforms,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport};
