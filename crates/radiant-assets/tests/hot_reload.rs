@@ -661,3 +661,72 @@ fn a_missing_bin_that_appears_later_loads_its_model() {
         .find_map(|h| server.store.meshes.get(*h).map(|m| m.positions[0].z));
     assert_eq!(z, Some(1.5));
 }
+
+/// A measured BRDF table follows its file: an edit replaces the table behind the same handle,
+/// a truncated save is reported with its cause and keeps the last good table.
+#[test]
+fn a_measured_table_reloads_and_a_bad_save_keeps_the_last_good() {
+    use radiant_scene::MeasuredBrdf;
+    let dir = TempDir::new("measured");
+    let table = |v: f32| MeasuredBrdf::from_fn([2, 3, 4], |_, _, _| [v; 3]).unwrap();
+    std::fs::write(dir.0.join("paint.binary"), table(0.1).to_merl()).unwrap();
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let file = server.resolve("paint.binary");
+    let mut world = World::new();
+    let h = server.load_measured("paint.binary");
+    assert_eq!(
+        server.load_measured("paint.binary"),
+        h,
+        "one handle per path"
+    );
+    let of = |file: &Path, kind: fn(&AssetEventKind) -> bool| {
+        let file = file.to_path_buf();
+        move |_: &World, ev: &[AssetEvent]| ev.iter().any(|e| e.path == file && kind(&e.kind))
+    };
+    wait(
+        &mut server,
+        &mut world,
+        of(&file, |k| *k == AssetEventKind::Loaded),
+    );
+    let value = |server: &AssetServer| server.store.measured.get(h).map(|t| t.value(1, 2, 3)[0]);
+    assert!((value(&server).unwrap() - 0.1).abs() < 1e-6);
+
+    std::fs::write(&file, table(0.3).to_merl()).unwrap();
+    wait(
+        &mut server,
+        &mut world,
+        of(&file, |k| *k == AssetEventKind::Reloaded),
+    );
+    assert!((value(&server).unwrap() - 0.3).abs() < 1e-6);
+
+    let mut truncated = table(0.5).to_merl();
+    truncated.truncate(100);
+    std::fs::write(&file, truncated).unwrap();
+    let events = wait(
+        &mut server,
+        &mut world,
+        of(&file, |k| matches!(k, AssetEventKind::Failed { .. })),
+    );
+    let AssetEventKind::Failed {
+        error,
+        kept_last_good,
+    } = &events
+        .iter()
+        .find(|e| matches!(e.kind, AssetEventKind::Failed { .. }))
+        .unwrap()
+        .kind
+    else {
+        unreachable!()
+    };
+    assert!(*kept_last_good);
+    let message = error.to_string();
+    assert!(
+        message.contains("paint.binary") && message.contains("bytes"),
+        "{message}"
+    );
+    assert!(
+        (value(&server).unwrap() - 0.3).abs() < 1e-6,
+        "the last good table stays"
+    );
+}

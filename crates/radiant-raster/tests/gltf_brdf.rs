@@ -161,3 +161,64 @@ fn a_measured_table_renders_as_the_brdf_it_tabulates() {
     assert!(p99 < 0.03, "p99 relative error {p99} ≥ 0.03");
     assert!(g_mean >= mean, "Gouraud {g_mean} better than Phong {mean}?");
 }
+
+/// The shading tables upload once, again when a measured table changes (a hot reload), and a
+/// material whose table is missing is reported and reflects nothing, as in the tracers.
+#[test]
+fn measured_tables_upload_when_they_change_and_a_missing_one_is_reported() {
+    let Some(mut r) =
+        renderer_or_skip("measured_tables_upload_when_they_change_and_a_missing_one_is_reported")
+    else {
+        return;
+    };
+    let size = 32;
+    let mut s = Setup::new(
+        Camera::perspective(32f32.to_radians(), 0.1, 100.0),
+        Transform::looking_at(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO, Vec3::Y),
+        size,
+        size,
+    );
+    let lambert = |albedo: f32| {
+        MeasuredBrdf::from_fn([4, 4, 4], move |_, _, _| [albedo / std::f32::consts::PI; 3]).unwrap()
+    };
+    let table = s.store.measured.insert(lambert(0.5));
+    let mesh = s.store.meshes.insert(Mesh::icosphere(1.0, 3));
+    let mat = s.store.materials.insert(Material::measured(table));
+    let sphere = s
+        .world
+        .spawn((Transform::IDENTITY, mesh, mat, Shading::Phong));
+    s.world.spawn((
+        PointLight::new(INTENSITY),
+        Transform::from_translation(Vec3::new(0.0, 0.0, 4.0)),
+    ));
+    let centre = |img: &image::Rgba32FImage| rgb(img, size / 2, size / 2).x;
+    let (img, first) = s.render(&mut r, &RenderSettings::default());
+    assert!(first.uploads.table_bytes > 0);
+    // Lambert seen head on from the light: 0.5/π · I/d², d = 3.
+    let want = 0.5 / std::f32::consts::PI * INTENSITY / 9.0;
+    assert!(
+        (centre(&img) - want).abs() < 0.02 * want,
+        "{} vs {want}",
+        centre(&img)
+    );
+    let (_, second) = s.render(&mut r, &RenderSettings::default());
+    assert_eq!(second.uploads.table_bytes, 0, "nothing changed");
+    s.store.measured.replace(table, lambert(0.25));
+    let (img, third) = s.render(&mut r, &RenderSettings::default());
+    assert!(third.uploads.table_bytes > 0, "the new table is uploaded");
+    assert!((centre(&img) - 0.5 * want).abs() < 0.02 * want);
+
+    // The table removed: reported, and black.
+    s.store.measured.remove(table);
+    let (img, fourth) = s.render(&mut r, &RenderSettings::default());
+    assert!(
+        fourth
+            .invalid
+            .iter()
+            .any(|i| i.problem == radiant_raster::Problem::MissingTable(table)),
+        "{:?}",
+        fourth.invalid
+    );
+    assert_eq!(centre(&img), 0.0);
+    let _ = sphere;
+}
