@@ -180,3 +180,15 @@ fn normal_tangent_mirror_test_matches_reference() {
         TOLERANCE,
     );
 }
+
+/// AlphaBlendModeTest: the opaque, masked (three cut-offs) and blended columns, with the
+/// blended ones composited back to front over the backdrop.
+#[test]
+fn alpha_blend_mode_test_matches_reference() {
+    sample_matches_reference(
+        "alpha-blend-mode-test",
+        "AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb",
+        256,
+        TOLERANCE,
+    );
+}

@@ -397,9 +397,8 @@ impl Model {
                     gltf::material::AlphaMode::Mask => AlphaMode::Mask {
                         cutoff: m.alpha_cutoff().filter(|c| c.is_finite()).unwrap_or(0.5),
                     },
-                    gltf::material::AlphaMode::Opaque | gltf::material::AlphaMode::Blend => {
-                        AlphaMode::Opaque
-                    }
+                    gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+                    gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
                 },
                 // Texture indices become handles when the asset server stores the model
                 // (`ModelMaterial::textures` keeps them until then); the factors are kept.
@@ -422,11 +421,6 @@ impl Model {
             } else {
                 Shading::Phong
             };
-            if m.alpha_mode() == gltf::material::AlphaMode::Blend {
-                warnings.push(format!(
-                    "{jp}: alphaMode BLEND is not supported yet; the material is drawn opaque"
-                ));
-            }
             if material.validate().is_err() {
                 warnings.push(format!(
                     "{jp}: parameters out of range; the default material is used"

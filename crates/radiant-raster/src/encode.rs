@@ -1,5 +1,6 @@
 //! Stage 4, *encode*: one view's queued draws as render passes, one per model present, in a
-//! fixed order and sharing depth. The renderer records every pass of a frame into one
+//! fixed order and sharing depth, then the blended draws back to front (a pass per run of one
+//! model). The renderer records every pass of a frame into one
 //! encoder and submits it once; nothing here waits for the GPU.
 
 use glam::Vec3;
@@ -7,9 +8,10 @@ use glam::Vec3;
 use crate::context::GpuContext;
 use crate::layout::INSTANCE_STRIDE;
 use crate::maps::MapsCache;
+use crate::passes::RasterModel;
 use crate::passes::{Layouts, PipelineKey, Pipelines};
 use crate::prepare::{FrameBuffers, MeshCache};
-use crate::queue::ViewQueue;
+use crate::queue::{Draw, ViewQueue};
 use crate::stats::PassStats;
 use crate::target::RenderTarget;
 use crate::timer::GpuTimer;
@@ -45,8 +47,8 @@ impl Encoder<'_> {
         timed_so_far: usize,
     ) -> Vec<PassStats> {
         let clear = clear_color(setup.background);
-        let models: Vec<_> = queue.models().collect();
-        if models.is_empty() {
+        let passes = queue.passes();
+        if passes.is_empty() {
             drop(begin_pass(
                 encoder,
                 &self.ctx.device,
@@ -58,10 +60,11 @@ impl Encoder<'_> {
             return Vec::new();
         }
         let (group, offset) = self.buffers.group(view);
-        let mut stats = Vec::with_capacity(models.len());
-        for (i, &model) in models.iter().enumerate() {
+        let mut stats = Vec::with_capacity(passes.len());
+        for (i, plan) in passes.iter().enumerate() {
             let mut ps = PassStats {
-                model: model.shading(),
+                model: plan.model.shading(),
+                blended: plan.blended,
                 draws: 0,
                 instances: 0,
                 triangles: 0,
@@ -77,52 +80,65 @@ impl Encoder<'_> {
                 writes,
             );
             pass.set_bind_group(0, group, &[offset]);
-            for draw in queue.draws_of(model) {
-                let Some(gpu) = self.meshes.ready(draw.mesh) else {
-                    continue;
-                };
-                let pipeline = self.pipelines.get(
-                    &self.ctx.device,
-                    self.layouts,
-                    PipelineKey {
-                        model,
-                        brdf: draw.key.brdf,
-                        mirrored: draw.key.mirrored,
-                        samples: setup.samples,
-                        flat_per_pixel: draw.key.flat_per_pixel,
-                        topology: draw.key.topology,
-                        double_sided: draw.key.double_sided,
-                        alpha_mask: draw.key.alpha_mask,
-                    },
-                );
-                pass.set_pipeline(pipeline);
-                let range = &draw.instances;
-                let bytes =
-                    range.start as u64 * INSTANCE_STRIDE..range.end as u64 * INSTANCE_STRIDE;
-                let instances = self.buffers.instances.buffer.slice(bytes);
-                pass.set_bind_group(1, self.maps.group(draw.maps), &[]);
-                if model.pulls_vertices() {
-                    pass.set_bind_group(2, &gpu.storage_group, &[]);
-                    pass.set_vertex_buffer(0, instances);
-                    pass.draw(0..gpu.index_count, 0..range.len() as u32);
-                } else {
-                    pass.set_vertex_buffer(0, gpu.vertices.slice(..gpu.vertex_bytes));
-                    pass.set_vertex_buffer(1, instances);
-                    pass.set_vertex_buffer(2, gpu.vertices.slice(gpu.surface_offset..));
-                    pass.set_index_buffer(gpu.indices.slice(..), wgpu::IndexFormat::Uint32);
-                    pass.draw_indexed(0..gpu.index_count, 0, 0..range.len() as u32);
-                }
-                ps.draws += 1;
-                ps.per_pixel_draws += draw.key.flat_per_pixel as u32;
-                ps.instances += range.len() as u32;
-                if gpu.topology == radiant_scene::Topology::Triangles {
-                    ps.triangles += (gpu.index_count / 3) as u64 * range.len() as u64;
-                }
+            for draw in &plan.draws {
+                self.draw(&mut pass, draw, plan.model, setup.samples, &mut ps);
             }
             drop(pass);
             stats.push(ps);
         }
         stats
+    }
+}
+
+impl Encoder<'_> {
+    /// Records one draw of `model` into `pass`, counting it in `ps`.
+    fn draw(
+        &mut self,
+        pass: &mut wgpu::RenderPass<'_>,
+        draw: &Draw,
+        model: RasterModel,
+        samples: u32,
+        ps: &mut PassStats,
+    ) {
+        let Some(gpu) = self.meshes.ready(draw.mesh) else {
+            return;
+        };
+        let pipeline = self.pipelines.get(
+            &self.ctx.device,
+            self.layouts,
+            PipelineKey {
+                model,
+                brdf: draw.key.brdf,
+                mirrored: draw.key.mirrored,
+                samples,
+                flat_per_pixel: draw.key.flat_per_pixel,
+                topology: draw.key.topology,
+                double_sided: draw.key.double_sided,
+                coverage: draw.key.coverage,
+            },
+        );
+        pass.set_pipeline(pipeline);
+        let range = &draw.instances;
+        let bytes = range.start as u64 * INSTANCE_STRIDE..range.end as u64 * INSTANCE_STRIDE;
+        let instances = self.buffers.instances.buffer.slice(bytes);
+        pass.set_bind_group(1, self.maps.group(draw.maps), &[]);
+        if model.pulls_vertices() {
+            pass.set_bind_group(2, &gpu.storage_group, &[]);
+            pass.set_vertex_buffer(0, instances);
+            pass.draw(0..gpu.index_count, 0..range.len() as u32);
+        } else {
+            pass.set_vertex_buffer(0, gpu.vertices.slice(..gpu.vertex_bytes));
+            pass.set_vertex_buffer(1, instances);
+            pass.set_vertex_buffer(2, gpu.vertices.slice(gpu.surface_offset..));
+            pass.set_index_buffer(gpu.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..gpu.index_count, 0, 0..range.len() as u32);
+        }
+        ps.draws += 1;
+        ps.per_pixel_draws += draw.key.flat_per_pixel as u32;
+        ps.instances += range.len() as u32;
+        if gpu.topology == radiant_scene::Topology::Triangles {
+            ps.triangles += (gpu.index_count / 3) as u64 * range.len() as u64;
+        }
     }
 }
 

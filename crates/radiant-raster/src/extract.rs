@@ -16,7 +16,7 @@ use crate::cull::Frustum;
 use crate::error::RenderError;
 use crate::layout::FrameUniform;
 use crate::maps::MapsKey;
-use crate::passes::{PipelineBrdf, RasterModel};
+use crate::passes::{Coverage, PipelineBrdf, RasterModel};
 use crate::renderer::RenderSettings;
 use crate::stats::{Invalid, Problem};
 
@@ -52,6 +52,16 @@ impl View {
             frustum: Frustum::new(&view_proj),
             size: (width, height),
         })
+    }
+
+    /// How far `p` lies from the eye, along the view direction for an orthographic view: what
+    /// blended draws are sorted by.
+    pub(crate) fn distance(&self, p: Vec3) -> f32 {
+        if self.orthographic {
+            (self.eye - p).dot(self.toward_viewer)
+        } else {
+            (p - self.eye).length()
+        }
     }
 
     /// About how many pixels a sphere covers in this view: the area of its projected disc,
@@ -113,8 +123,8 @@ pub(crate) struct DrawItem {
     pub maps: Option<MapsKey>,
     /// Its material is drawn from both sides.
     pub double_sided: bool,
-    /// Its material is a cut-out (`AlphaMode::Mask`).
-    pub alpha_mask: bool,
+    /// How its material's alpha is used.
+    pub coverage: Coverage,
     pub transform: GlobalTransform,
 }
 
@@ -228,7 +238,7 @@ pub(crate) fn extract(
             material: index,
             maps,
             double_sided: m.double_sided,
-            alpha_mask: matches!(m.alpha_mode, radiant_scene::AlphaMode::Mask { .. }),
+            coverage: Coverage::of(m.alpha_mode),
             transform: global.copied().unwrap_or_default(),
         });
     }

@@ -1,5 +1,6 @@
 //! Stage 3, *queue*: for one view, the draw items it can see, culled on their bounding
-//! spheres and grouped into instanced draws by pipeline and mesh.
+//! spheres and grouped into instanced draws by pipeline and mesh; blended items are drawn one
+//! by one, sorted back to front, after the rest.
 
 use std::collections::{BTreeMap, HashMap};
 use std::ops::Range;
@@ -9,7 +10,7 @@ use radiant_scene::{Handle, Mesh, Topology};
 use crate::extract::{DrawItem, Hidden, View};
 use crate::layout::InstanceData;
 use crate::maps::MapsKey;
-use crate::passes::{PipelineBrdf, RasterModel};
+use crate::passes::{Coverage, PipelineBrdf, RasterModel};
 use crate::prepare::MeshCache;
 use crate::renderer::FlatStage;
 use crate::stats::SkipReason;
@@ -27,8 +28,8 @@ pub(crate) struct DrawKey {
     pub topology: Topology,
     /// Not culled, and lit from behind with the normal reversed.
     pub double_sided: bool,
-    /// Cut out where alpha is below the material's cutoff.
-    pub alpha_mask: bool,
+    /// How the materials' alpha is used.
+    pub coverage: Coverage,
 }
 
 /// One instanced draw: every instance of one mesh with one key.
@@ -48,23 +49,46 @@ pub(crate) struct ModelCount {
     pub culled: usize,
 }
 
-/// One view's draws, in key order (so each model's draws are consecutive).
+/// One view's draws: the opaque (and cut-out) ones in key order, so each model's draws are
+/// consecutive, and the blended ones, one instance each, back to front.
 pub(crate) struct ViewQueue {
     pub draws: Vec<Draw>,
+    pub blended: Vec<Draw>,
     pub counts: HashMap<RasterModel, ModelCount>,
 }
 
-impl ViewQueue {
-    /// The models with something to draw, in the fixed pass order.
-    pub(crate) fn models(&self) -> impl Iterator<Item = RasterModel> + '_ {
-        RasterModel::ALL
-            .into_iter()
-            .filter(|m| self.counts.get(m).is_some_and(|c| c.drawn > 0))
-    }
+/// One render pass of a view: a model's opaque draws, or a run of consecutive blended draws
+/// of one model.
+pub(crate) struct PassPlan<'q> {
+    pub model: RasterModel,
+    pub blended: bool,
+    pub draws: Vec<&'q Draw>,
+}
 
-    /// The draws of `model`.
-    pub(crate) fn draws_of(&self, model: RasterModel) -> impl Iterator<Item = &Draw> {
-        self.draws.iter().filter(move |d| d.key.model == model)
+impl ViewQueue {
+    /// The view's passes in order: each model with opaque draws, in the fixed model order,
+    /// then the blended draws back to front, a pass for each run of one model.
+    pub(crate) fn passes(&self) -> Vec<PassPlan<'_>> {
+        let mut out: Vec<PassPlan<'_>> = RasterModel::ALL
+            .into_iter()
+            .map(|model| PassPlan {
+                model,
+                blended: false,
+                draws: self.draws.iter().filter(|d| d.key.model == model).collect(),
+            })
+            .filter(|p| !p.draws.is_empty())
+            .collect();
+        for d in &self.blended {
+            match out.last_mut() {
+                Some(p) if p.blended && p.model == d.key.model => p.draws.push(d),
+                _ => out.push(PassPlan {
+                    model: d.key.model,
+                    blended: true,
+                    draws: vec![d],
+                }),
+            }
+        }
+        out
     }
 
     /// Each model with nothing to draw in this view, and why.
@@ -115,6 +139,8 @@ pub(crate) fn queue(
         pixels: f32,
     }
     let mut groups: BTreeMap<(DrawKey, Handle<Mesh>, Option<MapsKey>), Group> = BTreeMap::new();
+    // Blended items are drawn one by one, sorted by their distance from the eye.
+    let mut blended: Vec<(f32, DrawKey, Handle<Mesh>, Option<MapsKey>, InstanceData)> = Vec::new();
     let mut counts: HashMap<RasterModel, ModelCount> = HashMap::new();
     for item in items {
         let Some(gpu) = meshes.ready(item.mesh) else {
@@ -140,8 +166,19 @@ pub(crate) fn queue(
             flat_per_pixel: false,
             topology: gpu.topology,
             double_sided: item.double_sided,
-            alpha_mask: item.alpha_mask,
+            coverage: item.coverage,
         };
+        if item.coverage == Coverage::Blended {
+            let instance = InstanceData::new(&item.transform, item.material);
+            blended.push((
+                view.distance(sphere.center),
+                key,
+                item.mesh,
+                item.maps,
+                instance,
+            ));
+            continue;
+        }
         let group = groups.entry((key, item.mesh, item.maps)).or_default();
         if model == RasterModel::Flat {
             group.pixels += view.pixels_covered(sphere.center, sphere.radius);
@@ -174,5 +211,24 @@ pub(crate) fn queue(
             }
         })
         .collect();
-    ViewQueue { draws, counts }
+    // Far to near; equal distances keep the items' order.
+    blended.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let blended = blended
+        .into_iter()
+        .map(|(_, key, mesh, maps, instance)| {
+            instances.push(instance);
+            let at = instances.len() as u32;
+            Draw {
+                key,
+                mesh,
+                maps,
+                instances: at - 1..at,
+            }
+        })
+        .collect();
+    ViewQueue {
+        draws,
+        blended,
+        counts,
+    }
 }

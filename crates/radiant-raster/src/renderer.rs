@@ -13,7 +13,7 @@ use crate::extract::extract;
 use crate::maps::MapsCache;
 use crate::output::Exposure;
 use crate::overlay::{Overlay, OverlayStats, Rect};
-use crate::passes::{Layouts, PipelineBrdf, PipelineKey, Pipelines, RasterModel};
+use crate::passes::{Coverage, Layouts, PipelineBrdf, PipelineKey, Pipelines, RasterModel};
 use crate::prepare::{FrameBuffers, MeshCache};
 use crate::queue::{ViewQueue, queue};
 use crate::stats::{FrameStats, PassTimes, Substitution, Uploads};
@@ -176,7 +176,7 @@ impl Renderer {
                                 flat_per_pixel,
                                 topology: Topology::Triangles,
                                 double_sided: false,
-                                alpha_mask: false,
+                                coverage: Coverage::Opaque,
                             };
                             self.pipelines.get(&self.ctx.device, &self.layouts, key);
                         }

@@ -74,6 +74,9 @@ impl fmt::Display for PassTimes {
 pub struct PassStats {
     /// The shading model the pass draws.
     pub model: Shading,
+    /// Whether it draws blended surfaces (`AlphaMode::Blend`), which come after every opaque
+    /// pass, back to front, a pass for each run of one model.
+    pub blended: bool,
     /// Draw calls: one per (mesh, winding) group.
     pub draws: u32,
     /// Instances drawn.
@@ -252,9 +255,9 @@ pub struct FrameStats {
 }
 
 impl FrameStats {
-    /// The stats of the pass for `model`, if it ran.
+    /// The stats of the (opaque) pass for `model`, if it ran.
     pub fn pass(&self, model: Shading) -> Option<&PassStats> {
-        self.passes.iter().find(|p| p.model == model)
+        self.passes.iter().find(|p| p.model == model && !p.blended)
     }
 
     /// Draw calls in all passes.
@@ -282,13 +285,15 @@ impl fmt::Display for FrameStats {
             self.lights
         )?;
         for p in &self.passes {
+            let name = if p.blended {
+                format!("{} blended", p.model.name())
+            } else {
+                p.model.name().to_string()
+            };
             writeln!(
                 f,
                 "  pass {:<12} {:>3} draws {:>6} instances {:>9} triangles",
-                p.model.name(),
-                p.draws,
-                p.instances,
-                p.triangles,
+                name, p.draws, p.instances, p.triangles,
             )?;
         }
         if let Some(t) = &self.pass_times {

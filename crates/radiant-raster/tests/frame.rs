@@ -281,9 +281,9 @@ fn prepared_pipelines_cover_every_frame() {
     r.prepare_pipelines(false);
     let prepared = r.pipeline_count();
     assert_eq!(
-        prepared, 26,
-        "unlit, and flat (in either stage), Gouraud and Phong for each lobe and the glTF BRDF, \
-         each for two windings"
+        prepared, 34,
+        "unlit, and flat (in either stage), Gouraud and Phong for each lobe, the glTF BRDF and \
+         the measured one, each for two windings"
     );
     let mut s = setup();
     let ball = s.store.meshes.insert(Mesh::icosphere(0.3, 1));

@@ -810,3 +810,88 @@ fn mask_materials_are_cut_out_in_every_pass() {
         }
     }
 }
+
+/// `AlphaMode::Blend` in every pass: blended quads over an opaque one show
+/// `α·front + (1 − α)·behind`, layer by layer, in whichever order they were spawned (they are
+/// sorted back to front, after every opaque draw, and write no depth). Each quad shows its
+/// emission alone (kd = 0, no ambient), so the expected colours are exact.
+#[test]
+fn blended_surfaces_are_composited_back_to_front_in_every_pass() {
+    let Some(mut r) =
+        renderer_or_skip("blended_surfaces_are_composited_back_to_front_in_every_pass")
+    else {
+        return;
+    };
+    use radiant_scene::AlphaMode;
+    let size = 32;
+    let glow = |c: Vec3, alpha: f32| Material {
+        kd: Vec3::ZERO,
+        emission: c,
+        alpha,
+        alpha_mode: if alpha < 1.0 {
+            AlphaMode::Blend
+        } else {
+            AlphaMode::Opaque
+        },
+        ..Material::default()
+    };
+    let (red, green, blue) = (Vec3::X, Vec3::Y, Vec3::Z);
+    for shading in [
+        Shading::Unlit,
+        Shading::Flat,
+        Shading::Gouraud,
+        Shading::Phong,
+    ] {
+        for near_first in [false, true] {
+            let mut s = facing_quad_view(size);
+            let mesh = s.store.meshes.insert(quad());
+            let at = |z: f32, scale: f32| Transform {
+                translation: Vec3::new(0.0, 0.0, z),
+                scale: Vec3::splat(scale),
+                ..Transform::IDENTITY
+            };
+            let back = s.store.materials.insert(glow(blue, 1.0));
+            let near = s.store.materials.insert(glow(red, 0.5));
+            let far = s.store.materials.insert(glow(green, 0.5));
+            // The near quad covers the left half of the view only, so the right half shows the
+            // far one over the opaque one alone.
+            let near_entity = (
+                Transform {
+                    translation: Vec3::new(-0.25, 0.0, 0.25),
+                    scale: Vec3::new(0.5, 1.2, 1.0),
+                    ..Transform::IDENTITY
+                },
+                mesh,
+                near,
+                shading,
+            );
+            let far_entity = (at(0.0, 1.2), mesh, far, shading);
+            if near_first {
+                s.world.spawn(near_entity);
+                s.world.spawn(far_entity);
+            } else {
+                s.world.spawn(far_entity);
+                s.world.spawn(near_entity);
+            }
+            s.world.spawn((at(-0.5, 3.0), mesh, back, shading));
+            let (img, stats) = s.render(&mut r, &RenderSettings::default());
+            let left = rgb(&img, size / 4, size / 2);
+            let right = rgb(&img, 3 * size / 4, size / 2);
+            let behind = green * 0.5 + blue * 0.5;
+            let want_left = red * 0.5 + behind * 0.5;
+            println!("{shading:?}, near spawned first {near_first}: left {left}, right {right}");
+            assert!(
+                (left - want_left).abs().max_element() < 2e-3,
+                "{shading:?} {near_first}: left {left}, want {want_left}"
+            );
+            assert!(
+                (right - behind).abs().max_element() < 2e-3,
+                "{shading:?} {near_first}: right {right}, want {behind}"
+            );
+            let blended: Vec<_> = stats.passes.iter().filter(|p| p.blended).collect();
+            assert_eq!(blended.len(), 1, "one blended pass: {:?}", stats.passes);
+            assert_eq!((blended[0].draws, blended[0].instances), (2, 2));
+            assert_eq!(stats.pass(shading).map(|p| p.instances), Some(1));
+        }
+    }
+}

@@ -113,6 +113,11 @@ pub enum AlphaMode {
         /// The alpha below which the surface is cut out.
         cutoff: f32,
     },
+    /// A partly transparent surface (glTF's `BLEND`): alpha is its coverage, the fraction of
+    /// the light from behind it that it stops. The raster passes blend it over what is
+    /// behind, drawn back to front after every opaque surface; the tracers continue each ray
+    /// through it by `1 − alpha`.
+    Blend,
 }
 
 /// A surface material. All colours are linear RGB.
@@ -311,8 +316,22 @@ impl Material {
     /// alphas multiply to `texture_alpha` (1 without either): only for [`AlphaMode::Mask`].
     pub fn is_cut_out(&self, texture_alpha: f32) -> bool {
         match self.alpha_mode {
-            AlphaMode::Opaque => false,
+            AlphaMode::Opaque | AlphaMode::Blend => false,
             AlphaMode::Mask { cutoff } => self.alpha * texture_alpha < cutoff,
+        }
+    }
+
+    /// The fraction of what lies behind the surface that it hides where the base-colour
+    /// texture's and the vertex colour's alphas multiply to `texture_alpha`: its alpha times
+    /// that, in `[0, 1]`, for [`AlphaMode::Blend`]; 1 for an opaque surface and wherever a
+    /// cut-out is not cut out.
+    pub fn coverage(&self, texture_alpha: f32) -> f32 {
+        match self.alpha_mode {
+            AlphaMode::Blend => {
+                let a = self.alpha * texture_alpha;
+                if a.is_nan() { 1.0 } else { a.clamp(0.0, 1.0) }
+            }
+            AlphaMode::Opaque | AlphaMode::Mask { .. } => 1.0,
         }
     }
 

@@ -148,7 +148,7 @@ pub fn pack_material_with_table(m: &Material, table: u32) -> [f32; MATERIAL_WORD
     }
     w[24] = m.alpha;
     w[25] = match m.alpha_mode {
-        AlphaMode::Opaque => 0.0,
+        AlphaMode::Opaque | AlphaMode::Blend => 0.0,
         AlphaMode::Mask { cutoff } => cutoff,
     };
     w[MATERIAL_TABLE_WORD] = f32::from_bits(table);

@@ -11,7 +11,7 @@ use radiant_shading::{
 
 use crate::ray::{ErrPoint, Ray, spawn_ray, spawn_ray_between, spawn_ray_to};
 use crate::sampling::{Rng, power_heuristic, triangle_point};
-use crate::scene::{Instance, Interaction, TraceScene};
+use crate::scene::{Instance, Interaction, MAX_CUT_OUTS, TraceScene};
 
 /// Settings shared by the integrators.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -152,15 +152,16 @@ fn gouraud_weights(it: &Interaction) -> [f32; 3] {
     [1.0 - v - w, v, w]
 }
 
-/// Whether a shadow ray from `p` towards `light` is blocked.
-fn shadowed(
+/// How much of `light` reaches `p` along a shadow ray: 0 where it is blocked, less than 1
+/// behind blended surfaces ([`TraceScene::transmittance`]).
+fn visibility(
     scene: &TraceScene,
     p: &ErrPoint,
     n: Vec3,
     light: &WorldLight,
     l: Vec3,
     counts: &mut RayCounts,
-) -> bool {
+) -> f32 {
     counts.shadow += 1;
     let ray = match light {
         WorldLight::Point { position, .. } | WorldLight::Spot { position, .. } => {
@@ -168,7 +169,7 @@ fn shadowed(
         }
         WorldLight::Directional { .. } => spawn_ray(p, n, l),
     };
-    scene.occluded(&ray)
+    scene.transmittance(&ray)
 }
 
 /// A point being shaded: where, which way it faces, and towards where it reflects.
@@ -211,8 +212,9 @@ fn direct_delta(
         if f.max_element() <= 0.0 {
             continue;
         }
-        if !shadowed(scene, p, n_geo, light, l, counts) {
-            sum += f;
+        let v = visibility(scene, p, n_geo, light, l, counts);
+        if v > 0.0 {
+            sum += f * v;
         }
     }
     sum
@@ -234,6 +236,19 @@ impl Whitted<'_> {
     }
 
     fn trace(&self, ray: &Ray, depth: u32, weight: f32, counts: &mut RayCounts) -> Vec3 {
+        self.trace_through(ray, depth, weight, 0, counts)
+    }
+
+    /// [`trace`](Self::trace) having passed `layers` blended surfaces at this depth: a blended
+    /// hit gives `coverage · surface + (1 − coverage) · what is behind it`.
+    fn trace_through(
+        &self,
+        ray: &Ray,
+        depth: u32,
+        weight: f32,
+        layers: usize,
+        counts: &mut RayCounts,
+    ) -> Vec3 {
         let scene = self.scene;
         let Some(hit) = scene.intersect(ray) else {
             return match depth {
@@ -243,6 +258,30 @@ impl Whitted<'_> {
         };
         let it = scene.interaction(ray, &hit);
         let inst = scene.instance(hit.instance);
+        let surface = self.surface(ray, &it, inst, depth, weight, counts);
+        let a = inst.coverage_at(hit.prim, hit.b);
+        let through = weight * (1.0 - a);
+        if a >= 1.0 || layers >= MAX_CUT_OUTS || through <= self.settings.cutoff {
+            return surface * a;
+        }
+        counts.refraction += 1;
+        let (n_geo, _) = facing(&it);
+        let behind = spawn_ray(&it.p, -n_geo, ray.d);
+        surface * a + self.trace_through(&behind, depth, through, layers + 1, counts) * (1.0 - a)
+    }
+
+    /// The radiance leaving the surface at `it` towards the ray's origin.
+    fn surface(
+        &self,
+        ray: &Ray,
+        it: &Interaction,
+        inst: &Instance,
+        depth: u32,
+        weight: f32,
+        counts: &mut RayCounts,
+    ) -> Vec3 {
+        let scene = self.scene;
+        let it = *it;
         if inst.shading != Shading::RayTraced {
             return raster_equivalent(scene, inst, &it, ray.o);
         }
@@ -304,7 +343,9 @@ impl PathTracer<'_> {
         let mut specular = true;
         let mut prev_pdf = 0.0f32;
         let mut prev_p = ray.o;
-        for depth in 0..=self.settings.max_depth {
+        let mut layers = 0;
+        let mut depth = 0;
+        while depth <= self.settings.max_depth {
             let Some(hit) = scene.intersect(&ray) else {
                 l += beta
                     * match depth {
@@ -315,6 +356,16 @@ impl PathTracer<'_> {
             };
             let it = scene.interaction(&ray, &hit);
             let inst = scene.instance(hit.instance);
+            // A blended surface is passed with probability 1 − coverage, the path unchanged
+            // (at the same depth, up to MAX_CUT_OUTS times).
+            let a = inst.coverage_at(hit.prim, hit.b);
+            if a < 1.0 && layers < MAX_CUT_OUTS && rng.f32() >= a {
+                layers += 1;
+                counts.refraction += 1;
+                let (n_geo, _) = facing(&it);
+                ray = spawn_ray(&it.p, -n_geo, ray.d);
+                continue;
+            }
             let m = &inst.material_at(&it);
             // Emission, weighted against light sampling unless the last bounce was specular.
             if it.front && m.emission.max_element() > 0.0 {
@@ -373,10 +424,11 @@ impl PathTracer<'_> {
                                 err: q.abs() * crate::ray::gamma(7),
                             };
                             let r = spawn_ray_between(&it.p, n_geo, &target, em.n);
-                            if !scene.occluded(&r) {
+                            let v = scene.transmittance(&r);
+                            if v > 0.0 {
                                 let w = power_heuristic(light_pdf, bsdf.pdf(wo, wi));
                                 let radiance = scene.emitter_radiance(em, b);
-                                l += beta * f * radiance * (w / light_pdf);
+                                l += beta * f * radiance * (w * v / light_pdf);
                             }
                         }
                     }
@@ -416,6 +468,7 @@ impl PathTracer<'_> {
             }
             prev_p = it.p.p;
             ray = spawn_ray(&it.p, n_geo, wi);
+            depth += 1;
         }
         l
     }

@@ -127,16 +127,12 @@ impl Instance {
         m
     }
 
-    /// Whether a cut-out material ([`AlphaMode::Mask`](radiant_scene::AlphaMode::Mask)) has no
-    /// surface at barycentric point `b` of triangle `prim`: its alpha times the base-colour
-    /// texture's and the vertex colour's alpha there is below the cutoff. Always false for
-    /// an opaque material.
-    pub fn is_cut_out_at(&self, prim: u32, b: [f32; 3]) -> bool {
-        if self.material.alpha_mode == AlphaMode::Opaque {
-            return false;
-        }
+    /// The alpha of the base-colour texture times the vertex colour's at barycentric point `b`
+    /// of triangle `prim` (1 where there is neither, and on a sphere): what the material's
+    /// own alpha multiplies.
+    fn texture_alpha_at(&self, prim: u32, b: [f32; 3]) -> f32 {
         let Geometry::Mesh(g) = &self.geometry else {
-            return self.material.is_cut_out(1.0);
+            return 1.0;
         };
         let t = &g.mesh.indices[prim as usize * 3..prim as usize * 3 + 3];
         let uv = (!g.mesh.uvs.is_empty()).then(|| {
@@ -150,7 +146,29 @@ impl Instance {
             let a = [0, 1, 2].map(|k| g.mesh.colors.get(t[k] as usize).map_or(1.0, |c| c.w));
             a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
         };
-        self.material.is_cut_out(texture * vertex)
+        texture * vertex
+    }
+
+    /// Whether a cut-out material ([`AlphaMode::Mask`](radiant_scene::AlphaMode::Mask)) has no
+    /// surface at barycentric point `b` of triangle `prim`: its alpha times the base-colour
+    /// texture's and the vertex colour's alpha there is below the cutoff. Always false for
+    /// any other material.
+    pub fn is_cut_out_at(&self, prim: u32, b: [f32; 3]) -> bool {
+        if !matches!(self.material.alpha_mode, AlphaMode::Mask { .. }) {
+            return false;
+        }
+        self.material.is_cut_out(self.texture_alpha_at(prim, b))
+    }
+
+    /// The coverage at barycentric point `b` of triangle `prim`: for a blended material
+    /// ([`AlphaMode::Blend`](radiant_scene::AlphaMode::Blend)) the fraction of what lies
+    /// behind that the surface hides, its alpha times the texture's and the vertex colour's
+    /// ([`Material::coverage`]); 1 for any other.
+    pub fn coverage_at(&self, prim: u32, b: [f32; 3]) -> f32 {
+        if self.material.alpha_mode != AlphaMode::Blend {
+            return 1.0;
+        }
+        self.material.coverage(self.texture_alpha_at(prim, b))
     }
 }
 
@@ -186,8 +204,32 @@ fn nearest_uncut(
 }
 
 /// How many cut-out hits one ray passes through on one instance before it is taken to have
-/// missed it (foliage cards rarely stack this deep).
-const MAX_CUT_OUTS: usize = 64;
+/// missed it (foliage cards rarely stack this deep); also how many blended surfaces one ray
+/// crosses.
+pub const MAX_CUT_OUTS: usize = 64;
+
+/// `Π (1 − coverage)` over the hits of (object-space) ray `o + t·d` on `g` on `(0, t_max)`,
+/// for a blended instance: each hit is passed by a relative step, as cut-outs are.
+fn blended_transmittance(inst: &Instance, g: &MeshGeometry, o: Vec3, d: Vec3, t_max: f32) -> f32 {
+    let mut through = 1.0f32;
+    let mut start = 0.0f32;
+    for _ in 0..MAX_CUT_OUTS {
+        let local = RayPrep::new(&Ray {
+            o: o + d * start,
+            d,
+            t_max: t_max - start,
+        });
+        let Some((slot, h)) = g.blas.intersect(&local, t_max - start) else {
+            return through;
+        };
+        through *= 1.0 - inst.coverage_at(g.blas.prim[slot], h.b);
+        start += h.t * (1.0 + 1e-5) + 1e-7;
+        if through <= 0.0 || start >= t_max {
+            return through;
+        }
+    }
+    through
+}
 
 /// A map's texel at `uv` (bilinear, level 0), where there are both.
 fn texel_at(map: &Option<(Arc<Texture>, UvTransform)>, uv: Option<Vec2>) -> Option<[f32; 4]> {
@@ -248,6 +290,8 @@ pub struct TraceScene {
     pub emitter_cdf: Arc<Vec<f32>>,
     /// The emitter of each emissive `(instance, triangle)` (for MIS when a ray hits one).
     pub emitter_of: Arc<HashMap<(u32, u32), u32>>,
+    /// Whether any instance is blended (shadow rays then add up their transmittance).
+    pub has_blended: bool,
 }
 
 /// A ray's nearest hit.
@@ -508,10 +552,14 @@ impl SceneCache {
             .filter_map(|&i| slots[i as usize].take())
             .collect();
 
+        let has_blended = instances
+            .iter()
+            .any(|i| i.material.alpha_mode == AlphaMode::Blend);
         let mut scene = TraceScene {
             instances,
             tlas,
             lights: collect_lights(world),
+            has_blended,
             ..TraceScene::default()
         };
         stats.emitters_rebuilt = self.emitters_of(&mut scene);
@@ -841,6 +889,77 @@ impl TraceScene {
                 false
             });
         hit
+    }
+
+    /// How much of the light along `ray` on `(0, t_max)` gets through: 0 if an opaque (or
+    /// uncut) surface blocks it, else the product of `1 − coverage` over every blended surface
+    /// it crosses (up to [`MAX_CUT_OUTS`] on each instance). [`occluded`](Self::occluded)
+    /// answers alone where the scene has no blended surface.
+    pub fn transmittance(&self, ray: &Ray) -> f32 {
+        if !self.has_blended {
+            return if self.occluded(ray) { 0.0 } else { 1.0 };
+        }
+        let prep = RayPrep::new(ray);
+        let mut through = 1.0f32;
+        let mut t_max = ray.t_max;
+        self.tlas
+            .traverse(ray.o, prep.inv_d, &mut t_max, |first, count, t_max| {
+                for slot in first..first + count {
+                    let inst = &self.instances[slot];
+                    let o = inst.to_object.transform_point3(ray.o);
+                    let d = inst.to_object.transform_vector3(ray.d);
+                    through *= match &inst.geometry {
+                        Geometry::Mesh(g) if inst.material.alpha_mode == AlphaMode::Blend => {
+                            blended_transmittance(inst, g, o, d, *t_max)
+                        }
+                        Geometry::Mesh(g) if inst.material.alpha_mode != AlphaMode::Opaque => {
+                            nearest_uncut(inst, g, o, d, *t_max).map_or(1.0, |_| 0.0)
+                        }
+                        Geometry::Mesh(g) => {
+                            let local = RayPrep::new(&Ray {
+                                o,
+                                d,
+                                t_max: *t_max,
+                            });
+                            if g.blas.occluded(&local, *t_max) {
+                                0.0
+                            } else {
+                                1.0
+                            }
+                        }
+                        Geometry::Sphere { radius }
+                            if inst.material.alpha_mode == AlphaMode::Blend =>
+                        {
+                            // Each of the (at most two) crossings.
+                            let a = inst.coverage_at(0, [1.0, 0.0, 0.0]);
+                            let mut start = 0.0f32;
+                            let mut through = 1.0;
+                            for _ in 0..2 {
+                                let Some(t) =
+                                    intersect_sphere(o + d * start, d, *radius, *t_max - start)
+                                else {
+                                    break;
+                                };
+                                through *= 1.0 - a;
+                                start += t * (1.0 + 1e-5) + 1e-7;
+                            }
+                            through
+                        }
+                        Geometry::Sphere { radius } => {
+                            if intersect_sphere(o, d, *radius, *t_max).is_some() {
+                                0.0
+                            } else {
+                                1.0
+                            }
+                        }
+                    };
+                    if through <= 0.0 {
+                        return true;
+                    }
+                }
+                false
+            });
+        through.max(0.0)
     }
 
     /// The geometry at `hit` of `ray`, in world space.

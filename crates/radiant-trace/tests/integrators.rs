@@ -1099,6 +1099,94 @@ fn the_tracers_pass_through_cut_outs() {
     assert!(worst_p < 1e-3, "path tracer: {worst_p}");
 }
 
+/// `AlphaMode::Blend` in the tracers: a quad of coverage 0.4 over the left half of a larger
+/// opaque quad, lit straight on. On the left, Whitted shows `0.4·front + 0.6·back`, the back
+/// quad lit through the blended one (its shadow ray's transmittance 0.6); on the right, the
+/// back quad alone. The path tracer passes the blended quad with probability 0.6, so its
+/// left half matches on average.
+#[test]
+fn the_tracers_blend_partly_covering_surfaces() {
+    use radiant_scene::AlphaMode;
+    let (front_kd, back_kd) = (Vec3::new(0.8, 0.2, 0.2), Vec3::new(0.2, 0.3, 0.9));
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let quad = store.meshes.insert(facing_quad());
+    let mut glass = Material::diffuse(front_kd);
+    glass.alpha = 0.4;
+    glass.alpha_mode = AlphaMode::Blend;
+    let glass = store.materials.insert(glass);
+    let opaque = store.materials.insert(Material::diffuse(back_kd));
+    world.spawn((
+        Transform::from_translation(Vec3::new(-0.25, 0.0, 0.0))
+            .with_scale(Vec3::new(0.5, 1.5, 1.0)),
+        quad,
+        glass,
+        Shading::RayTraced,
+    ));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.0, 0.0, -0.5)).with_scale(Vec3::splat(3.0)),
+        quad,
+        opaque,
+        Shading::RayTraced,
+    ));
+    world.spawn((DirectionalLight::new(Vec3::splat(3.0), Vec3::NEG_Z),));
+    let scene = scene_of(&mut world, &store);
+    assert!(scene.has_blended);
+    let size = 24;
+    let v = facing_quad_view(size);
+    let settings = TraceSettings {
+        spp: 256,
+        max_depth: 1,
+        seed: 11,
+        ..Default::default()
+    };
+    let whitted_settings = TraceSettings { spp: 1, ..settings };
+    let (whitted, _) = render_whitted(
+        &scene,
+        &v,
+        &whitted_settings,
+        Region::full(size, size),
+        false,
+    );
+    let (path, _) = render_path(&scene, &v, &settings, |_, _| {});
+    let e = 3.0 / std::f32::consts::PI;
+    let want_left = front_kd * e * 0.4 + back_kd * e * 0.6 * 0.6;
+    let want_right = back_kd * e;
+    let (mut worst_w, mut worst_right) = (0.0f32, 0.0f32);
+    let (mut path_left, mut n_left) = (Vec3::ZERO, 0);
+    for y in 2..size - 2 {
+        for x in 2..size - 2 {
+            let r = v.ray(x as f32 + 0.5, y as f32 + 0.5);
+            let p = r.o + r.d * (-r.o.z / r.d.z);
+            if p.x.abs() < 0.05 || p.x < -0.45 {
+                continue;
+            }
+            let want = if p.x < 0.0 { want_left } else { want_right };
+            let i = (y * size + x) as usize;
+            let w = whitted[i].expect("a quad covers the pixel");
+            worst_w = worst_w.max(((w - want).abs() / want).max_element());
+            if p.x < 0.0 {
+                path_left += path[i];
+                n_left += 1;
+            } else {
+                worst_right = worst_right.max(((path[i] - want).abs() / want).max_element());
+            }
+        }
+    }
+    let path_left = path_left / n_left as f32;
+    let mean_err = ((path_left - want_left).abs() / want_left).max_element();
+    println!(
+        "blended quad: Whitted worst relative error {worst_w:.2e}; path tracer, left half mean {mean_err:.2e} over {n_left} pixels, right half worst {worst_right:.2e}"
+    );
+    assert!(n_left > 50);
+    assert!(worst_w < 1e-3, "Whitted: {worst_w}");
+    assert!(worst_right < 1e-3, "path tracer, right half: {worst_right}");
+    assert!(
+        mean_err < 0.01,
+        "path tracer, left half: {path_left} vs {want_left}"
+    );
+}
+
 /// A two-texel normal map for [`facing_quad`]: the left half leans its normal towards +x
 /// (by about 35° at scale 1), the right half is flat. Texels are multiples of 1/255, which an
 /// 8-bit texture holds exactly.

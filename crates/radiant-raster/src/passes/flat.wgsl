@@ -98,14 +98,14 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
-    cut_out(materials[in.material], in.uv, in.color.a);
+    let alpha = coverage(materials[in.material], in.uv, in.color.a);
     let texel = in.color.rgb * base_color_at(in.uv);
     let emission = emission_at(materials[in.material], in.uv);
     if (FLAT_PER_PIXEL) {
         var m = material_at_level0(materials[in.material], in.centroid_uv);
         m.emission = vec3<f32>(0.0);
         let s = shade_point_split(m, in.centroid, in.normal, view_vector(in.centroid));
-        return to_target(rd_finish(texel * m.kd * s.scale + s.offset + emission));
+        return to_target(rd_finish(texel * m.kd * s.scale + s.offset + emission), alpha);
     }
-    return to_target(rd_finish(texel * in.scale + in.offset + emission));
+    return to_target(rd_finish(texel * in.scale + in.offset + emission), alpha);
 }

@@ -187,15 +187,24 @@ override DOUBLE_SIDED: bool = false;
 // Whether the draw's materials are cut-outs (AlphaMode::Mask). A constant, so that opaque
 // pipelines have no discard (which would cost them early depth testing).
 override ALPHA_MASK: bool = false;
+// Whether the draw's materials are blended (AlphaMode::Blend): the fragment's alpha is its
+// coverage, and the pipeline blends it over what is behind.
+override ALPHA_BLEND: bool = false;
 
-// Discards the fragment where a cut-out material has no surface: its alpha times the
-// base-colour texture's and the vertex colour's below the cutoff (Material::is_cut_out).
-fn cut_out(m: RdMaterial, uv: vec2<f32>, vertex_alpha: f32) {
+// The fragment's coverage: its material's alpha times the base-colour texture's and the
+// vertex colour's (Material::coverage) for a blended material, 1 otherwise. Discards the
+// fragment where a cut-out material has no surface, that alpha below the cutoff
+// (Material::is_cut_out).
+fn coverage(m: RdMaterial, uv: vec2<f32>, vertex_alpha: f32) -> f32 {
     let t = transformed(maps.base_r0, maps.base_r1, uv);
-    let a = textureSample(base_color_texture, base_color_sampler, t).a;
-    if (ALPHA_MASK && m.base_alpha * a * vertex_alpha < m.alpha_cutoff) {
+    let a = m.base_alpha * textureSample(base_color_texture, base_color_sampler, t).a * vertex_alpha;
+    if (ALPHA_MASK && a < m.alpha_cutoff) {
         discard;
     }
+    if (ALPHA_BLEND) {
+        return clamp(a, 0.0, 1.0);
+    }
+    return 1.0;
 }
 
 // The normal n of a surface seen along `v` (towards the eye): reversed where a double-sided
@@ -227,7 +236,8 @@ fn shade_point(m: RdMaterial, base: vec3<f32>, p: vec3<f32>, n: vec3<f32>, v: ve
     return rd_finish(rd_split_at(shade_point_split(m, p, n, v), base));
 }
 
-// The largest finite f16: the colour target is Rgba16Float, which must never hold an Inf.
-fn to_target(c: vec3<f32>) -> vec4<f32> {
-    return vec4<f32>(min(c, vec3<f32>(65504.0)), 1.0);
+// Radiance c with coverage `alpha` (1 for an opaque surface), clamped to the largest finite
+// f16: the colour target is Rgba16Float, which must never hold an Inf.
+fn to_target(c: vec3<f32>, alpha: f32) -> vec4<f32> {
+    return vec4<f32>(min(c, vec3<f32>(65504.0)), alpha);
 }

@@ -33,7 +33,7 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
-    cut_out(materials[in.material], in.uv, in.color.a);
+    let alpha = coverage(materials[in.material], in.uv, in.color.a);
     let emission = emission_at(materials[in.material], in.uv);
-    return to_target(rd_finish(in.color.rgb * base_color_at(in.uv) * in.scale + in.offset + emission));
+    return to_target(rd_finish(in.color.rgb * base_color_at(in.uv) * in.scale + in.offset + emission), alpha);
 }

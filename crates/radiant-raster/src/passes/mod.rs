@@ -266,9 +266,33 @@ pub(crate) struct PipelineKey {
     pub topology: Topology,
     /// No culling, and the WGSL's `DOUBLE_SIDED`: back faces are lit with the normal reversed.
     pub double_sided: bool,
-    /// The WGSL's `ALPHA_MASK`: fragments whose alpha is below the material's cutoff are
-    /// discarded.
-    pub alpha_mask: bool,
+    /// How the materials' alpha is used: the WGSL's `ALPHA_MASK` and `ALPHA_BLEND`, and for a
+    /// blended pipeline the blend state and no depth writes.
+    pub coverage: Coverage,
+}
+
+/// How a draw's materials' alpha is used ([`AlphaMode`](radiant_scene::AlphaMode)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+pub(crate) enum Coverage {
+    /// Not at all: the surface is opaque.
+    #[default]
+    Opaque,
+    /// Fragments whose alpha is below the material's cutoff are discarded.
+    CutOut,
+    /// Alpha is the fragment's coverage, blended over what is behind; the draw comes after
+    /// every opaque one, back to front, and writes no depth.
+    Blended,
+}
+
+impl Coverage {
+    /// How a material of `mode` is drawn.
+    pub(crate) fn of(mode: radiant_scene::AlphaMode) -> Self {
+        match mode {
+            radiant_scene::AlphaMode::Opaque => Coverage::Opaque,
+            radiant_scene::AlphaMode::Mask { .. } => Coverage::CutOut,
+            radiant_scene::AlphaMode::Blend => Coverage::Blended,
+        }
+    }
 }
 
 /// Pipelines, created the first time a key is drawn, and kept.
@@ -306,6 +330,20 @@ pub(crate) fn shader_source(model: RasterModel) -> String {
     )
 }
 
+/// `c·α + target·(1 − α)`; the target's alpha stays as it is.
+const COVERAGE_BLEND: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::SrcAlpha,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::Zero,
+        dst_factor: wgpu::BlendFactor::One,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
 fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::RenderPipeline {
     let PipelineKey {
         model,
@@ -315,7 +353,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         flat_per_pixel,
         topology,
         double_sided,
-        alpha_mask,
+        coverage,
     } = key;
     // The BRDF is a pipeline constant in both stages: Gouraud and flat shade per vertex.
     let (brdf_id, lobe_id) = brdf.constants();
@@ -323,7 +361,8 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         ("BRDF", brdf_id as f64),
         ("LOBE", lobe_id as f64),
         ("DOUBLE_SIDED", double_sided as u32 as f64),
-        ("ALPHA_MASK", alpha_mask as u32 as f64),
+        ("ALPHA_MASK", (coverage == Coverage::CutOut) as u32 as f64),
+        ("ALPHA_BLEND", (coverage == Coverage::Blended) as u32 as f64),
     ];
     if model == RasterModel::Flat {
         constants.push(("FLAT_PER_PIXEL", flat_per_pixel as u32 as f64));
@@ -340,7 +379,11 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         "radiant {model:?} {brdf:?}{}{}{}{}",
         if flat_per_pixel { " per pixel" } else { "" },
         if double_sided { " double-sided" } else { "" },
-        if alpha_mask { " cut-out" } else { "" },
+        match coverage {
+            Coverage::Opaque => "",
+            Coverage::CutOut => " cut-out",
+            Coverage::Blended => " blended",
+        },
         match topology {
             Topology::Triangles => "",
             Topology::Lines => " lines",
@@ -417,9 +460,10 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
                 .then_some(wgpu::Face::Back),
             ..Default::default()
         },
+        // A blended surface is tested against the depth of the opaque ones, and hides nothing.
         depth_stencil: Some(wgpu::DepthStencilState {
             format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
+            depth_write_enabled: Some(coverage != Coverage::Blended),
             depth_compare: Some(wgpu::CompareFunction::Less),
             stencil: Default::default(),
             bias: Default::default(),
@@ -434,7 +478,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
             compilation_options,
             targets: &[Some(wgpu::ColorTargetState {
                 format: HDR_FORMAT,
-                blend: None,
+                blend: (coverage == Coverage::Blended).then_some(COVERAGE_BLEND),
                 write_mask: wgpu::ColorWrites::ALL,
             })],
         }),

@@ -28,7 +28,7 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
 
 @fragment
 fn fs(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    cut_out(materials[in.material], in.uv, in.color.a);
+    let alpha = coverage(materials[in.material], in.uv, in.color.a);
     // A double-sided surface seen from behind is lit on its back (its bitangent, n x t,
     // reverses with it).
     let side = select(-1.0, 1.0, front || !DOUBLE_SIDED);
@@ -36,5 +36,5 @@ fn fs(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     var m = material_at(materials[in.material], in.uv);
     m.emission = emission_at(m, in.uv);
     let base = m.kd * in.color.rgb * base_color_at(in.uv);
-    return to_target(shade_point(m, base, in.world, n, view_vector(in.world)));
+    return to_target(shade_point(m, base, in.world, n, view_vector(in.world)), alpha);
 }

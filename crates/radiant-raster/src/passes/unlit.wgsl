@@ -23,12 +23,12 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
-    cut_out(materials[in.material], in.uv, in.color.a);
+    let alpha = coverage(materials[in.material], in.uv, in.color.a);
     var m = materials[in.material];
     m.emission = emission_at(m, in.uv);
     let base = m.kd * in.color.rgb * base_color_at(in.uv);
     if (STROKES) {
-        return to_target(rd_finish(base + m.emission));
+        return to_target(rd_finish(base + m.emission), alpha);
     }
-    return to_target(rd_finish(rd_shade_base(m, frame.ambient)));
+    return to_target(rd_finish(rd_shade_base(m, frame.ambient)), alpha);
 }
