@@ -10,16 +10,33 @@
 use std::path::{Path, PathBuf};
 
 use radiant::crates::raster::testing::{Tolerance, compare_with_reference, renderer_or_skip};
-use radiant::{Exposure, FrameSettings, LoadOptions, Renderer, load_world, output};
+use radiant::{DefaultLights, Exposure, FrameSettings, LoadOptions, Renderer, load_world, output};
 
 /// `file` rendered by the raster passes at `size`², framed by the automatic camera where it
 /// has none, lit by the default rig where it has no lights.
 fn render(renderer: &mut Renderer, file: &Path, size: u32) -> image::RgbaImage {
+    render_as(renderer, file, size, false, DefaultLights::Auto)
+}
+
+/// [`render`], with the file's camera made to take the target's aspect ratio where
+/// `square` (a camera's glTF `aspectRatio` otherwise stretches it to the square target), and
+/// the default light rig as `lights` says.
+fn render_as(
+    renderer: &mut Renderer,
+    file: &Path,
+    size: u32,
+    square: bool,
+    lights: DefaultLights,
+) -> image::RgbaImage {
     let options = LoadOptions {
         aspect: 1.0,
+        default_lights: lights,
         ..LoadOptions::default()
     };
-    let loaded = load_world(Some(file), &options).unwrap_or_else(|e| panic!("{e}"));
+    let mut loaded = load_world(Some(file), &options).unwrap_or_else(|e| panic!("{e}"));
+    if square && let Ok(mut camera) = loaded.world.get::<&mut radiant::Camera>(loaded.camera) {
+        camera.aspect = None;
+    }
     let settings = FrameSettings {
         background: loaded.background,
         ..FrameSettings::default()
@@ -135,6 +152,18 @@ fn every_sample_model_renders_to_a_non_blank_image() {
 /// Renders the sample `rel` (under the test data's `gltf/`) and compares it with the
 /// reference `name`.
 fn sample_matches_reference(name: &str, rel: &str, size: u32, tolerance: Tolerance) {
+    sample_matches_reference_as(name, rel, size, tolerance, false, DefaultLights::Auto)
+}
+
+/// [`sample_matches_reference`], rendered by [`render_as`].
+fn sample_matches_reference_as(
+    name: &str,
+    rel: &str,
+    size: u32,
+    tolerance: Tolerance,
+    square: bool,
+    lights: DefaultLights,
+) {
     let Some(root) = radiant_testdata::dir("gltf", name) else {
         return;
     };
@@ -143,7 +172,7 @@ fn sample_matches_reference(name: &str, rel: &str, size: u32, tolerance: Toleran
     };
     let ctx = raster.context().clone();
     let mut renderer = Renderer::new(ctx.clone());
-    let actual = render(&mut renderer, &root.join(rel), size);
+    let actual = render_as(&mut renderer, &root.join(rel), size, square, lights);
     let refs = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references");
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("image-tests");
     let adapter = format!("{}-{}", ctx.adapter.backend, ctx.adapter.name);
@@ -190,5 +219,19 @@ fn alpha_blend_mode_test_matches_reference() {
         "AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb",
         256,
         TOLERANCE,
+    );
+}
+
+/// MultiUVTest: the base colour on UV set 0, the emissive glTF logos on set 1, from the file's
+/// own camera, with the default rig (its emissive logos alone would count as its light).
+#[test]
+fn multi_uv_test_matches_reference() {
+    sample_matches_reference_as(
+        "multi-uv-test",
+        "MultiUVTest/glTF/MultiUVTest.gltf",
+        256,
+        TOLERANCE,
+        true,
+        DefaultLights::On,
     );
 }

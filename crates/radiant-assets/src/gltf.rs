@@ -329,6 +329,11 @@ impl GltfFile {
             &[DataType::F32, DataType::U8, DataType::U16],
             Dimensions::Vec2,
         );
+        let read_uvs1 = usable(
+            gltf::Semantic::TexCoords(1),
+            &[DataType::F32, DataType::U8, DataType::U16],
+            Dimensions::Vec2,
+        );
         let read_tangents = usable(gltf::Semantic::Tangents, &[DataType::F32], Dimensions::Vec4);
         let colors_dims = p
             .get(&gltf::Semantic::Colors(0))
@@ -362,6 +367,9 @@ impl GltfFile {
             let uvs: Option<Vec<Vec2>> = read_uvs
                 .and_then(|()| reader.read_tex_coords(0))
                 .map(|it| it.into_f32().map(Vec2::from).collect());
+            let uvs1: Option<Vec<Vec2>> = read_uvs1
+                .and_then(|()| reader.read_tex_coords(1))
+                .map(|it| it.into_f32().map(Vec2::from).collect());
             let indices: Option<Vec<u32>> = reader.read_indices().map(|it| it.into_u32().collect());
             let tangents: Option<Vec<glam::Vec4>> = read_tangents
                 .and_then(|()| reader.read_tangents())
@@ -369,9 +377,9 @@ impl GltfFile {
             let colors: Option<Vec<glam::Vec4>> = read_colors
                 .and_then(|()| reader.read_colors(0))
                 .map(|it| it.into_rgba_f32().map(glam::Vec4::from).collect());
-            (positions, normals, uvs, indices, tangents, colors)
+            (positions, normals, uvs, uvs1, indices, tangents, colors)
         }));
-        let (positions, normals, uvs, indices, tangents, colors) =
+        let (positions, normals, uvs, uvs1, indices, tangents, colors) =
             read.map_err(|_| self.err(jp.clone(), "the accessor data is malformed"))?;
         let positions = positions.or_else(|| zero_positions.map(|n| vec![Vec3::ZERO; n]));
         let indices = indices.or_else(|| zero_indices.map(|n| vec![0; n]));
@@ -433,6 +441,9 @@ impl GltfFile {
             positions,
             normals: Vec::new(),
             uvs: uvs
+                .filter(|u| u.len() == n as usize && u.iter().all(|v| v.is_finite()))
+                .unwrap_or_default(),
+            uvs1: uvs1
                 .filter(|u| u.len() == n as usize && u.iter().all(|v| v.is_finite()))
                 .unwrap_or_default(),
             tangents: None,

@@ -134,6 +134,8 @@ pub(crate) struct GpuSurface {
     pub tangent: [f32; 4],
     /// Vertex colour, linear RGBA (location 12); white where the mesh has none.
     pub color: [f32; 4],
+    /// The second UV set (location 13); zero where the mesh has none.
+    pub uv1: [f32; 2],
 }
 
 impl GpuSurface {
@@ -147,11 +149,12 @@ impl GpuSurface {
                 .and_then(|t| t.get(i))
                 .map_or([0.0; 4], |t| t.to_array()),
             color: mesh.colors.get(i).map_or([1.0; 4], |c| c.to_array()),
+            uv1: mesh.uvs1.get(i).map_or([0.0; 2], |uv| uv.to_array()),
         }
     }
 
     /// The vertex attributes, at the offsets of this struct's fields.
-    pub(crate) fn attributes() -> [wgpu::VertexAttribute; 3] {
+    pub(crate) fn attributes() -> [wgpu::VertexAttribute; 4] {
         use std::mem::offset_of;
         [
             attribute(
@@ -168,6 +171,11 @@ impl GpuSurface {
                 offset_of!(GpuSurface, color),
                 12,
                 wgpu::VertexFormat::Float32x4,
+            ),
+            attribute(
+                offset_of!(GpuSurface, uv1),
+                13,
+                wgpu::VertexFormat::Float32x2,
             ),
         ]
     }
@@ -297,8 +305,10 @@ mod tests {
         assert_eq!(words as u64 * 4, VERTEX_STRIDE);
         let words = module_constant(&validated(RasterModel::Flat), "SURFACE_WORDS");
         assert_eq!(words as u64 * 4, SURFACE_STRIDE);
-        // flat.wgsl's corner_color reads the colour 6 words into a vertex.
+        // flat.wgsl's corner_color reads the colour 6 words into a vertex, corner_uv the
+        // second UV set 10 words in.
         assert_eq!(surface[2].offset, 6 * 4);
+        assert_eq!(surface[3].offset, 10 * 4);
         // Packing writes what the attributes read, zeros where the mesh has no UVs.
         let mut mesh = radiant_scene::Mesh::cube(1.0);
         mesh.uvs.clear();

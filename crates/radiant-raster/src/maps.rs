@@ -25,13 +25,14 @@ pub(crate) struct SlotKey {
     texture: Handle<Texture>,
     /// The transform's offset, rotation and scale, by their bits.
     transform: [u32; 5],
+    /// The mesh's UV set it reads, 0 or 1.
+    uv_set: u32,
 }
 
 impl SlotKey {
-    /// A slot on the mesh's UV set (radiant meshes have one UV set, so a slot on set 1 is not
-    /// applied).
+    /// A slot on one of the mesh's two UV sets (a slot on a later set is not applied).
     fn of(slot: Option<TextureSlot>) -> Option<Self> {
-        let slot = slot.filter(|s| s.uv_set == 0)?;
+        let slot = slot.filter(|s| s.uv_set <= 1)?;
         let t = slot.transform;
         Some(SlotKey {
             texture: slot.texture,
@@ -42,15 +43,26 @@ impl SlotKey {
                 t.scale[0].to_bits(),
                 t.scale[1].to_bits(),
             ],
+            uv_set: slot.uv_set,
         })
     }
 
-    /// The transform as the two rows `Maps` holds in `frame.wgsl`.
+    /// The transform as the two rows `Maps` holds in `frame.wgsl`, the UV set in the first
+    /// row's w.
     fn rows(&self) -> [f32; 8] {
         let [ox, oy, r, sx, sy] = self.transform.map(f32::from_bits);
         let (s, c) = r.sin_cos();
         // uv' = R·S·uv + offset with R = [[c, s], [−s, c]] (UvTransform::apply).
-        [c * sx, s * sy, ox, 0.0, -s * sx, c * sy, oy, 0.0]
+        [
+            c * sx,
+            s * sy,
+            ox,
+            self.uv_set as f32,
+            -s * sx,
+            c * sy,
+            oy,
+            0.0,
+        ]
     }
 }
 

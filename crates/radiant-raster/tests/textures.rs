@@ -92,15 +92,30 @@ fn a_magnified_textured_quad_matches_the_bilinear_texture_in_every_lit_pass() {
         wrap_v: Wrap::ClampToEdge,
         ..Sampler::default()
     });
-    for shading in [Shading::Phong, Shading::Gouraud, Shading::Flat] {
+    // The second UV set mirrors the first in u: a map on set 1 reads the texture mirrored
+    // (glTF's texCoord 1).
+    let mut mirrored = quad();
+    mirrored.uvs1 = mirrored
+        .uvs
+        .iter()
+        .map(|uv| Vec2::new(1.0 - uv.x, uv.y))
+        .collect();
+    for (shading, uv_set) in [
+        (Shading::Phong, 0),
+        (Shading::Gouraud, 0),
+        (Shading::Flat, 0),
+        (Shading::Phong, 1),
+        (Shading::Gouraud, 1),
+        (Shading::Flat, 1),
+    ] {
         let mut s = facing_quad_view(size);
-        let mesh = s.store.meshes.insert(quad());
+        let mesh = s.store.meshes.insert(mirrored.clone());
         let tex = s.store.textures.insert(texture.clone());
         let kd = Vec3::new(0.9, 0.8, 0.7);
         let mut material = Material::diffuse(kd);
         material.maps.base_color = Some(TextureSlot {
             texture: tex,
-            uv_set: 0,
+            uv_set,
             transform: UvTransform::default(),
         });
         let mat = s.store.materials.insert(material);
@@ -120,8 +135,8 @@ fn a_magnified_textured_quad_matches_the_bilinear_texture_in_every_lit_pass() {
                 if p.x.abs() > 0.49 || p.y.abs() > 0.49 {
                     continue;
                 }
-                let uv = [p.x + 0.5, 0.5 - p.y];
-                let texel = texture.sample(uv);
+                let u = if uv_set == 0 { p.x + 0.5 } else { 0.5 - p.x };
+                let texel = texture.sample([u, 0.5 - p.y]);
                 let want =
                     kd * Vec3::new(texel[0], texel[1], texel[2]) * (3.0 / std::f32::consts::PI);
                 let got = rgb(&img, x, y);
@@ -129,7 +144,9 @@ fn a_magnified_textured_quad_matches_the_bilinear_texture_in_every_lit_pass() {
             }
         }
         let st = error_stats(&mut errors);
-        println!("{shading:?}: textured quad vs bilinear texture, relative error {st}");
+        println!(
+            "{shading:?}, UV set {uv_set}: textured quad vs bilinear texture, relative error {st}"
+        );
         assert!(st.count > 10_000, "{shading:?}: {} pixels", st.count);
         assert!(
             st.mean < 0.01,

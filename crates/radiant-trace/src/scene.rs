@@ -63,16 +63,16 @@ pub struct Instance {
     pub mirrored: bool,
     /// Its material.
     pub material: Material,
-    /// Its material's base-colour texture, if it has one (shared with the cache).
-    pub base_color: Option<(Arc<Texture>, UvTransform)>,
+    /// Its material's base-colour texture, if it has one.
+    pub base_color: Option<MapSlot>,
     /// Its material's metallic-roughness texture, if it has one.
-    pub metallic_roughness: Option<(Arc<Texture>, UvTransform)>,
+    pub metallic_roughness: Option<MapSlot>,
     /// Its material's emissive texture, if it has one.
-    pub emissive: Option<(Arc<Texture>, UvTransform)>,
+    pub emissive: Option<MapSlot>,
     /// Its material's normal map, if it has one ([`TraceScene::interaction`] applies it).
-    pub normal: Option<(Arc<Texture>, UvTransform)>,
+    pub normal: Option<MapSlot>,
     /// Its material's occlusion map, if it has one.
-    pub occlusion: Option<(Arc<Texture>, UvTransform)>,
+    pub occlusion: Option<MapSlot>,
     /// Its material's measured BRDF table, for a measured material whose table is in the
     /// store (shared with the cache).
     pub measured: Option<Arc<MeasuredBrdf>>,
@@ -80,25 +80,48 @@ pub struct Instance {
     pub shading: Shading,
 }
 
+/// One of an instance's maps: the texture (shared with the cache), its UV transform, and the
+/// mesh's UV set it reads (0 or 1).
+#[derive(Clone, Debug)]
+pub struct MapSlot {
+    /// The texture.
+    pub texture: Arc<Texture>,
+    /// Its `KHR_texture_transform`.
+    pub transform: UvTransform,
+    /// The UV set: 0 (`Mesh::uvs`) or 1 (`Mesh::uvs1`).
+    pub uv_set: u32,
+}
+
+/// The texture coordinates of both of a mesh's UV sets at barycentric point `b` of triangle
+/// `prim`, each where the mesh has it.
+fn uvs_at(mesh: &Mesh, prim: u32, b: [f32; 3]) -> [Option<Vec2>; 2] {
+    let t = &mesh.indices[prim as usize * 3..prim as usize * 3 + 3];
+    let at = |set: &[Vec2]| {
+        (!set.is_empty()).then(|| {
+            let uv = [0, 1, 2].map(|k| set.get(t[k] as usize).copied().unwrap_or_default());
+            uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2]
+        })
+    };
+    [at(&mesh.uvs), at(&mesh.uvs1)]
+}
+
 impl Instance {
     /// The base colour at a hit: the material's `kd` times the hit's vertex colour, times its
     /// texture at the hit's uv (bilinear, level 0) where it has one.
     pub fn base_color_at(&self, it: &Interaction) -> Vec3 {
         let kd = self.material.kd * it.color;
-        match texel_at(&self.base_color, it.uv) {
+        match texel_at(&self.base_color, it.uvs()) {
             Some(t) => kd * Vec3::new(t[0], t[1], t[2]),
             None => kd,
         }
     }
 
-    /// The emission at texture coordinates `uv`: the material's, times its emissive texture.
-    pub fn emission_at(&self, uv: Option<Vec2>) -> Vec3 {
-        match (&self.emissive, uv) {
-            (Some((texture, transform)), Some(uv)) => {
-                let t = texture.sample(transform.apply(uv.to_array()));
-                self.material.emission * Vec3::new(t[0], t[1], t[2])
-            }
-            _ => self.material.emission,
+    /// The emission at texture coordinates `uvs` (both UV sets): the material's, times its
+    /// emissive texture.
+    pub fn emission_at(&self, uvs: [Option<Vec2>; 2]) -> Vec3 {
+        match texel_at(&self.emissive, uvs) {
+            Some(t) => self.material.emission * Vec3::new(t[0], t[1], t[2]),
+            None => self.material.emission,
         }
     }
 
@@ -115,13 +138,13 @@ impl Instance {
     pub fn material_at(&self, it: &Interaction) -> Material {
         let mut m = Material {
             kd: self.base_color_at(it),
-            emission: self.emission_at(it.uv),
+            emission: self.emission_at(it.uvs()),
             ..self.material
         };
-        if let Some(texel) = texel_at(&self.metallic_roughness, it.uv) {
+        if let Some(texel) = texel_at(&self.metallic_roughness, it.uvs()) {
             m = m.with_metallic_roughness_texel(texel);
         }
-        if let Some(texel) = texel_at(&self.occlusion, it.uv) {
+        if let Some(texel) = texel_at(&self.occlusion, it.uvs()) {
             m = m.with_occlusion_texel(texel);
         }
         m
@@ -135,11 +158,7 @@ impl Instance {
             return 1.0;
         };
         let t = &g.mesh.indices[prim as usize * 3..prim as usize * 3 + 3];
-        let uv = (!g.mesh.uvs.is_empty()).then(|| {
-            let uv = [0, 1, 2].map(|k| g.mesh.uvs.get(t[k] as usize).copied().unwrap_or_default());
-            uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2]
-        });
-        let texture = texel_at(&self.base_color, uv).map_or(1.0, |t| t[3]);
+        let texture = texel_at(&self.base_color, uvs_at(&g.mesh, prim, b)).map_or(1.0, |t| t[3]);
         let vertex = if g.mesh.colors.is_empty() {
             1.0
         } else {
@@ -231,14 +250,12 @@ fn blended_transmittance(inst: &Instance, g: &MeshGeometry, o: Vec3, d: Vec3, t_
     through
 }
 
-/// A map's texel at `uv` (bilinear, level 0), where there are both.
-fn texel_at(map: &Option<(Arc<Texture>, UvTransform)>, uv: Option<Vec2>) -> Option<[f32; 4]> {
-    match (map, uv) {
-        (Some((texture, transform)), Some(uv)) => {
-            Some(texture.sample(transform.apply(uv.to_array())))
-        }
-        _ => None,
-    }
+/// A map's texel at the point with texture coordinates `uvs` (bilinear, level 0), where there
+/// is a map and the mesh has its UV set.
+fn texel_at(map: &Option<MapSlot>, uvs: [Option<Vec2>; 2]) -> Option<[f32; 4]> {
+    let slot = map.as_ref()?;
+    let uv = uvs.get(slot.uv_set as usize).copied().flatten()?;
+    Some(slot.texture.sample(slot.transform.apply(uv.to_array())))
 }
 
 /// What the cache rebuilt for a scene.
@@ -273,6 +290,8 @@ pub struct Emitter {
     pub instance: u32,
     /// The corners' texture coordinates, where the mesh has them.
     pub uv: Option<[Vec2; 3]>,
+    /// The corners' coordinates in the second UV set, where the mesh has it.
+    pub uv1: Option<[Vec2; 3]>,
 }
 
 /// A scene ready for ray casting.
@@ -328,11 +347,18 @@ pub struct Interaction {
     pub tangent: Option<Vec4>,
     /// The interpolated texture coordinates, where the mesh has them.
     pub uv: Option<Vec2>,
+    /// The interpolated coordinates of the second UV set, where the mesh has it.
+    pub uv1: Option<Vec2>,
     /// The interpolated vertex colour (RGB of `COLOR_0`), white where the mesh has none.
     pub color: Vec3,
 }
 
 impl Interaction {
+    /// Both UV sets' coordinates, as maps read them.
+    pub fn uvs(&self) -> [Option<Vec2>; 2] {
+        [self.uv, self.uv1]
+    }
+
     /// The shading frame around `n` (the shading normal on the side being shaded): the
     /// mesh's tangent where it has one, otherwise any frame around `n`.
     pub fn frame(&self, n: Vec3) -> ShadingFrame {
@@ -494,9 +520,9 @@ impl SceneCache {
                 }
                 (None, None) => continue,
             };
-            // Radiant meshes have one UV set: a slot on another is not applied (as on the GPU).
+            // Radiant meshes have two UV sets: a slot on another is not applied (as on the GPU).
             let slot = |s: Option<radiant_scene::TextureSlot>| {
-                let s = s.filter(|s| s.uv_set == 0)?;
+                let s = s.filter(|s| s.uv_set <= 1)?;
                 Some((s.texture, assets.textures().generation(s.texture)?))
             };
             let inputs = InstanceInputs {
@@ -619,7 +645,12 @@ impl SceneCache {
                     t
                 }
             };
-            Some((texture, slot?.transform))
+            let slot = slot?;
+            Some(MapSlot {
+                texture,
+                transform: slot.transform,
+                uv_set: slot.uv_set,
+            })
         };
         let base_color = texture(inputs.maps[0], inputs.material.maps.base_color);
         let metallic_roughness = texture(inputs.maps[1], inputs.material.maps.metallic_roughness);
@@ -743,16 +774,18 @@ fn gather_emitters(instances: &[Instance]) -> (Vec<Emitter>, Vec<f32>, HashMap<(
             }
             power += area * (e.x + e.y + e.z);
             of.insert((ii as u32, ti as u32), emitters.len() as u32);
-            let uv = (!g.mesh.uvs.is_empty()).then(|| {
-                [0, 1, 2].map(|k| g.mesh.uvs.get(t[k] as usize).copied().unwrap_or_default())
-            });
+            let corners = |set: &[Vec2]| {
+                (!set.is_empty())
+                    .then(|| [0, 1, 2].map(|k| set.get(t[k] as usize).copied().unwrap_or_default()))
+            };
             emitters.push(Emitter {
                 p,
                 n,
                 area,
                 radiance: e,
                 instance: ii as u32,
-                uv,
+                uv: corners(&g.mesh.uvs),
+                uv1: corners(&g.mesh.uvs1),
             });
             cdf.push(power);
         }
@@ -1020,14 +1053,9 @@ impl TraceScene {
             }),
             Geometry::Sphere { .. } => None,
         };
-        let uv = match &inst.geometry {
-            Geometry::Mesh(g) if !g.mesh.uvs.is_empty() => {
-                let t = &g.mesh.indices[hit.prim as usize * 3..hit.prim as usize * 3 + 3];
-                let uv =
-                    [0, 1, 2].map(|k| g.mesh.uvs.get(t[k] as usize).copied().unwrap_or_default());
-                Some(uv[0] * hit.b[0] + uv[1] * hit.b[1] + uv[2] * hit.b[2])
-            }
-            _ => None,
+        let [uv, uv1] = match &inst.geometry {
+            Geometry::Mesh(g) => uvs_at(&g.mesh, hit.prim, hit.b),
+            Geometry::Sphere { .. } => [None, None],
         };
         let color = match &inst.geometry {
             Geometry::Mesh(g) if !g.mesh.colors.is_empty() => {
@@ -1044,7 +1072,7 @@ impl TraceScene {
         };
         // The normal map bends the shading normal (kept on the front side of the surface, as
         // the interpolated one is).
-        if let (Some(texel), Some(t)) = (texel_at(&inst.normal, uv), tangent) {
+        if let (Some(texel), Some(t)) = (texel_at(&inst.normal, [uv, uv1]), tangent) {
             let mapped =
                 radiant_shading::normal_mapped(ns, t, texel, inst.material.maps.normal_scale);
             ns = if mapped.dot(ng) < 0.0 {
@@ -1059,6 +1087,7 @@ impl TraceScene {
             ns,
             tangent,
             uv,
+            uv1,
             color,
             front: ray.d.dot(ng) < 0.0,
             corners: corners.map(|c| m.transform_point3(c)),
@@ -1077,11 +1106,11 @@ impl TraceScene {
     /// The radiance an emitter sends from barycentric point `b`: its material's emission times
     /// the emissive texture there, as a ray that hits the point sees it.
     pub fn emitter_radiance(&self, emitter: &Emitter, b: [f32; 3]) -> Vec3 {
-        let uv = emitter
-            .uv
-            .map(|uv| uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2]);
+        let at = |uv: Option<[Vec2; 3]>| uv.map(|uv| uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2]);
         match self.instances.get(emitter.instance as usize) {
-            Some(inst) if inst.emissive.is_some() => inst.emission_at(uv),
+            Some(inst) if inst.emissive.is_some() => {
+                inst.emission_at([at(emitter.uv), at(emitter.uv1)])
+            }
             _ => emitter.radiance,
         }
     }

@@ -643,31 +643,16 @@ fn path_traced_gltf_spheres_match_appendix_b() {
         "/../../assets/brdfs/gltf-gold-roughness-0.5.binary"
     );
     let table = MeasuredBrdf::from_merl(&std::fs::read(path).expect(path)).expect(path);
-    for (name, base, metallic, roughness, measured, tolerance) in [
-        (
-            "gold",
-            Vec3::new(1.0, 0.766, 0.336),
-            1.0f32,
-            0.3f32,
-            None,
-            0.01,
-        ),
-        (
-            "blue plastic",
-            Vec3::new(0.05, 0.15, 0.8),
-            0.0,
-            0.5,
-            None,
-            0.01,
-        ),
-        ("half metal", Vec3::splat(0.6), 0.5, 0.8, None, 0.01),
+    for (name, base, metallic, roughness, measured) in [
+        ("gold", Vec3::new(1.0, 0.766, 0.336), 1.0f32, 0.3f32, None),
+        ("blue plastic", Vec3::new(0.05, 0.15, 0.8), 0.0, 0.5, None),
+        ("half metal", Vec3::splat(0.6), 0.5, 0.8, None),
         (
             "measured gold",
             Vec3::new(1.0, 0.71, 0.29),
             1.0,
             0.5,
             Some(&table),
-            0.015,
         ),
     ] {
         let mut world = hecs::World::new();
@@ -800,8 +785,18 @@ fn the_tracers_map_the_base_colour_texture() {
             ..Sampler::default()
         },
     };
-    let quad = facing_quad();
-    for shading in [Shading::RayTraced, Shading::Phong] {
+    // The second UV set mirrors the first in u: a map on set 1 reads the texture mirrored.
+    let mut quad = facing_quad();
+    quad.uvs1 = quad
+        .uvs
+        .iter()
+        .map(|uv| glam::Vec2::new(1.0 - uv.x, uv.y))
+        .collect();
+    for (shading, uv_set) in [
+        (Shading::RayTraced, 0),
+        (Shading::Phong, 0),
+        (Shading::RayTraced, 1),
+    ] {
         let mut world = hecs::World::new();
         let mut store = AssetStore::new();
         let mesh = store.meshes.insert(quad.clone());
@@ -810,7 +805,7 @@ fn the_tracers_map_the_base_colour_texture() {
         let mut material = Material::diffuse(kd);
         material.maps.base_color = Some(TextureSlot {
             texture: tex,
-            uv_set: 0,
+            uv_set,
             transform: UvTransform::default(),
         });
         let m = store.materials.insert(material);
@@ -832,7 +827,8 @@ fn the_tracers_map_the_base_colour_texture() {
             for x in 2..size - 2 {
                 let r = v.ray(x as f32 + 0.5, y as f32 + 0.5);
                 let p = r.o + r.d * (-r.o.z / r.d.z);
-                let t = texture.sample([p.x + 0.5, 0.5 - p.y]);
+                let u = if uv_set == 0 { p.x + 0.5 } else { 0.5 - p.x };
+                let t = texture.sample([u, 0.5 - p.y]);
                 let want = kd * Vec3::new(t[0], t[1], t[2]) * (3.0 / std::f32::consts::PI);
                 let i = (y * size + x) as usize;
                 let w = whitted[i].expect("the quad covers the pixel");
@@ -843,7 +839,7 @@ fn the_tracers_map_the_base_colour_texture() {
         }
         mean_p /= n as f32;
         println!(
-            "{shading:?} textured quad: Whitted worst relative error {worst_w:.5}, path tracer mean {mean_p:.5}"
+            "{shading:?} textured quad, UV set {uv_set}: Whitted worst relative error {worst_w:.5}, path tracer mean {mean_p:.5}"
         );
         assert!(worst_w < 1e-3, "{shading:?}: Whitted is off by {worst_w}");
         // The path tracer jitters within the pixel, across the bilinear gradient.

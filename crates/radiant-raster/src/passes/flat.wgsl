@@ -12,11 +12,11 @@
 
 @group(2) @binding(0) var<storage, read> mesh_vertices: array<f32>;
 @group(2) @binding(1) var<storage, read> mesh_indices: array<u32>;
-// The second vertex stream (`GpuSurface`): uv, the tangent, the colour.
+// The second vertex stream (`GpuSurface`): uv, the tangent, the colour, the second uv.
 @group(2) @binding(2) var<storage, read> mesh_surfaces: array<f32>;
 
 // Floats per vertex in `mesh_surfaces`.
-const SURFACE_WORDS: u32 = 10u;
+const SURFACE_WORDS: u32 = 12u;
 
 // 1: shade in the fragment stage; 0: in the vertex stage.
 override FLAT_PER_PIXEL: bool = false;
@@ -29,10 +29,11 @@ struct VsOut {
     @location(1) @interpolate(flat) centroid: vec3<f32>,
     @location(2) @interpolate(flat) normal: vec3<f32>,
     @location(3) @interpolate(flat) material: u32,
-    // The corner's uv, interpolated: the base-colour texture varies across the face.
-    @location(5) uv: vec2<f32>,
-    // The face's centroid uv, where its metallic-roughness map is read.
-    @location(6) @interpolate(flat) centroid_uv: vec2<f32>,
+    // The corner's uvs (both sets), interpolated: the base-colour texture varies across the
+    // face.
+    @location(5) uv: vec4<f32>,
+    // The face's centroid uvs, where its metallic-roughness map is read.
+    @location(6) @interpolate(flat) centroid_uv: vec4<f32>,
     // The corner's vertex colour, interpolated like the uv: it multiplies the base colour.
     @location(7) color: vec4<f32>,
 }
@@ -42,9 +43,10 @@ fn corner_color(index: u32) -> vec4<f32> {
     return vec4<f32>(mesh_surfaces[at], mesh_surfaces[at + 1u], mesh_surfaces[at + 2u], mesh_surfaces[at + 3u]);
 }
 
-fn corner_uv(index: u32) -> vec2<f32> {
+// Both UV sets of a corner: set 0 in xy, set 1 in zw.
+fn corner_uv(index: u32) -> vec4<f32> {
     let at = index * SURFACE_WORDS;
-    return vec2<f32>(mesh_surfaces[at], mesh_surfaces[at + 1u]);
+    return vec4<f32>(mesh_surfaces[at], mesh_surfaces[at + 1u], mesh_surfaces[at + 10u], mesh_surfaces[at + 11u]);
 }
 
 fn corner(model: mat4x4<f32>, index: u32) -> vec3<f32> {

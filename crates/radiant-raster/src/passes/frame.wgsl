@@ -15,10 +15,13 @@ struct VertexIn {
 // rd_frame_from_normal_tangent fall back to the normal's own frame).
 // And the vertex colour (COLOR_0, white where the mesh has none), which multiplies the base
 // colour.
+// And the second UV set (TEXCOORD_1, zero where the mesh has none). The passes carry both
+// sets as one vec4 (set 0 in xy, set 1 in zw); each map's transform says which it reads.
 struct SurfaceIn {
     @location(10) uv: vec2<f32>,
     @location(11) tangent: vec4<f32>,
     @location(12) color: vec4<f32>,
+    @location(13) uv1: vec2<f32>,
 }
 
 // One per view (`FrameUniform`), bound at a dynamic offset.
@@ -40,7 +43,7 @@ struct Frame {
 // their samplers and their KHR_texture_transforms (a white 1x1 texture and the identity for
 // a missing map; a missing normal map is not sampled).
 struct Maps {
-    // uv' = (dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z).
+    // uv' = (dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z), with uv the set r0.w names.
     base_r0: vec4<f32>,
     base_r1: vec4<f32>,
     mr_r0: vec4<f32>,
@@ -69,7 +72,7 @@ struct Maps {
 
 // The shading normal n (unit) with the draw's normal map applied at uv, for the per-pixel
 // pass; n itself without a normal map or a tangent.
-fn normal_at(n: vec3<f32>, tangent: vec4<f32>, uv: vec2<f32>) -> vec3<f32> {
+fn normal_at(n: vec3<f32>, tangent: vec4<f32>, uv: vec4<f32>) -> vec3<f32> {
     // Sampled before the branch: textureSample needs uniform control flow.
     let t = transformed(maps.normal_r0, maps.normal_r1, uv);
     let texel = textureSample(normal_texture, normal_sampler, t);
@@ -80,24 +83,26 @@ fn normal_at(n: vec3<f32>, tangent: vec4<f32>, uv: vec2<f32>) -> vec3<f32> {
 }
 
 // The material's emission times its emissive texture at uv (linear, as the base colour).
-fn emission_at(m: RdMaterial, uv: vec2<f32>) -> vec3<f32> {
+fn emission_at(m: RdMaterial, uv: vec4<f32>) -> vec3<f32> {
     let t = transformed(maps.emissive_r0, maps.emissive_r1, uv);
     return m.emission * textureSample(emissive_texture, emissive_sampler, t).rgb;
 }
 
-fn transformed(r0: vec4<f32>, r1: vec4<f32>, uv: vec2<f32>) -> vec2<f32> {
+// The map's uv: the set r0.w names (uvs.xy or uvs.zw), transformed.
+fn transformed(r0: vec4<f32>, r1: vec4<f32>, uvs: vec4<f32>) -> vec2<f32> {
+    let uv = select(uvs.xy, uvs.zw, r0.w > 0.5);
     return vec2<f32>(dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z);
 }
 
 // The base-colour texture at the mesh's uv (linear; an sRGB texture is decoded by the sampler).
-fn base_color_at(uv: vec2<f32>) -> vec3<f32> {
+fn base_color_at(uv: vec4<f32>) -> vec3<f32> {
     let t = transformed(maps.base_r0, maps.base_r1, uv);
     return textureSample(base_color_texture, base_color_sampler, t).rgb;
 }
 
 // The material at uv with its metallic-roughness and occlusion maps applied, sampled with
 // derivatives (the fragment stage).
-fn material_at(m: RdMaterial, uv: vec2<f32>) -> RdMaterial {
+fn material_at(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
     let t = transformed(maps.mr_r0, maps.mr_r1, uv);
     let o = transformed(maps.occlusion_r0, maps.occlusion_r1, uv);
     let mr = rd_with_metallic_roughness(m, textureSample(metallic_roughness_texture, metallic_roughness_sampler, t));
@@ -106,7 +111,7 @@ fn material_at(m: RdMaterial, uv: vec2<f32>) -> RdMaterial {
 
 // The same from the maps' finest level, for the passes that evaluate the BRDF per vertex or
 // per face (and, as the tracers do, with no footprint to filter over).
-fn material_at_level0(m: RdMaterial, uv: vec2<f32>) -> RdMaterial {
+fn material_at_level0(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
     let t = transformed(maps.mr_r0, maps.mr_r1, uv);
     let o = transformed(maps.occlusion_r0, maps.occlusion_r1, uv);
     let mr = rd_with_metallic_roughness(m, textureSampleLevel(metallic_roughness_texture, metallic_roughness_sampler, t, 0.0));
@@ -195,7 +200,7 @@ override ALPHA_BLEND: bool = false;
 // vertex colour's (Material::coverage) for a blended material, 1 otherwise. Discards the
 // fragment where a cut-out material has no surface, that alpha below the cutoff
 // (Material::is_cut_out).
-fn coverage(m: RdMaterial, uv: vec2<f32>, vertex_alpha: f32) -> f32 {
+fn coverage(m: RdMaterial, uv: vec4<f32>, vertex_alpha: f32) -> f32 {
     let t = transformed(maps.base_r0, maps.base_r1, uv);
     let a = m.base_alpha * textureSample(base_color_texture, base_color_sampler, t).a * vertex_alpha;
     if (ALPHA_MASK && a < m.alpha_cutoff) {

@@ -7,7 +7,7 @@ struct VsOut {
     // kd times the part the base colour multiplies, and the rest.
     @location(0) scale: vec3<f32>,
     @location(1) offset: vec3<f32>,
-    @location(2) uv: vec2<f32>,
+    @location(2) uv: vec4<f32>,
     @location(3) @interpolate(flat) material: u32,
     @location(4) color: vec4<f32>,
 }
@@ -18,14 +18,14 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     let v = view_vector(world);
     let n = facing_normal(rd_normalize_or_zero(normal_matrix(inst) * vertex.normal), v);
     // The emission is added per pixel, with its texture.
-    var m = material_at_level0(materials[inst.info.x], surface.uv);
+    var m = material_at_level0(materials[inst.info.x], vec4<f32>(surface.uv, surface.uv1));
     m.emission = vec3<f32>(0.0);
     let s = shade_point_split(m, world, n, v);
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
     out.scale = m.kd * s.scale;
     out.offset = s.offset;
-    out.uv = surface.uv;
+    out.uv = vec4<f32>(surface.uv, surface.uv1);
     out.color = surface.color;
     out.material = inst.info.x;
     return out;

@@ -5,7 +5,7 @@ struct VsOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) @interpolate(flat) material: u32,
-    @location(3) uv: vec2<f32>,
+    @location(3) uv: vec4<f32>,
     // The world tangent, handedness in w (flipped by a mirroring transform).
     @location(4) tangent: vec4<f32>,
     @location(5) color: vec4<f32>,
@@ -19,7 +19,7 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     out.world = world;
     out.normal = normal_matrix(inst) * vertex.normal;
     out.material = inst.info.x;
-    out.uv = surface.uv;
+    out.uv = vec4<f32>(surface.uv, surface.uv1);
     out.color = surface.color;
     let w = select(surface.tangent.w, -surface.tangent.w, inst.info.y != 0u);
     out.tangent = vec4<f32>((model_matrix(inst) * vec4<f32>(surface.tangent.xyz, 0.0)).xyz, w);

@@ -7,7 +7,7 @@ override STROKES: bool = false;
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) @interpolate(flat) material: u32,
-    @location(1) uv: vec2<f32>,
+    @location(1) uv: vec4<f32>,
     @location(2) color: vec4<f32>,
 }
 
@@ -16,7 +16,7 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     var out: VsOut;
     out.clip = frame.view_proj * (model_matrix(inst) * vec4<f32>(vertex.position, 1.0));
     out.material = inst.info.x;
-    out.uv = surface.uv;
+    out.uv = vec4<f32>(surface.uv, surface.uv1);
     out.color = surface.color;
     return out;
 }

@@ -54,6 +54,9 @@ pub struct Mesh {
     /// Texture coordinates, one per position, or empty. `(0, 0)` is the top-left of the image,
     /// as in glTF.
     pub uvs: Vec<Vec2>,
+    /// A second set of texture coordinates (glTF's `TEXCOORD_1`), one per position, or empty:
+    /// what a [`TextureSlot`](crate::TextureSlot) with `uv_set` 1 reads. Tangents follow set 0.
+    pub uvs1: Vec<Vec2>,
     /// Tangents (xyz, with the bitangent sign in w), one per position, if present.
     pub tangents: Option<Vec<Vec4>>,
     /// Linear RGBA vertex colours (glTF's `COLOR_0`), one per position, or empty. The colour
@@ -222,6 +225,7 @@ impl Mesh {
         let lengths = [
             ("normal", self.normals.len(), false),
             ("uv", self.uvs.len(), true),
+            ("second uv", self.uvs1.len(), true),
             ("color", self.colors.len(), true),
             ("tangent", self.tangents.as_ref().map_or(n, Vec::len), false),
         ];
@@ -244,6 +248,7 @@ impl Mesh {
         )?;
         non_finite("normal", self.normals.iter().position(|p| !p.is_finite()))?;
         non_finite("uv", self.uvs.iter().position(|p| !p.is_finite()))?;
+        non_finite("second uv", self.uvs1.iter().position(|p| !p.is_finite()))?;
         non_finite("color", self.colors.iter().position(|p| !p.is_finite()))?;
         if let Some(t) = &self.tangents {
             non_finite("tangent", t.iter().position(|p| !p.is_finite()))?;
