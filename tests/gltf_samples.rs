@@ -33,7 +33,7 @@ fn render_as(
         default_lights: lights,
         ..LoadOptions::default()
     };
-    let mut loaded = load_world(Some(file), &options).unwrap_or_else(|e| panic!("{e}"));
+    let loaded = load_world(Some(file), &options).unwrap_or_else(|e| panic!("{e}"));
     if square && let Ok(mut camera) = loaded.world.get::<&mut radiant::Camera>(loaded.camera) {
         camera.aspect = None;
     }

@@ -140,7 +140,7 @@ pub(crate) fn queue(
     }
     let mut groups: BTreeMap<(DrawKey, Handle<Mesh>, Option<MapsKey>), Group> = BTreeMap::new();
     // Blended items are drawn one by one, sorted by their distance from the eye.
-    let mut blended: Vec<(f32, DrawKey, Handle<Mesh>, Option<MapsKey>, InstanceData)> = Vec::new();
+    let mut blended: Vec<(f32, Draw, InstanceData)> = Vec::new();
     let mut counts: HashMap<RasterModel, ModelCount> = HashMap::new();
     for item in items {
         let Some(gpu) = meshes.ready(item.mesh) else {
@@ -170,13 +170,13 @@ pub(crate) fn queue(
         };
         if item.coverage == Coverage::Blended {
             let instance = InstanceData::new(&item.transform, item.material);
-            blended.push((
-                view.distance(sphere.center),
+            let draw = Draw {
                 key,
-                item.mesh,
-                item.maps,
-                instance,
-            ));
+                mesh: item.mesh,
+                maps: item.maps,
+                instances: 0..0,
+            };
+            blended.push((view.distance(sphere.center), draw, instance));
             continue;
         }
         let group = groups.entry((key, item.mesh, item.maps)).or_default();
@@ -215,14 +215,12 @@ pub(crate) fn queue(
     blended.sort_by(|a, b| b.0.total_cmp(&a.0));
     let blended = blended
         .into_iter()
-        .map(|(_, key, mesh, maps, instance)| {
+        .map(|(_, draw, instance)| {
             instances.push(instance);
             let at = instances.len() as u32;
             Draw {
-                key,
-                mesh,
-                maps,
                 instances: at - 1..at,
+                ..draw
             }
         })
         .collect();

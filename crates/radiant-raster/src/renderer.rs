@@ -236,7 +236,7 @@ impl Renderer {
         let size = (target.width(), target.height());
 
         // Extract.
-        let max_table_bytes = self.ctx.device.limits().max_storage_buffer_binding_size as u64;
+        let max_table_bytes = self.ctx.device.limits().max_storage_buffer_binding_size;
         let mut frame = extract(world, assets, camera, size, settings, max_table_bytes)?;
 
         // Prepare.

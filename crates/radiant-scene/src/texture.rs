@@ -242,41 +242,90 @@ impl Texture {
     /// glTF), with the sampler's wrap modes; a nearest magnification filter picks the nearest
     /// texel instead. Transparent black for an empty texture.
     pub fn sample(&self, uv: [f32; 2]) -> [f32; 4] {
-        if self.width == 0
-            || self.height == 0
-            || self.texels.len() < (self.width * self.height) as usize
-        {
-            return [0.0; 4];
-        }
-        let (w, h) = (self.width as i64, self.height as i64);
-        let x = uv[0] * self.width as f32 - 0.5;
-        let y = uv[1] * self.height as f32 - 0.5;
-        if !x.is_finite() || !y.is_finite() {
-            return [0.0; 4];
-        }
-        let at = |xi: i64, yi: i64| {
-            let xi = wrap(xi, w, self.sampler.wrap_u);
-            let yi = wrap(yi, h, self.sampler.wrap_v);
-            self.texels[(yi * w + xi) as usize]
-        };
-        if self.sampler.mag == Filter::Nearest {
-            return at(x.round() as i64, y.round() as i64);
-        }
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let (x0, y0) = (x0 as i64, y0 as i64);
-        let (a, b, c, d) = (
-            at(x0, y0),
-            at(x0 + 1, y0),
-            at(x0, y0 + 1),
-            at(x0 + 1, y0 + 1),
-        );
-        std::array::from_fn(|k| {
-            let top = a[k] + (b[k] - a[k]) * fx;
-            let bottom = c[k] + (d[k] - c[k]) * fx;
-            top + (bottom - top) * fy
-        })
+        sample_grid(
+            (self.width, self.height, &self.texels),
+            &self.sampler,
+            self.sampler.mag,
+            uv,
+        )
     }
+
+    /// The texture sampled at `uv` at mip level `lod`, as a GPU samples it, `coarser` being
+    /// its levels from 1 on (its [`mip_chain`](Self::mip_chain) less the first): at or below
+    /// level 0 (a magnified texture) with the magnification filter; above it with the
+    /// minification filter and, where the sampler uses mipmaps, linearly between the two
+    /// levels around `lod` (trilinear filtering). Without mipmaps, or with a `lod` that is not
+    /// finite, level 0.
+    pub fn sample_lod(&self, coarser: &[MipLevel], uv: [f32; 2], lod: f32) -> [f32; 4] {
+        if !lod.is_finite() || lod <= 0.0 {
+            return self.sample(uv);
+        }
+        let level = |l: usize| match l.min(coarser.len()) {
+            0 => sample_grid(
+                (self.width, self.height, &self.texels),
+                &self.sampler,
+                self.sampler.min,
+                uv,
+            ),
+            l => {
+                let m = &coarser[l - 1];
+                sample_grid(
+                    (m.width, m.height, &m.texels),
+                    &self.sampler,
+                    self.sampler.min,
+                    uv,
+                )
+            }
+        };
+        if !self.sampler.mipmaps {
+            return level(0);
+        }
+        let lod = lod.min(coarser.len() as f32);
+        let l0 = lod.floor();
+        let (a, b, t) = (level(l0 as usize), level(l0 as usize + 1), lod - l0);
+        std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t)
+    }
+}
+
+/// A bilinear (or, with a nearest `filter`, nearest) sample of a `width × height` grid of
+/// texels at `uv`, with `sampler`'s wrap modes; transparent black for an empty grid.
+fn sample_grid(
+    (width, height, texels): (u32, u32, &[[f32; 4]]),
+    sampler: &Sampler,
+    filter: Filter,
+    uv: [f32; 2],
+) -> [f32; 4] {
+    if width == 0 || height == 0 || texels.len() < (width * height) as usize {
+        return [0.0; 4];
+    }
+    let (w, h) = (width as i64, height as i64);
+    let x = uv[0] * width as f32 - 0.5;
+    let y = uv[1] * height as f32 - 0.5;
+    if !x.is_finite() || !y.is_finite() {
+        return [0.0; 4];
+    }
+    let at = |xi: i64, yi: i64| {
+        let xi = wrap(xi, w, sampler.wrap_u);
+        let yi = wrap(yi, h, sampler.wrap_v);
+        texels[(yi * w + xi) as usize]
+    };
+    if filter == Filter::Nearest {
+        return at(x.round() as i64, y.round() as i64);
+    }
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let (x0, y0) = (x0 as i64, y0 as i64);
+    let (a, b, c, d) = (
+        at(x0, y0),
+        at(x0 + 1, y0),
+        at(x0, y0 + 1),
+        at(x0 + 1, y0 + 1),
+    );
+    std::array::from_fn(|k| {
+        let top = a[k] + (b[k] - a[k]) * fx;
+        let bottom = c[k] + (d[k] - c[k]) * fx;
+        top + (bottom - top) * fy
+    })
 }
 
 /// Texel index `i` of `n` under `mode`.
@@ -394,6 +443,30 @@ impl MaterialMaps {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Level-of-detail sampling: level 0 at or below 0, the chain's levels at whole numbers,
+    /// linear between them, the coarsest beyond it; level 0 alone without mipmaps.
+    #[test]
+    fn sample_lod_walks_the_mip_chain() {
+        let mut t = texture(4, 4, |x, y| ((x + 2 * y) % 3) as f32 / 2.0);
+        t.sampler.mipmaps = true;
+        let coarser: Vec<MipLevel> = t.mip_chain().into_iter().skip(1).collect();
+        let uv = [0.3, 0.6];
+        assert_eq!(t.sample_lod(&coarser, uv, -1.0), t.sample(uv));
+        assert_eq!(t.sample_lod(&coarser, uv, f32::NAN), t.sample(uv));
+        let mean = t.texels.iter().map(|p| p[0]).sum::<f32>() / 16.0;
+        assert!((t.sample_lod(&coarser, uv, 2.0)[0] - mean).abs() < 1e-6);
+        assert!((t.sample_lod(&coarser, uv, 9.0)[0] - mean).abs() < 1e-6);
+        let (l1, l2) = (t.sample_lod(&coarser, uv, 1.0)[0], mean);
+        let half = t.sample_lod(&coarser, uv, 1.5)[0];
+        assert!(
+            (half - 0.5 * (l1 + l2)).abs() < 1e-6,
+            "{half} vs {l1}, {l2}"
+        );
+        t.sampler.mipmaps = false;
+        let level0 = sample_grid((4, 4, &t.texels), &t.sampler, t.sampler.min, uv);
+        assert_eq!(t.sample_lod(&coarser, uv, 3.0), level0);
+    }
 
     fn texture(width: u32, height: u32, f: impl Fn(u32, u32) -> f32) -> Texture {
         Texture {

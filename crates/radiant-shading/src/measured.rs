@@ -187,7 +187,7 @@ fn fit_alpha(table: &MeasuredBrdf) -> f32 {
         .collect();
     let floor = g.iter().copied().fold(f32::INFINITY, f32::min);
     let peak = g[0] - floor;
-    if !(peak > 0.0) {
+    if peak.is_nan() || peak <= 0.0 {
         return 1.0;
     }
     let Some(i) = (1..g.len()).find(|&i| g[i] - floor <= 0.5 * peak) else {

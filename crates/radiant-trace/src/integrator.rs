@@ -9,7 +9,7 @@ use radiant_shading::{
     BaseSplit, Bsdf, Surface, ambient_response, incident, sanitize, shade_split,
 };
 
-use crate::ray::{ErrPoint, Ray, spawn_ray, spawn_ray_between, spawn_ray_to};
+use crate::ray::{ErrPoint, Ray, RayCone, spawn_ray, spawn_ray_between, spawn_ray_to};
 use crate::sampling::{Rng, power_heuristic, triangle_point};
 use crate::scene::{Instance, Interaction, MAX_CUT_OUTS, TraceScene};
 
@@ -228,46 +228,82 @@ pub struct Whitted<'a> {
     pub settings: &'a TraceSettings,
 }
 
+/// Where a Whitted ray is in its tree: its depth (reflections and refractions so far), the
+/// weight it carries to the pixel, the blended surfaces it has passed at this depth, and its
+/// cone (for mip levels), if it has one.
+#[derive(Clone, Copy)]
+struct Step {
+    depth: u32,
+    weight: f32,
+    layers: usize,
+    cone: Option<RayCone>,
+}
+
+impl Step {
+    /// A reflected or refracted ray of weight `w` leaving a hit `distance` along this one.
+    fn bounce(self, w: f32, distance: f32) -> Self {
+        Self {
+            depth: self.depth + 1,
+            weight: self.weight * w,
+            layers: 0,
+            cone: self.cone.map(|c| c.continued(distance)),
+        }
+    }
+}
+
 impl Whitted<'_> {
     /// Radiance along `ray`. Ray-traced entities get shadows, mirror reflection and Fresnel-split
     /// refraction; every other entity is shaded with its own model ([`raster_equivalent`]).
+    /// Maps are read at level 0; [`radiance_in_cone`](Self::radiance_in_cone) picks levels.
     pub fn radiance(&self, ray: &Ray, counts: &mut RayCounts) -> Vec3 {
-        sanitize(self.trace(ray, 0, 1.0, counts))
+        self.radiance_of(ray, None, counts)
     }
 
-    fn trace(&self, ray: &Ray, depth: u32, weight: f32, counts: &mut RayCounts) -> Vec3 {
-        self.trace_through(ray, depth, weight, 0, counts)
+    /// [`radiance`](Self::radiance) of a ray with footprint `cone`: maps are read at the mip
+    /// level its width calls for at each hit, reflected and refracted rays continuing it.
+    pub fn radiance_in_cone(&self, ray: &Ray, cone: RayCone, counts: &mut RayCounts) -> Vec3 {
+        self.radiance_of(ray, Some(cone), counts)
     }
 
-    /// [`trace`](Self::trace) having passed `layers` blended surfaces at this depth: a blended
-    /// hit gives `coverage · surface + (1 − coverage) · what is behind it`.
-    fn trace_through(
-        &self,
-        ray: &Ray,
-        depth: u32,
-        weight: f32,
-        layers: usize,
-        counts: &mut RayCounts,
-    ) -> Vec3 {
+    fn radiance_of(&self, ray: &Ray, cone: Option<RayCone>, counts: &mut RayCounts) -> Vec3 {
+        let step = Step {
+            depth: 0,
+            weight: 1.0,
+            layers: 0,
+            cone,
+        };
+        sanitize(self.trace(ray, step, counts))
+    }
+
+    /// The radiance along `ray`; a blended hit gives `coverage · surface + (1 − coverage) ·
+    /// what is behind it`, the ray continued at the same depth.
+    fn trace(&self, ray: &Ray, step: Step, counts: &mut RayCounts) -> Vec3 {
         let scene = self.scene;
         let Some(hit) = scene.intersect(ray) else {
-            return match depth {
+            return match step.depth {
                 0 => self.settings.background.unwrap_or(scene.lights.ambient),
                 _ => scene.lights.ambient,
             };
         };
-        let it = scene.interaction(ray, &hit);
+        let it = scene.interaction_in_cone(ray, &hit, step.cone);
         let inst = scene.instance(hit.instance);
-        let surface = self.surface(ray, &it, inst, depth, weight, counts);
+        let surface = self.surface(ray, &it, inst, step, counts);
         let a = inst.coverage_at(hit.prim, hit.b);
-        let through = weight * (1.0 - a);
-        if a >= 1.0 || layers >= MAX_CUT_OUTS || through <= self.settings.cutoff {
+        let through = step.weight * (1.0 - a);
+        if a >= 1.0 || step.layers >= MAX_CUT_OUTS || through <= self.settings.cutoff {
             return surface * a;
         }
         counts.refraction += 1;
         let (n_geo, _) = facing(&it);
         let behind = spawn_ray(&it.p, -n_geo, ray.d);
-        surface * a + self.trace_through(&behind, depth, through, layers + 1, counts) * (1.0 - a)
+        let distance = (it.p.p - ray.o).length();
+        let next = Step {
+            weight: through,
+            layers: step.layers + 1,
+            cone: step.cone.map(|c| c.continued(distance)),
+            ..step
+        };
+        surface * a + self.trace(&behind, next, counts) * (1.0 - a)
     }
 
     /// The radiance leaving the surface at `it` towards the ray's origin.
@@ -276,8 +312,7 @@ impl Whitted<'_> {
         ray: &Ray,
         it: &Interaction,
         inst: &Instance,
-        depth: u32,
-        weight: f32,
+        step: Step,
         counts: &mut RayCounts,
     ) -> Vec3 {
         let scene = self.scene;
@@ -300,22 +335,23 @@ impl Whitted<'_> {
         };
         let bsdf = Bsdf::new(inst.resolved(m), it.frame(n_sh), n_geo, it.front);
         l += direct_delta(scene, &bsdf, &sp, counts, false);
-        if depth >= self.settings.max_depth {
+        if step.depth >= self.settings.max_depth {
             return l;
         }
+        let distance = (it.p.p - ray.o).length();
         let split = bsdf.specular_split(wo);
         if let Some((t, w)) = split.transmission
-            && weight * w.max_element() > self.settings.cutoff
+            && step.weight * w.max_element() > self.settings.cutoff
         {
             counts.refraction += 1;
             let r = spawn_ray(&it.p, n_geo, t);
-            l += w * self.trace(&r, depth + 1, weight * w.max_element(), counts);
+            l += w * self.trace(&r, step.bounce(w.max_element(), distance), counts);
         }
         let rw = split.reflection_weight;
-        if weight * rw.max_element() > self.settings.cutoff {
+        if step.weight * rw.max_element() > self.settings.cutoff {
             counts.reflection += 1;
             let r = spawn_ray(&it.p, n_geo, split.reflection);
-            l += rw * self.trace(&r, depth + 1, weight * rw.max_element(), counts);
+            l += rw * self.trace(&r, step.bounce(rw.max_element(), distance), counts);
         }
         l
     }
@@ -330,12 +366,32 @@ pub struct PathTracer<'a> {
 }
 
 impl PathTracer<'_> {
-    /// One sample of the radiance along `ray`.
+    /// One sample of the radiance along `ray`, its maps read at level 0.
     pub fn radiance(&self, ray: &Ray, rng: &mut Rng, counts: &mut RayCounts) -> Vec3 {
-        sanitize(self.trace(*ray, rng, counts))
+        sanitize(self.trace(*ray, None, rng, counts))
     }
 
-    fn trace(&self, mut ray: Ray, rng: &mut Rng, counts: &mut RayCounts) -> Vec3 {
+    /// [`radiance`](Self::radiance) of a ray with footprint `cone`: maps are read at the mip
+    /// level its width calls for at each hit. Every bounce continues the cone as a mirror would
+    /// (a rough bounce's wider footprint is not modelled, so deeper hits read finer levels than
+    /// they could, which adds noise but no blur).
+    pub fn radiance_in_cone(
+        &self,
+        ray: &Ray,
+        cone: RayCone,
+        rng: &mut Rng,
+        counts: &mut RayCounts,
+    ) -> Vec3 {
+        sanitize(self.trace(*ray, Some(cone), rng, counts))
+    }
+
+    fn trace(
+        &self,
+        mut ray: Ray,
+        mut cone: Option<RayCone>,
+        rng: &mut Rng,
+        counts: &mut RayCounts,
+    ) -> Vec3 {
         let scene = self.scene;
         let env = scene.lights.ambient;
         let mut l = Vec3::ZERO;
@@ -354,7 +410,8 @@ impl PathTracer<'_> {
                     };
                 break;
             };
-            let it = scene.interaction(&ray, &hit);
+            let it = scene.interaction_in_cone(&ray, &hit, cone);
+            cone = cone.map(|c| c.continued((it.p.p - ray.o).length()));
             let inst = scene.instance(hit.instance);
             // A blended surface is passed with probability 1 − coverage, the path unchanged
             // (at the same depth, up to MAX_CUT_OUTS times).

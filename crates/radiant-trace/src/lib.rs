@@ -60,9 +60,11 @@ pub mod triangle;
 pub mod wide;
 
 pub use integrator::{PathTracer, RayCounts, TraceSettings, Whitted, raster_equivalent};
+pub use ray::RayCone;
 pub use render::{Region, View, render_path, render_whitted};
 pub use scene::{
-    BuildStats, Emitter, Geometry, Hit, Instance, Interaction, MeshGeometry, SceneCache, TraceScene,
+    BuildStats, Emitter, Geometry, Hit, Instance, Interaction, MapSlot, MeshGeometry, SceneCache,
+    TraceScene, TracedTexture,
 };
 pub use sphere::{AnalyticSphere, intersect_sphere};
 

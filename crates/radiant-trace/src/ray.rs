@@ -35,6 +35,35 @@ impl Ray {
     }
 }
 
+/// A ray's footprint as a cone, for choosing texture mip levels (ray cones, Akenine-Möller
+/// et al. 2019, *Texture Level of Detail Strategies for Real-Time Ray Tracing*): its width at
+/// the origin and how fast it widens. A primary ray's cone covers one pixel; a reflected,
+/// refracted or passed-through ray continues the cone from the hit (the surface's curvature is
+/// not added, as for a plane).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RayCone {
+    /// Width at the ray's origin, metres.
+    pub width: f32,
+    /// Growth of the width per metre along the ray (the cone's angle, in radians, for small
+    /// angles).
+    pub spread: f32,
+}
+
+impl RayCone {
+    /// The width at `distance` metres along the ray.
+    pub fn width_at(&self, distance: f32) -> f32 {
+        (self.width + self.spread * distance).max(0.0)
+    }
+
+    /// The cone of a ray leaving a hit `distance` metres along this one.
+    pub fn continued(&self, distance: f32) -> Self {
+        Self {
+            width: self.width_at(distance),
+            spread: self.spread,
+        }
+    }
+}
+
 /// `n·ε/(1 − n·ε)`, with ε half the f32 machine epsilon: the bound on the relative error of n
 /// chained roundings (pbrt's `gamma(n)`).
 pub const fn gamma(n: i32) -> f32 {

@@ -2,11 +2,11 @@
 //! sample, so the result depends on the seed alone.
 
 use glam::{Vec2, Vec3};
-use radiant_scene::{Camera, GlobalTransform, Shading};
+use radiant_scene::{Camera, GlobalTransform, Projection, Shading};
 use rayon::prelude::*;
 
 use crate::integrator::{PathTracer, RayCounts, TraceSettings, Whitted};
-use crate::ray::Ray;
+use crate::ray::{Ray, RayCone};
 use crate::sampling::Rng;
 use crate::scene::TraceScene;
 
@@ -54,6 +54,22 @@ pub struct View {
 }
 
 impl View {
+    /// The cone of a primary ray: one pixel wide at the eye for an orthographic camera,
+    /// spreading by one pixel's angle for a perspective one.
+    pub fn cone(&self) -> RayCone {
+        let pixels = self.height.max(1) as f32;
+        match self.camera.projection {
+            Projection::Perspective { yfov, .. } => RayCone {
+                width: 0.0,
+                spread: 2.0 * (0.5 * yfov).tan() / pixels,
+            },
+            Projection::Orthographic { height, .. } => RayCone {
+                width: height / pixels,
+                spread: 0.0,
+            },
+        }
+    }
+
     /// The primary ray through image position `(px, py)`.
     pub fn ray(&self, px: f32, py: f32) -> Ray {
         let (o, d) =
@@ -117,6 +133,7 @@ pub fn render_whitted(
     only_ray_traced: bool,
 ) -> (Vec<Option<Vec3>>, RayCounts) {
     let whitted = Whitted { scene, settings };
+    let cone = view.cone();
     for_pixels(region, |x, y, counts| {
         let ray = view.ray(x as f32 + 0.5, y as f32 + 0.5);
         counts.primary += 1;
@@ -126,7 +143,7 @@ pub fn render_whitted(
                 return None;
             }
         }
-        Some(whitted.radiance(&ray, counts))
+        Some(whitted.radiance_in_cone(&ray, cone, counts))
     })
 }
 
@@ -141,6 +158,7 @@ pub fn render_path(
 ) -> (Vec<Vec3>, RayCounts) {
     let region = Region::full(view.width, view.height);
     let tracer = PathTracer { scene, settings };
+    let cone = view.cone();
     let spp = settings.spp.max(1);
     let mut sum = vec![Vec3::ZERO; region.area() as usize];
     let mut counts = RayCounts::default();
@@ -159,7 +177,7 @@ pub fn render_path(
                 );
                 let ray = view.ray(x as f32 + rng.f32(), y as f32 + rng.f32());
                 counts.primary += 1;
-                acc += tracer.radiance(&ray, &mut rng, counts);
+                acc += tracer.radiance_in_cone(&ray, cone, &mut rng, counts);
             }
             acc
         });

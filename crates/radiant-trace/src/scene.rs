@@ -21,7 +21,7 @@ use radiant_scene::{
 use radiant_shading::{ResolvedMaterial, ShadingFrame};
 
 use crate::bvh::{Bvh, PrimBounds};
-use crate::ray::{ErrPoint, Ray, gamma};
+use crate::ray::{ErrPoint, Ray, RayCone, gamma};
 use crate::sphere::{AnalyticSphere, intersect_sphere, sphere_point};
 use crate::triangle::{RayPrep, TriangleBlas, hit_point};
 
@@ -80,16 +80,65 @@ pub struct Instance {
     pub shading: Shading,
 }
 
+/// A texture as the tracers sample it: level 0 and the coarser levels of its mip chain.
+#[derive(Clone, Debug)]
+pub struct TracedTexture {
+    /// The texture (level 0, and its sampler).
+    pub texture: Texture,
+    /// Its mip levels from 1 on ([`Texture::mip_chain`]).
+    pub coarser: Vec<radiant_scene::MipLevel>,
+}
+
+impl TracedTexture {
+    /// `texture` with its mip chain.
+    pub fn new(texture: Texture) -> Self {
+        let coarser = texture.mip_chain().into_iter().skip(1).collect();
+        Self { texture, coarser }
+    }
+
+    /// The texture at `uv` for a footprint `footprint` wide in UV units (the ray cone's width
+    /// at the hit, as [`Interaction::footprint`] gives it): trilinear at the level where a texel
+    /// is that wide, bilinear at level 0 for a footprint of 0.
+    pub fn sample(&self, uv: [f32; 2], footprint: f32) -> [f32; 4] {
+        let texels = (self.texture.width.max(1) as f32 * self.texture.height.max(1) as f32).sqrt();
+        let lod = if footprint > 0.0 {
+            (footprint * texels).log2()
+        } else {
+            0.0
+        };
+        self.texture.sample_lod(&self.coarser, uv, lod)
+    }
+}
+
 /// One of an instance's maps: the texture (shared with the cache), its UV transform, and the
 /// mesh's UV set it reads (0 or 1).
 #[derive(Clone, Debug)]
 pub struct MapSlot {
-    /// The texture.
-    pub texture: Arc<Texture>,
+    /// The texture, with its mip chain.
+    pub texture: Arc<TracedTexture>,
     /// Its `KHR_texture_transform`.
     pub transform: UvTransform,
     /// The UV set: 0 (`Mesh::uvs`) or 1 (`Mesh::uvs1`).
     pub uv_set: u32,
+}
+
+/// A world width `width` on triangle `prim` (world corners `world`) in the units of each of the
+/// mesh's UV sets: times `√(uv area / world area)`, the triangle's own scale between the two
+/// (0 for a set the mesh lacks, or a degenerate triangle).
+fn uv_footprints(mesh: &Mesh, prim: u32, world: [Vec3; 3], width: f32) -> [f32; 2] {
+    let t = &mesh.indices[prim as usize * 3..prim as usize * 3 + 3];
+    let world_area = (world[1] - world[0]).cross(world[2] - world[0]).length();
+    let of = |set: &[Vec2]| {
+        let uv = [0, 1, 2].map(|k| set.get(t[k] as usize).copied().unwrap_or_default());
+        let uv_area = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]).abs();
+        let f = width * (uv_area / world_area).sqrt();
+        if set.is_empty() || !f.is_finite() {
+            0.0
+        } else {
+            f
+        }
+    };
+    [of(&mesh.uvs), of(&mesh.uvs1)]
 }
 
 /// The texture coordinates of both of a mesh's UV sets at barycentric point `b` of triangle
@@ -110,16 +159,16 @@ impl Instance {
     /// texture at the hit's uv (bilinear, level 0) where it has one.
     pub fn base_color_at(&self, it: &Interaction) -> Vec3 {
         let kd = self.material.kd * it.color;
-        match texel_at(&self.base_color, it.uvs()) {
+        match texel_at(&self.base_color, it.uvs(), it.footprint) {
             Some(t) => kd * Vec3::new(t[0], t[1], t[2]),
             None => kd,
         }
     }
 
-    /// The emission at texture coordinates `uvs` (both UV sets): the material's, times its
-    /// emissive texture.
-    pub fn emission_at(&self, uvs: [Option<Vec2>; 2]) -> Vec3 {
-        match texel_at(&self.emissive, uvs) {
+    /// The emission at texture coordinates `uvs` with footprints `footprints` (both UV sets;
+    /// see [`Interaction::footprint`]): the material's, times its emissive texture.
+    pub fn emission_at(&self, uvs: [Option<Vec2>; 2], footprints: [f32; 2]) -> Vec3 {
+        match texel_at(&self.emissive, uvs, footprints) {
             Some(t) => self.material.emission * Vec3::new(t[0], t[1], t[2]),
             None => self.material.emission,
         }
@@ -138,13 +187,13 @@ impl Instance {
     pub fn material_at(&self, it: &Interaction) -> Material {
         let mut m = Material {
             kd: self.base_color_at(it),
-            emission: self.emission_at(it.uvs()),
+            emission: self.emission_at(it.uvs(), it.footprint),
             ..self.material
         };
-        if let Some(texel) = texel_at(&self.metallic_roughness, it.uvs()) {
+        if let Some(texel) = texel_at(&self.metallic_roughness, it.uvs(), it.footprint) {
             m = m.with_metallic_roughness_texel(texel);
         }
-        if let Some(texel) = texel_at(&self.occlusion, it.uvs()) {
+        if let Some(texel) = texel_at(&self.occlusion, it.uvs(), it.footprint) {
             m = m.with_occlusion_texel(texel);
         }
         m
@@ -158,7 +207,9 @@ impl Instance {
             return 1.0;
         };
         let t = &g.mesh.indices[prim as usize * 3..prim as usize * 3 + 3];
-        let texture = texel_at(&self.base_color, uvs_at(&g.mesh, prim, b)).map_or(1.0, |t| t[3]);
+        // At level 0: cut-outs and coverage are decided inside traversal, without a cone.
+        let texture =
+            texel_at(&self.base_color, uvs_at(&g.mesh, prim, b), [0.0; 2]).map_or(1.0, |t| t[3]);
         let vertex = if g.mesh.colors.is_empty() {
             1.0
         } else {
@@ -250,12 +301,26 @@ fn blended_transmittance(inst: &Instance, g: &MeshGeometry, o: Vec3, d: Vec3, t_
     through
 }
 
-/// A map's texel at the point with texture coordinates `uvs` (bilinear, level 0), where there
-/// is a map and the mesh has its UV set.
-fn texel_at(map: &Option<MapSlot>, uvs: [Option<Vec2>; 2]) -> Option<[f32; 4]> {
+/// A map's texel at the point with texture coordinates `uvs` and footprint widths
+/// `footprints` (both UV sets; a footprint of 0 reads level 0 bilinearly), where there is a map
+/// and the mesh has its UV set.
+fn texel_at(
+    map: &Option<MapSlot>,
+    uvs: [Option<Vec2>; 2],
+    footprints: [f32; 2],
+) -> Option<[f32; 4]> {
     let slot = map.as_ref()?;
-    let uv = uvs.get(slot.uv_set as usize).copied().flatten()?;
-    Some(slot.texture.sample(slot.transform.apply(uv.to_array())))
+    let set = slot.uv_set as usize;
+    let uv = uvs.get(set).copied().flatten()?;
+    // The transform scales the footprint with the coordinates.
+    let scale = slot.transform.scale[0]
+        .abs()
+        .max(slot.transform.scale[1].abs());
+    let footprint = footprints.get(set).copied().unwrap_or(0.0) * scale;
+    Some(
+        slot.texture
+            .sample(slot.transform.apply(uv.to_array()), footprint),
+    )
 }
 
 /// What the cache rebuilt for a scene.
@@ -349,6 +414,10 @@ pub struct Interaction {
     pub uv: Option<Vec2>,
     /// The interpolated coordinates of the second UV set, where the mesh has it.
     pub uv1: Option<Vec2>,
+    /// The ray cone's width at the hit, stretched by the surface's slant, in the units of each
+    /// UV set (what a texel's width is compared with to choose a mip level); 0 where the ray
+    /// had no cone, which reads level 0.
+    pub footprint: [f32; 2],
     /// The interpolated vertex colour (RGB of `COLOR_0`), white where the mesh has none.
     pub color: Vec3,
 }
@@ -377,7 +446,7 @@ pub struct SceneCache {
     /// Per mesh, the generation seen and its geometry (`None`: it failed validation then).
     meshes: HashMap<Handle<Mesh>, (u64, Option<Arc<MeshGeometry>>)>,
     /// Per texture, the generation seen and a shared copy.
-    textures: HashMap<Handle<Texture>, (u64, Arc<Texture>)>,
+    textures: HashMap<Handle<Texture>, (u64, Arc<TracedTexture>)>,
     /// Per measured table, the generation seen and a shared copy.
     measured: HashMap<Handle<MeasuredBrdf>, (u64, Arc<MeasuredBrdf>)>,
     instances: HashMap<Entity, CachedInstance>,
@@ -640,7 +709,7 @@ impl SceneCache {
             let texture = match self.textures.get(&h) {
                 Some((g, t)) if *g == generation => t.clone(),
                 _ => {
-                    let t = Arc::new(assets.textures().get(h)?.clone());
+                    let t = Arc::new(TracedTexture::new(assets.textures().get(h)?.clone()));
                     self.textures.insert(h, (generation, t.clone()));
                     t
                 }
@@ -997,6 +1066,12 @@ impl TraceScene {
 
     /// The geometry at `hit` of `ray`, in world space.
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> Interaction {
+        self.interaction_in_cone(ray, hit, None)
+    }
+
+    /// [`interaction`](Self::interaction) of a ray with footprint `cone`, whose maps are read
+    /// at the mip level the cone's width there calls for ([`Interaction::footprint`]).
+    pub fn interaction_in_cone(&self, ray: &Ray, hit: &Hit, cone: Option<RayCone>) -> Interaction {
         let inst = &self.instances[hit.instance as usize];
         let m = &inst.to_world;
         let (p_obj, ng_obj, ns_obj, corners, vn) = match &inst.geometry {
@@ -1072,7 +1147,16 @@ impl TraceScene {
         };
         // The normal map bends the shading normal (kept on the front side of the surface, as
         // the interpolated one is).
-        if let (Some(texel), Some(t)) = (texel_at(&inst.normal, [uv, uv1]), tangent) {
+        let footprint = match (&inst.geometry, cone) {
+            (Geometry::Mesh(g), Some(cone)) => {
+                let world = corners.map(|c| m.transform_point3(c));
+                let width = cone.width_at(hit.t * ray.d.length());
+                let slant = ng.dot(ray.d.normalize_or_zero()).abs().max(1e-3);
+                uv_footprints(&g.mesh, hit.prim, world, width / slant)
+            }
+            _ => [0.0; 2],
+        };
+        if let (Some(texel), Some(t)) = (texel_at(&inst.normal, [uv, uv1], footprint), tangent) {
             let mapped =
                 radiant_shading::normal_mapped(ns, t, texel, inst.material.maps.normal_scale);
             ns = if mapped.dot(ng) < 0.0 {
@@ -1088,6 +1172,7 @@ impl TraceScene {
             tangent,
             uv,
             uv1,
+            footprint,
             color,
             front: ray.d.dot(ng) < 0.0,
             corners: corners.map(|c| m.transform_point3(c)),
@@ -1109,7 +1194,7 @@ impl TraceScene {
         let at = |uv: Option<[Vec2; 3]>| uv.map(|uv| uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2]);
         match self.instances.get(emitter.instance as usize) {
             Some(inst) if inst.emissive.is_some() => {
-                inst.emission_at([at(emitter.uv), at(emitter.uv1)])
+                inst.emission_at([at(emitter.uv), at(emitter.uv1)], [0.0; 2])
             }
             _ => emitter.radiance,
         }

@@ -1306,3 +1306,130 @@ fn the_tracers_apply_normal_and_occlusion_maps() {
         assert!(halves[0] > 1.1 * halves[1], "{halves:?}");
     }
 }
+
+/// Ray cones in the tracers: a checker plane receding to the horizon, one ray a pixel through
+/// its centre. With the cone (what `render_whitted` casts) each hit reads the mip level its
+/// footprint calls for; without it, level 0 bilinearly, which aliases where the checker's
+/// squares are far smaller than a pixel. Both against the checker box-filtered over each pixel
+/// with 16 × 16 rays.
+#[test]
+fn ray_cones_choose_mip_levels_that_filter_a_receding_checker() {
+    use radiant_scene::{ColorSpace, Filter, Sampler, Texture, TextureSlot, UvTransform, Wrap};
+    let checker = |u: f32, v: f32| {
+        let (i, j) = ((u * 16.0).floor() as i64, (v * 16.0).floor() as i64);
+        if (i + j).rem_euclid(2) == 0 { 1.0 } else { 0.0 }
+    };
+    let side = 256u32;
+    let texture = Texture {
+        width: side,
+        height: side,
+        texels: (0..side * side)
+            .map(|i| {
+                let u = ((i % side) as f32 + 0.5) / side as f32;
+                let v = ((i / side) as f32 + 0.5) / side as f32;
+                let c = checker(u, v);
+                [c, c, c, 1.0]
+            })
+            .collect(),
+        color_space: ColorSpace::Linear,
+        sampler: Sampler {
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+            mag: Filter::Linear,
+            min: Filter::Linear,
+            mipmaps: true,
+        },
+    };
+    let repeats = 50.0;
+    let mut plane = Mesh::plane(200.0, 200.0, 1);
+    plane.uvs = plane
+        .positions
+        .iter()
+        .map(|p| glam::Vec2::new(p.x / 200.0 + 0.5, p.z / 200.0 + 0.5) * repeats)
+        .collect();
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let mesh = store.meshes.insert(plane);
+    let tex = store.textures.insert(texture);
+    let mut material = Material::diffuse(Vec3::ONE);
+    material.maps.base_color = Some(TextureSlot {
+        texture: tex,
+        uv_set: 0,
+        transform: UvTransform::default(),
+    });
+    let m = store.materials.insert(material);
+    world.spawn((Transform::IDENTITY, mesh, m, Shading::RayTraced));
+    // Irradiance π from straight above: radiance = the checker's value.
+    world.spawn((DirectionalLight::new(
+        Vec3::splat(std::f32::consts::PI),
+        Vec3::NEG_Y,
+    ),));
+    let scene = scene_of(&mut world, &store);
+    let (w, h) = (160u32, 120u32);
+    let v = View {
+        camera: Camera::perspective(50f32.to_radians(), 0.05, 500.0),
+        transform: GlobalTransform(
+            Transform::looking_at(
+                Vec3::new(0.0, 1.0, 0.0),
+                Vec3::new(0.0, 0.6, -10.0),
+                Vec3::Y,
+            )
+            .to_affine(),
+        ),
+        width: w,
+        height: h,
+    };
+    let settings = TraceSettings {
+        spp: 1,
+        max_depth: 1,
+        ..Default::default()
+    };
+    let (coned, _) = render_whitted(&scene, &v, &settings, Region::full(w, h), false);
+    let whitted = radiant_trace::Whitted {
+        scene: &scene,
+        settings: &settings,
+    };
+    let (mut e_cone, mut e_flat, mut n) = (0.0f64, 0.0f64, 0usize);
+    for y in 0..h {
+        for x in 0..w {
+            let mut sum = 0.0f64;
+            let mut hits = 0;
+            for k in 0..256 {
+                let (dx, dy) = ((k % 16) as f32 + 0.5, (k / 16) as f32 + 0.5);
+                let r = v.ray(x as f32 + dx / 16.0, y as f32 + dy / 16.0);
+                if r.d.y >= -1e-6 {
+                    continue;
+                }
+                let p = r.o + r.d * (-r.o.y / r.d.y);
+                if p.x.abs() > 100.0 || p.z.abs() > 100.0 {
+                    continue;
+                }
+                let (u, t) = ((p.x / 200.0 + 0.5) * repeats, (p.z / 200.0 + 0.5) * repeats);
+                sum += checker(u - u.floor(), t - t.floor()) as f64;
+                hits += 1;
+            }
+            if hits < 256 {
+                continue;
+            }
+            let want = sum / 256.0;
+            let i = (y * w + x) as usize;
+            let cone = coned[i].expect("the plane covers the pixel").x as f64;
+            let mut counts = radiant_trace::RayCounts::default();
+            let flat = whitted
+                .radiance(&v.ray(x as f32 + 0.5, y as f32 + 0.5), &mut counts)
+                .x as f64;
+            e_cone += (cone - want).powi(2);
+            e_flat += (flat - want).powi(2);
+            n += 1;
+        }
+    }
+    let (rmse_cone, rmse_flat) = ((e_cone / n as f64).sqrt(), (e_flat / n as f64).sqrt());
+    println!(
+        "receding checker in Whitted, {n} pixels, against 256 rays a pixel: RMSE with ray cones (trilinear) {rmse_cone:.4}, level 0 bilinear {rmse_flat:.4}"
+    );
+    assert!(n > 5000, "{n} pixels on the plane");
+    assert!(
+        rmse_cone < 0.7 * rmse_flat,
+        "ray cones help too little: {rmse_cone} against {rmse_flat}"
+    );
+}
