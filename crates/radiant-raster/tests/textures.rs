@@ -248,10 +248,18 @@ fn a_receding_checker_is_filtered_far_better_than_point_sampling() {
         mipmaps: false,
         ..filtered
     };
+    // Trilinear without anisotropy: a nearest magnification filter turns anisotropic filtering
+    // off (wgpu allows it only where every filter is linear) and changes only the few
+    // magnified pixels near the camera.
+    let isotropic = Sampler {
+        mag: Filter::Nearest,
+        ..filtered
+    };
     let (good, s) = render(&mut r, filtered);
     let (bad, _) = render(&mut r, point);
+    let (iso, _) = render(&mut r, isotropic);
     // The truth: the checker box-filtered over each pixel with 16 × 16 rays.
-    let (mut e_good, mut e_bad, mut n) = (0.0f64, 0.0f64, 0usize);
+    let (mut e_good, mut e_bad, mut e_iso, mut n) = (0.0f64, 0.0f64, 0.0f64, 0usize);
     for y in 0..h {
         for x in 0..w {
             let mut sum = 0.0f64;
@@ -278,18 +286,35 @@ fn a_receding_checker_is_filtered_far_better_than_point_sampling() {
             let want = sum / 256.0;
             e_good += (rgb(&good, x, y).x as f64 - want).powi(2);
             e_bad += (rgb(&bad, x, y).x as f64 - want).powi(2);
+            e_iso += (rgb(&iso, x, y).x as f64 - want).powi(2);
             n += 1;
         }
     }
     let (rmse_good, rmse_bad) = ((e_good / n as f64).sqrt(), (e_bad / n as f64).sqrt());
+    let rmse_iso = (e_iso / n as f64).sqrt();
     println!(
-        "receding checker, {n} pixels, against 256 rays a pixel: RMSE trilinear + anisotropic {rmse_good:.4}, point sampling without mipmaps {rmse_bad:.4}"
+        "receding checker, {n} pixels, against 256 rays a pixel: RMSE trilinear + anisotropic {rmse_good:.4}, trilinear alone {rmse_iso:.4}, point sampling without mipmaps {rmse_bad:.4} (anisotropic filtering available: {})",
+        r.context()
+            .downlevel
+            .flags
+            .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING)
     );
     assert!(n > 5000, "{n} pixels on the plane");
     assert!(
         rmse_good < 0.5 * rmse_bad,
         "filtering helps too little: {rmse_good} against {rmse_bad}"
     );
+    // Isotropic trilinear filtering blurs the receding squares: anisotropy must do better.
+    if r.context()
+        .downlevel
+        .flags
+        .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING)
+    {
+        assert!(
+            rmse_good < 0.9 * rmse_iso,
+            "anisotropic filtering helps too little: {rmse_good} against trilinear {rmse_iso}"
+        );
+    }
 }
 
 #[test]
