@@ -11,8 +11,9 @@ use radiant::glam::{Quat, Vec2, Vec3};
 use radiant::image::Rgba32FImage;
 use radiant::{
     AmbientLight, AssetStore, Backend, Camera, DirectionalLight, FrameSettings, GlobalTransform,
-    Integrator, Lobe, Material, Mesh, PointLight, Renderer, Scene, Shading, ShadingModel,
-    SpotLight, Surface, TraceSettings, Transform, collect_lights, propagate_transforms, shade,
+    Integrator, Lobe, Material, MeasuredBrdf, Mesh, PointLight, Renderer, Scene, Shading,
+    ShadingModel, SpotLight, Surface, TraceSettings, Transform, collect_lights,
+    propagate_transforms, shade,
 };
 
 /// Options of `bench accuracy`.
@@ -103,17 +104,22 @@ enum LightType {
     Directional,
 }
 
-/// A unit sphere (mesh at `level`, or the analytic one for references) under one light type.
+/// A unit sphere (mesh at `level`, or the analytic one for references) under one light type,
+/// of `material`, or of the measured `table` where given.
 fn sphere_scene(
     light: LightType,
     level: u32,
     rotation: Quat,
-    material: Material,
+    (material, table): (Material, Option<&MeasuredBrdf>),
     analytic: bool,
 ) -> World {
     let mut world = radiant::hecs::World::new();
     let mut store = AssetStore::new();
     let mesh = store.meshes.insert(Mesh::icosphere(1.0, level));
+    let material = match table {
+        Some(t) => Material::measured(store.measured.insert(t.clone())),
+        None => material,
+    };
     let m = store.materials.insert(material);
     let e = world.spawn((Transform::from_rotation(rotation), mesh, m, Shading::Phong));
     if analytic {
@@ -192,6 +198,117 @@ fn sphere_reference(w: &World, material: &Material, lobe: Lobe, size: (u32, u32)
                 }
             }
             out.push(sum / 16.0);
+        }
+    }
+    out
+}
+
+/// The shipped measured BRDF: a 32 × 32 × 16 tabulation of glTF gold of roughness 0.5.
+const SHIPPED_TABLE: &[u8] = include_bytes!("../../../assets/brdfs/gltf-gold-roughness-0.5.binary");
+
+/// Repetitions of the checker texture across the receding plane.
+const CHECKER_REPEATS: f32 = 50.0;
+
+/// The checker's value at `uv` in `[0, 1)²`: 1 or 0 in squares of 1/16.
+fn checker(u: f32, v: f32) -> f32 {
+    let (i, j) = ((u * 16.0).floor() as i64, (v * 16.0).floor() as i64);
+    if (i + j).rem_euclid(2) == 0 { 1.0 } else { 0.0 }
+}
+
+/// A 200 × 200 plane of a mipmapped 256² checker texture repeated 50 times, lit by irradiance π
+/// from straight above (so its radiance is the checker's value), seen from 1 above it looking
+/// at the horizon: near squares cover many pixels, far ones a small part of one.
+fn receding_checker() -> World {
+    use radiant::crates::scene::{ColorSpace, Filter, Sampler, TextureSlot, UvTransform, Wrap};
+    let side = 256u32;
+    let texture = radiant::Texture {
+        width: side,
+        height: side,
+        texels: (0..side * side)
+            .map(|i| {
+                let u = ((i % side) as f32 + 0.5) / side as f32;
+                let v = ((i / side) as f32 + 0.5) / side as f32;
+                let c = checker(u, v);
+                [c, c, c, 1.0]
+            })
+            .collect(),
+        color_space: ColorSpace::Linear,
+        sampler: Sampler {
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+            mag: Filter::Linear,
+            min: Filter::Linear,
+            mipmaps: true,
+        },
+    };
+    let mut plane = Mesh::plane(200.0, 200.0, 1);
+    plane.uvs = plane
+        .positions
+        .iter()
+        .map(|p| Vec2::new(p.x / 200.0 + 0.5, p.z / 200.0 + 0.5) * CHECKER_REPEATS)
+        .collect();
+    let mut world = radiant::hecs::World::new();
+    let mut store = AssetStore::new();
+    let mesh = store.meshes.insert(plane);
+    let texture = store.textures.insert(texture);
+    let mut material = Material::diffuse(Vec3::ONE);
+    material.maps.base_color = Some(TextureSlot {
+        texture,
+        uv_set: 0,
+        transform: UvTransform::default(),
+    });
+    let m = store.materials.insert(material);
+    world.spawn((Transform::IDENTITY, mesh, m, Shading::Phong));
+    world.spawn((DirectionalLight::new(
+        Vec3::splat(std::f32::consts::PI),
+        Vec3::NEG_Y,
+    ),));
+    let camera = world.spawn((
+        Camera::perspective(50f32.to_radians(), 0.05, 500.0),
+        Transform::looking_at(
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.0, 0.6, -10.0),
+            Vec3::Y,
+        ),
+    ));
+    propagate_transforms(&mut world);
+    World {
+        world,
+        store,
+        camera,
+        background: Some(Vec3::ZERO),
+    }
+}
+
+/// The receding checker's exact image: the checker box-filtered over each pixel by `k × k`
+/// rays (the background where a ray misses the plane).
+fn checker_reference(w: &World, size: (u32, u32), k: u32) -> Vec<Vec3> {
+    let cam = *w.world.get::<&Camera>(w.camera).expect("camera");
+    let g = *w
+        .world
+        .get::<&GlobalTransform>(w.camera)
+        .expect("camera transform");
+    let background = w.background.unwrap_or(Vec3::ZERO);
+    let mut out = Vec::with_capacity((size.0 * size.1) as usize);
+    for y in 0..size.1 {
+        for x in 0..size.0 {
+            let mut sum = Vec3::ZERO;
+            for s in 0..k * k {
+                let px = Vec2::new(
+                    x as f32 + ((s % k) as f32 + 0.5) / k as f32,
+                    y as f32 + ((s / k) as f32 + 0.5) / k as f32,
+                );
+                let (o, d) = cam.primary_ray(&g, px, size.0, size.1);
+                let p = o + d * (-o.y / d.y);
+                sum += if d.y < 0.0 && p.x.abs() <= 100.0 && p.z.abs() <= 100.0 {
+                    let u = (p.x / 200.0 + 0.5) * CHECKER_REPEATS;
+                    let v = (p.z / 200.0 + 0.5) * CHECKER_REPEATS;
+                    Vec3::splat(checker(u - u.floor(), v - v.floor()))
+                } else {
+                    background
+                };
+            }
+            out.push(sum / (k * k) as f32);
         }
     }
     out
@@ -522,34 +639,47 @@ pub fn run(opts: &Options) -> Result<(), String> {
     // The Phong-family sphere under each light type, and a gold sphere of the glTF BRDF
     // (metallic 1, roughness 0.3) under the point light, whose lobe no model can force.
     let gold = Material::metallic_roughness(Vec3::new(1.0, 0.766, 0.336), 1.0, 0.3);
+    // And the shipped measured table, a tabulation of gold of roughness 0.5, against the
+    // analytic BRDF it tabulates: its error is the table's interpolation.
+    let table =
+        MeasuredBrdf::from_merl(SHIPPED_TABLE).map_err(|e| format!("the shipped table: {e}"))?;
+    let gold_05 = Material::metallic_roughness(Vec3::new(1.0, 0.71, 0.29), 1.0, 0.5);
     let cases = [
-        (LightType::Point, material, "sphere, point light"),
-        (LightType::Spot, material, "sphere, spot light"),
+        (LightType::Point, material, None, "sphere, point light"),
+        (LightType::Spot, material, None, "sphere, spot light"),
         (
             LightType::Directional,
             material,
+            None,
             "sphere, directional light",
         ),
         (
             LightType::Point,
             gold,
+            None,
             "gold sphere, gltf brdf, point light",
         ),
+        (
+            LightType::Point,
+            gold_05,
+            Some(&table),
+            "measured gold sphere, point light",
+        ),
     ];
-    for (light, material, name) in cases {
+    for (light, material, table, name) in cases {
         let name = name.to_string();
-        let models: &[ShadingModel] = match material.brdf {
-            radiant::Brdf::Empirical => &raster_models,
-            radiant::Brdf::MetallicRoughness(_) | radiant::Brdf::Measured(_) => &raster_models[..3],
+        let models: &[ShadingModel] = match (material.brdf, table) {
+            (radiant::Brdf::Empirical, None) => &raster_models,
+            _ => &raster_models[..3],
         };
         println!("{name}");
         // Each model against the exact sphere under its own lobe: Blinn-Phong's highlight is a
         // different function, not an error of Phong's.
-        let exact = sphere_scene(light, 0, Quat::IDENTITY, material, true);
+        let exact = sphere_scene(light, 0, Quat::IDENTITY, (material, table), true);
         let reference = |lobe| sphere_reference(&exact, &material, lobe, size);
         let references = [reference(Lobe::Phong), reference(Lobe::BlinnPhong)];
         for &level in levels {
-            let w = sphere_scene(light, level, Quat::IDENTITY, material, false);
+            let w = sphere_scene(light, level, Quat::IDENTITY, (material, table), false);
             for &model in models {
                 let reference = &references[(model.lobe == Some(Lobe::BlinnPhong)) as usize];
                 for msaa in [false, true] {
@@ -576,7 +706,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
             }
         }
         // The tracer's own evaluation (Whitted on the analytic sphere) as the exact end.
-        let w = sphere_scene(light, 0, Quat::IDENTITY, material, true);
+        let w = sphere_scene(light, 0, Quat::IDENTITY, (material, table), true);
         let settings = FrameSettings {
             force: Some(Shading::Phong),
             backend: Backend::Cpu,
@@ -607,12 +737,24 @@ pub fn run(opts: &Options) -> Result<(), String> {
         let k = k as f32;
         let rotation = Quat::from_euler(radiant::glam::EulerRot::XYZ, k * 0.7, k * 1.3, k * 0.4);
         let reference = sphere_reference(
-            &sphere_scene(LightType::Directional, 0, rotation, coarse_material, true),
+            &sphere_scene(
+                LightType::Directional,
+                0,
+                rotation,
+                (coarse_material, None),
+                true,
+            ),
             &coarse_material,
             Lobe::Phong,
             coarse_size,
         );
-        let w = sphere_scene(LightType::Directional, 1, rotation, coarse_material, false);
+        let w = sphere_scene(
+            LightType::Directional,
+            1,
+            rotation,
+            (coarse_material, None),
+            false,
+        );
         for model in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
             let settings = FrameSettings {
                 force: Some(model),
@@ -760,6 +902,67 @@ pub fn run(opts: &Options) -> Result<(), String> {
                 });
             }
         }
+    }
+
+    // 4. Texture mapping: a checker plane receding to the horizon, against the checker
+    //    box-filtered over each pixel, for every pass.
+    let checker_size = if opts.quick { (80, 60) } else { (160, 120) };
+    println!("receding checker");
+    let w = receding_checker();
+    let reference = checker_reference(&w, checker_size, if opts.quick { 8 } else { 16 });
+    let mut checker_row = |pass: &str, knob: &str, value: f64, msaa, (img, time)| {
+        let (rmse, relmse, max) = errors(&img, &reference);
+        rows.push(Row {
+            scene: "receding checker, textured".into(),
+            pass: pass.into(),
+            knob: knob.into(),
+            value,
+            msaa,
+            time,
+            rmse,
+            relmse,
+            max,
+        });
+    };
+    for model in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
+        for msaa in [false, true] {
+            let settings = FrameSettings {
+                force: Some(model),
+                msaa,
+                background: w.background,
+                ..FrameSettings::default()
+            };
+            let out = time_render(&mut gpu, &w, checker_size, &settings, frames, true)?;
+            checker_row(model.name(), "-", 0.0, msaa, out);
+        }
+    }
+    let whitted = FrameSettings {
+        force: Some(Shading::RayTraced),
+        backend: Backend::Cpu,
+        trace: TraceSettings {
+            max_depth: 1,
+            ..TraceSettings::default()
+        },
+        background: w.background,
+        ..FrameSettings::default()
+    };
+    let out = time_render(&mut cpu, &w, checker_size, &whitted, frames, false)?;
+    checker_row("whitted (ray cones)", "max depth", 1.0, false, out);
+    for &spp in &spps[..spps.len().min(5)] {
+        let settings = FrameSettings {
+            integrator: Integrator::Path,
+            backend: Backend::Cpu,
+            trace: TraceSettings {
+                spp,
+                max_depth: 2,
+                seed: 7,
+                ..TraceSettings::default()
+            },
+            background: w.background,
+            ..FrameSettings::default()
+        };
+        let out = time_render(&mut cpu, &w, checker_size, &settings, frames, false)?;
+        checker_row("path", "spp", spp as f64, false, out);
     }
 
     write_outputs(&rows, &opts.out)?;

@@ -70,6 +70,19 @@ impl View {
         }
     }
 
+    /// The cone of one of `spp` jittered primary rays through a pixel: a `1/√spp` share of
+    /// [`cone`](Self::cone)'s width, because averaging the samples already filters over the
+    /// pixel. One sample gets the whole pixel; many converge to unfiltered level-0 reads, so
+    /// the estimate converges to the pixel's box-filtered image instead of a blurred one.
+    pub fn cone_per_sample(&self, spp: u32) -> RayCone {
+        let share = 1.0 / (spp.max(1) as f32).sqrt();
+        let c = self.cone();
+        RayCone {
+            width: c.width * share,
+            spread: c.spread * share,
+        }
+    }
+
     /// The primary ray through image position `(px, py)`.
     pub fn ray(&self, px: f32, py: f32) -> Ray {
         let (o, d) =
@@ -158,8 +171,8 @@ pub fn render_path(
 ) -> (Vec<Vec3>, RayCounts) {
     let region = Region::full(view.width, view.height);
     let tracer = PathTracer { scene, settings };
-    let cone = view.cone();
     let spp = settings.spp.max(1);
+    let cone = view.cone_per_sample(spp);
     let mut sum = vec![Vec3::ZERO; region.area() as usize];
     let mut counts = RayCounts::default();
     let mut done = 0u32;

@@ -1433,3 +1433,20 @@ fn ray_cones_choose_mip_levels_that_filter_a_receding_checker() {
         "ray cones help too little: {rmse_cone} against {rmse_flat}"
     );
 }
+
+/// Each of `spp` jittered path samples gets a `1/√spp` share of the pixel's cone: one sample
+/// the whole pixel, sixteen a quarter of it, for perspective and orthographic cameras.
+#[test]
+fn path_samples_share_the_pixel_cone() {
+    let mut v = view(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 64, 60.0);
+    for _ in 0..2 {
+        let whole = v.cone();
+        assert_eq!(v.cone_per_sample(1), whole);
+        assert_eq!(v.cone_per_sample(0), whole, "0 spp counts as 1");
+        let quarter = v.cone_per_sample(16);
+        assert!((quarter.width - whole.width / 4.0).abs() <= 1e-9);
+        assert!((quarter.spread - whole.spread / 4.0).abs() <= 1e-9);
+        assert!(whole.width + whole.spread > 0.0);
+        v.camera = Camera::orthographic(4.0, 0.01, 100.0);
+    }
+}
