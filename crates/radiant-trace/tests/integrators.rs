@@ -1308,7 +1308,7 @@ fn the_tracers_apply_normal_and_occlusion_maps() {
 }
 
 /// Ray cones in the tracers: a checker plane receding to the horizon, one ray a pixel through
-/// its centre. With the cone (what `render_whitted` casts) each hit reads the mip level its
+/// its centre (and the path tracer's 16 jittered ones, each with a share of the cone). With the cone (what `render_whitted` casts) each hit reads the mip level its
 /// footprint calls for; without it, level 0 bilinearly, which aliases where the checker's
 /// squares are far smaller than a pixel. Both against the checker box-filtered over each pixel
 /// with 16 × 16 rays.
@@ -1385,11 +1385,17 @@ fn ray_cones_choose_mip_levels_that_filter_a_receding_checker() {
         ..Default::default()
     };
     let (coned, _) = render_whitted(&scene, &v, &settings, Region::full(w, h), false);
+    // The path tracer at 16 jittered samples a pixel, each with a quarter of the pixel's cone.
+    let path_settings = TraceSettings {
+        spp: 16,
+        ..settings
+    };
+    let (path, _) = render_path(&scene, &v, &path_settings, |_, _| {});
     let whitted = radiant_trace::Whitted {
         scene: &scene,
         settings: &settings,
     };
-    let (mut e_cone, mut e_flat, mut n) = (0.0f64, 0.0f64, 0usize);
+    let (mut e_cone, mut e_flat, mut e_path, mut n) = (0.0f64, 0.0f64, 0.0f64, 0usize);
     for y in 0..h {
         for x in 0..w {
             let mut sum = 0.0f64;
@@ -1420,12 +1426,18 @@ fn ray_cones_choose_mip_levels_that_filter_a_receding_checker() {
                 .x as f64;
             e_cone += (cone - want).powi(2);
             e_flat += (flat - want).powi(2);
+            e_path += (path[i].x as f64 - want).powi(2);
             n += 1;
         }
     }
-    let (rmse_cone, rmse_flat) = ((e_cone / n as f64).sqrt(), (e_flat / n as f64).sqrt());
+    let rmse = |e: f64| (e / n as f64).sqrt();
+    let (rmse_cone, rmse_flat, rmse_path) = (rmse(e_cone), rmse(e_flat), rmse(e_path));
     println!(
-        "receding checker in Whitted, {n} pixels, against 256 rays a pixel: RMSE with ray cones (trilinear) {rmse_cone:.4}, level 0 bilinear {rmse_flat:.4}"
+        "receding checker, {n} pixels, against 256 rays a pixel: RMSE Whitted with ray cones (trilinear) {rmse_cone:.4}, level 0 bilinear {rmse_flat:.4}; path tracer at 16 spp {rmse_path:.4}"
+    );
+    assert!(
+        rmse_path < 0.7 * rmse_cone,
+        "16 path samples a pixel should beat one coned ray: {rmse_path} against {rmse_cone}"
     );
     assert!(n > 5000, "{n} pixels on the plane");
     assert!(
