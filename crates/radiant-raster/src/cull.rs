@@ -5,6 +5,7 @@ use glam::{Mat4, Vec3, Vec4};
 /// The six planes of a view-projection matrix with depth in `[0, 1]`, each `(n, d)` with
 /// `n·p + d ≥ 0` inside. Planes that degenerate (the far plane of an infinite projection) are
 /// left out.
+#[derive(Clone)]
 pub(crate) struct Frustum {
     planes: Vec<Vec4>,
 }

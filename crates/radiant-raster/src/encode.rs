@@ -9,9 +9,11 @@ use crate::context::GpuContext;
 use crate::layout::INSTANCE_STRIDE;
 use crate::maps::MapsCache;
 use crate::passes::RasterModel;
+use crate::passes::caster::{CasterKey, CasterPipelines};
 use crate::passes::{Layouts, PipelineKey, Pipelines};
 use crate::prepare::{FrameBuffers, MeshCache};
 use crate::queue::{Draw, ViewQueue};
+use crate::shadow::{CasterDraw, ShadowMaps};
 use crate::stats::PassStats;
 use crate::target::RenderTarget;
 use crate::timer::GpuTimer;
@@ -25,6 +27,15 @@ pub(crate) struct Encoder<'a> {
     pub buffers: &'a FrameBuffers,
     pub maps: &'a MapsCache,
     pub timer: &'a GpuTimer,
+    pub casters: &'a mut CasterPipelines,
+    pub shadows: &'a ShadowMaps,
+}
+
+/// One shadow-map layer to render: its view's index in the frame, its layer, its casters.
+pub(crate) struct ShadowPass<'q> {
+    pub view: usize,
+    pub layer: usize,
+    pub draws: &'q [CasterDraw],
 }
 
 /// How a view's target is cleared and sampled.
@@ -91,6 +102,58 @@ impl Encoder<'_> {
 }
 
 impl Encoder<'_> {
+    /// Records a depth-only pass for each shadow-map layer of `passes` (cleared to the far
+    /// plane, then its casters drawn with the slope-scaled depth `bias`). Returns the caster
+    /// draws recorded.
+    pub(crate) fn encode_shadows(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        passes: &[ShadowPass<'_>],
+        bias: f32,
+    ) -> u32 {
+        let mut draws = 0;
+        for p in passes {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("radiant shadow map"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.shadows.layer_views[p.layer],
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            let (group, offset) = self.buffers.caster_group(p.view);
+            pass.set_bind_group(0, group, &[offset]);
+            for d in p.draws {
+                let Some(gpu) = self.meshes.ready(d.mesh) else {
+                    continue;
+                };
+                let key = CasterKey {
+                    cut_out: d.cut_out,
+                    slope_bias_bits: bias.to_bits(),
+                };
+                pass.set_pipeline(self.casters.get(&self.ctx.device, self.layouts, key));
+                pass.set_bind_group(1, self.maps.group(d.maps), &[]);
+                let range = &d.instances;
+                let bytes =
+                    range.start as u64 * INSTANCE_STRIDE..range.end as u64 * INSTANCE_STRIDE;
+                pass.set_vertex_buffer(0, gpu.vertices.slice(..gpu.vertex_bytes));
+                pass.set_vertex_buffer(1, self.buffers.instances.buffer.slice(bytes));
+                pass.set_vertex_buffer(2, gpu.vertices.slice(gpu.surface_offset..));
+                pass.set_index_buffer(gpu.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..gpu.index_count, 0, 0..range.len() as u32);
+                draws += 1;
+            }
+        }
+        draws
+    }
+
     /// Records one draw of `model` into `pass`, counting it in `ps`.
     fn draw(
         &mut self,

@@ -6,8 +6,8 @@ use std::collections::{BTreeMap, HashMap};
 use glam::{Mat4, Vec3};
 use hecs::{Entity, World};
 use radiant_scene::{
-    Camera, GlobalTransform, Handle, Material, MeasuredBrdf, Mesh, Projection, RenderAssets,
-    Shading, Visible, collect_lights,
+    Camera, GlobalTransform, Handle, Material, MeasuredBrdf, Mesh, NotShadowCaster,
+    NotShadowReceiver, Projection, RenderAssets, Shading, Visible, collect_lights,
 };
 use radiant_shading::measured::{GPU_HEADER_WORDS, gpu_words};
 use radiant_shading::{AmbientTable, LIGHT_WORDS, pack_light, pack_material_with_table};
@@ -22,6 +22,7 @@ use crate::stats::{Invalid, Problem};
 
 /// One view of the scene: where it is seen from and what it sees. The camera's view today; a
 /// light's shadow view or another offscreen target is another `View` through the same stages.
+#[derive(Clone)]
 pub(crate) struct View {
     pub view_proj: Mat4,
     pub eye: Vec3,
@@ -52,6 +53,25 @@ impl View {
             frustum: Frustum::new(&view_proj),
             size: (width, height),
         })
+    }
+
+    /// A light's view of one shadow-map layer, `resolution` texels square: `toward_light` is
+    /// the unit vector back along its direction of view.
+    pub(crate) fn of_light(
+        view_proj: Mat4,
+        eye: Vec3,
+        toward_light: Vec3,
+        orthographic: bool,
+        resolution: u32,
+    ) -> Self {
+        Self {
+            view_proj,
+            eye,
+            toward_viewer: toward_light,
+            orthographic,
+            frustum: Frustum::new(&view_proj),
+            size: (resolution, resolution),
+        }
     }
 
     /// How far `p` lies from the eye, along the view direction for an orthographic view: what
@@ -109,6 +129,8 @@ pub(crate) struct Lights {
     /// At least one light's worth of words (zeros if there is no light): a storage buffer may
     /// not be empty.
     pub words: Vec<f32>,
+    /// The lights in world space, in the order of `words`.
+    pub set: radiant_scene::LightSet,
 }
 
 /// One visible entity to draw: its mesh, how it is drawn and where.
@@ -126,6 +148,10 @@ pub(crate) struct DrawItem {
     /// How its material's alpha is used.
     pub coverage: Coverage,
     pub transform: GlobalTransform,
+    /// It casts shadows (no [`NotShadowCaster`]).
+    pub casts: bool,
+    /// Shadows fall on it (no [`NotShadowReceiver`]).
+    pub receives: bool,
 }
 
 /// Entities per model that never reach a view: hidden by [`Visible`].
@@ -190,13 +216,14 @@ pub(crate) fn extract(
         substituted: BTreeMap::new(),
         problems: Problems::default(),
     };
-    for (mesh, material, shading, global, visible) in world
+    for (mesh, material, shading, global, visible, (no_cast, no_receive)) in world
         .query::<(
             &Handle<Mesh>,
             Option<&Handle<Material>>,
             Option<&Shading>,
             Option<&GlobalTransform>,
             Option<&Visible>,
+            (Option<&NotShadowCaster>, Option<&NotShadowReceiver>),
         )>()
         .iter()
     {
@@ -240,6 +267,8 @@ pub(crate) fn extract(
             double_sided: m.double_sided,
             coverage: Coverage::of(m.alpha_mode),
             transform: global.copied().unwrap_or_default(),
+            casts: no_cast.is_none(),
+            receives: no_receive.is_none(),
         });
     }
     Ok(frame)
@@ -280,6 +309,7 @@ fn lights(world: &World) -> Lights {
         count: set.lights.len() as u32,
         ambient: set.ambient,
         words,
+        set,
     }
 }
 

@@ -37,7 +37,9 @@ pub(crate) struct InstanceData {
     pub material: u32,
     /// 1 if the transform mirrors, so the winding is reversed (`info.y`).
     pub mirrored: u32,
-    pub pad: [u32; 2],
+    /// 1 if the entity receives no shadows (`info.z`).
+    pub unshadowed: u32,
+    pub pad: u32,
 }
 
 impl InstanceData {
@@ -49,7 +51,16 @@ impl InstanceData {
             normal: [col(n.x_axis), col(n.y_axis), col(n.z_axis)],
             material,
             mirrored: global.flips_winding() as u32,
-            pad: [0; 2],
+            unshadowed: 0,
+            pad: 0,
+        }
+    }
+
+    /// The same instance, receiving shadows or not.
+    pub(crate) fn receiving(self, receives: bool) -> Self {
+        Self {
+            unshadowed: !receives as u32,
+            ..self
         }
     }
 
@@ -257,6 +268,52 @@ mod tests {
             assert_eq!(wgsl, rust, "{model:?}: Frame members (name, byte offset)");
             assert_eq!(size as usize, std::mem::size_of::<FrameUniform>());
         }
+    }
+
+    /// The shadow uniform's members sit where `ShadowUniform` writes them, its arrays are as
+    /// long as the WGSL's constants say, and the caster shader validates too.
+    #[test]
+    fn the_shadow_uniform_matches_the_wgsl_shadow_struct() {
+        use crate::shadow::{SHADOW_LAYERS, SHADOW_SLOTS, ShadowUniform};
+        use std::mem::offset_of;
+        let rust: Vec<(String, u32)> = [
+            ("count", offset_of!(ShadowUniform, count)),
+            ("params", offset_of!(ShadowUniform, params)),
+            ("slots", offset_of!(ShadowUniform, slots)),
+            ("view_proj", offset_of!(ShadowUniform, view_proj)),
+            ("texel", offset_of!(ShadowUniform, texel)),
+        ]
+        .into_iter()
+        .map(|(n, o)| (n.to_string(), o as u32))
+        .collect();
+        for model in RasterModel::ALL {
+            let module = validated(model);
+            let (wgsl, size) = struct_members(&module, "ShadowUniform");
+            assert_eq!(wgsl, rust, "{model:?}: ShadowUniform members");
+            assert_eq!(size as usize, std::mem::size_of::<ShadowUniform>());
+            let constant = |name: &str| {
+                let (_, c) = module
+                    .constants
+                    .iter()
+                    .find(|(_, c)| c.name.as_deref() == Some(name))
+                    .unwrap_or_else(|| panic!("no constant {name}"));
+                match module.global_expressions[c.init] {
+                    naga::Expression::Literal(naga::Literal::U32(v)) => v as usize,
+                    ref e => panic!("{name} is {e:?}"),
+                }
+            };
+            assert_eq!(constant("SHADOW_SLOTS"), SHADOW_SLOTS);
+            assert_eq!(constant("SHADOW_LAYERS"), SHADOW_LAYERS);
+        }
+        let source = crate::passes::caster::shader_source();
+        let module = naga::front::wgsl::parse_str(&source)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("caster: {}", e.emit_to_string(&source)));
     }
 
     /// The `Maps` uniform is as long as the words `maps.rs` writes into it.

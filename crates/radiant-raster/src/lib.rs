@@ -75,6 +75,7 @@ mod passes;
 mod prepare;
 mod queue;
 mod renderer;
+mod shadow;
 mod stats;
 mod sync;
 mod target;
@@ -87,6 +88,7 @@ pub use output::{Exposure, ToneMap};
 pub use overlay::{OverlayStats, Rect};
 pub use passes::{DEPTH_FORMAT, HDR_FORMAT};
 pub use renderer::{FlatStage, RAY_TRACED_STAND_IN_REASON, RenderSettings, Renderer};
+pub use shadow::{MAX_SHADOWED_LIGHTS, ShadowSettings, ShadowStats, WIDEST_SPOT_MAP};
 pub use stats::{
     FrameStats, Invalid, PassStats, PassTimes, Problem, SkipReason, Substitution, Timing, Uploads,
 };

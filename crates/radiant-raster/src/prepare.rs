@@ -9,6 +9,7 @@ use radiant_scene::{Handle, Mesh, RenderAssets};
 use crate::extract::{DrawItem, FrameData, Problems, TableLayout};
 use crate::layout::{FrameUniform, INSTANCE_STRIDE, InstanceData};
 use crate::passes::Layouts;
+use crate::shadow::ShadowMaps;
 use crate::stats::{Problem, Uploads};
 use crate::sync::{GpuMesh, MeshSlot, SyncedBuffer, upload_mesh};
 
@@ -94,7 +95,8 @@ pub(crate) struct FrameBuffers {
     tables: SyncedBuffer,
     tables_layout: Option<TableLayout>,
     pub instances: SyncedBuffer,
-    group: Option<(wgpu::BindGroup, [u64; 4])>,
+    group: Option<(wgpu::BindGroup, [u64; 6])>,
+    caster_group: Option<(wgpu::BindGroup, [u64; 2])>,
 }
 
 impl FrameBuffers {
@@ -131,6 +133,7 @@ impl FrameBuffers {
                 INSTANCE_STRIDE,
             ),
             group: None,
+            caster_group: None,
         }
     }
 
@@ -142,6 +145,7 @@ impl FrameBuffers {
         layouts: &Layouts,
         frame: &FrameData,
         assets: &impl RenderAssets,
+        shadows: &ShadowMaps,
         uploads: &mut Uploads,
     ) {
         if self.tables_layout.as_ref() != Some(&frame.tables) {
@@ -170,24 +174,45 @@ impl FrameBuffers {
             self.lights.generation,
             self.materials.generation,
             self.tables.generation,
+            shadows.uniform.generation,
+            shadows.generation,
         ];
+        let view_binding = || {
+            wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: &self.views.buffer,
+                offset: 0,
+                size: wgpu::BufferSize::new(std::mem::size_of::<FrameUniform>() as u64),
+            })
+        };
+        let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+        let caster_generations = [self.views.generation, self.materials.generation];
+        if self
+            .caster_group
+            .as_ref()
+            .is_none_or(|(_, g)| *g != caster_generations)
+        {
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("radiant shadow casters"),
+                layout: &layouts.caster,
+                entries: &[
+                    entry(0, view_binding()),
+                    entry(2, self.materials.buffer.as_entire_binding()),
+                ],
+            });
+            self.caster_group = Some((group, caster_generations));
+        }
         if self.group.as_ref().is_none_or(|(_, g)| *g != generations) {
-            let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
             let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("radiant frame"),
                 layout: &layouts.frame,
                 entries: &[
-                    entry(
-                        0,
-                        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                            buffer: &self.views.buffer,
-                            offset: 0,
-                            size: wgpu::BufferSize::new(std::mem::size_of::<FrameUniform>() as u64),
-                        }),
-                    ),
+                    entry(0, view_binding()),
                     entry(1, self.lights.buffer.as_entire_binding()),
                     entry(2, self.materials.buffer.as_entire_binding()),
                     entry(3, self.tables.buffer.as_entire_binding()),
+                    entry(4, shadows.uniform.buffer.as_entire_binding()),
+                    entry(5, wgpu::BindingResource::TextureView(&shadows.array_view)),
+                    entry(6, wgpu::BindingResource::Sampler(&shadows.sampler)),
                 ],
             });
             self.group = Some((group, generations));
@@ -212,6 +237,15 @@ impl FrameBuffers {
     }
 
     /// The bind group of group 0 and the dynamic offset of view `index`'s uniform in it.
+    /// The shadow casters' group 0 and the dynamic offset of view `index`.
+    pub(crate) fn caster_group(&self, index: usize) -> (&wgpu::BindGroup, u32) {
+        let (group, _) = self
+            .caster_group
+            .as_ref()
+            .expect("FrameBuffers::prepare runs before any pass is encoded");
+        (group, (index as u64 * self.view_stride) as u32)
+    }
+
     pub(crate) fn group(&self, index: usize) -> (&wgpu::BindGroup, u32) {
         let (group, _) = self
             .group

@@ -124,12 +124,14 @@ impl ViewQueue {
 
 /// Queues what `view` sees of `items`, appending their instances to `instances`. Items whose
 /// mesh is not on the GPU (it failed validation) are left out. `flat` says in which stage the
-/// flat draws compute their face colours.
+/// flat draws compute their face colours, unless the frame has shadow maps (`shadowed`): then
+/// they are always computed per pixel.
 pub(crate) fn queue(
     view: &View,
     items: &[DrawItem],
     meshes: &MeshCache,
     flat: FlatStage,
+    shadowed: bool,
     instances: &mut Vec<InstanceData>,
 ) -> ViewQueue {
     /// One draw's instances, and the pixels they are estimated to cover.
@@ -169,7 +171,8 @@ pub(crate) fn queue(
             coverage: item.coverage,
         };
         if item.coverage == Coverage::Blended {
-            let instance = InstanceData::new(&item.transform, item.material);
+            let instance =
+                InstanceData::new(&item.transform, item.material).receiving(item.receives);
             let draw = Draw {
                 key,
                 mesh: item.mesh,
@@ -185,7 +188,7 @@ pub(crate) fn queue(
         }
         group
             .instances
-            .push(InstanceData::new(&item.transform, item.material));
+            .push(InstanceData::new(&item.transform, item.material).receiving(item.receives));
     }
     let draws = groups
         .into_iter()
@@ -195,11 +198,13 @@ pub(crate) fn queue(
                 // once a covered pixel.
                 let corners = meshes.ready(mesh).map_or(0, |g| g.index_count) as f32
                     * group.instances.len() as f32;
-                key.flat_per_pixel = match flat {
-                    FlatStage::Auto => group.pixels < corners,
-                    FlatStage::Vertex => false,
-                    FlatStage::Fragment => true,
-                };
+                // With shadow maps, per pixel always: shadows are looked up per fragment.
+                key.flat_per_pixel = shadowed
+                    || match flat {
+                        FlatStage::Auto => group.pixels < corners,
+                        FlatStage::Vertex => false,
+                        FlatStage::Fragment => true,
+                    };
             }
             let first = instances.len() as u32;
             instances.extend(group.instances);

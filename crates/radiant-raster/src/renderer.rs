@@ -7,15 +7,17 @@ use hecs::{Entity, World};
 use radiant_scene::{Lobe, RenderAssets, Shading, Topology};
 
 use crate::context::GpuContext;
-use crate::encode::{Encoder, TargetSetup};
+use crate::encode::{Encoder, ShadowPass, TargetSetup};
 use crate::error::RenderError;
 use crate::extract::extract;
 use crate::maps::MapsCache;
 use crate::output::Exposure;
 use crate::overlay::{Overlay, OverlayStats, Rect};
+use crate::passes::caster::CasterPipelines;
 use crate::passes::{Coverage, Layouts, PipelineBrdf, PipelineKey, Pipelines, RasterModel};
 use crate::prepare::{FrameBuffers, MeshCache};
 use crate::queue::{ViewQueue, queue};
+use crate::shadow::{self, ShadowMaps, ShadowSettings};
 use crate::stats::{FrameStats, PassTimes, Substitution, Uploads};
 use crate::target::RenderTarget;
 use crate::timer::GpuTimer;
@@ -38,8 +40,11 @@ pub struct RenderSettings {
     /// 4× multisample anti-aliasing. Ignored (and reported in [`FrameStats::msaa`]) where
     /// the adapter cannot multisample the HDR format.
     pub msaa: bool,
-    /// Where the flat pass computes its face colours.
+    /// Where the flat pass computes its face colours (per pixel whenever the frame has shadow
+    /// maps).
     pub flat_stage: FlatStage,
+    /// Shadow maps: on by default.
+    pub shadows: ShadowSettings,
 }
 
 /// Where the flat pass computes a face's colour. The colour is the same either way (the same
@@ -67,6 +72,7 @@ impl Default for RenderSettings {
             background: None,
             msaa: false,
             flat_stage: FlatStage::Auto,
+            shadows: ShadowSettings::default(),
         }
     }
 }
@@ -91,6 +97,8 @@ pub struct Renderer {
     buffers: FrameBuffers,
     maps: MapsCache,
     timer: GpuTimer,
+    casters: CasterPipelines,
+    shadows: ShadowMaps,
     /// Frames rendered so far.
     frames: u64,
     presenter: Presenter,
@@ -121,6 +129,8 @@ impl Renderer {
             buffers: FrameBuffers::new(device),
             maps,
             timer: GpuTimer::new(&ctx),
+            casters: CasterPipelines::default(),
+            shadows: ShadowMaps::new(device),
             frames: 0,
             presenter: Presenter::new(device),
             overlay: Overlay::new(device),
@@ -249,8 +259,32 @@ impl Renderer {
             &mut uploads,
             &mut frame.problems,
         );
-        self.buffers
-            .prepare(gpu, &self.layouts, &frame, assets, &mut uploads);
+        // Shadows: which lights get maps, and a view for each of their layers.
+        let mut shadow_settings = settings.shadows;
+        shadow_settings.resolution = shadow_settings
+            .resolution
+            .clamp(1, self.ctx.device.limits().max_texture_dimension_2d);
+        let (receivers, casters) = shadow::bounds(&frame.items, &self.meshes, &frame.views[0]);
+        let mut plan = shadow::plan(
+            &frame.lights.set,
+            &receivers,
+            &casters,
+            &frame.views[0],
+            &shadow_settings,
+        );
+        let first_layer_view = frame.views.len();
+        frame
+            .views
+            .extend(plan.layers.iter().map(|l| l.view.clone()));
+        uploads.shadow_bytes = self.shadows.prepare(gpu, &plan, &shadow_settings);
+        self.buffers.prepare(
+            gpu,
+            &self.layouts,
+            &frame,
+            assets,
+            &self.shadows,
+            &mut uploads,
+        );
         self.maps.prepare(
             gpu,
             &self.layouts.maps,
@@ -259,19 +293,26 @@ impl Renderer {
             &mut uploads,
         );
 
-        // Queue, per view; then the instances every view queued.
+        // Queue the camera's view and each shadow layer's casters; then the instances every
+        // view queued.
         let mut instances = Vec::new();
-        let queues: Vec<ViewQueue> = frame
-            .views
+        let camera_view: ViewQueue = queue(
+            &frame.views[0],
+            &frame.items,
+            &self.meshes,
+            settings.flat_stage,
+            !plan.slots.is_empty(),
+            &mut instances,
+        );
+        let caster_draws: Vec<(usize, Vec<shadow::CasterDraw>)> = plan
+            .layers
             .iter()
-            .map(|view| {
-                queue(
-                    view,
-                    &frame.items,
-                    &self.meshes,
-                    settings.flat_stage,
-                    &mut instances,
-                )
+            .enumerate()
+            .filter(|(_, l)| l.render)
+            .map(|(i, _)| {
+                let view = &frame.views[first_layer_view + i];
+                let draws = shadow::queue_casters(view, &frame.items, &self.meshes, &mut instances);
+                (i, draws)
             })
             .collect();
         uploads.instance_bytes = self.buffers.upload_instances(gpu, &instances);
@@ -289,8 +330,7 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("radiant frame"),
             });
-        let camera_view = &queues[0];
-        let passes = Encoder {
+        let mut encode = Encoder {
             ctx: &self.ctx,
             layouts: &self.layouts,
             pipelines: &mut self.pipelines,
@@ -298,8 +338,21 @@ impl Renderer {
             buffers: &self.buffers,
             maps: &self.maps,
             timer: &self.timer,
-        }
-        .encode_view(
+            casters: &mut self.casters,
+            shadows: &self.shadows,
+        };
+        let shadow_passes: Vec<ShadowPass<'_>> = caster_draws
+            .iter()
+            .map(|(layer, draws)| ShadowPass {
+                view: first_layer_view + layer,
+                layer: *layer,
+                draws,
+            })
+            .collect();
+        plan.stats.caster_draws =
+            encode.encode_shadows(&mut encoder, &shadow_passes, shadow_settings.slope_bias);
+        let camera_view = &camera_view;
+        let passes = encode.encode_view(
             &mut encoder,
             0,
             camera_view,
@@ -348,6 +401,7 @@ impl Renderer {
             timing: self.timer.timing(),
             pass_times: self.timer.latest().cloned(),
             msaa: samples > 1,
+            shadows: plan.stats,
             passes,
             frame_time: Duration::ZERO,
         })

@@ -202,6 +202,8 @@ pub struct Uploads {
     pub texture_time: std::time::Duration,
     /// The shading tables (the ambient table and measured BRDFs) that were new or changed.
     pub table_bytes: u64,
+    /// The shadow maps' uniform (their views and lights), if it changed.
+    pub shadow_bytes: u64,
 }
 
 impl Uploads {
@@ -214,6 +216,7 @@ impl Uploads {
             + self.frame_bytes
             + self.texture_bytes
             + self.table_bytes
+            + self.shadow_bytes
     }
 }
 
@@ -249,6 +252,8 @@ pub struct FrameStats {
     pub pass_times: Option<PassTimes>,
     /// Whether the frame was drawn with 4× MSAA.
     pub msaa: bool,
+    /// The shadow maps: lights given maps and left without, maps rendered and skipped.
+    pub shadows: crate::shadow::ShadowStats,
     /// CPU time for the whole frame: extract, prepare, queue, encode and submit. The CPU does
     /// not wait for the GPU.
     pub frame_time: Duration,
@@ -296,6 +301,21 @@ impl fmt::Display for FrameStats {
                 name, p.draws, p.instances, p.triangles,
             )?;
         }
+        let sh = &self.shadows;
+        if sh.lights_mapped + sh.lights_over_budget + sh.lights_unreached + sh.lights_needing_cubes
+            > 0
+        {
+            writeln!(
+                f,
+                "  shadows: {} lights mapped ({} maps rendered, {} caster draws); unshadowed: {} over the budget, {} needing a cube, {} reaching no visible receiver",
+                sh.lights_mapped,
+                sh.maps_rendered,
+                sh.caster_draws,
+                sh.lights_over_budget,
+                sh.lights_needing_cubes,
+                sh.lights_unreached
+            )?;
+        }
         if let Some(t) = &self.pass_times {
             writeln!(f, "  {t}")?;
         }
@@ -319,7 +339,7 @@ impl fmt::Display for FrameStats {
         let u = &self.uploads;
         write!(
             f,
-            "  uploaded {} bytes: mesh {} ({} meshes), textures {} ({} textures, {:.1} ms with their mip chains), shading tables {}, instances {}, materials {}, lights {}, frame {}",
+            "  uploaded {} bytes: mesh {} ({} meshes), textures {} ({} textures, {:.1} ms with their mip chains), shading tables {}, instances {}, materials {}, lights {}, frame {}, shadows {}",
             u.total(),
             u.mesh_bytes,
             u.meshes,
@@ -330,7 +350,8 @@ impl fmt::Display for FrameStats {
             u.instance_bytes,
             u.material_bytes,
             u.light_bytes,
-            u.frame_bytes
+            u.frame_bytes,
+            u.shadow_bytes
         )
     }
 }

@@ -76,7 +76,7 @@ pub use scene_file::{
     SceneGeometry, SceneLight, SceneMapping, SpawnedScene,
 };
 pub use shading::{Shading, ShadingModel, UnknownShading};
-pub use tags::{Name, Visible};
+pub use tags::{Name, NoShadows, NotShadowCaster, NotShadowReceiver, Visible};
 pub use texture::{
     ColorSpace, Filter, MaterialMaps, MipLevel, Sampler, Texture, TextureSlot, UvTransform, Wrap,
 };

@@ -19,7 +19,7 @@
 use glam::Vec3;
 use hecs::World;
 
-use crate::tags::Visible;
+use crate::tags::{NoShadows, Visible};
 use crate::transform::GlobalTransform;
 
 /// How a point or spot light's irradiance falls off with distance `d`.
@@ -177,9 +177,17 @@ pub struct LightSet {
     pub ambient: Vec3,
     /// Point, spot and directional lights.
     pub lights: Vec<WorldLight>,
+    /// For each of `lights`, in order: whether it casts shadows (its entity has no
+    /// [`NoShadows`](crate::NoShadows)).
+    pub shadows: Vec<bool>,
 }
 
 impl LightSet {
+    /// Whether light `i` casts shadows (`false` for an index past the end).
+    pub fn casts_shadows(&self, i: usize) -> bool {
+        self.shadows.get(i).copied().unwrap_or(false)
+    }
+
     /// Counts of (point, spot, directional) lights.
     pub fn counts(&self) -> (usize, usize, usize) {
         let mut c = (0, 0, 0);
@@ -208,21 +216,22 @@ pub fn collect_lights(world: &World) -> LightSet {
         }
     }
     let place = |g: Option<&GlobalTransform>| g.copied().unwrap_or_default();
-    for (light, g, vis) in world
-        .query::<(&PointLight, Option<&GlobalTransform>, Option<&Visible>)>()
-        .iter()
-    {
+    type Placed<'a, L> = (
+        &'a L,
+        Option<&'a GlobalTransform>,
+        Option<&'a Visible>,
+        Option<&'a NoShadows>,
+    );
+    for (light, g, vis, dark) in world.query::<Placed<'_, PointLight>>().iter() {
         if on(vis) {
             set.lights.push(WorldLight::Point {
                 position: place(g).translation(),
                 light: *light,
             });
+            set.shadows.push(dark.is_none());
         }
     }
-    for (light, g, vis) in world
-        .query::<(&SpotLight, Option<&GlobalTransform>, Option<&Visible>)>()
-        .iter()
-    {
+    for (light, g, vis, dark) in world.query::<Placed<'_, SpotLight>>().iter() {
         let g = place(g);
         let axis = g.transform_vector(light.direction).normalize_or_zero();
         if on(vis) && axis != Vec3::ZERO {
@@ -231,16 +240,10 @@ pub fn collect_lights(world: &World) -> LightSet {
                 axis,
                 light: *light,
             });
+            set.shadows.push(dark.is_none());
         }
     }
-    for (light, g, vis) in world
-        .query::<(
-            &DirectionalLight,
-            Option<&GlobalTransform>,
-            Option<&Visible>,
-        )>()
-        .iter()
-    {
+    for (light, g, vis, dark) in world.query::<Placed<'_, DirectionalLight>>().iter() {
         let direction = place(g)
             .transform_vector(light.direction)
             .normalize_or_zero();
@@ -249,6 +252,7 @@ pub fn collect_lights(world: &World) -> LightSet {
                 direction,
                 irradiance: light.irradiance,
             });
+            set.shadows.push(dark.is_none());
         }
     }
     set

@@ -15,3 +15,19 @@ impl Default for Visible {
         Self(true)
     }
 }
+
+/// On a light's entity: the light casts no shadows (a scene file's `shadows = false`). Every
+/// other light casts them, in the raster passes' shadow maps and Whitted's shadow rays alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct NoShadows;
+
+/// On a drawn entity: it casts no shadow (a scene file's `cast_shadows = false`). It is
+/// left out of every shadow map and of Whitted's shadow rays; it is still drawn and still
+/// receives shadows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct NotShadowCaster;
+
+/// On a drawn entity: no shadow falls on it (a scene file's `receive_shadows = false`); every
+/// light reaches it as if nothing stood in the way. It still casts shadows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct NotShadowReceiver;

@@ -286,3 +286,60 @@ fn gltf_brdf_materials() {
         "{e}"
     );
 }
+
+/// `shadows = false` on a light and `cast_shadows` / `receive_shadows = false` on an entity
+/// become the opt-out markers; the defaults add none; a typo is an error naming the field.
+#[test]
+fn shadow_opt_outs_become_markers() {
+    use radiant_scene::{NoShadows, NotShadowCaster, NotShadowReceiver};
+    let text = r#"
+[[lights]]
+type = "point"
+position = [0, 3, 0]
+intensity = 10
+shadows = false
+
+[[lights]]
+type = "directional"
+theta = 30
+phi = 0
+irradiance = 1
+
+[[entities]]
+name = "ghost"
+mesh = { shape = "cube", size = 1 }
+cast_shadows = false
+
+[[entities]]
+name = "sticker"
+mesh = { shape = "cube", size = 1 }
+receive_shadows = false
+
+[[entities]]
+name = "plain"
+mesh = { shape = "cube", size = 1 }
+"#;
+    let scene = Scene::parse(text, "shadows.toml").unwrap_or_else(|e| panic!("{e}"));
+    let mut world = hecs::World::new();
+    let (mut meshes, mut materials) = (Assets::new(), Assets::new());
+    let spawned = scene.spawn(&mut world, &mut meshes, &mut materials);
+    let has = |e: hecs::Entity| {
+        (
+            world.get::<&NotShadowCaster>(e).is_ok(),
+            world.get::<&NotShadowReceiver>(e).is_ok(),
+        )
+    };
+    assert_eq!(has(spawned.entities[0]), (true, false));
+    assert_eq!(has(spawned.entities[1]), (false, true));
+    assert_eq!(has(spawned.entities[2]), (false, false));
+    let dark: Vec<bool> = spawned
+        .lights
+        .iter()
+        .map(|&l| world.get::<&NoShadows>(l).is_ok())
+        .collect();
+    assert_eq!(dark, [true, false]);
+    let lights = collect_lights(&world);
+    assert_eq!(lights.shadows, [false, true]);
+    let e = invalid(&text.replace("cast_shadows", "cast_shadow"));
+    assert!(e.contains("cast_shadow"), "{e}");
+}

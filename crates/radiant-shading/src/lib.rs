@@ -54,6 +54,7 @@
 //! let lights = LightSet {
 //!     ambient: Vec3::ZERO,
 //!     lights: vec![WorldLight::Directional { direction: Vec3::NEG_Y, irradiance: Vec3::splat(3.0) }],
+//!     ..Default::default()
 //! };
 //! let paper = Surface { position: Vec3::ZERO, normal: Vec3::Y };
 //! let l = shade(&paper, Vec3::new(0.0, 1.0, 1.0), &Material::diffuse(Vec3::splat(0.8)), Lobe::Phong, &lights);

@@ -40,6 +40,7 @@ pub struct Surface {
 /// let lights = LightSet {
 ///     ambient: Vec3::ZERO,
 ///     lights: vec![WorldLight::Point { position: Vec3::ZERO, light: PointLight::new(std::f32::consts::PI) }],
+///     ..Default::default()
 /// };
 /// let p = Vec3::new(0.0, 0.0, 1.0);
 /// let s = Surface { position: p, normal: -p };

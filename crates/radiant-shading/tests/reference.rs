@@ -248,8 +248,13 @@ fn scene() -> impl Strategy<Value = (Surface, Vec3, Material, Lobe, LightSet)> {
                 prop_oneof![vec3(50.0).prop_map(move |e| p + e), Just(p)],
                 material(),
                 prop_oneof![Just(Lobe::Phong), Just(Lobe::BlinnPhong)],
-                (colour(), proptest::collection::vec(light(p), 0..4))
-                    .prop_map(|(ambient, lights)| LightSet { ambient, lights }),
+                (colour(), proptest::collection::vec(light(p), 0..4)).prop_map(
+                    |(ambient, lights)| LightSet {
+                        ambient,
+                        lights,
+                        ..Default::default()
+                    },
+                ),
             )
         })
 }

@@ -181,6 +181,9 @@ struct ShadingPoint {
     n_sh: Vec3,
     /// Unit vector towards the viewer.
     wo: Vec3,
+    /// Whether shadows fall here ([`Instance::receives_shadows`]): where not, no shadow ray is
+    /// cast and every light arrives whole.
+    receives: bool,
 }
 
 /// Direct light from the point, spot and directional lights at a hit, with shadow rays:
@@ -193,10 +196,16 @@ fn direct_delta(
     counts: &mut RayCounts,
     normalized_only: bool,
 ) -> Vec3 {
-    let ShadingPoint { p, n_geo, n_sh, wo } = sp;
+    let ShadingPoint {
+        p,
+        n_geo,
+        n_sh,
+        wo,
+        receives,
+    } = sp;
     let (n_geo, n_sh, wo) = (*n_geo, *n_sh, *wo);
     let mut sum = Vec3::ZERO;
-    for light in &scene.lights.lights {
+    for (i, light) in scene.lights.lights.iter().enumerate() {
         let Some(inc) = incident(light, p.p) else {
             continue;
         };
@@ -212,7 +221,12 @@ fn direct_delta(
         if f.max_element() <= 0.0 {
             continue;
         }
-        let v = visibility(scene, p, n_geo, light, l, counts);
+        // A light marked NoShadows, or a receiver that opts out, casts no shadow ray.
+        let v = if *receives && scene.lights.casts_shadows(i) {
+            visibility(scene, p, n_geo, light, l, counts)
+        } else {
+            1.0
+        };
         if v > 0.0 {
             sum += f * v;
         }
@@ -332,6 +346,7 @@ impl Whitted<'_> {
             n_geo,
             n_sh,
             wo,
+            receives: inst.receives_shadows,
         };
         let bsdf = Bsdf::new(inst.resolved(m), it.frame(n_sh), n_geo, it.front);
         l += direct_delta(scene, &bsdf, &sp, counts, false);
@@ -461,6 +476,7 @@ impl PathTracer<'_> {
                     n_geo,
                     n_sh,
                     wo,
+                    receives: inst.receives_shadows,
                 };
                 l += beta * direct_delta(scene, &bsdf, &sp, counts, true);
                 if let Some(e) = scene.sample_emitter(rng.f32()) {

@@ -78,6 +78,11 @@ pub struct Instance {
     pub measured: Option<Arc<MeasuredBrdf>>,
     /// Its shading model.
     pub shading: Shading,
+    /// It blocks shadow rays (its entity has no `NotShadowCaster`).
+    pub casts_shadows: bool,
+    /// Shadow rays are cast from it (its entity has no `NotShadowReceiver`); where not, every
+    /// light reaches it unblocked.
+    pub receives_shadows: bool,
 }
 
 /// A texture as the tracers sample it: level 0 and the coarser levels of its mip chain.
@@ -476,6 +481,8 @@ struct InstanceInputs {
     measured: Option<(Handle<MeasuredBrdf>, u64)>,
     shading: Shading,
     geometry: GeometryInputs,
+    /// Casts shadows, receives them.
+    shadows: (bool, bool),
 }
 
 #[derive(Clone, PartialEq)]
@@ -557,17 +564,22 @@ impl SceneCache {
         let mut gathered: Vec<(InstanceKey, Instance)> = Vec::new();
         let mut seen: HashMap<Entity, CachedInstance> =
             HashMap::with_capacity(self.instances.len());
-        for (entity, mesh_h, material_h, shading, global, visible, sphere) in world
-            .query::<(
-                Entity,
-                Option<&Handle<Mesh>>,
-                Option<&Handle<Material>>,
-                Option<&Shading>,
-                Option<&GlobalTransform>,
-                Option<&Visible>,
-                Option<&AnalyticSphere>,
-            )>()
-            .iter()
+        for (entity, mesh_h, material_h, shading, global, visible, sphere, (no_cast, no_receive)) in
+            world
+                .query::<(
+                    Entity,
+                    Option<&Handle<Mesh>>,
+                    Option<&Handle<Material>>,
+                    Option<&Shading>,
+                    Option<&GlobalTransform>,
+                    Option<&Visible>,
+                    Option<&AnalyticSphere>,
+                    (
+                        Option<&radiant_scene::NotShadowCaster>,
+                        Option<&radiant_scene::NotShadowReceiver>,
+                    ),
+                )>()
+                .iter()
         {
             if visible.is_some_and(|v| !v.0) || (mesh_h.is_none() && sphere.is_none()) {
                 continue;
@@ -609,6 +621,7 @@ impl SceneCache {
                     .and_then(|h| Some((h, assets.measured().generation(h)?))),
                 shading,
                 geometry,
+                shadows: (no_cast.is_none(), no_receive.is_none()),
             };
             let cached = match self.instances.remove(&entity) {
                 Some(c) if c.inputs == inputs => c,
@@ -751,6 +764,8 @@ impl SceneCache {
             occlusion,
             measured,
             shading: inputs.shading,
+            casts_shadows: inputs.shadows.0,
+            receives_shadows: inputs.shadows.1,
         };
         let b = world_bounds(&instance);
         let key = InstanceKey {
@@ -956,7 +971,8 @@ impl TraceScene {
         best
     }
 
-    /// Whether anything blocks `ray` on `(0, t_max)`.
+    /// Whether anything that casts shadows blocks `ray` on `(0, t_max)` (instances with
+    /// [`Instance::casts_shadows`] false let every ray through).
     pub fn occluded(&self, ray: &Ray) -> bool {
         let prep = RayPrep::new(ray);
         let mut hit = false;
@@ -965,6 +981,9 @@ impl TraceScene {
             .traverse(ray.o, prep.inv_d, &mut t_max, |first, count, t_max| {
                 for slot in first..first + count {
                     let inst = &self.instances[slot];
+                    if !inst.casts_shadows {
+                        continue;
+                    }
                     let o = inst.to_object.transform_point3(ray.o);
                     let d = inst.to_object.transform_vector3(ray.d);
                     let blocked = match &inst.geometry {
@@ -995,7 +1014,8 @@ impl TraceScene {
 
     /// How much of the light along `ray` on `(0, t_max)` gets through: 0 if an opaque (or
     /// uncut) surface blocks it, else the product of `1 − coverage` over every blended surface
-    /// it crosses (up to [`MAX_CUT_OUTS`] on each instance). [`occluded`](Self::occluded)
+    /// it crosses (up to [`MAX_CUT_OUTS`] on each instance). Instances that cast no shadows let
+    /// it through. [`occluded`](Self::occluded)
     /// answers alone where the scene has no blended surface.
     pub fn transmittance(&self, ray: &Ray) -> f32 {
         if !self.has_blended {
@@ -1008,6 +1028,9 @@ impl TraceScene {
             .traverse(ray.o, prep.inv_d, &mut t_max, |first, count, t_max| {
                 for slot in first..first + count {
                     let inst = &self.instances[slot];
+                    if !inst.casts_shadows {
+                        continue;
+                    }
                     let o = inst.to_object.transform_point3(ray.o);
                     let d = inst.to_object.transform_vector3(ray.d);
                     through *= match &inst.geometry {

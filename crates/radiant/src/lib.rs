@@ -49,8 +49,8 @@ pub use radiant_assets::{
 };
 pub use radiant_raster::{
     AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, Invalid, PassStats, PassTimes,
-    Problem, RenderError, RenderSettings, RenderTarget, SkipReason, Substitution, Timing, ToneMap,
-    Uploads, list_adapters, output,
+    Problem, RenderError, RenderSettings, RenderTarget, ShadowSettings, ShadowStats, SkipReason,
+    Substitution, Timing, ToneMap, Uploads, list_adapters, output,
 };
 pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
 
@@ -58,10 +58,10 @@ mod renderer;
 pub use radiant_scene::{
     Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Falloff,
     GlobalTransform, HierarchyReport, LightKind, LightSet, Material, MaterialError, MeasuredBrdf,
-    MeasuredError, Mesh, MeshError, MeshReport, MetallicRoughness, Name, NormalWeighting,
-    Normalization, Parent, PointLight, Projection, Scene, SceneError, Shading, ShadingModel, Shape,
-    SpawnedScene, SpotLight, Transform, Visible, WorldLight, collect_lights,
-    compute_vertex_normals, propagate_transforms,
+    MeasuredError, Mesh, MeshError, MeshReport, MetallicRoughness, Name, NoShadows,
+    NormalWeighting, Normalization, NotShadowCaster, NotShadowReceiver, Parent, PointLight,
+    Projection, Scene, SceneError, Shading, ShadingModel, Shape, SpawnedScene, SpotLight,
+    Transform, Visible, WorldLight, collect_lights, compute_vertex_normals, propagate_transforms,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport};

@@ -9,6 +9,10 @@
 // stage with fewer evaluations. The colour is kept as its two parts, what the base colour
 // multiplies and the rest, so that the base-colour texture is multiplied in per pixel at the
 // pixel's own uv.
+//
+// Shadows are found per fragment, at the fragment's own position: the renderer draws every
+// flat draw per pixel while the frame has shadow maps (the face colour is the same; the
+// vertex stage would need a varying per shadowed light, more than a stage may pass).
 
 @group(2) @binding(0) var<storage, read> mesh_vertices: array<f32>;
 @group(2) @binding(1) var<storage, read> mesh_indices: array<u32>;
@@ -36,6 +40,10 @@ struct VsOut {
     @location(6) @interpolate(flat) centroid_uv: vec4<f32>,
     // The corner's vertex colour, interpolated like the uv: it multiplies the base colour.
     @location(7) color: vec4<f32>,
+    // The corner's world position, interpolated: where shadows are looked up.
+    @location(8) world: vec3<f32>,
+    // 1 if the entity receives shadows.
+    @location(9) @interpolate(flat) receives: u32,
 }
 
 fn corner_color(index: u32) -> vec4<f32> {
@@ -88,11 +96,13 @@ fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
         // The emission is added per pixel, with its texture.
         var m = material_at_level0(materials[inst.info.x], out.centroid_uv);
         m.emission = vec3<f32>(0.0);
-        let s = shade_point_split(m, centroid, n, view_vector(centroid));
+        let s = shade_point_split(m, centroid, n, view_vector(centroid), SHADOWS_IGNORED);
         out.scale = m.kd * s.scale;
         out.offset = s.offset;
     }
     out.centroid = centroid;
+    out.world = mine;
+    out.receives = u32(receives_shadows(inst));
     out.normal = n;
     out.material = inst.info.x;
     return out;
@@ -106,7 +116,16 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     if (FLAT_PER_PIXEL) {
         var m = material_at_level0(materials[in.material], in.centroid_uv);
         m.emission = vec3<f32>(0.0);
-        let s = shade_point_split(m, in.centroid, in.normal, view_vector(in.centroid));
+        // The face's colour with each shadowed light scaled by its visibility at this
+        // fragment: shade_point_split's SHADOWS_APPLIED, but looked up at `world`.
+        var s = shade_point_split(m, in.centroid, in.normal, view_vector(in.centroid), select(SHADOWS_IGNORED, SHADOWS_LEFT_OUT, in.receives != 0u));
+        if (in.receives != 0u) {
+            for (var k = 0u; k < min(shadows.count.x, SHADOW_SLOTS); k++) {
+                let l = shadowed_light_split(k, m, in.centroid, in.normal, view_vector(in.centroid));
+                let f = slot_visibility(k, in.world, in.normal);
+                s = rd_split_add(s, RdSplit(l.scale * f, l.offset * f));
+            }
+        }
         return to_target(rd_finish(texel * m.kd * s.scale + s.offset + emission), alpha);
     }
     return to_target(rd_finish(texel * in.scale + in.offset + emission), alpha);

@@ -39,6 +39,108 @@ struct Frame {
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<RdLight>;
 @group(0) @binding(2) var<storage, read> materials: array<RdMaterial>;
+
+// Shadow maps (`shadow.rs`, `ShadowUniform`): up to SHADOW_SLOTS shadowed lights, each with
+// one layer of the depth-texture array (a spot light's perspective map, a directional
+// light's orthographic one) or six (a cube: +x, -x, +y, -y, +z, -z from the light).
+const SHADOW_SLOTS: u32 = 4u;
+const SHADOW_LAYERS: u32 = 24u;
+struct ShadowUniform {
+    // x: slots in use; y: the maps' resolution, texels; z: the PCF kernel's radius, texels.
+    count: vec4<u32>,
+    // x: the normal offset, in texels at the receiver, at grazing light.
+    params: vec4<f32>,
+    // Per slot, x: the light's index in `lights`; y: 1 for a cube, 0 for one map; z: its
+    // first layer.
+    slots: array<vec4<u32>, 4>,
+    // Per layer: clip from world.
+    view_proj: array<mat4x4<f32>, 24>,
+    // Per layer, x: a texel's world size (orthographic), or its size per unit of depth
+    // (perspective); y: 1 if perspective.
+    texel: array<vec4<f32>, 24>,
+}
+@group(0) @binding(4) var<uniform> shadows: ShadowUniform;
+@group(0) @binding(5) var shadow_maps: texture_depth_2d_array;
+@group(0) @binding(6) var shadow_sampler: sampler_comparison;
+
+// The slot of light `light`, or SHADOW_SLOTS if it has no map.
+fn shadow_slot(light: u32) -> u32 {
+    for (var k = 0u; k < min(shadows.count.x, SHADOW_SLOTS); k++) {
+        if (shadows.slots[k].x == light) {
+            return k;
+        }
+    }
+    return SHADOW_SLOTS;
+}
+
+// The cube face (0..6: +x, -x, +y, -y, +z, -z) that direction d from the light falls in.
+fn cube_face(d: vec3<f32>) -> u32 {
+    let a = abs(d);
+    if (a.x >= a.y && a.x >= a.z) {
+        return select(1u, 0u, d.x > 0.0);
+    }
+    if (a.y >= a.z) {
+        return select(3u, 2u, d.y > 0.0);
+    }
+    return select(5u, 4u, d.z > 0.0);
+}
+
+// How much of slot k's light reaches p (surface normal n): the fraction of a PCF kernel of
+// the light's map that sees p. The point is first moved along n by the normal offset, in
+// texels of the map at p and growing with the light's slant (sin of its angle to n), so a
+// surface does not shadow itself; the casters' slope-scaled depth bias does the rest.
+// Outside the map (or in front of its near plane) p is lit.
+fn slot_visibility(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    let slot = shadows.slots[k];
+    let light = lights[slot.x];
+    var l = -light.direction;
+    var layer = slot.z;
+    if (light.kind != RD_LIGHT_DIRECTIONAL) {
+        l = rd_normalize_or_zero(light.position - p);
+    }
+    if (slot.y == 1u) {
+        layer += cube_face(p - light.position);
+    }
+    let t = shadows.texel[layer];
+    let at = shadows.view_proj[layer] * vec4<f32>(p, 1.0);
+    let texel = t.x * select(1.0, max(at.w, 0.0), t.y > 0.5);
+    let c = clamp(abs(dot(n, l)), 0.0, 1.0);
+    let q = p + n * (shadows.params.x * texel * sqrt(1.0 - c * c));
+    let clip = shadows.view_proj[layer] * vec4<f32>(q, 1.0);
+    if (clip.w <= 0.0) {
+        return 1.0;
+    }
+    let ndc = clip.xyz / clip.w;
+    if (abs(ndc.x) > 1.0 || abs(ndc.y) > 1.0 || ndc.z < 0.0 || ndc.z > 1.0) {
+        return 1.0;
+    }
+    let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
+    let step = 1.0 / f32(max(shadows.count.y, 1u));
+    let r = i32(shadows.count.z);
+    var sum = 0.0;
+    var taps = 0.0;
+    for (var dy = -r; dy <= r; dy++) {
+        for (var dx = -r; dx <= r; dx++) {
+            let o = vec2<f32>(f32(dx), f32(dy)) * step;
+            sum += textureSampleCompareLevel(shadow_maps, shadow_sampler, uv + o, i32(layer), ndc.z);
+            taps += 1.0;
+        }
+    }
+    return sum / taps;
+}
+
+// How much of light i reaches p on a receiving surface (1 where the light has no map, or the
+// surface receives no shadows).
+fn light_visibility(i: u32, p: vec3<f32>, n: vec3<f32>, receives: bool) -> f32 {
+    if (!receives) {
+        return 1.0;
+    }
+    let k = shadow_slot(i);
+    if (k >= SHADOW_SLOTS) {
+        return 1.0;
+    }
+    return slot_visibility(k, p, n);
+}
 // Group 1: the draw's maps (base colour, metallic-roughness, normal, occlusion, emissive),
 // their samplers and their KHR_texture_transforms (a white 1x1 texture and the identity for
 // a missing map; a missing normal map is not sampled).
@@ -160,7 +262,8 @@ struct InstanceIn {
     @location(6) n0: vec4<f32>,
     @location(7) n1: vec4<f32>,
     @location(8) n2: vec4<f32>,
-    // x: material index; y: 1 if the transform mirrors (negative determinant).
+    // x: material index; y: 1 if the transform mirrors (negative determinant); z: 1 if the
+    // entity receives no shadows.
     @location(9) info: vec4<u32>,
 }
 
@@ -222,27 +325,60 @@ fn facing_normal(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     return n;
 }
 
+// How a light loop treats the shadowed lights (those with a slot in `shadows`).
+const SHADOWS_IGNORED: u32 = 0u;
+// Each shadowed light is scaled by its visibility at the point.
+const SHADOWS_APPLIED: u32 = 1u;
+// The shadowed lights are left out, for a caller that adds them one by one (per-vertex
+// shading, whose visibility is found per fragment: shadowed_light_split).
+const SHADOWS_LEFT_OUT: u32 = 2u;
+
 // radiant-shading's shade(), Le + E_a La + the sum over all lights with the pipeline's BRDF,
 // as an affine function of the base colour: the per-vertex and per-face passes interpolate
-// it and multiply the base colour (and its texture) in per pixel.
-fn shade_point_split(m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
+// it and multiply the base colour (and its texture) in per pixel. `shadowed` says what is
+// done with the lights that have shadow maps (a SHADOWS_ constant).
+fn shade_point_split(m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, shadowed: u32) -> RdSplit {
     let a = ambient_split(m, BRDF, n, v);
     var c = RdSplit(a.scale * frame.ambient, m.emission + a.offset * frame.ambient);
     if (dot(n, n) > 0.0) {
         for (var i = 0u; i < frame.light_count; i++) {
-            c = rd_split_add(c, rd_shade_light_split(m, BRDF, LOBE, lights[i], p, n, v));
+            var s = rd_shade_light_split(m, BRDF, LOBE, lights[i], p, n, v);
+            if (shadowed != SHADOWS_IGNORED && shadow_slot(i) < SHADOW_SLOTS) {
+                var f = 0.0;
+                if (shadowed == SHADOWS_APPLIED) {
+                    f = slot_visibility(shadow_slot(i), p, n);
+                }
+                s = RdSplit(s.scale * f, s.offset * f);
+            }
+            c = rd_split_add(c, s);
         }
     }
     return c;
 }
 
-// radiant-shading's shade() for base colour `base` (the material's kd times its texture).
-fn shade_point(m: RdMaterial, base: vec3<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
-    return rd_finish(rd_split_at(shade_point_split(m, p, n, v), base));
+// The unshadowed contribution of shadow slot k's light at p (zero for an unused slot), for
+// per-vertex shading: interpolated, then scaled per fragment by light_visibility.
+fn shadowed_light_split(k: u32, m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
+    if (k >= min(shadows.count.x, SHADOW_SLOTS) || dot(n, n) == 0.0) {
+        return RdSplit(vec3<f32>(0.0), vec3<f32>(0.0));
+    }
+    return rd_shade_light_split(m, BRDF, LOBE, lights[shadows.slots[k].x], p, n, v);
+}
+
+// radiant-shading's shade() for base colour `base` (the material's kd times its texture),
+// with shadows where `receives`.
+fn shade_point(m: RdMaterial, base: vec3<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, receives: bool) -> vec3<f32> {
+    let shadowed = select(SHADOWS_IGNORED, SHADOWS_APPLIED, receives);
+    return rd_finish(rd_split_at(shade_point_split(m, p, n, v, shadowed), base));
 }
 
 // Radiance c with coverage `alpha` (1 for an opaque surface), clamped to the largest finite
 // f16: the colour target is Rgba16Float, which must never hold an Inf.
 fn to_target(c: vec3<f32>, alpha: f32) -> vec4<f32> {
     return vec4<f32>(min(c, vec3<f32>(65504.0)), alpha);
+}
+
+// Whether an instance receives shadows.
+fn receives_shadows(i: InstanceIn) -> bool {
+    return i.info.z == 0u;
 }

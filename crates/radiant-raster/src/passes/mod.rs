@@ -4,6 +4,7 @@
 //! Every pass's shader is radiant-shading's [`WGSL`](radiant_shading::WGSL), then
 //! `frame.wgsl` (the bindings and the light loop they share), then the pass's own file.
 
+pub(crate) mod caster;
 mod flat;
 mod gouraud;
 mod phong;
@@ -14,7 +15,7 @@ use std::collections::HashMap;
 use radiant_scene::{Brdf, Lobe, Material, Shading, Topology};
 
 /// The WGSL shared by every pass: bindings, instance input, the light loop.
-const FRAME_WGSL: &str = include_str!("frame.wgsl");
+pub(crate) const FRAME_WGSL: &str = include_str!("frame.wgsl");
 
 use crate::layout::{
     FrameUniform, GpuSurface, GpuVertex, INSTANCE_STRIDE, InstanceData, SURFACE_STRIDE,
@@ -94,6 +95,8 @@ pub(crate) struct Layouts {
     /// Group 0: the view's uniform (at a dynamic offset), lights, materials, the shading
     /// tables (the ambient table and measured BRDFs).
     pub frame: wgpu::BindGroupLayout,
+    /// Group 0 of the shadow casters: the view's uniform (at a dynamic offset), materials.
+    pub caster: wgpu::BindGroupLayout,
     /// Group 1: a draw's base-colour texture, sampler and UV transform ([`crate::maps`]).
     pub maps: wgpu::BindGroupLayout,
     /// Group 2 of the flat pass: the mesh's vertices, indices and surfaces as storage.
@@ -132,6 +135,57 @@ impl Layouts {
                 storage(1, vf),
                 storage(2, vf),
                 storage(3, vf),
+                // The shadow maps (`shadow.rs`): their uniform, the depth array, the
+                // comparison sampler. Looked up per fragment (the vertex stages' light loops name them
+                // but leave the shadowed lights out).
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: vf,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<
+                            crate::shadow::ShadowUniform,
+                        >() as u64),
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 5,
+                    visibility: vf,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 6,
+                    visibility: vf,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
+        });
+        // Group 0 of the shadow casters: a layer's view and the materials (for cut-outs),
+        // without the maps they render into.
+        let caster = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("radiant shadow casters"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: vf,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: true,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<FrameUniform>() as u64,
+                        ),
+                    },
+                    count: None,
+                },
+                storage(2, vf),
             ],
         });
         let mesh_storage = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -191,6 +245,7 @@ impl Layouts {
         });
         Self {
             frame,
+            caster,
             maps,
             mesh_storage,
         }

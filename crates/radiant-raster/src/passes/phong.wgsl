@@ -9,6 +9,8 @@ struct VsOut {
     // The world tangent, handedness in w (flipped by a mirroring transform).
     @location(4) tangent: vec4<f32>,
     @location(5) color: vec4<f32>,
+    // 1 if the entity receives shadows.
+    @location(6) @interpolate(flat) receives: u32,
 }
 
 @vertex
@@ -21,6 +23,7 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     out.material = inst.info.x;
     out.uv = vec4<f32>(surface.uv, surface.uv1);
     out.color = surface.color;
+    out.receives = u32(receives_shadows(inst));
     let w = select(surface.tangent.w, -surface.tangent.w, inst.info.y != 0u);
     out.tangent = vec4<f32>((model_matrix(inst) * vec4<f32>(surface.tangent.xyz, 0.0)).xyz, w);
     return out;
@@ -36,5 +39,5 @@ fn fs(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     var m = material_at(materials[in.material], in.uv);
     m.emission = emission_at(m, in.uv);
     let base = m.kd * in.color.rgb * base_color_at(in.uv);
-    return to_target(shade_point(m, base, in.world, n, view_vector(in.world)), alpha);
+    return to_target(shade_point(m, base, in.world, n, view_vector(in.world), in.receives != 0u), alpha);
 }

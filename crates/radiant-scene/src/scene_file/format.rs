@@ -96,6 +96,7 @@ struct LightDef {
     soft_edge: Option<f32>,
     theta: Option<f32>,
     phi: Option<f32>,
+    shadows: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -185,6 +186,8 @@ struct EntityDef {
     scale: Option<Vec3Def>,
     parent: Option<String>,
     visible: Option<bool>,
+    cast_shadows: Option<bool>,
+    receive_shadows: Option<bool>,
 }
 
 /// A colour or vector: one number for all three components, or an array of three.
@@ -729,6 +732,7 @@ impl LightDef {
             name: self.name,
             transform,
             light,
+            shadows: self.shadows.unwrap_or(true),
         })
     }
 }
@@ -998,6 +1002,8 @@ impl EntityDef {
             transform,
             parent,
             visible: self.visible.unwrap_or(true),
+            cast_shadows: self.cast_shadows.unwrap_or(true),
+            receive_shadows: self.receive_shadows.unwrap_or(true),
         })
     }
 }

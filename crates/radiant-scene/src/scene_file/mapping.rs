@@ -17,7 +17,7 @@ use crate::asset::{Assets, Handle};
 use crate::camera::Camera;
 use crate::material::{Lobe, Material};
 use crate::mesh::{Mesh, Shape};
-use crate::tags::{Name, Visible};
+use crate::tags::{Name, NoShadows, NotShadowCaster, NotShadowReceiver, Visible};
 use crate::transform::{Parent, Transform};
 
 /// What a scene became in a world, so that applying it again updates it in place: the one
@@ -115,6 +115,7 @@ impl SceneMapping {
             if let Some(n) = &l.name {
                 set(world, e, Name(n.clone()));
             }
+            tag(world, e, NoShadows, !l.shadows);
             self.lights.push(e);
         }
 
@@ -123,6 +124,8 @@ impl SceneMapping {
             let key = format!("entity:{}", member_name(&ent.name, i));
             let e = self.upsert(world, &mut applied, &mut seen, root, key, ent.transform);
             set(world, e, Visible(ent.visible));
+            tag(world, e, NotShadowCaster, !ent.cast_shadows);
+            tag(world, e, NotShadowReceiver, !ent.receive_shadows);
             if let Some(n) = &ent.name {
                 set(world, e, Name(n.clone()));
             }
@@ -348,6 +351,16 @@ fn member_name(name: &Option<String>, index: usize) -> String {
 
 /// Sets `v` on `e` unless it already holds an equal value (so change detection sees only real
 /// changes).
+/// Gives `e` the marker `tag` if `on`, and takes it away otherwise.
+fn tag<T: hecs::Component>(world: &mut World, e: Entity, tag: T, on: bool) {
+    let has = world.get::<&T>(e).is_ok();
+    if on && !has {
+        let _ = world.insert_one(e, tag);
+    } else if !on && has {
+        let _ = world.remove_one::<T>(e);
+    }
+}
+
 fn set<T: hecs::Component + PartialEq>(world: &mut World, e: Entity, v: T) {
     let same = world.get::<&T>(e).map(|c| *c == v).unwrap_or(false);
     if !same {

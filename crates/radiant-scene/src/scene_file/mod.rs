@@ -114,6 +114,9 @@ pub struct SceneLight {
     pub transform: Transform,
     /// The light component.
     pub light: LightKind,
+    /// Whether it casts shadows (`shadows = false` in the file gives its entity
+    /// [`NoShadows`](crate::NoShadows)).
+    pub shadows: bool,
 }
 
 /// The four light types.
@@ -216,6 +219,11 @@ pub struct SceneEntity {
     pub parent: Option<usize>,
     /// Whether it is drawn.
     pub visible: bool,
+    /// Whether it casts shadows (`cast_shadows = false`: [`NotShadowCaster`](crate::NotShadowCaster)).
+    pub cast_shadows: bool,
+    /// Whether shadows fall on it (`receive_shadows = false`:
+    /// [`NotShadowReceiver`](crate::NotShadowReceiver)).
+    pub receive_shadows: bool,
 }
 
 /// What [`Scene::spawn`] created.

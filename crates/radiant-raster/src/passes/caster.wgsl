@@ -1,0 +1,26 @@
+// Shadow casters: depth only, from a light's view (the view uniform's view_proj is the
+// layer's). Cut-out materials discard where their alpha is below the cutoff, as in the lit
+// passes, so a mask casts the shadow of what it shows.
+
+struct CasterOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) uv: vec4<f32>,
+    @location(1) @interpolate(flat) material: u32,
+    @location(2) alpha: f32,
+}
+
+@vertex
+fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> CasterOut {
+    let world = (model_matrix(inst) * vec4<f32>(vertex.position, 1.0)).xyz;
+    var out: CasterOut;
+    out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    out.uv = vec4<f32>(surface.uv, surface.uv1);
+    out.material = inst.info.x;
+    out.alpha = surface.color.a;
+    return out;
+}
+
+@fragment
+fn fs(in: CasterOut) {
+    _ = coverage(materials[in.material], in.uv, in.alpha);
+}

@@ -1,0 +1,298 @@
+//! Raster shadows against the Whitted tracer's shadow rays, on a scene made for it: a floor, a
+//! box standing on it (a contact shadow), a floating sphere (self-shadowing), a thin pole, all
+//! Lambert, lit by a directional and a spot light in turn (point lights get no map yet). Every
+//! raster model receives the shadows per fragment. Shadows are off by default and turned on
+//! here.
+//!
+//! Metric, per pixel: the largest channel difference in linear radiance against the Whitted
+//! image. A pixel is off if it differs by more than 10 % of the reference plus 2 % of the
+//! reference's peak; at most 2 % of all pixels may be off. Off pixels are split into those
+//! the raster image has too dark (extra shadow: acne or a widened umbra) and too bright
+//! (missing shadow: peter-panning, light leaking). Acne is checked apart: no pixel that is lit
+//! in the reference, with no shadow edge within two pixels, may be darker by more than 5 %
+//! than the raster image without shadows. On failure the raster image and a difference image are written to
+//! `target/test-failures/`.
+
+use radiant::crates::raster::testing::renderer_or_skip;
+use radiant::crates::raster::{RenderSettings, ShadowSettings};
+use radiant::glam::{Quat, Vec3};
+use radiant::{
+    AssetStore, Camera, DirectionalLight, FrameSettings, Material, Mesh, NotShadowCaster,
+    NotShadowReceiver, PointLight, Shading, SpotLight, Transform, propagate_transforms,
+};
+
+#[derive(Clone, Copy, Debug)]
+enum Light {
+    Directional,
+    Spot,
+    Point,
+}
+
+/// The test scene; with `opt_outs`, the box casts no shadow and the sphere receives none.
+fn scene(
+    light: Light,
+    shading: Shading,
+    opt_outs: bool,
+) -> (hecs::World, AssetStore, hecs::Entity) {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let floor = store.meshes.insert(Mesh::plane(12.0, 12.0, 8));
+    let cube = store.meshes.insert(Mesh::cube(1.0));
+    let ball = store.meshes.insert(Mesh::icosphere(0.6, 5));
+    let pole = store.meshes.insert(Mesh::cylinder(0.06, 2.4, 24));
+    let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.7)));
+    let red = store
+        .materials
+        .insert(Material::diffuse(Vec3::new(0.8, 0.25, 0.2)));
+    let blue = store
+        .materials
+        .insert(Material::diffuse(Vec3::new(0.2, 0.35, 0.8)));
+    world.spawn((Transform::IDENTITY, floor, grey, shading));
+    let box_ = world.spawn((
+        Transform::from_translation(Vec3::new(-1.2, 0.5, 0.3))
+            .with_rotation(Quat::from_rotation_y(0.6)),
+        cube,
+        red,
+        shading,
+    ));
+    let sphere = world.spawn((
+        Transform::from_translation(Vec3::new(1.1, 1.3, -0.2)),
+        ball,
+        blue,
+        shading,
+    ));
+    if opt_outs {
+        world.insert_one(box_, NotShadowCaster).unwrap();
+        world.insert_one(sphere, NotShadowReceiver).unwrap();
+    }
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.2, 1.2, 1.4)),
+        pole,
+        grey,
+        shading,
+    ));
+    match light {
+        Light::Directional => {
+            world.spawn((DirectionalLight::new(
+                Vec3::splat(2.5),
+                Vec3::new(-0.5, -1.0, -0.35),
+            ),));
+        }
+        Light::Spot => {
+            let mut spot = SpotLight::new(40.0, 45f32.to_radians(), 1.0);
+            spot.soft_edge = 5f32.to_radians();
+            world.spawn((
+                spot,
+                Transform::looking_at(Vec3::new(2.5, 5.0, 2.5), Vec3::new(0.0, 0.0, 0.0), Vec3::Y),
+            ));
+        }
+        Light::Point => {
+            world.spawn((
+                PointLight::new(25.0),
+                Transform::from_translation(Vec3::new(0.5, 3.5, 1.5)),
+            ));
+        }
+    }
+    let camera = world.spawn((
+        Camera::perspective(50f32.to_radians(), 0.1, 60.0),
+        Transform::looking_at(Vec3::new(1.0, 4.5, 7.5), Vec3::new(0.0, 0.6, 0.0), Vec3::Y),
+    ));
+    propagate_transforms(&mut world);
+    (world, store, camera)
+}
+
+/// The largest channel of each pixel, and of the difference of two images.
+fn luminance(img: &image::Rgba32FImage) -> Vec<f32> {
+    img.pixels()
+        .map(|p| p.0[0].max(p.0[1]).max(p.0[2]))
+        .collect()
+}
+
+fn diff(a: &image::Rgba32FImage, b: &image::Rgba32FImage) -> Vec<f32> {
+    a.pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| (0..3).map(|c| (p.0[c] - q.0[c]).abs()).fold(0.0, f32::max))
+        .collect()
+}
+
+fn save_failure(name: &str, raster: &image::Rgba32FImage, d: &[f32], (w, h): (u32, u32)) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/test-failures");
+    let _ = std::fs::create_dir_all(&dir);
+    let _ = radiant::crates::raster::output::save(
+        raster,
+        &dir.join(format!("{name}.png")),
+        Default::default(),
+    );
+    let peak = d.iter().copied().fold(1e-6, f32::max);
+    let img = image::GrayImage::from_fn(w, h, |x, y| {
+        image::Luma([(d[(y * w + x) as usize] / peak * 255.0) as u8])
+    });
+    let _ = img.save(dir.join(format!("{name}-difference.png")));
+    eprintln!("wrote {}", dir.join(format!("{name}.png")).display());
+}
+
+/// Renders `light`'s scene in the raster model `shading` (with and without shadow maps) and
+/// in Whitted, and checks the raster image against Whitted's.
+fn check(light: Light, shading: Shading, opt_outs: bool) {
+    let name = format!(
+        "shadows_{light:?}_{shading:?}{}",
+        if opt_outs { "_opt_outs" } else { "" }
+    )
+    .to_lowercase();
+    let Some(mut gpu) = renderer_or_skip(&name) else {
+        return;
+    };
+    let size = (320u32, 180u32);
+    let (world, store, camera) = scene(light, shading, opt_outs);
+    let raster = |gpu: &mut radiant::crates::raster::Renderer, shadows: ShadowSettings| {
+        let target = gpu.create_target(size.0, size.1).unwrap();
+        let settings = RenderSettings {
+            shadows,
+            ..RenderSettings::default()
+        };
+        let stats = gpu
+            .render(&world, &store, camera, &target, &settings)
+            .unwrap();
+        (target.read(gpu.context()).unwrap(), stats)
+    };
+    let on = ShadowSettings {
+        enabled: true,
+        ..ShadowSettings::default()
+    };
+    let (shadowed, stats) = raster(&mut gpu, on);
+    let (unshadowed, _) = raster(
+        &mut gpu,
+        ShadowSettings {
+            enabled: false,
+            ..ShadowSettings::default()
+        },
+    );
+    println!("{stats}");
+    assert_eq!(stats.shadows.lights_mapped, 1, "{:?}", stats.shadows);
+    let mut cpu = radiant::Renderer::cpu_only();
+    let settings = FrameSettings {
+        force: Some(Shading::RayTraced),
+        backend: radiant::Backend::Cpu,
+        ..FrameSettings::default()
+    };
+    let (whitted, _) = cpu
+        .render_image(&world, &store, camera, size, &settings, |_, _| {})
+        .unwrap();
+
+    let reference = luminance(&whitted);
+    let lit = luminance(&unshadowed);
+    let r = luminance(&shadowed);
+    let d = diff(&shadowed, &whitted);
+    let peak = reference.iter().copied().fold(0.0, f32::max);
+    let (w, h) = (size.0 as i32, size.1 as i32);
+    let (mut too_dark, mut too_bright, mut acne, mut shadowed_px) = (0, 0, 0, 0);
+    // In shadow in the reference: clearly darker than the unshadowed raster image.
+    let in_shadow = |i: usize| reference[i] < 0.9 * lit[i];
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            shadowed_px += in_shadow(i) as u32;
+            if d[i] > 0.1 * reference[i] + 0.02 * peak {
+                if r[i] < reference[i] {
+                    too_dark += 1;
+                } else {
+                    too_bright += 1;
+                }
+            }
+            // Acne: lit in the reference, with no shadow within two pixels, yet darker.
+            let near_edge = (-2..=2).any(|dy| {
+                (-2..=2).any(|dx| {
+                    let (u, v) = (x + dx, y + dy);
+                    u >= 0 && v >= 0 && u < w && v < h && in_shadow((v * w + u) as usize)
+                })
+            });
+            // Judged against the raster image without shadows, so that a silhouette pixel the
+            // rasteriser covers differently from the ray through its centre is not counted.
+            if !near_edge && lit[i] > 0.02 * peak && r[i] < 0.95 * lit[i] {
+                acne += 1;
+            }
+        }
+    }
+    let n = (w * h) as f32;
+    let off = (too_dark + too_bright) as f32 / n;
+    println!(
+        "{name}: {shadowed_px} pixels in shadow in Whitted's image; off {:.3} % ({too_dark} too dark, {too_bright} too bright); acne {acne}",
+        off * 100.0
+    );
+    let failed = off > 0.02 || acne > 0 || shadowed_px < 200;
+    if failed {
+        save_failure(&name, &shadowed, &d, size);
+    }
+    assert!(
+        shadowed_px >= 200,
+        "the scene should cast shadows: {shadowed_px} pixels"
+    );
+    assert!(
+        off <= 0.02,
+        "{:.2} % of pixels off (tolerance 2 %)",
+        off * 100.0
+    );
+    assert_eq!(acne, 0, "acne on lit surfaces");
+}
+
+#[test]
+fn directional_shadows_match_whitted() {
+    check(Light::Directional, Shading::Phong, false);
+}
+
+#[test]
+fn spot_shadows_match_whitted() {
+    check(Light::Spot, Shading::Phong, false);
+}
+
+/// Point lights get no map yet (they need a cube): they are counted, and left unshadowed.
+#[test]
+fn point_lights_are_counted_as_needing_a_cube() {
+    let Some(mut gpu) = renderer_or_skip("point_lights_are_counted_as_needing_a_cube") else {
+        return;
+    };
+    let (world, store, camera) = scene(Light::Point, Shading::Phong, false);
+    let target = gpu.create_target(64, 36).unwrap();
+    let settings = RenderSettings {
+        shadows: ShadowSettings {
+            enabled: true,
+            ..ShadowSettings::default()
+        },
+        ..RenderSettings::default()
+    };
+    let stats = gpu
+        .render(&world, &store, camera, &target, &settings)
+        .unwrap();
+    assert_eq!(stats.shadows.lights_needing_cubes, 1, "{:?}", stats.shadows);
+    assert_eq!(stats.shadows.lights_mapped, 0);
+    assert_eq!(stats.shadows.maps_rendered, 0);
+}
+
+/// Off by default, and a frame without shadows renders no map.
+#[test]
+fn shadows_are_off_by_default() {
+    let Some(mut gpu) = renderer_or_skip("shadows_are_off_by_default") else {
+        return;
+    };
+    let (world, store, camera) = scene(Light::Directional, Shading::Phong, false);
+    let target = gpu.create_target(64, 36).unwrap();
+    let stats = gpu
+        .render(&world, &store, camera, &target, &RenderSettings::default())
+        .unwrap();
+    assert_eq!(stats.shadows, Default::default());
+}
+
+#[test]
+fn gouraud_and_flat_receive_shadows_per_fragment() {
+    check(Light::Directional, Shading::Gouraud, false);
+    check(Light::Directional, Shading::Flat, false);
+}
+
+/// The opt-outs follow one rule in the raster maps and Whitted's shadow rays: a box that casts
+/// no shadow leaves the floor lit behind it in both, and a sphere that receives none is lit
+/// all over its lit side in both (it still casts its own shadow on the floor).
+#[test]
+fn opt_outs_agree_between_raster_and_whitted() {
+    check(Light::Directional, Shading::Phong, true);
+    check(Light::Spot, Shading::Phong, true);
+}
