@@ -1,6 +1,6 @@
 //! Raster shadows against the Whitted tracer's shadow rays, on a scene made for it: a floor, a
 //! box standing on it (a contact shadow), a floating sphere (self-shadowing), a thin pole, all
-//! Lambert, lit by a directional and a spot light in turn (point lights get no map yet). Every
+//! Lambert, lit by one light of each type in turn. Every
 //! raster model receives the shadows per fragment. Shadows are off by default and turned on
 //! here.
 //!
@@ -169,6 +169,15 @@ fn check(light: Light, shading: Shading, opt_outs: bool) {
     );
     println!("{stats}");
     assert_eq!(stats.shadows.lights_mapped, 1, "{:?}", stats.shadows);
+    if matches!(light, Light::Point) {
+        // A cube of six faces (the floor's bounding sphere reaches into every one).
+        assert_eq!(
+            stats.shadows.maps_rendered + stats.shadows.maps_skipped,
+            6,
+            "{:?}",
+            stats.shadows
+        );
+    }
     let mut cpu = radiant::Renderer::cpu_only();
     let settings = FrameSettings {
         force: Some(Shading::RayTraced),
@@ -245,27 +254,9 @@ fn spot_shadows_match_whitted() {
     check(Light::Spot, Shading::Phong, false);
 }
 
-/// Point lights get no map yet (they need a cube): they are counted, and left unshadowed.
 #[test]
-fn point_lights_are_counted_as_needing_a_cube() {
-    let Some(mut gpu) = renderer_or_skip("point_lights_are_counted_as_needing_a_cube") else {
-        return;
-    };
-    let (world, store, camera) = scene(Light::Point, Shading::Phong, false);
-    let target = gpu.create_target(64, 36).unwrap();
-    let settings = RenderSettings {
-        shadows: ShadowSettings {
-            enabled: true,
-            ..ShadowSettings::default()
-        },
-        ..RenderSettings::default()
-    };
-    let stats = gpu
-        .render(&world, &store, camera, &target, &settings)
-        .unwrap();
-    assert_eq!(stats.shadows.lights_needing_cubes, 1, "{:?}", stats.shadows);
-    assert_eq!(stats.shadows.lights_mapped, 0);
-    assert_eq!(stats.shadows.maps_rendered, 0);
+fn point_shadows_match_whitted() {
+    check(Light::Point, Shading::Phong, false);
 }
 
 /// Off by default, and a frame without shadows renders no map.

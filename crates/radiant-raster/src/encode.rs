@@ -31,10 +31,11 @@ pub(crate) struct Encoder<'a> {
     pub shadows: &'a ShadowMaps,
 }
 
-/// One shadow-map layer to render: its view's index in the frame, its layer, its casters.
+/// One shadow-map layer to render: its view's index in the frame, its tile in the atlas
+/// (`x`, `y`, size in texels), its casters.
 pub(crate) struct ShadowPass<'q> {
     pub view: usize,
-    pub layer: usize,
+    pub tile: (u32, u32, u32),
     pub draws: &'q [CasterDraw],
 }
 
@@ -102,32 +103,38 @@ impl Encoder<'_> {
 }
 
 impl Encoder<'_> {
-    /// Records a depth-only pass for each shadow-map layer of `passes` (cleared to the far
-    /// plane, then its casters drawn with the slope-scaled depth `bias`). Returns the caster
-    /// draws recorded.
+    /// Records one depth-only pass over the shadow atlas: cleared to the far plane, then each
+    /// layer of `passes` in its own tile (viewport and scissor), its casters drawn with the
+    /// slope-scaled depth `bias`. Nothing is recorded without layers. Returns the caster draws.
     pub(crate) fn encode_shadows(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
         passes: &[ShadowPass<'_>],
         bias: f32,
     ) -> u32 {
+        if passes.is_empty() {
+            return 0;
+        }
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("radiant shadow maps"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.shadows.view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
         let mut draws = 0;
         for p in passes {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("radiant shadow map"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.shadows.layer_views[p.layer],
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let (x, y, size) = p.tile;
+            pass.set_viewport(x as f32, y as f32, size as f32, size as f32, 0.0, 1.0);
+            pass.set_scissor_rect(x, y, size, size);
             let (group, offset) = self.buffers.caster_group(p.view);
             pass.set_bind_group(0, group, &[offset]);
             for d in p.draws {

@@ -282,6 +282,7 @@ mod tests {
             ("slots", offset_of!(ShadowUniform, slots)),
             ("view_proj", offset_of!(ShadowUniform, view_proj)),
             ("texel", offset_of!(ShadowUniform, texel)),
+            ("tiles", offset_of!(ShadowUniform, tiles)),
         ]
         .into_iter()
         .map(|(n, o)| (n.to_string(), o as u32))

@@ -211,7 +211,7 @@ impl FrameBuffers {
                     entry(2, self.materials.buffer.as_entire_binding()),
                     entry(3, self.tables.buffer.as_entire_binding()),
                     entry(4, shadows.uniform.buffer.as_entire_binding()),
-                    entry(5, wgpu::BindingResource::TextureView(&shadows.array_view)),
+                    entry(5, wgpu::BindingResource::TextureView(&shadows.view)),
                     entry(6, wgpu::BindingResource::Sampler(&shadows.sampler)),
                 ],
             });

@@ -271,6 +271,7 @@ impl Renderer {
             &casters,
             &frame.views[0],
             &shadow_settings,
+            self.ctx.device.limits().max_texture_dimension_2d,
         );
         let first_layer_view = frame.views.len();
         frame
@@ -343,10 +344,13 @@ impl Renderer {
         };
         let shadow_passes: Vec<ShadowPass<'_>> = caster_draws
             .iter()
-            .map(|(layer, draws)| ShadowPass {
-                view: first_layer_view + layer,
-                layer: *layer,
-                draws,
+            .map(|(layer, draws)| {
+                let (x, y) = plan.tile_origin(*layer);
+                ShadowPass {
+                    view: first_layer_view + layer,
+                    tile: (x, y, plan.tile),
+                    draws,
+                }
             })
             .collect();
         plan.stats.caster_draws =

@@ -1,11 +1,11 @@
 //! Shadow maps: which lights get one this frame, the views they are rendered from, the casters
 //! each draws, and the GPU resources the lit passes read them from.
 //!
-//! A shadowed light gets one layer of a `Depth32Float` texture array: a spot light of
-//! half-angle up to [`WIDEST_SPOT_MAP`] a perspective map fitted to its cone, a directional
-//! light an orthographic map fitted to the visible receivers. Point lights (and wider spots)
-//! would need a cube of six layers; the shaders can read one (`cube_face`), but the planner
-//! gives none yet (see [`MAX_SHADOWED_LIGHTS`]). Each layer is one more view through the frame's stages:
+//! A shadowed light gets one layer (a square tile of one `Depth32Float` atlas): a spot light
+//! of half-angle up to [`WIDEST_SPOT_MAP`] a perspective map fitted to its cone, a directional
+//! light an orthographic map fitted to the visible receivers; or six (a point light, or a
+//! wider spot: a cube of 90° faces). One atlas rather than a texture array: on the GL backend
+//! layers of an array past the first read back as if never rendered. Each layer is one more view through the frame's stages:
 //! its casters are culled against its frustum and drawn depth-only. The lit passes look the
 //! layers up per fragment (`frame.wgsl`'s `slot_visibility`), with a normal offset and PCF.
 
@@ -28,19 +28,16 @@ use crate::prepare::MeshCache;
 pub(crate) const SHADOW_SLOTS: usize = 4;
 /// Layers the shaders' uniform describes (`SHADOW_LAYERS`): six for each slot.
 pub(crate) const SHADOW_LAYERS: usize = 6 * SHADOW_SLOTS;
-/// The most lights with shadow maps in one frame, for now: one. Maps in layers past the
-/// first of the array read back wrong on the GL backend (every texel in shadow), so a second
-/// light, and a point light's cube, wait for an atlas in one layer.
-pub const MAX_SHADOWED_LIGHTS: usize = 1;
-/// The widest spot light (half-angle, radians) that gets a perspective map; a wider one would
-/// need a cube (a single map's texels spread too thin near its edge), as point lights do.
+/// The most lights with shadow maps in one frame.
+pub const MAX_SHADOWED_LIGHTS: usize = SHADOW_SLOTS;
+/// The widest spot light (half-angle, radians) that gets one perspective map; a wider one gets
+/// a cube (a single map's texels would spread too thin near its edge), as point lights do.
 pub const WIDEST_SPOT_MAP: f32 = 60.0 * std::f32::consts::PI / 180.0;
 
 /// How the raster passes shadow lights.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadowSettings {
-    /// Render shadow maps at all. With `false` (the default, while point lights and several
-    /// shadowed lights are not done) no light casts shadows in the raster passes.
+    /// Render shadow maps at all. With `false` no light casts shadows in the raster passes.
     pub enabled: bool,
     /// Width and height of every map, texels.
     pub resolution: u32,
@@ -80,10 +77,9 @@ pub struct ShadowStats {
     pub lights_over_budget: u32,
     /// Shadow-casting lights that reach no visible receiver, so need no map.
     pub lights_unreached: u32,
-    /// Shadow-casting lights that would need a cube (point lights, spot lights wider than
-    /// [`WIDEST_SPOT_MAP`]): not shadowed yet.
-    pub lights_needing_cubes: u32,
-    /// Maps rendered (one per spot or directional light).
+    /// Cube faces that see no visible receiver, not rendered.
+    pub maps_skipped: u32,
+    /// Maps rendered (one per spot or directional light, up to six per cube).
     pub maps_rendered: u32,
     /// Instanced caster draws, over all maps.
     pub caster_draws: u32,
@@ -128,6 +124,10 @@ pub(crate) struct Layer {
 #[derive(Default)]
 pub(crate) struct ShadowPlan {
     pub slots: Vec<Slot>,
+    /// Each layer's tile size in the atlas, texels.
+    pub tile: u32,
+    /// The atlas's tiles: (columns, rows).
+    pub grid: (u32, u32),
     pub layers: Vec<Layer>,
     pub stats: ShadowStats,
 }
@@ -163,34 +163,54 @@ pub(crate) fn bounds(
     (receivers, casters)
 }
 
-/// Which lights get maps this frame and the views of their layers. Nothing is planned
-/// without casters or visible receivers: such a frame costs no shadow pass.
+impl ShadowPlan {
+    /// Where layer `i`'s tile starts in the atlas, texels: row by row, `grid.0` to a row.
+    pub(crate) fn tile_origin(&self, i: usize) -> (u32, u32) {
+        let cols = self.grid.0.max(1);
+        ((i as u32 % cols) * self.tile, (i as u32 / cols) * self.tile)
+    }
+}
+
+/// Whether `light` needs a cube of six maps (a point light, or a spot wider than
+/// [`WIDEST_SPOT_MAP`]) rather than one.
+fn needs_cube(light: &WorldLight) -> bool {
+    match light {
+        WorldLight::Point { .. } => true,
+        WorldLight::Spot { light, .. } => light.angle > WIDEST_SPOT_MAP,
+        WorldLight::Directional { .. } => false,
+    }
+}
+
+/// The tiles of the atlas: `(columns, rows, tile size)` for `layers` square tiles of at most
+/// `resolution` texels in a texture of at most `max_dimension` a side.
+pub(crate) fn atlas_grid(layers: usize, resolution: u32, max_dimension: u32) -> (u32, u32, u32) {
+    let n = layers.max(1) as u32;
+    let cols = (n as f32).sqrt().ceil() as u32;
+    let rows = n.div_ceil(cols);
+    let tile = resolution.min(max_dimension / cols.max(rows)).max(1);
+    (cols, rows, tile)
+}
+
+/// Which lights get maps this frame and the views of their layers (tiles of the atlas, each
+/// at most `max_dimension / columns` texels when many share it). Nothing is planned without
+/// casters or visible receivers: such a frame costs no shadow pass.
 pub(crate) fn plan(
     lights: &LightSet,
     receivers: &[Sphere],
     casters: &[Sphere],
     camera: &View,
     settings: &ShadowSettings,
+    max_dimension: u32,
 ) -> ShadowPlan {
     let mut out = ShadowPlan::default();
     if !settings.enabled || casters.is_empty() || receivers.is_empty() {
         return out;
     }
-    let res = settings.resolution.max(1);
     // Each shadow-casting light that reaches a visible receiver, with its importance: the
     // most irradiance it brings to one of them.
     let mut reaching: Vec<(f32, usize)> = Vec::new();
     for (i, light) in lights.lights.iter().enumerate() {
         if !lights.casts_shadows(i) {
-            continue;
-        }
-        let cube = match light {
-            WorldLight::Point { .. } => true,
-            WorldLight::Spot { light, .. } => light.angle > WIDEST_SPOT_MAP,
-            WorldLight::Directional { .. } => false,
-        };
-        if cube {
-            out.stats.lights_needing_cubes += 1;
             continue;
         }
         match importance(light, receivers) {
@@ -201,33 +221,38 @@ pub(crate) fn plan(
     reaching.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let budget = (settings.max_lights as usize).min(MAX_SHADOWED_LIGHTS);
     out.stats.lights_over_budget = reaching.len().saturating_sub(budget) as u32;
+    reaching.truncate(budget);
+    let layers: usize = reaching
+        .iter()
+        .map(|&(_, i)| if needs_cube(&lights.lights[i]) { 6 } else { 1 })
+        .sum();
+    let (cols, rows, res) = atlas_grid(layers, settings.resolution.max(1), max_dimension);
+    out.tile = res;
+    out.grid = (cols, rows);
     let everything: Vec<Sphere> = receivers.iter().chain(casters).copied().collect();
-    for &(_, i) in reaching.iter().take(budget) {
+    for &(_, i) in &reaching {
         let first_layer = out.layers.len() as u32;
-        let (layers, cube) = match lights.lights[i] {
-            WorldLight::Directional { direction, .. } => (
-                vec![directional_layer(
-                    direction, receivers, casters, camera, res, settings,
-                )],
-                false,
-            ),
+        let light = &lights.lights[i];
+        let cube = needs_cube(light);
+        let layers = match *light {
+            WorldLight::Directional { direction, .. } => vec![directional_layer(
+                direction, receivers, casters, camera, res, settings,
+            )],
             WorldLight::Spot {
                 position,
                 axis,
                 light,
-            } if light.angle <= WIDEST_SPOT_MAP => (
-                vec![spot_layer(
-                    position,
-                    axis,
-                    light.angle,
-                    &everything,
-                    res,
-                    settings,
-                )],
-                false,
-            ),
-            // Left out of `reaching` above.
-            WorldLight::Spot { .. } | WorldLight::Point { .. } => continue,
+            } if !cube => vec![spot_layer(
+                position,
+                axis,
+                light.angle,
+                &everything,
+                res,
+                settings,
+            )],
+            WorldLight::Spot { position, .. } | WorldLight::Point { position, .. } => {
+                cube_layers(position, &everything, receivers, res, settings)
+            }
         };
         out.slots.push(Slot {
             light: i as u32,
@@ -238,6 +263,7 @@ pub(crate) fn plan(
     }
     out.stats.lights_mapped = out.slots.len() as u32;
     out.stats.maps_rendered = out.layers.iter().filter(|l| l.render).count() as u32;
+    out.stats.maps_skipped = out.layers.len() as u32 - out.stats.maps_rendered;
     out
 }
 
@@ -430,6 +456,50 @@ fn spot_layer(
     }
 }
 
+/// The cube faces' directions and up vectors, in the order `cube_face` in `frame.wgsl` picks
+/// them: +x, −x, +y, −y, +z, −z.
+const CUBE_FACES: [(Vec3, Vec3); 6] = [
+    (Vec3::X, Vec3::NEG_Y),
+    (Vec3::NEG_X, Vec3::NEG_Y),
+    (Vec3::Y, Vec3::Z),
+    (Vec3::NEG_Y, Vec3::NEG_Z),
+    (Vec3::Z, Vec3::NEG_Y),
+    (Vec3::NEG_Z, Vec3::NEG_Y),
+];
+
+/// Six 90° perspective maps around a point light, each a little wider for the PCF kernel. A
+/// face that sees no visible receiver is not rendered (nothing looks it up), and each face
+/// draws only the casters in its own frustum: a cube costs about one pass over the casters
+/// around the light, not six over the scene.
+fn cube_layers(
+    position: Vec3,
+    everything: &[Sphere],
+    receivers: &[Sphere],
+    res: u32,
+    settings: &ShadowSettings,
+) -> Vec<Layer> {
+    let (near, far) = depth_range(position, everything);
+    let margin = 2.0 * (settings.pcf_radius as f32 + 2.0) / res as f32;
+    let half = (1.0 + margin).atan();
+    let proj = directx::perspective(2.0 * half, 1.0, near, far);
+    CUBE_FACES
+        .iter()
+        .map(|&(dir, up)| {
+            let view_proj = proj * look_to_mat4(position, dir, up);
+            let view = View::of_light(view_proj, position, -dir, false, res);
+            let render = receivers
+                .iter()
+                .any(|r| view.frustum.intersects_sphere(r.center, r.radius));
+            Layer {
+                view,
+                texel: 2.0 * half.tan() / res as f32,
+                perspective: true,
+                render,
+            }
+        })
+        .collect()
+}
+
 /// One instanced caster draw: every instance of one mesh (and, for cut-outs, one set of maps).
 pub(crate) struct CasterDraw {
     pub mesh: Handle<Mesh>,
@@ -492,6 +562,7 @@ pub(crate) struct ShadowUniform {
     pub slots: [[u32; 4]; SHADOW_SLOTS],
     pub view_proj: [[f32; 16]; SHADOW_LAYERS],
     pub texel: [[f32; 4]; SHADOW_LAYERS],
+    pub tiles: [[f32; 4]; SHADOW_LAYERS],
 }
 
 impl ShadowUniform {
@@ -499,7 +570,7 @@ impl ShadowUniform {
         let mut u = <Self as bytemuck::Zeroable>::zeroed();
         u.count = [
             plan.slots.len() as u32,
-            settings.resolution.max(1),
+            plan.tile.max(1),
             settings.pcf_radius.min(4),
             0,
         ];
@@ -507,6 +578,7 @@ impl ShadowUniform {
         for (k, s) in plan.slots.iter().enumerate() {
             u.slots[k] = [s.light, s.cube as u32, s.first_layer, 0];
         }
+        // The tiles' rectangles depend on the atlas's size: ShadowMaps::prepare writes them.
         for (i, l) in plan.layers.iter().enumerate() {
             u.view_proj[i] = l.view.view_proj.to_cols_array();
             u.texel[i] = [l.texel, l.perspective as u32 as f32, 0.0, 0.0];
@@ -515,15 +587,12 @@ impl ShadowUniform {
     }
 }
 
-/// The shadow maps on the GPU: the depth array (reallocated when a frame needs more layers or
-/// another resolution), a view of each layer to render into, the comparison sampler and the
-/// uniform.
+/// The shadow maps on the GPU: one depth atlas (reallocated when a frame needs a larger one),
+/// the comparison sampler and the uniform.
 pub(crate) struct ShadowMaps {
     texture: wgpu::Texture,
-    /// The whole array, as the lit passes sample it.
-    pub array_view: wgpu::TextureView,
-    /// Each layer, as a caster pass renders into it.
-    pub layer_views: Vec<wgpu::TextureView>,
+    /// The atlas, as the lit passes sample it and the caster pass renders into it.
+    pub view: wgpu::TextureView,
     size: (u32, u32),
     pub sampler: wgpu::Sampler,
     pub uniform: crate::sync::SyncedBuffer,
@@ -536,13 +605,11 @@ pub(crate) const SHADOW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth
 
 impl ShadowMaps {
     pub(crate) fn new(device: &wgpu::Device) -> Self {
-        // Two layers: a one-layer array is taken for a plain 2D texture on GL.
-        let (texture, array_view, layer_views) = Self::allocate(device, 1, 2);
+        let (texture, view) = Self::allocate(device, (1, 1));
         Self {
             texture,
-            array_view,
-            layer_views,
-            size: (1, 2),
+            view,
+            size: (1, 1),
             sampler: device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("radiant shadow maps"),
                 address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -564,15 +631,14 @@ impl ShadowMaps {
 
     fn allocate(
         device: &wgpu::Device,
-        resolution: u32,
-        layers: u32,
-    ) -> (wgpu::Texture, wgpu::TextureView, Vec<wgpu::TextureView>) {
+        (width, height): (u32, u32),
+    ) -> (wgpu::Texture, wgpu::TextureView) {
         let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("radiant shadow maps"),
+            label: Some("radiant shadow atlas"),
             size: wgpu::Extent3d {
-                width: resolution,
-                height: resolution,
-                depth_or_array_layers: layers,
+                width,
+                height,
+                depth_or_array_layers: 1,
             },
             mip_level_count: 1,
             sample_count: 1,
@@ -581,48 +647,150 @@ impl ShadowMaps {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
-        let array_view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("radiant shadow maps"),
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        });
-        let layer_views = (0..layers)
-            .map(|layer| {
-                texture.create_view(&wgpu::TextureViewDescriptor {
-                    label: Some("radiant shadow map layer"),
-                    // A one-layer array view: on GL a 2D view of a layer past the first is
-                    // attached as the first.
-                    dimension: Some(wgpu::TextureViewDimension::D2Array),
-                    base_array_layer: layer,
-                    array_layer_count: Some(1),
-                    ..Default::default()
-                })
-            })
-            .collect();
-        (texture, array_view, layer_views)
+        let view = texture.create_view(&Default::default());
+        (texture, view)
     }
 
-    /// Makes room for `plan`'s layers at `settings.resolution` and writes the uniform;
-    /// returns the bytes written.
+    /// Makes the atlas big enough for `plan`'s tiles and writes the uniform; returns the bytes
+    /// written. The atlas only grows (a frame with fewer maps uses a corner of it).
     pub(crate) fn prepare(
         &mut self,
         (device, queue): (&wgpu::Device, &wgpu::Queue),
         plan: &ShadowPlan,
         settings: &ShadowSettings,
     ) -> u64 {
+        let mut u = ShadowUniform::of(plan, settings);
         if !plan.layers.is_empty() {
-            let res = settings.resolution.max(1);
-            let layers = (plan.layers.len() as u32).max(2);
-            if self.size.0 != res || self.size.1 < layers {
-                let (t, a, l) = Self::allocate(device, res, layers);
+            let need = (plan.grid.0 * plan.tile, plan.grid.1 * plan.tile);
+            if need.0 > self.size.0 || need.1 > self.size.1 {
+                let size = (need.0.max(self.size.0), need.1.max(self.size.1));
+                let (t, v) = Self::allocate(device, size);
                 self.texture = t;
-                self.array_view = a;
-                self.layer_views = l;
-                self.size = (res, layers);
+                self.view = v;
+                self.size = size;
                 self.generation += 1;
             }
+            // The tiles' rectangles in the atlas's UV units.
+            for (i, tile) in u.tiles.iter_mut().enumerate().take(plan.layers.len()) {
+                let (x, y) = plan.tile_origin(i);
+                *tile = [
+                    x as f32 / self.size.0 as f32,
+                    y as f32 / self.size.1 as f32,
+                    plan.tile as f32 / self.size.0 as f32,
+                    plan.tile as f32 / self.size.1 as f32,
+                ];
+            }
         }
-        let u = ShadowUniform::of(plan, settings);
         self.uniform.sync(device, queue, bytemuck::bytes_of(&u))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use radiant_scene::{PointLight, SpotLight};
+
+    fn camera() -> View {
+        let view_proj = directx::perspective(1.0, 1.0, 0.1, 100.0)
+            * look_to_mat4(Vec3::new(0.0, 2.0, 10.0), Vec3::NEG_Z, Vec3::Y);
+        View::of_light(view_proj, Vec3::new(0.0, 2.0, 10.0), Vec3::Z, false, 256)
+    }
+
+    fn lights(lights: Vec<WorldLight>, shadows: Vec<bool>) -> LightSet {
+        LightSet {
+            ambient: Vec3::ZERO,
+            lights,
+            shadows,
+        }
+    }
+
+    fn point(at: Vec3, intensity: f32) -> WorldLight {
+        WorldLight::Point {
+            position: at,
+            light: PointLight::new(intensity),
+        }
+    }
+
+    fn ball(x: f32, y: f32, z: f32) -> Sphere {
+        Sphere {
+            center: Vec3::new(x, y, z),
+            radius: 0.5,
+        }
+    }
+
+    /// A point light over one small receiver renders only the cube face that looks at it,
+    /// and a light marked `NoShadows` gets nothing.
+    #[test]
+    fn a_cube_renders_only_the_faces_that_see_a_receiver() {
+        let set = lights(
+            vec![
+                point(Vec3::new(0.0, 5.0, 0.0), 10.0),
+                point(Vec3::new(3.0, 5.0, 0.0), 10.0),
+            ],
+            vec![true, false],
+        );
+        let receivers = [ball(0.0, 0.0, 0.0)];
+        let settings = ShadowSettings {
+            enabled: true,
+            ..ShadowSettings::default()
+        };
+        let plan = plan(&set, &receivers, &receivers, &camera(), &settings, 8192);
+        assert_eq!(plan.slots.len(), 1);
+        assert_eq!(plan.slots[0].light, 0);
+        assert!(plan.slots[0].cube);
+        assert_eq!(plan.layers.len(), 6);
+        let rendered: Vec<bool> = plan.layers.iter().map(|l| l.render).collect();
+        // Only the −y face (index 3) sees the ball below the light.
+        assert_eq!(rendered, [false, false, false, true, false, false]);
+        assert_eq!((plan.stats.maps_rendered, plan.stats.maps_skipped), (1, 5));
+    }
+
+    /// With more shadowed lights than the budget, the ones that bring the receivers the most
+    /// light get maps; the rest are counted. A light that reaches no receiver (a spot aimed
+    /// away) is counted apart. Nothing at all is planned without casters.
+    #[test]
+    fn the_brightest_lights_get_the_maps() {
+        let mut away = SpotLight::new(100.0, 0.3, 1.0);
+        away.direction = Vec3::Y;
+        let set = lights(
+            vec![
+                point(Vec3::new(0.0, 5.0, 0.0), 1.0),
+                WorldLight::Directional {
+                    direction: Vec3::NEG_Y,
+                    irradiance: Vec3::splat(3.0),
+                },
+                point(Vec3::new(0.0, 3.0, 0.0), 50.0),
+                WorldLight::Spot {
+                    position: Vec3::new(0.0, 5.0, 0.0),
+                    axis: Vec3::Y,
+                    light: away,
+                },
+            ],
+            vec![true; 4],
+        );
+        let receivers = [ball(0.0, 0.0, 0.0)];
+        let settings = ShadowSettings {
+            enabled: true,
+            max_lights: 2,
+            ..ShadowSettings::default()
+        };
+        let p = plan(&set, &receivers, &receivers, &camera(), &settings, 8192);
+        let mapped: Vec<u32> = p.slots.iter().map(|s| s.light).collect();
+        assert_eq!(mapped, [2, 1], "the 50 W/sr light, then the sun");
+        assert_eq!(p.stats.lights_over_budget, 1);
+        assert_eq!(p.stats.lights_unreached, 1);
+        // Seven layers (a cube and one map) in a 3 × 3 grid of full-size tiles.
+        assert_eq!(p.layers.len(), 7);
+        assert_eq!((p.grid, p.tile), ((3, 3), 2048));
+        let none = plan(&set, &receivers, &[], &camera(), &settings, 8192);
+        assert!(none.slots.is_empty() && none.layers.is_empty());
+    }
+
+    /// Many tiles shrink to fit the device's largest texture.
+    #[test]
+    fn the_atlas_fits_the_device() {
+        assert_eq!(atlas_grid(1, 2048, 8192), (1, 1, 2048));
+        assert_eq!(atlas_grid(6, 2048, 8192), (3, 2, 2048));
+        assert_eq!(atlas_grid(24, 2048, 8192), (5, 5, 1638));
     }
 }

@@ -302,17 +302,15 @@ impl fmt::Display for FrameStats {
             )?;
         }
         let sh = &self.shadows;
-        if sh.lights_mapped + sh.lights_over_budget + sh.lights_unreached + sh.lights_needing_cubes
-            > 0
-        {
+        if sh.lights_mapped + sh.lights_over_budget + sh.lights_unreached > 0 {
             writeln!(
                 f,
-                "  shadows: {} lights mapped ({} maps rendered, {} caster draws); unshadowed: {} over the budget, {} needing a cube, {} reaching no visible receiver",
+                "  shadows: {} lights mapped ({} maps rendered, {} skipped, {} caster draws); unshadowed: {} over the budget, {} reaching no visible receiver",
                 sh.lights_mapped,
                 sh.maps_rendered,
+                sh.maps_skipped,
                 sh.caster_draws,
                 sh.lights_over_budget,
-                sh.lights_needing_cubes,
                 sh.lights_unreached
             )?;
         }

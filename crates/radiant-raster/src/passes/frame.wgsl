@@ -41,12 +41,12 @@ struct Frame {
 @group(0) @binding(2) var<storage, read> materials: array<RdMaterial>;
 
 // Shadow maps (`shadow.rs`, `ShadowUniform`): up to SHADOW_SLOTS shadowed lights, each with
-// one layer of the depth-texture array (a spot light's perspective map, a directional
-// light's orthographic one) or six (a cube: +x, -x, +y, -y, +z, -z from the light).
+// one layer, a square tile of the depth atlas (a spot light's perspective map, a directional
+// light's orthographic one), or six (a cube: +x, -x, +y, -y, +z, -z from the light).
 const SHADOW_SLOTS: u32 = 4u;
 const SHADOW_LAYERS: u32 = 24u;
 struct ShadowUniform {
-    // x: slots in use; y: the maps' resolution, texels; z: the PCF kernel's radius, texels.
+    // x: slots in use; y: a tile's size, texels; z: the PCF kernel's radius, texels.
     count: vec4<u32>,
     // x: the normal offset, in texels at the receiver, at grazing light.
     params: vec4<f32>,
@@ -58,9 +58,11 @@ struct ShadowUniform {
     // Per layer, x: a texel's world size (orthographic), or its size per unit of depth
     // (perspective); y: 1 if perspective.
     texel: array<vec4<f32>, 24>,
+    // Per layer: its tile in the atlas's UV, origin (xy) and size (zw).
+    tiles: array<vec4<f32>, 24>,
 }
 @group(0) @binding(4) var<uniform> shadows: ShadowUniform;
-@group(0) @binding(5) var shadow_maps: texture_depth_2d_array;
+@group(0) @binding(5) var shadow_maps: texture_depth_2d;
 @group(0) @binding(6) var shadow_sampler: sampler_comparison;
 
 // The slot of light `light`, or SHADOW_SLOTS if it has no map.
@@ -116,13 +118,15 @@ fn slot_visibility(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     }
     let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
     let step = 1.0 / f32(max(shadows.count.y, 1u));
+    let tile = shadows.tiles[layer];
     let r = i32(shadows.count.z);
     var sum = 0.0;
     var taps = 0.0;
     for (var dy = -r; dy <= r; dy++) {
         for (var dx = -r; dx <= r; dx++) {
-            let o = vec2<f32>(f32(dx), f32(dy)) * step;
-            sum += textureSampleCompareLevel(shadow_maps, shadow_sampler, uv + o, i32(layer), ndc.z);
+            // Kept half a texel inside the tile, so no tap reads a neighbouring map.
+            let t = clamp(uv + vec2<f32>(f32(dx), f32(dy)) * step, vec2<f32>(0.5 * step), vec2<f32>(1.0 - 0.5 * step));
+            sum += textureSampleCompareLevel(shadow_maps, shadow_sampler, tile.xy + t * tile.zw, ndc.z);
             taps += 1.0;
         }
     }

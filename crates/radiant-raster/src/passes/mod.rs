@@ -135,7 +135,7 @@ impl Layouts {
                 storage(1, vf),
                 storage(2, vf),
                 storage(3, vf),
-                // The shadow maps (`shadow.rs`): their uniform, the depth array, the
+                // The shadow maps (`shadow.rs`): their uniform, the depth atlas, the
                 // comparison sampler. Looked up per fragment (the vertex stages' light loops name them
                 // but leave the shadowed lights out).
                 wgpu::BindGroupLayoutEntry {
@@ -155,7 +155,7 @@ impl Layouts {
                     visibility: vf,
                     ty: wgpu::BindingType::Texture {
                         sample_type: wgpu::TextureSampleType::Depth,
-                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        view_dimension: wgpu::TextureViewDimension::D2,
                         multisampled: false,
                     },
                     count: None,
