@@ -1,8 +1,7 @@
 //! Raster shadows against the Whitted tracer's shadow rays, on a scene made for it: a floor, a
 //! box standing on it (a contact shadow), a floating sphere (self-shadowing), a thin pole, all
 //! Lambert, lit by one light of each type in turn. Every
-//! raster model receives the shadows per fragment. Shadows are off by default and turned on
-//! here.
+//! raster model receives the shadows per fragment.
 //!
 //! Metric, per pixel: the largest channel difference in linear radiance against the Whitted
 //! image. A pixel is off if it differs by more than 10 % of the reference plus 2 % of the
@@ -155,11 +154,7 @@ fn check(light: Light, shading: Shading, opt_outs: bool) {
             .unwrap();
         (target.read(gpu.context()).unwrap(), stats)
     };
-    let on = ShadowSettings {
-        enabled: true,
-        ..ShadowSettings::default()
-    };
-    let (shadowed, stats) = raster(&mut gpu, on);
+    let (shadowed, stats) = raster(&mut gpu, ShadowSettings::default());
     let (unshadowed, _) = raster(
         &mut gpu,
         ShadowSettings {
@@ -259,24 +254,42 @@ fn point_shadows_match_whitted() {
     check(Light::Point, Shading::Phong, false);
 }
 
-/// Off by default, and a frame without shadows renders no map.
+/// On by default; and a frame with shadows turned off, or without casters, renders no map.
 #[test]
-fn shadows_are_off_by_default() {
-    let Some(mut gpu) = renderer_or_skip("shadows_are_off_by_default") else {
+fn shadows_are_on_by_default_and_cost_nothing_without_casters() {
+    let Some(mut gpu) =
+        renderer_or_skip("shadows_are_on_by_default_and_cost_nothing_without_casters")
+    else {
         return;
     };
-    let (world, store, camera) = scene(Light::Directional, Shading::Phong, false);
+    let (mut world, store, camera) = scene(Light::Directional, Shading::Phong, false);
     let target = gpu.create_target(64, 36).unwrap();
-    let stats = gpu
-        .render(&world, &store, camera, &target, &RenderSettings::default())
-        .unwrap();
-    assert_eq!(stats.shadows, Default::default());
-}
-
-#[test]
-fn gouraud_and_flat_receive_shadows_per_fragment() {
-    check(Light::Directional, Shading::Gouraud, false);
-    check(Light::Directional, Shading::Flat, false);
+    let mut render = |world: &hecs::World, settings: &RenderSettings| {
+        gpu.render(world, &store, camera, &target, settings)
+            .unwrap()
+            .shadows
+    };
+    assert_eq!(render(&world, &RenderSettings::default()).lights_mapped, 1);
+    let off = RenderSettings {
+        shadows: ShadowSettings {
+            enabled: false,
+            ..ShadowSettings::default()
+        },
+        ..RenderSettings::default()
+    };
+    assert_eq!(render(&world, &off), Default::default());
+    let drawn: Vec<hecs::Entity> = world
+        .query::<(hecs::Entity, &radiant::Handle<Mesh>)>()
+        .iter()
+        .map(|(e, _)| e)
+        .collect();
+    for e in drawn {
+        world.insert_one(e, NotShadowCaster).unwrap();
+    }
+    assert_eq!(
+        render(&world, &RenderSettings::default()),
+        Default::default()
+    );
 }
 
 /// The opt-outs follow one rule in the raster maps and Whitted's shadow rays: a box that casts

@@ -220,6 +220,9 @@ struct RenderArgs {
     /// Draw the raster passes with 4x multisampling (smoother silhouettes).
     #[arg(long)]
     msaa: bool,
+    /// Draw the raster passes without shadow maps (the tracers still cast shadow rays).
+    #[arg(long)]
+    no_shadows: bool,
     #[command(flatten)]
     load: LoadArgs,
 }
@@ -242,6 +245,7 @@ impl RenderArgs {
             max_depth: self.max_depth,
             seed: self.seed,
             msaa: self.msaa,
+            shadows: !self.no_shadows,
         }
     }
 }

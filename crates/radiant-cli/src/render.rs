@@ -44,6 +44,8 @@ pub struct Options {
     pub max_depth: u32,
     pub seed: u64,
     pub msaa: bool,
+    /// Shadow maps in the raster passes.
+    pub shadows: bool,
 }
 
 /// A label for the scene in messages.
@@ -138,6 +140,10 @@ pub fn render_once(
         },
         background: loaded.background,
         msaa: opts.msaa,
+        shadows: radiant::ShadowSettings {
+            enabled: opts.shadows,
+            ..Default::default()
+        },
     };
     let bar = path.then(|| {
         let bar = indicatif::ProgressBar::new(settings.trace.spp as u64);

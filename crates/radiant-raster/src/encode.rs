@@ -143,6 +143,7 @@ impl Encoder<'_> {
                 };
                 let key = CasterKey {
                     cut_out: d.cut_out,
+                    blended: d.blended,
                     slope_bias_bits: bias.to_bits(),
                 };
                 pass.set_pipeline(self.casters.get(&self.ctx.device, self.layouts, key));

@@ -187,6 +187,9 @@ pub(crate) struct FrameData {
     /// Where the measured tables lie in the shading tables buffer.
     pub tables: TableLayout,
     pub items: Vec<DrawItem>,
+    /// Entities the rasteriser does not draw (ray-traced ones left to the tracer) that cast
+    /// shadows into the maps; their `model` means nothing.
+    pub shadow_only: Vec<DrawItem>,
     /// Each model that some entity asked for, with the entities hidden.
     pub hidden: Hidden,
     /// Ray-traced entities drawn with a raster stand-in: `(requested, drawn with) → entities`.
@@ -212,6 +215,7 @@ pub(crate) fn extract(
         material_words,
         tables,
         items: Vec::new(),
+        shadow_only: Vec::new(),
         hidden: Hidden::new(),
         substituted: BTreeMap::new(),
         problems: Problems::default(),
@@ -227,14 +231,22 @@ pub(crate) fn extract(
         )>()
         .iter()
     {
-        let Some(model) = frame.raster_model(Shading::in_frame(shading, settings.force), settings)
-        else {
-            continue;
-        };
-        let hidden = frame.hidden.entry(model).or_default();
+        // An entity the rasteriser leaves out (ray-traced, for a caller that traces it) is
+        // not drawn but still casts shadows into the maps.
+        let (model, shadow_only) =
+            match frame.raster_model(Shading::in_frame(shading, settings.force), settings) {
+                Some(m) => (m, false),
+                None if no_cast.is_none() => (RasterModel::Phong, true),
+                None => continue,
+            };
         if visible.is_some_and(|v| !v.0) {
-            *hidden += 1;
+            if !shadow_only {
+                *frame.hidden.entry(model).or_default() += 1;
+            }
             continue;
+        }
+        if !shadow_only {
+            frame.hidden.entry(model).or_default();
         }
         if !assets.meshes().contains(*mesh) {
             frame.problems.add(Problem::MissingMesh(*mesh));
@@ -258,7 +270,12 @@ pub(crate) fn extract(
         }
         let brdf = PipelineBrdf::of(m, settings.force_lobe);
         let maps = MapsKey::of(m).filter(|k| k.textures().all(|h| assets.textures().contains(h)));
-        frame.items.push(DrawItem {
+        let list = if shadow_only {
+            &mut frame.shadow_only
+        } else {
+            &mut frame.items
+        };
+        list.push(DrawItem {
             mesh: *mesh,
             model,
             brdf: model.pipeline_brdf(brdf),

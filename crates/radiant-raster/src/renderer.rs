@@ -264,7 +264,22 @@ impl Renderer {
         shadow_settings.resolution = shadow_settings
             .resolution
             .clamp(1, self.ctx.device.limits().max_texture_dimension_2d);
-        let (receivers, casters) = shadow::bounds(&frame.items, &self.meshes, &frame.views[0]);
+        if !frame.shadow_only.is_empty() {
+            self.meshes.prepare(
+                gpu,
+                &self.layouts,
+                assets,
+                &frame.shadow_only,
+                &mut uploads,
+                &mut frame.problems,
+            );
+        }
+        let (receivers, casters) = shadow::bounds(
+            &frame.items,
+            &frame.shadow_only,
+            &self.meshes,
+            &frame.views[0],
+        );
         let mut plan = shadow::plan(
             &frame.lights.set,
             &receivers,
@@ -290,7 +305,11 @@ impl Renderer {
             gpu,
             &self.layouts.maps,
             assets,
-            frame.items.iter().filter_map(|i| i.maps),
+            frame
+                .items
+                .iter()
+                .chain(&frame.shadow_only)
+                .filter_map(|i| i.maps),
             &mut uploads,
         );
 
@@ -312,7 +331,8 @@ impl Renderer {
             .filter(|(_, l)| l.render)
             .map(|(i, _)| {
                 let view = &frame.views[first_layer_view + i];
-                let draws = shadow::queue_casters(view, &frame.items, &self.meshes, &mut instances);
+                let items = frame.items.iter().chain(&frame.shadow_only);
+                let draws = shadow::queue_casters(view, items, &self.meshes, &mut instances);
                 (i, draws)
             })
             .collect();

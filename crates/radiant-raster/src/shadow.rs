@@ -57,7 +57,7 @@ pub struct ShadowSettings {
 impl Default for ShadowSettings {
     fn default() -> Self {
         Self {
-            enabled: false,
+            enabled: true,
             resolution: 2048,
             max_lights: MAX_SHADOWED_LIGHTS as u32,
             pcf_radius: 1,
@@ -132,15 +132,20 @@ pub(crate) struct ShadowPlan {
     pub stats: ShadowStats,
 }
 
-/// The world-space spheres of the items that receive shadows and that the camera sees, and of
-/// the items that cast them.
+/// The world-space spheres of the drawn items that receive shadows and that the camera sees,
+/// and of the items, drawn or `shadow_only`, that cast them.
 pub(crate) fn bounds(
     items: &[DrawItem],
+    shadow_only: &[DrawItem],
     meshes: &MeshCache,
     camera: &View,
 ) -> (Vec<Sphere>, Vec<Sphere>) {
     let (mut receivers, mut casters) = (Vec::new(), Vec::new());
-    for item in items {
+    for (item, drawn) in items
+        .iter()
+        .map(|i| (i, true))
+        .chain(shadow_only.iter().map(|i| (i, false)))
+    {
         let Some(gpu) = meshes.ready(item.mesh) else {
             continue;
         };
@@ -153,7 +158,8 @@ pub(crate) fn bounds(
         if item.casts {
             casters.push(s);
         }
-        if item.receives
+        if drawn
+            && item.receives
             && item.model != crate::passes::RasterModel::Unlit
             && camera.frustum.intersects_sphere(s.center, s.radius)
         {
@@ -503,23 +509,26 @@ fn cube_layers(
 /// One instanced caster draw: every instance of one mesh (and, for cut-outs, one set of maps).
 pub(crate) struct CasterDraw {
     pub mesh: Handle<Mesh>,
+    /// Alpha-tested: a cut-out, or `blended`.
     pub cut_out: bool,
+    /// Blended: cast where the coverage is at least one half.
+    pub blended: bool,
     pub maps: Option<MapsKey>,
     pub instances: Range<u32>,
 }
 
 /// The casters `layer` sees, grouped into instanced draws, their instances appended to
 /// `instances`.
-pub(crate) fn queue_casters(
+pub(crate) fn queue_casters<'i>(
     layer: &View,
-    items: &[DrawItem],
+    items: impl IntoIterator<Item = &'i DrawItem>,
     meshes: &MeshCache,
     instances: &mut Vec<InstanceData>,
 ) -> Vec<CasterDraw> {
     use std::collections::BTreeMap;
-    let mut groups: BTreeMap<(Handle<Mesh>, bool, Option<MapsKey>), Vec<InstanceData>> =
-        BTreeMap::new();
-    for item in items.iter().filter(|i| i.casts) {
+    type Key = (Handle<Mesh>, bool, bool, Option<MapsKey>);
+    let mut groups: BTreeMap<Key, Vec<InstanceData>> = BTreeMap::new();
+    for item in items.into_iter().filter(|i| i.casts) {
         let Some(gpu) = meshes.ready(item.mesh) else {
             continue;
         };
@@ -530,22 +539,25 @@ pub(crate) fn queue_casters(
         if !layer.frustum.intersects_sphere(s.center, s.radius) {
             continue;
         }
-        // Blended surfaces cast as opaque ones (the tracers pass light through by 1 − α).
-        let cut_out = item.coverage == Coverage::CutOut;
+        // Blended surfaces cast where their coverage is at least one half (the tracers pass
+        // light through by 1 − α).
+        let blended = item.coverage == Coverage::Blended;
+        let cut_out = blended || item.coverage == Coverage::CutOut;
         let maps = if cut_out { item.maps } else { None };
         groups
-            .entry((item.mesh, cut_out, maps))
+            .entry((item.mesh, cut_out, blended, maps))
             .or_default()
             .push(InstanceData::new(&item.transform, item.material));
     }
     groups
         .into_iter()
-        .map(|((mesh, cut_out, maps), group)| {
+        .map(|((mesh, cut_out, blended, maps), group)| {
             let first = instances.len() as u32;
             instances.extend(group);
             CasterDraw {
                 mesh,
                 cut_out,
+                blended,
                 maps,
                 instances: first..instances.len() as u32,
             }

@@ -279,7 +279,17 @@ fn gouraud_interpolates_cpu_vertex_colours() {
     s.world
         .spawn((Transform::IDENTITY, mesh, mat, Shading::Gouraud));
     add_sphere_lights(&mut s);
-    let (img, _) = s.render(&mut r, &RenderSettings::default());
+    // The textbook's Gouraud: with shadow maps, the shadowed lights' parts are scaled per
+    // fragment (the sphere's own shadow cuts the interpolation at the terminator; see
+    // tests/shadows.rs), so this compares the pass without them.
+    let no_shadows = RenderSettings {
+        shadows: radiant_raster::ShadowSettings {
+            enabled: false,
+            ..Default::default()
+        },
+        ..RenderSettings::default()
+    };
+    let (img, _) = s.render(&mut r, &no_shadows);
     let lights = collect_lights(&s.world);
     let eye = s.camera().1.translation();
     let vertex_colour: Vec<Vec3> = mesh_data

@@ -101,20 +101,18 @@ fn skips_what_the_scene_does_not_need() {
         second.uploads
     );
 
-    // One entity moves: only instance data goes up.
+    // One entity moves: instance data goes up, and the views of the shadow maps it re-fits
+    // (each map is fitted to the receivers and casters); no material, light or mesh.
     s.world.get::<&mut Transform>(seen).unwrap().translation.x = 0.25;
     propagate_transforms(&mut s.world);
     let (_, moved) = s.render(&mut r, &RenderSettings::default());
     assert_eq!(moved.uploads.mesh_bytes, 0);
     assert!(
-        moved.uploads.instance_bytes > 0 && moved.uploads.instance_bytes <= 256,
+        moved.uploads.instance_bytes > 0 && moved.uploads.instance_bytes <= 512,
         "{:?}",
         moved.uploads
     );
-    assert_eq!(
-        moved.uploads.material_bytes + moved.uploads.light_bytes + moved.uploads.frame_bytes,
-        0
-    );
+    assert_eq!(moved.uploads.material_bytes + moved.uploads.light_bytes, 0);
 
     // A material edit uploads material bytes only; a mesh edit re-uploads that mesh.
     s.store.materials.get_mut(red).unwrap().kd = Vec3::splat(0.5);
@@ -734,8 +732,13 @@ fn flat_face_colours_are_the_same_in_either_stage() {
     let render = |s: &mut Setup, r: &mut radiant_raster::Renderer, flat_stage| {
         s.render(
             r,
+            // Without shadow maps: with them every flat draw is per pixel.
             &RenderSettings {
                 flat_stage,
+                shadows: radiant_raster::ShadowSettings {
+                    enabled: false,
+                    ..Default::default()
+                },
                 ..RenderSettings::default()
             },
         )

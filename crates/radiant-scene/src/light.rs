@@ -178,7 +178,7 @@ pub struct LightSet {
     /// Point, spot and directional lights.
     pub lights: Vec<WorldLight>,
     /// For each of `lights`, in order: whether it casts shadows (its entity has no
-    /// [`NoShadows`](crate::NoShadows)).
+    /// [`NoShadows`]).
     pub shadows: Vec<bool>,
 }
 

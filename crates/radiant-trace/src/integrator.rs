@@ -85,14 +85,21 @@ fn facing(it: &Interaction) -> (Vec3, Vec3) {
 
 /// The radiance a raster pass would give this hit: the entity's own model, evaluated at the hit
 /// as the GPU evaluates it per fragment (or per face or vertex), seen from the ray's origin,
-/// without shadows. This is how non-ray-traced entities look in reflections and with
-/// `--backend cpu`, so both agree with the raster image.
-pub fn raster_equivalent(scene: &TraceScene, inst: &Instance, it: &Interaction, eye: Vec3) -> Vec3 {
+/// with each shadow-casting light scaled by a shadow ray from the hit itself, as the raster
+/// passes scale it by their shadow maps per fragment. This is how non-ray-traced entities look
+/// in reflections and with `--backend cpu`, so both agree with the raster image.
+pub fn raster_equivalent(
+    scene: &TraceScene,
+    inst: &Instance,
+    it: &Interaction,
+    eye: Vec3,
+    counts: &mut RayCounts,
+) -> Vec3 {
     // The material with its maps read at the hit (the GPU reads the metallic-roughness map at
     // the vertex in Gouraud and at the centroid in flat shading; at the hit is what those
     // converge to on fine meshes).
     let m = &inst.material_at(it);
-    let lights = &scene.lights;
+    let lights = &lights_through_shadows(scene, inst, it, counts);
     let flip = if it.front { 1.0 } else { -1.0 };
     // The base colour is multiplied in per pixel in every lit pass, as the GPU does it: the
     // flat and Gouraud passes interpolate the two parts of the lighting (what the base colour
@@ -130,6 +137,47 @@ pub fn raster_equivalent(scene: &TraceScene, inst: &Instance, it: &Interaction, 
         }
     };
     sanitize(split.at(base))
+}
+
+/// The scene's lights as they reach hit `it` of `inst`: each shadow-casting light scaled by
+/// the visibility of its shadow ray from the hit (the lighting is linear in each light's
+/// strength, so this is shading with the shadow applied per light). Unchanged for an instance
+/// that receives no shadows, or an unlit one.
+fn lights_through_shadows(
+    scene: &TraceScene,
+    inst: &Instance,
+    it: &Interaction,
+    counts: &mut RayCounts,
+) -> radiant_scene::LightSet {
+    let mut lights = scene.lights.clone();
+    if !inst.receives_shadows || inst.shading == Shading::Unlit {
+        return lights;
+    }
+    for (i, light) in lights.lights.iter_mut().enumerate() {
+        if !scene.lights.casts_shadows(i) {
+            continue;
+        }
+        let Some(inc) = incident(light, it.p.p) else {
+            continue;
+        };
+        let n = if it.ng.dot(inc.direction) >= 0.0 {
+            it.ng
+        } else {
+            -it.ng
+        };
+        let v = visibility(scene, &it.p, n, light, inc.direction, counts);
+        scale_light(light, v);
+    }
+    lights
+}
+
+/// Scales `light`'s strength (intensity or irradiance) by `f`.
+fn scale_light(light: &mut WorldLight, f: f32) {
+    match light {
+        WorldLight::Point { light, .. } => light.intensity *= f,
+        WorldLight::Spot { light, .. } => light.intensity *= f,
+        WorldLight::Directional { irradiance, .. } => *irradiance *= f,
+    }
 }
 
 /// Barycentric weights of the hit point in its triangle (recovered from the world corners).
@@ -332,7 +380,7 @@ impl Whitted<'_> {
         let scene = self.scene;
         let it = *it;
         if inst.shading != Shading::RayTraced {
-            return raster_equivalent(scene, inst, &it, ray.o);
+            return raster_equivalent(scene, inst, &it, ray.o, counts);
         }
         let m = &inst.material_at(&it);
         let wo = -ray.d.normalize();

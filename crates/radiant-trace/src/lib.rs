@@ -63,8 +63,8 @@ pub use integrator::{PathTracer, RayCounts, TraceSettings, Whitted, raster_equiv
 pub use ray::RayCone;
 pub use render::{Region, View, render_path, render_whitted};
 pub use scene::{
-    BuildStats, Emitter, Geometry, Hit, Instance, Interaction, MapSlot, MeshGeometry, SceneCache,
-    TraceScene, TracedTexture,
+    BuildStats, Emitter, Geometry, Hit, Instance, Interaction, MAX_CUT_OUTS, MapSlot, MeshGeometry,
+    SceneCache, TraceScene, TracedTexture,
 };
 pub use sphere::{AnalyticSphere, intersect_sphere};
 

@@ -53,6 +53,9 @@ pub struct FrameSettings {
     pub background: Option<Vec3>,
     /// 4× MSAA for the raster passes (ray-traced pixels are traced once, at the centre).
     pub msaa: bool,
+    /// The raster passes' shadow maps (on by default). The tracers cast shadow rays whatever
+    /// this says, as `--backend cpu` does for the raster models.
+    pub shadows: radiant_raster::ShadowSettings,
 }
 
 /// What the ray-traced part of a frame did.
@@ -388,6 +391,7 @@ fn raster_settings(settings: &FrameSettings) -> RenderSettings {
         ray_traced_stand_in: None,
         background: settings.background,
         msaa: settings.msaa,
+        shadows: settings.shadows,
         ..RenderSettings::default()
     }
 }

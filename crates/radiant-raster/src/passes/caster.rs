@@ -1,7 +1,7 @@
 //! The shadow casters' pipelines: depth only, into one layer of the shadow-map array, with
 //! the slope-scaled depth bias of [`ShadowSettings`](crate::shadow::ShadowSettings). Both
 //! faces are drawn (the tracers see both sides of every surface too); cut-outs discard where
-//! their alpha is below the cutoff.
+//! their alpha is below the cutoff, blended surfaces where it is below one half.
 
 use std::collections::HashMap;
 
@@ -19,6 +19,8 @@ pub(crate) const SOURCE: &str = include_str!("caster.wgsl");
 pub(crate) struct CasterKey {
     /// Discard below the material's alpha cutoff (a fragment stage), or depth only.
     pub cut_out: bool,
+    /// A blended material: discard where its coverage is below one half.
+    pub blended: bool,
     /// The slope-scaled depth bias, as its bits (a key must be hashable).
     pub slope_bias_bits: u32,
 }
@@ -55,10 +57,10 @@ pub(crate) fn shader_source() -> String {
 }
 
 fn create(device: &wgpu::Device, layouts: &Layouts, key: CasterKey) -> wgpu::RenderPipeline {
-    let label = if key.cut_out {
-        "radiant shadow caster cut-out"
-    } else {
-        "radiant shadow caster"
+    let label = match (key.cut_out, key.blended) {
+        (_, true) => "radiant shadow caster blended",
+        (true, false) => "radiant shadow caster cut-out",
+        (false, false) => "radiant shadow caster",
     };
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
@@ -89,7 +91,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: CasterKey) -> wgpu::Ren
             attributes: &surface_attributes,
         }),
     ];
-    let constants = [("ALPHA_MASK", key.cut_out as u32 as f64)];
+    let constants = [("BLENDED_CASTER", key.blended as u32 as f64)];
     let compilation_options = wgpu::PipelineCompilationOptions {
         constants: &constants,
         ..Default::default()

@@ -1,6 +1,9 @@
 // Shadow casters: depth only, from a light's view (the view uniform's view_proj is the
 // layer's). Cut-out materials discard where their alpha is below the cutoff, as in the lit
-// passes, so a mask casts the shadow of what it shows.
+// passes, so a mask casts the shadow of what it shows. Blended materials (BLENDED_CASTER)
+// cast where their coverage is at least one half: a map holds no partial shadow.
+
+override BLENDED_CASTER: bool = false;
 
 struct CasterOut {
     @builtin(position) clip: vec4<f32>,
@@ -22,5 +25,11 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> CasterOut {
 
 @fragment
 fn fs(in: CasterOut) {
-    _ = coverage(materials[in.material], in.uv, in.alpha);
+    let m = materials[in.material];
+    let t = transformed(maps.base_r0, maps.base_r1, in.uv);
+    let a = m.base_alpha * textureSample(base_color_texture, base_color_sampler, t).a * in.alpha;
+    let cutoff = select(m.alpha_cutoff, 0.5, BLENDED_CASTER);
+    if (a < cutoff) {
+        discard;
+    }
 }
