@@ -23,16 +23,21 @@
 //!    uploaded once per asset generation; views, lights and materials are written only in the
 //!    256-byte blocks that changed. The bytes are `#[repr(C)]` structs (`layout.rs`) checked
 //!    against the WGSL with naga.
-//! 3. **Queue** (`queue.rs`), per view: draw items are culled on their bounding spheres and
+//! 3. **Shadows** (`shadow.rs`): the lights that reach a visible receiver get shadow maps
+//!    (up to four, the brightest first), each map one more view of the frame, a tile of one
+//!    depth atlas; see `ShadowSettings` and `ShadowStats`.
+//! 4. **Queue** (`queue.rs`), per view: draw items are culled on their bounding spheres and
 //!    grouped by pipeline key (model, BRDF family and lobe, winding), mesh and texture maps;
 //!    each group is one instanced draw. Then the instances every view queued are written, again only where they changed.
-//! 4. **Encode** (`encode.rs`), per view: one render pass per model present, in a fixed
+//! 5. **Encode** (`encode.rs`): one depth-only pass draws every shadow map's casters into its
+//!    tile; then, per view, one render pass per model present, in a fixed
 //!    order, sharing depth. A model with no entity in view is not encoded. The whole frame is
 //!    one submission and the CPU does not wait: timestamps are resolved into one of a few
 //!    readback slots and read by a later frame (`timer.rs`), or by [`Renderer::finish`].
 //!
 //! All passes share radiant-shading's WGSL; each model's own shader is beside its module in
-//! `passes/`. Bind group 0 holds the view, lights, materials and the ambient table; group 1
+//! `passes/`. Bind group 0 holds the view, lights, materials, the shading tables and the
+//! shadow maps (uniform, atlas, comparison sampler); group 1
 //! a draw's base-colour and metallic-roughness maps; group 2 the flat pass's mesh storage.
 //!
 //! ## Example

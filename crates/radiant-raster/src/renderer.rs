@@ -83,8 +83,9 @@ pub const RAY_TRACED_STAND_IN_REASON: &str =
 
 /// Renders a world's entities with the GPU raster passes, each with its own shading model.
 ///
-/// A frame runs four stages (see the crate guide): *extract* the world into plain frame data,
-/// *prepare* it on the GPU, *queue* each view's draws, and *encode* them into one submission.
+/// A frame runs five stages (see the crate guide): *extract* the world into plain frame data,
+/// *prepare* it on the GPU, plan its *shadow* maps, *queue* each view's draws, and *encode*
+/// them into one submission.
 /// It keeps GPU copies of meshes (uploaded once per asset generation), materials, lights and
 /// instance transforms (written only where they changed), and pipelines (created the first time
 /// a key is drawn). The CPU never waits for the GPU: pass times are read back by a later frame
