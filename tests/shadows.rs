@@ -300,3 +300,77 @@ fn opt_outs_agree_between_raster_and_whitted() {
     check(Light::Directional, Shading::Phong, true);
     check(Light::Spot, Shading::Phong, true);
 }
+
+/// Maps are kept between frames: a second frame with nothing moved renders none, a camera
+/// move renders none for a point light (its cube does not depend on the camera), and a moved
+/// caster re-renders only the faces it was or is in. Every frame's image is the same as a
+/// fresh renderer's, so a reused map is never stale.
+#[test]
+fn unchanged_maps_are_reused_and_match_a_fresh_render() {
+    let name = "unchanged_maps_are_reused_and_match_a_fresh_render";
+    let Some(mut gpu) = renderer_or_skip(name) else {
+        return;
+    };
+    let Some(mut fresh) = renderer_or_skip(name) else {
+        return;
+    };
+    let (mut world, store, camera) = scene(Light::Point, Shading::Phong, false);
+    let size = (96u32, 54u32);
+    let target = gpu.create_target(size.0, size.1).unwrap();
+    let fresh_target = fresh.create_target(size.0, size.1).unwrap();
+    let settings = RenderSettings::default();
+    let mut frame = |world: &hecs::World, fresh_too: bool| {
+        let stats = gpu
+            .render(world, &store, camera, &target, &settings)
+            .unwrap();
+        let image = target.read(gpu.context()).unwrap();
+        if fresh_too {
+            // Another scene's single map in between retiles the atlas, so the second renderer
+            // draws every map of this frame afresh (a new renderer would also have to build
+            // its pipelines again).
+            let (other, other_store, other_camera) = scene(Light::Spot, Shading::Phong, false);
+            fresh
+                .render(&other, &other_store, other_camera, &fresh_target, &settings)
+                .unwrap();
+            let fresh_stats = fresh
+                .render(world, &store, camera, &fresh_target, &settings)
+                .unwrap();
+            assert_eq!(fresh_stats.shadows.maps_reused, 0);
+            let expected = fresh_target.read(fresh.context()).unwrap();
+            assert!(
+                image.as_raw() == expected.as_raw(),
+                "a frame with reused maps differs from a fresh render"
+            );
+        }
+        stats.shadows
+    };
+    let first = frame(&world, false);
+    assert!(first.maps_rendered > 0, "{first:?}");
+    assert_eq!(first.maps_reused, 0, "{first:?}");
+    let again = frame(&world, true);
+    assert_eq!(again.maps_rendered, 0, "nothing moved: {again:?}");
+    assert_eq!(again.maps_reused, first.maps_rendered, "{again:?}");
+
+    let nudge = |world: &mut hecs::World, e: hecs::Entity, by: Vec3| {
+        world.get::<&mut Transform>(e).unwrap().translation += by;
+        propagate_transforms(world);
+    };
+    nudge(&mut world, camera, Vec3::new(0.15, 0.0, 0.0));
+    let moved_camera = frame(&world, true);
+    assert_eq!(moved_camera.maps_rendered, 0, "{moved_camera:?}");
+
+    let sphere = world
+        .query::<(hecs::Entity, &radiant::Handle<Mesh>, &Transform)>()
+        .iter()
+        .find(|(_, _, t)| (t.translation - Vec3::new(1.1, 1.3, -0.2)).length() < 1e-4)
+        .map(|(e, _, _)| e)
+        .unwrap();
+    nudge(&mut world, sphere, Vec3::new(0.0, 0.1, 0.0));
+    let moved_caster = frame(&world, true);
+    println!("first {first:?}\nmoved caster {moved_caster:?}");
+    assert!(moved_caster.maps_rendered >= 1, "{moved_caster:?}");
+    assert!(
+        moved_caster.maps_reused >= 1,
+        "only the faces the sphere is in re-render: {moved_caster:?}"
+    );
+}

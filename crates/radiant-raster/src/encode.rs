@@ -103,9 +103,10 @@ impl Encoder<'_> {
 }
 
 impl Encoder<'_> {
-    /// Records one depth-only pass over the shadow atlas: cleared to the far plane, then each
-    /// layer of `passes` in its own tile (viewport and scissor), its casters drawn with the
-    /// slope-scaled depth `bias`. Nothing is recorded without layers. Returns the caster draws.
+    /// Records one depth-only pass over the shadow atlas: each layer of `passes` in its own
+    /// tile (viewport and scissor), the tile cleared to the far plane and its casters drawn
+    /// with the slope-scaled depth `bias`. The other tiles keep what they hold (maps reused
+    /// from earlier frames). Nothing is recorded without layers. Returns the caster draws.
     pub(crate) fn encode_shadows(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
@@ -121,7 +122,7 @@ impl Encoder<'_> {
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &self.shadows.view,
                 depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
+                    load: wgpu::LoadOp::Load,
                     store: wgpu::StoreOp::Store,
                 }),
                 stencil_ops: None,
@@ -135,6 +136,8 @@ impl Encoder<'_> {
             let (x, y, size) = p.tile;
             pass.set_viewport(x as f32, y as f32, size as f32, size as f32, 0.0, 1.0);
             pass.set_scissor_rect(x, y, size, size);
+            pass.set_pipeline(self.casters.clear_tile(&self.ctx.device));
+            pass.draw(0..3, 0..1);
             let (group, offset) = self.buffers.caster_group(p.view);
             pass.set_bind_group(0, group, &[offset]);
             for d in p.draws {

@@ -17,7 +17,7 @@ use crate::passes::caster::CasterPipelines;
 use crate::passes::{Coverage, Layouts, PipelineBrdf, PipelineKey, Pipelines, RasterModel};
 use crate::prepare::{FrameBuffers, MeshCache};
 use crate::queue::{ViewQueue, queue};
-use crate::shadow::{self, ShadowMaps, ShadowSettings};
+use crate::shadow::{self, CasterInputs, MapCache, ShadowMaps, ShadowSettings};
 use crate::stats::{FrameStats, PassTimes, Substitution, Uploads};
 use crate::target::RenderTarget;
 use crate::timer::GpuTimer;
@@ -100,6 +100,8 @@ pub struct Renderer {
     timer: GpuTimer,
     casters: CasterPipelines,
     shadows: ShadowMaps,
+    /// What each tile of the shadow atlas holds, so unchanged maps are not rendered again.
+    shadow_cache: MapCache,
     /// Frames rendered so far.
     frames: u64,
     presenter: Presenter,
@@ -132,6 +134,7 @@ impl Renderer {
             timer: GpuTimer::new(&ctx),
             casters: CasterPipelines::default(),
             shadows: ShadowMaps::new(device),
+            shadow_cache: MapCache::default(),
             frames: 0,
             presenter: Presenter::new(device),
             overlay: Overlay::new(device),
@@ -226,7 +229,11 @@ impl Renderer {
         let oom_err = pollster::block_on(oom.pop());
         let validation_err = pollster::block_on(validation.pop());
         if let Some(e) = validation_err.or(oom_err) {
+            self.shadow_cache.forget();
             return Err(RenderError::Gpu(e.to_string()));
+        }
+        if result.is_err() {
+            self.shadow_cache.forget();
         }
         let mut stats = result?;
         stats.frame_time = start.elapsed();
@@ -325,18 +332,30 @@ impl Renderer {
             !plan.slots.is_empty(),
             &mut instances,
         );
-        let caster_draws: Vec<(usize, Vec<shadow::CasterDraw>)> = plan
-            .layers
-            .iter()
-            .enumerate()
-            .filter(|(_, l)| l.render)
-            .map(|(i, _)| {
-                let view = &frame.views[first_layer_view + i];
-                let items = frame.items.iter().chain(&frame.shadow_only);
-                let draws = shadow::queue_casters(view, items, &self.meshes, &mut instances);
-                (i, draws)
-            })
-            .collect();
+        // A map whose signature the atlas already holds is reused: its casters' instances are
+        // dropped again, and nothing is drawn into its tile.
+        let texture_generation = |t| assets.textures().generation(t).unwrap_or(0);
+        let inputs = CasterInputs {
+            meshes: &self.meshes,
+            texture_generation: &texture_generation,
+            materials: shadow::words_hash(&frame.material_words),
+            slope_bias: shadow_settings.slope_bias,
+        };
+        let atlas = (self.shadows.generation, plan.tile, plan.grid);
+        let mut caster_draws: Vec<(usize, Vec<shadow::CasterDraw>)> = Vec::new();
+        for (i, layer) in plan.layers.iter().enumerate().filter(|(_, l)| l.render) {
+            let first_instance = instances.len();
+            let items = frame.items.iter().chain(&frame.shadow_only);
+            let draws = shadow::queue_casters(&layer.view, items, &self.meshes, &mut instances);
+            let signature = shadow::signature(&layer.view, &draws, &instances, &inputs);
+            if self.shadow_cache.holds(atlas, i, signature) {
+                instances.truncate(first_instance);
+                plan.stats.maps_reused += 1;
+            } else {
+                caster_draws.push((i, draws));
+            }
+        }
+        plan.stats.maps_rendered = caster_draws.len() as u32;
         uploads.instance_bytes = self.buffers.upload_instances(gpu, &instances);
 
         // Encode and submit, without waiting.

@@ -79,8 +79,12 @@ pub struct ShadowStats {
     pub lights_unreached: u32,
     /// Cube faces that see no visible receiver, not rendered.
     pub maps_skipped: u32,
-    /// Maps rendered (one per spot or directional light, up to six per cube).
+    /// Maps rendered this frame (one per spot light, one per directional light's cascade, up
+    /// to six per cube).
     pub maps_rendered: u32,
+    /// Maps kept from an earlier frame, not rendered again: nothing in them moved or changed
+    /// (their light, its view, their casters, those casters' meshes, materials and textures).
+    pub maps_reused: u32,
     /// Instanced caster draws, over all maps.
     pub caster_draws: u32,
 }
@@ -235,7 +239,6 @@ pub(crate) fn plan(
     let (cols, rows, res) = atlas_grid(layers, settings.resolution.max(1), max_dimension);
     out.tile = res;
     out.grid = (cols, rows);
-    let everything: Vec<Sphere> = receivers.iter().chain(casters).copied().collect();
     for &(_, i) in &reaching {
         let first_layer = out.layers.len() as u32;
         let light = &lights.lights[i];
@@ -252,12 +255,12 @@ pub(crate) fn plan(
                 position,
                 axis,
                 light.angle,
-                &everything,
+                casters,
                 res,
                 settings,
             )],
             WorldLight::Spot { position, .. } | WorldLight::Point { position, .. } => {
-                cube_layers(position, &everything, receivers, res, settings)
+                cube_layers(position, casters, receivers, res, settings)
             }
         };
         out.slots.push(Slot {
@@ -268,6 +271,7 @@ pub(crate) fn plan(
         out.layers.extend(layers);
     }
     out.stats.lights_mapped = out.slots.len() as u32;
+    // Counted before the cache is asked which of them it already holds.
     out.stats.maps_rendered = out.layers.iter().filter(|l| l.render).count() as u32;
     out.stats.maps_skipped = out.layers.len() as u32 - out.stats.maps_rendered;
     out
@@ -420,7 +424,9 @@ fn frustum_box(
     (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
 }
 
-/// Near and far distances from `eye` that hold every sphere of `spheres`: near at least
+/// Near and far distances from `eye` that hold every sphere of `spheres` (the casters: a
+/// receiver beyond the far plane is looked up at it, one nearer than the near plane is lit,
+/// so the map need not reach the receivers, and does not change as the camera moves): near at least
 /// [`NEAR_FRACTION`] of far (depth precision: a sphere around the light, such as a floor's
 /// under it, would put near at zero), never behind the eye.
 fn depth_range(eye: Vec3, spheres: &[Sphere]) -> (f32, f32) {
@@ -440,16 +446,16 @@ fn depth_range(eye: Vec3, spheres: &[Sphere]) -> (f32, f32) {
 pub(crate) const NEAR_FRACTION: f32 = 2e-3;
 
 /// A perspective map looking down a spot light's cone of half-angle `angle`, widened by the
-/// PCF kernel.
+/// PCF kernel, deep enough for `casters`.
 fn spot_layer(
     position: Vec3,
     axis: Vec3,
     angle: f32,
-    everything: &[Sphere],
+    casters: &[Sphere],
     res: u32,
     settings: &ShadowSettings,
 ) -> Layer {
-    let (near, far) = depth_range(position, everything);
+    let (near, far) = depth_range(position, casters);
     let margin = 2.0 * (settings.pcf_radius as f32 + 2.0) / res as f32;
     let half = (angle.tan() * (1.0 + margin)).atan().clamp(1e-3, 1.5);
     let view = look_to_mat4(position, axis, perpendicular(axis));
@@ -479,12 +485,12 @@ const CUBE_FACES: [(Vec3, Vec3); 6] = [
 /// around the light, not six over the scene.
 fn cube_layers(
     position: Vec3,
-    everything: &[Sphere],
+    casters: &[Sphere],
     receivers: &[Sphere],
     res: u32,
     settings: &ShadowSettings,
 ) -> Vec<Layer> {
-    let (near, far) = depth_range(position, everything);
+    let (near, far) = depth_range(position, casters);
     let margin = 2.0 * (settings.pcf_radius as f32 + 2.0) / res as f32;
     let half = (1.0 + margin).atan();
     let proj = directx::perspective(2.0 * half, 1.0, near, far);
@@ -563,6 +569,99 @@ pub(crate) fn queue_casters<'i>(
             }
         })
         .collect()
+}
+
+/// What each tile of the atlas was last rendered from, as a signature of everything that went
+/// into it: a map whose signature is unchanged is not rendered again (its texels are still
+/// in the atlas). A new atlas, or a new tiling of it, forgets every tile.
+#[derive(Default)]
+pub(crate) struct MapCache {
+    /// The atlas's generation, tile size and grid that the signatures hold for.
+    atlas: (u64, u32, (u32, u32)),
+    tiles: Vec<Option<u64>>,
+}
+
+impl MapCache {
+    /// Whether tile `i` of `atlas` already holds the map of `signature`. If not, it is
+    /// recorded as holding it from now on (the caller renders it).
+    pub(crate) fn holds(
+        &mut self,
+        atlas: (u64, u32, (u32, u32)),
+        i: usize,
+        signature: u64,
+    ) -> bool {
+        if self.atlas != atlas {
+            self.atlas = atlas;
+            self.tiles.clear();
+        }
+        if self.tiles.len() <= i {
+            self.tiles.resize(i + 1, None);
+        }
+        let held = self.tiles[i] == Some(signature);
+        self.tiles[i] = Some(signature);
+        held
+    }
+
+    /// Forgets every tile (after a frame that may not have rendered what it recorded).
+    pub(crate) fn forget(&mut self) {
+        self.tiles.clear();
+    }
+}
+
+/// What a caster's depth depends on besides its draw: the meshes' and textures' generations,
+/// and the frame's packed materials (cut-outs read their alpha and cutoff).
+pub(crate) struct CasterInputs<'a> {
+    pub meshes: &'a MeshCache,
+    pub texture_generation: &'a dyn Fn(Handle<radiant_scene::Texture>) -> u64,
+    /// A hash of the frame's packed materials.
+    pub materials: u64,
+    pub slope_bias: f32,
+}
+
+/// A signature of everything one map's depth comes from: the layer's view, and each of its
+/// caster draws (mesh and its generation, instances, and for cut-outs the materials and the
+/// textures' generations).
+pub(crate) fn signature(
+    layer: &View,
+    draws: &[CasterDraw],
+    instances: &[InstanceData],
+    inputs: &CasterInputs<'_>,
+) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    layer
+        .view_proj
+        .to_cols_array()
+        .map(f32::to_bits)
+        .hash(&mut h);
+    layer.size.hash(&mut h);
+    inputs.slope_bias.to_bits().hash(&mut h);
+    for d in draws {
+        d.mesh.hash(&mut h);
+        inputs
+            .meshes
+            .ready(d.mesh)
+            .map(|m| m.generation)
+            .hash(&mut h);
+        (d.cut_out, d.blended, d.maps).hash(&mut h);
+        let range = d.instances.start as usize..d.instances.end as usize;
+        bytemuck::cast_slice::<InstanceData, u8>(&instances[range]).hash(&mut h);
+        if d.cut_out {
+            inputs.materials.hash(&mut h);
+            for t in d.maps.iter().flat_map(MapsKey::textures) {
+                (inputs.texture_generation)(t).hash(&mut h);
+            }
+        }
+    }
+    h.finish()
+}
+
+/// A hash of `words` (the frame's packed materials), by their bits.
+pub(crate) fn words_hash(words: &[f32]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    bytemuck::cast_slice::<f32, u8>(words).hash(&mut h);
+    h.finish()
 }
 
 /// The uniform the lit passes read (`ShadowUniform` in `frame.wgsl`).

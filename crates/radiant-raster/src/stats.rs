@@ -305,9 +305,10 @@ impl fmt::Display for FrameStats {
         if sh.lights_mapped + sh.lights_over_budget + sh.lights_unreached > 0 {
             writeln!(
                 f,
-                "  shadows: {} lights mapped ({} maps rendered, {} skipped, {} caster draws); unshadowed: {} over the budget, {} reaching no visible receiver",
+                "  shadows: {} lights mapped ({} maps rendered, {} reused, {} skipped, {} caster draws); unshadowed: {} over the budget, {} reaching no visible receiver",
                 sh.lights_mapped,
                 sh.maps_rendered,
+                sh.maps_reused,
                 sh.maps_skipped,
                 sh.caster_draws,
                 sh.lights_over_budget,

@@ -29,6 +29,7 @@ pub(crate) struct CasterKey {
 #[derive(Default)]
 pub(crate) struct CasterPipelines {
     cache: HashMap<CasterKey, wgpu::RenderPipeline>,
+    clear: Option<wgpu::RenderPipeline>,
 }
 
 impl CasterPipelines {
@@ -43,6 +44,57 @@ impl CasterPipelines {
             .entry(key)
             .or_insert_with(|| create(device, layouts, key))
     }
+
+    /// The pipeline that clears one tile of the atlas (the viewport's) to the far plane: a
+    /// triangle over it at depth 1, written whatever is there. A render pass can only clear
+    /// a whole attachment, and the other tiles hold maps reused from earlier frames.
+    pub(crate) fn clear_tile(&mut self, device: &wgpu::Device) -> &wgpu::RenderPipeline {
+        self.clear.get_or_insert_with(|| create_clear(device))
+    }
+}
+
+/// The tile-clearing shader: one triangle over the viewport, at the far plane.
+const CLEAR_WGSL: &str = "
+@vertex
+fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 1.0, 1.0);
+}
+";
+
+fn create_clear(device: &wgpu::Device) -> wgpu::RenderPipeline {
+    let label = "radiant shadow tile clear";
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(CLEAR_WGSL.into()),
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: SHADOW_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: None,
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 /// The caster shader: radiant-shading's WGSL, the frame WGSL (bindings, instance input,

@@ -91,7 +91,8 @@ fn cube_face(d: vec3<f32>) -> u32 {
 // the light's map that sees p. The point is first moved along n by the normal offset, in
 // texels of the map at p and growing with the light's slant (sin of its angle to n), so a
 // surface does not shadow itself; the casters' slope-scaled depth bias does the rest.
-// Outside the map (or in front of its near plane) p is lit.
+// Outside the map (or in front of its near plane) p is lit; beyond its far plane (which only
+// holds the casters) p is looked up at the far plane, in shadow of whatever is drawn there.
 fn slot_visibility(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let slot = shadows.slots[k];
     let light = lights[slot.x];
@@ -113,9 +114,10 @@ fn slot_visibility(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
         return 1.0;
     }
     let ndc = clip.xyz / clip.w;
-    if (abs(ndc.x) > 1.0 || abs(ndc.y) > 1.0 || ndc.z < 0.0 || ndc.z > 1.0) {
+    if (abs(ndc.x) > 1.0 || abs(ndc.y) > 1.0 || ndc.z < 0.0) {
         return 1.0;
     }
+    let depth = min(ndc.z, 1.0);
     let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
     let step = 1.0 / f32(max(shadows.count.y, 1u));
     let tile = shadows.tiles[layer];
@@ -126,7 +128,7 @@ fn slot_visibility(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
         for (var dx = -r; dx <= r; dx++) {
             // Kept half a texel inside the tile, so no tap reads a neighbouring map.
             let t = clamp(uv + vec2<f32>(f32(dx), f32(dy)) * step, vec2<f32>(0.5 * step), vec2<f32>(1.0 - 0.5 * step));
-            sum += textureSampleCompareLevel(shadow_maps, shadow_sampler, tile.xy + t * tile.zw, ndc.z);
+            sum += textureSampleCompareLevel(shadow_maps, shadow_sampler, tile.xy + t * tile.zw, depth);
             taps += 1.0;
         }
     }
