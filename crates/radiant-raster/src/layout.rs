@@ -279,6 +279,8 @@ mod tests {
         let rust: Vec<(String, u32)> = [
             ("count", offset_of!(ShadowUniform, count)),
             ("params", offset_of!(ShadowUniform, params)),
+            ("camera_eye", offset_of!(ShadowUniform, camera_eye)),
+            ("camera_forward", offset_of!(ShadowUniform, camera_forward)),
             ("slots", offset_of!(ShadowUniform, slots)),
             ("view_proj", offset_of!(ShadowUniform, view_proj)),
             ("texel", offset_of!(ShadowUniform, texel)),

@@ -2,9 +2,9 @@
 //! each draws, and the GPU resources the lit passes read them from.
 //!
 //! A shadowed light gets one layer (a square tile of one `Depth32Float` atlas): a spot light
-//! of half-angle up to [`WIDEST_SPOT_MAP`] a perspective map fitted to its cone, a directional
-//! light an orthographic map fitted to the visible receivers; or six (a point light, or a
-//! wider spot: a cube of 90° faces). One atlas rather than a texture array: on the GL backend
+//! of half-angle up to [`WIDEST_SPOT_MAP`] a perspective map fitted to its cone; or six (a
+//! point light, or a wider spot: a cube of 90° faces); or, for a directional light, one
+//! orthographic cascade per slice of the camera's depth range over the visible receivers. One atlas rather than a texture array: on the GL backend
 //! layers of an array past the first read back as if never rendered. Each layer is one more view through the frame's stages:
 //! its casters are culled against its frustum and drawn depth-only. The lit passes look the
 //! layers up per fragment (`frame.wgsl`'s `slot_visibility`), with a normal offset and PCF.
@@ -52,7 +52,21 @@ pub struct ShadowSettings {
     pub normal_offset: f32,
     /// The casters' slope-scaled depth bias (wgpu's `slope_scale`).
     pub slope_bias: f32,
+    /// Cascades per directional light (1 to [`MAX_CASCADES`]): slices of the camera's depth
+    /// range over the visible receivers, each with its own map, nearer slices thinner.
+    pub cascades: u32,
 }
+
+/// The most cascades a directional light gets.
+pub const MAX_CASCADES: u32 = 4;
+
+/// The share of each cascade's depth range, at its far end, over which its lookup is blended
+/// into the next cascade's, so the seam between them does not show.
+pub const CASCADE_BLEND: f32 = 0.15;
+
+/// How far the cascades' splits lean towards logarithmic (1) from even (0) spacing: the
+/// "practical" split scheme of Zhang et al. (2006).
+const CASCADE_LOG_SHARE: f32 = 0.85;
 
 impl Default for ShadowSettings {
     fn default() -> Self {
@@ -63,6 +77,7 @@ impl Default for ShadowSettings {
             pcf_radius: 1,
             normal_offset: 2.0,
             slope_bias: 3.0,
+            cascades: 3,
         }
     }
 }
@@ -105,11 +120,33 @@ impl Sphere {
     }
 }
 
+/// How a shadowed light's layers are laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum SlotLayers {
+    /// One map (a spot light's).
+    Single,
+    /// Six 90° faces around the light, in [`CUBE_FACES`]' order.
+    Cube,
+    /// A directional light's cascades, nearest slice first.
+    Cascades(u32),
+}
+
+impl SlotLayers {
+    /// The kind's code and layer count, as `frame.wgsl` reads them (`slots[k].yw`).
+    fn code(self) -> (u32, u32) {
+        match self {
+            SlotLayers::Single => (0, 1),
+            SlotLayers::Cube => (1, 6),
+            SlotLayers::Cascades(n) => (2, n),
+        }
+    }
+}
+
 /// One shadowed light: its index in the frame's lights, and its layers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Slot {
     pub light: u32,
-    pub cube: bool,
+    pub layers: SlotLayers,
     pub first_layer: u32,
 }
 
@@ -120,8 +157,11 @@ pub(crate) struct Layer {
     pub texel: f32,
     pub perspective: bool,
     /// Whether any visible receiver can look it up (always, for one-layer lights; a cube's
-    /// face may see none).
+    /// face, or a cascade, may see none).
     pub render: bool,
+    /// A cascade's slice of the camera's view depth: where it starts being used (the end of
+    /// the previous cascade's) and where it stops; zero for other layers.
+    pub depths: (f32, f32),
 }
 
 /// The frame's shadow maps.
@@ -133,6 +173,8 @@ pub(crate) struct ShadowPlan {
     /// The atlas's tiles: (columns, rows).
     pub grid: (u32, u32),
     pub layers: Vec<Layer>,
+    /// The camera's eye and forward direction, which the cascades' depths are measured from.
+    pub camera: (Vec3, Vec3),
     pub stats: ShadowStats,
 }
 
@@ -232,9 +274,17 @@ pub(crate) fn plan(
     let budget = (settings.max_lights as usize).min(MAX_SHADOWED_LIGHTS);
     out.stats.lights_over_budget = reaching.len().saturating_sub(budget) as u32;
     reaching.truncate(budget);
+    let forward = -camera.toward_viewer;
+    out.camera = (camera.eye, forward);
+    let cascades = cascade_splits(camera, receivers, settings.cascades);
+    let layout = |light: &WorldLight| match light {
+        WorldLight::Directional { .. } => SlotLayers::Cascades(cascades.len() as u32 - 1),
+        _ if needs_cube(light) => SlotLayers::Cube,
+        _ => SlotLayers::Single,
+    };
     let layers: usize = reaching
         .iter()
-        .map(|&(_, i)| if needs_cube(&lights.lights[i]) { 6 } else { 1 })
+        .map(|&(_, i)| layout(&lights.lights[i]).code().1 as usize)
         .sum();
     let (cols, rows, res) = atlas_grid(layers, settings.resolution.max(1), max_dimension);
     out.tile = res;
@@ -242,16 +292,30 @@ pub(crate) fn plan(
     for &(_, i) in &reaching {
         let first_layer = out.layers.len() as u32;
         let light = &lights.lights[i];
-        let cube = needs_cube(light);
+        let slot_layers = layout(light);
         let layers = match *light {
-            WorldLight::Directional { direction, .. } => vec![directional_layer(
-                direction, receivers, casters, camera, res, settings,
-            )],
+            WorldLight::Directional { direction, .. } => cascades
+                .windows(2)
+                .enumerate()
+                .map(|(c, w)| {
+                    // Each slice reaches back over the previous one's blend band.
+                    let start = if c == 0 {
+                        w[0]
+                    } else {
+                        w[0] - CASCADE_BLEND * (w[0] - cascades[c - 1])
+                    };
+                    let slice = Slice {
+                        depths: (w[0], w[1]),
+                        from: start,
+                    };
+                    directional_layer(direction, receivers, casters, camera, slice, res, settings)
+                })
+                .collect(),
             WorldLight::Spot {
                 position,
                 axis,
                 light,
-            } if !cube => vec![spot_layer(
+            } if slot_layers == SlotLayers::Single => vec![spot_layer(
                 position,
                 axis,
                 light.angle,
@@ -265,7 +329,7 @@ pub(crate) fn plan(
         };
         out.slots.push(Slot {
             light: i as u32,
-            cube,
+            layers: slot_layers,
             first_layer,
         });
         out.layers.extend(layers);
@@ -325,35 +389,105 @@ fn perpendicular(d: Vec3) -> Vec3 {
     d.cross(other).normalize()
 }
 
-/// The orthographic map of a directional light travelling along `direction`: square around
-/// the visible receivers (clipped to the camera's frustum up to the farthest of them), deep
-/// enough for every caster in front of them, its centre snapped to whole texels so that the
-/// map does not shimmer as the camera moves.
+/// A cascade's slice of the camera's view depth: it is used over `depths`, and fitted from
+/// `from` (a little before `depths.0`, where the previous cascade blends into it).
+#[derive(Clone, Copy, Debug)]
+struct Slice {
+    depths: (f32, f32),
+    from: f32,
+}
+
+/// The view depths (along the camera's forward direction from its eye) that split the
+/// visible receivers' depth range into `count` cascades: `count + 1` increasing values, the
+/// first the nearest receiver's depth (at least the camera's near plane), the last the
+/// farthest's. Fewer where the range is empty.
+fn cascade_splits(camera: &View, receivers: &[Sphere], count: u32) -> Vec<f32> {
+    let forward = -camera.toward_viewer;
+    let (near_plane, far_plane) = camera_depths(camera);
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for r in receivers {
+        let d = (r.center - camera.eye).dot(forward);
+        lo = lo.min(d - r.radius);
+        hi = hi.max(d + r.radius);
+    }
+    let lo = lo.max(near_plane);
+    let hi = hi.min(far_plane);
+    if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
+        return vec![near_plane.min(far_plane), far_plane.max(near_plane)];
+    }
+    let n = count.clamp(1, MAX_CASCADES);
+    (0..=n)
+        .map(|i| {
+            let f = i as f32 / n as f32;
+            let even = lo + (hi - lo) * f;
+            if lo > 0.0 {
+                CASCADE_LOG_SHARE * lo * (hi / lo).powf(f) + (1.0 - CASCADE_LOG_SHARE) * even
+            } else {
+                even
+            }
+        })
+        .collect()
+}
+
+/// The camera's near and far planes as view depths (orthographic or perspective).
+fn camera_depths(camera: &View) -> (f32, f32) {
+    let inv = camera.view_proj.inverse();
+    let forward = -camera.toward_viewer;
+    let depth = |z: f32| (inv.project_point3(Vec3::new(0.0, 0.0, z)) - camera.eye).dot(forward);
+    let (near, far) = (depth(0.0), depth(1.0 - 1e-6));
+    (
+        if near.is_finite() { near } else { 0.0 },
+        if far.is_finite() { far } else { f32::MAX },
+    )
+}
+
+/// Sizes of a cascade's map come in steps of 2^(1/4): a camera that turns or moves a little
+/// keeps the same size, so with its centre snapped to whole texels the map does not shimmer,
+/// and is reused (nothing in it changed). It costs up to a fifth of the resolution.
+fn stable_size(size: f32) -> f32 {
+    2f32.powf((size.max(1e-12).log2() * 4.0).ceil() / 4.0)
+}
+
+/// The orthographic map of one cascade of a directional light travelling along `direction`:
+/// square around the visible receivers in the camera's `slice` (clipped to the frustum's
+/// slice), deep enough for every caster in front of them. Its size is [`stable_size`], its
+/// centre and depth range snapped to whole texels, so that it does not shimmer as the camera
+/// moves.
 fn directional_layer(
     direction: Vec3,
     receivers: &[Sphere],
     casters: &[Sphere],
     camera: &View,
+    slice: Slice,
     res: u32,
     settings: &ShadowSettings,
 ) -> Layer {
     let up = perpendicular(direction);
     let light_view = look_to_mat4(Vec3::ZERO, direction, up);
     let to_light = |p: Vec3| light_view.transform_point3(p);
-    // The receivers' box in light space.
+    let forward = -camera.toward_viewer;
+    // The receivers in the slice: their box in light space.
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    let mut seen = false;
     for r in receivers {
+        let d = (r.center - camera.eye).dot(forward);
+        if d + r.radius < slice.from || d - r.radius > slice.depths.1 {
+            continue;
+        }
+        seen = true;
         let c = to_light(r.center);
         lo = lo.min(c - r.radius);
         hi = hi.max(c + r.radius);
     }
-    // Clipped across the light (x, y) by the camera's frustum, cut at the farthest receiver.
-    if let Some((flo, fhi)) = frustum_box(camera, receivers, &to_light) {
-        lo = lo.max(flo.with_z(lo.z));
-        hi = hi.min(fhi.with_z(hi.z));
-        if lo.x > hi.x || lo.y > hi.y {
-            lo = flo.with_z(lo.z);
-            hi = fhi.with_z(hi.z);
+    // Clipped across the light (x, y) by the camera's frustum over the slice.
+    if let Some((flo, fhi)) = frustum_slice(camera, (slice.from, slice.depths.1), &to_light) {
+        if seen {
+            lo = lo.max(flo.with_z(lo.z));
+            hi = hi.min(fhi.with_z(hi.z));
+        }
+        if !seen || lo.x > hi.x || lo.y > hi.y {
+            lo = flo.with_z(lo.z.min(flo.z));
+            hi = fhi.with_z(hi.z.max(fhi.z));
         }
     }
     // Every caster across the box, however far towards the light.
@@ -369,53 +503,62 @@ fn directional_layer(
         }
     }
     let margin = 2.0 * (settings.pcf_radius as f32 + 2.0);
-    let size = (hi.x - lo.x).max(hi.y - lo.y).max(1e-6) * (1.0 + margin / res as f32);
+    let fitted = (hi.x - lo.x).max(hi.y - lo.y).max(1e-6) * (1.0 + margin / res as f32);
+    let size = stable_size(fitted);
     let texel = size / res as f32;
     let center = ((lo + hi) * 0.5 / texel).round() * texel;
     let h = size * 0.5;
-    let depth = (hi.z - lo.z).max(1e-6);
-    // View space looks down −z: near is −hi.z, far −lo.z, each padded by a little of the depth.
+    // The depth range, padded and snapped outwards to whole steps of the map's size.
+    let pad = 0.01 * (hi.z - lo.z).max(1e-6);
+    let step = size * 0.25;
+    let (z_near, z_far) = (
+        ((hi.z + pad) / step).ceil() * step,
+        ((lo.z - pad) / step).floor() * step,
+    );
+    let usable = seen && lo.is_finite() && hi.is_finite();
+    // View space looks down −z: near is −z_near, far −z_far.
     let proj = directx::orthographic(
         center.x - h,
         center.x + h,
         center.y - h,
         center.y + h,
-        -hi.z - 0.01 * depth,
-        -lo.z + 0.01 * depth,
+        -z_near,
+        -z_far,
     );
-    let view_proj = proj * light_view;
+    let view_proj = if usable {
+        proj * light_view
+    } else {
+        glam::Mat4::IDENTITY
+    };
     Layer {
         view: View::of_light(view_proj, Vec3::ZERO, -direction, true, res),
         texel,
         perspective: false,
-        render: true,
+        render: usable,
+        depths: slice.depths,
     }
 }
 
-/// The light-space box (x, y) of the camera's frustum cut at the farthest point of any
-/// receiver; `None` where the frustum is not finite.
-fn frustum_box(
+/// The light-space box of the camera's frustum between view depths `from` and `to`; `None`
+/// where the frustum is not finite.
+fn frustum_slice(
     camera: &View,
-    receivers: &[Sphere],
+    (from, to): (f32, f32),
     to_light: &impl Fn(Vec3) -> Vec3,
 ) -> Option<(Vec3, Vec3)> {
     let inv = camera.view_proj.inverse();
-    let reach = receivers
-        .iter()
-        .map(|r| (r.center - camera.eye).length() + r.radius)
-        .fold(0.0f32, f32::max);
+    let forward = -camera.toward_viewer;
+    let depth = |p: Vec3| (p - camera.eye).dot(forward);
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for (x, y) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
         let near = inv.project_point3(Vec3::new(x, y, 0.0));
-        let mut far = inv.project_point3(Vec3::new(x, y, 1.0 - 1e-6));
-        if !near.is_finite() {
+        let far = inv.project_point3(Vec3::new(x, y, 1.0 - 1e-6));
+        let (dn, df) = (depth(near), depth(far));
+        if !(near.is_finite() && far.is_finite()) || df <= dn {
             return None;
         }
-        let along = far - near;
-        if !far.is_finite() || along.length() > reach {
-            far = near + along.normalize_or_zero() * reach;
-        }
-        for p in [near, far] {
+        for d in [from, to] {
+            let p = near + (far - near) * ((d - dn) / (df - dn));
             let q = to_light(p);
             lo = lo.min(q);
             hi = hi.max(q);
@@ -465,6 +608,7 @@ fn spot_layer(
         texel: 2.0 * half.tan() / res as f32,
         perspective: true,
         render: true,
+        depths: (0.0, 0.0),
     }
 }
 
@@ -507,6 +651,7 @@ fn cube_layers(
                 texel: 2.0 * half.tan() / res as f32,
                 perspective: true,
                 render,
+                depths: (0.0, 0.0),
             }
         })
         .collect()
@@ -670,6 +815,10 @@ pub(crate) fn words_hash(words: &[f32]) -> u64 {
 pub(crate) struct ShadowUniform {
     pub count: [u32; 4],
     pub params: [f32; 4],
+    /// The camera's eye the cascades' depths are measured from; w is [`CASCADE_BLEND`].
+    pub camera_eye: [f32; 4],
+    /// The camera's forward direction.
+    pub camera_forward: [f32; 4],
     pub slots: [[u32; 4]; SHADOW_SLOTS],
     pub view_proj: [[f32; 16]; SHADOW_LAYERS],
     pub texel: [[f32; 4]; SHADOW_LAYERS],
@@ -686,13 +835,17 @@ impl ShadowUniform {
             0,
         ];
         u.params = [settings.normal_offset, 0.0, 0.0, 0.0];
+        let (eye, forward) = plan.camera;
+        u.camera_eye = eye.extend(CASCADE_BLEND).into();
+        u.camera_forward = forward.extend(0.0).into();
         for (k, s) in plan.slots.iter().enumerate() {
-            u.slots[k] = [s.light, s.cube as u32, s.first_layer, 0];
+            let (kind, count) = s.layers.code();
+            u.slots[k] = [s.light, kind, s.first_layer, count];
         }
         // The tiles' rectangles depend on the atlas's size: ShadowMaps::prepare writes them.
         for (i, l) in plan.layers.iter().enumerate() {
             u.view_proj[i] = l.view.view_proj.to_cols_array();
-            u.texel[i] = [l.texel, l.perspective as u32 as f32, 0.0, 0.0];
+            u.texel[i] = [l.texel, l.perspective as u32 as f32, l.depths.0, l.depths.1];
         }
         u
     }
@@ -848,7 +1001,7 @@ mod tests {
         let plan = plan(&set, &receivers, &receivers, &camera(), &settings, 8192);
         assert_eq!(plan.slots.len(), 1);
         assert_eq!(plan.slots[0].light, 0);
-        assert!(plan.slots[0].cube);
+        assert_eq!(plan.slots[0].layers, SlotLayers::Cube);
         assert_eq!(plan.layers.len(), 6);
         let rendered: Vec<bool> = plan.layers.iter().map(|l| l.render).collect();
         // Only the −y face (index 3) sees the ball below the light.
@@ -890,11 +1043,66 @@ mod tests {
         assert_eq!(mapped, [2, 1], "the 50 W/sr light, then the sun");
         assert_eq!(p.stats.lights_over_budget, 1);
         assert_eq!(p.stats.lights_unreached, 1);
-        // Seven layers (a cube and one map) in a 3 × 3 grid of full-size tiles.
-        assert_eq!(p.layers.len(), 7);
+        // Nine layers (a cube and three cascades) in a 3 × 3 grid of full-size tiles.
+        assert_eq!(p.slots[1].layers, SlotLayers::Cascades(3));
+        assert_eq!(p.layers.len(), 9);
         assert_eq!((p.grid, p.tile), ((3, 3), 2048));
         let none = plan(&set, &receivers, &[], &camera(), &settings, 8192);
         assert!(none.slots.is_empty() && none.layers.is_empty());
+    }
+
+    /// The cascades split the receivers' depth range from the nearest to the farthest, each
+    /// slice longer than the one before; a camera moved a little moves every cascade's map by
+    /// whole texels only (its size is the same), so its shadows do not shimmer.
+    #[test]
+    fn cascades_are_split_by_depth_and_move_by_whole_texels() {
+        let floor: Vec<Sphere> = (0..40).map(|i| ball(0.0, 0.0, -(i as f32) * 2.0)).collect();
+        let sun = lights(
+            vec![WorldLight::Directional {
+                direction: Vec3::new(-0.4, -1.0, -0.3).normalize(),
+                irradiance: Vec3::ONE,
+            }],
+            vec![true],
+        );
+        let settings = ShadowSettings::default();
+        let view_from = |x: f32| {
+            let world_view =
+                look_to_mat4(Vec3::new(x, 3.0, 6.0), Vec3::new(0.0, -0.3, -1.0), Vec3::Y);
+            let view_proj = directx::perspective(1.0, 16.0 / 9.0, 0.1, 200.0) * world_view;
+            let eye = Vec3::new(x, 3.0, 6.0);
+            View::of_light(
+                view_proj,
+                eye,
+                -Vec3::new(0.0, -0.3, -1.0).normalize(),
+                false,
+                1280,
+            )
+        };
+        let a = plan(&sun, &floor, &floor, &view_from(0.0), &settings, 8192);
+        assert_eq!(a.slots[0].layers, SlotLayers::Cascades(3));
+        let depths: Vec<(f32, f32)> = a.layers.iter().map(|l| l.depths).collect();
+        for w in depths.windows(2) {
+            assert_eq!(w[0].1, w[1].0, "{depths:?}");
+            assert!(w[1].1 - w[1].0 > w[0].1 - w[0].0, "{depths:?}");
+        }
+        assert!(a.layers.iter().all(|l| l.render));
+        // The farthest receiver reaches 78 + 1 units down the floor.
+        let farthest = depths[2].1;
+        assert!(farthest > 70.0, "{depths:?}");
+        let b = plan(&sun, &floor, &floor, &view_from(0.013), &settings, 8192);
+        for (la, lb) in a.layers.iter().zip(&b.layers) {
+            assert_eq!(la.texel, lb.texel, "the same size");
+            let (pa, pb) = (
+                la.view.view_proj.project_point3(Vec3::ZERO),
+                lb.view.view_proj.project_point3(Vec3::ZERO),
+            );
+            let texels = (pb.truncate() - pa.truncate()) * 0.5 * 2048.0;
+            let whole = texels.round();
+            assert!(
+                (texels - whole).abs().max_element() < 1e-2,
+                "moved by {texels} texels"
+            );
+        }
     }
 
     /// Many tiles shrink to fit the device's largest texture.

@@ -41,8 +41,9 @@ struct Frame {
 @group(0) @binding(2) var<storage, read> materials: array<RdMaterial>;
 
 // Shadow maps (`shadow.rs`, `ShadowUniform`): up to SHADOW_SLOTS shadowed lights, each with
-// one layer, a square tile of the depth atlas (a spot light's perspective map, a directional
-// light's orthographic one), or six (a cube: +x, -x, +y, -y, +z, -z from the light).
+// one layer, a square tile of the depth atlas (a spot light's perspective map), or six (a
+// cube: +x, -x, +y, -y, +z, -z from the light), or a directional light's orthographic
+// cascades (one per slice of the camera's view depth, nearest first).
 const SHADOW_SLOTS: u32 = 4u;
 const SHADOW_LAYERS: u32 = 24u;
 struct ShadowUniform {
@@ -50,13 +51,17 @@ struct ShadowUniform {
     count: vec4<u32>,
     // x: the normal offset, in texels at the receiver, at grazing light.
     params: vec4<f32>,
-    // Per slot, x: the light's index in `lights`; y: 1 for a cube, 0 for one map; z: its
-    // first layer.
+    // The camera's eye (xyz) and the share of a cascade blended into the next (w); its
+    // forward direction (xyz). A cascade is chosen by the view depth along it.
+    camera_eye: vec4<f32>,
+    camera_forward: vec4<f32>,
+    // Per slot, x: the light's index in `lights`; y: 0 for one map, 1 for a cube, 2 for
+    // cascades; z: its first layer; w: its layer count.
     slots: array<vec4<u32>, 4>,
     // Per layer: clip from world.
     view_proj: array<mat4x4<f32>, 24>,
     // Per layer, x: a texel's world size (orthographic), or its size per unit of depth
-    // (perspective); y: 1 if perspective.
+    // (perspective); y: 1 if perspective; zw: a cascade's slice of view depths.
     texel: array<vec4<f32>, 24>,
     // Per layer: its tile in the atlas's UV, origin (xy) and size (zw).
     tiles: array<vec4<f32>, 24>,
@@ -87,23 +92,14 @@ fn cube_face(d: vec3<f32>) -> u32 {
     return select(5u, 4u, d.z > 0.0);
 }
 
-// How much of slot k's light reaches p (surface normal n): the fraction of a PCF kernel of
-// the light's map that sees p. The point is first moved along n by the normal offset, in
-// texels of the map at p and growing with the light's slant (sin of its angle to n), so a
-// surface does not shadow itself; the casters' slope-scaled depth bias does the rest.
+// How much of the light (towards it: l) reaches p (surface normal n) in one layer: the
+// fraction of a PCF kernel of its map that sees p. The point is first moved along n by the
+// normal offset, in texels of the map at p and growing with the light's slant (sin of its
+// angle to n), so a surface does not shadow itself; the casters' slope-scaled depth bias
+// does the rest.
 // Outside the map (or in front of its near plane) p is lit; beyond its far plane (which only
 // holds the casters) p is looked up at the far plane, in shadow of whatever is drawn there.
-fn slot_visibility(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let slot = shadows.slots[k];
-    let light = lights[slot.x];
-    var l = -light.direction;
-    var layer = slot.z;
-    if (light.kind != RD_LIGHT_DIRECTIONAL) {
-        l = rd_normalize_or_zero(light.position - p);
-    }
-    if (slot.y == 1u) {
-        layer += cube_face(p - light.position);
-    }
+fn layer_visibility(layer: u32, p: vec3<f32>, n: vec3<f32>, l: vec3<f32>) -> f32 {
     let t = shadows.texel[layer];
     let at = shadows.view_proj[layer] * vec4<f32>(p, 1.0);
     let texel = t.x * select(1.0, max(at.w, 0.0), t.y > 0.5);
@@ -133,6 +129,51 @@ fn slot_visibility(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
         }
     }
     return sum / taps;
+}
+
+// Which of slot k's cascades p falls in (by its view depth d), and how far into the blend
+// band at the cascade's far end (0 before it, 1 at the end), where the next one takes over.
+fn cascade_at(slot: vec4<u32>, d: f32) -> vec2<f32> {
+    var c = slot.w - 1u;
+    for (var i = 0u; i < slot.w; i++) {
+        if (d <= shadows.texel[slot.z + i].w) {
+            c = i;
+            break;
+        }
+    }
+    let range = shadows.texel[slot.z + c].zw;
+    let start = range.y - shadows.camera_eye.w * (range.y - range.x);
+    var blend = 0.0;
+    if (c + 1u < slot.w && d > start) {
+        blend = clamp((d - start) / max(range.y - start, 1e-12), 0.0, 1.0);
+    }
+    return vec2<f32>(f32(c), blend);
+}
+
+// How much of slot k's light reaches p (surface normal n): its cube face's, its cascade's
+// (blended into the next at the seam), or its one map's visibility.
+fn slot_visibility(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    let slot = shadows.slots[k];
+    let light = lights[slot.x];
+    if (slot.y == 2u) {
+        let d = dot(p - shadows.camera_eye.xyz, shadows.camera_forward.xyz);
+        let at = cascade_at(slot, d);
+        let c = slot.z + u32(at.x);
+        let v = layer_visibility(c, p, n, -light.direction);
+        if (at.y > 0.0) {
+            return mix(v, layer_visibility(c + 1u, p, n, -light.direction), at.y);
+        }
+        return v;
+    }
+    var l = -light.direction;
+    var layer = slot.z;
+    if (light.kind != RD_LIGHT_DIRECTIONAL) {
+        l = rd_normalize_or_zero(light.position - p);
+    }
+    if (slot.y == 1u) {
+        layer += cube_face(p - light.position);
+    }
+    return layer_visibility(layer, p, n, l);
 }
 
 // How much of light i reaches p on a receiving surface (1 where the light has no map, or the
