@@ -290,8 +290,8 @@ fn ms(d: Duration) -> f64 {
 
 fn table(rows: &[Row]) -> String {
     let mut t = String::from(
-        "| variant | frame (ms) | raster passes (ms) | tracer + BVH (ms) | passes run | passes skipped | draws | lights | uploaded (bytes) | rays | BLAS built | TLAS | instances updated | emitters |\n\
-         |---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---|---:|---|\n",
+        "| variant | frame (ms) | raster passes (ms) | tracer + BVH (ms) | passes run | passes skipped | draws | lights | shadow maps rendered / reused | uploaded (bytes) | rays | BLAS built | TLAS | instances updated | emitters |\n\
+         |---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---|---:|---|\n",
     );
     for r in rows {
         let raster = r.report.raster.as_ref();
@@ -310,7 +310,7 @@ fn table(rows: &[Row]) -> String {
         }));
         let trace = r.report.trace.as_ref();
         t.push_str(&format!(
-            "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.variant,
             ms(r.time),
             ms(r.raster),
@@ -319,6 +319,10 @@ fn table(rows: &[Row]) -> String {
             skipped,
             raster.map_or(0, |s| s.draws()),
             raster.map_or(0, |s| s.lights),
+            raster.map_or("-".to_string(), |s| format!(
+                "{} / {}",
+                s.shadows.maps_rendered, s.shadows.maps_reused
+            )),
             raster.map_or(0, |s| s.uploads.total()),
             trace.map_or(0, |t| t.rays.total()),
             trace.map_or(0, |t| t.build.blas_builds),
@@ -362,6 +366,12 @@ fn check(rows: &[Row]) -> Result<(), String> {
     let second = &row("second frame, nothing changed").report;
     if second.raster.as_ref().map(|r| r.uploads.total()) != Some(0) {
         failures.push("an unchanged frame uploaded data".to_string());
+    }
+    match second.raster.as_ref().map(|r| r.shadows) {
+        Some(s) if s.maps_rendered == 0 && s.maps_reused > 0 => {}
+        other => failures.push(format!(
+            "an unchanged frame rendered shadow maps, or had none to reuse: {other:?}"
+        )),
     }
     if second
         .trace

@@ -305,6 +305,10 @@ enum BenchCommand {
             default_value = "unlit,flat,gouraud,phong,blinn-phong"
         )]
         models: Vec<radiant::ShadingModel>,
+        /// Instead, the shadow rows: per light type and entity count, the Phong frame with
+        /// shadows off, on (maps reused), and on with every entity moving (maps re-rendered).
+        #[arg(long)]
+        shadows: bool,
     },
     /// What unneeded work costs: the showcase's frame time and frame report, then with every
     /// ray-traced entity removed, with one light, with every ks = 0, and a second frame with
@@ -419,13 +423,21 @@ fn main() -> ExitCode {
             frames,
             counts,
             models,
-        }) => raster::raster(&raster::RasterOptions {
-            width,
-            height,
-            frames: frames.max(1),
-            counts,
-            models,
-        }),
+            shadows,
+        }) => {
+            let opts = raster::RasterOptions {
+                width,
+                height,
+                frames: frames.max(1),
+                counts,
+                models,
+            };
+            if shadows {
+                raster::shadows(&opts)
+            } else {
+                raster::raster(&opts)
+            }
+        }
         Command::Render(args) => render::run(&args.options()),
         Command::Watch { args, max_renders } => watch::run(&args.options(), max_renders),
     };
