@@ -24,6 +24,8 @@ use radiant::{
 #[derive(Clone, Copy, Debug)]
 enum Light {
     Directional,
+    /// A directional light 10° above the floor.
+    Grazing,
     Spot,
     Point,
 }
@@ -76,6 +78,12 @@ fn scene(
             world.spawn((DirectionalLight::new(
                 Vec3::splat(2.5),
                 Vec3::new(-0.5, -1.0, -0.35),
+            ),));
+        }
+        Light::Grazing => {
+            world.spawn((DirectionalLight::new(
+                Vec3::splat(6.0),
+                Vec3::new(-0.9, -0.18, -0.4),
             ),));
         }
         Light::Spot => {
@@ -530,4 +538,82 @@ fn cascades_hold_a_long_floor() {
         cascaded.off * 100.0,
         single.off * 100.0
     );
+}
+
+/// `world` (from [`scene`]) scaled by `s` about the origin and moved by `offset`: every
+/// transform, the camera's near and far planes, and the point and spot lights' intensities
+/// (by s², so that the image stays the same).
+fn rescaled(world: &mut hecs::World, camera: hecs::Entity, s: f32, offset: Vec3) {
+    for t in world.query_mut::<&mut Transform>() {
+        t.translation = t.translation * s + offset;
+        t.scale *= s;
+    }
+    // The camera and the lights are placed, not sized.
+    for (e, t) in world.query_mut::<(hecs::Entity, &mut Transform)>() {
+        if e == camera {
+            t.scale = Vec3::ONE;
+        }
+    }
+    for (t, _) in world.query_mut::<(&mut Transform, &PointLight)>() {
+        t.scale = Vec3::ONE;
+    }
+    for (t, _) in world.query_mut::<(&mut Transform, &SpotLight)>() {
+        t.scale = Vec3::ONE;
+    }
+    for p in world.query_mut::<&mut PointLight>() {
+        p.intensity *= s * s;
+    }
+    for p in world.query_mut::<&mut SpotLight>() {
+        p.intensity *= s * s;
+    }
+    world
+        .insert_one(
+            camera,
+            Camera::perspective(50f32.to_radians(), 0.1 * s, 60.0 * s),
+        )
+        .unwrap();
+    propagate_transforms(world);
+}
+
+/// The stability suite's shadow-map cases: the test scene (a box standing on the floor, a
+/// floating sphere, a thin pole) at scales 10⁻³ to 10⁴, near the origin and 10³ to 10⁴ away
+/// from it, under each light type and a sun 10° above the floor. Each case must meet the
+/// image bar against Whitted with no acne; too-bright pixels (missing shadow: peter-panning,
+/// light leaking) are reported apart.
+#[test]
+fn no_acne_or_peter_panning_at_any_scale_offset_or_grazing_light() {
+    let name = "no_acne_or_peter_panning_at_any_scale_offset_or_grazing_light";
+    let Some(mut gpu) = renderer_or_skip(name) else {
+        return;
+    };
+    let mut cases = 0;
+    for (s, offset) in [
+        (1e-3f32, 0.0f32),
+        (1.0, 0.0),
+        (1.0, 1e3),
+        (1e2, 1e4),
+        (1e4, 0.0),
+    ] {
+        for light in [
+            Light::Directional,
+            Light::Grazing,
+            Light::Spot,
+            Light::Point,
+        ] {
+            let (mut world, store, camera) = scene(light, Shading::Phong, false);
+            let at = Vec3::new(offset, -0.4 * offset, 0.7 * offset);
+            rescaled(&mut world, camera, s, at);
+            let case = format!("shadow_stability_{light:?}_{s:e}_{offset:e}").to_lowercase();
+            let (m, _) = compare(
+                &case,
+                &mut gpu,
+                (&world, &store, camera),
+                (320, 180),
+                ShadowSettings::default(),
+            );
+            m.assert_passes();
+            cases += 1;
+        }
+    }
+    println!("shadow stability: {cases} cases, no acne, each within the image bar");
 }

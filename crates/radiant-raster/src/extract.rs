@@ -32,6 +32,11 @@ pub(crate) struct View {
     pub frustum: Frustum,
     /// The target's size in pixels.
     pub size: (u32, u32),
+    /// A light's view: clip from `world − eye`, made without the eye's translation, so that a
+    /// map far from the origin keeps its depth precision (a perspective map's depth is
+    /// steep near its light, and a matrix holding the light's large position loses it). The
+    /// caster pass and the lit passes' lookups use it; `view_proj`, the same transform, culls.
+    pub from_eye: Option<Mat4>,
 }
 
 impl View {
@@ -52,18 +57,21 @@ impl View {
             orthographic: matches!(cam.projection, Projection::Orthographic { .. }),
             frustum: Frustum::new(&view_proj),
             size: (width, height),
+            from_eye: None,
         })
     }
 
-    /// A light's view of one shadow-map layer, `resolution` texels square: `toward_light` is
-    /// the unit vector back along its direction of view.
+    /// A light's view of one shadow-map layer from `eye`, `resolution` texels square:
+    /// `from_eye` is clip from `world − eye` (see [`View::from_eye`]), `toward_light` the unit
+    /// vector back along its direction of view.
     pub(crate) fn of_light(
-        view_proj: Mat4,
+        from_eye: Mat4,
         eye: Vec3,
         toward_light: Vec3,
         orthographic: bool,
         resolution: u32,
     ) -> Self {
+        let view_proj = from_eye * Mat4::from_translation(-eye);
         Self {
             view_proj,
             eye,
@@ -71,6 +79,7 @@ impl View {
             orthographic,
             frustum: Frustum::new(&view_proj),
             size: (resolution, resolution),
+            from_eye: Some(from_eye),
         }
     }
 
@@ -111,7 +120,7 @@ impl View {
     /// The view's uniform, with the frame's light count and ambient radiance.
     pub(crate) fn uniform(&self, lights: &Lights) -> FrameUniform {
         FrameUniform {
-            view_proj: self.view_proj.to_cols_array(),
+            view_proj: self.from_eye.unwrap_or(self.view_proj).to_cols_array(),
             eye: self.eye.to_array(),
             light_count: lights.count,
             ambient: lights.ambient.to_array(),

@@ -10,7 +10,7 @@ use radiant_scene::GlobalTransform;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub(crate) struct FrameUniform {
-    /// Clip from world.
+    /// Clip from world; for a light's view, clip from `world − eye` (`View::from_eye`).
     pub view_proj: [f32; 16],
     /// The eye, in world space.
     pub eye: [f32; 3],
@@ -285,6 +285,7 @@ mod tests {
             ("view_proj", offset_of!(ShadowUniform, view_proj)),
             ("texel", offset_of!(ShadowUniform, texel)),
             ("tiles", offset_of!(ShadowUniform, tiles)),
+            ("origins", offset_of!(ShadowUniform, origins)),
         ]
         .into_iter()
         .map(|(n, o)| (n.to_string(), o as u32))

@@ -601,10 +601,10 @@ fn spot_layer(
     let (near, far) = depth_range(position, casters);
     let margin = 2.0 * (settings.pcf_radius as f32 + 2.0) / res as f32;
     let half = (angle.tan() * (1.0 + margin)).atan().clamp(1e-3, 1.5);
-    let view = look_to_mat4(position, axis, perpendicular(axis));
-    let view_proj = directx::perspective(2.0 * half, 1.0, near, far) * view;
+    let view = look_to_mat4(Vec3::ZERO, axis, perpendicular(axis));
+    let from_light = directx::perspective(2.0 * half, 1.0, near, far) * view;
     Layer {
-        view: View::of_light(view_proj, position, -axis, false, res),
+        view: View::of_light(from_light, position, -axis, false, res),
         texel: 2.0 * half.tan() / res as f32,
         perspective: true,
         render: true,
@@ -641,8 +641,8 @@ fn cube_layers(
     CUBE_FACES
         .iter()
         .map(|&(dir, up)| {
-            let view_proj = proj * look_to_mat4(position, dir, up);
-            let view = View::of_light(view_proj, position, -dir, false, res);
+            let from_light = proj * look_to_mat4(Vec3::ZERO, dir, up);
+            let view = View::of_light(from_light, position, -dir, false, res);
             let render = receivers
                 .iter()
                 .any(|r| view.frustum.intersects_sphere(r.center, r.radius));
@@ -779,6 +779,11 @@ pub(crate) fn signature(
         .to_cols_array()
         .map(f32::to_bits)
         .hash(&mut h);
+    layer
+        .from_eye
+        .map(|m| m.to_cols_array().map(f32::to_bits))
+        .hash(&mut h);
+    layer.eye.to_array().map(f32::to_bits).hash(&mut h);
     layer.size.hash(&mut h);
     inputs.slope_bias.to_bits().hash(&mut h);
     for d in draws {
@@ -823,6 +828,9 @@ pub(crate) struct ShadowUniform {
     pub view_proj: [[f32; 16]; SHADOW_LAYERS],
     pub texel: [[f32; 4]; SHADOW_LAYERS],
     pub tiles: [[f32; 4]; SHADOW_LAYERS],
+    /// Per layer, the point its `view_proj` is relative to (the light's position for a
+    /// perspective map, the origin for an orthographic one): see `View::from_eye`.
+    pub origins: [[f32; 4]; SHADOW_LAYERS],
 }
 
 impl ShadowUniform {
@@ -844,7 +852,8 @@ impl ShadowUniform {
         }
         // The tiles' rectangles depend on the atlas's size: ShadowMaps::prepare writes them.
         for (i, l) in plan.layers.iter().enumerate() {
-            u.view_proj[i] = l.view.view_proj.to_cols_array();
+            u.view_proj[i] = l.view.from_eye.unwrap_or(l.view.view_proj).to_cols_array();
+            u.origins[i] = l.view.eye.extend(1.0).into();
             u.texel[i] = [l.texel, l.perspective as u32 as f32, l.depths.0, l.depths.1];
         }
         u
@@ -956,7 +965,7 @@ mod tests {
 
     fn camera() -> View {
         let view_proj = directx::perspective(1.0, 1.0, 0.1, 100.0)
-            * look_to_mat4(Vec3::new(0.0, 2.0, 10.0), Vec3::NEG_Z, Vec3::Y);
+            * look_to_mat4(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y);
         View::of_light(view_proj, Vec3::new(0.0, 2.0, 10.0), Vec3::Z, false, 256)
     }
 
@@ -1066,12 +1075,12 @@ mod tests {
         );
         let settings = ShadowSettings::default();
         let view_from = |x: f32| {
-            let world_view =
-                look_to_mat4(Vec3::new(x, 3.0, 6.0), Vec3::new(0.0, -0.3, -1.0), Vec3::Y);
-            let view_proj = directx::perspective(1.0, 16.0 / 9.0, 0.1, 200.0) * world_view;
+            // A camera's view, made as a light's is (relative to its eye).
+            let eye_view = look_to_mat4(Vec3::ZERO, Vec3::new(0.0, -0.3, -1.0), Vec3::Y);
+            let from_eye = directx::perspective(1.0, 16.0 / 9.0, 0.1, 200.0) * eye_view;
             let eye = Vec3::new(x, 3.0, 6.0);
             View::of_light(
-                view_proj,
+                from_eye,
                 eye,
                 -Vec3::new(0.0, -0.3, -1.0).normalize(),
                 false,

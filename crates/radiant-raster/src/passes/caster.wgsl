@@ -1,5 +1,5 @@
 // Shadow casters: depth only, from a light's view (the view uniform's view_proj is the
-// layer's). Cut-out materials discard where their alpha is below the cutoff, as in the lit
+// layer's, from world minus its eye: see `View::from_eye`). Cut-out materials discard where their alpha is below the cutoff, as in the lit
 // passes, so a mask casts the shadow of what it shows. Blended materials (BLENDED_CASTER)
 // cast where their coverage is at least one half: a map holds no partial shadow.
 
@@ -16,7 +16,7 @@ struct CasterOut {
 fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> CasterOut {
     let world = (model_matrix(inst) * vec4<f32>(vertex.position, 1.0)).xyz;
     var out: CasterOut;
-    out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    out.clip = frame.view_proj * vec4<f32>(world - frame.eye, 1.0);
     out.uv = vec4<f32>(surface.uv, surface.uv1);
     out.material = inst.info.x;
     out.alpha = surface.color.a;

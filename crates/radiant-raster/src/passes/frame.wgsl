@@ -58,13 +58,16 @@ struct ShadowUniform {
     // Per slot, x: the light's index in `lights`; y: 0 for one map, 1 for a cube, 2 for
     // cascades; z: its first layer; w: its layer count.
     slots: array<vec4<u32>, 4>,
-    // Per layer: clip from world.
+    // Per layer: clip from world, relative to `origins`.
     view_proj: array<mat4x4<f32>, 24>,
     // Per layer, x: a texel's world size (orthographic), or its size per unit of depth
     // (perspective); y: 1 if perspective; zw: a cascade's slice of view depths.
     texel: array<vec4<f32>, 24>,
     // Per layer: its tile in the atlas's UV, origin (xy) and size (zw).
     tiles: array<vec4<f32>, 24>,
+    // Per layer: the point `view_proj` is relative to (xyz): it maps p − origin, so that a
+    // map far from the world's origin keeps its precision.
+    origins: array<vec4<f32>, 24>,
 }
 @group(0) @binding(4) var<uniform> shadows: ShadowUniform;
 @group(0) @binding(5) var shadow_maps: texture_depth_2d;
@@ -101,11 +104,12 @@ fn cube_face(d: vec3<f32>) -> u32 {
 // holds the casters) p is looked up at the far plane, in shadow of whatever is drawn there.
 fn layer_visibility(layer: u32, p: vec3<f32>, n: vec3<f32>, l: vec3<f32>) -> f32 {
     let t = shadows.texel[layer];
-    let at = shadows.view_proj[layer] * vec4<f32>(p, 1.0);
+    let origin = shadows.origins[layer].xyz;
+    let at = shadows.view_proj[layer] * vec4<f32>(p - origin, 1.0);
     let texel = t.x * select(1.0, max(at.w, 0.0), t.y > 0.5);
     let c = clamp(abs(dot(n, l)), 0.0, 1.0);
     let q = p + n * (shadows.params.x * texel * sqrt(1.0 - c * c));
-    let clip = shadows.view_proj[layer] * vec4<f32>(q, 1.0);
+    let clip = shadows.view_proj[layer] * vec4<f32>(q - origin, 1.0);
     if (clip.w <= 0.0) {
         return 1.0;
     }
