@@ -245,6 +245,17 @@ fn compare(
             // Judged against the raster image without shadows, so that a silhouette pixel the
             // rasteriser covers differently from the ray through its centre is not counted.
             if !near_edge && lit[i] > 0.02 * peak && r[i] < 0.95 * lit[i] {
+                if acne < 8 && std::env::var("SHADOW_DEBUG").is_ok() {
+                    for v in (y - 3).max(0)..(y + 4).min(h) {
+                        let row: Vec<String> = ((x - 3).max(0)..(x + 4).min(w))
+                            .map(|u| {
+                                let j = (v * w + u) as usize;
+                                format!("{:.3}/{:.3}/{:.3}", r[j], lit[j], reference[j])
+                            })
+                            .collect();
+                        println!("  {v}: {}", row.join(" "));
+                    }
+                }
                 if acne < 8 {
                     println!(
                         "{name}: acne at ({x}, {y}): {} against {} unshadowed, Whitted {}",
@@ -528,8 +539,10 @@ fn cascades_hold_a_long_floor() {
     let (cascaded, stats) = compare(name, &mut gpu, scene, size, ShadowSettings::default());
     println!("{stats}");
     assert_eq!(stats.shadows.maps_rendered, 3, "{:?}", stats.shadows);
-    // One pixel near the floor's far end, (208, 137), is 6 % darker than unshadowed with one
-    // map or three alike (the same value): not explained yet, so allowed here, and no more.
+    // One pixel, (208, 137), is 6 % darker than unshadowed with one map or three alike: it
+    // lies on the shadow of a pole about 50 units away, a line 0.16 units deep on a floor
+    // where one pixel spans over 4 units of depth, which the rays through the pixel's centre
+    // and its four finer samples all miss, and the filtered lookup sees. Allowed, and no more.
     assert!(cascaded.acne <= 1, "acne on lit surfaces: {cascaded:?}");
     assert!(cascaded.off <= 0.02, "{cascaded:?}");
     assert!(

@@ -164,10 +164,18 @@ impl Renderer {
 
     /// Compiles every pipeline an opaque, single-sided triangle frame could need (each model,
     /// BRDF and winding; with `msaa`, the multisampled ones too, where the device can), so that
-    /// such frames never stall on shader compilation. The rarer variants (double-sided,
+    /// such frames never stall on shader compilation, and the opaque shadow caster's (at the
+    /// default slope bias) with the atlas's tile clear. The rarer variants (double-sided,
     /// cut-out, lines and points) and every other pipeline are created the first time they
     /// are drawn.
     pub fn prepare_pipelines(&mut self, msaa: bool) {
+        let caster = crate::passes::caster::CasterKey {
+            cut_out: false,
+            blended: false,
+            slope_bias_bits: ShadowSettings::default().slope_bias.to_bits(),
+        };
+        self.casters.get(&self.ctx.device, &self.layouts, caster);
+        self.casters.clear_tile(&self.ctx.device);
         let mut counts = vec![1];
         if msaa && self.ctx.msaa4 {
             counts.push(crate::target::MSAA_SAMPLES);

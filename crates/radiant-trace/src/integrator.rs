@@ -99,7 +99,7 @@ pub fn raster_equivalent(
     // the vertex in Gouraud and at the centroid in flat shading; at the hit is what those
     // converge to on fine meshes).
     let m = &inst.material_at(it);
-    let lights = &lights_through_shadows(scene, inst, it, counts);
+    let lights: &radiant_scene::LightSet = &lights_through_shadows(scene, inst, it, counts);
     let flip = if it.front { 1.0 } else { -1.0 };
     // The base colour is multiplied in per pixel in every lit pass, as the GPU does it: the
     // flat and Gouraud passes interpolate the two parts of the lighting (what the base colour
@@ -143,17 +143,18 @@ pub fn raster_equivalent(
 /// the visibility of its shadow ray from the hit (the lighting is linear in each light's
 /// strength, so this is shading with the shadow applied per light). Unchanged for an instance
 /// that receives no shadows, or an unlit one.
-fn lights_through_shadows(
-    scene: &TraceScene,
+fn lights_through_shadows<'s>(
+    scene: &'s TraceScene,
     inst: &Instance,
     it: &Interaction,
     counts: &mut RayCounts,
-) -> radiant_scene::LightSet {
-    let mut lights = scene.lights.clone();
+) -> std::borrow::Cow<'s, radiant_scene::LightSet> {
+    // Copied only once some light is (partly) blocked: a lit hit allocates nothing.
+    let mut lights = std::borrow::Cow::Borrowed(&scene.lights);
     if !inst.receives_shadows || inst.shading == Shading::Unlit {
         return lights;
     }
-    for (i, light) in lights.lights.iter_mut().enumerate() {
+    for (i, light) in scene.lights.lights.iter().enumerate() {
         if !scene.lights.casts_shadows(i) {
             continue;
         }
@@ -166,7 +167,9 @@ fn lights_through_shadows(
             -it.ng
         };
         let v = visibility(scene, &it.p, n, light, inc.direction, counts);
-        scale_light(light, v);
+        if v < 1.0 {
+            scale_light(&mut lights.to_mut().lights[i], v);
+        }
     }
     lights
 }

@@ -5,10 +5,7 @@
 
 use std::collections::HashMap;
 
-use crate::layout::{
-    GpuSurface, GpuVertex, INSTANCE_STRIDE, InstanceData, SURFACE_STRIDE, VERTEX_STRIDE,
-};
-use crate::passes::Layouts;
+use crate::passes::{Layouts, VertexStreams};
 use crate::shadow::SHADOW_FORMAT;
 
 /// The pass's WGSL: its entry points `vs` and `fs`.
@@ -123,26 +120,8 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: CasterKey) -> wgpu::Ren
         bind_group_layouts: &[Some(&layouts.caster), Some(&layouts.maps)],
         immediate_size: 0,
     });
-    let vertex_attributes = GpuVertex::attributes();
-    let instance_attributes = InstanceData::attributes();
-    let surface_attributes = GpuSurface::attributes();
-    let buffers = [
-        Some(wgpu::VertexBufferLayout {
-            array_stride: VERTEX_STRIDE,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &vertex_attributes,
-        }),
-        Some(wgpu::VertexBufferLayout {
-            array_stride: INSTANCE_STRIDE,
-            step_mode: wgpu::VertexStepMode::Instance,
-            attributes: &instance_attributes,
-        }),
-        Some(wgpu::VertexBufferLayout {
-            array_stride: SURFACE_STRIDE,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &surface_attributes,
-        }),
-    ];
+    let streams = VertexStreams::new();
+    let buffers = streams.all();
     let constants = [("BLENDED_CASTER", key.blended as u32 as f64)];
     let compilation_options = wgpu::PipelineCompilationOptions {
         constants: &constants,

@@ -463,32 +463,11 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         bind_group_layouts: &groups,
         immediate_size: 0,
     });
-    let vertex_attributes = GpuVertex::attributes();
-    let instance_attributes = InstanceData::attributes();
-    let vertex_layout = wgpu::VertexBufferLayout {
-        array_stride: VERTEX_STRIDE,
-        step_mode: wgpu::VertexStepMode::Vertex,
-        attributes: &vertex_attributes,
-    };
-    let instance_layout = wgpu::VertexBufferLayout {
-        array_stride: INSTANCE_STRIDE,
-        step_mode: wgpu::VertexStepMode::Instance,
-        attributes: &instance_attributes,
-    };
-    let surface_attributes = GpuSurface::attributes();
-    let surface_layout = wgpu::VertexBufferLayout {
-        array_stride: SURFACE_STRIDE,
-        step_mode: wgpu::VertexStepMode::Vertex,
-        attributes: &surface_attributes,
-    };
-    // Slot 0 the vertices, 1 the instances, 2 the surfaces (for the passes that texture).
+    let streams = VertexStreams::new();
     let buffers: Vec<Option<wgpu::VertexBufferLayout<'_>>> = match model {
-        RasterModel::Flat => vec![Some(instance_layout)],
-        RasterModel::Unlit | RasterModel::Gouraud | RasterModel::Phong => vec![
-            Some(vertex_layout),
-            Some(instance_layout),
-            Some(surface_layout),
-        ],
+        // The flat pass pulls its vertices from storage: instances only.
+        RasterModel::Flat => vec![Some(streams.instance())],
+        RasterModel::Unlit | RasterModel::Gouraud | RasterModel::Phong => streams.all().to_vec(),
     };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(&label),
@@ -540,4 +519,49 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         multiview_mask: None,
         cache: None,
     })
+}
+
+/// The attributes of the three vertex streams every mesh draw binds: slot 0 the mesh's
+/// vertices ([`GpuVertex`]), 1 the instances ([`InstanceData`]), 2 the surfaces
+/// ([`GpuSurface`]: UVs, tangents, colours).
+pub(crate) struct VertexStreams {
+    vertex: [wgpu::VertexAttribute; 2],
+    instance: [wgpu::VertexAttribute; 8],
+    surface: [wgpu::VertexAttribute; 4],
+}
+
+impl VertexStreams {
+    pub(crate) fn new() -> Self {
+        Self {
+            vertex: GpuVertex::attributes(),
+            instance: InstanceData::attributes(),
+            surface: GpuSurface::attributes(),
+        }
+    }
+
+    /// The instances' stream alone.
+    pub(crate) fn instance(&self) -> wgpu::VertexBufferLayout<'_> {
+        wgpu::VertexBufferLayout {
+            array_stride: INSTANCE_STRIDE,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &self.instance,
+        }
+    }
+
+    /// All three streams, in their slots.
+    pub(crate) fn all(&self) -> [Option<wgpu::VertexBufferLayout<'_>>; 3] {
+        [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: VERTEX_STRIDE,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &self.vertex,
+            }),
+            Some(self.instance()),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: SURFACE_STRIDE,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &self.surface,
+            }),
+        ]
+    }
 }
