@@ -630,3 +630,111 @@ fn no_acne_or_peter_panning_at_any_scale_offset_or_grazing_light() {
     }
     println!("shadow stability: {cases} cases, no acne, each within the image bar");
 }
+
+/// Contact shadows do not detach: a unit box on a floor under a sun 45° high, seen straight
+/// down by an orthographic camera, with a coarse map (64 texels, so that a texel spans several
+/// pixels). Along every row across the box, where the shadow starts (at the box's foot) and
+/// where it ends (the shadow of its top edge) in the raster image must lie within one texel's
+/// footprint on the floor of where Whitted's shadow starts and ends.
+#[test]
+fn contact_gaps_stay_within_one_texel() {
+    let name = "contact_gaps_stay_within_one_texel";
+    let Some(mut gpu) = renderer_or_skip(name) else {
+        return;
+    };
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let floor = store.meshes.insert(Mesh::plane(4.0, 4.0, 4));
+    let cube = store.meshes.insert(Mesh::cube(1.0));
+    let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.7)));
+    world.spawn((Transform::IDENTITY, floor, grey, Shading::Phong));
+    world.spawn((
+        Transform::from_translation(Vec3::new(0.0, 0.5, 0.0)),
+        cube,
+        grey,
+        Shading::Phong,
+    ));
+    world.spawn((DirectionalLight::new(
+        Vec3::splat(2.0),
+        Vec3::new(1.0, -1.0, 0.0),
+    ),));
+    let camera = world.spawn((
+        Camera::orthographic(2.0, 0.1, 20.0),
+        Transform::looking_at(
+            Vec3::new(1.0, 5.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::NEG_Z,
+        ),
+    ));
+    propagate_transforms(&mut world);
+    let size = 256u32;
+    let pixel = 2.0 / size as f32;
+    let coarse = ShadowSettings {
+        resolution: 64,
+        cascades: 1,
+        ..ShadowSettings::default()
+    };
+    let target = gpu.create_target(size, size).unwrap();
+    let mut raster = |shadows: ShadowSettings| {
+        let settings = RenderSettings {
+            shadows,
+            ..RenderSettings::default()
+        };
+        gpu.render(&world, &store, camera, &target, &settings)
+            .unwrap();
+        luminance(&target.read(gpu.context()).unwrap())
+    };
+    let lit = raster(ShadowSettings {
+        enabled: false,
+        ..coarse
+    });
+    let shadowed = raster(coarse);
+    let maps = gpu.shadow_maps().to_vec();
+    assert_eq!(maps.len(), 1, "{maps:?}");
+    // A texel's footprint on the floor, along the light's way: its size over the sine of the
+    // light's elevation (45°).
+    let footprint = maps[0].texel / std::f32::consts::FRAC_1_SQRT_2;
+    let mut cpu = radiant::Renderer::cpu_only();
+    let settings = FrameSettings {
+        force: Some(Shading::RayTraced),
+        backend: radiant::Backend::Cpu,
+        ..FrameSettings::default()
+    };
+    let (whitted, _) = cpu
+        .render_image(&world, &store, camera, (size, size), &settings, |_, _| {})
+        .unwrap();
+    let whitted = luminance(&whitted);
+    // The first and last pixel of a row in shadow (below half the unshadowed value).
+    let ends = |img: &[f32], y: u32| {
+        let row = (0..size).filter(|&x| {
+            let i = (y * size + x) as usize;
+            img[i] < 0.5 * lit[i]
+        });
+        let xs: Vec<u32> = row.collect();
+        Some((*xs.first()?, *xs.last()?))
+    };
+    let (mut worst, mut rows) = (0.0f32, 0);
+    let mut per_end = [0u32; 2];
+    // The rows across the middle of the box (z from −0.4 to 0.4).
+    for y in size * 3 / 10..size * 7 / 10 {
+        let (Some(r), Some(w)) = (ends(&shadowed, y), ends(&whitted, y)) else {
+            panic!("row {y}: no shadow in one of the images");
+        };
+        per_end[0] = per_end[0].max(r.0.abs_diff(w.0));
+        per_end[1] = per_end[1].max(r.1.abs_diff(w.1));
+        if y == size / 2 {
+            println!("{name}: middle row: raster {r:?}, Whitted {w:?}");
+        }
+        let off = (r.0.abs_diff(w.0)).max(r.1.abs_diff(w.1)) as f32 * pixel;
+        worst = worst.max(off);
+        rows += 1;
+    }
+    println!(
+        "{name}: {rows} rows; the shadow's ends lie at most {worst:.4} units ({:.2} texel footprints of {footprint:.4}) from Whitted's (first and last end: {per_end:?} pixels)",
+        worst / footprint
+    );
+    assert!(
+        worst <= footprint,
+        "a shadow end lies {worst} units from Whitted's, more than a texel's footprint {footprint}"
+    );
+}

@@ -227,33 +227,50 @@ pub fn run(opts: &Options) -> Result<(), String> {
         }
     }
 
-    let mut steady: Vec<(&'static str, Showcase, Renderer, Output, Samples)> = Vec::new();
+    let no_shadows = FrameSettings {
+        shadows: radiant::ShadowSettings {
+            enabled: false,
+            ..Default::default()
+        },
+        ..FrameSettings::default()
+    };
+    let mut steady: Vec<(
+        &'static str,
+        Showcase,
+        Renderer,
+        Output,
+        &FrameSettings,
+        Samples,
+    )> = Vec::new();
     let window = Output::Target(Box::new(
         RenderTarget::new(&ctx, opts.width, opts.height).map_err(|e| e.to_string())?,
     ));
-    for (name, world, output) in [
-        ("showcase", showcase()?, Output::Image),
+    for (name, world, output, settings) in [
+        ("showcase", showcase()?, Output::Image, &settings),
         (
             "showcase, into a window's target (GPU composite)",
             showcase()?,
             window,
+            &settings,
         ),
-        ("no ray-traced entity", no_rt, Output::Image),
+        ("no ray-traced entity", no_rt, Output::Image, &settings),
         (
             "one light (a point light; no ambient)",
             one_light,
             Output::Image,
+            &settings,
         ),
-        ("every ks = 0", matte, Output::Image),
+        ("every ks = 0", matte, Output::Image, &settings),
+        ("shadows off", showcase()?, Output::Image, &no_shadows),
     ] {
         let mut renderer = Renderer::new(ctx.clone());
         // One untimed frame: pipelines, uploads and BVH builds.
-        output.render(&mut renderer, &world, size, &settings)?;
-        steady.push((name, world, renderer, output, Samples::default()));
+        output.render(&mut renderer, &world, size, settings)?;
+        steady.push((name, world, renderer, output, settings, Samples::default()));
     }
     for _ in 0..opts.frames {
-        for (_, world, renderer, output, samples) in &mut steady {
-            samples.push(output.render(renderer, world, size, &settings)?);
+        for (_, world, renderer, output, settings, samples) in &mut steady {
+            samples.push(output.render(renderer, world, size, settings)?);
         }
     }
 
@@ -262,7 +279,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
     rows.extend(
         steady
             .into_iter()
-            .map(|(name, _, _, _, samples)| samples.row(name)),
+            .map(|(name, _, _, _, _, samples)| samples.row(name)),
     );
     rows.push(second.row("second frame, nothing changed"));
     rows.push(moved.row("one entity moved"));

@@ -93,7 +93,10 @@ pub use output::{Exposure, ToneMap};
 pub use overlay::{OverlayStats, Rect};
 pub use passes::{DEPTH_FORMAT, HDR_FORMAT};
 pub use renderer::{FlatStage, RAY_TRACED_STAND_IN_REASON, RenderSettings, Renderer};
-pub use shadow::{MAX_SHADOWED_LIGHTS, ShadowSettings, ShadowStats, WIDEST_SPOT_MAP};
+pub use shadow::{
+    CASCADE_BLEND, MAX_CASCADES, MAX_SHADOWED_LIGHTS, ShadowMapInfo, ShadowSettings, ShadowStats,
+    WIDEST_SPOT_MAP,
+};
 pub use stats::{
     FrameStats, Invalid, PassStats, PassTimes, Problem, SkipReason, Substitution, Timing, Uploads,
 };

@@ -102,6 +102,8 @@ pub struct Renderer {
     shadows: ShadowMaps,
     /// What each tile of the shadow atlas holds, so unchanged maps are not rendered again.
     shadow_cache: MapCache,
+    /// The last frame's shadow maps.
+    shadow_maps: Vec<shadow::ShadowMapInfo>,
     /// Frames rendered so far.
     frames: u64,
     presenter: Presenter,
@@ -135,6 +137,7 @@ impl Renderer {
             casters: CasterPipelines::default(),
             shadows: ShadowMaps::new(device),
             shadow_cache: MapCache::default(),
+            shadow_maps: Vec::new(),
             frames: 0,
             presenter: Presenter::new(device),
             overlay: Overlay::new(device),
@@ -155,6 +158,12 @@ impl Renderer {
     /// A new render target of `width × height` pixels on this renderer's device.
     pub fn create_target(&self, width: u32, height: u32) -> Result<RenderTarget, RenderError> {
         RenderTarget::new(&self.ctx, width, height)
+    }
+
+    /// The shadow maps of the last frame rendered, light by light (a cube's six faces, a
+    /// directional light's cascades nearest first): what a texel of each measures.
+    pub fn shadow_maps(&self) -> &[shadow::ShadowMapInfo] {
+        &self.shadow_maps
     }
 
     /// How many pipelines have been created so far (one per model and winding drawn).
@@ -304,6 +313,7 @@ impl Renderer {
             &shadow_settings,
             self.ctx.device.limits().max_texture_dimension_2d,
         );
+        self.shadow_maps = plan.infos();
         let first_layer_view = frame.views.len();
         frame
             .views

@@ -45,8 +45,11 @@ pub struct ShadowSettings {
     /// visible receivers most. The others are unshadowed, and counted in
     /// [`ShadowStats::lights_over_budget`].
     pub max_lights: u32,
-    /// Radius of the PCF kernel, texels: `(2r + 1)²` bilinear comparison taps.
-    pub pcf_radius: u32,
+    /// Bilinear comparison taps per side of the PCF kernel (1 to 5), one texel apart and
+    /// centred on the point: `n²` taps, a tent filter over `n + 1` texels. Two (four taps,
+    /// three texels) keep edges within about a pixel of the ray-traced ones at the default
+    /// resolution; each more widens the penumbra by a texel.
+    pub pcf_taps: u32,
     /// How far a receiver's lookup moves along its normal, in texels of the map at the point,
     /// at grazing light (scaled by the sine of the light's angle to the normal).
     pub normal_offset: f32,
@@ -74,8 +77,8 @@ impl Default for ShadowSettings {
             enabled: true,
             resolution: 2048,
             max_lights: MAX_SHADOWED_LIGHTS as u32,
-            pcf_radius: 1,
-            normal_offset: 2.0,
+            pcf_taps: 2,
+            normal_offset: 1.5,
             slope_bias: 3.0,
             cascades: 3,
         }
@@ -102,6 +105,24 @@ pub struct ShadowStats {
     pub maps_reused: u32,
     /// Instanced caster draws, over all maps.
     pub caster_draws: u32,
+}
+
+/// One shadow map of a frame, as [`Renderer::shadow_maps`](crate::Renderer::shadow_maps)
+/// reports it: what a texel of it measures, to judge its resolution against the image's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowMapInfo {
+    /// The light's index among the frame's lights.
+    pub light: u32,
+    /// A texel's world size (an orthographic map), or its size per unit of distance from
+    /// the light (a perspective one).
+    pub texel: f32,
+    /// A perspective map (a spot light's, or a cube face).
+    pub perspective: bool,
+    /// A cascade's slice of the camera's view depth; `(0, 0)` for other maps.
+    pub depths: (f32, f32),
+    /// Whether a visible receiver can look it up (a cube face or a cascade may see none,
+    /// and is then not rendered).
+    pub used: bool,
 }
 
 /// A bounding sphere in world space.
@@ -216,6 +237,25 @@ pub(crate) fn bounds(
 }
 
 impl ShadowPlan {
+    /// Each layer, as the renderer reports it.
+    pub(crate) fn infos(&self) -> Vec<ShadowMapInfo> {
+        self.slots
+            .iter()
+            .flat_map(|s| {
+                let count = s.layers.code().1 as usize;
+                self.layers[s.first_layer as usize..][..count]
+                    .iter()
+                    .map(|l| ShadowMapInfo {
+                        light: s.light,
+                        texel: l.texel,
+                        perspective: l.perspective,
+                        depths: l.depths,
+                        used: l.render,
+                    })
+            })
+            .collect()
+    }
+
     /// Where layer `i`'s tile starts in the atlas, texels: row by row, `grid.0` to a row.
     pub(crate) fn tile_origin(&self, i: usize) -> (u32, u32) {
         let cols = self.grid.0.max(1);
@@ -502,7 +542,7 @@ fn directional_layer(
             lo.z = lo.z.min(p.z - c.radius);
         }
     }
-    let margin = 2.0 * (settings.pcf_radius as f32 + 2.0);
+    let margin = 2.0 * (settings.pcf_taps as f32 + 2.0);
     let fitted = (hi.x - lo.x).max(hi.y - lo.y).max(1e-6) * (1.0 + margin / res as f32);
     let size = stable_size(fitted);
     let texel = size / res as f32;
@@ -599,7 +639,7 @@ fn spot_layer(
     settings: &ShadowSettings,
 ) -> Layer {
     let (near, far) = depth_range(position, casters);
-    let margin = 2.0 * (settings.pcf_radius as f32 + 2.0) / res as f32;
+    let margin = 2.0 * (settings.pcf_taps as f32 + 2.0) / res as f32;
     let half = (angle.tan() * (1.0 + margin)).atan().clamp(1e-3, 1.5);
     let view = look_to_mat4(Vec3::ZERO, axis, perpendicular(axis));
     let from_light = directx::perspective(2.0 * half, 1.0, near, far) * view;
@@ -635,7 +675,7 @@ fn cube_layers(
     settings: &ShadowSettings,
 ) -> Vec<Layer> {
     let (near, far) = depth_range(position, casters);
-    let margin = 2.0 * (settings.pcf_radius as f32 + 2.0) / res as f32;
+    let margin = 2.0 * (settings.pcf_taps as f32 + 2.0) / res as f32;
     let half = (1.0 + margin).atan();
     let proj = directx::perspective(2.0 * half, 1.0, near, far);
     CUBE_FACES
@@ -839,7 +879,7 @@ impl ShadowUniform {
         u.count = [
             plan.slots.len() as u32,
             plan.tile.max(1),
-            settings.pcf_radius.min(4),
+            settings.pcf_taps.clamp(1, 5),
             0,
         ];
         u.params = [settings.normal_offset, 0.0, 0.0, 0.0];

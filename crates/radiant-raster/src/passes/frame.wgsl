@@ -47,7 +47,7 @@ struct Frame {
 const SHADOW_SLOTS: u32 = 4u;
 const SHADOW_LAYERS: u32 = 24u;
 struct ShadowUniform {
-    // x: slots in use; y: a tile's size, texels; z: the PCF kernel's radius, texels.
+    // x: slots in use; y: a tile's size, texels; z: the PCF kernel's taps per side.
     count: vec4<u32>,
     // x: the normal offset, in texels at the receiver, at grazing light.
     params: vec4<f32>,
@@ -121,18 +121,19 @@ fn layer_visibility(layer: u32, p: vec3<f32>, n: vec3<f32>, l: vec3<f32>) -> f32
     let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
     let step = 1.0 / f32(max(shadows.count.y, 1u));
     let tile = shadows.tiles[layer];
-    let r = i32(shadows.count.z);
+    // n × n bilinear taps one texel apart, centred on the point: a tent over n + 1 texels.
+    let taps = max(shadows.count.z, 1u);
+    let centre = 0.5 * f32(taps - 1u);
     var sum = 0.0;
-    var taps = 0.0;
-    for (var dy = -r; dy <= r; dy++) {
-        for (var dx = -r; dx <= r; dx++) {
+    for (var j = 0u; j < taps; j++) {
+        for (var i = 0u; i < taps; i++) {
+            let o = vec2<f32>(f32(i) - centre, f32(j) - centre) * step;
             // Kept half a texel inside the tile, so no tap reads a neighbouring map.
-            let t = clamp(uv + vec2<f32>(f32(dx), f32(dy)) * step, vec2<f32>(0.5 * step), vec2<f32>(1.0 - 0.5 * step));
+            let t = clamp(uv + o, vec2<f32>(0.5 * step), vec2<f32>(1.0 - 0.5 * step));
             sum += textureSampleCompareLevel(shadow_maps, shadow_sampler, tile.xy + t * tile.zw, depth);
-            taps += 1.0;
         }
     }
-    return sum / taps;
+    return sum / f32(taps * taps);
 }
 
 // Which of slot k's cascades p falls in (by its view depth d), and how far into the blend
