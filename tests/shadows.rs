@@ -8,9 +8,12 @@
 //! reference's peak; at most 2 % of all pixels may be off. Off pixels are split into those
 //! the raster image has too dark (extra shadow: acne or a widened umbra) and too bright
 //! (missing shadow: peter-panning, light leaking). Acne is checked apart: no pixel that is lit
-//! in the reference, with no shadow edge within two pixels, may be darker by more than 5 %
+//! in the reference, with no shadow edge within two pixels (at 320 wide; as much of the image
+//! at other sizes), may be darker by more than 5 %
 //! than the raster image without shadows. Where a shadow edge is, is judged on Whitted's
-//! image at twice the resolution too, so that a shadow thinner than a pixel counts. On failure the raster image and a difference image are written to
+//! image at twice the resolution too, so that a shadow thinner than a pixel counts.
+//! `RADIANT_SHADOW_DEBUG=1` prints each acne pixel's neighbourhood (raster, unshadowed,
+//! Whitted); `RADIANT_SHADOW_TEST_SIZE=1280x720` runs the per-light checks at that size. On failure the raster image and a difference image are written to
 //! `target/test-failures/`.
 
 use radiant::crates::raster::testing::renderer_or_skip;
@@ -211,6 +214,9 @@ fn compare(
     let peak = reference.iter().copied().fold(0.0, f32::max);
     let (w, h) = (size.0 as i32, size.1 as i32);
     let (mut too_dark, mut too_bright, mut acne, mut shadowed_px) = (0, 0, 0, 0);
+    // How near a shadow edge a darker pixel is forgiven: two pixels at 320 wide, the same
+    // share of the image at other sizes (the maps' texels do not shrink with the pixels).
+    let edge = (2 * w / 320).max(2);
     // In shadow in the reference: clearly darker than the unshadowed raster image, at the
     // pixel's centre or at any of its four samples at twice the resolution.
     let in_shadow = |i: usize| reference[i] < 0.9 * lit[i];
@@ -236,8 +242,8 @@ fn compare(
                 }
             }
             // Acne: lit in the reference, with no shadow within two pixels, yet darker.
-            let near_edge = (-2..=2).any(|dy| {
-                (-2..=2).any(|dx| {
+            let near_edge = (-edge..=edge).any(|dy| {
+                (-edge..=edge).any(|dx| {
                     let (u, v) = (x + dx, y + dy);
                     u >= 0 && v >= 0 && u < w && v < h && in_fine_shadow(u, v)
                 })
@@ -245,7 +251,7 @@ fn compare(
             // Judged against the raster image without shadows, so that a silhouette pixel the
             // rasteriser covers differently from the ray through its centre is not counted.
             if !near_edge && lit[i] > 0.02 * peak && r[i] < 0.95 * lit[i] {
-                if acne < 8 && std::env::var("SHADOW_DEBUG").is_ok() {
+                if acne < 8 && std::env::var("RADIANT_SHADOW_DEBUG").is_ok() {
                     for v in (y - 3).max(0)..(y + 4).min(h) {
                         let row: Vec<String> = ((x - 3).max(0)..(x + 4).min(w))
                             .map(|u| {
@@ -308,6 +314,18 @@ impl Mismatch {
     }
 }
 
+/// The image size of the per-light checks: 320×180, or `RADIANT_SHADOW_TEST_SIZE` (`WxH`, such
+/// as `1280x720`, to measure the defaults at the size the issue names; slow).
+fn image_size() -> (u32, u32) {
+    std::env::var("RADIANT_SHADOW_TEST_SIZE")
+        .ok()
+        .and_then(|s| {
+            let (w, h) = s.split_once('x')?;
+            Some((w.parse().ok()?, h.parse().ok()?))
+        })
+        .unwrap_or((320, 180))
+}
+
 /// Renders `light`'s scene in the raster model `shading` and in Whitted, and checks the
 /// raster image against Whitted's.
 fn check(light: Light, shading: Shading, opt_outs: bool) {
@@ -324,7 +342,7 @@ fn check(light: Light, shading: Shading, opt_outs: bool) {
         &name,
         &mut gpu,
         (&world, &store, camera),
-        (320, 180),
+        image_size(),
         ShadowSettings::default(),
     );
     println!("{stats}");
