@@ -149,6 +149,9 @@ struct Mismatch {
     shadowed: u32,
     too_dark: u32,
     too_bright: u32,
+    /// Off pixels within the edge window of a shadow's edge in Whitted's image (penumbra
+    /// mismatches); the rest are inside a shadow or a lit region (umbra mismatches).
+    at_edges: u32,
     acne: u32,
     /// The share of all pixels off, too dark or too bright.
     off: f32,
@@ -214,6 +217,7 @@ fn compare(
     let peak = reference.iter().copied().fold(0.0, f32::max);
     let (w, h) = (size.0 as i32, size.1 as i32);
     let (mut too_dark, mut too_bright, mut acne, mut shadowed_px) = (0, 0, 0, 0);
+    let mut at_edges = 0;
     // How near a shadow edge a darker pixel is forgiven: two pixels at 320 wide, the same
     // share of the image at other sizes (the maps' texels do not shrink with the pixels).
     let edge = (2 * w / 320).max(2);
@@ -240,6 +244,21 @@ fn compare(
                 } else {
                     too_bright += 1;
                 }
+                // At a shadow's edge (the penumbra the filter makes) if Whitted's image goes
+                // from shadow to light within the edge window; inside a shadow or a lit
+                // region (an umbra missing, or one too many) otherwise.
+                let here = in_shadow(i);
+                let edge_near = (-edge..=edge).any(|dy| {
+                    (-edge..=edge).any(|dx| {
+                        let (u, v) = (x + dx, y + dy);
+                        u >= 0
+                            && v >= 0
+                            && u < w
+                            && v < h
+                            && in_shadow((v * w + u) as usize) != here
+                    })
+                });
+                at_edges += edge_near as u32;
             }
             // Acne: lit in the reference, with no shadow within two pixels, yet darker.
             let near_edge = (-edge..=edge).any(|dy| {
@@ -277,14 +296,17 @@ fn compare(
         too_dark,
         too_bright,
         acne,
+        at_edges,
         off: (too_dark + too_bright) as f32 / (w * h) as f32,
     };
     println!(
-        "{name}: {} pixels in shadow in Whitted's image; off {:.3} % ({} too dark, {} too bright); acne {}",
+        "{name}: {} pixels in shadow in Whitted's image; off {:.3} % ({} too dark, {} too bright; {} at shadow edges, {} inside shadow or light); acne {}",
         m.shadowed,
         m.off * 100.0,
         m.too_dark,
         m.too_bright,
+        m.at_edges,
+        m.too_dark + m.too_bright - m.at_edges,
         m.acne
     );
     if !m.passes() {
@@ -557,12 +579,7 @@ fn cascades_hold_a_long_floor() {
     let (cascaded, stats) = compare(name, &mut gpu, scene, size, ShadowSettings::default());
     println!("{stats}");
     assert_eq!(stats.shadows.maps_rendered, 3, "{:?}", stats.shadows);
-    // One pixel, (208, 137), is 6 % darker than unshadowed with one map or three alike: it
-    // lies on the shadow of a pole about 50 units away, a line 0.16 units deep on a floor
-    // where one pixel spans over 4 units of depth, which the rays through the pixel's centre
-    // and its four finer samples all miss, and the filtered lookup sees. Allowed, and no more.
-    assert!(cascaded.acne <= 1, "acne on lit surfaces: {cascaded:?}");
-    assert!(cascaded.off <= 0.02, "{cascaded:?}");
+    cascaded.assert_passes();
     assert!(
         cascaded.off < single.off,
         "three cascades ({:.3} % off) should beat one map ({:.3} %)",
