@@ -142,6 +142,22 @@ fn save_failure(name: &str, raster: &image::Rgba32FImage, d: &[f32], (w, h): (u3
     eprintln!("wrote {}", dir.join(format!("{name}.png")).display());
 }
 
+/// `world` Whitted-traced on the CPU: every entity ray-traced, shadow rays to every light.
+fn whitted(
+    (world, store, camera): (&hecs::World, &AssetStore, hecs::Entity),
+    size: (u32, u32),
+) -> image::Rgba32FImage {
+    let settings = FrameSettings {
+        force: Some(Shading::RayTraced),
+        backend: radiant::Backend::Cpu,
+        ..FrameSettings::default()
+    };
+    radiant::Renderer::cpu_only()
+        .render_image(world, store, camera, size, &settings, |_, _| {})
+        .unwrap()
+        .0
+}
+
 /// How a raster image with shadows differs from Whitted's (see the module's guide).
 #[derive(Debug)]
 struct Mismatch {
@@ -186,34 +202,16 @@ fn compare(
             ..shadows
         },
     );
-    let mut cpu = radiant::Renderer::cpu_only();
-    let settings = FrameSettings {
-        force: Some(Shading::RayTraced),
-        backend: radiant::Backend::Cpu,
-        ..FrameSettings::default()
-    };
-    let (whitted, _) = cpu
-        .render_image(world, store, camera, size, &settings, |_, _| {})
-        .unwrap();
+    let traced = whitted((world, store, camera), size);
     // At twice the resolution, for the acne check's shadow mask: a shadow thinner than a
     // pixel (a distant pole's) can slip between the rays through the pixels' centres, where
     // the raster's filtered lookup still sees it.
-    let (fine, _) = cpu
-        .render_image(
-            world,
-            store,
-            camera,
-            (2 * size.0, 2 * size.1),
-            &settings,
-            |_, _| {},
-        )
-        .unwrap();
-    let fine = luminance(&fine);
+    let fine = luminance(&whitted((world, store, camera), (2 * size.0, 2 * size.1)));
 
-    let reference = luminance(&whitted);
+    let reference = luminance(&traced);
     let lit = luminance(&unshadowed);
     let r = luminance(&shadowed);
-    let d = diff(&shadowed, &whitted);
+    let d = diff(&shadowed, &traced);
     let peak = reference.iter().copied().fold(0.0, f32::max);
     let (w, h) = (size.0 as i32, size.1 as i32);
     let (mut too_dark, mut too_bright, mut acne, mut shadowed_px) = (0, 0, 0, 0);
@@ -729,16 +727,7 @@ fn contact_gaps_stay_within_one_texel() {
     // A texel's footprint on the floor, along the light's way: its size over the sine of the
     // light's elevation (45°).
     let footprint = maps[0].texel / std::f32::consts::FRAC_1_SQRT_2;
-    let mut cpu = radiant::Renderer::cpu_only();
-    let settings = FrameSettings {
-        force: Some(Shading::RayTraced),
-        backend: radiant::Backend::Cpu,
-        ..FrameSettings::default()
-    };
-    let (whitted, _) = cpu
-        .render_image(&world, &store, camera, (size, size), &settings, |_, _| {})
-        .unwrap();
-    let whitted = luminance(&whitted);
+    let whitted = luminance(&whitted((&world, &store, camera), (size, size)));
     // The first and last pixel of a row in shadow (below half the unshadowed value).
     let ends = |img: &[f32], y: u32| {
         let row = (0..size).filter(|&x| {
