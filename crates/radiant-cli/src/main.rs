@@ -223,6 +223,15 @@ struct RenderArgs {
     /// Draw the raster passes without shadow maps (the tracers still cast shadow rays).
     #[arg(long)]
     no_shadows: bool,
+    /// Width and height of each shadow map, texels (tiles shrink where the device's largest
+    /// texture cannot hold them all).
+    #[arg(long, default_value_t = radiant::ShadowSettings::default().resolution,
+          value_parser = clap::value_parser!(u32).range(16..=16384))]
+    shadow_resolution: u32,
+    /// Cascades per directional light's shadow map, 1 to 4.
+    #[arg(long, default_value_t = radiant::ShadowSettings::default().cascades,
+          value_parser = clap::value_parser!(u32).range(1..=radiant::crates::raster::MAX_CASCADES as i64))]
+    cascades: u32,
     #[command(flatten)]
     load: LoadArgs,
 }
@@ -245,7 +254,12 @@ impl RenderArgs {
             max_depth: self.max_depth,
             seed: self.seed,
             msaa: self.msaa,
-            shadows: !self.no_shadows,
+            shadows: radiant::ShadowSettings {
+                enabled: !self.no_shadows,
+                resolution: self.shadow_resolution,
+                cascades: self.cascades,
+                ..Default::default()
+            },
         }
     }
 }

@@ -45,7 +45,7 @@ pub struct Options {
     pub seed: u64,
     pub msaa: bool,
     /// Shadow maps in the raster passes.
-    pub shadows: bool,
+    pub shadows: radiant::ShadowSettings,
 }
 
 /// A label for the scene in messages.
@@ -140,10 +140,7 @@ pub fn render_once(
         },
         background: loaded.background,
         msaa: opts.msaa,
-        shadows: radiant::ShadowSettings {
-            enabled: opts.shadows,
-            ..Default::default()
-        },
+        shadows: opts.shadows,
     };
     let bar = path.then(|| {
         let bar = indicatif::ProgressBar::new(settings.trace.spp as u64);
