@@ -24,8 +24,10 @@
 //!    256-byte blocks that changed. The bytes are `#[repr(C)]` structs (`layout.rs`) checked
 //!    against the WGSL with naga.
 //! 3. **Shadows** (`shadow.rs`): the lights that reach a visible receiver get shadow maps
-//!    (up to four, the brightest first), each map one more view of the frame, a tile of one
-//!    depth atlas; see `ShadowSettings` and `ShadowStats`.
+//!    (up to four, the brightest first: a directional light's cascades, a spot light's map, a
+//!    point light's cube), each map one more view of the frame, a tile of one depth atlas.
+//!    A tile whose view and casters have not changed since it was drawn is reused, not drawn
+//!    again; see `ShadowSettings`, `ShadowStats` and [`Renderer::shadow_maps`].
 //! 4. **Queue** (`queue.rs`), per view: draw items are culled on their bounding spheres and
 //!    grouped by pipeline key (model, BRDF family and lobe, winding), mesh and texture maps;
 //!    each group is one instanced draw. Then the instances every view queued are written, again only where they changed.
