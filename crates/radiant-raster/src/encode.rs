@@ -189,6 +189,7 @@ impl Encoder<'_> {
                 topology: draw.key.topology,
                 double_sided: draw.key.double_sided,
                 coverage: draw.key.coverage,
+                shadowed: draw.key.shadowed,
             },
         );
         pass.set_pipeline(pipeline);

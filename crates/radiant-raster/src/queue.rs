@@ -30,6 +30,8 @@ pub(crate) struct DrawKey {
     pub double_sided: bool,
     /// How the materials' alpha is used.
     pub coverage: Coverage,
+    /// The frame has shadow maps: the pipeline looks them up (the WGSL's `SHADOWED`).
+    pub shadowed: bool,
 }
 
 /// One instanced draw: every instance of one mesh with one key.
@@ -169,6 +171,7 @@ pub(crate) fn queue(
             topology: gpu.topology,
             double_sided: item.double_sided,
             coverage: item.coverage,
+            shadowed,
         };
         if item.coverage == Coverage::Blended {
             let instance =
@@ -193,6 +196,7 @@ pub(crate) fn queue(
     let draws = groups
         .into_iter()
         .map(|((mut key, mesh, maps), group)| {
+            key.shadowed = shadowed;
             if key.model == RasterModel::Flat {
                 // Per corner, a draw evaluates index_count times an instance; per pixel, about
                 // once a covered pixel.

@@ -199,17 +199,24 @@ impl Renderer {
                             &[false]
                         };
                         for &flat_per_pixel in stages {
-                            let key = PipelineKey {
-                                model,
-                                brdf: model.pipeline_brdf(brdf),
-                                mirrored,
-                                samples,
-                                flat_per_pixel,
-                                topology: Topology::Triangles,
-                                double_sided: false,
-                                coverage: Coverage::Opaque,
-                            };
-                            self.pipelines.get(&self.ctx.device, &self.layouts, key);
+                            for shadowed in [false, true] {
+                                // Flat draws are per pixel whenever the frame has maps.
+                                if shadowed && model == RasterModel::Flat && !flat_per_pixel {
+                                    continue;
+                                }
+                                let key = PipelineKey {
+                                    model,
+                                    brdf: model.pipeline_brdf(brdf),
+                                    mirrored,
+                                    samples,
+                                    flat_per_pixel,
+                                    topology: Topology::Triangles,
+                                    double_sided: false,
+                                    coverage: Coverage::Opaque,
+                                    shadowed,
+                                };
+                                self.pipelines.get(&self.ctx.device, &self.layouts, key);
+                            }
                         }
                     }
                 }

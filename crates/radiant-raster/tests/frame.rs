@@ -279,9 +279,10 @@ fn prepared_pipelines_cover_every_frame() {
     r.prepare_pipelines(false);
     let prepared = r.pipeline_count();
     assert_eq!(
-        prepared, 34,
+        prepared, 60,
         "unlit, and flat (in either stage), Gouraud and Phong for each lobe, the glTF BRDF and \
-         the measured one, each for two windings"
+         the measured one, each for two windings, with and without shadow maps (flat is per \
+         pixel whenever the frame has maps)"
     );
     let mut s = setup();
     let ball = s.store.meshes.insert(Mesh::icosphere(0.3, 1));

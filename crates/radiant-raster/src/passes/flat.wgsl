@@ -120,7 +120,7 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
         // fragment: shade_point_split's SHADOWS_APPLIED, but looked up at `world`.
         var s = shade_point_split(m, in.centroid, in.normal, view_vector(in.centroid), select(SHADOWS_IGNORED, SHADOWS_LEFT_OUT, in.receives != 0u));
         if (in.receives != 0u) {
-            for (var k = 0u; k < min(shadows.count.x, SHADOW_SLOTS); k++) {
+            for (var k = 0u; k < shadow_slot_count(); k++) {
                 let l = shadowed_light_split(k, m, in.centroid, in.normal, view_vector(in.centroid));
                 let f = slot_visibility(k, in.world, in.normal);
                 s = rd_split_add(s, RdSplit(l.scale * f, l.offset * f));

@@ -73,9 +73,21 @@ struct ShadowUniform {
 @group(0) @binding(5) var shadow_maps: texture_depth_2d;
 @group(0) @binding(6) var shadow_sampler: sampler_comparison;
 
+// Whether the frame has shadow maps (`PipelineKey::shadowed`). Without, every lookup is
+// compiled out: no slot is in use.
+override SHADOWED: bool = true;
+
+// The shadow slots in use: none in a pipeline made for frames without maps.
+fn shadow_slot_count() -> u32 {
+    if (!SHADOWED) {
+        return 0u;
+    }
+    return min(shadows.count.x, SHADOW_SLOTS);
+}
+
 // The slot of light `light`, or SHADOW_SLOTS if it has no map.
 fn shadow_slot(light: u32) -> u32 {
-    for (var k = 0u; k < min(shadows.count.x, SHADOW_SLOTS); k++) {
+    for (var k = 0u; k < shadow_slot_count(); k++) {
         if (shadows.slots[k].x == light) {
             return k;
         }
@@ -411,7 +423,7 @@ fn shade_point_split(m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, sh
 // The unshadowed contribution of shadow slot k's light at p (zero for an unused slot), for
 // per-vertex shading: interpolated, then scaled per fragment by light_visibility.
 fn shadowed_light_split(k: u32, m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
-    if (k >= min(shadows.count.x, SHADOW_SLOTS) || dot(n, n) == 0.0) {
+    if (k >= shadow_slot_count() || dot(n, n) == 0.0) {
         return RdSplit(vec3<f32>(0.0), vec3<f32>(0.0));
     }
     return rd_shade_light_split(m, BRDF, LOBE, lights[shadows.slots[k].x], p, n, v);

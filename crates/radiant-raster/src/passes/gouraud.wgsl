@@ -42,7 +42,7 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
     var out: VsOut;
     out.world = world;
     out.normal = n;
-    if (receives) {
+    if (SHADOWED && receives) {
         let s0 = shadowed_light_split(0u, m, world, n, v);
         let s1 = shadowed_light_split(1u, m, world, n, v);
         let s2 = shadowed_light_split(2u, m, world, n, v);
@@ -71,22 +71,23 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let emission = emission_at(materials[in.material.x], in.uv);
     var scale = in.scale;
     var offset = in.offset;
-    if (in.material.y != 0u && shadows.count.x > 0u) {
+    let slots = shadow_slot_count();
+    if (in.material.y != 0u && slots > 0u) {
         let n = rd_normalize_or_zero(in.normal);
         let v0 = slot_visibility(0u, in.world, n);
         scale += in.scale0 * v0;
         offset += in.offset0 * v0;
-        if (shadows.count.x > 1u) {
+        if (slots > 1u) {
             let v1 = slot_visibility(1u, in.world, n);
             scale += in.scale1 * v1;
             offset += in.offset1 * v1;
         }
-        if (shadows.count.x > 2u) {
+        if (slots > 2u) {
             let v2 = slot_visibility(2u, in.world, n);
             scale += in.scale2 * v2;
             offset += in.offset2 * v2;
         }
-        if (shadows.count.x > 3u) {
+        if (slots > 3u) {
             let v3 = slot_visibility(3u, in.world, n);
             scale += in.scale3 * v3;
             offset += in.offset3 * v3;

@@ -324,6 +324,10 @@ pub(crate) struct PipelineKey {
     /// How the materials' alpha is used: the WGSL's `ALPHA_MASK` and `ALPHA_BLEND`, and for a
     /// blended pipeline the blend state and no depth writes.
     pub coverage: Coverage,
+    /// The WGSL's `SHADOWED`: the frame has shadow maps to look up. Without, the shadow code
+    /// is compiled out (llvmpipe runs a branch's body even when no lane takes it: the lookups
+    /// cost 70 % of the Phong pass in frames without a map).
+    pub shadowed: bool,
 }
 
 /// How a draw's materials' alpha is used ([`AlphaMode`](radiant_scene::AlphaMode)).
@@ -409,6 +413,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         topology,
         double_sided,
         coverage,
+        shadowed,
     } = key;
     // The BRDF is a pipeline constant in both stages: Gouraud and flat shade per vertex.
     let (brdf_id, lobe_id) = brdf.constants();
@@ -418,6 +423,7 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
         ("DOUBLE_SIDED", double_sided as u32 as f64),
         ("ALPHA_MASK", (coverage == Coverage::CutOut) as u32 as f64),
         ("ALPHA_BLEND", (coverage == Coverage::Blended) as u32 as f64),
+        ("SHADOWED", shadowed as u32 as f64),
     ];
     if model == RasterModel::Flat {
         constants.push(("FLAT_PER_PIXEL", flat_per_pixel as u32 as f64));
