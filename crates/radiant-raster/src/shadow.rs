@@ -95,7 +95,7 @@ pub struct ShadowStats {
     pub lights_over_budget: u32,
     /// Shadow-casting lights that reach no visible receiver, so need no map.
     pub lights_unreached: u32,
-    /// Cube faces that see no visible receiver, not rendered.
+    /// Maps that no visible receiver can look up (a cube face or a cascade), not rendered.
     pub maps_skipped: u32,
     /// Maps rendered this frame (one per spot light, one per directional light's cascade, up
     /// to six per cube).
