@@ -208,6 +208,85 @@ fn the_gpu_overlay_matches_the_in_memory_composite() {
     }
 }
 
+/// A renderer keeps its traced layer between frames: an unchanged frame casts no ray, a moved
+/// raster entity re-traces only the pixels whose rays reach it, a moved camera or a changed
+/// light re-traces every covered pixel, and each frame equals a fresh renderer's bit for bit.
+#[test]
+fn a_kept_traced_layer_gives_a_fresh_frame_bit_for_bit() {
+    let Some(mut kept) = facade("a_kept_traced_layer_gives_a_fresh_frame_bit_for_bit") else {
+        return;
+    };
+    let ctx = kept.context().unwrap().clone();
+    let (mut world, store, camera) =
+        world_with([Shading::RayTraced, Shading::Phong, Shading::RayTraced]);
+    let (w, h) = (160, 120);
+    let settings = FrameSettings::default();
+    let (a, b) = (
+        kept.create_target(w, h).unwrap(),
+        kept.create_target(w, h).unwrap(),
+    );
+    let cube = world
+        .query::<(radiant::hecs::Entity, &Shading)>()
+        .iter()
+        .find(|(_, s)| **s == Shading::Phong)
+        .map(|(e, _)| e)
+        .unwrap();
+    let light = world
+        .query::<(radiant::hecs::Entity, &PointLight)>()
+        .iter()
+        .map(|(e, _)| e)
+        .next()
+        .unwrap();
+    for step in [
+        "first",
+        "unchanged",
+        "cube moved",
+        "camera moved",
+        "light changed",
+    ] {
+        match step {
+            "cube moved" => {
+                world.get::<&mut Transform>(cube).unwrap().translation.x += 0.1;
+            }
+            "camera moved" => {
+                world.get::<&mut Transform>(camera).unwrap().translation.x += 0.05;
+            }
+            "light changed" => world.get::<&mut PointLight>(light).unwrap().intensity *= 1.5,
+            _ => {}
+        }
+        propagate_transforms(&mut world);
+        let report = kept.render(&world, &store, camera, &a, &settings).unwrap();
+        let t = report.trace.expect("ray-traced entities are traced");
+        let covered = t.traced_pixels + t.kept_pixels;
+        println!(
+            "{step}: {} traced, {} kept, {} rays, {} segments kept",
+            t.traced_pixels,
+            t.kept_pixels,
+            t.rays.total(),
+            kept.kept_segments()
+        );
+        match step {
+            "unchanged" => assert_eq!((t.traced_pixels, t.rays.total()), (0, 0)),
+            "cube moved" => assert!(t.kept_pixels > 0 && t.traced_pixels > 0),
+            _ => assert_eq!(t.kept_pixels, 0),
+        }
+        let mut fresh = Renderer::new(ctx.clone());
+        let f = fresh.render(&world, &store, camera, &b, &settings).unwrap();
+        let ft = f.trace.unwrap();
+        assert_eq!(ft.traced_pixels, covered);
+        let (got, want) = (a.read(&ctx).unwrap(), b.read(&ctx).unwrap());
+        let off = got
+            .pixels()
+            .zip(want.pixels())
+            .filter(|(p, q)| p != q)
+            .count();
+        assert_eq!(
+            off, 0,
+            "{step}: {off} pixels differ from a fresh renderer's"
+        );
+    }
+}
+
 #[test]
 fn cpu_shading_agrees_with_the_raster_passes_on_the_showcase() {
     let Some(mut r) = facade("cpu_shading_agrees_with_the_raster_passes_on_the_showcase") else {

@@ -9,6 +9,7 @@ use radiant_shading::{
     BaseSplit, Bsdf, Surface, ambient_response, incident, sanitize, shade_split,
 };
 
+use crate::layer::Segment;
 use crate::ray::{ErrPoint, Ray, RayCone, spawn_ray, spawn_ray_between, spawn_ray_to};
 use crate::sampling::{Rng, power_heuristic, triangle_point};
 use crate::scene::{Instance, Interaction, MAX_CUT_OUTS, TraceScene};
@@ -74,6 +75,35 @@ impl RayCounts {
     }
 }
 
+/// Where a ray's counts go, and where asked for its segment (for [`TracedLayer`]).
+///
+/// [`TracedLayer`]: crate::TracedLayer
+pub(crate) struct Tally<'a> {
+    pub(crate) rays: &'a mut RayCounts,
+    pub(crate) segments: Option<&'a mut Vec<Segment>>,
+}
+
+impl<'a> Tally<'a> {
+    /// Counts only.
+    pub(crate) fn counting(rays: &'a mut RayCounts) -> Self {
+        Self {
+            rays,
+            segments: None,
+        }
+    }
+
+    /// Notes that `ray` was cast up to parameter `t`.
+    fn record(&mut self, ray: &Ray, t: f32) {
+        if let Some(s) = self.segments.as_deref_mut() {
+            s.push(Segment {
+                o: ray.o,
+                d: ray.d,
+                t,
+            });
+        }
+    }
+}
+
 /// The normals facing the side the ray came from: `(geometric, shading)`.
 fn facing(it: &Interaction) -> (Vec3, Vec3) {
     if it.front {
@@ -95,11 +125,22 @@ pub fn raster_equivalent(
     eye: Vec3,
     counts: &mut RayCounts,
 ) -> Vec3 {
+    shade_as_raster(scene, inst, it, eye, &mut Tally::counting(counts))
+}
+
+/// [`raster_equivalent`], its shadow rays told to `tally`.
+fn shade_as_raster(
+    scene: &TraceScene,
+    inst: &Instance,
+    it: &Interaction,
+    eye: Vec3,
+    tally: &mut Tally<'_>,
+) -> Vec3 {
     // The material with its maps read at the hit (the GPU reads the metallic-roughness map at
     // the vertex in Gouraud and at the centroid in flat shading; at the hit is what those
     // converge to on fine meshes).
     let m = &inst.material_at(it);
-    let lights: &radiant_scene::LightSet = &lights_through_shadows(scene, inst, it, counts);
+    let lights: &radiant_scene::LightSet = &lights_through_shadows(scene, inst, it, tally);
     let flip = if it.front { 1.0 } else { -1.0 };
     // The base colour is multiplied in per pixel in every lit pass, as the GPU does it: the
     // flat and Gouraud passes interpolate the two parts of the lighting (what the base colour
@@ -147,7 +188,7 @@ fn lights_through_shadows<'s>(
     scene: &'s TraceScene,
     inst: &Instance,
     it: &Interaction,
-    counts: &mut RayCounts,
+    tally: &mut Tally<'_>,
 ) -> std::borrow::Cow<'s, radiant_scene::LightSet> {
     // Copied only once some light is (partly) blocked: a lit hit allocates nothing.
     let mut lights = std::borrow::Cow::Borrowed(&scene.lights);
@@ -166,7 +207,7 @@ fn lights_through_shadows<'s>(
         } else {
             -it.ng
         };
-        let v = visibility(scene, &it.p, n, light, inc.direction, counts);
+        let v = visibility(scene, &it.p, n, light, inc.direction, tally);
         if v < 1.0 {
             scale_light(&mut lights.to_mut().lights[i], v);
         }
@@ -211,15 +252,17 @@ fn visibility(
     n: Vec3,
     light: &WorldLight,
     l: Vec3,
-    counts: &mut RayCounts,
+    tally: &mut Tally<'_>,
 ) -> f32 {
-    counts.shadow += 1;
+    tally.rays.shadow += 1;
     let ray = match light {
         WorldLight::Point { position, .. } | WorldLight::Spot { position, .. } => {
             spawn_ray_to(p, n, *position)
         }
         WorldLight::Directional { .. } => spawn_ray(p, n, l),
     };
+    // Blocked or not, the whole ray is what the answer depends on.
+    tally.record(&ray, ray.t_max);
     scene.transmittance(&ray)
 }
 
@@ -244,7 +287,7 @@ fn direct_delta(
     scene: &TraceScene,
     bsdf: &Bsdf<'_>,
     sp: &ShadingPoint,
-    counts: &mut RayCounts,
+    tally: &mut Tally<'_>,
     normalized_only: bool,
 ) -> Vec3 {
     let ShadingPoint {
@@ -274,7 +317,7 @@ fn direct_delta(
         }
         // A light marked NoShadows, or a receiver that opts out, casts no shadow ray.
         let v = if *receives && scene.lights.casts_shadows(i) {
-            visibility(scene, p, n_geo, light, l, counts)
+            visibility(scene, p, n_geo, light, l, tally)
         } else {
             1.0
         };
@@ -321,30 +364,49 @@ impl Whitted<'_> {
     /// refraction; every other entity is shaded with its own model ([`raster_equivalent`]).
     /// Maps are read at level 0; [`radiance_in_cone`](Self::radiance_in_cone) picks levels.
     pub fn radiance(&self, ray: &Ray, counts: &mut RayCounts) -> Vec3 {
-        self.radiance_of(ray, None, counts)
+        self.radiance_of(ray, None, &mut Tally::counting(counts))
     }
 
     /// [`radiance`](Self::radiance) of a ray with footprint `cone`: maps are read at the mip
     /// level its width calls for at each hit, reflected and refracted rays continuing it.
     pub fn radiance_in_cone(&self, ray: &Ray, cone: RayCone, counts: &mut RayCounts) -> Vec3 {
-        self.radiance_of(ray, Some(cone), counts)
+        self.radiance_of(ray, Some(cone), &mut Tally::counting(counts))
     }
 
-    fn radiance_of(&self, ray: &Ray, cone: Option<RayCone>, counts: &mut RayCounts) -> Vec3 {
+    /// [`radiance_in_cone`](Self::radiance_in_cone), with every ray it casts (closest-hit and
+    /// shadow rays alike) appended to `segments` as far as it went: what this pixel's value
+    /// depends on, for [`TracedLayer`](crate::TracedLayer).
+    pub fn radiance_recorded(
+        &self,
+        ray: &Ray,
+        cone: RayCone,
+        counts: &mut RayCounts,
+        segments: &mut Vec<Segment>,
+    ) -> Vec3 {
+        let mut tally = Tally {
+            rays: counts,
+            segments: Some(segments),
+        };
+        self.radiance_of(ray, Some(cone), &mut tally)
+    }
+
+    fn radiance_of(&self, ray: &Ray, cone: Option<RayCone>, tally: &mut Tally<'_>) -> Vec3 {
         let step = Step {
             depth: 0,
             weight: 1.0,
             layers: 0,
             cone,
         };
-        sanitize(self.trace(ray, step, counts))
+        sanitize(self.trace(ray, step, tally))
     }
 
     /// The radiance along `ray`; a blended hit gives `coverage · surface + (1 − coverage) ·
     /// what is behind it`, the ray continued at the same depth.
-    fn trace(&self, ray: &Ray, step: Step, counts: &mut RayCounts) -> Vec3 {
+    fn trace(&self, ray: &Ray, step: Step, tally: &mut Tally<'_>) -> Vec3 {
         let scene = self.scene;
-        let Some(hit) = scene.intersect(ray) else {
+        let hit = scene.intersect(ray);
+        tally.record(ray, hit.map_or(ray.t_max, |h| h.t));
+        let Some(hit) = hit else {
             return match step.depth {
                 0 => self.settings.background.unwrap_or(scene.lights.ambient),
                 _ => scene.lights.ambient,
@@ -352,13 +414,13 @@ impl Whitted<'_> {
         };
         let it = scene.interaction_in_cone(ray, &hit, step.cone);
         let inst = scene.instance(hit.instance);
-        let surface = self.surface(ray, &it, inst, step, counts);
+        let surface = self.surface(ray, &it, inst, step, tally);
         let a = inst.coverage_at(hit.prim, hit.b);
         let through = step.weight * (1.0 - a);
         if a >= 1.0 || step.layers >= MAX_CUT_OUTS || through <= self.settings.cutoff {
             return surface * a;
         }
-        counts.refraction += 1;
+        tally.rays.refraction += 1;
         let (n_geo, _) = facing(&it);
         let behind = spawn_ray(&it.p, -n_geo, ray.d);
         let distance = (it.p.p - ray.o).length();
@@ -368,7 +430,7 @@ impl Whitted<'_> {
             cone: step.cone.map(|c| c.continued(distance)),
             ..step
         };
-        surface * a + self.trace(&behind, next, counts) * (1.0 - a)
+        surface * a + self.trace(&behind, next, tally) * (1.0 - a)
     }
 
     /// The radiance leaving the surface at `it` towards the ray's origin.
@@ -378,12 +440,12 @@ impl Whitted<'_> {
         it: &Interaction,
         inst: &Instance,
         step: Step,
-        counts: &mut RayCounts,
+        tally: &mut Tally<'_>,
     ) -> Vec3 {
         let scene = self.scene;
         let it = *it;
         if inst.shading != Shading::RayTraced {
-            return raster_equivalent(scene, inst, &it, ray.o, counts);
+            return shade_as_raster(scene, inst, &it, ray.o, tally);
         }
         let m = &inst.material_at(&it);
         let wo = -ray.d.normalize();
@@ -400,7 +462,7 @@ impl Whitted<'_> {
             receives: inst.receives_shadows,
         };
         let bsdf = Bsdf::new(inst.resolved(m), it.frame(n_sh), n_geo, it.front);
-        l += direct_delta(scene, &bsdf, &sp, counts, false);
+        l += direct_delta(scene, &bsdf, &sp, tally, false);
         if step.depth >= self.settings.max_depth {
             return l;
         }
@@ -409,15 +471,15 @@ impl Whitted<'_> {
         if let Some((t, w)) = split.transmission
             && step.weight * w.max_element() > self.settings.cutoff
         {
-            counts.refraction += 1;
+            tally.rays.refraction += 1;
             let r = spawn_ray(&it.p, n_geo, t);
-            l += w * self.trace(&r, step.bounce(w.max_element(), distance), counts);
+            l += w * self.trace(&r, step.bounce(w.max_element(), distance), tally);
         }
         let rw = split.reflection_weight;
         if step.weight * rw.max_element() > self.settings.cutoff {
-            counts.reflection += 1;
+            tally.rays.reflection += 1;
             let r = spawn_ray(&it.p, n_geo, split.reflection);
-            l += rw * self.trace(&r, step.bounce(rw.max_element(), distance), counts);
+            l += rw * self.trace(&r, step.bounce(rw.max_element(), distance), tally);
         }
         l
     }
@@ -434,7 +496,7 @@ pub struct PathTracer<'a> {
 impl PathTracer<'_> {
     /// One sample of the radiance along `ray`, its maps read at level 0.
     pub fn radiance(&self, ray: &Ray, rng: &mut Rng, counts: &mut RayCounts) -> Vec3 {
-        sanitize(self.trace(*ray, None, rng, counts))
+        sanitize(self.trace(*ray, None, rng, &mut Tally::counting(counts)))
     }
 
     /// [`radiance`](Self::radiance) of a ray with footprint `cone`: maps are read at the mip
@@ -448,7 +510,7 @@ impl PathTracer<'_> {
         rng: &mut Rng,
         counts: &mut RayCounts,
     ) -> Vec3 {
-        sanitize(self.trace(*ray, Some(cone), rng, counts))
+        sanitize(self.trace(*ray, Some(cone), rng, &mut Tally::counting(counts)))
     }
 
     fn trace(
@@ -456,7 +518,7 @@ impl PathTracer<'_> {
         mut ray: Ray,
         mut cone: Option<RayCone>,
         rng: &mut Rng,
-        counts: &mut RayCounts,
+        tally: &mut Tally<'_>,
     ) -> Vec3 {
         let scene = self.scene;
         let env = scene.lights.ambient;
@@ -484,7 +546,7 @@ impl PathTracer<'_> {
             let a = inst.coverage_at(hit.prim, hit.b);
             if a < 1.0 && layers < MAX_CUT_OUTS && rng.f32() >= a {
                 layers += 1;
-                counts.refraction += 1;
+                tally.rays.refraction += 1;
                 let (n_geo, _) = facing(&it);
                 ray = spawn_ray(&it.p, -n_geo, ray.d);
                 continue;
@@ -529,7 +591,7 @@ impl PathTracer<'_> {
                     wo,
                     receives: inst.receives_shadows,
                 };
-                l += beta * direct_delta(scene, &bsdf, &sp, counts, true);
+                l += beta * direct_delta(scene, &bsdf, &sp, tally, true);
                 if let Some(e) = scene.sample_emitter(rng.f32()) {
                     let em = &scene.emitters[e];
                     let (q, b) = triangle_point(&em.p, rng.f32(), rng.f32());
@@ -542,7 +604,7 @@ impl PathTracer<'_> {
                         let f = bsdf.f(wo, wi) * cos_s;
                         if f.max_element() > 0.0 {
                             let light_pdf = scene.emitter_probability(e) * d2 / (cos_l * em.area);
-                            counts.shadow += 1;
+                            tally.rays.shadow += 1;
                             let target = ErrPoint {
                                 p: q,
                                 err: q.abs() * crate::ray::gamma(7),
@@ -571,13 +633,13 @@ impl PathTracer<'_> {
             if specular {
                 prev_pdf = 0.0;
                 if wi.dot(n_geo) < 0.0 {
-                    counts.refraction += 1;
+                    tally.rays.refraction += 1;
                 } else {
-                    counts.reflection += 1;
+                    tally.rays.reflection += 1;
                 }
             } else {
                 prev_pdf = sample.pdf;
-                counts.bounce += 1;
+                tally.rays.bounce += 1;
             }
             // Russian roulette once the path is long enough to matter little.
             if depth >= 3 {

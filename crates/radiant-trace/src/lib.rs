@@ -18,6 +18,9 @@
 //!   triangles, delta lights, the ambient light as a uniform environment, and Russian roulette.
 //! - **Images** ([`render_whitted`], [`render_path`]): 16×16 tiles in parallel, one random
 //!   stream per pixel and sample, so an image depends on its seed alone.
+//! - **Kept between frames** ([`TracedLayer`]): each traced pixel remembers the segments of
+//!   its rays, so a later frame re-traces only the pixels whose rays meet what changed
+//!   ([`SceneCache::changed`]).
 //!
 //! ## Example
 //!
@@ -51,6 +54,7 @@
 
 pub mod bvh;
 mod integrator;
+mod layer;
 pub mod ray;
 mod render;
 pub mod sampling;
@@ -60,6 +64,7 @@ pub mod triangle;
 pub mod wide;
 
 pub use integrator::{PathTracer, RayCounts, TraceSettings, Whitted, raster_equivalent};
+pub use layer::{LayerStats, Segment, TracedLayer};
 pub use ray::RayCone;
 pub use render::{Region, View, render_path, render_whitted};
 pub use scene::{

@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 use glam::{Affine3A, Mat3, Vec2, Vec3, Vec4};
 use hecs::{Entity, World};
 use radiant_scene::{
-    AlphaMode, GlobalTransform, Handle, LightSet, Lobe, Material, MeasuredBrdf, Mesh, RenderAssets,
-    Shading, Texture, UvTransform, Visible, collect_lights,
+    Aabb, AlphaMode, GlobalTransform, Handle, LightSet, Lobe, Material, MeasuredBrdf, Mesh,
+    RenderAssets, Shading, Texture, UvTransform, Visible, collect_lights,
 };
 
 use radiant_shading::{ResolvedMaterial, ShadingFrame};
@@ -458,6 +458,9 @@ pub struct SceneCache {
     tlas_key: Vec<InstanceKey>,
     tlas: Option<(Arc<Bvh>, Vec<u32>)>,
     emitters: Option<CachedEmitters>,
+    /// The world bounds, before and after, of every instance the last build made anew, added
+    /// or dropped.
+    changed: Vec<Aabb>,
 }
 
 /// What the TLAS depends on: which instances there are and their world bounds. A mesh edit
@@ -466,6 +469,17 @@ pub struct SceneCache {
 struct InstanceKey {
     entity: Entity,
     bounds: [u32; 6],
+}
+
+impl InstanceKey {
+    /// The instance's world bounds.
+    fn aabb(&self) -> Aabb {
+        let b = self.bounds.map(f32::from_bits);
+        Aabb {
+            min: Vec3::new(b[0], b[1], b[2]),
+            max: Vec3::new(b[3], b[4], b[5]),
+        }
+    }
 }
 
 /// What an instance is made from; the same inputs make the same instance.
@@ -529,6 +543,16 @@ impl SceneCache {
         Self::default()
     }
 
+    /// What the last build changed: the world bounds, before and after, of every instance it
+    /// made anew (a new entity, or a changed transform, material, shading, mesh or texture),
+    /// and of every instance that is gone. A ray that meets none of these boxes sees the
+    /// scene as the build before saw it, lights and emitters aside ([`BuildStats`] says
+    /// whether the emitters changed; the lights are the caller's to compare). After the first
+    /// build, every instance is in it.
+    pub fn changed(&self) -> &[Aabb] {
+        &self.changed
+    }
+
     /// How many meshes have a hierarchy in the cache.
     pub fn meshes(&self) -> usize {
         self.meshes.values().filter(|(_, g)| g.is_some()).count()
@@ -558,6 +582,7 @@ impl SceneCache {
     ) -> (TraceScene, BuildStats) {
         let start = Instant::now();
         let mut stats = BuildStats::default();
+        self.changed.clear();
         self.meshes.retain(|h, _| assets.meshes().contains(*h));
         self.textures.retain(|h, _| assets.textures().contains(*h));
         self.measured.retain(|h, _| assets.measured().contains(*h));
@@ -625,18 +650,25 @@ impl SceneCache {
             };
             let cached = match self.instances.remove(&entity) {
                 Some(c) if c.inputs == inputs => c,
-                _ => {
+                old => {
+                    if let Some(old) = old {
+                        self.changed.push(old.key.aabb());
+                    }
                     let Some(c) = self.instance(entity, inputs, to_world, assets, &mut stats)
                     else {
                         continue;
                     };
                     stats.instances_updated += 1;
+                    self.changed.push(c.key.aabb());
                     c
                 }
             };
             gathered.push((cached.key.clone(), cached.instance.clone()));
             seen.insert(entity, cached);
         }
+        // What is left was not seen this time: it is gone.
+        self.changed
+            .extend(self.instances.values().map(|c| c.key.aabb()));
         self.instances = seen;
         gathered.sort_by_key(|(k, _)| k.entity.to_bits());
         let keys: Vec<InstanceKey> = gathered.iter().map(|(k, _)| k.clone()).collect();

@@ -9,9 +9,15 @@ use image::Rgba32FImage;
 use radiant_assets::{AssetStore, Handle};
 use radiant_raster::{FrameStats, GpuContext, Rect, RenderError, RenderSettings, RenderTarget};
 use radiant_scene::{Aabb, Camera, GlobalTransform, Lobe, Mesh, Shading, Visible};
+
+/// A placement's bits, for comparing exactly.
+fn affine_bits(t: &GlobalTransform) -> [u32; 12] {
+    t.0.to_cols_array().map(f32::to_bits)
+}
+use radiant_scene::LightSet;
 use radiant_trace::{
-    AnalyticSphere, BuildStats, RayCounts, Region, SceneCache, TraceSettings, View, render_path,
-    render_whitted,
+    AnalyticSphere, BuildStats, LayerStats, RayCounts, Region, SceneCache, TraceSettings,
+    TracedLayer, View, render_path, render_whitted,
 };
 
 /// Where the entities that are not ray-traced are drawn.
@@ -69,6 +75,10 @@ pub struct TraceReport {
     pub build: BuildStats,
     /// Pixels traced (primary rays are cast only there).
     pub traced_pixels: u64,
+    /// Pixels of the covered region whose last value was composited again, because none of
+    /// their rays reaches anything that changed ([`Renderer::render`] keeps the traced layer
+    /// between frames).
+    pub kept_pixels: u64,
     /// Pixels whose value came from the tracer.
     pub composited_pixels: u64,
     /// Time spent tracing (excluding the build).
@@ -99,10 +109,11 @@ impl fmt::Display for FrameReport {
             Some(t) => {
                 writeln!(
                     f,
-                    "ray tracing ({}): {:.2} ms over {} pixels, {} composited; scene: {} BLAS built, TLAS {}, {} instances updated, emitters {} ({:.2} ms)",
+                    "ray tracing ({}): {:.2} ms over {} pixels ({} kept), {} composited; scene: {} BLAS built, TLAS {}, {} instances updated, emitters {} ({:.2} ms)",
                     t.integrator,
                     t.time.as_secs_f64() * 1e3,
                     t.traced_pixels,
+                    t.kept_pixels,
                     t.composited_pixels,
                     t.build.blas_builds,
                     if t.build.tlas_rebuilt {
@@ -140,6 +151,32 @@ impl fmt::Display for FrameReport {
 pub struct Renderer {
     gpu: Option<radiant_raster::Renderer>,
     cache: SceneCache,
+    /// The last frame's traced layer and what it was traced under ([`Renderer::render`]).
+    layer: Option<KeptLayer>,
+    /// Scene builds so far: a kept layer is re-traced from the cache's changes only when it
+    /// was traced at the build just before.
+    builds: u64,
+}
+
+/// A traced layer and everything it was traced under that is not a box in the scene: when any
+/// of it differs, the layer is traced anew.
+struct KeptLayer {
+    key: LayerKey,
+    layer: TracedLayer,
+    /// The scene build it was traced at.
+    build: u64,
+}
+
+#[derive(PartialEq)]
+struct LayerKey {
+    camera: Camera,
+    /// The camera's placement, as bits (a NaN is never equal).
+    eye: [u32; 12],
+    size: (u32, u32),
+    trace: TraceSettings,
+    force: Option<Shading>,
+    force_lobe: Option<Lobe>,
+    lights: LightSet,
 }
 
 impl Renderer {
@@ -148,6 +185,8 @@ impl Renderer {
         Self {
             gpu: Some(radiant_raster::Renderer::new(ctx)),
             cache: SceneCache::new(),
+            layer: None,
+            builds: 0,
         }
     }
 
@@ -156,6 +195,8 @@ impl Renderer {
         Ok(Self {
             gpu: Some(radiant_raster::Renderer::headless()?),
             cache: SceneCache::new(),
+            layer: None,
+            builds: 0,
         })
     }
 
@@ -164,6 +205,8 @@ impl Renderer {
         Self {
             gpu: None,
             cache: SceneCache::new(),
+            layer: None,
+            builds: 0,
         }
     }
 
@@ -191,10 +234,29 @@ impl Renderer {
         self.cache.meshes()
     }
 
+    /// The ray segments of the traced layer kept from the last [`render`](Self::render) (28
+    /// bytes each): the memory that frame-to-frame reuse costs.
+    pub fn kept_segments(&self) -> usize {
+        self.layer.as_ref().map_or(0, |k| k.layer.segments())
+    }
+
+    /// Drops the kept traced layer: the next [`render`](Self::render) traces every covered
+    /// pixel.
+    pub fn forget_traced_layer(&mut self) {
+        self.layer = None;
+    }
+
     /// Renders into a GPU target: raster passes, then the ray-traced pixels blended over them
     /// on the GPU ([`radiant_raster::Renderer::composite`]), so the target holds the whole
     /// frame (for [`present`](Self::present) or [`RenderTarget::read`]). Nothing is read back
     /// and the CPU does not wait for the raster passes: it traces while they run.
+    ///
+    /// The traced layer is kept for the next call. That frame re-traces only the pixels
+    /// whose rays (primary, shadow, reflected and refracted) meet an instance that changed,
+    /// came or went ([`SceneCache::changed`](radiant_trace::SceneCache::changed)), and the
+    /// pixels new to the covered region; every other pixel's last value is composited again.
+    /// A change of camera, target size, lights, emitters or settings traces every covered
+    /// pixel. [`TraceReport::kept_pixels`] says how many were kept.
     pub fn render(
         &mut self,
         world: &World,
@@ -215,7 +277,7 @@ impl Renderer {
         if has_ray_traced(world, settings.force) {
             // The traced pixels are blended over the target on the GPU: nothing is read back.
             let (mut trace, region, pixels) =
-                self.trace_covered(world, assets, camera, (w, h), settings)?;
+                self.trace_covered(world, assets, camera, (w, h), settings, true)?;
             let rect = Rect {
                 x: region.x0,
                 y: region.y0,
@@ -237,6 +299,7 @@ impl Renderer {
         assets: &AssetStore,
         settings: &FrameSettings,
     ) -> (radiant_trace::TraceScene, BuildStats) {
+        self.builds += 1;
         self.cache
             .build_with(world, assets, settings.force, settings.force_lobe, |_| true)
     }
@@ -265,6 +328,7 @@ impl Renderer {
                     rays,
                     build,
                     traced_pixels: pixels.len() as u64,
+                    kept_pixels: 0,
                     composited_pixels: pixels.len() as u64,
                     time: t0.elapsed(),
                 });
@@ -289,6 +353,7 @@ impl Renderer {
                     rays,
                     build,
                     traced_pixels: pixels.len() as u64,
+                    kept_pixels: 0,
                     composited_pixels: pixels.len() as u64,
                     time: t0.elapsed(),
                 });
@@ -310,8 +375,14 @@ impl Renderer {
                 report.raster = Some(stats);
                 if has_ray_traced(world, settings.force) {
                     // The image is in memory already: composite there, in f32.
-                    let (mut trace, region, pixels) =
-                        self.trace_covered(world, assets, camera, (width, height), settings)?;
+                    let (mut trace, region, pixels) = self.trace_covered(
+                        world,
+                        assets,
+                        camera,
+                        (width, height),
+                        settings,
+                        false,
+                    )?;
                     trace.composited_pixels = put_pixels(&mut image, region, &pixels);
                     report.trace = Some(trace);
                 }
@@ -324,6 +395,8 @@ impl Renderer {
 
     /// Traces the pixels that ray-traced entities can cover: the region, and in it (row by
     /// row) the radiance of each pixel whose nearest hit is ray-traced, `None` elsewhere.
+    /// With `keep`, the pixels come from the kept layer where nothing their rays reach has
+    /// changed, and this frame's layer is kept in turn.
     fn trace_covered(
         &mut self,
         world: &World,
@@ -331,6 +404,7 @@ impl Renderer {
         camera: Entity,
         (width, height): (u32, u32),
         settings: &FrameSettings,
+        keep: bool,
     ) -> Result<(TraceReport, Region, Vec<Option<Vec3>>), RenderError> {
         let view = view_of(world, camera, width, height)?;
         // Every entity goes into the BVH: reflections and refractions see the whole scene, and
@@ -342,12 +416,47 @@ impl Renderer {
             background: settings.background,
             ..settings.trace
         };
-        let (pixels, rays) = render_whitted(&scene, &view, &trace, region, true);
+        let (pixels, stats) = if keep {
+            let key = LayerKey {
+                camera: view.camera,
+                eye: affine_bits(&view.transform),
+                size: (width, height),
+                trace,
+                force: settings.force,
+                force_lobe: settings.force_lobe,
+                lights: scene.lights.clone(),
+            };
+            let (layer, stats) = match self.layer.take() {
+                Some(k)
+                    if k.key == key && k.build + 1 == self.builds && !build.emitters_rebuilt =>
+                {
+                    k.layer
+                        .retrace(&scene, &view, &trace, region, self.cache.changed())
+                }
+                _ => TracedLayer::trace(&scene, &view, &trace, region),
+            };
+            let pixels = layer.pixels().to_vec();
+            self.layer = Some(KeptLayer {
+                key,
+                layer,
+                build: self.builds,
+            });
+            (pixels, stats)
+        } else {
+            let (pixels, rays) = render_whitted(&scene, &view, &trace, region, true);
+            let stats = LayerStats {
+                rays,
+                traced: region.area(),
+                kept: 0,
+            };
+            (pixels, stats)
+        };
         let report = TraceReport {
             integrator: "whitted",
-            rays,
+            rays: stats.rays,
             build,
-            traced_pixels: region.area(),
+            traced_pixels: stats.traced,
+            kept_pixels: stats.kept,
             composited_pixels: pixels.iter().filter(|p| p.is_some()).count() as u64,
             time: t0.elapsed(),
         };
