@@ -167,25 +167,41 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let size = (opts.width, opts.height);
     let settings = FrameSettings::default();
 
-    // The first three frames of a fresh renderer, repeated: everything built and uploaded;
-    // then nothing changed; then one raster entity moved (its instance is uploaded, the
-    // tracer's TLAS is rebuilt around it, no mesh and no BLAS is touched).
-    let mut cold: [Samples; 3] = Default::default();
+    // The first frames of a fresh renderer into a window's target, repeated: everything
+    // built, uploaded and traced; then nothing changed (the traced layer is composited
+    // again); then one raster entity moved (its instance is uploaded, the TLAS is rebuilt
+    // around it, no mesh and no BLAS is touched, and only the pixels whose rays reach it are
+    // traced); then the mirror moved; then the camera moved (every covered pixel traced).
+    let mut cold: [Samples; 5] = Default::default();
+    let frame = Output::Target(Box::new(
+        RenderTarget::new(&ctx, opts.width, opts.height).map_err(|e| e.to_string())?,
+    ));
     for run in 0..opts.frames {
         let mut s = showcase()?;
-        let mover = entity_named(&s, "phong")?;
+        let offset = if run % 2 == 0 { 0.05 } else { -0.05 };
+        let nudge = |s: &mut Showcase, e: Entity| {
+            if let Ok(mut t) = s.world.get::<&mut Transform>(e) {
+                t.translation += Vec3::new(offset, 0.0, 0.0);
+            }
+            propagate_transforms(&mut s.world);
+        };
+        let (mover, mirror, camera) = (
+            entity_named(&s, "phong")?,
+            entity_named(&s, "mirror")?,
+            s.camera,
+        );
         // Pipelines compiled, caches empty: the first frame measures the scene's own work
         // (uploads and BVH builds), not shader compilation.
         let mut renderer = Renderer::new(ctx.clone());
         renderer.prepare_pipelines(false);
-        cold[0].push(render(&mut renderer, &s, size, &settings)?);
-        cold[1].push(render(&mut renderer, &s, size, &settings)?);
-        let offset = if run % 2 == 0 { 0.05 } else { -0.05 };
-        if let Ok(mut t) = s.world.get::<&mut Transform>(mover) {
-            t.translation += Vec3::new(offset, 0.0, 0.0);
-        }
-        propagate_transforms(&mut s.world);
-        cold[2].push(render(&mut renderer, &s, size, &settings)?);
+        cold[0].push(frame.render(&mut renderer, &s, size, &settings)?);
+        cold[1].push(frame.render(&mut renderer, &s, size, &settings)?);
+        nudge(&mut s, mover);
+        cold[2].push(frame.render(&mut renderer, &s, size, &settings)?);
+        nudge(&mut s, mirror);
+        cold[3].push(frame.render(&mut renderer, &s, size, &settings)?);
+        nudge(&mut s, camera);
+        cold[4].push(frame.render(&mut renderer, &s, size, &settings)?);
     }
 
     // The variants in the steady state, each on its own warmed-up renderer, their frames
@@ -274,7 +290,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
         }
     }
 
-    let [first, second, moved] = cold;
+    let [first, second, moved, traced_moved, camera_moved] = cold;
     let mut rows = vec![first.row("showcase, first frame")];
     rows.extend(
         steady
@@ -283,6 +299,8 @@ pub fn run(opts: &Options) -> Result<(), String> {
     );
     rows.push(second.row("second frame, nothing changed"));
     rows.push(moved.row("one entity moved"));
+    rows.push(traced_moved.row("one ray-traced entity moved"));
+    rows.push(camera_moved.row("camera moved"));
 
     for r in &rows {
         println!(
@@ -307,8 +325,8 @@ fn ms(d: Duration) -> f64 {
 
 fn table(rows: &[Row]) -> String {
     let mut t = String::from(
-        "| variant | frame (ms) | raster passes (ms) | tracer + BVH (ms) | passes run | passes skipped | draws | lights | shadow maps rendered / reused | uploaded (bytes) | rays | BLAS built | TLAS | instances updated | emitters |\n\
-         |---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---|---:|---|\n",
+        "| variant | frame (ms) | raster passes (ms) | tracer + BVH (ms) | passes run | passes skipped | draws | lights | shadow maps rendered / reused | uploaded (bytes) | rays | pixels traced / kept | BLAS built | TLAS | instances updated | emitters |\n\
+         |---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---|\n",
     );
     for r in rows {
         let raster = r.report.raster.as_ref();
@@ -327,7 +345,7 @@ fn table(rows: &[Row]) -> String {
         }));
         let trace = r.report.trace.as_ref();
         t.push_str(&format!(
-            "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.variant,
             ms(r.time),
             ms(r.raster),
@@ -342,6 +360,10 @@ fn table(rows: &[Row]) -> String {
             )),
             raster.map_or(0, |s| s.uploads.total()),
             trace.map_or(0, |t| t.rays.total()),
+            trace.map_or("-".to_string(), |t| format!(
+                "{} / {}",
+                t.traced_pixels, t.kept_pixels
+            )),
             trace.map_or(0, |t| t.build.blas_builds),
             match trace {
                 None => "none",
@@ -403,6 +425,28 @@ fn check(rows: &[Row]) -> Result<(), String> {
         .is_some_and(|t| t.build.instances_updated > 0 || t.build.emitters_rebuilt)
     {
         failures.push("an unchanged frame remade traced instances or emitters".to_string());
+    }
+    match &second.trace {
+        Some(t) if t.rays.total() == 0 && t.traced_pixels == 0 && t.kept_pixels > 0 => {}
+        other => failures.push(format!(
+            "an unchanged frame traced rays, or kept no traced pixel: {:?}",
+            other.map(|t| (t.rays.total(), t.traced_pixels, t.kept_pixels))
+        )),
+    }
+    for (variant, all) in [
+        ("one entity moved", false),
+        ("one ray-traced entity moved", false),
+        ("camera moved", true),
+    ] {
+        match &row(variant).report.trace {
+            // A moved camera changes every primary ray: nothing may be kept.
+            Some(t) if all && t.kept_pixels == 0 && t.traced_pixels > 0 => {}
+            Some(t) if !all && t.kept_pixels > 0 && t.traced_pixels > 0 => {}
+            other => failures.push(format!(
+                "{variant}: traced / kept pixels {:?}",
+                other.map(|t| (t.traced_pixels, t.kept_pixels))
+            )),
+        }
     }
     let moved = &row("one entity moved").report;
     match &moved.trace {
