@@ -287,6 +287,66 @@ fn a_kept_traced_layer_gives_a_fresh_frame_bit_for_bit() {
     }
 }
 
+/// The path tracer in a frame loop accumulates a sample per frame up to `spp`, then casts no
+/// ray; what it shows is the one-shot path-traced image; a change starts it again.
+#[test]
+fn the_path_tracer_accumulates_while_nothing_changes() {
+    let Some(mut r) = facade("the_path_tracer_accumulates_while_nothing_changes") else {
+        return;
+    };
+    let ctx = r.context().unwrap().clone();
+    let (mut world, store, camera) =
+        world_with([Shading::RayTraced, Shading::Phong, Shading::Gouraud]);
+    let (w, h) = (48, 36);
+    let settings = FrameSettings {
+        integrator: radiant::Integrator::Path,
+        trace: radiant::TraceSettings {
+            spp: 4,
+            ..Default::default()
+        },
+        ..FrameSettings::default()
+    };
+    let target = r.create_target(w, h).unwrap();
+    for frame in 1..=5u32 {
+        let t = r
+            .render(&world, &store, camera, &target, &settings)
+            .unwrap()
+            .trace
+            .unwrap();
+        assert_eq!(t.samples, frame.min(4), "frame {frame}");
+        assert_eq!(t.rays.primary, if frame <= 4 { (w * h) as u64 } else { 0 });
+    }
+    let shown = target.read(&ctx).unwrap();
+    let (want, _) = r
+        .render_image(&world, &store, camera, (w, h), &settings, |_, _| {})
+        .unwrap();
+    // The same samples, summed in another order, through the target's f16.
+    let worst = shown
+        .pixels()
+        .zip(want.pixels())
+        .map(|(p, q)| {
+            (0..3)
+                .map(|c| (p.0[c] - q.0[c]).abs() / q.0[c].abs().max(1e-2))
+                .fold(0.0, f32::max)
+        })
+        .fold(0.0, f32::max);
+    assert!(worst <= 2e-3, "accumulated image differs by {worst}");
+    let moved = world
+        .query_mut::<(&mut Transform, &Shading)>()
+        .into_iter()
+        .find(|(_, s)| **s == Shading::Phong)
+        .map(|(t, _)| t)
+        .unwrap();
+    moved.translation.y += 0.2;
+    propagate_transforms(&mut world);
+    let t = r
+        .render(&world, &store, camera, &target, &settings)
+        .unwrap()
+        .trace
+        .unwrap();
+    assert_eq!(t.samples, 1, "a moved entity restarts the sum");
+}
+
 #[test]
 fn cpu_shading_agrees_with_the_raster_passes_on_the_showcase() {
     let Some(mut r) = facade("cpu_shading_agrees_with_the_raster_passes_on_the_showcase") else {

@@ -66,7 +66,7 @@ pub mod wide;
 pub use integrator::{PathTracer, RayCounts, TraceSettings, Whitted, raster_equivalent};
 pub use layer::{LayerStats, Segment, TracedLayer};
 pub use ray::RayCone;
-pub use render::{Region, View, render_path, render_whitted};
+pub use render::{Region, View, path_samples, render_path, render_whitted};
 pub use scene::{
     BuildStats, Emitter, Geometry, Hit, Instance, Interaction, MAX_CUT_OUTS, MapSlot, MeshGeometry,
     SceneCache, TraceScene, TracedTexture,

@@ -169,31 +169,14 @@ pub fn render_path(
     settings: &TraceSettings,
     mut progress: impl FnMut(u32, u32),
 ) -> (Vec<Vec3>, RayCounts) {
-    let region = Region::full(view.width, view.height);
-    let tracer = PathTracer { scene, settings };
     let spp = settings.spp.max(1);
-    let cone = view.cone_per_sample(spp);
-    let mut sum = vec![Vec3::ZERO; region.area() as usize];
+    let mut sum = vec![Vec3::ZERO; Region::full(view.width, view.height).area() as usize];
     let mut counts = RayCounts::default();
     let mut done = 0u32;
     let mut round = 1u32;
     while done < spp {
         let n = round.min(spp - done);
-        let first = done;
-        let (part, c) = for_pixels(region, |x, y, counts| {
-            let pixel = (y as u64) * view.width as u64 + x as u64;
-            let mut acc = Vec3::ZERO;
-            for s in first..first + n {
-                let mut rng = Rng::new(
-                    settings.seed ^ ((s as u64) << 32).wrapping_mul(0x9e37_79b9_7f4a_7c15),
-                    pixel,
-                );
-                let ray = view.ray(x as f32 + rng.f32(), y as f32 + rng.f32());
-                counts.primary += 1;
-                acc += tracer.radiance_in_cone(&ray, cone, &mut rng, counts);
-            }
-            acc
-        });
+        let (part, c) = path_samples(scene, view, settings, done..done + n);
         for (s, p) in sum.iter_mut().zip(part) {
             *s += p;
         }
@@ -204,4 +187,33 @@ pub fn render_path(
     }
     let inv = 1.0 / spp as f32;
     (sum.into_iter().map(|s| s * inv).collect(), counts)
+}
+
+/// The sum, per pixel of the whole image (row by row), of path-traced samples `samples` (of
+/// `settings.spp` in all: the ray cones are those of `spp` samples). Summing the samples of
+/// consecutive ranges and dividing by their count gives [`render_path`]'s image with that
+/// many samples, bit for bit when the ranges are its rounds: this is how a window accumulates
+/// progressively.
+pub fn path_samples(
+    scene: &TraceScene,
+    view: &View,
+    settings: &TraceSettings,
+    samples: std::ops::Range<u32>,
+) -> (Vec<Vec3>, RayCounts) {
+    let tracer = PathTracer { scene, settings };
+    let cone = view.cone_per_sample(settings.spp.max(1));
+    for_pixels(Region::full(view.width, view.height), |x, y, counts| {
+        let pixel = (y as u64) * view.width as u64 + x as u64;
+        let mut acc = Vec3::ZERO;
+        for s in samples.clone() {
+            let mut rng = Rng::new(
+                settings.seed ^ ((s as u64) << 32).wrapping_mul(0x9e37_79b9_7f4a_7c15),
+                pixel,
+            );
+            let ray = view.ray(x as f32 + rng.f32(), y as f32 + rng.f32());
+            counts.primary += 1;
+            acc += tracer.radiance_in_cone(&ray, cone, &mut rng, counts);
+        }
+        acc
+    })
 }

@@ -17,7 +17,7 @@ fn affine_bits(t: &GlobalTransform) -> [u32; 12] {
 use radiant_scene::LightSet;
 use radiant_trace::{
     AnalyticSphere, BuildStats, LayerStats, RayCounts, Region, SceneCache, TraceSettings,
-    TracedLayer, View, render_path, render_whitted,
+    TracedLayer, View, path_samples, render_path, render_whitted,
 };
 
 /// Where the entities that are not ray-traced are drawn.
@@ -81,6 +81,9 @@ pub struct TraceReport {
     pub kept_pixels: u64,
     /// Pixels whose value came from the tracer.
     pub composited_pixels: u64,
+    /// The path tracer in [`Renderer::render`]: samples per pixel accumulated so far (0 for
+    /// the Whitted tracer).
+    pub samples: u32,
     /// Time spent tracing (excluding the build).
     pub time: Duration,
 }
@@ -129,6 +132,9 @@ impl fmt::Display for FrameReport {
                     },
                     t.build.build_time.as_secs_f64() * 1e3
                 )?;
+                if t.samples > 0 {
+                    writeln!(f, "  {} samples per pixel", t.samples)?;
+                }
                 let r = &t.rays;
                 writeln!(
                     f,
@@ -153,6 +159,8 @@ pub struct Renderer {
     cache: SceneCache,
     /// The last frame's traced layer and what it was traced under ([`Renderer::render`]).
     layer: Option<KeptLayer>,
+    /// The path tracer's running sum ([`Renderer::render`] with [`Integrator::Path`]).
+    accumulated: Option<Accumulated>,
     /// Scene builds so far: a kept layer is re-traced from the cache's changes only when it
     /// was traced at the build just before.
     builds: u64,
@@ -165,6 +173,14 @@ struct KeptLayer {
     layer: TracedLayer,
     /// The scene build it was traced at.
     build: u64,
+}
+
+/// The path tracer's samples so far, summed per pixel, and what they were traced under.
+struct Accumulated {
+    key: LayerKey,
+    build: u64,
+    sum: Vec<Vec3>,
+    samples: u32,
 }
 
 #[derive(PartialEq)]
@@ -186,6 +202,7 @@ impl Renderer {
             gpu: Some(radiant_raster::Renderer::new(ctx)),
             cache: SceneCache::new(),
             layer: None,
+            accumulated: None,
             builds: 0,
         }
     }
@@ -196,6 +213,7 @@ impl Renderer {
             gpu: Some(radiant_raster::Renderer::headless()?),
             cache: SceneCache::new(),
             layer: None,
+            accumulated: None,
             builds: 0,
         })
     }
@@ -206,6 +224,7 @@ impl Renderer {
             gpu: None,
             cache: SceneCache::new(),
             layer: None,
+            accumulated: None,
             builds: 0,
         }
     }
@@ -257,6 +276,11 @@ impl Renderer {
     /// pixels new to the covered region; every other pixel's last value is composited again.
     /// A change of camera, target size, lights, emitters or settings traces every covered
     /// pixel. [`TraceReport::kept_pixels`] says how many were kept.
+    ///
+    /// With [`Integrator::Path`], the path tracer covers the whole target and accumulates:
+    /// each call adds one sample per pixel to the last ones, until `settings.trace.spp`; any
+    /// change starts again from the first sample. [`TraceReport::samples`] says how many are
+    /// in.
     pub fn render(
         &mut self,
         world: &World,
@@ -274,7 +298,18 @@ impl Renderer {
             raster: Some(stats),
             ..FrameReport::default()
         };
-        if has_ray_traced(world, settings.force) {
+        if settings.integrator == Integrator::Path {
+            let (mut trace, pixels) =
+                self.accumulate_path(world, assets, camera, (w, h), settings)?;
+            let rect = Rect {
+                x: 0,
+                y: 0,
+                width: w,
+                height: h,
+            };
+            trace.composited_pixels = self.gpu_mut()?.composite(target, rect, &pixels)?.covered;
+            report.trace = Some(trace);
+        } else if has_ray_traced(world, settings.force) {
             // The traced pixels are blended over the target on the GPU: nothing is read back.
             let (mut trace, region, pixels) =
                 self.trace_covered(world, assets, camera, (w, h), settings, true)?;
@@ -329,6 +364,7 @@ impl Renderer {
                     build,
                     traced_pixels: pixels.len() as u64,
                     kept_pixels: 0,
+                    samples: settings.trace.spp.max(1),
                     composited_pixels: pixels.len() as u64,
                     time: t0.elapsed(),
                 });
@@ -354,6 +390,7 @@ impl Renderer {
                     build,
                     traced_pixels: pixels.len() as u64,
                     kept_pixels: 0,
+                    samples: 0,
                     composited_pixels: pixels.len() as u64,
                     time: t0.elapsed(),
                 });
@@ -457,10 +494,88 @@ impl Renderer {
             build,
             traced_pixels: stats.traced,
             kept_pixels: stats.kept,
+            samples: 0,
             composited_pixels: pixels.iter().filter(|p| p.is_some()).count() as u64,
             time: t0.elapsed(),
         };
         Ok((report, region, pixels))
+    }
+
+    /// One more path-traced sample per pixel over the whole image, added to the ones before
+    /// when nothing changed since (else the sum starts again); the average so far, row by row.
+    fn accumulate_path(
+        &mut self,
+        world: &World,
+        assets: &AssetStore,
+        camera: Entity,
+        (width, height): (u32, u32),
+        settings: &FrameSettings,
+    ) -> Result<(TraceReport, Vec<Option<Vec3>>), RenderError> {
+        let view = view_of(world, camera, width, height)?;
+        let (scene, build) = self.trace_scene(world, assets, settings);
+        let trace = TraceSettings {
+            background: settings.background,
+            ..settings.trace
+        };
+        let key = LayerKey {
+            camera: view.camera,
+            eye: affine_bits(&view.transform),
+            size: (width, height),
+            trace,
+            force: settings.force,
+            force_lobe: settings.force_lobe,
+            lights: scene.lights.clone(),
+        };
+        let unchanged = |a: &Accumulated| {
+            a.key == key && a.build + 1 == self.builds && self.cache.changed().is_empty()
+        };
+        let mut acc = match self.accumulated.take() {
+            Some(a) if unchanged(&a) => a,
+            _ => Accumulated {
+                key,
+                build: 0,
+                sum: vec![Vec3::ZERO; (width * height) as usize],
+                samples: 0,
+            },
+        };
+        acc.build = self.builds;
+        let t0 = Instant::now();
+        let mut rays = RayCounts::default();
+        let area = (width * height) as u64;
+        let traced = acc.samples < trace.spp.max(1);
+        if traced {
+            let (part, counts) = path_samples(&scene, &view, &trace, acc.samples..acc.samples + 1);
+            for (s, p) in acc.sum.iter_mut().zip(part) {
+                *s += p;
+            }
+            acc.samples += 1;
+            rays = counts;
+        }
+        let background = settings.background.unwrap_or(scene.lights.ambient);
+        let inv = 1.0 / acc.samples.max(1) as f32;
+        let pixels = acc
+            .sum
+            .iter()
+            .map(|s| {
+                Some(if acc.samples == 0 {
+                    background
+                } else {
+                    *s * inv
+                })
+            })
+            .collect();
+        let report = TraceReport {
+            integrator: "path",
+            rays,
+            build,
+            traced_pixels: if traced { area } else { 0 },
+            kept_pixels: if traced { 0 } else { area },
+            composited_pixels: 0,
+            samples: acc.samples,
+            time: t0.elapsed(),
+        };
+        self.accumulated = Some(acc);
+        Ok((report, pixels))
     }
 
     /// Tone-maps a target onto a window's surface; see
