@@ -66,6 +66,52 @@ impl Segment {
     }
 }
 
+/// Boxes widened once, for testing many segments against them as fast as a frame needs
+/// ([`Segment::meets`] is the reference it agrees with).
+#[derive(Clone, Debug)]
+pub struct Boxes {
+    min: Vec<Vec3>,
+    max: Vec<Vec3>,
+}
+
+impl Boxes {
+    /// `boxes`, each widened as [`Segment::meets`] widens it; empty ones dropped.
+    pub fn new(boxes: &[Aabb]) -> Self {
+        let (mut min, mut max) = (Vec::new(), Vec::new());
+        for b in boxes.iter().filter(|b| !b.is_empty()) {
+            let pad = (b.max - b.min)
+                .max_element()
+                .max(b.max.abs().max(b.min.abs()).max_element())
+                * 1e-4;
+            min.push(b.min - Vec3::splat(pad));
+            max.push(b.max + Vec3::splat(pad));
+        }
+        Self { min, max }
+    }
+
+    /// Whether `s` meets any of the boxes: the slab test, with the direction inverted once
+    /// per segment. An axis the segment is parallel to gives infinite slab distances, which
+    /// keep it out exactly when it lies outside that slab.
+    pub fn any_met_by(&self, s: &Segment) -> bool {
+        if self.min.is_empty() {
+            return false;
+        }
+        if !(s.o.is_finite() && s.d.is_finite()) || s.t.is_nan() {
+            return true;
+        }
+        let inv = s.d.recip();
+        self.min.iter().zip(&self.max).any(|(&lo, &hi)| {
+            let a = (lo - s.o) * inv;
+            let b = (hi - s.o) * inv;
+            // NaN (an origin on a slab's plane, parallel to it) is ignored by min and max:
+            // the segment then counts as inside that slab, which can only over-report.
+            let near = a.min(b).max_element().max(0.0);
+            let far = a.max(b).min_element().min(s.t);
+            near <= far
+        })
+    }
+}
+
 /// A Whitted-traced region kept between frames: per pixel, `None` where the nearest hit is not
 /// ray-traced (the raster image keeps it) or the radiance, and the segments of every ray the
 /// pixel cast.
@@ -125,11 +171,11 @@ impl TracedLayer {
         region: Region,
         changed: &[Aabb],
     ) -> (Self, LayerStats) {
+        let boxes = Boxes::new(changed);
         Self::build(scene, view, settings, region, |x, y| {
             let i = self.index(x, y)?;
             let segments = self.segments_of(i);
-            (!segments.iter().any(|s| changed.iter().any(|b| s.meets(b))))
-                .then(|| (self.pixels[i], segments))
+            (!segments.iter().any(|s| boxes.any_met_by(s))).then(|| (self.pixels[i], segments))
         })
     }
 
@@ -240,9 +286,8 @@ impl TracedLayer {
             stats.traced += t.stats.traced;
             stats.kept += t.stats.kept;
         }
-        for j in 0..at.len() {
+        for (j, &(ti, offset)) in at.iter().enumerate() {
             let len = layer.starts[j + 1];
-            let (ti, offset) = at[j];
             let segs = &done[ti as usize].segments[offset as usize..(offset + len) as usize];
             layer.segments.extend_from_slice(segs);
             layer.starts[j + 1] = layer.starts[j] + len;

@@ -64,7 +64,7 @@ pub mod triangle;
 pub mod wide;
 
 pub use integrator::{PathTracer, RayCounts, TraceSettings, Whitted, raster_equivalent};
-pub use layer::{LayerStats, Segment, TracedLayer};
+pub use layer::{Boxes, LayerStats, Segment, TracedLayer};
 pub use ray::RayCone;
 pub use render::{Region, View, path_samples, render_path, render_whitted};
 pub use scene::{

@@ -2,13 +2,15 @@
 //! a fresh trace gives.
 
 use glam::Vec3;
+use proptest::prelude::*;
 use radiant_assets::AssetStore;
 use radiant_scene::{
     Aabb, AmbientLight, Camera, DirectionalLight, GlobalTransform, Material, Mesh, PointLight,
     Shading, Transform, propagate_transforms,
 };
 use radiant_trace::{
-    AnalyticSphere, Region, SceneCache, Segment, TraceSettings, TracedLayer, View, render_whitted,
+    AnalyticSphere, Boxes, Region, SceneCache, Segment, TraceSettings, TracedLayer, View,
+    render_whitted,
 };
 
 const SIZE: u32 = 64;
@@ -230,4 +232,22 @@ fn segments_meet_boxes_as_a_slab_test_says() {
     // A NaN segment meets everything; the empty box nothing.
     assert!(seg([f32::NAN, 0.0, 0.0], [1.0, 0.0, 0.0], 1.0).meets(&b));
     assert!(!seg([0.0; 3], [1.0, 0.0, 0.0], 1.0).meets(&Aabb::EMPTY));
+}
+
+proptest! {
+    /// The frame's fast test agrees with the reference slab test, parallel axes and segments
+    /// that end on or inside a box included.
+    #[test]
+    fn the_fast_box_test_agrees_with_the_reference(
+        o in prop::array::uniform3(-4.0f32..4.0),
+        d in prop::array::uniform3(prop_oneof![Just(0.0f32), -1.0f32..1.0]),
+        t in prop_oneof![Just(f32::INFINITY), 0.0f32..8.0],
+        lo in prop::array::uniform3(-2.0f32..1.0),
+        size in prop::array::uniform3(0.0f32..2.0),
+    ) {
+        let b = Aabb { min: Vec3::from(lo), max: Vec3::from(lo) + Vec3::from(size) };
+        let s = Segment { o: Vec3::from(o), d: Vec3::from(d), t };
+        prop_assume!(s.d != Vec3::ZERO);
+        prop_assert_eq!(Boxes::new(&[b]).any_met_by(&s), s.meets(&b));
+    }
 }

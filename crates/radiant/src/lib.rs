@@ -70,8 +70,8 @@ mod framing;
 mod loader;
 pub use framing::{camera_or_framed, frame_bounds};
 pub use loader::{
-    DefaultLights, DefaultRig, LOAD_TIMEOUT, LoadError, LoadOptions, LoadedWorld, SceneLights,
-    load_world, relight,
+    DefaultLights, DefaultRig, LOAD_TIMEOUT, LoadError, LoadOptions, LoadedWorld, RELOAD_TIMEOUT,
+    Reload, SceneLights, load_world, relight,
 };
 
 /// The crates behind the facade, for everything it does not re-export.

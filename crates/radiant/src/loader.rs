@@ -16,7 +16,7 @@ use std::time::Duration;
 
 use glam::Vec3;
 use hecs::{Entity, World};
-use radiant_assets::{AssetError, AssetEventKind, AssetServer, Assets};
+use radiant_assets::{AssetError, AssetEvent, AssetEventKind, AssetServer, Assets, WatchError};
 use radiant_scene::{
     AmbientLight, DirectionalLight, Handle, Material, Mesh, PointLight, Scene, SceneError,
     SpotLight, Transform, Visible, propagate_transforms,
@@ -41,6 +41,97 @@ pub struct LoadedWorld {
     pub path: Option<PathBuf>,
     /// Material names, for display.
     pub material_names: BTreeMap<String, Handle<Material>>,
+}
+
+impl LoadedWorld {
+    /// Starts watching the file and everything it references (see [`AssetServer::watch`]);
+    /// [`apply_reloads`](Self::apply_reloads) then brings each change into the world.
+    pub fn watch(&mut self) -> Result<(), WatchError> {
+        self.server.watch()
+    }
+
+    /// Applies what changed on disk since the last call: each reloaded file's new data, and
+    /// the nested loads that follow it (waited for, up to [`RELOAD_TIMEOUT`]). A file that
+    /// fails to load keeps its last good version, and the failure is one of the events. If
+    /// the scene gained or lost its own lights, the default rig follows `lights` (see
+    /// [`relight`]). Returns at once when nothing changed.
+    pub fn apply_reloads(&mut self, lights: DefaultLights) -> Reload {
+        let mut events = self.server.update(&mut self.world);
+        let mut reload = Reload {
+            events: Vec::new(),
+            relit: None,
+        };
+        let loaded =
+            |e: &AssetEvent| matches!(e.kind, AssetEventKind::Loaded | AssetEventKind::Reloaded);
+        if events.iter().any(loaded) {
+            events.extend(
+                self.server
+                    .update_until_idle(&mut self.world, RELOAD_TIMEOUT),
+            );
+            reload.relit = relight(&mut self.world, &self.server.store.materials, lights);
+            propagate_transforms(&mut self.world);
+        }
+        reload.events = events;
+        reload
+    }
+}
+
+/// How long [`LoadedWorld::apply_reloads`] waits for the loads a reload starts.
+pub const RELOAD_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// What [`LoadedWorld::apply_reloads`] applied.
+#[derive(Debug, Default)]
+pub struct Reload {
+    /// The server's events: loads, reloads and failures (a failed file keeps its last good
+    /// version).
+    pub events: Vec<AssetEvent>,
+    /// What happened to the default light rig, if anything.
+    pub relit: Option<String>,
+}
+
+impl Reload {
+    /// Whether any asset changed (a failure changes nothing).
+    pub fn changed(&self) -> bool {
+        self.events
+            .iter()
+            .any(|e| matches!(e.kind, AssetEventKind::Loaded | AssetEventKind::Reloaded))
+    }
+
+    /// The first failure, if any: the error names the file.
+    pub fn error(&self) -> Option<&AssetError> {
+        self.events.iter().find_map(|e| match &e.kind {
+            AssetEventKind::Failed { error, .. } => Some(error),
+            _ => None,
+        })
+    }
+
+    /// One line per event for a log or a status bar: `reloaded FILE in N ms`, its warnings,
+    /// `error: … (keeping the last good version)`, and the rig's note.
+    pub fn lines(&self) -> Vec<String> {
+        let mut lines = Vec::new();
+        for e in &self.events {
+            match &e.kind {
+                AssetEventKind::Loaded | AssetEventKind::Reloaded => {
+                    lines.push(format!(
+                        "reloaded {} in {} ms",
+                        e.path.display(),
+                        e.latency.as_millis()
+                    ));
+                    lines.extend(
+                        e.warnings
+                            .iter()
+                            .map(|w| format!("warning: {}: {w}", e.path.display())),
+                    );
+                }
+                // The error already names the file.
+                AssetEventKind::Failed { error, .. } => {
+                    lines.push(format!("error: {error} (keeping the last good version)"))
+                }
+            }
+        }
+        lines.extend(self.relit.clone());
+        lines
+    }
 }
 
 /// Whether [`load_world`] adds the default light rig: a key directional light (E = π, from
