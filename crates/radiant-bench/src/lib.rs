@@ -8,6 +8,7 @@
 //! | module | command | what it measures |
 //! |---|---|---|
 //! | [`raster`] | `radiant bench raster` | frame time of the raster passes against entity count |
+//! | [`window`] | `radiant bench raster --window` | a game loop's frame time in a window, present included |
 //! | [`accuracy`] | `radiant bench accuracy` | every pass's error against time, with plots |
 //! | [`skip`] | `radiant bench skip` | what unneeded work costs, and that skipped work is skipped |
 //! | [`reload`] | `radiant bench reload` | hot-reload latency, alone and beside a reader |
@@ -25,6 +26,7 @@ pub mod rays;
 pub mod reload;
 pub mod skip;
 pub mod trace;
+pub mod window;
 
 /// The median of `v` (the upper one for an even count). `v` must not be empty.
 pub fn median(mut v: Vec<Duration>) -> Duration {

@@ -37,7 +37,7 @@ struct Row {
 
 /// A grid of `n` small spheres filling the view, each its own mesh and material unless
 /// `instanced`.
-fn grid_world(
+pub(crate) fn grid_world(
     n: usize,
     model: ShadingModel,
     instanced: bool,

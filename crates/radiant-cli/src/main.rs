@@ -323,6 +323,12 @@ enum BenchCommand {
         /// shadows off, on (maps reused), and on with every entity moving (maps re-rendered).
         #[arg(long)]
         shadows: bool,
+        /// Instead, in a window (a display is needed: `xvfb-run -s "-screen 0 1920x1080x24"`
+        /// without one): the models' frames with every entity rotating and one ray-traced
+        /// mirror, timed from present to present, with the raster CPU work, GPU passes and
+        /// tracer of each.
+        #[arg(long, conflicts_with = "shadows")]
+        window: bool,
     },
     /// What unneeded work costs: the showcase's frame time and frame report, then with every
     /// ray-traced entity removed, with one light, with every ks = 0, and a second frame with
@@ -438,6 +444,7 @@ fn main() -> ExitCode {
             counts,
             models,
             shadows,
+            window,
         }) => {
             let opts = raster::RasterOptions {
                 width,
@@ -448,6 +455,8 @@ fn main() -> ExitCode {
             };
             if shadows {
                 raster::shadows(&opts)
+            } else if window {
+                radiant_bench::window::run(&opts)
             } else {
                 raster::raster(&opts)
             }

@@ -366,6 +366,8 @@ mod tests {
         assert_eq!(words as u64 * 4, VERTEX_STRIDE);
         let words = module_constant(&validated(RasterModel::Flat), "SURFACE_WORDS");
         assert_eq!(words as u64 * 4, SURFACE_STRIDE);
+        let words = module_constant(&validated(RasterModel::Flat), "FACE_WORDS");
+        assert_eq!(words as usize, crate::sync::FACE_WORDS);
         // flat.wgsl's corner_color reads the colour 6 words into a vertex, corner_uv the
         // second UV set 10 words in.
         assert_eq!(surface[2].offset, 6 * 4);

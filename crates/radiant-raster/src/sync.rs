@@ -126,6 +126,35 @@ impl MeshSlot {
     }
 }
 
+/// Floats per face record of the flat pass (`flat.wgsl`'s `FACE_WORDS`).
+pub(crate) const FACE_WORDS: usize = 10;
+
+/// Per triangle of a triangle mesh, what the flat pass shades it with: the centroid and the
+/// edges' cross product (object space; the pass maps them to world space with the model and
+/// normal matrices), and the centroid's uvs in both sets. A line or point mesh gets one
+/// record of zeros, so that the binding is never empty.
+fn face_records(mesh: &Mesh) -> Vec<f32> {
+    if mesh.topology != radiant_scene::Topology::Triangles || mesh.indices.len() < 3 {
+        return vec![0.0; FACE_WORDS];
+    }
+    let uv = |set: &[glam::Vec2], i: usize| set.get(i).copied().unwrap_or(glam::Vec2::ZERO);
+    mesh.indices
+        .chunks_exact(3)
+        .flat_map(|t| {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);
+            let [p0, p1, p2] = [a, b, c].map(|i| mesh.positions[i]);
+            let centroid = (p0 + p1 + p2) / 3.0;
+            let normal = (p1 - p0).cross(p2 - p0);
+            let uv0 = (uv(&mesh.uvs, a) + uv(&mesh.uvs, b) + uv(&mesh.uvs, c)) / 3.0;
+            let uv1 = (uv(&mesh.uvs1, a) + uv(&mesh.uvs1, b) + uv(&mesh.uvs1, c)) / 3.0;
+            [
+                centroid.x, centroid.y, centroid.z, normal.x, normal.y, normal.z, uv0.x, uv0.y,
+                uv1.x, uv1.y,
+            ]
+        })
+        .collect()
+}
+
 /// Validates `mesh` and uploads it. Returns the slot and the bytes uploaded.
 pub(crate) fn upload_mesh(
     device: &wgpu::Device,
@@ -152,6 +181,8 @@ pub(crate) fn upload_mesh(
         .map(|i| GpuSurface::of(mesh, i))
         .collect();
     let surface_bytes: &[u8] = bytemuck::cast_slice(&surfaces);
+    let faces = face_records(mesh);
+    let face_bytes: &[u8] = bytemuck::cast_slice(&faces);
     let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
     let create = |label, usage, bytes: &[u8]| {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -170,6 +201,10 @@ pub(crate) fn upload_mesh(
     let mut stream = vertex_bytes.to_vec();
     stream.resize(surface_offset as usize, 0);
     stream.extend_from_slice(surface_bytes);
+    // Then the flat pass's face records, at an offset it can bind too.
+    let face_offset = stream.len().next_multiple_of(align) as u64;
+    stream.resize(face_offset as usize, 0);
+    stream.extend_from_slice(face_bytes);
     let vertices = create(
         "radiant vertices",
         wgpu::BufferUsages::VERTEX | storage,
@@ -217,10 +252,21 @@ pub(crate) fn upload_mesh(
                     .unwrap_or(&indices)
                     .as_entire_binding(),
             },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &vertices,
+                    offset: face_offset,
+                    size: wgpu::BufferSize::new(face_bytes.len() as u64),
+                }),
+            },
         ],
     });
-    let bytes =
-        vertex_bytes.len() as u64 + surface_bytes.len() as u64 + index_bytes.len() as u64 + extra;
+    let bytes = vertex_bytes.len() as u64
+        + surface_bytes.len() as u64
+        + face_bytes.len() as u64
+        + index_bytes.len() as u64
+        + extra;
     (
         MeshSlot::Ready(GpuMesh {
             generation,

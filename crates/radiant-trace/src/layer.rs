@@ -12,6 +12,7 @@ use glam::Vec3;
 use radiant_scene::{Aabb, Shading};
 use rayon::prelude::*;
 
+use crate::bvh::{Bvh, PrimBounds};
 use crate::integrator::{RayCounts, TraceSettings, Whitted};
 use crate::render::{Region, View};
 use crate::scene::TraceScene;
@@ -72,6 +73,9 @@ impl Segment {
 pub struct Boxes {
     min: Vec<Vec3>,
     max: Vec<Vec3>,
+    /// Over more than [`Boxes::LINEAR`] boxes, a hierarchy (its leaves' slots index `min`
+    /// and `max` through `order`).
+    bvh: Option<Bvh>,
 }
 
 impl Boxes {
@@ -86,7 +90,29 @@ impl Boxes {
             min.push(b.min - Vec3::splat(pad));
             max.push(b.max + Vec3::splat(pad));
         }
-        Self { min, max }
+        let bvh = (min.len() > Self::LINEAR).then(|| {
+            let prims: Vec<PrimBounds> = min
+                .iter()
+                .zip(&max)
+                .map(|(&min, &max)| PrimBounds { min, max })
+                .collect();
+            Bvh::build(&prims)
+        });
+        Self { min, max, bvh }
+    }
+
+    /// Up to this many boxes are tested one by one; more go through a hierarchy (a frame in
+    /// which 10 000 entities move has 20 000).
+    pub const LINEAR: usize = 8;
+
+    /// How many boxes there are.
+    pub fn len(&self) -> usize {
+        self.min.len()
+    }
+
+    /// Whether there is none.
+    pub fn is_empty(&self) -> bool {
+        self.min.is_empty()
     }
 
     /// Whether `s` meets any of the boxes: the slab test, with the direction inverted once
@@ -100,28 +126,42 @@ impl Boxes {
             return true;
         }
         let inv = s.d.recip();
-        self.min.iter().zip(&self.max).any(|(&lo, &hi)| {
-            let a = (lo - s.o) * inv;
-            let b = (hi - s.o) * inv;
-            // NaN (an origin on a slab's plane, parallel to it) is ignored by min and max:
-            // the segment then counts as inside that slab, which can only over-report.
+        // NaN (an origin on a slab's plane, parallel to it) is ignored by min and max: the
+        // segment then counts as inside that slab, which can only over-report.
+        let meets = |i: usize| {
+            let a = (self.min[i] - s.o) * inv;
+            let b = (self.max[i] - s.o) * inv;
             let near = a.min(b).max_element().max(0.0);
             let far = a.max(b).min_element().min(s.t);
             near <= far
-        })
+        };
+        let Some(bvh) = &self.bvh else {
+            return (0..self.min.len()).any(meets);
+        };
+        let mut found = false;
+        // The hierarchy's slab tests only ever widen a box (pbrt's rounding margin), so no
+        // box the test above would meet is skipped.
+        let mut t_max = if s.t.is_finite() { s.t } else { f32::MAX };
+        bvh.traverse(s.o, inv, &mut t_max, |first, count, _| {
+            found = bvh.order[first..first + count]
+                .iter()
+                .any(|&i| meets(i as usize));
+            found
+        });
+        found
     }
 }
 
 /// A Whitted-traced region kept between frames: per pixel, `None` where the nearest hit is not
 /// ray-traced (the raster image keeps it) or the radiance, and the segments of every ray the
-/// pixel cast.
+/// pixel cast. Kept as the 16 × 16 tiles it was traced in, so that a tile nothing reaches
+/// is carried over whole.
 #[derive(Clone, Debug)]
 pub struct TracedLayer {
     region: Region,
-    pixels: Vec<Option<Vec3>>,
-    /// Pixel `i`'s segments are `segments[starts[i]..starts[i + 1]]`.
-    starts: Vec<u32>,
-    segments: Vec<Segment>,
+    /// Tiles in row order, `tiles_x` a row.
+    tiles: Vec<Tile>,
+    tiles_x: u32,
 }
 
 /// What [`TracedLayer::trace`] and [`TracedLayer::retrace`] did.
@@ -135,15 +175,23 @@ pub struct LayerStats {
     pub kept: u64,
 }
 
-/// One tile's pixels, in row order: values, segment counts and the segments.
+/// One tile's pixels, in row order, and their segments: pixel `i`'s are
+/// `segments[starts[i]..starts[i + 1]]`.
+#[derive(Clone, Debug)]
 struct Tile {
     x0: u32,
     y0: u32,
     width: u32,
+    height: u32,
     pixels: Vec<Option<Vec3>>,
-    lens: Vec<u32>,
+    starts: Vec<u32>,
     segments: Vec<Segment>,
-    stats: LayerStats,
+}
+
+impl Tile {
+    fn segments_of(&self, i: usize) -> &[Segment] {
+        &self.segments[self.starts[i] as usize..self.starts[i + 1] as usize]
+    }
 }
 
 const TILE: u32 = 16;
@@ -157,14 +205,15 @@ impl TracedLayer {
         settings: &TraceSettings,
         region: Region,
     ) -> (Self, LayerStats) {
-        Self::build(scene, view, settings, region, |_, _| None)
+        Self::build(scene, view, settings, region, None)
     }
 
     /// The layer for `region` in a frame whose scene differs from this layer's only inside the
     /// boxes `changed` (same camera, lights, emitters and settings): a pixel this layer holds
-    /// whose segments all miss every box keeps its value; every other pixel is traced.
+    /// whose segments all miss every box keeps its value; every other pixel is traced. With
+    /// nothing changed and the same region, the layer is returned as it is.
     pub fn retrace(
-        &self,
+        self,
         scene: &TraceScene,
         view: &View,
         settings: &TraceSettings,
@@ -172,11 +221,14 @@ impl TracedLayer {
         changed: &[Aabb],
     ) -> (Self, LayerStats) {
         let boxes = Boxes::new(changed);
-        Self::build(scene, view, settings, region, |x, y| {
-            let i = self.index(x, y)?;
-            let segments = self.segments_of(i);
-            (!segments.iter().any(|s| boxes.any_met_by(s))).then(|| (self.pixels[i], segments))
-        })
+        if boxes.is_empty() && region == self.region {
+            let stats = LayerStats {
+                kept: region.area(),
+                ..LayerStats::default()
+            };
+            return (self, stats);
+        }
+        Self::build(scene, view, settings, region, Some((&self, &boxes)))
     }
 
     /// The region the layer covers.
@@ -186,112 +238,126 @@ impl TracedLayer {
 
     /// The pixels of [`region`](Self::region), row by row: the radiance where the nearest hit
     /// is ray-traced, `None` elsewhere.
-    pub fn pixels(&self) -> &[Option<Vec3>] {
-        &self.pixels
+    pub fn pixels(&self) -> Vec<Option<Vec3>> {
+        let r = self.region;
+        let w = r.x1.saturating_sub(r.x0);
+        let mut out = vec![None; r.area() as usize];
+        for t in &self.tiles {
+            for (row, chunk) in t.pixels.chunks(t.width as usize).enumerate() {
+                let at = ((t.y0 - r.y0 + row as u32) * w + (t.x0 - r.x0)) as usize;
+                out[at..at + chunk.len()].copy_from_slice(chunk);
+            }
+        }
+        out
     }
 
     /// How many ray segments the layer holds (28 bytes each).
     pub fn segments(&self) -> usize {
-        self.segments.len()
+        self.tiles.iter().map(|t| t.segments.len()).sum()
     }
 
-    fn index(&self, x: u32, y: u32) -> Option<usize> {
+    /// The tile holding pixel `(x, y)`, and the pixel's index in it.
+    fn at(&self, x: u32, y: u32) -> Option<(&Tile, usize)> {
         let r = self.region;
-        (x >= r.x0 && x < r.x1 && y >= r.y0 && y < r.y1)
-            .then(|| ((y - r.y0) * (r.x1 - r.x0) + (x - r.x0)) as usize)
+        if x < r.x0 || x >= r.x1 || y < r.y0 || y >= r.y1 {
+            return None;
+        }
+        let (tx, ty) = ((x - r.x0) / TILE, (y - r.y0) / TILE);
+        let t = &self.tiles[(ty * self.tiles_x + tx) as usize];
+        Some((t, ((y - t.y0) * t.width + (x - t.x0)) as usize))
     }
 
-    fn segments_of(&self, i: usize) -> &[Segment] {
-        &self.segments[self.starts[i] as usize..self.starts[i + 1] as usize]
-    }
-
-    /// Every pixel of `region`: `keep(x, y)`'s value and segments where it has them, traced
-    /// otherwise; tiles in parallel.
-    fn build<'k>(
+    /// Every pixel of `region`, tiles in parallel: with `before`, a tile of the old layer at
+    /// the same place whose segments all miss the boxes is carried over whole, and a pixel
+    /// whose segments miss them keeps its value; everything else is traced.
+    fn build(
         scene: &TraceScene,
         view: &View,
         settings: &TraceSettings,
         region: Region,
-        keep: impl Fn(u32, u32) -> Option<(Option<Vec3>, &'k [Segment])> + Sync,
+        before: Option<(&TracedLayer, &Boxes)>,
     ) -> (Self, LayerStats) {
         let whitted = Whitted { scene, settings };
         let cone = view.cone();
         let w = region.x1.saturating_sub(region.x0);
         let h = region.y1.saturating_sub(region.y0);
-        let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
-            .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty)))
+        let tiles_x = w.div_ceil(TILE);
+        let places: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
+            .flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty)))
             .collect();
-        let done: Vec<Tile> = tiles
+        let done: Vec<(Tile, LayerStats)> = places
             .par_iter()
             .map(|&(tx, ty)| {
                 let (x0, y0) = (region.x0 + tx * TILE, region.y0 + ty * TILE);
                 let (x1, y1) = ((x0 + TILE).min(region.x1), (y0 + TILE).min(region.y1));
+                let (width, height) = (x1 - x0, y1 - y0);
+                let area = (width * height) as usize;
+                let mut stats = LayerStats::default();
+                // The old tile at the same place, if nothing in it is reached: as it is.
+                if let Some((old, boxes)) = before
+                    && let Some((t, 0)) = old.at(x0, y0)
+                    && (t.x0, t.y0, t.width, t.height) == (x0, y0, width, height)
+                    && !t.segments.iter().any(|s| boxes.any_met_by(s))
+                {
+                    stats.kept = area as u64;
+                    return (t.clone(), stats);
+                }
                 let mut tile = Tile {
                     x0,
                     y0,
-                    width: x1 - x0,
-                    pixels: Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize),
-                    lens: Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize),
+                    width,
+                    height,
+                    pixels: Vec::with_capacity(area),
+                    starts: Vec::with_capacity(area + 1),
                     segments: Vec::new(),
-                    stats: LayerStats::default(),
                 };
+                tile.starts.push(0);
                 for y in y0..y1 {
                     for x in x0..x1 {
-                        let before = tile.segments.len();
-                        let value = match keep(x, y) {
+                        let kept = before.and_then(|(old, boxes)| {
+                            let (t, i) = old.at(x, y)?;
+                            let segments = t.segments_of(i);
+                            (!segments.iter().any(|s| boxes.any_met_by(s)))
+                                .then(|| (t.pixels[i], segments))
+                        });
+                        let value = match kept {
                             Some((value, segments)) => {
-                                tile.stats.kept += 1;
+                                stats.kept += 1;
                                 tile.segments.extend_from_slice(segments);
                                 value
                             }
                             None => {
-                                tile.stats.traced += 1;
+                                stats.traced += 1;
                                 trace_pixel(
                                     &whitted,
                                     view,
                                     cone,
                                     (x, y),
-                                    &mut tile.stats.rays,
+                                    &mut stats.rays,
                                     &mut tile.segments,
                                 )
                             }
                         };
                         tile.pixels.push(value);
-                        tile.lens.push((tile.segments.len() - before) as u32);
+                        tile.starts.push(tile.segments.len() as u32);
                     }
                 }
-                tile
+                (tile, stats)
             })
             .collect();
-        let mut layer = TracedLayer {
-            region,
-            pixels: vec![None; (w * h) as usize],
-            starts: vec![0; (w * h) as usize + 1],
-            segments: Vec::with_capacity(done.iter().map(|t| t.segments.len()).sum()),
-        };
         let mut stats = LayerStats::default();
-        // Lengths first, in row order, then the segments in that order.
-        let mut at = vec![(0u32, 0u32); (w * h) as usize];
-        for (ti, t) in done.iter().enumerate() {
-            let mut offset = 0u32;
-            for (i, (&value, &len)) in t.pixels.iter().zip(&t.lens).enumerate() {
-                let (x, y) = (t.x0 + i as u32 % t.width, t.y0 + i as u32 / t.width);
-                let j = ((y - region.y0) * w + (x - region.x0)) as usize;
-                layer.pixels[j] = value;
-                layer.starts[j + 1] = len;
-                at[j] = (ti as u32, offset);
-                offset += len;
-            }
-            stats.rays.add(&t.stats.rays);
-            stats.traced += t.stats.traced;
-            stats.kept += t.stats.kept;
+        let mut tiles = Vec::with_capacity(done.len());
+        for (t, s) in done {
+            stats.rays.add(&s.rays);
+            stats.traced += s.traced;
+            stats.kept += s.kept;
+            tiles.push(t);
         }
-        for (j, &(ti, offset)) in at.iter().enumerate() {
-            let len = layer.starts[j + 1];
-            let segs = &done[ti as usize].segments[offset as usize..(offset + len) as usize];
-            layer.segments.extend_from_slice(segs);
-            layer.starts[j + 1] = layer.starts[j] + len;
-        }
+        let layer = TracedLayer {
+            region,
+            tiles,
+            tiles_x,
+        };
         (layer, stats)
     }
 }

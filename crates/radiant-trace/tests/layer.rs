@@ -104,7 +104,7 @@ fn a_traced_layer_is_the_whitted_image_with_its_rays() {
     let region = Region::full(SIZE, SIZE);
     let (layer, stats) = TracedLayer::trace(&scene, &view(), &settings, region);
     let (want, rays) = render_whitted(&scene, &view(), &settings, region, true);
-    assert_eq!(bits(layer.pixels()), bits(&want));
+    assert_eq!(bits(&layer.pixels()), bits(&want));
     assert_eq!(stats.rays, rays);
     assert_eq!((stats.traced, stats.kept), (region.area(), 0));
     // Every ray cast has a segment (and a primary ray whose check found the raster image).
@@ -122,10 +122,12 @@ fn an_unchanged_scene_retraces_nothing() {
     let (scene, built) = cache.build(&s.world, &s.store, |_| true);
     assert_eq!(built.instances_updated, 0);
     assert!(cache.changed().is_empty());
-    let (again, stats) = layer.retrace(&scene, &view(), &settings, region, cache.changed());
+    let (again, stats) = layer
+        .clone()
+        .retrace(&scene, &view(), &settings, region, cache.changed());
     assert_eq!(stats.rays.total(), 0);
     assert_eq!((stats.traced, stats.kept), (0, region.area()));
-    assert_eq!(bits(again.pixels()), bits(layer.pixels()));
+    assert_eq!(bits(&again.pixels()), bits(&layer.pixels()));
 }
 
 /// Moves, recolours, hides and brings back entities, a step at a time; after each, the layer
@@ -167,7 +169,7 @@ fn retracing_what_changed_equals_a_fresh_trace() {
         let (scene, _) = cache.build(&s.world, &s.store, |_| true);
         let (next, stats) = layer.retrace(&scene, &view(), &settings, region, cache.changed());
         let (fresh, _) = TracedLayer::trace(&scene, &view(), &settings, region);
-        assert_eq!(bits(next.pixels()), bits(fresh.pixels()), "step {step}");
+        assert_eq!(bits(&next.pixels()), bits(&fresh.pixels()), "step {step}");
         assert_eq!(stats.traced + stats.kept, region.area());
         if stats.traced < region.area() / 2 {
             fewer += 1;
@@ -203,7 +205,7 @@ fn a_moved_region_traces_only_its_new_pixels() {
     assert_eq!(stats.kept, 20 * SIZE as u64);
     assert_eq!(stats.traced, 24 * SIZE as u64);
     let (fresh, _) = TracedLayer::trace(&scene, &view(), &settings, new);
-    assert_eq!(bits(next.pixels()), bits(fresh.pixels()));
+    assert_eq!(bits(&next.pixels()), bits(&fresh.pixels()));
 }
 
 #[test]
@@ -249,5 +251,26 @@ proptest! {
         let s = Segment { o: Vec3::from(o), d: Vec3::from(d), t };
         prop_assume!(s.d != Vec3::ZERO);
         prop_assert_eq!(Boxes::new(&[b]).any_met_by(&s), s.meets(&b));
+    }
+
+    /// Over many boxes (through the hierarchy), the same answer as testing each one.
+    #[test]
+    fn the_box_hierarchy_agrees_with_testing_every_box(
+        o in prop::array::uniform3(-6.0f32..6.0),
+        d in prop::array::uniform3(-1.0f32..1.0),
+        t in prop_oneof![Just(f32::INFINITY), 0.0f32..12.0],
+        corners in prop::collection::vec(
+            (prop::array::uniform3(-5.0f32..5.0), prop::array::uniform3(0.0f32..0.6)),
+            1..64,
+        ),
+    ) {
+        let boxes: Vec<Aabb> = corners
+            .iter()
+            .map(|(lo, size)| Aabb { min: Vec3::from(*lo), max: Vec3::from(*lo) + Vec3::from(*size) })
+            .collect();
+        let s = Segment { o: Vec3::from(o), d: Vec3::from(d), t };
+        prop_assume!(s.d.length() > 1e-3);
+        let each = boxes.iter().any(|b| s.meets(b));
+        prop_assert_eq!(Boxes::new(&boxes).any_met_by(&s), each);
     }
 }

@@ -472,7 +472,7 @@ impl Renderer {
                 }
                 _ => TracedLayer::trace(&scene, &view, &trace, region),
             };
-            let pixels = layer.pixels().to_vec();
+            let pixels = layer.pixels();
             self.layer = Some(KeptLayer {
                 key,
                 layer,

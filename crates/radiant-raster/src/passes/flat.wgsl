@@ -1,8 +1,9 @@
 // Flat: one colour per face, the face's geometric normal evaluated at its centroid.
 //
-// The mesh stays indexed and unsplit: the vertex shader reads the triangle's three corners
-// from the index and vertex buffers (bound as storage), so each of its three invocations has
-// the same centroid and normal. Where the colour is computed is the pipeline's choice
+// The mesh stays indexed and unsplit: the vertex shader reads its own corner from the index
+// and vertex buffers (bound as storage), and its triangle's record (centroid, normal and
+// centroid uvs, made once when the mesh is uploaded), so each of its three invocations has the
+// same centroid and normal. Where the colour is computed is the pipeline's choice
 // (FLAT_PER_PIXEL, chosen per draw by the renderer): in the vertex stage, three times a face,
 // or in the fragment stage from those flat-interpolated inputs, once a covered pixel. The
 // inputs are the same, so the face gets the same colour either way; the renderer picks the
@@ -19,8 +20,13 @@
 // The second vertex stream (`GpuSurface`): uv, the tangent, the colour, the second uv.
 @group(2) @binding(2) var<storage, read> mesh_surfaces: array<f32>;
 
-// Floats per vertex in `mesh_surfaces`.
+// Per triangle: the centroid and the edges' cross product in object space, the centroid's uvs
+// (set 0, then set 1).
+@group(2) @binding(3) var<storage, read> mesh_faces: array<f32>;
+
+// Floats per vertex in `mesh_surfaces`, per face in `mesh_faces`.
 const SURFACE_WORDS: u32 = 12u;
+const FACE_WORDS: u32 = 10u;
 
 // 1: shade in the fragment stage; 0: in the vertex stage.
 override FLAT_PER_PIXEL: bool = false;
@@ -66,29 +72,21 @@ fn corner(model: mat4x4<f32>, index: u32) -> vec3<f32> {
 @vertex
 fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
     let model = model_matrix(inst);
-    let t = (vi / 3u) * 3u;
-    let p0 = corner(model, mesh_indices[t]);
-    let p1 = corner(model, mesh_indices[t + 1u]);
-    let p2 = corner(model, mesh_indices[t + 2u]);
-    var n = rd_normalize_or_zero(cross(p1 - p0, p2 - p0));
-    if (inst.info.y != 0u) {
-        // A mirroring transform reverses the winding, so the cross product points inwards.
-        n = -n;
-    }
-    let centroid = (p0 + p1 + p2) / 3.0;
+    let own = mesh_indices[vi];
+    let mine = corner(model, own);
+    let f = (vi / 3u) * FACE_WORDS;
+    let centroid = (model * vec4<f32>(mesh_faces[f], mesh_faces[f + 1u], mesh_faces[f + 2u], 1.0)).xyz;
+    // The world cross product's direction is the normal matrix's image of the object one,
+    // whatever the transform's handedness (a mirroring one reverses winding and cross product
+    // alike).
+    let face_normal = vec3<f32>(mesh_faces[f + 3u], mesh_faces[f + 4u], mesh_faces[f + 5u]);
+    var n = rd_normalize_or_zero(normal_matrix(inst) * face_normal);
     n = facing_normal(n, view_vector(centroid));
-    var mine = p0;
-    if (vi % 3u == 1u) {
-        mine = p1;
-    } else if (vi % 3u == 2u) {
-        mine = p2;
-    }
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(mine, 1.0);
-    out.uv = corner_uv(mesh_indices[t + vi % 3u]);
-    out.color = corner_color(mesh_indices[t + vi % 3u]);
-    out.centroid_uv = (corner_uv(mesh_indices[t]) + corner_uv(mesh_indices[t + 1u])
-        + corner_uv(mesh_indices[t + 2u])) / 3.0;
+    out.uv = corner_uv(own);
+    out.color = corner_color(own);
+    out.centroid_uv = vec4<f32>(mesh_faces[f + 6u], mesh_faces[f + 7u], mesh_faces[f + 8u], mesh_faces[f + 9u]);
     if (FLAT_PER_PIXEL) {
         out.scale = vec3<f32>(0.0);
         out.offset = vec3<f32>(0.0);

@@ -99,7 +99,8 @@ pub(crate) struct Layouts {
     pub caster: wgpu::BindGroupLayout,
     /// Group 1: a draw's base-colour texture, sampler and UV transform ([`crate::maps`]).
     pub maps: wgpu::BindGroupLayout,
-    /// Group 2 of the flat pass: the mesh's vertices, indices and surfaces as storage.
+    /// Group 2 of the flat pass: the mesh's vertices, indices, surfaces and face records as
+    /// storage.
     pub mesh_storage: wgpu::BindGroupLayout,
 }
 
@@ -194,6 +195,7 @@ impl Layouts {
                 storage(0, wgpu::ShaderStages::VERTEX),
                 storage(1, wgpu::ShaderStages::VERTEX),
                 storage(2, wgpu::ShaderStages::VERTEX),
+                storage(3, wgpu::ShaderStages::VERTEX),
             ],
         });
         // The base-colour map is read per pixel; the metallic-roughness map where the pass
