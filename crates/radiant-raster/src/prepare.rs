@@ -40,16 +40,23 @@ impl MeshCache {
         problems: &mut Problems,
     ) {
         self.slots.retain(|h, _| assets.meshes().contains(*h));
+        let drawn_flat: std::collections::HashSet<Handle<Mesh>> = items
+            .iter()
+            .filter(|i| i.model == crate::passes::RasterModel::Flat)
+            .map(|i| i.mesh)
+            .collect();
         for item in items {
             let Some(mesh) = assets.meshes().get(item.mesh) else {
                 continue;
             };
             let generation = assets.meshes().generation(item.mesh).unwrap_or(0);
-            if self
-                .slots
-                .get(&item.mesh)
-                .is_none_or(|s| s.generation() != generation)
-            {
+            // The flat pass's face records are made for the meshes it draws: a mesh first
+            // drawn another way is uploaded again, with them, when an entity draws it flat.
+            let flat = drawn_flat.contains(&item.mesh);
+            if self.slots.get(&item.mesh).is_none_or(|s| {
+                s.generation() != generation
+                    || (flat && matches!(s, MeshSlot::Ready(m) if !m.faces))
+            }) {
                 let (slot, bytes) = upload_mesh(
                     device,
                     queue,
@@ -57,6 +64,7 @@ impl MeshCache {
                     self.separate_index_storage,
                     mesh,
                     generation,
+                    flat,
                 );
                 if bytes > 0 {
                     uploads.mesh_bytes += bytes;

@@ -105,6 +105,9 @@ pub(crate) struct GpuMesh {
     pub sphere: BoundingSphere,
     /// The flat pass's view of the mesh: vertices and indices as storage buffers.
     pub storage_group: wgpu::BindGroup,
+    /// Whether the flat pass's face records were made (only for a mesh that some entity draws
+    /// flat; the others bind a record of zeros).
+    pub faces: bool,
 }
 
 /// The state of one mesh handle on the GPU side.
@@ -163,6 +166,7 @@ pub(crate) fn upload_mesh(
     separate_index_storage: bool,
     mesh: &Mesh,
     generation: u64,
+    faces: bool,
 ) -> (MeshSlot, u64) {
     if let Err(e) = mesh.validate() {
         return (
@@ -181,8 +185,12 @@ pub(crate) fn upload_mesh(
         .map(|i| GpuSurface::of(mesh, i))
         .collect();
     let surface_bytes: &[u8] = bytemuck::cast_slice(&surfaces);
-    let faces = face_records(mesh);
-    let face_bytes: &[u8] = bytemuck::cast_slice(&faces);
+    let records = if faces {
+        face_records(mesh)
+    } else {
+        vec![0.0; FACE_WORDS]
+    };
+    let face_bytes: &[u8] = bytemuck::cast_slice(&records);
     let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
     let create = |label, usage, bytes: &[u8]| {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -278,6 +286,7 @@ pub(crate) fn upload_mesh(
             topology: mesh.topology,
             sphere: mesh.bounding_sphere(),
             storage_group,
+            faces,
         }),
         bytes,
     )
