@@ -107,8 +107,8 @@ fn a_traced_layer_is_the_whitted_image_with_its_rays() {
     assert_eq!(bits(&layer.pixels()), bits(&want));
     assert_eq!(stats.rays, rays);
     assert_eq!((stats.traced, stats.kept), (region.area(), 0));
-    // Every ray cast has a segment (and a primary ray whose check found the raster image).
-    assert!(layer.segments() as u64 >= rays.total() - rays.primary);
+    // Every ray cast has its segment, a primary ray whose hit is not ray-traced too.
+    assert_eq!(layer.segments() as u64, rays.total());
 }
 
 #[test]

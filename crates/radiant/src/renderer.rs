@@ -8,13 +8,7 @@ use hecs::{Entity, World};
 use image::Rgba32FImage;
 use radiant_assets::{AssetStore, Handle};
 use radiant_raster::{FrameStats, GpuContext, Rect, RenderError, RenderSettings, RenderTarget};
-use radiant_scene::{Aabb, Camera, GlobalTransform, Lobe, Mesh, Shading, Visible};
-
-/// A placement's bits, for comparing exactly.
-fn affine_bits(t: &GlobalTransform) -> [u32; 12] {
-    t.0.to_cols_array().map(f32::to_bits)
-}
-use radiant_scene::LightSet;
+use radiant_scene::{Aabb, Camera, GlobalTransform, LightSet, Lobe, Mesh, Shading, Visible};
 use radiant_trace::{
     AnalyticSphere, BuildStats, LayerStats, RayCounts, Region, SceneCache, TraceSettings,
     TracedLayer, View, path_samples, render_path, render_whitted,
@@ -193,6 +187,22 @@ struct LayerKey {
     force: Option<Shading>,
     force_lobe: Option<Lobe>,
     lights: LightSet,
+}
+
+impl LayerKey {
+    /// What a frame from `view` with `trace` (the frame's settings applied) and `lights` is
+    /// traced under.
+    fn of(view: &View, trace: &TraceSettings, settings: &FrameSettings, lights: &LightSet) -> Self {
+        Self {
+            camera: view.camera,
+            eye: view.transform.0.to_cols_array().map(f32::to_bits),
+            size: (view.width, view.height),
+            trace: *trace,
+            force: settings.force,
+            force_lobe: settings.force_lobe,
+            lights: lights.clone(),
+        }
+    }
 }
 
 impl Renderer {
@@ -454,15 +464,7 @@ impl Renderer {
             ..settings.trace
         };
         let (pixels, stats) = if keep {
-            let key = LayerKey {
-                camera: view.camera,
-                eye: affine_bits(&view.transform),
-                size: (width, height),
-                trace,
-                force: settings.force,
-                force_lobe: settings.force_lobe,
-                lights: scene.lights.clone(),
-            };
+            let key = LayerKey::of(&view, &trace, settings, &scene.lights);
             let (layer, stats) = match self.layer.take() {
                 Some(k)
                     if k.key == key && k.build + 1 == self.builds && !build.emitters_rebuilt =>
@@ -517,15 +519,7 @@ impl Renderer {
             background: settings.background,
             ..settings.trace
         };
-        let key = LayerKey {
-            camera: view.camera,
-            eye: affine_bits(&view.transform),
-            size: (width, height),
-            trace,
-            force: settings.force,
-            force_lobe: settings.force_lobe,
-            lights: scene.lights.clone(),
-        };
+        let key = LayerKey::of(&view, &trace, settings, &scene.lights);
         let unchanged = |a: &Accumulated| {
             a.key == key && a.build + 1 == self.builds && self.cache.changed().is_empty()
         };
