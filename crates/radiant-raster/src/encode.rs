@@ -198,9 +198,14 @@ impl Encoder<'_> {
         let instances = self.buffers.instances.buffer.slice(bytes);
         pass.set_bind_group(1, self.maps.group(draw.maps), &[]);
         if model.pulls_vertices() {
+            // Prepare made the flat draw of every mesh an entity draws flat.
+            let Some(flat) = &gpu.flat_indices else {
+                return;
+            };
             pass.set_bind_group(2, &gpu.storage_group, &[]);
             pass.set_vertex_buffer(0, instances);
-            pass.draw(0..gpu.index_count, 0..range.len() as u32);
+            pass.set_index_buffer(flat.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..gpu.index_count, 0, 0..range.len() as u32);
         } else {
             pass.set_vertex_buffer(0, gpu.vertices.slice(..gpu.vertex_bytes));
             pass.set_vertex_buffer(1, instances);

@@ -16,15 +16,15 @@ use crate::sync::{GpuMesh, MeshSlot, SyncedBuffer, upload_mesh};
 /// The GPU copies of every mesh drawn so far, by handle.
 pub(crate) struct MeshCache {
     slots: HashMap<Handle<Mesh>, MeshSlot>,
-    /// Where an index buffer may not also be bound as storage, the flat pass gets a copy.
-    separate_index_storage: bool,
+    /// Whether flat interpolation takes the last vertex of a triangle (GL), not the first.
+    provoking_last: bool,
 }
 
 impl MeshCache {
-    pub(crate) fn new(separate_index_storage: bool) -> Self {
+    pub(crate) fn new(provoking_last: bool) -> Self {
         Self {
             slots: HashMap::new(),
-            separate_index_storage,
+            provoking_last,
         }
     }
 
@@ -55,13 +55,13 @@ impl MeshCache {
             let flat = drawn_flat.contains(&item.mesh);
             if self.slots.get(&item.mesh).is_none_or(|s| {
                 s.generation() != generation
-                    || (flat && matches!(s, MeshSlot::Ready(m) if !m.faces))
+                    || (flat && matches!(s, MeshSlot::Ready(m) if m.flat_indices.is_none()))
             }) {
                 let (slot, bytes) = upload_mesh(
                     device,
                     queue,
                     &layouts.mesh_storage,
-                    self.separate_index_storage,
+                    self.provoking_last,
                     mesh,
                     generation,
                     flat,

@@ -114,10 +114,9 @@ impl Renderer {
     /// A renderer on a host's device, for embedding in an application that already has one.
     pub fn new(ctx: GpuContext) -> Self {
         let device = &ctx.device;
-        let separate_index_storage = !ctx
-            .downlevel
-            .flags
-            .contains(wgpu::DownlevelFlags::UNRESTRICTED_INDEX_BUFFER);
+        // GL's flat interpolation takes a triangle's last vertex (wgpu leaves its default);
+        // the other backends take the first.
+        let provoking_last = ctx.adapter.backend == format!("{:?}", wgpu::Backend::Gl);
         let layouts = Layouts::new(device);
         let maps = MapsCache::new(
             device,
@@ -130,7 +129,7 @@ impl Renderer {
         Self {
             layouts,
             pipelines: Pipelines::default(),
-            meshes: MeshCache::new(separate_index_storage),
+            meshes: MeshCache::new(provoking_last),
             buffers: FrameBuffers::new(device),
             maps,
             timer: GpuTimer::new(&ctx),

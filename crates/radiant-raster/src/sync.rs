@@ -103,11 +103,12 @@ pub(crate) struct GpuMesh {
     /// Triangles, lines or points.
     pub topology: radiant_scene::Topology,
     pub sphere: BoundingSphere,
-    /// The flat pass's view of the mesh: vertices and indices as storage buffers.
+    /// The flat pass's view of the mesh: vertices, the flat vertex map, surfaces and face
+    /// records as storage buffers.
     pub storage_group: wgpu::BindGroup,
-    /// Whether the flat pass's face records were made (only for a mesh that some entity draws
-    /// flat; the others bind a record of zeros).
-    pub faces: bool,
+    /// The flat pass's index buffer ([`FlatDraw`]), for a mesh that some entity draws flat
+    /// (the others bind a record of zeros and have none).
+    pub flat_indices: Option<wgpu::Buffer>,
 }
 
 /// The state of one mesh handle on the GPU side.
@@ -126,6 +127,47 @@ impl MeshSlot {
             MeshSlot::Ready(m) => m.generation,
             MeshSlot::Invalid { generation, .. } => *generation,
         }
+    }
+}
+
+/// The flat pass's indexed draw. Flat interpolation takes a triangle's values from its
+/// provoking vertex, so each triangle gets a vertex of its own there: an original vertex that
+/// no earlier triangle took, or a new copy of one. The triangle's corners are rotated (its
+/// winding kept) to put that vertex first, or last where the backend's provoking vertex is the
+/// last (GL). Its other corners are shared, so the vertex stage runs about once a vertex, not
+/// three times a triangle.
+#[derive(Debug, PartialEq)]
+pub(crate) struct FlatDraw {
+    /// The triangles, over the vertices of `map`.
+    pub indices: Vec<u32>,
+    /// Per flat vertex: the original vertex it reads, and the triangle it is provoking for
+    /// (meaningless where it provokes none).
+    pub map: Vec<[u32; 2]>,
+}
+
+impl FlatDraw {
+    pub(crate) fn of(indices: &[u32], vertex_count: usize, provoking_last: bool) -> Self {
+        let mut map: Vec<[u32; 2]> = (0..vertex_count as u32).map(|v| [v, 0]).collect();
+        let mut owned = vec![false; vertex_count];
+        let mut out = Vec::with_capacity(indices.len());
+        let at = if provoking_last { 2 } else { 0 };
+        for (face, t) in indices.chunks_exact(3).enumerate() {
+            let mut corners = [t[0], t[1], t[2]];
+            let k = match (0..3).find(|&k| !owned[corners[k] as usize]) {
+                Some(k) => {
+                    owned[corners[k] as usize] = true;
+                    map[corners[k] as usize][1] = face as u32;
+                    k
+                }
+                None => {
+                    map.push([corners[0], face as u32]);
+                    corners[0] = map.len() as u32 - 1;
+                    0
+                }
+            };
+            out.extend((0..3).map(|j| corners[(k + 3 - at + j) % 3]));
+        }
+        Self { indices: out, map }
     }
 }
 
@@ -163,7 +205,7 @@ pub(crate) fn upload_mesh(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     storage_layout: &wgpu::BindGroupLayout,
-    separate_index_storage: bool,
+    provoking_last: bool,
     mesh: &Mesh,
     generation: u64,
     faces: bool,
@@ -185,12 +227,19 @@ pub(crate) fn upload_mesh(
         .map(|i| GpuSurface::of(mesh, i))
         .collect();
     let surface_bytes: &[u8] = bytemuck::cast_slice(&surfaces);
-    let records = if faces {
-        face_records(mesh)
+    let faces = faces && mesh.topology == radiant_scene::Topology::Triangles;
+    let (records, flat) = if faces {
+        let flat = FlatDraw::of(&mesh.indices, mesh.positions.len(), provoking_last);
+        (face_records(mesh), flat)
     } else {
-        vec![0.0; FACE_WORDS]
+        let none = FlatDraw {
+            indices: Vec::new(),
+            map: vec![[0, 0]],
+        };
+        (vec![0.0; FACE_WORDS], none)
     };
     let face_bytes: &[u8] = bytemuck::cast_slice(&records);
+    let map_bytes: &[u8] = bytemuck::cast_slice(&flat.map);
     let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
     let create = |label, usage, bytes: &[u8]| {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -218,21 +267,16 @@ pub(crate) fn upload_mesh(
         wgpu::BufferUsages::VERTEX | storage,
         &stream,
     );
-    let (indices, index_storage, extra) = if separate_index_storage {
-        let i = create("radiant indices", wgpu::BufferUsages::INDEX, index_bytes);
-        let s = create("radiant index storage", storage, index_bytes);
-        (i, Some(s), index_bytes.len() as u64)
-    } else {
-        (
-            create(
-                "radiant indices",
-                wgpu::BufferUsages::INDEX | storage,
-                index_bytes,
-            ),
-            None,
-            0,
+    let indices = create("radiant indices", wgpu::BufferUsages::INDEX, index_bytes);
+    let flat_index_bytes: &[u8] = bytemuck::cast_slice(&flat.indices);
+    let flat_indices = faces.then(|| {
+        create(
+            "radiant flat indices",
+            wgpu::BufferUsages::INDEX,
+            flat_index_bytes,
         )
-    };
+    });
+    let map = create("radiant flat vertex map", storage, map_bytes);
     let storage_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("radiant mesh storage"),
         layout: storage_layout,
@@ -255,10 +299,7 @@ pub(crate) fn upload_mesh(
             },
             wgpu::BindGroupEntry {
                 binding: 1,
-                resource: index_storage
-                    .as_ref()
-                    .unwrap_or(&indices)
-                    .as_entire_binding(),
+                resource: map.as_entire_binding(),
             },
             wgpu::BindGroupEntry {
                 binding: 3,
@@ -274,7 +315,8 @@ pub(crate) fn upload_mesh(
         + surface_bytes.len() as u64
         + face_bytes.len() as u64
         + index_bytes.len() as u64
-        + extra;
+        + flat_index_bytes.len() as u64
+        + map_bytes.len() as u64;
     (
         MeshSlot::Ready(GpuMesh {
             generation,
@@ -286,8 +328,46 @@ pub(crate) fn upload_mesh(
             topology: mesh.topology,
             sphere: mesh.bounding_sphere(),
             storage_group,
-            faces,
+            flat_indices,
         }),
         bytes,
     )
+}
+
+#[cfg(test)]
+mod flat_draw_tests {
+    use super::FlatDraw;
+
+    /// Each triangle keeps its corners and winding (a rotation of them), and its provoking
+    /// corner is a vertex provoking for it alone; the vertex count stays near the triangle
+    /// count, not three times it.
+    #[test]
+    fn every_triangle_gets_a_provoking_vertex_of_its_own() {
+        let mesh = radiant_scene::Mesh::icosphere(1.0, 2);
+        let triangles = mesh.indices.len() / 3;
+        for provoking_last in [false, true] {
+            let d = FlatDraw::of(&mesh.indices, mesh.positions.len(), provoking_last);
+            assert_eq!(d.indices.len(), mesh.indices.len());
+            let at = if provoking_last { 2 } else { 0 };
+            let mut provoking = std::collections::HashSet::new();
+            for (f, (t, o)) in mesh
+                .indices
+                .chunks_exact(3)
+                .zip(d.indices.chunks_exact(3))
+                .enumerate()
+            {
+                let src: Vec<u32> = o.iter().map(|&v| d.map[v as usize][0]).collect();
+                let rotations = [[t[0], t[1], t[2]], [t[1], t[2], t[0]], [t[2], t[0], t[1]]];
+                assert!(rotations.iter().any(|r| r[..] == src[..]), "triangle {f}");
+                let p = o[at] as usize;
+                assert_eq!(d.map[p][1] as usize, f);
+                assert!(provoking.insert(p), "vertex {p} provokes two triangles");
+            }
+            // Every vertex that provokes none is one too many: a closed mesh has about half as
+            // many vertices as triangles, so some are copied, and a few stay unused as
+            // provoking vertices.
+            println!("{} flat vertices for {triangles} triangles", d.map.len());
+            assert!(d.map.len() <= triangles + mesh.positions.len() / 8);
+        }
+    }
 }

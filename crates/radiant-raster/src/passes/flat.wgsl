@@ -1,9 +1,10 @@
 // Flat: one colour per face, the face's geometric normal evaluated at its centroid.
 //
-// The mesh stays indexed and unsplit: the vertex shader reads its own corner from the index
-// and vertex buffers (bound as storage), and its triangle's record (centroid, normal and
-// centroid uvs, made once when the mesh is uploaded), so each of its three invocations has the
-// same centroid and normal. Where the colour is computed is the pipeline's choice
+// The mesh is drawn indexed, each triangle with a vertex of its own at the provoking corner
+// (`FlatDraw` in sync.rs: an original vertex, or a copy), its other corners shared. The vertex
+// shader reads its corner from the vertex buffer (bound as storage) and, for the triangle it
+// provokes, that triangle's record (centroid, normal and centroid uvs, made once when the
+// mesh is uploaded): the flat-interpolated outputs come from that vertex alone. Where the colour is computed is the pipeline's choice
 // (FLAT_PER_PIXEL, chosen per draw by the renderer): in the vertex stage, three times a face,
 // or in the fragment stage from those flat-interpolated inputs, once a covered pixel. The
 // inputs are the same, so the face gets the same colour either way; the renderer picks the
@@ -16,7 +17,8 @@
 // vertex stage would need a varying per shadowed light, more than a stage may pass).
 
 @group(2) @binding(0) var<storage, read> mesh_vertices: array<f32>;
-@group(2) @binding(1) var<storage, read> mesh_indices: array<u32>;
+// Per flat vertex: the original vertex it reads, the triangle it provokes.
+@group(2) @binding(1) var<storage, read> flat_map: array<vec2<u32>>;
 // The second vertex stream (`GpuSurface`): uv, the tangent, the colour, the second uv.
 @group(2) @binding(2) var<storage, read> mesh_surfaces: array<f32>;
 
@@ -72,9 +74,10 @@ fn corner(model: mat4x4<f32>, index: u32) -> vec3<f32> {
 @vertex
 fn vs(@builtin(vertex_index) vi: u32, inst: InstanceIn) -> VsOut {
     let model = model_matrix(inst);
-    let own = mesh_indices[vi];
+    let entry = flat_map[vi];
+    let own = entry.x;
     let mine = corner(model, own);
-    let f = (vi / 3u) * FACE_WORDS;
+    let f = entry.y * FACE_WORDS;
     let centroid = (model * vec4<f32>(mesh_faces[f], mesh_faces[f + 1u], mesh_faces[f + 2u], 1.0)).xyz;
     // The world cross product's direction is the normal matrix's image of the object one,
     // whatever the transform's handedness (a mirroring one reverses winding and cross product
