@@ -198,9 +198,10 @@ pub(crate) fn queue(
         .map(|((mut key, mesh, maps), group)| {
             key.shadowed = shadowed;
             if key.model == RasterModel::Flat {
-                // Per corner, a draw evaluates index_count times an instance; per pixel, about
-                // once a covered pixel.
-                let corners = meshes.ready(mesh).map_or(0, |g| g.index_count) as f32
+                // In the vertex stage, a draw evaluates about once a flat vertex (an indexed
+                // draw reuses shared corners) an instance; per pixel, about once a covered
+                // pixel.
+                let corners = meshes.ready(mesh).map_or(0, |g| g.flat_vertices) as f32
                     * group.instances.len() as f32;
                 // With shadow maps, per pixel always: shadows are looked up per fragment.
                 key.flat_per_pixel = shadowed

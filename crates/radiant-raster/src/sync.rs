@@ -109,6 +109,8 @@ pub(crate) struct GpuMesh {
     /// The flat pass's index buffer ([`FlatDraw`]), for a mesh that some entity draws flat
     /// (the others bind a record of zeros and have none).
     pub flat_indices: Option<wgpu::Buffer>,
+    /// The flat draw's vertices (about one a triangle; 0 without a flat draw).
+    pub flat_vertices: u32,
 }
 
 /// The state of one mesh handle on the GPU side.
@@ -328,6 +330,7 @@ pub(crate) fn upload_mesh(
             topology: mesh.topology,
             sphere: mesh.bounding_sphere(),
             storage_group,
+            flat_vertices: if faces { flat.map.len() as u32 } else { 0 },
             flat_indices,
         }),
         bytes,

@@ -84,7 +84,8 @@ impl RasterModel {
         }
     }
 
-    /// Flat shading pulls its vertices from storage buffers instead of a vertex buffer.
+    /// Flat shading pulls its vertices and face records from storage buffers instead of a
+    /// vertex buffer.
     pub(crate) fn pulls_vertices(self) -> bool {
         self == RasterModel::Flat
     }
