@@ -1,11 +1,11 @@
 //! # radiant-window
 //!
-//! radiant in a [winit](winit) window: the few lines between a window and a frame on it.
+//! radiant in a [winit] window: the few lines between a window and a frame on it.
 //! [`WindowTarget`] owns the window's surface and the render target, and sets up the device
 //! (or takes the host's own); it resizes, picks the present mode, draws a world with a
 //! [`radiant::Renderer`] and presents it, and times the frame loop ([`FrameClock`]).
 //! Hot reload is an opt-in on the world side: [`radiant::LoadedWorld::watch`] and
-//! [`apply_reloads`](radiant::LoadedWorld::apply_reloads), whose [`Reload`](radiant::Reload)
+//! [`apply_reloads`](radiant::LoadedWorld::apply_reloads), whose [`Reload`]
 //! [`WindowTarget::show_status`] puts in the title bar.
 //!
 //! The headless path does not need this crate: [`radiant::Renderer::headless`] and a
