@@ -52,7 +52,9 @@ impl MeshCache {
             let generation = assets.meshes().generation(item.mesh).unwrap_or(0);
             // The flat pass's face records are made for the meshes it draws: a mesh first
             // drawn another way is uploaded again, with them, when an entity draws it flat.
-            let flat = drawn_flat.contains(&item.mesh);
+            // Lines and points are drawn unlit whatever the entity's shading: no flat draw.
+            let flat = drawn_flat.contains(&item.mesh)
+                && mesh.topology == radiant_scene::Topology::Triangles;
             if self.slots.get(&item.mesh).is_none_or(|s| {
                 s.generation() != generation
                     || (flat && matches!(s, MeshSlot::Ready(m) if m.flat_indices.is_none()))

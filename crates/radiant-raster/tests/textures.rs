@@ -643,9 +643,14 @@ fn lines_and_points_show_their_base_colour() {
             ..Mesh::default()
         });
         let mat = s.store.materials.insert(Material::diffuse(kd));
+        // Flat, so that the flat pass's draw (which lines and points have none of) is asked
+        // for: they are drawn unlit all the same, and uploaded once.
         s.world
-            .spawn((Transform::IDENTITY, mesh, mat, Shading::Phong));
+            .spawn((Transform::IDENTITY, mesh, mat, Shading::Flat));
+        let (_, first) = s.render(&mut r, &RenderSettings::default());
+        assert_eq!(first.uploads.meshes, 1, "{topology:?}");
         let (img, stats) = s.render(&mut r, &RenderSettings::default());
+        assert_eq!(stats.uploads.mesh_bytes, 0, "{topology:?}: uploaded again");
         let lit: Vec<Vec3> = (0..size * size)
             .map(|i| rgb(&img, i % size, i / size))
             .filter(|c| c.max_element() > 0.0)
