@@ -12,7 +12,7 @@
 //!
 //! Run with `cargo run --release --example game`. `--exit-after N` drives the cube by itself
 //! and closes the window after N frames, printing where the time went (a smoke test under
-//! Xvfb).
+//! Xvfb); `--screenshot FILE.png` saves the last frame.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -270,6 +270,8 @@ struct Running {
 struct App {
     game: Game,
     exit_after: Option<u64>,
+    /// Where to save the last frame, at exit.
+    screenshot: Option<std::path::PathBuf>,
     running: Option<Running>,
     error: Option<String>,
 }
@@ -386,6 +388,24 @@ impl ApplicationHandler for App {
         r.window.window().request_redraw();
     }
 
+    fn exiting(&mut self, _: &ActiveEventLoop) {
+        let (Some(path), Some(r)) = (&self.screenshot, &self.running) else {
+            return;
+        };
+        let saved = r
+            .window
+            .target()
+            .read(r.window.context())
+            .map_err(|e| e.to_string())
+            .and_then(|image| {
+                radiant::output::save(&image, path, Default::default()).map_err(|e| e.to_string())
+            });
+        match saved {
+            Ok(()) => println!("wrote {}", path.display()),
+            Err(e) => self.error = Some(format!("cannot save the screenshot: {e}")),
+        }
+    }
+
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
@@ -438,10 +458,12 @@ impl ApplicationHandler for App {
 fn main() {
     let mut args = std::env::args().skip(1);
     let mut exit_after = None;
+    let mut screenshot = None;
     let mut level = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/game/level.toml");
     while let Some(a) = args.next() {
         match a.as_str() {
             "--exit-after" => exit_after = args.next().and_then(|n| n.parse().ok()),
+            "--screenshot" => screenshot = args.next().map(std::path::PathBuf::from),
             _ => level = a.into(),
         }
     }
@@ -462,6 +484,7 @@ fn main() {
     let mut app = App {
         game,
         exit_after,
+        screenshot,
         running: None,
         error: None,
     };
