@@ -11,7 +11,7 @@ use crate::layout::{FrameUniform, INSTANCE_STRIDE, InstanceData};
 use crate::passes::Layouts;
 use crate::shadow::ShadowMaps;
 use crate::stats::{Problem, Uploads};
-use crate::sync::{GpuMesh, MeshSlot, SyncedBuffer, upload_mesh};
+use crate::sync::{GpuMesh, MeshSlot, SyncedBuffer, has_flat_draw, upload_mesh};
 
 /// The GPU copies of every mesh drawn so far, by handle.
 pub(crate) struct MeshCache {
@@ -52,9 +52,7 @@ impl MeshCache {
             let generation = assets.meshes().generation(item.mesh).unwrap_or(0);
             // The flat pass's face records are made for the meshes it draws: a mesh first
             // drawn another way is uploaded again, with them, when an entity draws it flat.
-            // Lines and points are drawn unlit whatever the entity's shading: no flat draw.
-            let flat = drawn_flat.contains(&item.mesh)
-                && mesh.topology == radiant_scene::Topology::Triangles;
+            let flat = drawn_flat.contains(&item.mesh) && has_flat_draw(mesh);
             if self.slots.get(&item.mesh).is_none_or(|s| {
                 s.generation() != generation
                     || (flat && matches!(s, MeshSlot::Ready(m) if m.flat_indices.is_none()))

@@ -173,6 +173,12 @@ impl FlatDraw {
     }
 }
 
+/// Whether `mesh` can have a flat draw: only triangles do (lines and points are drawn unlit
+/// whatever the entity's shading).
+pub(crate) fn has_flat_draw(mesh: &Mesh) -> bool {
+    mesh.topology == radiant_scene::Topology::Triangles
+}
+
 /// Floats per face record of the flat pass (`flat.wgsl`'s `FACE_WORDS`).
 pub(crate) const FACE_WORDS: usize = 10;
 
@@ -229,7 +235,7 @@ pub(crate) fn upload_mesh(
         .map(|i| GpuSurface::of(mesh, i))
         .collect();
     let surface_bytes: &[u8] = bytemuck::cast_slice(&surfaces);
-    let faces = faces && mesh.topology == radiant_scene::Topology::Triangles;
+    let faces = faces && has_flat_draw(mesh);
     let (records, flat) = if faces {
         let flat = FlatDraw::of(&mesh.indices, mesh.positions.len(), provoking_last);
         (face_records(mesh), flat)
