@@ -18,13 +18,18 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use radiant::crates::raster::testing::{HdrTolerance, blessing, compare_hdr_with_reference};
+use radiant::crates::raster::testing::{
+    HdrTolerance, blessing, compare_hdr_with_reference, downsample,
+};
 use radiant::{
-    DefaultLights, FrameSettings, Integrator, LoadOptions, Renderer, TraceSettings, load_world,
+    Backend, DefaultLights, FrameSettings, Integrator, LoadOptions, RadiosityOutcome, Renderer,
+    Shading, TraceSettings, load_world,
 };
 
 /// The image's side, in pixels.
 const SIDE: u32 = 64;
+/// Samples per pixel side of the radiosity display (box-filtered to the reference's pixels).
+const SUPERSAMPLE: u32 = 4;
 /// Samples per pixel of the test's render, and of the reference when blessing.
 const SPP: u32 = 64;
 const REFERENCE_SPP: u32 = 8192;
@@ -324,5 +329,210 @@ fn an_emissive_cornell_box_gets_no_default_rig_and_matches_its_reference() {
     let ratio = mean(&rigged) / mean(&image);
     println!("{name}: with the default rig forced, the mean is {ratio:.2}× the lamp's alone");
     assert!(ratio > 1.1, "the rig must show: {ratio:.2}×");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The Cornell box by radiosity (every surface forced to it), shown by `--backend cpu`, against
+/// the same 8192-spp path-traced reference; then on the GPU against the CPU; then what a
+/// second bake does after a camera move, a dimmer lamp and a moved block.
+#[test]
+fn radiosity_of_the_emissive_cornell_box_matches_the_path_traced_reference() {
+    let name = "radiosity_of_the_emissive_cornell_box_matches_the_path_traced_reference";
+    let Some(cornell) = radiant_testdata::dir("cornell", name) else {
+        return;
+    };
+    let dir =
+        std::env::temp_dir().join(format!("radiant-cornell-radiosity-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gltf = write_gltf(&cornell.join("mitsuba3-cbox"), &dir);
+    let options = LoadOptions {
+        aspect: 1.0,
+        default_lights: DefaultLights::Auto,
+        asset_root: None,
+    };
+    let mut loaded = load_world(Some(&gltf), &options).unwrap_or_else(|e| panic!("{e}"));
+    let settings = FrameSettings {
+        force: Some(Shading::Radiosity),
+        backend: Backend::Cpu,
+        ..FrameSettings::default()
+    };
+    let mut renderer = Renderer::cpu_only();
+    let report = renderer.bake(
+        &mut loaded.world,
+        &mut loaded.server.store,
+        &settings,
+        |_| {},
+    );
+    println!("{name}: {report:?}");
+    assert_eq!(report.outcome, RadiosityOutcome::Solved);
+    assert!(report.surfaces >= 6 && report.unshot <= 0.011, "{report:?}");
+    // The display samples each pixel once, at its centre; the reference is box-filtered over
+    // each pixel. Rendering 4 × 4 samples a pixel and averaging them compares like with like
+    // (without it the lamp's edge pixels alone move the mean by 4 %).
+    let render =
+        |renderer: &mut Renderer, loaded: &radiant::LoadedWorld, settings: &FrameSettings| {
+            let (image, frame) = renderer
+                .render_image(
+                    &loaded.world,
+                    &loaded.server.store,
+                    loaded.camera,
+                    (SIDE * SUPERSAMPLE, SIDE * SUPERSAMPLE),
+                    settings,
+                    |_, _| {},
+                )
+                .unwrap_or_else(|e| panic!("{e}"));
+            (downsample(&image, SUPERSAMPLE), frame)
+        };
+    let (image, frame) = render(&mut renderer, &loaded, &settings);
+    assert_eq!(
+        frame.radiosity.map(|r| r.outcome),
+        Some(RadiosityOutcome::Solved)
+    );
+    let refs = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references");
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("image-tests");
+    // The bound on the mean (2 %). Measured with the default settings (9 933
+    // elements): mean +0.51 %, per-pixel relative error 0.042 on average and 0.27 at the 99th
+    // percentile, the largest in the blocks' soft shadows and at the corners.
+    let tolerance = HdrTolerance {
+        image_mean: 0.02,
+        pixel_mean: 0.06,
+        pixel_p99: 0.4,
+    };
+    let stats = compare_hdr_with_reference(
+        "cornell-emissive",
+        &image,
+        &refs,
+        &out,
+        "radiosity",
+        tolerance,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    println!("{name}: radiosity against the 8192-spp path-traced reference: {stats}");
+
+    // Colour bleeding: the white back wall is redder beside the red wall than beside the
+    // green one, in the reference and in the radiosity image alike.
+    let reference = radiant::image::open(refs.join("cornell-emissive.exr"))
+        .unwrap()
+        .into_rgba32f();
+    let bleed = |img: &radiant::image::Rgba32FImage| {
+        let ratio = |x: u32| {
+            let (mut r, mut g) = (0.0, 0.0);
+            for y in SIDE * 3 / 8..SIDE * 5 / 8 {
+                let p = img.get_pixel(x, y).0;
+                r += p[0];
+                g += p[1];
+            }
+            r / g
+        };
+        // Columns on the back wall near each side wall; the side wall with more red is red.
+        let (left, right) = (ratio(SIDE * 3 / 10), ratio(SIDE * 7 / 10));
+        let red_left = ratio(SIDE / 16) > ratio(SIDE * 15 / 16);
+        if red_left { left / right } else { right / left }
+    };
+    let (ours, theirs) = (bleed(&image), bleed(&reference));
+    println!(
+        "{name}: back wall red/green, red side over green side: radiosity {ours:.3}, reference {theirs:.3}"
+    );
+    assert!(
+        ours > 1.05 && theirs > 1.05,
+        "colour bleeding: {ours:.3}, {theirs:.3}"
+    );
+    assert!(
+        (ours - theirs).abs() / theirs < 0.1,
+        "{ours:.3} against {theirs:.3}"
+    );
+
+    // The GPU's radiosity pass draws the same baked meshes.
+    if let Some(gpu) = radiant::crates::raster::testing::renderer_or_skip(name) {
+        let mut gpu = Renderer::new(gpu.context().clone());
+        let on_gpu = FrameSettings {
+            backend: Backend::Gpu,
+            ..settings
+        };
+        let (image_gpu, frame) = render(&mut gpu, &loaded, &on_gpu);
+        let passes = frame.raster.expect("raster stats");
+        println!("{name}: GPU {}", passes);
+        let (stats, _) = radiant::crates::raster::testing::hdr_stats(&image_gpu, &image);
+        println!("{name}: GPU against CPU: {stats}");
+        assert!(stats.image_mean < 0.01 && stats.pixels.p99 < 0.1, "{stats}");
+    }
+
+    // A camera move reuses the solution.
+    let cam = loaded.camera;
+    if let Ok(mut t) = loaded.world.get::<&mut radiant::Transform>(cam) {
+        t.translation.x += 0.05;
+    }
+    radiant::propagate_transforms(&mut loaded.world);
+    let again = renderer.bake(
+        &mut loaded.world,
+        &mut loaded.server.store,
+        &settings,
+        |_| {},
+    );
+    assert_eq!(again.outcome, RadiosityOutcome::Reused);
+    assert_eq!(again.shots, 0);
+    // A dimmer lamp re-shoots only the difference, and halves the image.
+    let lamp = loaded
+        .world
+        .query::<(&radiant::Handle<radiant::Material>,)>()
+        .iter()
+        .map(|(h,)| *h)
+        .find(|h| {
+            loaded
+                .server
+                .store
+                .materials
+                .get(*h)
+                .is_some_and(|m| m.is_emissive())
+        })
+        .expect("the lamp's material");
+    loaded
+        .server
+        .store
+        .materials
+        .get_mut(lamp)
+        .unwrap()
+        .emission *= 0.5;
+    let reshot = renderer.bake(
+        &mut loaded.world,
+        &mut loaded.server.store,
+        &settings,
+        |_| {},
+    );
+    println!("{name}: lamp halved: {reshot:?}");
+    assert_eq!(reshot.outcome, RadiosityOutcome::Reshot);
+    assert!(
+        reshot.shots < report.shots,
+        "{} against {}",
+        reshot.shots,
+        report.shots
+    );
+    let (dim, _) = render(&mut renderer, &loaded, &settings);
+    let ratio = mean(&dim) / mean(&image);
+    assert!((ratio - 0.5).abs() < 0.01, "halved lamp: {ratio:.3}×");
+    // Moving a surface solves again.
+    let some = loaded
+        .world
+        .query::<(radiant::hecs::Entity, &radiant::Handle<radiant::Mesh>)>()
+        .iter()
+        .map(|(e, _)| e)
+        .next()
+        .unwrap();
+    if let Ok(mut t) = loaded.world.get::<&mut radiant::Transform>(some) {
+        t.translation.y += 0.01;
+    } else {
+        let _ = loaded.world.insert_one(
+            some,
+            radiant::Transform::from_translation(radiant::glam::Vec3::Y * 0.01),
+        );
+    }
+    radiant::propagate_transforms(&mut loaded.world);
+    let moved = renderer.bake(
+        &mut loaded.world,
+        &mut loaded.server.store,
+        &settings,
+        |_| {},
+    );
+    assert_eq!(moved.outcome, RadiosityOutcome::Solved);
     let _ = std::fs::remove_dir_all(&dir);
 }

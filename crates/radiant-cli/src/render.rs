@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use radiant::{
-    Backend, Exposure, FrameSettings, Integrator, LoadOptions, LoadedWorld, Renderer, ShadingModel,
-    ToneMap, TraceSettings, load_world, propagate_transforms,
+    Backend, Exposure, FrameSettings, Integrator, LoadOptions, LoadedWorld, RadiosityProgress,
+    Renderer, ShadingModel, ToneMap, TraceSettings, load_world, propagate_transforms,
 };
 
 /// `--shading`: a model for every entity, or the path tracer.
@@ -109,6 +109,43 @@ pub fn save(image: &radiant::image::Rgba32FImage, opts: &Options) -> Result<(), 
     std::fs::rename(&tmp, &opts.output).map_err(|e| format!("{}: {e}", opts.output.display()))
 }
 
+/// Brings the radiosity solution up to date before a frame, with a progress bar while it
+/// shoots (nothing is shown when no entity is shaded by radiosity or nothing changed).
+pub fn bake(renderer: &mut Renderer, loaded: &mut LoadedWorld, settings: &FrameSettings) {
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    renderer.bake(
+        &mut loaded.world,
+        &mut loaded.server.store,
+        settings,
+        |p: &RadiosityProgress| {
+            let b = bar.get_or_insert_with(|| {
+                let b = indicatif::ProgressBar::new(1000);
+                b.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "radiosity {msg} {bar:40} unshot {prefix}, {elapsed} elapsed",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                );
+                b
+            });
+            // Progress is how far the unshot power has fallen towards the tolerance, on a
+            // log scale: from 100 % to the tolerance.
+            let goal = p.tolerance.max(1e-6).ln();
+            let done = (p.shots.unshot.max(1e-9).ln() / goal).clamp(0.0, 1.0);
+            b.set_message(format!("pass {}/{}", p.pass + 1, p.passes));
+            b.set_prefix(format!(
+                "{:.2} %, {} shots",
+                p.shots.unshot * 100.0,
+                p.shots.shots
+            ));
+            b.set_position((done * 1000.0) as u64);
+        },
+    );
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+}
+
 /// Renders the loaded world once and prints the frame report.
 pub fn render_once(
     renderer: &mut Renderer,
@@ -142,6 +179,7 @@ pub fn render_once(
         msaa: opts.msaa,
         shadows: opts.shadows,
     };
+    bake(renderer, loaded, &settings);
     let bar = path.then(|| {
         let bar = indicatif::ProgressBar::new(settings.trace.spp as u64);
         bar.set_style(

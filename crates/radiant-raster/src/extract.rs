@@ -7,7 +7,7 @@ use glam::{Mat4, Vec3};
 use hecs::{Entity, World};
 use radiant_scene::{
     Camera, GlobalTransform, Handle, Material, MeasuredBrdf, Mesh, NotShadowCaster,
-    NotShadowReceiver, Projection, RenderAssets, Shading, Visible, collect_lights,
+    NotShadowReceiver, Projection, RadiosityMesh, RenderAssets, Shading, Visible, collect_lights,
 };
 use radiant_shading::measured::{GPU_HEADER_WORDS, gpu_words};
 use radiant_shading::{AmbientTable, LIGHT_WORDS, pack_light, pack_material_with_table};
@@ -201,7 +201,8 @@ pub(crate) struct FrameData {
     pub shadow_only: Vec<DrawItem>,
     /// Each model that some entity asked for, with the entities hidden.
     pub hidden: Hidden,
-    /// Ray-traced entities drawn with a raster stand-in: `(requested, drawn with) → entities`.
+    /// Entities drawn with a raster stand-in: `(requested, drawn with) → entities` (ray-traced
+    /// ones for a caller that does not trace, radiosity ones not baked yet).
     pub substituted: BTreeMap<(Shading, Shading), usize>,
     pub problems: Problems,
 }
@@ -229,25 +230,47 @@ pub(crate) fn extract(
         substituted: BTreeMap::new(),
         problems: Problems::default(),
     };
-    for (mesh, material, shading, global, visible, (no_cast, no_receive)) in world
+    let default = Material::default();
+    for (mesh, material, shading, global, visible, (no_cast, no_receive, baked)) in world
         .query::<(
             &Handle<Mesh>,
             Option<&Handle<Material>>,
             Option<&Shading>,
             Option<&GlobalTransform>,
             Option<&Visible>,
-            (Option<&NotShadowCaster>, Option<&NotShadowReceiver>),
+            (
+                Option<&NotShadowCaster>,
+                Option<&NotShadowReceiver>,
+                Option<&RadiosityMesh>,
+            ),
         )>()
         .iter()
     {
+        let m = material
+            .and_then(|h| assets.materials().get(*h))
+            .unwrap_or(&default);
+        let mut mesh = mesh;
+        let mut requested = Shading::resolve(shading, settings.force, m);
+        if requested == Shading::Radiosity {
+            // Drawn from its baked mesh; until there is one, Gouraud stands in.
+            match baked.filter(|b| assets.meshes().contains(b.0)) {
+                Some(b) => mesh = &b.0,
+                None => {
+                    *frame
+                        .substituted
+                        .entry((Shading::Radiosity, Shading::Gouraud))
+                        .or_default() += 1;
+                    requested = Shading::Gouraud;
+                }
+            }
+        }
         // An entity the rasteriser leaves out (ray-traced, for a caller that traces it) is
         // not drawn but still casts shadows into the maps.
-        let (model, shadow_only) =
-            match frame.raster_model(Shading::in_frame(shading, settings.force), settings) {
-                Some(m) => (m, false),
-                None if no_cast.is_none() => (RasterModel::Phong, true),
-                None => continue,
-            };
+        let (model, shadow_only) = match frame.raster_model(requested, settings) {
+            Some(m) => (m, false),
+            None if no_cast.is_none() => (RasterModel::Phong, true),
+            None => continue,
+        };
         if visible.is_some_and(|v| !v.0) {
             if !shadow_only {
                 *frame.hidden.entry(model).or_default() += 1;
@@ -268,10 +291,6 @@ pub(crate) fn extract(
                 0
             }),
         };
-        let default = Material::default();
-        let m = material
-            .and_then(|h| assets.materials().get(*h))
-            .unwrap_or(&default);
         if let Some(t) = m.measured_table()
             && frame.tables.offset(t).is_none()
         {

@@ -256,6 +256,28 @@ impl std::fmt::Display for HdrStats {
     }
 }
 
+/// `img` averaged over `factor × factor` blocks: a supersampled render box-filtered to its
+/// pixels, to compare a renderer that samples each pixel once with an antialiased reference.
+/// The size is rounded down to whole blocks.
+pub fn downsample(img: &Rgba32FImage, factor: u32) -> Rgba32FImage {
+    let k = factor.max(1);
+    let (w, h) = (img.width() / k, img.height() / k);
+    let mut out = Rgba32FImage::new(w, h);
+    for (x, y, p) in out.enumerate_pixels_mut() {
+        let mut sum = [0f32; 4];
+        for dy in 0..k {
+            for dx in 0..k {
+                let q = img.get_pixel(x * k + dx, y * k + dy).0;
+                for (s, v) in sum.iter_mut().zip(q) {
+                    *s += v;
+                }
+            }
+        }
+        p.0 = sum.map(|s| s / (k * k) as f32);
+    }
+    out
+}
+
 /// The mean of each colour channel.
 fn channel_means(img: &Rgba32FImage) -> [f64; 3] {
     let n = (img.width() as f64 * img.height() as f64).max(1.0);
@@ -266,6 +288,37 @@ fn channel_means(img: &Rgba32FImage) -> [f64; 3] {
         }
     }
     sum.map(|s| s / n)
+}
+
+/// How linear radiance `actual` differs from `reference` (same size): the statistics, and the
+/// per-pixel error as an image (white at 25 %).
+pub fn hdr_stats(actual: &Rgba32FImage, reference: &Rgba32FImage) -> (HdrStats, RgbaImage) {
+    let (a_mean, r_mean) = (channel_means(actual), channel_means(reference));
+    // `f32::max` drops a NaN, so a non-finite value is made an infinite error first.
+    let finite_or_inf = |e: f32| if e.is_finite() { e } else { f32::INFINITY };
+    let image_mean = (0..3)
+        .map(|c| finite_or_inf(((a_mean[c] - r_mean[c]) / r_mean[c].max(1e-12)).abs() as f32))
+        .fold(0.0, f32::max);
+    let floor = 0.1 * (r_mean.iter().sum::<f64>() / 3.0) as f32;
+    let mut errors = Vec::with_capacity((actual.width() * actual.height()) as usize);
+    let mut diff = RgbaImage::new(actual.width(), actual.height());
+    for ((a, r), d) in actual
+        .pixels()
+        .zip(reference.pixels())
+        .zip(diff.pixels_mut())
+    {
+        let e = (0..3)
+            .map(|c| finite_or_inf((a.0[c] - r.0[c]).abs() / (r.0[c].max(0.0) + floor)))
+            .fold(0.0, f32::max);
+        errors.push(e);
+        let v = (e * 4.0 * 255.0).clamp(0.0, 255.0) as u8;
+        d.0 = [v, v, v, 255];
+    }
+    let stats = HdrStats {
+        image_mean,
+        pixels: error_stats(&mut errors),
+    };
+    (stats, diff)
 }
 
 /// Compares linear radiance `actual` with the reference `<dir>/<name>.exr`.
@@ -295,31 +348,7 @@ pub fn compare_hdr_with_reference(
             write_outputs(None)
         ));
     }
-    let (a_mean, r_mean) = (channel_means(actual), channel_means(&reference));
-    // `f32::max` drops a NaN, so a non-finite value is made an infinite error first.
-    let finite_or_inf = |e: f32| if e.is_finite() { e } else { f32::INFINITY };
-    let image_mean = (0..3)
-        .map(|c| finite_or_inf(((a_mean[c] - r_mean[c]) / r_mean[c].max(1e-12)).abs() as f32))
-        .fold(0.0, f32::max);
-    let floor = 0.1 * (r_mean.iter().sum::<f64>() / 3.0) as f32;
-    let mut errors = Vec::with_capacity((actual.width() * actual.height()) as usize);
-    let mut diff = RgbaImage::new(actual.width(), actual.height());
-    for ((a, r), d) in actual
-        .pixels()
-        .zip(reference.pixels())
-        .zip(diff.pixels_mut())
-    {
-        let e = (0..3)
-            .map(|c| finite_or_inf((a.0[c] - r.0[c]).abs() / (r.0[c].max(0.0) + floor)))
-            .fold(0.0, f32::max);
-        errors.push(e);
-        let v = (e * 4.0 * 255.0).clamp(0.0, 255.0) as u8;
-        d.0 = [v, v, v, 255];
-    }
-    let stats = HdrStats {
-        image_mean,
-        pixels: error_stats(&mut errors),
-    };
+    let (stats, diff) = hdr_stats(actual, &reference);
     let within = stats.image_mean <= tolerance.image_mean
         && stats.pixels.mean <= tolerance.pixel_mean
         && stats.pixels.p99 <= tolerance.pixel_p99;

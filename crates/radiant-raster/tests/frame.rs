@@ -77,8 +77,10 @@ fn skips_what_the_scene_does_not_need() {
     assert_eq!(first.hidden_entities, 1);
     let reason = |m| first.skipped.iter().find(|(s, _)| *s == m).map(|(_, r)| *r);
     assert_eq!(reason(Shading::Unlit), Some(SkipReason::NoEntities));
-    // Four passes, one per frequency (Blinn-Phong is the Phong pass): three skipped.
-    assert_eq!(first.skipped.len(), 3, "{:?}", first.skipped);
+    // Five passes, one per frequency (Blinn-Phong is the Phong pass) and radiosity's: four
+    // skipped.
+    assert_eq!(first.skipped.len(), 4, "{:?}", first.skipped);
+    assert_eq!(reason(Shading::Radiosity), Some(SkipReason::NoEntities));
     assert_eq!(reason(Shading::Gouraud), Some(SkipReason::AllCulled));
     assert_eq!(reason(Shading::Flat), Some(SkipReason::AllHidden));
     assert_eq!(first.uploads.meshes, 1, "one shared mesh, uploaded once");
@@ -279,10 +281,10 @@ fn prepared_pipelines_cover_every_frame() {
     r.prepare_pipelines(false);
     let prepared = r.pipeline_count();
     assert_eq!(
-        prepared, 60,
-        "unlit, and flat (in either stage), Gouraud and Phong for each lobe, the glTF BRDF and \
-         the measured one, each for two windings, with and without shadow maps (flat is per \
-         pixel whenever the frame has maps)"
+        prepared, 64,
+        "unlit, radiosity, and flat (in either stage), Gouraud and Phong for each lobe, the glTF \
+         BRDF and the measured one, each for two windings, with and without shadow maps (flat \
+         is per pixel whenever the frame has maps)"
     );
     let mut s = setup();
     let ball = s.store.meshes.insert(Mesh::icosphere(0.3, 1));

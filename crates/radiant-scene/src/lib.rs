@@ -75,7 +75,7 @@ pub use scene_file::{
     Applied, Diagnostic, LightKind, ModelSource, Scene, SceneCamera, SceneEntity, SceneError,
     SceneGeometry, SceneLight, SceneMapping, SpawnedScene,
 };
-pub use shading::{Shading, ShadingModel, UnknownShading};
+pub use shading::{RadiosityMesh, Shading, ShadingModel, UnknownShading};
 pub use tags::{Name, NoShadows, NotShadowCaster, NotShadowReceiver, Visible};
 pub use texture::{
     ColorSpace, Filter, MaterialMaps, MipLevel, Sampler, Texture, TextureSlot, UvTransform, Wrap,

@@ -274,6 +274,22 @@ impl Material {
         }
     }
 
+    /// The fraction of the base colour (`kd` times its texture and vertex colour) that
+    /// reflects diffusely, as radiosity sees the material: 1 for the empirical family (its
+    /// Lambert term; the specular lobe is left out), `1 − metallic` for the glTF BRDF. `None`
+    /// where radiosity does not apply: mirrors and glass (`kr`, `kt`), measured tables and
+    /// blended surfaces, which keep their own pass.
+    pub fn diffuse_fraction(&self) -> Option<f32> {
+        if self.kr != Vec3::ZERO || self.kt != Vec3::ZERO || self.alpha_mode == AlphaMode::Blend {
+            return None;
+        }
+        match self.brdf {
+            Brdf::Empirical => Some(1.0),
+            Brdf::MetallicRoughness(p) => Some((1.0 - p.metallic).clamp(0.0, 1.0)),
+            Brdf::Measured(_) => None,
+        }
+    }
+
     /// The measured table's handle, for a [`Brdf::Measured`] material.
     pub fn measured_table(&self) -> Option<crate::Handle<crate::MeasuredBrdf>> {
         match self.brdf {

@@ -4,7 +4,9 @@
 use std::fmt;
 use std::str::FromStr;
 
-use crate::material::Lobe;
+use crate::asset::Handle;
+use crate::material::{Lobe, Material};
+use crate::mesh::Mesh;
 
 /// Where and how often an entity's material is evaluated: its evaluation frequency, or the
 /// tracer. What is evaluated, the BRDF and its lobe, is the material's. Renderers group
@@ -26,16 +28,22 @@ pub enum Shading {
     Phong,
     /// Shaded by the CPU ray tracer: shadows, mirror reflection and refraction.
     RayTraced,
+    /// Diffuse global illumination solved once by radiosity and shown by Gouraud
+    /// interpolation of the baked per-vertex radiance ([`RadiosityMesh`]). For materials
+    /// with a diffuse part ([`Material::diffuse_fraction`]); any other keeps its own pass
+    /// (see [`Shading::resolve`]). Until a solution is baked, the entity is drawn Gouraud.
+    Radiosity,
 }
 
 impl Shading {
     /// Every frequency, in a fixed order.
-    pub const ALL: [Shading; 5] = [
+    pub const ALL: [Shading; 6] = [
         Shading::Unlit,
         Shading::Flat,
         Shading::Gouraud,
         Shading::Phong,
         Shading::RayTraced,
+        Shading::Radiosity,
     ];
 
     /// The frequency's name as written in scene files and on the command line.
@@ -46,6 +54,7 @@ impl Shading {
             Shading::Gouraud => "gouraud",
             Shading::Phong => "phong",
             Shading::RayTraced => "ray-traced",
+            Shading::Radiosity => "radiosity",
         }
     }
 
@@ -54,7 +63,32 @@ impl Shading {
     pub fn in_frame(own: Option<&Shading>, force: Option<Shading>) -> Shading {
         force.unwrap_or_else(|| own.copied().unwrap_or_default())
     }
+
+    /// What an entity with `material` is shaded with in a frame: [`in_frame`](Self::in_frame),
+    /// except that radiosity applies only to a material with a diffuse part
+    /// ([`Material::diffuse_fraction`]). A mirror, glass, a measured table or a blended
+    /// surface asked for radiosity (by a forced `--shading radiosity`, say) keeps its own
+    /// frequency, or [`Shading::Phong`] if that is radiosity too. Every pass decides with this.
+    pub fn resolve(own: Option<&Shading>, force: Option<Shading>, material: &Material) -> Shading {
+        let s = Self::in_frame(own, force);
+        if s != Shading::Radiosity || material.diffuse_fraction().is_some() {
+            return s;
+        }
+        match own.copied().unwrap_or_default() {
+            Shading::Radiosity => Shading::Phong,
+            own => own,
+        }
+    }
 }
+
+/// The baked radiosity of an entity: a refined copy of its mesh (in its local space) whose
+/// vertex colours are the incident irradiance / π at each vertex times the fraction of the
+/// base colour that reflects diffusely, so that `kd · colour · texture + emission` is the
+/// radiance shown. Written by the radiosity solver (`radiant-radiosity`) into the entity and
+/// the store; the raster passes and `--backend cpu` draw it for entities shaded
+/// [`Shading::Radiosity`], the path tracer ignores it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RadiosityMesh(pub Handle<Mesh>);
 
 impl fmt::Display for Shading {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -80,14 +114,15 @@ impl ShadingModel {
         lobe: Some(Lobe::BlinnPhong),
     };
 
-    /// Every model, in a fixed order: the five frequencies, with `blinn-phong` after `phong`.
-    pub const ALL: [ShadingModel; 6] = [
+    /// Every model, in a fixed order: the six frequencies, with `blinn-phong` after `phong`.
+    pub const ALL: [ShadingModel; 7] = [
         ShadingModel::of(Shading::Unlit),
         ShadingModel::of(Shading::Flat),
         ShadingModel::of(Shading::Gouraud),
         ShadingModel::of(Shading::Phong),
         ShadingModel::BLINN_PHONG,
         ShadingModel::of(Shading::RayTraced),
+        ShadingModel::of(Shading::Radiosity),
     ];
 
     /// The model of a frequency alone.
@@ -133,7 +168,7 @@ impl fmt::Display for ShadingModel {
 /// The error for a shading name that is not one of [`ShadingModel::ALL`].
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "unknown shading model `{0}` (expected one of: unlit, flat, gouraud, phong, blinn-phong, ray-traced)"
+    "unknown shading model `{0}` (expected one of: unlit, flat, gouraud, phong, blinn-phong, ray-traced, radiosity)"
 )]
 pub struct UnknownShading(pub String);
 
@@ -204,5 +239,23 @@ mod tests {
             Shading::Gouraud
         );
         assert_eq!(Shading::in_frame(None, None), Shading::Phong);
+    }
+
+    #[test]
+    fn radiosity_applies_to_diffuse_materials_only() {
+        let force = Some(Shading::Radiosity);
+        let diffuse = Material::diffuse(glam::Vec3::splat(0.5));
+        let mirror = Material::mirror(glam::Vec3::splat(0.9));
+        assert_eq!(Shading::resolve(None, force, &diffuse), Shading::Radiosity);
+        assert_eq!(
+            Shading::resolve(Some(&Shading::RayTraced), force, &mirror),
+            Shading::RayTraced
+        );
+        assert_eq!(
+            Shading::resolve(Some(&Shading::Radiosity), None, &mirror),
+            Shading::Phong
+        );
+        let metal = Material::metallic_roughness(glam::Vec3::ONE, 0.25, 0.5);
+        assert_eq!(Shading::resolve(None, force, &metal), Shading::Radiosity);
     }
 }

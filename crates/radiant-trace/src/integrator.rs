@@ -149,6 +149,8 @@ fn shade_as_raster(
     let base = m.kd;
     let split = match inst.shading {
         Shading::Unlit => return sanitize(m.emission + m.ka * lights.ambient),
+        // The baked mesh's vertex colours hold the irradiance / π, already in `m.kd`.
+        Shading::Radiosity => return sanitize(m.kd + m.emission),
         Shading::Flat => {
             let c = (it.corners[0] + it.corners[1] + it.corners[2]) / 3.0;
             let s = Surface {
@@ -192,7 +194,7 @@ fn lights_through_shadows<'s>(
 ) -> std::borrow::Cow<'s, radiant_scene::LightSet> {
     // Copied only once some light is (partly) blocked: a lit hit allocates nothing.
     let mut lights = std::borrow::Cow::Borrowed(&scene.lights);
-    if !inst.receives_shadows || inst.shading == Shading::Unlit {
+    if !inst.receives_shadows || matches!(inst.shading, Shading::Unlit | Shading::Radiosity) {
         return lights;
     }
     for (i, light) in scene.lights.lights.iter().enumerate() {

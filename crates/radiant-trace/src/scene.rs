@@ -572,12 +572,41 @@ impl SceneCache {
     /// [`build`](Self::build), with every entity's shading replaced by `force` and every
     /// material's lobe by `force_lobe`, where given (the CLI's `--shading`). `include` sees the
     /// forced shading.
+    ///
+    /// An entity shaded [`Shading::Radiosity`] is traced with its baked mesh
+    /// ([`RadiosityMesh`](radiant_scene::RadiosityMesh)), whose vertex colours hold its light;
+    /// without one it stands in as [`Shading::Gouraud`], as in the raster passes.
     pub fn build_with(
         &mut self,
         world: &World,
         assets: &impl RenderAssets,
         force: Option<Shading>,
         force_lobe: Option<Lobe>,
+        include: impl Fn(Shading) -> bool,
+    ) -> (TraceScene, BuildStats) {
+        self.gather(world, assets, force, force_lobe, true, include)
+    }
+
+    /// [`build_with`](Self::build_with) for the path tracer: radiosity entities keep their
+    /// own meshes and are shaded by their BRDFs like every other entity (the path tracer is
+    /// the reference radiosity is measured against).
+    pub fn build_unbaked(
+        &mut self,
+        world: &World,
+        assets: &impl RenderAssets,
+        force: Option<Shading>,
+        force_lobe: Option<Lobe>,
+    ) -> (TraceScene, BuildStats) {
+        self.gather(world, assets, force, force_lobe, false, |_| true)
+    }
+
+    fn gather(
+        &mut self,
+        world: &World,
+        assets: &impl RenderAssets,
+        force: Option<Shading>,
+        force_lobe: Option<Lobe>,
+        baked: bool,
         include: impl Fn(Shading) -> bool,
     ) -> (TraceScene, BuildStats) {
         let start = Instant::now();
@@ -589,35 +618,51 @@ impl SceneCache {
         let mut gathered: Vec<(InstanceKey, Instance)> = Vec::new();
         let mut seen: HashMap<Entity, CachedInstance> =
             HashMap::with_capacity(self.instances.len());
-        for (entity, mesh_h, material_h, shading, global, visible, sphere, (no_cast, no_receive)) in
-            world
-                .query::<(
-                    Entity,
-                    Option<&Handle<Mesh>>,
-                    Option<&Handle<Material>>,
-                    Option<&Shading>,
-                    Option<&GlobalTransform>,
-                    Option<&Visible>,
-                    Option<&AnalyticSphere>,
-                    (
-                        Option<&radiant_scene::NotShadowCaster>,
-                        Option<&radiant_scene::NotShadowReceiver>,
-                    ),
-                )>()
-                .iter()
+        for (
+            entity,
+            mesh_h,
+            material_h,
+            shading,
+            global,
+            visible,
+            sphere,
+            (no_cast, no_receive, radiosity),
+        ) in world
+            .query::<(
+                Entity,
+                Option<&Handle<Mesh>>,
+                Option<&Handle<Material>>,
+                Option<&Shading>,
+                Option<&GlobalTransform>,
+                Option<&Visible>,
+                Option<&AnalyticSphere>,
+                (
+                    Option<&radiant_scene::NotShadowCaster>,
+                    Option<&radiant_scene::NotShadowReceiver>,
+                    Option<&radiant_scene::RadiosityMesh>,
+                ),
+            )>()
+            .iter()
         {
             if visible.is_some_and(|v| !v.0) || (mesh_h.is_none() && sphere.is_none()) {
                 continue;
             }
-            let shading = Shading::in_frame(shading, force);
-            if !include(shading) {
-                continue;
-            }
-            let to_world = global.copied().unwrap_or_default().0;
             let material = material_h
                 .and_then(|h| assets.materials().get(*h))
                 .copied()
                 .unwrap_or_default();
+            let mut shading = Shading::resolve(shading, force, &material);
+            let mut mesh_h = mesh_h;
+            if shading == Shading::Radiosity && baked && sphere.is_none() {
+                match radiosity.filter(|r| assets.meshes().contains(r.0)) {
+                    Some(r) => mesh_h = Some(&r.0),
+                    None => shading = Shading::Gouraud,
+                }
+            }
+            if !include(shading) {
+                continue;
+            }
+            let to_world = global.copied().unwrap_or_default().0;
             let material = material.with_lobe(force_lobe.unwrap_or(material.lobe));
             let geometry = match (sphere, mesh_h) {
                 (Some(s), _) => GeometryInputs::Sphere(s.radius.abs().to_bits()),

@@ -47,6 +47,10 @@ pub use radiant_assets::{
     MeasuredFileError, Model, ModelInstance, PathError, SceneAsset, SceneInstance, Texture,
     WatchError, load_measured,
 };
+pub use radiant_radiosity::{
+    Convergence, Outcome as RadiosityOutcome, Progress as RadiosityProgress, Radiosity,
+    RadiosityReport, RadiositySettings,
+};
 pub use radiant_raster::{
     AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, Invalid, PassStats, PassTimes,
     Problem, RenderError, RenderSettings, RenderTarget, ShadowSettings, ShadowStats, SkipReason,
@@ -60,8 +64,9 @@ pub use radiant_scene::{
     GlobalTransform, HierarchyReport, LightKind, LightSet, Material, MaterialError, MeasuredBrdf,
     MeasuredError, Mesh, MeshError, MeshReport, MetallicRoughness, Name, NoShadows,
     NormalWeighting, Normalization, NotShadowCaster, NotShadowReceiver, Parent, PointLight,
-    Projection, Scene, SceneError, Shading, ShadingModel, Shape, SpawnedScene, SpotLight,
-    Transform, Visible, WorldLight, collect_lights, compute_vertex_normals, propagate_transforms,
+    Projection, RadiosityMesh, Scene, SceneError, Shading, ShadingModel, Shape, SpawnedScene,
+    SpotLight, Transform, Visible, WorldLight, collect_lights, compute_vertex_normals,
+    propagate_transforms,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport};
@@ -77,6 +82,7 @@ pub use loader::{
 /// The crates behind the facade, for everything it does not re-export.
 pub mod crates {
     pub use radiant_assets as assets;
+    pub use radiant_radiosity as radiosity;
     pub use radiant_raster as raster;
     pub use radiant_scene as scene;
     pub use radiant_shading as shading;

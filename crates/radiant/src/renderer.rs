@@ -7,6 +7,9 @@ use glam::{Mat4, Vec3, Vec4};
 use hecs::{Entity, World};
 use image::Rgba32FImage;
 use radiant_assets::{AssetStore, Handle};
+use radiant_radiosity::{
+    Outcome, Progress as RadiosityProgress, Radiosity, RadiosityReport, RadiositySettings,
+};
 use radiant_raster::{FrameStats, GpuContext, Rect, RenderError, RenderSettings, RenderTarget};
 use radiant_scene::{Aabb, Camera, GlobalTransform, LightSet, Lobe, Mesh, Shading, Visible};
 use radiant_trace::{
@@ -89,12 +92,18 @@ pub struct FrameReport {
     pub raster: Option<FrameStats>,
     /// The tracer (absent when no entity is ray-traced: then no ray is cast and no BVH built).
     pub trace: Option<TraceReport>,
+    /// The radiosity solution, if [`Renderer::bake`] ran since the last frame: solved,
+    /// re-shot or reused, and what it cost.
+    pub radiosity: Option<RadiosityReport>,
     /// The whole frame.
     pub total: Duration,
 }
 
 impl fmt::Display for FrameReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(r) = &self.radiosity {
+            writeln!(f, "{}", RadiosityLine(r))?;
+        }
         if let Some(r) = &self.raster {
             writeln!(f, "{r}")?;
         }
@@ -146,6 +155,37 @@ impl fmt::Display for FrameReport {
     }
 }
 
+/// A radiosity report as one line of a frame report.
+struct RadiosityLine<'a>(&'a RadiosityReport);
+
+impl fmt::Display for RadiosityLine<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let r = self.0;
+        match r.outcome {
+            Outcome::Nothing => write!(f, "radiosity: skipped, no radiosity entity"),
+            Outcome::Reused => write!(
+                f,
+                "radiosity: reused ({} elements, nothing shot)",
+                r.elements
+            ),
+            Outcome::Solved | Outcome::Reshot => write!(
+                f,
+                "radiosity: {} in {:.1} ms: {} surfaces, {} emitters, {} patches, {} elements, {} shots, {} rays, {:.2} % unshot, {:.1} MB",
+                r.outcome.name(),
+                r.time.as_secs_f64() * 1e3,
+                r.surfaces,
+                r.emitters,
+                r.patches,
+                r.elements,
+                r.shots,
+                r.rays,
+                r.unshot * 100.0,
+                r.memory_bytes as f64 / 1e6
+            ),
+        }
+    }
+}
+
 /// Renders worlds: the raster passes on the GPU for each entity that asks for them, and the
 /// CPU tracer for the ray-traced ones, composited by depth.
 pub struct Renderer {
@@ -158,6 +198,10 @@ pub struct Renderer {
     /// Scene builds so far: a kept layer is re-traced from the cache's changes only when it
     /// was traced at the build just before.
     builds: u64,
+    /// The radiosity solution, kept between frames ([`Renderer::bake`]).
+    radiosity: Radiosity,
+    /// The last bake's report, for the next frame's.
+    baked: Option<RadiosityReport>,
 }
 
 /// A traced layer and everything it was traced under that is not a box in the scene: when any
@@ -214,6 +258,8 @@ impl Renderer {
             layer: None,
             accumulated: None,
             builds: 0,
+            radiosity: Radiosity::new(RadiositySettings::default()),
+            baked: None,
         }
     }
 
@@ -225,6 +271,8 @@ impl Renderer {
             layer: None,
             accumulated: None,
             builds: 0,
+            radiosity: Radiosity::new(RadiositySettings::default()),
+            baked: None,
         })
     }
 
@@ -236,6 +284,8 @@ impl Renderer {
             layer: None,
             accumulated: None,
             builds: 0,
+            radiosity: Radiosity::new(RadiositySettings::default()),
+            baked: None,
         }
     }
 
@@ -267,6 +317,43 @@ impl Renderer {
     /// bytes each): the memory that frame-to-frame reuse costs.
     pub fn kept_segments(&self) -> usize {
         self.layer.as_ref().map_or(0, |k| k.layer.segments())
+    }
+
+    /// Brings the radiosity solution up to date and bakes it into the entities shaded
+    /// [`Shading::Radiosity`] (or every diffuse one, if `settings.force` says radiosity):
+    /// solved from the start when a surface, material, occluder or setting changed, only the
+    /// difference shot when just lights or emissions did, kept otherwise (a camera move).
+    /// Call it before rendering a frame whenever the world may have changed; it costs one
+    /// pass over the entities when nothing did. The next frame's [`FrameReport::radiosity`]
+    /// says what happened. `progress` hears the shots of each pass. The path tracer needs
+    /// no bake: with [`Integrator::Path`] this does nothing.
+    pub fn bake(
+        &mut self,
+        world: &mut World,
+        store: &mut AssetStore,
+        settings: &FrameSettings,
+        progress: impl FnMut(&RadiosityProgress),
+    ) -> RadiosityReport {
+        if settings.integrator == Integrator::Path {
+            return RadiosityReport::default();
+        }
+        let report = self
+            .radiosity
+            .update(world, &*store, settings.force, progress);
+        self.radiosity.install(world, &mut store.meshes);
+        self.baked = Some(report);
+        report
+    }
+
+    /// The radiosity solver's settings (meshing, refinement, convergence); a change solves
+    /// again at the next [`bake`](Self::bake).
+    pub fn radiosity_settings(&self) -> RadiositySettings {
+        *self.radiosity.settings()
+    }
+
+    /// Sets the radiosity solver's settings.
+    pub fn set_radiosity_settings(&mut self, settings: RadiositySettings) {
+        self.radiosity.set_settings(settings);
     }
 
     /// Drops the kept traced layer: the next [`render`](Self::render) traces every covered
@@ -306,6 +393,7 @@ impl Renderer {
                 .render(world, assets, camera, target, &raster_settings(settings))?;
         let mut report = FrameReport {
             raster: Some(stats),
+            radiosity: self.baked.take(),
             ..FrameReport::default()
         };
         if settings.integrator == Integrator::Path {
@@ -345,8 +433,14 @@ impl Renderer {
         settings: &FrameSettings,
     ) -> (radiant_trace::TraceScene, BuildStats) {
         self.builds += 1;
-        self.cache
-            .build_with(world, assets, settings.force, settings.force_lobe, |_| true)
+        if settings.integrator == Integrator::Path {
+            // The reference radiosity is measured against: every entity by its BRDF.
+            self.cache
+                .build_unbaked(world, assets, settings.force, settings.force_lobe)
+        } else {
+            self.cache
+                .build_with(world, assets, settings.force, settings.force_lobe, |_| true)
+        }
     }
 
     /// Renders a `(width, height)` image in memory, on the GPU or the CPU as `settings` asks.
@@ -362,7 +456,10 @@ impl Renderer {
     ) -> Result<(Rgba32FImage, FrameReport), RenderError> {
         let start = Instant::now();
         let view = view_of(world, camera, width, height)?;
-        let mut report = FrameReport::default();
+        let mut report = FrameReport {
+            radiosity: self.baked.take(),
+            ..FrameReport::default()
+        };
         let image = match (settings.integrator, settings.backend) {
             (Integrator::Path, _) => {
                 let (scene, build) = self.trace_scene(world, assets, settings);

@@ -234,7 +234,14 @@ impl SceneSummary {
                 entity: e,
                 name: name_of(e),
                 shading: ShadingModel::seen(
-                    shading.copied().unwrap_or_default(),
+                    Shading::resolve(
+                        shading,
+                        None,
+                        &material
+                            .and_then(|h| store.materials.get(*h))
+                            .copied()
+                            .unwrap_or_default(),
+                    ),
                     material
                         .and_then(|h| store.materials.get(*h))
                         .map_or(Lobe::Phong, |m| m.lobe),

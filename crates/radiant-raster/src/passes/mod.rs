@@ -8,6 +8,7 @@ pub(crate) mod caster;
 mod flat;
 mod gouraud;
 mod phong;
+mod radiosity;
 mod unlit;
 
 use std::collections::HashMap;
@@ -35,23 +36,29 @@ pub(crate) enum RasterModel {
     Flat,
     Gouraud,
     Phong,
+    /// A baked radiosity mesh's vertex radiance, interpolated.
+    Radiosity,
 }
 
 impl RasterModel {
-    pub(crate) const ALL: [RasterModel; 4] = [
+    pub(crate) const ALL: [RasterModel; 5] = [
         RasterModel::Unlit,
         RasterModel::Flat,
         RasterModel::Gouraud,
         RasterModel::Phong,
+        RasterModel::Radiosity,
     ];
 
-    /// The model for a shading choice; `None` for [`Shading::RayTraced`].
+    /// The model for a shading choice; `None` for [`Shading::RayTraced`]. A radiosity entity
+    /// is drawn [`RasterModel::Radiosity`] only with a baked mesh, which the extract stage
+    /// checks.
     pub(crate) fn from_shading(s: Shading) -> Option<Self> {
         match s {
             Shading::Unlit => Some(RasterModel::Unlit),
             Shading::Flat => Some(RasterModel::Flat),
             Shading::Gouraud => Some(RasterModel::Gouraud),
             Shading::Phong => Some(RasterModel::Phong),
+            Shading::Radiosity => Some(RasterModel::Radiosity),
             Shading::RayTraced => None,
         }
     }
@@ -62,6 +69,7 @@ impl RasterModel {
             RasterModel::Flat => Shading::Flat,
             RasterModel::Gouraud => Shading::Gouraud,
             RasterModel::Phong => Shading::Phong,
+            RasterModel::Radiosity => Shading::Radiosity,
         }
     }
 
@@ -71,13 +79,14 @@ impl RasterModel {
             RasterModel::Flat => flat::SOURCE,
             RasterModel::Gouraud => gouraud::SOURCE,
             RasterModel::Phong => phong::SOURCE,
+            RasterModel::Radiosity => radiosity::SOURCE,
         }
     }
 
     /// The BRDF a pipeline of this model is made for, given the material's: unlit shading
-    /// evaluates none, so one pipeline serves every material.
+    /// and radiosity evaluate none, so one pipeline serves every material.
     pub(crate) fn pipeline_brdf(self, brdf: PipelineBrdf) -> PipelineBrdf {
-        if self == RasterModel::Unlit {
+        if matches!(self, RasterModel::Unlit | RasterModel::Radiosity) {
             PipelineBrdf::Empirical(Lobe::Phong)
         } else {
             brdf
@@ -476,7 +485,9 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
     let buffers: Vec<Option<wgpu::VertexBufferLayout<'_>>> = match model {
         // The flat pass pulls its vertices from storage: instances only.
         RasterModel::Flat => vec![Some(streams.instance())],
-        RasterModel::Unlit | RasterModel::Gouraud | RasterModel::Phong => streams.all().to_vec(),
+        RasterModel::Unlit | RasterModel::Gouraud | RasterModel::Phong | RasterModel::Radiosity => {
+            streams.all().to_vec()
+        }
     };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(&label),

@@ -1,0 +1,724 @@
+//! The radiosity system: which entities take part, when to solve again, and the baked meshes.
+
+use std::collections::{HashMap, HashSet};
+use std::time::{Duration, Instant};
+
+use glam::{Affine3A, Mat3, Vec3, Vec4};
+use hecs::{Entity, World};
+use radiant_scene::{
+    Assets, GlobalTransform, Handle, LightSet, Material, Mesh, NotShadowCaster, RadiosityMesh,
+    RenderAssets, Shading, Texture, Visible, collect_lights,
+};
+use radiant_trace::ray::Ray;
+use radiant_trace::{SceneCache, TraceScene};
+
+use crate::elements::SurfaceMesh;
+use crate::solver::{BACK, Convergence, Element, FRONT, ShotStats, Solver, Visibility};
+
+/// How finely radiosity meshes and how far it converges. Sizes are fractions of the scene's
+/// size: the diagonal of the bounds of every surface that takes part.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadiositySettings {
+    /// The longest patch edge (what shoots).
+    pub patch_size: f32,
+    /// The longest element edge before adaptive refinement (what receives).
+    pub element_size: f32,
+    /// Adaptive passes: after each solve, the elements whose reflected radiance differs from
+    /// a neighbour's by more than `contrast` times the mean are split, and the scene is solved
+    /// again.
+    pub refine_passes: u32,
+    /// See `refine_passes`.
+    pub contrast: f32,
+    /// No element edge is split below this.
+    pub min_element: f32,
+    /// No refinement goes past this many elements.
+    pub max_elements: usize,
+    /// When shooting stops.
+    pub convergence: Convergence,
+}
+
+impl Default for RadiositySettings {
+    fn default() -> Self {
+        Self {
+            patch_size: 1.0 / 8.0,
+            element_size: 1.0 / 24.0,
+            refine_passes: 2,
+            contrast: 0.15,
+            min_element: 1.0 / 256.0,
+            max_elements: 60_000,
+            convergence: Convergence::default(),
+        }
+    }
+}
+
+/// What [`Radiosity::update`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Outcome {
+    /// No entity is shaded by radiosity: nothing solved, nothing baked.
+    #[default]
+    Nothing,
+    /// Meshed and solved from the start: the first time, or a surface, material, occluder or
+    /// setting changed.
+    Solved,
+    /// Only lights or emissions changed: their difference was shot into the kept solution.
+    Reshot,
+    /// Nothing that lights the surfaces changed (a camera move, say): the solution is kept.
+    Reused,
+}
+
+impl Outcome {
+    /// `"solved"`, `"re-shot"`, `"reused"` or `"none"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Nothing => "none",
+            Outcome::Solved => "solved",
+            Outcome::Reshot => "re-shot",
+            Outcome::Reused => "reused",
+        }
+    }
+}
+
+/// What a solve cost and reached.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RadiosityReport {
+    /// Solved, re-shot or reused.
+    pub outcome: Outcome,
+    /// Entities shaded by radiosity.
+    pub surfaces: usize,
+    /// Emitting entities of other passes that shoot into the solution.
+    pub emitters: usize,
+    /// Patches (shooters).
+    pub patches: usize,
+    /// Elements (receivers), after refinement.
+    pub elements: usize,
+    /// Shots, over every pass.
+    pub shots: usize,
+    /// Visibility and shadow rays cast.
+    pub rays: u64,
+    /// Unshot power left, as a fraction of what was put in.
+    pub unshot: f32,
+    /// Bytes the kept solution holds (solver and meshes).
+    pub memory_bytes: usize,
+    /// Time spent meshing and solving (zero when reused).
+    pub time: Duration,
+}
+
+/// Where a solve is, for a progress bar.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// The solve's pass (0 before any refinement).
+    pub pass: u32,
+    /// Passes in all.
+    pub passes: u32,
+    /// This pass's shots and unshot fraction so far.
+    pub shots: ShotStats,
+    /// The tolerance the unshot fraction must fall below.
+    pub tolerance: f32,
+}
+
+/// One entity's part of the solution.
+struct Surface {
+    entity: Entity,
+    mesh: SurfaceMesh,
+    to_world: Affine3A,
+    /// Its patches: world corners and front normal.
+    patches: Vec<([Vec3; 3], Vec3)>,
+    /// Its first patch in the solver.
+    first_patch: u32,
+    /// Its first element in the solver (elements are in triangle order).
+    first_element: u32,
+    /// A radiosity surface (it receives and is baked); otherwise an emitter of another pass.
+    receives: bool,
+    /// Diffuse reflectance (kd × diffuse fraction × texture mean).
+    reflectance: Vec3,
+    /// The diffuse fraction of the base colour.
+    fraction: f32,
+    emission: Vec3,
+}
+
+/// What a solution depends on, apart from lights and emission.
+#[derive(Clone, Debug, PartialEq)]
+struct GeometryKey {
+    settings: RadiositySettings,
+    entities: Vec<EntityKey>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct EntityKey {
+    entity: u64,
+    transform: [u32; 12],
+    mesh: Handle<Mesh>,
+    generation: u64,
+    /// 0: occluder, 1: emitter of another pass, 2: radiosity.
+    role: u8,
+    /// The material without its emission.
+    material: Material,
+    texture: Option<(Handle<Texture>, u64)>,
+    casts: bool,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct LightKey {
+    lights: LightSet,
+    emissions: Vec<(u64, [u32; 3])>,
+}
+
+/// A kept solution.
+struct State {
+    geometry: GeometryKey,
+    lights: LightKey,
+    surfaces: Vec<Surface>,
+    solver: Solver,
+    /// How far a shadow ray to a directional light goes.
+    far: f32,
+}
+
+/// The radiosity of a world, kept between frames. [`update`](Self::update) solves when what
+/// lights the radiosity surfaces changed, and [`install`](Self::install) writes the baked
+/// meshes into the store and the entities ([`RadiosityMesh`]).
+///
+/// ```
+/// use glam::Vec3;
+/// use radiant_assets::AssetStore;
+/// use radiant_radiosity::{Outcome, Radiosity, RadiositySettings};
+/// use radiant_scene::{Material, Mesh, PointLight, Shading, Transform, propagate_transforms};
+///
+/// let mut world = hecs::World::new();
+/// let mut store = AssetStore::new();
+/// let floor = store.meshes.insert(Mesh::plane(2.0, 2.0, 1));
+/// let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.5)));
+/// world.spawn((Transform::IDENTITY, floor, grey, Shading::Radiosity));
+/// world.spawn((PointLight::new(4.0), Transform::from_translation(Vec3::Y)));
+/// propagate_transforms(&mut world);
+///
+/// let mut radiosity = Radiosity::new(RadiositySettings::default());
+/// let report = radiosity.update(&world, &store, None, |_| {});
+/// assert_eq!(report.outcome, Outcome::Solved);
+/// radiosity.install(&mut world, &mut store.meshes);
+/// // Nothing changed: the next update keeps the solution.
+/// assert_eq!(radiosity.update(&world, &store, None, |_| {}).outcome, Outcome::Reused);
+/// ```
+pub struct Radiosity {
+    settings: RadiositySettings,
+    cache: SceneCache,
+    state: Option<State>,
+    /// Baked meshes waiting for [`install`](Self::install).
+    pending: Option<Vec<(Entity, Mesh)>>,
+    /// The handles installed so far, by entity.
+    installed: HashMap<Entity, Handle<Mesh>>,
+    last: RadiosityReport,
+}
+
+/// Visibility through the tracer's BVH.
+struct SceneVisibility<'a>(&'a TraceScene);
+
+impl Visibility for SceneVisibility<'_> {
+    fn visible(&self, from: Vec3, to: Vec3) -> bool {
+        !self.0.occluded(&Ray {
+            o: from,
+            d: to - from,
+            t_max: 1.0 - 1e-4,
+        })
+    }
+}
+
+fn luminance(c: Vec3) -> f32 {
+    c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
+}
+
+impl Radiosity {
+    /// A system with nothing solved yet.
+    pub fn new(settings: RadiositySettings) -> Self {
+        Self {
+            settings,
+            cache: SceneCache::new(),
+            state: None,
+            pending: None,
+            installed: HashMap::new(),
+            last: RadiosityReport::default(),
+        }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &RadiositySettings {
+        &self.settings
+    }
+
+    /// Changes the settings; the next update solves from the start.
+    pub fn set_settings(&mut self, settings: RadiositySettings) {
+        self.settings = settings;
+    }
+
+    /// The last update's report.
+    pub fn last_report(&self) -> RadiosityReport {
+        self.last
+    }
+
+    /// Brings the solution up to date with `world`: solves from the start if a radiosity
+    /// surface, a material, an occluder or the settings changed; shoots only the difference
+    /// if just lights or emissions did; keeps it otherwise. `force` is the frame's forced
+    /// shading (`--shading radiosity` puts every diffuse entity in). `progress` hears each
+    /// pass's shots.
+    pub fn update(
+        &mut self,
+        world: &World,
+        assets: &impl RenderAssets,
+        force: Option<Shading>,
+        mut progress: impl FnMut(&Progress),
+    ) -> RadiosityReport {
+        let start = Instant::now();
+        let (inputs, geometry, lights) = gather(world, assets, force, &self.settings);
+        if !inputs.iter().any(|s| s.receives) {
+            let had = self.state.take().is_some() || !self.installed.is_empty();
+            self.pending = had.then(Vec::new);
+            self.last = RadiosityReport::default();
+            return self.last;
+        }
+        let mut report = RadiosityReport::default();
+        let same_geometry = self.state.as_ref().is_some_and(|s| s.geometry == geometry);
+        if same_geometry && self.state.as_ref().is_some_and(|s| s.lights == lights) {
+            self.last.outcome = Outcome::Reused;
+            self.last.time = Duration::ZERO;
+            self.last.shots = 0;
+            self.last.rays = 0;
+            return self.last;
+        }
+        let (scene, _) = self.cache.build(world, assets, |_| true);
+        let vis = SceneVisibility(&scene);
+        let conv = self.settings.convergence;
+        if same_geometry {
+            let state = self.state.as_mut().expect("kept state");
+            report.outcome = Outcome::Reshot;
+            report.rays += state.solver.relight(&lights.lights, &vis, state.far);
+            let emission: HashMap<u64, Vec3> = lights
+                .emissions
+                .iter()
+                .map(|(e, c)| (*e, Vec3::from_array(c.map(f32::from_bits))))
+                .collect();
+            for s in &mut state.surfaces {
+                s.emission = emission
+                    .get(&s.entity.to_bits().get())
+                    .copied()
+                    .unwrap_or(Vec3::ZERO);
+                let n = s.mesh.triangles.len();
+                for t in 0..n {
+                    let i = s.first_element as usize + t;
+                    let e = element_emission(s, t);
+                    state.solver.set_emission(i, e);
+                }
+            }
+            let passes = 1;
+            let stats = state.solver.converge(&conv, &vis, |shots| {
+                progress(&Progress {
+                    pass: 0,
+                    passes,
+                    shots: *shots,
+                    tolerance: conv.tolerance,
+                })
+            });
+            report.shots += stats.shots;
+            report.rays += stats.rays;
+            state.lights = lights;
+        } else {
+            let state = self.solve(inputs, geometry, lights, &vis, &mut report, &mut progress);
+            self.state = Some(state);
+        }
+        let state = self.state.as_ref().expect("a solution");
+        report.surfaces = state.surfaces.iter().filter(|s| s.receives).count();
+        report.emitters = state.surfaces.len() - report.surfaces;
+        report.patches = state.solver.patches.len();
+        report.elements = state.solver.elements.len();
+        report.unshot = state.solver.unshot_fraction();
+        let baked = bake(state);
+        report.memory_bytes = state.solver.memory_bytes()
+            + baked
+                .iter()
+                .map(|(_, m)| m.positions.len() * 64 + m.indices.len() * 4)
+                .sum::<usize>();
+        self.pending = Some(baked);
+        report.time = start.elapsed();
+        self.last = report;
+        report
+    }
+
+    /// Meshes, solves and refines from the start.
+    fn solve(
+        &self,
+        inputs: Vec<SurfaceInput>,
+        geometry: GeometryKey,
+        lights: LightKey,
+        vis: &impl Visibility,
+        report: &mut RadiosityReport,
+        progress: &mut impl FnMut(&Progress),
+    ) -> State {
+        report.outcome = Outcome::Solved;
+        let s = &self.settings;
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        let mut surfaces: Vec<Surface> = Vec::new();
+        for input in inputs {
+            let Some(mesh) = SurfaceMesh::new(&input.mesh, &input.to_world) else {
+                continue;
+            };
+            for p in &mesh.world {
+                lo = lo.min(*p);
+                hi = hi.max(*p);
+            }
+            surfaces.push(Surface {
+                entity: input.entity,
+                mesh,
+                to_world: input.to_world,
+                patches: Vec::new(),
+                first_patch: 0,
+                first_element: 0,
+                receives: input.receives,
+                reflectance: input.reflectance,
+                fraction: input.fraction,
+                emission: input.emission,
+            });
+        }
+        let diag = (hi - lo).length().max(1e-6);
+        let cap = s.max_elements.max(1);
+        let per_surface = (cap / surfaces.len().max(1)).max(1);
+        for surface in &mut surfaces {
+            surface.mesh.refine_to(s.patch_size * diag, per_surface / 4);
+            surface.patches = (0..surface.mesh.triangles.len())
+                .map(|t| {
+                    (
+                        surface.mesh.corners(t),
+                        front_normal(&surface.mesh, t, &surface.to_world),
+                    )
+                })
+                .collect();
+            surface.mesh.patch = (0..surface.mesh.triangles.len() as u32).collect();
+            surface.mesh.refine_to(s.element_size * diag, per_surface);
+        }
+        let far = diag * 4.0;
+        let epsilon = diag * 1e-4;
+        let passes = s.refine_passes + 1;
+        let mut solver = Solver::default();
+        for pass in 0..passes {
+            solver = solver_of(&mut surfaces, epsilon);
+            report.rays += solver.shoot_direct(&lights.lights, vis, far);
+            let stats = solver.converge(&s.convergence, vis, |shots| {
+                progress(&Progress {
+                    pass,
+                    passes,
+                    shots: *shots,
+                    tolerance: s.convergence.tolerance,
+                })
+            });
+            report.shots += stats.shots;
+            report.rays += stats.rays;
+            if pass + 1 == passes || !refine(&mut surfaces, &solver, s, diag) {
+                break;
+            }
+        }
+        State {
+            geometry,
+            lights,
+            surfaces,
+            solver,
+            far,
+        }
+    }
+
+    /// Writes what the last [`update`](Self::update) baked: each radiosity entity's mesh
+    /// into `meshes` (replacing its last one, so its handle stays), and a [`RadiosityMesh`]
+    /// naming it into the entity. Entities that left radiosity lose theirs. Does nothing when
+    /// the update reused the solution.
+    pub fn install(&mut self, world: &mut World, meshes: &mut Assets<Mesh>) {
+        let Some(baked) = self.pending.take() else {
+            return;
+        };
+        let keep: HashSet<Entity> = baked.iter().map(|(e, _)| *e).collect();
+        for (entity, handle) in std::mem::take(&mut self.installed) {
+            if keep.contains(&entity) {
+                self.installed.insert(entity, handle);
+            } else {
+                meshes.remove(handle);
+                let _ = world.remove_one::<RadiosityMesh>(entity);
+            }
+        }
+        for (entity, mesh) in baked {
+            if !world.contains(entity) {
+                continue;
+            }
+            let handle = match self.installed.get(&entity) {
+                Some(h) if meshes.contains(*h) => {
+                    meshes.replace(*h, mesh);
+                    *h
+                }
+                _ => meshes.insert(mesh),
+            };
+            self.installed.insert(entity, handle);
+            let _ = world.insert_one(entity, RadiosityMesh(handle));
+        }
+    }
+}
+
+/// An entity that takes part, as gathered.
+struct SurfaceInput {
+    entity: Entity,
+    mesh: Mesh,
+    to_world: Affine3A,
+    receives: bool,
+    reflectance: Vec3,
+    fraction: f32,
+    emission: Vec3,
+}
+
+/// The surfaces that take part (radiosity entities, and emitters of other passes), what the
+/// solution depends on, and the lights.
+fn gather(
+    world: &World,
+    assets: &impl RenderAssets,
+    force: Option<Shading>,
+    settings: &RadiositySettings,
+) -> (Vec<SurfaceInput>, GeometryKey, LightKey) {
+    let mut inputs = Vec::new();
+    let mut entities = Vec::new();
+    let mut emissions = Vec::new();
+    for (entity, mesh_h, material_h, shading, global, visible, no_cast) in world
+        .query::<(
+            Entity,
+            &Handle<Mesh>,
+            Option<&Handle<Material>>,
+            Option<&Shading>,
+            Option<&GlobalTransform>,
+            Option<&Visible>,
+            Option<&NotShadowCaster>,
+        )>()
+        .iter()
+    {
+        if visible.is_some_and(|v| !v.0) {
+            continue;
+        }
+        let Some(mesh) = assets.meshes().get(*mesh_h) else {
+            continue;
+        };
+        let material = material_h
+            .and_then(|h| assets.materials().get(*h))
+            .copied()
+            .unwrap_or_default();
+        let to_world = global.copied().unwrap_or_default().0;
+        let radiosity = Shading::resolve(shading, force, &material) == Shading::Radiosity;
+        let texture_mean = |slot: Option<radiant_scene::TextureSlot>| {
+            slot.and_then(|s| assets.textures().get(s.texture))
+                .map_or(Vec3::ONE, |t| Vec3::from_slice(&t.mean()[..3]))
+        };
+        let emission = material.emission * texture_mean(material.maps.emissive);
+        let role = if radiosity {
+            2
+        } else if emission != Vec3::ZERO {
+            1
+        } else {
+            0
+        };
+        let base_texture = material
+            .maps
+            .base_color
+            .and_then(|s| Some((s.texture, assets.textures().generation(s.texture)?)));
+        entities.push(EntityKey {
+            entity: entity.to_bits().get(),
+            transform: to_world.to_cols_array().map(f32::to_bits),
+            mesh: *mesh_h,
+            generation: assets.meshes().generation(*mesh_h).unwrap_or(0),
+            role,
+            material: Material {
+                emission: Vec3::ZERO,
+                ..material
+            },
+            texture: base_texture,
+            casts: no_cast.is_none(),
+        });
+        if role == 0 {
+            continue;
+        }
+        emissions.push((
+            entity.to_bits().get(),
+            emission.to_array().map(f32::to_bits),
+        ));
+        let fraction = material.diffuse_fraction().unwrap_or(0.0);
+        inputs.push(SurfaceInput {
+            entity,
+            mesh: mesh.clone(),
+            to_world,
+            receives: radiosity,
+            reflectance: if radiosity {
+                (material.kd * fraction * texture_mean(material.maps.base_color))
+                    .clamp(Vec3::ZERO, Vec3::ONE)
+            } else {
+                Vec3::ZERO
+            },
+            fraction,
+            emission,
+        });
+    }
+    entities.sort_by_key(|e| e.entity);
+    emissions.sort_by_key(|e| e.0);
+    inputs.sort_by_key(|s| s.entity.to_bits());
+    let geometry = GeometryKey {
+        settings: *settings,
+        entities,
+    };
+    let lights = LightKey {
+        lights: collect_lights(world),
+        emissions,
+    };
+    (inputs, geometry, lights)
+}
+
+/// Triangle `t`'s front: the side its winding faces in the entity's own space (a mirroring
+/// transform flips the world winding, not the front), as the path tracer's emitters see it.
+fn front_normal(mesh: &SurfaceMesh, t: usize, to_world: &Affine3A) -> Vec3 {
+    let n = mesh.normal(t);
+    if Mat3::from(to_world.matrix3).determinant() < 0.0 {
+        -n
+    } else {
+        n
+    }
+}
+
+/// The emission of triangle `t` of `s`.
+fn element_emission(s: &Surface, _t: usize) -> Vec3 {
+    s.emission
+}
+
+/// A fresh solver over the surfaces' patches and elements, nothing shot.
+fn solver_of(surfaces: &mut [Surface], epsilon: f32) -> Solver {
+    let mut solver = Solver::new(epsilon);
+    for s in surfaces.iter_mut() {
+        s.first_patch = solver.patches.len() as u32;
+        for (corners, normal) in &s.patches {
+            solver.add_patch(*corners, *normal, s.emission != Vec3::ZERO);
+        }
+    }
+    for s in surfaces.iter_mut() {
+        s.first_element = solver.elements.len() as u32;
+        for t in 0..s.mesh.triangles.len() {
+            let color = if s.mesh.colors.is_empty() {
+                Vec3::ONE
+            } else {
+                s.mesh.triangles[t]
+                    .iter()
+                    .map(|&i| s.mesh.colors[i as usize].truncate())
+                    .sum::<Vec3>()
+                    / 3.0
+            };
+            solver.add_element(Element::new(
+                s.first_patch + s.mesh.patch[t],
+                s.mesh.corners(t),
+                front_normal(&s.mesh, t, &s.to_world),
+                (s.reflectance * color).clamp(Vec3::ZERO, Vec3::ONE),
+                element_emission(s, t),
+                s.receives,
+            ));
+        }
+    }
+    solver
+}
+
+/// Splits the elements whose reflected radiance differs from a neighbour's by more than the
+/// contrast. Returns whether any was split.
+fn refine(surfaces: &mut [Surface], solver: &Solver, s: &RadiositySettings, diag: f32) -> bool {
+    let (mut sum, mut area) = (0.0, 0.0);
+    for s in surfaces.iter().filter(|s| s.receives) {
+        let side = shown_side(s, solver);
+        for e in elements_of(s, solver) {
+            sum += luminance(e.reflectance * e.irradiance[side]) * e.area;
+            area += e.area;
+        }
+    }
+    if area <= 0.0 || sum <= 0.0 {
+        return false;
+    }
+    let threshold = s.contrast * sum / area;
+    let min = s.min_element * diag;
+    let mut budget = s.max_elements.saturating_sub(solver.elements.len());
+    let mut any = false;
+    for surface in surfaces.iter_mut().filter(|x| x.receives) {
+        let first = surface.first_element as usize;
+        let side = shown_side(surface, solver);
+        let y = |t: u32| {
+            let e = &solver.elements[first + t as usize];
+            luminance(e.reflectance * e.irradiance[side])
+        };
+        let mut split: Vec<usize> = surface
+            .mesh
+            .neighbours()
+            .into_iter()
+            .filter(|&(a, b)| (y(a) - y(b)).abs() > threshold)
+            .flat_map(|(a, b)| [a as usize, b as usize])
+            .filter(|&t| surface.mesh.longest_edge(t) > min)
+            .collect();
+        split.sort_unstable();
+        split.dedup();
+        // Each split adds one to three triangles.
+        split.truncate(budget / 3);
+        if split.is_empty() {
+            continue;
+        }
+        budget = budget.saturating_sub(split.len() * 3);
+        surface.mesh.split_triangles(&split);
+        any = true;
+    }
+    any
+}
+
+/// The elements of surface `s`.
+fn elements_of<'a>(s: &Surface, solver: &'a Solver) -> &'a [Element] {
+    let first = s.first_element as usize;
+    &solver.elements[first..first + s.mesh.triangles.len()]
+}
+
+/// The side of surface `s` that is shown: the one that received more light. (A vertex has one
+/// colour; a thin surface lit from both sides shows its brighter side from both.)
+fn shown_side(s: &Surface, solver: &Solver) -> usize {
+    let received = |side: usize| -> f32 {
+        elements_of(s, solver)
+            .iter()
+            .map(|e| luminance(e.irradiance[side]) * e.area)
+            .sum()
+    };
+    if received(BACK) > received(FRONT) {
+        BACK
+    } else {
+        FRONT
+    }
+}
+
+/// Each radiosity surface's mesh, with its vertices' irradiance / π (the area-weighted mean
+/// of the elements around each, plus the ambient term) in the vertex colours.
+fn bake(state: &State) -> Vec<(Entity, Mesh)> {
+    let ambient = state.solver.ambient();
+    state
+        .surfaces
+        .iter()
+        .filter(|s| s.receives)
+        .map(|s| {
+            let n = s.mesh.local.len();
+            let (mut sum, mut weight) = (vec![Vec3::ZERO; n], vec![0.0f32; n]);
+            let side = shown_side(s, &state.solver);
+            for (t, tri) in s.mesh.triangles.iter().enumerate() {
+                let e = &state.solver.elements[s.first_element as usize + t];
+                for &v in tri {
+                    sum[v as usize] += e.irradiance[side] * e.area;
+                    weight[v as usize] += e.area;
+                }
+            }
+            let colors = (0..n)
+                .map(|v| {
+                    let h = if weight[v] > 0.0 {
+                        sum[v] / weight[v]
+                    } else {
+                        Vec3::ZERO
+                    } + ambient;
+                    let own = s.mesh.colors.get(v).copied().unwrap_or(Vec4::ONE);
+                    (h.max(Vec3::ZERO) * own.truncate() * s.fraction).extend(own.w)
+                })
+                .collect();
+            (s.entity, s.mesh.to_mesh(colors))
+        })
+        .collect()
+}

@@ -1,0 +1,673 @@
+//! Progressive refinement by shooting (Cohen, Chen, Wallace and Greenberg 1988), over patches
+//! that shoot and elements that receive (Cohen, Greenberg, Immel and Brock 1986).
+//!
+//! Values are radiances: an element's `irradiance` is its incident irradiance divided by π
+//! (the radiance a white Lambertian surface would reflect), its outgoing radiance is
+//! `emission + ρ · irradiance`, and its `unshot` radiance is what it has received (or
+//! emitted) and not yet passed on. Surfaces reflect on both sides, as in the tracers, so each
+//! element keeps these per side ([`FRONT`], [`BACK`]); emission leaves the front only (the
+//! side its winding faces, as the path tracer's emitters do). Each shot takes the patch side
+//! with the most unshot power (summed channels × area), and every element side `i` in front
+//! of it receives
+//! `ΔHᵢ = F(dAᵢ → P) · Vᵢ · ΔL_P`: the exact point-to-polygon form factor
+//! ([`point_to_polygon`]) times the fraction of visibility rays from the element's centre to
+//! points on the patch that arrive. Storage is linear in the element count: no form factor is
+//! kept.
+
+use glam::Vec3;
+use radiant_scene::{LightSet, WorldLight};
+use rayon::prelude::*;
+
+use crate::form_factor::point_to_polygon;
+
+/// Whether the segment between two points (already offset from their surfaces) is free.
+pub trait Visibility: Sync {
+    /// `true` if nothing blocks the segment from `from` to `to`.
+    fn visible(&self, from: Vec3, to: Vec3) -> bool;
+}
+
+/// Nothing blocks anything: for closed convex scenes and tests.
+pub struct Unoccluded;
+
+impl Visibility for Unoccluded {
+    fn visible(&self, _: Vec3, _: Vec3) -> bool {
+        true
+    }
+}
+
+/// A triangle that shoots: one patch of a surface, tiled by its elements.
+#[derive(Clone, Debug)]
+pub struct Patch {
+    /// World corners.
+    pub corners: [Vec3; 3],
+    /// Unit normal of its front.
+    pub normal: Vec3,
+    /// World area.
+    pub area: f32,
+    /// It emits (shot with the most visibility rays).
+    pub emits: bool,
+    /// Its elements, indices into the solver's elements.
+    pub elements: Vec<u32>,
+    /// `Σ unshotₑ · Aₑ` over its elements, per side.
+    unshot_power: [Vec3; 2],
+}
+
+/// The side a triangle's winding faces (its normal's).
+pub const FRONT: usize = 0;
+/// The other side.
+pub const BACK: usize = 1;
+
+/// A triangle that receives and reflects.
+#[derive(Clone, Debug)]
+pub struct Element {
+    /// Its patch.
+    pub patch: u32,
+    /// World centre.
+    pub centroid: Vec3,
+    /// Unit normal of its front.
+    pub normal: Vec3,
+    /// World area.
+    pub area: f32,
+    /// Diffuse reflectance (both sides).
+    pub reflectance: Vec3,
+    /// Emitted radiance, from the front.
+    pub emission: Vec3,
+    /// It takes part in the solution (a radiosity surface); emitters of other passes only
+    /// shoot.
+    pub receives: bool,
+    /// Incident irradiance / π so far, per side.
+    pub irradiance: [Vec3; 2],
+    /// The part of `irradiance` that came straight from the punctual and ambient lights.
+    pub direct: [Vec3; 2],
+    /// Radiance received or emitted and not shot yet, per side.
+    pub unshot: [Vec3; 2],
+}
+
+impl Element {
+    /// An element of `patch` with nothing received yet.
+    pub fn new(
+        patch: u32,
+        corners: [Vec3; 3],
+        normal: Vec3,
+        reflectance: Vec3,
+        emission: Vec3,
+        receives: bool,
+    ) -> Self {
+        let [a, b, c] = corners;
+        Self {
+            patch,
+            centroid: (a + b + c) / 3.0,
+            normal,
+            area: (b - a).cross(c - a).length() * 0.5,
+            reflectance,
+            emission,
+            receives,
+            irradiance: [Vec3::ZERO; 2],
+            direct: [Vec3::ZERO; 2],
+            unshot: [Vec3::ZERO; 2],
+        }
+    }
+
+    /// Outgoing radiance of `side`: emission (from the front) plus the reflected irradiance.
+    pub fn radiance(&self, side: usize) -> Vec3 {
+        let e = if side == FRONT {
+            self.emission
+        } else {
+            Vec3::ZERO
+        };
+        e + self.reflectance * self.irradiance[side]
+    }
+
+    /// The unit normal of `side`.
+    pub fn side_normal(&self, side: usize) -> Vec3 {
+        if side == FRONT {
+            self.normal
+        } else {
+            -self.normal
+        }
+    }
+}
+
+/// How far shooting goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Convergence {
+    /// Stop once the unshot power is below this fraction of all the power put in.
+    pub tolerance: f32,
+    /// Stop after this many shots whatever is left.
+    pub max_shots: usize,
+    /// Visibility rays per receiver for a patch that is far (more than 5 patch sizes away);
+    /// 4 closer in, 16 closer than 2 sizes and for emitting patches. 0 casts none (every pair
+    /// visible).
+    pub far_rays: u32,
+}
+
+impl Default for Convergence {
+    fn default() -> Self {
+        Self {
+            tolerance: 0.01,
+            max_shots: 200_000,
+            far_rays: 1,
+        }
+    }
+}
+
+/// What a run of shots did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ShotStats {
+    /// Patches shot.
+    pub shots: usize,
+    /// Visibility rays cast.
+    pub rays: u64,
+    /// Unshot power left, as a fraction of all the power put in.
+    pub unshot: f32,
+}
+
+/// The patches and elements of a scene, and their radiances so far.
+#[derive(Clone, Debug, Default)]
+pub struct Solver {
+    /// The patches.
+    pub patches: Vec<Patch>,
+    /// The elements.
+    pub elements: Vec<Element>,
+    /// Power put in so far (emission, direct light, and the magnitudes of later changes):
+    /// what the tolerance is a fraction of.
+    injected: f32,
+    /// How far off surfaces visibility rays start (a small fraction of the scene's size).
+    pub epsilon: f32,
+}
+
+/// A colour's weight when choosing what to shoot: the sum of the channels' magnitudes, so
+/// that negative power (a light turned down) is shot as surely as positive.
+fn power(c: Vec3) -> f32 {
+    c.abs().element_sum()
+}
+
+/// The 16 points a patch is sampled at: the centres of its triangles after two midpoint
+/// subdivisions (the first 1 and 4 of them are the centre and the four quarter centres).
+fn sample_points(corners: [Vec3; 3]) -> [Vec3; 16] {
+    let quarters = |[a, b, c]: [Vec3; 3]| {
+        let (ab, bc, ca) = ((a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5);
+        [[ab, bc, ca], [a, ab, ca], [ab, b, bc], [ca, bc, c]]
+    };
+    let centre = |[a, b, c]: [Vec3; 3]| (a + b + c) / 3.0;
+    let mut out = [Vec3::ZERO; 16];
+    out[0] = centre(corners);
+    let q = quarters(corners);
+    for k in 1..4 {
+        out[k] = centre(q[k]);
+    }
+    // The remaining 12: the three outer sub-quarters of each quarter.
+    let mut i = 4;
+    for quarter in q {
+        for sub in &quarters(quarter)[1..] {
+            out[i] = centre(*sub);
+            i += 1;
+        }
+    }
+    out
+}
+
+impl Solver {
+    /// An empty solver whose visibility rays start `epsilon` off their surfaces.
+    pub fn new(epsilon: f32) -> Self {
+        Self {
+            epsilon,
+            ..Self::default()
+        }
+    }
+
+    /// Adds a patch and returns its index.
+    pub fn add_patch(&mut self, corners: [Vec3; 3], normal: Vec3, emits: bool) -> u32 {
+        let [a, b, c] = corners;
+        self.patches.push(Patch {
+            corners,
+            normal,
+            area: (b - a).cross(c - a).length() * 0.5,
+            emits,
+            elements: Vec::new(),
+            unshot_power: [Vec3::ZERO; 2],
+        });
+        self.patches.len() as u32 - 1
+    }
+
+    /// Adds an element (of an existing patch) with its emission as unshot radiance.
+    pub fn add_element(&mut self, mut e: Element) -> u32 {
+        e.unshot = [e.emission, Vec3::ZERO];
+        let i = self.elements.len() as u32;
+        let p = &mut self.patches[e.patch as usize];
+        p.elements.push(i);
+        p.unshot_power[FRONT] += e.emission * e.area;
+        self.injected += power(e.emission) * e.area;
+        self.elements.push(e);
+        i
+    }
+
+    /// Adds `delta` to every receiving element's incident irradiance / π, as direct light:
+    /// its reflection becomes unshot.
+    fn add_direct(&mut self, delta: &[[Vec3; 2]]) {
+        for (e, d) in self.elements.iter_mut().zip(delta) {
+            if !e.receives {
+                continue;
+            }
+            for side in [FRONT, BACK] {
+                let d = d[side];
+                if d == Vec3::ZERO {
+                    continue;
+                }
+                e.direct[side] += d;
+                e.irradiance[side] += d;
+                let u = e.reflectance * d;
+                e.unshot[side] += u;
+                self.patches[e.patch as usize].unshot_power[side] += u * e.area;
+                self.injected += power(u) * e.area;
+            }
+        }
+    }
+
+    /// The direct irradiance / π at each element's centre from `lights` (shadow rays for the
+    /// lights that cast shadows) and the ambient light (unoccluded, `La`): what
+    /// [`shoot_direct`](Self::shoot_direct) adds.
+    pub fn direct_from(
+        &self,
+        lights: &LightSet,
+        vis: &impl Visibility,
+        far: f32,
+    ) -> (Vec<[Vec3; 2]>, u64) {
+        let rays = std::sync::atomic::AtomicU64::new(0);
+        let d = self
+            .elements
+            .par_iter()
+            .map(|e| {
+                if !e.receives {
+                    return [Vec3::ZERO; 2];
+                }
+                [FRONT, BACK].map(|side| self.direct_at(e, side, lights, vis, far, &rays))
+            })
+            .collect();
+        (d, rays.into_inner())
+    }
+
+    /// The direct irradiance / π on one side of `e`.
+    fn direct_at(
+        &self,
+        e: &Element,
+        side: usize,
+        lights: &LightSet,
+        vis: &impl Visibility,
+        far: f32,
+        rays: &std::sync::atomic::AtomicU64,
+    ) -> Vec3 {
+        let n = e.side_normal(side);
+        let mut h = lights.ambient;
+        let from = e.centroid + n * self.epsilon;
+        for (i, light) in lights.lights.iter().enumerate() {
+            let Some(inc) = radiant_shading::incident(light, e.centroid) else {
+                continue;
+            };
+            let cos = n.dot(inc.direction);
+            if cos <= 0.0 {
+                continue;
+            }
+            if lights.casts_shadows(i) {
+                let to = match light {
+                    WorldLight::Directional { .. } => from + inc.direction * far,
+                    WorldLight::Point { position, .. } | WorldLight::Spot { position, .. } => {
+                        *position
+                    }
+                };
+                rays.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if !vis.visible(from, to) {
+                    continue;
+                }
+            }
+            h += inc.irradiance * cos / std::f32::consts::PI;
+        }
+        h
+    }
+
+    /// Shoots the direct light of `lights` (see [`direct_from`](Self::direct_from)).
+    pub fn shoot_direct(&mut self, lights: &LightSet, vis: &impl Visibility, far: f32) -> u64 {
+        let (d, rays) = self.direct_from(lights, vis, far);
+        self.add_direct(&d);
+        rays
+    }
+
+    /// Replaces the direct light by that of `lights`: the difference is added, and its
+    /// reflection (negative where light went away) becomes unshot. What an edited light
+    /// re-shoots.
+    pub fn relight(&mut self, lights: &LightSet, vis: &impl Visibility, far: f32) -> u64 {
+        let (d, rays) = self.direct_from(lights, vis, far);
+        let delta: Vec<[Vec3; 2]> = d
+            .iter()
+            .zip(&self.elements)
+            .map(|(n, e)| [n[FRONT] - e.direct[FRONT], n[BACK] - e.direct[BACK]])
+            .collect();
+        self.add_direct(&delta);
+        rays
+    }
+
+    /// Changes element `i`'s emission: the difference becomes unshot.
+    pub fn set_emission(&mut self, i: usize, emission: Vec3) {
+        let e = &mut self.elements[i];
+        let delta = emission - e.emission;
+        if delta == Vec3::ZERO {
+            return;
+        }
+        e.emission = emission;
+        e.unshot[FRONT] += delta;
+        self.patches[e.patch as usize].unshot_power[FRONT] += delta * e.area;
+        self.injected += power(delta) * e.area;
+    }
+
+    /// The unshot power left, as a fraction of all that was put in.
+    pub fn unshot_fraction(&self) -> f32 {
+        if self.injected <= 0.0 {
+            return 0.0;
+        }
+        let left: f32 = self
+            .patches
+            .iter()
+            .map(|p| power(p.unshot_power[FRONT]) + power(p.unshot_power[BACK]))
+            .sum();
+        left / self.injected
+    }
+
+    /// Shoots patches until `convergence` is met. `progress` hears the unshot fraction after
+    /// every few shots.
+    pub fn converge(
+        &mut self,
+        convergence: &Convergence,
+        vis: &impl Visibility,
+        mut progress: impl FnMut(&ShotStats),
+    ) -> ShotStats {
+        let mut stats = ShotStats {
+            unshot: self.unshot_fraction(),
+            ..ShotStats::default()
+        };
+        let goal = convergence.tolerance.max(0.0) * self.injected;
+        while stats.shots < convergence.max_shots {
+            let Some((best, left)) = self.most_unshot() else {
+                break;
+            };
+            if left <= goal || left <= 0.0 {
+                break;
+            }
+            stats.rays += self.shoot(best.0, best.1, convergence.far_rays, vis);
+            stats.shots += 1;
+            if stats.shots.is_multiple_of(16) {
+                stats.unshot = self.unshot_fraction();
+                progress(&stats);
+            }
+        }
+        stats.unshot = self.unshot_fraction();
+        progress(&stats);
+        stats
+    }
+
+    /// The patch side with the most unshot power, and the total unshot power.
+    fn most_unshot(&self) -> Option<((usize, usize), f32)> {
+        let mut best = None;
+        let mut most = 0.0f32;
+        let mut total = 0.0;
+        for (i, p) in self.patches.iter().enumerate() {
+            for side in [FRONT, BACK] {
+                let w = power(p.unshot_power[side]);
+                total += w;
+                if w > most {
+                    most = w;
+                    best = Some((i, side));
+                }
+            }
+        }
+        best.map(|b| (b, total))
+    }
+
+    /// Shoots side `side` of patch `p`'s unshot radiance to every element side in front of
+    /// it. Returns the rays cast.
+    fn shoot(&mut self, p: usize, side: usize, far_rays: u32, vis: &impl Visibility) -> u64 {
+        let patch = &self.patches[p];
+        let radiance = patch.unshot_power[side] / patch.area;
+        let normal = if side == FRONT {
+            patch.normal
+        } else {
+            -patch.normal
+        };
+        let centre = patch.corners.iter().sum::<Vec3>() / 3.0;
+        let size = patch.area.sqrt();
+        let eps = self.epsilon;
+        let to = sample_points(patch.corners).map(|s| s + normal * eps);
+        let (corners, emits) = (patch.corners, patch.emits);
+        let received: Vec<([Vec3; 2], u32)> = self
+            .elements
+            .par_iter()
+            .map(|e| {
+                let mut got = ([Vec3::ZERO; 2], 0);
+                // Only what lies in front of the shooting side receives, on the sides of it
+                // that see the patch (the form factor clips the patch to each side's half).
+                if !e.receives || e.patch as usize == p || normal.dot(e.centroid - centre) <= eps {
+                    return got;
+                }
+                let d = e.centroid.distance(centre);
+                let k = if far_rays == 0 {
+                    0
+                } else if emits || d < 2.0 * size {
+                    16
+                } else if d < 5.0 * size {
+                    4
+                } else {
+                    far_rays.min(16) as usize
+                };
+                for r in [FRONT, BACK] {
+                    let n = e.side_normal(r);
+                    let f = point_to_polygon(e.centroid, n, &corners) as f32;
+                    if f <= 0.0 {
+                        continue;
+                    }
+                    let seen = if k == 0 {
+                        1.0
+                    } else {
+                        let from = e.centroid + n * eps;
+                        got.1 += k as u32;
+                        to[..k].iter().filter(|t| vis.visible(from, **t)).count() as f32 / k as f32
+                    };
+                    got.0[r] = radiance * (f * seen);
+                }
+                got
+            })
+            .collect();
+        let shooter = std::mem::take(&mut self.patches[p].elements);
+        for &i in &shooter {
+            self.elements[i as usize].unshot[side] = Vec3::ZERO;
+        }
+        self.patches[p].elements = shooter;
+        self.patches[p].unshot_power[side] = Vec3::ZERO;
+        let mut rays = 0;
+        for (e, (dh, r)) in self.elements.iter_mut().zip(received) {
+            rays += r as u64;
+            for s in [FRONT, BACK] {
+                if dh[s] == Vec3::ZERO {
+                    continue;
+                }
+                e.irradiance[s] += dh[s];
+                let u = e.reflectance * dh[s];
+                e.unshot[s] += u;
+                self.patches[e.patch as usize].unshot_power[s] += u * e.area;
+            }
+        }
+        rays
+    }
+
+    /// Cohen et al.'s ambient term: the irradiance / π that the unshot power would add once
+    /// reflected to convergence, spread evenly, `Σ unshot·A / ΣA / (1 − ρ̄)`. Added to the
+    /// displayed irradiance, it makes an unconverged solution's mean right.
+    pub fn ambient(&self) -> Vec3 {
+        let (mut area, mut rho, mut unshot) = (0.0, Vec3::ZERO, Vec3::ZERO);
+        for e in self.elements.iter().filter(|e| e.receives) {
+            area += e.area;
+            rho += e.reflectance * e.area;
+        }
+        for p in &self.patches {
+            unshot += p.unshot_power[FRONT] + p.unshot_power[BACK];
+        }
+        if area <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let rho = (rho / area).min(Vec3::splat(0.999));
+        unshot / area / (Vec3::ONE - rho)
+    }
+
+    /// Bytes the solver holds: what grows with the element count.
+    pub fn memory_bytes(&self) -> usize {
+        self.elements.len() * std::mem::size_of::<Element>()
+            + self.patches.len() * std::mem::size_of::<Patch>()
+            + self.elements.len() * 4
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The inside of an axis-aligned box of size `s`, each face split in `n × n` patches of one
+    /// element pair, every element emitting `e` and reflecting `rho`.
+    fn furnace(s: Vec3, n: usize, e: Vec3, rho: Vec3) -> Solver {
+        let mut solver = Solver::new(1e-5);
+        // (origin, u, v) with u × v pointing inside.
+        let faces = [
+            (Vec3::ZERO, Vec3::Z * s.z, Vec3::X * s.x),
+            (Vec3::Y * s.y, Vec3::X * s.x, Vec3::Z * s.z),
+            (Vec3::ZERO, Vec3::Y * s.y, Vec3::Z * s.z),
+            (Vec3::X * s.x, Vec3::Z * s.z, Vec3::Y * s.y),
+            (Vec3::ZERO, Vec3::X * s.x, Vec3::Y * s.y),
+            (Vec3::Z * s.z, Vec3::Y * s.y, Vec3::X * s.x),
+        ];
+        for (o, u, v) in faces {
+            let normal = u.cross(v).normalize();
+            for i in 0..n {
+                for j in 0..n {
+                    let p = |a: usize, b: usize| {
+                        o + u * (a as f32 / n as f32) + v * (b as f32 / n as f32)
+                    };
+                    for tri in [
+                        [p(i, j), p(i + 1, j), p(i + 1, j + 1)],
+                        [p(i, j), p(i + 1, j + 1), p(i, j + 1)],
+                    ] {
+                        let patch = solver.add_patch(tri, normal, true);
+                        solver.add_element(Element::new(patch, tri, normal, rho, e, true));
+                    }
+                }
+            }
+        }
+        solver
+    }
+
+    #[test]
+    fn a_closed_emitting_box_converges_to_e_over_one_minus_rho() {
+        let (e, rho) = (Vec3::new(1.0, 0.5, 2.0), Vec3::new(0.5, 0.8, 0.3));
+        let mut s = furnace(Vec3::new(1.0, 0.7, 1.4), 4, e, rho);
+        let c = Convergence {
+            tolerance: 1e-4,
+            far_rays: 0,
+            ..Convergence::default()
+        };
+        let stats = s.converge(&c, &Unoccluded, |_| {});
+        assert!(stats.unshot <= 1e-4);
+        let exact = e / (Vec3::ONE - rho);
+        for el in &s.elements {
+            let l = el.radiance(FRONT);
+            let err = ((l - exact) / exact).abs().max_element();
+            // Point-to-patch factors at element centres: the rows sum to 1 only on average.
+            assert!(err < 0.01, "radiance {l} against {exact}");
+        }
+        let mean: Vec3 = s
+            .elements
+            .iter()
+            .map(|e| e.radiance(FRONT) * e.area)
+            .sum::<Vec3>()
+            / s.elements.iter().map(|e| e.area).sum::<f32>();
+        assert!(
+            ((mean - exact) / exact).abs().max_element() < 0.005,
+            "mean {mean}"
+        );
+    }
+
+    #[test]
+    fn the_ambient_term_fills_in_what_is_unshot() {
+        let (e, rho) = (Vec3::ONE, Vec3::splat(0.7));
+        let mut s = furnace(Vec3::ONE, 3, e, rho);
+        let c = Convergence {
+            tolerance: 0.2,
+            far_rays: 0,
+            ..Convergence::default()
+        };
+        s.converge(&c, &Unoccluded, |_| {});
+        let exact = 1.0 / 0.3;
+        let amb = s.ambient();
+        let mean = |extra: Vec3| {
+            s.elements
+                .iter()
+                .map(|el| {
+                    (el.emission + el.reflectance * (el.irradiance[FRONT] + extra)).x * el.area
+                })
+                .sum::<f32>()
+                / s.elements.iter().map(|e| e.area).sum::<f32>()
+        };
+        let (without, with) = (mean(Vec3::ZERO), mean(amb));
+        assert!(
+            (with - exact).abs() < (without - exact).abs() * 0.25,
+            "{without} → {with}, exact {exact}"
+        );
+        assert!(
+            (with - exact).abs() / exact < 0.03,
+            "{with} against {exact}"
+        );
+    }
+
+    #[test]
+    fn relighting_shoots_only_the_difference() {
+        // A floor under a point light, then the light made twice as bright: the result
+        // equals a solve from scratch with the bright light.
+        let light = |i: f32| LightSet {
+            lights: vec![WorldLight::Point {
+                position: Vec3::new(0.5, 1.0, 0.5),
+                light: radiant_scene::PointLight::new(i),
+            }],
+            shadows: vec![false],
+            ..LightSet::default()
+        };
+        let c = Convergence {
+            tolerance: 1e-5,
+            far_rays: 0,
+            ..Convergence::default()
+        };
+        let mut a = furnace(Vec3::ONE, 3, Vec3::ZERO, Vec3::splat(0.5));
+        a.shoot_direct(&light(1.0), &Unoccluded, 10.0);
+        a.converge(&c, &Unoccluded, |_| {});
+        a.relight(&light(2.0), &Unoccluded, 10.0);
+        let again = a.converge(&c, &Unoccluded, |_| {});
+        assert!(again.shots > 0);
+        let mut b = furnace(Vec3::ONE, 3, Vec3::ZERO, Vec3::splat(0.5));
+        b.shoot_direct(&light(2.0), &Unoccluded, 10.0);
+        b.converge(&c, &Unoccluded, |_| {});
+        for (x, y) in a.elements.iter().zip(&b.elements) {
+            let (x, y) = (x.radiance(FRONT), y.radiance(FRONT));
+            assert!(
+                (x - y).abs().max_element() <= 1e-3 * y.max_element().max(1e-3),
+                "{x} against {y}"
+            );
+        }
+    }
+
+    #[test]
+    fn sample_points_lie_inside_and_average_to_the_centre() {
+        let tri = [Vec3::ZERO, Vec3::X * 2.0, Vec3::Z * 3.0];
+        let pts = sample_points(tri);
+        let mean = pts.iter().sum::<Vec3>() / 16.0;
+        assert!(mean.distance(tri.iter().sum::<Vec3>() / 3.0) < 1e-5);
+        let first4 = pts[..4].iter().sum::<Vec3>() / 4.0;
+        assert!(first4.distance(mean) < 1e-5);
+        for p in pts {
+            assert!(p.x >= 0.0 && p.z >= 0.0 && p.x / 2.0 + p.z / 3.0 <= 1.0);
+        }
+    }
+}
