@@ -18,9 +18,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use radiant::crates::raster::testing::{
-    HdrTolerance, blessing, compare_hdr_with_reference, downsample,
-};
+use radiant::crates::raster::testing::{HdrTolerance, blessing, compare_hdr_with_reference};
+use radiant::output::downsample;
 use radiant::{
     Backend, DefaultLights, FrameSettings, Integrator, LoadOptions, RadiosityOutcome, Renderer,
     Shading, TraceSettings, load_world,

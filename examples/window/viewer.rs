@@ -4,7 +4,8 @@
 //! Run with `cargo run --release --example viewer [-- scene.toml]` (default: the showcase).
 //!
 //! - Drag with the left mouse button to orbit, scroll to zoom.
-//! - Keys 1–5 force unlit, flat, Gouraud, Phong or ray-traced shading; 0 gives
+//! - Keys 1–6 force unlit, flat, Gouraud, Phong, ray-traced or radiosity shading (radiosity
+//!   on every diffuse entity: solved once, then reused while only the camera moves); 0 gives
 //!   every entity its own model again. `p` switches to the path tracer, which accumulates
 //!   while nothing moves, and back. `+`/`-` change the exposure, `v` turns vsync off and on.
 //! - Saving the scene file (or a model or texture it uses) reloads it in place; a broken save
@@ -19,8 +20,8 @@ use std::time::{Duration, Instant};
 
 use radiant::glam::{Vec2, Vec3};
 use radiant::{
-    Exposure, FrameSettings, Integrator, LoadOptions, LoadedWorld, Renderer, SceneSummary, Shading,
-    Transform, load_world, propagate_transforms,
+    Exposure, FrameSettings, Integrator, LoadOptions, LoadedWorld, RadiosityOutcome, Renderer,
+    SceneSummary, Shading, Transform, load_world, propagate_transforms,
 };
 use radiant_window::winit;
 use radiant_window::{PresentMode, WindowOptions, WindowTarget};
@@ -121,6 +122,26 @@ impl View {
             *t = self.orbit.transform();
         }
         propagate_transforms(&mut loaded.world);
+        // Radiosity entities: solved when the scene changed (a reload), reused when only the
+        // camera moved. The first solve blocks this frame.
+        let baked = self.renderer.bake(
+            &mut loaded.world,
+            &mut loaded.server.store,
+            &self.settings,
+            |_| {},
+        );
+        if matches!(
+            baked.outcome,
+            RadiosityOutcome::Solved | RadiosityOutcome::Reshot
+        ) {
+            println!(
+                "radiosity {}: {} elements, {} shots in {:.2} s",
+                baked.outcome.name(),
+                baked.elements,
+                baked.shots,
+                baked.time.as_secs_f64()
+            );
+        }
         let Some(report) = self
             .window
             .draw(
@@ -154,7 +175,7 @@ impl View {
         match key {
             Key::Character(c) => match c {
                 "0" => self.settings.force = None,
-                "1" | "2" | "3" | "4" | "5" => {
+                "1" | "2" | "3" | "4" | "5" | "6" => {
                     let i = c.parse::<usize>().unwrap_or(1) - 1;
                     self.settings.force = Shading::ALL.get(i).copied();
                 }

@@ -9,10 +9,11 @@ use crate::median;
 use radiant::crates::trace::{AnalyticSphere, intersect_sphere};
 use radiant::glam::{Quat, Vec2, Vec3};
 use radiant::image::Rgba32FImage;
+use radiant::output::downsample;
 use radiant::{
     AmbientLight, AssetStore, Backend, Camera, DirectionalLight, FrameSettings, GlobalTransform,
-    Integrator, Lobe, Material, MeasuredBrdf, Mesh, PointLight, Renderer, Scene, Shading,
-    ShadingModel, SpotLight, Surface, TraceSettings, Transform, collect_lights,
+    Integrator, Lobe, Material, MeasuredBrdf, Mesh, PointLight, RadiositySettings, Renderer, Scene,
+    Shading, ShadingModel, SpotLight, Surface, TraceSettings, Transform, collect_lights,
     propagate_transforms, shade,
 };
 
@@ -799,7 +800,8 @@ pub fn run(opts: &Options) -> Result<(), String> {
     // The reference has 16 384 spp in both modes; --quick makes it cheap by its size.
     let reference_spp = 16384;
     let mut slopes = Vec::new();
-    for (name, w) in [
+    let mut radiosity_table = Vec::new();
+    for (name, mut w) in [
         ("cornell box", cornell_box()),
         ("glass and mirror", glass_and_mirror()),
         ("showcase", showcase()?),
@@ -902,7 +904,45 @@ pub fn run(opts: &Options) -> Result<(), String> {
                 });
             }
         }
+        if name == "cornell box" {
+            let sizes: &[f32] = if opts.quick {
+                &[8.0, 16.0]
+            } else {
+                &[6.0, 8.0, 12.0, 16.0, 24.0, 32.0]
+            };
+            for &per_side in sizes {
+                let (solved, kept, line, img) = radiosity_rows(
+                    &mut gpu,
+                    &mut w,
+                    (name, gi_size, frames),
+                    per_side,
+                    &reference,
+                )?;
+                let path_then = error_at_time(&rows, name, "path", solved.time);
+                println!(
+                    "  radiosity, elements of 1/{per_side} of the scene: RMSE {:.5} after {:.1} ms (solve and frame), {:.2} ms a frame after; the path tracer at that time: {}",
+                    solved.rmse,
+                    solved.time.as_secs_f64() * 1e3,
+                    kept.time.as_secs_f64() * 1e3,
+                    path_then.map_or("outside its measured range".into(), |e| format!(
+                        "RMSE {e:.5} ({})",
+                        if e > solved.rmse {
+                            "radiosity is closer"
+                        } else {
+                            "the path tracer is closer"
+                        }
+                    ))
+                );
+                radiosity_table.push(line);
+                rows.push(solved);
+                rows.push(kept);
+                if Some(&per_side) == sizes.last() {
+                    save_pair(&img, &reference, gi_size, &opts.out, "cornell-box")?;
+                }
+            }
+        }
     }
+    write_radiosity_table(&radiosity_table, &opts.out)?;
 
     // 4. Texture mapping: a checker plane receding to the horizon, against the checker
     //    box-filtered over each pixel, for every pass.
@@ -1000,6 +1040,118 @@ pub fn run(opts: &Options) -> Result<(), String> {
     } else {
         Err(failures.join("; "))
     }
+}
+
+/// Radiosity on `w` with elements of `1/per_side` of the scene's size (patches three times
+/// larger): solved, then shown by the GPU's radiosity pass with 4× MSAA at four times the
+/// size, box-filtered down (64 samples a pixel, as the path-traced reference is filtered:
+/// with 4 the lamp's edge pixels alone hold the RMSE at 0.09), against `reference`.
+/// Two rows, the first timed with its solve and the second (the solution kept) without, and
+/// a line for the table of what the solve held.
+fn radiosity_rows(
+    gpu: &mut Renderer,
+    w: &mut World,
+    (scene, size, frames): (&str, (u32, u32), usize),
+    per_side: f32,
+    reference: &[Vec3],
+) -> Result<(Row, Row, String, Rgba32FImage), String> {
+    let settings = FrameSettings {
+        force: Some(Shading::Radiosity),
+        msaa: true,
+        background: w.background,
+        ..FrameSettings::default()
+    };
+    gpu.set_radiosity_settings(RadiositySettings {
+        element_size: 1.0 / per_side,
+        patch_size: (3.0 / per_side).min(0.25),
+        ..RadiositySettings::default()
+    });
+    let report = gpu.bake(&mut w.world, &mut w.store, &settings, |_| {});
+    let (img, frame) = time_render(gpu, w, (size.0 * 4, size.1 * 4), &settings, frames, true)?;
+    let img = downsample(&img, 4);
+    let (rmse, relmse, max) = errors(&img, reference);
+    let row = |pass: &str, time| Row {
+        scene: scene.into(),
+        pass: pass.into(),
+        knob: "elements".into(),
+        value: report.elements as f64,
+        msaa: true,
+        time,
+        rmse,
+        relmse,
+        max,
+    };
+    let line = format!(
+        "| 1/{per_side} | {} | {} | {} | {} | {:.2} | {:.3} | {:.1} | {:.2} | {:.5} |",
+        report.patches,
+        report.elements,
+        report.shots,
+        report.rays,
+        report.unshot * 100.0,
+        report.time.as_secs_f64(),
+        report.memory_bytes as f64 / 1e6,
+        frame.as_secs_f64() * 1e3,
+        rmse
+    );
+    Ok((
+        row("radiosity (solve + frame)", report.time + frame),
+        row("radiosity (frame, solution kept)", frame),
+        line,
+        img,
+    ))
+}
+
+/// Writes `<name>-radiosity.png` (`img`) and `<name>-reference.png` (the path-traced
+/// reference) under `out`, tone-mapped alike, for the README.
+fn save_pair(
+    img: &Rgba32FImage,
+    reference: &[Vec3],
+    (w, h): (u32, u32),
+    out: &Path,
+    name: &str,
+) -> Result<(), String> {
+    let mut r = Rgba32FImage::new(w, h);
+    for (p, v) in r.pixels_mut().zip(reference) {
+        p.0 = [v.x, v.y, v.z, 1.0];
+    }
+    for (image, what) in [(img, "radiosity"), (&r, "reference")] {
+        let file = out.join(format!("{name}-{what}.png"));
+        radiant::output::save(image, &file, radiant::Exposure::default())
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// The error `pass` reaches on `scene` at `time`, read off its measured rows by log-log
+/// interpolation; `None` outside their range.
+fn error_at_time(rows: &[Row], scene: &str, pass: &str, time: Duration) -> Option<f64> {
+    let mut pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.scene == scene && r.pass == pass)
+        .map(|r| (r.time.as_secs_f64().ln(), r.rmse.ln()))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let t = time.as_secs_f64().ln();
+    pts.windows(2).find_map(|w| {
+        let ((t0, e0), (t1, e1)) = (w[0], w[1]);
+        (t0 <= t && t <= t1 && t1 > t0).then(|| (e0 + (e1 - e0) * (t - t0) / (t1 - t0)).exp())
+    })
+}
+
+/// Writes `radiosity.md`: what each radiosity solve held and cost.
+fn write_radiosity_table(lines: &[String], out: &Path) -> Result<(), String> {
+    if lines.is_empty() {
+        return Ok(());
+    }
+    let mut text = String::from(
+        "| element size | patches | elements | shots | rays | unshot (%) | solve (s) | memory (MB) | frame (ms) | RMSE |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for l in lines {
+        text.push_str(l);
+        text.push('\n');
+    }
+    let file = out.join("radiosity.md");
+    std::fs::write(&file, text).map_err(|e| format!("{}: {e}", file.display()))
 }
 
 /// A CSV field, quoted when it holds a comma, a quote or a line break.

@@ -267,16 +267,24 @@ impl Radiosity {
         mut progress: impl FnMut(&Progress),
     ) -> RadiosityReport {
         let start = Instant::now();
-        let (inputs, geometry, lights) = gather(world, assets, force, &self.settings);
-        if !inputs.iter().any(|s| s.receives) {
+        let gathered = gather(world, assets, force, &self.settings);
+        if !gathered.inputs.iter().any(|s| s.receives) {
             let had = self.state.take().is_some() || !self.installed.is_empty();
             self.pending = had.then(Vec::new);
             self.last = RadiosityReport::default();
             return self.last;
         }
         let mut report = RadiosityReport::default();
-        let same_geometry = self.state.as_ref().is_some_and(|s| s.geometry == geometry);
-        if same_geometry && self.state.as_ref().is_some_and(|s| s.lights == lights) {
+        let same_geometry = self
+            .state
+            .as_ref()
+            .is_some_and(|s| s.geometry == gathered.geometry);
+        if same_geometry
+            && self
+                .state
+                .as_ref()
+                .is_some_and(|s| s.lights == gathered.lights)
+        {
             self.last.outcome = Outcome::Reused;
             self.last.time = Duration::ZERO;
             self.last.shots = 0;
@@ -289,6 +297,7 @@ impl Radiosity {
         if same_geometry {
             let state = self.state.as_mut().expect("kept state");
             report.outcome = Outcome::Reshot;
+            let lights = gathered.lights;
             report.rays += state.solver.relight(&lights.lights, &vis, state.far);
             let emission: HashMap<u64, Vec3> = lights
                 .emissions
@@ -320,7 +329,7 @@ impl Radiosity {
             report.rays += stats.rays;
             state.lights = lights;
         } else {
-            let state = self.solve(inputs, geometry, lights, &vis, &mut report, &mut progress);
+            let state = self.solve(assets, gathered, &vis, &mut report, &mut progress);
             self.state = Some(state);
         }
         let state = self.state.as_ref().expect("a solution");
@@ -344,9 +353,12 @@ impl Radiosity {
     /// Meshes, solves and refines from the start.
     fn solve(
         &self,
-        inputs: Vec<SurfaceInput>,
-        geometry: GeometryKey,
-        lights: LightKey,
+        assets: &impl RenderAssets,
+        Gathered {
+            inputs,
+            geometry,
+            lights,
+        }: Gathered,
         vis: &impl Visibility,
         report: &mut RadiosityReport,
         progress: &mut impl FnMut(&Progress),
@@ -357,7 +369,11 @@ impl Radiosity {
         let mut hi = Vec3::splat(f32::NEG_INFINITY);
         let mut surfaces: Vec<Surface> = Vec::new();
         for input in inputs {
-            let Some(mesh) = SurfaceMesh::new(&input.mesh, &input.to_world) else {
+            let Some(mesh) = assets
+                .meshes()
+                .get(input.mesh)
+                .and_then(|m| SurfaceMesh::new(m, &input.to_world))
+            else {
                 continue;
             };
             for p in &mesh.world {
@@ -400,7 +416,12 @@ impl Radiosity {
         for pass in 0..passes {
             solver = solver_of(&mut surfaces, epsilon);
             report.rays += solver.shoot_direct(&lights.lights, vis, far);
-            let stats = solver.converge(&s.convergence, vis, |shots| {
+            // A pass before the last only says where to refine: it stops at 5 %.
+            let mut convergence = s.convergence;
+            if pass + 1 < passes {
+                convergence.tolerance = convergence.tolerance.max(0.05);
+            }
+            let stats = solver.converge(&convergence, vis, |shots| {
                 progress(&Progress {
                     pass,
                     passes,
@@ -457,10 +478,18 @@ impl Radiosity {
     }
 }
 
+/// What [`gather`] found.
+struct Gathered {
+    inputs: Vec<SurfaceInput>,
+    geometry: GeometryKey,
+    lights: LightKey,
+}
+
 /// An entity that takes part, as gathered.
 struct SurfaceInput {
     entity: Entity,
-    mesh: Mesh,
+    /// Its mesh (read from the store only when solving).
+    mesh: Handle<Mesh>,
     to_world: Affine3A,
     receives: bool,
     reflectance: Vec3,
@@ -475,7 +504,7 @@ fn gather(
     assets: &impl RenderAssets,
     force: Option<Shading>,
     settings: &RadiositySettings,
-) -> (Vec<SurfaceInput>, GeometryKey, LightKey) {
+) -> Gathered {
     let mut inputs = Vec::new();
     let mut entities = Vec::new();
     let mut emissions = Vec::new();
@@ -494,9 +523,9 @@ fn gather(
         if visible.is_some_and(|v| !v.0) {
             continue;
         }
-        let Some(mesh) = assets.meshes().get(*mesh_h) else {
+        if !assets.meshes().contains(*mesh_h) {
             continue;
-        };
+        }
         let material = material_h
             .and_then(|h| assets.materials().get(*h))
             .copied()
@@ -542,7 +571,7 @@ fn gather(
         let fraction = material.diffuse_fraction().unwrap_or(0.0);
         inputs.push(SurfaceInput {
             entity,
-            mesh: mesh.clone(),
+            mesh: *mesh_h,
             to_world,
             receives: radiosity,
             reflectance: if radiosity {
@@ -566,7 +595,11 @@ fn gather(
         lights: collect_lights(world),
         emissions,
     };
-    (inputs, geometry, lights)
+    Gathered {
+        inputs,
+        geometry,
+        lights,
+    }
 }
 
 /// Triangle `t`'s front: the side its winding faces in the entity's own space (a mirroring

@@ -32,14 +32,53 @@ use glam::{DVec3, Vec3};
 pub fn point_to_polygon(x: Vec3, n: Vec3, polygon: &[Vec3]) -> f64 {
     let x = x.as_dvec3();
     let n = n.as_dvec3();
+    if polygon.iter().all(|p| n.dot(p.as_dvec3() - x) <= 0.0) {
+        return 0.0;
+    }
     let clipped = clip_to_front(x, n, polygon);
-    if clipped.len() < 3 {
+    lambert(x, n, &clipped)
+}
+
+/// [`point_to_polygon`] for a triangle, without allocating: what the solver calls for every
+/// element and patch.
+pub fn point_to_triangle(x: Vec3, n: Vec3, triangle: &[Vec3; 3]) -> f64 {
+    let x = x.as_dvec3();
+    let n = n.as_dvec3();
+    let v = triangle.map(|p| p.as_dvec3());
+    let side = v.map(|p| n.dot(p - x));
+    if side.iter().all(|s| *s <= 0.0) {
+        return 0.0;
+    }
+    if side.iter().all(|s| *s >= 0.0) {
+        return lambert(x, n, &v);
+    }
+    // A triangle cut by a plane keeps 3 or 4 corners.
+    let mut out = [DVec3::ZERO; 4];
+    let mut len = 0;
+    for k in 0..3 {
+        let (p, q) = (v[k], v[(k + 1) % 3]);
+        let (sp, sq) = (side[k], side[(k + 1) % 3]);
+        if sp >= 0.0 {
+            out[len] = p;
+            len += 1;
+        }
+        if (sp >= 0.0) != (sq >= 0.0) && len < 4 {
+            out[len] = p + (q - p) * (sp / (sp - sq));
+            len += 1;
+        }
+    }
+    lambert(x, n, &out[..len])
+}
+
+/// Lambert's formula for a polygon wholly in front of `(x, n)`.
+fn lambert(x: DVec3, n: DVec3, polygon: &[DVec3]) -> f64 {
+    if polygon.len() < 3 {
         return 0.0;
     }
     let mut sum = 0.0;
-    for k in 0..clipped.len() {
-        let a = clipped[k] - x;
-        let b = clipped[(k + 1) % clipped.len()] - x;
+    for k in 0..polygon.len() {
+        let a = polygon[k] - x;
+        let b = polygon[(k + 1) % polygon.len()] - x;
         let cross = a.cross(b);
         let len = cross.length();
         if len <= 0.0 {
@@ -240,6 +279,27 @@ mod tests {
         assert_eq!(point_to_polygon(Vec3::ZERO, Vec3::Y, &tri), 0.0);
         let flat = tri.map(|p| p + Vec3::Y);
         assert!(point_to_polygon(Vec3::new(-1.0, 0.0, -1.0), Vec3::Y, &flat) < 1e-12);
+    }
+
+    #[test]
+    fn the_triangle_version_agrees_with_the_polygon_one() {
+        let tri = [
+            Vec3::new(-0.3, 0.4, 0.2),
+            Vec3::new(1.0, -0.5, 0.1),
+            Vec3::new(0.2, 0.9, -0.7),
+        ];
+        for (x, n) in [
+            (Vec3::ZERO, Vec3::Y),
+            (
+                Vec3::new(0.1, -0.2, 0.3),
+                Vec3::new(0.3, 0.9, 0.1).normalize(),
+            ),
+            (Vec3::new(2.0, 0.0, 0.0), -Vec3::X),
+            (Vec3::new(0.0, 2.0, 0.0), Vec3::Y),
+        ] {
+            let (a, b) = (point_to_polygon(x, n, &tri), point_to_triangle(x, n, &tri));
+            assert!((a - b).abs() < 1e-12, "{a} against {b}");
+        }
     }
 
     #[test]

@@ -10,7 +10,7 @@
 //! with the most unshot power (summed channels × area), and every element side `i` in front
 //! of it receives
 //! `ΔHᵢ = F(dAᵢ → P) · Vᵢ · ΔL_P`: the exact point-to-polygon form factor
-//! ([`point_to_polygon`]) times the fraction of visibility rays from the element's centre to
+//! ([`point_to_triangle`]) times the fraction of visibility rays from the element's centre to
 //! points on the patch that arrive. Storage is linear in the element count: no form factor is
 //! kept.
 
@@ -18,7 +18,7 @@ use glam::Vec3;
 use radiant_scene::{LightSet, WorldLight};
 use rayon::prelude::*;
 
-use crate::form_factor::point_to_polygon;
+use crate::form_factor::point_to_triangle;
 
 /// Whether the segment between two points (already offset from their surfaces) is free.
 pub trait Visibility: Sync {
@@ -135,9 +135,9 @@ pub struct Convergence {
     pub tolerance: f32,
     /// Stop after this many shots whatever is left.
     pub max_shots: usize,
-    /// Visibility rays per receiver for a patch that is far (more than 5 patch sizes away);
-    /// 4 closer in, 16 closer than 2 sizes and for emitting patches. 0 casts none (every pair
-    /// visible).
+    /// Visibility rays per receiver for a patch that is not near (more than 2 patch sizes
+    /// away); 4 nearer, and 16 from emitting patches (their shadows are the sharpest). 0
+    /// casts none (every pair visible).
     pub far_rays: u32,
 }
 
@@ -450,16 +450,16 @@ impl Solver {
                 let d = e.centroid.distance(centre);
                 let k = if far_rays == 0 {
                     0
-                } else if emits || d < 2.0 * size {
+                } else if emits {
                     16
-                } else if d < 5.0 * size {
+                } else if d < 2.0 * size {
                     4
                 } else {
                     far_rays.min(16) as usize
                 };
                 for r in [FRONT, BACK] {
                     let n = e.side_normal(r);
-                    let f = point_to_polygon(e.centroid, n, &corners) as f32;
+                    let f = point_to_triangle(e.centroid, n, &corners) as f32;
                     if f <= 0.0 {
                         continue;
                     }

@@ -141,6 +141,28 @@ pub fn save(image: &Rgba32FImage, path: &Path, exposure: Exposure) -> Result<(),
     }
 }
 
+/// `img` averaged over `factor × factor` blocks: a supersampled render box-filtered to its
+/// pixels (to compare a pass that samples each pixel once with an antialiased reference, or
+/// to antialias a CPU render). The size is rounded down to whole blocks.
+pub fn downsample(img: &Rgba32FImage, factor: u32) -> Rgba32FImage {
+    let k = factor.max(1);
+    let (w, h) = (img.width() / k, img.height() / k);
+    let mut out = Rgba32FImage::new(w, h);
+    for (x, y, p) in out.enumerate_pixels_mut() {
+        let mut sum = [0f32; 4];
+        for dy in 0..k {
+            for dx in 0..k {
+                let q = img.get_pixel(x * k + dx, y * k + dy).0;
+                for (s, v) in sum.iter_mut().zip(q) {
+                    *s += v;
+                }
+            }
+        }
+        p.0 = sum.map(|s| s / (k * k) as f32);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,5 +221,17 @@ mod tests {
             "{e}"
         );
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn downsampling_averages_blocks() {
+        let mut img = Rgba32FImage::new(4, 2);
+        for (x, _, p) in img.enumerate_pixels_mut() {
+            p.0 = [x as f32, 1.0, 0.0, 1.0];
+        }
+        let small = downsample(&img, 2);
+        assert_eq!(small.dimensions(), (2, 1));
+        assert_eq!(small.get_pixel(0, 0).0, [0.5, 1.0, 0.0, 1.0]);
+        assert_eq!(small.get_pixel(1, 0).0, [2.5, 1.0, 0.0, 1.0]);
     }
 }

@@ -256,28 +256,6 @@ impl std::fmt::Display for HdrStats {
     }
 }
 
-/// `img` averaged over `factor × factor` blocks: a supersampled render box-filtered to its
-/// pixels, to compare a renderer that samples each pixel once with an antialiased reference.
-/// The size is rounded down to whole blocks.
-pub fn downsample(img: &Rgba32FImage, factor: u32) -> Rgba32FImage {
-    let k = factor.max(1);
-    let (w, h) = (img.width() / k, img.height() / k);
-    let mut out = Rgba32FImage::new(w, h);
-    for (x, y, p) in out.enumerate_pixels_mut() {
-        let mut sum = [0f32; 4];
-        for dy in 0..k {
-            for dx in 0..k {
-                let q = img.get_pixel(x * k + dx, y * k + dy).0;
-                for (s, v) in sum.iter_mut().zip(q) {
-                    *s += v;
-                }
-            }
-        }
-        p.0 = sum.map(|s| s / (k * k) as f32);
-    }
-    out
-}
-
 /// The mean of each colour channel.
 fn channel_means(img: &Rgba32FImage) -> [f64; 3] {
     let n = (img.width() as f64 * img.height() as f64).max(1.0);

@@ -13,13 +13,16 @@
 //!
 //! 1. The application updates its world.
 //! 2. [`propagate_transforms`] turns [`Transform`] + [`Parent`] into [`GlobalTransform`].
-//! 3. [`Renderer::render`] draws it from a camera entity into a [`RenderTarget`]: each
+//! 3. If entities are shaded [`Shading::Radiosity`], [`Renderer::bake`] brings their
+//!    radiosity solution up to date (solved when what lights them changed, reused otherwise)
+//!    and bakes it into their [`RadiosityMesh`]es.
+//! 4. [`Renderer::render`] draws it from a camera entity into a [`RenderTarget`]: each
 //!    entity with the GPU pass its [`Shading`] asks for; then, only if a ray-traced entity is
 //!    visible, the CPU tracer traces the pixels those entities cover (while the GPU draws)
 //!    and blends those whose nearest hit is ray-traced over the target on the GPU. Nothing is
 //!    read back and the CPU does not wait. It reports a [`FrameReport`]: the raster passes'
 //!    [`FrameStats`] (with the GPU times of an earlier frame) and the rays cast.
-//! 4. [`RenderTarget::read`] returns linear radiance; [`output::save`] writes PNG or EXR, or
+//! 5. [`RenderTarget::read`] returns linear radiance; [`output::save`] writes PNG or EXR, or
 //!    [`Renderer::present`] shows it on a window's surface.
 //!
 //! ## Example
