@@ -755,3 +755,123 @@ fn bake(state: &State) -> Vec<(Entity, Mesh)> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use radiant_assets::AssetStore;
+    use radiant_scene::{PointLight, Transform, propagate_transforms};
+
+    /// A unit cube whose faces are wound towards its inside.
+    fn inward_cube() -> Mesh {
+        let mut m = Mesh::cube(1.0);
+        for t in m.indices.chunks_exact_mut(3) {
+            t.swap(1, 2);
+        }
+        for n in &mut m.normals {
+            *n = -*n;
+        }
+        m
+    }
+
+    fn settings() -> RadiositySettings {
+        RadiositySettings {
+            patch_size: 0.25,
+            element_size: 0.12,
+            refine_passes: 0,
+            convergence: Convergence {
+                tolerance: 1e-3,
+                ..Convergence::default()
+            },
+            ..RadiositySettings::default()
+        }
+    }
+
+    #[test]
+    fn a_closed_emitting_box_bakes_e_over_one_minus_rho() {
+        let (e, rho) = (Vec3::new(0.5, 1.0, 2.0), 0.6);
+        let mut world = World::new();
+        let mut store = AssetStore::new();
+        let cube = store.meshes.insert(inward_cube());
+        let m = store.materials.insert(Material {
+            emission: e,
+            ..Material::diffuse(Vec3::splat(rho))
+        });
+        let box_ = world.spawn((Transform::IDENTITY, cube, m, Shading::Radiosity));
+        propagate_transforms(&mut world);
+        let mut r = Radiosity::new(settings());
+        let report = r.update(&world, &store, None, |_| {});
+        assert_eq!(report.outcome, Outcome::Solved);
+        assert!(report.unshot <= 1e-3, "{report:?}");
+        r.install(&mut world, &mut store.meshes);
+        let baked = world.get::<&RadiosityMesh>(box_).expect("baked").0;
+        let mesh = store.meshes.get(baked).unwrap();
+        // What is shown: kd · colour + emission, with colour the irradiance / π.
+        let exact = e / (1.0 - rho);
+        for c in &mesh.colors {
+            let l = e + rho * c.truncate();
+            let err = ((l - exact) / exact).abs().max_element();
+            assert!(err < 0.02, "radiance {l} against {exact}");
+        }
+        // Nothing changed: reused, nothing shot, nothing to install.
+        let again = r.update(&world, &store, None, |_| {});
+        assert_eq!((again.outcome, again.shots), (Outcome::Reused, 0));
+        let generation = store.meshes.generation(baked);
+        r.install(&mut world, &mut store.meshes);
+        assert_eq!(store.meshes.generation(baked), generation);
+    }
+
+    #[test]
+    fn bad_meshes_and_transforms_are_left_out_without_a_panic() {
+        let mut world = World::new();
+        let mut store = AssetStore::new();
+        let mut broken = Mesh::plane(1.0, 1.0, 1);
+        broken.positions[0].x = f32::NAN;
+        let broken = store.meshes.insert(broken);
+        let floor = store.meshes.insert(Mesh::plane(2.0, 2.0, 1));
+        let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.5)));
+        let nan = world.spawn((Transform::IDENTITY, broken, grey, Shading::Radiosity));
+        let flat = world.spawn((
+            Transform {
+                scale: Vec3::ZERO,
+                ..Transform::IDENTITY
+            },
+            floor,
+            grey,
+            Shading::Radiosity,
+        ));
+        let good = world.spawn((Transform::IDENTITY, floor, grey, Shading::Radiosity));
+        world.spawn((PointLight::new(2.0), Transform::from_translation(Vec3::Y)));
+        propagate_transforms(&mut world);
+        let mut r = Radiosity::new(settings());
+        let report = r.update(&world, &store, None, |_| {});
+        assert_eq!(report.surfaces, 1, "{report:?}");
+        r.install(&mut world, &mut store.meshes);
+        assert!(world.get::<&RadiosityMesh>(good).is_ok());
+        assert!(world.get::<&RadiosityMesh>(nan).is_err());
+        assert!(world.get::<&RadiosityMesh>(flat).is_err());
+    }
+
+    #[test]
+    fn entities_that_leave_radiosity_lose_their_baked_mesh() {
+        let mut world = World::new();
+        let mut store = AssetStore::new();
+        let floor = store.meshes.insert(Mesh::plane(2.0, 2.0, 1));
+        let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.5)));
+        let e = world.spawn((Transform::IDENTITY, floor, grey, Shading::Radiosity));
+        world.spawn((PointLight::new(2.0), Transform::from_translation(Vec3::Y)));
+        propagate_transforms(&mut world);
+        let mut r = Radiosity::new(settings());
+        r.update(&world, &store, None, |_| {});
+        r.install(&mut world, &mut store.meshes);
+        let baked = world.get::<&RadiosityMesh>(e).unwrap().0;
+        *world.get::<&mut Shading>(e).unwrap() = Shading::Phong;
+        assert_eq!(
+            r.update(&world, &store, None, |_| {}).outcome,
+            Outcome::Nothing
+        );
+        r.install(&mut world, &mut store.meshes);
+        assert!(world.get::<&RadiosityMesh>(e).is_err());
+        assert!(!store.meshes.contains(baked));
+    }
+}

@@ -313,7 +313,8 @@ pub(crate) fn extract(
             coverage: Coverage::of(m.alpha_mode),
             transform: global.copied().unwrap_or_default(),
             casts: no_cast.is_none(),
-            receives: no_receive.is_none(),
+            // A radiosity draw's shadows are in its baked light: it reads no map.
+            receives: no_receive.is_none() && model != RasterModel::Radiosity,
         });
     }
     Ok(frame)

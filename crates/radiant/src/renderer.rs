@@ -11,7 +11,9 @@ use radiant_radiosity::{
     Outcome, Progress as RadiosityProgress, Radiosity, RadiosityReport, RadiositySettings,
 };
 use radiant_raster::{FrameStats, GpuContext, Rect, RenderError, RenderSettings, RenderTarget};
-use radiant_scene::{Aabb, Camera, GlobalTransform, LightSet, Lobe, Mesh, Shading, Visible};
+use radiant_scene::{
+    Aabb, Camera, GlobalTransform, LightSet, Lobe, Material, Mesh, Shading, Visible,
+};
 use radiant_trace::{
     AnalyticSphere, BuildStats, LayerStats, RayCounts, Region, SceneCache, TraceSettings,
     TracedLayer, View, path_samples, render_path, render_whitted,
@@ -407,7 +409,7 @@ impl Renderer {
             };
             trace.composited_pixels = self.gpu_mut()?.composite(target, rect, &pixels)?.covered;
             report.trace = Some(trace);
-        } else if has_ray_traced(world, settings.force) {
+        } else if has_ray_traced(world, assets, settings.force) {
             // The traced pixels are blended over the target on the GPU: nothing is read back.
             let (mut trace, region, pixels) =
                 self.trace_covered(world, assets, camera, (w, h), settings, true)?;
@@ -517,7 +519,7 @@ impl Renderer {
                 // The read-back waited for the GPU anyway: this frame's own times are in.
                 stats.pass_times = gpu.finish()?;
                 report.raster = Some(stats);
-                if has_ray_traced(world, settings.force) {
+                if has_ray_traced(world, assets, settings.force) {
                     // The image is in memory already: composite there, in f32.
                     let (mut trace, region, pixels) = self.trace_covered(
                         world,
@@ -750,16 +752,36 @@ fn view_of(world: &World, camera: Entity, width: u32, height: u32) -> Result<Vie
     })
 }
 
-fn has_ray_traced(world: &World, force: Option<Shading>) -> bool {
-    match force {
-        Some(s) => {
-            s == Shading::RayTraced && world.query::<&Handle<Mesh>>().iter().next().is_some()
-        }
-        None => world
-            .query::<(&Shading, Option<&Visible>)>()
-            .iter()
-            .any(|(s, v)| *s == Shading::RayTraced && v.is_none_or(|v| v.0)),
-    }
+fn has_ray_traced(world: &World, assets: &AssetStore, force: Option<Shading>) -> bool {
+    world
+        .query::<(
+            Option<&Shading>,
+            Option<&Handle<Material>>,
+            Option<&Visible>,
+            Option<&Handle<Mesh>>,
+            Option<&AnalyticSphere>,
+        )>()
+        .iter()
+        .any(|(s, m, v, mesh, sphere)| {
+            (mesh.is_some() || sphere.is_some())
+                && v.is_none_or(|v| v.0)
+                && shading_of(s, force, m, assets) == Shading::RayTraced
+        })
+}
+
+/// What an entity is shaded with in a frame ([`Shading::resolve`]: a forced radiosity leaves
+/// non-diffuse materials their own frequency).
+fn shading_of(
+    own: Option<&Shading>,
+    force: Option<Shading>,
+    material: Option<&Handle<Material>>,
+    assets: &AssetStore,
+) -> Shading {
+    let m = material
+        .and_then(|h| assets.materials.get(*h))
+        .copied()
+        .unwrap_or_default();
+    Shading::resolve(own, force, &m)
 }
 
 /// The screen rectangle that the visible ray-traced entities can cover: their world bounds
@@ -780,17 +802,18 @@ fn covered_region(
         f32::NEG_INFINITY,
     );
     let mut any = false;
-    for (mesh, sphere, shading, global, visible) in world
+    for (mesh, sphere, shading, global, visible, material) in world
         .query::<(
             Option<&Handle<Mesh>>,
             Option<&AnalyticSphere>,
             Option<&Shading>,
             Option<&GlobalTransform>,
             Option<&Visible>,
+            Option<&Handle<Material>>,
         )>()
         .iter()
     {
-        let s = Shading::in_frame(shading, force);
+        let s = shading_of(shading, force, material, assets);
         if s != Shading::RayTraced || visible.is_some_and(|v| !v.0) {
             continue;
         }
