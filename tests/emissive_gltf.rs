@@ -389,8 +389,8 @@ fn radiosity_of_the_emissive_cornell_box_matches_the_path_traced_reference() {
     );
     let refs = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references");
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("image-tests");
-    // The bound on the mean (2 %). Measured with the default settings (9 933
-    // elements): mean +0.51 %, per-pixel relative error 0.042 on average and 0.27 at the 99th
+    // The bound on the mean (2 %). Measured with the default settings (10 009
+    // elements): mean +0.68 %, per-pixel relative error 0.041 on average and 0.27 at the 99th
     // percentile, the largest in the blocks' soft shadows and at the corners.
     let tolerance = HdrTolerance {
         image_mean: 0.02,

@@ -386,18 +386,22 @@ fn cornell_box() -> World {
     add(green_wall, green, &mut world, &mut store);
     add(red_wall, red, &mut world, &mut store);
     add(lamp, light, &mut world, &mut store);
+    // Each face has vertices of its own, so that its normals are the face's: a block is flat
+    // shaded (shared corners would bend every face's normals towards its neighbours').
     let block = |top: [[f32; 2]; 4], hgt: f32| -> Mesh {
-        let mut p = Vec::new();
-        for [x, z] in top {
-            p.push(Vec3::new(x, hgt, z) * s);
-        }
-        for [x, z] in top {
-            p.push(Vec3::new(x, 0.0, z) * s);
-        }
-        let mut idx = vec![0, 1, 2, 0, 2, 3];
-        for i in 0..4u32 {
+        let up = |[x, z]: [f32; 2]| Vec3::new(x, hgt, z) * s;
+        let down = |[x, z]: [f32; 2]| Vec3::new(x, 0.0, z) * s;
+        let mut faces = vec![top.map(up)];
+        for i in 0..4 {
             let j = (i + 1) % 4;
-            idx.extend([i, 4 + i, 4 + j, i, 4 + j, j]);
+            faces.push([up(top[i]), down(top[i]), down(top[j]), up(top[j])]);
+        }
+        let mut p = Vec::new();
+        let mut idx = Vec::new();
+        for f in faces {
+            let k = p.len() as u32;
+            p.extend(f);
+            idx.extend([k, k + 1, k + 2, k, k + 2, k + 3]);
         }
         Mesh::from_triangles(p, idx)
     };
@@ -513,6 +517,10 @@ fn showcase() -> Result<World, String> {
 // References
 // ---------------------------------------------------------------------------------------------
 
+/// Part of every cached reference's name: raised whenever a scene changes, so that no
+/// reference of an older scene is read back (2: the Cornell box's blocks got flat normals).
+const REFERENCE_VERSION: u32 = 2;
+
 /// A converged path-traced reference of `spp` samples, cached under `cache`, as two independent
 /// halves whose difference estimates its own error (the RMSE of the mean ≈ RMSE(h₁ − h₂)/2).
 fn path_reference(
@@ -523,7 +531,10 @@ fn path_reference(
     spp: u32,
     cache: &Path,
 ) -> Result<(Vec<Vec3>, f64), String> {
-    let file = cache.join(format!("{name}-{}x{}-{spp}spp.exr", size.0, size.1));
+    let file = cache.join(format!(
+        "{name}-{}x{}-{spp}spp-v{REFERENCE_VERSION}.exr",
+        size.0, size.1
+    ));
     let err_file = file.with_extension("error.txt");
     if let (Ok(img), Ok(err)) = (
         radiant::image::open(&file),
@@ -1042,10 +1053,13 @@ pub fn run(opts: &Options) -> Result<(), String> {
     }
 }
 
+/// Samples per pixel side of the radiosity rows' display (each with 4× MSAA).
+const SS: u32 = 8;
+
 /// Radiosity on `w` with elements of `1/per_side` of the scene's size (patches three times
-/// larger): solved, then shown by the GPU's radiosity pass with 4× MSAA at four times the
-/// size, box-filtered down (64 samples a pixel, as the path-traced reference is filtered:
-/// with 4 the lamp's edge pixels alone hold the RMSE at 0.09), against `reference`.
+/// larger): solved, then shown by the GPU's radiosity pass with 4× MSAA at [`SS`] times the
+/// size, box-filtered down (256 samples a pixel, as the path-traced reference is filtered:
+/// with 4 the lamp's edge pixels alone held the RMSE at 0.09), against `reference`.
 /// Two rows, the first timed with its solve and the second (the solution kept) without, and
 /// a line for the table of what the solve held.
 fn radiosity_rows(
@@ -1067,8 +1081,8 @@ fn radiosity_rows(
         ..RadiositySettings::default()
     });
     let report = gpu.bake(&mut w.world, &mut w.store, &settings, |_| {});
-    let (img, frame) = time_render(gpu, w, (size.0 * 4, size.1 * 4), &settings, frames, true)?;
-    let img = downsample(&img, 4);
+    let (img, frame) = time_render(gpu, w, (size.0 * SS, size.1 * SS), &settings, frames, true)?;
+    let img = downsample(&img, SS);
     let (rmse, relmse, max) = errors(&img, reference);
     let row = |pass: &str, time| Row {
         scene: scene.into(),
@@ -1094,8 +1108,8 @@ fn radiosity_rows(
         rmse
     );
     Ok((
-        row("radiosity (solve + frame)", report.time + frame),
-        row("radiosity (frame, solution kept)", frame),
+        row("radiosity, solved", report.time + frame),
+        row("radiosity, kept", frame),
         line,
         img,
     ))

@@ -657,8 +657,8 @@ fn solver_of(surfaces: &mut [Surface], epsilon: f32) -> Solver {
 fn refine(surfaces: &mut [Surface], solver: &Solver, s: &RadiositySettings, diag: f32) -> bool {
     let (mut sum, mut area) = (0.0, 0.0);
     for s in surfaces.iter().filter(|s| s.receives) {
-        let side = shown_side(s, solver);
-        for e in elements_of(s, solver) {
+        let sides = shown_sides(s, solver);
+        for (e, side) in elements_of(s, solver).iter().zip(sides) {
             sum += luminance(e.reflectance * e.irradiance[side]) * e.area;
             area += e.area;
         }
@@ -672,10 +672,10 @@ fn refine(surfaces: &mut [Surface], solver: &Solver, s: &RadiositySettings, diag
     let mut any = false;
     for surface in surfaces.iter_mut().filter(|x| x.receives) {
         let first = surface.first_element as usize;
-        let side = shown_side(surface, solver);
+        let sides = shown_sides(surface, solver);
         let y = |t: u32| {
             let e = &solver.elements[first + t as usize];
-            luminance(e.reflectance * e.irradiance[side])
+            luminance(e.reflectance * e.irradiance[sides[t as usize]])
         };
         let mut split: Vec<usize> = surface
             .mesh
@@ -705,20 +705,37 @@ fn elements_of<'a>(s: &Surface, solver: &'a Solver) -> &'a [Element] {
     &solver.elements[first..first + s.mesh.triangles.len()]
 }
 
-/// The side of surface `s` that is shown: the one that received more light. (A vertex has one
-/// colour; a thin surface lit from both sides shows its brighter side from both.)
-fn shown_side(s: &Surface, solver: &Solver) -> usize {
-    let received = |side: usize| -> f32 {
-        elements_of(s, solver)
-            .iter()
-            .map(|e| luminance(e.irradiance[side]) * e.area)
-            .sum()
-    };
-    if received(BACK) > received(FRONT) {
-        BACK
-    } else {
-        FRONT
+/// The side of each element of `s` that is shown: per smooth piece of the surface (elements
+/// joined by edges, which creases split), the side that received more light. A vertex has
+/// one colour, so a thin surface lit from both sides shows its brighter side from both; a
+/// box whose faces are wound some in and some out shows each face's outside.
+fn shown_sides(s: &Surface, solver: &Solver) -> Vec<usize> {
+    let elements = elements_of(s, solver);
+    let mut parent: Vec<u32> = (0..elements.len() as u32).collect();
+    fn root(parent: &mut [u32], mut i: u32) -> u32 {
+        while parent[i as usize] != i {
+            parent[i as usize] = parent[parent[i as usize] as usize];
+            i = parent[i as usize];
+        }
+        i
     }
+    for (a, b) in s.mesh.neighbours() {
+        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+        parent[ra as usize] = rb;
+    }
+    let mut received = vec![[0.0f32; 2]; elements.len()];
+    for (i, e) in elements.iter().enumerate() {
+        let r = root(&mut parent, i as u32) as usize;
+        for side in [FRONT, BACK] {
+            received[r][side] += luminance(e.irradiance[side]) * e.area;
+        }
+    }
+    (0..elements.len() as u32)
+        .map(|i| {
+            let r = received[root(&mut parent, i) as usize];
+            if r[BACK] > r[FRONT] { BACK } else { FRONT }
+        })
+        .collect()
 }
 
 /// Each radiosity surface's mesh, with its vertices' irradiance / π (the area-weighted mean
@@ -732,11 +749,11 @@ fn bake(state: &State) -> Vec<(Entity, Mesh)> {
         .map(|s| {
             let n = s.mesh.local.len();
             let (mut sum, mut weight) = (vec![Vec3::ZERO; n], vec![0.0f32; n]);
-            let side = shown_side(s, &state.solver);
+            let sides = shown_sides(s, &state.solver);
             for (t, tri) in s.mesh.triangles.iter().enumerate() {
                 let e = &state.solver.elements[s.first_element as usize + t];
                 for &v in tri {
-                    sum[v as usize] += e.irradiance[side] * e.area;
+                    sum[v as usize] += e.irradiance[sides[t]] * e.area;
                     weight[v as usize] += e.area;
                 }
             }

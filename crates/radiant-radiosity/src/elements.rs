@@ -46,6 +46,10 @@ fn inside(p: Vec3, [a, b, c]: [Vec3; 3]) -> bool {
         .all(|(u, v)| (*v - *u).cross(p - *u).dot(n) >= 0.0)
 }
 
+/// Face normals further apart than 60° meet at a crease ([`SurfaceMesh::new`] splits the
+/// vertices there).
+const CREASE_COS: f32 = 0.5;
+
 /// An edge's key, independent of direction.
 fn edge(a: u32, b: u32) -> (u32, u32) {
     (a.min(b), a.max(b))
@@ -119,7 +123,60 @@ impl SurfaceMesh {
             out.patch.push(0);
         }
         out.drop_covered();
+        out.split_creases(CREASE_COS);
         (!out.triangles.is_empty()).then_some(out)
+    }
+
+    /// Gives each vertex a copy of its own for every group of its triangles that meet at a
+    /// crease (face normals more than 60° apart), so that the radiance of a box's top is not
+    /// averaged into its sides: radiosity is discontinuous across a crease, and a vertex has
+    /// one value.
+    fn split_creases(&mut self, cos_max: f32) {
+        let normals: Vec<Vec3> = (0..self.triangles.len()).map(|t| self.normal(t)).collect();
+        let mut around: Vec<Vec<(usize, usize)>> = vec![Vec::new(); self.local.len()];
+        for (t, tri) in self.triangles.iter().enumerate() {
+            for (k, &v) in tri.iter().enumerate() {
+                around[v as usize].push((t, k));
+            }
+        }
+        for (v, corners) in around.into_iter().enumerate() {
+            // Greedy groups, each led by its first triangle's normal; the first keeps `v`.
+            let mut leaders: Vec<(Vec3, u32)> = Vec::new();
+            for (t, k) in corners {
+                let n = normals[t];
+                let index = match leaders.iter().find(|(m, _)| m.dot(n) >= cos_max) {
+                    Some(&(_, i)) => i,
+                    None => {
+                        let i = if leaders.is_empty() {
+                            v as u32
+                        } else {
+                            self.copy_vertex(v)
+                        };
+                        leaders.push((n, i));
+                        i
+                    }
+                };
+                self.triangles[t][k] = index;
+            }
+        }
+    }
+
+    /// A new vertex with vertex `v`'s attributes.
+    fn copy_vertex(&mut self, v: usize) -> u32 {
+        let i = self.local.len() as u32;
+        self.local.push(self.local[v]);
+        self.world.push(self.world[v]);
+        self.normals.push(self.normals[v]);
+        if !self.uvs.is_empty() {
+            self.uvs.push(self.uvs[v]);
+        }
+        if !self.uvs1.is_empty() {
+            self.uvs1.push(self.uvs1[v]);
+        }
+        if !self.colors.is_empty() {
+            self.colors.push(self.colors[v]);
+        }
+        i
     }
 
     /// Drops each triangle that lies in the plane of a larger one of the same mesh and whose
@@ -465,6 +522,37 @@ mod tests {
         assert_eq!(m.triangles.len(), 2);
         let area: f32 = (0..2).map(|t| m.area(t)).sum();
         assert!((area - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_box_sharing_vertices_across_its_edges_is_split_at_its_creases() {
+        // Eight corners shared by the six faces, as the Cornell box's blocks are.
+        let p: Vec<Vec3> = (0..8)
+            .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32))
+            .collect();
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let indices = quads
+            .iter()
+            .flat_map(|q| [q[0], q[1], q[2], q[0], q[2], q[3]])
+            .collect();
+        let m = SurfaceMesh::new(&Mesh::from_triangles(p, indices), &Affine3A::IDENTITY).unwrap();
+        // Each corner is on three faces: 24 vertices, and two triangles share a vertex only
+        // within one face.
+        assert_eq!(m.local.len(), 24);
+        for (a, b) in m.neighbours() {
+            assert!(m.normal(a as usize).dot(m.normal(b as usize)) > 0.99);
+        }
+        // A sphere keeps its vertices shared.
+        let ball = Mesh::icosphere(1.0, 2);
+        let s = SurfaceMesh::new(&ball, &Affine3A::IDENTITY).unwrap();
+        assert_eq!(s.local.len(), ball.positions.len());
     }
 
     #[test]

@@ -466,9 +466,22 @@ impl Solver {
                     let seen = if k == 0 {
                         1.0
                     } else {
+                        // The form factor is of the part of the patch in front of this side:
+                        // visibility is the fraction of the sample points there that are
+                        // seen (a patch cut by the receiver's plane is not dimmed twice).
                         let from = e.centroid + n * eps;
-                        got.1 += k as u32;
-                        to[..k].iter().filter(|t| vis.visible(from, **t)).count() as f32 / k as f32
+                        let samples = &to[..k];
+                        let in_front = |t: &&Vec3| n.dot(**t - e.centroid) > 0.0;
+                        let front = samples.iter().filter(in_front).count();
+                        let seen = |t: &&Vec3| vis.visible(from, **t);
+                        let (count, visible) = if front > 0 {
+                            let v = samples.iter().filter(in_front).filter(seen).count();
+                            (front, v)
+                        } else {
+                            (k, samples.iter().filter(seen).count())
+                        };
+                        got.1 += count as u32;
+                        visible as f32 / count as f32
                     };
                     got.0[r] = radiance * (f * seen);
                 }

@@ -309,7 +309,9 @@ pub(crate) fn extract(
             brdf: model.pipeline_brdf(brdf),
             material: index,
             maps,
-            double_sided: m.double_sided,
+            // Radiosity solves both sides of every surface (as the tracers see them): its
+            // draws cull neither.
+            double_sided: m.double_sided || model == RasterModel::Radiosity,
             coverage: Coverage::of(m.alpha_mode),
             transform: global.copied().unwrap_or_default(),
             casts: no_cast.is_none(),
