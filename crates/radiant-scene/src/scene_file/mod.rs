@@ -40,8 +40,9 @@
 //! name = "ball"
 //! mesh = { shape = "icosphere", radius = 1, level = 2 }
 //! material = "red"
-//! shading = "phong"              # unlit | flat | gouraud | phong | blinn-phong | ray-traced;
-//!                                # blinn-phong: phong, with the material's blinn-phong variant
+//! shading = "phong"              # unlit | flat | gouraud | phong | blinn-phong | ray-traced
+//!                                # | radiosity; blinn-phong: phong, with the material's
+//!                                # blinn-phong variant
 //! translation = [0, 1, 0]
 //! rotation = { euler = [0, 45, 0] }  # degrees, X then Y then Z; or { quat = [x, y, z, w] }
 //! scale = 1
