@@ -216,6 +216,8 @@ mod tests {
         let wall = square(Vec3::ZERO, Vec3::Y, Vec3::Z);
         let f = area_to_area(&floor, Vec3::Y, &wall, 12);
         assert!((f - 0.20004).abs() / 0.20004 < 0.01, "F = {f}");
+        // Measured: 0.200044.
+        assert!((f - 0.20004).abs() < 1e-4, "F = {f}");
     }
 
     #[test]
