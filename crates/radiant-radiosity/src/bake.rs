@@ -309,11 +309,9 @@ impl Radiosity {
                     .get(&s.entity.to_bits().get())
                     .copied()
                     .unwrap_or(Vec3::ZERO);
-                let n = s.mesh.triangles.len();
-                for t in 0..n {
-                    let i = s.first_element as usize + t;
-                    let e = element_emission(s, t);
-                    state.solver.set_emission(i, e);
+                let first = s.first_element as usize;
+                for i in first..first + s.mesh.triangles.len() {
+                    state.solver.set_emission(i, s.emission);
                 }
             }
             let passes = 1;
@@ -613,11 +611,6 @@ fn front_normal(mesh: &SurfaceMesh, t: usize, to_world: &Affine3A) -> Vec3 {
     }
 }
 
-/// The emission of triangle `t` of `s`.
-fn element_emission(s: &Surface, _t: usize) -> Vec3 {
-    s.emission
-}
-
 /// A fresh solver over the surfaces' patches and elements, nothing shot.
 fn solver_of(surfaces: &mut [Surface], epsilon: f32) -> Solver {
     let mut solver = Solver::new(epsilon);
@@ -644,7 +637,7 @@ fn solver_of(surfaces: &mut [Surface], epsilon: f32) -> Solver {
                 s.mesh.corners(t),
                 front_normal(&s.mesh, t, &s.to_world),
                 (s.reflectance * color).clamp(Vec3::ZERO, Vec3::ONE),
-                element_emission(s, t),
+                s.emission,
                 s.receives,
             ));
         }

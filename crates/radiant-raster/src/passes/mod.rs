@@ -8,7 +8,6 @@ pub(crate) mod caster;
 mod flat;
 mod gouraud;
 mod phong;
-mod radiosity;
 mod unlit;
 
 use std::collections::HashMap;
@@ -36,7 +35,8 @@ pub(crate) enum RasterModel {
     Flat,
     Gouraud,
     Phong,
-    /// A baked radiosity mesh's vertex radiance, interpolated.
+    /// A baked radiosity mesh's vertex radiance, interpolated: the unlit pass's `STROKES`
+    /// variant (`kd · colour · texture + emission`), whose vertex colour is the baked light.
     Radiosity,
 }
 
@@ -75,11 +75,10 @@ impl RasterModel {
 
     fn source(self) -> &'static str {
         match self {
-            RasterModel::Unlit => unlit::SOURCE,
+            RasterModel::Unlit | RasterModel::Radiosity => unlit::SOURCE,
             RasterModel::Flat => flat::SOURCE,
             RasterModel::Gouraud => gouraud::SOURCE,
             RasterModel::Phong => phong::SOURCE,
-            RasterModel::Radiosity => radiosity::SOURCE,
         }
     }
 
@@ -440,8 +439,9 @@ fn create(device: &wgpu::Device, layouts: &Layouts, key: PipelineKey) -> wgpu::R
     if model == RasterModel::Flat {
         constants.push(("FLAT_PER_PIXEL", flat_per_pixel as u32 as f64));
     }
-    if model == RasterModel::Unlit {
-        constants.push(("STROKES", (topology != Topology::Triangles) as u32 as f64));
+    if matches!(model, RasterModel::Unlit | RasterModel::Radiosity) {
+        let strokes = model == RasterModel::Radiosity || topology != Topology::Triangles;
+        constants.push(("STROKES", strokes as u32 as f64));
     }
     let compilation_options = wgpu::PipelineCompilationOptions {
         constants: &constants,

@@ -1,6 +1,8 @@
 // Unlit: emission (times its emissive texture) and ka·La only. Lines and points (STROKES),
 // which have no surface to light, show their base colour (kd times its texture) plus the
-// emission instead, as three.js draws glTF's lines and points.
+// emission instead, as three.js draws glTF's lines and points. The radiosity pass is this
+// variant too: a baked radiosity mesh's vertex colour is the irradiance / π its solution
+// found, so the base colour times it, plus the emission, is the radiance shown.
 
 override STROKES: bool = false;
 
