@@ -61,7 +61,7 @@ pub use texture::{
 pub use radiant_scene::asset::{Assets, Handle};
 
 use hecs::World;
-use radiant_scene::{Material, MeasuredBrdf, Mesh, Scene, SpawnedScene};
+use radiant_scene::{Material, MeasuredBrdf, Mesh, Scene, SpawnedScene, Strands};
 
 /// Every asset store an application needs, in one value to pass to renderers.
 #[derive(Debug, Default)]
@@ -74,6 +74,8 @@ pub struct AssetStore {
     pub textures: Assets<Texture>,
     /// Measured BRDF tables.
     pub measured: Assets<MeasuredBrdf>,
+    /// Hair strands.
+    pub strands: Assets<Strands>,
     /// Imported glTF models.
     pub models: Assets<Model>,
     /// Parsed scene files.
@@ -96,6 +98,10 @@ impl radiant_scene::RenderAssets for AssetStore {
     fn measured(&self) -> &Assets<MeasuredBrdf> {
         &self.measured
     }
+
+    fn strands(&self) -> &Assets<Strands> {
+        &self.strands
+    }
 }
 
 impl AssetStore {
@@ -104,9 +110,12 @@ impl AssetStore {
         Self::default()
     }
 
-    /// Spawns a parsed scene file into `world`, adding its meshes and materials here. See
-    /// [`Scene::spawn`].
+    /// Spawns a parsed scene file into `world`, adding its meshes, materials and strands here
+    /// (each entity's `hair` grown on its shape). See [`Scene::spawn`].
     pub fn spawn_scene(&mut self, scene: &Scene, world: &mut World) -> SpawnedScene {
-        scene.spawn(world, &mut self.meshes, &mut self.materials)
+        let mut mapping = radiant_scene::SceneMapping::default();
+        mapping.apply(scene, world, &mut self.meshes, &mut self.materials, None);
+        mapping.apply_hair(scene, world, &mut self.strands);
+        mapping.spawned()
     }
 }

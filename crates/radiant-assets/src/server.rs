@@ -730,6 +730,9 @@ impl AssetServer {
                 &mut self.store.materials,
                 Some(root),
             );
+            state
+                .mapping
+                .apply_hair(&scene, world, &mut self.store.strands);
             for e in applied.spawned {
                 let _ = world.insert_one(e, InstancePart { root });
             }

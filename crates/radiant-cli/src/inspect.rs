@@ -113,6 +113,24 @@ fn render(label: &str, s: &SceneSummary) -> String {
         }
         let _ = writeln!(out, "{line}");
     }
+    if !s.hair.is_empty() {
+        let _ = writeln!(out, "\nhair ({}):", s.hair.len());
+        let _ = writeln!(out, "  {:<14} {:>9} {:>9}", "name", "strands", "segments");
+        for h in &s.hair {
+            let _ = writeln!(
+                out,
+                "  {:<14} {:>9} {:>9}{}",
+                h.name.as_deref().unwrap_or("-"),
+                h.strands,
+                h.segments,
+                if h.missing {
+                    "  (strands not loaded)"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
     let mut by_model: Vec<(radiant::ShadingModel, usize)> = Vec::new();
     for e in &s.entities {
         match by_model.iter_mut().find(|(m, _)| *m == e.shading) {
@@ -122,9 +140,18 @@ fn render(label: &str, s: &SceneSummary) -> String {
     }
     by_model.sort_by_key(|(m, _)| radiant::ShadingModel::ALL.iter().position(|a| a == m));
     let models: Vec<String> = by_model.iter().map(|(m, n)| format!("{m} {n}")).collect();
+    let hair = if s.hair.is_empty() {
+        String::new()
+    } else {
+        format!(
+            ", {} strands in {} segments",
+            s.hair.iter().map(|h| h.strands).sum::<usize>(),
+            s.hair.iter().map(|h| h.segments).sum::<usize>()
+        )
+    };
     let _ = writeln!(
         out,
-        "\ntotal: {} entities ({}), {} triangles, bounds {} .. {}",
+        "\ntotal: {} entities ({}), {} triangles{hair}, bounds {} .. {}",
         s.entities.len(),
         models.join(", "),
         s.triangles,

@@ -268,6 +268,8 @@ pub trait RenderAssets {
     /// The measured BRDF tables, by handle, that [`Brdf::Measured`](crate::Brdf::Measured)
     /// materials name.
     fn measured(&self) -> &Assets<crate::MeasuredBrdf>;
+    /// The strand assets, by handle, that [`Hair`](crate::Hair) components name.
+    fn strands(&self) -> &Assets<crate::Strands>;
 }
 
 #[cfg(test)]

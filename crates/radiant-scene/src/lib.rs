@@ -15,7 +15,8 @@
 //! | light sources | [`PointLight`], [`SpotLight`], [`DirectionalLight`], [`AmbientLight`], [`Falloff`]; [`collect_lights`] resolves them to [`WorldLight`]s |
 //! | surfaces | [`Material`], [`Normalization`], [`Shading`]; textures a material names: [`Texture`], [`MaterialMaps`], [`TextureSlot`]; measured BRDF tables: [`MeasuredBrdf`] |
 //! | geometry | [`Mesh`], [`Shape`], [`Aabb`], [`BoundingSphere`], [`compute_vertex_normals`] |
-//! | assets | [`Handle`], [`Assets`], [`RenderAssets`] (what renderers read: meshes, materials, textures, measured tables) |
+//! | hair | [`Hair`] (strands and their [`Fibre`]), [`Strands`], [`grow_fur`] |
+//! | assets | [`Handle`], [`Assets`], [`RenderAssets`] (what renderers read: meshes, materials, textures, measured tables, strands) |
 //! | files | [`Scene`] (TOML scene files), [`SceneError`] |
 //! | labels | [`Name`], [`Visible`] |
 //!
@@ -47,6 +48,7 @@
 
 pub mod asset;
 pub mod camera;
+pub mod hair;
 pub mod light;
 pub mod material;
 pub mod measured;
@@ -59,6 +61,10 @@ pub mod transform;
 
 pub use asset::{Assets, Handle, RenderAssets};
 pub use camera::{Camera, Projection};
+pub use hair::{
+    Fibre, FurSettings, Hair, HairError, MAX_STRAND_SEGMENTS, MAX_STRANDS, StrandSegment, Strands,
+    grow_fur,
+};
 pub use light::{
     AmbientLight, DirectionalLight, Falloff, LightSet, PointLight, SpotLight, WorldLight,
     collect_lights, direction_from_angles,
@@ -73,7 +79,7 @@ pub use mesh::{
 };
 pub use scene_file::{
     Applied, Diagnostic, LightKind, ModelSource, Scene, SceneCamera, SceneEntity, SceneError,
-    SceneGeometry, SceneLight, SceneMapping, SpawnedScene,
+    SceneGeometry, SceneHair, SceneLight, SceneMapping, SpawnedScene,
 };
 pub use shading::{RadiosityMesh, Shading, ShadingModel, UnknownShading};
 pub use tags::{Name, NoShadows, NotShadowCaster, NotShadowReceiver, Visible};

@@ -20,6 +20,9 @@
 //!   `f`, `sample_f` and `pdf` together (pbrt-v4's `BxDF` interface), Whitted's
 //!   [specular split](Bsdf::specular_split) and the textbook light loop. Every integrator
 //!   goes through it; [`sampling`] has the direction samplers it uses.
+//! - **Hair** ([`hair`]): Kajiya-Kay for the raster passes and Whitted ([`KajiyaKay`], with
+//!   its normalisation and its WGSL twin), and Chiang et al.'s hair BSDF for the path tracer
+//!   ([`HairBsdf`]), sampled exactly and checked by the white furnace.
 //! - **Maps**: [`normal_mapped`] applies a tangent-space normal map to a shading normal;
 //!   [`Material::with_occlusion_texel`](radiant_scene::Material::with_occlusion_texel)
 //!   scales the ambient term, which [`ambient_split`] honours.
@@ -65,6 +68,7 @@ pub mod ambient;
 mod brdf;
 mod bsdf;
 mod gpu;
+pub mod hair;
 mod light;
 pub mod measured;
 pub mod metallic_roughness;
@@ -82,6 +86,9 @@ pub use bsdf::{Bsdf, BsdfSample, SampleKind, ShadingFrame, SpecularSplit};
 pub use gpu::{
     LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_TABLE_WORD, MATERIAL_WORDS, MEASURED_BRDF_ID, WGSL,
     brdf_id, lobe_id, pack_light, pack_material, pack_material_with_table,
+};
+pub use hair::{
+    HairBsdf, HairFrame, HairSample, KajiyaKay, absorption_from_color, kajiya_kay_normalization,
 };
 pub use light::{Incident, MIN_DISTANCE, falloff, incident, range_window, safe_pow, spot_factor};
 pub use measured::ResolvedMaterial;

@@ -6,13 +6,15 @@
 use glam::Vec3;
 use radiant_scene::{Shading, WorldLight};
 use radiant_shading::{
-    BaseSplit, Bsdf, Surface, ambient_response, incident, sanitize, shade_split,
+    BaseSplit, Bsdf, HairBsdf, HairFrame, KajiyaKay, Surface, ambient_response, incident, sanitize,
+    shade_split,
 };
 
+use crate::hair::exit_point;
 use crate::layer::Segment;
 use crate::ray::{ErrPoint, Ray, RayCone, spawn_ray, spawn_ray_between, spawn_ray_to};
 use crate::sampling::{Rng, power_heuristic, triangle_point};
-use crate::scene::{Instance, Interaction, MAX_CUT_OUTS, TraceScene};
+use crate::scene::{FibreHit, Instance, Interaction, MAX_CUT_OUTS, TraceScene};
 
 /// Settings shared by the integrators.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -330,6 +332,97 @@ fn direct_delta(
     sum
 }
 
+/// A ray leaving fibre hit `fh` towards `target` (a light's position) or, without one, along
+/// unit `l`: it starts just outside the fibre on the side it leaves by.
+fn fibre_ray(fh: &FibreHit, l: Vec3, target: Option<Vec3>) -> Ray {
+    let o = exit_point(fh.axis, fh.radius, fh.tangent, l, fh.normal);
+    match target {
+        Some(q) => Ray {
+            o,
+            d: q - o,
+            t_max: 1.0 - 1e-4,
+        },
+        None => Ray::new(o, l),
+    }
+}
+
+/// How much of `light` (unit direction `l` from the fibre) reaches fibre hit `fh`.
+fn fibre_visibility(
+    scene: &TraceScene,
+    fh: &FibreHit,
+    light: &WorldLight,
+    l: Vec3,
+    tally: &mut Tally<'_>,
+) -> f32 {
+    tally.rays.shadow += 1;
+    let target = match light {
+        WorldLight::Point { position, .. } | WorldLight::Spot { position, .. } => Some(*position),
+        WorldLight::Directional { .. } => None,
+    };
+    let ray = fibre_ray(fh, l, target);
+    tally.record(&ray, ray.t_max);
+    scene.transmittance(&ray)
+}
+
+/// The direct light from the point, spot and directional lights at fibre hit `fh`, each
+/// light's irradiance (on a surface facing it) through `response(l, E)`, with shadow rays.
+fn fibre_direct(
+    scene: &TraceScene,
+    inst: &Instance,
+    fh: &FibreHit,
+    tally: &mut Tally<'_>,
+    response: impl Fn(Vec3, Vec3) -> Vec3,
+) -> Vec3 {
+    let mut sum = Vec3::ZERO;
+    for (i, light) in scene.lights.lights.iter().enumerate() {
+        let Some(inc) = incident(light, fh.p.p) else {
+            continue;
+        };
+        let f = response(inc.direction, inc.irradiance);
+        if f.max_element() <= 0.0 {
+            continue;
+        }
+        let v = if inst.receives_shadows && scene.lights.casts_shadows(i) {
+            fibre_visibility(scene, fh, light, inc.direction, tally)
+        } else {
+            1.0
+        };
+        sum += f * v;
+    }
+    sum
+}
+
+/// Kajiya-Kay at fibre hit `fh` seen from unit `wo`: the ambient light on its diffuse
+/// colour and every light through shadow rays (as the raster hair pass lights it, with its
+/// shadow maps).
+fn kajiya_kay_lit(
+    scene: &TraceScene,
+    inst: &Instance,
+    fh: &FibreHit,
+    wo: Vec3,
+    tally: &mut Tally<'_>,
+) -> Vec3 {
+    let kk = KajiyaKay::new(&fh.fibre, fh.color);
+    let ambient = kk.diffuse * scene.lights.ambient;
+    ambient
+        + fibre_direct(scene, inst, fh, tally, |l, e| {
+            kk.reflected(fh.tangent, l, wo, e)
+        })
+}
+
+/// Russian roulette once a path is long enough to matter little: `beta` reweighted, or
+/// `None` where the path ends.
+fn roulette(beta: Vec3, depth: u32, rng: &mut Rng) -> Option<Vec3> {
+    if depth < 3 {
+        return Some(beta);
+    }
+    let q = (1.0 - beta.max_element()).max(0.05);
+    if rng.f32() < q {
+        return None;
+    }
+    Some(beta / (1.0 - q))
+}
+
 /// The Whitted integrator.
 pub struct Whitted<'a> {
     /// The scene.
@@ -416,7 +509,7 @@ impl Whitted<'_> {
         };
         let it = scene.interaction_in_cone(ray, &hit, step.cone);
         let inst = scene.instance(hit.instance);
-        let surface = self.surface(ray, &it, inst, step, tally);
+        let surface = self.surface(ray, &hit, &it, inst, step, tally);
         let a = inst.coverage_at(hit.prim, hit.b);
         let through = step.weight * (1.0 - a);
         if a >= 1.0 || step.layers >= MAX_CUT_OUTS || through <= self.settings.cutoff {
@@ -439,6 +532,7 @@ impl Whitted<'_> {
     fn surface(
         &self,
         ray: &Ray,
+        hit: &crate::Hit,
         it: &Interaction,
         inst: &Instance,
         step: Step,
@@ -446,6 +540,9 @@ impl Whitted<'_> {
     ) -> Vec3 {
         let scene = self.scene;
         let it = *it;
+        if let Some(fh) = scene.fibre_at(hit, &it) {
+            return kajiya_kay_lit(scene, inst, &fh, -ray.d.normalize(), tally);
+        }
         if inst.shading != Shading::RayTraced {
             return shade_as_raster(scene, inst, &it, ray.o, tally);
         }
@@ -578,6 +675,24 @@ impl PathTracer<'_> {
                 break;
             }
             let wo = -ray.d.normalize();
+            if let Some(fh) = scene.fibre_at(&hit, &it) {
+                let (direct, next) = self.fibre_vertex(inst, &fh, wo, rng, tally);
+                l += beta * direct;
+                let Some((weight, pdf, next)) = next else {
+                    break;
+                };
+                tally.rays.bounce += 1;
+                let Some(b) = roulette(beta * weight, depth, rng) else {
+                    break;
+                };
+                beta = b;
+                if !beta.is_finite() || beta.max_element() <= 0.0 {
+                    break;
+                }
+                (specular, prev_pdf, prev_p, ray) = (false, pdf, it.p.p, next);
+                depth += 1;
+                continue;
+            }
             let (n_geo, n_sh) = facing(&it);
             let bsdf = Bsdf::new(inst.resolved(m), it.frame(n_sh), n_geo, it.front);
             if bsdf.is_black() {
@@ -643,14 +758,10 @@ impl PathTracer<'_> {
                 prev_pdf = sample.pdf;
                 tally.rays.bounce += 1;
             }
-            // Russian roulette once the path is long enough to matter little.
-            if depth >= 3 {
-                let q = (1.0 - beta.max_element()).max(0.05);
-                if rng.f32() < q {
-                    break;
-                }
-                beta /= 1.0 - q;
-            }
+            let Some(b) = roulette(beta, depth, rng) else {
+                break;
+            };
+            beta = b;
             if !beta.is_finite() || beta.max_element() <= 0.0 {
                 break;
             }
@@ -659,5 +770,54 @@ impl PathTracer<'_> {
             depth += 1;
         }
         l
+    }
+
+    /// A path's vertex on fibre hit `fh`, seen from unit `wo`, with Chiang et al.'s BSDF:
+    /// the direct light (every delta light, and one emitter sampled with MIS), and the next
+    /// direction's weight `f / pdf`, its density and its ray, unless the sample failed.
+    fn fibre_vertex(
+        &self,
+        inst: &Instance,
+        fh: &FibreHit,
+        wo: Vec3,
+        rng: &mut Rng,
+        tally: &mut Tally<'_>,
+    ) -> (Vec3, Option<(Vec3, f32, Ray)>) {
+        let scene = self.scene;
+        let frame = HairFrame::new(fh.tangent, wo);
+        let h = frame.to_local(fh.normal).y;
+        let bsdf = HairBsdf::new(&fh.fibre, fh.color, h);
+        let wo_l = frame.to_local(wo);
+        let mut direct = fibre_direct(scene, inst, fh, tally, |l, e| {
+            bsdf.f(wo_l, frame.to_local(l)) * e
+        });
+        if let Some(e) = scene.sample_emitter(rng.f32()) {
+            let em = &scene.emitters[e];
+            let (q, b) = triangle_point(&em.p, rng.f32(), rng.f32());
+            let to = q - fh.p.p;
+            let d2 = to.length_squared();
+            let wi = to / d2.sqrt();
+            let cos_l = em.n.dot(-wi);
+            if cos_l > 0.0 && d2 > 0.0 {
+                let wi_l = frame.to_local(wi);
+                let f = bsdf.f(wo_l, wi_l);
+                if f.max_element() > 0.0 {
+                    let light_pdf = scene.emitter_probability(e) * d2 / (cos_l * em.area);
+                    tally.rays.shadow += 1;
+                    let v = scene.transmittance(&fibre_ray(fh, wi, Some(q)));
+                    if v > 0.0 {
+                        let w = power_heuristic(light_pdf, bsdf.pdf(wo_l, wi_l));
+                        direct += f * scene.emitter_radiance(em, b) * (w * v / light_pdf);
+                    }
+                }
+            }
+        }
+        let uc = rng.f32();
+        let u = [rng.f32(), rng.f32()];
+        let next = bsdf.sample_f(wo_l, uc, u).map(|s| {
+            let wi = frame.to_world(s.wi).normalize();
+            (s.f / s.pdf, s.pdf, fibre_ray(fh, wi, None))
+        });
+        (direct, next)
     }
 }

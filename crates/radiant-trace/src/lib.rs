@@ -53,6 +53,7 @@
 //! ```
 
 pub mod bvh;
+pub mod hair;
 mod integrator;
 mod layer;
 pub mod ray;
@@ -68,8 +69,8 @@ pub use layer::{Boxes, LayerStats, Segment, TracedLayer};
 pub use ray::RayCone;
 pub use render::{Region, View, path_samples, render_path, render_whitted};
 pub use scene::{
-    BuildStats, Emitter, Geometry, Hit, Instance, Interaction, MAX_CUT_OUTS, MapSlot, MeshGeometry,
-    SceneCache, TraceScene, TracedTexture,
+    BuildStats, Emitter, FibreHit, Geometry, Hit, Instance, Interaction, MAX_CUT_OUTS, MapSlot,
+    MeshGeometry, SceneCache, TraceScene, TracedTexture,
 };
 pub use sphere::{AnalyticSphere, intersect_sphere};
 

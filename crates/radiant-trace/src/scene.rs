@@ -14,13 +14,14 @@ use std::time::{Duration, Instant};
 use glam::{Affine3A, Mat3, Vec2, Vec3, Vec4};
 use hecs::{Entity, World};
 use radiant_scene::{
-    Aabb, AlphaMode, GlobalTransform, Handle, LightSet, Lobe, Material, MeasuredBrdf, Mesh,
-    RenderAssets, Shading, Texture, UvTransform, Visible, collect_lights,
+    Aabb, AlphaMode, Fibre, GlobalTransform, Hair, Handle, LightSet, Lobe, Material, MeasuredBrdf,
+    Mesh, RenderAssets, Shading, Strands, Texture, UvTransform, Visible, collect_lights,
 };
 
 use radiant_shading::{ResolvedMaterial, ShadingFrame};
 
 use crate::bvh::{Bvh, PrimBounds};
+use crate::hair::{HairGeometry, axis_at};
 use crate::ray::{ErrPoint, Ray, RayCone, gamma};
 use crate::sphere::{AnalyticSphere, intersect_sphere, sphere_point};
 use crate::triangle::{RayPrep, TriangleBlas, hit_point};
@@ -43,6 +44,13 @@ pub enum Geometry {
     Sphere {
         /// Radius in local space.
         radius: f32,
+    },
+    /// Hair strands, and the fibre they are made of.
+    Hair {
+        /// The strands' segments and their hierarchy.
+        strands: Arc<HairGeometry>,
+        /// Their optics.
+        fibre: Fibre,
     },
 }
 
@@ -333,6 +341,8 @@ fn texel_at(
 pub struct BuildStats {
     /// Bottom-level hierarchies built (one per new or changed mesh).
     pub blas_builds: u32,
+    /// Strand hierarchies built (one per new or changed strand asset).
+    pub strand_builds: u32,
     /// Whether the top-level hierarchy was rebuilt.
     pub tlas_rebuilt: bool,
     /// Instances made anew (new entities, or a changed transform, material, shading or mesh);
@@ -443,6 +453,25 @@ impl Interaction {
     }
 }
 
+/// A hit on a fibre, in world space: what the hair models need.
+#[derive(Clone, Copy, Debug)]
+pub struct FibreHit {
+    /// The point on the tube's surface.
+    pub p: ErrPoint,
+    /// The point on the axis nearest it.
+    pub axis: Vec3,
+    /// The tube's radius there.
+    pub radius: f32,
+    /// The unit tangent, root to tip.
+    pub tangent: Vec3,
+    /// The unit normal of the tube at the point.
+    pub normal: Vec3,
+    /// The strand's colour (its own, or the fibre's).
+    pub color: Vec3,
+    /// The fibre's optics.
+    pub fibre: Fibre,
+}
+
 /// Keeps the traced scene between frames: each mesh's BLAS (by generation), each entity's
 /// instance (by its inputs), the TLAS (by the instances' bounds) and the emitters (by the
 /// emissive instances). [`BuildStats`] says what a build redid.
@@ -454,7 +483,11 @@ pub struct SceneCache {
     textures: HashMap<Handle<Texture>, (u64, Arc<TracedTexture>)>,
     /// Per measured table, the generation seen and a shared copy.
     measured: HashMap<Handle<MeasuredBrdf>, (u64, Arc<MeasuredBrdf>)>,
+    /// Per strand asset, the generation seen and its hierarchy.
+    strands: HashMap<Handle<Strands>, (u64, Arc<HairGeometry>)>,
     instances: HashMap<Entity, CachedInstance>,
+    /// The instances of entities' [`Hair`] (beside any mesh the same entity has).
+    hair_instances: HashMap<Entity, CachedInstance>,
     tlas_key: Vec<InstanceKey>,
     tlas: Option<(Arc<Bvh>, Vec<u32>)>,
     emitters: Option<CachedEmitters>,
@@ -503,6 +536,7 @@ struct InstanceInputs {
 enum GeometryInputs {
     Mesh(Handle<Mesh>, u64),
     Sphere(u32),
+    Hair(Handle<Strands>, u64, Fibre),
 }
 
 struct CachedInstance {
@@ -715,6 +749,7 @@ impl SceneCache {
         self.changed
             .extend(self.instances.values().map(|c| c.key.aabb()));
         self.instances = seen;
+        self.gather_hair(world, assets, &mut gathered, &mut stats);
         gathered.sort_by_key(|(k, _)| k.entity.to_bits());
         let keys: Vec<InstanceKey> = gathered.iter().map(|(k, _)| k.clone()).collect();
         let (tlas, order) = match &self.tlas {
@@ -750,6 +785,68 @@ impl SceneCache {
         stats.emitters_rebuilt = self.emitters_of(&mut scene);
         stats.build_time = start.elapsed();
         (scene, stats)
+    }
+
+    /// Adds every visible entity's [`Hair`] to `gathered`, reusing the instances whose inputs
+    /// are unchanged and each strand asset's hierarchy while its generation is the same.
+    fn gather_hair(
+        &mut self,
+        world: &World,
+        assets: &impl RenderAssets,
+        gathered: &mut Vec<(InstanceKey, Instance)>,
+        stats: &mut BuildStats,
+    ) {
+        self.strands.retain(|h, _| assets.strands().contains(*h));
+        let mut seen = HashMap::with_capacity(self.hair_instances.len());
+        for (entity, hair, global, visible, (no_cast, no_receive)) in world
+            .query::<(
+                Entity,
+                &Hair,
+                Option<&GlobalTransform>,
+                Option<&Visible>,
+                (
+                    Option<&radiant_scene::NotShadowCaster>,
+                    Option<&radiant_scene::NotShadowReceiver>,
+                ),
+            )>()
+            .iter()
+        {
+            if visible.is_some_and(|v| !v.0) {
+                continue;
+            }
+            let Some(generation) = assets.strands().generation(hair.strands) else {
+                continue;
+            };
+            let to_world = global.copied().unwrap_or_default().0;
+            let inputs = InstanceInputs {
+                to_world: affine_bits(&to_world),
+                material: Material::default(),
+                maps: [None; 5],
+                measured: None,
+                shading: Shading::Phong,
+                geometry: GeometryInputs::Hair(hair.strands, generation, hair.fibre.sanitized()),
+                shadows: (no_cast.is_none(), no_receive.is_none()),
+            };
+            let cached = match self.hair_instances.remove(&entity) {
+                Some(c) if c.inputs == inputs => c,
+                old => {
+                    if let Some(old) = old {
+                        self.changed.push(old.key.aabb());
+                    }
+                    let Some(c) = self.instance(entity, inputs, to_world, assets, stats) else {
+                        continue;
+                    };
+                    stats.instances_updated += 1;
+                    self.changed.push(c.key.aabb());
+                    c
+                }
+            };
+            gathered.push((cached.key.clone(), cached.instance.clone()));
+            seen.insert(entity, cached);
+        }
+        self.changed
+            .extend(self.hair_instances.values().map(|c| c.key.aabb()));
+        self.hair_instances = seen;
     }
 
     /// A new instance of `entity` from `inputs`, building its mesh's BLAS if that mesh is new
@@ -791,6 +888,21 @@ impl SceneCache {
                     }
                 };
                 Geometry::Mesh(geom?)
+            }
+            GeometryInputs::Hair(h, generation, fibre) => {
+                let strands = match self.strands.get(&h) {
+                    Some((g, geom)) if *g == generation => geom.clone(),
+                    _ => {
+                        let geom = Arc::new(HairGeometry::new(assets.strands().get(h)?));
+                        stats.strand_builds += 1;
+                        self.strands.insert(h, (generation, geom.clone()));
+                        geom
+                    }
+                };
+                if strands.segment_count() == 0 {
+                    return None;
+                }
+                Geometry::Hair { strands, fibre }
             }
         };
         let mut texture = |key: Option<(Handle<Texture>, u64)>,
@@ -961,6 +1073,9 @@ fn world_bounds(i: &Instance) -> PrimBounds {
             None => (Vec3::ZERO, Vec3::ZERO),
         },
         Geometry::Sphere { radius } => (Vec3::splat(-radius), Vec3::splat(*radius)),
+        Geometry::Hair { strands, .. } => strands
+            .bounds()
+            .map_or((Vec3::ZERO, Vec3::ZERO), |b| (b.min, b.max)),
     };
     let b = radiant_scene::Aabb { min, max }.transformed(&i.to_world);
     // Widen by the transform's rounding so a grazing ray cannot slip past.
@@ -1041,6 +1156,17 @@ impl TraceScene {
                                 });
                             }
                         }
+                        Geometry::Hair { strands, .. } => {
+                            if let Some((seg, h)) = strands.intersect(o, d, *t_max) {
+                                *t_max = h.t;
+                                best = Some(Hit {
+                                    t: h.t,
+                                    instance: slot as u32,
+                                    prim: seg,
+                                    b: [1.0 - h.v, h.v, 0.0],
+                                });
+                            }
+                        }
                     }
                 }
                 false
@@ -1078,6 +1204,7 @@ impl TraceScene {
                         Geometry::Sphere { radius } => {
                             intersect_sphere(o, d, *radius, *t_max).is_some()
                         }
+                        Geometry::Hair { strands, .. } => strands.occluded(o, d, *t_max),
                     };
                     if blocked {
                         hit = true;
@@ -1154,6 +1281,13 @@ impl TraceScene {
                                 1.0
                             }
                         }
+                        Geometry::Hair { strands, .. } => {
+                            if strands.occluded(o, d, *t_max) {
+                                0.0
+                            } else {
+                                1.0
+                            }
+                        }
                     };
                     if through <= 0.0 {
                         return true;
@@ -1189,6 +1323,20 @@ impl TraceScene {
                 let d = inst.to_object.transform_vector3(ray.d);
                 let p = sphere_point(o, d, hit.t, *radius);
                 (p, p.p, p.p, [p.p; 3], [p.p; 3])
+            }
+            Geometry::Hair { strands, .. } => {
+                // The normal from the axis to the point on the tube.
+                let seg = strands.segment(hit.prim);
+                let o = inst.to_object.transform_point3(ray.o);
+                let d = inst.to_object.transform_vector3(ray.d);
+                let q = o + d * hit.t;
+                let (axis, _) = axis_at(seg, hit.b[1]);
+                let n = q - axis;
+                let p = ErrPoint {
+                    p: q,
+                    err: (o.abs() + (d * hit.t).abs()) * gamma(4),
+                };
+                (p, n, n, [q; 3], [n; 3])
             }
         };
         // Transform the point and its error bound (pbrt-v4's Transform of a Point3fi).
@@ -1227,12 +1375,19 @@ impl TraceScene {
                 (world.is_finite() && world != Vec3::ZERO).then(|| world.extend(w))
             }),
             Geometry::Sphere { .. } => None,
+            Geometry::Hair { strands, .. } => {
+                let seg = strands.segment(hit.prim);
+                Some((lin * (seg.p1 - seg.p0)).normalize_or_zero().extend(1.0))
+            }
         };
         let [uv, uv1] = match &inst.geometry {
             Geometry::Mesh(g) => uvs_at(&g.mesh, hit.prim, hit.b),
-            Geometry::Sphere { .. } => [None, None],
+            _ => [None, None],
         };
         let color = match &inst.geometry {
+            Geometry::Hair { strands, fibre } => strands
+                .color(strands.segment(hit.prim).strand)
+                .unwrap_or(fibre.color),
             Geometry::Mesh(g) if !g.mesh.colors.is_empty() => {
                 let t = &g.mesh.indices[hit.prim as usize * 3..hit.prim as usize * 3 + 3];
                 let c = [0, 1, 2].map(|k| {
@@ -1281,6 +1436,28 @@ impl TraceScene {
                 if w == Vec3::ZERO { ng } else { w }
             }),
         }
+    }
+
+    /// The fibre at `hit`, in world space, where `hit` is on an instance's [`Hair`]; `it` is
+    /// the hit's [`interaction`](Self::interaction).
+    pub fn fibre_at(&self, hit: &Hit, it: &Interaction) -> Option<FibreHit> {
+        let inst = &self.instances[hit.instance as usize];
+        let Geometry::Hair { strands, fibre } = &inst.geometry else {
+            return None;
+        };
+        let seg = strands.segment(hit.prim);
+        let (axis, _) = axis_at(seg, hit.b[1]);
+        let axis = inst.to_world.transform_point3(axis);
+        let tangent = it.tangent.map_or(Vec3::X, |t| t.truncate());
+        Some(FibreHit {
+            p: it.p,
+            axis,
+            radius: it.p.p.distance(axis),
+            tangent,
+            normal: it.ng,
+            color: it.color,
+            fibre: *fibre,
+        })
     }
 
     /// The instance at `index`.

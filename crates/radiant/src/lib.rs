@@ -43,7 +43,7 @@
 
 mod summary;
 
-pub use summary::{EntitySummary, LightSummary, SceneSummary};
+pub use summary::{EntitySummary, HairSummary, LightSummary, SceneSummary};
 
 pub use radiant_assets::{
     AssetError, AssetEvent, AssetEventKind, AssetRoots, AssetServer, AssetStore, Assets, Handle,
@@ -63,13 +63,13 @@ pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
 
 mod renderer;
 pub use radiant_scene::{
-    Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Falloff,
-    GlobalTransform, HierarchyReport, LightKind, LightSet, Material, MaterialError, MeasuredBrdf,
-    MeasuredError, Mesh, MeshError, MeshReport, MetallicRoughness, Name, NoShadows,
-    NormalWeighting, Normalization, NotShadowCaster, NotShadowReceiver, Parent, PointLight,
-    Projection, RadiosityMesh, Scene, SceneError, Shading, ShadingModel, Shape, SpawnedScene,
-    SpotLight, Transform, Visible, WorldLight, collect_lights, compute_vertex_normals,
-    propagate_transforms,
+    Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Falloff, Fibre,
+    FurSettings, GlobalTransform, Hair, HairError, HierarchyReport, LightKind, LightSet, Material,
+    MaterialError, MeasuredBrdf, MeasuredError, Mesh, MeshError, MeshReport, MetallicRoughness,
+    Name, NoShadows, NormalWeighting, Normalization, NotShadowCaster, NotShadowReceiver, Parent,
+    PointLight, Projection, RadiosityMesh, Scene, SceneError, Shading, ShadingModel, Shape,
+    SpawnedScene, SpotLight, Strands, Transform, Visible, WorldLight, collect_lights,
+    compute_vertex_normals, grow_fur, propagate_transforms,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport};

@@ -62,6 +62,23 @@ pub struct SceneSummary {
     pub triangles: usize,
     /// The union of the visible entities' world bounds.
     pub bounds: Aabb,
+    /// Each entity with [`Hair`](radiant_scene::Hair), in entity order.
+    pub hair: Vec<HairSummary>,
+}
+
+/// One entity's hair in a [`SceneSummary`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct HairSummary {
+    /// The entity.
+    pub entity: Entity,
+    /// Its name, if it has one.
+    pub name: Option<String>,
+    /// Its strands (0 when the asset is not loaded).
+    pub strands: usize,
+    /// Their segments.
+    pub segments: usize,
+    /// Whether the strand asset is missing from the store.
+    pub missing: bool,
 }
 
 fn fmt_v(v: Vec3) -> String {
@@ -258,6 +275,21 @@ impl SceneSummary {
             });
         }
         entities.sort_by_key(|e| e.entity.id());
+        let mut hair: Vec<HairSummary> = world
+            .query::<(Entity, &radiant_scene::Hair)>()
+            .iter()
+            .map(|(e, h)| {
+                let s = store.strands.get(h.strands);
+                HairSummary {
+                    entity: e,
+                    name: name_of(e),
+                    strands: s.map_or(0, |s| s.strand_count()),
+                    segments: s.map_or(0, |s| s.segment_count()),
+                    missing: s.is_none(),
+                }
+            })
+            .collect();
+        hair.sort_by_key(|h| h.entity.id());
         lights.sort_by(|a, b| a.name.cmp(&b.name).then(a.kind.cmp(b.kind)));
         Self {
             cameras,
@@ -266,6 +298,7 @@ impl SceneSummary {
             entities,
             triangles,
             bounds,
+            hair,
         }
     }
 }

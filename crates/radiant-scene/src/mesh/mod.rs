@@ -151,6 +151,20 @@ pub fn is_degenerate(a: Vec3, b: Vec3, c: Vec3) -> bool {
 }
 
 impl Mesh {
+    /// The total area of the triangles (0 for lines and points); indices out of range count
+    /// nothing.
+    pub fn surface_area(&self) -> f32 {
+        if self.topology != Topology::Triangles {
+            return 0.0;
+        }
+        let at = |i: u32| self.positions.get(i as usize).copied();
+        self.indices
+            .chunks_exact(3)
+            .filter_map(|t| Some((at(t[0])?, at(t[1])?, at(t[2])?)))
+            .map(|(a, b, c)| 0.5 * (b - a).cross(c - a).length())
+            .sum()
+    }
+
     /// A mesh from positions and indices, with normals computed by
     /// [`NormalWeighting::AngleWeighted`] and no UVs.
     pub fn from_triangles(positions: Vec<Vec3>, indices: Vec<u32>) -> Self {

@@ -15,6 +15,7 @@ use hecs::{Entity, World};
 use super::{LightKind, ModelSource, Scene, SceneGeometry, SpawnedScene};
 use crate::asset::{Assets, Handle};
 use crate::camera::Camera;
+use crate::hair::{FurSettings, Hair, Strands, grow_fur};
 use crate::material::{Lobe, Material};
 use crate::mesh::{Mesh, Shape};
 use crate::tags::{Name, NoShadows, NotShadowCaster, NotShadowReceiver, Visible};
@@ -57,6 +58,8 @@ pub struct SceneMapping {
     variants: HashMap<(Handle<Material>, Lobe), Handle<Material>>,
     /// Each member's entity, by key (`camera`, `light:NAME`, `entity:#3`).
     members: HashMap<String, Entity>,
+    /// One strand asset per distinct shape and fur.
+    furs: Vec<((Shape, FurSettings), Handle<Strands>)>,
     camera: Option<Entity>,
     lights: Vec<Entity>,
     entities: Vec<Entity>,
@@ -207,6 +210,61 @@ impl SceneMapping {
             }
         }
         applied
+    }
+
+    /// Gives the scene's entities their [`Hair`] after [`apply`](Self::apply) has placed them:
+    /// each `hair = { … }` grown on its shape (once per distinct shape and fur; a strand asset
+    /// no entity uses any more leaves the store), and the component removed from entities
+    /// that no longer ask for it. Returns how many strand assets were grown.
+    pub fn apply_hair(
+        &mut self,
+        scene: &Scene,
+        world: &mut World,
+        strands: &mut Assets<Strands>,
+    ) -> usize {
+        let mut grown = 0;
+        let mut used = HashSet::new();
+        for (ent, &e) in scene.entities.iter().zip(&self.entities) {
+            let (Some(hair), SceneGeometry::Shape(shape)) = (&ent.hair, &ent.geometry) else {
+                let _ = world.remove_one::<Hair>(e);
+                continue;
+            };
+            let key = (*shape, hair.fur);
+            let handle = match self.furs.iter().find(|(k, _)| *k == key) {
+                Some((_, h)) => *h,
+                None => match grow_fur(&shape.build(), &hair.fur) {
+                    Ok(s) => {
+                        grown += 1;
+                        let h = strands.insert(s);
+                        self.furs.push((key, h));
+                        h
+                    }
+                    // The file's checks bound the settings and the count, so this is not
+                    // reached; an entity whose fur cannot grow is left bald.
+                    Err(_) => {
+                        let _ = world.remove_one::<Hair>(e);
+                        continue;
+                    }
+                },
+            };
+            used.insert(handle);
+            set(
+                world,
+                e,
+                Hair {
+                    strands: handle,
+                    fibre: hair.fibre,
+                },
+            );
+        }
+        self.furs.retain(|(_, h)| {
+            let keep = used.contains(h);
+            if !keep {
+                strands.remove(*h);
+            }
+            keep
+        });
+        grown
     }
 
     /// The entities and handles the scene became, as [`Scene::spawn`] returns them.

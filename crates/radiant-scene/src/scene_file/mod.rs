@@ -225,6 +225,18 @@ pub struct SceneEntity {
     /// Whether shadows fall on it (`receive_shadows = false`:
     /// [`NotShadowReceiver`](crate::NotShadowReceiver)).
     pub receive_shadows: bool,
+    /// Fur grown on its shape (`hair = { … }`), if any.
+    pub hair: Option<SceneHair>,
+}
+
+/// An entity's `hair = { … }`: fur grown on its shape by [`grow_fur`](crate::grow_fur), and
+/// the fibre it is made of. [`SceneMapping::apply_hair`] turns it into a [`Hair`](crate::Hair).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneHair {
+    /// How the fur grows.
+    pub fur: crate::FurSettings,
+    /// Its optics.
+    pub fibre: crate::Fibre,
 }
 
 /// What [`Scene::spawn`] created.
