@@ -6,6 +6,7 @@
 use glam::Vec3;
 
 use crate::context::GpuContext;
+use crate::hair::HairPass;
 use crate::layout::INSTANCE_STRIDE;
 use crate::maps::MapsCache;
 use crate::passes::RasterModel;
@@ -29,6 +30,7 @@ pub(crate) struct Encoder<'a> {
     pub timer: &'a GpuTimer,
     pub casters: &'a mut CasterPipelines,
     pub shadows: &'a ShadowMaps,
+    pub hair: &'a mut HairPass,
 }
 
 /// One shadow-map layer to render: its view's index in the frame, its tile in the atlas
@@ -39,10 +41,11 @@ pub(crate) struct ShadowPass<'q> {
     pub draws: &'q [CasterDraw],
 }
 
-/// How a view's target is cleared and sampled.
+/// How a view's target is cleared and sampled, and whether its frame has shadow maps.
 pub(crate) struct TargetSetup {
     pub samples: u32,
     pub background: Vec3,
+    pub shadowed: bool,
 }
 
 impl Encoder<'_> {
@@ -60,7 +63,12 @@ impl Encoder<'_> {
     ) -> Vec<PassStats> {
         let clear = clear_color(setup.background);
         let passes = queue.passes();
-        if passes.is_empty() {
+        // The hair pass goes after the opaque passes, before the blended ones.
+        let hair_at = passes
+            .iter()
+            .position(|p| p.blended)
+            .unwrap_or(passes.len());
+        if passes.is_empty() && !self.hair.has_draws() {
             drop(begin_pass(
                 encoder,
                 &self.ctx.device,
@@ -73,7 +81,11 @@ impl Encoder<'_> {
         }
         let (group, offset) = self.buffers.group(view);
         let mut stats = Vec::with_capacity(passes.len());
+        let mut cleared = false;
         for (i, plan) in passes.iter().enumerate() {
+            if i == hair_at {
+                self.encode_hair(encoder, target, setup, (group, offset), &mut cleared);
+            }
             let mut ps = PassStats {
                 model: plan.model.shading(),
                 blended: plan.blended,
@@ -88,9 +100,10 @@ impl Encoder<'_> {
                 &self.ctx.device,
                 target,
                 setup.samples,
-                (i == 0).then_some(clear),
+                (!cleared).then_some(clear),
                 writes,
             );
+            cleared = true;
             pass.set_bind_group(0, group, &[offset]);
             for draw in &plan.draws {
                 self.draw(&mut pass, draw, plan.model, setup.samples, &mut ps);
@@ -98,7 +111,42 @@ impl Encoder<'_> {
             drop(pass);
             stats.push(ps);
         }
+        if hair_at == passes.len() {
+            self.encode_hair(encoder, target, setup, (group, offset), &mut cleared);
+        }
         stats
+    }
+
+    /// The hair pass, if the frame has hair: clearing the target if nothing has yet.
+    fn encode_hair(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &RenderTarget,
+        setup: &TargetSetup,
+        (group, offset): (&wgpu::BindGroup, u32),
+        cleared: &mut bool,
+    ) {
+        if !self.hair.has_draws() {
+            return;
+        }
+        let clear = clear_color(setup.background);
+        let mut pass = begin_pass(
+            encoder,
+            &self.ctx.device,
+            target,
+            setup.samples,
+            (!*cleared).then_some(clear),
+            None,
+        );
+        *cleared = true;
+        pass.set_bind_group(0, group, &[offset]);
+        self.hair.draw(
+            &self.ctx.device,
+            self.layouts,
+            &mut pass,
+            setup.samples,
+            setup.shadowed,
+        );
     }
 }
 
@@ -161,6 +209,9 @@ impl Encoder<'_> {
                 pass.draw_indexed(0..gpu.index_count, 0, 0..range.len() as u32);
                 draws += 1;
             }
+            draws += self
+                .hair
+                .draw_casters(&self.ctx.device, self.layouts, &mut pass, bias);
         }
         draws
     }

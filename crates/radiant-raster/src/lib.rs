@@ -74,6 +74,7 @@ mod encode;
 mod error;
 mod extract;
 mod fullscreen;
+mod hair;
 mod layout;
 mod maps;
 pub mod output;
@@ -91,6 +92,7 @@ mod tonemap;
 
 pub use context::{AdapterSummary, GpuContext, GpuError, list_adapters};
 pub use error::RenderError;
+pub use hair::HairStats;
 pub use output::{Exposure, ToneMap};
 pub use overlay::{OverlayStats, Rect};
 pub use passes::{DEPTH_FORMAT, HDR_FORMAT};

@@ -10,6 +10,7 @@ use crate::context::GpuContext;
 use crate::encode::{Encoder, ShadowPass, TargetSetup};
 use crate::error::RenderError;
 use crate::extract::extract;
+use crate::hair::HairPass;
 use crate::maps::MapsCache;
 use crate::output::Exposure;
 use crate::overlay::{Overlay, OverlayStats, Rect};
@@ -108,6 +109,7 @@ pub struct Renderer {
     frames: u64,
     presenter: Presenter,
     overlay: Overlay,
+    hair: HairPass,
 }
 
 impl Renderer {
@@ -140,6 +142,7 @@ impl Renderer {
             frames: 0,
             presenter: Presenter::new(device),
             overlay: Overlay::new(device),
+            hair: HairPass::new(device),
             ctx,
         }
     }
@@ -305,11 +308,26 @@ impl Renderer {
                 &mut frame.problems,
             );
         }
-        let (receivers, casters) = shadow::bounds(
+        let samples = if settings.msaa && self.ctx.msaa4 {
+            crate::target::MSAA_SAMPLES
+        } else {
+            1
+        };
+        let hair = self
+            .hair
+            .prepare(gpu, world, assets, size, samples > 1, &mut uploads);
+        let (mut receivers, mut casters) = shadow::bounds(
             &frame.items,
             &frame.shadow_only,
             &self.meshes,
             &frame.views[0],
+        );
+        let (hair_casters, hair_receivers) = self.hair.bounds();
+        casters.extend(hair_casters);
+        receivers.extend(
+            hair_receivers
+                .into_iter()
+                .filter(|s| frame.views[0].frustum.intersects_sphere(s.center, s.radius)),
         );
         let mut plan = shadow::plan(
             &frame.lights.set,
@@ -364,6 +382,7 @@ impl Renderer {
             texture_generation: &texture_generation,
             materials: shadow::words_hash(&frame.material_words),
             slope_bias: shadow_settings.slope_bias,
+            hair: self.hair.caster_signature(),
         };
         let atlas = (self.shadows.generation, plan.tile, plan.grid);
         let mut caster_draws: Vec<(usize, Vec<shadow::CasterDraw>)> = Vec::new();
@@ -383,11 +402,7 @@ impl Renderer {
         uploads.instance_bytes = self.buffers.upload_instances(gpu, &instances);
 
         // Encode and submit, without waiting.
-        let samples = if settings.msaa && self.ctx.msaa4 {
-            crate::target::MSAA_SAMPLES
-        } else {
-            1
-        };
+
         let slot = self.timer.free_slot(&self.ctx)?;
         let mut encoder = self
             .ctx
@@ -405,6 +420,7 @@ impl Renderer {
             timer: &self.timer,
             casters: &mut self.casters,
             shadows: &self.shadows,
+            hair: &mut self.hair,
         };
         let shadow_passes: Vec<ShadowPass<'_>> = caster_draws
             .iter()
@@ -428,6 +444,7 @@ impl Renderer {
             &TargetSetup {
                 samples,
                 background: settings.background.unwrap_or(frame.lights.ambient),
+                shadowed: !plan.slots.is_empty(),
             },
             0,
         );
@@ -470,6 +487,7 @@ impl Renderer {
             pass_times: self.timer.latest().cloned(),
             msaa: samples > 1,
             shadows: plan.stats,
+            hair,
             passes,
             frame_time: Duration::ZERO,
         })

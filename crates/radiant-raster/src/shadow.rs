@@ -801,6 +801,8 @@ pub(crate) struct CasterInputs<'a> {
     /// A hash of the frame's packed materials.
     pub materials: u64,
     pub slope_bias: f32,
+    /// The hair's casters' signature ([`HairPass::caster_signature`](crate::hair::HairPass)).
+    pub hair: u64,
 }
 
 /// A signature of everything one map's depth comes from: the layer's view, and each of its
@@ -814,6 +816,7 @@ pub(crate) fn signature(
 ) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut h = std::hash::DefaultHasher::new();
+    inputs.hair.hash(&mut h);
     layer
         .view_proj
         .to_cols_array()

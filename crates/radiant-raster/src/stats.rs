@@ -184,6 +184,8 @@ impl fmt::Display for Invalid {
 pub struct Uploads {
     /// Vertex and index data of meshes that were new or changed.
     pub mesh_bytes: u64,
+    /// Segments of strand assets that were new or changed.
+    pub strand_bytes: u64,
     /// Meshes uploaded.
     pub meshes: u32,
     /// Per-instance transforms and material indices that changed.
@@ -210,6 +212,7 @@ impl Uploads {
     /// All bytes uploaded.
     pub fn total(&self) -> u64 {
         self.mesh_bytes
+            + self.strand_bytes
             + self.instance_bytes
             + self.material_bytes
             + self.light_bytes
@@ -254,6 +257,8 @@ pub struct FrameStats {
     pub msaa: bool,
     /// The shadow maps: lights given maps and left without, maps rendered and skipped.
     pub shadows: crate::shadow::ShadowStats,
+    /// The hair pass: strands drawn, assets uploaded, or why it was skipped.
+    pub hair: crate::hair::HairStats,
     /// CPU time for the whole frame: extract, prepare, queue, encode and submit. The CPU does
     /// not wait for the GPU.
     pub frame_time: Duration,
@@ -315,11 +320,22 @@ impl fmt::Display for FrameStats {
                 sh.lights_unreached
             )?;
         }
+        let h = &self.hair;
+        if h.skipped.is_none() {
+            writeln!(
+                f,
+                "  pass {:<12} {:>3} draws {:>6} strands {:>9} segments",
+                "hair", h.entities, h.strands, h.segments,
+            )?;
+        }
         if let Some(t) = &self.pass_times {
             writeln!(f, "  {t}")?;
         }
         for (model, reason) in &self.skipped {
             writeln!(f, "  skipped {:<9} {reason}", model.name())?;
+        }
+        if let Some(reason) = h.skipped {
+            writeln!(f, "  skipped {:<9} {reason}", "hair")?;
         }
         for s in &self.substitutions {
             writeln!(
@@ -338,10 +354,11 @@ impl fmt::Display for FrameStats {
         let u = &self.uploads;
         write!(
             f,
-            "  uploaded {} bytes: mesh {} ({} meshes), textures {} ({} textures, {:.1} ms with their mip chains), shading tables {}, instances {}, materials {}, lights {}, frame {}, shadows {}",
+            "  uploaded {} bytes: mesh {} ({} meshes), strands {}, textures {} ({} textures, {:.1} ms with their mip chains), shading tables {}, instances {}, materials {}, lights {}, frame {}, shadows {}",
             u.total(),
             u.mesh_bytes,
             u.meshes,
+            u.strand_bytes,
             u.texture_bytes,
             u.textures,
             u.texture_time.as_secs_f64() * 1e3,

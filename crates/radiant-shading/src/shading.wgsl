@@ -511,3 +511,17 @@ fn rd_measured_albedo(o: u32, mu: f32) -> vec3<f32> {
     let b = o + 4u + 3u * t.i1;
     return mix(vec3<f32>(rd_tables[a], rd_tables[a + 1u], rd_tables[a + 2u]), vec3<f32>(rd_tables[b], rd_tables[b + 1u], rd_tables[b + 2u]), t.t);
 }
+
+// The twin of hair::KajiyaKay::reflected: the radiance towards unit v from a light of
+// irradiance e (on a surface facing it) arriving from unit l, on a fibre of unit tangent t,
+// with diffuse colour kd, specular colour ks, exponent p and `norm` =
+// kajiya_kay_normalization(p).
+fn rd_kajiya_kay(t: vec3<f32>, l: vec3<f32>, v: vec3<f32>, e: vec3<f32>, kd: vec3<f32>, ks: vec3<f32>, p: f32, norm: f32) -> vec3<f32> {
+    let tl = dot(t, l);
+    let tv = dot(t, v);
+    let sin_tl = sqrt(max(1.0 - tl * tl, 0.0));
+    let sin_tv = sqrt(max(1.0 - tv * tv, 0.0));
+    let cos_psi = max(sin_tl * sin_tv - tl * tv, 0.0);
+    let spec = rd_safe_pow(cos_psi, p) * norm;
+    return e * sin_tl * (kd * (1.0 / (RD_PI * RD_PI)) + ks * spec);
+}
