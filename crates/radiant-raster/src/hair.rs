@@ -510,3 +510,73 @@ fn create_caster_pipeline(
         cache: None,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_hair_shader_validates_and_its_uniform_matches_the_wgsl() {
+        let source = shader_source();
+        let module = naga::front::wgsl::parse_str(&source)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some("HairDraw"))
+            .expect("HairDraw in the WGSL");
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+            panic!("HairDraw is not a struct");
+        };
+        use std::mem::offset_of;
+        let rust = [
+            ("model", offset_of!(HairUniform, model)),
+            ("diffuse", offset_of!(HairUniform, diffuse)),
+            ("specular", offset_of!(HairUniform, specular)),
+            ("params", offset_of!(HairUniform, params)),
+            ("viewport", offset_of!(HairUniform, viewport)),
+        ];
+        let wgsl: Vec<(&str, usize)> = members
+            .iter()
+            .map(|m| (m.name.as_deref().unwrap_or(""), m.offset as usize))
+            .collect();
+        assert_eq!(wgsl, rust);
+        assert_eq!(
+            layouter[handle].size as usize,
+            std::mem::size_of::<HairUniform>()
+        );
+        for entry in ["vs", "vs_caster", "fs"] {
+            assert!(
+                module.entry_points.iter().any(|e| e.name == entry),
+                "{entry}"
+            );
+        }
+    }
+
+    #[test]
+    fn segments_are_laid_out_as_the_wgsl_reads_them() {
+        let s = Strands::new(
+            vec![vec![glam::Vec3::ZERO, glam::Vec3::X, glam::Vec3::Y]],
+            0.2,
+            0.1,
+        )
+        .unwrap()
+        .with_colors(vec![glam::Vec3::new(0.1, 0.2, 0.3)])
+        .unwrap();
+        let w = segment_words(&s);
+        assert_eq!(w.len(), 2 * SEGMENT_WORDS);
+        assert_eq!(&w[..4], &[0.0, 0.0, 0.0, 0.2]);
+        assert_eq!(&w[4..7], &[1.0, 0.0, 0.0]);
+        assert_eq!(&w[8..12], &[0.1, 0.2, 0.3, 1.0]);
+        assert_eq!(&w[16..19], &[0.0, 1.0, 0.0]);
+        assert!((w[19] - 0.1).abs() < 1e-6);
+    }
+}

@@ -343,3 +343,60 @@ mesh = { shape = "cube", size = 1 }
     let e = invalid(&text.replace("cast_shadows", "cast_shadow"));
     assert!(e.contains("cast_shadow"), "{e}");
 }
+
+const HAIR: &str = include_str!("../../../assets/scenes/hair.toml");
+
+#[test]
+fn hair_grows_once_per_shape_and_fur_and_follows_the_file() {
+    use radiant_scene::{Hair, SceneMapping};
+    let scene = Scene::parse(HAIR, "hair.toml").unwrap_or_else(|e| panic!("{e}"));
+    let fur = scene.entities[1].hair.expect("the furry ball has hair");
+    assert_eq!(fur.fur.density, 12000.0);
+    assert_eq!(fur.fur.segments, 6);
+    assert!((fur.fibre.scale_tilt - 2f32.to_radians()).abs() < 1e-6);
+    let mut world = hecs::World::new();
+    let (mut meshes, mut materials, mut strands) = (Assets::new(), Assets::new(), Assets::new());
+    let mut mapping = SceneMapping::default();
+    mapping.apply(&scene, &mut world, &mut meshes, &mut materials, None);
+    assert_eq!(mapping.apply_hair(&scene, &mut world, &mut strands), 1);
+    let ball = mapping.spawned().entities[1];
+    let h = *world.get::<&Hair>(ball).unwrap();
+    let grown = strands.get(h.strands).unwrap();
+    assert!(grown.strand_count() > 15_000, "{}", grown.strand_count());
+    // Applied again: nothing grows.
+    mapping.apply(&scene, &mut world, &mut meshes, &mut materials, None);
+    assert_eq!(mapping.apply_hair(&scene, &mut world, &mut strands), 0);
+    assert_eq!(world.get::<&Hair>(ball).unwrap().strands, h.strands);
+    // A thinner coat grows again and the old strands leave the store; no hair, no component.
+    let thinner = HAIR.replace("density = 12000", "density = 3000");
+    let scene2 = Scene::parse(&thinner, "hair.toml").unwrap();
+    mapping.apply(&scene2, &mut world, &mut meshes, &mut materials, None);
+    assert_eq!(mapping.apply_hair(&scene2, &mut world, &mut strands), 1);
+    assert_eq!(strands.len(), 1);
+    assert!(!strands.contains(h.strands));
+    let bald = HAIR.replace("hair = {", "# hair = {");
+    let scene3 = Scene::parse(&bald, "hair.toml").unwrap();
+    mapping.apply(&scene3, &mut world, &mut meshes, &mut materials, None);
+    mapping.apply_hair(&scene3, &mut world, &mut strands);
+    assert!(world.get::<&Hair>(ball).is_err());
+    assert_eq!(strands.len(), 0);
+}
+
+#[test]
+fn bad_hair_is_named_with_its_field() {
+    let base = "[[entities]]\nmesh = { shape = \"icosphere\" }\n";
+    let e = invalid(&format!("{base}hair = {{ densty = 10 }}\n"));
+    assert!(
+        e.contains("entities[0].hair.densty") && e.contains("did you mean `density`?"),
+        "{e}"
+    );
+    let e = invalid(&format!("{base}hair = {{ roughness = 2 }}\n"));
+    assert!(
+        e.contains("hair.roughness") && e.contains("between 0.01 and 1"),
+        "{e}"
+    );
+    let e = invalid(&format!("{base}hair = {{ density = 1e12 }}\n"));
+    assert!(e.contains("hair.density") && e.contains("at most"), "{e}");
+    let e = invalid("[[entities]]\nmodel = \"duck.glb\"\nhair = {}\n");
+    assert!(e.contains("`hair` does not apply"), "{e}");
+}
