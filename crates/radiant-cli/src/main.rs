@@ -323,6 +323,11 @@ enum BenchCommand {
         /// shadows off, on (maps reused), and on with every entity moving (maps re-rendered).
         #[arg(long)]
         shadows: bool,
+        /// Instead, the hair rows: a furry ball of 10 000 and 100 000 strands (4 segments
+        /// each), the frame with its hair (4x MSAA), without MSAA, without shadows, and
+        /// without its hair.
+        #[arg(long, conflicts_with_all = ["shadows", "window"])]
+        hair: bool,
         /// Instead, in a window (a display is needed: `xvfb-run -s "-screen 0 1920x1080x24"`
         /// without one): the models' frames with every entity rotating and one ray-traced
         /// mirror, timed from present to present, with the raster CPU work, GPU passes and
@@ -445,6 +450,7 @@ fn main() -> ExitCode {
             models,
             shadows,
             window,
+            hair,
         }) => {
             let opts = raster::RasterOptions {
                 width,
@@ -455,6 +461,8 @@ fn main() -> ExitCode {
             };
             if shadows {
                 raster::shadows(&opts)
+            } else if hair {
+                raster::hair(&opts, &[10_000, 100_000])
             } else if window {
                 radiant_bench::window::run(&opts)
             } else {

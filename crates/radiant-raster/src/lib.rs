@@ -33,7 +33,11 @@
 //!    each group is one instanced draw. Then the instances every view queued are written, again only where they changed.
 //! 5. **Encode** (`encode.rs`): one depth-only pass draws every shadow map's casters into its
 //!    tile; then, per view, one render pass per model present, in a fixed
-//!    order, sharing depth. A model with no entity in view is not encoded. The whole frame is
+//!    order, sharing depth. A model with no entity in view is not encoded.
+//!    Entities' [`Hair`](radiant_scene::Hair) is drawn by a pass of its own (`hair.rs`) after
+//!    the opaque passes and before the blended ones: camera-facing ribbons made in the vertex
+//!    stage from each strand asset's segments (uploaded once per generation), lit by
+//!    Kajiya-Kay, casting into the shadow maps and receiving them ([`HairStats`]). The whole frame is
 //!    one submission and the CPU does not wait: timestamps are resolved into one of a few
 //!    readback slots and read by a later frame (`timer.rs`), or by [`Renderer::finish`].
 //!

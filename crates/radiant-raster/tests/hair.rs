@@ -5,7 +5,6 @@
 mod support;
 
 use glam::Vec3;
-use radiant_raster::testing::renderer_or_skip;
 use radiant_raster::{RenderSettings, SkipReason};
 use radiant_scene::{
     Camera, Fibre, Hair, Material, Mesh, PointLight, Shading, Strands, Transform, Visible,

@@ -9,12 +9,13 @@
 //!   ([`SceneCache`]): a BLAS per mesh asset, rebuilt only when the mesh changes, and a TLAS
 //!   over entity instances, rebuilt only when an instance moves.
 //! - **Intersection**: the watertight ray–triangle test of Woop, Benthin and Wald
-//!   ([`triangle::intersect_triangle`]) and exact spheres ([`AnalyticSphere`]). Secondary rays
+//!   ([`triangle::intersect_triangle`]), exact spheres ([`AnalyticSphere`]) and hair strands
+//!   as round cones in a BVH per strand asset ([`hair`]). Secondary rays
 //!   start outside conservative floating-point error bounds ([`ray`]), as in pbrt-v4, so nothing
 //!   re-hits the surface it leaves, at any scale.
 //! - **Integrators** ([`Whitted`], [`PathTracer`]): Whitted ray tracing with shadow rays,
-//!   mirror reflection and Fresnel-split refraction; a path tracer with importance-sampled
-//!   normalised BRDFs, next-event estimation with multiple importance sampling for emissive
+//!   mirror reflection and Fresnel-split refraction (hair by Kajiya-Kay); a path tracer with
+//!   importance-sampled normalised BRDFs (hair by Chiang et al.'s BSDF), next-event estimation with multiple importance sampling for emissive
 //!   triangles, delta lights, the ambient light as a uniform environment, and Russian roulette.
 //! - **Images** ([`render_whitted`], [`render_path`]): 16×16 tiles in parallel, one random
 //!   stream per pixel and sample, so an image depends on its seed alone.

@@ -8,6 +8,8 @@ use radiant_assets::AssetStore;
 use radiant_raster::{FrameStats, RenderSettings, Renderer};
 use radiant_scene::{Camera, GlobalTransform, Transform, propagate_transforms};
 
+// Not every test file uses both.
+#[allow(unused_imports)]
 pub use radiant_raster::testing::{error_stats, renderer_or_skip};
 
 /// A world with a camera, ready to render.

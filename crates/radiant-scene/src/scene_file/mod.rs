@@ -46,7 +46,20 @@
 //! translation = [0, 1, 0]
 //! rotation = { euler = [0, 45, 0] }  # degrees, X then Y then Z; or { quat = [x, y, z, w] }
 //! scale = 1
+//! hair = { density = 3000, length = 0.1, curl = 4, color = [0.5, 0.3, 0.1] }
+//!                                # fur grown on the shape: see below
 //! ```
+//!
+//! `hair` grows fur on an entity's `mesh` (not on a `model`) with
+//! [`grow_fur`](crate::grow_fur) and gives the entity a [`Hair`](crate::Hair). Its fields, all
+//! optional, are the [`FurSettings`](crate::FurSettings) (`density` strands per unit area,
+//! `length`, `length_jitter`, `segments`, `curl` in radians per unit length, `jitter`,
+//! `droop`, `root_radius`, `tip_radius`, `seed`) and the [`Fibre`](crate::Fibre) (`color`,
+//! `specular` and `exponent` for Kajiya-Kay; `roughness`, `azimuthal_roughness`, `tilt` in
+//! degrees and `ior` for the path tracer's hair BSDF). A density that would grow more than
+//! [`MAX_STRANDS`](crate::MAX_STRANDS) strands on the shape is an error. An asset server (or
+//! [`SceneMapping::apply_hair`]) grows the strands; [`Scene::spawn`], which has no strand
+//! store, leaves them out.
 //!
 //! Every table rejects unknown fields. An error names the file, the line and column, and the
 //! field, and suggests the nearest valid name:
@@ -390,6 +403,10 @@ impl Scene {
     /// `Handle<Mesh>`, `Handle<Material>`, `Shading` and `Visible`. Identical shapes share one
     /// mesh. An entity made of a model gets a [`ModelSource`] instead, which an asset server
     /// resolves. Call [`propagate_transforms`](crate::propagate_transforms) afterwards.
+    ///
+    /// Hair needs a strand store: spawn with a [`SceneMapping`] and call
+    /// [`SceneMapping::apply_hair`] after it (as `radiant_assets::AssetStore::spawn_scene`
+    /// does); this method grows none.
     pub fn spawn(
         &self,
         world: &mut World,
