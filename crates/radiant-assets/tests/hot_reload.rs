@@ -730,3 +730,74 @@ fn a_measured_table_reloads_and_a_bad_save_keeps_the_last_good() {
         "the last good table stays"
     );
 }
+
+fn hair_text(density: &str) -> String {
+    format!(
+        "[[entities]]\nname = \"ball\"\nmesh = {{ shape = \"icosphere\", radius = 0.5, level = 2 }}\n\
+         hair = {{ {density}, length = 0.1, segments = 3 }}\n"
+    )
+}
+
+/// The ball's hair's strand asset, if it has hair.
+fn hair_handle(world: &World) -> Option<Handle<radiant_scene::Strands>> {
+    let mut query = world.query::<(&radiant_scene::Hair, &Name)>();
+    query
+        .iter()
+        .find(|(_, n)| n.0 == "ball")
+        .map(|(h, _)| h.strands)
+}
+
+/// The strand count of the ball's hair, if it has hair and its strands are in the store.
+fn hair_of(world: &World, server: &AssetServer) -> Option<usize> {
+    server
+        .store
+        .strands
+        .get(hair_handle(world)?)
+        .map(|s| s.strand_count())
+}
+
+#[test]
+fn hair_regrows_on_an_edit_and_a_bad_save_keeps_it() {
+    let dir = TempDir::new("hair");
+    let file = dir.0.join("fur.toml");
+    write(&file, &hair_text("density = 200"));
+    let mut server = AssetServer::new(&dir.0);
+    server.watch().unwrap();
+    let mut world = World::new();
+    let scene = server.load_scene("fur.toml");
+    server.spawn_scene(&mut world, scene);
+    wait(&mut server, &mut world, |w, _| hair_handle(w).is_some());
+    let first_handle = hair_handle(&world);
+    let first = hair_of(&world, &server).expect("strands in the store");
+    // A sphere of radius 0.5 (an icosphere a little smaller): about 200 π strands.
+    assert!((500..=640).contains(&first), "{first}");
+
+    // Twice as dense: grown again, and the old strands leave the store.
+    write(&file, &hair_text("density = 400"));
+    wait(&mut server, &mut world, |w, _| {
+        hair_handle(w) != first_handle
+    });
+    let second = hair_of(&world, &server).unwrap();
+    assert!((2 * first).abs_diff(second) <= 2, "{first} then {second}");
+    assert_eq!(server.store.strands.len(), 1);
+
+    // A typo in the hair table: an error naming it; the fur stays.
+    write(&file, &hair_text("densty = 400"));
+    let events = wait(&mut server, &mut world, |_, ev| {
+        ev.iter()
+            .any(|e| matches!(e.kind, AssetEventKind::Failed { .. }))
+    });
+    let failed = events
+        .iter()
+        .find_map(|e| match &e.kind {
+            AssetEventKind::Failed {
+                error,
+                kept_last_good,
+            } => Some((error.to_string(), *kept_last_good)),
+            _ => None,
+        })
+        .unwrap();
+    assert!(failed.1, "the last good scene is kept");
+    assert!(failed.0.contains("hair.densty"), "{}", failed.0);
+    assert_eq!(hair_of(&world, &server), Some(second));
+}
