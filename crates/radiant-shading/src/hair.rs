@@ -251,41 +251,39 @@ impl HairBsdf {
         ap.map(|a| a.element_sum() / 3.0 / sum)
     }
 
-    /// The scattering function `S(wo, wi)`, both unit, in the fibre's frame.
-    pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+    /// `Σ_p w_p M_p N_p` over R, TT and TRT, plus `w_3 M_3 / 2π` for the rest: the lobes at
+    /// `wi` weighted by `weights(cos θ_o, transmittance)`, which is their attenuations for
+    /// `f` and their probabilities for `pdf`.
+    fn lobe_sum<T>(&self, wo: Vec3, wi: Vec3, weights: impl Fn(f32, Vec3) -> [T; P_MAX + 1]) -> T
+    where
+        T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+    {
         let (sin_o, cos_o, phi_o) = angles(wo);
         let (sin_i, cos_i, phi_i) = angles(wi);
         let gamma_o = self.h.asin();
         let (gamma_t, transmittance) = self.refracted(sin_o, cos_o);
-        let ap = self.attenuation(cos_o, transmittance);
+        let w = weights(cos_o, transmittance);
         let phi = phi_i - phi_o;
-        let mut sum = Vec3::ZERO;
-        for (p, a) in ap.iter().enumerate().take(P_MAX) {
+        let mut sum = w[P_MAX] * (longitudinal(cos_i, cos_o, sin_i, sin_o, self.v[P_MAX]) / TAU);
+        for (p, wp) in w.iter().enumerate().take(P_MAX) {
             let (sin_op, cos_op) = self.tilted(p, sin_o, cos_o);
-            sum += *a
-                * longitudinal(cos_i, cos_op, sin_i, sin_op, self.v[p])
-                * azimuthal(phi, p, self.s, gamma_o, gamma_t);
+            sum = sum
+                + *wp
+                    * (longitudinal(cos_i, cos_op, sin_i, sin_op, self.v[p])
+                        * azimuthal(phi, p, self.s, gamma_o, gamma_t));
         }
-        sum += ap[P_MAX] * longitudinal(cos_i, cos_o, sin_i, sin_o, self.v[P_MAX]) / TAU;
+        sum
+    }
+
+    /// The scattering function `S(wo, wi)`, both unit, in the fibre's frame.
+    pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        let sum = self.lobe_sum(wo, wi, |c, t| self.attenuation(c, t));
         if sum.is_finite() { sum } else { Vec3::ZERO }
     }
 
     /// The density [`sample_f`](Self::sample_f) gives `wi`.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let (sin_o, cos_o, phi_o) = angles(wo);
-        let (sin_i, cos_i, phi_i) = angles(wi);
-        let gamma_o = self.h.asin();
-        let (gamma_t, transmittance) = self.refracted(sin_o, cos_o);
-        let weights = self.path_pdf(cos_o, transmittance);
-        let phi = phi_i - phi_o;
-        let mut pdf = 0.0;
-        for (p, w) in weights.iter().enumerate().take(P_MAX) {
-            let (sin_op, cos_op) = self.tilted(p, sin_o, cos_o);
-            pdf += w
-                * longitudinal(cos_i, cos_op, sin_i, sin_op, self.v[p])
-                * azimuthal(phi, p, self.s, gamma_o, gamma_t);
-        }
-        pdf += weights[P_MAX] * longitudinal(cos_i, cos_o, sin_i, sin_o, self.v[P_MAX]) / TAU;
+        let pdf = self.lobe_sum(wo, wi, |c, t| self.path_pdf(c, t));
         if pdf.is_finite() { pdf } else { 0.0 }
     }
 

@@ -727,20 +727,11 @@ impl SceneCache {
                 geometry,
                 shadows: (no_cast.is_none(), no_receive.is_none()),
             };
-            let cached = match self.instances.remove(&entity) {
-                Some(c) if c.inputs == inputs => c,
-                old => {
-                    if let Some(old) = old {
-                        self.changed.push(old.key.aabb());
-                    }
-                    let Some(c) = self.instance(entity, inputs, to_world, assets, &mut stats)
-                    else {
-                        continue;
-                    };
-                    stats.instances_updated += 1;
-                    self.changed.push(c.key.aabb());
-                    c
-                }
+            let old = self.instances.remove(&entity);
+            let Some(cached) =
+                self.reuse_or_make(old, entity, inputs, to_world, assets, &mut stats)
+            else {
+                continue;
             };
             gathered.push((cached.key.clone(), cached.instance.clone()));
             seen.insert(entity, cached);
@@ -827,19 +818,10 @@ impl SceneCache {
                 geometry: GeometryInputs::Hair(hair.strands, generation, hair.fibre.sanitized()),
                 shadows: (no_cast.is_none(), no_receive.is_none()),
             };
-            let cached = match self.hair_instances.remove(&entity) {
-                Some(c) if c.inputs == inputs => c,
-                old => {
-                    if let Some(old) = old {
-                        self.changed.push(old.key.aabb());
-                    }
-                    let Some(c) = self.instance(entity, inputs, to_world, assets, stats) else {
-                        continue;
-                    };
-                    stats.instances_updated += 1;
-                    self.changed.push(c.key.aabb());
-                    c
-                }
+            let old = self.hair_instances.remove(&entity);
+            let Some(cached) = self.reuse_or_make(old, entity, inputs, to_world, assets, stats)
+            else {
+                continue;
             };
             gathered.push((cached.key.clone(), cached.instance.clone()));
             seen.insert(entity, cached);
@@ -847,6 +829,31 @@ impl SceneCache {
         self.changed
             .extend(self.hair_instances.values().map(|c| c.key.aabb()));
         self.hair_instances = seen;
+    }
+
+    /// `old` if it was made from `inputs`; otherwise a new instance of `entity` (`None` if it
+    /// cannot be traced), with the old one's bounds and the new one's noted as changed.
+    fn reuse_or_make(
+        &mut self,
+        old: Option<CachedInstance>,
+        entity: Entity,
+        inputs: InstanceInputs,
+        to_world: Affine3A,
+        assets: &impl RenderAssets,
+        stats: &mut BuildStats,
+    ) -> Option<CachedInstance> {
+        match old {
+            Some(c) if c.inputs == inputs => Some(c),
+            old => {
+                if let Some(old) = old {
+                    self.changed.push(old.key.aabb());
+                }
+                let c = self.instance(entity, inputs, to_world, assets, stats)?;
+                stats.instances_updated += 1;
+                self.changed.push(c.key.aabb());
+                Some(c)
+            }
+        }
     }
 
     /// A new instance of `entity` from `inputs`, building its mesh's BLAS if that mesh is new
