@@ -63,6 +63,8 @@ struct GpuStrands {
     generation: u64,
     segments: u32,
     strands: usize,
+    /// The strands' bounds in their own space, found once at upload.
+    bounds: radiant_scene::Aabb,
     buffer: wgpu::Buffer,
 }
 
@@ -194,6 +196,7 @@ impl HairPass {
                             generation,
                             segments: strands.segment_count() as u32,
                             strands: strands.strand_count(),
+                            bounds: strands.bounds(),
                             buffer,
                         },
                     );
@@ -246,7 +249,7 @@ impl HairPass {
             stats.strands += gpu.strands;
             stats.segments += gpu.segments as usize;
             self.frame.push((entity, gpu.segments, no_cast.is_none()));
-            let b = strands.bounds().transformed(&to_world);
+            let b = gpu.bounds.transformed(&to_world);
             self.spheres.push((
                 Sphere {
                     center: b.center(),
