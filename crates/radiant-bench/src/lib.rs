@@ -14,6 +14,7 @@
 //! | [`reload`] | `radiant bench reload` | hot-reload latency, alone and beside a reader |
 //! | [`trace`] | `radiant trace-bench` | ray casting, closest and any hit, on ray files |
 //! | [`rays`] | (used by `trace`) | ray sets and ray and result files another tracer can read |
+//! | [`embree`] | `radiant trace-bench --embree` | Embree 4 on the same rays, in turns with radiant |
 //!
 //! Timings are from whatever machine runs them: compare ratios measured in one run, not
 //! absolute figures across machines.
@@ -21,6 +22,7 @@
 use std::time::Duration;
 
 pub mod accuracy;
+pub mod embree;
 pub mod raster;
 pub mod rays;
 pub mod reload;

@@ -165,3 +165,99 @@ pub fn grid_of_copies(mesh: &Mesh, k: u32) -> Mesh {
     }
     out
 }
+
+/// Writes `mesh`'s positions and triangles as a minimal binary glTF (one mesh, one node, no
+/// materials), so that another ray tracer can load exactly the triangles the benchmark built its
+/// hierarchy over (a `--grid` of copies included).
+pub fn write_glb(path: &Path, mesh: &Mesh) -> Result<(), String> {
+    std::fs::write(path, glb_bytes(mesh)).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The bytes of [`write_glb`]'s file.
+pub fn glb_bytes(mesh: &Mesh) -> Vec<u8> {
+    let mut bin = Vec::with_capacity(12 * mesh.positions.len() + 4 * mesh.indices.len());
+    for p in &mesh.positions {
+        for v in p.to_array() {
+            bin.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let index_at = bin.len();
+    for i in &mesh.indices {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let (min, max) = mesh.positions.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let (min, max) = if mesh.positions.is_empty() {
+        (Vec3::ZERO, Vec3::ZERO)
+    } else {
+        (min, max)
+    };
+    let json = format!(
+        concat!(
+            r#"{{"asset":{{"version":"2.0","generator":"radiant trace-bench"}},"scene":0,"#,
+            r#""scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],"#,
+            r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],"#,
+            r#""buffers":[{{"byteLength":{len}}}],"#,
+            r#""bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":{plen},"target":34962}},"#,
+            r#"{{"buffer":0,"byteOffset":{ioff},"byteLength":{ilen},"target":34963}}],"#,
+            r#""accessors":[{{"bufferView":0,"componentType":5126,"count":{vcount},"type":"VEC3","#,
+            r#""min":[{x0:?},{y0:?},{z0:?}],"max":[{x1:?},{y1:?},{z1:?}]}},"#,
+            r#"{{"bufferView":1,"componentType":5125,"count":{icount},"type":"SCALAR"}}]}}"#
+        ),
+        len = bin.len(),
+        plen = index_at,
+        ioff = index_at,
+        ilen = bin.len() - index_at,
+        vcount = mesh.positions.len(),
+        icount = mesh.indices.len(),
+        x0 = min.x,
+        y0 = min.y,
+        z0 = min.z,
+        x1 = max.x,
+        y1 = max.y,
+        z1 = max.z,
+    );
+    let mut json = json.into_bytes();
+    json.resize(json.len().next_multiple_of(4), b' ');
+    bin.resize(bin.len().next_multiple_of(4), 0);
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use radiant::crates::assets::gltf::load_flattened;
+
+    /// A written model loads back, through the engine's own glTF loader, as the same triangles.
+    #[test]
+    fn a_written_glb_loads_back_as_the_same_triangles() {
+        let cube = Mesh::cube(1.0);
+        let mesh = grid_of_copies(&cube, 2);
+        let path = std::env::temp_dir().join(format!("radiant-glb-{}.glb", std::process::id()));
+        write_glb(&path, &mesh).unwrap();
+        let back = load_flattened(&path, None);
+        let _ = std::fs::remove_file(&path);
+        let (back, warnings) = back.unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
+        let corners = |m: &Mesh| -> Vec<[Vec3; 3]> {
+            m.triangles()
+                .map(|t| t.map(|i| m.positions[i as usize]))
+                .collect()
+        };
+        assert_eq!(corners(&back), corners(&mesh));
+        assert_eq!(corners(&mesh).len(), 8 * 12);
+    }
+}

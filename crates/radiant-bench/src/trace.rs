@@ -5,8 +5,10 @@ use std::time::{Duration, Instant};
 
 use crate::median;
 
+use crate::embree::{self, HitAgreement};
 use crate::rays::{
-    bounce_rays, cast, grid_of_copies, primary_rays, read_rays, write_rays, write_results,
+    bounce_rays, cast, grid_of_copies, primary_rays, read_rays, write_glb, write_rays,
+    write_results,
 };
 use radiant::crates::assets::gltf::load_flattened;
 use radiant::crates::trace::triangle::TriangleBlas;
@@ -35,6 +37,53 @@ pub struct Options {
     pub bounces: usize,
     /// Write the built-in ray sets to `DIR/primary.rays` and `DIR/bounce.rays`.
     pub save_rays: Option<PathBuf>,
+    /// Write the triangles the hierarchy is built over (the `--grid` included) as a `.glb`.
+    pub save_model: Option<PathBuf>,
+    /// The `embree-bench` harness, to time Embree 4 in turns with radiant on the same rays.
+    pub embree: Option<PathBuf>,
+    /// With `embree`: rounds of (radiant's `runs`, then one Embree run) per ray set.
+    pub rounds: usize,
+}
+
+impl Options {
+    /// Resolves `--embree`: absent is `None`; given without a path, the harness
+    /// [`embree::default_harness`] finds, or an error if it finds none; given a path, that
+    /// file, which must exist.
+    pub fn embree_harness(arg: Option<Option<PathBuf>>) -> Result<Option<PathBuf>, String> {
+        match arg {
+            None => Ok(None),
+            Some(None) => embree::default_harness().map(Some).ok_or_else(|| {
+                "--embree: no harness found; give its path, or set RADIANT_EMBREE_BENCH".to_string()
+            }),
+            Some(Some(p)) if p.is_file() => Ok(Some(p)),
+            Some(Some(p)) => Err(format!("--embree: {}: no such file", p.display())),
+        }
+    }
+}
+
+/// Embree's side of one ray set: its figure per round, radiant's best per round, and how the
+/// hits compare.
+struct Anchor {
+    embree: Vec<f64>,
+    ours_best: Vec<f64>,
+    hits: HitAgreement,
+}
+
+/// A scratch folder for the files Embree is given, removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new() -> Result<Self, String> {
+        let dir = std::env::temp_dir().join(format!("radiant-trace-bench-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        Ok(Self(dir))
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
 
 /// Builds the BVH, casts the ray sets and prints Mrays/s for each.
@@ -98,6 +147,23 @@ pub fn run(opts: &Options) -> Result<(), String> {
             ]
         }
     };
+    if let Some(path) = &opts.save_model {
+        write_glb(path, &mesh)?;
+        println!("wrote the {tris} triangles to {}", path.display());
+    }
+    let scratch = opts.embree.as_ref().map(|_| Scratch::new()).transpose()?;
+    let embree_model = match &scratch {
+        Some(dir) => {
+            let path = dir.0.join("model.glb");
+            write_glb(&path, &mesh)?;
+            Some(path)
+        }
+        None => None,
+    };
+    let diagonal = blas
+        .bvh
+        .bounds()
+        .map_or(1.0, |(min, max)| (max - min).length());
     let mode = if opts.any_hit {
         "any-hit"
     } else {
@@ -106,14 +172,59 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let mut all_results = Vec::new();
     let (mut total_rays, mut total_time) = (0usize, Duration::ZERO);
     let mut per_set = Vec::new();
-    for (name, rays) in &sets {
+    let mut anchors = Vec::new();
+    for (set, (name, rays)) in sets.iter().enumerate() {
+        let rays_file = match (&scratch, &opts.rays) {
+            (Some(_), Some(path)) => Some(path.clone()),
+            (Some(dir), None) => {
+                let path = dir.0.join(format!("set{set}.rays"));
+                write_rays(&path, rays)?;
+                Some(path)
+            }
+            (None, _) => None,
+        };
         let mut times = Vec::new();
         let mut results = Vec::new();
-        for _ in 0..opts.runs.max(1) {
-            let (r, t) = pool.install(|| cast(&blas, rays, opts.any_hit));
-            times.push(t);
-            results = r;
+        let mut anchor = Anchor {
+            embree: Vec::new(),
+            ours_best: Vec::new(),
+            hits: HitAgreement::default(),
+        };
+        let rounds = if scratch.is_some() {
+            opts.rounds.max(1)
+        } else {
+            1
+        };
+        for _ in 0..rounds {
+            let mut best = Duration::MAX;
+            for _ in 0..opts.runs.max(1) {
+                let (r, t) = pool.install(|| cast(&blas, rays, opts.any_hit));
+                times.push(t);
+                best = best.min(t);
+                results = r;
+            }
+            anchor
+                .ours_best
+                .push(rays.len() as f64 / best.as_secs_f64() / 1e6);
+            if let (Some(harness), Some(model), Some(file), Some(dir)) =
+                (&opts.embree, &embree_model, &rays_file, &scratch)
+            {
+                let hits = dir.0.join("embree.hits");
+                let e = embree::run(harness, model, file, threads, &hits)?;
+                anchor.embree.push(if opts.any_hit {
+                    e.any_mrays_s
+                } else {
+                    e.closest_mrays_s
+                });
+                let theirs = embree::read_hits(&hits)?;
+                anchor.hits = if opts.any_hit {
+                    embree::compare_occlusion(&results, &theirs, diagonal)
+                } else {
+                    embree::compare_hits(&results, &theirs, diagonal)
+                };
+            }
         }
+        let runs = times.len();
         let t = median(times);
         let hits = results.iter().filter(|v| v.is_finite()).count();
         let mrays = rays.len() as f64 / t.as_secs_f64() / 1e6;
@@ -121,9 +232,13 @@ pub fn run(opts: &Options) -> Result<(), String> {
             "{name}: {} rays, {mode}, {threads} thread(s): {:.3} s (median of {}), {mrays:.2} Mrays/s, {:.1} % hit",
             rays.len(),
             t.as_secs_f64(),
-            opts.runs.max(1),
+            runs,
             100.0 * hits as f64 / rays.len().max(1) as f64
         );
+        if !anchor.embree.is_empty() {
+            print_anchor(&anchor, rounds, opts.runs.max(1));
+            anchors.push((set, anchor));
+        }
         per_set.push(mrays);
         total_rays += rays.len();
         total_time += t;
@@ -145,8 +260,52 @@ pub fn run(opts: &Options) -> Result<(), String> {
                 per_set[0], per_set[1]
             ));
         }
+        for (set, a) in &anchors {
+            line.push_str(&format!(
+                ",\"set{set}_embree_mrays_s\":{:.4},\"set{set}_vs_embree\":{:.4}",
+                median_f64(a.embree.clone()),
+                median_f64(ratios(a))
+            ));
+        }
         line.push_str(&format!(",\"mode\":\"{mode}\"}}"));
         println!("{line}");
     }
     Ok(())
+}
+
+/// radiant's figure over Embree's, round by round.
+fn ratios(a: &Anchor) -> Vec<f64> {
+    a.ours_best
+        .iter()
+        .zip(&a.embree)
+        .map(|(o, e)| o / e)
+        .collect()
+}
+
+/// The median of a non-empty list.
+fn median_f64(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Prints one ray set's comparison with Embree.
+fn print_anchor(a: &Anchor, rounds: usize, runs: usize) {
+    let pct = |n: usize| 100.0 * n as f64 / a.hits.rays.max(1) as f64;
+    let ratio = median_f64(ratios(a));
+    println!(
+        "  Embree 4: {:.2} Mrays/s (its best of 3 after a warm-up; median of {rounds} rounds), radiant {:.2} (best of {runs} per round, in turns with Embree): radiant / Embree = {ratio:.2}{}",
+        median_f64(a.embree.clone()),
+        median_f64(a.ours_best.clone()),
+        if ratio < 1.0 {
+            ", slower than Embree"
+        } else {
+            ""
+        }
+    );
+    println!(
+        "  hits: {:.3} % the same, {:.3} % Embree hitting the ray's own start surface (t < 1e-4 of the diagonal), {:.3} % other",
+        pct(a.hits.same),
+        pct(a.hits.embree_self),
+        pct(a.hits.other)
+    );
 }

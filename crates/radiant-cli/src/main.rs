@@ -109,6 +109,18 @@ enum Command {
         /// format), so that another ray tracer can cast exactly the same rays.
         #[arg(long, value_name = "DIR", conflicts_with = "rays")]
         save_rays: Option<PathBuf>,
+        /// Write the triangles the BVH is built over (with --grid's copies) as a .glb, for
+        /// another ray tracer.
+        #[arg(long, value_name = "FILE.glb")]
+        save_model: Option<PathBuf>,
+        /// Time Embree 4 in turns with radiant on the same triangles and rays, through the
+        /// `embree-bench` harness at PATH (default: $RADIANT_EMBREE_BENCH, else
+        /// ../shared/tools/embree-bench), and compare the hits.
+        #[arg(long, value_name = "PATH")]
+        embree: Option<Option<PathBuf>>,
+        /// With --embree: rounds of (--runs radiant runs, then one Embree run) per ray set.
+        #[arg(long, default_value_t = 3, value_parser = at_least_one())]
+        rounds: usize,
     },
     /// List the GPU adapters wgpu can see (honouring WGPU_BACKEND), and the one `render` picks.
     Adapters,
@@ -393,18 +405,26 @@ fn main() -> ExitCode {
             primary_size,
             bounces,
             save_rays,
-        } => trace::run(&trace::Options {
-            primary_size: primary_size.clamp(1, 16384),
-            bounces,
-            save_rays,
-            model,
-            rays,
-            out,
-            threads,
-            any_hit,
-            json,
-            grid: grid.clamp(1, 64),
-            runs,
+            save_model,
+            embree,
+            rounds,
+        } => trace::Options::embree_harness(embree).and_then(|embree| {
+            trace::run(&trace::Options {
+                primary_size: primary_size.clamp(1, 16384),
+                bounces,
+                save_rays,
+                model,
+                rays,
+                out,
+                threads,
+                any_hit,
+                json,
+                grid: grid.clamp(1, 64),
+                runs,
+                save_model,
+                embree,
+                rounds,
+            })
         }),
         Command::Adapters => {
             let all = radiant::list_adapters();
