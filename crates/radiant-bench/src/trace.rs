@@ -12,6 +12,7 @@ use crate::rays::{
 };
 use radiant::crates::assets::gltf::load_flattened;
 use radiant::crates::trace::triangle::TriangleBlas;
+use radiant::crates::trace::wide::{Bvh8, Kernel};
 
 /// Options of `trace-bench`.
 pub struct Options {
@@ -43,6 +44,8 @@ pub struct Options {
     pub embree: Option<PathBuf>,
     /// With `embree`: rounds of (radiant's `runs`, then one Embree run) per ray set.
     pub rounds: usize,
+    /// The slab-test kernel (default: the fastest this machine has).
+    pub kernel: Option<Kernel>,
 }
 
 impl Options {
@@ -104,11 +107,14 @@ pub fn run(opts: &Options) -> Result<(), String> {
         mesh = grid_of_copies(&mesh, opts.grid);
     }
     let t0 = Instant::now();
-    let blas = pool.install(|| TriangleBlas::new(&mesh));
+    let mut blas = pool.install(|| TriangleBlas::new(&mesh));
     let build = t0.elapsed();
+    if let Some(k) = opts.kernel {
+        blas.set_kernel(k).map_err(|e| e.to_string())?;
+    }
     let tris = blas.triangle_count();
     println!(
-        "model: {} ({}{tris} triangles), BVH built in {:.3} s on {threads} thread(s): {} nodes of 32 bytes, depth {}, collapsed to {} four-wide nodes of 128 bytes, {} levels",
+        "model: {} ({}{tris} triangles), BVH built in {:.3} s on {threads} thread(s): {} nodes of 32 bytes, depth {}, collapsed to {} eight-wide nodes of {} bytes, {} levels; {} kernel",
         opts.model.display(),
         if opts.grid > 1 {
             format!("{0}×{0}×{0} copies, ", opts.grid)
@@ -119,7 +125,9 @@ pub fn run(opts: &Options) -> Result<(), String> {
         blas.bvh.nodes.len(),
         blas.bvh.depth,
         blas.wide.node_count(),
-        blas.wide.depth()
+        Bvh8::node_bytes(),
+        blas.wide.depth(),
+        blas.wide.kernel().name()
     );
     let sets = match &opts.rays {
         Some(path) => vec![(path.display().to_string(), read_rays(path)?)],

@@ -121,6 +121,10 @@ enum Command {
         /// With --embree: rounds of (--runs radiant runs, then one Embree run) per ray set.
         #[arg(long, default_value_t = 3, value_parser = at_least_one())]
         rounds: usize,
+        /// The slab-test kernel: portable, sse2, avx2 or avx512 (default: the fastest this
+        /// machine has). Every kernel gives the same hits, bit for bit.
+        #[arg(long, value_parser = kernel_name)]
+        kernel: Option<radiant::crates::trace::wide::Kernel>,
     },
     /// List the GPU adapters wgpu can see (honouring WGPU_BACKEND), and the one `render` picks.
     Adapters,
@@ -368,6 +372,15 @@ enum BenchCommand {
 }
 
 /// A count of at least one (a median of nothing is undefined).
+/// Parses `--kernel`.
+fn kernel_name(s: &str) -> Result<radiant::crates::trace::wide::Kernel, String> {
+    use radiant::crates::trace::wide::Kernel;
+    Kernel::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = Kernel::ALL.iter().map(|k| k.name()).collect();
+        format!("no kernel {s:?}; the kernels are {}", names.join(", "))
+    })
+}
+
 fn at_least_one() -> clap::builder::RangedU64ValueParser<usize> {
     clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
 }
@@ -408,6 +421,7 @@ fn main() -> ExitCode {
             save_model,
             embree,
             rounds,
+            kernel,
         } => trace::Options::embree_harness(embree).and_then(|embree| {
             trace::run(&trace::Options {
                 primary_size: primary_size.clamp(1, 16384),
@@ -424,6 +438,7 @@ fn main() -> ExitCode {
                 save_model,
                 embree,
                 rounds,
+                kernel,
             })
         }),
         Command::Adapters => {

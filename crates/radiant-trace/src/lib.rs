@@ -61,6 +61,8 @@ pub mod ray;
 mod render;
 pub mod sampling;
 mod scene;
+#[cfg(target_arch = "x86_64")]
+mod simd;
 mod sphere;
 pub mod triangle;
 pub mod wide;

@@ -6,7 +6,7 @@ use radiant_scene::Mesh;
 
 use crate::bvh::{Bvh, PrimBounds};
 use crate::ray::{ErrPoint, Ray, gamma};
-use crate::wide::Bvh4;
+use crate::wide::{Bvh8, Kernel, KernelUnavailable};
 
 /// A ray prepared for watertight triangle tests: the axis permutation and the shear that map
 /// its direction onto +Z.
@@ -264,8 +264,8 @@ pub fn hit_point(b: [f32; 3], p0: Vec3, p1: Vec3, p2: Vec3) -> ErrPoint {
 pub struct TriangleBlas {
     /// The hierarchy.
     pub bvh: Bvh,
-    /// The same hierarchy collapsed to four children per node, which rays traverse.
-    pub wide: Bvh4,
+    /// The same hierarchy collapsed to eight children per node, which rays traverse.
+    pub wide: Bvh8,
     /// The triangles, in packets of four: each leaf of `wide` starts a new packet (its
     /// [`start`](crate::wide::WideLeaf::start)), and slot `4k + lane` is lane `lane` of
     /// packet `k`.
@@ -312,7 +312,7 @@ impl TriangleBlas {
             })
             .collect();
         let bvh = Bvh::build_blocked(&bounds, 4);
-        let wide = Bvh4::from_binary(&bvh, 4);
+        let wide = Bvh8::from_binary(&bvh, 4);
         let mut packets = Vec::with_capacity(wide.block_count());
         let mut prim = Vec::with_capacity(4 * wide.block_count());
         for l in wide.leaves() {
@@ -340,6 +340,12 @@ impl TriangleBlas {
     /// The number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.triangles
+    }
+
+    /// Makes rays walk the hierarchy through `kernel` (by default [`Kernel::best`]); every
+    /// kernel gives the same hits, bit for bit.
+    pub fn set_kernel(&mut self, kernel: Kernel) -> Result<(), KernelUnavailable> {
+        self.wide.set_kernel(kernel)
     }
 
     /// Calls `hit(slot, triangle)` for each triangle of the leaf whose `count` triangles
