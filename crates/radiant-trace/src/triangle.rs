@@ -82,14 +82,24 @@ pub struct TriangleHit {
 
 /// Intersects a prepared ray with triangle `(p0, p1, p2)` on `(0, t_max)`.
 ///
-/// This is Woop, Benthin and Wald's watertight test with pbrt-v4's conservative check that the
-/// hit lies in front of the origin, evaluated in f64 after the f32 ray is prepared. The ray is
-/// defined by its f32 origin and shear; each vertex is transformed the same way whichever
-/// triangle it belongs to, and each edge function `a·b − c·d` is exactly antisymmetric, so two
-/// triangles sharing an edge always give it opposite signs and no ray slips between them. In
-/// f32, both pbrt-v4's fused-multiply-add edge functions (not antisymmetric) and its error
-/// bound on `t` (huge for a triangle seen edge-on) let rays through: 4 of 3.5 million in our
-/// closed-mesh test.
+/// This is Woop, Benthin and Wald's watertight test, in f32 as their paper has it, with
+/// pbrt-v4's conservative check that the hit lies in front of the origin. The ray is defined
+/// by its f32 origin and shear; each vertex is transformed the same way whichever triangle it
+/// belongs to, and each edge function `a·b − c·d` is computed without fused multiply-adds, so
+/// it is exactly antisymmetric: two triangles sharing an edge give it opposite signs, and no
+/// ray slips between them. Two cases go to f64:
+/// - an edge function that is exactly zero in f32 (a ray through an edge or a vertex), whose
+///   sign rounding may have hidden: it is recomputed in f64 from the same f32 operands, where
+///   the products are exact, so its sign is exact (a non-zero f32 edge function's sign already
+///   is; see `inside_by_f64`);
+/// - a hit whose f32 distance is positive but within pbrt-v4's f32 error bound of zero (the
+///   bound is loose for a triangle seen edge-on): the whole test is redone in f64, whose bound
+///   is about 2²⁹ times tighter.
+///
+/// pbrt-v4's own f32 test uses fused multiply-adds for the edge functions, which are not
+/// antisymmetric, and lets rays through: 4 of 3.5 million in our closed-mesh test.
+///
+/// Meshes run this test four triangles at a time; this is the same test on a packet of one.
 #[inline(always)]
 pub fn intersect_triangle(
     r: &RayPrep,
@@ -98,16 +108,22 @@ pub fn intersect_triangle(
     p1: Vec3,
     p2: Vec3,
 ) -> Option<TriangleHit> {
-    // The f32 pre-test that meshes run four at a time, on this triangle alone.
-    if packet_candidates(r, &TrianglePacket::new(&[[p0, p1, p2]]), 1) == 0 {
-        return None;
-    }
-    intersect_exact(r, t_max, &[p0.to_array(), p1.to_array(), p2.to_array()])
+    let pk = TrianglePacket::new(&[[p0, p1, p2]]);
+    let mut t = t_max;
+    packet_nearest(r, &pk, 1, &mut t, false).map(|(_, h)| h)
 }
 
-/// The exact (f64) part of [`intersect_triangle`], for triangles the f32 pre-test kept.
-#[inline(always)]
-fn intersect_exact(r: &RayPrep, t_max: f32, p: &Tri) -> Option<TriangleHit> {
+/// The distance to a triangle the f32 test found the ray inside, in f64, where the f32 test
+/// could not tell it from zero; `None` if it is not conservatively in `(0, t_max)`.
+///
+/// Whether the ray passes inside the triangle is the f32 test's decision, which is exact for
+/// the transformed vertices (see `inside_by_f64`); this does not revisit it, since a decision
+/// taken in other arithmetic than its neighbours' could let a ray through between them. Its
+/// edge functions, and so the weights, are recomputed in f64 and may differ from zero by
+/// rounding where the ray passes through an edge.
+#[cold]
+#[inline(never)]
+fn distance_by_f64(r: &RayPrep, t_max: f32, p: &Tri) -> Option<TriangleHit> {
     let (kx, ky, kz) = (r.kx, r.ky, r.kz);
     let o = r.o.to_array();
     let (ox, oy, oz) = (o[kx] as f64, o[ky] as f64, o[kz] as f64);
@@ -122,9 +138,6 @@ fn intersect_exact(r: &RayPrep, t_max: f32, p: &Tri) -> Option<TriangleHit> {
     let e0 = x1 * y2 - y1 * x2;
     let e1 = x2 * y0 - y2 * x0;
     let e2 = x0 * y1 - y0 * x1;
-    if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
-        return None;
-    }
     let det = e0 + e1 + e2;
     if det == 0.0 || !det.is_finite() {
         return None;
@@ -211,13 +224,28 @@ impl TrianglePacket {
     }
 }
 
-/// A quick f32 test of four triangles at once: a bit per lane in `lanes` whose triangle the ray
-/// may hit. A lane is dropped only when the exact (f64) edge functions would surely have mixed
-/// signs, because two f32 edge functions of opposite signs both exceed the bound on their
-/// rounding error (pbrt-v4's δe). The answer never contradicts the exact test, so
-/// watertightness is kept; most triangles a ray is tested against are dropped here.
+/// What the f32 test decides for each lane of a packet (a bit per lane).
+#[derive(Clone, Copy, Debug)]
+struct PacketTest {
+    /// Lanes hit on `(0, t_max)`, decided in f32.
+    hit: u32,
+    /// Lanes whose f32 distance is positive but within its error bound of zero, left to the
+    /// f64 test.
+    doubtful: u32,
+    /// The distance of each hit lane.
+    t: [f32; 4],
+    /// The barycentric weights of each hit lane's vertices 0, 1 and 2.
+    b: [[f32; 4]; 3],
+    /// Lanes with an edge function of exactly zero in f32, whose sign came from f64 (read by
+    /// the tests, which check that their cases reach that path).
+    #[cfg_attr(not(test), allow(dead_code))]
+    on_edge: u32,
+}
+
+/// Woop, Benthin and Wald's test of four triangles at once in f32 (see
+/// [`intersect_triangle`]), for the lanes in `lanes`, on `(0, t_max)`.
 #[inline(always)]
-fn packet_candidates(r: &RayPrep, pk: &TrianglePacket, lanes: u32) -> u32 {
+fn packet_test(r: &RayPrep, pk: &TrianglePacket, lanes: u32, t_max: f32) -> PacketTest {
     let (kx, ky, kz) = (r.kx, r.ky, r.kz);
     assert!(kx < 3 && ky < 3 && kz < 3);
     let tf = |v: &[[f32; 4]; 3]| {
@@ -231,21 +259,141 @@ fn packet_candidates(r: &RayPrep, pk: &TrianglePacket, lanes: u32) -> u32 {
     let (x0, y0, z0) = tf(&pk.p[0]);
     let (x1, y1, z1) = tf(&pk.p[1]);
     let (x2, y2, z2) = tf(&pk.p[2]);
+    // Products and differences as separate roundings, never fused: exactly antisymmetric.
     let e0 = x1 * y2 - y1 * x2;
     let e1 = x2 * y0 - y2 * x0;
     let e2 = x0 * y1 - y0 * x1;
+    let zero = Vec4::ZERO;
+    let neg = e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero);
+    let pos = e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero);
+    let mut inside = !(neg & pos).bitmask() & lanes;
+    // An edge function of exactly zero takes its sign from f64.
+    let on_edge = (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).bitmask() & lanes;
+    let mut m = on_edge;
+    while m != 0 {
+        let lane = m.trailing_zeros() as usize;
+        m &= m - 1;
+        let e = [e0, e1, e2].map(|e| e[lane]);
+        let v = [
+            (x0[lane], y0[lane]),
+            (x1[lane], y1[lane]),
+            (x2[lane], y2[lane]),
+        ];
+        if inside_by_f64(v, e) {
+            inside |= 1 << lane;
+        } else {
+            inside &= !(1 << lane);
+        }
+    }
+    if inside == 0 {
+        return PacketTest {
+            hit: 0,
+            doubtful: 0,
+            t: [0.0; 4],
+            b: [[0.0; 4]; 3],
+            on_edge,
+        };
+    }
+    let det = e0 + e1 + e2;
+    let sz = Vec4::splat(r.sz);
+    let (z0, z1, z2) = (z0 * sz, z1 * sz, z2 * sz);
+    let t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
+    // With the determinant's sign folded in (a product by ±1, exact): t·|det| > 0. Whether
+    // t ≤ t_max is asked of t itself, after the division, so that the nearest of two hits a
+    // rounding apart is the nearer whichever packet each is in.
+    let sign = Vec4::ONE.copysign(det);
+    let (t_scaled, abs_det) = (t_scaled * sign, det.abs());
+    let in_range = abs_det.cmpgt(zero) & det.is_finite_mask() & t_scaled.cmpgt(zero);
+    // (For a lane not in range, t may be negative, infinite or NaN: the masks below say which
+    // lanes it means anything for.)
+    let inv_det = Vec4::ONE / abs_det;
+    let t = t_scaled * inv_det;
+    // pbrt-v4's bound on the error of t, in f32.
     let max_z = z0.abs().max(z1.abs()).max(z2.abs());
     let max_x = x0.abs().max(x1.abs()).max(x2.abs());
     let max_y = y0.abs().max(y1.abs()).max(y2.abs());
-    // Errors of the f32 shear (γ₅ as in pbrt, one more γ for the subtraction from the origin),
-    // then of the edge function's products and difference; doubled for margin.
-    let dx = gamma(6) * (max_x + max_z);
-    let dy = gamma(6) * (max_y + max_z);
-    let de = 4.0 * (gamma(3) * max_x * max_y + dy * max_x + dx * max_y) + f32::MIN_POSITIVE;
-    let nde = -de;
-    let neg = e0.cmplt(nde) | e1.cmplt(nde) | e2.cmplt(nde);
-    let pos = e0.cmpgt(de) | e1.cmpgt(de) | e2.cmpgt(de);
-    !(neg & pos).bitmask() & lanes
+    let delta_z = gamma(3) * max_z;
+    let delta_x = gamma(5) * (max_x + max_z);
+    let delta_y = gamma(5) * (max_y + max_z);
+    let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+    let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+    let delta_t = 3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det;
+    let sure = (in_range & t.cmpgt(delta_t) & t.cmple(Vec4::splat(t_max))).bitmask() & inside;
+    // Inside, but in front of the origin or behind it only within the bound (or with no
+    // determinant at all in f32, a sliver seen edge-on): the distance is left to f64.
+    let unsure = (t.abs().cmple(delta_t) | abs_det.cmpeq(zero) | !det.is_finite_mask()).bitmask();
+    let inv_signed = inv_det * sign;
+    PacketTest {
+        hit: sure,
+        doubtful: inside & !sure & unsure,
+        t: t.to_array(),
+        b: [
+            (e0 * inv_signed).to_array(),
+            (e1 * inv_signed).to_array(),
+            (e2 * inv_signed).to_array(),
+        ],
+        on_edge,
+    }
+}
+
+/// Whether the ray passes inside the triangle whose transformed vertices are `v` (as the f32
+/// test computed them) and whose f32 edge functions are `e`, one or more of them exactly zero.
+///
+/// A non-zero f32 edge function `fl(fl(a·b) − fl(c·d))` has the sign of the exact `a·b − c·d`
+/// of its (f32) operands, since rounding is monotonic; only a zero can hide a sign. In f64 the
+/// products of f32 values are exact, so the same edge function from the same f32 operands
+/// gives the exact sign. Every edge's sign is therefore exact for the transformed vertices,
+/// which each triangle sharing a vertex computes alike, and rays cannot slip between the
+/// triangles around a vertex or along an edge.
+#[cold]
+fn inside_by_f64(v: [(f32, f32); 3], e: [f32; 3]) -> bool {
+    // Edge i is opposite vertex i: from vertex i + 1 to vertex i + 2.
+    let s = [0, 1, 2].map(|i| {
+        if e[i] != 0.0 {
+            return e[i] as f64;
+        }
+        let (a, b) = (v[(i + 1) % 3], v[(i + 2) % 3]);
+        a.0 as f64 * b.1 as f64 - a.1 as f64 * b.0 as f64
+    });
+    let neg = s.iter().any(|&x| x < 0.0);
+    let pos = s.iter().any(|&x| x > 0.0);
+    !(neg && pos)
+}
+
+/// The nearest hit in a packet's `lanes` on `(0, t_max)`, shrinking `t_max` to it: the lane
+/// and the hit. A lane hit at the same distance as an earlier one wins, as if the lanes were
+/// tested one after another. With `any`, the first hit found.
+#[inline(always)]
+fn packet_nearest(
+    r: &RayPrep,
+    pk: &TrianglePacket,
+    lanes: u32,
+    t_max: &mut f32,
+    any: bool,
+) -> Option<(usize, TriangleHit)> {
+    let test = packet_test(r, pk, lanes, *t_max);
+    let mut m = test.hit | test.doubtful;
+    let mut best = None;
+    while m != 0 {
+        let lane = m.trailing_zeros() as usize;
+        m &= m - 1;
+        let hit = if test.hit >> lane & 1 == 1 {
+            (test.t[lane] <= *t_max).then(|| TriangleHit {
+                t: test.t[lane],
+                b: [test.b[0][lane], test.b[1][lane], test.b[2][lane]],
+            })
+        } else {
+            distance_by_f64(r, *t_max, &pk.triangle(lane))
+        };
+        if let Some(h) = hit {
+            *t_max = h.t;
+            best = Some((lane, h));
+            if any {
+                break;
+            }
+        }
+    }
+    best
 }
 
 /// The hit point `Σ bᵢ pᵢ` with its error bound `γ₇ Σ |bᵢ pᵢ|` (pbrt-v4).
@@ -348,30 +496,30 @@ impl TriangleBlas {
         self.wide.set_kernel(kernel)
     }
 
-    /// Calls `hit(slot, triangle)` for each triangle of the leaf whose `count` triangles
-    /// start at packet `start` that the f32 pre-test cannot rule out, in slot order; stops
-    /// when it returns `true`.
+    /// The nearest hit among the `count` triangles of the leaf that starts at packet `start`,
+    /// on `(0, t_max)`, shrinking `t_max` to it: the slot and the hit. With `any`, the first
+    /// hit found.
     #[inline(always)]
-    fn candidates(
+    fn leaf_nearest(
         &self,
         r: &RayPrep,
         start: usize,
         count: usize,
-        mut hit: impl FnMut(usize, &Tri) -> bool,
-    ) -> bool {
+        t_max: &mut f32,
+        any: bool,
+    ) -> Option<(usize, TriangleHit)> {
         let packets = &self.packets[start..start + count.div_ceil(4)];
+        let mut best = None;
         for (k, pk) in packets.iter().enumerate() {
             let lanes = (1u32 << (count - 4 * k).min(4)) - 1;
-            let mut m = packet_candidates(r, pk, lanes);
-            while m != 0 {
-                let lane = m.trailing_zeros() as usize;
-                m &= m - 1;
-                if hit(4 * (start + k) + lane, &pk.triangle(lane)) {
-                    return true;
+            if let Some((lane, h)) = packet_nearest(r, pk, lanes, t_max, any) {
+                best = Some((4 * (start + k) + lane, h));
+                if any {
+                    break;
                 }
             }
         }
-        false
+        best
     }
 
     /// The nearest hit on `(0, t_max)`: the slot (see [`prim`](Self::prim)) and the hit.
@@ -381,13 +529,10 @@ impl TriangleBlas {
         let mut t = t_max;
         self.wide
             .traverse(r.o, r.inv_d, &mut t, |start, count, t_max| {
-                self.candidates(r, start, count, |slot, tri| {
-                    if let Some(h) = intersect_exact(r, *t_max, tri) {
-                        *t_max = h.t;
-                        best = Some((slot, h));
-                    }
-                    false
-                })
+                if let Some(h) = self.leaf_nearest(r, start, count, t_max, false) {
+                    best = Some(h);
+                }
+                false
             });
         best
     }
@@ -399,9 +544,7 @@ impl TriangleBlas {
         let mut hit = false;
         self.wide
             .traverse(r.o, r.inv_d, &mut t, |start, count, t_max| {
-                hit = self.candidates(r, start, count, |_, tri| {
-                    intersect_exact(r, *t_max, tri).is_some()
-                });
+                hit = self.leaf_nearest(r, start, count, t_max, true).is_some();
                 hit
             });
         hit
@@ -413,13 +556,34 @@ mod tests {
     use super::*;
     use crate::sampling::Rng;
 
-    /// The four-wide pre-test decides each lane as it decides that triangle alone, and never
-    /// drops a triangle the exact test hits.
+    /// The whole test in f64 (the sign test too): what the f32 test is compared with.
+    fn f64_reference(r: &RayPrep, p: &Tri) -> Option<TriangleHit> {
+        let o = r.o.to_array();
+        let tf = |p: &[f32; 3]| {
+            let z = p[r.kz] as f64 - o[r.kz] as f64;
+            (
+                p[r.kx] as f64 - o[r.kx] as f64 + r.sx as f64 * z,
+                p[r.ky] as f64 - o[r.ky] as f64 + r.sy as f64 * z,
+            )
+        };
+        let v = p.map(|c| tf(&c));
+        let e = [0, 1, 2].map(|i| {
+            let (a, b) = (v[(i + 1) % 3], v[(i + 2) % 3]);
+            a.0 * b.1 - a.1 * b.0
+        });
+        let inside = !(e.iter().any(|&x| x < 0.0) && e.iter().any(|&x| x > 0.0));
+        inside
+            .then(|| distance_by_f64(r, f32::INFINITY, p))
+            .flatten()
+    }
+
+    /// The packet test decides each lane as it decides that triangle alone, bit for bit, and
+    /// agrees with the f64 test except within rounding of an edge.
     #[test]
-    fn packet_pre_test_is_lane_for_lane_and_conservative() {
+    fn packet_test_is_lane_for_lane_and_agrees_with_f64() {
         let mut rng = Rng::new(11, 3);
         let mut v = || Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 2.0 - Vec3::ONE;
-        let mut kept = 0;
+        let (mut hits, mut doubtful, mut disagree) = (0, 0, 0);
         for i in 0..20_000 {
             let tris: Vec<[Vec3; 3]> = (0..1 + i % 4).map(|_| [v(), v(), v()]).collect();
             // Aimed near the first triangle, so that many rays pass close to an edge.
@@ -429,20 +593,104 @@ mod tests {
             let r = RayPrep::new(&ray);
             let pk = TrianglePacket::new(&tris);
             let lanes = (1u32 << tris.len()) - 1;
-            let m = packet_candidates(&r, &pk, lanes);
+            let test = packet_test(&r, &pk, lanes, f32::INFINITY);
+            assert_eq!((test.hit | test.doubtful) & !lanes, 0);
             for (lane, t) in tris.iter().enumerate() {
-                let alone = packet_candidates(&r, &TrianglePacket::new(&[*t]), 1) == 1;
-                assert_eq!(m >> lane & 1 == 1, alone, "triangle {t:?}, ray {ray:?}");
+                let alone = packet_test(&r, &TrianglePacket::new(&[*t]), 1, f32::INFINITY);
+                let bit = |m: u32| m >> lane & 1;
+                assert_eq!(bit(test.hit), alone.hit, "triangle {t:?}, ray {ray:?}");
+                assert_eq!(
+                    bit(test.doubtful),
+                    alone.doubtful,
+                    "triangle {t:?}, ray {ray:?}"
+                );
                 let tri = t.map(|c| c.to_array());
                 assert_eq!(pk.triangle(lane), tri);
-                // Never a triangle that the exact test hits.
-                let exact = intersect_exact(&r, f32::INFINITY, &tri).is_some();
-                assert!(alone || !exact, "triangle {t:?}, ray {ray:?}");
-                kept += alone as usize;
+                let exact = f64_reference(&r, &tri);
+                if bit(test.hit) == 1 {
+                    assert_eq!(test.t[lane].to_bits(), alone.t[0].to_bits());
+                    hits += 1;
+                    match exact {
+                        Some(h) => {
+                            assert!(
+                                (h.t - test.t[lane]).abs() <= 1e-4 * h.t,
+                                "f32 t {} against f64 t {}",
+                                test.t[lane],
+                                h.t
+                            );
+                            let b: f32 = (0..3).map(|k| test.b[k][lane]).sum();
+                            assert!((b - 1.0).abs() < 1e-5, "weights sum to {b}");
+                        }
+                        None => disagree += 1,
+                    }
+                } else if bit(test.doubtful) == 1 {
+                    doubtful += 1;
+                } else if exact.is_some() {
+                    disagree += 1;
+                }
             }
-            assert_eq!(m & !lanes, 0);
         }
-        // Neither all nor none: the test decides something.
-        assert!(kept > 5000 && kept < 40_000, "{kept} kept");
+        // Neither all nor none: the test decides something. Disagreements are rays within
+        // rounding of an edge, where either answer is watertight.
+        assert!(hits > 2000 && hits < 40_000, "{hits} hits");
+        assert!(
+            disagree * 1000 < hits,
+            "{disagree} disagreements in {hits} hits"
+        );
+        assert!(doubtful * 1000 < hits, "{doubtful} doubtful lanes");
+    }
+
+    /// Rays through the shared edges and the shared vertex of a fan of triangles, whose f32
+    /// edge functions are exactly zero there, hit at least one triangle of the fan, never none.
+    #[test]
+    fn rays_through_shared_edges_and_vertices_hit_the_fan() {
+        // Eight triangles around the origin in the plane z = 0, alternately wound.
+        let ring: Vec<Vec3> = (0..8)
+            .map(|k| {
+                let a = k as f32 * std::f32::consts::FRAC_PI_4;
+                Vec3::new(a.cos(), a.sin(), 0.0)
+            })
+            .collect();
+        let fan: Vec<[Vec3; 3]> = (0..8)
+            .map(|k| {
+                let (a, b) = (ring[k], ring[(k + 1) % 8]);
+                if k % 2 == 0 {
+                    [Vec3::ZERO, a, b]
+                } else {
+                    [b, Vec3::ZERO, a]
+                }
+            })
+            .collect();
+        let (mut rays, mut zero_edges) = (0, 0);
+        for spoke in &ring {
+            for s in [0.0, 0.125, 0.25, 0.5, 0.75] {
+                for d in [
+                    Vec3::NEG_Z,
+                    Vec3::new(0.3, -0.2, -1.0),
+                    Vec3::new(-1e-3, 0.0, -1.0),
+                ] {
+                    let target = *spoke * s;
+                    let o = target - d * 2.0;
+                    let r = RayPrep::new(&Ray::new(o, d));
+                    let hit = fan
+                        .iter()
+                        .filter_map(|t| intersect_triangle(&r, f32::INFINITY, t[0], t[1], t[2]))
+                        .count();
+                    assert!(hit >= 1, "ray through {target} along {d} slipped through");
+                    zero_edges += fan
+                        .iter()
+                        .map(|t| packet_test(&r, &TrianglePacket::new(&[*t]), 1, 1e9).on_edge)
+                        .sum::<u32>();
+                    rays += 1;
+                }
+            }
+        }
+        assert_eq!(rays, 8 * 5 * 3);
+        // Straight down through the shared vertex, or along the x axis's spoke, an edge
+        // function is exactly zero in f32: the f64 sign is what decides those.
+        assert!(
+            zero_edges >= 8,
+            "{zero_edges} triangles with a zero edge function"
+        );
     }
 }
