@@ -65,6 +65,9 @@ pub struct Instance {
     pub to_world: Affine3A,
     /// World → local.
     pub to_object: Affine3A,
+    /// Whether `to_world` is the identity, so that a world ray is already a local one (and
+    /// its triangle-test preparation can be reused, not made again per instance).
+    pub untransformed: bool,
     /// Local normals → world normals.
     pub normal_matrix: Mat3,
     /// Whether the transform mirrors space (so triangle winding flips).
@@ -168,6 +171,34 @@ fn uvs_at(mesh: &Mesh, prim: u32, b: [f32; 3]) -> [Option<Vec2>; 2] {
 }
 
 impl Instance {
+    /// `ray`'s origin and direction in this instance's space.
+    #[inline]
+    fn local(&self, ray: &Ray) -> (Vec3, Vec3) {
+        if self.untransformed {
+            (ray.o, ray.d)
+        } else {
+            (
+                self.to_object.transform_point3(ray.o),
+                self.to_object.transform_vector3(ray.d),
+            )
+        }
+    }
+
+    /// The triangle-test preparation of the local ray `(o, d)` (from [`local`](Self::local)):
+    /// the world ray's own, `world`, where the instance is not transformed.
+    #[inline]
+    fn local_prep(&self, world: &RayPrep, o: Vec3, d: Vec3) -> RayPrep {
+        if self.untransformed {
+            *world
+        } else {
+            RayPrep::new(&Ray {
+                o,
+                d,
+                t_max: f32::INFINITY,
+            })
+        }
+    }
+
     /// The base colour at a hit: the material's `kd` times the hit's vertex colour, times its
     /// texture at the hit's uv (bilinear, level 0) where it has one.
     pub fn base_color_at(&self, it: &Interaction) -> Vec3 {
@@ -950,6 +981,7 @@ impl SceneCache {
             geometry,
             to_world,
             to_object: to_world.inverse(),
+            untransformed: to_world == Affine3A::IDENTITY,
             normal_matrix: Mat3::from(to_world.matrix3).inverse().transpose(),
             mirrored: det < 0.0,
             material: inputs.material,
@@ -1128,17 +1160,11 @@ impl TraceScene {
             .traverse(ray.o, prep.inv_d, &mut t_max, |first, count, t_max| {
                 for slot in first..first + count {
                     let inst = &self.instances[slot];
-                    let o = inst.to_object.transform_point3(ray.o);
-                    let d = inst.to_object.transform_vector3(ray.d);
+                    let (o, d) = inst.local(ray);
                     match &inst.geometry {
                         Geometry::Mesh(g) => {
                             let found = if inst.material.alpha_mode == AlphaMode::Opaque {
-                                let local = RayPrep::new(&Ray {
-                                    o,
-                                    d,
-                                    t_max: *t_max,
-                                });
-                                g.blas.intersect(&local, *t_max)
+                                g.blas.intersect(&inst.local_prep(&prep, o, d), *t_max)
                             } else {
                                 nearest_uncut(inst, g, o, d, *t_max)
                             };
@@ -1194,20 +1220,12 @@ impl TraceScene {
                     if !inst.casts_shadows {
                         continue;
                     }
-                    let o = inst.to_object.transform_point3(ray.o);
-                    let d = inst.to_object.transform_vector3(ray.d);
+                    let (o, d) = inst.local(ray);
                     let blocked = match &inst.geometry {
                         Geometry::Mesh(g) if inst.material.alpha_mode != AlphaMode::Opaque => {
                             nearest_uncut(inst, g, o, d, *t_max).is_some()
                         }
-                        Geometry::Mesh(g) => g.blas.occluded(
-                            &RayPrep::new(&Ray {
-                                o,
-                                d,
-                                t_max: *t_max,
-                            }),
-                            *t_max,
-                        ),
+                        Geometry::Mesh(g) => g.blas.occluded(&inst.local_prep(&prep, o, d), *t_max),
                         Geometry::Sphere { radius } => {
                             intersect_sphere(o, d, *radius, *t_max).is_some()
                         }
@@ -1242,8 +1260,7 @@ impl TraceScene {
                     if !inst.casts_shadows {
                         continue;
                     }
-                    let o = inst.to_object.transform_point3(ray.o);
-                    let d = inst.to_object.transform_vector3(ray.d);
+                    let (o, d) = inst.local(ray);
                     through *= match &inst.geometry {
                         Geometry::Mesh(g) if inst.material.alpha_mode == AlphaMode::Blend => {
                             blended_transmittance(inst, g, o, d, *t_max)
@@ -1252,12 +1269,7 @@ impl TraceScene {
                             nearest_uncut(inst, g, o, d, *t_max).map_or(1.0, |_| 0.0)
                         }
                         Geometry::Mesh(g) => {
-                            let local = RayPrep::new(&Ray {
-                                o,
-                                d,
-                                t_max: *t_max,
-                            });
-                            if g.blas.occluded(&local, *t_max) {
+                            if g.blas.occluded(&inst.local_prep(&prep, o, d), *t_max) {
                                 0.0
                             } else {
                                 1.0
