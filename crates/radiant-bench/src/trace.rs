@@ -44,7 +44,7 @@ pub struct Options {
     pub embree: Option<PathBuf>,
     /// With `embree`: rounds of (radiant's `runs`, then one Embree run) per ray set.
     pub rounds: usize,
-    /// The slab-test kernel (default: the fastest this machine has).
+    /// The slab-test kernel (default: [`Kernel::best`]).
     pub kernel: Option<Kernel>,
 }
 

@@ -121,8 +121,9 @@ enum Command {
         /// With --embree: rounds of (--runs radiant runs, then one Embree run) per ray set.
         #[arg(long, default_value_t = 3, value_parser = at_least_one())]
         rounds: usize,
-        /// The slab-test kernel: portable, sse2, avx2 or avx512 (default: the fastest this
-        /// machine has). Every kernel gives the same hits, bit for bit.
+        /// The slab-test kernel: portable, sse2, avx2 or avx512 (default: AVX2 where the CPU has
+        /// it, which measured faster than AVX-512 here, else SSE2). Every kernel gives the same
+        /// hits, bit for bit.
         #[arg(long, value_parser = kernel_name)]
         kernel: Option<radiant::crates::trace::wide::Kernel>,
     },

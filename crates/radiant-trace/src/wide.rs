@@ -19,7 +19,8 @@
 //!
 //! The eight-wide slab test has one implementation per instruction set ([`Kernel`]), picked at
 //! run time: AVX-512 (VL), AVX2 and SSE2 on x86-64 (in the `simd` module, the one place in the
-//! workspace that may use `unsafe`, for `std::arch`), and a portable one in plain Rust. Each
+//! workspace that may use `unsafe`, for `std::arch`), and a portable one in plain Rust
+//! ([`Kernel::best`] says which is the default, and why). Each
 //! performs the same IEEE operations in the same order on each lane (a subtraction, a
 //! product, then `max`/`min` with SSE's operand order for NaN), so every kernel returns the
 //! same distances and masks bit for bit, and walks visit the same leaves in the same order
@@ -466,7 +467,7 @@ pub enum Kernel {
 }
 
 impl Kernel {
-    /// Every kernel, slowest first.
+    /// Every kernel, narrowest first.
     pub const ALL: [Kernel; 4] = [Kernel::Portable, Kernel::Sse2, Kernel::Avx2, Kernel::Avx512];
 
     /// Its name, as `radiant trace-bench --kernel` takes it.
@@ -503,18 +504,21 @@ impl Kernel {
         }
     }
 
-    /// The kernels this machine can run, slowest first.
+    /// The kernels this machine can run, narrowest first.
     pub fn available() -> Vec<Kernel> {
         Self::ALL.into_iter().filter(|k| k.is_available()).collect()
     }
 
-    /// The fastest kernel this machine can run (detected once).
+    /// The kernel walks use by default: the fastest this machine can run, by measurement, not
+    /// by width: AVX2 where there is AVX2, even beside AVX-512 (on the AMD EPYC development
+    /// machine, AVX2 measured faster than AVX-512 in five of six comparisons on DamagedHelmet
+    /// and the 10⁶-triangle grid; see `docs/perf/ray-casting.md`), then SSE2, then the
+    /// portable one. Detected once.
     pub fn best() -> Kernel {
         static BEST: std::sync::OnceLock<Kernel> = std::sync::OnceLock::new();
         *BEST.get_or_init(|| {
-            Self::ALL
+            [Kernel::Avx2, Kernel::Avx512, Kernel::Sse2]
                 .into_iter()
-                .rev()
                 .find(|k| k.is_available())
                 .unwrap_or(Kernel::Portable)
         })
