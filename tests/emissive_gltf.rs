@@ -286,6 +286,22 @@ fn render(
     (image, loaded.notes)
 }
 
+/// With `RADIANT_EXPORT_CORNELL=DIR`, copies the box's glTF (`cornell.gltf` and `cornell.bin`)
+/// to `DIR`, for `docs/perf/path_efficiency.py`, which times the path tracer against Mitsuba 3
+/// on it.
+fn export_for_benchmarks(dir: &Path) {
+    let Some(to) = std::env::var_os("RADIANT_EXPORT_CORNELL") else {
+        return;
+    };
+    let to = Path::new(&to);
+    std::fs::create_dir_all(to).unwrap_or_else(|e| panic!("{}: {e}", to.display()));
+    for file in ["cornell.gltf", "cornell.bin"] {
+        std::fs::copy(dir.join(file), to.join(file))
+            .unwrap_or_else(|e| panic!("{}: {e}", to.join(file).display()));
+    }
+    println!("exported the Cornell glTF to {}", to.display());
+}
+
 #[test]
 fn an_emissive_cornell_box_gets_no_default_rig_and_matches_its_reference() {
     let name = "an_emissive_cornell_box_gets_no_default_rig_and_matches_its_reference";
@@ -295,6 +311,7 @@ fn an_emissive_cornell_box_gets_no_default_rig_and_matches_its_reference() {
     let dir = std::env::temp_dir().join(format!("radiant-cornell-gltf-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let gltf = write_gltf(&cornell.join("mitsuba3-cbox"), &dir);
+    export_for_benchmarks(&dir);
 
     let spp = if blessing() { REFERENCE_SPP } else { SPP };
     let (image, notes) = render(&gltf, DefaultLights::Auto, spp);

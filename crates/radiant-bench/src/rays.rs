@@ -219,6 +219,12 @@ pub fn glb_bytes(mesh: &Mesh) -> Vec<u8> {
         y1 = max.y,
         z1 = max.z,
     );
+    glb_container(json, bin)
+}
+
+/// A binary glTF file: the 12-byte header, then `json` and `bin` as its two chunks, each
+/// padded to four bytes (the JSON with spaces, the binary with zeros).
+pub fn glb_container(json: String, mut bin: Vec<u8>) -> Vec<u8> {
     let mut json = json.into_bytes();
     json.resize(json.len().next_multiple_of(4), b' ');
     bin.resize(bin.len().next_multiple_of(4), 0);

@@ -5,7 +5,8 @@
 //!
 //! - **Acceleration** ([`bvh`]): a binned-SAH BVH built in parallel with rayon, stored as a
 //!   flat array of 32-byte nodes, with ordered closest-hit and any-hit traversal; meshes are
-//!   walked through the same tree collapsed to four children per node ([`wide`]). Two levels
+//!   walked through the same tree collapsed to eight children per node ([`wide`]), whose
+//!   slab test runs on AVX2, AVX-512, SSE2 or plain Rust as the CPU allows. Two levels
 //!   ([`SceneCache`]): a BLAS per mesh asset, rebuilt only when the mesh changes, and a TLAS
 //!   over entity instances, rebuilt only when an instance moves.
 //! - **Intersection**: the watertight ray–triangle test of Woop, Benthin and Wald

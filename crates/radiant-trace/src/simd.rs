@@ -84,13 +84,19 @@ impl Slabs<8> for Sse2 {
 
     #[inline(always)]
     fn prefetch(self, n: &Node<8>) {
-        let p = (n as *const Node<8>).cast::<i8>();
-        // SAFETY: SSE is part of x86-64's baseline; a prefetch never faults, and the four
-        // lines are those of the node itself.
-        unsafe {
-            for line in 0..4 {
-                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line));
-            }
+        prefetch_node(n);
+    }
+}
+
+/// Asks for the four cache lines of node `n` (every kernel's prefetch).
+#[inline(always)]
+fn prefetch_node(n: &Node<8>) {
+    let p = (n as *const Node<8>).cast::<i8>();
+    // SAFETY: SSE is part of x86-64's baseline; a prefetch never faults, and the four lines
+    // are those of the node itself.
+    unsafe {
+        for line in 0..4 {
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line));
         }
     }
 }
@@ -208,14 +214,7 @@ impl Slabs<8> for Avx2 {
 
     #[inline(always)]
     fn prefetch(self, n: &Node<8>) {
-        let p = (n as *const Node<8>).cast::<i8>();
-        // SAFETY: SSE is part of x86-64's baseline; a prefetch never faults, and the four
-        // lines are those of the node itself.
-        unsafe {
-            for line in 0..4 {
-                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line));
-            }
-        }
+        prefetch_node(n);
     }
 }
 
@@ -245,14 +244,7 @@ impl Slabs<8> for Avx512 {
 
     #[inline(always)]
     fn prefetch(self, n: &Node<8>) {
-        let p = (n as *const Node<8>).cast::<i8>();
-        // SAFETY: SSE is part of x86-64's baseline; a prefetch never faults, and the four
-        // lines are those of the node itself.
-        unsafe {
-            for line in 0..4 {
-                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line));
-            }
-        }
+        prefetch_node(n);
     }
 }
 

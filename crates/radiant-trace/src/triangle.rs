@@ -24,7 +24,7 @@ pub struct RayPrep {
     sx: f32,
     sy: f32,
     sz: f32,
-    /// For the four-wide pre-test: the origin's permuted coordinates `o[kx], o[ky], o[kz]`
+    /// For the four-wide packet test: the origin's permuted coordinates `o[kx], o[ky], o[kz]`
     /// and the shear `sx, sy`, each splatted.
     o4: [Vec4; 3],
     s4: [Vec4; 2],

@@ -124,7 +124,12 @@ impl<const W: usize> Default for WideBvh<W> {
             blocks: 0,
             root: EMPTY,
             depth: 0,
-            kernel: Kernel::best(),
+            // Only the eight-wide test has kernels; the four-wide one is glam's.
+            kernel: if W == 8 {
+                Kernel::best()
+            } else {
+                Kernel::Portable
+            },
         }
     }
 }
@@ -1111,6 +1116,7 @@ mod tests {
         assert_eq!(Kernel::from_name("avx"), None);
         assert!(Kernel::best().is_available());
         let mut four = Bvh4::default();
+        assert_eq!(four.kernel(), Kernel::Portable);
         let e = four.set_kernel(Kernel::Sse2).unwrap_err();
         assert_eq!(e.width, 4);
         assert!(e.to_string().contains("sse2"), "{e}");
