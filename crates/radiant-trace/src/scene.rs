@@ -7,6 +7,7 @@
 //! emitters only when an emissive instance changed, and nothing when nothing changed;
 //! [`BuildStats`] says what it did.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -185,17 +186,17 @@ impl Instance {
     }
 
     /// The triangle-test preparation of the local ray `(o, d)` (from [`local`](Self::local)):
-    /// the world ray's own, `world`, where the instance is not transformed.
+    /// the world ray's own, `world`, borrowed where the instance is not transformed.
     #[inline]
-    fn local_prep(&self, world: &RayPrep, o: Vec3, d: Vec3) -> RayPrep {
+    fn local_prep<'a>(&self, world: &'a RayPrep, o: Vec3, d: Vec3) -> Cow<'a, RayPrep> {
         if self.untransformed {
-            *world
+            Cow::Borrowed(world)
         } else {
-            RayPrep::new(&Ray {
+            Cow::Owned(RayPrep::new(&Ray {
                 o,
                 d,
                 t_max: f32::INFINITY,
-            })
+            }))
         }
     }
 

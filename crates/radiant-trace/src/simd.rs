@@ -101,11 +101,17 @@ fn prefetch_node(n: &Node<8>) {
     }
 }
 
-/// Proof that this CPU has AVX2: made only by [`Avx2::new`].
+/// Proof that this CPU has a 256-bit instruction set: AVX2, or with `AVX512` AVX-512F and VL
+/// as well. Made only by [`Avx2::new`] and [`Avx512::new`], which detect it.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Avx2 {
+pub(crate) struct Avx<const AVX512: bool> {
     _detected: (),
 }
+
+/// The AVX2 kernel's token.
+pub(crate) type Avx2 = Avx<false>;
+/// The AVX-512 kernel's token: AVX2's test, with VL's mask compare.
+pub(crate) type Avx512 = Avx<true>;
 
 impl Avx2 {
     /// A token, if this CPU has AVX2.
@@ -113,12 +119,6 @@ impl Avx2 {
     pub(crate) fn new() -> Option<Self> {
         is_x86_feature_detected!("avx2").then_some(Self { _detected: () })
     }
-}
-
-/// Proof that this CPU has AVX-512F and VL (and AVX2): made only by [`Avx512::new`].
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Avx512 {
-    _detected: (),
 }
 
 impl Avx512 {
@@ -188,12 +188,12 @@ unsafe fn slabs256<const X: usize, const Y: usize, const Z: usize>(
     }
 }
 
-impl Slabs<8> for Avx2 {
+impl<const AVX512: bool> Slabs<8> for Avx<AVX512> {
     type Ray = Ray256;
 
     #[inline(always)]
     fn prepare(self, o: Vec3, inv_d: Vec3) -> Ray256 {
-        // SAFETY: an `Avx2` token exists only on a CPU with AVX2.
+        // SAFETY: an `Avx` token exists only on a CPU with AVX2.
         unsafe { prepare256(o, inv_d) }
     }
 
@@ -204,40 +204,15 @@ impl Slabs<8> for Avx2 {
         n: &Node<8>,
         t_max: f32,
     ) -> ([f32; 8], u32) {
-        // SAFETY: an `Avx2` token exists only on a CPU with AVX2.
+        // SAFETY: an `Avx` token exists only on a CPU with AVX2, and an `Avx<true>` only on one
+        // with AVX-512F and VL as well, which the mask compare needs.
         unsafe {
             let (t0, t1, out) = slabs256::<X, Y, Z>(r, n, t_max);
-            let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32;
-            (out, hit)
-        }
-    }
-
-    #[inline(always)]
-    fn prefetch(self, n: &Node<8>) {
-        prefetch_node(n);
-    }
-}
-
-impl Slabs<8> for Avx512 {
-    type Ray = Ray256;
-
-    #[inline(always)]
-    fn prepare(self, o: Vec3, inv_d: Vec3) -> Ray256 {
-        // SAFETY: an `Avx512` token exists only on a CPU with AVX-512F, VL and AVX2.
-        unsafe { prepare256(o, inv_d) }
-    }
-
-    #[inline(always)]
-    fn enter<const X: usize, const Y: usize, const Z: usize>(
-        self,
-        r: &Ray256,
-        n: &Node<8>,
-        t_max: f32,
-    ) -> ([f32; 8], u32) {
-        // SAFETY: an `Avx512` token exists only on a CPU with AVX-512F, VL and AVX2.
-        unsafe {
-            let (t0, t1, out) = slabs256::<X, Y, Z>(r, n, t_max);
-            let hit = _mm256_cmp_ps_mask::<_CMP_LE_OQ>(t0, t1) as u32;
+            let hit = if AVX512 {
+                _mm256_cmp_ps_mask::<_CMP_LE_OQ>(t0, t1) as u32
+            } else {
+                _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32
+            };
             (out, hit)
         }
     }

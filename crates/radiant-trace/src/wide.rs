@@ -26,7 +26,7 @@
 //! same distances and masks bit for bit, and walks visit the same leaves in the same order
 //! (both tested, lane by lane).
 
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 
 use crate::bvh::{Bvh, FAR_GROW, MAX_LEAF};
 
@@ -124,7 +124,7 @@ impl<const W: usize> Default for WideBvh<W> {
             blocks: 0,
             root: EMPTY,
             depth: 0,
-            // Only the eight-wide test has kernels; the four-wide one is glam's.
+            // Only the eight-wide test has SIMD kernels; the four-wide tree walks portably.
             kernel: if W == 8 {
                 Kernel::best()
             } else {
@@ -192,7 +192,7 @@ impl<const W: usize> WideBvh<W> {
     }
 
     /// Makes walks use `kernel`, if this machine has it and this width has it (the four-wide
-    /// tree has only [`Kernel::Portable`]'s glam slab test); otherwise leaves the kernel as it
+    /// tree has only [`Kernel::Portable`]); otherwise leaves the kernel as it
     /// is and says why.
     pub fn set_kernel(&mut self, kernel: Kernel) -> Result<(), KernelUnavailable> {
         if !kernel.is_available() || (W != 8 && kernel != Kernel::Portable) {
@@ -407,7 +407,7 @@ impl Bvh4 {
         t_max: &mut f32,
         leaf: impl FnMut(usize, usize, &mut f32) -> bool,
     ) {
-        self.walk_from_root::<Glam4, STACK>(Glam4, o, inv_d, t_max, leaf);
+        self.walk_from_root::<Portable, STACK>(Portable, o, inv_d, t_max, leaf);
     }
 }
 
@@ -633,55 +633,6 @@ impl<const W: usize> Slabs<W> for Portable {
     }
 }
 
-/// The four-wide tree's kernel: glam's `Vec4` (SSE2 on x86-64, scalar elsewhere), the same
-/// arithmetic as [`Portable`].
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Glam4;
-
-/// A ray prepared for four-wide slab tests: origin and inverse direction splatted per axis.
-pub(crate) struct Rays4 {
-    o: [Vec4; 3],
-    inv: [Vec4; 3],
-    inv_far: [Vec4; 3],
-}
-
-impl Slabs<4> for Glam4 {
-    type Ray = Rays4;
-
-    #[inline(always)]
-    fn prepare(self, o: Vec3, inv_d: Vec3) -> Rays4 {
-        let r = SlabRay::new(o, inv_d);
-        Rays4 {
-            o: r.o.map(Vec4::splat),
-            inv: r.inv.map(Vec4::splat),
-            inv_far: r.inv_far.map(Vec4::splat),
-        }
-    }
-
-    #[inline(always)]
-    fn enter<const X: usize, const Y: usize, const Z: usize>(
-        self,
-        r: &Rays4,
-        n: &Node<4>,
-        t_max: f32,
-    ) -> ([f32; 4], u32) {
-        let (near, far) = planes::<X, Y, Z>();
-        let mut t0 = Vec4::ZERO;
-        let mut t1 = Vec4::splat(t_max);
-        for a in 0..3 {
-            let tn = (Vec4::from_array(n.planes[near[a]]) - r.o[a]) * r.inv[a];
-            let tf = (Vec4::from_array(n.planes[far[a]]) - r.o[a]) * r.inv_far[a];
-            // A NaN distance (0 · ∞) leaves the interval unconstrained on this axis: glam's
-            // `max` and `min` return the other operand when `self` is NaN (SSE's maxps and
-            // minps return their second operand; the scalar fallback ignores a NaN), which
-            // `nan_distances_leave_the_interval_unconstrained` pins down.
-            t0 = tn.max(t0);
-            t1 = tf.min(t1);
-        }
-        (t0.to_array(), t0.cmple(t1).bitmask())
-    }
-}
-
 /// A leaf reference's first block and count.
 #[inline(always)]
 fn leaf_of(r: u32) -> (usize, usize) {
@@ -846,7 +797,7 @@ mod tests {
                 let b = collect(&|f| wide.traverse(o, inv, &mut { f32::INFINITY }, f), four);
                 // With two entries in place, most walks spill to the heap.
                 let spilled = collect(
-                    &|f| wide.walk_from_root::<_, 2>(Glam4, o, inv, &mut { f32::INFINITY }, f),
+                    &|f| wide.walk_from_root::<_, 2>(Portable, o, inv, &mut { f32::INFINITY }, f),
                     four,
                 );
                 assert_eq!(b, spilled, "n = {n}, o = {o}, d = {d}");
@@ -874,10 +825,11 @@ mod tests {
 
     #[test]
     fn nan_distances_leave_the_interval_unconstrained() {
-        // What the slab test relies on.
-        let nan = Vec4::splat(f32::NAN);
-        assert_eq!(nan.max(Vec4::splat(2.0)), Vec4::splat(2.0));
-        assert_eq!(nan.min(Vec4::splat(3.0)), Vec4::splat(3.0));
+        // SSE's max and min (glam's on x86-64) return their second operand on a NaN, which the
+        // portable kernel's comparisons copy and the SIMD kernels inherit.
+        let nan = glam::Vec4::splat(f32::NAN);
+        assert_eq!(nan.max(glam::Vec4::splat(2.0)), glam::Vec4::splat(2.0));
+        assert_eq!(nan.min(glam::Vec4::splat(3.0)), glam::Vec4::splat(3.0));
         // A ray in a box's face plane, parallel to it (0 · ∞ on that axis), enters the box in
         // both trees, as pbrt's comparisons have it.
         let prims: Vec<PrimBounds> = (0..6)
@@ -1055,11 +1007,19 @@ mod tests {
                 .iter()
                 .filter(|b| f32::from_bits(**b).is_nan())
                 .count();
-            // The four-wide kernel (glam) is the portable one too.
+            // A four-wide node's lanes are decided as the same boxes in an eight-wide one.
             let n4 = random_node::<4>(&mut rng, o);
-            assert_eq!(
-                enter_bits(Glam4, o, inv, &n4, t_max),
+            let mut wide = Node::<8>::empty();
+            for row in 0..6 {
+                wide.planes[row][..4].copy_from_slice(&n4.planes[row]);
+            }
+            let (four, eight) = (
                 enter_bits(Portable, o, inv, &n4, t_max),
+                enter_bits(Portable, o, inv, &wide, t_max),
+            );
+            assert_eq!(
+                (&four.0[..], four.1),
+                (&eight.0[..4], eight.1 & 0xf),
                 "o = {o}, d = {d}, t_max = {t_max}, node {n4:?}"
             );
         }
