@@ -224,6 +224,10 @@ struct RenderArgs {
     /// Random seed of the path tracer; the image depends on it alone, not on threads.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Where the path tracer's numbers come from: sobol (Owen-scrambled Sobol points,
+    /// stratified: less noise for the same samples) or independent (random numbers).
+    #[arg(long, default_value = "sobol", value_parser = sampler_parser())]
+    sampler: radiant::Sampling,
     /// Where the non-ray-traced entities are drawn: gpu (the wgpu raster passes) or cpu
     /// (each entity's own model evaluated by the ray tracer, for machines without a GPU).
     #[arg(long, default_value = "gpu")]
@@ -270,6 +274,7 @@ impl RenderArgs {
             spp: self.spp,
             max_depth: self.max_depth,
             seed: self.seed,
+            sampler: self.sampler,
             msaa: self.msaa,
             shadows: radiant::ShadowSettings {
                 enabled: !self.no_shadows,
@@ -279,6 +284,17 @@ impl RenderArgs {
             },
         }
     }
+}
+
+/// Parses `--sampler` by [`radiant::Sampling::name`].
+fn sampler_parser() -> impl clap::builder::TypedValueParser<Value = radiant::Sampling> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(radiant::Sampling::ALL.map(|s| s.name())).map(|name| {
+        radiant::Sampling::ALL
+            .into_iter()
+            .find(|s| s.name() == name)
+            .expect("a possible value")
+    })
 }
 
 #[derive(Subcommand)]

@@ -43,6 +43,8 @@ pub struct Options {
     pub spp: u32,
     pub max_depth: u32,
     pub seed: u64,
+    /// The path tracer's sampler.
+    pub sampler: radiant::Sampling,
     pub msaa: bool,
     /// Shadow maps in the raster passes.
     pub shadows: radiant::ShadowSettings,
@@ -173,6 +175,7 @@ pub fn render_once(
             spp: opts.spp.max(1),
             max_depth: opts.max_depth,
             seed: opts.seed,
+            sampler: opts.sampler,
             ..TraceSettings::default()
         },
         background: loaded.background,

@@ -13,7 +13,7 @@ use radiant_shading::{
 use crate::hair::exit_point;
 use crate::layer::Segment;
 use crate::ray::{ErrPoint, Ray, RayCone, spawn_ray, spawn_ray_between, spawn_ray_to};
-use crate::sampling::{Rng, power_heuristic, triangle_point};
+use crate::sampling::{Sampler, Sampling, power_heuristic, triangle_point};
 use crate::scene::{FibreHit, Instance, Interaction, MAX_CUT_OUTS, TraceScene};
 
 /// Settings shared by the integrators.
@@ -32,6 +32,8 @@ pub struct TraceSettings {
     pub background: Option<Vec3>,
     /// A Whitted path stops once its remaining weight falls below this.
     pub cutoff: f32,
+    /// Where the path tracer's numbers come from.
+    pub sampler: Sampling,
 }
 
 impl Default for TraceSettings {
@@ -42,6 +44,7 @@ impl Default for TraceSettings {
             seed: 0,
             background: None,
             cutoff: 1e-3,
+            sampler: Sampling::default(),
         }
     }
 }
@@ -412,12 +415,12 @@ fn kajiya_kay_lit(
 
 /// Russian roulette once a path is long enough to matter little: `beta` reweighted, or
 /// `None` where the path ends.
-fn roulette(beta: Vec3, depth: u32, rng: &mut Rng) -> Option<Vec3> {
+fn roulette(beta: Vec3, depth: u32, rng: &mut impl Sampler) -> Option<Vec3> {
     if depth < 3 {
         return Some(beta);
     }
     let q = (1.0 - beta.max_element()).max(0.05);
-    if rng.f32() < q {
+    if rng.next_1d() < q {
         return None;
     }
     Some(beta / (1.0 - q))
@@ -594,7 +597,7 @@ pub struct PathTracer<'a> {
 
 impl PathTracer<'_> {
     /// One sample of the radiance along `ray`, its maps read at level 0.
-    pub fn radiance(&self, ray: &Ray, rng: &mut Rng, counts: &mut RayCounts) -> Vec3 {
+    pub fn radiance(&self, ray: &Ray, rng: &mut impl Sampler, counts: &mut RayCounts) -> Vec3 {
         sanitize(self.trace(*ray, None, rng, &mut Tally::counting(counts)))
     }
 
@@ -606,7 +609,7 @@ impl PathTracer<'_> {
         &self,
         ray: &Ray,
         cone: RayCone,
-        rng: &mut Rng,
+        rng: &mut impl Sampler,
         counts: &mut RayCounts,
     ) -> Vec3 {
         sanitize(self.trace(*ray, Some(cone), rng, &mut Tally::counting(counts)))
@@ -616,7 +619,7 @@ impl PathTracer<'_> {
         &self,
         mut ray: Ray,
         mut cone: Option<RayCone>,
-        rng: &mut Rng,
+        rng: &mut impl Sampler,
         tally: &mut Tally<'_>,
     ) -> Vec3 {
         let scene = self.scene;
@@ -643,7 +646,7 @@ impl PathTracer<'_> {
             // A blended surface is passed with probability 1 − coverage, the path unchanged
             // (at the same depth, up to MAX_CUT_OUTS times).
             let a = inst.coverage_at(hit.prim, hit.b);
-            if a < 1.0 && layers < MAX_CUT_OUTS && rng.f32() >= a {
+            if a < 1.0 && layers < MAX_CUT_OUTS && rng.next_1d() >= a {
                 layers += 1;
                 tally.rays.refraction += 1;
                 let (n_geo, _) = facing(&it);
@@ -709,9 +712,11 @@ impl PathTracer<'_> {
                     receives: inst.receives_shadows,
                 };
                 l += beta * direct_delta(scene, &bsdf, &sp, tally, true);
-                if let Some(e) = scene.sample_emitter(rng.f32()) {
+                // One pair picks the emitter and the point on it.
+                let [ue, u2] = rng.next_2d();
+                if let Some((e, u1)) = scene.sample_emitter(ue) {
                     let em = &scene.emitters[e];
-                    let (q, b) = triangle_point(&em.p, rng.f32(), rng.f32());
+                    let (q, b) = triangle_point(&em.p, u1, u2);
                     let to = q - it.p.p;
                     let d2 = to.length_squared();
                     let wi = to / d2.sqrt();
@@ -739,8 +744,7 @@ impl PathTracer<'_> {
             }
 
             // Sample the BSDF: one number chooses the part, two the direction.
-            let uc = rng.f32();
-            let u = [rng.f32(), rng.f32()];
+            let (uc, u) = (rng.next_1d(), rng.next_2d());
             let Some(sample) = bsdf.sample_f(wo, uc, u) else {
                 break;
             };
@@ -780,7 +784,7 @@ impl PathTracer<'_> {
         inst: &Instance,
         fh: &FibreHit,
         wo: Vec3,
-        rng: &mut Rng,
+        rng: &mut impl Sampler,
         tally: &mut Tally<'_>,
     ) -> (Vec3, Option<(Vec3, f32, Ray)>) {
         let scene = self.scene;
@@ -791,9 +795,10 @@ impl PathTracer<'_> {
         let mut direct = fibre_direct(scene, inst, fh, tally, |l, e| {
             bsdf.f(wo_l, frame.to_local(l)) * e
         });
-        if let Some(e) = scene.sample_emitter(rng.f32()) {
+        let [ue, u2] = rng.next_2d();
+        if let Some((e, u1)) = scene.sample_emitter(ue) {
             let em = &scene.emitters[e];
-            let (q, b) = triangle_point(&em.p, rng.f32(), rng.f32());
+            let (q, b) = triangle_point(&em.p, u1, u2);
             let to = q - fh.p.p;
             let d2 = to.length_squared();
             let wi = to / d2.sqrt();
@@ -812,8 +817,7 @@ impl PathTracer<'_> {
                 }
             }
         }
-        let uc = rng.f32();
-        let u = [rng.f32(), rng.f32()];
+        let (uc, u) = (rng.next_1d(), rng.next_2d());
         let next = bsdf.sample_f(wo_l, uc, u).map(|s| {
             let wi = frame.to_world(s.wi).normalize();
             (s.f / s.pdf, s.pdf, fibre_ray(fh, wi, None))

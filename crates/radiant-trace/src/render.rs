@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use crate::integrator::{PathTracer, RayCounts, TraceSettings, Whitted};
 use crate::ray::{Ray, RayCone};
-use crate::sampling::Rng;
+use crate::sampling::{Rng, Sampler, Sampling, Sobol};
 use crate::scene::TraceScene;
 
 /// A rectangle of pixels, `x0..x1 × y0..y1`.
@@ -206,14 +206,36 @@ pub fn path_samples(
         let pixel = (y as u64) * view.width as u64 + x as u64;
         let mut acc = Vec3::ZERO;
         for s in samples.clone() {
-            let mut rng = Rng::new(
-                settings.seed ^ ((s as u64) << 32).wrapping_mul(0x9e37_79b9_7f4a_7c15),
-                pixel,
-            );
-            let ray = view.ray(x as f32 + rng.f32(), y as f32 + rng.f32());
-            counts.primary += 1;
-            acc += tracer.radiance_in_cone(&ray, cone, &mut rng, counts);
+            acc += match settings.sampler {
+                Sampling::Independent => {
+                    let mut rng = Rng::new(
+                        settings.seed ^ ((s as u64) << 32).wrapping_mul(0x9e37_79b9_7f4a_7c15),
+                        pixel,
+                    );
+                    path_sample(&tracer, view, cone, (x, y), &mut rng, counts)
+                }
+                Sampling::Sobol => {
+                    let mut sobol = Sobol::new(settings.seed, pixel, s);
+                    path_sample(&tracer, view, cone, (x, y), &mut sobol, counts)
+                }
+            };
         }
         acc
     })
+}
+
+/// One path-traced sample of pixel `(x, y)`, jittered over it by the sampler's first pair.
+#[inline]
+fn path_sample(
+    tracer: &PathTracer<'_>,
+    view: &View,
+    cone: RayCone,
+    (x, y): (u32, u32),
+    sampler: &mut impl Sampler,
+    counts: &mut RayCounts,
+) -> Vec3 {
+    let [jx, jy] = sampler.next_2d();
+    let ray = view.ray(x as f32 + jx, y as f32 + jy);
+    counts.primary += 1;
+    tracer.radiance_in_cone(&ray, cone, sampler, counts)
 }

@@ -6,6 +6,11 @@
 //! when its inputs change, the TLAS only when an instance moved, appeared or disappeared, the
 //! emitters only when an emissive instance changed, and nothing when nothing changed;
 //! [`BuildStats`] says what it did.
+//!
+//! Small opaque meshes (at most [`FLATTEN_MAX_TRIANGLES`] triangles: walls, boxes, a lamp's
+//! quad) are not walked as instances: their triangles are merged, in world space, into one
+//! hierarchy beside the TLAS, so that a ray tests them in one walk instead of one instance at
+//! a time. A hit still names its instance and its triangle in that instance's mesh.
 
 use std::borrow::Cow;
 use std::collections::HashMap;
@@ -383,6 +388,11 @@ pub struct BuildStats {
     /// Whether the emissive triangles were gathered again (an emissive instance changed, came
     /// or went).
     pub emitters_rebuilt: bool,
+    /// Instances merged into the flat hierarchy of small meshes (see [`FLATTEN_MAX_TRIANGLES`]).
+    pub flattened: u32,
+    /// Whether that hierarchy was rebuilt (one of its instances moved, changed its mesh,
+    /// came or went).
+    pub flat_rebuilt: bool,
     /// Time spent building.
     pub build_time: Duration,
 }
@@ -406,12 +416,104 @@ pub struct Emitter {
     pub uv1: Option<[Vec2; 3]>,
 }
 
+/// Opaque meshes of at most this many triangles, which cast shadows, are merged into a
+/// scene's flat hierarchy (in world space) instead of being walked as instances of the TLAS.
+/// Larger meshes stay instances, so that copies of one mesh share its hierarchy.
+pub const FLATTEN_MAX_TRIANGLES: usize = 256;
+
+/// Whether `instance` goes into the flat hierarchy.
+fn flattens(instance: &Instance) -> bool {
+    matches!(&instance.geometry, Geometry::Mesh(g) if g.blas.triangle_count() <= FLATTEN_MAX_TRIANGLES)
+        && instance.material.alpha_mode == AlphaMode::Opaque
+        && instance.casts_shadows
+}
+
+/// The flat instances' triangles, in world space, in one hierarchy.
+#[derive(Debug, Default)]
+struct FlatMeshes {
+    /// The hierarchy over every flat instance's triangles.
+    blas: TriangleBlas,
+    /// Each merged triangle's instance (counted from the first flat instance) and its index
+    /// in that instance's mesh.
+    owner: Vec<(u32, u32)>,
+}
+
+impl FlatMeshes {
+    /// Merges `instances`' meshes, each vertex moved to world space once (so that triangles
+    /// sharing a vertex still share it exactly, and the mesh stays watertight).
+    fn new<'a>(instances: impl Iterator<Item = &'a Instance>) -> Self {
+        let (mut positions, mut indices, mut owner) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, inst) in instances.enumerate() {
+            let Geometry::Mesh(g) = &inst.geometry else {
+                continue;
+            };
+            let base = positions.len() as u32;
+            positions.extend(g.mesh.positions.iter().map(|&p| {
+                if inst.untransformed {
+                    p
+                } else {
+                    inst.to_world.transform_point3(p)
+                }
+            }));
+            let n = g.mesh.positions.len() as u32;
+            for (t, tri) in g.mesh.indices.chunks_exact(3).enumerate() {
+                // An index out of range stays out of range, so that the builder drops it.
+                indices.extend(tri.iter().map(|&i| if i < n { base + i } else { u32::MAX }));
+                owner.push((k as u32, t as u32));
+            }
+        }
+        Self {
+            blas: TriangleBlas::from_triangles(&positions, &indices),
+            owner,
+        }
+    }
+
+    /// The flat instance and its mesh's triangle, of the hit in slot `s`.
+    #[inline]
+    fn owner_of(&self, s: usize) -> (u32, u32) {
+        self.owner[self.blas.prim[s] as usize]
+    }
+}
+
+/// What the flat hierarchy was built from: each flat instance's entity, transform and mesh.
+#[derive(Clone)]
+struct FlatKey {
+    entity: Entity,
+    to_world: [u32; 12],
+    mesh: Arc<MeshGeometry>,
+}
+
+impl PartialEq for FlatKey {
+    fn eq(&self, other: &Self) -> bool {
+        (self.entity, self.to_world) == (other.entity, other.to_world)
+            && Arc::ptr_eq(&self.mesh, &other.mesh)
+    }
+}
+
+impl FlatKey {
+    fn of(instance: &Instance) -> Option<Self> {
+        match &instance.geometry {
+            Geometry::Mesh(g) => Some(Self {
+                entity: instance.entity,
+                to_world: affine_bits(&instance.to_world),
+                mesh: g.clone(),
+            }),
+            _ => None,
+        }
+    }
+}
+
 /// A scene ready for ray casting.
 #[derive(Debug, Default)]
 pub struct TraceScene {
-    /// Instances, in TLAS leaf order.
+    /// Instances: first those of the TLAS, in its leaf order, then the flat ones (see
+    /// [`FLATTEN_MAX_TRIANGLES`]).
     pub instances: Vec<Instance>,
     tlas: Arc<Bvh>,
+    /// The small opaque meshes' triangles in one hierarchy.
+    flat: Arc<FlatMeshes>,
+    /// The index in `instances` of the first flat instance.
+    flat_base: u32,
     /// Point, spot and directional lights, and the ambient radiance.
     pub lights: LightSet,
     /// Emissive triangles (shared with the cache, which keeps them while nothing emissive
@@ -522,6 +624,7 @@ pub struct SceneCache {
     hair_instances: HashMap<Entity, CachedInstance>,
     tlas_key: Vec<InstanceKey>,
     tlas: Option<(Arc<Bvh>, Vec<u32>)>,
+    flat: Option<(Vec<FlatKey>, Arc<FlatMeshes>)>,
     emitters: Option<CachedEmitters>,
     /// The world bounds, before and after, of every instance the last build made anew, added
     /// or dropped.
@@ -774,6 +877,20 @@ impl SceneCache {
         self.instances = seen;
         self.gather_hair(world, assets, &mut gathered, &mut stats);
         gathered.sort_by_key(|(k, _)| k.entity.to_bits());
+        let (flat, gathered): (Vec<_>, Vec<_>) =
+            gathered.into_iter().partition(|(_, i)| flattens(i));
+        let flat: Vec<Instance> = flat.into_iter().map(|(_, i)| i).collect();
+        let flat_keys: Vec<FlatKey> = flat.iter().filter_map(FlatKey::of).collect();
+        let flat_meshes = match &self.flat {
+            Some((k, f)) if *k == flat_keys => f.clone(),
+            _ => {
+                let f = Arc::new(FlatMeshes::new(flat.iter()));
+                stats.flat_rebuilt = true;
+                self.flat = Some((flat_keys, f.clone()));
+                f
+            }
+        };
+        stats.flattened = flat.len() as u32;
         let keys: Vec<InstanceKey> = gathered.iter().map(|(k, _)| k.clone()).collect();
         let (tlas, order) = match &self.tlas {
             Some((t, order)) if keys == self.tlas_key => (t.clone(), order.clone()),
@@ -790,10 +907,12 @@ impl SceneCache {
             }
         };
         let mut slots: Vec<Option<Instance>> = gathered.into_iter().map(|(_, i)| Some(i)).collect();
-        let instances: Vec<Instance> = order
+        let mut instances: Vec<Instance> = order
             .iter()
             .filter_map(|&i| slots[i as usize].take())
             .collect();
+        let flat_base = instances.len() as u32;
+        instances.extend(flat);
 
         let has_blended = instances
             .iter()
@@ -801,6 +920,8 @@ impl SceneCache {
         let mut scene = TraceScene {
             instances,
             tlas,
+            flat: flat_meshes,
+            flat_base,
             lights: collect_lights(world),
             has_blended,
             ..TraceScene::default()
@@ -1144,12 +1265,27 @@ impl TraceScene {
         (self.emitter_cdf[i] - prev) / total
     }
 
-    /// Picks an emitter in proportion to its power, given `u ∈ [0, 1)`.
-    pub fn sample_emitter(&self, u: f32) -> Option<usize> {
+    /// Picks an emitter in proportion to its power, given `u ∈ [0, 1)`: its index, and `u`
+    /// rescaled to `[0, 1)` across the chosen emitter's share of `[0, 1)`. The rescaled number
+    /// is uniform, whichever emitter was chosen, and is meant to be used again (for a point on
+    /// the emitter), so that stratified numbers stay stratified over all the emitters taken
+    /// together, as over one quad's two triangles. It keeps fewer bits than `u`: about
+    /// log₂ of the number of emitters fewer, for emitters of equal power.
+    pub fn sample_emitter(&self, u: f32) -> Option<(usize, f32)> {
         let total = *self.emitter_cdf.last()?;
         let x = u * total;
-        let i = self.emitter_cdf.partition_point(|&c| c <= x);
-        Some(i.min(self.emitters.len() - 1))
+        let i = self
+            .emitter_cdf
+            .partition_point(|&c| c <= x)
+            .min(self.emitters.len() - 1);
+        let low = if i == 0 { 0.0 } else { self.emitter_cdf[i - 1] };
+        let share = self.emitter_cdf[i] - low;
+        let rest = if share > 0.0 {
+            ((x - low) / share).clamp(0.0, 1.0 - f32::EPSILON / 2.0)
+        } else {
+            0.0
+        };
+        Some((i, rest))
     }
 
     /// The nearest hit of `ray`.
@@ -1157,6 +1293,16 @@ impl TraceScene {
         let prep = RayPrep::new(ray);
         let mut best: Option<Hit> = None;
         let mut t_max = ray.t_max;
+        if let Some((s, h)) = self.flat.blas.intersect(&prep, t_max) {
+            let (k, prim) = self.flat.owner_of(s);
+            t_max = h.t;
+            best = Some(Hit {
+                t: h.t,
+                instance: self.flat_base + k,
+                prim,
+                b: h.b,
+            });
+        }
         self.tlas
             .traverse(ray.o, prep.inv_d, &mut t_max, |first, count, t_max| {
                 for slot in first..first + count {
@@ -1212,6 +1358,9 @@ impl TraceScene {
     /// [`Instance::casts_shadows`] false let every ray through).
     pub fn occluded(&self, ray: &Ray) -> bool {
         let prep = RayPrep::new(ray);
+        if self.flat.blas.occluded(&prep, ray.t_max) {
+            return true;
+        }
         let mut hit = false;
         let mut t_max = ray.t_max;
         self.tlas
@@ -1252,6 +1401,9 @@ impl TraceScene {
             return if self.occluded(ray) { 0.0 } else { 1.0 };
         }
         let prep = RayPrep::new(ray);
+        if self.flat.blas.occluded(&prep, ray.t_max) {
+            return 0.0;
+        }
         let mut through = 1.0f32;
         let mut t_max = ray.t_max;
         self.tlas

@@ -527,13 +527,18 @@ impl TriangleBlas {
     pub fn intersect(&self, r: &RayPrep, t_max: f32) -> Option<(usize, TriangleHit)> {
         let mut best = None;
         let mut t = t_max;
-        self.wide
-            .traverse(r.o, r.inv_d, &mut t, |start, count, t_max| {
+        self.wide.traverse(
+            r.o,
+            r.inv_d,
+            &mut t,
+            #[inline(always)]
+            |start, count, t_max| {
                 if let Some(h) = self.leaf_nearest(r, start, count, t_max, false) {
                     best = Some(h);
                 }
                 false
-            });
+            },
+        );
         best
     }
 
@@ -542,11 +547,16 @@ impl TriangleBlas {
     pub fn occluded(&self, r: &RayPrep, t_max: f32) -> bool {
         let mut t = t_max;
         let mut hit = false;
-        self.wide
-            .traverse(r.o, r.inv_d, &mut t, |start, count, t_max| {
+        self.wide.traverse(
+            r.o,
+            r.inv_d,
+            &mut t,
+            #[inline(always)]
+            |start, count, t_max| {
                 hit = self.leaf_nearest(r, start, count, t_max, true).is_some();
                 hit
-            });
+            },
+        );
         hit
     }
 }

@@ -437,6 +437,36 @@ fn rebuilds_only_what_changed() {
         remeshed.instances_updated, 1,
         "the cube's instance holds the new mesh"
     );
+    // The cube (12 triangles) is merged into the flat hierarchy of small meshes, the sphere
+    // (320) is not: the new mesh remade that hierarchy, and moving the cube remakes it again,
+    // not the TLAS.
+    assert_eq!((remeshed.flattened, remeshed.flat_rebuilt), (1, true));
+    let (scene, cube_moved) = {
+        let e = world
+            .query::<(hecs::Entity, &Shading)>()
+            .iter()
+            .find(|(_, s)| **s == Shading::Phong)
+            .map(|(e, _)| e)
+            .unwrap();
+        world.get::<&mut Transform>(e).unwrap().translation.z = -4.0;
+        propagate_transforms(&mut world);
+        build(&mut cache, &world, &store)
+    };
+    assert_eq!(
+        (
+            cube_moved.tlas_rebuilt,
+            cube_moved.flat_rebuilt,
+            cube_moved.instances_updated
+        ),
+        (false, true, 1)
+    );
+    let hit = scene
+        .intersect(&Ray::new(Vec3::new(3.0, 0.0, 5.0), Vec3::NEG_Z))
+        .expect("the moved cube is hit");
+    assert!((hit.t - 8.5).abs() < 1e-4, "{}", hit.t);
+    assert_eq!(scene.instance(hit.instance).shading, Shading::Phong);
+    let (_, again) = build(&mut cache, &world, &store);
+    assert!(!again.flat_rebuilt && !again.tlas_rebuilt, "{again:?}");
 }
 
 /// The cache keeps instances and emitters until what they are made from changes, and what it

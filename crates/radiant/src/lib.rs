@@ -59,6 +59,7 @@ pub use radiant_raster::{
     Problem, RenderError, RenderSettings, RenderTarget, ShadowSettings, ShadowStats, SkipReason,
     Substitution, Timing, ToneMap, Uploads, list_adapters, output,
 };
+pub use radiant_trace::sampling::Sampling;
 pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
 
 mod renderer;

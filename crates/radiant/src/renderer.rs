@@ -117,7 +117,7 @@ impl fmt::Display for FrameReport {
             Some(t) => {
                 writeln!(
                     f,
-                    "ray tracing ({}): {:.2} ms over {} pixels ({} kept), {} composited; scene: {} BLAS built, TLAS {}, {} instances updated, emitters {} ({:.2} ms)",
+                    "ray tracing ({}): {:.2} ms over {} pixels ({} kept), {} composited; scene: {} BLAS built, TLAS {}, {} small meshes merged ({}), {} instances updated, emitters {} ({:.2} ms)",
                     t.integrator,
                     t.time.as_secs_f64() * 1e3,
                     t.traced_pixels,
@@ -125,6 +125,12 @@ impl fmt::Display for FrameReport {
                     t.composited_pixels,
                     t.build.blas_builds,
                     if t.build.tlas_rebuilt {
+                        "rebuilt"
+                    } else {
+                        "reused"
+                    },
+                    t.build.flattened,
+                    if t.build.flat_rebuilt {
                         "rebuilt"
                     } else {
                         "reused"
