@@ -12,9 +12,9 @@ use radiant::image::Rgba32FImage;
 use radiant::output::downsample;
 use radiant::{
     AmbientLight, AssetStore, Backend, Camera, DirectionalLight, FrameSettings, GlobalTransform,
-    Integrator, Lobe, Material, MeasuredBrdf, Mesh, PointLight, RadiositySettings, Renderer, Scene,
-    Shading, ShadingModel, SpotLight, Surface, TraceSettings, Transform, collect_lights,
-    propagate_transforms, shade,
+    Integrator, Lobe, Material, MeasuredBrdf, Mesh, PointLight, RadiositySettings, Renderer,
+    Sampling, Scene, Shading, ShadingModel, SpotLight, Surface, TraceSettings, Transform,
+    collect_lights, propagate_transforms, shade,
 };
 
 /// Options of `bench accuracy`.
@@ -521,6 +521,34 @@ fn showcase() -> Result<World, String> {
 /// reference of an older scene is read back (2: the Cornell box's blocks got flat normals).
 const REFERENCE_VERSION: u32 = 2;
 
+/// The row label of the path tracer's sweep with `sampler`.
+fn path_pass(sampler: Sampling) -> String {
+    match sampler {
+        Sampling::Sobol => "path".into(),
+        other => format!("path, {}", other.name()),
+    }
+}
+
+/// How the path tracer's RMSE fell over the spp sweep with one sampler.
+struct PathFit {
+    /// The least-squares slope of ln RMSE against ln spp.
+    slope: f64,
+    /// The RMSE at the most samples.
+    last_rmse: f64,
+}
+
+/// The least-squares slope of `ln y` against `x`, over points `(x, y)`.
+fn log_log_slope(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let fit: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x, y.ln())).collect();
+    let (mx, my) = (
+        fit.iter().map(|p| p.0).sum::<f64>() / n,
+        fit.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    fit.iter().map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
+        / fit.iter().map(|(x, _)| (x - mx).powi(2)).sum::<f64>()
+}
+
 /// A converged path-traced reference of `spp` samples, cached under `cache`, as two independent
 /// halves whose difference estimates its own error (the RMSE of the mean ≈ RMSE(h₁ − h₂)/2).
 fn path_reference(
@@ -826,46 +854,55 @@ pub fn run(opts: &Options) -> Result<(), String> {
             reference_spp,
             &cache,
         )?;
-        let mut fit = Vec::new();
-        for &spp in spps {
-            let settings = FrameSettings {
-                integrator: Integrator::Path,
-                backend: Backend::Cpu,
-                trace: TraceSettings {
-                    spp,
-                    max_depth: 32,
-                    seed: 7,
-                    ..TraceSettings::default()
-                },
-                background: w.background,
-                ..FrameSettings::default()
-            };
-            let (img, time) = time_render(&mut cpu, &w, gi_size, &settings, frames, false)?;
-            let (rmse, relmse, max) = errors(&img, &reference);
-            fit.push(((spp as f64).ln(), rmse.ln()));
-            rows.push(Row {
-                scene: name.into(),
-                pass: "path".into(),
-                knob: "spp".into(),
-                value: spp as f64,
-                msaa: false,
-                time,
-                rmse,
-                relmse,
-                max,
-            });
+        // The default sampler (Sobol) as "path", and independent numbers beside it.
+        let mut fits = [Vec::new(), Vec::new()];
+        for (fit, sampler) in fits
+            .iter_mut()
+            .zip([Sampling::Sobol, Sampling::Independent])
+        {
+            for &spp in spps {
+                let settings = FrameSettings {
+                    integrator: Integrator::Path,
+                    backend: Backend::Cpu,
+                    trace: TraceSettings {
+                        spp,
+                        max_depth: 32,
+                        seed: 7,
+                        sampler,
+                        ..TraceSettings::default()
+                    },
+                    background: w.background,
+                    ..FrameSettings::default()
+                };
+                let (img, time) = time_render(&mut cpu, &w, gi_size, &settings, frames, false)?;
+                let (rmse, relmse, max) = errors(&img, &reference);
+                fit.push(((spp as f64).ln(), rmse));
+                rows.push(Row {
+                    scene: name.into(),
+                    pass: path_pass(sampler),
+                    knob: "spp".into(),
+                    value: spp as f64,
+                    msaa: false,
+                    time,
+                    rmse,
+                    relmse,
+                    max,
+                });
+            }
         }
-        let n = fit.len() as f64;
-        let (mx, my) = (
-            fit.iter().map(|p| p.0).sum::<f64>() / n,
-            fit.iter().map(|p| p.1).sum::<f64>() / n,
-        );
-        let slope = fit.iter().map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
-            / fit.iter().map(|(x, _)| (x - mx).powi(2)).sum::<f64>();
+        let [sobol, independent] = fits.map(|fit| PathFit {
+            slope: log_log_slope(&fit),
+            last_rmse: fit.last().map_or(f64::NAN, |p| p.1),
+        });
         println!(
-            "  path tracer: log-log slope of RMSE against spp {slope:.3} (expected −0.5); reference error {ref_err:.5}"
+            "  path tracer: log-log slope of RMSE against spp {:.3} with Sobol points, {:.3} with independent numbers (expected −0.5 to −1 and −0.5); RMSE at {} spp {:.5} and {:.5}; reference error {ref_err:.5}",
+            sobol.slope,
+            independent.slope,
+            spps.last().copied().unwrap_or(0),
+            sobol.last_rmse,
+            independent.last_rmse
         );
-        slopes.push((name, slope));
+        slopes.push((name, sobol, independent));
         for &depth in depths {
             let settings = FrameSettings {
                 force: Some(Shading::RayTraced),
@@ -1038,10 +1075,20 @@ pub fn run(opts: &Options) -> Result<(), String> {
         failures
             .push("relMSE on the coarse sphere is not ordered flat > Gouraud > Phong".to_string());
     }
-    for (scene, slope) in &slopes {
-        if !(-0.7..=-0.3).contains(slope) {
+    for (scene, sobol, independent) in &slopes {
+        // Independent samples: the Monte Carlo rate, N^-1/2.
+        if !(-0.7..=-0.3).contains(&independent.slope) {
             failures.push(format!(
-                "{scene}: the path tracer's RMSE falls with slope {slope:.3}, not about −0.5"
+                "{scene}: the path tracer's RMSE with independent numbers falls with slope {:.3}, not about −0.5",
+                independent.slope
+            ));
+        }
+        // Scrambled nets: at least that rate, and at most N^-1 (smooth integrands; a
+        // discontinuous one in two dimensions gets N^-3/4), and less error at the most samples.
+        if !(-1.1..=-0.4).contains(&sobol.slope) || sobol.last_rmse >= independent.last_rmse {
+            failures.push(format!(
+                "{scene}: with Sobol points the path tracer's RMSE falls with slope {:.3} (expected −0.5 to −1) to {:.5} (independent numbers: {:.5})",
+                sobol.slope, sobol.last_rmse, independent.last_rmse
             ));
         }
     }
