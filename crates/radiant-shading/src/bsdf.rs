@@ -188,6 +188,9 @@ impl<'m> Bsdf<'m> {
         let material = resolved.material;
         let gltf = GltfBrdf::of(material);
         let (diffuse, glossy) = match (&gltf, resolved.is_measured()) {
+            // A Lambertian one has no specular lobe to sample (its weight's floor of 0.05 is
+            // for the Fresnel rise of a lobe that exists).
+            (Some(g), _) if g.is_lambertian() => (g.diffuse_weight(), 0.0),
             (Some(g), _) => (g.diffuse_weight(), g.specular_weight()),
             // The measured part is one glossy lobe, sampled by the cosine.
             (None, true) => (
@@ -243,7 +246,21 @@ impl<'m> Bsdf<'m> {
     /// The normalised BRDF of the parts with a density, per channel, 1/sr; zero when either
     /// direction is below the shading surface.
     pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
-        brdf(self.resolved, self.material.lobe, self.frame.n, wi, wo)
+        match &self.gltf {
+            // `brdf`'s answer, from the BRDF made once in `new` (a Lambertian one without
+            // evaluating its zero specular lobe).
+            Some(g) if !self.resolved.is_measured() => {
+                let n = self.frame.n;
+                if n.dot(wi) <= 0.0 || n.dot(wo) <= 0.0 {
+                    Vec3::ZERO
+                } else if g.is_lambertian() {
+                    g.base * (1.0 / PI)
+                } else {
+                    g.f(n, wi, wo)
+                }
+            }
+            _ => brdf(self.resolved, self.material.lobe, self.frame.n, wi, wo),
+        }
     }
 
     /// The density with which [`sample_f`](Self::sample_f) picks `wi`, choosing the part
@@ -259,6 +276,9 @@ impl<'m> Bsdf<'m> {
         }
         let pd = cos / PI;
         if let Some(g) = &self.gltf {
+            if self.glossy <= 0.0 {
+                return self.diffuse * pd / self.total;
+            }
             let pg = visible_normal_pdf(self.frame.to_local(wo), self.frame.to_local(wi), g.alpha);
             return (self.diffuse * pd + self.glossy * pg) / self.total;
         }
@@ -473,6 +493,7 @@ mod tests {
             Material::metallic_roughness(Vec3::new(1.0, 0.78, 0.34), 1.0, 0.3),
             Material::metallic_roughness(Vec3::new(0.1, 0.2, 0.8), 0.0, 0.5),
             Material::metallic_roughness(Vec3::splat(0.6), 0.5, 0.8),
+            lambertian_gltf(),
             measured,
         ];
         for m in materials {
@@ -504,6 +525,58 @@ mod tests {
                 "{lobe:?} {:?}: {a} vs {b}",
                 m.brdf
             );
+        }
+    }
+
+    /// A metallic-roughness material with `KHR_materials_specular`'s factor at zero, as the
+    /// shared Cornell box's walls are: Lambert's term alone.
+    fn lambertian_gltf() -> Material {
+        let mut m = Material::metallic_roughness(Vec3::new(0.7, 0.3, 0.2), 0.0, 1.0);
+        if let radiant_scene::Brdf::MetallicRoughness(p) = &mut m.brdf {
+            p.specular = 0.0;
+        }
+        m
+    }
+
+    #[test]
+    fn f_is_the_brdf_and_a_lambertian_one_samples_only_the_cosine() {
+        let materials = [
+            lambertian_gltf(),
+            Material::metallic_roughness(Vec3::new(0.1, 0.2, 0.8), 0.0, 0.5),
+            Material::metallic_roughness(Vec3::new(1.0, 0.78, 0.34), 1.0, 0.3),
+            Material::phong(Vec3::splat(0.3), Vec3::splat(0.5), 40.0),
+        ];
+        let mut rng = 0x2545_f491u32;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 17;
+            rng ^= rng << 5;
+            rng as f32 / 4_294_967_296.0
+        };
+        for m in &materials {
+            let n = unit(0.2, -0.3, 0.9);
+            let bsdf = Bsdf::new(m, ShadingFrame::from_normal(n), n, true);
+            for _ in 0..2000 {
+                let wo = unit(next() - 0.5, next() - 0.5, next() - 0.3);
+                let wi = unit(next() - 0.5, next() - 0.5, next() - 0.3);
+                // Bit for bit what the shared BRDF function computes.
+                assert_eq!(bsdf.f(wo, wi), brdf(m, m.lobe, n, wi, wo), "{m:?}");
+            }
+        }
+        // The Lambertian one: every sample is a cosine sample, weighted by its albedo.
+        let m = lambertian_gltf();
+        let bsdf = Bsdf::new(&m, ShadingFrame::from_normal(Vec3::Z), Vec3::Z, true);
+        for _ in 0..1000 {
+            let wo = unit(next() - 0.5, next() - 0.5, next() + 0.05);
+            if let Some(s) = bsdf.sample_f(wo, next(), [next(), next()]) {
+                assert_eq!(s.kind, SampleKind::Diffuse);
+                assert!((s.pdf - s.wi.z / PI).abs() < 1e-6);
+                assert!(
+                    (s.weight - m.kd).abs().max_element() < 1e-5,
+                    "{:?}",
+                    s.weight
+                );
+            }
         }
     }
 

@@ -137,6 +137,13 @@ impl GltfBrdf {
         self.eval(n.dot(l), n.dot(v), n.dot(h), v.dot(h))
     }
 
+    /// Whether the BRDF is Lambert's term alone: no metal, and no dielectric specular layer
+    /// (a `KHR_materials_specular` factor of zero). Then [`eval`](Self::eval) is `base/π`
+    /// wherever `n·l > 0`, bit for bit, and the specular lobe need not be sampled.
+    pub fn is_lambertian(&self) -> bool {
+        self.metallic == 0.0 && self.specular == 0.0
+    }
+
     /// The share of light the Lambertian term can carry, for choosing between sampling it
     /// and the specular lobe: the base colour's luminance times `1 − metallic`.
     pub fn diffuse_weight(&self) -> f32 {

@@ -269,6 +269,15 @@ impl Instance {
         texture * vertex
     }
 
+    /// Whether any texture map is applied to it.
+    fn has_maps(&self) -> bool {
+        self.base_color.is_some()
+            || self.metallic_roughness.is_some()
+            || self.emissive.is_some()
+            || self.normal.is_some()
+            || self.occlusion.is_some()
+    }
+
     /// Whether a cut-out material ([`AlphaMode::Mask`](radiant_scene::AlphaMode::Mask)) has no
     /// surface at barycentric point `b` of triangle `prim`: its alpha times the base-colour
     /// texture's and the vertex colour's alpha there is below the cutoff. Always false for
@@ -354,6 +363,7 @@ fn blended_transmittance(inst: &Instance, g: &MeshGeometry, o: Vec3, d: Vec3, t_
 /// A map's texel at the point with texture coordinates `uvs` and footprint widths
 /// `footprints` (both UV sets; a footprint of 0 reads level 0 bilinearly), where there is a map
 /// and the mesh has its UV set.
+#[inline]
 fn texel_at(
     map: &Option<MapSlot>,
     uvs: [Option<Vec2>; 2],
@@ -1574,9 +1584,11 @@ impl TraceScene {
         };
         // The normal map bends the shading normal (kept on the front side of the surface, as
         // the interpolated one is).
+        let world_corners = corners.map(|c| m.transform_point3(c));
         let footprint = match (&inst.geometry, cone) {
-            (Geometry::Mesh(g), Some(cone)) => {
-                let world = corners.map(|c| m.transform_point3(c));
+            // Footprints only choose texture levels: without maps there is nothing to choose.
+            (Geometry::Mesh(g), Some(cone)) if inst.has_maps() => {
+                let world = world_corners;
                 let width = cone.width_at(hit.t * ray.d.length());
                 let slant = ng.dot(ray.d.normalize_or_zero()).abs().max(1e-3);
                 uv_footprints(&g.mesh, hit.prim, world, width / slant)
@@ -1602,7 +1614,7 @@ impl TraceScene {
             footprint,
             color,
             front: ray.d.dot(ng) < 0.0,
-            corners: corners.map(|c| m.transform_point3(c)),
+            corners: world_corners,
             vertex_normals: vn.map(|n| {
                 let w = to_world_n(n);
                 if w == Vec3::ZERO { ng } else { w }
