@@ -46,6 +46,8 @@ pub struct Options {
     pub rounds: usize,
     /// The slab-test kernel (default: [`Kernel::best`]).
     pub kernel: Option<Kernel>,
+    /// Build with spatial splits ([`TriangleBlas::with_spatial_splits`]).
+    pub spatial_splits: bool,
 }
 
 impl Options {
@@ -107,14 +109,18 @@ pub fn run(opts: &Options) -> Result<(), String> {
         mesh = grid_of_copies(&mesh, opts.grid);
     }
     let t0 = Instant::now();
-    let mut blas = pool.install(|| TriangleBlas::new(&mesh));
+    let mut blas = if opts.spatial_splits {
+        TriangleBlas::with_spatial_splits(&mesh.positions, &mesh.indices)
+    } else {
+        pool.install(|| TriangleBlas::new(&mesh))
+    };
     let build = t0.elapsed();
     if let Some(k) = opts.kernel {
         blas.set_kernel(k).map_err(|e| e.to_string())?;
     }
     let tris = blas.triangle_count();
     println!(
-        "model: {} ({}{tris} triangles), BVH built in {:.3} s on {threads} thread(s): {} nodes of 32 bytes, depth {}, collapsed to {} eight-wide nodes of {} bytes, {} levels; {} kernel",
+        "model: {} ({}{tris} triangles), BVH built in {:.3} s on {} thread(s){}: {} nodes of 32 bytes, depth {}, {} triangle references, collapsed to {} eight-wide nodes of {} bytes, {} levels; {} kernel",
         opts.model.display(),
         if opts.grid > 1 {
             format!("{0}×{0}×{0} copies, ", opts.grid)
@@ -122,8 +128,15 @@ pub fn run(opts: &Options) -> Result<(), String> {
             String::new()
         },
         build.as_secs_f64(),
+        if opts.spatial_splits { 1 } else { threads },
+        if opts.spatial_splits {
+            " with spatial splits"
+        } else {
+            ""
+        },
         blas.bvh.nodes.len(),
         blas.bvh.depth,
+        blas.bvh.order.len(),
         blas.wide.node_count(),
         Bvh8::node_bytes(),
         blas.wide.depth(),

@@ -126,6 +126,10 @@ enum Command {
         /// hits, bit for bit.
         #[arg(long, value_parser = kernel_name)]
         kernel: Option<radiant::crates::trace::wide::Kernel>,
+        /// Build the hierarchy with spatial splits (triangles may be cut between leaves; a
+        /// slower build, on one thread).
+        #[arg(long)]
+        spatial_splits: bool,
     },
     /// List the GPU adapters wgpu can see (honouring WGPU_BACKEND), and the one `render` picks.
     Adapters,
@@ -439,6 +443,7 @@ fn main() -> ExitCode {
             embree,
             rounds,
             kernel,
+            spatial_splits,
         } => trace::Options::embree_harness(embree).and_then(|embree| {
             trace::run(&trace::Options {
                 primary_size: primary_size.clamp(1, 16384),
@@ -456,6 +461,7 @@ fn main() -> ExitCode {
                 embree,
                 rounds,
                 kernel,
+                spatial_splits,
             })
         }),
         Command::Adapters => {

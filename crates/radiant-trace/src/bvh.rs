@@ -10,6 +10,8 @@ use glam::{BVec3A, Vec3, Vec3A, Vec4};
 
 use crate::ray::gamma;
 
+mod spatial;
+
 /// The most primitives in a leaf the SAH may choose; more only when they cannot be separated
 /// and the depth limit is near.
 pub const MAX_LEAF: usize = 8;
@@ -160,38 +162,40 @@ impl Bvh {
     /// packets): the SAH charges a leaf or a side of a split by its number of blocks,
     /// `⌈count / block⌉`, not by its count.
     pub fn build_blocked(prims: &[PrimBounds], block: usize) -> Self {
-        let cost = Cost {
-            block: block.max(1),
-            // A block's test costs more than one primitive's, less than `block` of them.
-            intersect: if block > 1 {
-                BLOCK_INTERSECT_COST
-            } else {
-                INTERSECT_COST
-            },
-        };
+        let cost = Cost::of_blocks(block);
         if prims.is_empty() {
             return Self::default();
         }
-        let mut refs: Vec<PrimRef> = prims
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let ok = p.min.is_finite() && p.max.is_finite();
-                PrimRef {
-                    min: if ok { p.min } else { Vec3::ZERO },
-                    max: if ok { p.max } else { Vec3::ZERO },
-                    index: i as u32,
-                }
-            })
-            .collect();
+        let mut refs = references(prims);
         let root = build(&mut refs, 0, 0, cost);
-        let mut nodes = Vec::with_capacity(prims.len() * 2 / MAX_LEAF.max(1) + 2);
+        Self::flattened(&root, refs.iter().map(|r| r.index).collect())
+    }
+
+    /// As [`build_blocked`](Self::build_blocked), over triangles `tris`, with spatial splits
+    /// (Stich, Friedrich and Dietrich 2009): where the two sides of the best split by
+    /// centroids would overlap, a plane may cut triangles instead, each side bounding only its
+    /// part of them. A cut triangle is in more than one leaf, so [`order`](Self::order) may
+    /// name it more than once (at most 1.5 references per triangle in all). Built on one
+    /// thread.
+    pub fn build_spatial(tris: &[[Vec3; 3]], block: usize) -> Self {
+        if tris.is_empty() {
+            return Self::default();
+        }
+        let refs = references(&crate::triangle::triangle_bounds(tris));
+        let mut build = spatial::SpatialBuild::new(tris, &refs, Cost::of_blocks(block));
+        let root = build.node(refs, 0);
+        Self::flattened(&root, build.order)
+    }
+
+    /// The tree of `root` as an array of nodes, with its leaves' primitives in `order`.
+    fn flattened(root: &Build, order: Vec<u32>) -> Self {
+        let mut nodes = Vec::with_capacity(order.len() * 2 / MAX_LEAF.max(1) + 2);
         nodes.push(BvhNode::new(Vec3::ZERO, 0, Vec3::ZERO, 0));
         let mut depth = 0;
-        flatten(&root, 0, &mut nodes, 0, &mut depth);
+        flatten(root, 0, &mut nodes, 0, &mut depth);
         Self {
             nodes,
-            order: refs.iter().map(|r| r.index).collect(),
+            order,
             depth,
         }
     }
@@ -319,6 +323,23 @@ impl Slabs {
     }
 }
 
+/// The references the builders start from: each primitive's bounds (a non-finite one's as a
+/// point at the origin, so that it cannot stretch the tree).
+fn references(prims: &[PrimBounds]) -> Vec<PrimRef> {
+    prims
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let ok = p.min.is_finite() && p.max.is_finite();
+            PrimRef {
+                min: if ok { p.min } else { Vec3::ZERO },
+                max: if ok { p.max } else { Vec3::ZERO },
+                index: i as u32,
+            }
+        })
+        .collect()
+}
+
 fn leaf(refs: &[PrimRef], first: usize) -> Build {
     let mut bounds = Bounds::EMPTY;
     for r in refs {
@@ -339,6 +360,19 @@ struct Cost {
 }
 
 impl Cost {
+    /// The costs for primitives tested `block` at a time.
+    fn of_blocks(block: usize) -> Self {
+        Cost {
+            block: block.max(1),
+            // A block's test costs more than one primitive's, less than `block` of them.
+            intersect: if block > 1 {
+                BLOCK_INTERSECT_COST
+            } else {
+                INTERSECT_COST
+            },
+        }
+    }
+
     #[inline]
     fn prims(&self, count: usize) -> f32 {
         count.div_ceil(self.block) as f32 * self.intersect
@@ -364,58 +398,11 @@ fn build(refs: &mut [PrimRef], first: usize, depth: usize, cost_of: Cost) -> Bui
     let mut split: Option<usize> = None;
 
     if !force_median && extent.max_element() > 0.0 {
-        // Binned SAH over all three axes.
-        let leaf_cost = cost_of.prims(n);
-        let mut best = (f32::INFINITY, 0usize, 0usize);
-        for axis in 0..3 {
-            if extent[axis] <= 0.0 {
-                continue;
-            }
-            let scale = BINS as f32 / extent[axis];
-            let mut bins = [(Bounds::EMPTY, 0usize); BINS];
-            for r in refs.iter() {
-                let b =
-                    (((r.centroid()[axis] - centroids.min[axis]) * scale) as usize).min(BINS - 1);
-                bins[b].0.grow(r.min, r.max);
-                bins[b].1 += 1;
-            }
-            // Sweep from the right, then from the left.
-            let mut right_area = [0f32; BINS];
-            let mut right_count = [0usize; BINS];
-            let mut acc = Bounds::EMPTY;
-            let mut cnt = 0;
-            for i in (1..BINS).rev() {
-                acc.grow(bins[i].0.min, bins[i].0.max);
-                cnt += bins[i].1;
-                right_area[i] = acc.area();
-                right_count[i] = cnt;
-            }
-            let mut acc = Bounds::EMPTY;
-            let mut cnt = 0;
-            for i in 0..BINS - 1 {
-                acc.grow(bins[i].0.min, bins[i].0.max);
-                cnt += bins[i].1;
-                if cnt == 0 || right_count[i + 1] == 0 {
-                    continue;
-                }
-                let cost = TRAVERSE_COST
-                    + (acc.area() * cost_of.prims(cnt)
-                        + right_area[i + 1] * cost_of.prims(right_count[i + 1]))
-                        / bounds.area().max(f32::MIN_POSITIVE);
-                if cost < best.0 {
-                    best = (cost, axis, i + 1);
-                }
-            }
-        }
-        let (cost, axis, bin) = best;
-        if cost.is_finite() {
-            if cost >= leaf_cost && n <= MAX_LEAF {
+        if let Some(best) = best_object_split(refs, &centroids, &bounds, cost_of) {
+            if best.cost >= cost_of.prims(n) && n <= MAX_LEAF {
                 return leaf(refs, first);
             }
-            let scale = BINS as f32 / extent[axis];
-            let mid = partition(refs, |r| {
-                (((r.centroid()[axis] - centroids.min[axis]) * scale) as usize).min(BINS - 1) < bin
-            });
+            let mid = partition(refs, |r| best.goes_left(r));
             if mid > 0 && mid < n {
                 split = Some(mid);
             }
@@ -455,6 +442,91 @@ fn build(refs: &mut [PrimRef], first: usize, depth: usize, cost_of: Cost) -> Bui
         bounds,
         children: Box::new([l, r]),
     }
+}
+
+/// The best binned-SAH split of `refs` by their centroids (`centroids` their bounds, `bounds`
+/// those of the refs themselves), if any separates them.
+#[derive(Clone, Copy)]
+struct ObjectSplit {
+    /// Its SAH cost.
+    cost: f32,
+    axis: usize,
+    /// The first bin of the right side.
+    bin: usize,
+    /// Where the bins start on `axis`, and how many there are per unit.
+    origin: f32,
+    scale: f32,
+    /// The two sides' bounds.
+    left: Bounds,
+    right: Bounds,
+}
+
+impl ObjectSplit {
+    /// Whether `r` goes to the left side.
+    #[inline]
+    fn goes_left(&self, r: &PrimRef) -> bool {
+        bin_of(r.centroid()[self.axis], self.origin, self.scale) < self.bin
+    }
+}
+
+/// The bin of coordinate `x`, for bins from `origin` with `scale` of them per unit.
+#[inline]
+fn bin_of(x: f32, origin: f32, scale: f32) -> usize {
+    (((x - origin) * scale) as usize).min(BINS - 1)
+}
+
+fn best_object_split(
+    refs: &[PrimRef],
+    centroids: &Bounds,
+    bounds: &Bounds,
+    cost_of: Cost,
+) -> Option<ObjectSplit> {
+    let extent = centroids.max - centroids.min;
+    let mut best: Option<ObjectSplit> = None;
+    for axis in 0..3 {
+        if extent[axis] <= 0.0 {
+            continue;
+        }
+        let (origin, scale) = (centroids.min[axis], BINS as f32 / extent[axis]);
+        let mut bins = [(Bounds::EMPTY, 0usize); BINS];
+        for r in refs {
+            let b = bin_of(r.centroid()[axis], origin, scale);
+            bins[b].0.grow(r.min, r.max);
+            bins[b].1 += 1;
+        }
+        // Sweep from the right, then from the left.
+        let mut right = [(Bounds::EMPTY, 0usize); BINS];
+        let mut acc = (Bounds::EMPTY, 0);
+        for i in (1..BINS).rev() {
+            acc.0.grow(bins[i].0.min, bins[i].0.max);
+            acc.1 += bins[i].1;
+            right[i] = acc;
+        }
+        let mut acc = (Bounds::EMPTY, 0);
+        for i in 0..BINS - 1 {
+            acc.0.grow(bins[i].0.min, bins[i].0.max);
+            acc.1 += bins[i].1;
+            let (rb, rc) = right[i + 1];
+            if acc.1 == 0 || rc == 0 {
+                continue;
+            }
+            let cost = TRAVERSE_COST
+                + (acc.0.area() * cost_of.prims(acc.1) + rb.area() * cost_of.prims(rc))
+                    / bounds.area().max(f32::MIN_POSITIVE);
+            if best.is_none_or(|b| cost < b.cost) {
+                best = Some(ObjectSplit {
+                    cost,
+                    axis,
+                    bin: i + 1,
+                    origin,
+                    scale,
+                    left: acc.0,
+                    right: rb,
+                });
+            }
+        }
+    }
+    best.filter(|b| b.cost.is_finite())
 }
 
 fn partition(refs: &mut [PrimRef], pred: impl Fn(&PrimRef) -> bool) -> usize {

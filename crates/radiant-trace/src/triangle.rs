@@ -396,6 +396,16 @@ fn packet_nearest(
     best
 }
 
+/// Each triangle's bounding box.
+pub(crate) fn triangle_bounds(tris: &[[Vec3; 3]]) -> Vec<PrimBounds> {
+    tris.iter()
+        .map(|c| PrimBounds {
+            min: c[0].min(c[1]).min(c[2]),
+            max: c[0].max(c[1]).max(c[2]),
+        })
+        .collect()
+}
+
 /// The hit point `Σ bᵢ pᵢ` with its error bound `γ₇ Σ |bᵢ pᵢ|` (pbrt-v4).
 pub fn hit_point(b: [f32; 3], p0: Vec3, p1: Vec3, p2: Vec3) -> ErrPoint {
     let p = p0 * b[0] + p1 * b[1] + p2 * b[2];
@@ -435,6 +445,17 @@ impl TriangleBlas {
 
     /// Builds the hierarchy over `indices` (three per triangle) into `positions`.
     pub fn from_triangles(positions: &[Vec3], indices: &[u32]) -> Self {
+        Self::build(positions, indices, false)
+    }
+
+    /// [`from_triangles`](Self::from_triangles) with spatial splits ([`Bvh::build_spatial`]):
+    /// a slower build, on one thread, of a tree in which triangles may be cut between leaves.
+    /// Every ray finds the same nearest hit either way.
+    pub fn with_spatial_splits(positions: &[Vec3], indices: &[u32]) -> Self {
+        Self::build(positions, indices, true)
+    }
+
+    fn build(positions: &[Vec3], indices: &[u32], spatial_splits: bool) -> Self {
         let n = positions.len();
         let mut tris = Vec::with_capacity(indices.len() / 3);
         let mut ids = Vec::with_capacity(indices.len() / 3);
@@ -452,14 +473,11 @@ impl TriangleBlas {
                 ids.push(i as u32);
             }
         }
-        let bounds: Vec<PrimBounds> = tris
-            .iter()
-            .map(|c| PrimBounds {
-                min: c[0].min(c[1]).min(c[2]),
-                max: c[0].max(c[1]).max(c[2]),
-            })
-            .collect();
-        let bvh = Bvh::build_blocked(&bounds, 4);
+        let bvh = if spatial_splits {
+            Bvh::build_spatial(&tris, 4)
+        } else {
+            Bvh::build_blocked(&triangle_bounds(&tris), 4)
+        };
         let wide = Bvh8::from_binary(&bvh, 4);
         let mut packets = Vec::with_capacity(wide.block_count());
         let mut prim = Vec::with_capacity(4 * wide.block_count());

@@ -46,17 +46,15 @@ fn jittered_sphere(rng: &mut Rng) -> Mesh {
     m
 }
 
-#[test]
-fn watertight_no_ray_from_inside_escapes() {
-    let mut rng = Rng::new(42, 7);
-    let mesh = jittered_sphere(&mut rng);
-    let blas = TriangleBlas::new(&mesh);
+/// Casts a million random rays from inside `mesh` (closed) and about a million aimed at its
+/// vertices and edges, through `blas`: how many there were and how many escaped.
+fn escaping_rays(mesh: &Mesh, blas: &TriangleBlas, rng: &mut Rng) -> (usize, usize, usize) {
     let mut misses = 0;
     let n = 1_000_000;
     // Random rays from random interior points.
     for _ in 0..n {
-        let o = random_direction(&mut rng) * 0.6 * rng.f32();
-        let d = random_direction(&mut rng);
+        let o = random_direction(rng) * 0.6 * rng.f32();
+        let d = random_direction(rng);
         if blas
             .intersect(&RayPrep::new(&Ray::new(o, d)), f32::INFINITY)
             .is_none()
@@ -76,7 +74,7 @@ fn watertight_no_ray_from_inside_escapes() {
             ];
             for target in targets {
                 for _ in 0..55 {
-                    let o = random_direction(&mut rng) * 0.5 * rng.f32();
+                    let o = random_direction(rng) * 0.5 * rng.f32();
                     aimed += 1;
                     if blas
                         .intersect(&RayPrep::new(&Ray::new(o, target - o)), f32::INFINITY)
@@ -88,12 +86,76 @@ fn watertight_no_ray_from_inside_escapes() {
             }
         }
     }
+    (n, aimed, misses)
+}
+
+#[test]
+fn watertight_no_ray_from_inside_escapes() {
+    let mut rng = Rng::new(42, 7);
+    let mesh = jittered_sphere(&mut rng);
+    // With spatial splits too: a triangle cut between leaves must still be found from every
+    // leaf box its part is in.
+    for (name, blas) in [
+        ("binned SAH", TriangleBlas::new(&mesh)),
+        (
+            "spatial splits",
+            TriangleBlas::with_spatial_splits(&mesh.positions, &mesh.indices),
+        ),
+    ] {
+        let (n, aimed, misses) = escaping_rays(&mesh, &blas, &mut rng);
+        println!(
+            "{name}: {n} random rays and {aimed} rays at vertices and edges of a closed jittered sphere ({} triangles, {} references): {misses} escaped",
+            mesh.triangle_count(),
+            blas.bvh.order.len()
+        );
+        assert!(aimed >= 1_000_000, "only {aimed} aimed rays");
+        assert_eq!(misses, 0, "{name}: {misses} rays escaped a closed surface");
+    }
+}
+
+#[test]
+fn spatial_splits_cut_long_triangles_and_change_no_hit() {
+    // Long thin triangles crossing each other at every angle, the case spatial splits are
+    // for, and small ones among them.
+    let mut rng = Rng::new(5, 5);
+    let (mut positions, mut indices) = (Vec::new(), Vec::new());
+    for i in 0..3000u32 {
+        let c = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 10.0;
+        let long = if i % 3 == 0 { 8.0 } else { 0.3 };
+        let a = random_direction(&mut rng) * long;
+        let b = random_direction(&mut rng) * 0.2;
+        positions.extend([c - a, c + a, c + b]);
+        indices.extend([3 * i, 3 * i + 1, 3 * i + 2]);
+    }
+    let plain = TriangleBlas::from_triangles(&positions, &indices);
+    let split = TriangleBlas::with_spatial_splits(&positions, &indices);
+    let refs = split.bvh.order.len();
     println!(
-        "{n} random rays and {aimed} rays at vertices and edges of a closed jittered sphere ({} triangles): {misses} escaped",
-        mesh.triangle_count()
+        "3000 triangles: {refs} references with spatial splits; {} and {} binary nodes",
+        plain.bvh.nodes.len(),
+        split.bvh.nodes.len()
     );
-    assert!(aimed >= 1_000_000, "only {aimed} aimed rays");
-    assert_eq!(misses, 0, "{misses} rays escaped a closed surface");
+    assert!(refs > 3000, "nothing was cut: {refs} references");
+    assert!(refs <= 4500, "more than 1.5 references a triangle: {refs}");
+    assert_eq!(split.triangle_count(), 3000);
+    // The same nearest hit (distance bits and triangle) for every ray, and the same answer
+    // to every shadow query.
+    let mut hits = 0;
+    for _ in 0..200_000 {
+        let o = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 14.0 - Vec3::splat(2.0);
+        let ray = RayPrep::new(&Ray::new(o, random_direction(&mut rng)));
+        let t_max = 3.0 * rng.f32();
+        let a = plain.intersect(&ray, f32::INFINITY);
+        let b = split.intersect(&ray, f32::INFINITY);
+        assert_eq!(
+            a.map(|(s, h)| (plain.prim[s], h.t.to_bits())),
+            b.map(|(s, h)| (split.prim[s], h.t.to_bits())),
+            "ray from {o}"
+        );
+        assert_eq!(plain.occluded(&ray, t_max), split.occluded(&ray, t_max));
+        hits += a.is_some() as u32;
+    }
+    assert!(hits > 50_000, "too few rays hit anything: {hits}");
 }
 
 #[test]
@@ -306,6 +368,19 @@ fn bvh_build_stays_sane_on_hostile_input() {
         bvh.depth
     );
     assert!(largest as usize <= MAX_LEAF && bvh.depth <= MAX_DEPTH);
+    // The same with spatial splits (10^5 of them: that build is on one thread), and
+    // triangles with NaN or infinite corners among ordinary ones.
+    let spatial = Bvh::build_spatial(&same[..100_000], 4);
+    assert!(spatial.depth <= MAX_DEPTH && spatial.order.len() == 100_000);
+    let mut odd = vec![[Vec3::ZERO, Vec3::X, Vec3::Y]; 1000];
+    odd.extend([
+        [Vec3::NAN, Vec3::X, Vec3::Y],
+        [Vec3::INFINITY, Vec3::ZERO, Vec3::Z],
+    ]);
+    odd.extend((0..1000).map(|i| [Vec3::splat(i as f32), Vec3::splat(i as f32 + 50.0), Vec3::Z]));
+    let spatial = Bvh::build_spatial(&odd, 4);
+    assert!(spatial.depth <= MAX_DEPTH && spatial.order.len() >= odd.len());
+    assert!(spatial.order.iter().all(|&i| (i as usize) < odd.len()));
 
     // Zero-area triangles: kept, never hit, and they do not hide real ones.
     let mut pos = vec![
