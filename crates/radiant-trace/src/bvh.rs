@@ -397,15 +397,16 @@ fn build(refs: &mut [PrimRef], first: usize, depth: usize, cost_of: Cost) -> Bui
     let force_median = depth + median_levels + 1 >= MAX_DEPTH;
     let mut split: Option<usize> = None;
 
-    if !force_median && extent.max_element() > 0.0 {
-        if let Some(best) = best_object_split(refs, &centroids, &bounds, cost_of) {
-            if best.cost >= cost_of.prims(n) && n <= MAX_LEAF {
-                return leaf(refs, first);
-            }
-            let mid = partition(refs, |r| best.goes_left(r));
-            if mid > 0 && mid < n {
-                split = Some(mid);
-            }
+    if !force_median
+        && extent.max_element() > 0.0
+        && let Some(best) = best_object_split(refs, &centroids, &bounds, cost_of)
+    {
+        if best.cost >= cost_of.prims(n) && n <= MAX_LEAF {
+            return leaf(refs, first);
+        }
+        let mid = partition(refs, |r| best.goes_left(r));
+        if mid > 0 && mid < n {
+            split = Some(mid);
         }
     }
     let mid = match split {
