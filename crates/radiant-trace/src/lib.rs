@@ -73,8 +73,8 @@ pub use layer::{Boxes, LayerStats, Segment, TracedLayer};
 pub use ray::RayCone;
 pub use render::{Region, View, path_samples, render_path, render_whitted};
 pub use scene::{
-    BuildStats, Emitter, FibreHit, Geometry, Hit, Instance, Interaction, MAX_CUT_OUTS, MapSlot,
-    MeshGeometry, SceneCache, TraceScene, TracedTexture,
+    BuildStats, Emitter, FLATTEN_MAX_TRIANGLES, FibreHit, Geometry, Hit, Instance, Interaction,
+    MAX_CUT_OUTS, MapSlot, MeshGeometry, SceneCache, TraceScene, TracedTexture,
 };
 pub use sphere::{AnalyticSphere, intersect_sphere};
 

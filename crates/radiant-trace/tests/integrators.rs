@@ -7,6 +7,7 @@ use radiant_scene::{
     PointLight, Shading, SpotLight, Transform, propagate_transforms,
 };
 use radiant_trace::ray::{Ray, spawn_ray};
+use radiant_trace::sampling::Sampling;
 use radiant_trace::{
     AnalyticSphere, Region, SceneCache, TraceScene, TraceSettings, View, render_path,
     render_whitted,
@@ -460,43 +461,66 @@ fn path_tracer_error_falls_as_one_over_root_spp() {
         },
         |_, _| {},
     );
-    let mut points = Vec::new();
-    for spp in [4u32, 16, 64, 256] {
-        // Average the squared error over 4 independent seeds for a stable estimate.
-        let mut mse = 0.0f64;
-        for s in 0..4 {
-            let (img, _) = render_path(
-                &scene,
-                &v,
-                &TraceSettings {
-                    spp,
-                    seed: 1000 + s,
-                    ..base
-                },
-                |_, _| {},
-            );
-            mse += img
-                .iter()
-                .zip(&reference)
-                .map(|(a, b)| ((*a - *b).length_squared() / 3.0) as f64)
-                .sum::<f64>()
-                / img.len() as f64;
+    // (log spp, log RMSE) at 4 to 256 spp with `sampler`, the squared error averaged over 4
+    // seeds for a stable estimate; and the fitted slope.
+    let fit = |sampler: Sampling| {
+        let mut points = Vec::new();
+        for spp in [4u32, 16, 64, 256] {
+            let mut mse = 0.0f64;
+            for s in 0..4 {
+                let (img, _) = render_path(
+                    &scene,
+                    &v,
+                    &TraceSettings {
+                        spp,
+                        seed: 1000 + s,
+                        sampler,
+                        ..base
+                    },
+                    |_, _| {},
+                );
+                mse += img
+                    .iter()
+                    .zip(&reference)
+                    .map(|(a, b)| ((*a - *b).length_squared() / 3.0) as f64)
+                    .sum::<f64>()
+                    / img.len() as f64;
+            }
+            let rmse = (mse / 4.0).sqrt();
+            println!("{}: spp {spp:>4}: RMSE {rmse:.5}", sampler.name());
+            points.push(((spp as f64).ln(), rmse.ln()));
         }
-        let rmse = (mse / 4.0).sqrt();
-        println!("spp {spp:>4}: RMSE {rmse:.5}");
-        points.push(((spp as f64).ln(), rmse.ln()));
-    }
-    let n = points.len() as f64;
-    let (sx, sy) = points
-        .iter()
-        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
-    let (mx, my) = (sx / n, sy / n);
-    let slope = points.iter().map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
-        / points.iter().map(|(x, _)| (x - mx).powi(2)).sum::<f64>();
-    println!("log-log slope of RMSE against spp: {slope:.3} (expected −0.5 ± 0.1)");
+        let n = points.len() as f64;
+        let (sx, sy) = points
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+        let (mx, my) = (sx / n, sy / n);
+        let slope = points.iter().map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
+            / points.iter().map(|(x, _)| (x - mx).powi(2)).sum::<f64>();
+        (points, slope)
+    };
+    let (random, slope) = fit(Sampling::Independent);
+    println!(
+        "log-log slope of RMSE against spp, independent numbers: {slope:.3} (expected −0.5 ± 0.1)"
+    );
     assert!(
         (slope + 0.5).abs() <= 0.1,
         "slope {slope} outside −0.5 ± 0.1"
+    );
+    // Sobol points: at least the Monte Carlo rate, and less error at 256 spp.
+    let (sobol, sobol_slope) = fit(Sampling::Sobol);
+    println!(
+        "log-log slope of RMSE against spp, Sobol points: {sobol_slope:.3} (expected −0.5 to −1)"
+    );
+    assert!(
+        (-1.1..=-0.4).contains(&sobol_slope),
+        "Sobol slope {sobol_slope} outside −1.1 to −0.4"
+    );
+    assert!(
+        sobol[3].1 < random[3].1,
+        "Sobol RMSE at 256 spp {} ≥ random {}",
+        sobol[3].1.exp(),
+        random[3].1.exp()
     );
 }
 
