@@ -489,45 +489,91 @@ fn best_object_split(
             continue;
         }
         let (origin, scale) = (centroids.min[axis], BINS as f32 / extent[axis]);
-        let mut bins = [(Bounds::EMPTY, 0usize); BINS];
+        let mut bins = [Bin::EMPTY; BINS];
         for r in refs {
-            let b = bin_of(r.centroid()[axis], origin, scale);
-            bins[b].0.grow(r.min, r.max);
-            bins[b].1 += 1;
+            let b = &mut bins[bin_of(r.centroid()[axis], origin, scale)];
+            b.bounds.grow(r.min, r.max);
+            b.left += 1;
+            b.right += 1;
         }
-        // Sweep from the right, then from the left.
-        let mut right = [(Bounds::EMPTY, 0usize); BINS];
-        let mut acc = (Bounds::EMPTY, 0);
-        for i in (1..BINS).rev() {
-            acc.0.grow(bins[i].0.min, bins[i].0.max);
-            acc.1 += bins[i].1;
-            right[i] = acc;
-        }
-        let mut acc = (Bounds::EMPTY, 0);
-        for i in 0..BINS - 1 {
-            acc.0.grow(bins[i].0.min, bins[i].0.max);
-            acc.1 += bins[i].1;
-            let (rb, rc) = right[i + 1];
-            if acc.1 == 0 || rc == 0 {
-                continue;
-            }
-            let cost = TRAVERSE_COST
-                + (acc.0.area() * cost_of.prims(acc.1) + rb.area() * cost_of.prims(rc))
-                    / bounds.area().max(f32::MIN_POSITIVE);
-            if best.is_none_or(|b| cost < b.cost) {
-                best = Some(ObjectSplit {
-                    cost,
-                    axis,
-                    bin: i + 1,
-                    origin,
-                    scale,
-                    left: acc.0,
-                    right: rb,
-                });
-            }
+        if let Some(c) = cheapest_boundary(&bins, bounds, cost_of)
+            && best.is_none_or(|b| c.cost < b.cost)
+        {
+            best = Some(ObjectSplit {
+                cost: c.cost,
+                axis,
+                bin: c.bin,
+                origin,
+                scale,
+                left: c.left,
+                right: c.right,
+            });
         }
     }
     best.filter(|b| b.cost.is_finite())
+}
+
+/// A bin of a binned SAH sweep: the bounds of what lies in it, and how many references it adds
+/// to a left side and to a right side (the same for an object split's bins; the references
+/// that start and that end in it for a spatial split's).
+#[derive(Clone, Copy)]
+struct Bin {
+    bounds: Bounds,
+    left: usize,
+    right: usize,
+}
+
+impl Bin {
+    const EMPTY: Bin = Bin {
+        bounds: Bounds::EMPTY,
+        left: 0,
+        right: 0,
+    };
+}
+
+/// The cheapest boundary between bins, for the SAH.
+#[derive(Clone, Copy)]
+struct Boundary {
+    cost: f32,
+    /// The first bin on the right.
+    bin: usize,
+    left: Bounds,
+    right: Bounds,
+}
+
+/// The boundary between `bins` of least SAH cost within `bounds`, leaving neither side empty
+/// (the first of equal ones).
+fn cheapest_boundary(bins: &[Bin; BINS], bounds: &Bounds, cost_of: Cost) -> Option<Boundary> {
+    // Sweep from the right, then from the left.
+    let mut right = [(Bounds::EMPTY, 0usize); BINS];
+    let mut acc = (Bounds::EMPTY, 0);
+    for i in (1..BINS).rev() {
+        acc.0.grow(bins[i].bounds.min, bins[i].bounds.max);
+        acc.1 += bins[i].right;
+        right[i] = acc;
+    }
+    let mut best: Option<Boundary> = None;
+    let mut acc = (Bounds::EMPTY, 0);
+    for i in 0..BINS - 1 {
+        acc.0.grow(bins[i].bounds.min, bins[i].bounds.max);
+        acc.1 += bins[i].left;
+        let (rb, rc) = right[i + 1];
+        if acc.1 == 0 || rc == 0 {
+            continue;
+        }
+        let cost = TRAVERSE_COST
+            + (acc.0.area() * cost_of.prims(acc.1) + rb.area() * cost_of.prims(rc))
+                / bounds.area().max(f32::MIN_POSITIVE);
+        if best.is_none_or(|b| cost < b.cost) {
+            best = Some(Boundary {
+                cost,
+                bin: i + 1,
+                left: acc.0,
+                right: rb,
+            });
+        }
+    }
+    best
 }
 
 fn partition(refs: &mut [PrimRef], pred: impl Fn(&PrimRef) -> bool) -> usize {

@@ -7,7 +7,8 @@
 use glam::Vec3;
 
 use super::{
-    BINS, Bounds, Build, Cost, MAX_DEPTH, MAX_LEAF, PrimRef, TRAVERSE_COST, best_object_split,
+    BINS, Bin, Bounds, Build, Cost, MAX_DEPTH, MAX_LEAF, PrimRef, best_object_split,
+    cheapest_boundary,
 };
 use crate::ray::gamma;
 
@@ -128,11 +129,11 @@ impl<'a> SpatialBuild<'a> {
             let plane = |i: usize| if i == BINS { hi } else { lo + width * i as f32 };
             let bin = |x: f32| (((x - lo) / width) as usize).min(BINS - 1);
             // Per bin: the bounds of the triangles' parts in it, how many start and end there.
-            let mut bins = [(Bounds::EMPTY, 0usize, 0usize); BINS];
+            let mut bins = [Bin::EMPTY; BINS];
             for r in refs {
                 let (first, last) = (bin(r.min[axis]), bin(r.max[axis]));
-                bins[first].1 += 1;
-                bins[last].2 += 1;
+                bins[first].left += 1;
+                bins[last].right += 1;
                 for (b, slot) in bins.iter_mut().enumerate().take(last + 1).skip(first) {
                     let part = if first == last {
                         Bounds {
@@ -142,34 +143,17 @@ impl<'a> SpatialBuild<'a> {
                     } else {
                         self.clip(r, axis, plane(b), plane(b + 1))
                     };
-                    slot.0.grow(part.min, part.max);
+                    slot.bounds.grow(part.min, part.max);
                 }
             }
-            let mut right = [(Bounds::EMPTY, 0usize); BINS];
-            let mut acc = (Bounds::EMPTY, 0);
-            for i in (1..BINS).rev() {
-                acc.0.grow(bins[i].0.min, bins[i].0.max);
-                acc.1 += bins[i].2;
-                right[i] = acc;
-            }
-            let mut acc = (Bounds::EMPTY, 0);
-            for i in 0..BINS - 1 {
-                acc.0.grow(bins[i].0.min, bins[i].0.max);
-                acc.1 += bins[i].1;
-                let (rb, rc) = right[i + 1];
-                if acc.1 == 0 || rc == 0 {
-                    continue;
-                }
-                let cost = TRAVERSE_COST
-                    + (acc.0.area() * self.cost.prims(acc.1) + rb.area() * self.cost.prims(rc))
-                        / bounds.area().max(f32::MIN_POSITIVE);
-                if best.is_none_or(|b| cost < b.cost) {
-                    best = Some(SpatialSplit {
-                        cost,
-                        axis,
-                        at: plane(i + 1),
-                    });
-                }
+            if let Some(c) = cheapest_boundary(&bins, bounds, self.cost)
+                && best.is_none_or(|b| c.cost < b.cost)
+            {
+                best = Some(SpatialSplit {
+                    cost: c.cost,
+                    axis,
+                    at: plane(c.bin),
+                });
             }
         }
         best.filter(|b| b.cost.is_finite())
