@@ -188,9 +188,6 @@ impl<'m> Bsdf<'m> {
         let material = resolved.material;
         let gltf = GltfBrdf::of(material);
         let (diffuse, glossy) = match (&gltf, resolved.is_measured()) {
-            // A Lambertian one has no specular lobe to sample (its weight's floor of 0.05 is
-            // for the Fresnel rise of a lobe that exists).
-            (Some(g), _) if g.is_lambertian() => (g.diffuse_weight(), 0.0),
             (Some(g), _) => (g.diffuse_weight(), g.specular_weight()),
             // The measured part is one glossy lobe, sampled by the cosine.
             (None, true) => (
@@ -247,14 +244,11 @@ impl<'m> Bsdf<'m> {
     /// direction is below the shading surface.
     pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
         match &self.gltf {
-            // `brdf`'s answer, from the BRDF made once in `new` (a Lambertian one without
-            // evaluating its zero specular lobe).
+            // `brdf`'s answer, from the BRDF made once in `new`.
             Some(g) if !self.resolved.is_measured() => {
                 let n = self.frame.n;
                 if n.dot(wi) <= 0.0 || n.dot(wo) <= 0.0 {
                     Vec3::ZERO
-                } else if g.is_lambertian() {
-                    g.base * (1.0 / PI)
                 } else {
                     g.f(n, wi, wo)
                 }

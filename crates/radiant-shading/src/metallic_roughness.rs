@@ -118,6 +118,13 @@ impl GltfBrdf {
         if n_l <= 0.0 {
             return BaseSplit::ZERO;
         }
+        if self.is_lambertian() {
+            // What the formula below gives with m = 0 and no specular layer, without the lobe.
+            return BaseSplit {
+                scale: Vec3::splat(1.0 / PI),
+                offset: Vec3::ZERO,
+            };
+        }
         let spec = smith_v(self.alpha, n_l, n_v) * ggx_d(self.alpha, n_h);
         let schlick = (1.0 - v_h.abs().min(1.0)).powi(5);
         let fr = self.f0 + (Vec3::ONE - self.f0) * schlick;
@@ -139,7 +146,8 @@ impl GltfBrdf {
 
     /// Whether the BRDF is Lambert's term alone: no metal, and no dielectric specular layer
     /// (a `KHR_materials_specular` factor of zero). Then [`eval`](Self::eval) is `base/π`
-    /// wherever `n·l > 0`, bit for bit, and the specular lobe need not be sampled.
+    /// wherever `n·l > 0` (what the general formula gives, without evaluating a lobe of
+    /// weight zero), and [`specular_weight`](Self::specular_weight) is 0.
     pub fn is_lambertian(&self) -> bool {
         self.metallic == 0.0 && self.specular == 0.0
     }
@@ -151,8 +159,12 @@ impl GltfBrdf {
     }
 
     /// The specular lobe's share: the luminance of its reflectance at normal incidence, at
-    /// least 0.05 because every Schlick term rises to 1 at grazing angles.
+    /// least 0.05 because every Schlick term rises to 1 at grazing angles; 0 for a
+    /// [Lambertian](Self::is_lambertian) BRDF, which has no lobe.
     pub fn specular_weight(&self) -> f32 {
+        if self.is_lambertian() {
+            return 0.0;
+        }
         let f0 = (self.f0 * self.specular).lerp(self.base, self.metallic);
         luminance(f0).max(0.05)
     }
@@ -352,6 +364,33 @@ pub(crate) mod tests {
         let a = albedo(&b, Vec3::Z).x;
         let want = 1.0 - 2f32.ln();
         assert!((a - want).abs() < 1e-3, "{a} vs {want}");
+    }
+
+    #[test]
+    fn a_brdf_without_metal_or_specular_layer_is_lambert_s_term() {
+        let params = |specular: f32| MetallicRoughness {
+            metallic: 0.0,
+            roughness: 0.6,
+            specular,
+            specular_color: Vec3::ONE,
+        };
+        let base = Vec3::new(0.7, 0.3, 0.2);
+        let lambert = GltfBrdf::new(base, &params(0.0), 1.5);
+        let barely = GltfBrdf::new(base, &params(1e-6), 1.5);
+        assert!(lambert.is_lambertian() && !barely.is_lambertian());
+        assert_eq!(lambert.specular_weight(), 0.0);
+        for (n_l, n_v, n_h, v_h) in [
+            (0.9, 0.8, 0.99, 0.9),
+            (0.1, 0.95, 0.6, 0.3),
+            (0.5, 0.0, 0.7, 0.05),
+        ] {
+            let f = lambert.eval(n_l, n_v, n_h, v_h);
+            assert_eq!(f, base * (1.0 / PI));
+            // The general formula tends to it as the layer vanishes.
+            let g = barely.eval(n_l, n_v, n_h, v_h);
+            assert!(((g - f) / f).abs().max_element() < 1e-5, "{g} vs {f}");
+        }
+        assert_eq!(lambert.eval(-0.1, 0.5, 0.5, 0.5), Vec3::ZERO);
     }
 
     #[test]

@@ -543,6 +543,19 @@ impl TriangleBlas {
     /// The nearest hit on `(0, t_max)`: the slot (see [`prim`](Self::prim)) and the hit.
     #[inline]
     pub fn intersect(&self, r: &RayPrep, t_max: f32) -> Option<(usize, TriangleHit)> {
+        self.walk(r, t_max, false)
+    }
+
+    /// Whether anything is hit on `(0, t_max)`; stops at the first hit found.
+    #[inline]
+    pub fn occluded(&self, r: &RayPrep, t_max: f32) -> bool {
+        self.walk(r, t_max, true).is_some()
+    }
+
+    /// The nearest hit on `(0, t_max)`, or with `any` the first one found (the walk stops
+    /// there).
+    #[inline(always)]
+    fn walk(&self, r: &RayPrep, t_max: f32, any: bool) -> Option<(usize, TriangleHit)> {
         let mut best = None;
         let mut t = t_max;
         self.wide.traverse(
@@ -551,31 +564,14 @@ impl TriangleBlas {
             &mut t,
             #[inline(always)]
             |start, count, t_max| {
-                if let Some(h) = self.leaf_nearest(r, start, count, t_max, false) {
-                    best = Some(h);
+                let hit = self.leaf_nearest(r, start, count, t_max, any);
+                if hit.is_some() {
+                    best = hit;
                 }
-                false
+                any && hit.is_some()
             },
         );
         best
-    }
-
-    /// Whether anything is hit on `(0, t_max)`; stops at the first hit found.
-    #[inline]
-    pub fn occluded(&self, r: &RayPrep, t_max: f32) -> bool {
-        let mut t = t_max;
-        let mut hit = false;
-        self.wide.traverse(
-            r.o,
-            r.inv_d,
-            &mut t,
-            #[inline(always)]
-            |start, count, t_max| {
-                hit = self.leaf_nearest(r, start, count, t_max, true).is_some();
-                hit
-            },
-        );
-        hit
     }
 }
 
