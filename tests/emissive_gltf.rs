@@ -18,7 +18,9 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use radiant::crates::raster::testing::{HdrTolerance, blessing, compare_hdr_with_reference};
+use radiant::crates::raster::testing::{
+    HdrTolerance, blessing, compare_hdr_against, compare_hdr_with_reference,
+};
 use radiant::output::downsample;
 use radiant::{
     Backend, DefaultLights, FrameSettings, Integrator, LoadOptions, RadiosityOutcome, Renderer,
@@ -261,6 +263,7 @@ fn render(
         aspect: 1.0,
         default_lights,
         asset_root: None,
+        camera: None,
     };
     let loaded = load_world(Some(gltf), &options).unwrap_or_else(|e| panic!("{e}"));
     let settings = FrameSettings {
@@ -365,6 +368,7 @@ fn radiosity_of_the_emissive_cornell_box_matches_the_path_traced_reference() {
         aspect: 1.0,
         default_lights: DefaultLights::Auto,
         asset_root: None,
+        camera: None,
     };
     let mut loaded = load_world(Some(&gltf), &options).unwrap_or_else(|e| panic!("{e}"));
     let settings = FrameSettings {
@@ -414,10 +418,10 @@ fn radiosity_of_the_emissive_cornell_box_matches_the_path_traced_reference() {
         pixel_mean: 0.06,
         pixel_p99: 0.4,
     };
-    let stats = compare_hdr_with_reference(
+    let stats = compare_hdr_against(
         "cornell-emissive",
         &image,
-        &refs,
+        &refs.join("cornell-emissive.exr"),
         &out,
         "radiosity",
         tolerance,
@@ -550,5 +554,128 @@ fn radiosity_of_the_emissive_cornell_box_matches_the_path_traced_reference() {
         |_| {},
     );
     assert_eq!(moved.outcome, RadiosityOutcome::Solved);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Mitsuba 3's own Cornell box, `mi.cornell_box()` (its Python API's dictionary, rebuilt from
+/// its numbers by `radiant_testdata::scenes`): rectangles for the walls and the lamp, a cube
+/// per box placed by its `to_world` (the small one turned by −17°, the large one by 18.25°),
+/// no normals in the file, no `doubleSided`. Written both ways a file can hold it: each
+/// shape's transform on its node (as an exporter of Mitsuba's shapes writes it), and applied
+/// to the vertices, with normals.
+fn mitsuba_box(dir: &Path, baked: bool) -> PathBuf {
+    let options = radiant_testdata::scenes::CornellOptions {
+        baked,
+        normals: baked,
+    };
+    let stem = if baked { "mitsuba-baked" } else { "mitsuba" };
+    radiant_testdata::scenes::mitsuba_cornell_box(options).write_gltf(dir, stem)
+}
+
+/// The path tracer on Mitsuba's box against its converged reference,
+/// `tests/references/mitsuba-cornell-box.exr` (this test at 8192 spp with `RADIANT_BLESS=1`).
+/// The reference's mean, 0.14871, is within 0.05 % of Mitsuba 3's own render of
+/// `mi.cornell_box()` (`scalar_rgb`, 4096 spp, box filter, 64 × 64: 0.14878), measured once
+/// by hand.
+#[test]
+fn mitsubas_cornell_box_path_traced_matches_its_reference() {
+    let dir = std::env::temp_dir().join(format!("radiant-mitsuba-cbox-pt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gltf = mitsuba_box(&dir, false);
+    let spp = if blessing() { REFERENCE_SPP } else { SPP };
+    let (image, notes) = render(&gltf, DefaultLights::Auto, spp);
+    assert!(
+        notes
+            .iter()
+            .any(|n| n == "the scene is lit by its own 1 emissive entity: no default rig"),
+        "{notes:?}"
+    );
+    let refs = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references");
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("image-tests");
+    let tolerance = HdrTolerance {
+        image_mean: 0.03,
+        pixel_mean: 0.15,
+        pixel_p99: 0.6,
+    };
+    let stats =
+        compare_hdr_with_reference("mitsuba-cornell-box", &image, &refs, &out, "cpu", tolerance)
+            .unwrap_or_else(|e| panic!("{e}"));
+    println!("Mitsuba's box, path traced at {spp} spp against the reference: {stats}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Radiosity of Mitsuba's box (every surface forced to it, shown by `--backend cpu`) against
+/// the path-traced reference. The defect this guards against: the floor's patches that run
+/// under the small box shot the light of their lit part into the box's closed inside, and
+/// the bake showed the brighter inside of the box's camera-facing face, ten times too
+/// bright (relMSE 0.57 against Mitsuba, the mean 9 % high).
+#[test]
+fn radiosity_of_mitsubas_cornell_box_matches_the_path_traced_reference() {
+    let dir = std::env::temp_dir().join(format!("radiant-mitsuba-cbox-rad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let refs = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references");
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("image-tests");
+    for baked in [false, true] {
+        let gltf = mitsuba_box(&dir, baked);
+        let options = LoadOptions {
+            aspect: 1.0,
+            default_lights: DefaultLights::Auto,
+            asset_root: None,
+            camera: None,
+        };
+        let mut loaded = load_world(Some(&gltf), &options).unwrap_or_else(|e| panic!("{e}"));
+        let settings = FrameSettings {
+            force: Some(Shading::Radiosity),
+            backend: Backend::Cpu,
+            ..FrameSettings::default()
+        };
+        let mut renderer = Renderer::cpu_only();
+        let report = renderer.bake(
+            &mut loaded.world,
+            &mut loaded.server.store,
+            &settings,
+            |_| {},
+        );
+        println!("baked {baked}: {report:?}");
+        assert_eq!(report.outcome, RadiosityOutcome::Solved);
+        assert_eq!(
+            (report.surfaces, report.emissive_surfaces),
+            (8, 1),
+            "{report:?}"
+        );
+        let (image, _) = renderer
+            .render_image(
+                &loaded.world,
+                &loaded.server.store,
+                loaded.camera,
+                (SIDE * SUPERSAMPLE, SIDE * SUPERSAMPLE),
+                &settings,
+                |_, _| {},
+            )
+            .unwrap_or_else(|e| panic!("{e}"));
+        let image = downsample(&image, SUPERSAMPLE);
+        // Measured with the default settings: the mean +0.9 %, per-pixel relative error 0.03
+        // on average and 0.2 at the 99th percentile (before the fix: 0.13 and 2.9).
+        let tolerance = HdrTolerance {
+            image_mean: 0.02,
+            pixel_mean: 0.06,
+            pixel_p99: 0.4,
+        };
+        let adapter = if baked {
+            "radiosity-baked"
+        } else {
+            "radiosity"
+        };
+        let stats = compare_hdr_against(
+            "mitsuba-cornell-box",
+            &image,
+            &refs.join("mitsuba-cornell-box.exr"),
+            &out,
+            adapter,
+            tolerance,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        println!("baked {baked}: radiosity against the path-traced reference: {stats}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -762,3 +762,159 @@ fn contact_gaps_stay_within_one_texel() {
         "a shadow end lies {worst} units from Whitted's, more than a texel's footprint {footprint}"
     );
 }
+
+/// The defect: a plane lit by a directional light 10⁻⁷ off straight down (as a glTF light
+/// node turned by the quaternion (0, 0.7071, 0.7071, 0) points) shadowed itself over a wedge
+/// near the horizon. A surface that faces its light squarely has no depth slope (no
+/// slope-scaled bias) and no normal offset, and straight down was right only because its
+/// arithmetic was exact.
+///
+/// Here the only surface is a receiver, a plane 80 D across facing the light, seen from D
+/// above it looking nearly along it (the case's grazing view), for D from 1 to 10⁴. For
+/// every light type (directional, spot, point), its direction exactly along each of the six
+/// axes and 10⁻¹⁶ (nothing in f32), 10⁻⁷ and 10⁻³ off it, no pixel of the shadowed image may
+/// be darker than the unshadowed image by more than 2 %.
+#[test]
+fn a_lone_receiver_is_never_shadowed_for_lights_on_and_near_the_axes() {
+    let name = "a_lone_receiver_is_never_shadowed_for_lights_on_and_near_the_axes";
+    let Some(mut gpu) = renderer_or_skip(name) else {
+        return;
+    };
+    let size = (96u32, 96u32);
+    let target = gpu.create_target(size.0, size.1).unwrap();
+    let axes = [
+        Vec3::X,
+        Vec3::NEG_X,
+        Vec3::Y,
+        Vec3::NEG_Y,
+        Vec3::Z,
+        Vec3::NEG_Z,
+    ];
+    let (mut cases, mut worst) = (0, (0.0f32, String::new()));
+    let mut failures = Vec::new();
+    for light in ["directional", "spot", "point"] {
+        for axis in axes {
+            // Two directions across the axis, to tilt it by.
+            let across = if axis.x != 0.0 { Vec3::Y } else { Vec3::X };
+            let other = axis.cross(across);
+            for tilt in [0.0f64, 1e-16, 1e-7, 1e-3] {
+                // In f64, then rounded: 10⁻¹⁶ is lost in f32, as a quaternion's is.
+                let d = [0, 1, 2]
+                    .map(|k| axis[k] as f64 + tilt * (across[k] as f64 + 0.5 * other[k] as f64));
+                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let dir = Vec3::new(
+                    (d[0] / len) as f32,
+                    (d[1] / len) as f32,
+                    (d[2] / len) as f32,
+                );
+                for distance in [1.0f32, 10.0, 100.0, 1e3, 1e4] {
+                    let (world, store, camera) = lone_receiver(light, dir, distance);
+                    let render = |gpu: &mut radiant::crates::raster::Renderer, enabled: bool| {
+                        let settings = RenderSettings {
+                            shadows: ShadowSettings {
+                                enabled,
+                                ..ShadowSettings::default()
+                            },
+                            ..RenderSettings::default()
+                        };
+                        let stats = gpu
+                            .render(&world, &store, camera, &target, &settings)
+                            .unwrap();
+                        (luminance(&target.read(gpu.context()).unwrap()), stats)
+                    };
+                    let (lit, _) = render(&mut gpu, false);
+                    let (shadowed, stats) = render(&mut gpu, true);
+                    let case = format!(
+                        "{light} along {dir:?} (axis {axis}, tilt {tilt:e}), D = {distance:e}"
+                    );
+                    assert_eq!(
+                        stats.shadows.lights_mapped, 1,
+                        "{case}: {:?}",
+                        stats.shadows
+                    );
+                    let seen = lit.iter().filter(|&&v| v > 0.0).count();
+                    assert!(seen > 96 * 96 / 4, "{case}: the plane covers {seen} pixels");
+                    let dark = lit
+                        .iter()
+                        .zip(&shadowed)
+                        .filter(|(l, s)| **s < 0.98 * **l)
+                        .count();
+                    let share = dark as f32 / seen as f32;
+                    if share > worst.0 {
+                        worst = (share, case.clone());
+                    }
+                    if dark > 0 {
+                        failures.push(format!("{case}: {dark} of {seen} pixels shadowed"));
+                    }
+                    cases += 1;
+                }
+            }
+        }
+    }
+    println!(
+        "a lone receiver: {cases} cases, the most shadowed {:.3} % ({})",
+        worst.0 * 100.0,
+        worst.1
+    );
+    assert!(
+        failures.is_empty(),
+        "false shadows:\n{}",
+        failures.join("\n")
+    );
+}
+
+/// [`a_lone_receiver_is_never_shadowed_for_lights_on_and_near_the_axes`]'s scene: a plane
+/// 80 D across whose front faces the light travelling along `dir`, a camera D in front of it
+/// and D along it, looking along it and 3° towards it; the light `light` (a spot or point
+/// light 2 D in front of the plane's centre, a directional light from anywhere).
+fn lone_receiver(light: &str, dir: Vec3, d: f32) -> (hecs::World, AssetStore, hecs::Entity) {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let plane = store.meshes.insert(Mesh::plane(80.0, 80.0, 1));
+    let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.6)));
+    // The plane's +Y turned to face the light (−dir), by the shortest arc.
+    let facing = Quat::from_rotation_arc(Vec3::Y, -dir);
+    world.spawn((
+        Transform {
+            translation: Vec3::ZERO,
+            rotation: facing,
+            scale: Vec3::splat(d),
+        },
+        plane,
+        grey,
+        Shading::Phong,
+    ));
+    let normal = -dir;
+    let along = normal.any_orthonormal_vector();
+    let eye = normal * d + along * d;
+    let look = (-along - normal * 3f32.to_radians().tan()).normalize();
+    match light {
+        "directional" => {
+            world.spawn((DirectionalLight::new(Vec3::splat(2.0), dir),));
+        }
+        "spot" => {
+            let spot = SpotLight::new(8.0 * d * d, 80f32.to_radians(), 0.0);
+            world.spawn((
+                spot,
+                Transform::looking_at(normal * 2.0 * d, Vec3::ZERO, along),
+            ));
+        }
+        _ => {
+            world.spawn((
+                PointLight::new(8.0 * d * d),
+                Transform::from_translation(normal * 2.0 * d),
+            ));
+        }
+    }
+    let up = if normal.dot(look).abs() < 0.9 {
+        normal
+    } else {
+        along
+    };
+    let camera = world.spawn((
+        Camera::perspective(45f32.to_radians(), 0.05 * d, 200.0 * d),
+        Transform::looking_at(eye, eye + look, up),
+    ));
+    propagate_transforms(&mut world);
+    (world, store, camera)
+}

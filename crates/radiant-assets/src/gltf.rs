@@ -90,6 +90,28 @@ impl GltfFile {
         }
     }
 
+    /// Warns, once per file, where primitive `p` uses the attribute types of
+    /// `KHR_mesh_quantization` but the file does not require the extension (as the extension
+    /// asks); such data is read all the same.
+    fn note_quantization(&mut self, p: &gltf::Primitive<'_>, jp: &str) {
+        const EXT: &str = "KHR_mesh_quantization";
+        let json = self.document.as_json();
+        if !uses_quantization(p)
+            || json.extensions_required.iter().any(|e| e == EXT)
+            || self.warnings.iter().any(|w| w.contains(EXT))
+        {
+            return;
+        }
+        let declared = if json.extensions_used.iter().any(|e| e == EXT) {
+            "lists it as used but does not require it"
+        } else {
+            "does not declare it"
+        };
+        self.warnings.push(format!(
+            "{jp}: has attributes of the integer types of {EXT}, but the file {declared}; they are read as the extension specifies"
+        ));
+    }
+
     /// Reads and parses `path` and loads every buffer it references, from the file's own
     /// folder and below. See [`open_in`](Self::open_in).
     pub fn open(path: &Path) -> Result<Self, GltfError> {
@@ -190,9 +212,19 @@ impl GltfFile {
         })
     }
 
-    /// Checks that an accessor's data lies within its buffer view and buffer.
+    /// Checks that an accessor's data lies within its buffer view and buffer, and that one
+    /// without a view (zeros, or a sparse accessor's base) is not larger than radiant reads.
     fn check_accessor(&self, a: &gltf::Accessor<'_>, jp: &str) -> Result<(), GltfError> {
         let elem = a.size();
+        if a.view().is_none() && a.count() > MAX_VIEWLESS_ELEMENTS {
+            return Err(self.err(
+                jp.to_string(),
+                format!(
+                    "has no buffer view and {} elements, more than the {MAX_VIEWLESS_ELEMENTS} radiant reads as zeros",
+                    a.count()
+                ),
+            ));
+        }
         if let Some(view) = a.view() {
             let buf_len = self
                 .buffers
@@ -302,17 +334,30 @@ impl GltfFile {
                 ));
             }
         }
-        if !accessor_is(&pos_acc, &[DataType::F32], Dimensions::Vec3) {
+        // KHR_mesh_quantization widens the attribute types; a file that uses them without
+        // requiring the extension is read the same, with a warning (once per file).
+        if !accessor_is(&pos_acc, &[DataType::F32], Dimensions::Vec3)
+            && !quantized(&pos_acc, QUANTIZED_POSITION, Dimensions::Vec3)
+        {
             return Err(self.err(
                 format!("accessors[{}]", pos_acc.index()),
-                format!("is {}; POSITION must be VEC3 of float", describe(&pos_acc)),
+                format!(
+                    "is {}; POSITION must be VEC3 of float (or, with KHR_mesh_quantization, of byte, short, unsigned byte or unsigned short)",
+                    describe(&pos_acc)
+                ),
             ));
         }
+        self.note_quantization(&p, &jp);
         // The optional attributes radiant reads: one of the wrong type is left out with a
         // warning (and computed where it can be), as unusable data is below.
         let mut usable = |semantic: gltf::Semantic, types: &[DataType], dims: Dimensions| {
             let a = p.get(&semantic)?;
-            if accessor_is(&a, types, dims) {
+            let widened = match semantic {
+                gltf::Semantic::Normals | gltf::Semantic::Tangents => QUANTIZED_DIRECTION,
+                gltf::Semantic::TexCoords(_) => QUANTIZED_TEXCOORD,
+                _ => &[],
+            };
+            if accessor_is(&a, types, dims) || quantized(&a, widened, dims) {
                 return Some(());
             }
             self.warnings.push(format!(
@@ -358,22 +403,33 @@ impl GltfFile {
         // The reader is bounds-checked above; the catch is a last line of defence against a
         // malformed file the checks did not foresee, so that bad input is an error, not a crash.
         let read = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            let positions: Option<Vec<Vec3>> = reader
-                .read_positions()
-                .map(|it| it.map(Vec3::from).collect());
+            let attribute = |semantic: gltf::Semantic| p.get(&semantic);
+            let positions: Option<Vec<Vec3>> = read_floats::<3>(&pos_acc, buffers)
+                .map(|v| v.into_iter().map(Vec3::from).collect());
             let normals: Option<Vec<Vec3>> = read_normals
-                .and_then(|()| reader.read_normals())
-                .map(|it| it.map(Vec3::from).collect());
+                .and_then(|()| read_floats::<3>(&attribute(gltf::Semantic::Normals)?, buffers))
+                .map(|v| {
+                    v.into_iter()
+                        .map(|n| Vec3::from(n).normalize_or_zero())
+                        .collect()
+                });
             let uvs: Option<Vec<Vec2>> = read_uvs
-                .and_then(|()| reader.read_tex_coords(0))
-                .map(|it| it.into_f32().map(Vec2::from).collect());
+                .and_then(|()| read_floats::<2>(&attribute(gltf::Semantic::TexCoords(0))?, buffers))
+                .map(|v| v.into_iter().map(Vec2::from).collect());
             let uvs1: Option<Vec<Vec2>> = read_uvs1
-                .and_then(|()| reader.read_tex_coords(1))
-                .map(|it| it.into_f32().map(Vec2::from).collect());
+                .and_then(|()| read_floats::<2>(&attribute(gltf::Semantic::TexCoords(1))?, buffers))
+                .map(|v| v.into_iter().map(Vec2::from).collect());
             let indices: Option<Vec<u32>> = reader.read_indices().map(|it| it.into_u32().collect());
             let tangents: Option<Vec<glam::Vec4>> = read_tangents
-                .and_then(|()| reader.read_tangents())
-                .map(|it| it.map(glam::Vec4::from).collect());
+                .and_then(|()| read_floats::<4>(&attribute(gltf::Semantic::Tangents)?, buffers))
+                .map(|v| {
+                    v.into_iter()
+                        .map(|t| {
+                            let xyz = Vec3::new(t[0], t[1], t[2]).normalize_or_zero();
+                            xyz.extend(if t[3] < 0.0 { -1.0 } else { 1.0 })
+                        })
+                        .collect()
+                });
             let colors: Option<Vec<glam::Vec4>> = read_colors
                 .and_then(|()| reader.read_colors(0))
                 .map(|it| it.into_rgba_f32().map(glam::Vec4::from).collect());
@@ -571,8 +627,16 @@ pub fn compute_tangents(mesh: &Mesh) -> Vec<glam::Vec4> {
                 .filter(|v| v.is_finite())
                 .unwrap_or(Vec3::Y)
                 .normalize_or(Vec3::Y);
-            let t = (tan[i] - nrm * nrm.dot(tan[i])).normalize_or_zero();
-            // Overflowing UV derivatives (absurd UVs) count as degenerate too.
+            let across = tan[i] - nrm * nrm.dot(tan[i]);
+            // A UV direction within 10⁻⁴ rad of the normal leaves only rounding across it: as
+            // degenerate as one along it. Overflowing UV derivatives (absurd UVs) count too.
+            let t = if across.length_squared() <= 1e-8 * tan[i].length_squared()
+                || !across.is_finite()
+            {
+                Vec3::ZERO
+            } else {
+                across.normalize()
+            };
             let t = if t == Vec3::ZERO || !t.is_finite() {
                 nrm.any_orthonormal_vector()
             } else {
@@ -643,8 +707,21 @@ fn precheck_json(bytes: &[u8]) -> Result<(), (Option<String>, String)> {
     } else {
         bytes.into()
     };
-    let Ok(root) = gltf::json::Root::from_slice(&json) else {
-        return Ok(()); // a syntax error: the parser reports it properly
+    // As `parse_lenient` reads it, so that what it then validates has been checked here.
+    let root = match gltf::json::Root::from_slice(&json) {
+        Ok(root) => root,
+        Err(_) => {
+            let lenient = gltf::json::deserialize::from_slice::<gltf::json::Value>(&json)
+                .ok()
+                .and_then(|mut value| {
+                    normalize_json(&mut value, &mut Vec::new());
+                    gltf::json::deserialize::from_value::<gltf::json::Root>(value).ok()
+                });
+            match lenient {
+                Some(root) => root,
+                None => return Ok(()), // a syntax error: the parser reports it properly
+            }
+        }
     };
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, prim) in mesh.primitives.iter().enumerate() {
@@ -718,10 +795,17 @@ fn parse_lenient(bytes: &[u8]) -> Result<(gltf::Gltf, Vec<String>), String> {
     let mut fatal = Vec::new();
     root.validate(&root, gltf::json::Path::new, &mut |path, error| {
         let at = path().to_string();
-        let allowed = matches!(error, Invalid::Missing)
+        let allowed = (matches!(error, Invalid::Missing)
             && ((at.starts_with("accessors[") && at.ends_with("].bufferView"))
                 || (at.starts_with("textures[") && at.ends_with("].source"))
-                || (at.starts_with("meshes[") && at.ends_with(".attributes[\"POSITION\"]")));
+                || (at.starts_with("meshes[") && at.ends_with(".attributes[\"POSITION\"]"))))
+            // The crate knows fewer extensions than radiant reads; radiant checks the
+            // required ones itself (`Model::load_in`).
+            || (matches!(error, Invalid::Unsupported)
+                && at.starts_with("extensionsRequired[")
+                && crate::model::SUPPORTED_EXTENSIONS
+                    .iter()
+                    .any(|e| at.ends_with(&format!("\"{e}\""))));
         if allowed {
             if at.starts_with("textures[") {
                 warnings.push(format!(
@@ -920,6 +1004,118 @@ fn accessor_is(a: &gltf::Accessor<'_>, types: &[DataType], dims: Dimensions) -> 
     types.contains(&a.data_type()) && a.dimensions() == dims
 }
 
+/// The most elements an accessor without a buffer view may have (its data are zeros, or a
+/// sparse accessor's substitutions over zeros): 2²⁴, more vertices than any mesh radiant
+/// draws, so that a count in a bad file cannot ask for terabytes.
+const MAX_VIEWLESS_ELEMENTS: usize = 1 << 24;
+
+/// The integer component types `KHR_mesh_quantization` allows for `POSITION`, normalised or
+/// not.
+const QUANTIZED_POSITION: &[(DataType, Normalized)] = &[
+    (DataType::I8, Normalized::Either),
+    (DataType::U8, Normalized::Either),
+    (DataType::I16, Normalized::Either),
+    (DataType::U16, Normalized::Either),
+];
+/// ... for `NORMAL` and `TANGENT`: normalised signed integers only.
+const QUANTIZED_DIRECTION: &[(DataType, Normalized)] = &[
+    (DataType::I8, Normalized::Yes),
+    (DataType::I16, Normalized::Yes),
+];
+/// ... for `TEXCOORD_n`: every 8- and 16-bit type, normalised or not.
+const QUANTIZED_TEXCOORD: &[(DataType, Normalized)] = QUANTIZED_POSITION;
+
+/// Whether a quantized type must be normalised.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Normalized {
+    Yes,
+    Either,
+}
+
+/// Whether `a` has one of the `KHR_mesh_quantization` types in `allowed` and the shape `dims`.
+fn quantized(a: &gltf::Accessor<'_>, allowed: &[(DataType, Normalized)], dims: Dimensions) -> bool {
+    a.dimensions() == dims
+        && allowed
+            .iter()
+            .any(|&(t, n)| t == a.data_type() && (n == Normalized::Either || a.normalized()))
+}
+
+/// Whether `p` has an attribute radiant reads in a type only `KHR_mesh_quantization` allows.
+fn uses_quantization(p: &gltf::Primitive<'_>) -> bool {
+    p.attributes().any(|(semantic, a)| {
+        let core_integer = matches!(
+            semantic,
+            gltf::Semantic::TexCoords(_) | gltf::Semantic::Colors(_)
+        ) && a.normalized()
+            && matches!(a.data_type(), DataType::U8 | DataType::U16);
+        !core_integer
+            && a.data_type() != DataType::F32
+            && matches!(
+                semantic,
+                gltf::Semantic::Positions
+                    | gltf::Semantic::Normals
+                    | gltf::Semantic::Tangents
+                    | gltf::Semantic::TexCoords(_)
+            )
+    })
+}
+
+/// The elements of an accessor of `N` components as floats, dequantised as glTF specifies:
+/// a normalised integer `c` of `b` bits maps to `c / (2ᵇ − 1)` unsigned and to
+/// `max(c / (2ᵇ⁻¹ − 1), −1)` signed; an unnormalised one to its value (the node's transform
+/// then carries the dequantising scale and offset). Sparse accessors are read too. `None`
+/// where the data cannot be read (or the type is `UNSIGNED_INT`, which no attribute allows).
+fn read_floats<const N: usize>(a: &gltf::Accessor<'_>, buffers: &[Vec<u8>]) -> Option<Vec<[f32; N]>>
+where
+    [f32; N]: gltf::accessor::Item,
+    [i8; N]: gltf::accessor::Item,
+    [u8; N]: gltf::accessor::Item,
+    [i16; N]: gltf::accessor::Item,
+    [u16; N]: gltf::accessor::Item,
+{
+    use gltf::accessor::Iter;
+    let get = |b: gltf::Buffer<'_>| buffers.get(b.index()).map(|d| d.as_slice());
+    fn convert<T: Copy, const N: usize>(
+        items: impl Iterator<Item = [T; N]>,
+        f: impl Fn(T) -> f32,
+    ) -> Vec<[f32; N]> {
+        items.map(|v| v.map(&f)).collect()
+    }
+    let norm = a.normalized();
+    Some(match a.data_type() {
+        DataType::F32 => Iter::<[f32; N]>::new(a.clone(), get)?.collect(),
+        DataType::I8 => convert(Iter::<[i8; N]>::new(a.clone(), get)?, |c| {
+            if norm {
+                (f32::from(c) / 127.0).max(-1.0)
+            } else {
+                f32::from(c)
+            }
+        }),
+        DataType::U8 => convert(Iter::<[u8; N]>::new(a.clone(), get)?, |c| {
+            if norm {
+                f32::from(c) / 255.0
+            } else {
+                f32::from(c)
+            }
+        }),
+        DataType::I16 => convert(Iter::<[i16; N]>::new(a.clone(), get)?, |c| {
+            if norm {
+                (f32::from(c) / 32767.0).max(-1.0)
+            } else {
+                f32::from(c)
+            }
+        }),
+        DataType::U16 => convert(Iter::<[u16; N]>::new(a.clone(), get)?, |c| {
+            if norm {
+                f32::from(c) / 65535.0
+            } else {
+                f32::from(c)
+            }
+        }),
+        DataType::U32 => return None,
+    })
+}
+
 /// An accessor's shape and component type, as glTF names them: "VEC3 of float".
 fn describe(a: &gltf::Accessor<'_>) -> String {
     let dims = match a.dimensions() {
@@ -945,6 +1141,37 @@ fn describe(a: &gltf::Accessor<'_>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A UV direction along the vertex normal, exactly or 10⁻⁷ off it (bad data, or a normal
+    /// map's tangent on a face seen edge-on in UV), gives the same fallback tangent: one
+    /// perpendicular to the normal, never a direction made of rounding.
+    #[test]
+    fn a_tangent_nearly_along_the_normal_falls_back_as_one_along_it() {
+        let mesh = |off: f32| Mesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Z],
+            normals: vec![Vec3::new(1.0, off, off).normalize(); 3],
+            uvs: vec![glam::Vec2::ZERO, glam::Vec2::X, glam::Vec2::Y],
+            indices: vec![0, 2, 1],
+            ..Mesh::default()
+        };
+        // (The fallback itself turns with the signs of the normal's components, as any field of
+        // tangents over the sphere must somewhere; the same signs give the same one.)
+        let exact = compute_tangents(&mesh(0.0));
+        for off in [1e-7f32, 1e-5, -1e-7] {
+            let t = compute_tangents(&mesh(off));
+            for (a, b) in t.iter().zip(&exact) {
+                assert!(
+                    off < 0.0 || (a.truncate() - b.truncate()).length() < 1e-3,
+                    "{off}: {a} against {b}"
+                );
+                let n = Vec3::new(1.0, off, off).normalize();
+                assert!(
+                    a.truncate().dot(n).abs() < 1e-5,
+                    "{off}: {a} not across {n}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn lenient_parsing_accepts_what_the_specification_allows() {

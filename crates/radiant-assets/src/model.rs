@@ -61,6 +61,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_transmission",
     "KHR_materials_specular",
     "KHR_materials_unlit",
+    "KHR_mesh_quantization",
     "KHR_texture_transform",
 ];
 
@@ -115,6 +116,8 @@ pub struct ModelPrimitive {
 /// One node of the imported scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelNode {
+    /// Its index in the file's `nodes` array.
+    pub index: usize,
     /// Its name in the file.
     pub name: Option<String>,
     /// Its transform relative to its parent.
@@ -551,6 +554,7 @@ impl Model {
             });
             let index = nodes.len();
             nodes.push(ModelNode {
+                index: node.index(),
                 name: node.name().map(str::to_string),
                 transform,
                 parent,

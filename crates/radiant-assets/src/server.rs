@@ -34,7 +34,7 @@ use std::time::{Duration, Instant};
 
 use hecs::{Entity, World};
 use radiant_scene::{
-    Handle, Material, MaterialMaps, MeasuredBrdf, Mesh, ModelSource, Name, Parent, Scene,
+    GltfNode, Handle, Material, MaterialMaps, MeasuredBrdf, Mesh, ModelSource, Name, Parent, Scene,
     SceneGeometry, SceneMapping, Shading, TextureSlot, Transform, UvTransform,
 };
 
@@ -622,14 +622,13 @@ impl AssetServer {
                     meshes: Vec::new(),
                     materials: Vec::new(),
                     textures: Vec::new(),
-                    default_material: store.materials.insert(Material {
-                        ka: glam::Vec3::ONE,
-                        kd: glam::Vec3::ONE,
-                        ks: glam::Vec3::splat(0.04),
-                        shininess: 0.0,
-                        lobe: radiant_scene::Lobe::BlinnPhong,
-                        ..Material::default()
-                    }),
+                    // glTF's default material (section 3.9.6): metallic-roughness, base colour
+                    // white, metallic 1, roughness 1.
+                    default_material: store.materials.insert(Material::metallic_roughness(
+                        glam::Vec3::ONE,
+                        1.0,
+                        1.0,
+                    )),
                     generation: 0,
                 });
                 // Reuse handles slot by slot; replace only what changed.
@@ -1026,7 +1025,12 @@ fn spawn_model_parts(
             .parent
             .and_then(|p| node_entities.get(p).copied())
             .unwrap_or(root);
-        let e = world.spawn((node.transform, Parent(parent), InstancePart { root }));
+        let e = world.spawn((
+            node.transform,
+            Parent(parent),
+            InstancePart { root },
+            GltfNode(node.index as u32),
+        ));
         if let Some(n) = &node.name {
             let _ = world.insert_one(e, Name(n.clone()));
         }

@@ -177,15 +177,11 @@ fn the_validator_suite_gives_errors_or_sane_models() {
     );
     println!("  error codes of the imported invalid files: {tolerated_codes:?}");
     println!("  {valid} valid files: {valid_loaded} imported; rejected: {valid_rejections:?}");
-    // The valid files radiant cannot import, each for a reason of its own: it fetches nothing
-    // from the network, and it does not read quantized (integer) positions.
+    // The one valid file radiant cannot import: it fetches nothing from the network.
     let known: Vec<&str> = valid_rejections.keys().map(String::as_str).collect();
     assert_eq!(
         known,
-        [
-            "test/base/data/buffer/non_relative_uri.gltf",
-            "test/ext/KHR_mesh_quantization/data/primitive/valid.gltf",
-        ],
+        ["test/base/data/buffer/non_relative_uri.gltf"],
         "valid files rejected: {valid_rejections:?}"
     );
     assert_eq!(valid, 129, "the suite's valid files");

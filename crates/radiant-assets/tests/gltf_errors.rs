@@ -158,23 +158,18 @@ fn each_failure_names_the_file_and_the_cause() {
             float_indices.display()
         )
     );
+    // Unsigned ints are not among the types POSITION may have, even quantized.
     let int_positions = edited(
         "int-positions.gltf",
-        &[
-            (
-                r#""attributes":{"POSITION":0},"indices":1"#,
-                r#""attributes":{"POSITION":1}"#,
-            ),
-            (
-                r#""count":3,"type":"SCALAR"}"#,
-                r#""count":1,"type":"VEC3","min":[0,0,0],"max":[2,2,2]}"#,
-            ),
-        ],
+        &[(
+            r#""componentType":5126,"count":3,"type":"VEC3""#,
+            r#""componentType":5125,"count":3,"type":"VEC3""#,
+        )],
     );
     assert_eq!(
         error(&int_positions),
         format!(
-            "{}: accessors[1]: is VEC3 of unsigned short; POSITION must be VEC3 of float",
+            "{}: accessors[0]: is VEC3 of unsigned int; POSITION must be VEC3 of float (or, with KHR_mesh_quantization, of byte, short, unsigned byte or unsigned short)",
             int_positions.display()
         )
     );

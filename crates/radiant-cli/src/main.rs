@@ -168,9 +168,20 @@ struct LoadArgs {
     asset_root: Option<PathBuf>,
 }
 
+/// `--camera`, for the commands that render.
+#[derive(clap::Args)]
+struct CameraArg {
+    /// The camera to render through: its index in `radiant inspect`'s list, or its name (the
+    /// glTF node's, or the scene-file entity's). Default: the first (a glTF's first camera in
+    /// node order).
+    #[arg(long, value_name = "NAME|INDEX")]
+    camera: Option<radiant::CameraChoice>,
+}
+
 impl LoadArgs {
-    fn options(&self, aspect: f32) -> radiant::LoadOptions {
+    fn options(&self, aspect: f32, camera: Option<radiant::CameraChoice>) -> radiant::LoadOptions {
         radiant::LoadOptions {
+            camera,
             aspect,
             default_lights: if self.no_default_lights {
                 radiant::DefaultLights::Off
@@ -259,14 +270,17 @@ struct RenderArgs {
     cascades: u32,
     #[command(flatten)]
     load: LoadArgs,
+    #[command(flatten)]
+    camera: CameraArg,
 }
 
 impl RenderArgs {
     fn options(self) -> render::Options {
         render::Options {
-            load: self
-                .load
-                .options(self.width as f32 / self.height.max(1) as f32),
+            load: self.load.options(
+                self.width as f32 / self.height.max(1) as f32,
+                self.camera.camera,
+            ),
             scene: self.scene,
             output: self.output,
             width: self.width,
@@ -425,7 +439,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect { scene, load } => {
-            inspect::run(scene.as_deref(), &load.options(16.0 / 9.0))
+            inspect::run(scene.as_deref(), &load.options(16.0 / 9.0, None))
         }
         Command::TraceBench {
             model,

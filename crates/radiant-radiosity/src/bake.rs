@@ -85,6 +85,8 @@ pub struct RadiosityReport {
     pub outcome: Outcome,
     /// Entities shaded by radiosity.
     pub surfaces: usize,
+    /// Of those, the ones that emit (an emissive lamp under radiosity is one of the surfaces).
+    pub emissive_surfaces: usize,
     /// Emitting entities of other passes that shoot into the solution.
     pub emitters: usize,
     /// Patches (shooters).
@@ -332,6 +334,11 @@ impl Radiosity {
         }
         let state = self.state.as_ref().expect("a solution");
         report.surfaces = state.surfaces.iter().filter(|s| s.receives).count();
+        report.emissive_surfaces = state
+            .surfaces
+            .iter()
+            .filter(|s| s.receives && s.emission != Vec3::ZERO)
+            .count();
         report.emitters = state.surfaces.len() - report.surfaces;
         report.patches = state.solver.patches.len();
         report.elements = state.solver.elements.len();
@@ -769,6 +776,7 @@ fn bake(state: &State) -> Vec<(Entity, Mesh)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Quat;
     use radiant_assets::AssetStore;
     use radiant_scene::{PointLight, Transform, propagate_transforms};
 
@@ -829,6 +837,77 @@ mod tests {
         let generation = store.meshes.generation(baked);
         r.install(&mut world, &mut store.meshes);
         assert_eq!(store.meshes.generation(baked), generation);
+    }
+
+    /// The defect of Mitsuba's Cornell box: a floor patch that runs under a closed box shot
+    /// the light of its lit part from the part under the box too, into the box's inside, and
+    /// the bake then showed the brighter inside of the box's faces. Light leaves a patch only
+    /// where it fell, so the inside of a closed box stays dark and every face shows its
+    /// outside, for boxes turned about one axis or several, large or small, resting on the
+    /// floor or sunk into it.
+    #[test]
+    fn a_closed_box_on_a_lit_floor_stays_dark_inside() {
+        let turns = [
+            Quat::from_rotation_y(-17f32.to_radians()),
+            Quat::from_rotation_y(0.0),
+            Quat::from_euler(glam::EulerRot::YXZ, 0.4, 0.0, 0.0),
+        ];
+        for (k, (turn, size, sink)) in [
+            (turns[0], 0.6, 0.0),
+            (turns[1], 1.5, 0.0),
+            (turns[2], 0.8, 0.2),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut world = World::new();
+            let mut store = AssetStore::new();
+            let floor = store.meshes.insert(Mesh::plane(4.0, 4.0, 1));
+            let cube = store.meshes.insert(Mesh::cube(1.0));
+            let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.8)));
+            world.spawn((Transform::IDENTITY, floor, grey, Shading::Radiosity));
+            let block = world.spawn((
+                Transform {
+                    translation: Vec3::new(0.3, size * 0.5 - sink, 0.2),
+                    rotation: turn,
+                    scale: Vec3::splat(size),
+                },
+                cube,
+                grey,
+                Shading::Radiosity,
+            ));
+            world.spawn((
+                PointLight::new(40.0),
+                Transform::from_translation(Vec3::new(1.2, 3.0, 1.5)),
+            ));
+            propagate_transforms(&mut world);
+            let mut r = Radiosity::new(RadiositySettings {
+                patch_size: 0.25,
+                element_size: 0.08,
+                ..RadiositySettings::default()
+            });
+            let report = r.update(&world, &store, None, |_| {});
+            assert_eq!(report.outcome, Outcome::Solved);
+            let state = r.state.as_ref().unwrap();
+            let s = state.surfaces.iter().find(|s| s.entity == block).unwrap();
+            let (mut inside, mut outside, mut area) = (0.0, 0.0, 0.0);
+            for e in elements_of(s, &state.solver) {
+                inside += luminance(e.irradiance[BACK]) * e.area;
+                outside += luminance(e.irradiance[FRONT]) * e.area;
+                area += e.area;
+            }
+            let (inside, outside) = (inside / area, outside / area);
+            println!("box {k}: irradiance/π inside {inside:.3e}, outside {outside:.3e}");
+            assert!(
+                inside < 1e-3 * outside,
+                "box {k}: light inside the closed box: {inside:.3e} against {outside:.3e} outside"
+            );
+            assert!(
+                shown_sides(s, &state.solver)
+                    .iter()
+                    .all(|&side| side == FRONT)
+            );
+        }
     }
 
     #[test]

@@ -62,6 +62,8 @@ pub const BACK: usize = 1;
 pub struct Element {
     /// Its patch.
     pub patch: u32,
+    /// World corners.
+    pub corners: [Vec3; 3],
     /// World centre.
     pub centroid: Vec3,
     /// Unit normal of its front.
@@ -96,6 +98,7 @@ impl Element {
         let [a, b, c] = corners;
         Self {
             patch,
+            corners,
             centroid: (a + b + c) / 3.0,
             normal,
             area: (b - a).cross(c - a).length() * 0.5,
@@ -203,6 +206,53 @@ fn sample_points(corners: [Vec3; 3]) -> [Vec3; 16] {
             out[i] = centre(*sub);
             i += 1;
         }
+    }
+    out
+}
+
+/// The order in which the 16 shares of a patch's unshot power are sampled: a prefix of 2^m
+/// of them takes one from each of 2^m equal slices (the first the middle one), as the bit
+/// reversal of the index, offset by a half, gives.
+fn share(i: usize) -> f32 {
+    let reversed = (i as u32).reverse_bits() >> 28;
+    (((reversed + 8) % 16) as f32 + 0.5) / 16.0
+}
+
+/// The 16 points a shot's visibility rays aim at: sample `i` lies in the element holding the
+/// `share(i)` quantile of the patch's unshot power on that side (its elements in order), at
+/// that element's next [`sample_points`] position. Light leaves a patch where its power is:
+/// the part of a floor's patch under a box, which received nothing, is not sampled, so that
+/// the box's closed inside sees none of it. A patch of one element (or of even power) is
+/// sampled at the points [`sample_points`] spreads over it.
+fn power_samples(elements: &[Element], members: &[u32], side: usize) -> [Vec3; 16] {
+    let weight = |e: &Element| power(e.unshot[side]) * e.area;
+    let total: f32 = members.iter().map(|&i| weight(&elements[i as usize])).sum();
+    let mut out = [Vec3::ZERO; 16];
+    if total.is_nan() || total <= 0.0 || members.is_empty() {
+        return out;
+    }
+    let mut taken = vec![0usize; members.len()];
+    let mut points: Vec<Option<[Vec3; 16]>> = vec![None; members.len()];
+    for (i, o) in out.iter_mut().enumerate() {
+        let target = share(i) * total;
+        let mut sum = 0.0;
+        let mut k = members.len() - 1;
+        for (j, &m) in members.iter().enumerate() {
+            let w = weight(&elements[m as usize]);
+            sum += w;
+            if w > 0.0 && sum > target {
+                k = j;
+                break;
+            }
+        }
+        // Rounding can leave the last element weightless: take the last one with weight.
+        while weight(&elements[members[k] as usize]) <= 0.0 && k > 0 {
+            k -= 1;
+        }
+        let e = &elements[members[k] as usize];
+        let pts = points[k].get_or_insert_with(|| sample_points(e.corners));
+        *o = pts[taken[k] % 16];
+        taken[k] += 1;
     }
     out
 }
@@ -435,7 +485,7 @@ impl Solver {
         let centre = patch.corners.iter().sum::<Vec3>() / 3.0;
         let size = patch.area.sqrt();
         let eps = self.epsilon;
-        let to = sample_points(patch.corners).map(|s| s + normal * eps);
+        let to = power_samples(&self.elements, &patch.elements, side).map(|s| s + normal * eps);
         let (corners, emits) = (patch.corners, patch.emits);
         let received: Vec<([Vec3; 2], u32)> = self
             .elements

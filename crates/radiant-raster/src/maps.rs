@@ -82,8 +82,10 @@ pub(crate) struct MapsKey {
     factors: [u32; 2],
 }
 
-/// Where each slot's texture and sampler are bound in group 1.
-const BINDINGS: [(u32, u32); SLOTS] = [(1, 2), (3, 4), (7, 8), (9, 10), (5, 6)];
+/// Where each slot's texture, sampler and magnifying sampler (the same without anisotropy)
+/// are bound in group 1.
+const BINDINGS: [(u32, u32, u32); SLOTS] =
+    [(1, 2, 11), (3, 4, 12), (7, 8, 13), (9, 10, 14), (5, 6, 15)];
 
 impl MapsKey {
     /// The key of a material's maps, if it has any the passes sample.
@@ -142,7 +144,10 @@ struct GpuTexture {
 /// The textures, samplers and bind groups of the frame's materials.
 pub(crate) struct MapsCache {
     textures: HashMap<Handle<Texture>, GpuTexture>,
-    samplers: HashMap<Sampler, wgpu::Sampler>,
+    /// Per glTF sampler, the wgpu one (anisotropic where the adapter can) and the one for
+    /// magnification (never anisotropic: some drivers, llvmpipe among them, filter a magnified
+    /// texture elliptically under anisotropy, where bilinear filtering is expected).
+    samplers: HashMap<Sampler, (wgpu::Sampler, wgpu::Sampler)>,
     /// Per key, its textures' generations when the group was made, and the group.
     groups: HashMap<MapsKey, (Vec<u64>, wgpu::BindGroup)>,
     default_group: wgpu::BindGroup,
@@ -168,16 +173,16 @@ impl MapsCache {
         };
         let (white, _) = upload(device, queue, &white);
         let anisotropy = if anisotropic { 16 } else { 1 };
-        let sampler = make_sampler(device, Sampler::default(), anisotropy);
+        let pair = sampler_pair(device, Sampler::default(), anisotropy);
         let default_group = bind_group(
             (device, queue),
             layout,
-            [(&white, &sampler); SLOTS],
+            [(&white, &pair); SLOTS],
             &default_uniform(),
         );
         Self {
             textures: HashMap::new(),
-            samplers: HashMap::from([(Sampler::default(), sampler)]),
+            samplers: HashMap::from([(Sampler::default(), pair)]),
             groups: HashMap::new(),
             default_group,
             white,
@@ -258,12 +263,25 @@ impl MapsCache {
             .map_or(&self.default_group, |(_, g)| g)
     }
 
-    fn sampler(&mut self, device: &wgpu::Device, s: Sampler) -> &wgpu::Sampler {
+    fn sampler(&mut self, device: &wgpu::Device, s: Sampler) -> &(wgpu::Sampler, wgpu::Sampler) {
         let anisotropy = self.anisotropy;
         self.samplers
             .entry(s)
-            .or_insert_with(|| make_sampler(device, s, anisotropy))
+            .or_insert_with(|| sampler_pair(device, s, anisotropy))
     }
+}
+
+/// A glTF sampler's wgpu sampler with `anisotropy`, and the same without: what a map is read
+/// with where it is minified and where it is magnified.
+fn sampler_pair(
+    device: &wgpu::Device,
+    s: Sampler,
+    anisotropy: u16,
+) -> (wgpu::Sampler, wgpu::Sampler) {
+    (
+        make_sampler(device, s, anisotropy),
+        make_sampler(device, s, 1),
+    )
 }
 
 /// The wgpu sampler for a glTF sampler: its wraps and filters, linear between mip levels where
@@ -306,7 +324,7 @@ const IDENTITY: [f32; 8] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
 fn bind_group(
     (device, queue): (&wgpu::Device, &wgpu::Queue),
     layout: &wgpu::BindGroupLayout,
-    maps: [(&wgpu::TextureView, &wgpu::Sampler); SLOTS],
+    maps: [(&wgpu::TextureView, &(wgpu::Sampler, wgpu::Sampler)); SLOTS],
     uniform_words: &[f32],
 ) -> wgpu::BindGroup {
     let uniform = device.create_buffer(&wgpu::BufferDescriptor {
@@ -320,7 +338,9 @@ fn bind_group(
         binding: 0,
         resource: uniform.as_entire_binding(),
     }];
-    for ((view, sampler), (texture_binding, sampler_binding)) in maps.into_iter().zip(BINDINGS) {
+    for ((view, (sampler, magnifier)), (texture_binding, sampler_binding, magnifier_binding)) in
+        maps.into_iter().zip(BINDINGS)
+    {
         entries.push(wgpu::BindGroupEntry {
             binding: texture_binding,
             resource: wgpu::BindingResource::TextureView(view),
@@ -328,6 +348,10 @@ fn bind_group(
         entries.push(wgpu::BindGroupEntry {
             binding: sampler_binding,
             resource: wgpu::BindingResource::Sampler(sampler),
+        });
+        entries.push(wgpu::BindGroupEntry {
+            binding: magnifier_binding,
+            resource: wgpu::BindingResource::Sampler(magnifier),
         });
     }
     device.create_bind_group(&wgpu::BindGroupDescriptor {

@@ -314,7 +314,55 @@ pub fn compare_hdr_with_reference(
 ) -> Result<HdrStats, String> {
     let dynamic = image::DynamicImage::ImageRgba32F(actual.clone());
     let (reference_path, reference) = reference_image(name, reference_dir, "exr", &dynamic)?;
-    let reference = reference.into_rgba32f();
+    compare_hdr(
+        name,
+        actual,
+        (&reference_path, &reference.into_rgba32f()),
+        out_dir,
+        adapter,
+        tolerance,
+    )
+}
+
+/// Compares linear radiance `actual` with a reference another test made (another pass's
+/// converged image, say): like [`compare_hdr_with_reference`], but it never blesses, so that a
+/// blessing run cannot overwrite that reference with this pass's image.
+pub fn compare_hdr_against(
+    name: &str,
+    actual: &Rgba32FImage,
+    reference_path: &Path,
+    out_dir: &Path,
+    adapter: &str,
+    tolerance: HdrTolerance,
+) -> Result<HdrStats, String> {
+    let reference = image::open(reference_path)
+        .map_err(|e| {
+            format!(
+                "{name}: no usable reference image at {} ({e}); the test that renders it converged makes it with RADIANT_BLESS=1",
+                reference_path.display()
+            )
+        })?
+        .into_rgba32f();
+    compare_hdr(
+        name,
+        actual,
+        (reference_path, &reference),
+        out_dir,
+        adapter,
+        tolerance,
+    )
+}
+
+/// The comparison of [`compare_hdr_with_reference`] and [`compare_hdr_against`].
+fn compare_hdr(
+    name: &str,
+    actual: &Rgba32FImage,
+    (reference_path, reference): (&Path, &Rgba32FImage),
+    out_dir: &Path,
+    adapter: &str,
+    tolerance: HdrTolerance,
+) -> Result<HdrStats, String> {
+    let dynamic = image::DynamicImage::ImageRgba32F(actual.clone());
     let stem = output_stem(name, adapter);
     let write_outputs =
         |diff: Option<&RgbaImage>| write_failure_images(out_dir, &stem, "exr", &dynamic, diff);
@@ -326,7 +374,7 @@ pub fn compare_hdr_with_reference(
             write_outputs(None)
         ));
     }
-    let (stats, diff) = hdr_stats(actual, &reference);
+    let (stats, diff) = hdr_stats(actual, reference);
     let within = stats.image_mean <= tolerance.image_mean
         && stats.pixels.mean <= tolerance.pixel_mean
         && stats.pixels.p99 <= tolerance.pixel_p99;

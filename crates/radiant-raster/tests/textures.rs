@@ -157,6 +157,83 @@ fn a_magnified_textured_quad_matches_the_bilinear_texture_in_every_lit_pass() {
     }
 }
 
+/// An 8 × 8 texture stretched over 200 pixels, each texel 25 pixels wide, with the default
+/// sampler (linear, mipmapped: anisotropic where the adapter filters so): magnification must
+/// be bilinear on every driver. llvmpipe's anisotropic filter drew it as round blobs, 4.1 %
+/// off on average, until magnified maps were read with a sampler without anisotropy.
+#[test]
+fn an_8x8_texture_magnified_over_200_pixels_is_bilinear_in_every_lit_pass() {
+    let Some(mut r) =
+        renderer_or_skip("an_8x8_texture_magnified_over_200_pixels_is_bilinear_in_every_lit_pass")
+    else {
+        return;
+    };
+    let size = 200;
+    let texels = (0..64)
+        .map(|i| {
+            let (x, y) = (i % 8, i / 8);
+            [
+                srgb(20 + 30 * x as u8),
+                srgb(230 - 25 * y as u8),
+                srgb(if (x + y) % 2 == 0 { 200 } else { 40 }),
+                1.0,
+            ]
+        })
+        .collect();
+    let texture = Texture {
+        width: 8,
+        height: 8,
+        texels,
+        color_space: ColorSpace::Srgb,
+        sampler: Sampler {
+            wrap_u: Wrap::ClampToEdge,
+            wrap_v: Wrap::ClampToEdge,
+            ..Sampler::default()
+        },
+    };
+    for shading in [Shading::Phong, Shading::Gouraud, Shading::Flat] {
+        let mut s = facing_quad_view(size);
+        let mesh = s.store.meshes.insert(quad());
+        let tex = s.store.textures.insert(texture.clone());
+        let kd = Vec3::splat(0.9);
+        let mut material = Material::diffuse(kd);
+        material.maps.base_color = Some(TextureSlot {
+            texture: tex,
+            uv_set: 0,
+            transform: UvTransform::default(),
+        });
+        let mat = s.store.materials.insert(material);
+        s.world.spawn((Transform::IDENTITY, mesh, mat, shading));
+        s.world
+            .spawn((DirectionalLight::new(Vec3::splat(3.0), Vec3::NEG_Z),));
+        let (img, _) = s.render(&mut r, &RenderSettings::default());
+        let mut errors = Vec::new();
+        for y in 0..size {
+            for x in 0..size {
+                let (o, d) = s.ray(x, y);
+                let p = o + d * (-o.z / d.z);
+                if p.x.abs() > 0.49 || p.y.abs() > 0.49 {
+                    continue;
+                }
+                let texel = texture.sample([p.x + 0.5, 0.5 - p.y]);
+                let want =
+                    kd * Vec3::new(texel[0], texel[1], texel[2]) * (3.0 / std::f32::consts::PI);
+                let got = rgb(&img, x, y);
+                errors.push(((got - want).abs() / want.max(Vec3::splat(0.01))).max_element());
+            }
+        }
+        let st = error_stats(&mut errors);
+        println!("{shading:?}: 8 × 8 texture over {size} pixels vs bilinear, relative error {st}");
+        assert!(st.count > 30_000, "{shading:?}: {} pixels", st.count);
+        assert!(
+            st.mean < 0.005,
+            "{shading:?}: mean relative error {}",
+            st.mean
+        );
+        assert!(st.p99 < 0.02, "{shading:?}: p99 relative error {}", st.p99);
+    }
+}
+
 /// The checker's value at a uv: 1 or 0 in squares of 1/16.
 fn checker(uv: Vec2) -> f32 {
     let (i, j) = ((uv.x * 16.0).floor() as i64, (uv.y * 16.0).floor() as i64);

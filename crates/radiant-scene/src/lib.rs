@@ -82,7 +82,7 @@ pub use scene_file::{
     SceneGeometry, SceneHair, SceneLight, SceneMapping, SpawnedScene,
 };
 pub use shading::{RadiosityMesh, Shading, ShadingModel, UnknownShading};
-pub use tags::{Name, NoShadows, NotShadowCaster, NotShadowReceiver, Visible};
+pub use tags::{GltfNode, Name, NoShadows, NotShadowCaster, NotShadowReceiver, Visible};
 pub use texture::{
     ColorSpace, Filter, MaterialMaps, MipLevel, Sampler, Texture, TextureSlot, UvTransform, Wrap,
 };

@@ -5,6 +5,12 @@
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct Name(pub String);
 
+/// On an entity spawned for a glTF node: the node's index in the file's `nodes` array. It
+/// orders the file's cameras ([`Camera`](crate::Camera)s are listed and chosen in node order)
+/// and names the node an animation channel targets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct GltfNode(pub u32);
+
 /// Whether an entity is drawn (or, for a light, whether it shines). An entity without this
 /// component is visible.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -71,7 +71,10 @@ impl Transform {
     pub fn looking_at(eye: Vec3, target: Vec3, up: Vec3) -> Self {
         let forward = (target - eye).normalize_or(Vec3::NEG_Z);
         let mut right = forward.cross(up);
-        if right.length_squared() < 1e-12 {
+        // Within 10⁻⁴ rad of `up` (or with no `up`) the roll is a guess that rounding would
+        // make: the same fallback as exactly along it, so that a view 10⁻⁷ off straight down
+        // is the view straight down.
+        if right.length_squared() <= 1e-8 * up.length_squared() || !right.is_finite() {
             right = forward.any_orthonormal_vector();
         }
         let right = right.normalize();
@@ -213,13 +216,18 @@ pub struct HierarchyReport {
 pub fn propagate_transforms(world: &mut World) -> HierarchyReport {
     let mut report = HierarchyReport::default();
 
-    // Snapshot the hierarchy: local matrix and parent of every entity with a Transform.
+    // Snapshot the hierarchy: local matrix and parent of every entity with a Transform. The
+    // walk goes in the world's own order (`entities`), never a hash map's, which changes from
+    // process to process: which edge breaks a cycle, and the order in which entities gain a
+    // `GlobalTransform` (and so their order in every later query), must not.
     let mut nodes: HashMap<Entity, (Affine3A, Option<Entity>)> = HashMap::new();
+    let mut entities: Vec<Entity> = Vec::new();
     for (entity, transform, parent) in world
         .query::<(Entity, &Transform, Option<&Parent>)>()
         .iter()
     {
         nodes.insert(entity, (transform.to_affine(), parent.map(|p| p.0)));
+        entities.push(entity);
     }
 
     #[derive(Clone, Copy, PartialEq)]
@@ -230,7 +238,6 @@ pub fn propagate_transforms(world: &mut World) -> HierarchyReport {
     let mut state: HashMap<Entity, State> = HashMap::with_capacity(nodes.len());
     let mut stack: Vec<Entity> = Vec::new();
 
-    let entities: Vec<Entity> = nodes.keys().copied().collect();
     for &start in &entities {
         if state.contains_key(&start) {
             continue;
@@ -275,8 +282,10 @@ pub fn propagate_transforms(world: &mut World) -> HierarchyReport {
     }
 
     let mut missing = Vec::new();
-    for (entity, s) in &state {
-        let State::Done(global) = *s else { continue };
+    for entity in &entities {
+        let Some(State::Done(global)) = state.get(entity).copied() else {
+            continue;
+        };
         match world.get::<&mut GlobalTransform>(*entity) {
             Ok(mut g) => {
                 if g.0 != global {
@@ -381,6 +390,24 @@ mod tests {
         let up = Transform::looking_at(Vec3::ZERO, Vec3::Y, Vec3::Y);
         assert!(up.rotation.is_normalized());
         assert!(((up.rotation * Vec3::NEG_Z) - Vec3::Y).length() < 1e-6);
+        // Nearly degenerate is degenerate: 10⁻⁷ and 10⁻⁵ off straight down, at any distance
+        // and with an up of any length, the camera's roll is the one straight down gives, not
+        // one that rounding picks.
+        for (scale, up_len) in [(1.0f32, 1.0f32), (1e4, 1.0), (1.0, 1e3), (1e-3, 1e-3)] {
+            let straight = Transform::looking_at(Vec3::Y * scale, Vec3::ZERO, Vec3::Y * up_len);
+            for off in [1e-7f32, -1e-7, 1e-5] {
+                let t = Transform::looking_at(
+                    Vec3::Y * scale,
+                    Vec3::new(off, 0.0, off) * scale,
+                    Vec3::Y * up_len,
+                );
+                let (a, b) = (t.rotation * Vec3::X, straight.rotation * Vec3::X);
+                assert!(
+                    (a - b).length() < 1e-3,
+                    "{off} off, scale {scale}: right {a} against {b}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -5,7 +5,9 @@
 //! its directional albedo (nothing occluding it). [`ambient_response`] gives `E`:
 //!
 //! - **empirical** materials keep the textbook's ambient term: `E = ka`, the ambient
-//!   reflectance (5.3). Setting `ka = kd` makes a Lambertian surface respond exactly;
+//!   reflectance (5.3), tinted per point by the vertex colour and base-colour map that tint
+//!   `kd` ([`empirical_ambient`]). Setting `ka = kd` makes a Lambertian surface respond
+//!   exactly;
 //! - **metallic-roughness** materials get the glTF BRDF's exact albedo from a small table,
 //!   the split-sum table of image-based lighting, which for a uniform environment is exact
 //!   (not an approximation of a filtered one). With `S = (1 − v·h)⁵` and the dielectric's and
@@ -175,7 +177,7 @@ pub fn ambient_response<'a>(material: impl Into<ResolvedMaterial<'a>>, n: Vec3, 
 }
 
 /// [`ambient_response`] as an affine function of the base colour `kd` (see [`BaseSplit`]):
-/// an empirical material's `ka` does not depend on it. Both are scaled by the material's
+/// an empirical material's `ka` is tinted as `kd` is ([`empirical_ambient`]). Both are scaled by the material's
 /// `occlusion`, the fraction of the environment that reaches the point.
 pub fn ambient_split<'a>(material: impl Into<ResolvedMaterial<'a>>, n: Vec3, v: Vec3) -> BaseSplit {
     let resolved = material.into();
@@ -202,10 +204,25 @@ fn ambient_split_unoccluded(material: &Material, n: Vec3, v: Vec3) -> BaseSplit 
             let (a, b, c) = AmbientTable::get().lookup(n.dot(v).clamp(0.0, 1.0), g.alpha);
             g.albedo_split(a, b, c)
         }
-        None => BaseSplit {
-            scale: Vec3::ZERO,
-            offset: material.ka,
-        },
+        None => empirical_ambient(material.ka, material.kd),
+    }
+}
+
+/// The empirical family's ambient term `ka·La` as an affine function of the base colour: `ka`
+/// is tinted per point by what tints `kd` (the vertex colour and the base-colour map), as
+/// OpenGL's colour material tints the ambient and diffuse colours alike, so that a vertex
+/// colour reaches the ambient light too. The base is `kd` times that tint, so the term is
+/// `ka / kd · base`; where a channel of `kd` is 0 (an ambient-only material) nothing can be
+/// tinted, and `ka` is kept as it is.
+pub fn empirical_ambient(ka: Vec3, kd: Vec3) -> BaseSplit {
+    let tinted = kd.cmpgt(Vec3::ZERO);
+    BaseSplit {
+        scale: Vec3::select(
+            tinted,
+            ka / kd.max(Vec3::splat(f32::MIN_POSITIVE)),
+            Vec3::ZERO,
+        ),
+        offset: Vec3::select(tinted, Vec3::ZERO, ka),
     }
 }
 
@@ -265,6 +282,26 @@ mod tests {
             ka: Vec3::new(0.1, 0.2, 0.3),
             ..Material::default()
         };
-        assert_eq!(ambient_response(&m, Vec3::Z, Vec3::Z), m.ka);
+        let e = ambient_response(&m, Vec3::Z, Vec3::Z);
+        assert!(
+            (e - m.ka).abs().max_element() <= 1e-7,
+            "{e} against {}",
+            m.ka
+        );
+    }
+
+    /// A vertex colour (or a base-colour texel) tints `ka` as it tints `kd`: the defect was a
+    /// vertex-coloured box whose ambient light stayed white in the raster passes and Whitted,
+    /// pastel beside the path tracer. A channel with no `kd` keeps its `ka`.
+    #[test]
+    fn empirical_ambient_is_tinted_as_the_base_colour_is() {
+        let (ka, kd) = (Vec3::new(0.4, 0.2, 0.3), Vec3::new(0.8, 0.5, 0.0));
+        let tint = Vec3::new(0.1, 0.9, 0.5);
+        let got = empirical_ambient(ka, kd).at(kd * tint);
+        let want = Vec3::new(ka.x * tint.x, ka.y * tint.y, ka.z);
+        assert!(
+            (got - want).abs().max_element() < 1e-6,
+            "{got} against {want}"
+        );
     }
 }

@@ -77,7 +77,9 @@ mod optics;
 pub mod sampling;
 mod shade;
 
-pub use ambient::{AMBIENT_TABLE_SIZE, AmbientTable, ambient_response, ambient_split};
+pub use ambient::{
+    AMBIENT_TABLE_SIZE, AmbientTable, ambient_response, ambient_split, empirical_ambient,
+};
 pub use brdf::{
     Lobe, blinn_normalization, brdf, lobe_cosine, lobe_normalization, phong_normalization,
     reflected, reflected_split,

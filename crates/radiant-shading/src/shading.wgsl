@@ -406,6 +406,16 @@ fn rd_ambient_tap(x: f32) -> RdTap {
     return RdTap(i0, t - f32(i0));
 }
 
+// The twin of ambient::empirical_ambient: ka tinted by what tints kd, as ka / kd · base; ka
+// untinted where a channel of kd is 0.
+fn rd_empirical_ambient(ka: vec3<f32>, kd: vec3<f32>) -> RdSplit {
+    let tinted = kd > vec3<f32>(0.0);
+    return RdSplit(
+        select(vec3<f32>(0.0), ka / max(kd, vec3<f32>(1.17549435e-38)), tinted),
+        select(ka, vec3<f32>(0.0), tinted),
+    );
+}
+
 // The twin of GltfBrdf::albedo_split: the directional albedo from the table's A, B and C, as
 // an affine function of the base colour.
 fn rd_gltf_albedo_split(m: RdMaterial, a: f32, b: f32, c: f32) -> RdSplit {

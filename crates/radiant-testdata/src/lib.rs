@@ -30,7 +30,9 @@
 //! # every_sample_model_imports();
 //! ```
 
+pub mod gltf_writer;
 pub mod reference;
+pub mod scenes;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -141,9 +141,9 @@ fn shade_as_raster(
     eye: Vec3,
     tally: &mut Tally<'_>,
 ) -> Vec3 {
-    // The material with its maps read at the hit (the GPU reads the metallic-roughness map at
-    // the vertex in Gouraud and at the centroid in flat shading; at the hit is what those
-    // converge to on fine meshes).
+    // The material with its maps read at the hit (Phong); flat and Gouraud shading read the
+    // maps they light with where the GPU's passes do: at the face's centroid and at each
+    // vertex, at level 0 (`Instance::material_for_lighting_at`).
     let m = &inst.material_at(it);
     let lights: &radiant_scene::LightSet = &lights_through_shadows(scene, inst, it, tally);
     let flip = if it.front { 1.0 } else { -1.0 };
@@ -162,7 +162,8 @@ fn shade_as_raster(
                 position: c,
                 normal: it.ng * flip,
             };
-            shade_split(&s, eye, inst.resolved(m), m.lobe, lights)
+            let lit = inst.material_for_lighting_at(m, it.centroid_uvs());
+            shade_split(&s, eye, inst.resolved(&lit), m.lobe, lights)
         }
         Shading::Gouraud => {
             let b = gouraud_weights(it);
@@ -172,7 +173,8 @@ fn shade_as_raster(
                         position: it.corners[k],
                         normal: it.vertex_normals[k] * flip,
                     };
-                    shade_split(&s, eye, inst.resolved(m), m.lobe, lights) * Vec3::splat(b[k])
+                    let lit = inst.material_for_lighting_at(m, it.corner_uvs[k]);
+                    shade_split(&s, eye, inst.resolved(&lit), m.lobe, lights) * Vec3::splat(b[k])
                 })
                 .fold(BaseSplit::ZERO, |a, b| a + b)
         }

@@ -249,6 +249,26 @@ impl Instance {
         m
     }
 
+    /// `m` (this instance's material at a hit, as [`material_at`](Self::material_at) gives
+    /// it) with the metallic-roughness and occlusion maps read instead at texture coordinates
+    /// `uvs`, at level 0: where the flat and Gouraud passes evaluate the lighting, at the
+    /// face's centroid and at each vertex. The base colour and emission stay as `m` has them,
+    /// read at the pixel's own coordinates, as the raster passes multiply them in per pixel.
+    pub fn material_for_lighting_at(&self, m: &Material, uvs: [Option<Vec2>; 2]) -> Material {
+        let mut lit = Material {
+            kd: m.kd,
+            emission: m.emission,
+            ..self.material
+        };
+        if let Some(texel) = texel_at(&self.metallic_roughness, uvs, [0.0; 2]) {
+            lit = lit.with_metallic_roughness_texel(texel);
+        }
+        if let Some(texel) = texel_at(&self.occlusion, uvs, [0.0; 2]) {
+            lit = lit.with_occlusion_texel(texel);
+        }
+        lit
+    }
+
     /// The alpha of the base-colour texture times the vertex colour's at barycentric point `b`
     /// of triangle `prim` (1 where there is neither, and on a sphere): what the material's
     /// own alpha multiplies.
@@ -579,9 +599,19 @@ pub struct Interaction {
     pub footprint: [f32; 2],
     /// The interpolated vertex colour (RGB of `COLOR_0`), white where the mesh has none.
     pub color: Vec3,
+    /// Both UV sets' coordinates at the triangle's corners, where the mesh has them (where
+    /// the flat and Gouraud models read their maps).
+    pub corner_uvs: [[Option<Vec2>; 2]; 3],
 }
 
 impl Interaction {
+    /// Both UV sets' coordinates at the triangle's centroid: where flat shading reads the maps
+    /// it evaluates the lighting with.
+    pub fn centroid_uvs(&self) -> [Option<Vec2>; 2] {
+        let [a, b, c] = self.corner_uvs;
+        [0, 1].map(|set| Some((a[set]? + b[set]? + c[set]?) / 3.0))
+    }
+
     /// Both UV sets' coordinates, as maps read them.
     pub fn uvs(&self) -> [Option<Vec2>; 2] {
         [self.uv, self.uv1]
@@ -1566,6 +1596,11 @@ impl TraceScene {
             Geometry::Mesh(g) => uvs_at(&g.mesh, hit.prim, hit.b),
             _ => [None, None],
         };
+        let corner_uvs = match &inst.geometry {
+            Geometry::Mesh(g) => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+                .map(|b| uvs_at(&g.mesh, hit.prim, b)),
+            _ => [[None, None]; 3],
+        };
         let color = match &inst.geometry {
             Geometry::Hair { strands, fibre } => strands
                 .color(strands.segment(hit.prim).strand)
@@ -1613,6 +1648,7 @@ impl TraceScene {
             uv1,
             footprint,
             color,
+            corner_uvs,
             front: ray.d.dot(ng) < 0.0,
             corners: world_corners,
             vertex_normals: vn.map(|n| {

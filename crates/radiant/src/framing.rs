@@ -1,22 +1,110 @@
-//! Framing a scene that has no camera.
+//! The scene's cameras, in a fixed order, the one chosen, and framing a scene that has none.
+
+use std::fmt;
+use std::str::FromStr;
 
 use glam::Vec3;
 use hecs::{Entity, World};
-use radiant_assets::AssetStore;
-use radiant_scene::{Aabb, Camera, GlobalTransform, Transform};
+use radiant_assets::{AssetStore, InstancePart};
+use radiant_scene::{Aabb, Camera, GlobalTransform, GltfNode, Name, Transform};
 
 use crate::summary::SceneSummary;
 
-/// The world's camera (the first entity with a [`Camera`]), or, if it has none, a new one
-/// spawned by [`frame_bounds`] to show every visible entity at `aspect`. Returns the camera
-/// and whether it was made here. Transforms must have been propagated.
-pub fn camera_or_framed(world: &mut World, store: &AssetStore, aspect: f32) -> (Entity, bool) {
-    let found = world
-        .query::<(Entity, &Camera)>()
+/// The world's cameras, in the order they are listed (`radiant inspect`) and chosen
+/// (`--camera INDEX`): first those of the world itself (a scene file's, or spawned in code),
+/// in the order they were spawned; then those of each glTF instance, instance by instance in
+/// the order they were placed, each instance's in the order of its file's `nodes` array (the
+/// order the Khronos Sample Viewer lists them in). The order never depends on which file
+/// finished loading first or on a hash map's order, so every process of a farm sees the same
+/// camera.
+pub fn cameras(world: &World) -> Vec<Entity> {
+    let mut found: Vec<((bool, u32, u32, u32), Entity)> = world
+        .query::<(Entity, &Camera, Option<&GltfNode>, Option<&InstancePart>)>()
         .iter()
-        .next()
-        .map(|(e, _)| e);
-    match found {
+        .map(|(e, _, node, part)| {
+            let key = (
+                node.is_some(),
+                part.map_or(0, |p| p.root.id()),
+                node.map_or(0, |n| n.0),
+                e.id(),
+            );
+            (key, e)
+        })
+        .collect();
+    found.sort_by_key(|(k, _)| *k);
+    found.into_iter().map(|(_, e)| e).collect()
+}
+
+/// Which camera to render through: `--camera NAME|INDEX`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CameraChoice {
+    /// The camera at this index in [`cameras`]' order.
+    Index(usize),
+    /// The camera whose entity (its glTF node, or its scene-file entity) has this [`Name`].
+    Name(String),
+}
+
+impl FromStr for CameraChoice {
+    type Err = std::convert::Infallible;
+
+    /// A whole number is an index; anything else a name.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(match s.trim().parse::<usize>() {
+            Ok(i) => CameraChoice::Index(i),
+            Err(_) => CameraChoice::Name(s.to_string()),
+        })
+    }
+}
+
+impl fmt::Display for CameraChoice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CameraChoice::Index(i) => write!(f, "{i}"),
+            CameraChoice::Name(n) => write!(f, "\"{n}\""),
+        }
+    }
+}
+
+/// One line per camera of [`cameras`]: its index and its name, for listings and errors.
+pub fn camera_labels(world: &World) -> Vec<String> {
+    cameras(world)
+        .into_iter()
+        .enumerate()
+        .map(|(i, e)| match world.get::<&Name>(e) {
+            Ok(n) => format!("{i}: \"{}\"", n.0),
+            Err(_) => format!("{i}: (unnamed)"),
+        })
+        .collect()
+}
+
+/// The camera `choice` names among [`cameras`]; `Err` says what the scene has instead.
+pub fn choose_camera(world: &World, choice: &CameraChoice) -> Result<Entity, String> {
+    let all = cameras(world);
+    let found = match choice {
+        CameraChoice::Index(i) => all.get(*i).copied(),
+        CameraChoice::Name(n) => all
+            .iter()
+            .copied()
+            .find(|&e| world.get::<&Name>(e).is_ok_and(|name| name.0 == *n)),
+    };
+    found.ok_or_else(|| {
+        let labels = camera_labels(world);
+        if labels.is_empty() {
+            format!("no camera {choice}: the scene has no camera")
+        } else {
+            format!(
+                "no camera {choice}: the scene's cameras are {}",
+                labels.join(", ")
+            )
+        }
+    })
+}
+
+/// The world's first camera in [`cameras`]' order, or, if it has none, a new one spawned by
+/// [`frame_bounds`] to show every visible entity at `aspect`. Returns the camera and whether
+/// it was made here. Transforms must have been propagated.
+pub fn camera_or_framed(world: &mut World, store: &AssetStore, aspect: f32) -> (Entity, bool) {
+    match cameras(world).first().copied() {
         Some(c) => (c, false),
         None => {
             let bounds = SceneSummary::of(world, store, &Default::default()).bounds;

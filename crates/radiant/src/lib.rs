@@ -77,7 +77,9 @@ pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, Tr
 
 mod framing;
 mod loader;
-pub use framing::{camera_or_framed, frame_bounds};
+pub use framing::{
+    CameraChoice, camera_labels, camera_or_framed, cameras, choose_camera, frame_bounds,
+};
 pub use loader::{
     DefaultLights, DefaultRig, LOAD_TIMEOUT, LoadError, LoadOptions, LoadedWorld, RELOAD_TIMEOUT,
     Reload, SceneLights, load_world, relight,

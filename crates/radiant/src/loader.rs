@@ -22,7 +22,7 @@ use radiant_scene::{
     SpotLight, Transform, Visible, propagate_transforms,
 };
 
-use crate::framing::camera_or_framed;
+use crate::framing::{CameraChoice, camera_or_framed, choose_camera};
 
 /// A world loaded from a file, with the server that keeps it up to date.
 pub struct LoadedWorld {
@@ -364,6 +364,14 @@ pub enum LoadError {
     /// The file, or an asset it references, failed to load: every failure, one per line.
     #[error("{}", .0.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n"))]
     Assets(Vec<AssetError>),
+    /// The camera asked for is not in the scene.
+    #[error("{}: {message}", path.display())]
+    NoSuchCamera {
+        /// The file.
+        path: PathBuf,
+        /// What was asked for and which cameras there are.
+        message: String,
+    },
     /// Something was still loading when the time ran out.
     #[error("{}: still loading after {} s", path.display(), waited.as_secs())]
     Timeout {
@@ -385,6 +393,8 @@ pub struct LoadOptions {
     /// (which must lie inside it). Relative `model = …` paths of a scene file that are not
     /// found beside it are resolved against it too.
     pub asset_root: Option<PathBuf>,
+    /// The camera to render through, among [`cameras`](crate::cameras); `None`: the first.
+    pub camera: Option<CameraChoice>,
 }
 
 impl Default for LoadOptions {
@@ -393,6 +403,7 @@ impl Default for LoadOptions {
             aspect: 16.0 / 9.0,
             default_lights: DefaultLights::Auto,
             asset_root: None,
+            camera: None,
         }
     }
 }
@@ -479,7 +490,17 @@ pub fn load_world(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWo
 
     let lights = SceneLights::of(&world, &server.store.materials);
     notes.push(light_world(&mut world, lights, options.default_lights));
-    let (camera, framed) = camera_or_framed(&mut world, &server.store, aspect);
+    let (camera, framed) = match &options.camera {
+        Some(choice) => {
+            let camera =
+                choose_camera(&world, choice).map_err(|message| LoadError::NoSuchCamera {
+                    path: path.map_or_else(|| "showcase.toml (embedded)".into(), Path::to_path_buf),
+                    message,
+                })?;
+            (camera, false)
+        }
+        None => camera_or_framed(&mut world, &server.store, aspect),
+    };
     if framed {
         notes.push("the scene has no camera: framing its bounds automatically".into());
     }

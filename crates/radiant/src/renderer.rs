@@ -178,10 +178,11 @@ impl fmt::Display for RadiosityLine<'_> {
             ),
             Outcome::Solved | Outcome::Reshot => write!(
                 f,
-                "radiosity: {} in {:.1} ms: {} surfaces, {} emitters, {} patches, {} elements, {} shots, {} rays, {:.2} % unshot, {:.1} MB",
+                "radiosity: {} in {:.1} ms: {} surfaces ({} emissive), {} emitters of other passes, {} patches, {} elements, {} shots, {} rays, {:.2} % unshot, {:.1} MB",
                 r.outcome.name(),
                 r.time.as_secs_f64() * 1e3,
                 r.surfaces,
+                r.emissive_surfaces,
                 r.emitters,
                 r.patches,
                 r.elements,

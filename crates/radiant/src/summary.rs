@@ -106,8 +106,14 @@ impl SceneSummary {
             .collect();
 
         let mut cameras = Vec::new();
-        for (cam, g) in world.query::<(&Camera, Option<&GlobalTransform>)>().iter() {
-            let g = g.copied().unwrap_or_default();
+        for (index, entity) in crate::framing::cameras(world).into_iter().enumerate() {
+            let Ok(cam) = world.get::<&Camera>(entity) else {
+                continue;
+            };
+            let g = world
+                .get::<&GlobalTransform>(entity)
+                .map(|g| *g)
+                .unwrap_or_default();
             let p = g.translation();
             let fwd = g.transform_vector(Vec3::NEG_Z).normalize_or_zero();
             let proj = match cam.projection {
@@ -121,8 +127,9 @@ impl SceneSummary {
                     format!("orthographic, height {height} m, near {near}, far {far}")
                 }
             };
+            let name = name_of(entity).map_or_else(String::new, |n| format!(" \"{n}\""));
             cameras.push(format!(
-                "{proj}, at ({:.2}, {:.2}, {:.2}) looking along ({:.2}, {:.2}, {:.2})",
+                "{index}{name}: {proj}, at ({:.2}, {:.2}, {:.2}) looking along ({:.2}, {:.2}, {:.2})",
                 p.x, p.y, p.z, fwd.x, fwd.y, fwd.z
             ));
         }

@@ -107,6 +107,26 @@ fn cube_face(d: vec3<f32>) -> u32 {
     return select(5u, 4u, d.z > 0.0);
 }
 
+// Ulps of f32 (2^-23 each) allowed for the rounding of a depth looked up in a map, per unit
+// of the magnitudes it is computed from (see `depth_rounding`).
+const DEPTH_ULPS: f32 = 16.0;
+
+// A bound on the rounding of the map depth ndc.z = clip.z / clip.w of the point x (relative
+// to the layer's origin, w = 1), computed by the receiver's fragment from its interpolated
+// world position and by the caster's vertices by another route: DEPTH_ULPS ulps of the sums
+// of the magnitudes of the terms of clip.z and clip.w, through the division. Without it a
+// surface that faces the light squarely (no slope, so no slope-scaled bias, and no normal
+// offset) compares its depth with its own, to within that rounding, and shadows itself
+// wherever the rounding falls against it: a light 10⁻⁷ off straight down darkened a wedge
+// of a large floor, where straight down (exact arithmetic) did not.
+fn depth_rounding(m: mat4x4<f32>, x: vec4<f32>, clip: vec4<f32>) -> f32 {
+    let ax = abs(x);
+    let z = abs(m[0].z) * ax.x + abs(m[1].z) * ax.y + abs(m[2].z) * ax.z + abs(m[3].z);
+    let w = abs(m[0].w) * ax.x + abs(m[1].w) * ax.y + abs(m[2].w) * ax.z + abs(m[3].w);
+    let aw = max(abs(clip.w), 1e-30);
+    return DEPTH_ULPS * 1.1920929e-7 * (z + abs(clip.z / aw) * w) / aw;
+}
+
 // How much of the light (towards it: l) reaches p (surface normal n) in one layer: the
 // fraction of a PCF kernel of its map that sees p. The point is first moved along n by the
 // normal offset, in texels of the map at p and growing with the light's slant (sin of its
@@ -121,7 +141,8 @@ fn layer_visibility(layer: u32, p: vec3<f32>, n: vec3<f32>, l: vec3<f32>) -> f32
     let texel = t.x * select(1.0, max(at.w, 0.0), t.y > 0.5);
     let c = clamp(abs(dot(n, l)), 0.0, 1.0);
     let q = p + n * (shadows.params.x * texel * sqrt(1.0 - c * c));
-    let clip = shadows.view_proj[layer] * vec4<f32>(q - origin, 1.0);
+    let x = vec4<f32>(q - origin, 1.0);
+    let clip = shadows.view_proj[layer] * x;
     if (clip.w <= 0.0) {
         return 1.0;
     }
@@ -129,7 +150,9 @@ fn layer_visibility(layer: u32, p: vec3<f32>, n: vec3<f32>, l: vec3<f32>) -> f32
     if (abs(ndc.x) > 1.0 || abs(ndc.y) > 1.0 || ndc.z < 0.0) {
         return 1.0;
     }
-    let depth = min(ndc.z, 1.0);
+    // Reversed or not, nearer the light is smaller here (`LessEqual`): the point is moved
+    // towards the light by the rounding bound.
+    let depth = min(ndc.z - depth_rounding(shadows.view_proj[layer], x, clip), 1.0);
     let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
     let step = 1.0 / f32(max(shadows.count.y, 1u));
     let tile = shadows.tiles[layer];
@@ -235,13 +258,35 @@ struct Maps {
 @group(1) @binding(8) var normal_sampler: sampler;
 @group(1) @binding(9) var occlusion_texture: texture_2d<f32>;
 @group(1) @binding(10) var occlusion_sampler: sampler;
+// The same samplers without anisotropy: what a map is read with where it is magnified, and
+// at level 0.
+@group(1) @binding(11) var base_color_magnifier: sampler;
+@group(1) @binding(12) var metallic_roughness_magnifier: sampler;
+@group(1) @binding(13) var normal_magnifier: sampler;
+@group(1) @binding(14) var occlusion_magnifier: sampler;
+@group(1) @binding(15) var emissive_magnifier: sampler;
+
+// A map at t, read with its anisotropic sampler where the map is minified and with its plain
+// one where it is magnified (the footprint's longer axis at most a texel): some drivers
+// (llvmpipe) filter a magnified texture elliptically under anisotropy, where every other
+// pass and the tracers filter bilinearly. Both are read with the same derivatives, and one
+// chosen, so that the choice does not break uniform control flow.
+fn sample_map(tex: texture_2d<f32>, minifier: sampler, magnifier: sampler, t: vec2<f32>) -> vec4<f32> {
+    let dx = dpdx(t);
+    let dy = dpdy(t);
+    let size = vec2<f32>(textureDimensions(tex, 0));
+    let major = max(length(dx * size), length(dy * size));
+    let minified = textureSampleGrad(tex, minifier, t, dx, dy);
+    let magnified = textureSampleGrad(tex, magnifier, t, dx, dy);
+    return select(minified, magnified, major <= 1.0);
+}
 
 // The shading normal n (unit) with the draw's normal map applied at uv, for the per-pixel
 // pass; n itself without a normal map or a tangent.
 fn normal_at(n: vec3<f32>, tangent: vec4<f32>, uv: vec4<f32>) -> vec3<f32> {
-    // Sampled before the branch: textureSample needs uniform control flow.
+    // Sampled before the branch: derivatives need uniform control flow.
     let t = transformed(maps.normal_r0, maps.normal_r1, uv);
-    let texel = textureSample(normal_texture, normal_sampler, t);
+    let texel = sample_map(normal_texture, normal_sampler, normal_magnifier, t);
     if (maps.factors.z == 0.0 || dot(n, n) == 0.0) {
         return n;
     }
@@ -251,7 +296,7 @@ fn normal_at(n: vec3<f32>, tangent: vec4<f32>, uv: vec4<f32>) -> vec3<f32> {
 // The material's emission times its emissive texture at uv (linear, as the base colour).
 fn emission_at(m: RdMaterial, uv: vec4<f32>) -> vec3<f32> {
     let t = transformed(maps.emissive_r0, maps.emissive_r1, uv);
-    return m.emission * textureSample(emissive_texture, emissive_sampler, t).rgb;
+    return m.emission * sample_map(emissive_texture, emissive_sampler, emissive_magnifier, t).rgb;
 }
 
 // The map's uv: the set r0.w names (uvs.xy or uvs.zw), transformed.
@@ -263,7 +308,7 @@ fn transformed(r0: vec4<f32>, r1: vec4<f32>, uvs: vec4<f32>) -> vec2<f32> {
 // The base-colour texture at the mesh's uv (linear; an sRGB texture is decoded by the sampler).
 fn base_color_at(uv: vec4<f32>) -> vec3<f32> {
     let t = transformed(maps.base_r0, maps.base_r1, uv);
-    return textureSample(base_color_texture, base_color_sampler, t).rgb;
+    return sample_map(base_color_texture, base_color_sampler, base_color_magnifier, t).rgb;
 }
 
 // The material at uv with its metallic-roughness and occlusion maps applied, sampled with
@@ -271,8 +316,8 @@ fn base_color_at(uv: vec4<f32>) -> vec3<f32> {
 fn material_at(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
     let t = transformed(maps.mr_r0, maps.mr_r1, uv);
     let o = transformed(maps.occlusion_r0, maps.occlusion_r1, uv);
-    let mr = rd_with_metallic_roughness(m, textureSample(metallic_roughness_texture, metallic_roughness_sampler, t));
-    return rd_with_occlusion(mr, textureSample(occlusion_texture, occlusion_sampler, o), maps.factors.y);
+    let mr = rd_with_metallic_roughness(m, sample_map(metallic_roughness_texture, metallic_roughness_sampler, metallic_roughness_magnifier, t));
+    return rd_with_occlusion(mr, sample_map(occlusion_texture, occlusion_sampler, occlusion_magnifier, o), maps.factors.y);
 }
 
 // The same from the maps' finest level, for the passes that evaluate the BRDF per vertex or
@@ -280,8 +325,8 @@ fn material_at(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
 fn material_at_level0(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
     let t = transformed(maps.mr_r0, maps.mr_r1, uv);
     let o = transformed(maps.occlusion_r0, maps.occlusion_r1, uv);
-    let mr = rd_with_metallic_roughness(m, textureSampleLevel(metallic_roughness_texture, metallic_roughness_sampler, t, 0.0));
-    return rd_with_occlusion(mr, textureSampleLevel(occlusion_texture, occlusion_sampler, o, 0.0), maps.factors.y);
+    let mr = rd_with_metallic_roughness(m, textureSampleLevel(metallic_roughness_texture, metallic_roughness_magnifier, t, 0.0));
+    return rd_with_occlusion(mr, textureSampleLevel(occlusion_texture, occlusion_magnifier, o, 0.0), maps.factors.y);
 }
 
 // The ambient table is the start of radiant-shading's rd_tables (AmbientTable::words).
@@ -311,7 +356,8 @@ fn ambient_split(m: RdMaterial, brdf: u32, n: vec3<f32>, v: vec3<f32>) -> RdSpli
         return RdSplit(rd_measured_albedo(m.table, clamp(dot(n, v), 0.0, 1.0)) * m.occlusion, vec3<f32>(0.0));
     }
     if (brdf != RD_BRDF_GLTF) {
-        return RdSplit(vec3<f32>(0.0), m.ka * m.occlusion);
+        let e = rd_empirical_ambient(m.ka, m.kd);
+        return RdSplit(e.scale * m.occlusion, e.offset * m.occlusion);
     }
     let t = ambient_lookup(clamp(dot(n, v), 0.0, 1.0), m.alpha);
     let s = rd_gltf_albedo_split(m, t.x, t.y, t.z);
@@ -369,7 +415,7 @@ override ALPHA_BLEND: bool = false;
 // (Material::is_cut_out).
 fn coverage(m: RdMaterial, uv: vec4<f32>, vertex_alpha: f32) -> f32 {
     let t = transformed(maps.base_r0, maps.base_r1, uv);
-    let a = m.base_alpha * textureSample(base_color_texture, base_color_sampler, t).a * vertex_alpha;
+    let a = m.base_alpha * sample_map(base_color_texture, base_color_sampler, base_color_magnifier, t).a * vertex_alpha;
     if (ALPHA_MASK && a < m.alpha_cutoff) {
         discard;
     }
