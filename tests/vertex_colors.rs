@@ -64,7 +64,6 @@ fn sphere_world(material: Material) -> (hecs::World, AssetStore, hecs::Entity) {
 fn path_settings() -> FrameSettings {
     FrameSettings {
         integrator: Integrator::Path,
-        background: Some(Vec3::ZERO),
         trace: TraceSettings {
             spp: 256,
             max_depth: 4,
@@ -78,7 +77,6 @@ fn path_settings() -> FrameSettings {
 fn model_settings(backend: Backend) -> FrameSettings {
     FrameSettings {
         backend,
-        background: Some(Vec3::ZERO),
         ..FrameSettings::default()
     }
 }
@@ -158,7 +156,7 @@ fn vertex_colours_tint_every_family_alike_in_every_pass() {
         let (world, mut store, camera) = sphere_world(m);
         // The measured table lives in the store the world's material refers to.
         store.measured = store_for_material.measured;
-        agree(case, (&world, &store, camera), gpu.as_mut(), (0.03, 0.08));
+        agree(case, (&world, &store, camera), gpu.as_mut(), (0.01, 0.03));
     }
 }
 
@@ -183,6 +181,6 @@ fn a_vertex_coloured_box_without_a_material_agrees_with_the_path_tracer() {
         "BoxVertexColors.gltf",
         (&loaded.world, &loaded.server.store, loaded.camera),
         gpu.as_mut(),
-        (0.025, 0.08),
+        (0.015, 0.03),
     );
 }

@@ -82,10 +82,8 @@ pub(crate) struct MapsKey {
     factors: [u32; 2],
 }
 
-/// Where each slot's texture, sampler and magnifying sampler (the same without anisotropy)
-/// are bound in group 1.
-const BINDINGS: [(u32, u32, u32); SLOTS] =
-    [(1, 2, 11), (3, 4, 12), (7, 8, 13), (9, 10, 14), (5, 6, 15)];
+/// Where each slot's texture and sampler are bound in group 1.
+const BINDINGS: [(u32, u32); SLOTS] = [(1, 2), (3, 4), (7, 8), (9, 10), (5, 6)];
 
 impl MapsKey {
     /// The key of a material's maps, if it has any the passes sample.
@@ -112,11 +110,13 @@ impl MapsKey {
     }
 
     /// The uniform `Maps` in `frame.wgsl`: each slot's two rows, the identity where absent,
-    /// then the factors.
-    fn uniform(&self) -> [f32; UNIFORM_WORDS] {
+    /// with its magnification code ([`magnification_code`]) in the second row's w, then the
+    /// factors.
+    fn uniform(&self, codes: [f32; SLOTS]) -> [f32; UNIFORM_WORDS] {
         let mut u = [0.0; UNIFORM_WORDS];
         for (i, s) in self.slots.into_iter().enumerate() {
             u[8 * i..8 * i + 8].copy_from_slice(&s.map_or(IDENTITY, |s| s.rows()));
+            u[8 * i + 7] = codes[i];
         }
         let [scale, strength] = self.factors.map(f32::from_bits);
         let has_normal_map = if self.slots[2].is_some() { 1.0 } else { 0.0 };
@@ -144,10 +144,7 @@ struct GpuTexture {
 /// The textures, samplers and bind groups of the frame's materials.
 pub(crate) struct MapsCache {
     textures: HashMap<Handle<Texture>, GpuTexture>,
-    /// Per glTF sampler, the wgpu one (anisotropic where the adapter can) and the one for
-    /// magnification (never anisotropic: some drivers, llvmpipe among them, filter a magnified
-    /// texture elliptically under anisotropy, where bilinear filtering is expected).
-    samplers: HashMap<Sampler, (wgpu::Sampler, wgpu::Sampler)>,
+    samplers: HashMap<Sampler, wgpu::Sampler>,
     /// Per key, its textures' generations when the group was made, and the group.
     groups: HashMap<MapsKey, (Vec<u64>, wgpu::BindGroup)>,
     default_group: wgpu::BindGroup,
@@ -173,16 +170,16 @@ impl MapsCache {
         };
         let (white, _) = upload(device, queue, &white);
         let anisotropy = if anisotropic { 16 } else { 1 };
-        let pair = sampler_pair(device, Sampler::default(), anisotropy);
+        let sampler = make_sampler(device, Sampler::default(), anisotropy);
         let default_group = bind_group(
             (device, queue),
             layout,
-            [(&white, &pair); SLOTS],
+            [(&white, &sampler); SLOTS],
             &default_uniform(),
         );
         Self {
             textures: HashMap::new(),
-            samplers: HashMap::from([(Sampler::default(), pair)]),
+            samplers: HashMap::from([(Sampler::default(), sampler)]),
             groups: HashMap::new(),
             default_group,
             white,
@@ -244,11 +241,14 @@ impl MapsCache {
                 let samplers = views
                     .each_ref()
                     .map(|(_, s)| self.sampler(device, *s).clone());
+                let codes = views
+                    .each_ref()
+                    .map(|(_, s)| magnification_code(*s, self.anisotropy));
                 let group = bind_group(
                     (device, queue),
                     layout,
                     std::array::from_fn(|i| (&views[i].0, &samplers[i])),
-                    &key.uniform(),
+                    &key.uniform(codes),
                 );
                 self.groups.insert(key, (generations, group));
             }
@@ -263,25 +263,34 @@ impl MapsCache {
             .map_or(&self.default_group, |(_, g)| g)
     }
 
-    fn sampler(&mut self, device: &wgpu::Device, s: Sampler) -> &(wgpu::Sampler, wgpu::Sampler) {
+    fn sampler(&mut self, device: &wgpu::Device, s: Sampler) -> &wgpu::Sampler {
         let anisotropy = self.anisotropy;
         self.samplers
             .entry(s)
-            .or_insert_with(|| sampler_pair(device, s, anisotropy))
+            .or_insert_with(|| make_sampler(device, s, anisotropy))
     }
 }
 
-/// A glTF sampler's wgpu sampler with `anisotropy`, and the same without: what a map is read
-/// with where it is minified and where it is magnified.
-fn sampler_pair(
-    device: &wgpu::Device,
-    s: Sampler,
-    anisotropy: u16,
-) -> (wgpu::Sampler, wgpu::Sampler) {
-    (
-        make_sampler(device, s, anisotropy),
-        make_sampler(device, s, 1),
-    )
+/// How `sample_map` in `frame.wgsl` reads a map magnified: 0 through the sampler, where the
+/// sampler is not anisotropic; otherwise `1 + wrap_u + 3 wrap_v` (0 repeat, 1 clamp, 2
+/// mirrored repeat), for the bilinear filter it computes itself, since some drivers (llvmpipe)
+/// filter a magnified texture elliptically under anisotropy.
+fn magnification_code(s: Sampler, anisotropy: u16) -> f32 {
+    if !anisotropic(s, anisotropy) {
+        return 0.0;
+    }
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => 0.0,
+        Wrap::ClampToEdge => 1.0,
+        Wrap::MirroredRepeat => 2.0,
+    };
+    1.0 + wrap(s.wrap_u) + 3.0 * wrap(s.wrap_v)
+}
+
+/// Whether `s` is made anisotropic: the adapter filters so and every filter is linear (wgpu's
+/// rule).
+fn anisotropic(s: Sampler, anisotropy: u16) -> bool {
+    anisotropy > 1 && s.mag == Filter::Linear && s.min == Filter::Linear && s.mipmaps
 }
 
 /// The wgpu sampler for a glTF sampler: its wraps and filters, linear between mip levels where
@@ -301,7 +310,7 @@ fn make_sampler(device: &wgpu::Device, s: Sampler, anisotropy: u16) -> wgpu::Sam
     } else {
         wgpu::MipmapFilterMode::Nearest
     };
-    let all_linear = s.mag == Filter::Linear && s.min == Filter::Linear && s.mipmaps;
+
     device.create_sampler(&wgpu::SamplerDescriptor {
         label: Some("radiant texture sampler"),
         address_mode_u: mode(s.wrap_u),
@@ -314,7 +323,11 @@ fn make_sampler(device: &wgpu::Device, s: Sampler, anisotropy: u16) -> wgpu::Sam
         // Without mipmaps the sampler reads level 0 only.
         lod_max_clamp: if s.mipmaps { 32.0 } else { 0.0 },
         compare: None,
-        anisotropy_clamp: if all_linear { anisotropy } else { 1 },
+        anisotropy_clamp: if anisotropic(s, anisotropy) {
+            anisotropy
+        } else {
+            1
+        },
         border_color: None,
     })
 }
@@ -324,7 +337,7 @@ const IDENTITY: [f32; 8] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
 fn bind_group(
     (device, queue): (&wgpu::Device, &wgpu::Queue),
     layout: &wgpu::BindGroupLayout,
-    maps: [(&wgpu::TextureView, &(wgpu::Sampler, wgpu::Sampler)); SLOTS],
+    maps: [(&wgpu::TextureView, &wgpu::Sampler); SLOTS],
     uniform_words: &[f32],
 ) -> wgpu::BindGroup {
     let uniform = device.create_buffer(&wgpu::BufferDescriptor {
@@ -338,9 +351,7 @@ fn bind_group(
         binding: 0,
         resource: uniform.as_entire_binding(),
     }];
-    for ((view, (sampler, magnifier)), (texture_binding, sampler_binding, magnifier_binding)) in
-        maps.into_iter().zip(BINDINGS)
-    {
+    for ((view, sampler), (texture_binding, sampler_binding)) in maps.into_iter().zip(BINDINGS) {
         entries.push(wgpu::BindGroupEntry {
             binding: texture_binding,
             resource: wgpu::BindingResource::TextureView(view),
@@ -348,10 +359,6 @@ fn bind_group(
         entries.push(wgpu::BindGroupEntry {
             binding: sampler_binding,
             resource: wgpu::BindingResource::Sampler(sampler),
-        });
-        entries.push(wgpu::BindGroupEntry {
-            binding: magnifier_binding,
-            resource: wgpu::BindingResource::Sampler(magnifier),
         });
     }
     device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -485,7 +492,7 @@ mod tests {
             transform: t,
         });
         let key = MapsKey::of(&material).expect("a base-colour slot");
-        let r = key.uniform();
+        let r = key.uniform([0.0; SLOTS]);
         let uv = [0.3f32, 0.8];
         let gpu = [
             r[0] * uv[0] + r[1] * uv[1] + r[2],
@@ -493,6 +500,30 @@ mod tests {
         ];
         let cpu = t.apply(uv);
         assert!((gpu[0] - cpu[0]).abs() < 1e-6 && (gpu[1] - cpu[1]).abs() < 1e-6);
+    }
+
+    #[test]
+    fn only_anisotropic_samplers_get_a_magnification_code() {
+        let linear = Sampler {
+            wrap_u: Wrap::MirroredRepeat,
+            wrap_v: Wrap::ClampToEdge,
+            ..Sampler::default()
+        };
+        assert_eq!(magnification_code(linear, 16), 1.0 + 2.0 + 3.0);
+        assert_eq!(
+            magnification_code(linear, 1),
+            0.0,
+            "no anisotropy on the adapter"
+        );
+        let nearest = Sampler {
+            mag: Filter::Nearest,
+            ..linear
+        };
+        assert_eq!(
+            magnification_code(nearest, 16),
+            0.0,
+            "not anisotropic: wgpu's rule"
+        );
     }
 
     #[test]

@@ -157,10 +157,11 @@ fn a_magnified_textured_quad_matches_the_bilinear_texture_in_every_lit_pass() {
     }
 }
 
-/// An 8 × 8 texture stretched over 200 pixels, each texel 25 pixels wide, with the default
+/// An 8 × 8 texture stretched over 200 pixels, each texel 25 pixels wide, with glTF's default
 /// sampler (linear, mipmapped: anisotropic where the adapter filters so): magnification must
-/// be bilinear on every driver. llvmpipe's anisotropic filter drew it as round blobs, 4.1 %
-/// off on average, until magnified maps were read with a sampler without anisotropy.
+/// be bilinear on every driver. llvmpipe's anisotropic filter drew it as round blobs, 11 %
+/// off on average (p99 94 %) on Vulkan and GL alike, until `sample_map` filtered magnified
+/// maps bilinearly itself; 0.43 % now (p99 1.1 %), the 8-bit storage's rounding.
 #[test]
 fn an_8x8_texture_magnified_over_200_pixels_is_bilinear_in_every_lit_pass() {
     let Some(mut r) =
@@ -185,10 +186,13 @@ fn an_8x8_texture_magnified_over_200_pixels_is_bilinear_in_every_lit_pass() {
         height: 8,
         texels,
         color_space: ColorSpace::Srgb,
+        // glTF's default sampler: linear, mipmapped, so anisotropic where the adapter can.
         sampler: Sampler {
             wrap_u: Wrap::ClampToEdge,
             wrap_v: Wrap::ClampToEdge,
-            ..Sampler::default()
+            mag: Filter::Linear,
+            min: Filter::Linear,
+            mipmaps: true,
         },
     };
     for shading in [Shading::Phong, Shading::Gouraud, Shading::Flat] {

@@ -143,7 +143,8 @@ fn shade_as_raster(
 ) -> Vec3 {
     // The material with its maps read at the hit (Phong); flat and Gouraud shading read the
     // maps they light with where the GPU's passes do: at the face's centroid and at each
-    // vertex, at level 0 (`Instance::material_for_lighting_at`).
+    // vertex, at level 0. Each model's split is taken with the material's own base-colour
+    // factor, as on the GPU (`Instance::material_for_lighting_at`).
     let m = &inst.material_at(it);
     let lights: &radiant_scene::LightSet = &lights_through_shadows(scene, inst, it, tally);
     let flip = if it.front { 1.0 } else { -1.0 };
@@ -154,15 +155,20 @@ fn shade_as_raster(
     let base = m.kd;
     let split = match inst.shading {
         Shading::Unlit => return sanitize(m.emission + m.ka * lights.ambient),
-        // The baked mesh's vertex colours hold the irradiance / π, already in `m.kd`.
-        Shading::Radiosity => return sanitize(m.kd + m.emission),
+        // The baked mesh's vertex colours hold the irradiance / π, already in `m.kd`; the
+        // emission leaves the front only, as in the solve and the path tracer (the GPU's
+        // radiosity pass draws both sides too, and does the same).
+        Shading::Radiosity => {
+            let emission = if it.front { m.emission } else { Vec3::ZERO };
+            return sanitize(m.kd + emission);
+        }
         Shading::Flat => {
             let c = (it.corners[0] + it.corners[1] + it.corners[2]) / 3.0;
             let s = Surface {
                 position: c,
                 normal: it.ng * flip,
             };
-            let lit = inst.material_for_lighting_at(m, it.centroid_uvs());
+            let lit = inst.material_for_lighting_at(m, Some(it.centroid_uvs()));
             shade_split(&s, eye, inst.resolved(&lit), m.lobe, lights)
         }
         Shading::Gouraud => {
@@ -173,7 +179,7 @@ fn shade_as_raster(
                         position: it.corners[k],
                         normal: it.vertex_normals[k] * flip,
                     };
-                    let lit = inst.material_for_lighting_at(m, it.corner_uvs[k]);
+                    let lit = inst.material_for_lighting_at(m, Some(it.corner_uvs[k]));
                     shade_split(&s, eye, inst.resolved(&lit), m.lobe, lights) * Vec3::splat(b[k])
                 })
                 .fold(BaseSplit::ZERO, |a, b| a + b)
@@ -183,7 +189,8 @@ fn shade_as_raster(
                 position: it.p.p,
                 normal: it.ns * flip,
             };
-            shade_split(&s, eye, inst.resolved(m), m.lobe, lights)
+            let lit = inst.material_for_lighting_at(m, None);
+            shade_split(&s, eye, inst.resolved(&lit), m.lobe, lights)
         }
     };
     sanitize(split.at(base))

@@ -249,14 +249,27 @@ impl Instance {
         m
     }
 
-    /// `m` (this instance's material at a hit, as [`material_at`](Self::material_at) gives
-    /// it) with the metallic-roughness and occlusion maps read instead at texture coordinates
-    /// `uvs`, at level 0: where the flat and Gouraud passes evaluate the lighting, at the
-    /// face's centroid and at each vertex. The base colour and emission stay as `m` has them,
-    /// read at the pixel's own coordinates, as the raster passes multiply them in per pixel.
-    pub fn material_for_lighting_at(&self, m: &Material, uvs: [Option<Vec2>; 2]) -> Material {
+    /// What the raster models compute a hit's lighting split from (`shade_split`, whose
+    /// `base` is then the hit's base colour): this instance's material with its own base-colour
+    /// factor (the split of the empirical ambient term, `ka / kd`, is taken against it, so
+    /// that the vertex colour and the base-colour map tint `ka` as they tint `kd`) and the
+    /// emission of `m` (the material at the hit, as [`material_at`](Self::material_at) gives
+    /// it). The metallic-roughness and occlusion maps are read at texture coordinates `uvs`
+    /// at level 0 (where the flat and Gouraud passes evaluate the lighting: at the face's
+    /// centroid and at each vertex), or taken from `m` where `uvs` is `None` (Phong: at the
+    /// hit).
+    pub fn material_for_lighting_at(
+        &self,
+        m: &Material,
+        uvs: Option<[Option<Vec2>; 2]>,
+    ) -> Material {
+        let Some(uvs) = uvs else {
+            return Material {
+                kd: self.material.kd,
+                ..*m
+            };
+        };
         let mut lit = Material {
-            kd: m.kd,
             emission: m.emission,
             ..self.material
         };
@@ -1558,10 +1571,12 @@ impl TraceScene {
         let err = (abs * p_obj.err) * (1.0 + gamma(3))
             + (abs * p_obj.p.abs() + Vec3::from(m.translation).abs()) * gamma(3);
         let to_world_n = |n: Vec3| (inst.normal_matrix * n).normalize_or_zero();
+        // The normal matrix (the inverse transpose) keeps the object's sides: the object-space
+        // winding normal becomes the world normal of the same side, the front side glTF
+        // defines (a mirroring transform reverses the world winding, not the side), and the
+        // side the vertex normals are on. (It was negated for mirroring instances, which put
+        // the shading normal behind the face and shaded a mirrored sphere inside out.)
         let mut ng = to_world_n(ng_obj);
-        if inst.mirrored && matches!(inst.geometry, Geometry::Mesh(_)) {
-            ng = -ng;
-        }
         if ng == Vec3::ZERO {
             ng = -ray.d.normalize_or(Vec3::Z);
         }

@@ -1486,3 +1486,65 @@ fn path_samples_share_the_pixel_cone() {
         v.camera = Camera::orthographic(4.0, 0.01, 100.0);
     }
 }
+
+/// A mirroring transform keeps a closed mesh's sides: hit from outside, a sphere mirrored
+/// about each axis (and about all three, with a turn) is hit on its front, with the geometric
+/// and the shading normal both outwards, as without the mirror. The tracers once negated the
+/// geometric normal of mirrored instances, then bent the (outward) shading normal behind it,
+/// shading a mirrored sphere inside out in `--backend cpu` and the path tracer alike; the GPU
+/// passes were right, and the differential test over generated scenes found it.
+#[test]
+fn mirrored_spheres_are_hit_on_their_outside_with_outward_normals() {
+    let scales = [
+        Vec3::new(-1.0, 1.0, 1.0),
+        Vec3::new(1.0, -1.0, 1.0),
+        Vec3::new(1.0, 1.0, -0.5),
+        Vec3::new(-2.0, -1.0, -1.0),
+        Vec3::ONE,
+    ];
+    for (i, scale) in scales.into_iter().enumerate() {
+        let mut world = hecs::World::new();
+        let mut store = AssetStore::new();
+        let sphere = store.meshes.insert(Mesh::uv_sphere(1.0, 48, 24));
+        let m = store.materials.insert(Material::default());
+        let center = Vec3::new(3.0, -1.0, 2.0);
+        let rotation = Quat::from_rotation_z(0.3 * i as f32);
+        world.spawn((
+            Transform::from_translation(center)
+                .with_rotation(rotation)
+                .with_scale(scale),
+            sphere,
+            m,
+            Shading::RayTraced,
+        ));
+        let scene = scene_of(&mut world, &store);
+        for k in 0..50 {
+            let a = k as f32 * 0.7;
+            let d = Vec3::new(
+                a.cos() * (0.5 * a).sin(),
+                (0.5 * a).cos(),
+                a.sin() * (0.5 * a).sin(),
+            );
+            let origin = center + 10.0 * d.normalize();
+            let ray = Ray::new(
+                origin,
+                center - origin + 0.2 * Vec3::new(a.sin(), 0.0, a.cos()),
+            );
+            let Some(hit) = scene.intersect(&ray) else {
+                continue;
+            };
+            let it = scene.interaction(&ray, &hit);
+            let p = it.p.p;
+            // Outward on the (possibly stretched) ellipsoid: the gradient of |R⁻¹(p − c) / s|².
+            let local = rotation.inverse() * (p - center) / scale;
+            let outward = (rotation * (local / scale)).normalize();
+            assert!(it.front, "scale {scale}: hit from outside on the back");
+            assert!(
+                it.ng.dot(outward) > 0.9 && it.ns.dot(outward) > 0.99,
+                "scale {scale}: ng {} and ns {} at {p}, outward {outward}",
+                it.ng,
+                it.ns
+            );
+        }
+    }
+}

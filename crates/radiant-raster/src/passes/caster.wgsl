@@ -27,7 +27,7 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> CasterOut {
 fn fs(in: CasterOut) {
     let m = materials[in.material];
     let t = transformed(maps.base_r0, maps.base_r1, in.uv);
-    let a = m.base_alpha * sample_map(base_color_texture, base_color_sampler, base_color_magnifier, t).a * in.alpha;
+    let a = m.base_alpha * sample_map(base_color_texture, base_color_sampler, t, maps.base_r1).a * in.alpha;
     let cutoff = select(m.alpha_cutoff, 0.5, BLENDED_CASTER);
     if (a < cutoff) {
         discard;

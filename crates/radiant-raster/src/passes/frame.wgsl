@@ -258,27 +258,50 @@ struct Maps {
 @group(1) @binding(8) var normal_sampler: sampler;
 @group(1) @binding(9) var occlusion_texture: texture_2d<f32>;
 @group(1) @binding(10) var occlusion_sampler: sampler;
-// The same samplers without anisotropy: what a map is read with where it is magnified, and
-// at level 0.
-@group(1) @binding(11) var base_color_magnifier: sampler;
-@group(1) @binding(12) var metallic_roughness_magnifier: sampler;
-@group(1) @binding(13) var normal_magnifier: sampler;
-@group(1) @binding(14) var occlusion_magnifier: sampler;
-@group(1) @binding(15) var emissive_magnifier: sampler;
-
-// A map at t, read with its anisotropic sampler where the map is minified and with its plain
-// one where it is magnified (the footprint's longer axis at most a texel): some drivers
-// (llvmpipe) filter a magnified texture elliptically under anisotropy, where every other
-// pass and the tracers filter bilinearly. Both are read with the same derivatives, and one
-// chosen, so that the choice does not break uniform control flow.
-fn sample_map(tex: texture_2d<f32>, minifier: sampler, magnifier: sampler, t: vec2<f32>) -> vec4<f32> {
+// A map at t: where its sampler is anisotropic (r1.w > 0) and the map is magnified (the
+// footprint's longer axis at most a texel), the bilinear filter of level 0, computed here
+// from four loads; otherwise the sampler's filter. Some drivers (llvmpipe) filter a
+// magnified texture elliptically under anisotropy, where every other pass and the tracers
+// filter bilinearly; GL cannot read one texture through two samplers, so the bilinear
+// filter is made from loads, which need none. r1.w is 1 + wrap_u + 3 wrap_v (0 repeat,
+// 1 clamp, 2 mirrored repeat) where the sampler is anisotropic, 0 otherwise.
+fn sample_map(tex: texture_2d<f32>, s: sampler, t: vec2<f32>, r1: vec4<f32>) -> vec4<f32> {
     let dx = dpdx(t);
     let dy = dpdy(t);
+    let filtered = textureSampleGrad(tex, s, t, dx, dy);
     let size = vec2<f32>(textureDimensions(tex, 0));
     let major = max(length(dx * size), length(dy * size));
-    let minified = textureSampleGrad(tex, minifier, t, dx, dy);
-    let magnified = textureSampleGrad(tex, magnifier, t, dx, dy);
-    return select(minified, magnified, major <= 1.0);
+    if (r1.w < 0.5 || major > 1.0) {
+        return filtered;
+    }
+    let code = u32(r1.w + 0.5) - 1u;
+    let wraps = vec2<u32>(code % 3u, code / 3u);
+    let p = t * size - 0.5;
+    let base = floor(p);
+    let f = p - base;
+    let n = vec2<i32>(size);
+    let i0 = vec2<i32>(base);
+    let a = textureLoad(tex, wrapped(i0, n, wraps), 0);
+    let b = textureLoad(tex, wrapped(i0 + vec2<i32>(1, 0), n, wraps), 0);
+    let c = textureLoad(tex, wrapped(i0 + vec2<i32>(0, 1), n, wraps), 0);
+    let d = textureLoad(tex, wrapped(i0 + vec2<i32>(1, 1), n, wraps), 0);
+    return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
+}
+
+// Texel i of a texture n texels wide, by each axis's wrap (0 repeat, 1 clamp, 2 mirrored).
+fn wrapped(i: vec2<i32>, n: vec2<i32>, wraps: vec2<u32>) -> vec2<i32> {
+    var out: vec2<i32>;
+    for (var k = 0; k < 2; k++) {
+        let m = max(n[k], 1);
+        let r = ((i[k] % m) + m) % m;
+        let period = ((i[k] % (2 * m)) + 2 * m) % (2 * m);
+        switch wraps[k] {
+            case 1u: { out[k] = clamp(i[k], 0, m - 1); }
+            case 2u: { out[k] = select(2 * m - 1 - period, period, period < m); }
+            default: { out[k] = r; }
+        }
+    }
+    return out;
 }
 
 // The shading normal n (unit) with the draw's normal map applied at uv, for the per-pixel
@@ -286,7 +309,7 @@ fn sample_map(tex: texture_2d<f32>, minifier: sampler, magnifier: sampler, t: ve
 fn normal_at(n: vec3<f32>, tangent: vec4<f32>, uv: vec4<f32>) -> vec3<f32> {
     // Sampled before the branch: derivatives need uniform control flow.
     let t = transformed(maps.normal_r0, maps.normal_r1, uv);
-    let texel = sample_map(normal_texture, normal_sampler, normal_magnifier, t);
+    let texel = sample_map(normal_texture, normal_sampler, t, maps.normal_r1);
     if (maps.factors.z == 0.0 || dot(n, n) == 0.0) {
         return n;
     }
@@ -296,7 +319,7 @@ fn normal_at(n: vec3<f32>, tangent: vec4<f32>, uv: vec4<f32>) -> vec3<f32> {
 // The material's emission times its emissive texture at uv (linear, as the base colour).
 fn emission_at(m: RdMaterial, uv: vec4<f32>) -> vec3<f32> {
     let t = transformed(maps.emissive_r0, maps.emissive_r1, uv);
-    return m.emission * sample_map(emissive_texture, emissive_sampler, emissive_magnifier, t).rgb;
+    return m.emission * sample_map(emissive_texture, emissive_sampler, t, maps.emissive_r1).rgb;
 }
 
 // The map's uv: the set r0.w names (uvs.xy or uvs.zw), transformed.
@@ -308,7 +331,7 @@ fn transformed(r0: vec4<f32>, r1: vec4<f32>, uvs: vec4<f32>) -> vec2<f32> {
 // The base-colour texture at the mesh's uv (linear; an sRGB texture is decoded by the sampler).
 fn base_color_at(uv: vec4<f32>) -> vec3<f32> {
     let t = transformed(maps.base_r0, maps.base_r1, uv);
-    return sample_map(base_color_texture, base_color_sampler, base_color_magnifier, t).rgb;
+    return sample_map(base_color_texture, base_color_sampler, t, maps.base_r1).rgb;
 }
 
 // The material at uv with its metallic-roughness and occlusion maps applied, sampled with
@@ -316,8 +339,8 @@ fn base_color_at(uv: vec4<f32>) -> vec3<f32> {
 fn material_at(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
     let t = transformed(maps.mr_r0, maps.mr_r1, uv);
     let o = transformed(maps.occlusion_r0, maps.occlusion_r1, uv);
-    let mr = rd_with_metallic_roughness(m, sample_map(metallic_roughness_texture, metallic_roughness_sampler, metallic_roughness_magnifier, t));
-    return rd_with_occlusion(mr, sample_map(occlusion_texture, occlusion_sampler, occlusion_magnifier, o), maps.factors.y);
+    let mr = rd_with_metallic_roughness(m, sample_map(metallic_roughness_texture, metallic_roughness_sampler, t, maps.mr_r1));
+    return rd_with_occlusion(mr, sample_map(occlusion_texture, occlusion_sampler, o, maps.occlusion_r1), maps.factors.y);
 }
 
 // The same from the maps' finest level, for the passes that evaluate the BRDF per vertex or
@@ -325,8 +348,8 @@ fn material_at(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
 fn material_at_level0(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
     let t = transformed(maps.mr_r0, maps.mr_r1, uv);
     let o = transformed(maps.occlusion_r0, maps.occlusion_r1, uv);
-    let mr = rd_with_metallic_roughness(m, textureSampleLevel(metallic_roughness_texture, metallic_roughness_magnifier, t, 0.0));
-    return rd_with_occlusion(mr, textureSampleLevel(occlusion_texture, occlusion_magnifier, o, 0.0), maps.factors.y);
+    let mr = rd_with_metallic_roughness(m, textureSampleLevel(metallic_roughness_texture, metallic_roughness_sampler, t, 0.0));
+    return rd_with_occlusion(mr, textureSampleLevel(occlusion_texture, occlusion_sampler, o, 0.0), maps.factors.y);
 }
 
 // The ambient table is the start of radiant-shading's rd_tables (AmbientTable::words).
@@ -415,7 +438,7 @@ override ALPHA_BLEND: bool = false;
 // (Material::is_cut_out).
 fn coverage(m: RdMaterial, uv: vec4<f32>, vertex_alpha: f32) -> f32 {
     let t = transformed(maps.base_r0, maps.base_r1, uv);
-    let a = m.base_alpha * sample_map(base_color_texture, base_color_sampler, base_color_magnifier, t).a * vertex_alpha;
+    let a = m.base_alpha * sample_map(base_color_texture, base_color_sampler, t, maps.base_r1).a * vertex_alpha;
     if (ALPHA_MASK && a < m.alpha_cutoff) {
         discard;
     }

@@ -252,13 +252,6 @@ impl Layouts {
                 // Occlusion scales the ambient term, evaluated per vertex in Gouraud shading.
                 texture(9, vf),
                 sampler(10, vf),
-                // Each map's sampler without anisotropy, where the map is magnified (see
-                // `sample_map` in frame.wgsl).
-                sampler(11, fragment),
-                sampler(12, vf),
-                sampler(13, fragment),
-                sampler(14, vf),
-                sampler(15, fragment),
             ],
         });
         Self {

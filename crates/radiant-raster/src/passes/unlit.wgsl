@@ -24,13 +24,15 @@ fn vs(vertex: VertexIn, surface: SurfaceIn, inst: InstanceIn) -> VsOut {
 }
 
 @fragment
-fn fs(in: VsOut) -> @location(0) vec4<f32> {
+fn fs(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let alpha = coverage(materials[in.material], in.uv, in.color.a);
     var m = materials[in.material];
     m.emission = emission_at(m, in.uv);
     let base = m.kd * in.color.rgb * base_color_at(in.uv);
     if (STROKES) {
-        return to_target(rd_finish(base + m.emission), alpha);
+        // Emission leaves a surface's front only, as in the tracers and the radiosity solve:
+        // a radiosity mesh is drawn from both sides (lines and points are always front).
+        return to_target(rd_finish(base + select(vec3<f32>(0.0), m.emission, front)), alpha);
     }
     return to_target(rd_finish(rd_shade_base(m, frame.ambient)), alpha);
 }
