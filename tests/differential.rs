@@ -3,7 +3,7 @@
 //!
 //! A seed makes one scene directory under `target/tmp/differential/seed-N/`: a scene file
 //! (`scene.toml`) and the glTF models it places (triangle soups, closed boxes without normals,
-//! a textured and vertex-coloured sphere). The scene is loaded as `radiant render` loads it, so
+//! a textured and vertex-coloured sphere, or one with vertex colours and no material). The scene is loaded as `radiant render` loads it, so
 //! the failing directory *is* the reproduction. Seeds take turns among three kinds of scene:
 //!
 //! | kind | holds | pairs compared | tolerance |
@@ -167,7 +167,7 @@ enum ModelKind {
     /// A closed unit cube, each face its own four vertices wound outwards, no normals.
     Box,
     /// A UV sphere with a base-colour texture, a metallic-roughness texture and vertex
-    /// colours.
+    /// colours (or, a third of the time, vertex colours and no material at all).
     TexturedSphere,
 }
 
@@ -283,7 +283,15 @@ impl Builder<'_> {
         ));
         let indices_acc = w.accessor(Accessor::indices(&indices));
         let mut attributes = format!(r#""POSITION":{positions_acc}"#);
+        // A third of the textured spheres come without a material: vertex colours under
+        // glTF's default material (white, metallic 1, roughness 1), as BoxVertexColors has.
+        let bare = kind == ModelKind::TexturedSphere && !diffuse_only && self.rng.chance(0.33);
         let material = match extra {
+            Some((_, colors)) if bare => {
+                let color_acc = w.accessor(Accessor::floats(&colors));
+                let _ = write!(attributes, r#","COLOR_0":{color_acc}"#);
+                None
+            }
             Some((uv, colors)) => {
                 let uv_acc = w.accessor(Accessor::floats(&uv));
                 let color_acc = w.accessor(Accessor::floats(&colors));
@@ -300,15 +308,16 @@ impl Builder<'_> {
                 let maps = format!(
                     r#","baseColorTexture":{{"index":{base_tex}}},"metallicRoughnessTexture":{{"index":{mr_tex}}}"#
                 );
-                w.material(&format!("{{{}{specular}}}", pbr(&maps)))
+                Some(w.material(&format!("{{{}{specular}}}", pbr(&maps))))
             }
-            None => w.material(&format!(
+            None => Some(w.material(&format!(
                 r#"{{{},"doubleSided":{double_sided}{specular}}}"#,
                 pbr("")
-            )),
+            ))),
         };
+        let material = material.map_or(String::new(), |m| format!(r#","material":{m}"#));
         let mesh = w.mesh(&format!(
-            r#"{{"attributes":{{{attributes}}},"indices":{indices_acc},"material":{material}}}"#
+            r#"{{"attributes":{{{attributes}}},"indices":{indices_acc}{material}}}"#
         ));
         w.node(&format!(r#"{{"mesh":{mesh}}}"#));
         w.write_gltf(self.dir, name.trim_end_matches(".gltf"));

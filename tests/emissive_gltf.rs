@@ -574,9 +574,12 @@ fn mitsuba_box(dir: &Path, baked: bool) -> PathBuf {
 
 /// The path tracer on Mitsuba's box against its converged reference,
 /// `tests/references/mitsuba-cornell-box.exr` (this test at 8192 spp with `RADIANT_BLESS=1`).
-/// The reference's mean, 0.14871, is within 0.05 % of Mitsuba 3's own render of
-/// `mi.cornell_box()` (`scalar_rgb`, 4096 spp, box filter, 64 × 64: 0.14878), measured once
-/// by hand.
+/// The reference's mean is 0.14865. Mitsuba 3's own render of `mi.cornell_box()`
+/// (`scalar_rgb`, 4096 spp, box filter, 64 × 64), measured once by hand, is 0.14710: radiant
+/// is 1.05 % above it at full depth, and within 0.3 % of it path by path (radiant's depths 1,
+/// 2 and 3: 0.11004, 0.12776, 0.13707; Mitsuba's `max_depth` 2, 3 and 4: 0.11016, 0.12747,
+/// 0.13711), and a geometric extrapolation of those depths (about 0.1488) sides with radiant.
+/// Where the remaining percent comes from was not found.
 #[test]
 fn mitsubas_cornell_box_path_traced_matches_its_reference() {
     let dir = std::env::temp_dir().join(format!("radiant-mitsuba-cbox-pt-{}", std::process::id()));
@@ -654,8 +657,8 @@ fn radiosity_of_mitsubas_cornell_box_matches_the_path_traced_reference() {
             )
             .unwrap_or_else(|e| panic!("{e}"));
         let image = downsample(&image, SUPERSAMPLE);
-        // Measured with the default settings: the mean +0.9 %, per-pixel relative error 0.03
-        // on average and 0.2 at the 99th percentile (before the fix: 0.13 and 2.9).
+        // Measured with the default settings: the mean +1.1 %, per-pixel relative error 0.041
+        // on average and 0.23 at the 99th percentile (both files alike).
         let tolerance = HdrTolerance {
             image_mean: 0.02,
             pixel_mean: 0.06,

@@ -216,6 +216,10 @@ impl GltfFile {
     /// without a view (zeros, or a sparse accessor's base) is not larger than radiant reads.
     fn check_accessor(&self, a: &gltf::Accessor<'_>, jp: &str) -> Result<(), GltfError> {
         let elem = a.size();
+        if a.count() == 0 {
+            // glTF requires at least one; the `gltf` crate's reader underflows on none.
+            return Err(self.err(jp.to_string(), "has a count of 0; glTF requires at least 1"));
+        }
         if a.view().is_none() && a.count() > MAX_VIEWLESS_ELEMENTS {
             return Err(self.err(
                 jp.to_string(),

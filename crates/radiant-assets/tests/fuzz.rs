@@ -4,7 +4,8 @@
 //!
 //! - Seed corpus: the sample models of `../shared/testdata/gltf` (the small ones, with the
 //!   buffers and images beside them), its `_tricky` files, the scene files and measured table
-//!   of `assets/`, and the images found among the models.
+//!   of `assets/`, the images found among the models and in `docs/`, and a triangle written
+//!   here as .gltf and .glb (so that every target has seeds without the third-party data).
 //! - Mutations: bytes (bit flips, random and boundary values, deleted, inserted, repeated and
 //!   truncated runs), JSON structure (numbers set to boundary values, values of the wrong type,
 //!   removed and duplicated members and elements, accessor counts and offsets, view lengths
@@ -137,6 +138,30 @@ fn seed_corpus() -> Vec<Input> {
     for p in scenes {
         corpus.push(single(Target::Toml, &p, read(&p)));
     }
+    // The repository's own images, and a triangle as .gltf and .glb: every target has seeds
+    // even without the third-party data.
+    let mut images = Vec::new();
+    common::files(&assets.join("../docs"), &mut images, &[".png"]);
+    for p in images {
+        if std::fs::metadata(&p).is_ok_and(|m| m.len() < 300_000) {
+            corpus.push(single(Target::Image, &p, read(&p)));
+        }
+    }
+    let (json, bin) = triangle();
+    corpus.push(Input {
+        target: Target::Gltf,
+        main: "triangle.gltf".into(),
+        files: vec![
+            ("triangle.gltf".into(), json.clone().into_bytes()),
+            ("triangle.bin".into(), bin.clone()),
+        ],
+    });
+    let glb_json = json.replace(r#""uri":"triangle.bin","#, "");
+    corpus.push(Input {
+        target: Target::Glb,
+        main: "triangle.glb".into(),
+        files: vec![("triangle.glb".into(), glb(glb_json.as_bytes(), &bin))],
+    });
     let merl = assets.join("brdfs/gltf-gold-roughness-0.5.binary");
     corpus.push(single(Target::Merl, &merl, read(&merl)));
     let small = MeasuredBrdf::from_fn([2, 3, 4], |a, b, c| [a, b, c]).unwrap();
@@ -188,6 +213,29 @@ fn seed_corpus() -> Vec<Input> {
         }
     }
     corpus
+}
+
+/// A one-triangle glTF (its JSON, with the buffer `triangle.bin`) and the buffer: positions,
+/// normals, UVs and 16-bit indices.
+fn triangle() -> (String, Vec<u8>) {
+    let mut bin = Vec::new();
+    for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        bin.extend(v.to_le_bytes());
+    }
+    for v in [0.0f32, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0] {
+        bin.extend(v.to_le_bytes());
+    }
+    for v in [0.0f32, 0.0, 1.0, 0.0, 0.0, 1.0] {
+        bin.extend(v.to_le_bytes());
+    }
+    for i in [0u16, 1, 2, 0] {
+        bin.extend(i.to_le_bytes());
+    }
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0,"translation":[0,0,-2]}}],"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}},"indices":3,"material":0}}]}}],"materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[0.8,0.2,0.1,1]}}}}],"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},{{"bufferView":0,"byteOffset":36,"componentType":5126,"count":3,"type":"VEC3"}},{{"bufferView":1,"componentType":5126,"count":3,"type":"VEC2"}},{{"bufferView":2,"componentType":5123,"count":3,"type":"SCALAR"}}],"bufferViews":[{{"buffer":0,"byteLength":72}},{{"buffer":0,"byteOffset":72,"byteLength":24}},{{"buffer":0,"byteOffset":96,"byteLength":6}}],"buffers":[{{"uri":"triangle.bin","byteLength":{}}}]}}"#,
+        bin.len()
+    );
+    (json, bin)
 }
 
 fn single(target: Target, path: &Path, bytes: Vec<u8>) -> Input {
@@ -618,8 +666,9 @@ fn the_importers_survive_mutated_inputs() {
         })
         .filter(|(_, seeds)| !seeds.is_empty())
         .collect();
-    assert!(
-        by_target.len() >= 3,
+    assert_eq!(
+        by_target.len(),
+        Target::ALL.len(),
         "the seed corpus lacks targets: {:?}",
         by_target.iter().map(|(t, _)| t.name()).collect::<Vec<_>>()
     );
