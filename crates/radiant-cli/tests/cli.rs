@@ -81,7 +81,7 @@ fn inspect_and_render_accept_gltf_with_a_default_camera_and_rig() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("added a default rig"), "{out}");
     assert!(
-        out.contains("camera: perspective, yfov 37.8°"),
+        out.contains("camera: 0: perspective, yfov 37.8°"),
         "the duck's own camera: {out}"
     );
     assert!(out.contains("4212"), "the duck's triangles: {out}");

@@ -507,7 +507,9 @@ mod tests {
         let linear = Sampler {
             wrap_u: Wrap::MirroredRepeat,
             wrap_v: Wrap::ClampToEdge,
-            ..Sampler::default()
+            mag: Filter::Linear,
+            min: Filter::Linear,
+            mipmaps: true,
         };
         assert_eq!(magnification_code(linear, 16), 1.0 + 2.0 + 3.0);
         assert_eq!(

@@ -264,13 +264,13 @@ struct Maps {
 // magnified texture elliptically under anisotropy, where every other pass and the tracers
 // filter bilinearly; GL cannot read one texture through two samplers, so the bilinear
 // filter is made from loads, which need none. r1.w is 1 + wrap_u + 3 wrap_v (0 repeat,
-// 1 clamp, 2 mirrored repeat) where the sampler is anisotropic, 0 otherwise.
+// 1 clamp, 2 mirrored repeat) where the sampler is anisotropic, 0 otherwise. The loads run on
+// llvmpipe whichever way the branch goes, so `wrapped` has no branches: with a loop and a
+// switch, gltf_samples took over 12 minutes on llvmpipe's GL, 74 s without.
 fn sample_map(tex: texture_2d<f32>, s: sampler, t: vec2<f32>, r1: vec4<f32>) -> vec4<f32> {
-    let dx = dpdx(t);
-    let dy = dpdy(t);
-    let filtered = textureSampleGrad(tex, s, t, dx, dy);
+    let filtered = textureSample(tex, s, t);
     let size = vec2<f32>(textureDimensions(tex, 0));
-    let major = max(length(dx * size), length(dy * size));
+    let major = max(length(dpdx(t) * size), length(dpdy(t) * size));
     if (r1.w < 0.5 || major > 1.0) {
         return filtered;
     }
@@ -288,20 +288,15 @@ fn sample_map(tex: texture_2d<f32>, s: sampler, t: vec2<f32>, r1: vec4<f32>) -> 
     return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
 }
 
-// Texel i of a texture n texels wide, by each axis's wrap (0 repeat, 1 clamp, 2 mirrored).
+// Texel i of a texture n texels wide, by each axis's wrap (0 repeat, 1 clamp, 2 mirrored),
+// without branches (llvmpipe runs every side of one).
 fn wrapped(i: vec2<i32>, n: vec2<i32>, wraps: vec2<u32>) -> vec2<i32> {
-    var out: vec2<i32>;
-    for (var k = 0; k < 2; k++) {
-        let m = max(n[k], 1);
-        let r = ((i[k] % m) + m) % m;
-        let period = ((i[k] % (2 * m)) + 2 * m) % (2 * m);
-        switch wraps[k] {
-            case 1u: { out[k] = clamp(i[k], 0, m - 1); }
-            case 2u: { out[k] = select(2 * m - 1 - period, period, period < m); }
-            default: { out[k] = r; }
-        }
-    }
-    return out;
+    let m = max(n, vec2<i32>(1));
+    let repeat = ((i % m) + m) % m;
+    let clamped = clamp(i, vec2<i32>(0), m - 1);
+    let period = ((i % (2 * m)) + 2 * m) % (2 * m);
+    let mirrored = select(2 * m - 1 - period, period, period < m);
+    return select(select(repeat, mirrored, wraps == vec2<u32>(2u)), clamped, wraps == vec2<u32>(1u));
 }
 
 // The shading normal n (unit) with the draw's normal map applied at uv, for the per-pixel
