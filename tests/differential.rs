@@ -31,29 +31,23 @@ use radiant::{
     TraceSettings, load_world,
 };
 use radiant_testdata::gltf_writer::{Accessor, GltfWriter};
+use radiant_testdata::rng::SplitMix64;
 
 const SIZE: (u32, u32) = (80, 60);
 
-/// SplitMix64: a small, seeded, portable generator.
-struct Rng(u64);
+/// The shared seeded generator, with the draws a scene is made of.
+struct Rng(SplitMix64);
 
 impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
     /// Uniform in [0, 1).
     fn f(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+        self.0.next_f32()
     }
     fn range(&mut self, lo: f32, hi: f32) -> f32 {
         lo + (hi - lo) * self.f()
     }
     fn below(&mut self, n: u32) -> u32 {
-        (self.next() % n as u64) as u32
+        self.0.below(u64::from(n)) as u32
     }
     fn chance(&mut self, p: f32) -> bool {
         self.f() < p
@@ -542,7 +536,9 @@ fn generate(seed: u64, root: &Path) -> Generated {
     let dir = root.join(format!("seed-{seed}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let mut rng = Rng(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 0x5eed);
+    let mut rng = Rng(SplitMix64(
+        seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 0x5eed,
+    ));
     let scale = 10f32.powf(rng.range(-3.0, 4.0));
     let origin = rng.unit() * scale * 10f32.powf(rng.range(0.0, 2.0));
     let mut b = Builder {

@@ -21,12 +21,14 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
+use common::{PANICS, count_panics};
 use gltf::json::Value;
 use radiant_assets::{ColorSpace, Model, Sampler, decode_texture};
 use radiant_scene::{MeasuredBrdf, Scene};
+use radiant_testdata::rng::SplitMix64;
 
 /// The longest one input may take (a debug build; the slowest seed loads in well under 1 s).
 const PER_INPUT: Duration = Duration::from_secs(20);
@@ -35,32 +37,15 @@ const MAX_RSS: u64 = 3 << 30;
 /// Seeds larger than this are left out (each run should try many inputs).
 const MAX_SEED_BYTES: u64 = 1_200_000;
 
-static PANICS: AtomicUsize = AtomicUsize::new(0);
-
-fn count_panics() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let default_hook = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            PANICS.fetch_add(1, Ordering::SeqCst);
-            default_hook(info);
-        }));
-    });
-}
-
-/// SplitMix64.
-struct Rng(u64);
+/// The shared seeded generator, with what the mutations draw.
+struct Rng(SplitMix64);
 
 impl Rng {
     fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        self.0.below(n as u64) as usize
     }
     fn chance(&mut self, p: f64) -> bool {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64 <= p
@@ -681,7 +666,7 @@ fn the_importers_survive_mutated_inputs() {
         let k = (n % by_target.len() as u64) as usize;
         let (target, seeds) = &by_target[k];
         // Each input depends on the seed and its number alone.
-        let mut rng = Rng(seed ^ n.wrapping_mul(0x2545_f491_4f6c_dd1d));
+        let mut rng = Rng(SplitMix64(seed ^ n.wrapping_mul(0x2545_f491_4f6c_dd1d)));
         let base = seeds[rng.below(seeds.len())];
         let input = mutate(&mut rng, base);
         tried[k] += 1;

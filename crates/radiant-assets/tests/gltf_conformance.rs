@@ -4,27 +4,13 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
 mod common;
 
-use common::{files, sample_files, testdata};
+use common::{PANICS, count_panics, files, sample_files, testdata};
 use proptest::prelude::*;
 use radiant_assets::Model;
-
-static PANICS: AtomicUsize = AtomicUsize::new(0);
-
-/// Counts every panic, caught or not: reading files must cause none.
-fn count_panics() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let default_hook = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            PANICS.fetch_add(1, Ordering::SeqCst);
-            default_hook(info);
-        }));
-    });
-}
 
 /// What an accepted file must satisfy: every mesh, material and transform is usable.
 fn assert_sane(m: &Model, file: &Path) {

@@ -32,6 +32,7 @@
 
 pub mod gltf_writer;
 pub mod reference;
+pub mod rng;
 pub mod scenes;
 
 use std::io::Write;

@@ -49,3 +49,18 @@ pub fn png_of(rgba: [u8; 4]) -> Vec<u8> {
     .unwrap();
     bytes
 }
+
+/// Every panic in the process, including those the importers catch as a last resort.
+pub static PANICS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Installs (once) the hook that counts panics into [`PANICS`], then calls the default one.
+pub fn count_panics() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let default_hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            PANICS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            default_hook(info);
+        }));
+    });
+}
