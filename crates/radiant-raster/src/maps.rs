@@ -11,7 +11,8 @@
 use std::collections::HashMap;
 
 use radiant_scene::{
-    ColorSpace, Filter, Handle, Material, RenderAssets, Sampler, Texture, TextureSlot, Wrap,
+    ColorSpace, Filter, Handle, MAX_ANISOTROPY, Material, RenderAssets, Sampler, Texture,
+    TextureSlot, Wrap,
 };
 
 use crate::stats::Uploads;
@@ -150,7 +151,7 @@ pub(crate) struct MapsCache {
     default_group: wgpu::BindGroup,
     /// The white 1×1 texture that stands in for a missing map.
     white: wgpu::TextureView,
-    /// 16 where the adapter filters anisotropically, else 1.
+    /// [`MAX_ANISOTROPY`] where the adapter filters anisotropically, else 1.
     anisotropy: u16,
 }
 
@@ -169,7 +170,11 @@ impl MapsCache {
             sampler: Sampler::default(),
         };
         let (white, _) = upload(device, queue, &white);
-        let anisotropy = if anisotropic { 16 } else { 1 };
+        let anisotropy = if anisotropic {
+            MAX_ANISOTROPY as u16
+        } else {
+            1
+        };
         let sampler = make_sampler(device, Sampler::default(), anisotropy);
         let default_group = bind_group(
             (device, queue),
@@ -287,10 +292,10 @@ fn magnification_code(s: Sampler, anisotropy: u16) -> f32 {
     1.0 + wrap(s.wrap_u) + 3.0 * wrap(s.wrap_v)
 }
 
-/// Whether `s` is made anisotropic: the adapter filters so and every filter is linear (wgpu's
-/// rule).
+/// Whether `s` is made anisotropic: the adapter filters so and the sampler
+/// [allows it](Sampler::allows_anisotropy), as the tracers' lookups decide.
 fn anisotropic(s: Sampler, anisotropy: u16) -> bool {
-    anisotropy > 1 && s.mag == Filter::Linear && s.min == Filter::Linear && s.mipmaps
+    anisotropy > 1 && s.allows_anisotropy()
 }
 
 /// The wgpu sampler for a glTF sampler: its wraps and filters, linear between mip levels where

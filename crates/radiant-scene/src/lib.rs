@@ -84,7 +84,8 @@ pub use scene_file::{
 pub use shading::{RadiosityMesh, Shading, ShadingModel, UnknownShading};
 pub use tags::{GltfNode, Name, NoShadows, NotShadowCaster, NotShadowReceiver, Visible};
 pub use texture::{
-    ColorSpace, Filter, MaterialMaps, MipLevel, Sampler, Texture, TextureSlot, UvTransform, Wrap,
+    ColorSpace, Filter, Footprint, MAX_ANISOTROPY, MaterialMaps, MipLevel, Sampler, Texture,
+    TextureSlot, UvTransform, Wrap,
 };
 pub use transform::{GlobalTransform, HierarchyReport, Parent, Transform, propagate_transforms};
 

@@ -55,6 +55,41 @@ pub struct Sampler {
     pub mipmaps: bool,
 }
 
+/// The most probes an anisotropic lookup takes along its footprint (the GPU passes ask their
+/// samplers for the same clamp, where the adapter filters anisotropically).
+pub const MAX_ANISOTROPY: u32 = 16;
+
+impl Sampler {
+    /// Whether the sampler may filter anisotropically: linear magnification and minification
+    /// with mipmaps (wgpu's rule for a sampler's anisotropy clamp; the others filter
+    /// isotropically on the GPU and in the tracers alike).
+    pub fn allows_anisotropy(&self) -> bool {
+        self.mag == Filter::Linear && self.min == Filter::Linear && self.mipmaps
+    }
+}
+
+/// Where a lookup reads a texture: a point in UV units and the footprint around it, an
+/// ellipse given by its two axes (full widths, in UV units). A zero footprint reads level 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Footprint {
+    /// The centre.
+    pub uv: [f32; 2],
+    /// One axis of the ellipse, across its whole width.
+    pub axis_a: [f32; 2],
+    /// The other axis.
+    pub axis_b: [f32; 2],
+}
+
+impl Footprint {
+    /// A point read at level 0, with no footprint.
+    pub fn point(uv: [f32; 2]) -> Self {
+        Self {
+            uv,
+            ..Self::default()
+        }
+    }
+}
+
 /// A decoded texture: linear RGBA in f32, row by row from the top.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
@@ -285,6 +320,50 @@ impl Texture {
         let (a, b, t) = (level(l0 as usize), level(l0 as usize + 1), lod - l0);
         std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t)
     }
+
+    /// The texture over footprint `f`, as a GPU's anisotropic filter reads it (Direct3D
+    /// 11.3's model, §7.18.11): with the axes' lengths in texels `P_max` and `P_min` and their
+    /// ratio clamped to [`MAX_ANISOTROPY`], `r = min(P_max / P_min, 16)`, `⌈r⌉` trilinear
+    /// probes ([`sample_lod`](Self::sample_lod)) at level `log₂(P_max / r)`, spaced evenly
+    /// along the longer axis, averaged. The level moves smoothly with the ratio (a footprint
+    /// barely off round reads nearly the round one's level, not one level finer, as
+    /// `EXT_texture_filter_anisotropic`'s `⌈r⌉` in the level would make it). A sampler that
+    /// does not [allow anisotropy](Sampler::allows_anisotropy) takes one probe at
+    /// `log₂ P_max`, as the GPU's isotropic filter does.
+    pub fn sample_footprint(&self, coarser: &[MipLevel], f: &Footprint) -> [f32; 4] {
+        let (w, h) = (self.width.max(1) as f32, self.height.max(1) as f32);
+        let texels = |a: [f32; 2]| (a[0] * w).hypot(a[1] * h);
+        let (la, lb) = (texels(f.axis_a), texels(f.axis_b));
+        let (major, p_max, p_min) = if la >= lb {
+            (f.axis_a, la, lb)
+        } else {
+            (f.axis_b, lb, la)
+        };
+        if !(p_max > 0.0 && p_max.is_finite()) {
+            return self.sample(f.uv);
+        }
+        let ratio = if self.sampler.allows_anisotropy() {
+            // A zero minor axis (a footprint seen edge-on) takes the most probes.
+            p_max / p_min.max(p_max / MAX_ANISOTROPY as f32)
+        } else {
+            1.0
+        };
+        let probes = (ratio.ceil() as u32).clamp(1, MAX_ANISOTROPY);
+        let lod = (p_max / ratio).log2();
+        if probes == 1 {
+            return self.sample_lod(coarser, f.uv, lod);
+        }
+        let mut sum = [0.0f32; 4];
+        for i in 0..probes {
+            let t = (i as f32 + 0.5) / probes as f32 - 0.5;
+            let uv = [f.uv[0] + major[0] * t, f.uv[1] + major[1] * t];
+            let probe = self.sample_lod(coarser, uv, lod);
+            for (s, p) in sum.iter_mut().zip(probe) {
+                *s += p;
+            }
+        }
+        sum.map(|s| s / probes as f32)
+    }
 }
 
 /// A bilinear (or, with a nearest `filter`, nearest) sample of a `width × height` grid of
@@ -347,12 +426,16 @@ fn wrap(i: i64, n: i64, mode: Wrap) -> i64 {
 impl UvTransform {
     /// `uv` scaled, rotated and offset, as `KHR_texture_transform` orders it.
     pub fn apply(&self, uv: [f32; 2]) -> [f32; 2] {
+        let [x, y] = self.apply_linear(uv);
+        [x + self.offset[0], y + self.offset[1]]
+    }
+
+    /// The transform's linear part (scale, then rotation) applied to a difference of
+    /// coordinates `v`, such as a footprint's axis.
+    pub fn apply_linear(&self, v: [f32; 2]) -> [f32; 2] {
         let (s, c) = self.rotation.sin_cos();
-        let (x, y) = (uv[0] * self.scale[0], uv[1] * self.scale[1]);
-        [
-            c * x + s * y + self.offset[0],
-            -s * x + c * y + self.offset[1],
-        ]
+        let (x, y) = (v[0] * self.scale[0], v[1] * self.scale[1]);
+        [c * x + s * y, -s * x + c * y]
     }
 }
 
@@ -466,6 +549,90 @@ mod tests {
         t.sampler.mipmaps = false;
         let level0 = sample_grid((4, 4, &t.texels), &t.sampler, t.sampler.min, uv);
         assert_eq!(t.sample_lod(&coarser, uv, 3.0), level0);
+    }
+
+    /// A footprint long along u over horizontal stripes (4 texels on, 4 off, along v): the
+    /// anisotropic lookup keeps the stripe it sits on, where one isotropic probe as wide as
+    /// the footprint's long axis averages the stripes away, as a GPU's filters do.
+    #[test]
+    fn anisotropic_lookups_probe_along_the_long_axis() {
+        let mut t = texture(64, 64, |_, y| if (y / 4) % 2 == 0 { 1.0 } else { 0.0 });
+        t.sampler.mipmaps = true;
+        let coarser: Vec<MipLevel> = t.mip_chain().into_iter().skip(1).collect();
+        // The centre of an "on" stripe (rows 8–11); the long axis 32 texels, the short one 2.
+        let uv = [0.5, 10.0 / 64.0];
+        for (along, across) in [
+            ([0.5, 0.0], [0.0, 2.0 / 64.0]),
+            ([0.0, 2.0 / 64.0], [-0.5, 0.0]),
+        ] {
+            let f = Footprint {
+                uv,
+                axis_a: along,
+                axis_b: across,
+            };
+            let aniso = t.sample_footprint(&coarser, &f)[0];
+            // 16 probes at level log2(32 / 16) = 1, where the stripes are 2 texels wide.
+            assert!(aniso > 0.9, "anisotropic {aniso}");
+            // The isotropic probe at level 5 (2 × 2 texels) is the stripes' mean.
+            let iso = t.sample_lod(&coarser, uv, 5.0)[0];
+            assert!((iso - 0.5).abs() < 0.05, "isotropic {iso}");
+            // A sampler that does not allow anisotropy takes that one probe.
+            let mut nearest = t.clone();
+            nearest.sampler.min = Filter::Nearest;
+            assert_eq!(
+                nearest.sample_footprint(&coarser, &f),
+                nearest.sample_lod(&coarser, uv, 5.0)
+            );
+        }
+        // A round footprint is one trilinear probe at its width's level.
+        let round = Footprint {
+            uv,
+            axis_a: [8.0 / 64.0, 0.0],
+            axis_b: [0.0, 8.0 / 64.0],
+        };
+        let probe = t.sample_lod(&coarser, uv, 3.0);
+        let got = t.sample_footprint(&coarser, &round);
+        assert!(
+            (0..4).all(|k| (got[k] - probe[k]).abs() < 1e-5),
+            "{got:?} {probe:?}"
+        );
+        // No footprint reads level 0; an edge-on one takes the most probes and stays finite.
+        assert_eq!(
+            t.sample_footprint(&coarser, &Footprint::point(uv)),
+            t.sample(uv)
+        );
+        let edge_on = Footprint {
+            uv,
+            axis_a: [4.0, 0.0],
+            axis_b: [0.0, 0.0],
+        };
+        assert!(
+            t.sample_footprint(&coarser, &edge_on)
+                .iter()
+                .all(|v| v.is_finite())
+        );
+        let nan = Footprint {
+            uv,
+            axis_a: [f32::NAN, 0.0],
+            axis_b: [0.0, 0.0],
+        };
+        assert_eq!(t.sample_footprint(&coarser, &nan), t.sample(uv));
+    }
+
+    #[test]
+    fn the_linear_part_of_a_uv_transform_leaves_out_the_offset() {
+        let t = UvTransform {
+            offset: [0.3, -0.2],
+            rotation: 0.7,
+            scale: [2.0, 0.5],
+        };
+        let (a, b) = ([0.1, 0.4], [0.6, -0.3]);
+        let (ta, tb, d) = (
+            t.apply(a),
+            t.apply(b),
+            t.apply_linear([b[0] - a[0], b[1] - a[1]]),
+        );
+        assert!((tb[0] - ta[0] - d[0]).abs() < 1e-6 && (tb[1] - ta[1] - d[1]).abs() < 1e-6);
     }
 
     fn texture(width: u32, height: u32, f: impl Fn(u32, u32) -> f32) -> Texture {

@@ -508,7 +508,8 @@ impl Whitted<'_> {
     }
 
     /// The radiance along `ray`; a blended hit gives `coverage · surface + (1 − coverage) ·
-    /// what is behind it`, the ray continued at the same depth.
+    /// what is behind it`, the ray continued at the same depth, and a culled back face
+    /// ([`Instance::culls`]) what is behind it.
     fn trace(&self, ray: &Ray, step: Step, tally: &mut Tally<'_>) -> Vec3 {
         let scene = self.scene;
         let hit = scene.intersect(ray);
@@ -521,8 +522,15 @@ impl Whitted<'_> {
         };
         let it = scene.interaction_in_cone(ray, &hit, step.cone);
         let inst = scene.instance(hit.instance);
-        let surface = self.surface(ray, &hit, &it, inst, step, tally);
-        let a = inst.coverage_at(hit.prim, hit.b);
+        // A culled back face is passed as a surface of no coverage.
+        let (surface, a) = if inst.culls(&it) {
+            (Vec3::ZERO, 0.0)
+        } else {
+            (
+                self.surface(ray, &hit, &it, inst, step, tally),
+                inst.coverage_at(hit.prim, hit.b),
+            )
+        };
         let through = step.weight * (1.0 - a);
         if a >= 1.0 || step.layers >= MAX_CUT_OUTS || through <= self.settings.cutoff {
             return surface * a;

@@ -74,7 +74,7 @@ pub use ray::RayCone;
 pub use render::{Region, View, path_samples, render_path, render_whitted};
 pub use scene::{
     BuildStats, Emitter, FLATTEN_MAX_TRIANGLES, FibreHit, Geometry, Hit, Instance, Interaction,
-    MAX_CUT_OUTS, MapSlot, MeshGeometry, SceneCache, TraceScene, TracedTexture,
+    MAX_CUT_OUTS, MapSlot, MeshGeometry, SceneCache, TraceScene, TracedTexture, UvAxes,
 };
 pub use sphere::{AnalyticSphere, intersect_sphere};
 

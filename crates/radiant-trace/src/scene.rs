@@ -20,8 +20,9 @@ use std::time::{Duration, Instant};
 use glam::{Affine3A, Mat3, Vec2, Vec3, Vec4};
 use hecs::{Entity, World};
 use radiant_scene::{
-    Aabb, AlphaMode, Fibre, GlobalTransform, Hair, Handle, LightSet, Lobe, Material, MeasuredBrdf,
-    Mesh, RenderAssets, Shading, Strands, Texture, UvTransform, Visible, collect_lights,
+    Aabb, AlphaMode, Fibre, Footprint, GlobalTransform, Hair, Handle, LightSet, Lobe, Material,
+    MeasuredBrdf, Mesh, RenderAssets, Shading, Strands, Texture, UvTransform, Visible,
+    collect_lights,
 };
 
 use radiant_shading::{ResolvedMaterial, ShadingFrame};
@@ -118,18 +119,29 @@ impl TracedTexture {
         Self { texture, coarser }
     }
 
-    /// The texture at `uv` for a footprint `footprint` wide in UV units (the ray cone's width
-    /// at the hit, as [`Interaction::footprint`] gives it): trilinear at the level where a texel
-    /// is that wide, bilinear at level 0 for a footprint of 0.
-    pub fn sample(&self, uv: [f32; 2], footprint: f32) -> [f32; 4] {
-        let texels = (self.texture.width.max(1) as f32 * self.texture.height.max(1) as f32).sqrt();
-        let lod = if footprint > 0.0 {
-            (footprint * texels).log2()
-        } else {
-            0.0
-        };
-        self.texture.sample_lod(&self.coarser, uv, lod)
+    /// The texture over footprint `f` (the ray cone's ellipse on the surface, as
+    /// [`Interaction::footprint`] gives it): filtered anisotropically as the GPU passes'
+    /// samplers filter ([`Texture::sample_footprint`]); bilinear at level 0 for a zero
+    /// footprint.
+    pub fn sample(&self, f: &Footprint) -> [f32; 4] {
+        self.texture.sample_footprint(&self.coarser, f)
     }
+}
+
+/// Both UV sets' footprints of a point read at level 0.
+const NO_FOOTPRINT: [UvAxes; 2] = [UvAxes {
+    along: Vec2::ZERO,
+    across: Vec2::ZERO,
+}; 2];
+
+/// A ray cone's footprint on a surface in one UV set's units: the two axes (full widths) of
+/// the ellipse the cone cuts from the surface's plane; zero where the ray had no cone.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UvAxes {
+    /// Along the ray's direction in the plane: the cone's width over the cosine of its slant.
+    pub along: Vec2,
+    /// Across it: the cone's width.
+    pub across: Vec2,
 }
 
 /// One of an instance's maps: the texture (shared with the cache), its UV transform, and the
@@ -144,20 +156,52 @@ pub struct MapSlot {
     pub uv_set: u32,
 }
 
-/// A world width `width` on triangle `prim` (world corners `world`) in the units of each of the
-/// mesh's UV sets: times `√(uv area / world area)`, the triangle's own scale between the two
-/// (0 for a set the mesh lacks, or a degenerate triangle).
-fn uv_footprints(mesh: &Mesh, prim: u32, world: [Vec3; 3], width: f32) -> [f32; 2] {
+/// The footprint of a ray cone `width` wide arriving along `d` at triangle `prim` (world
+/// corners `world`, unit geometric normal `ng`), in the units of each of the mesh's UV sets:
+/// the ellipse's world axes, mapped through the triangle's own linear map from its plane to
+/// UV (zero for a set the mesh lacks, or a degenerate triangle).
+fn uv_footprints(
+    mesh: &Mesh,
+    prim: u32,
+    world: [Vec3; 3],
+    ng: Vec3,
+    d: Vec3,
+    width: f32,
+) -> [UvAxes; 2] {
+    let d = d.normalize_or_zero();
+    let cos = ng.dot(d).abs().max(1e-3);
+    let (e1, e2) = (world[1] - world[0], world[2] - world[0]);
+    // The ray's direction in the plane; any direction in it for a ray along the normal.
+    let in_plane = d - ng * ng.dot(d);
+    let along = if in_plane.length_squared() > 1e-12 {
+        in_plane.normalize()
+    } else {
+        e1.normalize_or_zero()
+    };
+    let (along, across) = (along * (width / cos), ng.cross(along) * width);
+    // A vector v in the plane is a e1 + b e2, with (a, b) from the Gram matrix of the edges.
+    let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let det = g11 * g22 - g12 * g12;
+    let edge_coords = |v: Vec3| {
+        let (r1, r2) = (v.dot(e1), v.dot(e2));
+        ((g22 * r1 - g12 * r2) / det, (g11 * r2 - g12 * r1) / det)
+    };
+    let (a_along, a_across) = (edge_coords(along), edge_coords(across));
     let t = &mesh.indices[prim as usize * 3..prim as usize * 3 + 3];
-    let world_area = (world[1] - world[0]).cross(world[2] - world[0]).length();
     let of = |set: &[Vec2]| {
+        if set.is_empty() {
+            return UvAxes::default();
+        }
         let uv = [0, 1, 2].map(|k| set.get(t[k] as usize).copied().unwrap_or_default());
-        let uv_area = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]).abs();
-        let f = width * (uv_area / world_area).sqrt();
-        if set.is_empty() || !f.is_finite() {
-            0.0
+        let (d1, d2) = (uv[1] - uv[0], uv[2] - uv[0]);
+        let axes = UvAxes {
+            along: d1 * a_along.0 + d2 * a_along.1,
+            across: d1 * a_across.0 + d2 * a_across.1,
+        };
+        if axes.along.is_finite() && axes.across.is_finite() {
+            axes
         } else {
-            f
+            UvAxes::default()
         }
     };
     [of(&mesh.uvs), of(&mesh.uvs1)]
@@ -217,7 +261,7 @@ impl Instance {
 
     /// The emission at texture coordinates `uvs` with footprints `footprints` (both UV sets;
     /// see [`Interaction::footprint`]): the material's, times its emissive texture.
-    pub fn emission_at(&self, uvs: [Option<Vec2>; 2], footprints: [f32; 2]) -> Vec3 {
+    pub fn emission_at(&self, uvs: [Option<Vec2>; 2], footprints: [UvAxes; 2]) -> Vec3 {
         match texel_at(&self.emissive, uvs, footprints) {
             Some(t) => self.material.emission * Vec3::new(t[0], t[1], t[2]),
             None => self.material.emission,
@@ -273,10 +317,10 @@ impl Instance {
             emission: m.emission,
             ..self.material
         };
-        if let Some(texel) = texel_at(&self.metallic_roughness, uvs, [0.0; 2]) {
+        if let Some(texel) = texel_at(&self.metallic_roughness, uvs, NO_FOOTPRINT) {
             lit = lit.with_metallic_roughness_texel(texel);
         }
-        if let Some(texel) = texel_at(&self.occlusion, uvs, [0.0; 2]) {
+        if let Some(texel) = texel_at(&self.occlusion, uvs, NO_FOOTPRINT) {
             lit = lit.with_occlusion_texel(texel);
         }
         lit
@@ -291,8 +335,8 @@ impl Instance {
         };
         let t = &g.mesh.indices[prim as usize * 3..prim as usize * 3 + 3];
         // At level 0: cut-outs and coverage are decided inside traversal, without a cone.
-        let texture =
-            texel_at(&self.base_color, uvs_at(&g.mesh, prim, b), [0.0; 2]).map_or(1.0, |t| t[3]);
+        let texture = texel_at(&self.base_color, uvs_at(&g.mesh, prim, b), NO_FOOTPRINT)
+            .map_or(1.0, |t| t[3]);
         let vertex = if g.mesh.colors.is_empty() {
             1.0
         } else {
@@ -309,6 +353,17 @@ impl Instance {
             || self.emissive.is_some()
             || self.normal.is_some()
             || self.occlusion.is_some()
+    }
+
+    /// Whether hit `it` on this instance is culled as the raster passes cull it: the back of
+    /// a single-sided triangle mesh drawn by a raster model (the radiosity pass draws both
+    /// sides; a ray-traced entity is seen from both). The tracers' camera rays pass through
+    /// it to what lies behind, as the GPU shows.
+    pub fn culls(&self, it: &Interaction) -> bool {
+        !it.front
+            && !self.material.double_sided
+            && matches!(self.geometry, Geometry::Mesh(_))
+            && !matches!(self.shading, Shading::RayTraced | Shading::Radiosity)
     }
 
     /// Whether a cut-out material ([`AlphaMode::Mask`](radiant_scene::AlphaMode::Mask)) has no
@@ -393,27 +448,26 @@ fn blended_transmittance(inst: &Instance, g: &MeshGeometry, o: Vec3, d: Vec3, t_
     through
 }
 
-/// A map's texel at the point with texture coordinates `uvs` and footprint widths
-/// `footprints` (both UV sets; a footprint of 0 reads level 0 bilinearly), where there is a map
-/// and the mesh has its UV set.
+/// A map's texel at the point with texture coordinates `uvs` and footprints `footprints`
+/// (both UV sets; a zero footprint reads level 0 bilinearly), where there is a map and the
+/// mesh has its UV set.
 #[inline]
 fn texel_at(
     map: &Option<MapSlot>,
     uvs: [Option<Vec2>; 2],
-    footprints: [f32; 2],
+    footprints: [UvAxes; 2],
 ) -> Option<[f32; 4]> {
     let slot = map.as_ref()?;
     let set = slot.uv_set as usize;
     let uv = uvs.get(set).copied().flatten()?;
-    // The transform scales the footprint with the coordinates.
-    let scale = slot.transform.scale[0]
-        .abs()
-        .max(slot.transform.scale[1].abs());
-    let footprint = footprints.get(set).copied().unwrap_or(0.0) * scale;
-    Some(
-        slot.texture
-            .sample(slot.transform.apply(uv.to_array()), footprint),
-    )
+    let axes = footprints.get(set).copied().unwrap_or_default();
+    // The transform's linear part carries the footprint's axes with the coordinates.
+    let footprint = Footprint {
+        uv: slot.transform.apply(uv.to_array()),
+        axis_a: slot.transform.apply_linear(axes.along.to_array()),
+        axis_b: slot.transform.apply_linear(axes.across.to_array()),
+    };
+    Some(slot.texture.sample(&footprint))
 }
 
 /// What the cache rebuilt for a scene.
@@ -606,10 +660,10 @@ pub struct Interaction {
     pub uv: Option<Vec2>,
     /// The interpolated coordinates of the second UV set, where the mesh has it.
     pub uv1: Option<Vec2>,
-    /// The ray cone's width at the hit, stretched by the surface's slant, in the units of each
-    /// UV set (what a texel's width is compared with to choose a mip level); 0 where the ray
+    /// The ray cone's footprint at the hit in the units of each UV set (the ellipse the maps
+    /// are filtered over, which chooses their mip level and anisotropy); zero where the ray
     /// had no cone, which reads level 0.
-    pub footprint: [f32; 2],
+    pub footprint: [UvAxes; 2],
     /// The interpolated vertex colour (RGB of `COLOR_0`), white where the mesh has none.
     pub color: Vec3,
     /// Both UV sets' coordinates at the triangle's corners, where the mesh has them (where
@@ -1640,10 +1694,9 @@ impl TraceScene {
             (Geometry::Mesh(g), Some(cone)) if inst.has_maps() => {
                 let world = world_corners;
                 let width = cone.width_at(hit.t * ray.d.length());
-                let slant = ng.dot(ray.d.normalize_or_zero()).abs().max(1e-3);
-                uv_footprints(&g.mesh, hit.prim, world, width / slant)
+                uv_footprints(&g.mesh, hit.prim, world, ng, ray.d, width)
             }
-            _ => [0.0; 2],
+            _ => NO_FOOTPRINT,
         };
         if let (Some(texel), Some(t)) = (texel_at(&inst.normal, [uv, uv1], footprint), tangent) {
             let mapped =
@@ -1706,9 +1759,94 @@ impl TraceScene {
         let at = |uv: Option<[Vec2; 3]>| uv.map(|uv| uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2]);
         match self.instances.get(emitter.instance as usize) {
             Some(inst) if inst.emissive.is_some() => {
-                inst.emission_at([at(emitter.uv), at(emitter.uv1)], [0.0; 2])
+                inst.emission_at([at(emitter.uv), at(emitter.uv1)], NO_FOOTPRINT)
             }
             _ => emitter.radiance,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Quat;
+
+    /// A triangle mapped to UV with a stretch along one edge, placed by assorted rotations,
+    /// scales and windings: the footprint's axes in UV are the cone's ellipse on the plane
+    /// (width across the ray, width / cos θ along it) carried by the triangle's own map.
+    #[test]
+    fn footprints_are_the_cones_ellipse_in_uv_units() {
+        let local = [
+            Vec3::ZERO,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, -1.0),
+        ];
+        // u = x / 2, v = −z / 4: one UV unit is 2 world units along x, 4 along z.
+        let uv_of = |p: Vec3| Vec2::new(p.x / 2.0, -p.z / 4.0);
+        for (k, (rotation, scale, reverse)) in [
+            (Quat::IDENTITY, 1.0, false),
+            (
+                Quat::from_rotation_x(0.4) * Quat::from_rotation_z(1.1),
+                3.0,
+                false,
+            ),
+            (Quat::from_rotation_y(2.5), 0.01, true),
+            (
+                Quat::from_euler(glam::EulerRot::XYZ, 0.3, -1.2, 2.9),
+                250.0,
+                true,
+            ),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut order = [0usize, 1, 2];
+            if reverse {
+                order.swap(1, 2);
+            }
+            let positions: Vec<Vec3> = order.iter().map(|&i| local[i]).collect();
+            let uvs: Vec<Vec2> = positions.iter().map(|&p| uv_of(p)).collect();
+            let mesh = Mesh {
+                positions: positions.clone(),
+                uvs,
+                indices: vec![0, 1, 2],
+                ..Mesh::default()
+            };
+            let world = [0, 1, 2].map(|i| rotation * (positions[i] * scale));
+            let ng = (world[1] - world[0]).cross(world[2] - world[0]).normalize();
+            // A ray 60° off the normal, leaning along the plane's local x.
+            let x = rotation * Vec3::X;
+            let d = (-ng * 0.5 + x * 0.75f32.sqrt()).normalize();
+            let width = 0.1 * scale;
+            let [f, none] = uv_footprints(&mesh, 0, world, ng, d, width);
+            assert_eq!(none, UvAxes::default(), "case {k}: no second UV set");
+            // Along: 2 × width along x, which is 1/2 a UV unit per world unit in u.
+            let want_along = 2.0 * width / 2.0 / scale;
+            assert!(
+                (f.along.x.abs() - want_along).abs() < 1e-4 && f.along.y.abs() < 1e-4,
+                "case {k}: along {:?}",
+                f.along
+            );
+            // Across: width along z, 1/4 a UV unit per world unit in v.
+            let want_across = width / 4.0 / scale;
+            assert!(
+                (f.across.y.abs() - want_across).abs() < 1e-4 && f.across.x.abs() < 1e-4,
+                "case {k}: across {:?}",
+                f.across
+            );
+            // Head on, both axes are the width; a degenerate triangle has no footprint.
+            let [head_on, _] = uv_footprints(&mesh, 0, world, ng, -ng, width);
+            let lengths = [head_on.along, head_on.across].map(|a| {
+                // Back to world units through the map's scales.
+                Vec2::new(a.x * 2.0, a.y * 4.0).length() * scale
+            });
+            assert!(
+                lengths.iter().all(|l| (l - width).abs() < 1e-3 * width),
+                "case {k}: head on {lengths:?}"
+            );
+            let flat = [world[0]; 3];
+            let [degenerate, _] = uv_footprints(&mesh, 0, flat, ng, d, width);
+            assert_eq!(degenerate, UvAxes::default(), "case {k}");
         }
     }
 }

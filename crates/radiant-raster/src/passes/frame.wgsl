@@ -274,7 +274,20 @@ fn sample_map(tex: texture_2d<f32>, s: sampler, t: vec2<f32>, r1: vec4<f32>) -> 
     if (r1.w < 0.5 || major > 1.0) {
         return filtered;
     }
-    let code = u32(r1.w + 0.5) - 1u;
+    return bilinear_level0(tex, t, r1);
+}
+
+// A map at t from its finest level, for the per-vertex and per-face passes: bilinear from
+// four loads where its sampler is anisotropic (r1.w > 0; lavapipe filters even an explicit
+// level 0 elliptically under anisotropy), otherwise the sampler's filter at level 0.
+fn sample_map_level0(tex: texture_2d<f32>, s: sampler, t: vec2<f32>, r1: vec4<f32>) -> vec4<f32> {
+    return select(bilinear_level0(tex, t, r1), textureSampleLevel(tex, s, t, 0.0), r1.w < 0.5);
+}
+
+// The bilinear filter of level 0 at t, from four loads wrapped as r1.w says (see sample_map).
+fn bilinear_level0(tex: texture_2d<f32>, t: vec2<f32>, r1: vec4<f32>) -> vec4<f32> {
+    let size = vec2<f32>(textureDimensions(tex, 0));
+    let code = u32(max(r1.w, 1.0) + 0.5) - 1u;
     let wraps = vec2<u32>(code % 3u, code / 3u);
     let p = t * size - 0.5;
     let base = floor(p);
@@ -343,8 +356,8 @@ fn material_at(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
 fn material_at_level0(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
     let t = transformed(maps.mr_r0, maps.mr_r1, uv);
     let o = transformed(maps.occlusion_r0, maps.occlusion_r1, uv);
-    let mr = rd_with_metallic_roughness(m, textureSampleLevel(metallic_roughness_texture, metallic_roughness_sampler, t, 0.0));
-    return rd_with_occlusion(mr, textureSampleLevel(occlusion_texture, occlusion_sampler, o, 0.0), maps.factors.y);
+    let mr = rd_with_metallic_roughness(m, sample_map_level0(metallic_roughness_texture, metallic_roughness_sampler, t, maps.mr_r1));
+    return rd_with_occlusion(mr, sample_map_level0(occlusion_texture, occlusion_sampler, o, maps.occlusion_r1), maps.factors.y);
 }
 
 // The ambient table is the start of radiant-shading's rd_tables (AmbientTable::words).
