@@ -37,26 +37,29 @@ fn has_adapter() -> bool {
         .is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).contains("picked:"))
 }
 
-/// Renders `args` in three processes (1, 2 and 3 threads) and requires identical bytes;
-/// returns them.
+/// Renders `args` in two processes, with 1 and with 3 worker threads (more threads than CI's
+/// two cores, so that the work is split unevenly), and requires identical bytes; returns
+/// them. (A third process, with 2 threads, cost a third of the test's time in CI: the
+/// radiosity scene's solve alone takes 30 s on one thread.)
 fn same_bytes_every_run(name: &str, args: &[&str], dir: &Path) -> Vec<u8> {
-    let runs: Vec<Vec<u8>> = [1, 2, 3]
+    const THREADS: [usize; 2] = [1, 3];
+    let runs: Vec<Vec<u8>> = THREADS
         .iter()
         .map(|&t| render(args, t, &dir.join(format!("{name}-{t}.exr"))))
         .collect();
-    for (i, r) in runs.iter().enumerate().skip(1) {
-        assert!(
-            *r == runs[0],
-            "{name}: `radiant render {}` gave different bytes in run {} ({} threads) than in run 1 (1 thread); the files are in {}",
-            args.join(" "),
-            i + 1,
-            i + 1,
-            dir.display()
-        );
-    }
+    assert!(
+        runs[1] == runs[0],
+        "{name}: `radiant render {}` gave different bytes with {} threads than with {}; the files are in {}",
+        args.join(" "),
+        THREADS[1],
+        THREADS[0],
+        dir.display()
+    );
     println!(
-        "{name}: {} bytes, identical over 3 processes and 1 to 3 threads",
-        runs[0].len()
+        "{name}: {} bytes, identical over 2 processes with {} and {} threads",
+        runs[0].len(),
+        THREADS[0],
+        THREADS[1]
     );
     runs.into_iter().next().unwrap()
 }
