@@ -177,6 +177,12 @@ pub struct Solver {
     injected: f32,
     /// How far off surfaces visibility rays start (a small fraction of the scene's size).
     pub epsilon: f32,
+    /// Power shot so far by patches that do not emit (`[0]`), and the part of it that
+    /// receiving elements caught (`[1]`): the share of reflected light that stays in the scene,
+    /// which the ambient term assumes of what is unshot.
+    reflected_capture: [f32; 2],
+    /// The same over every shot, for an ambient term before any reflector has shot.
+    capture: [f32; 2],
 }
 
 /// A colour's weight when choosing what to shoot: the sum of the channels' magnitudes, so
@@ -477,6 +483,7 @@ impl Solver {
     fn shoot(&mut self, p: usize, side: usize, far_rays: u32, vis: &impl Visibility) -> u64 {
         let patch = &self.patches[p];
         let radiance = patch.unshot_power[side] / patch.area;
+        let shot = power(patch.unshot_power[side]);
         let normal = if side == FRONT {
             patch.normal
         } else {
@@ -545,24 +552,51 @@ impl Solver {
         self.patches[p].elements = shooter;
         self.patches[p].unshot_power[side] = Vec3::ZERO;
         let mut rays = 0;
+        let mut caught = 0.0;
         for (e, (dh, r)) in self.elements.iter_mut().zip(received) {
             rays += r as u64;
             for s in [FRONT, BACK] {
                 if dh[s] == Vec3::ZERO {
                     continue;
                 }
+                caught += power(dh[s]) * e.area;
                 e.irradiance[s] += dh[s];
                 let u = e.reflectance * dh[s];
                 e.unshot[s] += u;
                 self.patches[e.patch as usize].unshot_power[s] += u * e.area;
             }
         }
+        for c in [
+            Some(&mut self.capture),
+            (!emits).then_some(&mut self.reflected_capture),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            c[0] += shot;
+            c[1] += caught;
+        }
         rays
     }
 
-    /// Cohen et al.'s ambient term: the irradiance / π that the unshot power would add once
-    /// reflected to convergence, spread evenly, `Σ unshot·A / ΣA / (1 − ρ̄)`. Added to the
-    /// displayed irradiance, it makes an unconverged solution's mean right.
+    /// The share of shot power that receiving elements caught: over the reflectors' shots
+    /// where any has shot, else over every shot, else 1 (a closed room's); at most 1. Light
+    /// that leaves an open scene (a floor under a lamp) is not caught.
+    pub fn capture_ratio(&self) -> f32 {
+        let ratio = |[shot, caught]: [f32; 2]| (shot > 0.0).then(|| caught / shot);
+        ratio(self.reflected_capture)
+            .or(ratio(self.capture))
+            .unwrap_or(1.0)
+            .clamp(0.0, 1.0)
+    }
+
+    /// Cohen et al.'s ambient term, for a scene that keeps only the share `c` of the light
+    /// it reflects ([`capture_ratio`](Self::capture_ratio)): the irradiance / π that the
+    /// unshot power would add once reflected to convergence, spread evenly,
+    /// `Σ unshot·A / ΣA · c / (1 − ρ̄ c)`. Added to the displayed irradiance, it makes an
+    /// unconverged solution's mean right. Cohen's own term is `c = 1`, a closed room's: on a
+    /// floor under a lamp, which catches none of its own reflection, it made the floor 42 %
+    /// too bright at albedo 0.875 (the unshot 5 % times 1 / (1 − 0.875)).
     pub fn ambient(&self) -> Vec3 {
         let (mut area, mut rho, mut unshot) = (0.0, Vec3::ZERO, Vec3::ZERO);
         for e in self.elements.iter().filter(|e| e.receives) {
@@ -576,7 +610,8 @@ impl Solver {
             return Vec3::ZERO;
         }
         let rho = (rho / area).min(Vec3::splat(0.999));
-        unshot / area / (Vec3::ONE - rho)
+        let c = self.capture_ratio();
+        unshot / area * c / (Vec3::ONE - rho * c)
     }
 
     /// Bytes the solver holds: what grows with the element count.
@@ -684,6 +719,82 @@ mod tests {
             (with - exact).abs() / exact < 0.03,
             "{with} against {exact}"
         );
+    }
+
+    /// A floor under a lamp, open to the sky: the floor catches none of its own reflection, so
+    /// what it has not shot adds nothing, and the ambient term must add little. Cohen's
+    /// closed-room term added the unshot power / (1 − ρ̄): 42 % too bright at ρ = 0.875 in
+    /// the differential test's seed 56, and 19 times the direct light in the third case here.
+    /// Where the floor is never shot (the lamp high above it, so that what it holds is under
+    /// the tolerance), the share comes from the lamp's shot, the floor's 3 % of its light.
+    #[test]
+    fn the_ambient_term_adds_nothing_that_leaves_an_open_scene() {
+        for (rho, lamp_height, n) in [(0.875, 1.0, 6), (0.3, 0.4, 4), (0.95, 3.0, 8)] {
+            let mut s = Solver::new(1e-5);
+            let grid = |s: &mut Solver, o: Vec3, u: Vec3, v: Vec3, n: usize, rho, e, emits| {
+                let normal = u.cross(v).normalize();
+                for i in 0..n {
+                    for j in 0..n {
+                        let p = |a: usize, b: usize| {
+                            o + u * (a as f32 / n as f32) + v * (b as f32 / n as f32)
+                        };
+                        for tri in [
+                            [p(i, j), p(i + 1, j), p(i + 1, j + 1)],
+                            [p(i, j), p(i + 1, j + 1), p(i, j + 1)],
+                        ] {
+                            let patch = s.add_patch(tri, normal, emits);
+                            s.add_element(Element::new(patch, tri, normal, rho, e, true));
+                        }
+                    }
+                }
+            };
+            // The floor faces up (z × x = +y); the lamp, a fifth of its width, faces down.
+            let floor = Vec3::splat(rho);
+            grid(
+                &mut s,
+                Vec3::ZERO,
+                Vec3::Z,
+                Vec3::X,
+                n,
+                floor,
+                Vec3::ZERO,
+                false,
+            );
+            let lamp_at = Vec3::new(0.4, lamp_height, 0.4);
+            grid(
+                &mut s,
+                lamp_at,
+                Vec3::X * 0.2,
+                Vec3::Z * 0.2,
+                1,
+                Vec3::ZERO,
+                Vec3::ONE,
+                true,
+            );
+            let c = Convergence {
+                tolerance: 0.05,
+                far_rays: 0,
+                ..Convergence::default()
+            };
+            s.converge(&c, &Unoccluded, |_| {});
+            // What the floor received is the lamp's direct light alone: its mean.
+            let floor_elements = || s.elements.iter().filter(|e| e.emission == Vec3::ZERO);
+            let area: f32 = floor_elements().map(|e| e.area).sum();
+            let direct = floor_elements()
+                .map(|e| e.irradiance[FRONT].x * e.area)
+                .sum::<f32>()
+                / area;
+            let ambient = s.ambient().x;
+            assert!(
+                s.capture_ratio() < 0.05,
+                "ρ {rho}: capture {}",
+                s.capture_ratio()
+            );
+            assert!(
+                ambient < 0.05 * direct,
+                "ρ {rho}, lamp at {lamp_height}: ambient {ambient} against the direct {direct}"
+            );
+        }
     }
 
     #[test]
