@@ -109,7 +109,7 @@ pub fn dir(sub: &str, test: &str) -> Option<PathBuf> {
         Lookup::Absent(p) => p,
     };
     let line = format!(
-        "{test}: SKIPPED, the third-party test data is missing ({} not found); set {DIR_VAR}=/path/to/testdata to run it (see the README's Testing section), or {REQUIRE_VAR}=1 to make this a failure",
+        "{test}: SKIPPED, the third-party test data is missing ({} not found); set {DIR_VAR}=/path/to/testdata to run it (see docs/guide/testing.md), or {REQUIRE_VAR}=1 to make this a failure",
         missing.display()
     );
     if std::env::var(REQUIRE_VAR).as_deref() == Ok("1") {

@@ -106,3 +106,7 @@ pub const SHOWCASE: &str = include_str!("../../../assets/scenes/showcase.toml");
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
 struct ReadmeDoctests;
+
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/guide/materials.md")]
+struct MaterialsGuideDoctests;
