@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use radiant_scene::srgb_to_linear;
 pub use radiant_scene::{ColorSpace, Filter, Sampler, Texture, Wrap};
 use thiserror::Error;
 
@@ -21,15 +22,6 @@ pub enum TextureError {
     /// A PNG or JPEG that does not decode.
     #[error("cannot decode the image: {0}")]
     Decode(String),
-}
-
-/// The sRGB transfer function's inverse.
-fn srgb_to_linear(x: f32) -> f32 {
-    if x <= 0.040_45 {
-        x / 12.92
-    } else {
-        ((x + 0.055) / 1.055).powf(2.4)
-    }
 }
 
 /// Decodes a PNG or JPEG from memory into a texture in linear light.

@@ -9,6 +9,7 @@ use radiant_scene::{
     Assets, GlobalTransform, Handle, LightSet, Material, Mesh, NotShadowCaster, RadiosityMesh,
     RenderAssets, Shading, Texture, Visible, collect_lights,
 };
+use radiant_shading::luminance;
 use radiant_trace::ray::Ray;
 use radiant_trace::{SceneCache, TraceScene};
 
@@ -222,10 +223,6 @@ impl Visibility for SceneVisibility<'_> {
             t_max: 1.0 - 1e-4,
         })
     }
-}
-
-fn luminance(c: Vec3) -> f32 {
-    c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
 }
 
 impl Radiosity {

@@ -15,7 +15,7 @@
 //! kept.
 
 use glam::Vec3;
-use radiant_scene::{LightSet, WorldLight};
+use radiant_scene::LightSet;
 use rayon::prelude::*;
 
 use crate::form_factor::point_to_triangle;
@@ -365,12 +365,7 @@ impl Solver {
                 continue;
             }
             if lights.casts_shadows(i) {
-                let to = match light {
-                    WorldLight::Directional { .. } => from + inc.direction * far,
-                    WorldLight::Point { position, .. } | WorldLight::Spot { position, .. } => {
-                        *position
-                    }
-                };
+                let to = light.position().unwrap_or(from + inc.direction * far);
                 rays.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 if !vis.visible(from, to) {
                     continue;
@@ -625,6 +620,7 @@ impl Solver {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use radiant_scene::WorldLight;
 
     /// The inside of an axis-aligned box of size `s`, each face split in `n × n` patches of one
     /// element pair, every element emitting `e` and reflecting `rho`.

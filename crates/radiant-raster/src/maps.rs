@@ -451,6 +451,8 @@ fn unorm8(v: f32) -> u8 {
 /// Linear to 8-bit sRGB (IEC 61966-2-1), rounded to the nearest code: the code is the number
 /// of midpoints between codes that lie below `v`, found by binary search in a table of the
 /// 255 midpoints (decoded to linear once), which is exact and avoids a `powf` per channel.
+/// The midpoints are decoded in f64 (the transfer function of `radiant_scene::srgb_to_linear`,
+/// in double precision) so that a value at a midpoint rounds the same on every platform.
 pub(crate) fn encode_srgb(v: f32) -> u8 {
     static MIDPOINTS: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
     let mids = MIDPOINTS.get_or_init(|| {

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use image::{Rgba32FImage, RgbaImage};
+pub use radiant_scene::{linear_to_srgb, srgb_to_linear};
 use thiserror::Error;
 
 /// How HDR radiance is squeezed into `[0, 1]` for 8-bit output.
@@ -59,26 +60,6 @@ pub struct OutputError {
     pub path: PathBuf,
     /// What went wrong.
     pub cause: String,
-}
-
-/// The sRGB transfer function (linear → encoded), for `x` in `[0, 1]`.
-pub fn linear_to_srgb(x: f32) -> f32 {
-    let x = x.clamp(0.0, 1.0);
-    if x <= 0.003_130_8 {
-        12.92 * x
-    } else {
-        (1.055 * x.powf(1.0 / 2.4) - 0.055).min(1.0)
-    }
-}
-
-/// The inverse of [`linear_to_srgb`].
-pub fn srgb_to_linear(x: f32) -> f32 {
-    let x = x.clamp(0.0, 1.0);
-    if x <= 0.040_45 {
-        x / 12.92
-    } else {
-        ((x + 0.055) / 1.055).powf(2.4)
-    }
 }
 
 /// Applies exposure and the tone curve to one linear value; the result is in `[0, 1]`.

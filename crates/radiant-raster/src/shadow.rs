@@ -384,7 +384,7 @@ pub(crate) fn plan(
 /// The most irradiance (luminance) `light` brings to the centre of one of `receivers`, or
 /// `None` if it reaches none of them (out of range, outside a spot's cone, or black).
 fn importance(light: &WorldLight, receivers: &[Sphere]) -> Option<f32> {
-    let lum = |c: Vec3| c.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+    let lum = radiant_shading::luminance;
     let mut best: Option<f32> = None;
     for r in receivers {
         let w = match *light {

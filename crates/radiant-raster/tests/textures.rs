@@ -19,12 +19,7 @@ use support::*;
 
 /// An 8-bit sRGB value as linear light, as a decoder makes it.
 fn srgb(v: u8) -> f32 {
-    let s = v as f32 / 255.0;
-    if s <= 0.04045 {
-        s / 12.92
-    } else {
-        ((s + 0.055) / 1.055).powf(2.4)
-    }
+    radiant_scene::srgb_to_linear(v as f32 / 255.0)
 }
 
 /// A 4 × 4 sRGB texture whose every texel differs, so that orientation, decoding and filtering

@@ -85,7 +85,7 @@ pub use shading::{RadiosityMesh, Shading, ShadingModel, UnknownShading};
 pub use tags::{GltfNode, Name, NoShadows, NotShadowCaster, NotShadowReceiver, Visible};
 pub use texture::{
     ColorSpace, Filter, Footprint, MAX_ANISOTROPY, MaterialMaps, MipLevel, Sampler, Texture,
-    TextureSlot, UvTransform, Wrap,
+    TextureSlot, UvTransform, Wrap, linear_to_srgb, srgb_to_linear,
 };
 pub use transform::{GlobalTransform, HierarchyReport, Parent, Transform, propagate_transforms};
 

@@ -170,6 +170,19 @@ pub enum WorldLight {
     },
 }
 
+impl WorldLight {
+    /// Where the light is: a point or spot light's position; `None` for a directional light,
+    /// which has none.
+    pub fn position(&self) -> Option<Vec3> {
+        match self {
+            WorldLight::Point { position, .. } | WorldLight::Spot { position, .. } => {
+                Some(*position)
+            }
+            WorldLight::Directional { .. } => None,
+        }
+    }
+}
+
 /// All of a world's lights in world space: what renderers consume.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LightSet {

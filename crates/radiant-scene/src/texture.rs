@@ -18,6 +18,28 @@ pub enum ColorSpace {
     Linear,
 }
 
+/// The sRGB transfer function (linear → encoded, IEC 61966-2-1), for `x` in `[0, 1]` (clamped
+/// there). The WGSL twin is `srgb` in radiant-raster's `tonemap.wgsl`.
+pub fn linear_to_srgb(x: f32) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        (1.055 * x.powf(1.0 / 2.4) - 0.055).min(1.0)
+    }
+}
+
+/// The inverse of [`linear_to_srgb`] (encoded → linear): how an sRGB texture's texels are
+/// decoded on load.
+pub fn srgb_to_linear(x: f32) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    if x <= 0.040_45 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 /// Texture coordinate wrapping, as glTF samplers define it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Wrap {

@@ -148,9 +148,10 @@ pub struct SpecularSplit {
     pub transmission: Option<(Vec3, Vec3)>,
 }
 
-/// Luminance, for choosing a part in proportion to what it reflects.
+/// [`luminance`](crate::luminance), at least 0: for choosing a part in proportion to what it
+/// reflects.
 fn luminance(c: Vec3) -> f32 {
-    (0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z).max(0.0)
+    crate::luminance(c).max(0.0)
 }
 
 /// A material's BSDF at one shading point.

@@ -67,6 +67,7 @@
 pub mod ambient;
 mod brdf;
 mod bsdf;
+mod color;
 mod gpu;
 pub mod hair;
 mod light;
@@ -85,6 +86,7 @@ pub use brdf::{
     reflected, reflected_split,
 };
 pub use bsdf::{Bsdf, BsdfSample, SampleKind, ShadingFrame, SpecularSplit};
+pub use color::luminance;
 pub use gpu::{
     LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_TABLE_WORD, MATERIAL_WORDS, MEASURED_BRDF_ID, WGSL,
     brdf_id, lobe_id, pack_light, pack_material, pack_material_with_table,

@@ -182,7 +182,7 @@ fn fit_alpha(table: &MeasuredBrdf) -> f32 {
     let g: Vec<f32> = (0..nh)
         .map(|i| {
             let v = table.value(i, 0, 0);
-            0.2126 * v[0] + 0.7152 * v[1] + 0.0722 * v[2]
+            crate::luminance(glam::Vec3::from(v))
         })
         .collect();
     let floor = g.iter().copied().fold(f32::INFINITY, f32::min);

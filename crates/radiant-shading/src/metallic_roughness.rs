@@ -212,8 +212,9 @@ impl std::ops::Mul<Vec3> for BaseSplit {
     }
 }
 
+/// [`luminance`](crate::luminance), at least 0.
 fn luminance(c: Vec3) -> f32 {
-    (0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z).max(0.0)
+    crate::luminance(c).max(0.0)
 }
 
 /// A GGX visible normal for local `wo` (`z` the normal, `wo.z > 0`), Heitz 2018, "Sampling

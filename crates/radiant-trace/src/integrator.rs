@@ -271,11 +271,9 @@ fn visibility(
     tally: &mut Tally<'_>,
 ) -> f32 {
     tally.rays.shadow += 1;
-    let ray = match light {
-        WorldLight::Point { position, .. } | WorldLight::Spot { position, .. } => {
-            spawn_ray_to(p, n, *position)
-        }
-        WorldLight::Directional { .. } => spawn_ray(p, n, l),
+    let ray = match light.position() {
+        Some(position) => spawn_ray_to(p, n, position),
+        None => spawn_ray(p, n, l),
     };
     // Blocked or not, the whole ray is what the answer depends on.
     tally.record(&ray, ray.t_max);
@@ -367,11 +365,7 @@ fn fibre_visibility(
     tally: &mut Tally<'_>,
 ) -> f32 {
     tally.rays.shadow += 1;
-    let target = match light {
-        WorldLight::Point { position, .. } | WorldLight::Spot { position, .. } => Some(*position),
-        WorldLight::Directional { .. } => None,
-    };
-    let ray = fibre_ray(fh, l, target);
+    let ray = fibre_ray(fh, l, light.position());
     tally.record(&ray, ray.t_max);
     scene.transmittance(&ray)
 }
