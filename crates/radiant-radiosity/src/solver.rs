@@ -636,23 +636,34 @@ mod tests {
             (Vec3::Z * s.z, Vec3::Y * s.y, Vec3::X * s.x),
         ];
         for (o, u, v) in faces {
-            let normal = u.cross(v).normalize();
-            for i in 0..n {
-                for j in 0..n {
-                    let p = |a: usize, b: usize| {
-                        o + u * (a as f32 / n as f32) + v * (b as f32 / n as f32)
-                    };
-                    for tri in [
-                        [p(i, j), p(i + 1, j), p(i + 1, j + 1)],
-                        [p(i, j), p(i + 1, j + 1), p(i, j + 1)],
-                    ] {
-                        let patch = solver.add_patch(tri, normal, true);
-                        solver.add_element(Element::new(patch, tri, normal, rho, e, true));
-                    }
+            grid(&mut solver, (o, u, v), n, (rho, e, true));
+        }
+        solver
+    }
+
+    /// Adds the parallelogram at `o` spanned by `u` and `v` (facing `u × v`) as `n × n`
+    /// squares of two triangles, each a patch of one element reflecting `rho` and emitting
+    /// `e` (its patch flagged emitting where `emits`).
+    fn grid(
+        solver: &mut Solver,
+        (o, u, v): (Vec3, Vec3, Vec3),
+        n: usize,
+        (rho, e, emits): (Vec3, Vec3, bool),
+    ) {
+        let normal = u.cross(v).normalize();
+        for i in 0..n {
+            for j in 0..n {
+                let p =
+                    |a: usize, b: usize| o + u * (a as f32 / n as f32) + v * (b as f32 / n as f32);
+                for tri in [
+                    [p(i, j), p(i + 1, j), p(i + 1, j + 1)],
+                    [p(i, j), p(i + 1, j + 1), p(i, j + 1)],
+                ] {
+                    let patch = solver.add_patch(tri, normal, emits);
+                    solver.add_element(Element::new(patch, tri, normal, rho, e, true));
                 }
             }
         }
-        solver
     }
 
     #[test]
@@ -727,46 +738,17 @@ mod tests {
     fn the_ambient_term_adds_nothing_that_leaves_an_open_scene() {
         for (rho, lamp_height, n) in [(0.875, 1.0, 6), (0.3, 0.4, 4), (0.95, 3.0, 8)] {
             let mut s = Solver::new(1e-5);
-            let grid = |s: &mut Solver, o: Vec3, u: Vec3, v: Vec3, n: usize, rho, e, emits| {
-                let normal = u.cross(v).normalize();
-                for i in 0..n {
-                    for j in 0..n {
-                        let p = |a: usize, b: usize| {
-                            o + u * (a as f32 / n as f32) + v * (b as f32 / n as f32)
-                        };
-                        for tri in [
-                            [p(i, j), p(i + 1, j), p(i + 1, j + 1)],
-                            [p(i, j), p(i + 1, j + 1), p(i, j + 1)],
-                        ] {
-                            let patch = s.add_patch(tri, normal, emits);
-                            s.add_element(Element::new(patch, tri, normal, rho, e, true));
-                        }
-                    }
-                }
-            };
             // The floor faces up (z × x = +y); the lamp, a fifth of its width, faces down.
             let floor = Vec3::splat(rho);
             grid(
                 &mut s,
-                Vec3::ZERO,
-                Vec3::Z,
-                Vec3::X,
+                (Vec3::ZERO, Vec3::Z, Vec3::X),
                 n,
-                floor,
-                Vec3::ZERO,
-                false,
+                (floor, Vec3::ZERO, false),
             );
             let lamp_at = Vec3::new(0.4, lamp_height, 0.4);
-            grid(
-                &mut s,
-                lamp_at,
-                Vec3::X * 0.2,
-                Vec3::Z * 0.2,
-                1,
-                Vec3::ZERO,
-                Vec3::ONE,
-                true,
-            );
+            let lamp = (lamp_at, Vec3::X * 0.2, Vec3::Z * 0.2);
+            grid(&mut s, lamp, 1, (Vec3::ZERO, Vec3::ONE, true));
             let c = Convergence {
                 tolerance: 0.05,
                 far_rays: 0,
