@@ -73,7 +73,9 @@ pub use radiant_scene::{
     compute_vertex_normals, grow_fur, propagate_transforms,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
-pub use renderer::{Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport};
+pub use renderer::{
+    Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport, Tracer,
+};
 
 mod framing;
 mod loader;

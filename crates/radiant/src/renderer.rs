@@ -63,11 +63,41 @@ pub struct FrameSettings {
     pub shadows: radiant_raster::ShadowSettings,
 }
 
+/// Which tracer made the ray-traced part of a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Tracer {
+    /// Whitted, for the ray-traced entities, composited over the raster passes.
+    #[default]
+    Whitted,
+    /// Whitted for the whole image, each entity's own model evaluated at its hits
+    /// ([`Backend::Cpu`]).
+    WhittedCpuBackend,
+    /// The path tracer, for the whole image.
+    Path,
+}
+
+impl Tracer {
+    /// Its name in reports: `whitted`, `whitted (cpu backend)` or `path`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Tracer::Whitted => "whitted",
+            Tracer::WhittedCpuBackend => "whitted (cpu backend)",
+            Tracer::Path => "path",
+        }
+    }
+}
+
+impl std::fmt::Display for Tracer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// What the ray-traced part of a frame did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TraceReport {
-    /// `"whitted"` or `"path"`.
-    pub integrator: &'static str,
+    /// The tracer.
+    pub integrator: Tracer,
     /// Rays cast, by kind.
     pub rays: RayCounts,
     /// What the hierarchies cost.
@@ -85,6 +115,20 @@ pub struct TraceReport {
     pub samples: u32,
     /// Time spent tracing (excluding the build).
     pub time: Duration,
+}
+
+impl TraceReport {
+    /// The report of tracer `integrator`, which cast `rays` over hierarchies that cost `build`
+    /// and started tracing at `started`; its pixel counts are the caller's to fill in.
+    fn traced(integrator: Tracer, rays: RayCounts, build: BuildStats, started: Instant) -> Self {
+        Self {
+            integrator,
+            rays,
+            build,
+            time: started.elapsed(),
+            ..Self::default()
+        }
+    }
 }
 
 /// What a frame did: the raster passes' statistics and the tracer's.
@@ -261,34 +305,23 @@ impl LayerKey {
 impl Renderer {
     /// A renderer on a host's device.
     pub fn new(ctx: GpuContext) -> Self {
-        Self {
-            gpu: Some(radiant_raster::Renderer::new(ctx)),
-            cache: SceneCache::new(),
-            layer: None,
-            accumulated: None,
-            builds: 0,
-            radiosity: Radiosity::new(RadiositySettings::default()),
-            baked: None,
-        }
+        Self::with_gpu(Some(radiant_raster::Renderer::new(ctx)))
     }
 
     /// A renderer with a device of its own.
     pub fn headless() -> Result<Self, RenderError> {
-        Ok(Self {
-            gpu: Some(radiant_raster::Renderer::headless()?),
-            cache: SceneCache::new(),
-            layer: None,
-            accumulated: None,
-            builds: 0,
-            radiosity: Radiosity::new(RadiositySettings::default()),
-            baked: None,
-        })
+        Ok(Self::with_gpu(Some(radiant_raster::Renderer::headless()?)))
     }
 
     /// A renderer without a GPU: only [`Backend::Cpu`] and the path tracer work.
     pub fn cpu_only() -> Self {
+        Self::with_gpu(None)
+    }
+
+    /// The one constructor: `gpu`'s raster renderer, if any, and empty caches.
+    fn with_gpu(gpu: Option<radiant_raster::Renderer>) -> Self {
         Self {
-            gpu: None,
+            gpu,
             cache: SceneCache::new(),
             layer: None,
             accumulated: None,
@@ -475,14 +508,10 @@ impl Renderer {
                 let t0 = Instant::now();
                 let (pixels, rays) = render_path(&scene, &view, &settings.trace, progress);
                 report.trace = Some(TraceReport {
-                    integrator: "path",
-                    rays,
-                    build,
                     traced_pixels: pixels.len() as u64,
-                    kept_pixels: 0,
                     samples: settings.trace.spp.max(1),
                     composited_pixels: pixels.len() as u64,
-                    time: t0.elapsed(),
+                    ..TraceReport::traced(Tracer::Path, rays, build, t0)
                 });
                 to_image(
                     width,
@@ -501,14 +530,9 @@ impl Renderer {
                 let (pixels, rays) =
                     render_whitted(&scene, &view, &trace, Region::full(width, height), false);
                 report.trace = Some(TraceReport {
-                    integrator: "whitted (cpu backend)",
-                    rays,
-                    build,
                     traced_pixels: pixels.len() as u64,
-                    kept_pixels: 0,
-                    samples: 0,
                     composited_pixels: pixels.len() as u64,
-                    time: t0.elapsed(),
+                    ..TraceReport::traced(Tracer::WhittedCpuBackend, rays, build, t0)
                 });
                 to_image(
                     width,
@@ -597,14 +621,10 @@ impl Renderer {
             (pixels, stats)
         };
         let report = TraceReport {
-            integrator: "whitted",
-            rays: stats.rays,
-            build,
             traced_pixels: stats.traced,
             kept_pixels: stats.kept,
-            samples: 0,
             composited_pixels: pixels.iter().filter(|p| p.is_some()).count() as u64,
-            time: t0.elapsed(),
+            ..TraceReport::traced(Tracer::Whitted, stats.rays, build, t0)
         };
         Ok((report, region, pixels))
     }
@@ -665,14 +685,10 @@ impl Renderer {
             })
             .collect();
         let report = TraceReport {
-            integrator: "path",
-            rays,
-            build,
             traced_pixels: if traced { area } else { 0 },
             kept_pixels: if traced { 0 } else { area },
-            composited_pixels: 0,
             samples: acc.samples,
-            time: t0.elapsed(),
+            ..TraceReport::traced(Tracer::Path, rays, build, t0)
         };
         self.accumulated = Some(acc);
         Ok((report, pixels))
