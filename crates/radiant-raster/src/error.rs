@@ -29,7 +29,7 @@ pub enum RenderError {
     #[error("the overlay rectangle {rect:?} does not fit in a {width}×{height} target")]
     OverlayRect {
         /// The rectangle.
-        rect: crate::overlay::Rect,
+        rect: radiant_scene::Region,
         /// The target's width.
         width: u32,
         /// The target's height.

@@ -98,7 +98,7 @@ pub use context::{AdapterSummary, GpuContext, GpuError, list_adapters};
 pub use error::RenderError;
 pub use hair::HairStats;
 pub use output::{Exposure, ToneMap};
-pub use overlay::{OverlayStats, Rect};
+pub use overlay::OverlayStats;
 pub use passes::{DEPTH_FORMAT, HDR_FORMAT};
 pub use renderer::{FlatStage, RAY_TRACED_STAND_IN_REASON, RenderSettings, Renderer};
 pub use shadow::{

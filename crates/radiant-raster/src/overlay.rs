@@ -8,6 +8,7 @@
 //! CPU composite and upload gave, without the two whole-target copies.
 
 use glam::Vec3;
+use radiant_scene::Region;
 
 use crate::context::GpuContext;
 use crate::error::RenderError;
@@ -15,26 +16,6 @@ use crate::passes::HDR_FORMAT;
 use crate::target::RenderTarget;
 
 const SOURCE: &str = include_str!("overlay.wgsl");
-
-/// A rectangle of a target, in pixels, `(x, y)` its top-left corner.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Rect {
-    /// First column.
-    pub x: u32,
-    /// First row.
-    pub y: u32,
-    /// Columns.
-    pub width: u32,
-    /// Rows.
-    pub height: u32,
-}
-
-impl Rect {
-    /// Pixels in the rectangle.
-    pub fn area(&self) -> u64 {
-        self.width as u64 * self.height as u64
-    }
-}
 
 /// What one composite wrote.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -97,13 +78,11 @@ impl Overlay {
         &mut self,
         ctx: &GpuContext,
         target: &RenderTarget,
-        rect: Rect,
+        rect: Region,
         pixels: &[Option<Vec3>],
     ) -> Result<OverlayStats, RenderError> {
         let (w, h) = (target.width(), target.height());
-        if rect.x.checked_add(rect.width).is_none_or(|x1| x1 > w)
-            || rect.y.checked_add(rect.height).is_none_or(|y1| y1 > h)
-        {
+        if !rect.fits(w, h) {
             return Err(RenderError::OverlayRect {
                 rect,
                 width: w,
@@ -158,8 +137,8 @@ impl Overlay {
                 texture,
                 mip_level: 0,
                 origin: wgpu::Origin3d {
-                    x: rect.x,
-                    y: rect.y,
+                    x: rect.x0,
+                    y: rect.y0,
                     z: 0,
                 },
                 aspect: wgpu::TextureAspect::All,
@@ -167,12 +146,12 @@ impl Overlay {
             bytes,
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
-                bytes_per_row: Some(rect.width * 8),
-                rows_per_image: Some(rect.height),
+                bytes_per_row: Some(rect.width() * 8),
+                rows_per_image: Some(rect.height()),
             },
             wgpu::Extent3d {
-                width: rect.width,
-                height: rect.height,
+                width: rect.width(),
+                height: rect.height(),
                 depth_or_array_layers: 1,
             },
         );
@@ -196,7 +175,7 @@ impl Overlay {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_scissor_rect(rect.x, rect.y, rect.width, rect.height);
+            pass.set_scissor_rect(rect.x0, rect.y0, rect.width(), rect.height());
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &*group, &[]);
             pass.draw(0..3, 0..1);

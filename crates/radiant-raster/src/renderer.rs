@@ -13,7 +13,7 @@ use crate::extract::extract;
 use crate::hair::HairPass;
 use crate::maps::MapsCache;
 use crate::output::Exposure;
-use crate::overlay::{Overlay, OverlayStats, Rect};
+use crate::overlay::{Overlay, OverlayStats};
 use crate::passes::caster::CasterPipelines;
 use crate::passes::{Coverage, Layouts, PipelineBrdf, PipelineKey, Pipelines, RasterModel};
 use crate::prepare::{FrameBuffers, MeshCache};
@@ -509,7 +509,7 @@ impl Renderer {
     pub fn composite(
         &mut self,
         target: &RenderTarget,
-        rect: Rect,
+        rect: radiant_scene::Region,
         pixels: &[Option<Vec3>],
     ) -> Result<OverlayStats, RenderError> {
         self.overlay.composite(&self.ctx, target, rect, pixels)

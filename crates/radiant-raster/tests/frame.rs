@@ -650,11 +650,11 @@ fn composite_replaces_covered_pixels_only_and_checks_its_input() {
     let target = r.create_target(8, 6).expect("target");
     r.render(&s.world, &s.store, s.camera, &target, &settings)
         .expect("render");
-    let rect = radiant_raster::Rect {
-        x: 5,
-        y: 2,
-        width: 3,
-        height: 2,
+    let rect = radiant_scene::Region {
+        x0: 5,
+        y0: 2,
+        x1: 8,
+        y1: 4,
     };
     let red = Some(Vec3::new(3.0, 0.0, 0.0));
     let pixels = [red, None, red, None, red, Some(Vec3::splat(1e9))];
@@ -678,7 +678,11 @@ fn composite_replaces_covered_pixels_only_and_checks_its_input() {
         }
     }
 
-    let outside = radiant_raster::Rect { x: 6, ..rect };
+    let outside = radiant_scene::Region {
+        x0: 6,
+        x1: 9,
+        ..rect
+    };
     assert!(matches!(
         r.composite(&target, outside, &pixels),
         Err(radiant_raster::RenderError::OverlayRect { .. })

@@ -53,6 +53,7 @@ pub mod light;
 pub mod material;
 pub mod measured;
 pub mod mesh;
+mod region;
 pub mod scene_file;
 pub mod shading;
 pub mod tags;
@@ -77,6 +78,7 @@ pub use mesh::{
     Aabb, BoundingSphere, Mesh, MeshError, MeshReport, NormalWeighting, Shape, Topology,
     compute_vertex_normals,
 };
+pub use region::Region;
 pub use scene_file::{
     Applied, Diagnostic, LightKind, ModelSource, Scene, SceneCamera, SceneEntity, SceneError,
     SceneGeometry, SceneHair, SceneLight, SceneMapping, SpawnedScene,

@@ -10,35 +10,7 @@ use crate::ray::{Ray, RayCone};
 use crate::sampling::{Rng, Sampler, Sampling, Sobol};
 use crate::scene::TraceScene;
 
-/// A rectangle of pixels, `x0..x1 × y0..y1`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Region {
-    /// First column.
-    pub x0: u32,
-    /// First row.
-    pub y0: u32,
-    /// One past the last column.
-    pub x1: u32,
-    /// One past the last row.
-    pub y1: u32,
-}
-
-impl Region {
-    /// The whole image.
-    pub fn full(width: u32, height: u32) -> Self {
-        Self {
-            x0: 0,
-            y0: 0,
-            x1: width,
-            y1: height,
-        }
-    }
-
-    /// Pixels in the region.
-    pub fn area(&self) -> u64 {
-        (self.x1.saturating_sub(self.x0)) as u64 * (self.y1.saturating_sub(self.y0)) as u64
-    }
-}
+pub use radiant_scene::Region;
 
 /// The view: a camera and where it is, and the image size.
 #[derive(Clone, Copy, Debug)]

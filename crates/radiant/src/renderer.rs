@@ -10,7 +10,7 @@ use radiant_assets::{AssetStore, Handle};
 use radiant_radiosity::{
     Outcome, Progress as RadiosityProgress, Radiosity, RadiosityReport, RadiositySettings,
 };
-use radiant_raster::{FrameStats, GpuContext, Rect, RenderError, RenderSettings, RenderTarget};
+use radiant_raster::{FrameStats, GpuContext, RenderError, RenderSettings, RenderTarget};
 use radiant_scene::{
     Aabb, Camera, GlobalTransform, LightSet, Lobe, Material, Mesh, Shading, Visible,
 };
@@ -441,25 +441,14 @@ impl Renderer {
         if settings.integrator == Integrator::Path {
             let (mut trace, pixels) =
                 self.accumulate_path(world, assets, camera, (w, h), settings)?;
-            let rect = Rect {
-                x: 0,
-                y: 0,
-                width: w,
-                height: h,
-            };
+            let rect = Region::full(w, h);
             trace.composited_pixels = self.gpu_mut()?.composite(target, rect, &pixels)?.covered;
             report.trace = Some(trace);
         } else if has_ray_traced(world, assets, settings.force) {
             // The traced pixels are blended over the target on the GPU: nothing is read back.
             let (mut trace, region, pixels) =
                 self.trace_covered(world, assets, camera, (w, h), settings, true)?;
-            let rect = Rect {
-                x: region.x0,
-                y: region.y0,
-                width: region.x1 - region.x0,
-                height: region.y1 - region.y0,
-            };
-            trace.composited_pixels = self.gpu_mut()?.composite(target, rect, &pixels)?.covered;
+            trace.composited_pixels = self.gpu_mut()?.composite(target, region, &pixels)?.covered;
             report.trace = Some(trace);
         }
         report.total = start.elapsed();
