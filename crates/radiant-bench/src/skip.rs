@@ -452,7 +452,7 @@ fn check(rows: &[Row]) -> Result<(), String> {
     match &moved.trace {
         Some(t)
             if t.build.blas_builds == 0
-                && (t.build.tlas_rebuilt || t.build.flat_rebuilt)
+                && (t.build.tlas_rebuilt || t.build.merged_rebuilt)
                 && t.build.instances_updated == 1 => {}
         _ => failures.push(
             "moving one entity did not remake exactly its instance and the TLAS (or the merged small meshes)"

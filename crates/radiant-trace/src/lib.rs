@@ -73,8 +73,8 @@ pub use layer::{Boxes, LayerStats, Segment, TracedLayer};
 pub use ray::RayCone;
 pub use render::{Region, View, path_samples, render_path, render_whitted};
 pub use scene::{
-    BuildStats, Emitter, FLATTEN_MAX_TRIANGLES, FibreHit, Geometry, Hit, Instance, Interaction,
-    MAX_CUT_OUTS, MapSlot, MeshGeometry, SceneCache, TraceScene, TracedTexture, UvAxes,
+    BuildStats, Emitter, FibreHit, Geometry, Hit, Instance, Interaction, MAX_CUT_OUTS,
+    MERGE_MAX_TRIANGLES, MapSlot, MeshGeometry, SceneCache, TraceScene, TracedTexture, UvAxes,
 };
 pub use sphere::{AnalyticSphere, intersect_sphere};
 

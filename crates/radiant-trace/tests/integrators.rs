@@ -1459,14 +1459,16 @@ fn ray_cones_choose_mip_levels_that_filter_a_receding_checker() {
     println!(
         "receding checker, {n} pixels, against 256 rays a pixel: RMSE Whitted with ray cones (trilinear) {rmse_cone:.4}, level 0 bilinear {rmse_flat:.4}; path tracer at 16 spp {rmse_path:.4}"
     );
+    // Measured: cones 0.0423 (0.119 with the isotropic lookup, one trilinear probe as wide as
+    // the footprint's long axis), level 0 0.288, the path tracer 0.0335 (0.066 isotropic).
     assert!(
-        rmse_path < 0.7 * rmse_cone,
+        rmse_path < 0.9 * rmse_cone,
         "16 path samples a pixel should beat one coned ray: {rmse_path} against {rmse_cone}"
     );
     assert!(n > 5000, "{n} pixels on the plane");
     assert!(
-        rmse_cone < 0.7 * rmse_flat,
-        "ray cones help too little: {rmse_cone} against {rmse_flat}"
+        rmse_cone < 0.25 * rmse_flat,
+        "ray cones with anisotropic lookups help too little: {rmse_cone} against {rmse_flat}"
     );
 }
 

@@ -512,10 +512,10 @@ fn rebuilds_only_what_changed() {
         remeshed.instances_updated, 1,
         "the cube's instance holds the new mesh"
     );
-    // The cube (12 triangles) is merged into the flat hierarchy of small meshes, the sphere
+    // The cube (12 triangles) is merged into the merged hierarchy of small meshes, the sphere
     // (320) is not: the new mesh remade that hierarchy, and moving the cube remakes it again,
     // not the TLAS.
-    assert_eq!((remeshed.flattened, remeshed.flat_rebuilt), (1, true));
+    assert_eq!((remeshed.merged, remeshed.merged_rebuilt), (1, true));
     let (scene, cube_moved) = {
         let e = world
             .query::<(hecs::Entity, &Shading)>()
@@ -530,7 +530,7 @@ fn rebuilds_only_what_changed() {
     assert_eq!(
         (
             cube_moved.tlas_rebuilt,
-            cube_moved.flat_rebuilt,
+            cube_moved.merged_rebuilt,
             cube_moved.instances_updated
         ),
         (false, true, 1)
@@ -541,7 +541,7 @@ fn rebuilds_only_what_changed() {
     assert!((hit.t - 8.5).abs() < 1e-4, "{}", hit.t);
     assert_eq!(scene.instance(hit.instance).shading, Shading::Phong);
     let (_, again) = build(&mut cache, &world, &store);
-    assert!(!again.flat_rebuilt && !again.tlas_rebuilt, "{again:?}");
+    assert!(!again.merged_rebuilt && !again.tlas_rebuilt, "{again:?}");
 }
 
 /// The cache keeps instances and emitters until what they are made from changes, and what it

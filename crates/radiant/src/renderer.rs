@@ -173,8 +173,8 @@ impl fmt::Display for FrameReport {
                     } else {
                         "reused"
                     },
-                    t.build.flattened,
-                    if t.build.flat_rebuilt {
+                    t.build.merged,
+                    if t.build.merged_rebuilt {
                         "rebuilt"
                     } else {
                         "reused"
