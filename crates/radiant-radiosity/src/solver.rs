@@ -561,15 +561,11 @@ impl Solver {
                 self.patches[e.patch as usize].unshot_power[s] += u * e.area;
             }
         }
-        for c in [
-            Some(&mut self.capture),
-            (!emits).then_some(&mut self.reflected_capture),
-        ]
-        .into_iter()
-        .flatten()
-        {
-            c[0] += shot;
-            c[1] += caught;
+        self.capture[0] += shot;
+        self.capture[1] += caught;
+        if !emits {
+            self.reflected_capture[0] += shot;
+            self.reflected_capture[1] += caught;
         }
         rays
     }

@@ -148,11 +148,7 @@ pub struct SpecularSplit {
     pub transmission: Option<(Vec3, Vec3)>,
 }
 
-/// [`luminance`](crate::luminance), at least 0: for choosing a part in proportion to what it
-/// reflects.
-fn luminance(c: Vec3) -> f32 {
-    crate::luminance(c).max(0.0)
-}
+use crate::color::weight as luminance;
 
 /// A material's BSDF at one shading point.
 #[derive(Clone, Copy, Debug)]

@@ -8,6 +8,12 @@ pub fn luminance(c: Vec3) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 
+/// [`luminance`], at least 0: a weight for choosing a part in proportion to what it
+/// reflects.
+pub(crate) fn weight(c: Vec3) -> f32 {
+    luminance(c).max(0.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -212,10 +212,7 @@ impl std::ops::Mul<Vec3> for BaseSplit {
     }
 }
 
-/// [`luminance`](crate::luminance), at least 0.
-fn luminance(c: Vec3) -> f32 {
-    crate::luminance(c).max(0.0)
-}
+use crate::color::weight as luminance;
 
 /// A GGX visible normal for local `wo` (`z` the normal, `wo.z > 0`), Heitz 2018, "Sampling
 /// the GGX Distribution of Visible Normals". Its density is
