@@ -6,8 +6,8 @@ use std::time::{Duration, Instant};
 use glam::{Affine3A, Mat3, Vec3, Vec4};
 use hecs::{Entity, World};
 use radiant_scene::{
-    Assets, GlobalTransform, Handle, LightSet, Material, Mesh, NotShadowCaster, RadiosityMesh,
-    RenderAssets, Shading, Texture, Visible, collect_lights,
+    Assets, DrawList, GatherOptions, Handle, LightSet, Lobe, Material, Mesh, RadiosityMesh,
+    RenderAssets, Shading, Texture,
 };
 use radiant_shading::luminance;
 use radiant_trace::ray::Ray;
@@ -263,10 +263,25 @@ impl Radiosity {
         world: &World,
         assets: &impl RenderAssets,
         force: Option<Shading>,
+        progress: impl FnMut(&Progress),
+    ) -> RadiosityReport {
+        let options = GatherOptions {
+            force,
+            force_lobe: None,
+        };
+        self.update_from(&DrawList::of(world, assets, options), assets, progress)
+    }
+
+    /// [`update`](Self::update) from a frame's [`DrawList`], under the shading it was
+    /// gathered with.
+    pub fn update_from(
+        &mut self,
+        list: &DrawList,
+        assets: &impl RenderAssets,
         mut progress: impl FnMut(&Progress),
     ) -> RadiosityReport {
         let start = Instant::now();
-        let gathered = gather(world, assets, force, &self.settings);
+        let gathered = gather(list, assets, &self.settings);
         if !gathered.inputs.iter().any(|s| s.receives) {
             let had = self.state.take().is_some() || !self.installed.is_empty();
             self.pending = had.then(Vec::new);
@@ -290,7 +305,8 @@ impl Radiosity {
             self.last.rays = 0;
             return self.last;
         }
-        let (scene, _) = self.cache.build(world, assets, |_| true);
+        // What blocks light: every surface with its own mesh, whatever was baked before.
+        let (scene, _) = self.cache.build_from(list, assets, false, |_| true);
         let vis = SceneVisibility(&scene);
         let conv = self.settings.convergence;
         if same_geometry {
@@ -499,41 +515,19 @@ struct SurfaceInput {
     emission: Vec3,
 }
 
-/// The surfaces that take part (radiosity entities, and emitters of other passes), what the
-/// solution depends on, and the lights.
-fn gather(
-    world: &World,
-    assets: &impl RenderAssets,
-    force: Option<Shading>,
-    settings: &RadiositySettings,
-) -> Gathered {
+/// The surfaces of a frame's list that take part (radiosity entities, and emitters of other
+/// passes), what the solution depends on, and the lights.
+fn gather(list: &DrawList, assets: &impl RenderAssets, settings: &RadiositySettings) -> Gathered {
     let mut inputs = Vec::new();
     let mut entities = Vec::new();
     let mut emissions = Vec::new();
-    for (entity, mesh_h, material_h, shading, global, visible, no_cast) in world
-        .query::<(
-            Entity,
-            &Handle<Mesh>,
-            Option<&Handle<Material>>,
-            Option<&Shading>,
-            Option<&GlobalTransform>,
-            Option<&Visible>,
-            Option<&NotShadowCaster>,
-        )>()
-        .iter()
-    {
-        if visible.is_some_and(|v| !v.0) {
+    for item in list.visible() {
+        let Some(mesh_h) = item.mesh.filter(|h| assets.meshes().contains(*h)) else {
             continue;
-        }
-        if !assets.meshes().contains(*mesh_h) {
-            continue;
-        }
-        let material = material_h
-            .and_then(|h| assets.materials().get(*h))
-            .copied()
-            .unwrap_or_default();
-        let to_world = global.copied().unwrap_or_default().0;
-        let radiosity = Shading::resolve(shading, force, &material) == Shading::Radiosity;
+        };
+        let material = item.material;
+        let to_world = item.transform.0;
+        let radiosity = item.shading == Shading::Radiosity;
         let texture_mean = |slot: Option<radiant_scene::TextureSlot>| {
             slot.and_then(|s| assets.textures().get(s.texture))
                 .map_or(Vec3::ONE, |t| Vec3::from_slice(&t.mean()[..3]))
@@ -551,29 +545,32 @@ fn gather(
             .base_color
             .and_then(|s| Some((s.texture, assets.textures().generation(s.texture)?)));
         entities.push(EntityKey {
-            entity: entity.to_bits().get(),
+            entity: item.entity.to_bits().get(),
             transform: to_world.to_cols_array().map(f32::to_bits),
-            mesh: *mesh_h,
-            generation: assets.meshes().generation(*mesh_h).unwrap_or(0),
+            mesh: mesh_h,
+            generation: assets.meshes().generation(mesh_h).unwrap_or(0),
             role,
+            // Neither the emission (shot again, not solved again) nor the lobe (radiosity
+            // reflects the diffuse part alone) changes the solution.
             material: Material {
                 emission: Vec3::ZERO,
+                lobe: Lobe::default(),
                 ..material
             },
             texture: base_texture,
-            casts: no_cast.is_none(),
+            casts: item.casts,
         });
         if role == 0 {
             continue;
         }
         emissions.push((
-            entity.to_bits().get(),
+            item.entity.to_bits().get(),
             emission.to_array().map(f32::to_bits),
         ));
         let fraction = material.diffuse_fraction().unwrap_or(0.0);
         inputs.push(SurfaceInput {
-            entity,
-            mesh: *mesh_h,
+            entity: item.entity,
+            mesh: mesh_h,
             to_world,
             receives: radiosity,
             reflectance: if radiosity {
@@ -594,7 +591,7 @@ fn gather(
         entities,
     };
     let lights = LightKey {
-        lights: collect_lights(world),
+        lights: list.lights.clone(),
         emissions,
     };
     Gathered {

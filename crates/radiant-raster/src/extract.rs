@@ -6,8 +6,8 @@ use std::collections::{BTreeMap, HashMap};
 use glam::{Mat4, Vec3};
 use hecs::{Entity, World};
 use radiant_scene::{
-    Camera, GlobalTransform, Handle, Material, MeasuredBrdf, Mesh, NotShadowCaster,
-    NotShadowReceiver, Projection, RadiosityMesh, RenderAssets, Shading, Visible, collect_lights,
+    Camera, DrawList, GlobalTransform, Handle, Material, MeasuredBrdf, Mesh, Projection,
+    RenderAssets, Shading,
 };
 use radiant_shading::measured::{GPU_HEADER_WORDS, gpu_words};
 use radiant_shading::{AmbientTable, LIGHT_WORDS, pack_light, pack_material_with_table};
@@ -157,13 +157,13 @@ pub(crate) struct DrawItem {
     /// How its material's alpha is used.
     pub coverage: Coverage,
     pub transform: GlobalTransform,
-    /// It casts shadows (no [`NotShadowCaster`]).
+    /// It casts shadows (no [`NotShadowCaster`](radiant_scene::NotShadowCaster)).
     pub casts: bool,
-    /// Shadows fall on it (no [`NotShadowReceiver`]).
+    /// Shadows fall on it (no [`NotShadowReceiver`](radiant_scene::NotShadowReceiver)).
     pub receives: bool,
 }
 
-/// Entities per model that never reach a view: hidden by [`Visible`].
+/// Entities per model that never reach a view: hidden by [`Visible`](radiant_scene::Visible).
 pub(crate) type Hidden = HashMap<RasterModel, usize>;
 
 /// The problems met so far, each with its count, for [`FrameStats::invalid`](crate::FrameStats::invalid).
@@ -207,9 +207,10 @@ pub(crate) struct FrameData {
     pub problems: Problems,
 }
 
-/// Extracts the frame `camera` sees in a `width × height` target.
+/// Extracts the frame `camera` sees in a `width × height` target, from the frame's `list`.
 pub(crate) fn extract(
     world: &World,
+    list: &DrawList,
     assets: &impl RenderAssets,
     camera: Entity,
     (width, height): (u32, u32),
@@ -221,7 +222,7 @@ pub(crate) fn extract(
     let (material_words, material_index) = materials(assets, &tables);
     let mut frame = FrameData {
         views,
-        lights: lights(world),
+        lights: lights(&list.lights),
         material_words,
         tables,
         items: Vec::new(),
@@ -230,48 +231,25 @@ pub(crate) fn extract(
         substituted: BTreeMap::new(),
         problems: Problems::default(),
     };
-    let default = Material::default();
-    for (mesh, material, shading, global, visible, (no_cast, no_receive, baked)) in world
-        .query::<(
-            &Handle<Mesh>,
-            Option<&Handle<Material>>,
-            Option<&Shading>,
-            Option<&GlobalTransform>,
-            Option<&Visible>,
-            (
-                Option<&NotShadowCaster>,
-                Option<&NotShadowReceiver>,
-                Option<&RadiosityMesh>,
-            ),
-        )>()
-        .iter()
-    {
-        let m = material
-            .and_then(|h| assets.materials().get(*h))
-            .unwrap_or(&default);
-        let mut mesh = mesh;
-        let mut requested = Shading::resolve(shading, settings.force, m);
-        if requested == Shading::Radiosity {
-            // Drawn from its baked mesh; until there is one, Gouraud stands in.
-            match baked.filter(|b| assets.meshes().contains(b.0)) {
-                Some(b) => mesh = &b.0,
-                None => {
-                    *frame
-                        .substituted
-                        .entry((Shading::Radiosity, Shading::Gouraud))
-                        .or_default() += 1;
-                    requested = Shading::Gouraud;
-                }
-            }
+    for item in &list.items {
+        // The rasteriser draws meshes; an entity with only an analytic sphere is the tracers'.
+        let Some(shown) = item.shown() else {
+            continue;
+        };
+        if shown.unbaked {
+            *frame
+                .substituted
+                .entry((Shading::Radiosity, Shading::Gouraud))
+                .or_default() += 1;
         }
         // An entity the rasteriser leaves out (ray-traced, for a caller that traces it) is
         // not drawn but still casts shadows into the maps.
-        let (model, shadow_only) = match frame.raster_model(requested, settings) {
+        let (model, shadow_only) = match frame.raster_model(shown.shading, settings) {
             Some(m) => (m, false),
-            None if no_cast.is_none() => (RasterModel::Phong, true),
+            None if item.casts => (RasterModel::Phong, true),
             None => continue,
         };
-        if visible.is_some_and(|v| !v.0) {
+        if !item.visible {
             if !shadow_only {
                 *frame.hidden.entry(model).or_default() += 1;
             }
@@ -280,23 +258,25 @@ pub(crate) fn extract(
         if !shadow_only {
             frame.hidden.entry(model).or_default();
         }
-        if !assets.meshes().contains(*mesh) {
-            frame.problems.add(Problem::MissingMesh(*mesh));
+        if !assets.meshes().contains(shown.mesh) {
+            frame.problems.add(Problem::MissingMesh(shown.mesh));
             continue;
         }
-        let index = match material {
+        let index = match item.material_handle {
             None => 0,
-            Some(h) => material_index.get(h).copied().unwrap_or_else(|| {
-                frame.problems.add(Problem::MissingMaterial(*h));
+            Some(h) => material_index.get(&h).copied().unwrap_or_else(|| {
+                frame.problems.add(Problem::MissingMaterial(h));
                 0
             }),
         };
+        let m = &item.material;
         if let Some(t) = m.measured_table()
             && frame.tables.offset(t).is_none()
         {
             frame.problems.add(Problem::MissingTable(t));
         }
-        let brdf = PipelineBrdf::of(m, settings.force_lobe);
+        // The list's material has the frame's lobe already.
+        let brdf = PipelineBrdf::of(m, None);
         let maps = MapsKey::of(m).filter(|k| k.textures().all(|h| assets.textures().contains(h)));
         let list = if shadow_only {
             &mut frame.shadow_only
@@ -304,7 +284,7 @@ pub(crate) fn extract(
             &mut frame.items
         };
         list.push(DrawItem {
-            mesh: *mesh,
+            mesh: shown.mesh,
             model,
             brdf: model.pipeline_brdf(brdf),
             material: index,
@@ -313,10 +293,10 @@ pub(crate) fn extract(
             // draws cull neither.
             double_sided: m.double_sided || model == RasterModel::Radiosity,
             coverage: Coverage::of(m.alpha_mode),
-            transform: global.copied().unwrap_or_default(),
-            casts: no_cast.is_none(),
+            transform: item.transform,
+            casts: item.casts,
             // A radiosity draw's shadows are in its baked light: it reads no map.
-            receives: no_receive.is_none() && model != RasterModel::Radiosity,
+            receives: item.receives && model != RasterModel::Radiosity,
         });
     }
     Ok(frame)
@@ -344,8 +324,8 @@ impl FrameData {
     }
 }
 
-fn lights(world: &World) -> Lights {
-    let set = collect_lights(world);
+fn lights(set: &radiant_scene::LightSet) -> Lights {
+    let set = set.clone();
     let mut words: Vec<f32> = Vec::with_capacity(set.lights.len().max(1) * LIGHT_WORDS);
     for l in &set.lights {
         words.extend_from_slice(&pack_light(l));

@@ -15,11 +15,8 @@ use std::collections::HashMap;
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4};
-use hecs::{Entity, World};
-use radiant_scene::{
-    GlobalTransform, Hair, Handle, NotShadowCaster, NotShadowReceiver, RenderAssets, Strands,
-    Visible,
-};
+use hecs::Entity;
+use radiant_scene::{DrawnHair, Hair, Handle, RenderAssets, Strands};
 use radiant_shading::KajiyaKay;
 
 use crate::passes::{DEPTH_FORMAT, FRAME_WGSL, HDR_FORMAT, Layouts};
@@ -137,7 +134,7 @@ impl HairPass {
     pub(crate) fn prepare(
         &mut self,
         (device, queue): (&wgpu::Device, &wgpu::Queue),
-        world: &World,
+        hair: &[DrawnHair],
         assets: &impl RenderAssets,
         viewport: (u32, u32),
         msaa: bool,
@@ -151,18 +148,10 @@ impl HairPass {
         let mut seen = HashMap::with_capacity(self.draws.len());
         let mut any = false;
         let mut hidden = 0;
-        for (entity, hair, global, visible, (no_receive, no_cast)) in world
-            .query::<(
-                Entity,
-                &Hair,
-                Option<&GlobalTransform>,
-                Option<&Visible>,
-                (Option<&NotShadowReceiver>, Option<&NotShadowCaster>),
-            )>()
-            .iter()
-        {
+        for item in hair {
+            let (entity, hair) = (item.entity, &item.hair);
             any = true;
-            if visible.is_some_and(|v| !v.0) {
+            if !item.visible {
                 hidden += 1;
                 continue;
             }
@@ -203,8 +192,8 @@ impl HairPass {
                     &self.assets[&hair.strands]
                 }
             };
-            let to_world = global.copied().unwrap_or_default().0;
-            let words = uniform_of(hair, &to_world, viewport, msaa, no_receive.is_none());
+            let to_world = item.transform.0;
+            let words = uniform_of(hair, &to_world, viewport, msaa, item.receives);
             let draw = match self.draws.remove(&entity) {
                 Some(d) if d.strands == hair.strands && d.generation == generation => {
                     if d.words != words {
@@ -248,15 +237,15 @@ impl HairPass {
             stats.entities += 1;
             stats.strands += gpu.strands;
             stats.segments += gpu.segments as usize;
-            self.frame.push((entity, gpu.segments, no_cast.is_none()));
+            self.frame.push((entity, gpu.segments, item.casts));
             let b = gpu.bounds.transformed(&to_world);
             self.spheres.push((
                 Sphere {
                     center: b.center(),
                     radius: 0.5 * b.size().length(),
                 },
-                no_cast.is_none(),
-                no_receive.is_none(),
+                item.casts,
+                item.receives,
             ));
             seen.insert(entity, draw);
         }

@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use glam::Vec3;
 use hecs::{Entity, World};
-use radiant_scene::{Lobe, RenderAssets, Shading, Topology};
+use radiant_scene::{DrawList, GatherOptions, Lobe, RenderAssets, Shading, Topology};
 
 use crate::context::GpuContext;
 use crate::encode::{Encoder, ShadowPass, TargetSetup};
@@ -27,10 +27,12 @@ use crate::tonemap::Presenter;
 /// Per-frame choices.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
-    /// Draw every entity at this frequency instead of its own (the CLI's `--shading`).
+    /// Draw every entity at this frequency instead of its own (the CLI's `--shading`). Read
+    /// by [`Renderer::render`], which gathers the frame's [`DrawList`]; a list given to
+    /// [`Renderer::render_gathered`] carries its own.
     pub force: Option<Shading>,
     /// Evaluate every material with this lobe instead of its own (the CLI's
-    /// `--shading blinn-phong`, with `force: Some(Shading::Phong)`).
+    /// `--shading blinn-phong`, with `force: Some(Shading::Phong)`); as `force`.
     pub force_lobe: Option<Lobe>,
     /// What to do with [`Shading::RayTraced`] entities: draw them with this raster model, or
     /// (with `None`) leave them out, for a caller that traces them itself.
@@ -110,6 +112,8 @@ pub struct Renderer {
     presenter: Presenter,
     overlay: Overlay,
     hair: HairPass,
+    /// The list [`Renderer::render`] gathers each frame (kept for its mesh bounds).
+    list: DrawList,
 }
 
 impl Renderer {
@@ -143,6 +147,7 @@ impl Renderer {
             presenter: Presenter::new(device),
             overlay: Overlay::new(device),
             hair: HairPass::new(device),
+            list: DrawList::default(),
             ctx,
         }
     }
@@ -242,6 +247,29 @@ impl Renderer {
         target: &RenderTarget,
         settings: &RenderSettings,
     ) -> Result<FrameStats, RenderError> {
+        let mut list = std::mem::take(&mut self.list);
+        let options = GatherOptions {
+            force: settings.force,
+            force_lobe: settings.force_lobe,
+        };
+        list.gather(world, assets, options);
+        let result = self.render_gathered(world, &list, assets, camera, target, settings);
+        self.list = list;
+        result
+    }
+
+    /// [`render`](Self::render) from a frame's [`DrawList`], gathered by the caller (who
+    /// reads it for its own passes too): the list's shading options apply, not `settings`'s
+    /// `force` and `force_lobe`. `world` is read for the camera alone.
+    pub fn render_gathered(
+        &mut self,
+        world: &World,
+        list: &DrawList,
+        assets: &impl RenderAssets,
+        camera: Entity,
+        target: &RenderTarget,
+        settings: &RenderSettings,
+    ) -> Result<FrameStats, RenderError> {
         let start = Instant::now();
         let validation = self
             .ctx
@@ -251,7 +279,7 @@ impl Renderer {
             .ctx
             .device
             .push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let result = self.render_inner(world, assets, camera, target, settings);
+        let result = self.render_inner(world, list, assets, camera, target, settings);
         let oom_err = pollster::block_on(oom.pop());
         let validation_err = pollster::block_on(validation.pop());
         if let Some(e) = validation_err.or(oom_err) {
@@ -269,6 +297,7 @@ impl Renderer {
     fn render_inner(
         &mut self,
         world: &World,
+        list: &DrawList,
         assets: &impl RenderAssets,
         camera: Entity,
         target: &RenderTarget,
@@ -281,7 +310,7 @@ impl Renderer {
 
         // Extract.
         let max_table_bytes = self.ctx.device.limits().max_storage_buffer_binding_size;
-        let mut frame = extract(world, assets, camera, size, settings, max_table_bytes)?;
+        let mut frame = extract(world, list, assets, camera, size, settings, max_table_bytes)?;
 
         // Prepare.
         let mut uploads = Uploads::default();
@@ -315,7 +344,7 @@ impl Renderer {
         };
         let hair = self
             .hair
-            .prepare(gpu, world, assets, size, samples > 1, &mut uploads);
+            .prepare(gpu, &list.hair, assets, size, samples > 1, &mut uploads);
         let (mut receivers, mut casters) = shadow::bounds(
             &frame.items,
             &frame.shadow_only,

@@ -19,6 +19,7 @@
 //! | assets | [`Handle`], [`Assets`], [`RenderAssets`] (what renderers read: meshes, materials, textures, measured tables, strands) |
 //! | files | [`Scene`] (TOML scene files), [`SceneError`] |
 //! | labels | [`Name`], [`Visible`] |
+//! | a frame | [`DrawList`]: one walk of the world, read by every pass; [`AnalyticSphere`] |
 //!
 //! ## Example
 //!
@@ -48,6 +49,7 @@
 
 pub mod asset;
 pub mod camera;
+pub mod draw_list;
 pub mod hair;
 pub mod light;
 pub mod material;
@@ -62,6 +64,7 @@ pub mod transform;
 
 pub use asset::{Assets, Handle, RenderAssets};
 pub use camera::{Camera, Projection};
+pub use draw_list::{AnalyticSphere, DrawList, Drawn, DrawnHair, GatherOptions, Shown};
 pub use hair::{
     Fibre, FurSettings, Hair, HairError, MAX_STRAND_SEGMENTS, MAX_STRANDS, StrandSegment, Strands,
     grow_fur,

@@ -4,14 +4,7 @@ use glam::{DVec3, Vec3};
 
 use crate::ray::{ErrPoint, gamma};
 
-/// Marks an entity to be traced as an exact sphere of this radius around its local origin,
-/// instead of its mesh. The raster passes still draw the mesh; the tracers, and therefore the
-/// analytic reference images, see the true sphere.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AnalyticSphere {
-    /// Radius in the entity's local space (its transform may scale it).
-    pub radius: f32,
-}
+pub use radiant_scene::AnalyticSphere;
 
 /// The nearest intersection in `(0, t_max)` of the ray `o + t·d` with the sphere of `radius`
 /// around the origin, computed in f64 with the numerically stable form of the quadratic.

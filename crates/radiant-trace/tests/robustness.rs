@@ -4,7 +4,8 @@
 use glam::{Quat, Vec3};
 use radiant_assets::AssetStore;
 use radiant_scene::{
-    DirectionalLight, Material, Mesh, PointLight, Shading, Transform, propagate_transforms,
+    DirectionalLight, DrawList, GatherOptions, Material, Mesh, PointLight, Shading, Transform,
+    propagate_transforms,
 };
 use radiant_trace::bvh::{Bvh, MAX_DEPTH, MAX_LEAF, PrimBounds};
 use radiant_trace::ray::{Ray, spawn_ray};
@@ -465,12 +466,17 @@ fn rebuilds_only_what_changed() {
         Shading::Phong,
     ));
     propagate_transforms(&mut world);
+    // Through the frame's list, as the facade builds it: one list kept between frames and
+    // gathered again each time, so its kept mesh bounds are exercised too.
     let mut cache = SceneCache::new();
-    let build =
-        |cache: &mut SceneCache,
-         world: &hecs::World,
-         store: &AssetStore|
-         -> (TraceScene, radiant_trace::BuildStats) { cache.build(world, store, |_| true) };
+    let mut list = DrawList::default();
+    let mut build = |cache: &mut SceneCache,
+                     world: &hecs::World,
+                     store: &AssetStore|
+     -> (TraceScene, radiant_trace::BuildStats) {
+        list.gather(world, store, GatherOptions::default());
+        cache.build_from(&list, store, true, |_| true)
+    };
 
     let (_, first) = build(&mut cache, &world, &store);
     assert_eq!((first.blas_builds, first.tlas_rebuilt), (2, true));

@@ -63,6 +63,8 @@ pub use radiant_trace::sampling::Sampling;
 pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
 
 mod renderer;
+mod report;
+mod settings;
 pub use radiant_scene::{
     Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Falloff, Fibre,
     FurSettings, GlobalTransform, Hair, HairError, HierarchyReport, LightKind, LightSet, Material,
@@ -73,9 +75,9 @@ pub use radiant_scene::{
     compute_vertex_normals, grow_fur, propagate_transforms,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
-pub use renderer::{
-    Backend, FrameReport, FrameSettings, Integrator, Renderer, TraceReport, Tracer,
-};
+pub use renderer::Renderer;
+pub use report::{FrameReport, TraceReport, Tracer};
+pub use settings::{Backend, FrameSettings, Integrator};
 
 mod framing;
 mod loader;

@@ -1,243 +1,23 @@
 //! The frame schedule: raster passes on the GPU, the ray-traced pass on the CPU, composited.
 
-use std::fmt;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use glam::{Mat4, Vec3, Vec4};
 use hecs::{Entity, World};
 use image::Rgba32FImage;
-use radiant_assets::{AssetStore, Handle};
+use radiant_assets::AssetStore;
 use radiant_radiosity::{
-    Outcome, Progress as RadiosityProgress, Radiosity, RadiosityReport, RadiositySettings,
+    Progress as RadiosityProgress, Radiosity, RadiosityReport, RadiositySettings,
 };
-use radiant_raster::{FrameStats, GpuContext, RenderError, RenderSettings, RenderTarget};
-use radiant_scene::{
-    Aabb, Camera, GlobalTransform, LightSet, Lobe, Material, Mesh, Shading, Visible,
-};
+use radiant_raster::{GpuContext, RenderError, RenderTarget};
+use radiant_scene::{Camera, DrawList, LightSet, Lobe, Shading};
 use radiant_trace::{
-    AnalyticSphere, BuildStats, LayerStats, RayCounts, Region, SceneCache, TraceSettings,
-    TracedLayer, View, path_samples, render_path, render_whitted,
+    BuildStats, LayerStats, RayCounts, Region, SceneCache, TraceSettings, TracedLayer, View,
+    path_samples, render_path, render_whitted,
 };
 
-/// Where the entities that are not ray-traced are drawn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Backend {
-    /// The GPU raster passes (wgpu).
-    #[default]
-    Gpu,
-    /// The CPU: each entity's own model evaluated at the ray's hit, exactly as the raster pass
-    /// evaluates it, for machines without a GPU.
-    Cpu,
-}
-
-/// Which integrator makes the image.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Integrator {
-    /// Each entity with its own model; ray-traced ones by the Whitted tracer.
-    #[default]
-    PerEntity,
-    /// The path tracer for the whole image: the global-illumination reference.
-    Path,
-}
-
-/// Everything a frame can be asked to do.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct FrameSettings {
-    /// Shade every entity at this frequency instead of its own (the CLI's `--shading`).
-    pub force: Option<Shading>,
-    /// Evaluate every material with this lobe instead of its own (`--shading blinn-phong`).
-    pub force_lobe: Option<Lobe>,
-    /// Per-entity models or the path tracer.
-    pub integrator: Integrator,
-    /// GPU or CPU for the raster models.
-    pub backend: Backend,
-    /// Depth, samples, seed and cut-off of the tracers.
-    pub trace: TraceSettings,
-    /// Background radiance; `None` shows the environment (the ambient light's radiance) in
-    /// every pass.
-    pub background: Option<Vec3>,
-    /// 4× MSAA for the raster passes (ray-traced pixels are traced once, at the centre).
-    pub msaa: bool,
-    /// The raster passes' shadow maps (on by default). The tracers cast shadow rays whatever
-    /// this says, as `--backend cpu` does for the raster models.
-    pub shadows: radiant_raster::ShadowSettings,
-}
-
-/// Which tracer made the ray-traced part of a frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Tracer {
-    /// Whitted, for the ray-traced entities, composited over the raster passes.
-    #[default]
-    Whitted,
-    /// Whitted for the whole image, each entity's own model evaluated at its hits
-    /// ([`Backend::Cpu`]).
-    WhittedCpuBackend,
-    /// The path tracer, for the whole image.
-    Path,
-}
-
-impl Tracer {
-    /// Its name in reports: `whitted`, `whitted (cpu backend)` or `path`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Tracer::Whitted => "whitted",
-            Tracer::WhittedCpuBackend => "whitted (cpu backend)",
-            Tracer::Path => "path",
-        }
-    }
-}
-
-impl std::fmt::Display for Tracer {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// What the ray-traced part of a frame did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TraceReport {
-    /// The tracer.
-    pub integrator: Tracer,
-    /// Rays cast, by kind.
-    pub rays: RayCounts,
-    /// What the hierarchies cost.
-    pub build: BuildStats,
-    /// Pixels traced (primary rays are cast only there).
-    pub traced_pixels: u64,
-    /// Pixels of the covered region whose last value was composited again, because none of
-    /// their rays reaches anything that changed ([`Renderer::render`] keeps the traced layer
-    /// between frames).
-    pub kept_pixels: u64,
-    /// Pixels whose value came from the tracer.
-    pub composited_pixels: u64,
-    /// The path tracer in [`Renderer::render`]: samples per pixel accumulated so far (0 for
-    /// the Whitted tracer).
-    pub samples: u32,
-    /// Time spent tracing (excluding the build).
-    pub time: Duration,
-}
-
-impl TraceReport {
-    /// The report of tracer `integrator`, which cast `rays` over hierarchies that cost `build`
-    /// and started tracing at `started`; its pixel counts are the caller's to fill in.
-    fn traced(integrator: Tracer, rays: RayCounts, build: BuildStats, started: Instant) -> Self {
-        Self {
-            integrator,
-            rays,
-            build,
-            time: started.elapsed(),
-            ..Self::default()
-        }
-    }
-}
-
-/// What a frame did: the raster passes' statistics and the tracer's.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct FrameReport {
-    /// The raster passes (absent with the CPU backend or the path tracer).
-    pub raster: Option<FrameStats>,
-    /// The tracer (absent when no entity is ray-traced: then no ray is cast and no BVH built).
-    pub trace: Option<TraceReport>,
-    /// The radiosity solution, if [`Renderer::bake`] ran since the last frame: solved,
-    /// re-shot or reused, and what it cost.
-    pub radiosity: Option<RadiosityReport>,
-    /// The whole frame.
-    pub total: Duration,
-}
-
-impl fmt::Display for FrameReport {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if let Some(r) = &self.radiosity {
-            writeln!(f, "{}", RadiosityLine(r))?;
-        }
-        if let Some(r) = &self.raster {
-            writeln!(f, "{r}")?;
-        }
-        match &self.trace {
-            None => writeln!(
-                f,
-                "ray tracing: skipped, no ray-traced entity (0 rays, no BVH)"
-            )?,
-            Some(t) => {
-                writeln!(
-                    f,
-                    "ray tracing ({}): {:.2} ms over {} pixels ({} kept), {} composited; scene: {} BLAS built, TLAS {}, {} small meshes merged ({}), {} instances updated, emitters {} ({:.2} ms)",
-                    t.integrator,
-                    t.time.as_secs_f64() * 1e3,
-                    t.traced_pixels,
-                    t.kept_pixels,
-                    t.composited_pixels,
-                    t.build.blas_builds,
-                    if t.build.tlas_rebuilt {
-                        "rebuilt"
-                    } else {
-                        "reused"
-                    },
-                    t.build.merged,
-                    if t.build.merged_rebuilt {
-                        "rebuilt"
-                    } else {
-                        "reused"
-                    },
-                    t.build.instances_updated,
-                    if t.build.emitters_rebuilt {
-                        "gathered"
-                    } else {
-                        "kept"
-                    },
-                    t.build.build_time.as_secs_f64() * 1e3
-                )?;
-                if t.samples > 0 {
-                    writeln!(f, "  {} samples per pixel", t.samples)?;
-                }
-                let r = &t.rays;
-                writeln!(
-                    f,
-                    "  rays: {} primary, {} shadow, {} reflection, {} refraction, {} bounce ({} total)",
-                    r.primary,
-                    r.shadow,
-                    r.reflection,
-                    r.refraction,
-                    r.bounce,
-                    r.total()
-                )?;
-            }
-        }
-        write!(f, "total: {:.2} ms", self.total.as_secs_f64() * 1e3)
-    }
-}
-
-/// A radiosity report as one line of a frame report.
-struct RadiosityLine<'a>(&'a RadiosityReport);
-
-impl fmt::Display for RadiosityLine<'_> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let r = self.0;
-        match r.outcome {
-            Outcome::Nothing => write!(f, "radiosity: skipped, no radiosity entity"),
-            Outcome::Reused => write!(
-                f,
-                "radiosity: reused ({} elements, nothing shot)",
-                r.elements
-            ),
-            Outcome::Solved | Outcome::Reshot => write!(
-                f,
-                "radiosity: {} in {:.1} ms: {} surfaces ({} emissive), {} emitters of other passes, {} patches, {} elements, {} shots, {} rays, {:.2} % unshot, {:.1} MB",
-                r.outcome.name(),
-                r.time.as_secs_f64() * 1e3,
-                r.surfaces,
-                r.emissive_surfaces,
-                r.emitters,
-                r.patches,
-                r.elements,
-                r.shots,
-                r.rays,
-                r.unshot * 100.0,
-                r.memory_bytes as f64 / 1e6
-            ),
-        }
-    }
-}
+use crate::report::{FrameReport, TraceReport, Tracer};
+use crate::settings::{Backend, FrameSettings, Integrator};
 
 /// Renders worlds: the raster passes on the GPU for each entity that asks for them, and the
 /// CPU tracer for the ray-traced ones, composited by depth.
@@ -255,6 +35,8 @@ pub struct Renderer {
     radiosity: Radiosity,
     /// The last bake's report, for the next frame's.
     baked: Option<RadiosityReport>,
+    /// The frame's one walk of the world, read by every pass (kept for its mesh bounds).
+    list: DrawList,
 }
 
 /// A traced layer and everything it was traced under that is not a box in the scene: when any
@@ -328,6 +110,7 @@ impl Renderer {
             builds: 0,
             radiosity: Radiosity::new(RadiositySettings::default()),
             baked: None,
+            list: DrawList::default(),
         }
     }
 
@@ -379,9 +162,8 @@ impl Renderer {
         if settings.integrator == Integrator::Path {
             return RadiosityReport::default();
         }
-        let report = self
-            .radiosity
-            .update(world, &*store, settings.force, progress);
+        self.list.gather(world, &*store, settings.gather());
+        let report = self.radiosity.update_from(&self.list, &*store, progress);
         self.radiosity.install(world, &mut store.meshes);
         self.baked = Some(report);
         report
@@ -430,9 +212,10 @@ impl Renderer {
     ) -> Result<FrameReport, RenderError> {
         let start = Instant::now();
         let (w, h) = (target.width(), target.height());
-        let stats =
-            self.gpu_mut()?
-                .render(world, assets, camera, target, &raster_settings(settings))?;
+        self.list.gather(world, assets, settings.gather());
+        let gpu = self.gpu.as_mut().ok_or_else(no_gpu)?;
+        let raster = settings.raster();
+        let stats = gpu.render_gathered(world, &self.list, assets, camera, target, &raster)?;
         let mut report = FrameReport {
             raster: Some(stats),
             radiosity: self.baked.take(),
@@ -444,7 +227,7 @@ impl Renderer {
             let rect = Region::full(w, h);
             trace.composited_pixels = self.gpu_mut()?.composite(target, rect, &pixels)?.covered;
             report.trace = Some(trace);
-        } else if has_ray_traced(world, assets, settings.force) {
+        } else if self.list.has_ray_traced() {
             // The traced pixels are blended over the target on the GPU: nothing is read back.
             let (mut trace, region, pixels) =
                 self.trace_covered(world, assets, camera, (w, h), settings, true)?;
@@ -455,23 +238,17 @@ impl Renderer {
         Ok(report)
     }
 
-    /// Every visible entity of `world` gathered for the tracer, with the frame's forced
-    /// shading and lobe applied; hierarchies come from the cache.
+    /// The frame's list gathered for the tracer; hierarchies come from the cache.
     fn trace_scene(
         &mut self,
-        world: &World,
         assets: &AssetStore,
         settings: &FrameSettings,
     ) -> (radiant_trace::TraceScene, BuildStats) {
         self.builds += 1;
-        if settings.integrator == Integrator::Path {
-            // The reference radiosity is measured against: every entity by its BRDF.
-            self.cache
-                .build_unbaked(world, assets, settings.force, settings.force_lobe)
-        } else {
-            self.cache
-                .build_with(world, assets, settings.force, settings.force_lobe, |_| true)
-        }
+        // The path tracer is the reference radiosity is measured against: every entity by its
+        // BRDF, not from its baked mesh.
+        let baked = settings.integrator != Integrator::Path;
+        self.cache.build_from(&self.list, assets, baked, |_| true)
     }
 
     /// Renders a `(width, height)` image in memory, on the GPU or the CPU as `settings` asks.
@@ -487,13 +264,14 @@ impl Renderer {
     ) -> Result<(Rgba32FImage, FrameReport), RenderError> {
         let start = Instant::now();
         let view = view_of(world, camera, width, height)?;
+        self.list.gather(world, assets, settings.gather());
         let mut report = FrameReport {
             radiosity: self.baked.take(),
             ..FrameReport::default()
         };
         let image = match (settings.integrator, settings.backend) {
             (Integrator::Path, _) => {
-                let (scene, build) = self.trace_scene(world, assets, settings);
+                let (scene, build) = self.trace_scene(assets, settings);
                 let t0 = Instant::now();
                 let (pixels, rays) = render_path(&scene, &view, &settings.trace, progress);
                 report.trace = Some(TraceReport {
@@ -510,12 +288,9 @@ impl Renderer {
                 )
             }
             (Integrator::PerEntity, Backend::Cpu) => {
-                let (scene, build) = self.trace_scene(world, assets, settings);
+                let (scene, build) = self.trace_scene(assets, settings);
                 let t0 = Instant::now();
-                let trace = TraceSettings {
-                    background: settings.background,
-                    ..settings.trace
-                };
+                let trace = settings.tracer();
                 let (pixels, rays) =
                     render_whitted(&scene, &view, &trace, Region::full(width, height), false);
                 report.trace = Some(TraceReport {
@@ -531,15 +306,16 @@ impl Renderer {
                 )
             }
             (Integrator::PerEntity, Backend::Gpu) => {
-                let gpu = self.gpu_mut()?;
+                let gpu = self.gpu.as_mut().ok_or_else(no_gpu)?;
                 let target = gpu.create_target(width, height)?;
+                let raster = settings.raster();
                 let mut stats =
-                    gpu.render(world, assets, camera, &target, &raster_settings(settings))?;
+                    gpu.render_gathered(world, &self.list, assets, camera, &target, &raster)?;
                 let mut image = target.read(gpu.context())?;
                 // The read-back waited for the GPU anyway: this frame's own times are in.
                 stats.pass_times = gpu.finish()?;
                 report.raster = Some(stats);
-                if has_ray_traced(world, assets, settings.force) {
+                if self.list.has_ray_traced() {
                     // The image is in memory already: composite there, in f32.
                     let (mut trace, region, pixels) = self.trace_covered(
                         world,
@@ -575,13 +351,10 @@ impl Renderer {
         let view = view_of(world, camera, width, height)?;
         // Every entity goes into the BVH: reflections and refractions see the whole scene, and
         // primary rays find the nearest surface, so occlusion is exact both ways.
-        let (scene, build) = self.trace_scene(world, assets, settings);
-        let region = covered_region(world, assets, &view, settings.force);
+        let (scene, build) = self.trace_scene(assets, settings);
+        let region = covered_region(&self.list, &view);
         let t0 = Instant::now();
-        let trace = TraceSettings {
-            background: settings.background,
-            ..settings.trace
-        };
+        let trace = settings.tracer();
         let (pixels, stats) = if keep {
             let key = LayerKey::of(&view, &trace, settings, &scene.lights);
             let (layer, stats) = match self.layer.take() {
@@ -629,11 +402,8 @@ impl Renderer {
         settings: &FrameSettings,
     ) -> Result<(TraceReport, Vec<Option<Vec3>>), RenderError> {
         let view = view_of(world, camera, width, height)?;
-        let (scene, build) = self.trace_scene(world, assets, settings);
-        let trace = TraceSettings {
-            background: settings.background,
-            ..settings.trace
-        };
+        let (scene, build) = self.trace_scene(assets, settings);
+        let trace = settings.tracer();
         let key = LayerKey::of(&view, &trace, settings, &scene.lights);
         let unchanged = |a: &Accumulated| {
             a.key == key && a.build + 1 == self.builds && self.cache.changed().is_empty()
@@ -706,22 +476,7 @@ impl Renderer {
     }
 
     fn gpu_mut(&mut self) -> Result<&mut radiant_raster::Renderer, RenderError> {
-        self.gpu
-            .as_mut()
-            .ok_or_else(|| RenderError::Gpu("this renderer has no GPU; use the CPU backend".into()))
-    }
-}
-
-fn raster_settings(settings: &FrameSettings) -> RenderSettings {
-    RenderSettings {
-        force: settings.force,
-        force_lobe: settings.force_lobe,
-        // Ray-traced entities are left to the tracer, which composites them in.
-        ray_traced_stand_in: None,
-        background: settings.background,
-        msaa: settings.msaa,
-        shadows: settings.shadows,
-        ..RenderSettings::default()
+        self.gpu.as_mut().ok_or_else(no_gpu)
     }
 }
 
@@ -764,46 +519,13 @@ fn view_of(world: &World, camera: Entity, width: u32, height: u32) -> Result<Vie
     })
 }
 
-fn has_ray_traced(world: &World, assets: &AssetStore, force: Option<Shading>) -> bool {
-    world
-        .query::<(
-            Option<&Shading>,
-            Option<&Handle<Material>>,
-            Option<&Visible>,
-            Option<&Handle<Mesh>>,
-            Option<&AnalyticSphere>,
-        )>()
-        .iter()
-        .any(|(s, m, v, mesh, sphere)| {
-            (mesh.is_some() || sphere.is_some())
-                && v.is_none_or(|v| v.0)
-                && shading_of(s, force, m, assets) == Shading::RayTraced
-        })
-}
-
-/// What an entity is shaded with in a frame ([`Shading::resolve`]: a forced radiosity leaves
-/// non-diffuse materials their own frequency).
-fn shading_of(
-    own: Option<&Shading>,
-    force: Option<Shading>,
-    material: Option<&Handle<Material>>,
-    assets: &AssetStore,
-) -> Shading {
-    let m = material
-        .and_then(|h| assets.materials.get(*h))
-        .copied()
-        .unwrap_or_default();
-    Shading::resolve(own, force, &m)
+fn no_gpu() -> RenderError {
+    RenderError::Gpu("this renderer has no GPU; use the CPU backend".into())
 }
 
 /// The screen rectangle that the visible ray-traced entities can cover: their world bounds
 /// projected, or the whole image if any is behind the eye.
-fn covered_region(
-    world: &World,
-    assets: &AssetStore,
-    view: &View,
-    force: Option<Shading>,
-) -> Region {
+fn covered_region(list: &DrawList, view: &View) -> Region {
     let full = Region::full(view.width, view.height);
     let aspect = view.camera.aspect_for(view.width, view.height);
     let vp: Mat4 = view.camera.projection_matrix(aspect) * Camera::view_matrix(&view.transform);
@@ -814,36 +536,8 @@ fn covered_region(
         f32::NEG_INFINITY,
     );
     let mut any = false;
-    for (mesh, sphere, shading, global, visible, material) in world
-        .query::<(
-            Option<&Handle<Mesh>>,
-            Option<&AnalyticSphere>,
-            Option<&Shading>,
-            Option<&GlobalTransform>,
-            Option<&Visible>,
-            Option<&Handle<Material>>,
-        )>()
-        .iter()
-    {
-        let s = shading_of(shading, force, material, assets);
-        if s != Shading::RayTraced || visible.is_some_and(|v| !v.0) {
-            continue;
-        }
-        let local = match (sphere, mesh) {
-            (Some(sp), _) => Aabb {
-                min: Vec3::splat(-sp.radius.abs()),
-                max: Vec3::splat(sp.radius.abs()),
-            },
-            (None, Some(h)) => match assets.meshes.get(*h) {
-                Some(m) => m.aabb(),
-                None => continue,
-            },
-            (None, None) => continue,
-        };
-        if local.is_empty() {
-            continue;
-        }
-        let b = local.transformed(&global.copied().unwrap_or_default().0);
+    let traced = list.visible().filter(|d| d.shading == Shading::RayTraced);
+    for b in traced.map(|d| d.bounds).filter(|b| !b.is_empty()) {
         for i in 0..8 {
             let c = Vec3::new(
                 if i & 1 == 0 { b.min.x } else { b.max.x },

@@ -6,8 +6,8 @@ use glam::Vec3;
 use hecs::{Entity, World};
 use radiant_assets::{AssetStore, Handle};
 use radiant_scene::{
-    Aabb, AmbientLight, Camera, DirectionalLight, GlobalTransform, Lobe, Material, Mesh, Name,
-    PointLight, Projection, Shading, ShadingModel, SpotLight, Visible,
+    Aabb, AmbientLight, Camera, DirectionalLight, DrawList, GatherOptions, GlobalTransform,
+    Material, Name, PointLight, Projection, ShadingModel, SpotLight,
 };
 
 /// One renderable entity.
@@ -214,82 +214,50 @@ impl SceneSummary {
         let mut entities = Vec::new();
         let mut triangles = 0;
         let mut bounds = Aabb::EMPTY;
-        for (e, mesh, material, shading, g, vis) in world
-            .query::<(
-                Entity,
-                &Handle<Mesh>,
-                Option<&Handle<Material>>,
-                Option<&Shading>,
-                Option<&GlobalTransform>,
-                Option<&Visible>,
-            )>()
-            .iter()
-        {
-            let visible = vis.is_none_or(|v| v.0);
-            let g = place(g);
-            let (tris, verts, degenerate, world_bounds, mesh_error) = match store.meshes.get(*mesh)
-            {
-                None => (
-                    0,
-                    0,
-                    0,
-                    Aabb::EMPTY,
-                    Some("the mesh is not loaded".to_string()),
-                ),
+        let list = DrawList::of(world, store, GatherOptions::default());
+        for item in &list.items {
+            let Some(mesh) = item.mesh else {
+                continue;
+            };
+            let (tris, verts, degenerate, mesh_error) = match store.meshes.get(mesh) {
+                None => (0, 0, 0, Some("the mesh is not loaded".to_string())),
                 Some(m) => {
                     let (degenerate, err) = match m.validate() {
                         Ok(r) => (r.degenerate_triangles, None),
                         Err(err) => (0, Some(err.to_string())),
                     };
-                    (
-                        m.triangle_count(),
-                        m.positions.len(),
-                        degenerate,
-                        m.aabb().transformed(&g.0),
-                        err,
-                    )
+                    (m.triangle_count(), m.positions.len(), degenerate, err)
                 }
             };
             triangles += tris;
-            if visible {
-                bounds = bounds.union(world_bounds);
+            if item.visible {
+                bounds = bounds.union(item.bounds);
             }
             entities.push(EntitySummary {
-                entity: e,
-                name: name_of(e),
-                shading: ShadingModel::seen(
-                    Shading::resolve(
-                        shading,
-                        None,
-                        &material
-                            .and_then(|h| store.materials.get(*h))
-                            .copied()
-                            .unwrap_or_default(),
-                    ),
-                    material
-                        .and_then(|h| store.materials.get(*h))
-                        .map_or(Lobe::Phong, |m| m.lobe),
-                ),
-                material: material
-                    .and_then(|h| material_name.get(h))
+                entity: item.entity,
+                name: name_of(item.entity),
+                shading: ShadingModel::seen(item.shading, item.material.lobe),
+                material: item
+                    .material_handle
+                    .and_then(|h| material_name.get(&h))
                     .map(|s| s.to_string()),
                 triangles: tris,
                 vertices: verts,
                 degenerate_triangles: degenerate,
-                world_bounds,
-                visible,
+                world_bounds: item.bounds,
+                visible: item.visible,
                 mesh_error,
             });
         }
         entities.sort_by_key(|e| e.entity.id());
-        let mut hair: Vec<HairSummary> = world
-            .query::<(Entity, &radiant_scene::Hair)>()
+        let mut hair: Vec<HairSummary> = list
+            .hair
             .iter()
-            .map(|(e, h)| {
-                let s = store.strands.get(h.strands);
+            .map(|h| {
+                let s = store.strands.get(h.hair.strands);
                 HairSummary {
-                    entity: e,
-                    name: name_of(e),
+                    entity: h.entity,
+                    name: name_of(h.entity),
                     strands: s.map_or(0, |s| s.strand_count()),
                     segments: s.map_or(0, |s| s.segment_count()),
                     missing: s.is_none(),

@@ -173,7 +173,8 @@ impl SceneCache {
         force_lobe: Option<Lobe>,
         include: impl Fn(Shading) -> bool,
     ) -> (TraceScene, BuildStats) {
-        self.gather(world, assets, force, force_lobe, true, include)
+        let list = DrawList::of(world, assets, GatherOptions { force, force_lobe });
+        self.build_from(&list, assets, true, include)
     }
 
     /// [`build_with`](Self::build_with) for the path tracer: radiosity entities keep their
@@ -186,15 +187,18 @@ impl SceneCache {
         force: Option<Shading>,
         force_lobe: Option<Lobe>,
     ) -> (TraceScene, BuildStats) {
-        self.gather(world, assets, force, force_lobe, false, |_| true)
+        let list = DrawList::of(world, assets, GatherOptions { force, force_lobe });
+        self.build_from(&list, assets, false, |_| true)
     }
 
-    pub(super) fn gather(
+    /// The traced scene of a frame's [`DrawList`]: its visible entities and hair, with
+    /// radiosity entities drawn from their baked meshes if `baked` ([`Drawn::shown`]; the
+    /// Whitted tracer), from their own and shaded by their BRDFs otherwise (the path tracer).
+    /// `include` chooses the entities by the shading they are traced with.
+    pub fn build_from(
         &mut self,
-        world: &World,
+        list: &DrawList,
         assets: &impl RenderAssets,
-        force: Option<Shading>,
-        force_lobe: Option<Lobe>,
         baked: bool,
         include: impl Fn(Shading) -> bool,
     ) -> (TraceScene, BuildStats) {
@@ -207,59 +211,24 @@ impl SceneCache {
         let mut gathered: Vec<(InstanceKey, Instance)> = Vec::new();
         let mut seen: HashMap<Entity, CachedInstance> =
             HashMap::with_capacity(self.instances.len());
-        for (
-            entity,
-            mesh_h,
-            material_h,
-            shading,
-            global,
-            visible,
-            sphere,
-            (no_cast, no_receive, radiosity),
-        ) in world
-            .query::<(
-                Entity,
-                Option<&Handle<Mesh>>,
-                Option<&Handle<Material>>,
-                Option<&Shading>,
-                Option<&GlobalTransform>,
-                Option<&Visible>,
-                Option<&AnalyticSphere>,
-                (
-                    Option<&radiant_scene::NotShadowCaster>,
-                    Option<&radiant_scene::NotShadowReceiver>,
-                    Option<&radiant_scene::RadiosityMesh>,
-                ),
-            )>()
-            .iter()
-        {
-            if visible.is_some_and(|v| !v.0) || (mesh_h.is_none() && sphere.is_none()) {
-                continue;
-            }
-            let material = material_h
-                .and_then(|h| assets.materials().get(*h))
-                .copied()
-                .unwrap_or_default();
-            let mut shading = Shading::resolve(shading, force, &material);
-            let mut mesh_h = mesh_h;
-            if shading == Shading::Radiosity && baked && sphere.is_none() {
-                match radiosity.filter(|r| assets.meshes().contains(r.0)) {
-                    Some(r) => mesh_h = Some(&r.0),
-                    None => shading = Shading::Gouraud,
-                }
-            }
+        for item in list.visible() {
+            let (shading, geometry) = match (item.sphere, baked) {
+                // The tracers see the true sphere, whatever mesh the raster passes draw.
+                (Some(r), _) => (item.shading, GeometryInputs::Sphere(r.to_bits())),
+                (None, true) => match item.shown() {
+                    Some(s) => (s.shading, mesh_inputs(s.mesh, assets)),
+                    None => continue,
+                },
+                (None, false) => match item.mesh {
+                    Some(h) => (item.shading, mesh_inputs(h, assets)),
+                    None => continue,
+                },
+            };
             if !include(shading) {
                 continue;
             }
-            let to_world = global.copied().unwrap_or_default().0;
-            let material = material.with_lobe(force_lobe.unwrap_or(material.lobe));
-            let geometry = match (sphere, mesh_h) {
-                (Some(s), _) => GeometryInputs::Sphere(s.radius.abs().to_bits()),
-                (None, Some(h)) => {
-                    GeometryInputs::Mesh(*h, assets.meshes().generation(*h).unwrap_or(0))
-                }
-                (None, None) => continue,
-            };
+            let to_world = item.transform.0;
+            let material = item.material;
             // Radiant meshes have two UV sets: a slot on another is not applied (as on the GPU).
             let slot = |s: Option<radiant_scene::TextureSlot>| {
                 let s = s.filter(|s| s.uv_set <= 1)?;
@@ -280,22 +249,22 @@ impl SceneCache {
                     .and_then(|h| Some((h, assets.measured().generation(h)?))),
                 shading,
                 geometry,
-                shadows: (no_cast.is_none(), no_receive.is_none()),
+                shadows: (item.casts, item.receives),
             };
-            let old = self.instances.remove(&entity);
+            let old = self.instances.remove(&item.entity);
             let Some(cached) =
-                self.reuse_or_make(old, entity, inputs, to_world, assets, &mut stats)
+                self.reuse_or_make(old, item.entity, inputs, to_world, assets, &mut stats)
             else {
                 continue;
             };
             gathered.push((cached.key.clone(), cached.instance.clone()));
-            seen.insert(entity, cached);
+            seen.insert(item.entity, cached);
         }
         // What is left was not seen this time: it is gone.
         self.changed
             .extend(self.instances.values().map(|c| c.key.aabb()));
         self.instances = seen;
-        self.gather_hair(world, assets, &mut gathered, &mut stats);
+        self.gather_hair(list, assets, &mut gathered, &mut stats);
         gathered.sort_by_key(|(k, _)| k.entity.to_bits());
         let (merged, gathered): (Vec<_>, Vec<_>) =
             gathered.into_iter().partition(|(_, i)| is_merged(i));
@@ -342,7 +311,7 @@ impl SceneCache {
             tlas,
             merged: merged_meshes,
             merged_base,
-            lights: collect_lights(world),
+            lights: list.lights.clone(),
             has_blended,
             ..TraceScene::default()
         };
@@ -351,37 +320,23 @@ impl SceneCache {
         (scene, stats)
     }
 
-    /// Adds every visible entity's [`Hair`] to `gathered`, reusing the instances whose inputs
+    /// Adds every visible entity's [`Hair`](radiant_scene::Hair) to `gathered`, reusing the instances whose inputs
     /// are unchanged and each strand asset's hierarchy while its generation is the same.
     pub(super) fn gather_hair(
         &mut self,
-        world: &World,
+        list: &DrawList,
         assets: &impl RenderAssets,
         gathered: &mut Vec<(InstanceKey, Instance)>,
         stats: &mut BuildStats,
     ) {
         self.strands.retain(|h, _| assets.strands().contains(*h));
         let mut seen = HashMap::with_capacity(self.hair_instances.len());
-        for (entity, hair, global, visible, (no_cast, no_receive)) in world
-            .query::<(
-                Entity,
-                &Hair,
-                Option<&GlobalTransform>,
-                Option<&Visible>,
-                (
-                    Option<&radiant_scene::NotShadowCaster>,
-                    Option<&radiant_scene::NotShadowReceiver>,
-                ),
-            )>()
-            .iter()
-        {
-            if visible.is_some_and(|v| !v.0) {
-                continue;
-            }
+        for item in list.hair.iter().filter(|h| h.visible) {
+            let hair = &item.hair;
             let Some(generation) = assets.strands().generation(hair.strands) else {
                 continue;
             };
-            let to_world = global.copied().unwrap_or_default().0;
+            let to_world = item.transform.0;
             let inputs = InstanceInputs {
                 to_world: affine_bits(&to_world),
                 material: Material::default(),
@@ -389,15 +344,16 @@ impl SceneCache {
                 measured: None,
                 shading: Shading::Phong,
                 geometry: GeometryInputs::Hair(hair.strands, generation, hair.fibre.sanitized()),
-                shadows: (no_cast.is_none(), no_receive.is_none()),
+                shadows: (item.casts, item.receives),
             };
-            let old = self.hair_instances.remove(&entity);
-            let Some(cached) = self.reuse_or_make(old, entity, inputs, to_world, assets, stats)
+            let old = self.hair_instances.remove(&item.entity);
+            let Some(cached) =
+                self.reuse_or_make(old, item.entity, inputs, to_world, assets, stats)
             else {
                 continue;
             };
             gathered.push((cached.key.clone(), cached.instance.clone()));
-            seen.insert(entity, cached);
+            seen.insert(item.entity, cached);
         }
         self.changed
             .extend(self.hair_instances.values().map(|c| c.key.aabb()));
@@ -590,6 +546,11 @@ impl SceneCache {
 }
 
 /// The bits of an affine transform, for comparing inputs exactly.
+/// A mesh's inputs: its handle and generation.
+fn mesh_inputs(h: Handle<Mesh>, assets: &impl RenderAssets) -> GeometryInputs {
+    GeometryInputs::Mesh(h, assets.meshes().generation(h).unwrap_or(0))
+}
+
 pub(super) fn affine_bits(a: &Affine3A) -> [u32; 12] {
     let mut bits = [0u32; 12];
     for (b, v) in bits.iter_mut().zip(a.to_cols_array()) {

@@ -20,9 +20,8 @@ use std::time::{Duration, Instant};
 use glam::{Affine3A, Mat3, Vec2, Vec3, Vec4};
 use hecs::{Entity, World};
 use radiant_scene::{
-    Aabb, AlphaMode, Fibre, Footprint, GlobalTransform, Hair, Handle, LightSet, Lobe, Material,
-    MeasuredBrdf, Mesh, RenderAssets, Shading, Strands, Texture, UvTransform, Visible,
-    collect_lights,
+    Aabb, AlphaMode, DrawList, Fibre, Footprint, GatherOptions, Handle, LightSet, Lobe, Material,
+    MeasuredBrdf, Mesh, RenderAssets, Shading, Strands, Texture, UvTransform,
 };
 
 use radiant_shading::{ResolvedMaterial, ShadingFrame};
@@ -30,7 +29,7 @@ use radiant_shading::{ResolvedMaterial, ShadingFrame};
 use crate::bvh::{Bvh, PrimBounds};
 use crate::hair::{HairGeometry, axis_at};
 use crate::ray::{ErrPoint, Ray, RayCone, gamma};
-use crate::sphere::{AnalyticSphere, intersect_sphere, sphere_point};
+use crate::sphere::{intersect_sphere, sphere_point};
 use crate::triangle::{RayPrep, TriangleBlas, hit_point};
 
 mod cache;

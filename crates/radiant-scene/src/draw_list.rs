@@ -1,0 +1,445 @@
+//! The frame's one walk of the world: [`DrawList`], what every pass of a frame draws.
+//!
+//! Each pass used to walk the world itself, filter the visible entities, resolve their
+//! [`Shading`] and look up their material and mesh: the raster extract, the raster hair, the
+//! tracer's cache and its hair, the radiosity bake, the facade's covered region and its
+//! compositing decision, and `radiant inspect`'s summary. Now one walk makes a [`DrawList`]
+//! and they all read it, so a per-entity feature (a posed mesh, say) lands here once.
+//!
+//! The list is plain data, remade every frame. It keeps one thing between frames: each
+//! mesh's bounding box, by generation, so that the world bounds of every item cost no pass
+//! over its vertices while the mesh is unchanged. The passes' own caches (the tracer's
+//! instances and hierarchies, the raster's GPU buffers, the radiosity solution) compare what
+//! they read from the list with what they read last time, as they compared the world before.
+
+use std::collections::HashMap;
+
+use glam::Vec3;
+use hecs::{Entity, World};
+
+use crate::asset::{Handle, RenderAssets};
+use crate::hair::Hair;
+use crate::light::{LightSet, collect_lights};
+use crate::material::{Lobe, Material};
+use crate::mesh::{Aabb, Mesh};
+use crate::shading::{RadiosityMesh, Shading};
+use crate::tags::{NotShadowCaster, NotShadowReceiver, Visible};
+use crate::transform::GlobalTransform;
+
+/// Marks an entity to be traced as an exact sphere of this radius around its local origin,
+/// instead of its mesh. The raster passes still draw the mesh; the tracers, and therefore the
+/// analytic reference images, see the true sphere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnalyticSphere {
+    /// Radius in the entity's local space (its transform may scale it).
+    pub radius: f32,
+}
+
+/// What a frame forces on every entity: the CLI's `--shading`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GatherOptions {
+    /// Every entity is shaded at this frequency instead of its own (see [`Shading::resolve`]).
+    pub force: Option<Shading>,
+    /// Every material is evaluated with this lobe instead of its own.
+    pub force_lobe: Option<Lobe>,
+}
+
+/// One entity with a mesh or an [`AnalyticSphere`], as the frame sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drawn {
+    /// The entity.
+    pub entity: Entity,
+    /// Its shading in this frame: its own, or the forced one, with radiosity kept to diffuse
+    /// materials ([`Shading::resolve`]). What it is drawn with may differ; see
+    /// [`shown`](Self::shown).
+    pub shading: Shading,
+    /// Its material's handle, if it names one.
+    pub material_handle: Option<Handle<Material>>,
+    /// Its material (the store's, or [`Material::default`] where it names none or the store
+    /// lacks it), with the frame's lobe applied.
+    pub material: Material,
+    /// Its own mesh, if it has one (an entity may have only an [`AnalyticSphere`]).
+    pub mesh: Option<Handle<Mesh>>,
+    /// Its baked radiosity mesh ([`RadiosityMesh`]), where the store holds it.
+    pub baked: Option<Handle<Mesh>>,
+    /// The radius of its [`AnalyticSphere`], if it is traced as one.
+    pub sphere: Option<f32>,
+    /// Where it is (the origin if it has no [`GlobalTransform`]).
+    pub transform: GlobalTransform,
+    /// It casts shadows (no [`NotShadowCaster`]).
+    pub casts: bool,
+    /// Shadows fall on it (no [`NotShadowReceiver`]).
+    pub receives: bool,
+    /// It is shown ([`Visible`] absent or true). Hidden entities are in the list too, so that
+    /// the passes can count what they skip.
+    pub visible: bool,
+    /// Its world bounds: the sphere's if it has one, else its own mesh's; empty if the mesh is
+    /// not in the store (or has no finite position).
+    pub bounds: Aabb,
+}
+
+/// What an entity is drawn with by a pass that shows baked radiosity: the frequency and the
+/// mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shown {
+    /// The frequency it is drawn at.
+    pub shading: Shading,
+    /// The mesh drawn.
+    pub mesh: Handle<Mesh>,
+    /// It asked for radiosity, which is not baked yet: it is drawn Gouraud instead.
+    pub unbaked: bool,
+}
+
+impl Drawn {
+    /// What the raster passes and the Whitted tracer draw for a mesh entity: an entity shaded
+    /// [`Shading::Radiosity`] shows its baked mesh, and is drawn [`Shading::Gouraud`] until
+    /// there is one; every other entity shows its own mesh at its own shading. `None` for an
+    /// entity without a mesh.
+    pub fn shown(&self) -> Option<Shown> {
+        let mesh = self.mesh?;
+        Some(match (self.shading, self.baked) {
+            (Shading::Radiosity, Some(baked)) => Shown {
+                shading: Shading::Radiosity,
+                mesh: baked,
+                unbaked: false,
+            },
+            (Shading::Radiosity, None) => Shown {
+                shading: Shading::Gouraud,
+                mesh,
+                unbaked: true,
+            },
+            (shading, _) => Shown {
+                shading,
+                mesh,
+                unbaked: false,
+            },
+        })
+    }
+}
+
+/// One entity's [`Hair`], as the frame sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DrawnHair {
+    /// The entity.
+    pub entity: Entity,
+    /// Its strands and fibre.
+    pub hair: Hair,
+    /// Where it is.
+    pub transform: GlobalTransform,
+    /// It casts shadows.
+    pub casts: bool,
+    /// Shadows fall on it.
+    pub receives: bool,
+    /// It is shown.
+    pub visible: bool,
+}
+
+/// What a frame draws, made by one walk of the world: every entity with a mesh or an
+/// [`AnalyticSphere`] (hidden ones included, flagged), every entity's hair, and the lights.
+/// Items are in the world's iteration order; a pass that needs another order sorts.
+///
+/// ```
+/// use radiant_scene::*;
+///
+/// let mut world = hecs::World::new();
+/// let mut store = Assets::new();
+/// let mesh = store.insert(Mesh::cube(1.0));
+/// let cube = world.spawn((mesh, Transform::default(), Shading::Radiosity));
+/// world.spawn((mesh, Transform::default(), Visible(false)));
+/// propagate_transforms(&mut world);
+///
+/// # struct Store(Assets<Mesh>, Assets<Material>, Assets<Texture>, Assets<MeasuredBrdf>, Assets<Strands>);
+/// # impl RenderAssets for Store {
+/// #     fn meshes(&self) -> &Assets<Mesh> { &self.0 }
+/// #     fn materials(&self) -> &Assets<Material> { &self.1 }
+/// #     fn textures(&self) -> &Assets<Texture> { &self.2 }
+/// #     fn measured(&self) -> &Assets<MeasuredBrdf> { &self.3 }
+/// #     fn strands(&self) -> &Assets<Strands> { &self.4 }
+/// # }
+/// # let store = Store(store, Assets::new(), Assets::new(), Assets::new(), Assets::new());
+/// let mut list = DrawList::default();
+/// list.gather(&world, &store, GatherOptions::default());
+/// assert_eq!(list.items.len(), 2);
+/// assert_eq!(list.visible().count(), 1);
+/// // Not baked yet: drawn Gouraud.
+/// let shown = list.items.iter().find(|d| d.entity == cube).unwrap().shown().unwrap();
+/// assert_eq!((shown.shading, shown.unbaked), (Shading::Gouraud, true));
+/// ```
+#[derive(Clone, Debug, Default)]
+pub struct DrawList {
+    /// What the list was gathered under.
+    pub options: GatherOptions,
+    /// The entities with a mesh or an analytic sphere.
+    pub items: Vec<Drawn>,
+    /// The entities with hair.
+    pub hair: Vec<DrawnHair>,
+    /// The lights, in world space.
+    pub lights: LightSet,
+    /// Each mesh's local bounds, by handle, with the generation they were taken at.
+    mesh_bounds: HashMap<Handle<Mesh>, (u64, Aabb)>,
+}
+
+impl DrawList {
+    /// A list of `world` under `options`: one walk.
+    pub fn of(world: &World, assets: &impl RenderAssets, options: GatherOptions) -> Self {
+        let mut list = Self::default();
+        list.gather(world, assets, options);
+        list
+    }
+
+    /// Walks `world` once and replaces the list with what it holds now, under `options`.
+    pub fn gather(&mut self, world: &World, assets: &impl RenderAssets, options: GatherOptions) {
+        self.options = options;
+        self.items.clear();
+        self.hair.clear();
+        self.mesh_bounds.retain(|h, _| assets.meshes().contains(*h));
+        for (entity, (mesh, sphere, hair), material_h, shading, global, visible, flags) in world
+            .query::<(
+                Entity,
+                (
+                    Option<&Handle<Mesh>>,
+                    Option<&AnalyticSphere>,
+                    Option<&Hair>,
+                ),
+                Option<&Handle<Material>>,
+                Option<&Shading>,
+                Option<&GlobalTransform>,
+                Option<&Visible>,
+                (
+                    Option<&NotShadowCaster>,
+                    Option<&NotShadowReceiver>,
+                    Option<&RadiosityMesh>,
+                ),
+            )>()
+            .iter()
+        {
+            let (no_cast, no_receive, baked) = flags;
+            let transform = global.copied().unwrap_or_default();
+            let visible = visible.is_none_or(|v| v.0);
+            if let Some(hair) = hair {
+                self.hair.push(DrawnHair {
+                    entity,
+                    hair: *hair,
+                    transform,
+                    casts: no_cast.is_none(),
+                    receives: no_receive.is_none(),
+                    visible,
+                });
+            }
+            if mesh.is_none() && sphere.is_none() {
+                continue;
+            }
+            let material = material_h
+                .and_then(|h| assets.materials().get(*h))
+                .copied()
+                .unwrap_or_default();
+            let shading = Shading::resolve(shading, options.force, &material);
+            let sphere = sphere.map(|s| s.radius.abs());
+            let bounds = match (sphere, mesh) {
+                (Some(r), _) => Aabb {
+                    min: Vec3::splat(-r),
+                    max: Vec3::splat(r),
+                },
+                (None, Some(h)) => self.local_bounds(*h, assets),
+                (None, None) => Aabb::EMPTY,
+            }
+            .transformed(&transform.0);
+            self.items.push(Drawn {
+                entity,
+                shading,
+                material_handle: material_h.copied(),
+                material: material.with_lobe(options.force_lobe.unwrap_or(material.lobe)),
+                mesh: mesh.copied(),
+                baked: baked.map(|b| b.0).filter(|h| assets.meshes().contains(*h)),
+                sphere,
+                transform,
+                casts: no_cast.is_none(),
+                receives: no_receive.is_none(),
+                visible,
+                bounds,
+            });
+        }
+        self.lights = collect_lights(world);
+    }
+
+    /// The items shown ([`Drawn::visible`]).
+    pub fn visible(&self) -> impl Iterator<Item = &Drawn> {
+        self.items.iter().filter(|d| d.visible)
+    }
+
+    /// Whether a visible entity is ray-traced: whether a frame has a ray-traced part.
+    pub fn has_ray_traced(&self) -> bool {
+        self.visible().any(|d| d.shading == Shading::RayTraced)
+    }
+
+    /// Mesh `h`'s bounds in its own space, from the last frame's while its generation is the
+    /// same; empty if the store lacks it.
+    fn local_bounds(&mut self, h: Handle<Mesh>, assets: &impl RenderAssets) -> Aabb {
+        let Some(generation) = assets.meshes().generation(h) else {
+            return Aabb::EMPTY;
+        };
+        match self.mesh_bounds.get(&h) {
+            Some((g, b)) if *g == generation => *b,
+            _ => {
+                let b = assets.meshes().get(h).map_or(Aabb::EMPTY, Mesh::aabb);
+                self.mesh_bounds.insert(h, (generation, b));
+                b
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Assets, MeasuredBrdf, Strands, Texture, Transform, propagate_transforms};
+    use glam::{Quat, Vec3};
+
+    #[derive(Default)]
+    struct Store {
+        meshes: Assets<Mesh>,
+        materials: Assets<Material>,
+        textures: Assets<Texture>,
+        measured: Assets<MeasuredBrdf>,
+        strands: Assets<Strands>,
+    }
+
+    impl RenderAssets for Store {
+        fn meshes(&self) -> &Assets<Mesh> {
+            &self.meshes
+        }
+        fn materials(&self) -> &Assets<Material> {
+            &self.materials
+        }
+        fn textures(&self) -> &Assets<Texture> {
+            &self.textures
+        }
+        fn measured(&self) -> &Assets<MeasuredBrdf> {
+            &self.measured
+        }
+        fn strands(&self) -> &Assets<Strands> {
+            &self.strands
+        }
+    }
+
+    #[test]
+    fn forced_shading_keeps_radiosity_to_diffuse_materials_and_forced_lobes_apply() {
+        let mut store = Store::default();
+        let mesh = store.meshes.insert(Mesh::cube(1.0));
+        let mirror = store.materials.insert(Material::mirror(Vec3::ONE));
+        let matte = store.materials.insert(Material::default());
+        let mut world = World::new();
+        let m = world.spawn((mesh, mirror, Shading::Flat));
+        let d = world.spawn((mesh, matte, Shading::Flat));
+        let options = GatherOptions {
+            force: Some(Shading::Radiosity),
+            force_lobe: Some(Lobe::BlinnPhong),
+        };
+        let list = DrawList::of(&world, &store, options);
+        let get = |e| list.items.iter().find(|i| i.entity == e).unwrap();
+        assert_eq!(get(m).shading, Shading::Flat);
+        assert_eq!(get(d).shading, Shading::Radiosity);
+        assert!(
+            list.items
+                .iter()
+                .all(|i| i.material.lobe == Lobe::BlinnPhong)
+        );
+        assert_eq!(get(d).material_handle, Some(matte));
+    }
+
+    #[test]
+    fn radiosity_shows_its_baked_mesh_only_where_the_store_holds_it() {
+        let mut store = Store::default();
+        let own = store.meshes.insert(Mesh::cube(1.0));
+        let baked = store.meshes.insert(Mesh::cube(1.0));
+        let mut world = World::new();
+        let e = world.spawn((own, Shading::Radiosity, RadiosityMesh(baked)));
+        let shown = |store: &Store, world: &World| {
+            DrawList::of(world, store, GatherOptions::default()).items[0]
+                .shown()
+                .unwrap()
+        };
+        assert_eq!(
+            shown(&store, &world),
+            Shown {
+                shading: Shading::Radiosity,
+                mesh: baked,
+                unbaked: false
+            }
+        );
+        store.meshes.remove(baked);
+        let s = shown(&store, &world);
+        assert_eq!(
+            (s.shading, s.mesh, s.unbaked),
+            (Shading::Gouraud, own, true)
+        );
+        // Shaded otherwise, the baked mesh is not shown.
+        world.insert_one(e, Shading::Phong).unwrap();
+        store.meshes.insert(Mesh::cube(1.0));
+        assert_eq!(shown(&store, &world).shading, Shading::Phong);
+    }
+
+    #[test]
+    fn bounds_follow_the_transform_the_sphere_and_a_mesh_edit() {
+        let mut store = Store::default();
+        let mesh = store.meshes.insert(Mesh::cube(2.0));
+        let mut world = World::new();
+        let rot = Quat::from_rotation_y(0.7) * Quat::from_rotation_x(-1.1);
+        let t = Transform::from_translation(Vec3::new(3.0, -1.0, 2.0))
+            .with_rotation(rot)
+            .with_scale(Vec3::new(0.5, 2.0, -3.0));
+        let e = world.spawn((mesh, t));
+        let s = world.spawn((AnalyticSphere { radius: -2.0 }, Transform::default()));
+        let gone = world.spawn((store.meshes.insert(Mesh::cube(1.0)),));
+        propagate_transforms(&mut world);
+        let mut list = DrawList::default();
+        list.gather(&world, &store, GatherOptions::default());
+        let get = |list: &DrawList, e| *list.items.iter().find(|i| i.entity == e).unwrap();
+        let g = get(&list, e).transform.0;
+        let cube = store.meshes.get(mesh).unwrap();
+        let want = Aabb::from_points(
+            &cube
+                .positions
+                .iter()
+                .map(|p| g.transform_point3(*p))
+                .collect::<Vec<_>>(),
+        );
+        let b = get(&list, e).bounds;
+        assert!(b.min.cmple(want.min + 1e-4).all() && b.max.cmpge(want.max - 1e-4).all());
+        assert_eq!(get(&list, s).bounds.max, Vec3::splat(2.0));
+        assert_eq!(get(&list, s).sphere, Some(2.0));
+        assert_eq!(get(&list, s).mesh, None);
+        // A mesh edit (a new generation) is seen; a removed mesh has no bounds.
+        store.meshes.replace(mesh, Mesh::cube(20.0));
+        let m = get(&list, gone).mesh.unwrap();
+        store.meshes.remove(m);
+        list.gather(&world, &store, GatherOptions::default());
+        assert!(get(&list, e).bounds.max.length() > b.max.length() * 5.0);
+        assert!(get(&list, gone).bounds.is_empty());
+    }
+
+    #[test]
+    fn hidden_entities_and_hair_are_listed_with_their_flags() {
+        let mut store = Store::default();
+        let mut world = World::new();
+        let polyline = vec![vec![Vec3::ZERO, Vec3::Y]];
+        let strands = store
+            .strands
+            .insert(Strands::new(polyline, 0.01, 0.0).unwrap());
+        let fibre = crate::Fibre::default();
+        // A mesh the store does not hold: listed, with empty bounds.
+        let missing = store.meshes.insert(Mesh::cube(1.0));
+        store.meshes.remove(missing);
+        world.spawn((Hair { strands, fibre }, Visible(false), NotShadowCaster));
+        let h = world.spawn((missing, NotShadowReceiver, Visible(false)));
+        let list = DrawList::of(&world, &store, GatherOptions::default());
+        assert_eq!(list.hair.len(), 1);
+        assert!(!list.hair[0].visible && !list.hair[0].casts && list.hair[0].receives);
+        assert_eq!(list.items.len(), 1);
+        assert_eq!(list.items[0].entity, h);
+        assert!(!list.items[0].visible && list.items[0].casts && !list.items[0].receives);
+        assert!(list.items[0].bounds.is_empty());
+        assert_eq!(list.visible().count(), 0);
+        assert!(!list.has_ray_traced());
+    }
+}
