@@ -37,6 +37,7 @@ mod footprint;
 mod instance;
 mod interaction;
 mod merged;
+mod query;
 
 pub use cache::*;
 pub use footprint::*;
@@ -144,66 +145,24 @@ impl TraceScene {
     /// The nearest hit of `ray`.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let prep = RayPrep::new(ray);
-        let mut best: Option<Hit> = None;
         let mut t_max = ray.t_max;
-        if let Some((s, h)) = self.merged.blas.intersect(&prep, t_max) {
-            let (k, prim) = self.merged.owner_of(s);
+        let mut best = self.merged.nearest(&prep, t_max).map(|(k, hit)| Hit {
+            instance: self.merged_base + k,
+            ..hit
+        });
+        if let Some(h) = &best {
             t_max = h.t;
-            best = Some(Hit {
-                t: h.t,
-                instance: self.merged_base + k,
-                prim,
-                b: h.b,
-            });
         }
-        self.tlas
-            .traverse(ray.o, prep.inv_d, &mut t_max, |first, count, t_max| {
-                for slot in first..first + count {
-                    let inst = &self.instances[slot];
-                    let (o, d) = inst.local(ray);
-                    match &inst.geometry {
-                        Geometry::Mesh(g) => {
-                            let found = if inst.material.alpha_mode == AlphaMode::Opaque {
-                                g.blas.intersect(&inst.local_prep(&prep, o, d), *t_max)
-                            } else {
-                                nearest_uncut(inst, g, o, d, *t_max)
-                            };
-                            if let Some((s, h)) = found {
-                                *t_max = h.t;
-                                best = Some(Hit {
-                                    t: h.t,
-                                    instance: slot as u32,
-                                    prim: g.blas.prim[s],
-                                    b: h.b,
-                                });
-                            }
-                        }
-                        Geometry::Sphere { radius } => {
-                            if let Some(t) = intersect_sphere(o, d, *radius, *t_max) {
-                                *t_max = t;
-                                best = Some(Hit {
-                                    t,
-                                    instance: slot as u32,
-                                    prim: 0,
-                                    b: [1.0, 0.0, 0.0],
-                                });
-                            }
-                        }
-                        Geometry::Hair { strands, .. } => {
-                            if let Some((seg, h)) = strands.intersect(o, d, *t_max) {
-                                *t_max = h.t;
-                                best = Some(Hit {
-                                    t: h.t,
-                                    instance: slot as u32,
-                                    prim: seg,
-                                    b: [1.0 - h.v, h.v, 0.0],
-                                });
-                            }
-                        }
-                    }
-                }
-                false
-            });
+        self.walk(ray, &prep, &mut t_max, false, |slot, inst, o, d, t_max| {
+            if let Some(hit) = inst.nearest(&prep, o, d, *t_max) {
+                *t_max = hit.t;
+                best = Some(Hit {
+                    instance: slot,
+                    ..hit
+                });
+            }
+            false
+        });
         best
     }
 
@@ -214,34 +173,13 @@ impl TraceScene {
         if self.merged.blas.occluded(&prep, ray.t_max) {
             return true;
         }
-        let mut hit = false;
+        let mut blocked = false;
         let mut t_max = ray.t_max;
-        self.tlas
-            .traverse(ray.o, prep.inv_d, &mut t_max, |first, count, t_max| {
-                for slot in first..first + count {
-                    let inst = &self.instances[slot];
-                    if !inst.casts_shadows {
-                        continue;
-                    }
-                    let (o, d) = inst.local(ray);
-                    let blocked = match &inst.geometry {
-                        Geometry::Mesh(g) if inst.material.alpha_mode != AlphaMode::Opaque => {
-                            nearest_uncut(inst, g, o, d, *t_max).is_some()
-                        }
-                        Geometry::Mesh(g) => g.blas.occluded(&inst.local_prep(&prep, o, d), *t_max),
-                        Geometry::Sphere { radius } => {
-                            intersect_sphere(o, d, *radius, *t_max).is_some()
-                        }
-                        Geometry::Hair { strands, .. } => strands.occluded(o, d, *t_max),
-                    };
-                    if blocked {
-                        hit = true;
-                        return true;
-                    }
-                }
-                false
-            });
-        hit
+        self.walk(ray, &prep, &mut t_max, true, |_, inst, o, d, t_max| {
+            blocked = inst.blocks(&prep, o, d, *t_max);
+            blocked
+        });
+        blocked
     }
 
     /// How much of the light along `ray` on `(0, t_max)` gets through: 0 if an opaque (or
@@ -259,68 +197,40 @@ impl TraceScene {
         }
         let mut through = 1.0f32;
         let mut t_max = ray.t_max;
+        self.walk(ray, &prep, &mut t_max, true, |_, inst, o, d, t_max| {
+            through *= inst.transmittance(&prep, o, d, *t_max);
+            through <= 0.0
+        });
+        through.max(0.0)
+    }
+
+    /// The one walk of the TLAS that every query makes: `visit(slot, instance, o, d, t_max)`
+    /// for each instance whose box `ray` meets, nearest box first, with the ray's origin and
+    /// direction in the instance's space; `casters` leaves out the instances that cast no
+    /// shadows. `visit` may shrink `t_max` (nearest hit) and returns `true` to stop (any hit).
+    #[inline]
+    fn walk(
+        &self,
+        ray: &Ray,
+        prep: &RayPrep,
+        t_max: &mut f32,
+        casters: bool,
+        mut visit: impl FnMut(u32, &Instance, Vec3, Vec3, &mut f32) -> bool,
+    ) {
         self.tlas
-            .traverse(ray.o, prep.inv_d, &mut t_max, |first, count, t_max| {
+            .traverse(ray.o, prep.inv_d, t_max, |first, count, t_max| {
                 for slot in first..first + count {
                     let inst = &self.instances[slot];
-                    if !inst.casts_shadows {
+                    if casters && !inst.casts_shadows {
                         continue;
                     }
                     let (o, d) = inst.local(ray);
-                    through *= match &inst.geometry {
-                        Geometry::Mesh(g) if inst.material.alpha_mode == AlphaMode::Blend => {
-                            blended_transmittance(inst, g, o, d, *t_max)
-                        }
-                        Geometry::Mesh(g) if inst.material.alpha_mode != AlphaMode::Opaque => {
-                            nearest_uncut(inst, g, o, d, *t_max).map_or(1.0, |_| 0.0)
-                        }
-                        Geometry::Mesh(g) => {
-                            if g.blas.occluded(&inst.local_prep(&prep, o, d), *t_max) {
-                                0.0
-                            } else {
-                                1.0
-                            }
-                        }
-                        Geometry::Sphere { radius }
-                            if inst.material.alpha_mode == AlphaMode::Blend =>
-                        {
-                            // Each of the (at most two) crossings.
-                            let a = inst.coverage_at(0, [1.0, 0.0, 0.0]);
-                            let mut start = 0.0f32;
-                            let mut through = 1.0;
-                            for _ in 0..2 {
-                                let Some(t) =
-                                    intersect_sphere(o + d * start, d, *radius, *t_max - start)
-                                else {
-                                    break;
-                                };
-                                through *= 1.0 - a;
-                                start += t * (1.0 + 1e-5) + 1e-7;
-                            }
-                            through
-                        }
-                        Geometry::Sphere { radius } => {
-                            if intersect_sphere(o, d, *radius, *t_max).is_some() {
-                                0.0
-                            } else {
-                                1.0
-                            }
-                        }
-                        Geometry::Hair { strands, .. } => {
-                            if strands.occluded(o, d, *t_max) {
-                                0.0
-                            } else {
-                                1.0
-                            }
-                        }
-                    };
-                    if through <= 0.0 {
+                    if visit(slot as u32, inst, o, d, t_max) {
                         return true;
                     }
                 }
                 false
             });
-        through.max(0.0)
     }
 
     /// The instance at `index`.
