@@ -1,5 +1,6 @@
 //! The raster renderer: the stages of a frame in order, and what it reports.
 
+use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use glam::Vec3;
@@ -9,8 +10,9 @@ use radiant_scene::{DrawList, GatherOptions, Lobe, RenderAssets, Shading, Topolo
 use crate::context::GpuContext;
 use crate::encode::{Encoder, ShadowPass, TargetSetup};
 use crate::error::RenderError;
-use crate::extract::extract;
-use crate::hair::HairPass;
+use crate::extract::{FrameData, extract};
+use crate::hair::{HairPass, HairStats};
+use crate::layout::InstanceData;
 use crate::maps::MapsCache;
 use crate::output::Exposure;
 use crate::overlay::{Overlay, OverlayStats};
@@ -19,7 +21,7 @@ use crate::passes::{Coverage, Layouts, PipelineBrdf, PipelineKey, Pipelines, Ras
 use crate::prepare::{FrameBuffers, MeshCache};
 use crate::queue::{ViewQueue, queue};
 use crate::shadow::{self, CasterInputs, MapCache, ShadowMaps, ShadowSettings};
-use crate::stats::{FrameStats, PassTimes, Substitution, Uploads};
+use crate::stats::{FrameStats, PassStats, PassTimes, Substitution, Uploads};
 use crate::target::RenderTarget;
 use crate::timer::GpuTimer;
 use crate::tonemap::Presenter;
@@ -294,6 +296,7 @@ impl Renderer {
         Ok(stats)
     }
 
+    /// A frame's stages, in order: extract, prepare, shadows, queue, encode and submit.
     fn render_inner(
         &mut self,
         world: &World,
@@ -305,121 +308,208 @@ impl Renderer {
     ) -> Result<FrameStats, RenderError> {
         self.timer.collect(&self.ctx)?;
         self.frames += 1;
-        let gpu = (&self.ctx.device, &self.ctx.queue);
         let size = (target.width(), target.height());
-
-        // Extract.
         let max_table_bytes = self.ctx.device.limits().max_storage_buffer_binding_size;
         let mut frame = extract(world, list, assets, camera, size, settings, max_table_bytes)?;
 
-        // Prepare.
         let mut uploads = Uploads::default();
-        self.meshes.prepare(
-            gpu,
-            &self.layouts,
-            assets,
-            &frame.items,
-            &mut uploads,
-            &mut frame.problems,
-        );
-        // Shadows: which lights get maps, and a view for each of their layers.
-        let mut shadow_settings = settings.shadows;
-        shadow_settings.resolution = shadow_settings
-            .resolution
-            .clamp(1, self.ctx.device.limits().max_texture_dimension_2d);
-        if !frame.shadow_only.is_empty() {
-            self.meshes.prepare(
-                gpu,
-                &self.layouts,
-                assets,
-                &frame.shadow_only,
-                &mut uploads,
-                &mut frame.problems,
-            );
-        }
         let samples = if settings.msaa && self.ctx.msaa4 {
             crate::target::MSAA_SAMPLES
         } else {
             1
         };
+        self.prepare_meshes(assets, &mut frame, &mut uploads);
+        let gpu = (&self.ctx.device, &self.ctx.queue);
         let hair = self
             .hair
             .prepare(gpu, &list.hair, assets, size, samples > 1, &mut uploads);
-        let (mut receivers, mut casters) = shadow::bounds(
-            &frame.items,
-            &frame.shadow_only,
-            &self.meshes,
+        let shadow_settings = self.shadow_settings(settings);
+        let mut plan = self.plan_shadows(&mut frame, &shadow_settings, &mut uploads);
+        self.prepare_buffers(&frame, assets, &mut uploads);
+
+        // Queue the camera's view and each shadow layer's casters; then the instances every
+        // view queued.
+        let mut instances = Vec::new();
+        let shadowed = !plan.slots.is_empty();
+        let (items, flat_stage) = (&frame.items, settings.flat_stage);
+        let camera_view = queue(
             &frame.views[0],
+            items,
+            &self.meshes,
+            flat_stage,
+            shadowed,
+            &mut instances,
         );
+        let caster_draws =
+            self.queue_casters(&frame, assets, &mut plan, &shadow_settings, &mut instances);
+        let gpu = (&self.ctx.device, &self.ctx.queue);
+        uploads.instance_bytes = self.buffers.upload_instances(gpu, &instances);
+
+        let setup = TargetSetup {
+            samples,
+            background: settings.background.unwrap_or(frame.lights.ambient),
+            shadowed,
+        };
+        let shadow_views = (
+            frame.views.len() - plan.layers.len(),
+            shadow_settings.slope_bias,
+        );
+        let passes = self.encode_and_submit(
+            &camera_view,
+            &mut plan,
+            shadow_views,
+            &caster_draws,
+            target,
+            &setup,
+        )?;
+        let msaa = samples > 1;
+        Ok(self.frame_stats(frame, &camera_view, passes, uploads, msaa, plan.stats, hair))
+    }
+
+    /// What the frame did.
+    #[allow(clippy::too_many_arguments)]
+    fn frame_stats(
+        &self,
+        frame: FrameData,
+        camera_view: &ViewQueue,
+        passes: Vec<PassStats>,
+        uploads: Uploads,
+        msaa: bool,
+        shadows: shadow::ShadowStats,
+        hair: HairStats,
+    ) -> FrameStats {
+        FrameStats {
+            frame: self.frames,
+            skipped: camera_view
+                .skipped(&frame.hidden)
+                .into_iter()
+                .map(|(m, r)| (m.shading(), r))
+                .collect(),
+            substitutions: substitutions(frame.substituted),
+            visible_entities: camera_view.drawn(),
+            culled_entities: camera_view.culled(),
+            hidden_entities: frame.hidden.values().sum(),
+            invalid: frame.problems.into_list(),
+            lights: frame.lights.count as usize,
+            uploads,
+            timing: self.timer.timing(),
+            pass_times: self.timer.latest().cloned(),
+            msaa,
+            shadows,
+            hair,
+            passes,
+            frame_time: Duration::ZERO,
+        }
+    }
+
+    /// Uploads the meshes the frame's items and shadow-only casters draw, where new or changed.
+    fn prepare_meshes(
+        &mut self,
+        assets: &impl RenderAssets,
+        frame: &mut FrameData,
+        uploads: &mut Uploads,
+    ) {
+        let gpu = (&self.ctx.device, &self.ctx.queue);
+        let (layouts, problems) = (&self.layouts, &mut frame.problems);
+        self.meshes
+            .prepare(gpu, layouts, assets, &frame.items, uploads, problems);
+        if !frame.shadow_only.is_empty() {
+            self.meshes
+                .prepare(gpu, layouts, assets, &frame.shadow_only, uploads, problems);
+        }
+    }
+
+    /// The frame's shadow settings, the map resolution within the device's limit.
+    fn shadow_settings(&self, settings: &RenderSettings) -> ShadowSettings {
+        let mut s = settings.shadows;
+        s.resolution = s
+            .resolution
+            .clamp(1, self.ctx.device.limits().max_texture_dimension_2d);
+        s
+    }
+
+    /// The shadow stage's plan: which lights get maps, from the bounds of what receives and
+    /// casts shadows (meshes and hair); a view for each of their layers, appended to the
+    /// frame's views; the atlas sized for them.
+    fn plan_shadows(
+        &mut self,
+        frame: &mut FrameData,
+        settings: &ShadowSettings,
+        uploads: &mut Uploads,
+    ) -> shadow::ShadowPlan {
+        let camera = &frame.views[0];
+        let (mut receivers, mut casters) =
+            shadow::bounds(&frame.items, &frame.shadow_only, &self.meshes, camera);
         let (hair_casters, hair_receivers) = self.hair.bounds();
         casters.extend(hair_casters);
         receivers.extend(
             hair_receivers
                 .into_iter()
-                .filter(|s| frame.views[0].frustum.intersects_sphere(s.center, s.radius)),
+                .filter(|s| camera.frustum.intersects_sphere(s.center, s.radius)),
         );
-        let mut plan = shadow::plan(
+        let max_dimension = self.ctx.device.limits().max_texture_dimension_2d;
+        let plan = shadow::plan(
             &frame.lights.set,
             &receivers,
             &casters,
-            &frame.views[0],
-            &shadow_settings,
-            self.ctx.device.limits().max_texture_dimension_2d,
+            camera,
+            settings,
+            max_dimension,
         );
         self.shadow_maps = plan.infos();
-        let first_layer_view = frame.views.len();
         frame
             .views
             .extend(plan.layers.iter().map(|l| l.view.clone()));
-        uploads.shadow_bytes = self.shadows.prepare(gpu, &plan, &shadow_settings);
-        self.buffers.prepare(
-            gpu,
-            &self.layouts,
-            &frame,
-            assets,
-            &self.shadows,
-            &mut uploads,
-        );
-        self.maps.prepare(
-            gpu,
-            &self.layouts.maps,
-            assets,
-            frame
-                .items
-                .iter()
-                .chain(&frame.shadow_only)
-                .filter_map(|i| i.maps),
-            &mut uploads,
-        );
+        let gpu = (&self.ctx.device, &self.ctx.queue);
+        uploads.shadow_bytes = self.shadows.prepare(gpu, &plan, settings);
+        plan
+    }
 
-        // Queue the camera's view and each shadow layer's casters; then the instances every
-        // view queued.
-        let mut instances = Vec::new();
-        let camera_view: ViewQueue = queue(
-            &frame.views[0],
-            &frame.items,
-            &self.meshes,
-            settings.flat_stage,
-            !plan.slots.is_empty(),
-            &mut instances,
-        );
-        // A map whose signature the atlas already holds is reused: its casters' instances are
-        // dropped again, and nothing is drawn into its tile.
+    /// Uploads the frame's uniforms, lights, materials and tables, and its items' maps.
+    fn prepare_buffers(
+        &mut self,
+        frame: &FrameData,
+        assets: &impl RenderAssets,
+        uploads: &mut Uploads,
+    ) {
+        let gpu = (&self.ctx.device, &self.ctx.queue);
+        self.buffers
+            .prepare(gpu, &self.layouts, frame, assets, &self.shadows, uploads);
+        let maps = frame
+            .items
+            .iter()
+            .chain(&frame.shadow_only)
+            .filter_map(|i| i.maps);
+        self.maps
+            .prepare(gpu, &self.layouts.maps, assets, maps, uploads);
+    }
+
+    /// Queues each rendered shadow layer's casters into `instances`; a layer whose signature
+    /// the atlas already holds is reused: its casters' instances are dropped again, and
+    /// nothing is drawn into its tile. The layers to draw, with their casters.
+    fn queue_casters(
+        &mut self,
+        frame: &FrameData,
+        assets: &impl RenderAssets,
+        plan: &mut shadow::ShadowPlan,
+        settings: &ShadowSettings,
+        instances: &mut Vec<InstanceData>,
+    ) -> Vec<(usize, Vec<shadow::CasterDraw>)> {
         let texture_generation = |t| assets.textures().generation(t).unwrap_or(0);
         let inputs = CasterInputs {
             meshes: &self.meshes,
             texture_generation: &texture_generation,
             materials: shadow::words_hash(&frame.material_words),
-            slope_bias: shadow_settings.slope_bias,
+            slope_bias: settings.slope_bias,
             hair: self.hair.caster_signature(),
         };
         let atlas = (self.shadows.generation, plan.tile, plan.grid);
-        let mut caster_draws: Vec<(usize, Vec<shadow::CasterDraw>)> = Vec::new();
+        let mut caster_draws = Vec::new();
         for (i, layer) in plan.layers.iter().enumerate().filter(|(_, l)| l.render) {
             let first_instance = instances.len();
             let items = frame.items.iter().chain(&frame.shadow_only);
-            let draws = shadow::queue_casters(&layer.view, items, &self.meshes, &mut instances);
-            let signature = shadow::signature(&layer.view, &draws, &instances, &inputs);
+            let draws = shadow::queue_casters(&layer.view, items, &self.meshes, instances);
+            let signature = shadow::signature(&layer.view, &draws, instances, &inputs);
             if self.shadow_cache.holds(atlas, i, signature) {
                 instances.truncate(first_instance);
                 plan.stats.maps_reused += 1;
@@ -428,10 +518,21 @@ impl Renderer {
             }
         }
         plan.stats.maps_rendered = caster_draws.len() as u32;
-        uploads.instance_bytes = self.buffers.upload_instances(gpu, &instances);
+        caster_draws
+    }
 
-        // Encode and submit, without waiting.
-
+    /// Encodes the shadow layers' caster passes (`shadow_views`: the first layer's view and
+    /// the slope bias) and the camera's view into `target`, and submits them without waiting.
+    /// The camera view's passes.
+    fn encode_and_submit(
+        &mut self,
+        camera_view: &ViewQueue,
+        plan: &mut shadow::ShadowPlan,
+        (first_layer_view, slope_bias): (usize, f32),
+        caster_draws: &[(usize, Vec<shadow::CasterDraw>)],
+        target: &RenderTarget,
+        setup: &TargetSetup,
+    ) -> Result<Vec<PassStats>, RenderError> {
         let slot = self.timer.free_slot(&self.ctx)?;
         let mut encoder = self
             .ctx
@@ -462,21 +563,8 @@ impl Renderer {
                 }
             })
             .collect();
-        plan.stats.caster_draws =
-            encode.encode_shadows(&mut encoder, &shadow_passes, shadow_settings.slope_bias);
-        let camera_view = &camera_view;
-        let passes = encode.encode_view(
-            &mut encoder,
-            0,
-            camera_view,
-            target,
-            &TargetSetup {
-                samples,
-                background: settings.background.unwrap_or(frame.lights.ambient),
-                shadowed: !plan.slots.is_empty(),
-            },
-            0,
-        );
+        plan.stats.caster_draws = encode.encode_shadows(&mut encoder, &shadow_passes, slope_bias);
+        let passes = encode.encode_view(&mut encoder, 0, camera_view, target, setup, 0);
         self.timer.resolve(&mut encoder, slot, passes.len());
         let submitted = Instant::now();
         let submission = self.ctx.queue.submit([encoder.finish()]);
@@ -488,38 +576,7 @@ impl Renderer {
             models,
             submitted,
         );
-
-        Ok(FrameStats {
-            frame: self.frames,
-            skipped: camera_view
-                .skipped(&frame.hidden)
-                .into_iter()
-                .map(|(m, r)| (m.shading(), r))
-                .collect(),
-            substitutions: frame
-                .substituted
-                .into_iter()
-                .map(|((requested, drawn_with), entities)| Substitution {
-                    requested,
-                    drawn_with,
-                    entities,
-                    reason: RAY_TRACED_STAND_IN_REASON,
-                })
-                .collect(),
-            visible_entities: camera_view.drawn(),
-            culled_entities: camera_view.culled(),
-            hidden_entities: frame.hidden.values().sum(),
-            invalid: frame.problems.into_list(),
-            lights: frame.lights.count as usize,
-            uploads,
-            timing: self.timer.timing(),
-            pass_times: self.timer.latest().cloned(),
-            msaa: samples > 1,
-            shadows: plan.stats,
-            hair,
-            passes,
-            frame_time: Duration::ZERO,
-        })
+        Ok(passes)
     }
 
     /// Waits for the GPU to finish every frame submitted so far and returns the pass times of
@@ -557,4 +614,17 @@ impl Renderer {
         self.presenter
             .present(&self.ctx, target, view, format, exposure);
     }
+}
+
+/// The frame's stand-ins, as [`FrameStats::substitutions`] lists them.
+fn substitutions(substituted: BTreeMap<(Shading, Shading), usize>) -> Vec<Substitution> {
+    substituted
+        .into_iter()
+        .map(|((requested, drawn_with), entities)| Substitution {
+            requested,
+            drawn_with,
+            entities,
+            reason: RAY_TRACED_STAND_IN_REASON,
+        })
+        .collect()
 }
