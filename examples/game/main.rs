@@ -12,25 +12,17 @@
 //!
 //! Run with `cargo run --release --example game`. `--exit-after N` drives the cube by itself
 //! and closes the window after N frames, printing where the time went (a smoke test under
-//! Xvfb); `--screenshot FILE.png` saves the last frame.
+//! Xvfb); `--screenshot FILE.png` saves the last frame. The window, the reloads, the frame
+//! loop and its readout are radiant-window's [`App`]; what is here is the game.
 
 use std::path::Path;
-use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use radiant::glam::{Quat, Vec3};
-use radiant::hecs::Entity;
-use radiant::{
-    DefaultLights, FrameReport, FrameSettings, LoadOptions, LoadedWorld, Material, Mesh, Renderer,
-    Shading, Transform, Visible, load_world, propagate_transforms,
-};
-use radiant_window::winit;
-use radiant_window::{WindowOptions, WindowTarget};
-use winit::application::ApplicationHandler;
-use winit::event::{ElementState, WindowEvent};
-use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
-use winit::keyboard::{KeyCode, PhysicalKey};
-use winit::window::{Window, WindowId};
+use radiant::hecs::{Entity, World};
+use radiant::{FrameReport, LoadedWorld, Material, Mesh, Shading, Transform, Visible};
+use radiant_window::winit::keyboard::KeyCode;
+use radiant_window::{App, AppError, Args, Frame};
 
 /// How far the yard's walls let the cube go from the centre.
 const YARD: f32 = 6.3;
@@ -40,7 +32,7 @@ const TURN: f32 = 2.5;
 /// How close the cube must come to a coin to pick it up.
 const REACH: f32 = 0.8;
 
-/// The keys held down.
+/// The keys the game reads.
 #[derive(Default)]
 struct Input {
     forward: bool,
@@ -50,38 +42,36 @@ struct Input {
 }
 
 impl Input {
-    fn set(&mut self, key: KeyCode, down: bool) {
-        match key {
-            KeyCode::KeyW | KeyCode::ArrowUp => self.forward = down,
-            KeyCode::KeyS | KeyCode::ArrowDown => self.back = down,
-            KeyCode::KeyA | KeyCode::ArrowLeft => self.left = down,
-            KeyCode::KeyD | KeyCode::ArrowRight => self.right = down,
-            _ => {}
+    fn of(frame: &Frame<'_>) -> Self {
+        let held = |a, b| frame.input.held(a) || frame.input.held(b);
+        Self {
+            forward: held(KeyCode::KeyW, KeyCode::ArrowUp),
+            back: held(KeyCode::KeyS, KeyCode::ArrowDown),
+            left: held(KeyCode::KeyA, KeyCode::ArrowLeft),
+            right: held(KeyCode::KeyD, KeyCode::ArrowRight),
         }
     }
 }
 
 /// The game's own entities and state, next to the level's.
 struct Game {
-    level: LoadedWorld,
     player: Entity,
     heading: f32,
     coins: Vec<Entity>,
     score: usize,
-    input: Input,
-    time: f32,
     /// Whether the camera follows the cube (else it stays where the level puts it).
     follow: bool,
     /// Where the level puts the camera.
     overview: Transform,
+    /// This second's frames.
+    spent: Spent,
+    since_print: f32,
 }
 
 impl Game {
-    /// Loads the level and spawns the cube and the coins into it.
-    fn new(level: &Path) -> Result<Self, String> {
-        let mut loaded =
-            load_world(Some(level), &LoadOptions::default()).map_err(|e| e.to_string())?;
-        let store = &mut loaded.server.store;
+    /// Spawns the cube and the coins into the level.
+    fn new(level: &mut LoadedWorld) -> Self {
+        let store = &mut level.server.store;
         let cube = store.meshes.insert(Mesh::cube(0.6));
         let coin = store.meshes.insert(Mesh::cylinder(0.35, 0.08, 24));
         let paint = store.materials.insert(Material::phong(
@@ -94,7 +84,8 @@ impl Game {
             Vec3::splat(0.8),
             120.0,
         ));
-        let player = loaded.world.spawn((
+        let world = &mut level.world;
+        let player = world.spawn((
             Transform::from_translation(Vec3::new(0.0, 0.3, 3.0)),
             cube,
             paint,
@@ -105,7 +96,7 @@ impl Game {
             .map(|i| {
                 let a = i as f32 / 8.0 * std::f32::consts::TAU;
                 let at = Vec3::new(4.5 * a.cos(), 0.6, 4.5 * a.sin());
-                loaded.world.spawn((
+                world.spawn((
                     Transform::from_translation(at)
                         .with_rotation(Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
                     coin,
@@ -114,72 +105,84 @@ impl Game {
                 ))
             })
             .collect();
-        propagate_transforms(&mut loaded.world);
-        let overview = *loaded
-            .world
-            .get::<&Transform>(loaded.camera)
-            .map_err(|e| e.to_string())?;
-        Ok(Self {
-            level: loaded,
+        let overview = world
+            .get::<&Transform>(level.camera)
+            .map(|t| *t)
+            .unwrap_or_default();
+        Self {
             player,
             heading: std::f32::consts::PI,
             coins,
             score: 0,
-            input: Input::default(),
-            time: 0.0,
             follow: false,
             overview,
-        })
+            spent: Spent::default(),
+            since_print: 0.0,
+        }
     }
 
     /// One step of the game's systems: drive the cube, spin the coins, pick up what the cube
     /// reaches, and follow it with the camera.
-    fn update(&mut self, dt: f32) {
-        self.time += dt;
-        self.drive(dt);
-        self.spin_coins();
-        self.pick_up();
-        if self.follow {
-            self.follow();
+    fn update(&mut self, frame: &mut Frame<'_>) {
+        if frame.reloaded {
+            // The file places the camera anew (the following camera moves it again).
+            if let Ok(t) = frame.world.get::<&Transform>(frame.camera) {
+                self.overview = *t;
+            }
         }
-        propagate_transforms(&mut self.level.world);
+        if frame.input.pressed(KeyCode::KeyC) {
+            self.toggle_camera(frame.world, frame.camera);
+        }
+        let mut input = Input::of(frame);
+        if frame.scripted {
+            // Driven by itself: forward, turning, so that it sweeps the ring of coins.
+            (input.forward, input.left) = (true, true);
+        }
+        self.drive(frame.world, &input, frame.dt);
+        self.spin_coins(frame.world, frame.time);
+        self.pick_up(frame.world);
+        if self.follow {
+            self.follow(frame.world, frame.camera);
+        }
+        *frame.status = format!("{} of {} coins", self.score, self.coins.len());
+        if let Some(r) = frame.last_report {
+            self.spent.add(r);
+        }
+        self.since_print += frame.dt;
+        if self.since_print >= 1.0 {
+            println!("frame {}: {}", frame.number, self.spent);
+            (self.spent, self.since_print) = (Spent::default(), 0.0);
+        }
     }
 
-    fn drive(&mut self, dt: f32) {
-        let i = &self.input;
+    fn drive(&mut self, world: &mut World, i: &Input, dt: f32) {
         let turn = (i.left as i32 - i.right as i32) as f32;
         let push = (i.forward as i32 - i.back as i32) as f32;
         self.heading += turn * TURN * dt;
         let ahead = Vec3::new(self.heading.sin(), 0.0, self.heading.cos());
-        if let Ok(mut t) = self.level.world.get::<&mut Transform>(self.player) {
+        if let Ok(mut t) = world.get::<&mut Transform>(self.player) {
             let p = t.translation + ahead * push * SPEED * dt;
             t.translation = p.clamp(Vec3::new(-YARD, p.y, -YARD), Vec3::new(YARD, p.y, YARD));
             t.rotation = Quat::from_rotation_y(self.heading);
         }
     }
 
-    fn spin_coins(&mut self) {
-        let spin = Quat::from_rotation_y(self.time * 2.0)
-            * Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    fn spin_coins(&mut self, world: &mut World, time: f32) {
+        let spin =
+            Quat::from_rotation_y(time * 2.0) * Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
         for &c in &self.coins {
-            if let Ok(mut t) = self.level.world.get::<&mut Transform>(c) {
+            if let Ok(mut t) = world.get::<&mut Transform>(c) {
                 t.rotation = spin;
-                t.translation.y = 0.6 + 0.1 * (self.time * 3.0 + t.translation.x).sin();
+                t.translation.y = 0.6 + 0.1 * (time * 3.0 + t.translation.x).sin();
             }
         }
     }
 
-    fn pick_up(&mut self) {
-        let Ok(at) = self
-            .level
-            .world
-            .get::<&Transform>(self.player)
-            .map(|t| t.translation)
-        else {
+    fn pick_up(&mut self, world: &mut World) {
+        let Ok(at) = world.get::<&Transform>(self.player).map(|t| t.translation) else {
             return;
         };
         for &c in &self.coins {
-            let world = &mut self.level.world;
             let near = world
                 .get::<&Transform>(c)
                 .is_ok_and(|t| (t.translation - at).with_y(0.0).length() < REACH);
@@ -192,23 +195,22 @@ impl Game {
     }
 
     /// Follows the cube, or goes back to the level's overview (as the file places it).
-    fn toggle_camera(&mut self) {
+    fn toggle_camera(&mut self, world: &mut World, camera: Entity) {
         self.follow = !self.follow;
         if !self.follow
-            && let Ok(mut c) = self.level.world.get::<&mut Transform>(self.level.camera)
+            && let Ok(mut c) = world.get::<&mut Transform>(camera)
         {
             *c = self.overview;
         }
     }
 
     /// The camera behind and above the cube, looking at it.
-    fn follow(&mut self) {
-        let world = &mut self.level.world;
+    fn follow(&mut self, world: &mut World, camera: Entity) {
         let Ok(at) = world.get::<&Transform>(self.player).map(|t| t.translation) else {
             return;
         };
         let behind = Vec3::new(self.heading.sin(), 0.0, self.heading.cos()) * -6.0;
-        if let Ok(mut t) = world.get::<&mut Transform>(self.level.camera) {
+        if let Ok(mut t) = world.get::<&mut Transform>(camera) {
             *t = Transform::looking_at(at + behind + Vec3::Y * 3.5, at, Vec3::Y);
         }
     }
@@ -256,242 +258,12 @@ impl std::fmt::Display for Spent {
     }
 }
 
-struct Running {
-    window: WindowTarget,
-    renderer: Renderer,
-    settings: FrameSettings,
-    last: Instant,
-    /// This second's frames, and every frame's.
-    spent: Spent,
-    total: Spent,
-    since_print: Instant,
-}
-
-struct App {
-    game: Game,
-    exit_after: Option<u64>,
-    /// Where to save the last frame, at exit.
-    screenshot: Option<std::path::PathBuf>,
-    running: Option<Running>,
-    error: Option<String>,
-}
-
-impl App {
-    fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<Running, String> {
-        let window = event_loop
-            .create_window(
-                Window::default_attributes()
-                    .with_title("radiant: coin yard")
-                    .with_inner_size(winit::dpi::PhysicalSize::new(960, 540)),
-            )
-            .map_err(|e| format!("cannot open a window: {e}"))?;
-        let window = WindowTarget::new(Arc::new(window), &WindowOptions::default())
-            .map_err(|e| e.to_string())?;
-        println!("adapter: {}", window.context().adapter);
-        let mut renderer = Renderer::new(window.context().clone());
-        renderer.prepare_pipelines(false);
-        Ok(Running {
-            window,
-            renderer,
-            settings: FrameSettings {
-                background: self.game.level.background,
-                ..FrameSettings::default()
-            },
-            last: Instant::now(),
-            spent: Spent::default(),
-            total: Spent::default(),
-            since_print: Instant::now(),
-        })
-    }
-
-    fn frame(&mut self) -> Result<(), String> {
-        let Some(r) = self.running.as_mut() else {
-            return Ok(());
-        };
-        let now = Instant::now();
-        // A long stall (a reload, a resize) is not a long step.
-        let dt = (now - r.last).as_secs_f32().min(0.1);
-        r.last = now;
-        if self.exit_after.is_some() {
-            // Driven by itself: forward, turning, so that it sweeps the ring of coins.
-            self.game.input.forward = true;
-            self.game.input.left = true;
-        }
-        self.game.update(dt);
-        let level = &self.game.level;
-        let report = r
-            .window
-            .draw(
-                &mut r.renderer,
-                &level.world,
-                &level.server.store,
-                level.camera,
-                &r.settings,
-                Default::default(),
-            )
-            .map_err(|e| e.to_string())?;
-        if let Some(report) = report {
-            r.spent.add(&report);
-            r.total.add(&report);
-        }
-        if r.since_print.elapsed() >= Duration::from_secs(1) {
-            let clock = r.window.clock();
-            println!("frame {}: {clock}; {}", clock.frames(), r.spent);
-            r.window.window().set_title(&format!(
-                "radiant: coin yard: {} of {} coins; {:.1} ms a frame",
-                self.game.score,
-                self.game.coins.len(),
-                clock.median().unwrap_or_default().as_secs_f64() * 1e3
-            ));
-            r.spent = Spent::default();
-            r.since_print = Instant::now();
-        }
-        Ok(())
-    }
-}
-
-impl ApplicationHandler for App {
-    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
-        if self.running.is_some() {
-            return;
-        }
-        match self.start(event_loop) {
-            Ok(r) => {
-                r.window.window().request_redraw();
-                self.running = Some(r);
-            }
-            Err(e) => {
-                self.error = Some(e);
-                event_loop.exit();
-            }
-        }
-    }
-
-    /// A game draws continuously; between frames it applies what was saved.
-    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
-        let Some(r) = self.running.as_mut() else {
-            return;
-        };
-        let reload = self.game.level.apply_reloads(DefaultLights::Auto);
-        for line in reload.lines() {
-            println!("{line}");
-        }
-        r.window.show_status(&reload);
-        if reload.changed() {
-            // The file places the camera anew (the following camera moves it again).
-            let level = &self.game.level;
-            if let Ok(t) = level.world.get::<&Transform>(level.camera) {
-                self.game.overview = *t;
-            }
-        }
-        event_loop.set_control_flow(ControlFlow::Poll);
-        r.window.window().request_redraw();
-    }
-
-    fn exiting(&mut self, _: &ActiveEventLoop) {
-        let (Some(path), Some(r)) = (&self.screenshot, &self.running) else {
-            return;
-        };
-        let saved = r
-            .window
-            .target()
-            .read(r.window.context())
-            .map_err(|e| e.to_string())
-            .and_then(|image| {
-                radiant::output::save(&image, path, Default::default()).map_err(|e| e.to_string())
-            });
-        match saved {
-            Ok(()) => println!("wrote {}", path.display()),
-            Err(e) => self.error = Some(format!("cannot save the screenshot: {e}")),
-        }
-    }
-
-    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
-        match event {
-            WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(size) => {
-                if let Some(r) = self.running.as_mut()
-                    && let Err(e) = r.window.resize(size.width, size.height)
-                {
-                    println!("error: cannot resize: {e}");
-                }
-            }
-            WindowEvent::KeyboardInput { event, .. } => {
-                if let PhysicalKey::Code(code) = event.physical_key {
-                    let pressed = event.state == ElementState::Pressed;
-                    match code {
-                        KeyCode::Escape => event_loop.exit(),
-                        KeyCode::KeyC if pressed && !event.repeat => self.game.toggle_camera(),
-                        _ => {}
-                    }
-                    self.game
-                        .input
-                        .set(code, event.state == ElementState::Pressed);
-                }
-            }
-            WindowEvent::RedrawRequested => {
-                if let Err(e) = self.frame() {
-                    self.error = Some(e);
-                    event_loop.exit();
-                    return;
-                }
-                let frames = self
-                    .running
-                    .as_ref()
-                    .map_or(0, |r| r.window.clock().frames());
-                if self.exit_after.is_some_and(|n| frames >= n) {
-                    if let Some(r) = &self.running {
-                        println!(
-                            "exiting after {frames} frames: {}; {}",
-                            r.window.clock(),
-                            r.total
-                        );
-                    }
-                    event_loop.exit();
-                }
-            }
-            _ => {}
-        }
-    }
-}
-
-fn main() {
-    let mut args = std::env::args().skip(1);
-    let mut exit_after = None;
-    let mut screenshot = None;
-    let mut level = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/game/level.toml");
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--exit-after" => exit_after = args.next().and_then(|n| n.parse().ok()),
-            "--screenshot" => screenshot = args.next().map(std::path::PathBuf::from),
-            _ => level = a.into(),
-        }
-    }
-    let fail = |e: String| -> ! {
-        eprintln!("error: {e}");
-        std::process::exit(1);
-    };
-    let mut game = Game::new(&level).unwrap_or_else(|e| fail(e));
-    match game.level.watch() {
-        Ok(()) => println!("watching {} for changes", level.display()),
-        Err(e) => println!("warning: {e}: the level will not reload"),
-    }
-    let event_loop = EventLoop::new().unwrap_or_else(|e| {
-        fail(format!(
-            "no display to open a window on ({e}); try `xvfb-run cargo run --example game`"
-        ))
-    });
-    let mut app = App {
-        game,
-        exit_after,
-        screenshot,
-        running: None,
-        error: None,
-    };
-    if let Err(e) = event_loop.run_app(&mut app) {
-        fail(e.to_string());
-    }
-    if let Some(e) = app.error {
-        fail(e);
-    }
+fn main() -> Result<(), AppError> {
+    let args = Args::parse();
+    let default = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/game/level.toml");
+    let mut app = App::scene(Some(args.scene.as_deref().unwrap_or(&default)))?
+        .title("radiant: coin yard")
+        .orbit(false);
+    let mut game = Game::new(app.loaded());
+    app.run_with(move |frame| game.update(frame))
 }

@@ -8,6 +8,10 @@
 //! [`apply_reloads`](radiant::LoadedWorld::apply_reloads), whose [`Reload`]
 //! [`WindowTarget::show_status`] puts in the title bar.
 //!
+//! For a scene program, [`App`] is the whole loop in one call: a window, an orbit camera, hot
+//! reload, the shading keys, a frame-time readout and a per-frame `update` closure over the
+//! world (see the [`app`](App) docs). [`WindowTarget`] stays for hosts that own their loop.
+//!
 //! The headless path does not need this crate: [`radiant::Renderer::headless`] and a
 //! [`radiant::RenderTarget`] work without a window.
 //!
@@ -57,6 +61,10 @@
 //! let mut app = App { window: None, world, store: radiant::AssetStore::new(), camera };
 //! EventLoop::new().unwrap().run_app(&mut app).unwrap();
 //! ```
+
+mod app;
+
+pub use app::{App, AppError, Args, Frame, Input};
 
 use std::collections::VecDeque;
 use std::sync::Arc;
