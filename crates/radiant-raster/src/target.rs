@@ -31,22 +31,8 @@ impl RenderTarget {
         if width == 0 || height == 0 || width > max || height > max {
             return Err(RenderError::TargetSize { width, height, max });
         }
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
         let texture = |label, format, usage| {
-            ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
+            texture_2d(&ctx.device, label, (width, height), format, usage, 1)
         };
         let color = texture(
             "radiant hdr",
@@ -77,23 +63,10 @@ impl RenderTarget {
         device: &wgpu::Device,
     ) -> &(wgpu::TextureView, wgpu::TextureView) {
         self.msaa.get_or_init(|| {
-            let size = wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
-                depth_or_array_layers: 1,
-            };
+            let size = (self.width, self.height);
             let make = |format| {
-                device
-                    .create_texture(&wgpu::TextureDescriptor {
-                        label: Some("radiant msaa"),
-                        size,
-                        mip_level_count: 1,
-                        sample_count: MSAA_SAMPLES,
-                        dimension: wgpu::TextureDimension::D2,
-                        format,
-                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                        view_formats: &[],
-                    })
+                let usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+                texture_2d(device, "radiant msaa", size, format, usage, MSAA_SAMPLES)
                     .create_view(&Default::default())
             };
             (make(HDR_FORMAT), make(DEPTH_FORMAT))
@@ -228,4 +201,29 @@ pub(crate) fn map_read(ctx: &GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<u8
         .to_vec();
     buffer.unmap();
     Ok(data)
+}
+
+/// A 2D texture of one mip level: what every target, atlas and overlay of the raster passes is.
+pub(crate) fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+    sample_count: u32,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
 }

@@ -94,20 +94,15 @@ impl ShadowMaps {
         device: &wgpu::Device,
         (width, height): (u32, u32),
     ) -> (wgpu::Texture, wgpu::TextureView) {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("radiant shadow atlas"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: SHADOW_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+        let texture = crate::target::texture_2d(
+            device,
+            "radiant shadow atlas",
+            (width, height),
+            SHADOW_FORMAT,
+            usage,
+            1,
+        );
         let view = texture.create_view(&Default::default());
         (texture, view)
     }
