@@ -16,9 +16,12 @@ pub(super) struct Row {
     pub(super) max: f64,
 }
 
+/// RMSE, relative MSE and maximum absolute error.
+pub(super) type Errors = (f64, f64, f64);
+
 /// RMSE, relative MSE `mean((x−ref)²/(ref²+0.01))` and maximum absolute error, over the RGB
 /// channels of every pixel, in linear radiance.
-pub(super) fn errors(img: &Rgba32FImage, reference: &[Vec3]) -> (f64, f64, f64) {
+pub(super) fn errors(img: &Rgba32FImage, reference: &[Vec3]) -> Errors {
     let (mut se, mut rel, mut max) = (0.0f64, 0.0f64, 0.0f64);
     let mut n = 0.0;
     for (p, r) in img.pixels().zip(reference) {
@@ -74,7 +77,7 @@ pub(super) struct Case<'a> {
 
 impl Row {
     /// The row of `case` rendered with(out) MSAA in `time`, with `errors` (RMSE, relMSE, max).
-    pub(super) fn of(case: Case<'_>, msaa: bool, time: Duration, errors: (f64, f64, f64)) -> Self {
+    pub(super) fn of(case: Case<'_>, msaa: bool, time: Duration, errors: Errors) -> Self {
         let (rmse, relmse, max) = errors;
         Self {
             scene: case.scene.into(),
@@ -110,7 +113,7 @@ impl Sweep {
         size: (u32, u32),
         settings: &FrameSettings,
         reference: &[Vec3],
-    ) -> Result<(Rgba32FImage, Duration, (f64, f64, f64)), String> {
+    ) -> Result<(Rgba32FImage, Duration, Errors), String> {
         let on_gpu = settings.backend == Backend::Gpu && settings.integrator != Integrator::Path;
         let renderer = if on_gpu { &mut self.gpu } else { &mut self.cpu };
         let (img, time) = time_render(renderer, w, size, settings, self.frames, on_gpu)?;
