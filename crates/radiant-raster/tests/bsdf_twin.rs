@@ -4,20 +4,22 @@
 //! tangents along the normal; empirical, metallic-roughness and measured materials (the
 //! shipped table, read by the WGSL from `rd_tables`). Also `rd_reflected` against
 //! `reflected` (the per-vertex passes' form, which lights views from below the surface) and
-//! the measured albedo.
+//! the measured albedo, and the ambient split (`rd_ambient_split` against `ambient_split`, the
+//! glTF materials' through the ambient table at the start of `rd_tables`).
 
 use glam::{Vec3, Vec4};
 use radiant_raster::testing::renderer_or_skip;
 use radiant_scene::{Assets, Brdf, Handle, Lobe, Material, MeasuredBrdf};
 use radiant_shading::{
-    Bsdf, MATERIAL_WORDS, ResolvedMaterial, ShadingFrame, WGSL, measured, pack_material,
+    AmbientTable, Bsdf, MATERIAL_WORDS, ResolvedMaterial, ShadingFrame, WGSL, measured,
+    pack_material_with_table,
 };
 
 /// `vec4`s the harness writes per case.
-const OUT: usize = 5;
+const OUT: usize = 6;
 
 const HARNESS: &str = r#"
-const OUT: u32 = 5u;
+const OUT: u32 = 6u;
 struct Case {
     n: vec4<f32>,
     tangent: vec4<f32>,
@@ -27,7 +29,8 @@ struct Case {
 @group(0) @binding(0) var<storage, read> materials: array<RdMaterial>;
 @group(0) @binding(1) var<storage, read> cases: array<Case>;
 @group(0) @binding(2) var<storage, read_write> out: array<vec4<f32>>;
-// rd_tables, the shipped table's gpu_words, is shading.wgsl's binding 3.
+// rd_tables, the ambient table and then the shipped table's gpu_words, is shading.wgsl's
+// binding 3.
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -43,6 +46,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     out[OUT * i + 2u] = vec4<f32>(frame.b, 0.0);
     out[OUT * i + 3u] = vec4<f32>(rd_reflected(m, m.brdf, m.lobe, c.n.xyz, c.wi.xyz, c.wo.xyz, vec3<f32>(1.0)), 0.0);
     out[OUT * i + 4u] = vec4<f32>(rd_measured_albedo(m.table, clamp(dot(c.n.xyz, c.wo.xyz), 0.0, 1.0)), 0.0);
+    out[OUT * i + 5u] = vec4<f32>(rd_split_at(rd_ambient_split(m, m.brdf, c.n.xyz, c.wo.xyz), m.kd), 0.0);
 }
 "#;
 
@@ -134,6 +138,12 @@ fn cases(count: usize, measured: Handle<MeasuredBrdf>) -> Vec<Case> {
                 };
             }
             let material = Material {
+                // Some with an ambient reflectance, tinted by kd in the ambient split.
+                ka: if i % 2 == 1 {
+                    Vec3::new(0.3, 0.2, 0.1)
+                } else {
+                    Vec3::ZERO
+                },
                 kd: Vec3::new(r.f32(), r.f32(), r.f32()),
                 ks: if i % 4 == 0 {
                     Vec3::ZERO
@@ -175,8 +185,12 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
     let cases = cases(4096, tables.insert(table.clone()));
     let mut material_words: Vec<f32> = Vec::with_capacity(cases.len() * MATERIAL_WORDS);
     let mut case_words: Vec<f32> = Vec::with_capacity(cases.len() * 16);
+    // The ambient table first, as the raster passes bind it, then the measured table.
+    let mut table_words = AmbientTable::get().words().to_vec();
+    let table_at = table_words.len() as u32;
+    table_words.extend(measured::gpu_words(&table));
     for c in &cases {
-        material_words.extend_from_slice(&pack_material(&c.material));
+        material_words.extend_from_slice(&pack_material_with_table(&c.material, table_at));
         case_words.extend_from_slice(&c.n.extend(0.0).to_array());
         case_words.extend_from_slice(&c.tangent.to_array());
         case_words.extend_from_slice(&c.wo.extend(0.0).to_array());
@@ -195,7 +209,7 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
     };
     let materials = storage("materials", &material_words);
     let inputs = storage("cases", &case_words);
-    let table_buffer = storage("tables", &measured::gpu_words(&table));
+    let table_buffer = storage("tables", &table_words);
     let out_bytes = (cases.len() * OUT * 16) as u64;
     let out = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("out"),
@@ -266,6 +280,7 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
 
     let (mut worst_f, mut worst_frame, mut zeros) = (0.0f32, 0.0f32, 0);
     let (mut worst_reflected, mut measured_cases) = (0.0f32, 0);
+    let (mut worst_ambient, mut ambient_cases) = (0.0f32, 0);
     // Relative to the value, with a floor: high exponents amplify pow's last-bit
     // differences.
     let relative = |got: Vec3, want: Vec3| {
@@ -296,6 +311,16 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
                 at(4)
             );
         }
+        let ambient = radiant_shading::ambient_response(resolved, c.n, c.wo);
+        let err = relative(at(5), ambient);
+        worst_ambient = worst_ambient.max(err);
+        ambient_cases += (ambient.max_element() > 0.0) as usize;
+        assert!(
+            err <= 2e-3,
+            "case {i} ({:?}): ambient {} on the GPU, {ambient} on the CPU ({err:.2e})",
+            c.material.brdf,
+            at(5)
+        );
         let frame_err = (at(1) - frame.t).length().max((at(2) - frame.b).length());
         worst_frame = worst_frame.max(frame_err);
         assert!(
@@ -320,10 +345,14 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
         );
     }
     println!(
-        "{} cases ({zeros} zero on both sides, {measured_cases} measured): worst relative error of f {worst_f:.2e}, of reflected {worst_reflected:.2e}, of the frame {worst_frame:.2e}",
+        "{} cases ({zeros} zero on both sides, {measured_cases} measured): worst relative error of f {worst_f:.2e}, of reflected {worst_reflected:.2e}, of the ambient split {worst_ambient:.2e}, of the frame {worst_frame:.2e}",
         cases.len()
     );
     assert!(measured_cases > 500, "the cases cover measured materials");
+    assert!(
+        ambient_cases > cases.len() / 2,
+        "the cases cover ambient responses: {ambient_cases}"
+    );
     assert!(
         zeros > 100 && zeros < cases.len() / 2,
         "the cases cover both sides"

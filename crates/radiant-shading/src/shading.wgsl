@@ -427,6 +427,41 @@ fn rd_gltf_albedo_split(m: RdMaterial, a: f32, b: f32, c: f32) -> RdSplit {
     return RdSplit(vec3<f32>(scale), offset);
 }
 
+// The twin of AmbientTable::lookup: (A, B, C) at mu = n.v and GGX alpha, from the ambient
+// table at the start of rd_tables.
+fn rd_ambient_lookup(mu: f32, alpha: f32) -> vec3<f32> {
+    let n = RD_AMBIENT_N;
+    let x = rd_ambient_tap(mu);
+    let y = rd_ambient_tap(sqrt(max(alpha, 0.0)));
+    let r0 = 2u * (y.i0 * n + x.i0);
+    let r1 = 2u * ((y.i0 + 1u) * n + x.i0);
+    var ab: vec2<f32>;
+    for (var c = 0u; c < 2u; c++) {
+        let lo = rd_tables[r0 + c] + (rd_tables[r0 + 2u + c] - rd_tables[r0 + c]) * x.t;
+        let hi = rd_tables[r1 + c] + (rd_tables[r1 + 2u + c] - rd_tables[r1 + c]) * x.t;
+        ab[c] = lo + (hi - lo) * y.t;
+    }
+    let cs = 2u * n * n;
+    let cc = rd_tables[cs + x.i0] + (rd_tables[cs + x.i0 + 1u] - rd_tables[cs + x.i0]) * x.t;
+    return vec3<f32>(ab, cc);
+}
+
+// The twin of ambient::ambient_split: ka, the glTF BRDF's directional albedo, or a
+// measured table's, for a material of family `brdf`, as an affine function of the base
+// colour. All scaled by the material's occlusion.
+fn rd_ambient_split(m: RdMaterial, brdf: u32, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
+    if (brdf == RD_BRDF_MEASURED) {
+        return RdSplit(rd_measured_albedo(m.table, clamp(dot(n, v), 0.0, 1.0)) * m.occlusion, vec3<f32>(0.0));
+    }
+    if (brdf != RD_BRDF_GLTF) {
+        let e = rd_empirical_ambient(m.ka, m.kd);
+        return RdSplit(e.scale * m.occlusion, e.offset * m.occlusion);
+    }
+    let t = rd_ambient_lookup(clamp(dot(n, v), 0.0, 1.0), m.alpha);
+    let s = rd_gltf_albedo_split(m, t.x, t.y, t.z);
+    return RdSplit(s.scale * m.occlusion, s.offset * m.occlusion);
+}
+
 // The twin of GltfBrdf::albedo_from.
 fn rd_gltf_albedo_from(m: RdMaterial, a: f32, b: f32, c: f32) -> vec3<f32> {
     return rd_split_at(rd_gltf_albedo_split(m, a, b, c), m.kd);

@@ -360,41 +360,6 @@ fn material_at_level0(m: RdMaterial, uv: vec4<f32>) -> RdMaterial {
     return rd_with_occlusion(mr, sample_map_level0(occlusion_texture, occlusion_sampler, o, maps.occlusion_r1), maps.factors.y);
 }
 
-// The ambient table is the start of radiant-shading's rd_tables (AmbientTable::words).
-// The twin of AmbientTable::lookup: (A, B, C) at mu = n.v and GGX alpha.
-fn ambient_lookup(mu: f32, alpha: f32) -> vec3<f32> {
-    let n = RD_AMBIENT_N;
-    let x = rd_ambient_tap(mu);
-    let y = rd_ambient_tap(sqrt(max(alpha, 0.0)));
-    let r0 = 2u * (y.i0 * n + x.i0);
-    let r1 = 2u * ((y.i0 + 1u) * n + x.i0);
-    var ab: vec2<f32>;
-    for (var c = 0u; c < 2u; c++) {
-        let lo = rd_tables[r0 + c] + (rd_tables[r0 + 2u + c] - rd_tables[r0 + c]) * x.t;
-        let hi = rd_tables[r1 + c] + (rd_tables[r1 + 2u + c] - rd_tables[r1 + c]) * x.t;
-        ab[c] = lo + (hi - lo) * y.t;
-    }
-    let cs = 2u * n * n;
-    let cc = rd_tables[cs + x.i0] + (rd_tables[cs + x.i0 + 1u] - rd_tables[cs + x.i0]) * x.t;
-    return vec3<f32>(ab, cc);
-}
-
-// The twin of radiant-shading's ambient_split: ka, the glTF BRDF's directional albedo, or a
-// measured table's, for a material of family `brdf`, as an affine function of the base
-// colour. All scaled by the material's occlusion.
-fn ambient_split(m: RdMaterial, brdf: u32, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
-    if (brdf == RD_BRDF_MEASURED) {
-        return RdSplit(rd_measured_albedo(m.table, clamp(dot(n, v), 0.0, 1.0)) * m.occlusion, vec3<f32>(0.0));
-    }
-    if (brdf != RD_BRDF_GLTF) {
-        let e = rd_empirical_ambient(m.ka, m.kd);
-        return RdSplit(e.scale * m.occlusion, e.offset * m.occlusion);
-    }
-    let t = ambient_lookup(clamp(dot(n, v), 0.0, 1.0), m.alpha);
-    let s = rd_gltf_albedo_split(m, t.x, t.y, t.z);
-    return RdSplit(s.scale * m.occlusion, s.offset * m.occlusion);
-}
-
 struct InstanceIn {
     @location(2) m0: vec4<f32>,
     @location(3) m1: vec4<f32>,
@@ -479,7 +444,7 @@ const SHADOWS_LEFT_OUT: u32 = 2u;
 // it and multiply the base colour (and its texture) in per pixel. `shadowed` says what is
 // done with the lights that have shadow maps (a SHADOWS_ constant).
 fn shade_point_split(m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, shadowed: u32) -> RdSplit {
-    let a = ambient_split(m, BRDF, n, v);
+    let a = rd_ambient_split(m, BRDF, n, v);
     var c = RdSplit(a.scale * frame.ambient, m.emission + a.offset * frame.ambient);
     if (dot(n, n) > 0.0) {
         for (var i = 0u; i < frame.light_count; i++) {
