@@ -16,14 +16,16 @@
 //!
 //! ## What a frame does
 //!
-//! 1. **Extract** (`extract.rs`): the world becomes plain frame data: views (the camera's,
-//!    found once), packed lights and materials, and one draw item per visible entity with a
-//!    `Handle<Mesh>`. Hidden entities are counted.
+//! 1. **Extract** (`extract.rs`): the frame's [`DrawList`](radiant_scene::DrawList) (one walk
+//!    of the world, gathered by [`Renderer::render`] or given to
+//!    [`Renderer::render_gathered`] by a caller that reads it too) becomes plain frame data:
+//!    views (the camera's, found once), packed lights and materials, and one draw item per
+//!    visible entity with a `Handle<Mesh>`. Hidden entities are counted.
 //! 2. **Prepare** (`prepare.rs`, `maps.rs`): meshes and textures (with their mip chains) are
 //!    uploaded once per asset generation; views, lights and materials are written only in the
 //!    256-byte blocks that changed. The bytes are `#[repr(C)]` structs (`layout.rs`) checked
 //!    against the WGSL with naga.
-//! 3. **Shadows** (`shadow.rs`): the lights that reach a visible receiver get shadow maps
+//! 3. **Shadows** (`shadow/`: plan, cache, gpu): the lights that reach a visible receiver get shadow maps
 //!    (up to four, the brightest first: a directional light's cascades, a spot light's map, a
 //!    point light's cube), each map one more view of the frame, a tile of one depth atlas.
 //!    A tile whose view and casters have not changed since it was drawn is reused, not drawn
