@@ -23,9 +23,11 @@ use std::time::Duration;
 
 pub mod accuracy;
 pub mod embree;
+pub mod hair;
 pub mod raster;
 pub mod rays;
 pub mod reload;
+pub mod shadows;
 pub mod skip;
 pub mod trace;
 pub mod window;

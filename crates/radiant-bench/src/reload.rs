@@ -12,7 +12,7 @@ use radiant::crates::assets::texture::ColorSpace;
 use radiant::{AssetEventKind, AssetServer, Transform};
 
 /// Options of `bench reload`.
-pub struct ReloadOptions {
+pub struct Options {
     /// Writes per asset and row.
     pub runs: usize,
 }
@@ -98,11 +98,11 @@ struct Row {
 }
 
 /// The bench: the GLB and the PNG, each without and then with a background reader.
-pub fn reload(opts: &ReloadOptions) -> Result<(), String> {
+pub fn run(opts: &Options) -> Result<(), String> {
     let dir = std::env::temp_dir().join(format!("radiant-bench-reload-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let result = run(&dir, opts);
+    let result = measure(&dir, opts);
     let _ = std::fs::remove_dir_all(&dir);
     let rows = result?;
     println!("| asset | file size | background reader | p50 | p95 | runs |");
@@ -126,7 +126,7 @@ pub fn reload(opts: &ReloadOptions) -> Result<(), String> {
     Ok(())
 }
 
-fn run(dir: &Path, opts: &ReloadOptions) -> Result<Vec<Row>, String> {
+fn measure(dir: &Path, opts: &Options) -> Result<Vec<Row>, String> {
     let write = |asset: Asset, n: usize| {
         let path = dir.join(asset.file());
         std::fs::write(&path, asset.contents(n)).map_err(|e| format!("{}: {e}", path.display()))

@@ -16,7 +16,7 @@ use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::window::{Window, WindowId};
 
 use crate::median;
-use crate::raster::{RasterOptions, grid_world};
+use crate::raster::{Options, grid_world};
 
 /// One configuration's medians.
 struct Row {
@@ -31,7 +31,7 @@ struct Row {
 }
 
 struct Bench<'a> {
-    opts: &'a RasterOptions,
+    opts: &'a Options,
     result: Option<Result<Vec<Row>, String>>,
 }
 
@@ -51,7 +51,7 @@ impl ApplicationHandler for Bench<'_> {
 }
 
 /// Opens the window and times every configuration in it.
-fn run_in(event_loop: &ActiveEventLoop, opts: &RasterOptions) -> Result<Vec<Row>, String> {
+fn run_in(event_loop: &ActiveEventLoop, opts: &Options) -> Result<Vec<Row>, String> {
     let window = event_loop
         .create_window(
             Window::default_attributes()
@@ -169,7 +169,7 @@ fn run_in(event_loop: &ActiveEventLoop, opts: &RasterOptions) -> Result<Vec<Row>
 
 /// Runs the windowed rows and prints their table. Needs a display (`xvfb-run -s "-screen 0
 /// 1920x1080x24"` on a machine without one).
-pub fn run(opts: &RasterOptions) -> Result<(), String> {
+pub fn run(opts: &Options) -> Result<(), String> {
     let event_loop = EventLoop::new()
         .map_err(|e| format!("no display to open a window on ({e}); try xvfb-run"))?;
     let mut bench = Bench { opts, result: None };

@@ -511,9 +511,7 @@ fn main() -> ExitCode {
             frames,
             out,
         }),
-        Command::Bench(BenchCommand::Reload { runs }) => {
-            reload::reload(&reload::ReloadOptions { runs })
-        }
+        Command::Bench(BenchCommand::Reload { runs }) => reload::run(&reload::Options { runs }),
         Command::Bench(BenchCommand::Raster {
             width,
             height,
@@ -524,7 +522,7 @@ fn main() -> ExitCode {
             window,
             hair,
         }) => {
-            let opts = raster::RasterOptions {
+            let opts = raster::Options {
                 width,
                 height,
                 frames: frames.max(1),
@@ -532,13 +530,13 @@ fn main() -> ExitCode {
                 models,
             };
             if shadows {
-                raster::shadows(&opts)
+                radiant_bench::shadows::run(&opts)
             } else if hair {
-                raster::hair(&opts, &[10_000, 100_000])
+                radiant_bench::hair::run(&opts)
             } else if window {
                 radiant_bench::window::run(&opts)
             } else {
-                raster::raster(&opts)
+                raster::run(&opts)
             }
         }
         Command::Render(args) => render::run(&args.options()),
