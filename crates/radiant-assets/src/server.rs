@@ -476,13 +476,28 @@ impl AssetServer {
         self.status.get(&key)?.error.as_ref()
     }
 
-    /// Calls [`update`](Self::update) until nothing is loading or `timeout` passes.
+    /// Applies loads until nothing is loading or `timeout` passes, as [`update`](Self::update)
+    /// does, but brings the instances up to date only when nothing is in flight: the parts
+    /// of several models are then spawned in the order of their roots, however their loads
+    /// finished, so that the same file gives the same entities in the same order every run
+    /// (their order reaches the tracers' hierarchies and the raster's draw order).
     pub fn update_until_idle(&mut self, world: &mut World, timeout: Duration) -> Vec<AssetEvent> {
         let start = Instant::now();
-        let mut events = self.update(world);
-        while !self.is_idle() && start.elapsed() < timeout {
+        let mut events = Vec::new();
+        loop {
+            events.extend(self.apply_finished());
+            if self.is_idle() {
+                // Instances may ask for more (a scene's models): then wait for those too.
+                self.sync_instances(world);
+                if self.is_idle() {
+                    break;
+                }
+            }
+            if start.elapsed() >= timeout {
+                self.sync_instances(world);
+                break;
+            }
             thread::sleep(Duration::from_millis(1));
-            events.extend(self.update(world));
         }
         events
     }
@@ -490,6 +505,13 @@ impl AssetServer {
     /// Applies every finished load and reload, then brings spawned instances up to date.
     /// Call it once per frame, before rendering.
     pub fn update(&mut self, world: &mut World) -> Vec<AssetEvent> {
+        let events = self.apply_finished();
+        self.sync_instances(world);
+        events
+    }
+
+    /// Applies every finished load and reload to the store.
+    fn apply_finished(&mut self) -> Vec<AssetEvent> {
         let mut events = Vec::new();
         while let Ok(done) = self.done.try_recv() {
             if !done.reload {
@@ -544,7 +566,6 @@ impl AssetServer {
                 }
             }
         }
-        self.sync_instances(world);
         events
     }
 

@@ -274,7 +274,7 @@ fn global_illumination(sweep: &mut Sweep, opts: &Options) -> Result<Slopes, Stri
     let mut slopes = Vec::new();
     let mut radiosity_table = Vec::new();
     for (scene, mut w) in [
-        ("cornell box", cornell_box()),
+        ("cornell box", cornell_box()?),
         ("glass and mirror", glass_and_mirror()),
         ("showcase", showcase()?),
     ] {

@@ -233,134 +233,22 @@ pub(super) fn checker_reference(w: &World, size: (u32, u32), k: u32) -> Vec<Vec3
     out
 }
 
-/// The Cornell box from `../shared/testdata/cornell`: the measured geometry (mm, here metres),
-/// Mitsuba 3's RGB reflectances for the walls (white for both blocks, as in the Cornell data),
-/// and its area light, 0.5 mm below the ceiling.
-pub(super) fn cornell_box() -> World {
-    let mut world = radiant::hecs::World::new();
-    let mut store = AssetStore::new();
-    let s = 0.001;
-    let white = store
-        .materials
-        .insert(Material::diffuse(Vec3::new(0.885809, 0.698859, 0.666422)));
-    let red = store
-        .materials
-        .insert(Material::diffuse(Vec3::new(0.570068, 0.0430135, 0.0443706)));
-    let green = store
-        .materials
-        .insert(Material::diffuse(Vec3::new(0.105421, 0.37798, 0.076425)));
-    let light = store.materials.insert(Material {
-        emission: Vec3::new(18.387, 10.9873, 2.75357),
-        ..Material::diffuse(Vec3::new(0.936461, 0.740433, 0.705267))
-    });
-    let quad = |v: [[f32; 3]; 4]| -> Mesh {
-        let p: Vec<Vec3> = v.iter().map(|a| Vec3::from(*a) * s).collect();
-        Mesh::from_triangles(p, vec![0, 1, 2, 0, 2, 3])
-    };
-    let add = |mesh: Mesh, m, world: &mut radiant::hecs::World, store: &mut AssetStore| {
-        // Orient every face towards the inside of the box (the camera's side).
-        let h = store.meshes.insert(mesh);
-        world.spawn((Transform::IDENTITY, h, m, Shading::Phong));
-    };
-    let floor = quad([
-        [552.8, 0.0, 0.0],
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 559.2],
-        [549.6, 0.0, 559.2],
-    ]);
-    let ceiling = quad([
-        [556.0, 548.8, 0.0],
-        [556.0, 548.8, 559.2],
-        [0.0, 548.8, 559.2],
-        [0.0, 548.8, 0.0],
-    ]);
-    let back = quad([
-        [549.6, 0.0, 559.2],
-        [0.0, 0.0, 559.2],
-        [0.0, 548.8, 559.2],
-        [556.0, 548.8, 559.2],
-    ]);
-    let green_wall = quad([
-        [0.0, 0.0, 559.2],
-        [0.0, 0.0, 0.0],
-        [0.0, 548.8, 0.0],
-        [0.0, 548.8, 559.2],
-    ]);
-    let red_wall = quad([
-        [552.8, 0.0, 0.0],
-        [549.6, 0.0, 559.2],
-        [556.0, 548.8, 559.2],
-        [556.0, 548.8, 0.0],
-    ]);
-    let lamp = quad([
-        [343.0, 548.3, 227.0],
-        [343.0, 548.3, 332.0],
-        [213.0, 548.3, 332.0],
-        [213.0, 548.3, 227.0],
-    ]);
-    add(floor, white, &mut world, &mut store);
-    add(ceiling, white, &mut world, &mut store);
-    add(back, white, &mut world, &mut store);
-    add(green_wall, green, &mut world, &mut store);
-    add(red_wall, red, &mut world, &mut store);
-    add(lamp, light, &mut world, &mut store);
-    // Each face has vertices of its own, so that its normals are the face's: a block is flat
-    // shaded (shared corners would bend every face's normals towards its neighbours').
-    let block = |top: [[f32; 2]; 4], hgt: f32| -> Mesh {
-        let up = |[x, z]: [f32; 2]| Vec3::new(x, hgt, z) * s;
-        let down = |[x, z]: [f32; 2]| Vec3::new(x, 0.0, z) * s;
-        let mut faces = vec![top.map(up)];
-        for i in 0..4 {
-            let j = (i + 1) % 4;
-            faces.push([up(top[i]), down(top[i]), down(top[j]), up(top[j])]);
-        }
-        let mut p = Vec::new();
-        let mut idx = Vec::new();
-        for f in faces {
-            let k = p.len() as u32;
-            p.extend(f);
-            idx.extend([k, k + 1, k + 2, k, k + 2, k + 3]);
-        }
-        Mesh::from_triangles(p, idx)
-    };
-    add(
-        block(
-            [[130.0, 65.0], [82.0, 225.0], [240.0, 272.0], [290.0, 114.0]],
-            165.0,
-        ),
-        white,
-        &mut world,
-        &mut store,
+/// The Cornell box of `assets/scenes/cornell.toml` (Cornell University's measured geometry,
+/// Mitsuba 3's reflectances), loaded as any scene file is, its glTF parts and all.
+pub(super) fn cornell_box() -> Result<World, String> {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/scenes/cornell.toml"
     );
-    add(
-        block(
-            [
-                [423.0, 247.0],
-                [265.0, 296.0],
-                [314.0, 456.0],
-                [472.0, 406.0],
-            ],
-            330.0,
-        ),
-        white,
-        &mut world,
-        &mut store,
-    );
-    let camera = world.spawn((
-        Camera::perspective(39.3077f32.to_radians(), 0.01, 3.0),
-        Transform::looking_at(
-            Vec3::new(278.0, 273.0, -800.0) * s,
-            Vec3::new(278.0, 273.0, -799.0) * s,
-            Vec3::Y,
-        ),
-    ));
-    propagate_transforms(&mut world);
-    World {
-        world,
-        store,
-        camera,
-        background: Some(Vec3::ZERO),
-    }
+    let mut loaded = radiant::load_world(Some(Path::new(file)), &radiant::LoadOptions::default())
+        .map_err(|e| e.to_string())?;
+    propagate_transforms(&mut loaded.world);
+    Ok(World {
+        store: std::mem::take(&mut loaded.server.store),
+        world: loaded.world,
+        camera: loaded.camera,
+        background: loaded.background,
+    })
 }
 
 /// Glass and mirror spheres on a checker of two diffuse tiles, under a small area light and a
