@@ -88,24 +88,25 @@ pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// One step of a field path.
+/// One step of a field path (a table key or an array index), as an error names a field: not
+/// the tracers' ray `Segment`.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(crate) enum Segment {
+pub(crate) enum PathStep {
     Key(String),
     Index(usize),
 }
 
-pub(crate) fn format_path(path: &[Segment]) -> String {
+pub(crate) fn format_path(path: &[PathStep]) -> String {
     let mut s = String::new();
     for seg in path {
         match seg {
-            Segment::Key(k) => {
+            PathStep::Key(k) => {
                 if !s.is_empty() {
                     s.push('.');
                 }
                 s.push_str(k);
             }
-            Segment::Index(i) => s.push_str(&format!("[{i}]")),
+            PathStep::Index(i) => s.push_str(&format!("[{i}]")),
         }
     }
     s
@@ -115,7 +116,7 @@ pub(crate) fn format_path(path: &[Segment]) -> String {
 /// ancestor. For a missing key, the span of the table that should hold it.
 pub(crate) fn span_of(
     root: &DeTable<'_>,
-    path: &[Segment],
+    path: &[PathStep],
     key_span: bool,
 ) -> Option<Range<usize>> {
     let mut table = root;
@@ -124,7 +125,7 @@ pub(crate) fn span_of(
     for (i, seg) in path.iter().enumerate() {
         let last = i + 1 == path.len();
         match (seg, value) {
-            (Segment::Key(k), None) | (Segment::Key(k), Some(DeValue::Table(_))) => {
+            (PathStep::Key(k), None) | (PathStep::Key(k), Some(DeValue::Table(_))) => {
                 if let Some(DeValue::Table(t)) = value {
                     table = t;
                 }
@@ -136,7 +137,7 @@ pub(crate) fn span_of(
                 });
                 value = Some(v.get_ref());
             }
-            (Segment::Index(n), Some(DeValue::Array(a))) => {
+            (PathStep::Index(n), Some(DeValue::Array(a))) => {
                 let v = a.get(*n)?;
                 best = Some(v.span());
                 value = Some(v.get_ref());

@@ -11,7 +11,7 @@ use glam::{EulerRot, Quat, Vec3};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 
-use super::error::{Segment, nearest};
+use super::error::{PathStep, nearest};
 use super::{LightKind, Scene, SceneCamera, SceneEntity, SceneGeometry, SceneHair, SceneLight};
 use crate::camera::{Camera, Projection};
 use crate::hair::{Fibre, FurSettings, MAX_STRAND_SEGMENTS, MAX_STRANDS};
@@ -347,7 +347,7 @@ impl<'de> Deserialize<'de> for ShadingDef {
 
 /// A validation failure: the path of the field, the message and an optional suggestion.
 pub(crate) struct Invalid {
-    pub path: Vec<Segment>,
+    pub path: Vec<PathStep>,
     pub message: String,
     pub suggestion: Option<String>,
     /// Point at the key rather than the value (for fields that should not be there).
@@ -358,7 +358,7 @@ type Check<T> = Result<T, Invalid>;
 
 /// Builds paths and checks values while translating the file into a [`Scene`].
 struct Cx {
-    path: Vec<Segment>,
+    path: Vec<PathStep>,
 }
 
 impl Cx {
@@ -375,7 +375,7 @@ impl Cx {
     fn error(&self, field: &str, message: impl Into<String>) -> Invalid {
         let mut path = self.path.clone();
         if !field.is_empty() {
-            path.push(Segment::Key(field.to_string()));
+            path.push(PathStep::Key(field.to_string()));
         }
         Invalid {
             path,
@@ -385,7 +385,7 @@ impl Cx {
         }
     }
 
-    fn with<T>(&mut self, seg: Segment, f: impl FnOnce(&mut Self) -> Check<T>) -> Check<T> {
+    fn with<T>(&mut self, seg: PathStep, f: impl FnOnce(&mut Self) -> Check<T>) -> Check<T> {
         self.path.push(seg);
         let r = f(self);
         self.path.pop();
@@ -465,27 +465,29 @@ impl FileDef {
     pub(crate) fn into_scene(self) -> Check<Scene> {
         let mut cx = Cx { path: Vec::new() };
         let camera = match self.camera {
-            Some(c) => Some(cx.with(Segment::Key("camera".into()), |cx| c.resolve(cx))?),
+            Some(c) => Some(cx.with(PathStep::Key("camera".into()), |cx| c.resolve(cx))?),
             None => None,
         };
         let mut lights = Vec::new();
         for (i, l) in self.lights.into_iter().enumerate() {
-            lights.push(cx.with(Segment::Key("lights".into()), |cx| {
-                cx.with(Segment::Index(i), |cx| l.resolve(cx))
+            lights.push(cx.with(PathStep::Key("lights".into()), |cx| {
+                cx.with(PathStep::Index(i), |cx| l.resolve(cx))
             })?);
         }
         let mut materials = BTreeMap::new();
         for (name, m) in self.materials {
-            let material = cx.with(Segment::Key("materials".into()), |cx| {
-                cx.with(Segment::Key(name.clone()), |cx| m.resolve(cx))
+            let material = cx.with(PathStep::Key("materials".into()), |cx| {
+                cx.with(PathStep::Key(name.clone()), |cx| m.resolve(cx))
             })?;
             materials.insert(name, material);
         }
         let names: Vec<Option<String>> = self.entities.iter().map(|e| e.name.clone()).collect();
         let mut entities = Vec::new();
         for (i, e) in self.entities.into_iter().enumerate() {
-            entities.push(cx.with(Segment::Key("entities".into()), |cx| {
-                cx.with(Segment::Index(i), |cx| e.resolve(cx, i, &names, &materials))
+            entities.push(cx.with(PathStep::Key("entities".into()), |cx| {
+                cx.with(PathStep::Index(i), |cx| {
+                    e.resolve(cx, i, &names, &materials)
+                })
             })?);
         }
         let background = match self.background {
@@ -646,7 +648,7 @@ impl LightDef {
         };
         let falloff = match self.falloff.map(|f| f.0) {
             Some(Falloff::Polynomial { c, l, q }) => {
-                cx.with(Segment::Key("falloff".into()), |cx| {
+                cx.with(PathStep::Key("falloff".into()), |cx| {
                     for (f, v) in [("c", c), ("l", l), ("q", q)] {
                         if cx.finite(f, v)? < 0.0 {
                             return cx.fail(f, format!("must not be negative, got {v}"));
@@ -1047,7 +1049,7 @@ impl EntityDef {
         }
         let geometry = match (self.mesh, self.model) {
             (Some(mesh), None) => {
-                SceneGeometry::Shape(cx.with(Segment::Key("mesh".into()), |cx| mesh.resolve(cx))?)
+                SceneGeometry::Shape(cx.with(PathStep::Key("mesh".into()), |cx| mesh.resolve(cx))?)
             }
             (None, Some(model)) => {
                 if model.trim().is_empty() {
@@ -1101,7 +1103,7 @@ impl EntityDef {
         let hair = match (self.hair, &geometry) {
             (None, _) => None,
             (Some(h), SceneGeometry::Shape(shape)) => {
-                Some(cx.with(Segment::Key("hair".into()), |cx| h.resolve(cx, shape))?)
+                Some(cx.with(PathStep::Key("hair".into()), |cx| h.resolve(cx, shape))?)
             }
             (Some(_), SceneGeometry::Model(_)) => {
                 return Err(cx.unexpected(

@@ -82,7 +82,7 @@ use std::path::Path;
 use hecs::{Entity, World};
 
 pub use error::{Diagnostic, SceneError};
-use error::{Segment, format_path, line_column, span_of, suggestion_from_serde};
+use error::{PathStep, format_path, line_column, span_of, suggestion_from_serde};
 
 use crate::asset::{Assets, Handle};
 use crate::camera::Camera;
@@ -320,8 +320,8 @@ impl Scene {
                 .and_then(|r| r.split('`').next());
             let mut at_key = false;
             if let Some(name) = unknown_field {
-                if path.last() != Some(&Segment::Key(name.to_string())) {
-                    path.push(Segment::Key(name.to_string()));
+                if path.last() != Some(&PathStep::Key(name.to_string())) {
+                    path.push(PathStep::Key(name.to_string()));
                 }
                 at_key = true;
             }
@@ -341,9 +341,9 @@ impl Scene {
         })?;
         if let Some(i) = scene.parent_cycle() {
             let path = vec![
-                Segment::Key("entities".into()),
-                Segment::Index(i),
-                Segment::Key("parent".into()),
+                PathStep::Key("entities".into()),
+                PathStep::Index(i),
+                PathStep::Key("parent".into()),
             ];
             let offset = span_of(root, &path, false).map(|s| s.start);
             return Err(SceneError::Invalid(diag(
@@ -419,13 +419,13 @@ impl Scene {
     }
 }
 
-fn to_segments(path: &serde_path_to_error::Path) -> Vec<Segment> {
+fn to_segments(path: &serde_path_to_error::Path) -> Vec<PathStep> {
     use serde_path_to_error::Segment as S;
     path.iter()
         .filter_map(|s| match s {
-            S::Seq { index } => Some(Segment::Index(*index)),
-            S::Map { key } => Some(Segment::Key(key.clone())),
-            S::Enum { variant } => Some(Segment::Key(variant.clone())),
+            S::Seq { index } => Some(PathStep::Index(*index)),
+            S::Map { key } => Some(PathStep::Key(key.clone())),
+            S::Enum { variant } => Some(PathStep::Key(variant.clone())),
             S::Unknown => None,
         })
         .collect()
