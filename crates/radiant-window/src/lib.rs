@@ -62,7 +62,7 @@
 //! EventLoop::new().unwrap().run_app(&mut app).unwrap();
 //! ```
 
-mod app;
+pub mod app;
 
 pub use app::{App, AppError, Args, Frame, Input};
 
