@@ -229,7 +229,7 @@ impl TraceScene {
         }
     }
 
-    /// The fibre at `hit`, in world space, where `hit` is on an instance's [`Hair`]; `it` is
+    /// The fibre at `hit`, in world space, where `hit` is on an instance's [`Hair`](radiant_scene::Hair); `it` is
     /// the hit's [`interaction`](Self::interaction).
     pub fn fibre_at(&self, hit: &Hit, it: &Interaction) -> Option<FibreHit> {
         let inst = &self.instances[hit.instance as usize];
