@@ -192,7 +192,7 @@ impl SceneCache {
     }
 
     /// The traced scene of a frame's [`DrawList`]: its visible entities and hair, with
-    /// radiosity entities drawn from their baked meshes if `baked` ([`Drawn::shown`]; the
+    /// radiosity entities drawn from their baked meshes if `baked` ([`Drawn::shown`](radiant_scene::Drawn::shown); the
     /// Whitted tracer), from their own and shaded by their BRDFs otherwise (the path tracer).
     /// `include` chooses the entities by the shading they are traced with.
     pub fn build_from(
