@@ -32,7 +32,9 @@
 //! on; Escape quits. Dragging with the left button orbits the camera and the wheel zooms,
 //! unless [`App::orbit`] turned that off. Command-line arguments ([`Args`]): a scene file,
 //! `--exit-after N` (close after N frames: smoke tests; [`Frame::scripted`] is true), and
-//! `--screenshot FILE` (save the last frame at exit).
+//! `--screenshot FILE` (save the last frame at exit). What the runner has to say (the adapter,
+//! reloads, radiosity solves, the frame report once a second) goes to stdout, or wherever
+//! [`App::on_message`] sends it.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -180,6 +182,16 @@ pub struct App {
     orbit: bool,
     settings: FrameSettings,
     args: Args,
+    /// Where the runner's lines go (stdout unless [`on_message`](Self::on_message) says).
+    log: Box<dyn FnMut(&str)>,
+    /// Lines from loading, said when the window opens.
+    pending: Vec<String>,
+}
+
+/// The default sink of an [`App`]'s lines: stdout, where a closed stdout is no panic.
+fn to_stdout(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stdout().lock(), "{line}");
 }
 
 impl App {
@@ -188,16 +200,14 @@ impl App {
     /// save keeps the last good version on screen with its error in the title bar.
     pub fn scene(path: Option<&Path>) -> Result<Self, AppError> {
         let mut loaded = load_world(path, &LoadOptions::default())?;
-        for n in &loaded.notes {
-            println!("{n}");
-        }
+        let mut pending = loaded.notes.clone();
         if loaded.path.is_some() {
-            match loaded.watch() {
-                Ok(()) => println!("watching {} for changes", loaded.server.root().display()),
-                Err(e) => println!("warning: {e}: the scene will not reload"),
-            }
+            pending.push(match loaded.watch() {
+                Ok(()) => format!("watching {} for changes", loaded.server.root().display()),
+                Err(e) => format!("warning: {e}: the scene will not reload"),
+            });
         }
-        Ok(Self::of(loaded))
+        Ok(Self::of(loaded, pending))
     }
 
     /// A world built in code: `build` spawns into the world and the server's store and
@@ -220,13 +230,14 @@ impl App {
             path: None,
             material_names: Default::default(),
         };
-        if let Err(e) = loaded.watch() {
-            println!("warning: {e}: assets will not reload");
-        }
-        Ok(Self::of(loaded))
+        let pending = match loaded.watch() {
+            Ok(()) => Vec::new(),
+            Err(e) => vec![format!("warning: {e}: assets will not reload")],
+        };
+        Ok(Self::of(loaded, pending))
     }
 
-    fn of(loaded: LoadedWorld) -> Self {
+    fn of(loaded: LoadedWorld, pending: Vec<String>) -> Self {
         Self {
             settings: FrameSettings {
                 background: loaded.background,
@@ -236,7 +247,20 @@ impl App {
             title: "radiant".into(),
             orbit: true,
             args: Args::parse(),
+            log: Box::new(to_stdout),
+            pending,
         }
+    }
+
+    /// Where the runner's lines go instead of stdout: what loading noted, the adapter, each
+    /// reload, each radiosity solve, the frame report once a second, the exit.
+    pub fn on_message(mut self, log: impl FnMut(&str) + 'static) -> Self {
+        self.log = Box::new(log);
+        self
+    }
+
+    fn say(&mut self, line: &str) {
+        (self.log)(line);
     }
 
     /// The window's title.
@@ -280,7 +304,10 @@ impl App {
         self.run_inner(Some(Box::new(update)))
     }
 
-    fn run_inner(self, update: Option<Update>) -> Result<(), AppError> {
+    fn run_inner(mut self, update: Option<Update>) -> Result<(), AppError> {
+        for line in std::mem::take(&mut self.pending) {
+            self.say(&line);
+        }
         let event_loop = EventLoop::new().map_err(|e| AppError::NoDisplay(e.to_string()))?;
         let mut runner = Runner {
             app: self,
@@ -343,6 +370,8 @@ struct View {
     status: String,
     since_readout: Instant,
     error_shown: bool,
+    /// What the pointer handling has to say (a failed resize), for the runner's log.
+    said: Vec<String>,
 }
 
 struct Runner {
@@ -361,7 +390,8 @@ impl Runner {
             .create_window(attributes)
             .map_err(|e| AppError::Failed(format!("cannot open a window: {e}")))?;
         let window = WindowTarget::new(Arc::new(window), &WindowOptions::default())?;
-        println!("adapter: {}", window.context().adapter);
+        self.app
+            .say(&format!("adapter: {}", window.context().adapter));
         let mut renderer = Renderer::new(window.context().clone());
         renderer.prepare_pipelines(self.app.settings.msaa);
         let loaded = &self.app.loaded;
@@ -391,6 +421,7 @@ impl Runner {
             status: String::new(),
             since_readout: Instant::now(),
             error_shown: false,
+            said: Vec::new(),
         })
     }
 
@@ -437,13 +468,13 @@ impl Runner {
             baked.outcome,
             RadiosityOutcome::Solved | RadiosityOutcome::Reshot
         ) {
-            println!(
+            (app.log)(&format!(
                 "radiosity {}: {} elements, {} shots in {:.2} s",
                 baked.outcome.name(),
                 baked.elements,
                 baked.shots,
                 baked.time.as_secs_f64()
-            );
+            ));
         }
         let (world, store) = (&loaded.world, &loaded.server.store);
         let drawn = v.window.draw(
@@ -471,7 +502,8 @@ impl Runner {
         }
         v.since_readout = Instant::now();
         if let Some(report) = &v.report {
-            println!("frame {} ({clock}):\n{report}", clock.frames());
+            self.app
+                .say(&format!("frame {} ({clock}):\n{report}", clock.frames()));
         }
         if !v.error_shown {
             let ms = clock.median().unwrap_or_default().as_secs_f64() * 1e3;
@@ -555,7 +587,7 @@ impl ApplicationHandler for Runner {
         let Some(v) = self.view.as_mut() else { return };
         let reload = self.app.loaded.apply_reloads(DefaultLights::Auto);
         for line in reload.lines() {
-            println!("{line}");
+            self.app.say(&line);
         }
         v.window.show_status(&reload);
         if reload.changed() {
@@ -598,7 +630,11 @@ impl ApplicationHandler for Runner {
             }
             other => {
                 let Some(v) = self.view.as_mut() else { return };
-                if v.pointer(other) {
+                let again = v.pointer(other);
+                for line in std::mem::take(&mut v.said) {
+                    self.app.say(&line);
+                }
+                if again {
                     self.redraw();
                 }
             }
@@ -607,12 +643,10 @@ impl ApplicationHandler for Runner {
 
     fn exiting(&mut self, _: &ActiveEventLoop) {
         let Some(v) = &self.view else { return };
-        println!(
-            "exiting after {} frames: {}",
-            v.window.clock().frames(),
-            v.window.clock()
-        );
-        let Some(path) = &self.app.args.screenshot else {
+        let clock = v.window.clock();
+        self.app
+            .say(&format!("exiting after {} frames: {clock}", clock.frames()));
+        let Some(path) = self.app.args.screenshot.clone() else {
             return;
         };
         let saved = v
@@ -621,10 +655,10 @@ impl ApplicationHandler for Runner {
             .read(v.window.context())
             .map_err(|e| e.to_string())
             .and_then(|image| {
-                radiant::output::save(&image, path, Default::default()).map_err(|e| e.to_string())
+                radiant::output::save(&image, &path, Default::default()).map_err(|e| e.to_string())
             });
         match saved {
-            Ok(()) => println!("wrote {}", path.display()),
+            Ok(()) => self.app.say(&format!("wrote {}", path.display())),
             Err(e) => {
                 self.error = Some(AppError::Failed(format!("cannot save the screenshot: {e}")))
             }
@@ -646,7 +680,7 @@ impl View {
         match event {
             WindowEvent::Resized(size) => {
                 if let Err(e) = self.window.resize(size.width, size.height) {
-                    println!("error: cannot resize: {e}");
+                    self.said.push(format!("error: cannot resize: {e}"));
                 }
                 true
             }

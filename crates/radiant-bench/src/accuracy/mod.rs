@@ -188,9 +188,7 @@ fn local_shading(sweep: &mut Sweep, opts: &Options) -> Result<(), String> {
                     knob,
                     value,
                 };
-                for msaa in [false, true] {
-                    sweep.measure(&w, size, &raster(model, msaa, None), reference, case)?;
-                }
+                sweep.measure_raster(&w, size, model, None, reference, case)?;
             }
         }
         // The tracer's own evaluation (Whitted on the analytic sphere) as the exact end.
@@ -328,10 +326,7 @@ fn global_illumination(sweep: &mut Sweep, opts: &Options) -> Result<Slopes, Stri
                 knob: "-",
                 value: 0.0,
             };
-            for msaa in [false, true] {
-                let settings = raster(model, msaa, w.background);
-                sweep.measure(&w, size, &settings, &reference, case)?;
-            }
+            sweep.measure_raster(&w, size, model, w.background, &reference, case)?;
         }
         if scene == "cornell box" {
             radiosity_sweep(
@@ -420,10 +415,8 @@ fn texture_mapping(sweep: &mut Sweep, opts: &Options) -> Result<(), String> {
             knob: "-",
             value: 0.0,
         };
-        for msaa in [false, true] {
-            let settings = raster(ShadingModel::of(model), msaa, w.background);
-            sweep.measure(&w, size, &settings, &reference, case)?;
-        }
+        let model = ShadingModel::of(model);
+        sweep.measure_raster(&w, size, model, w.background, &reference, case)?;
     }
     let case = Case {
         scene,

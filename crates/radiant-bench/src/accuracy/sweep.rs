@@ -134,4 +134,22 @@ impl Sweep {
         self.rows.push(Row::of(case, settings.msaa, time, errors));
         Ok(self.rows.last().expect("a row was pushed"))
     }
+
+    /// [`measure`](Self::measure) of raster `model` over `background`, without MSAA and
+    /// with it: two rows of `case`.
+    pub(super) fn measure_raster(
+        &mut self,
+        w: &World,
+        size: (u32, u32),
+        model: ShadingModel,
+        background: Option<Vec3>,
+        reference: &[Vec3],
+        case: Case<'_>,
+    ) -> Result<(), String> {
+        for msaa in [false, true] {
+            let settings = super::raster(model, msaa, background);
+            self.measure(w, size, &settings, reference, case)?;
+        }
+        Ok(())
+    }
 }
