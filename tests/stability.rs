@@ -364,7 +364,6 @@ fn wrongly_shadowed(scale: f32, offset: Vec3, integrator: Integrator) -> (u64, u
                 },
                 o,
                 &Material::diffuse(Vec3::ONE),
-                radiant::Lobe::Phong,
                 &lights,
             );
             let got = img.get_pixel(x, y).0;

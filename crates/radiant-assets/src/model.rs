@@ -3,7 +3,7 @@
 //!
 //! ## The material mapping (metallic-roughness → radiant's glTF BRDF)
 //!
-//! Every glTF material imports as a [`Brdf::MetallicRoughness`] material, the specification's
+//! Every glTF material imports as a [`Brdf::Gltf`] material, the specification's
 //! appendix-B BRDF, evaluated by `radiant-shading` in every pass:
 //!
 //! | glTF | radiant |
@@ -383,7 +383,7 @@ impl Model {
             let base = base * (1.0 - transmission);
             let f0 = (specular_color * specular * dielectric_f0(ior)).lerp(base, metallic);
             let mut material = Material {
-                brdf: Brdf::MetallicRoughness(MetallicRoughness {
+                brdf: Brdf::Gltf(MetallicRoughness {
                     metallic,
                     roughness,
                     specular: specular.clamp(0.0, 1.0),

@@ -29,7 +29,7 @@ fn forced_shading_keeps_radiosity_to_diffuse_materials_and_forced_lobes_apply() 
     assert!(
         list.items
             .iter()
-            .all(|i| i.material.lobe == Lobe::BlinnPhong)
+            .all(|i| i.material.lobe() == Some(Lobe::BlinnPhong))
     );
     assert_eq!(get(d).material_handle, Some(matte));
 }

@@ -35,7 +35,7 @@ fn metallic_roughness_materials_import_as_the_gltf_brdf_in_every_pass() {
     assert_eq!(plastic.shading, Shading::Phong, "evaluated per pixel");
     assert_eq!(glass.shading, Shading::RayTraced, "transmission is traced");
     let brdf = |metallic, roughness| {
-        Brdf::MetallicRoughness(MetallicRoughness {
+        Brdf::Gltf(MetallicRoughness {
             metallic,
             roughness,
             ..MetallicRoughness::default()

@@ -238,8 +238,10 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let mut matte = showcase()?;
     let handles: Vec<_> = matte.store.materials.iter().map(|(h, _)| h).collect();
     for h in handles {
-        if let Some(m) = matte.store.materials.get_mut(h) {
-            m.ks = Vec3::ZERO;
+        if let Some(radiant::Brdf::Empirical(p)) =
+            matte.store.materials.get_mut(h).map(|m| &mut m.brdf)
+        {
+            p.ks = Vec3::ZERO;
         }
     }
 

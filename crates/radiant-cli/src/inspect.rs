@@ -56,23 +56,26 @@ fn render(label: &str, s: &SceneSummary) -> String {
         if m.kt.max_element() > 0.0 {
             extras.push(format!("transmission kt {} ior {}", v3(m.kt), m.ior));
         }
-        if m.normalization == radiant::Normalization::Classic {
-            extras.push("classic (5.3)".to_string());
-        }
-        let brdf = match m.metallic_roughness_params() {
-            Some(p) => format!(
+        let brdf = match &m.brdf {
+            radiant::Brdf::Empirical(p) => {
+                if p.normalization == radiant::Normalization::Classic {
+                    extras.push("classic (5.3)".to_string());
+                }
+                format!(
+                    "ka {} kd {} ks {} e {}",
+                    v3(m.ka),
+                    v3(m.kd),
+                    v3(p.ks),
+                    p.shininess
+                )
+            }
+            radiant::Brdf::Gltf(p) => format!(
                 "gltf base {} metallic {} roughness {}",
                 v3(m.kd),
                 p.metallic,
                 p.roughness
             ),
-            None => format!(
-                "ka {} kd {} ks {} e {}",
-                v3(m.ka),
-                v3(m.kd),
-                v3(m.ks),
-                m.shininess
-            ),
+            radiant::Brdf::Measured(_) => format!("measured tint {}", v3(m.kd)),
         };
         let _ = writeln!(
             out,

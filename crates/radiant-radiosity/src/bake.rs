@@ -554,8 +554,7 @@ fn gather(list: &DrawList, assets: &impl RenderAssets, settings: &RadiositySetti
             // reflects the diffuse part alone) changes the solution.
             material: Material {
                 emission: Vec3::ZERO,
-                lobe: Lobe::default(),
-                ..material
+                ..material.with_lobe(Lobe::default())
             },
             texture: base_texture,
             casts: item.casts,

@@ -9,8 +9,8 @@ mod support;
 use glam::Vec3;
 use radiant_raster::RenderSettings;
 use radiant_scene::{
-    Camera, DirectionalLight, Falloff, LightSet, Material, Mesh, Normalization, PointLight,
-    Shading, SpotLight, Transform, WorldLight, collect_lights,
+    Camera, DirectionalLight, Empirical, Falloff, LightSet, Material, Mesh, Normalization,
+    PointLight, Shading, SpotLight, Transform, WorldLight, collect_lights,
 };
 use radiant_shading::{Lobe, Surface, shade};
 use support::*;
@@ -51,6 +51,7 @@ fn sphere_errors(
     let lights = collect_lights(&s.world);
     let (_, g) = s.camera();
     let eye = g.translation();
+    let material = &material.with_lobe(lobe);
     let mut pairs = Vec::new();
     for y in 0..s.height {
         for x in 0..s.width {
@@ -69,7 +70,6 @@ fn sphere_errors(
                 },
                 eye,
                 material,
-                lobe,
                 &lights,
             );
             pairs.push((want, rgb(img, x, y)));
@@ -249,7 +249,6 @@ fn flat_shading_gives_each_face_one_colour() {
             },
             eye,
             &material,
-            Lobe::Phong,
             &lights,
         );
         let err = (want - first).abs().max_element() / want.max_element().max(1e-3);
@@ -304,7 +303,6 @@ fn gouraud_interpolates_cpu_vertex_colours() {
                 },
                 eye,
                 &material,
-                Lobe::Phong,
                 &lights,
             )
         })
@@ -388,7 +386,6 @@ fn plane_matches_cpu(
     assert_eq!(stats.lights, spawned_lights);
     let set: LightSet = collect_lights(&s.world);
     let eye = s.camera().1.translation();
-    let lobe = material.lobe;
     let reference = |px: f32, py: f32| -> Option<Vec3> {
         let (o, d) = s.ray_at(px, py);
         if d.y >= -1e-6 {
@@ -404,7 +401,6 @@ fn plane_matches_cpu(
                 },
                 eye,
                 &material,
-                lobe,
                 &set,
             )
         })
@@ -599,10 +595,15 @@ fn classic_and_blinn_specular_match_cpu() {
         Falloff::InverseSquare,
         None,
     )];
-    let classic = Material {
-        normalization: Normalization::Classic,
-        ..Material::phong(Vec3::new(0.5, 0.4, 0.3), Vec3::splat(0.4), 30.0)
-    };
+    let classic = Material::empirical(
+        Vec3::new(0.5, 0.4, 0.3),
+        Empirical {
+            ks: Vec3::splat(0.4),
+            shininess: 30.0,
+            normalization: Normalization::Classic,
+            ..Empirical::default()
+        },
+    );
     plane_matches_cpu(
         "classic Phong (5.3)",
         lights.clone(),

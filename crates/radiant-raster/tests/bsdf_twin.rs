@@ -9,7 +9,7 @@
 
 use glam::{Vec3, Vec4};
 use radiant_raster::testing::renderer_or_skip;
-use radiant_scene::{Assets, Brdf, Handle, Lobe, Material, MeasuredBrdf};
+use radiant_scene::{Assets, Brdf, Empirical, Handle, Lobe, Material, MeasuredBrdf};
 use radiant_shading::{
     AmbientTable, Bsdf, MATERIAL_WORDS, ResolvedMaterial, ShadingFrame, WGSL, measured,
     pack_material_with_table,
@@ -122,7 +122,7 @@ fn cases(count: usize, measured: Handle<MeasuredBrdf>) -> Vec<Case> {
                 let base = Vec3::new(r.f32(), r.f32(), r.f32());
                 let mut material =
                     Material::metallic_roughness(base, [0.0, 1.0, r.f32()][i % 4 % 3], r.f32());
-                if let Brdf::MetallicRoughness(p) = &mut material.brdf
+                if let Brdf::Gltf(p) = &mut material.brdf
                     && i % 5 == 0
                 {
                     p.specular = r.f32();
@@ -137,14 +137,8 @@ fn cases(count: usize, measured: Handle<MeasuredBrdf>) -> Vec<Case> {
                     wi,
                 };
             }
-            let material = Material {
-                // Some with an ambient reflectance, tinted by kd in the ambient split.
-                ka: if i % 2 == 1 {
-                    Vec3::new(0.3, 0.2, 0.1)
-                } else {
-                    Vec3::ZERO
-                },
-                kd: Vec3::new(r.f32(), r.f32(), r.f32()),
+            let kd = Vec3::new(r.f32(), r.f32(), r.f32());
+            let lobe = Empirical {
                 ks: if i % 4 == 0 {
                     Vec3::ZERO
                 } else {
@@ -156,7 +150,16 @@ fn cases(count: usize, measured: Handle<MeasuredBrdf>) -> Vec<Case> {
                 } else {
                     Lobe::BlinnPhong
                 },
-                ..Material::default()
+                ..Empirical::default()
+            };
+            let material = Material {
+                // Some with an ambient reflectance, tinted by kd in the ambient split.
+                ka: if i % 2 == 1 {
+                    Vec3::new(0.3, 0.2, 0.1)
+                } else {
+                    Vec3::ZERO
+                },
+                ..Material::empirical(kd, lobe)
             };
             Case {
                 material,
@@ -291,8 +294,7 @@ fn the_wgsl_bsdf_matches_the_rust_case_by_case() {
         let resolved = ResolvedMaterial::new(&c.material, Some(&table));
         let want = Bsdf::new(resolved, frame, c.n, true).f(c.wo, c.wi);
         let at = |k: usize| Vec3::from_slice(&gpu[(OUT * i + k) * 4..(OUT * i + k) * 4 + 3]);
-        let reflected =
-            radiant_shading::reflected(resolved, c.material.lobe, c.n, c.wi, c.wo, Vec3::ONE);
+        let reflected = radiant_shading::reflected(resolved, c.n, c.wi, c.wo, Vec3::ONE);
         let err = relative(at(3), reflected);
         worst_reflected = worst_reflected.max(err);
         assert!(

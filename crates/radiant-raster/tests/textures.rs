@@ -501,7 +501,6 @@ fn the_metallic_roughness_map_changes_the_brdf_per_pixel() {
                 },
                 p + Vec3::Z * 1e6,
                 &m,
-                m.lobe,
                 &lights,
             );
             let got = rgb(&img, x, y);
@@ -668,7 +667,6 @@ fn normal_and_occlusion_maps_match_the_rust_twin() {
                     },
                     p + Vec3::Z * 1e6,
                     &m,
-                    m.lobe,
                     &lights,
                 );
                 let got = rgb(&img, x, y);
@@ -799,7 +797,6 @@ fn double_sided_surfaces_are_drawn_and_lit_from_behind() {
                         },
                         p - Vec3::Z * 1e6,
                         &material,
-                        material.lobe,
                         &lights,
                     );
                     errors.push(((got - want).abs() / want.max(Vec3::splat(0.01))).max_element());

@@ -221,7 +221,9 @@ impl DrawList {
                 entity,
                 shading,
                 material_handle: material_h.copied(),
-                material: material.with_lobe(options.force_lobe.unwrap_or(material.lobe)),
+                material: options
+                    .force_lobe
+                    .map_or(material, |lobe| material.with_lobe(lobe)),
                 mesh: mesh.copied(),
                 baked: baked.map(|b| b.0).filter(|h| assets.meshes().contains(*h)),
                 sphere,

@@ -74,7 +74,7 @@ pub use light::{
     collect_lights, direction_from_angles,
 };
 pub use material::{
-    AlphaMode, Brdf, Lobe, Material, MaterialError, MetallicRoughness, Normalization,
+    AlphaMode, Brdf, Empirical, Lobe, Material, MaterialError, MetallicRoughness, Normalization,
 };
 pub use measured::{MeasuredBrdf, MeasuredError};
 pub use mesh::{

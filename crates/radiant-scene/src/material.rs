@@ -8,11 +8,15 @@
 //!
 //! ## The BRDF families (the textbook's 5.2.1)
 //!
+//! Each family's variant of [`Brdf`] carries the parameters only it has; what every family
+//! shares (the base colour `kd`, `ka`, emission, the delta parts, alpha, maps) is on the
+//! [`Material`].
+//!
 //! - **Empirical** ([`Brdf::Empirical`], the default): Lambert `kd` plus the Phong or
-//!   Blinn-Phong lobe (`ks`, shininess `e`, [`Lobe`]), in the material's [`Normalization`].
-//! - **Physical** ([`Brdf::MetallicRoughness`]): the glTF 2.0 metallic-roughness BRDF of the
-//!   specification's appendix B, with base colour `kd`; `ks`, `shininess`, `lobe` and
-//!   `normalization` are not read. `ior` sets the dielectric's Fresnel reflectance
+//!   Blinn-Phong lobe ([`Empirical`]: `ks`, shininess `e`, [`Lobe`]), in its
+//!   [`Normalization`].
+//! - **Physical** ([`Brdf::Gltf`]): the glTF 2.0 metallic-roughness BRDF of the
+//!   specification's appendix B ([`MetallicRoughness`]), with base colour `kd`. `ior` sets the dielectric's Fresnel reflectance
 //!   (`KHR_materials_ior`), as it sets the glass part's.
 //! - **Measured** ([`Brdf::Measured`]): a tabulated isotropic BRDF
 //!   ([`MeasuredBrdf`](crate::MeasuredBrdf), MERL's layout), tinted by `kd`.
@@ -82,22 +86,53 @@ impl Default for MetallicRoughness {
     }
 }
 
-/// What a material's reflectance is: one of the textbook's BRDF families. See the
-/// [module docs](self).
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+/// The empirical family's parameters besides the diffuse `kd`: the Phong or Blinn-Phong
+/// specular lobe and the form of the reflection model. See the [module docs](self).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Empirical {
+    /// Specular reflectance.
+    pub ks: Vec3,
+    /// Specular exponent `e` (≥ 0).
+    pub shininess: f32,
+    /// The specular lobe `e` applies to. A scene file's `shading = "blinn-phong"` gives its
+    /// entity [`Lobe::BlinnPhong`].
+    pub lobe: Lobe,
+    /// Normalised or classic reflection model.
+    pub normalization: Normalization,
+}
+
+impl Default for Empirical {
+    /// No specular lobe (`ks` = 0), exponent 32, Phong, normalised.
+    fn default() -> Self {
+        Self {
+            ks: Vec3::ZERO,
+            shininess: 32.0,
+            lobe: Lobe::Phong,
+            normalization: Normalization::Normalized,
+        }
+    }
+}
+
+/// What a material's reflectance is: one of the textbook's BRDF families, each with the
+/// parameters only it has. See the [module docs](self).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Brdf {
-    /// Lambert `kd` plus the Phong or Blinn-Phong lobe (`ks`, `shininess`, `lobe`), in the
-    /// material's normalisation.
-    #[default]
-    Empirical,
+    /// Lambert `kd` plus the Phong or Blinn-Phong lobe, in its normalisation.
+    Empirical(Empirical),
     /// The glTF 2.0 metallic-roughness BRDF, with base colour `kd`.
-    MetallicRoughness(MetallicRoughness),
+    Gltf(MetallicRoughness),
     /// A measured BRDF, tabulated ([`MeasuredBrdf`](crate::MeasuredBrdf)), tinted by `kd`
-    /// (white reproduces the table); `ks`, `shininess`, `lobe` and `normalization` are not
-    /// read. Renderers find the table through
+    /// (white reproduces the table). Renderers find the table through
     /// [`RenderAssets::measured`](crate::RenderAssets::measured); a material whose table is
     /// missing reflects nothing (and is reported).
     Measured(crate::Handle<crate::MeasuredBrdf>),
+}
+
+impl Default for Brdf {
+    /// The empirical family with its defaults.
+    fn default() -> Self {
+        Brdf::Empirical(Empirical::default())
+    }
 }
 
 /// How a material's alpha (its `alpha` times the base-colour texture's and the vertex colour's
@@ -128,16 +163,8 @@ pub struct Material {
     /// Ambient reflectance, multiplied by the ambient radiance `La`.
     pub ka: Vec3,
     /// Diffuse reflectance (albedo), in `[0, 1]` for a physical surface; the base colour of
-    /// a [`Brdf::MetallicRoughness`] material.
+    /// a [`Brdf::Gltf`] material.
     pub kd: Vec3,
-    /// Specular reflectance.
-    pub ks: Vec3,
-    /// Specular exponent `e` (≥ 0).
-    pub shininess: f32,
-    /// The specular lobe `e` applies to. A scene file's `shading = "blinn-phong"` gives its
-    /// entity [`Lobe::BlinnPhong`]; glTF materials, whose roughness becomes a Blinn-Phong
-    /// exponent, have it too.
-    pub lobe: Lobe,
     /// Emitted radiance `Le`, W/(m²·sr). A non-zero emission makes the surface an area light
     /// for the ray tracer, the path tracer and radiosity.
     pub emission: Vec3,
@@ -147,8 +174,6 @@ pub struct Material {
     pub kt: Vec3,
     /// Index of refraction (> 0; 1.5 for glass).
     pub ior: f32,
-    /// Normalised or classic reflection model.
-    pub normalization: Normalization,
     /// The fraction of the ambient light that reaches the surface, in `[0, 1]`: it scales the
     /// ambient term only. 1 (all of it) unless set; a material's occlusion map sets it per
     /// point ([`with_occlusion_texel`](Self::with_occlusion_texel)).
@@ -173,17 +198,13 @@ pub struct Material {
 impl Default for Material {
     fn default() -> Self {
         Self {
-            brdf: Brdf::Empirical,
+            brdf: Brdf::default(),
             ka: Vec3::ZERO,
             kd: Vec3::splat(0.8),
-            ks: Vec3::ZERO,
-            shininess: 32.0,
-            lobe: Lobe::Phong,
             emission: Vec3::ZERO,
             kr: Vec3::ZERO,
             kt: Vec3::ZERO,
             ior: 1.5,
-            normalization: Normalization::Normalized,
             occlusion: 1.0,
             double_sided: false,
             alpha: 1.0,
@@ -236,10 +257,21 @@ impl Material {
 
     /// A Phong surface: albedo `kd`, specular `ks`, exponent `shininess`.
     pub fn phong(kd: Vec3, ks: Vec3, shininess: f32) -> Self {
-        Self {
+        Self::empirical(
             kd,
-            ks,
-            shininess,
+            Empirical {
+                ks,
+                shininess,
+                ..Empirical::default()
+            },
+        )
+    }
+
+    /// An empirical surface of albedo `kd` and lobe `params`.
+    pub fn empirical(kd: Vec3, params: Empirical) -> Self {
+        Self {
+            brdf: Brdf::Empirical(params),
+            kd,
             ..Self::default()
         }
     }
@@ -253,7 +285,7 @@ impl Material {
     /// `KHR_materials_specular`, and with ambient reflectance equal to the base colour.
     pub fn metallic_roughness(base_color: Vec3, metallic: f32, roughness: f32) -> Self {
         Self {
-            brdf: Brdf::MetallicRoughness(MetallicRoughness {
+            brdf: Brdf::Gltf(MetallicRoughness {
                 metallic,
                 roughness,
                 ..MetallicRoughness::default()
@@ -284,8 +316,8 @@ impl Material {
             return None;
         }
         match self.brdf {
-            Brdf::Empirical => Some(1.0),
-            Brdf::MetallicRoughness(p) => Some((1.0 - p.metallic).clamp(0.0, 1.0)),
+            Brdf::Empirical(_) => Some(1.0),
+            Brdf::Gltf(p) => Some((1.0 - p.metallic).clamp(0.0, 1.0)),
             Brdf::Measured(_) => None,
         }
     }
@@ -298,19 +330,33 @@ impl Material {
         }
     }
 
-    /// The metallic-roughness parameters, for a [`Brdf::MetallicRoughness`] material.
+    /// The metallic-roughness parameters, for a [`Brdf::Gltf`] material.
     pub fn metallic_roughness_params(&self) -> Option<&MetallicRoughness> {
         match &self.brdf {
-            Brdf::MetallicRoughness(p) => Some(p),
-            Brdf::Empirical | Brdf::Measured(_) => None,
+            Brdf::Gltf(p) => Some(p),
+            Brdf::Empirical(_) | Brdf::Measured(_) => None,
         }
+    }
+
+    /// The empirical lobe's parameters, for a [`Brdf::Empirical`] material.
+    pub fn empirical_params(&self) -> Option<&Empirical> {
+        match &self.brdf {
+            Brdf::Empirical(p) => Some(p),
+            Brdf::Gltf(_) | Brdf::Measured(_) => None,
+        }
+    }
+
+    /// The specular lobe of an empirical material; `None` for the other families, which
+    /// have their own.
+    pub fn lobe(&self) -> Option<Lobe> {
+        self.empirical_params().map(|p| p.lobe)
     }
 
     /// The material with a metallic-roughness texel applied: glTF's blue channel multiplies
     /// the metalness, its green channel the roughness. An empirical material is unchanged.
     pub fn with_metallic_roughness_texel(self, texel: [f32; 4]) -> Self {
         let mut m = self;
-        if let Brdf::MetallicRoughness(p) = &mut m.brdf {
+        if let Brdf::Gltf(p) = &mut m.brdf {
             p.metallic *= texel[2].clamp(0.0, 1.0);
             p.roughness *= texel[1].clamp(0.0, 1.0);
         }
@@ -351,9 +397,14 @@ impl Material {
         }
     }
 
-    /// The same material with the specular lobe `lobe`.
+    /// The same material with the specular lobe `lobe`: an empirical material's lobe is
+    /// replaced; the other families, which have no such lobe, are unchanged.
     pub fn with_lobe(self, lobe: Lobe) -> Self {
-        Self { lobe, ..self }
+        let mut m = self;
+        if let Brdf::Empirical(p) = &mut m.brdf {
+            p.lobe = lobe;
+        }
+        m
     }
 
     /// A perfect mirror of reflectance `kr`.
@@ -395,7 +446,6 @@ impl Material {
         let colours = [
             ("ka", self.ka),
             ("kd", self.kd),
-            ("ks", self.ks),
             ("emission", self.emission),
             ("kr", self.kr),
             ("kt", self.kt),
@@ -413,18 +463,6 @@ impl Material {
                     value: format!("{v}"),
                 });
             }
-        }
-        if !self.shininess.is_finite() {
-            return Err(MaterialError::NotFinite {
-                field: "shininess",
-                value: self.shininess.to_string(),
-            });
-        }
-        if self.shininess < 0.0 {
-            return Err(MaterialError::Negative {
-                field: "shininess",
-                value: self.shininess.to_string(),
-            });
         }
         if !(self.ior > 0.0 && self.ior.is_finite()) {
             return Err(MaterialError::Ior(self.ior));
@@ -455,8 +493,41 @@ impl Material {
                 value: self.maps.normal_scale.to_string(),
             });
         }
-        if let Brdf::MetallicRoughness(p) = &self.brdf {
-            p.validate()?;
+        match &self.brdf {
+            Brdf::Empirical(p) => p.validate(),
+            Brdf::Gltf(p) => p.validate(),
+            Brdf::Measured(_) => Ok(()),
+        }
+    }
+}
+
+impl Empirical {
+    /// Checks that `ks` is finite and non-negative and the exponent finite and ≥ 0.
+    pub fn validate(&self) -> Result<(), MaterialError> {
+        let ks = self.ks;
+        if !ks.is_finite() {
+            return Err(MaterialError::NotFinite {
+                field: "ks",
+                value: format!("{ks}"),
+            });
+        }
+        if ks.min_element() < 0.0 {
+            return Err(MaterialError::Negative {
+                field: "ks",
+                value: format!("{ks}"),
+            });
+        }
+        if !self.shininess.is_finite() {
+            return Err(MaterialError::NotFinite {
+                field: "shininess",
+                value: self.shininess.to_string(),
+            });
+        }
+        if self.shininess < 0.0 {
+            return Err(MaterialError::Negative {
+                field: "shininess",
+                value: self.shininess.to_string(),
+            });
         }
         Ok(())
     }
@@ -515,10 +586,7 @@ mod tests {
             m.validate(),
             Err(MaterialError::NotFinite { field: "kd", .. })
         ));
-        let m = Material {
-            shininess: -1.0,
-            ..Material::default()
-        };
+        let m = Material::phong(Vec3::ONE, Vec3::ONE, -1.0);
         assert!(matches!(
             m.validate(),
             Err(MaterialError::Negative {

@@ -135,9 +135,9 @@ impl ShadingModel {
 
     /// The model an entity shaded at `shading` with a material of lobe `lobe` shows:
     /// [`BLINN_PHONG`](Self::BLINN_PHONG) for Phong shading of a Blinn-Phong lobe, else the
-    /// frequency alone.
-    pub fn seen(shading: Shading, lobe: Lobe) -> Self {
-        if shading == Shading::Phong && lobe == Lobe::BlinnPhong {
+    /// frequency alone (also for a material of a family without such a lobe, `None`).
+    pub fn seen(shading: Shading, lobe: Option<Lobe>) -> Self {
+        if shading == Shading::Phong && lobe == Some(Lobe::BlinnPhong) {
             Self::BLINN_PHONG
         } else {
             Self::of(shading)
@@ -230,9 +230,14 @@ mod tests {
     #[test]
     fn blinn_phong_is_phong_shading_of_a_blinn_lobe() {
         let seen = |s, l| ShadingModel::seen(s, l).name();
-        assert_eq!(seen(Shading::Phong, Lobe::BlinnPhong), "blinn-phong");
-        assert_eq!(seen(Shading::Gouraud, Lobe::BlinnPhong), "gouraud");
-        assert_eq!(seen(Shading::Phong, Lobe::Phong), "phong");
+        assert_eq!(seen(Shading::Phong, Some(Lobe::BlinnPhong)), "blinn-phong");
+        assert_eq!(seen(Shading::Gouraud, Some(Lobe::BlinnPhong)), "gouraud");
+        assert_eq!(seen(Shading::Phong, Some(Lobe::Phong)), "phong");
+        assert_eq!(
+            seen(Shading::Phong, None),
+            "phong",
+            "a family without the lobe"
+        );
         assert_eq!(Shading::in_frame(Some(&Shading::Flat), None), Shading::Flat);
         assert_eq!(
             Shading::in_frame(Some(&Shading::Flat), Some(Shading::Gouraud)),

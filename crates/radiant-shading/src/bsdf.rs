@@ -43,11 +43,11 @@ use std::f32::consts::PI;
 use glam::{Vec3, Vec4};
 use radiant_scene::{Lobe, Material};
 
-use crate::brdf::{brdf, reflected};
+use crate::brdf::Family;
+use crate::empirical;
 use crate::measured::{self, ResolvedMaterial};
-use crate::metallic_roughness::{GltfBrdf, sample_visible_normal, visible_normal_pdf};
 use crate::optics::{fresnel_dielectric, reflect, refract};
-use crate::sampling::{basis, cosine_hemisphere, power_cosine, power_cosine_pdf};
+use crate::sampling::{basis, cosine_hemisphere};
 
 /// An orthonormal frame at a shading point: tangent `t`, bitangent `b`, normal `n`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -154,15 +154,13 @@ use crate::color::weight as luminance;
 #[derive(Clone, Copy, Debug)]
 pub struct Bsdf<'m> {
     material: &'m Material,
-    /// The material with its measured table, for a measured material.
-    resolved: ResolvedMaterial<'m>,
     frame: ShadingFrame,
     /// The geometric normal, on the frame normal's side.
     ng: Vec3,
     /// Whether the ray arrived at the front side (for the glass part's relative IOR).
     front: bool,
-    /// The metallic-roughness BRDF, for a material of that family.
-    gltf: Option<GltfBrdf>,
+    /// The material's BRDF family, made once.
+    family: Family<'m>,
     diffuse: f32,
     glossy: f32,
     mirror: f32,
@@ -183,26 +181,15 @@ impl<'m> Bsdf<'m> {
     ) -> Self {
         let resolved = material.into();
         let material = resolved.material;
-        let gltf = GltfBrdf::of(material);
-        let (diffuse, glossy) = match (&gltf, resolved.is_measured()) {
-            (Some(g), _) => (g.diffuse_weight(), g.specular_weight()),
-            // The measured part is one glossy lobe, sampled by the cosine.
-            (None, true) => (
-                0.0,
-                resolved
-                    .table()
-                    .map_or(0.0, |t| luminance(material.kd * measured::mean_albedo(t))),
-            ),
-            (None, false) => (luminance(material.kd), luminance(material.ks)),
-        };
+        let family = Family::of(resolved);
+        let (diffuse, glossy) = family.weights();
         let (mirror, glass) = (luminance(material.kr), luminance(material.kt));
         Self {
             material,
-            resolved,
             frame,
             ng,
             front,
-            gltf,
+            family,
             diffuse,
             glossy,
             mirror,
@@ -216,9 +203,9 @@ impl<'m> Bsdf<'m> {
         &self.frame
     }
 
-    /// The glossy lobe's shape.
-    pub fn lobe(&self) -> Lobe {
-        self.material.lobe
+    /// The glossy lobe's shape, for an empirical material.
+    pub fn lobe(&self) -> Option<Lobe> {
+        self.material.lobe()
     }
 
     /// Whether the BSDF reflects nothing at all.
@@ -240,18 +227,12 @@ impl<'m> Bsdf<'m> {
     /// The normalised BRDF of the parts with a density, per channel, 1/sr; zero when either
     /// direction is below the shading surface.
     pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
-        match &self.gltf {
-            // `brdf`'s answer, from the BRDF made once in `new`.
-            Some(g) if !self.resolved.is_measured() => {
-                let n = self.frame.n;
-                if n.dot(wi) <= 0.0 || n.dot(wo) <= 0.0 {
-                    Vec3::ZERO
-                } else {
-                    g.f(n, wi, wo)
-                }
-            }
-            _ => brdf(self.resolved, self.material.lobe, self.frame.n, wi, wo),
+        // `brdf`'s answer, from the family made once in `new`.
+        let n = self.frame.n;
+        if n.dot(wi) <= 0.0 || n.dot(wo) <= 0.0 {
+            return Vec3::ZERO;
         }
+        self.family.f(n, wi, wo)
     }
 
     /// The density with which [`sample_f`](Self::sample_f) picks `wi`, choosing the part
@@ -266,30 +247,16 @@ impl<'m> Bsdf<'m> {
             return 0.0;
         }
         let pd = cos / PI;
-        if let Some(g) = &self.gltf {
-            if self.glossy <= 0.0 {
-                return self.diffuse * pd / self.total;
+        let pg = match &self.family {
+            Family::Empirical { lobe, .. } => empirical::pdf(lobe, n, wo, wi),
+            // A lobe of weight zero is not evaluated.
+            Family::Gltf(_) if self.glossy <= 0.0 => return self.diffuse * pd / self.total,
+            Family::Gltf(g) => g.pdf(&self.frame, wo, wi),
+            // The measured part is the one glossy lobe: no diffuse part.
+            Family::Measured { table: Some(t), .. } => {
+                return self.glossy * measured::pdf(t, &self.frame, wo, wi) / self.total;
             }
-            let pg = visible_normal_pdf(self.frame.to_local(wo), self.frame.to_local(wi), g.alpha);
-            return (self.diffuse * pd + self.glossy * pg) / self.total;
-        }
-        if let Some(t) = self.resolved.table() {
-            let alpha = measured::sampling_alpha(t);
-            let pv = visible_normal_pdf(self.frame.to_local(wo), self.frame.to_local(wi), alpha);
-            return self.glossy * 0.5 * (pd + pv) / self.total;
-        }
-        let e = self.material.shininess.max(0.0);
-        let pg = match self.material.lobe {
-            Lobe::Phong => power_cosine_pdf(e, reflect(-wo, n).dot(wi)),
-            Lobe::BlinnPhong => {
-                let h = (wo + wi).normalize_or_zero();
-                let woh = wo.dot(h);
-                if woh <= 0.0 {
-                    0.0
-                } else {
-                    power_cosine_pdf(e, n.dot(h)) / (4.0 * woh)
-                }
-            }
+            Family::Measured { table: None, .. } => 0.0,
         };
         (self.diffuse * pd + self.glossy * pg) / self.total
     }
@@ -346,38 +313,12 @@ impl<'m> Bsdf<'m> {
     /// A direction from the glossy lobe alone: its power cosine, GGX's visible normals, or
     /// (for a measured table) the mixture of the cosine and fitted visible normals.
     fn sample_glossy(&self, wo: Vec3, u: [f32; 2]) -> Vec3 {
-        let n = self.frame.n;
-        if let Some(g) = &self.gltf {
-            let wo_local = self.frame.to_local(wo);
-            if wo_local.z <= 0.0 {
-                return -n;
-            }
-            let h = self
-                .frame
-                .to_world(sample_visible_normal(wo_local, g.alpha, u));
-            return reflect(-wo, h);
-        }
-        if let Some(t) = self.resolved.table() {
-            // Half the samples by the cosine, half by GGX's visible normals of the table's
-            // fitted width (u[0] chooses, then is stretched back over [0, 1)).
-            if u[0] < 0.5 {
-                return cosine_hemisphere(n, 2.0 * u[0], u[1]);
-            }
-            let wo_local = self.frame.to_local(wo);
-            if wo_local.z <= 0.0 {
-                return -n;
-            }
-            let alpha = measured::sampling_alpha(t);
-            let u = [(2.0 * u[0] - 1.0).min(1.0 - f32::EPSILON), u[1]];
-            let h = self
-                .frame
-                .to_world(sample_visible_normal(wo_local, alpha, u));
-            return reflect(-wo, h);
-        }
-        let e = self.material.shininess.max(0.0);
-        match self.material.lobe {
-            Lobe::Phong => power_cosine(reflect(-wo, n), e, u[0], u[1]),
-            Lobe::BlinnPhong => reflect(-wo, power_cosine(n, e, u[0], u[1])),
+        match &self.family {
+            Family::Empirical { lobe, .. } => empirical::sample(lobe, self.frame.n, wo, u),
+            Family::Gltf(g) => g.sample(&self.frame, wo, u),
+            Family::Measured { table: Some(t), .. } => measured::sample(t, &self.frame, wo, u),
+            // No table, no glossy weight: never chosen.
+            Family::Measured { table: None, .. } => -self.frame.n,
         }
     }
 
@@ -385,14 +326,9 @@ impl<'m> Bsdf<'m> {
     /// from `wi`: the material's normalised or classic form (see [`reflected`]). Unlike
     /// [`f`](Self::f) it does not require `wo` above the surface.
     pub fn reflected(&self, wo: Vec3, wi: Vec3, e_light: Vec3) -> Vec3 {
-        reflected(
-            self.resolved,
-            self.material.lobe,
-            self.frame.n,
-            wi,
-            wo,
-            e_light,
-        )
+        self.family
+            .reflected_split(self.frame.n, wi, wo, e_light)
+            .at(self.material.kd)
     }
 
     /// Whitted's split of the delta parts for `wo`: everything reflected goes to the mirror
@@ -445,6 +381,8 @@ impl<'m> Bsdf<'m> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::GltfBrdf;
+    use crate::brdf::brdf;
 
     fn unit(x: f32, y: f32, z: f32) -> Vec3 {
         Vec3::new(x, y, z).normalize()
@@ -488,7 +426,7 @@ mod tests {
             measured,
         ];
         for m in materials {
-            let lobe = m.lobe;
+            let lobe = m.lobe();
             let n = Vec3::Z;
             let resolved = ResolvedMaterial::new(&m, Some(&table));
             let bsdf = Bsdf::new(resolved, ShadingFrame::from_normal(n), n, true);
@@ -523,7 +461,7 @@ mod tests {
     /// shared Cornell box's walls are: Lambert's term alone.
     fn lambertian_gltf() -> Material {
         let mut m = Material::metallic_roughness(Vec3::new(0.7, 0.3, 0.2), 0.0, 1.0);
-        if let radiant_scene::Brdf::MetallicRoughness(p) = &mut m.brdf {
+        if let radiant_scene::Brdf::Gltf(p) = &mut m.brdf {
             p.specular = 0.0;
         }
         m
@@ -551,7 +489,7 @@ mod tests {
                 let wo = unit(next() - 0.5, next() - 0.5, next() - 0.3);
                 let wi = unit(next() - 0.5, next() - 0.5, next() - 0.3);
                 // Bit for bit what the shared BRDF function computes.
-                assert_eq!(bsdf.f(wo, wi), brdf(m, m.lobe, n, wi, wo), "{m:?}");
+                assert_eq!(bsdf.f(wo, wi), brdf(m, n, wi, wo), "{m:?}");
             }
         }
         // The Lambertian one: every sample is a cosine sample, weighted by its albedo.
@@ -575,7 +513,6 @@ mod tests {
     fn delta_parts_are_chosen_by_weight_and_carry_their_colour() {
         let m = Material {
             kd: Vec3::ZERO,
-            ks: Vec3::ZERO,
             kr: Vec3::new(0.8, 0.4, 0.2),
             ..Material::default()
         };
@@ -592,7 +529,6 @@ mod tests {
 
         let glass = Material {
             kd: Vec3::ZERO,
-            ks: Vec3::ZERO,
             kt: Vec3::ONE,
             ior: 1.5,
             ..Material::default()
@@ -618,7 +554,6 @@ mod tests {
     fn a_black_bsdf_samples_nothing() {
         let m = Material {
             kd: Vec3::ZERO,
-            ks: Vec3::ZERO,
             ..Material::default()
         };
         let bsdf = Bsdf::new(&m, ShadingFrame::from_normal(Vec3::Z), Vec3::Z, true);

@@ -10,7 +10,13 @@ use radiant_scene::{AlphaMode, Brdf, Falloff, Lobe, Material, Normalization, Wor
 use crate::metallic_roughness::GltfBrdf;
 
 /// The WGSL twin of this crate's light and BRDF math. Prepend it to a pass's shader source.
-pub const WGSL: &str = include_str!("shading.wgsl");
+/// It joins the shared part (`shading.wgsl`) and each family's twin, kept beside its Rust.
+pub const WGSL: &str = concat!(
+    include_str!("shading.wgsl"),
+    include_str!("empirical.wgsl"),
+    include_str!("metallic_roughness/metallic_roughness.wgsl"),
+    include_str!("measured.wgsl"),
+);
 
 /// `f32` words per `RdLight` (80 bytes).
 pub const LIGHT_WORDS: usize = 20;
@@ -83,8 +89,8 @@ pub const MEASURED_BRDF_ID: u32 = 2;
 /// The WGSL's `RD_BRDF_EMPIRICAL`, `RD_BRDF_GLTF` and `RD_BRDF_MEASURED`.
 pub fn brdf_id(brdf: &Brdf) -> u32 {
     match brdf {
-        Brdf::Empirical => 0,
-        Brdf::MetallicRoughness(_) => 1,
+        Brdf::Empirical(_) => 0,
+        Brdf::Gltf(_) => 1,
         Brdf::Measured(_) => MEASURED_BRDF_ID,
     }
 }
@@ -126,14 +132,17 @@ pub fn pack_material(m: &Material) -> [f32; MATERIAL_WORDS] {
 pub fn pack_material_with_table(m: &Material, table: u32) -> [f32; MATERIAL_WORDS] {
     let mut w = [0.0f32; MATERIAL_WORDS];
     w[0..3].copy_from_slice(&m.ka.to_array());
-    w[3] = m.shininess.max(0.0);
     w[4..7].copy_from_slice(&m.kd.to_array());
-    w[7] = match m.normalization {
-        Normalization::Normalized => 0.0,
-        Normalization::Classic => 1.0,
-    };
-    w[8..11].copy_from_slice(&m.ks.to_array());
-    w[11] = f32::from_bits(lobe_id(m.lobe));
+    // The empirical lobe's words; zero for the families that have none.
+    if let Some(p) = m.empirical_params() {
+        w[3] = p.shininess.max(0.0);
+        w[7] = match p.normalization {
+            Normalization::Normalized => 0.0,
+            Normalization::Classic => 1.0,
+        };
+        w[8..11].copy_from_slice(&p.ks.to_array());
+        w[11] = f32::from_bits(lobe_id(p.lobe));
+    }
     w[12..15].copy_from_slice(&m.emission.to_array());
     w[15] = m.occlusion;
     w[19] = f32::from_bits(brdf_id(&m.brdf));

@@ -51,7 +51,7 @@
 //! ```
 //! use glam::Vec3;
 //! use radiant_scene::{DirectionalLight, LightSet, Material, WorldLight};
-//! use radiant_shading::{shade, Lobe, Surface};
+//! use radiant_shading::{shade, Surface};
 //!
 //! // Sunlight of 3 W/m² straight down on white paper (kd = 0.8): L = 0.8·3/π.
 //! let lights = LightSet {
@@ -60,7 +60,7 @@
 //!     ..Default::default()
 //! };
 //! let paper = Surface { position: Vec3::ZERO, normal: Vec3::Y };
-//! let l = shade(&paper, Vec3::new(0.0, 1.0, 1.0), &Material::diffuse(Vec3::splat(0.8)), Lobe::Phong, &lights);
+//! let l = shade(&paper, Vec3::new(0.0, 1.0, 1.0), &Material::diffuse(Vec3::splat(0.8)), &lights);
 //! assert!((l.x - 0.8 * 3.0 / std::f32::consts::PI).abs() < 1e-6);
 //! ```
 
@@ -68,6 +68,7 @@ pub mod ambient;
 mod brdf;
 mod bsdf;
 mod color;
+pub mod empirical;
 mod gpu;
 pub mod hair;
 mod light;
@@ -78,15 +79,11 @@ mod optics;
 pub mod sampling;
 mod shade;
 
-pub use ambient::{
-    AMBIENT_TABLE_SIZE, AmbientTable, ambient_response, ambient_split, empirical_ambient,
-};
-pub use brdf::{
-    Lobe, blinn_normalization, brdf, lobe_cosine, lobe_normalization, phong_normalization,
-    reflected, reflected_split,
-};
+pub use ambient::{ambient_response, ambient_split};
+pub use brdf::{Lobe, brdf, reflected, reflected_split};
 pub use bsdf::{Bsdf, BsdfSample, SampleKind, ShadingFrame, SpecularSplit};
 pub use color::luminance;
+pub use empirical::{blinn_normalization, lobe_cosine, lobe_normalization, phong_normalization};
 pub use gpu::{
     LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_TABLE_WORD, MATERIAL_WORDS, MEASURED_BRDF_ID, WGSL,
     brdf_id, lobe_id, pack_light, pack_material, pack_material_with_table,
@@ -96,7 +93,7 @@ pub use hair::{
 };
 pub use light::{Incident, MIN_DISTANCE, falloff, incident, range_window, safe_pow, spot_factor};
 pub use measured::ResolvedMaterial;
-pub use metallic_roughness::{BaseSplit, GltfBrdf};
+pub use metallic_roughness::{AMBIENT_TABLE_SIZE, AmbientTable, BaseSplit, GltfBrdf};
 pub use normal_map::normal_mapped;
 pub use optics::{fresnel_dielectric, fresnel_schlick, reflect, refract, schlick_f0};
 pub use shade::{Surface, sanitize, shade, shade_split, unit_or_zero};

@@ -21,8 +21,11 @@
 //! normals of an `α` fitted to the table's peak ([`sampling_alpha`]), weighing both by
 //! their mixture's density.
 //!
-//! The WGSL twin is `rd_half_diff`, `rd_measured_value` and `rd_measured_albedo` in
-//! [`WGSL`](crate::WGSL), reading [`gpu_words`] from the shading tables buffer.
+//! The family's part of every shading function is here: [`f`], the light loop's
+//! [`reflected_split`], [`pdf`] and [`sample`], the parts' [`weights`] and the
+//! [`ambient_split`]. The WGSL twin is `measured.wgsl` beside this file (`rd_half_diff`,
+//! `rd_measured_value`, `rd_measured_albedo`, `rd_measured_split`), reading [`gpu_words`]
+//! from the shading tables buffer.
 //!
 //! ```
 //! use glam::Vec3;
@@ -41,8 +44,11 @@ use std::f32::consts::{FRAC_PI_2, PI, TAU};
 use glam::Vec3;
 use radiant_scene::{Brdf, Material, MeasuredBrdf, MeasuredError};
 
+use crate::bsdf::ShadingFrame;
+use crate::color::weight;
+use crate::metallic_roughness::{BaseSplit, sample_visible_normal, visible_normal_pdf};
 use crate::optics::reflect;
-use crate::sampling::basis;
+use crate::sampling::{basis, cosine_hemisphere};
 
 /// Values of `cos θo` the albedo curve holds, from 0 to 1.
 pub const ALBEDO_SIZE: usize = 32;
@@ -255,6 +261,80 @@ pub fn albedo(table: &MeasuredBrdf, mu: f32) -> Vec3 {
 pub fn mean_albedo(table: &MeasuredBrdf) -> Vec3 {
     let curve = &table.albedo_or_init(derived)[..ALBEDO_SIZE];
     curve.iter().copied().sum::<Vec3>() / curve.len() as f32
+}
+
+/// The family's `f` for `l` and `v` above the surface (the caller checks): `kd` times the
+/// table; zero without the table.
+pub fn f(table: Option<&MeasuredBrdf>, kd: Vec3, n: Vec3, l: Vec3, v: Vec3) -> Vec3 {
+    table.map_or(Vec3::ZERO, |t| kd * evaluate(t, n, l, v))
+}
+
+/// One light's reflected radiance as an affine function of the tint `kd` (all of it scales
+/// `kd`), zero for `n·l ≤ 0`. The table's `n·v` is clamped at 0, as the metallic-roughness
+/// BRDF's is: a vertex facing away from the eye reads the table at grazing view.
+pub fn reflected_split(
+    table: Option<&MeasuredBrdf>,
+    n: Vec3,
+    l: Vec3,
+    v: Vec3,
+    e_light: Vec3,
+) -> BaseSplit {
+    let cos_l = n.dot(l);
+    if cos_l <= 0.0 {
+        return BaseSplit::ZERO;
+    }
+    let v = v - n * n.dot(v).min(0.0);
+    let f = match table {
+        Some(t) if v.length_squared() > 0.0 => lookup(t, half_diff(n, l, v.normalize())),
+        _ => Vec3::ZERO,
+    };
+    BaseSplit {
+        scale: f * e_light * cos_l,
+        offset: Vec3::ZERO,
+    }
+}
+
+/// The weights with which a BSDF chooses between a diffuse part and the lobe: the measured
+/// part is one glossy lobe, weighed by the luminance of `kd` times the table's
+/// [mean albedo](mean_albedo); nothing without the table.
+pub fn weights(table: Option<&MeasuredBrdf>, kd: Vec3) -> (f32, f32) {
+    (0.0, table.map_or(0.0, |t| weight(kd * mean_albedo(t))))
+}
+
+/// The density with which [`sample`] picks `wi` (above the frame's normal) for `wo`: half
+/// the cosine's, half that of GGX's visible normals of the table's
+/// [fitted width](sampling_alpha).
+pub fn pdf(table: &MeasuredBrdf, frame: &ShadingFrame, wo: Vec3, wi: Vec3) -> f32 {
+    let pd = frame.n.dot(wi) / PI;
+    let alpha = sampling_alpha(table);
+    let pv = visible_normal_pdf(frame.to_local(wo), frame.to_local(wi), alpha);
+    0.5 * (pd + pv)
+}
+
+/// A direction for `wo`: half the samples by the cosine, half by GGX's visible normals of the
+/// table's fitted width (`u[0]` chooses, then is stretched back over `[0, 1)`).
+pub fn sample(table: &MeasuredBrdf, frame: &ShadingFrame, wo: Vec3, u: [f32; 2]) -> Vec3 {
+    let n = frame.n;
+    if u[0] < 0.5 {
+        return cosine_hemisphere(n, 2.0 * u[0], u[1]);
+    }
+    let wo_local = frame.to_local(wo);
+    if wo_local.z <= 0.0 {
+        return -n;
+    }
+    let alpha = sampling_alpha(table);
+    let u = [(2.0 * u[0] - 1.0).min(1.0 - f32::EPSILON), u[1]];
+    let h = frame.to_world(sample_visible_normal(wo_local, alpha, u));
+    reflect(-wo, h)
+}
+
+/// The ambient response as an affine function of the tint `kd`: the table's directional
+/// [albedo] at `μ = n·v`; nothing without the table.
+pub fn ambient_split(table: Option<&MeasuredBrdf>, n: Vec3, v: Vec3) -> BaseSplit {
+    BaseSplit {
+        scale: table.map_or(Vec3::ZERO, |t| albedo(t, n.dot(v).clamp(0.0, 1.0))),
+        offset: Vec3::ZERO,
+    }
 }
 
 /// Tabulates an isotropic BRDF `f(n, wi, wo)` (1/sr) on a grid of `dims` (θh, θd, φd): the

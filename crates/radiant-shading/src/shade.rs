@@ -4,7 +4,7 @@ use glam::Vec3;
 use radiant_scene::LightSet;
 
 use crate::ambient::ambient_split;
-use crate::brdf::{Lobe, reflected_split};
+use crate::brdf::Family;
 use crate::light::incident;
 use crate::measured::ResolvedMaterial;
 use crate::metallic_roughness::BaseSplit;
@@ -32,7 +32,7 @@ pub struct Surface {
 /// ```
 /// use glam::Vec3;
 /// use radiant_scene::{LightSet, Material, PointLight, WorldLight};
-/// use radiant_shading::{Lobe, Surface, shade};
+/// use radiant_shading::{Surface, shade};
 ///
 /// // Inside a unit sphere of kd = 0.5 around a point light of intensity π at its centre, direct
 /// // light gives E = π and L = kd/π · E = 0.5. (Inter-reflection doubles that to 1, which is
@@ -44,18 +44,17 @@ pub struct Surface {
 /// };
 /// let p = Vec3::new(0.0, 0.0, 1.0);
 /// let s = Surface { position: p, normal: -p };
-/// let l = shade(&s, Vec3::ZERO, &Material::diffuse(Vec3::splat(0.5)), Lobe::Phong, &lights);
+/// let l = shade(&s, Vec3::ZERO, &Material::diffuse(Vec3::splat(0.5)), &lights);
 /// assert!((l - Vec3::splat(0.5)).abs().max_element() < 1e-6);
 /// ```
 pub fn shade<'a>(
     surface: &Surface,
     eye: Vec3,
     material: impl Into<ResolvedMaterial<'a>>,
-    lobe: Lobe,
     lights: &LightSet,
 ) -> Vec3 {
     let resolved = material.into();
-    sanitize(shade_split(surface, eye, resolved, lobe, lights).at(resolved.material.kd))
+    sanitize(shade_split(surface, eye, resolved, lights).at(resolved.material.kd))
 }
 
 /// [`shade`] as an affine function of the base colour `kd`, before [`sanitize`]: the radiance
@@ -66,7 +65,6 @@ pub fn shade_split<'a>(
     surface: &Surface,
     eye: Vec3,
     material: impl Into<ResolvedMaterial<'a>>,
-    lobe: Lobe,
     lights: &LightSet,
 ) -> BaseSplit {
     let material = material.into();
@@ -75,9 +73,10 @@ pub fn shade_split<'a>(
     let mut out = ambient_split(material, n, v) * lights.ambient;
     out.offset += material.material.emission;
     if n != Vec3::ZERO {
+        let family = Family::of(material);
         for light in &lights.lights {
             if let Some(inc) = incident(light, surface.position) {
-                out = out + reflected_split(material, lobe, n, inc.direction, v, inc.irradiance);
+                out = out + family.reflected_split(n, inc.direction, v, inc.irradiance);
             }
         }
     }

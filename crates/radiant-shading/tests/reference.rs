@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use glam::{DVec3, Vec3};
 use proptest::prelude::*;
 use radiant_scene::{
-    Falloff, LightSet, Material, Normalization, PointLight, SpotLight, WorldLight,
+    Empirical, Falloff, LightSet, Material, Normalization, PointLight, SpotLight, WorldLight,
 };
 use radiant_shading::{Lobe, Surface, shade};
 
@@ -36,7 +36,8 @@ fn reference(s: &Surface, eye: Vec3, m: &Material, lobe: Lobe, lights: &LightSet
     let p = d3(s.position);
     let n = d3(s.normal).normalize_or_zero();
     let v = (d3(eye) - p).normalize_or_zero();
-    let e = (m.shininess as f64).max(0.0);
+    let params = m.empirical_params().expect("an empirical material");
+    let e = (params.shininess as f64).max(0.0);
     let mut out = d3(m.emission) + d3(m.ka) * d3(lights.ambient);
     if n == DVec3::ZERO {
         return (out, false);
@@ -98,8 +99,8 @@ fn reference(s: &Surface, eye: Vec3, m: &Material, lobe: Lobe, lights: &LightSet
             near_edge = true;
         }
         let lp = pow0(lobe_cos, e);
-        out += match m.normalization {
-            Normalization::Classic => irr * (d3(m.kd) * cos_l + d3(m.ks) * lp),
+        out += match params.normalization {
+            Normalization::Classic => irr * (d3(m.kd) * cos_l + d3(params.ks) * lp),
             Normalization::Normalized => {
                 let norm = match lobe {
                     Lobe::Phong => (e + 2.0) / (2.0 * PI),
@@ -107,7 +108,7 @@ fn reference(s: &Surface, eye: Vec3, m: &Material, lobe: Lobe, lights: &LightSet
                         (e + 2.0) * (e + 4.0) / (8.0 * PI * (2f64.powf(-e / 2.0) + e))
                     }
                 };
-                (d3(m.kd) / PI + d3(m.ks) * norm * lp) * irr * cos_l
+                (d3(m.kd) / PI + d3(params.ks) * norm * lp) * irr * cos_l
             }
         };
     }
@@ -216,15 +217,19 @@ fn material() -> impl Strategy<Value = Material> {
     (colour(), colour(), colour(), shininess(), any::<bool>()).prop_map(
         |(ka, kd, ks, e, classic)| Material {
             ka,
-            kd,
-            ks,
-            shininess: e,
-            normalization: if classic {
-                Normalization::Classic
-            } else {
-                Normalization::Normalized
-            },
-            ..Material::default()
+            ..Material::empirical(
+                kd,
+                Empirical {
+                    ks,
+                    shininess: e,
+                    normalization: if classic {
+                        Normalization::Classic
+                    } else {
+                        Normalization::Normalized
+                    },
+                    ..Empirical::default()
+                },
+            )
         },
     )
 }
@@ -276,7 +281,7 @@ proptest! {
     /// zero-length vectors and e up to 10 000.
     #[test]
     fn shade_is_finite_and_non_negative((s, eye, m, lobe, lights) in scene()) {
-        let l = shade(&s, eye, &m, lobe, &lights);
+        let l = shade(&s, eye, &m.with_lobe(lobe), &lights);
         prop_assert!(l.is_finite() && l.min_element() >= 0.0, "shade returned {l}");
     }
 
@@ -285,11 +290,11 @@ proptest! {
     /// the scene's brightest term, except within 1e-4 of a discontinuity.
     #[test]
     fn f32_agrees_with_f64((s, eye, m, lobe, lights) in scene()) {
-        let got = shade(&s, eye, &m, lobe, &lights).as_dvec3();
+        let got = shade(&s, eye, &m.with_lobe(lobe), &lights).as_dvec3();
         let (want, near_edge) = reference(&s, eye, &m, lobe, &lights);
         prop_assume!(!near_edge);
         prop_assume!(want.is_finite() && want.max_element() < 1e30);
-        let rel = 2e-4 + 5e-7 * m.shininess as f64;
+        let rel = 2e-4 + 5e-7 * m.empirical_params().map_or(0.0, |p| p.shininess) as f64;
         let floor = 1e-6 * want.max_element();
         for c in 0..3 {
             let tol = rel * want[c] + floor + 1e-30;

@@ -169,7 +169,7 @@ fn shade_as_raster(
                 normal: it.ng * flip,
             };
             let lit = inst.material_for_lighting_at(m, Some(it.centroid_uvs()));
-            shade_split(&s, eye, inst.resolved(&lit), m.lobe, lights)
+            shade_split(&s, eye, inst.resolved(&lit), lights)
         }
         Shading::Gouraud => {
             let b = gouraud_weights(it);
@@ -180,7 +180,7 @@ fn shade_as_raster(
                         normal: it.vertex_normals[k] * flip,
                     };
                     let lit = inst.material_for_lighting_at(m, Some(it.corner_uvs[k]));
-                    shade_split(&s, eye, inst.resolved(&lit), m.lobe, lights) * Vec3::splat(b[k])
+                    shade_split(&s, eye, inst.resolved(&lit), lights) * Vec3::splat(b[k])
                 })
                 .fold(BaseSplit::ZERO, |a, b| a + b)
         }
@@ -190,7 +190,7 @@ fn shade_as_raster(
                 normal: it.ns * flip,
             };
             let lit = inst.material_for_lighting_at(m, None);
-            shade_split(&s, eye, inst.resolved(&lit), m.lobe, lights)
+            shade_split(&s, eye, inst.resolved(&lit), lights)
         }
     };
     sanitize(split.at(base))

@@ -572,8 +572,18 @@ fn whitted_evaluates_the_materials_own_lobe() {
                 position: p,
                 normal: p.normalize(),
             };
-            let expected = shade(&surface, eye, &material, Lobe::BlinnPhong, &scene.lights);
-            let phong = shade(&surface, eye, &material, Lobe::Phong, &scene.lights);
+            let expected = shade(
+                &surface,
+                eye,
+                &material.with_lobe(Lobe::BlinnPhong),
+                &scene.lights,
+            );
+            let phong = shade(
+                &surface,
+                eye,
+                &material.with_lobe(Lobe::Phong),
+                &scene.lights,
+            );
             let got = whitted[(y * size + x) as usize].unwrap();
             let scale = expected.max_element().max(1e-3);
             worst = worst.max((got - expected).abs().max_element() / scale);
@@ -931,7 +941,6 @@ fn whitted_applies_the_metallic_roughness_map() {
                 },
                 eye,
                 &m,
-                m.lobe,
                 &lights,
             );
             let got = img[(y * size + x) as usize].expect("the quad");
@@ -1308,7 +1317,7 @@ fn the_tracers_apply_normal_and_occlusion_maps() {
                     position: p,
                     normal: n,
                 };
-                let want = shade(&s, p + Vec3::Z * 1e6, &m, m.lobe, &lights);
+                let want = shade(&s, p + Vec3::Z * 1e6, &m, &lights);
                 let i = (y * size + x) as usize;
                 let w = whitted[i].expect("the quad covers the pixel");
                 worst_w = worst_w.max(((w - want).abs() / want).max_element());

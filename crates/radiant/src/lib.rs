@@ -66,13 +66,13 @@ mod renderer;
 mod report;
 mod settings;
 pub use radiant_scene::{
-    Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Falloff, Fibre,
-    FurSettings, GlobalTransform, Hair, HairError, HierarchyReport, LightKind, LightSet, Material,
-    MaterialError, MeasuredBrdf, MeasuredError, Mesh, MeshError, MeshReport, MetallicRoughness,
-    Name, NoShadows, NormalWeighting, Normalization, NotShadowCaster, NotShadowReceiver, Parent,
-    PointLight, Projection, RadiosityMesh, Scene, SceneError, Shading, ShadingModel, Shape,
-    SpawnedScene, SpotLight, Strands, Transform, Visible, WorldLight, collect_lights,
-    compute_vertex_normals, grow_fur, propagate_transforms,
+    Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Empirical,
+    Falloff, Fibre, FurSettings, GlobalTransform, Hair, HairError, HierarchyReport, LightKind,
+    LightSet, Material, MaterialError, MeasuredBrdf, MeasuredError, Mesh, MeshError, MeshReport,
+    MetallicRoughness, Name, NoShadows, NormalWeighting, Normalization, NotShadowCaster,
+    NotShadowReceiver, Parent, PointLight, Projection, RadiosityMesh, Scene, SceneError, Shading,
+    ShadingModel, Shape, SpawnedScene, SpotLight, Strands, Transform, Visible, WorldLight,
+    collect_lights, compute_vertex_normals, grow_fur, propagate_transforms,
 };
 pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::Renderer;

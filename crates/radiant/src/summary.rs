@@ -236,7 +236,7 @@ impl SceneSummary {
             entities.push(EntitySummary {
                 entity: item.entity,
                 name: name_of(item.entity),
-                shading: ShadingModel::seen(item.shading, item.material.lobe),
+                shading: ShadingModel::seen(item.shading, item.material.lobe()),
                 material: item
                     .material_handle
                     .and_then(|h| material_name.get(&h))

@@ -168,7 +168,7 @@ fn local_shading(sweep: &mut Sweep, opts: &Options) -> Result<(), String> {
     ];
     for (light, material, table, scene) in cases {
         let models: &[ShadingModel] = match (material.brdf, table) {
-            (radiant::Brdf::Empirical, None) => &RASTER_MODELS,
+            (radiant::Brdf::Empirical(_), None) => &RASTER_MODELS,
             _ => &RASTER_MODELS[..3],
         };
         println!("{scene}");

@@ -86,6 +86,7 @@ pub(super) fn sphere_reference(
         .get::<&GlobalTransform>(w.camera)
         .expect("camera transform");
     let eye = g.translation();
+    let material = &material.with_lobe(lobe);
     let mut out = Vec::with_capacity((size.0 * size.1) as usize);
     for y in 0..size.1 {
         for x in 0..size.0 {
@@ -107,7 +108,6 @@ pub(super) fn sphere_reference(
                                 },
                                 eye,
                                 material,
-                                lobe,
                                 &lights,
                             )
                         }

@@ -290,8 +290,8 @@ impl PipelineBrdf {
     /// What a material is evaluated with, `force_lobe` replacing an empirical material's lobe.
     pub(crate) fn of(material: &Material, force_lobe: Option<Lobe>) -> Self {
         match material.brdf {
-            Brdf::Empirical => PipelineBrdf::Empirical(force_lobe.unwrap_or(material.lobe)),
-            Brdf::MetallicRoughness(_) => PipelineBrdf::MetallicRoughness,
+            Brdf::Empirical(p) => PipelineBrdf::Empirical(force_lobe.unwrap_or(p.lobe)),
+            Brdf::Gltf(_) => PipelineBrdf::MetallicRoughness,
             Brdf::Measured(_) => PipelineBrdf::Measured,
         }
     }
@@ -300,11 +300,11 @@ impl PipelineBrdf {
     fn constants(self) -> (u32, u32) {
         match self {
             PipelineBrdf::Empirical(lobe) => (
-                radiant_shading::brdf_id(&Brdf::Empirical),
+                radiant_shading::brdf_id(&Brdf::default()),
                 radiant_shading::lobe_id(lobe),
             ),
             PipelineBrdf::MetallicRoughness => (
-                radiant_shading::brdf_id(&Brdf::MetallicRoughness(Default::default())),
+                radiant_shading::brdf_id(&Brdf::Gltf(Default::default())),
                 radiant_shading::lobe_id(Lobe::Phong),
             ),
             PipelineBrdf::Measured => (

@@ -18,7 +18,7 @@ use crate::hair::{Fibre, FurSettings, MAX_STRAND_SEGMENTS, MAX_STRANDS};
 use crate::light::{
     AmbientLight, DirectionalLight, Falloff, PointLight, SpotLight, direction_from_angles,
 };
-use crate::material::{Brdf, Lobe, Material, Normalization};
+use crate::material::{Empirical, Lobe, Material, Normalization};
 use crate::mesh::Shape;
 use crate::shading::ShadingModel;
 use crate::transform::Transform;
@@ -766,16 +766,19 @@ impl LightDef {
 }
 
 impl MaterialDef {
+    /// The material: the family's own parameters ([`Brdf`]'s variant, and its base colour),
+    /// then what every family has.
     fn resolve(self, cx: &mut Cx) -> Check<Material> {
-        match self.brdf {
-            BrdfDef::Empirical => self.resolve_empirical(cx),
-            BrdfDef::Gltf => self.resolve_gltf(cx),
-        }
+        let family = match self.brdf {
+            BrdfDef::Empirical => self.empirical(cx)?,
+            BrdfDef::Gltf => self.gltf(cx)?,
+        };
+        self.shared(cx, family)
     }
 
-    /// `brdf = "gltf"`: base colour, metallic and roughness (glTF's defaults: white, 1, 1),
-    /// plus what every material has. The empirical lobe's fields do not apply.
-    fn resolve_gltf(self, cx: &mut Cx) -> Check<Material> {
+    /// `brdf = "gltf"`: base colour, metallic and roughness (glTF's defaults: white, 1, 1).
+    /// The empirical lobe's fields do not apply.
+    fn gltf(&self, cx: &mut Cx) -> Check<Material> {
         const WHAT: &str =
             "a `brdf = \"gltf\"` material (it has `base_color`, `metallic` and `roughness`)";
         let empirical = [
@@ -797,22 +800,12 @@ impl MaterialDef {
         };
         let metallic = cx.in_range("metallic", self.metallic.unwrap_or(1.0), 0.0, 1.0)?;
         let roughness = cx.in_range("roughness", self.roughness.unwrap_or(1.0), 0.0, 1.0)?;
-        let d = Material::metallic_roughness(base, metallic, roughness);
-        let colour = |cx: &Cx, field: &str, v: Option<Vec3Def>, default: Vec3| match v {
-            Some(v) => cx.non_negative(field, v.0),
-            None => Ok(default),
-        };
-        Ok(Material {
-            ka: colour(cx, "ka", self.ka, d.ka)?,
-            emission: colour(cx, "emission", self.emission, d.emission)?,
-            kr: colour(cx, "kr", self.kr, d.kr)?,
-            kt: colour(cx, "kt", self.kt, d.kt)?,
-            ior: cx.positive("ior", self.ior.unwrap_or(d.ior))?,
-            ..d
-        })
+        Ok(Material::metallic_roughness(base, metallic, roughness))
     }
 
-    fn resolve_empirical(self, cx: &mut Cx) -> Check<Material> {
+    /// The empirical family (the default): `kd` and the lobe's `ks`, `shininess`, `lobe` and
+    /// `normalization`. The glTF BRDF's fields do not apply.
+    fn empirical(&self, cx: &mut Cx) -> Check<Material> {
         const WHAT: &str = "an empirical material (write `brdf = \"gltf\"` for the glTF BRDF)";
         let gltf = [
             ("base_color", self.base_color.is_some()),
@@ -822,11 +815,7 @@ impl MaterialDef {
         if let Some((field, _)) = gltf.iter().find(|(_, set)| *set) {
             return Err(cx.unexpected(field, WHAT));
         }
-        let d = Material::default();
-        let colour = |cx: &Cx, field: &str, v: Option<Vec3Def>, default: Vec3| match v {
-            Some(v) => cx.non_negative(field, v.0),
-            None => Ok(default),
-        };
+        let d = Empirical::default();
         let shininess = cx.finite("shininess", self.shininess.unwrap_or(d.shininess))?;
         if shininess < 0.0 {
             return cx.fail(
@@ -834,31 +823,41 @@ impl MaterialDef {
                 format!("must not be negative, got {shininess}"),
             );
         }
-        Ok(Material {
-            brdf: Brdf::Empirical,
-            ka: colour(cx, "ka", self.ka, d.ka)?,
-            kd: colour(cx, "kd", self.kd, d.kd)?,
+        let params = Empirical {
             ks: colour(cx, "ks", self.ks, d.ks)?,
             shininess,
             lobe: match self.lobe {
                 LobeDef::Phong => Lobe::Phong,
                 LobeDef::BlinnPhong => Lobe::BlinnPhong,
             },
-            emission: colour(cx, "emission", self.emission, d.emission)?,
-            kr: colour(cx, "kr", self.kr, d.kr)?,
-            kt: colour(cx, "kt", self.kt, d.kt)?,
-            ior: cx.positive("ior", self.ior.unwrap_or(d.ior))?,
             normalization: match self.normalization {
                 NormalizationDef::Normalized => Normalization::Normalized,
                 NormalizationDef::Classic => Normalization::Classic,
             },
-            occlusion: 1.0,
-            double_sided: false,
-            alpha: 1.0,
-            alpha_mode: crate::AlphaMode::Opaque,
-            // Scene files name no textures; glTF materials bring theirs.
-            maps: Default::default(),
+        };
+        let kd = colour(cx, "kd", self.kd, Material::default().kd)?;
+        Ok(Material::empirical(kd, params))
+    }
+
+    /// What every family has, over `family`'s defaults: `ka`, emission, the delta parts and
+    /// the IOR. Scene files name no textures; glTF materials bring theirs.
+    fn shared(&self, cx: &mut Cx, family: Material) -> Check<Material> {
+        Ok(Material {
+            ka: colour(cx, "ka", self.ka, family.ka)?,
+            emission: colour(cx, "emission", self.emission, family.emission)?,
+            kr: colour(cx, "kr", self.kr, family.kr)?,
+            kt: colour(cx, "kt", self.kt, family.kt)?,
+            ior: cx.positive("ior", self.ior.unwrap_or(family.ior))?,
+            ..family
         })
+    }
+}
+
+/// A colour field: `v` checked to be finite and non-negative, or `default` when absent.
+fn colour(cx: &Cx, field: &str, v: Option<Vec3Def>, default: Vec3) -> Check<Vec3> {
+    match v {
+        Some(v) => cx.non_negative(field, v.0),
+        None => Ok(default),
     }
 }
 

@@ -324,7 +324,8 @@ impl SceneMapping {
     }
 
     /// `base`, or the variant of it with `lobe` (kept equal to `base` in everything else),
-    /// noted in `used`.
+    /// noted in `used`. Only an empirical material has a lobe to vary; the other families
+    /// keep `base`.
     fn with_lobe(
         &mut self,
         base: Handle<Material>,
@@ -335,7 +336,7 @@ impl SceneMapping {
         let (Some(lobe), Some(m)) = (lobe, materials.get(base).copied()) else {
             return base;
         };
-        if m.lobe == lobe {
+        if m.lobe().is_none_or(|own| own == lobe) {
             return base;
         }
         used.insert((base, lobe));
@@ -533,7 +534,10 @@ mod tests {
         assert_eq!(materials.len(), 2, "the paint and its Blinn-Phong variant");
         let e = mapping.spawned().entities[0];
         let variant = *world.get::<&Handle<Material>>(e).unwrap();
-        assert_eq!(materials.get(variant).unwrap().lobe, Lobe::BlinnPhong);
+        assert_eq!(
+            materials.get(variant).unwrap().lobe(),
+            Some(Lobe::BlinnPhong)
+        );
 
         mapping.apply(
             &text("phong", "phong"),

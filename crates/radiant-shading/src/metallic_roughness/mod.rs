@@ -24,7 +24,12 @@ use std::f32::consts::PI;
 use glam::Vec3;
 use radiant_scene::{Material, MetallicRoughness};
 
-use crate::optics::schlick_f0;
+use crate::bsdf::ShadingFrame;
+use crate::optics::{reflect, schlick_f0};
+
+mod albedo;
+
+pub use albedo::{AMBIENT_TABLE_SIZE, AmbientTable};
 
 /// The smallest GGX `α` evaluated (roughness ≈ 0.03).
 pub const MIN_ALPHA: f32 = 1e-3;
@@ -94,8 +99,7 @@ impl GltfBrdf {
         }
     }
 
-    /// The BRDF of a material, if it is a [`Brdf::MetallicRoughness`](radiant_scene::Brdf)
-    /// one.
+    /// The BRDF of a material, if it is a [`Brdf::Gltf`](radiant_scene::Brdf) one.
     pub fn of(material: &Material) -> Option<Self> {
         material
             .metallic_roughness_params()
@@ -142,6 +146,35 @@ impl GltfBrdf {
     pub fn f(&self, n: Vec3, l: Vec3, v: Vec3) -> Vec3 {
         let h = (l + v).normalize_or_zero();
         self.eval(n.dot(l), n.dot(v), n.dot(h), v.dot(h))
+    }
+
+    /// One light's reflected radiance as an affine function of the base colour: zero for
+    /// `n·l ≤ 0`, [`eval_split`](Self::eval_split) times `E·(n·l)` otherwise; `v` may be below
+    /// the surface (its `n·v` is clamped at 0).
+    pub fn reflected_split(&self, n: Vec3, l: Vec3, v: Vec3, e_light: Vec3) -> BaseSplit {
+        let cos_l = n.dot(l);
+        if cos_l <= 0.0 {
+            return BaseSplit::ZERO;
+        }
+        let h = (l + v).normalize_or_zero();
+        self.eval_split(cos_l, n.dot(v), n.dot(h), v.dot(h)) * (e_light * cos_l)
+    }
+
+    /// The density with which [`sample`](Self::sample) picks `wi` for `wo` (world space,
+    /// about the frame's normal): [`visible_normal_pdf`].
+    pub fn pdf(&self, frame: &ShadingFrame, wo: Vec3, wi: Vec3) -> f32 {
+        visible_normal_pdf(frame.to_local(wo), frame.to_local(wi), self.alpha)
+    }
+
+    /// A direction from the specular lobe for `wo`: the mirror of `wo` about a visible normal
+    /// ([`sample_visible_normal`]); below the surface (`−n`) when `wo` is.
+    pub fn sample(&self, frame: &ShadingFrame, wo: Vec3, u: [f32; 2]) -> Vec3 {
+        let wo_local = frame.to_local(wo);
+        if wo_local.z <= 0.0 {
+            return -frame.n;
+        }
+        let h = frame.to_world(sample_visible_normal(wo_local, self.alpha, u));
+        reflect(-wo, h)
     }
 
     /// Whether the BRDF is Lambert's term alone: no metal, and no dielectric specular layer
