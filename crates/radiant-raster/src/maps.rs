@@ -538,12 +538,7 @@ mod tests {
     #[test]
     fn srgb_encoding_round_trips_8_bit_values() {
         for v in 0..=255u8 {
-            let s = v as f32 / 255.0;
-            let linear = if s <= 0.04045 {
-                s / 12.92
-            } else {
-                ((s + 0.055) / 1.055).powf(2.4)
-            };
+            let linear = radiant_scene::srgb_to_linear(v as f32 / 255.0);
             assert_eq!(encode_srgb(linear), v);
         }
     }

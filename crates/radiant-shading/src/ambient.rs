@@ -30,8 +30,7 @@
 use glam::Vec3;
 
 use crate::brdf::Family;
-use crate::empirical;
-use crate::measured::{self, ResolvedMaterial};
+use crate::measured::ResolvedMaterial;
 use crate::metallic_roughness::BaseSplit;
 
 /// What the ambient radiance `La` is multiplied by at a point with unit normal `n` seen from
@@ -51,11 +50,7 @@ pub fn ambient_response<'a>(material: impl Into<ResolvedMaterial<'a>>, n: Vec3, 
 pub fn ambient_split<'a>(material: impl Into<ResolvedMaterial<'a>>, n: Vec3, v: Vec3) -> BaseSplit {
     let resolved = material.into();
     let material = resolved.material;
-    let open = match Family::of(resolved) {
-        Family::Empirical { .. } => empirical::ambient_split(material.ka, material.kd),
-        Family::Gltf(g) => g.ambient_split(n, v),
-        Family::Measured { table, .. } => measured::ambient_split(table, n, v),
-    };
+    let open = Family::of(resolved).ambient_split(material.ka, n, v);
     BaseSplit {
         scale: open.scale * material.occlusion,
         offset: open.offset * material.occlusion,
@@ -88,7 +83,7 @@ mod tests {
     fn empirical_ambient_is_tinted_as_the_base_colour_is() {
         let (ka, kd) = (Vec3::new(0.4, 0.2, 0.3), Vec3::new(0.8, 0.5, 0.0));
         let tint = Vec3::new(0.1, 0.9, 0.5);
-        let got = empirical::ambient_split(ka, kd).at(kd * tint);
+        let got = crate::empirical::ambient_split(ka, kd).at(kd * tint);
         let want = Vec3::new(ka.x * tint.x, ka.y * tint.y, ka.z);
         assert!(
             (got - want).abs().max_element() < 1e-6,

@@ -5,6 +5,7 @@
 use glam::Vec3;
 use radiant_scene::{Brdf, Empirical, MeasuredBrdf};
 
+use crate::bsdf::ShadingFrame;
 use crate::empirical;
 use crate::measured::{self, ResolvedMaterial};
 use crate::metallic_roughness::{BaseSplit, GltfBrdf};
@@ -12,8 +13,9 @@ use crate::metallic_roughness::{BaseSplit, GltfBrdf};
 pub use radiant_scene::Lobe;
 
 /// A material's BRDF family with what its evaluation needs: the empirical lobe and `kd`, the
-/// metallic-roughness BRDF made once, or a measured table (if found) and its tint. Every
-/// function here, the ambient split and [`Bsdf`](crate::Bsdf) match on it once.
+/// metallic-roughness BRDF made once, or a measured table (if found) and its tint. This is
+/// the one place that matches on the family: the shading functions, the ambient split and
+/// [`Bsdf`](crate::Bsdf) call its methods, each of which calls the family's module.
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Family<'a> {
     /// The empirical family.
@@ -66,6 +68,38 @@ impl<'a> Family<'a> {
             Family::Empirical { lobe, .. } => empirical::reflected_split(lobe, n, l, v, e_light),
             Family::Gltf(g) => g.reflected_split(n, l, v, e_light),
             Family::Measured { table, .. } => measured::reflected_split(*table, n, l, v, e_light),
+        }
+    }
+
+    /// The density with which [`sample_lobe`](Self::sample_lobe) picks `wi` for `wo`.
+    pub(crate) fn lobe_pdf(&self, frame: &ShadingFrame, wo: Vec3, wi: Vec3) -> f32 {
+        match self {
+            Family::Empirical { lobe, .. } => empirical::pdf(lobe, frame.n, wo, wi),
+            Family::Gltf(g) => g.pdf(frame, wo, wi),
+            Family::Measured { table: Some(t), .. } => measured::pdf(t, frame, wo, wi),
+            Family::Measured { table: None, .. } => 0.0,
+        }
+    }
+
+    /// A direction from the lobe (the part besides Lambert's) for `wo`.
+    pub(crate) fn sample_lobe(&self, frame: &ShadingFrame, wo: Vec3, u: [f32; 2]) -> Vec3 {
+        match self {
+            Family::Empirical { lobe, .. } => empirical::sample(lobe, frame.n, wo, u),
+            Family::Gltf(g) => g.sample(frame, wo, u),
+            Family::Measured { table: Some(t), .. } => measured::sample(t, frame, wo, u),
+            // No table, no lobe weight: never chosen.
+            Family::Measured { table: None, .. } => -frame.n,
+        }
+    }
+
+    /// The response to a uniform environment as an affine function of the base colour, before
+    /// occlusion; `ka` is the material's ambient reflectance, which only the empirical family
+    /// reads.
+    pub(crate) fn ambient_split(&self, ka: Vec3, n: Vec3, v: Vec3) -> BaseSplit {
+        match self {
+            Family::Empirical { kd, .. } => empirical::ambient_split(ka, *kd),
+            Family::Gltf(g) => g.ambient_split(n, v),
+            Family::Measured { table, .. } => measured::ambient_split(*table, n, v),
         }
     }
 

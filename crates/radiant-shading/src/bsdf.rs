@@ -44,8 +44,7 @@ use glam::{Vec3, Vec4};
 use radiant_scene::{Lobe, Material};
 
 use crate::brdf::Family;
-use crate::empirical;
-use crate::measured::{self, ResolvedMaterial};
+use crate::measured::ResolvedMaterial;
 use crate::optics::{fresnel_dielectric, reflect, refract};
 use crate::sampling::{basis, cosine_hemisphere};
 
@@ -247,17 +246,11 @@ impl<'m> Bsdf<'m> {
             return 0.0;
         }
         let pd = cos / PI;
-        let pg = match &self.family {
-            Family::Empirical { lobe, .. } => empirical::pdf(lobe, n, wo, wi),
-            // A lobe of weight zero is not evaluated.
-            Family::Gltf(_) if self.glossy <= 0.0 => return self.diffuse * pd / self.total,
-            Family::Gltf(g) => g.pdf(&self.frame, wo, wi),
-            // The measured part is the one glossy lobe: no diffuse part.
-            Family::Measured { table: Some(t), .. } => {
-                return self.glossy * measured::pdf(t, &self.frame, wo, wi) / self.total;
-            }
-            Family::Measured { table: None, .. } => 0.0,
-        };
+        // A lobe of weight zero is not evaluated.
+        if self.glossy <= 0.0 {
+            return self.diffuse * pd / self.total;
+        }
+        let pg = self.family.lobe_pdf(&self.frame, wo, wi);
         (self.diffuse * pd + self.glossy * pg) / self.total
     }
 
@@ -313,13 +306,7 @@ impl<'m> Bsdf<'m> {
     /// A direction from the glossy lobe alone: its power cosine, GGX's visible normals, or
     /// (for a measured table) the mixture of the cosine and fitted visible normals.
     fn sample_glossy(&self, wo: Vec3, u: [f32; 2]) -> Vec3 {
-        match &self.family {
-            Family::Empirical { lobe, .. } => empirical::sample(lobe, self.frame.n, wo, u),
-            Family::Gltf(g) => g.sample(&self.frame, wo, u),
-            Family::Measured { table: Some(t), .. } => measured::sample(t, &self.frame, wo, u),
-            // No table, no glossy weight: never chosen.
-            Family::Measured { table: None, .. } => -self.frame.n,
-        }
+        self.family.sample_lobe(&self.frame, wo, u)
     }
 
     /// The textbook's local model for one light of irradiance `e_light` (at normal incidence)
