@@ -6,7 +6,7 @@
 //!
 //! - **empirical** materials keep the textbook's ambient term: `E = ka`, the ambient
 //!   reflectance (5.3), tinted per point by the vertex colour and base-colour map that tint
-//!   `kd` ([`empirical::ambient_split`]). Setting `ka = kd` makes a Lambertian surface respond
+//!   `kd` ([`empirical::ambient_split`](crate::empirical::ambient_split)). Setting `ka = kd` makes a Lambertian surface respond
 //!   exactly;
 //! - **metallic-roughness** materials get the glTF BRDF's exact albedo from a small table,
 //!   the split-sum table of image-based lighting, which for a uniform environment is exact
@@ -43,9 +43,9 @@ pub fn ambient_response<'a>(material: impl Into<ResolvedMaterial<'a>>, n: Vec3, 
 }
 
 /// [`ambient_response`] as an affine function of the base colour `kd` (see [`BaseSplit`]):
-/// each family's own split ([`empirical::ambient_split`], whose `ka` is tinted as `kd` is;
+/// each family's own split ([`empirical::ambient_split`](crate::empirical::ambient_split), whose `ka` is tinted as `kd` is;
 /// [`GltfBrdf::ambient_split`](crate::GltfBrdf::ambient_split);
-/// [`measured::ambient_split`]), scaled by the material's `occlusion`, the fraction of the
+/// [`measured::ambient_split`](crate::measured::ambient_split)), scaled by the material's `occlusion`, the fraction of the
 /// environment that reaches the point.
 pub fn ambient_split<'a>(material: impl Into<ResolvedMaterial<'a>>, n: Vec3, v: Vec3) -> BaseSplit {
     let resolved = material.into();

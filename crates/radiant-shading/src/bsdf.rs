@@ -310,7 +310,7 @@ impl<'m> Bsdf<'m> {
     }
 
     /// The textbook's local model for one light of irradiance `e_light` (at normal incidence)
-    /// from `wi`: the material's normalised or classic form (see [`reflected`]). Unlike
+    /// from `wi`: the material's normalised or classic form (see [`reflected`](crate::reflected)). Unlike
     /// [`f`](Self::f) it does not require `wo` above the surface.
     pub fn reflected(&self, wo: Vec3, wi: Vec3, e_light: Vec3) -> Vec3 {
         self.family

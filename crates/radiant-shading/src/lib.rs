@@ -10,12 +10,15 @@
 //! - **Lights** ([`incident`]): irradiance at a point from each light type, with every
 //!   [`Falloff`](radiant_scene::Falloff), the [range window](range_window) and the
 //!   [spot cone](spot_factor).
-//! - **BRDFs** ([`brdf`], [`reflected`]), the textbook's families: empirical (Lambert, Phong
-//!   and Blinn-Phong, normalised and classic) and physical (the glTF 2.0 metallic-roughness
-//!   BRDF, [`GltfBrdf`], with GGX visible-normal sampling in [`metallic_roughness`]) and
-//!   measured (a tabulated [`MeasuredBrdf`](radiant_scene::MeasuredBrdf), read in
-//!   [`measured`]). A measured material is evaluated with its table: every function that
-//!   takes a material takes a [`ResolvedMaterial`], which a `&Material` converts into.
+//! - **BRDFs** ([`brdf`], [`reflected`]), the textbook's families, one module each with its
+//!   WGSL twin beside it (`NAME.wgsl`): [`empirical`] (Lambert, Phong and Blinn-Phong,
+//!   normalised and classic), [`metallic_roughness`] (the glTF 2.0 BRDF, [`GltfBrdf`], with GGX
+//!   visible-normal sampling and the split-sum table of its albedo) and [`measured`] (a
+//!   tabulated [`MeasuredBrdf`](radiant_scene::MeasuredBrdf)). Each holds the family's `f`,
+//!   the light loop's split, the lobe's `pdf` and `sample`, the parts' weights and its ambient
+//!   split; one internal match on the family dispatches to them. A measured material is
+//!   evaluated with its table: every function that takes a material takes a
+//!   [`ResolvedMaterial`], which a `&Material` converts into.
 //! - **BSDFs** ([`Bsdf`]): a material at a point in a [`ShadingFrame`] with a tangent, with
 //!   `f`, `sample_f` and `pdf` together (pbrt-v4's `BxDF` interface), Whitted's
 //!   [specular split](Bsdf::specular_split) and the textbook light loop. Every integrator

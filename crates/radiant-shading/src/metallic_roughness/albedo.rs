@@ -16,7 +16,7 @@ pub const AMBIENT_TABLE_SIZE: usize = 32;
 /// normals.
 const MIN_MU: f32 = 1e-3;
 
-/// `A` and `B` on a grid of `(μ, √α)` and `C` on a grid of `μ`: see the [module docs](self).
+/// `A` and `B` on a grid of `(μ, √α)` and `C` on a grid of `μ`: see the [ambient module](crate::ambient).
 #[derive(Clone, Debug, PartialEq)]
 pub struct AmbientTable {
     /// `A` then `B` per grid point, row by row (`√α` major, `μ` minor), then `C` per `μ`.
