@@ -1069,7 +1069,10 @@ fn uses_quantization(p: &gltf::Primitive<'_>) -> bool {
 /// `max(c / (2ᵇ⁻¹ − 1), −1)` signed; an unnormalised one to its value (the node's transform
 /// then carries the dequantising scale and offset). Sparse accessors are read too. `None`
 /// where the data cannot be read (or the type is `UNSIGNED_INT`, which no attribute allows).
-fn read_floats<const N: usize>(a: &gltf::Accessor<'_>, buffers: &[Vec<u8>]) -> Option<Vec<[f32; N]>>
+pub(crate) fn read_floats<const N: usize>(
+    a: &gltf::Accessor<'_>,
+    buffers: &[Vec<u8>],
+) -> Option<Vec<[f32; N]>>
 where
     [f32; N]: gltf::accessor::Item,
     [i8; N]: gltf::accessor::Item,
@@ -1089,39 +1092,56 @@ where
     Some(match a.data_type() {
         DataType::F32 => Iter::<[f32; N]>::new(a.clone(), get)?.collect(),
         DataType::I8 => convert(Iter::<[i8; N]>::new(a.clone(), get)?, |c| {
-            if norm {
-                (f32::from(c) / 127.0).max(-1.0)
-            } else {
-                f32::from(c)
-            }
+            dequantize(c.into(), 127.0, true, norm)
         }),
         DataType::U8 => convert(Iter::<[u8; N]>::new(a.clone(), get)?, |c| {
-            if norm {
-                f32::from(c) / 255.0
-            } else {
-                f32::from(c)
-            }
+            dequantize(c.into(), 255.0, false, norm)
         }),
         DataType::I16 => convert(Iter::<[i16; N]>::new(a.clone(), get)?, |c| {
-            if norm {
-                (f32::from(c) / 32767.0).max(-1.0)
-            } else {
-                f32::from(c)
-            }
+            dequantize(c.into(), 32767.0, true, norm)
         }),
         DataType::U16 => convert(Iter::<[u16; N]>::new(a.clone(), get)?, |c| {
-            if norm {
-                f32::from(c) / 65535.0
-            } else {
-                f32::from(c)
-            }
+            dequantize(c.into(), 65535.0, false, norm)
         }),
         DataType::U32 => return None,
     })
 }
 
+/// The elements of a SCALAR accessor as floats, dequantised as [`read_floats`] does.
+pub(crate) fn read_scalars(a: &gltf::Accessor<'_>, buffers: &[Vec<u8>]) -> Option<Vec<f32>> {
+    use gltf::accessor::Iter;
+    let get = |b: gltf::Buffer<'_>| buffers.get(b.index()).map(|d| d.as_slice());
+    let norm = a.normalized();
+    Some(match a.data_type() {
+        DataType::F32 => Iter::<f32>::new(a.clone(), get)?.collect(),
+        DataType::I8 => Iter::<i8>::new(a.clone(), get)?
+            .map(|c| dequantize(c.into(), 127.0, true, norm))
+            .collect(),
+        DataType::U8 => Iter::<u8>::new(a.clone(), get)?
+            .map(|c| dequantize(c.into(), 255.0, false, norm))
+            .collect(),
+        DataType::I16 => Iter::<i16>::new(a.clone(), get)?
+            .map(|c| dequantize(c.into(), 32767.0, true, norm))
+            .collect(),
+        DataType::U16 => Iter::<u16>::new(a.clone(), get)?
+            .map(|c| dequantize(c.into(), 65535.0, false, norm))
+            .collect(),
+        DataType::U32 => return None,
+    })
+}
+
+/// An integer component `c` as glTF reads it: `c / max` when normalised (at least −1 when
+/// signed), `c` itself otherwise.
+fn dequantize(c: f32, max: f32, signed: bool, norm: bool) -> f32 {
+    match (norm, signed) {
+        (false, _) => c,
+        (true, true) => (c / max).max(-1.0),
+        (true, false) => c / max,
+    }
+}
+
 /// An accessor's shape and component type, as glTF names them: "VEC3 of float".
-fn describe(a: &gltf::Accessor<'_>) -> String {
+pub(crate) fn describe(a: &gltf::Accessor<'_>) -> String {
     let dims = match a.dimensions() {
         Dimensions::Scalar => "SCALAR",
         Dimensions::Vec2 => "VEC2",

@@ -38,6 +38,7 @@
 //! assert_eq!(store.meshes.get(mesh).unwrap().triangle_count(), 12);
 //! ```
 
+mod animation;
 mod error;
 pub mod gltf;
 pub mod measured;

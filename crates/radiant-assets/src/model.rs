@@ -38,6 +38,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use glam::{Quat, Vec3};
+use radiant_scene::animation::AnimationClip;
 use radiant_scene::{
     AlphaMode, Brdf, Camera, DirectionalLight, Falloff, LightKind, Material, MaterialMaps, Mesh,
     MetallicRoughness, PointLight, Projection, Shading, SpotLight, Transform,
@@ -145,6 +146,9 @@ pub struct Model {
     pub textures: Vec<Texture>,
     /// The nodes of the chosen scene, parents before children.
     pub nodes: Vec<ModelNode>,
+    /// The file's animations, in file order ([`animation`](radiant_scene::animation)); their
+    /// channels name nodes by their index in the file.
+    pub animations: Vec<AnimationClip>,
     /// What was skipped or repaired, one line each.
     pub warnings: Vec<String>,
     /// Every other file the model was read from (external buffers and images).
@@ -566,6 +570,7 @@ impl Model {
                 stack.push((child, Some(index), depth + 1));
             }
         }
+        let animations = file.read_animations()?;
         warnings.append(&mut file.warnings);
         dependencies.sort();
         dependencies.dedup();
@@ -575,6 +580,7 @@ impl Model {
             materials,
             textures,
             nodes,
+            animations,
             warnings,
             dependencies,
         })

@@ -33,6 +33,7 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use hecs::{Entity, World};
+use radiant_scene::animation::{AnimationClips, AnimationTargets};
 use radiant_scene::{
     GltfNode, Handle, Material, MaterialMaps, MeasuredBrdf, Mesh, ModelSource, Name, Parent, Scene,
     SceneGeometry, SceneMapping, Shading, TextureSlot, Transform, UvTransform,
@@ -174,6 +175,8 @@ struct ModelParts {
     textures: Vec<Handle<Texture>>,
     /// glTF's default material (white, rough), for primitives without one.
     default_material: Handle<Material>,
+    /// The model's animations, shared by its instances (`None` without any).
+    clips: Option<AnimationClips>,
     generation: u64,
 }
 
@@ -650,8 +653,11 @@ impl AssetServer {
                         1.0,
                         1.0,
                     )),
+                    clips: None,
                     generation: 0,
                 });
+                parts.clips = (!model.animations.is_empty())
+                    .then(|| AnimationClips(Arc::from(model.animations.clone())));
                 // Reuse handles slot by slot; replace only what changed.
                 let mut textures = Vec::new();
                 for (i, t) in model.textures.iter().enumerate() {
@@ -1087,6 +1093,30 @@ fn spawn_model_parts(
         }
         node_entities.push(e);
     }
+    animation_targets(world, root, model, parts, &node_entities);
+}
+
+/// On a model's root: its clips and the entity of each glTF node they drive, with the node's
+/// transform in the file; nothing for a model without animations (a reload that removed them
+/// removes them). An [`AnimationPlayer`](radiant_scene::AnimationPlayer) the application put
+/// there stays, with its clip time.
+fn animation_targets(
+    world: &mut World,
+    root: Entity,
+    model: &Model,
+    parts: &ModelParts,
+    node_entities: &[Entity],
+) {
+    let Some(clips) = &parts.clips else {
+        let _ = world.remove::<(AnimationClips, AnimationTargets)>(root);
+        return;
+    };
+    let slots = model.nodes.iter().map(|n| n.index + 1).max().unwrap_or(0);
+    let mut targets = vec![None; slots];
+    for (node, &e) in model.nodes.iter().zip(node_entities) {
+        targets[node.index] = Some((e, node.transform));
+    }
+    let _ = world.insert(root, (clips.clone(), AnimationTargets(targets)));
 }
 
 /// Despawns the entities spawned for the instance rooted at `root`.

@@ -34,6 +34,12 @@ fn render(label: &str, s: &SceneSummary) -> String {
             }
         }
     }
+    if !s.animations.is_empty() {
+        let _ = writeln!(out, "\nanimations ({}):", s.animations.len());
+        for a in &s.animations {
+            let _ = writeln!(out, "  {a}");
+        }
+    }
     let _ = writeln!(out, "\nlights ({}):", s.lights.len());
     for l in &s.lights {
         let _ = writeln!(

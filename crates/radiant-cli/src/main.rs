@@ -268,6 +268,14 @@ struct RenderArgs {
     #[arg(long, default_value_t = radiant::ShadowSettings::default().cascades,
           value_parser = clap::value_parser!(u32).range(1..=radiant::crates::raster::MAX_CASCADES as i64))]
     cascades: u32,
+    /// Render the pose of the model's animation at this time, in seconds (wrapped into the
+    /// clip, as it loops). Without it (or --animation) a model shows the pose its file gives.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    time: Option<f32>,
+    /// The animation to pose, by its name or its index in `radiant inspect`'s list (default:
+    /// the first); --time defaults to 0.
+    #[arg(long, value_name = "NAME|INDEX")]
+    animation: Option<String>,
     #[command(flatten)]
     load: LoadArgs,
     #[command(flatten)]
@@ -300,6 +308,8 @@ impl RenderArgs {
                 cascades: self.cascades,
                 ..Default::default()
             },
+            time: self.time,
+            animation: self.animation,
         }
     }
 }

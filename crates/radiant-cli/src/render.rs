@@ -48,6 +48,10 @@ pub struct Options {
     pub msaa: bool,
     /// Shadow maps in the raster passes.
     pub shadows: radiant::ShadowSettings,
+    /// `--time`: the animation pose to render, in seconds.
+    pub time: Option<f32>,
+    /// `--animation`: which clip, by name or index.
+    pub animation: Option<String>,
 }
 
 /// A label for the scene in messages.
@@ -68,6 +72,7 @@ pub fn load(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWorld, S
 
 pub fn run(opts: &Options) -> Result<(), String> {
     let mut loaded = load(opts.scene.as_deref(), &opts.load)?;
+    pose(&mut loaded, opts)?;
     let mut renderer = make_renderer(opts)?;
     let image = render_once(&mut renderer, &mut loaded, opts)?;
     save(&image, opts)?;
@@ -146,6 +151,29 @@ pub fn bake(renderer: &mut Renderer, loaded: &mut LoadedWorld, settings: &FrameS
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+}
+
+/// `--time` and `--animation`: every animated model posed at the clip's time. Without either,
+/// models show the pose their files give.
+pub fn pose(loaded: &mut LoadedWorld, opts: &Options) -> Result<(), String> {
+    if opts.time.is_none() && opts.animation.is_none() {
+        return Ok(());
+    }
+    let time = opts.time.unwrap_or(0.0);
+    if !time.is_finite() {
+        return Err(format!(
+            "--time must be a finite number of seconds, got {time}"
+        ));
+    }
+    let posed = radiant::animation::pose_at(&mut loaded.world, opts.animation.as_deref(), time)
+        .map_err(|e| format!("{}: {e}", label(opts.scene.as_deref())))?;
+    if posed == 0 {
+        println!(
+            "{} has no animations: --time and --animation change nothing",
+            label(opts.scene.as_deref())
+        );
+    }
+    Ok(())
 }
 
 /// Renders the loaded world once and prints the frame report.

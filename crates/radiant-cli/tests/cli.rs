@@ -359,3 +359,68 @@ fn a_scene_cannot_reach_outside_its_folder_unless_asset_root_widens_it() {
         "{err}"
     );
 }
+
+#[test]
+fn render_and_inspect_show_an_animation_at_a_time() {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/models/animated.gltf"
+    );
+    let (code, out, err) = radiant(&["inspect", file]);
+    assert_eq!(code, 0, "stderr: {err}");
+    for needle in [
+        "animations (3):",
+        "0 \"bounce\": 1.000 s, 1 channels (1 translation CUBICSPLINE), nodes 0",
+        "1 \"spin\": 4.000 s, 1 channels (1 rotation LINEAR), nodes 0",
+        "2 \"pulse\": 1.000 s, 1 channels (1 scale STEP), nodes 0",
+    ] {
+        assert!(out.contains(needle), "missing {needle:?} in:\n{out}");
+    }
+    let dir = std::env::temp_dir().join(format!("radiant-cli-anim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let render = |name: &str, extra: &[&str]| -> Vec<u8> {
+        let out = dir.join(name);
+        let mut args = vec![
+            "render",
+            file,
+            "--backend",
+            "cpu",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (code, stdout, err) = radiant(&args);
+        assert_eq!(code, 0, "{extra:?}: {stdout}\n{err}");
+        std::fs::read(&out).unwrap()
+    };
+    let rest = render("rest.png", &[]);
+    let start = render("start.png", &["--animation", "bounce", "--time", "0"]);
+    let top = render("top.png", &["--animation", "bounce", "--time", "0.5"]);
+    let wrapped = render("wrapped.png", &["--animation", "0", "--time", "2.5"]);
+    assert_eq!(rest, start, "the file's pose is the clip's first key");
+    assert_ne!(start, top, "the cube is in the air at 0.5 s");
+    assert_eq!(top, wrapped, "2.5 s of a 1 s clip is 0.5 s");
+
+    let out = dir.join("x.png");
+    let (code, _, err) = radiant(&[
+        "render",
+        file,
+        "--animation",
+        "walk",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("no animation \"walk\"; the model has 0 \"bounce\", 1 \"spin\", 2 \"pulse\""),
+        "{err}"
+    );
+    let (code, _, err) = radiant(&["render", file, "--time", "nan", "-o", out.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--time must be a finite number"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -47,6 +47,7 @@
 //! Right-handed, +Y up, cameras look down −Z (as in glTF); metres; linear RGB radiance in f32.
 //! Angles are radians in components and degrees in scene files.
 
+pub mod animation;
 pub mod asset;
 pub mod camera;
 pub mod draw_list;
@@ -62,6 +63,9 @@ pub mod tags;
 pub mod texture;
 pub mod transform;
 
+pub use animation::{
+    AnimationClip, AnimationClips, AnimationPlayer, AnimationTargets, MorphWeights, animate,
+};
 pub use asset::{Assets, Handle, RenderAssets};
 pub use camera::{Camera, Projection};
 pub use draw_list::{AnalyticSphere, DrawList, Drawn, DrawnHair, GatherOptions, Shown};

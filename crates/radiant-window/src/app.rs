@@ -29,7 +29,9 @@
 //!
 //! Keys: 0–6 force no shading, unlit, flat, Gouraud, Phong, ray-traced or radiosity; `p`
 //! switches to the path tracer and back; `+`/`-` change the exposure; `v` turns vsync off and
-//! on; Escape quits. Dragging with the left button orbits the camera and the wheel zooms,
+//! on; space pauses and resumes the animations; Escape quits. A model with animations plays
+//! its first clip, looping ([`play_all`](radiant::animation::play_all)), and the title bar
+//! counts the clips. Dragging with the left button orbits the camera and the wheel zooms,
 //! unless [`App::orbit`] turned that off. Command-line arguments ([`Args`]): a scene file,
 //! `--exit-after N` (close after N frames: smoke tests; [`Frame::scripted`] is true), and
 //! `--screenshot FILE` (save the last frame at exit). What the runner has to say (the adapter,
@@ -41,6 +43,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use radiant::animation::{AnimationPlayer, animate, play_all};
 use radiant::glam::{Vec2, Vec3};
 use radiant::hecs::{Entity, World};
 use radiant::{
@@ -55,6 +58,11 @@ use winit::keyboard::{Key, KeyCode, NamedKey, PhysicalKey};
 use winit::window::{Window, WindowId};
 
 use crate::{PresentMode, WindowError, WindowOptions, WindowTarget};
+
+/// Whether every animation player is paused (true for none).
+fn animations_paused(world: &World) -> bool {
+    world.query::<&AnimationPlayer>().iter().all(|p| p.paused)
+}
 
 /// Why an [`App`] stopped.
 #[derive(thiserror::Error)]
@@ -372,6 +380,8 @@ struct View {
     error_shown: bool,
     /// What the pointer handling has to say (a failed resize), for the runner's log.
     said: Vec<String>,
+    /// The animation clips of the world's models (0 when nothing is animated).
+    clips: usize,
 }
 
 struct Runner {
@@ -422,6 +432,7 @@ impl Runner {
             since_readout: Instant::now(),
             error_shown: false,
             said: Vec::new(),
+            clips: 0,
         })
     }
 
@@ -440,6 +451,10 @@ impl Runner {
         {
             *t = orbit.transform();
         }
+        // Animated models play (space pauses them): players advance, then their clips are
+        // sampled into the nodes' transforms, before the update sees the world.
+        v.clips = play_all(&mut loaded.world);
+        animate(&mut loaded.world, dt);
         if let Some(update) = self.update.as_mut() {
             update(&mut Frame {
                 world: &mut loaded.world,
@@ -508,6 +523,14 @@ impl Runner {
         if !v.error_shown {
             let ms = clock.median().unwrap_or_default().as_secs_f64() * 1e3;
             let mut title = format!("{} — {ms:.1} ms a frame", self.app.title);
+            if v.clips > 0 {
+                let paused = if animations_paused(&self.app.loaded.world) {
+                    ", paused"
+                } else {
+                    ""
+                };
+                title = format!("{title} — {} animation clips{paused}", v.clips);
+            }
             if !v.status.is_empty() {
                 title = format!("{title} — {}", v.status);
             }
@@ -545,6 +568,13 @@ impl Runner {
             }
             Key::Character("+" | "=") => v.exposure.ev += 0.5,
             Key::Character("-") => v.exposure.ev -= 0.5,
+            Key::Named(NamedKey::Space) if v.clips > 0 => {
+                let world = &mut self.app.loaded.world;
+                let pause = !animations_paused(world);
+                for p in world.query_mut::<&mut AnimationPlayer>() {
+                    p.paused = pause;
+                }
+            }
             Key::Named(NamedKey::Escape) => event_loop.exit(),
             _ => {}
         }
@@ -559,7 +589,8 @@ impl Runner {
             .and_then(|v| v.report.as_ref())
             .and_then(|r| r.trace)
             .is_some_and(|t| t.traced_pixels > 0 && t.samples > 0);
-        self.update.is_some() || self.app.args.exit_after.is_some() || accumulating
+        let animated = self.view.as_ref().is_some_and(|v| v.clips > 0);
+        self.update.is_some() || self.app.args.exit_after.is_some() || accumulating || animated
     }
 }
 

@@ -65,6 +65,7 @@ pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
 mod renderer;
 mod report;
 mod settings;
+pub use radiant_scene::animation;
 pub use radiant_scene::{
     Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Empirical,
     Falloff, Fibre, FurSettings, GlobalTransform, Hair, HairError, HierarchyReport, LightKind,

@@ -64,6 +64,9 @@ pub struct SceneSummary {
     pub bounds: Aabb,
     /// Each entity with [`Hair`](radiant_scene::Hair), in entity order.
     pub hair: Vec<HairSummary>,
+    /// Each animated model's clips, one line each: index, name, duration, channels, targets
+    /// and interpolations (empty without animations).
+    pub animations: Vec<String>,
 }
 
 /// One entity's hair in a [`SceneSummary`].
@@ -274,6 +277,53 @@ impl SceneSummary {
             triangles,
             bounds,
             hair,
+            animations: animation_lines(world),
         }
     }
+}
+
+/// One line per clip of every animated model root: `index "name": duration, channels by
+/// property and interpolation, the nodes they drive`.
+fn animation_lines(world: &World) -> Vec<String> {
+    use radiant_scene::animation::AnimationClips;
+    let mut roots: Vec<(Entity, AnimationClips)> = world
+        .query::<(Entity, &AnimationClips)>()
+        .iter()
+        .map(|(e, c)| (e, c.clone()))
+        .collect();
+    roots.sort_by_key(|(e, _)| e.id());
+    let mut out = Vec::new();
+    for (_, clips) in roots {
+        for (i, clip) in clips.0.iter().enumerate() {
+            let mut kinds: BTreeMap<(&str, &str), usize> = BTreeMap::new();
+            for ch in &clip.channels {
+                *kinds
+                    .entry((ch.property.name(), ch.interpolation.name()))
+                    .or_default() += 1;
+            }
+            let kinds: Vec<String> = kinds
+                .iter()
+                .map(|((p, i), n)| format!("{n} {p} {i}"))
+                .collect();
+            let mut nodes: Vec<u32> = clip.channels.iter().map(|c| c.node).collect();
+            nodes.sort_unstable();
+            nodes.dedup();
+            let name = clip
+                .name
+                .as_deref()
+                .map_or_else(String::new, |n| format!(" {n:?}"));
+            out.push(format!(
+                "{i}{name}: {:.3} s, {} channels ({}), nodes {}",
+                clip.duration(),
+                clip.channels.len(),
+                kinds.join(", "),
+                nodes
+                    .iter()
+                    .map(u32::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+    }
+    out
 }

@@ -1,0 +1,121 @@
+//! glTF animations imported into [`AnimationClip`]s.
+//!
+//! Each `animations[i]` becomes a clip, each of its channels a [`Channel`] keyed by the target
+//! node's index in the file. Key times must be SCALAR floats; translations and scales VEC3
+//! floats; rotations VEC4 floats or normalised integers; weights SCALAR floats or normalised
+//! integers (the specification's accessor types). A channel whose data breaks these rules, or
+//! whose keys [`Channel::new`] refuses (out of order, counts that do not match, NaN), fails the
+//! load with the channel named: the file is not valid glTF, and a pose sampled from it would
+//! be wrong. A channel without a target node is skipped (the specification allows it, for an
+//! extension to use).
+
+use gltf::accessor::{DataType, Dimensions};
+use gltf::animation::{Interpolation as GltfInterpolation, Property as GltfProperty};
+use radiant_scene::animation::{AnimationClip, Channel, Interpolation, Property};
+
+use crate::gltf::{GltfError, GltfFile, describe, read_floats, read_scalars};
+
+impl GltfFile {
+    /// The file's animations, in file order.
+    pub fn read_animations(&self) -> Result<Vec<AnimationClip>, GltfError> {
+        let mut clips = Vec::new();
+        for anim in self.document.animations() {
+            let mut channels = Vec::new();
+            for (j, ch) in anim.channels().enumerate() {
+                let jp = format!("animations[{}].channels[{j}]", anim.index());
+                let json = &self.document.as_json().animations[anim.index()].channels[j];
+                if json.target.node.value() >= self.document.as_json().nodes.len() {
+                    return Err(self.error(&jp, "its target node does not exist".into()));
+                }
+                let samplers = &self.document.as_json().animations[anim.index()].samplers;
+                let Some(sampler) = samplers.get(json.sampler.value()) else {
+                    return Err(self.error(&jp, "its sampler does not exist".into()));
+                };
+                let accessors = self.document.as_json().accessors.len();
+                if sampler.input.value() >= accessors || sampler.output.value() >= accessors {
+                    return Err(self.error(&jp, "its sampler's accessor does not exist".into()));
+                }
+                channels.push(self.read_channel(&ch, &jp)?);
+            }
+            clips.push(AnimationClip {
+                name: anim.name().map(str::to_string),
+                channels,
+            });
+        }
+        Ok(clips)
+    }
+
+    fn read_channel(
+        &self,
+        ch: &gltf::animation::Channel<'_>,
+        jp: &str,
+    ) -> Result<Channel, GltfError> {
+        let sampler = ch.sampler();
+        let input = sampler.input();
+        let output = sampler.output();
+        let property = match ch.target().property() {
+            GltfProperty::Translation => Property::Translation,
+            GltfProperty::Rotation => Property::Rotation,
+            GltfProperty::Scale => Property::Scale,
+            GltfProperty::MorphTargetWeights => Property::Weights,
+        };
+        let interpolation = match sampler.interpolation() {
+            GltfInterpolation::Step => Interpolation::Step,
+            GltfInterpolation::Linear => Interpolation::Linear,
+            GltfInterpolation::CubicSpline => Interpolation::CubicSpline,
+        };
+        if input.data_type() != DataType::F32 || input.dimensions() != Dimensions::Scalar {
+            return Err(self.error(
+                jp,
+                format!(
+                    "its key times are {}, not SCALAR of float",
+                    describe(&input)
+                ),
+            ));
+        }
+        let times = read_scalars(&input, &self.buffers)
+            .ok_or_else(|| self.error(jp, "its key times cannot be read".into()))?;
+        let normalized_ok = output.data_type() == DataType::F32 || output.normalized();
+        let values: Option<Vec<f32>> = match (property, output.dimensions()) {
+            (Property::Translation | Property::Scale, Dimensions::Vec3)
+                if output.data_type() == DataType::F32 =>
+            {
+                read_floats::<3>(&output, &self.buffers).map(|v| v.concat())
+            }
+            (Property::Rotation, Dimensions::Vec4) if normalized_ok => {
+                read_floats::<4>(&output, &self.buffers).map(|v| v.concat())
+            }
+            (Property::Weights, Dimensions::Scalar) if normalized_ok => {
+                read_scalars(&output, &self.buffers)
+            }
+            _ => {
+                return Err(self.error(
+                    jp,
+                    format!(
+                        "its {} values are {}, which glTF does not allow",
+                        property.name(),
+                        describe(&output)
+                    ),
+                ));
+            }
+        };
+        let values =
+            values.ok_or_else(|| self.error(jp, "its output values cannot be read".into()))?;
+        let node = ch.target().node().index() as u32;
+        Channel::new(node, property, interpolation, times, values).map_err(|e| {
+            self.error(
+                jp,
+                format!("{} ({} interpolation)", e, interpolation.name()),
+            )
+        })
+    }
+
+    fn error(&self, jp: &str, cause: String) -> GltfError {
+        GltfError {
+            file: self.path.clone(),
+            json_path: Some(jp.to_string()),
+            cause,
+            unreadable: None,
+        }
+    }
+}
