@@ -5,9 +5,10 @@
 //! floats; rotations VEC4 floats or normalised integers; weights SCALAR floats or normalised
 //! integers (the specification's accessor types). A channel whose data breaks these rules, or
 //! whose keys [`Channel::new`] refuses (out of order, counts that do not match, NaN), fails the
-//! load with the channel named: the file is not valid glTF, and a pose sampled from it would
-//! be wrong. A channel without a target node is skipped (the specification allows it, for an
-//! extension to use).
+//! load with the file and the channel named: the file is not valid glTF, a pose sampled from
+//! it would be wrong, and a bad save of a watched file keeps the last good model. A channel
+//! whose accessors have no buffer view (zeros by the specification: no keyframes to play) is
+//! skipped with a warning.
 
 use gltf::accessor::{DataType, Dimensions};
 use gltf::animation::{Interpolation as GltfInterpolation, Property as GltfProperty};
@@ -16,8 +17,11 @@ use radiant_scene::animation::{AnimationClip, Channel, Interpolation, Property};
 use crate::gltf::{GltfError, GltfFile, describe, read_floats, read_scalars};
 
 impl GltfFile {
-    /// The file's animations, in file order.
-    pub fn read_animations(&self) -> Result<Vec<AnimationClip>, GltfError> {
+    /// The file's animations, in file order; what was skipped is noted in `warnings`.
+    pub fn read_animations(
+        &self,
+        warnings: &mut Vec<String>,
+    ) -> Result<Vec<AnimationClip>, GltfError> {
         let mut clips = Vec::new();
         for anim in self.document.animations() {
             let mut channels = Vec::new();
@@ -35,7 +39,9 @@ impl GltfFile {
                 if sampler.input.value() >= accessors || sampler.output.value() >= accessors {
                     return Err(self.error(&jp, "its sampler's accessor does not exist".into()));
                 }
-                channels.push(self.read_channel(&ch, &jp)?);
+                if let Some(ch) = self.read_channel(&ch, &jp, warnings)? {
+                    channels.push(ch);
+                }
             }
             clips.push(AnimationClip {
                 name: anim.name().map(str::to_string),
@@ -45,25 +51,57 @@ impl GltfFile {
         Ok(clips)
     }
 
+    /// One channel; `None` (with a warning) for one whose sampler has no data at all.
     fn read_channel(
         &self,
         ch: &gltf::animation::Channel<'_>,
         jp: &str,
-    ) -> Result<Channel, GltfError> {
+        warnings: &mut Vec<String>,
+    ) -> Result<Option<Channel>, GltfError> {
+        use gltf::json::validation::Checked;
         let sampler = ch.sampler();
         let input = sampler.input();
         let output = sampler.output();
-        let property = match ch.target().property() {
-            GltfProperty::Translation => Property::Translation,
-            GltfProperty::Rotation => Property::Rotation,
-            GltfProperty::Scale => Property::Scale,
-            GltfProperty::MorphTargetWeights => Property::Weights,
+        // Read from the JSON: the `gltf` crate's accessors for these panic on a value glTF
+        // does not define.
+        let json_channel =
+            &self.document.as_json().animations[ch.animation().index()].channels[ch.index()];
+        let property = match json_channel.target.path {
+            Checked::Valid(GltfProperty::Translation) => Property::Translation,
+            Checked::Valid(GltfProperty::Rotation) => Property::Rotation,
+            Checked::Valid(GltfProperty::Scale) => Property::Scale,
+            Checked::Valid(GltfProperty::MorphTargetWeights) => Property::Weights,
+            Checked::Invalid => {
+                return Err(self.error(
+                    jp,
+                    "its target path is not translation, rotation, scale or weights".into(),
+                ));
+            }
         };
-        let interpolation = match sampler.interpolation() {
-            GltfInterpolation::Step => Interpolation::Step,
-            GltfInterpolation::Linear => Interpolation::Linear,
-            GltfInterpolation::CubicSpline => Interpolation::CubicSpline,
+        let json_sampler = &self.document.as_json().animations[ch.animation().index()].samplers
+            [json_channel.sampler.value()];
+        let interpolation = match json_sampler.interpolation {
+            Checked::Valid(GltfInterpolation::Step) => Interpolation::Step,
+            Checked::Valid(GltfInterpolation::Linear) => Interpolation::Linear,
+            Checked::Valid(GltfInterpolation::CubicSpline) => Interpolation::CubicSpline,
+            Checked::Invalid => {
+                return Err(self.error(
+                    jp,
+                    "its sampler's interpolation is not STEP, LINEAR or CUBICSPLINE".into(),
+                ));
+            }
         };
+        // An accessor without a buffer view holds zeros, which are no keyframes (all at 0 s):
+        // valid glTF, for a file that only declares the animation.
+        let viewless = |a: &gltf::Accessor<'_>| a.view().is_none() && a.sparse().is_none();
+        if viewless(&input) || viewless(&output) {
+            warnings.push(format!(
+                "{jp}: its sampler's accessors have no data (no buffer view); the channel is skipped"
+            ));
+            return Ok(None);
+        }
+        self.check_accessor(&input, jp)?;
+        self.check_accessor(&output, jp)?;
         if input.data_type() != DataType::F32 || input.dimensions() != Dimensions::Scalar {
             return Err(self.error(
                 jp,
@@ -102,12 +140,14 @@ impl GltfFile {
         let values =
             values.ok_or_else(|| self.error(jp, "its output values cannot be read".into()))?;
         let node = ch.target().node().index() as u32;
-        Channel::new(node, property, interpolation, times, values).map_err(|e| {
-            self.error(
-                jp,
-                format!("{} ({} interpolation)", e, interpolation.name()),
-            )
-        })
+        Channel::new(node, property, interpolation, times, values)
+            .map(Some)
+            .map_err(|e| {
+                self.error(
+                    jp,
+                    format!("{} ({} interpolation)", e, interpolation.name()),
+                )
+            })
     }
 
     fn error(&self, jp: &str, cause: String) -> GltfError {

@@ -214,7 +214,7 @@ impl GltfFile {
 
     /// Checks that an accessor's data lies within its buffer view and buffer, and that one
     /// without a view (zeros, or a sparse accessor's base) is not larger than radiant reads.
-    fn check_accessor(&self, a: &gltf::Accessor<'_>, jp: &str) -> Result<(), GltfError> {
+    pub(crate) fn check_accessor(&self, a: &gltf::Accessor<'_>, jp: &str) -> Result<(), GltfError> {
         let elem = a.size();
         if a.count() == 0 {
             // glTF requires at least one; the `gltf` crate's reader underflows on none.

@@ -570,7 +570,7 @@ impl Model {
                 stack.push((child, Some(index), depth + 1));
             }
         }
-        let animations = file.read_animations()?;
+        let animations = file.read_animations(&mut warnings)?;
         warnings.append(&mut file.warnings);
         dependencies.sort();
         dependencies.dedup();
