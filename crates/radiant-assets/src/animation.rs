@@ -29,15 +29,15 @@ impl GltfFile {
                 let jp = format!("animations[{}].channels[{j}]", anim.index());
                 let json = &self.document.as_json().animations[anim.index()].channels[j];
                 if json.target.node.value() >= self.document.as_json().nodes.len() {
-                    return Err(self.error(&jp, "its target node does not exist".into()));
+                    return Err(self.err(jp.to_string(), "its target node does not exist"));
                 }
                 let samplers = &self.document.as_json().animations[anim.index()].samplers;
                 let Some(sampler) = samplers.get(json.sampler.value()) else {
-                    return Err(self.error(&jp, "its sampler does not exist".into()));
+                    return Err(self.err(jp.to_string(), "its sampler does not exist"));
                 };
                 let accessors = self.document.as_json().accessors.len();
                 if sampler.input.value() >= accessors || sampler.output.value() >= accessors {
-                    return Err(self.error(&jp, "its sampler's accessor does not exist".into()));
+                    return Err(self.err(jp.to_string(), "its sampler's accessor does not exist"));
                 }
                 if let Some(ch) = self.read_channel(&ch, &jp, warnings)? {
                     channels.push(ch);
@@ -72,9 +72,9 @@ impl GltfFile {
             Checked::Valid(GltfProperty::Scale) => Property::Scale,
             Checked::Valid(GltfProperty::MorphTargetWeights) => Property::Weights,
             Checked::Invalid => {
-                return Err(self.error(
-                    jp,
-                    "its target path is not translation, rotation, scale or weights".into(),
+                return Err(self.err(
+                    jp.to_string(),
+                    "its target path is not translation, rotation, scale or weights",
                 ));
             }
         };
@@ -85,9 +85,9 @@ impl GltfFile {
             Checked::Valid(GltfInterpolation::Linear) => Interpolation::Linear,
             Checked::Valid(GltfInterpolation::CubicSpline) => Interpolation::CubicSpline,
             Checked::Invalid => {
-                return Err(self.error(
-                    jp,
-                    "its sampler's interpolation is not STEP, LINEAR or CUBICSPLINE".into(),
+                return Err(self.err(
+                    jp.to_string(),
+                    "its sampler's interpolation is not STEP, LINEAR or CUBICSPLINE",
                 ));
             }
         };
@@ -103,8 +103,8 @@ impl GltfFile {
         self.check_accessor(&input, jp)?;
         self.check_accessor(&output, jp)?;
         if input.data_type() != DataType::F32 || input.dimensions() != Dimensions::Scalar {
-            return Err(self.error(
-                jp,
+            return Err(self.err(
+                jp.to_string(),
                 format!(
                     "its key times are {}, not SCALAR of float",
                     describe(&input)
@@ -112,7 +112,7 @@ impl GltfFile {
             ));
         }
         let times = read_scalars(&input, &self.buffers)
-            .ok_or_else(|| self.error(jp, "its key times cannot be read".into()))?;
+            .ok_or_else(|| self.err(jp.to_string(), "its key times cannot be read"))?;
         let normalized_ok = output.data_type() == DataType::F32 || output.normalized();
         let values: Option<Vec<f32>> = match (property, output.dimensions()) {
             (Property::Translation | Property::Scale, Dimensions::Vec3)
@@ -127,8 +127,8 @@ impl GltfFile {
                 read_scalars(&output, &self.buffers)
             }
             _ => {
-                return Err(self.error(
-                    jp,
+                return Err(self.err(
+                    jp.to_string(),
                     format!(
                         "its {} values are {}, which glTF does not allow",
                         property.name(),
@@ -138,24 +138,15 @@ impl GltfFile {
             }
         };
         let values =
-            values.ok_or_else(|| self.error(jp, "its output values cannot be read".into()))?;
+            values.ok_or_else(|| self.err(jp.to_string(), "its output values cannot be read"))?;
         let node = ch.target().node().index() as u32;
         Channel::new(node, property, interpolation, times, values)
             .map(Some)
             .map_err(|e| {
-                self.error(
-                    jp,
+                self.err(
+                    jp.to_string(),
                     format!("{} ({} interpolation)", e, interpolation.name()),
                 )
             })
-    }
-
-    fn error(&self, jp: &str, cause: String) -> GltfError {
-        GltfError {
-            file: self.path.clone(),
-            json_path: Some(jp.to_string()),
-            cause,
-            unreadable: None,
-        }
     }
 }

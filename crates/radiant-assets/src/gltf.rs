@@ -81,7 +81,11 @@ pub struct GltfFile {
 }
 
 impl GltfFile {
-    fn err(&self, json_path: impl Into<Option<String>>, cause: impl Into<String>) -> GltfError {
+    pub(crate) fn err(
+        &self,
+        json_path: impl Into<Option<String>>,
+        cause: impl Into<String>,
+    ) -> GltfError {
         GltfError {
             file: self.path.clone(),
             json_path: json_path.into(),

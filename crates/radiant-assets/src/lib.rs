@@ -45,6 +45,7 @@ pub mod measured;
 pub mod model;
 pub mod paths;
 mod server;
+mod skin;
 pub mod texture;
 
 pub use error::{AssetError, WatchError};
@@ -55,6 +56,7 @@ pub use server::{
     AssetEvent, AssetEventKind, AssetServer, InstancePart, ModelInstance, QUIET, SceneAsset,
     SceneInstance,
 };
+pub use skin::ModelSkin;
 pub use texture::{
     ColorSpace, Filter, Sampler, Texture, TextureError, Wrap, decode_texture, load_texture,
 };

@@ -38,7 +38,12 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use glam::{Quat, Vec3};
+use std::sync::Arc;
+
 use radiant_scene::animation::AnimationClip;
+use radiant_scene::skin::Influences;
+
+use crate::skin::ModelSkin;
 use radiant_scene::{
     AlphaMode, Brdf, Camera, DirectionalLight, Falloff, LightKind, Material, MaterialMaps, Mesh,
     MetallicRoughness, PointLight, Projection, Shading, SpotLight, Transform,
@@ -112,6 +117,8 @@ pub struct ModelPrimitive {
     pub mesh: Mesh,
     /// Index into [`Model::materials`], or `None` for glTF's default material.
     pub material: Option<usize>,
+    /// Its vertices' joints and weights, for a skinned mesh.
+    pub influences: Option<Arc<Influences>>,
 }
 
 /// One node of the imported scene.
@@ -131,6 +138,8 @@ pub struct ModelNode {
     pub camera: Option<Camera>,
     /// Its light.
     pub light: Option<LightKind>,
+    /// Index into [`Model::skins`]: the skin that poses its mesh.
+    pub skin: Option<usize>,
 }
 
 /// An imported glTF scene.
@@ -146,6 +155,8 @@ pub struct Model {
     pub textures: Vec<Texture>,
     /// The nodes of the chosen scene, parents before children.
     pub nodes: Vec<ModelNode>,
+    /// The file's skins, in file order.
+    pub skins: Vec<ModelSkin>,
     /// The file's animations, in file order ([`animation`](radiant_scene::animation)); their
     /// channels name nodes by their index in the file.
     pub animations: Vec<AnimationClip>,
@@ -447,9 +458,13 @@ impl Model {
             let mut prims = Vec::new();
             for p in mesh.primitives() {
                 if let Some(m) = file.read_primitive(mesh.index(), p.index())? {
+                    let influences = file
+                        .read_influences(mesh.index(), p.index(), m.positions.len())?
+                        .map(Arc::new);
                     prims.push(ModelPrimitive {
                         mesh: m,
                         material: p.material().index(),
+                        influences,
                     });
                 }
             }
@@ -565,12 +580,20 @@ impl Model {
                 mesh: node.mesh().map(|m| m.index()),
                 camera,
                 light,
+                skin: node.skin().map(|s| s.index()),
             });
             for child in node.children().collect::<Vec<_>>().into_iter().rev() {
                 stack.push((child, Some(index), depth + 1));
             }
         }
         let animations = file.read_animations(&mut warnings)?;
+        let skins = file.read_skins()?;
+        check_joints(&nodes, &meshes, &skins).map_err(|(jp, cause)| GltfError {
+            file: path.to_path_buf(),
+            json_path: Some(jp),
+            cause,
+            unreadable: None,
+        })?;
         warnings.append(&mut file.warnings);
         dependencies.sort();
         dependencies.dedup();
@@ -580,6 +603,7 @@ impl Model {
             materials,
             textures,
             nodes,
+            skins,
             animations,
             warnings,
             dependencies,
@@ -634,4 +658,38 @@ fn info_of(i: Option<gltf::texture::Info<'_>>) -> Option<TexInfo<'_>> {
             .map(|t| (t.offset(), t.rotation(), t.scale()));
         (i.texture(), i.tex_coord(), t)
     })
+}
+
+/// Every skinned node's mesh names only joints its skin has.
+fn check_joints(
+    nodes: &[ModelNode],
+    meshes: &[Vec<ModelPrimitive>],
+    skins: &[ModelSkin],
+) -> Result<(), (String, String)> {
+    for node in nodes {
+        let (Some(s), Some(m)) = (node.skin, node.mesh) else {
+            continue;
+        };
+        let Some(skin) = skins.get(s) else {
+            return Err((
+                format!("nodes[{}]", node.index),
+                format!("its skin {s} does not exist"),
+            ));
+        };
+        for (p, prim) in meshes.get(m).into_iter().flatten().enumerate() {
+            if let Some(j) = prim.influences.as_ref().and_then(|i| i.max_joint())
+                && j as usize >= skin.joints.len()
+            {
+                return Err((
+                    format!("meshes[{m}].primitives[{p}]"),
+                    format!(
+                        "names joint {j}, but skins[{s}] (of nodes[{}]) has {} joints",
+                        node.index,
+                        skin.joints.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }

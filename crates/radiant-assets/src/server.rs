@@ -34,9 +34,10 @@ use std::time::{Duration, Instant};
 
 use hecs::{Entity, World};
 use radiant_scene::animation::{AnimationClips, AnimationTargets};
+use radiant_scene::skin::SkinnedMesh;
 use radiant_scene::{
-    GltfNode, Handle, Material, MaterialMaps, MeasuredBrdf, Mesh, ModelSource, Name, Parent, Scene,
-    SceneGeometry, SceneMapping, Shading, TextureSlot, Transform, UvTransform,
+    Assets, GltfNode, Handle, Material, MaterialMaps, MeasuredBrdf, Mesh, ModelSource, Name,
+    Parent, Scene, SceneGeometry, SceneMapping, Shading, TextureSlot, Transform, UvTransform,
 };
 
 use crate::AssetStore;
@@ -766,10 +767,10 @@ impl AssetServer {
             // the entity's new source, if any, is loaded below.
             for e in applied.models_changed {
                 let _ = world.remove_one::<ModelInstance>(e);
-                despawn_parts(world, e);
+                despawn_parts(world, &mut self.store.meshes, e);
             }
             for e in applied.removed {
-                despawn_parts(world, e);
+                despawn_parts(world, &mut self.store.meshes, e);
             }
         }
 
@@ -813,7 +814,14 @@ impl AssetServer {
                 .get::<&ModelSource>(root)
                 .ok()
                 .map(|s| (s.shading, s.material));
-            spawn_model_parts(world, root, model, parts, overrides.unwrap_or((None, None)));
+            spawn_model_parts(
+                world,
+                &mut self.store.meshes,
+                root,
+                model,
+                parts,
+                overrides.unwrap_or((None, None)),
+            );
             self.instances.insert(root, (parts.generation, key));
         }
         // Forget instances whose root is gone.
@@ -1040,12 +1048,15 @@ fn debounce(
 /// Spawns (or respawns) the entities of a model under `root`.
 fn spawn_model_parts(
     world: &mut World,
+    meshes: &mut Assets<Mesh>,
     root: Entity,
     model: &Model,
     parts: &ModelParts,
     overrides: (Option<Shading>, Option<Handle<Material>>),
 ) {
-    despawn_parts(world, root);
+    despawn_parts(world, meshes, root);
+    // Skinned parts, bound to their joints once every node has its entity.
+    let mut skinned: Vec<(Entity, usize, &crate::model::ModelPrimitive, Handle<Mesh>)> = Vec::new();
     let mut node_entities: Vec<Entity> = Vec::with_capacity(model.nodes.len());
     for node in &model.nodes {
         let parent = node
@@ -1081,17 +1092,54 @@ fn spawn_model_parts(
                 };
                 let material = overrides.1.unwrap_or(material);
                 let shading = Shading::in_frame(Some(&shading), overrides.0);
-                world.spawn((
+                // A skinned part shows a posed copy of its mesh, its own to rewrite.
+                let skin = node.skin.filter(|_| prim.influences.is_some());
+                let shown = match skin {
+                    Some(_) => meshes.insert(prim.mesh.clone()),
+                    None => mesh_h,
+                };
+                let part = world.spawn((
                     Transform::IDENTITY,
                     Parent(e),
                     InstancePart { root },
-                    mesh_h,
+                    shown,
                     material,
                     shading,
                 ));
+                if let Some(s) = skin {
+                    skinned.push((part, s, prim, shown));
+                }
             }
         }
         node_entities.push(e);
+    }
+    let entity_of = |index: usize| {
+        model
+            .nodes
+            .iter()
+            .position(|n| n.index == index)
+            .map(|i| node_entities[i])
+    };
+    for (part, s, prim, posed) in skinned {
+        let (Some(skin), Some(influences)) = (model.skins.get(s), &prim.influences) else {
+            continue;
+        };
+        let joints = skin
+            .joints
+            .iter()
+            // A joint outside the scene (invalid glTF) poses as the identity.
+            .map(|&j| entity_of(j).unwrap_or(Entity::DANGLING))
+            .collect();
+        let _ = world.insert_one(
+            part,
+            SkinnedMesh {
+                rest: Arc::new(prim.mesh.clone()),
+                influences: influences.clone(),
+                joints,
+                inverse_bind: Arc::from(skin.inverse_bind.clone()),
+                posed,
+            },
+        );
     }
     animation_targets(world, root, model, parts, &node_entities);
 }
@@ -1119,15 +1167,18 @@ fn animation_targets(
     let _ = world.insert(root, (clips.clone(), AnimationTargets(targets)));
 }
 
-/// Despawns the entities spawned for the instance rooted at `root`.
-fn despawn_parts(world: &mut World, root: Entity) {
-    let parts: Vec<Entity> = world
-        .query::<(Entity, &InstancePart)>()
+/// Despawns the entities spawned for the instance rooted at `root`, and their posed meshes.
+fn despawn_parts(world: &mut World, meshes: &mut Assets<Mesh>, root: Entity) {
+    let parts: Vec<(Entity, Option<Handle<Mesh>>)> = world
+        .query::<(Entity, &InstancePart, Option<&SkinnedMesh>)>()
         .iter()
-        .filter(|(_, p)| p.root == root)
-        .map(|(e, _)| e)
+        .filter(|(_, p, _)| p.root == root)
+        .map(|(e, _, s)| (e, s.map(|s| s.posed)))
         .collect();
-    for e in parts {
+    for (e, posed) in parts {
+        if let Some(h) = posed {
+            meshes.remove(h);
+        }
         let _ = world.despawn(e);
     }
 }

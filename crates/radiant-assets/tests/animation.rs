@@ -12,15 +12,40 @@ use radiant_scene::animation::{
 };
 use radiant_scene::{GltfNode, Transform};
 
-/// The little-endian floats of accessor `a` of a glTF JSON, read from `bin` by hand.
-fn floats(json: &gltf::json::Root, bin: &[u8], a: usize) -> Vec<f32> {
+/// The components of accessor `a` of a glTF JSON as f64, read from `bin` by hand (floats,
+/// unsigned bytes and shorts, with the view's stride).
+fn components(json: &gltf::json::Root, bin: &[u8], a: usize) -> Vec<f64> {
     let acc = &json.accessors[a];
     let view = &json.buffer_views[acc.buffer_view.unwrap().value()];
     let start =
         view.byte_offset.map_or(0, |o| o.0) as usize + acc.byte_offset.map_or(0, |o| o.0) as usize;
-    let n = acc.count.0 as usize * acc.type_.unwrap().multiplicity();
-    (0..n)
-        .map(|i| f32::from_le_bytes(bin[start + 4 * i..start + 4 * i + 4].try_into().unwrap()))
+    let comps = acc.type_.unwrap().multiplicity();
+    let (size, read): (usize, fn(&[u8]) -> f64) = match acc.component_type.unwrap().0 {
+        gltf::json::accessor::ComponentType::F32 => {
+            (4, |b| f32::from_le_bytes(b.try_into().unwrap()) as f64)
+        }
+        gltf::json::accessor::ComponentType::U16 => {
+            (2, |b| u16::from_le_bytes(b.try_into().unwrap()) as f64)
+        }
+        gltf::json::accessor::ComponentType::U8 => (1, |b| b[0] as f64),
+        other => panic!("component type {other:?}"),
+    };
+    let stride = view.byte_stride.map_or(comps * size, |s| s.0);
+    let mut out = Vec::new();
+    for e in 0..acc.count.0 as usize {
+        for c in 0..comps {
+            let at = start + e * stride + c * size;
+            out.push(read(&bin[at..at + size]));
+        }
+    }
+    out
+}
+
+/// The little-endian floats of accessor `a`, read by hand.
+fn floats(json: &gltf::json::Root, bin: &[u8], a: usize) -> Vec<f32> {
+    components(json, bin, a)
+        .into_iter()
+        .map(|v| v as f32)
         .collect()
 }
 
@@ -367,4 +392,181 @@ fn a_resaved_model_keeps_playing_at_its_clip_time() {
     sample_animations(&mut world);
     assert_eq!(x(&world), 1.0);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// RiggedSimple's cylinder, posed by its animated bone, against the pose computed here from
+/// the file's JSON and bytes alone: node matrices and keyframes in f64, the skin's joint
+/// matrices, and every vertex moved by `Σ w · G_joint · IBM`.
+#[test]
+fn rigged_simple_is_posed_as_computed_from_its_bytes() {
+    use glam::{DMat4, DVec4};
+    let Some(dir) = radiant_testdata::dir(
+        "gltf/RiggedSimple/glTF",
+        "rigged_simple_is_posed_as_computed_from_its_bytes",
+    ) else {
+        return;
+    };
+    let path = dir.join("RiggedSimple.gltf");
+    let json: gltf::json::Root =
+        gltf::json::deserialize::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let bin = std::fs::read(dir.join("RiggedSimple0.bin")).unwrap();
+
+    let mut server = AssetServer::new(&dir);
+    let mut world = World::new();
+    let model = server.load_model(&path);
+    let root = server.spawn_model(&mut world, model, Transform::IDENTITY);
+    server.update_until_idle(&mut world, std::time::Duration::from_secs(30));
+    let (part, skin) = world
+        .query::<(hecs::Entity, &radiant_scene::skin::SkinnedMesh)>()
+        .iter()
+        .map(|(e, s)| (e, s.clone()))
+        .next()
+        .expect("a skinned part");
+    assert_eq!(skin.joints.len(), 2);
+
+    // The reference: the file's nodes, node 4's TRS from its channels at time t.
+    let anim = &json.animations[0];
+    let channel = |path: &str, t: f64| -> Vec<f64> {
+        let ch = anim
+            .channels
+            .iter()
+            .find(|c| {
+                c.target.node.value() == 4
+                    && format!("{:?}", c.target.path.unwrap()).to_lowercase() == path
+            })
+            .unwrap();
+        let sampler = &anim.samplers[ch.sampler.value()];
+        let times = components(&json, &bin, sampler.input.value());
+        let values = components(&json, &bin, sampler.output.value());
+        let w = values.len() / times.len();
+        let k = times.partition_point(|&x| x <= t);
+        let key = |i: usize| values[i * w..(i + 1) * w].to_vec();
+        if k == 0 {
+            return key(0);
+        }
+        if k == times.len() {
+            return key(k - 1);
+        }
+        let s = (t - times[k - 1]) / (times[k] - times[k - 1]);
+        let (a, b) = (key(k - 1), key(k));
+        if w == 4 {
+            let q = slerp64(
+                DQuat::from_xyzw(a[0], a[1], a[2], a[3]),
+                DQuat::from_xyzw(b[0], b[1], b[2], b[3]),
+                s,
+            );
+            return q.to_array().to_vec();
+        }
+        a.iter().zip(&b).map(|(a, b)| a + (b - a) * s).collect()
+    };
+    let local = |i: usize, t: f64| -> DMat4 {
+        let n = &json.nodes[i];
+        if let Some(m) = n.matrix {
+            return DMat4::from_cols_array(&m.map(|x| x as f64));
+        }
+        let (mut tr, mut ro, mut sc) = (
+            n.translation
+                .map_or(DVec3::ZERO, |v| DVec3::from(v.map(|x| x as f64))),
+            n.rotation.map_or(DQuat::IDENTITY, |r| {
+                let r = r.0.map(|x| x as f64);
+                DQuat::from_xyzw(r[0], r[1], r[2], r[3])
+            }),
+            n.scale
+                .map_or(DVec3::ONE, |v| DVec3::from(v.map(|x| x as f64))),
+        );
+        if i == 4 {
+            let v = channel("translation", t);
+            tr = DVec3::new(v[0], v[1], v[2]);
+            let q = channel("rotation", t);
+            ro = DQuat::from_xyzw(q[0], q[1], q[2], q[3]).normalize();
+            let v = channel("scale", t);
+            sc = DVec3::new(v[0], v[1], v[2]);
+        }
+        DMat4::from_scale_rotation_translation(sc, ro, tr)
+    };
+    let parent = |i: usize| {
+        json.nodes.iter().position(|n| {
+            n.children
+                .as_ref()
+                .is_some_and(|c| c.iter().any(|c| c.value() == i))
+        })
+    };
+    let global = |i: usize, t: f64| -> DMat4 {
+        let mut m = local(i, t);
+        let mut at = i;
+        while let Some(p) = parent(at) {
+            m = local(p, t) * m;
+            at = p;
+        }
+        m
+    };
+    let prim = &json.meshes[0].primitives[0];
+    let attr = |name: &str| {
+        prim.attributes
+            .iter()
+            .find(|(k, _)| format!("{:?}", k.as_ref().unwrap()).contains(name))
+            .map(|(_, a)| a.value())
+            .unwrap()
+    };
+    let positions = components(&json, &bin, attr("Positions"));
+    let joints = components(&json, &bin, attr("Joints"));
+    let weights = components(&json, &bin, attr("Weights"));
+    let ibm = components(
+        &json,
+        &bin,
+        json.skins[0].inverse_bind_matrices.unwrap().value(),
+    );
+    let skin_joints: Vec<usize> = json.skins[0].joints.iter().map(|j| j.value()).collect();
+
+    let mut player = AnimationPlayer::new(0);
+    player.paused = true;
+    world.insert_one(root, player).unwrap();
+    let mut worst = 0.0f64;
+    for t in [0.0f32, 0.3, 0.9, 1.4, 2.0] {
+        world.get::<&mut AnimationPlayer>(root).unwrap().seek(t);
+        sample_animations(&mut world);
+        radiant_scene::propagate_transforms(&mut world);
+        radiant_scene::skin::pose_skins(&world, &mut server.store.meshes);
+        let g = world
+            .get::<&radiant_scene::GlobalTransform>(part)
+            .unwrap()
+            .0;
+        let posed = server.store.meshes.get(skin.posed).unwrap().clone();
+        let palette: Vec<DMat4> = skin_joints
+            .iter()
+            .enumerate()
+            .map(|(j, &node)| {
+                let m = DMat4::from_cols_slice(&ibm[16 * j..16 * j + 16]);
+                global(node, t as f64) * m
+            })
+            .collect();
+        let mut scale = 0.0f64;
+        let mut moved = 0.0f64;
+        for v in 0..positions.len() / 3 {
+            let p = DVec4::new(
+                positions[3 * v],
+                positions[3 * v + 1],
+                positions[3 * v + 2],
+                1.0,
+            );
+            let mut want = DVec4::ZERO;
+            for k in 0..4 {
+                want += palette[joints[4 * v + k] as usize] * p * weights[4 * v + k];
+            }
+            let got = g.transform_point3(posed.positions[v]).as_dvec3();
+            let rest = g.transform_point3(skin.rest.positions[v]).as_dvec3();
+            moved = moved.max((got - rest).length());
+            scale = scale.max(want.truncate().length());
+            worst = worst.max((got - want.truncate()).length());
+        }
+        assert!(
+            worst < 1e-4 * scale.max(1.0),
+            "t = {t}: off by {worst} (scale {scale})"
+        );
+        println!("t = {t}: vertices moved up to {moved:.3} from the mesh as stored");
+        if t == 2.0 {
+            assert!(moved > 0.5, "the bone bends the cylinder: {moved}");
+        }
+    }
+    println!("RiggedSimple: worst vertex error {worst:.2e} over five times");
 }

@@ -59,6 +59,7 @@ pub mod mesh;
 mod region;
 pub mod scene_file;
 pub mod shading;
+pub mod skin;
 pub mod tags;
 pub mod texture;
 pub mod transform;

@@ -65,7 +65,6 @@ pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
 mod renderer;
 mod report;
 mod settings;
-pub use radiant_scene::animation;
 pub use radiant_scene::{
     Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Empirical,
     Falloff, Fibre, FurSettings, GlobalTransform, Hair, HairError, HierarchyReport, LightKind,
@@ -75,6 +74,7 @@ pub use radiant_scene::{
     ShadingModel, Shape, SpawnedScene, SpotLight, Strands, Transform, Visible, WorldLight,
     collect_lights, compute_vertex_normals, grow_fur, propagate_transforms,
 };
+pub use radiant_scene::{animation, skin};
 pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::Renderer;
 pub use report::{FrameReport, TraceReport, Tracer};
