@@ -44,19 +44,19 @@ pub mod gltf;
 pub mod measured;
 pub mod model;
 pub mod paths;
+mod pose;
 mod server;
-mod skin;
 pub mod texture;
 
 pub use error::{AssetError, WatchError};
 pub use measured::{MeasuredFileError, load_measured};
 pub use model::Model;
 pub use paths::{AssetRoots, PathError};
+pub use pose::ModelSkin;
 pub use server::{
     AssetEvent, AssetEventKind, AssetServer, InstancePart, ModelInstance, QUIET, SceneAsset,
     SceneInstance,
 };
-pub use skin::ModelSkin;
 pub use texture::{
     ColorSpace, Filter, Sampler, Texture, TextureError, Wrap, decode_texture, load_texture,
 };

@@ -41,9 +41,9 @@ use glam::{Quat, Vec3};
 use std::sync::Arc;
 
 use radiant_scene::animation::AnimationClip;
-use radiant_scene::skin::Influences;
+use radiant_scene::pose::{Influences, MorphTargets};
 
-use crate::skin::ModelSkin;
+use crate::pose::ModelSkin;
 use radiant_scene::{
     AlphaMode, Brdf, Camera, DirectionalLight, Falloff, LightKind, Material, MaterialMaps, Mesh,
     MetallicRoughness, PointLight, Projection, Shading, SpotLight, Transform,
@@ -119,6 +119,8 @@ pub struct ModelPrimitive {
     pub material: Option<usize>,
     /// Its vertices' joints and weights, for a skinned mesh.
     pub influences: Option<Arc<Influences>>,
+    /// Its morph targets, if it has any.
+    pub targets: Option<Arc<MorphTargets>>,
 }
 
 /// One node of the imported scene.
@@ -140,6 +142,9 @@ pub struct ModelNode {
     pub light: Option<LightKind>,
     /// Index into [`Model::skins`]: the skin that poses its mesh.
     pub skin: Option<usize>,
+    /// The morph weights its mesh starts with: the node's `weights`, else the mesh's (`None`
+    /// when neither gives any).
+    pub weights: Option<Vec<f32>>,
 }
 
 /// An imported glTF scene.
@@ -461,10 +466,14 @@ impl Model {
                     let influences = file
                         .read_influences(mesh.index(), p.index(), m.positions.len())?
                         .map(Arc::new);
+                    let targets = file
+                        .read_morph_targets(mesh.index(), p.index(), m.positions.len())?
+                        .map(Arc::new);
                     prims.push(ModelPrimitive {
                         mesh: m,
                         material: p.material().index(),
                         influences,
+                        targets,
                     });
                 }
             }
@@ -581,6 +590,14 @@ impl Model {
                 camera,
                 light,
                 skin: node.skin().map(|s| s.index()),
+                weights: node
+                    .weights()
+                    .or_else(|| node.mesh().and_then(|m| m.weights()))
+                    .map(|w| {
+                        w.iter()
+                            .map(|x| if x.is_finite() { *x } else { 0.0 })
+                            .collect()
+                    }),
             });
             for child in node.children().collect::<Vec<_>>().into_iter().rev() {
                 stack.push((child, Some(index), depth + 1));

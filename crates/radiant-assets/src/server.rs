@@ -33,8 +33,9 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use hecs::{Entity, World};
+use radiant_scene::animation::MorphWeights;
 use radiant_scene::animation::{AnimationClips, AnimationTargets};
-use radiant_scene::skin::SkinnedMesh;
+use radiant_scene::pose::{Morph, PosedMesh, Skin};
 use radiant_scene::{
     Assets, GltfNode, Handle, Material, MaterialMaps, MeasuredBrdf, Mesh, ModelSource, Name,
     Parent, Scene, SceneGeometry, SceneMapping, Shading, TextureSlot, Transform, UvTransform,
@@ -1056,7 +1057,13 @@ fn spawn_model_parts(
 ) {
     despawn_parts(world, meshes, root);
     // Skinned parts, bound to their joints once every node has its entity.
-    let mut skinned: Vec<(Entity, usize, &crate::model::ModelPrimitive, Handle<Mesh>)> = Vec::new();
+    type Pending<'m> = (
+        Entity,
+        Option<usize>,
+        &'m crate::model::ModelPrimitive,
+        Handle<Mesh>,
+    );
+    let mut skinned: Vec<Pending<'_>> = Vec::new();
     let mut node_entities: Vec<Entity> = Vec::with_capacity(model.nodes.len());
     for node in &model.nodes {
         let parent = node
@@ -1092,11 +1099,14 @@ fn spawn_model_parts(
                 };
                 let material = overrides.1.unwrap_or(material);
                 let shading = Shading::in_frame(Some(&shading), overrides.0);
-                // A skinned part shows a posed copy of its mesh, its own to rewrite.
+                // A skinned or morphed part shows a posed copy of its mesh, its own to
+                // rewrite.
                 let skin = node.skin.filter(|_| prim.influences.is_some());
-                let shown = match skin {
-                    Some(_) => meshes.insert(prim.mesh.clone()),
-                    None => mesh_h,
+                let posed = skin.is_some() || prim.targets.is_some();
+                let shown = if posed {
+                    meshes.insert(prim.mesh.clone())
+                } else {
+                    mesh_h
                 };
                 let part = world.spawn((
                     Transform::IDENTITY,
@@ -1106,9 +1116,21 @@ fn spawn_model_parts(
                     material,
                     shading,
                 ));
-                if let Some(s) = skin {
-                    skinned.push((part, s, prim, shown));
+                if posed {
+                    skinned.push((part, skin, prim, shown));
                 }
+            }
+            let targets = model
+                .meshes
+                .get(mesh)
+                .into_iter()
+                .flatten()
+                .filter_map(|p| p.targets.as_ref().map(|t| t.len()))
+                .max();
+            if let Some(n) = targets {
+                let mut w = node.weights.clone().unwrap_or_default();
+                w.resize(n, 0.0);
+                let _ = world.insert_one(e, MorphWeights(w));
             }
         }
         node_entities.push(e);
@@ -1120,23 +1142,33 @@ fn spawn_model_parts(
             .position(|n| n.index == index)
             .map(|i| node_entities[i])
     };
-    for (part, s, prim, posed) in skinned {
-        let (Some(skin), Some(influences)) = (model.skins.get(s), &prim.influences) else {
-            continue;
-        };
-        let joints = skin
-            .joints
-            .iter()
-            // A joint outside the scene (invalid glTF) poses as the identity.
-            .map(|&j| entity_of(j).unwrap_or(Entity::DANGLING))
-            .collect();
+    for (part, skin, prim, posed) in skinned {
+        let skin = skin
+            .and_then(|s| model.skins.get(s))
+            .zip(prim.influences.as_ref())
+            .map(|(skin, influences)| Skin {
+                influences: influences.clone(),
+                joints: skin
+                    .joints
+                    .iter()
+                    // A joint outside the scene (invalid glTF) poses as the identity.
+                    .map(|&j| entity_of(j).unwrap_or(Entity::DANGLING))
+                    .collect(),
+                inverse_bind: Arc::from(skin.inverse_bind.clone()),
+            });
+        // The part's parent is its node, whose weights drive the targets.
+        let node = world.get::<&Parent>(part).map(|p| p.0).ok();
+        let morph = prim
+            .targets
+            .clone()
+            .zip(node)
+            .map(|(targets, weights)| Morph { targets, weights });
         let _ = world.insert_one(
             part,
-            SkinnedMesh {
+            PosedMesh {
                 rest: Arc::new(prim.mesh.clone()),
-                influences: influences.clone(),
-                joints,
-                inverse_bind: Arc::from(skin.inverse_bind.clone()),
+                morph,
+                skin,
                 posed,
             },
         );
@@ -1170,7 +1202,7 @@ fn animation_targets(
 /// Despawns the entities spawned for the instance rooted at `root`, and their posed meshes.
 fn despawn_parts(world: &mut World, meshes: &mut Assets<Mesh>, root: Entity) {
     let parts: Vec<(Entity, Option<Handle<Mesh>>)> = world
-        .query::<(Entity, &InstancePart, Option<&SkinnedMesh>)>()
+        .query::<(Entity, &InstancePart, Option<&PosedMesh>)>()
         .iter()
         .filter(|(_, p, _)| p.root == root)
         .map(|(e, _, s)| (e, s.map(|s| s.posed)))

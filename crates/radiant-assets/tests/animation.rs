@@ -417,12 +417,12 @@ fn rigged_simple_is_posed_as_computed_from_its_bytes() {
     let root = server.spawn_model(&mut world, model, Transform::IDENTITY);
     server.update_until_idle(&mut world, std::time::Duration::from_secs(30));
     let (part, skin) = world
-        .query::<(hecs::Entity, &radiant_scene::skin::SkinnedMesh)>()
+        .query::<(hecs::Entity, &radiant_scene::pose::PosedMesh)>()
         .iter()
         .map(|(e, s)| (e, s.clone()))
         .next()
         .expect("a skinned part");
-    assert_eq!(skin.joints.len(), 2);
+    assert_eq!(skin.skin.as_ref().unwrap().joints.len(), 2);
 
     // The reference: the file's nodes, node 4's TRS from its channels at time t.
     let anim = &json.animations[0];
@@ -526,7 +526,7 @@ fn rigged_simple_is_posed_as_computed_from_its_bytes() {
         world.get::<&mut AnimationPlayer>(root).unwrap().seek(t);
         sample_animations(&mut world);
         radiant_scene::propagate_transforms(&mut world);
-        radiant_scene::skin::pose_skins(&world, &mut server.store.meshes);
+        radiant_scene::pose::pose_meshes(&world, &mut server.store.meshes);
         let g = world
             .get::<&radiant_scene::GlobalTransform>(part)
             .unwrap()
@@ -569,4 +569,78 @@ fn rigged_simple_is_posed_as_computed_from_its_bytes() {
         }
     }
     println!("RiggedSimple: worst vertex error {worst:.2e} over five times");
+}
+
+/// A triangle with one morph target (every vertex +1 in y), the mesh's default weight 0.25,
+/// and a clip that drives the weight from 0 to 1 over a second.
+fn morphing_triangle() -> String {
+    let mut bytes = Vec::new();
+    let floats: [f32; 9 + 9 + 2 + 2] = [
+        0., 0., 0., 1., 0., 0., 0., 0., 1., // positions
+        0., 1., 0., 0., 1., 0., 0., 1., 0., // the target's deltas
+        0., 1., // key times
+        0., 1., // weights
+    ];
+    for v in floats {
+        bytes.extend(v.to_le_bytes());
+    }
+    format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],
+"nodes":[{{"name":"tri","mesh":0}}],
+"meshes":[{{"weights":[0.25],"primitives":[{{"attributes":{{"POSITION":0}},"targets":[{{"POSITION":1}}]}}]}}],
+"animations":[{{"name":"rise","channels":[{{"sampler":0,"target":{{"node":0,"path":"weights"}}}}],
+"samplers":[{{"input":2,"output":3,"interpolation":"LINEAR"}}]}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,0,1]}},
+{{"bufferView":0,"byteOffset":36,"componentType":5126,"count":3,"type":"VEC3"}},
+{{"bufferView":0,"byteOffset":72,"componentType":5126,"count":2,"type":"SCALAR"}},
+{{"bufferView":0,"byteOffset":80,"componentType":5126,"count":2,"type":"SCALAR"}}],
+"bufferViews":[{{"buffer":0,"byteLength":{}}}],
+"buffers":[{{"byteLength":{},"uri":"data:application/octet-stream;base64,{}"}}]}}"#,
+        bytes.len(),
+        bytes.len(),
+        base64(&bytes)
+    )
+}
+
+#[test]
+fn morph_targets_follow_the_default_and_the_animated_weights() {
+    let dir = scratch("morph");
+    let p = write(&dir, "tri.gltf", &morphing_triangle());
+    let mut server = AssetServer::new(&dir);
+    let mut world = World::new();
+    let model = server.load_model(&p);
+    let root = server.spawn_model(&mut world, model, Transform::IDENTITY);
+    server.update_until_idle(&mut world, std::time::Duration::from_secs(30));
+    let (posed, node) = world
+        .query::<(&radiant_scene::pose::PosedMesh, &radiant_scene::Parent)>()
+        .iter()
+        .map(|(p, parent)| (p.posed, parent.0))
+        .next()
+        .expect("a morphed part");
+    let y = |server: &AssetServer| server.store.meshes.get(posed).unwrap().positions[0].y;
+    radiant_scene::propagate_transforms(&mut world);
+    radiant_scene::pose::pose_meshes(&world, &mut server.store.meshes);
+    assert!(
+        (y(&server) - 0.25).abs() < 1e-6,
+        "the mesh's default weight: {}",
+        y(&server)
+    );
+    assert_eq!(
+        world
+            .get::<&radiant_scene::animation::MorphWeights>(node)
+            .unwrap()
+            .0,
+        vec![0.25]
+    );
+    let mut player = AnimationPlayer::new(0);
+    player.seek(0.5);
+    world.insert_one(root, player).unwrap();
+    sample_animations(&mut world);
+    radiant_scene::pose::pose_meshes(&world, &mut server.store.meshes);
+    assert!(
+        (y(&server) - 0.5).abs() < 1e-6,
+        "the clip's weight: {}",
+        y(&server)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -40,6 +40,12 @@ fn render(label: &str, s: &SceneSummary) -> String {
             let _ = writeln!(out, "  {a}");
         }
     }
+    if !s.posed.is_empty() {
+        let _ = writeln!(out, "\nskinned and morphed meshes ({}):", s.posed.len());
+        for p in &s.posed {
+            let _ = writeln!(out, "  {p}");
+        }
+    }
     let _ = writeln!(out, "\nlights ({}):", s.lights.len());
     for l in &s.lights {
         let _ = writeln!(

@@ -74,7 +74,7 @@ pub use radiant_scene::{
     ShadingModel, Shape, SpawnedScene, SpotLight, Strands, Transform, Visible, WorldLight,
     collect_lights, compute_vertex_normals, grow_fur, propagate_transforms,
 };
-pub use radiant_scene::{animation, skin};
+pub use radiant_scene::{animation, pose};
 pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::Renderer;
 pub use report::{FrameReport, TraceReport, Tracer};

@@ -67,6 +67,9 @@ pub struct SceneSummary {
     /// Each animated model's clips, one line each: index, name, duration, channels, targets
     /// and interpolations (empty without animations).
     pub animations: Vec<String>,
+    /// Each skinned or morphed entity, one line each: its node's name, the skin's joints and
+    /// the morph targets (empty without any).
+    pub posed: Vec<String>,
 }
 
 /// One entity's hair in a [`SceneSummary`].
@@ -278,6 +281,7 @@ impl SceneSummary {
             bounds,
             hair,
             animations: animation_lines(world),
+            posed: posed_lines(world),
         }
     }
 }
@@ -326,4 +330,45 @@ fn animation_lines(world: &World) -> Vec<String> {
         }
     }
     out
+}
+
+/// One line per posed (skinned or morphed) entity: `name: skin of N joints, M morph targets
+/// (weights …)`, in entity order.
+fn posed_lines(world: &World) -> Vec<String> {
+    use radiant_scene::animation::MorphWeights;
+    use radiant_scene::pose::PosedMesh;
+    let mut rows: Vec<(Entity, String)> = world
+        .query::<(Entity, &PosedMesh, Option<&radiant_scene::Parent>)>()
+        .iter()
+        .map(|(e, p, parent)| {
+            let node = parent.map_or(e, |p| p.0);
+            let name = world
+                .get::<&Name>(node)
+                .map_or_else(|_| format!("entity {}", e.id()), |n| n.0.clone());
+            let mut what = Vec::new();
+            if let Some(s) = &p.skin {
+                what.push(format!("skin of {} joints", s.joints.len()));
+            }
+            if let Some(m) = &p.morph {
+                let weights = world
+                    .get::<&MorphWeights>(m.weights)
+                    .map(|w| w.0.clone())
+                    .unwrap_or_default();
+                what.push(format!(
+                    "{} morph targets (weights {weights:?})",
+                    m.targets.len()
+                ));
+            }
+            (
+                e,
+                format!(
+                    "{name}: {}, {} vertices",
+                    what.join(", "),
+                    p.rest.positions.len()
+                ),
+            )
+        })
+        .collect();
+    rows.sort_by_key(|(e, _)| e.id());
+    rows.into_iter().map(|(_, s)| s).collect()
 }

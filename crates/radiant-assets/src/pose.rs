@@ -1,5 +1,9 @@
-//! glTF skins: each primitive's `JOINTS_n` / `WEIGHTS_n` sets, and each skin's joints and
-//! inverse bind matrices.
+//! What poses a glTF mesh: each primitive's morph targets and `JOINTS_n` / `WEIGHTS_n` sets,
+//! and each skin's joints and inverse bind matrices.
+//!
+//! Morph targets' POSITION, NORMAL and TANGENT deltas are VEC3 of float; a target must give
+//! one delta per vertex. The weights a node starts with are the node's `weights`, else its
+//! mesh's, else zeros.
 //!
 //! Joints may be unsigned bytes or shorts, weights floats or normalised unsigned bytes or
 //! shorts (the specification's types); every set is read, so a vertex may have more than four
@@ -11,8 +15,9 @@
 //! [`Model::load_in`]: crate::Model::load_in
 
 use glam::Mat4;
+use glam::Vec3;
 use gltf::accessor::{DataType, Dimensions};
-use radiant_scene::skin::Influences;
+use radiant_scene::pose::{Influences, MorphTargets};
 
 use crate::gltf::{GltfError, GltfFile, describe, read_floats};
 
@@ -231,5 +236,63 @@ impl GltfFile {
             ));
         }
         Ok(Some(influences))
+    }
+
+    /// Primitive `prim` of mesh `mesh`'s morph targets, for `vertices` vertices (`None`
+    /// without any).
+    pub fn read_morph_targets(
+        &self,
+        mesh: usize,
+        prim: usize,
+        vertices: usize,
+    ) -> Result<Option<MorphTargets>, GltfError> {
+        let jp = format!("meshes[{mesh}].primitives[{prim}]");
+        let json = self.document.as_json();
+        let Some(targets) = json
+            .meshes
+            .get(mesh)
+            .and_then(|m| m.primitives.get(prim))
+            .and_then(|p| p.targets.as_ref())
+            .filter(|t| !t.is_empty())
+        else {
+            return Ok(None);
+        };
+        let mut out = MorphTargets::default();
+        for (t, target) in targets.iter().enumerate() {
+            let read = |a: Option<gltf::json::Index<gltf::json::Accessor>>,
+                        what: &str|
+             -> Result<Vec<Vec3>, GltfError> {
+                let Some(a) = a else {
+                    return Ok(Vec::new());
+                };
+                let at = format!("{jp}.targets[{t}].{what}");
+                let Some(acc) = self.document.accessors().nth(a.value()) else {
+                    return Err(self.err(at, "its accessor does not exist"));
+                };
+                self.check_accessor(&acc, &at)?;
+                if acc.dimensions() != Dimensions::Vec3 || acc.data_type() != DataType::F32 {
+                    return Err(self.err(at, format!("is {}, not VEC3 of float", describe(&acc))));
+                }
+                if acc.count() != vertices {
+                    return Err(self.err(
+                        at,
+                        format!("has {} deltas for {vertices} vertices", acc.count()),
+                    ));
+                }
+                if acc.view().is_none() && acc.sparse().is_none() {
+                    return Ok(vec![Vec3::ZERO; vertices]);
+                }
+                let d = read_floats::<3>(&acc, &self.buffers)
+                    .ok_or_else(|| self.err(at.clone(), "cannot be read"))?;
+                if d.iter().flatten().any(|v| !v.is_finite()) {
+                    return Err(self.err(at, "has a delta that is not finite"));
+                }
+                Ok(d.into_iter().map(Vec3::from).collect())
+            };
+            out.positions.push(read(target.positions, "POSITION")?);
+            out.normals.push(read(target.normals, "NORMAL")?);
+            out.tangents.push(read(target.tangents, "TANGENT")?);
+        }
+        Ok(Some(out))
     }
 }

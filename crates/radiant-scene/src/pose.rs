@@ -1,0 +1,407 @@
+//! Posed meshes: skinned (glTF skins) and morphed (glTF morph targets) vertices, computed on
+//! the CPU into a mesh every pass draws.
+//!
+//! A posed entity shows [`PosedMesh::posed`], a mesh in the store that [`pose_meshes`]
+//! rewrites from the mesh as the file gives it ([`PosedMesh::rest`]) whenever its morph
+//! weights or its joints change:
+//!
+//! 1. **Morph targets** first: `v = v₀ + Σᵢ wᵢ·Δᵢ` for positions, normals and tangents, with
+//!    the weights of the node's [`MorphWeights`](crate::animation::MorphWeights) (which the
+//!    mesh's or the node's default weights fill and a weights channel drives);
+//! 2. **the skin** then: with `Gⱼ` joint `j`'s world transform, `IBMⱼ` its inverse bind matrix
+//!    and `G` the posed entity's own world transform, each vertex is moved by
+//!
+//!    ```text
+//!    M = Σₖ wₖ · G⁻¹ · G_{jₖ} · IBM_{jₖ}
+//!    ```
+//!
+//!    over its influences `(jₖ, wₖ)` (any number per vertex: glTF's `JOINTS_n` / `WEIGHTS_n`
+//!    sets, four each): positions by `M`, normals by `M`'s inverse transpose, tangents by `M`.
+//!    Multiplying by `G⁻¹` keeps the posed mesh in the entity's space, so the entity's own
+//!    transform (which glTF says a skinned mesh ignores) cancels: the vertex lands at
+//!    `Σ wₖ G_{jₖ} IBM_{jₖ} v` in the world whatever the node's transform.
+//!
+//! Because the pose is an ordinary mesh, every pass shows it, the tracer rebuilds that mesh's
+//! BVH when its generation changes, and the draw list's bounds follow the pose: a skinned mesh
+//! whose rest pose is off screen but whose pose is on screen is drawn. Run [`pose_meshes`]
+//! after [`propagate_transforms`](crate::propagate_transforms) and before rendering.
+
+use std::sync::Arc;
+
+use glam::{Mat3, Mat4, Vec3};
+use hecs::{Entity, World};
+
+use crate::animation::MorphWeights;
+use crate::{Assets, GlobalTransform, Handle, Mesh};
+
+/// Each vertex's joints and weights: `per_vertex` pairs per vertex, flattened.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Influences {
+    /// Pairs per vertex (four per glTF `JOINTS_n` set).
+    pub per_vertex: usize,
+    /// Joint indices into the skin's joints.
+    pub joints: Vec<u16>,
+    /// Weights, summing to 1 per vertex (or all 0: the vertex keeps its bind pose).
+    pub weights: Vec<f32>,
+}
+
+impl Influences {
+    /// The number of vertices.
+    pub fn vertices(&self) -> usize {
+        self.weights.len().checked_div(self.per_vertex).unwrap_or(0)
+    }
+
+    /// The largest joint index with a non-zero weight, if any.
+    pub fn max_joint(&self) -> Option<u16> {
+        self.joints
+            .iter()
+            .zip(&self.weights)
+            .filter(|(_, w)| **w != 0.0)
+            .map(|(j, _)| *j)
+            .max()
+    }
+
+    /// Makes each vertex's weights sum to 1 (negative weights count as 0); returns how many
+    /// vertices needed it. A vertex whose weights are all 0 is left so (it keeps its bind
+    /// pose).
+    pub fn normalize(&mut self) -> usize {
+        let mut changed = 0;
+        for w in self.weights.chunks_mut(self.per_vertex.max(1)) {
+            for x in w.iter_mut() {
+                // `max` also makes a NaN 0.
+                *x = x.max(0.0);
+            }
+            let sum: f32 = w.iter().sum();
+            if sum > 0.0 && (sum - 1.0).abs() > 1e-3 {
+                for x in w.iter_mut() {
+                    *x /= sum;
+                }
+                changed += 1;
+            }
+        }
+        changed
+    }
+}
+
+/// A mesh's morph targets: per target, the deltas of the positions, normals and tangents
+/// (each empty where the target does not move that attribute).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MorphTargets {
+    /// Position deltas, per target, one per vertex (or none).
+    pub positions: Vec<Vec<Vec3>>,
+    /// Normal deltas, per target.
+    pub normals: Vec<Vec<Vec3>>,
+    /// Tangent deltas (xyz), per target.
+    pub tangents: Vec<Vec<Vec3>>,
+}
+
+impl MorphTargets {
+    /// The number of targets.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+}
+
+/// The skin of a [`PosedMesh`]: its vertices' influences, the joints and their inverse bind
+/// matrices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Skin {
+    /// Its vertices' influences.
+    pub influences: Arc<Influences>,
+    /// The skin's joints, in the skin's order.
+    pub joints: Vec<Entity>,
+    /// Each joint's inverse bind matrix (identity where the file gives none).
+    pub inverse_bind: Arc<[Mat4]>,
+}
+
+/// The morph targets of a [`PosedMesh`], and the entity whose
+/// [`MorphWeights`](crate::animation::MorphWeights) weigh them (the glTF node).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Morph {
+    /// The targets.
+    pub targets: Arc<MorphTargets>,
+    /// Whose weights apply.
+    pub weights: Entity,
+}
+
+/// On a skinned or morphed entity: what it is posed from and the mesh it shows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PosedMesh {
+    /// The mesh as the file gives it, in the entity's space.
+    pub rest: Arc<Mesh>,
+    /// Its morph targets, if it has any.
+    pub morph: Option<Morph>,
+    /// Its skin, if it is skinned.
+    pub skin: Option<Skin>,
+    /// The posed mesh in the store: the entity's `Handle<Mesh>`.
+    pub posed: Handle<Mesh>,
+}
+
+/// `rest` with the morph targets weighed by `weights` (a missing weight counts as 0) added:
+/// positions, normals (renormalised) and tangents (renormalised, handedness kept).
+pub fn morph_mesh(rest: &Mesh, targets: &MorphTargets, weights: &[f32]) -> Mesh {
+    let mut out = rest.clone();
+    let n = rest.positions.len();
+    let mut moved_normals = false;
+    let mut moved_tangents = false;
+    for (i, &w) in weights.iter().enumerate().take(targets.len()) {
+        if w == 0.0 {
+            continue;
+        }
+        if let Some(d) = targets.positions.get(i).filter(|d| d.len() == n) {
+            for (p, d) in out.positions.iter_mut().zip(d) {
+                *p += *d * w;
+            }
+        }
+        if let Some(d) = targets.normals.get(i).filter(|d| d.len() == n) {
+            for (v, d) in out.normals.iter_mut().zip(d) {
+                *v += *d * w;
+            }
+            moved_normals = true;
+        }
+        if let (Some(d), Some(t)) = (
+            targets.tangents.get(i).filter(|d| d.len() == n),
+            out.tangents.as_mut(),
+        ) {
+            for (v, d) in t.iter_mut().zip(d) {
+                *v += (*d * w).extend(0.0);
+            }
+            moved_tangents = true;
+        }
+    }
+    if moved_normals {
+        for v in &mut out.normals {
+            *v = v.normalize_or_zero();
+        }
+    }
+    if let (true, Some(t)) = (moved_tangents, out.tangents.as_mut()) {
+        for v in t.iter_mut() {
+            *v = v.truncate().normalize_or_zero().extend(v.w);
+        }
+    }
+    out
+}
+
+/// The joint palette of `skin` for an entity at world transform `at`: `G⁻¹ · Gⱼ · IBMⱼ` per
+/// joint (identity for a joint without a world transform).
+pub fn palette(world_of: impl Fn(Entity) -> Option<Mat4>, skin: &Skin, at: Mat4) -> Vec<Mat4> {
+    let inverse = at.inverse();
+    skin.joints
+        .iter()
+        .enumerate()
+        .map(|(j, &e)| {
+            let ibm = skin.inverse_bind.get(j).copied().unwrap_or(Mat4::IDENTITY);
+            world_of(e).map_or(Mat4::IDENTITY, |g| inverse * g * ibm)
+        })
+        .collect()
+}
+
+/// `rest` posed by `palette`: see the [module docs](self).
+pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh {
+    let mut posed = rest.clone();
+    let k = influences.per_vertex;
+    if k == 0 || influences.vertices() != rest.positions.len() {
+        return posed;
+    }
+    for v in 0..rest.positions.len() {
+        let mut m = Mat4::ZERO;
+        let mut total = 0.0;
+        for i in v * k..(v + 1) * k {
+            let w = influences.weights[i];
+            if w == 0.0 {
+                continue;
+            }
+            let joint = palette
+                .get(influences.joints[i] as usize)
+                .copied()
+                .unwrap_or(Mat4::IDENTITY);
+            m += joint * w;
+            total += w;
+        }
+        if total == 0.0 {
+            continue;
+        }
+        posed.positions[v] = m.transform_point3(rest.positions[v]);
+        let linear = Mat3::from_mat4(m);
+        let normal_matrix = if linear.determinant().abs() > 1e-12 {
+            linear.inverse().transpose()
+        } else {
+            linear
+        };
+        if let Some(n) = rest.normals.get(v) {
+            posed.normals[v] = (normal_matrix * *n).normalize_or_zero();
+        }
+        if let (Some(t), Some(rest_t)) = (posed.tangents.as_mut(), rest.tangents.as_ref()) {
+            let r = rest_t[v];
+            let xyz = (linear * Vec3::new(r.x, r.y, r.z)).normalize_or_zero();
+            t[v] = xyz.extend(r.w);
+        }
+    }
+    posed
+}
+
+/// Poses every [`PosedMesh`]: its morph targets by its node's weights, then its skin by its
+/// joints' [`GlobalTransform`]s, replacing its posed mesh in `meshes` where the pose changed;
+/// returns how many meshes were rewritten. Run it after
+/// [`propagate_transforms`](crate::propagate_transforms).
+pub fn pose_meshes(world: &World, meshes: &mut Assets<Mesh>) -> usize {
+    let world_of = |e: Entity| {
+        world
+            .get::<&GlobalTransform>(e)
+            .ok()
+            .map(|g| Mat4::from(g.0))
+    };
+    let mut rewritten = 0;
+    for (p, g) in world
+        .query::<(&PosedMesh, Option<&GlobalTransform>)>()
+        .iter()
+    {
+        let morphed = p.morph.as_ref().map(|m| {
+            let weights = world.get::<&MorphWeights>(m.weights);
+            let weights = weights.as_deref().map_or(&[][..], |w| &w.0[..]);
+            morph_mesh(&p.rest, &m.targets, weights)
+        });
+        let base = morphed.as_ref().unwrap_or(&p.rest);
+        let posed = match (&p.skin, g) {
+            (Some(skin), Some(g)) => {
+                let palette = palette(world_of, skin, Mat4::from(g.0));
+                skin_mesh(base, &skin.influences, &palette)
+            }
+            _ => base.clone(),
+        };
+        if meshes.get(p.posed) != Some(&posed) {
+            meshes.replace(p.posed, posed);
+            rewritten += 1;
+        }
+    }
+    rewritten
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Transform;
+
+    #[test]
+    fn a_vertex_follows_its_weighted_joints_and_normals_stay_unit() {
+        let rest = Mesh::cube(1.0);
+        let n = rest.positions.len();
+        // Every vertex: half on joint 0 (a translation by +x), half on joint 1 (identity).
+        let influences = Influences {
+            per_vertex: 2,
+            joints: (0..n).flat_map(|_| [0u16, 1]).collect(),
+            weights: (0..n).flat_map(|_| [0.5f32, 0.5]).collect(),
+        };
+        let palette = [Mat4::from_translation(Vec3::X * 2.0), Mat4::IDENTITY];
+        let posed = skin_mesh(&rest, &influences, &palette);
+        for (p, r) in posed.positions.iter().zip(&rest.positions) {
+            assert!((*p - (*r + Vec3::X)).length() < 1e-6);
+        }
+        for n in &posed.normals {
+            assert!((n.length() - 1.0).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn the_entity_s_own_transform_cancels() {
+        let mut world = World::new();
+        let joint = world.spawn((GlobalTransform(
+            Transform::from_translation(Vec3::Y).to_affine(),
+        ),));
+        let mut meshes = Assets::new();
+        let rest = Mesh::cube(1.0);
+        let posed = meshes.insert(rest.clone());
+        let n = rest.positions.len();
+        let skin = PosedMesh {
+            rest: Arc::new(rest.clone()),
+            morph: None,
+            skin: Some(Skin {
+                influences: Arc::new(Influences {
+                    per_vertex: 1,
+                    joints: vec![0; n],
+                    weights: vec![1.0; n],
+                }),
+                joints: vec![joint],
+                inverse_bind: Arc::from(vec![Mat4::IDENTITY]),
+            }),
+            posed,
+        };
+        // The entity itself sits at x = 5: the posed vertices, taken to the world by it, land
+        // where the joint alone puts them.
+        let at = Transform::from_translation(Vec3::X * 5.0).to_affine();
+        world.spawn((skin, GlobalTransform(at)));
+        assert_eq!(pose_meshes(&world, &mut meshes), 1);
+        let m = meshes.get(posed).unwrap();
+        for (p, r) in m.positions.iter().zip(&rest.positions) {
+            let world_p = at.transform_point3(*p);
+            assert!((world_p - (*r + Vec3::Y)).length() < 1e-5, "{world_p}");
+        }
+        assert_eq!(
+            pose_meshes(&world, &mut meshes),
+            0,
+            "an unchanged pose rewrites nothing"
+        );
+    }
+
+    #[test]
+    fn morph_targets_add_their_weighted_deltas_before_the_skin() {
+        let mut world = World::new();
+        let rest = Mesh::cube(1.0);
+        let n = rest.positions.len();
+        let targets = MorphTargets {
+            positions: vec![vec![Vec3::Y; n], vec![Vec3::X; n]],
+            normals: vec![Vec::new(), Vec::new()],
+            tangents: vec![Vec::new(), Vec::new()],
+        };
+        let node = world.spawn((MorphWeights(vec![0.5, 2.0]),));
+        let joint = world.spawn((GlobalTransform(
+            Transform::from_translation(Vec3::Z).to_affine(),
+        ),));
+        let mut meshes = Assets::new();
+        let posed = meshes.insert(rest.clone());
+        world.spawn((
+            PosedMesh {
+                rest: Arc::new(rest.clone()),
+                morph: Some(Morph {
+                    targets: Arc::new(targets),
+                    weights: node,
+                }),
+                skin: Some(Skin {
+                    influences: Arc::new(Influences {
+                        per_vertex: 1,
+                        joints: vec![0; n],
+                        weights: vec![1.0; n],
+                    }),
+                    joints: vec![joint],
+                    inverse_bind: Arc::from(vec![Mat4::IDENTITY]),
+                }),
+                posed,
+            },
+            GlobalTransform::default(),
+        ));
+        pose_meshes(&world, &mut meshes);
+        let m = meshes.get(posed).unwrap();
+        for (p, r) in m.positions.iter().zip(&rest.positions) {
+            let want = *r + Vec3::new(2.0, 0.5, 1.0);
+            assert!((*p - want).length() < 1e-6, "{p} against {want}");
+        }
+    }
+
+    #[test]
+    fn weights_are_normalised_and_counted() {
+        let mut i = Influences {
+            per_vertex: 4,
+            joints: vec![0; 8],
+            weights: vec![0.5, 0.5, 0.5, 0.5, 0.25, -0.1, 0.5, 0.25],
+        };
+        assert_eq!(i.normalize(), 1);
+        assert_eq!(&i.weights[..4], &[0.25; 4]);
+        assert_eq!(&i.weights[4..], &[0.25, 0.0, 0.5, 0.25]);
+        assert_eq!(i.max_joint(), Some(0));
+    }
+}
