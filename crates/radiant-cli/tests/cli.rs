@@ -424,3 +424,132 @@ fn render_and_inspect_show_an_animation_at_a_time() {
     assert!(err.contains("--time must be a finite number"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A skinned quad whose mesh lies at x = 100, far out of the camera's view, and whose one
+/// joint (at `joint_x`) carries it back: with the joint at −100 the pose is in front of the
+/// camera, and it must be drawn (bounds from the rest pose would cull it), by the GPU and by
+/// `--backend cpu`, and by both with eight influences per vertex (two JOINTS/WEIGHTS sets).
+fn skinned_quad(joint_x: f32, sets: usize) -> String {
+    let mut bytes = Vec::new();
+    for p in [
+        [99.0f32, -1.0, 0.0],
+        [101.0, -1.0, 0.0],
+        [101.0, 1.0, 0.0],
+        [99.0, 1.0, 0.0],
+    ] {
+        for c in p {
+            bytes.extend(c.to_le_bytes());
+        }
+    }
+    for i in [0u16, 1, 2, 0, 2, 3] {
+        bytes.extend(i.to_le_bytes());
+    }
+    // Per set, per vertex: four joints (u16) then four weights (f32); the weight is split
+    // evenly over every influence, all on joint 0.
+    let w = 1.0 / (4 * sets) as f32;
+    for _ in 0..sets {
+        for _ in 0..4 {
+            bytes.extend([0u8; 8]);
+        }
+    }
+    for _ in 0..sets {
+        for _ in 0..4 {
+            for _ in 0..4 {
+                bytes.extend(w.to_le_bytes());
+            }
+        }
+    }
+    let b64 = {
+        const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let mut out = String::new();
+        for c in bytes.chunks(3) {
+            let n = (c[0] as u32) << 16
+                | (*c.get(1).unwrap_or(&0) as u32) << 8
+                | *c.get(2).unwrap_or(&0) as u32;
+            for i in 0..4 {
+                out.push(if i <= c.len() {
+                    A[(n >> (18 - 6 * i) & 63) as usize] as char
+                } else {
+                    '='
+                });
+            }
+        }
+        out
+    };
+    let joints_at = 60;
+    let weights_at = joints_at + 32 * sets;
+    let mut attributes = String::from(r#""POSITION":0"#);
+    let mut accessors = String::from(
+        r#"{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[99,-1,0],"max":[101,1,0]},{"bufferView":0,"byteOffset":48,"componentType":5123,"count":6,"type":"SCALAR"}"#,
+    );
+    for s in 0..sets {
+        attributes += &format!(r#","JOINTS_{s}":{},"WEIGHTS_{s}":{}"#, 2 + 2 * s, 3 + 2 * s);
+        accessors += &format!(
+            r#",{{"bufferView":0,"byteOffset":{},"componentType":5123,"count":4,"type":"VEC4"}},{{"bufferView":0,"byteOffset":{},"componentType":5126,"count":4,"type":"VEC4"}}"#,
+            joints_at + 32 * s,
+            weights_at + 64 * s
+        );
+    }
+    format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0,1,2]}}],
+"cameras":[{{"type":"perspective","perspective":{{"yfov":0.8,"znear":0.1,"zfar":100}}}}],
+"nodes":[{{"camera":0,"translation":[0,0,5]}},{{"name":"joint","translation":[{joint_x},0,0]}},{{"name":"quad","mesh":0,"skin":0,"translation":[0,50,0]}}],
+"skins":[{{"joints":[1]}}],
+"meshes":[{{"primitives":[{{"attributes":{{{attributes}}},"indices":1}}]}}],
+"accessors":[{accessors}],
+"bufferViews":[{{"buffer":0,"byteLength":{}}}],
+"buffers":[{{"byteLength":{},"uri":"data:application/octet-stream;base64,{b64}"}}]}}"#,
+        bytes.len(),
+        bytes.len()
+    )
+}
+
+#[test]
+fn a_skinned_mesh_posed_into_view_is_drawn_though_its_rest_pose_is_not() {
+    let dir = std::env::temp_dir().join(format!("radiant-cli-skin-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let center = |file: &str, backend: &str| -> [u8; 3] {
+        let out = dir.join(format!("{file}-{backend}.png"));
+        let (code, stdout, err) = radiant(&[
+            "render",
+            dir.join(file).to_str().unwrap(),
+            "--backend",
+            backend,
+            "--width",
+            "32",
+            "--height",
+            "32",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{file} {backend}: {stdout}\n{err}");
+        let img = image::open(&out).unwrap().to_rgb8();
+        img.get_pixel(16, 16).0
+    };
+    for sets in [1, 2] {
+        std::fs::write(
+            dir.join(format!("posed{sets}.gltf")),
+            skinned_quad(-100.0, sets),
+        )
+        .unwrap();
+        std::fs::write(
+            dir.join(format!("away{sets}.gltf")),
+            skinned_quad(0.0, sets),
+        )
+        .unwrap();
+        for backend in ["gpu", "cpu"] {
+            let away = center(&format!("away{sets}.gltf"), backend);
+            let posed = center(&format!("posed{sets}.gltf"), backend);
+            assert_ne!(
+                posed, away,
+                "{sets} sets, {backend}: the posed quad is drawn at the centre (the node's own translation is ignored)"
+            );
+            assert_eq!(
+                posed,
+                center(&format!("posed{sets}.gltf"), backend),
+                "the same every run"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
