@@ -6,7 +6,7 @@
 //! weights or its joints change:
 //!
 //! 1. **Morph targets** first: `v = v₀ + Σᵢ wᵢ·Δᵢ` for positions, normals and tangents, with
-//!    the weights of the node's [`MorphWeights`](crate::animation::MorphWeights) (which the
+//!    the weights of the node's [`MorphWeights`] (which the
 //!    mesh's or the node's default weights fill and a weights channel drives);
 //! 2. **the skin** then: with `Gⱼ` joint `j`'s world transform, `IBMⱼ` its inverse bind matrix
 //!    and `G` the posed entity's own world transform, each vertex is moved by
@@ -120,7 +120,7 @@ pub struct Skin {
 }
 
 /// The morph targets of a [`PosedMesh`], and the entity whose
-/// [`MorphWeights`](crate::animation::MorphWeights) weigh them (the glTF node).
+/// [`MorphWeights`] weigh them (the glTF node).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Morph {
     /// The targets.

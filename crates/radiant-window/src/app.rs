@@ -30,7 +30,7 @@
 //! Keys: 0–6 force no shading, unlit, flat, Gouraud, Phong, ray-traced or radiosity; `p`
 //! switches to the path tracer and back; `+`/`-` change the exposure; `v` turns vsync off and
 //! on; space pauses and resumes the animations; Escape quits. A model with animations plays
-//! its first clip, looping ([`play_all`](radiant::animation::play_all)), and the title bar
+//! its first clip, looping ([`play_all`]), and the title bar
 //! counts the clips. Dragging with the left button orbits the camera and the wheel zooms,
 //! unless [`App::orbit`] turned that off. Command-line arguments ([`Args`]): a scene file,
 //! `--exit-after N` (close after N frames: smoke tests; [`Frame::scripted`] is true), and
