@@ -10,6 +10,7 @@
 //! | [`raster`] | `radiant bench raster` | frame time of the raster passes against entity count |
 //! | [`window`] | `radiant bench raster --window` | a game loop's frame time in a window, present included |
 //! | [`accuracy`] | `radiant bench accuracy` | every pass's error against time, with plots |
+//! | [`animation`] | `radiant bench animation` | skinned characters: sampling, posing, rendering |
 //! | [`skip`] | `radiant bench skip` | what unneeded work costs, and that skipped work is skipped |
 //! | [`reload`] | `radiant bench reload` | hot-reload latency, alone and beside a reader |
 //! | [`trace`] | `radiant trace-bench` | ray casting, closest and any hit, on ray files |
@@ -22,6 +23,7 @@
 use std::time::Duration;
 
 pub mod accuracy;
+pub mod animation;
 pub mod embree;
 pub mod hair;
 pub mod raster;

@@ -396,6 +396,26 @@ enum BenchCommand {
         #[arg(long, conflicts_with = "shadows")]
         window: bool,
     },
+    /// Skinned characters (10 200 vertices, 30 joints each) playing their own clips at each
+    /// instance count: the frame split into sampling, propagation, CPU posing and the
+    /// renderer, and again with one instance ray-traced. Writes animation.md.
+    Animation {
+        /// Image width.
+        #[arg(long, default_value_t = 1280)]
+        width: u32,
+        /// Image height.
+        #[arg(long, default_value_t = 720)]
+        height: u32,
+        /// Timed frames per row; medians reported.
+        #[arg(long, default_value_t = 7, value_parser = at_least_one())]
+        frames: usize,
+        /// Instance counts, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "1,10,100")]
+        counts: Vec<usize>,
+        /// Where to write animation.md.
+        #[arg(long, default_value = "target/radiant-bench")]
+        out: PathBuf,
+    },
     /// What unneeded work costs: the showcase's frame time and frame report, then with every
     /// ray-traced entity removed, with one light, with every ks = 0, and a second frame with
     /// nothing changed and one after one entity moved (only the TLAS is rebuilt). Fails if a
@@ -522,6 +542,19 @@ fn main() -> ExitCode {
             out,
         }),
         Command::Bench(BenchCommand::Reload { runs }) => reload::run(&reload::Options { runs }),
+        Command::Bench(BenchCommand::Animation {
+            width,
+            height,
+            frames,
+            counts,
+            out,
+        }) => radiant_bench::animation::run(&radiant_bench::animation::Options {
+            width,
+            height,
+            frames,
+            counts,
+            out,
+        }),
         Command::Bench(BenchCommand::Raster {
             width,
             height,

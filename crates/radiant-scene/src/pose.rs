@@ -28,8 +28,9 @@
 
 use std::sync::Arc;
 
-use glam::{Mat3, Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 use hecs::{Entity, World};
+use rayon::prelude::*;
 
 use crate::animation::MorphWeights;
 use crate::{Assets, GlobalTransform, Handle, Mesh};
@@ -201,45 +202,59 @@ pub fn palette(world_of: impl Fn(Entity) -> Option<Mat4>, skin: &Skin, at: Mat4)
         .collect()
 }
 
-/// `rest` posed by `palette`: see the [module docs](self).
+/// `rest` posed by `palette`: see the [module docs](self). Vertices are posed in parallel;
+/// each depends only on its own inputs, so the result is the same at any thread count.
 pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh {
     let mut posed = rest.clone();
     let k = influences.per_vertex;
     if k == 0 || influences.vertices() != rest.positions.len() {
         return posed;
     }
-    for v in 0..rest.positions.len() {
-        let mut m = Mat4::ZERO;
-        let mut total = 0.0;
-        for i in v * k..(v + 1) * k {
-            let w = influences.weights[i];
-            if w == 0.0 {
-                continue;
+    let moved: Vec<Option<(Vec3, Vec3, Option<Vec4>)>> = (0..rest.positions.len())
+        .into_par_iter()
+        .map(|v| {
+            let mut m = Mat4::ZERO;
+            let mut total = 0.0;
+            for i in v * k..(v + 1) * k {
+                let w = influences.weights[i];
+                if w == 0.0 {
+                    continue;
+                }
+                let joint = palette
+                    .get(influences.joints[i] as usize)
+                    .copied()
+                    .unwrap_or(Mat4::IDENTITY);
+                m += joint * w;
+                total += w;
             }
-            let joint = palette
-                .get(influences.joints[i] as usize)
-                .copied()
-                .unwrap_or(Mat4::IDENTITY);
-            m += joint * w;
-            total += w;
+            if total == 0.0 {
+                return None;
+            }
+            let linear = Mat3::from_mat4(m);
+            let normal_matrix = if linear.determinant().abs() > 1e-12 {
+                linear.inverse().transpose()
+            } else {
+                linear
+            };
+            let normal = rest
+                .normals
+                .get(v)
+                .map_or(Vec3::ZERO, |n| (normal_matrix * *n).normalize_or_zero());
+            let tangent = rest.tangents.as_ref().map(|t| {
+                let r = t[v];
+                (linear * r.truncate()).normalize_or_zero().extend(r.w)
+            });
+            Some((m.transform_point3(rest.positions[v]), normal, tangent))
+        })
+        .collect();
+    for (v, m) in moved.into_iter().enumerate() {
+        let Some((p, n, t)) = m else { continue };
+        posed.positions[v] = p;
+        if let Some(slot) = posed.normals.get_mut(v) {
+            *slot = n;
         }
-        if total == 0.0 {
-            continue;
-        }
-        posed.positions[v] = m.transform_point3(rest.positions[v]);
-        let linear = Mat3::from_mat4(m);
-        let normal_matrix = if linear.determinant().abs() > 1e-12 {
-            linear.inverse().transpose()
-        } else {
-            linear
-        };
-        if let Some(n) = rest.normals.get(v) {
-            posed.normals[v] = (normal_matrix * *n).normalize_or_zero();
-        }
-        if let (Some(t), Some(rest_t)) = (posed.tangents.as_mut(), rest.tangents.as_ref()) {
-            let r = rest_t[v];
-            let xyz = (linear * Vec3::new(r.x, r.y, r.z)).normalize_or_zero();
-            t[v] = xyz.extend(r.w);
+        if let (Some(slot), Some(t)) = (posed.tangents.as_mut().map(|ts| &mut ts[v]), t) {
+            *slot = t;
         }
     }
     posed

@@ -1,0 +1,334 @@
+//! `radiant bench animation`: skinned characters playing their own clips, at 1, 10 and 100
+//! instances, with the frame split into its stages: sampling the clips, propagating the
+//! transforms, posing the skinned vertices (on the CPU, in parallel), and the renderer (its
+//! raster passes' GPU time, and with one instance ray-traced, the tracer and its BVH builds).
+//!
+//! Each character is a tube of 10 200 vertices bound to a chain of 30 joints, each vertex to
+//! the two joints nearest it; three clips bend the chain with different amplitudes and
+//! periods, and instance `i` plays clip `i mod 3` from its own phase.
+
+use std::f32::consts::TAU;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use radiant::animation::{
+    AnimationClip, AnimationClips, AnimationPlayer, AnimationTargets, Channel, Interpolation,
+    Property, animate,
+};
+use radiant::glam::{Mat4, Quat, Vec2, Vec3};
+use radiant::hecs::{Entity, World};
+use radiant::pose::{Influences, PosedMesh, Skin, pose_meshes};
+use radiant::{
+    AssetStore, Camera, DirectionalLight, FrameSettings, GpuContext, Material, Mesh, Parent,
+    Renderer, Shading, Transform, propagate_transforms,
+};
+
+use crate::median;
+
+/// Options of `bench animation`.
+pub struct Options {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Timed frames per row (after one untimed frame); medians reported.
+    pub frames: usize,
+    /// Instance counts, one row (and one with a ray-traced instance) each.
+    pub counts: Vec<usize>,
+    /// Where to write `animation.md`.
+    pub out: PathBuf,
+}
+
+/// Joints in each character's chain.
+pub const JOINTS: usize = 30;
+/// Rings and sides of each character's tube: 204 × 50 = 10 200 vertices.
+const RINGS: usize = 204;
+const SIDES: usize = 50;
+const HEIGHT: f32 = 3.0;
+
+/// The tube, its influences and the joints' inverse bind matrices (joint `j` at height
+/// `j·HEIGHT/JOINTS`).
+fn character() -> (Mesh, Influences, Vec<Mat4>) {
+    let mut mesh = Mesh::default();
+    let mut joints = Vec::new();
+    let mut weights = Vec::new();
+    let step = HEIGHT / JOINTS as f32;
+    for r in 0..RINGS {
+        let y = HEIGHT * r as f32 / (RINGS - 1) as f32;
+        // The two joints around y, weighted by distance.
+        let f = (y / step).min((JOINTS - 1) as f32 - 1e-4);
+        let j = f.floor() as usize;
+        let t = f - j as f32;
+        for s in 0..SIDES {
+            let a = TAU * s as f32 / SIDES as f32;
+            let n = Vec3::new(a.cos(), 0.0, a.sin());
+            mesh.positions.push(n * 0.15 + Vec3::Y * y);
+            mesh.normals.push(n);
+            mesh.uvs
+                .push(Vec2::new(s as f32 / SIDES as f32, r as f32 / RINGS as f32));
+            joints.extend([j as u16, (j + 1) as u16]);
+            weights.extend([1.0 - t, t]);
+        }
+    }
+    for r in 0..RINGS - 1 {
+        for s in 0..SIDES {
+            let (a, b) = (r * SIDES + s, r * SIDES + (s + 1) % SIDES);
+            let (c, d) = (a + SIDES, b + SIDES);
+            mesh.indices.extend([a, c, b, b, c, d].map(|i| i as u32));
+        }
+    }
+    let ibm = (0..JOINTS)
+        .map(|j| Mat4::from_translation(Vec3::Y * -(j as f32 * step)))
+        .collect();
+    (
+        mesh,
+        Influences {
+            per_vertex: 2,
+            joints,
+            weights,
+        },
+        ibm,
+    )
+}
+
+/// Three clips bending every joint about z (nine LINEAR rotation keys over a period each).
+fn clips() -> Result<Vec<AnimationClip>, String> {
+    let mut out = Vec::new();
+    for (c, (amplitude, period)) in [(0.08f32, 2.0f32), (0.15, 1.2), (0.04, 3.0)]
+        .into_iter()
+        .enumerate()
+    {
+        let mut channels = Vec::new();
+        for j in 1..JOINTS {
+            let times: Vec<f32> = (0..9).map(|k| period * k as f32 / 8.0).collect();
+            let values: Vec<f32> = times
+                .iter()
+                .flat_map(|t| {
+                    let phase = TAU * t / period + j as f32 * 0.3;
+                    Quat::from_rotation_z(amplitude * phase.sin()).to_array()
+                })
+                .collect();
+            channels.push(
+                Channel::new(
+                    j as u32,
+                    Property::Rotation,
+                    Interpolation::Linear,
+                    times,
+                    values,
+                )
+                .map_err(|e| e.to_string())?,
+            );
+        }
+        out.push(AnimationClip {
+            name: Some(format!("bend{c}")),
+            channels,
+        });
+    }
+    Ok(out)
+}
+
+/// A world of `count` characters on a grid, each playing its own clip; instance 0
+/// ray-traced if `traced`.
+fn world(count: usize, traced: bool) -> Result<(World, AssetStore, Entity), String> {
+    let (mesh, influences, ibm) = character();
+    let rest = Arc::new(mesh);
+    let influences = Arc::new(influences);
+    let ibm: Arc<[Mat4]> = Arc::from(ibm);
+    let clips = AnimationClips(Arc::from(clips()?));
+    let mut world = World::new();
+    let mut store = AssetStore::new();
+    let material = store.materials.insert(Material::phong(
+        Vec3::new(0.7, 0.35, 0.2),
+        Vec3::splat(0.3),
+        30.0,
+    ));
+    let side = (count as f32).sqrt().ceil() as usize;
+    for i in 0..count {
+        let at = Vec3::new((i % side) as f32, 0.0, (i / side) as f32) * 1.2;
+        let root = world.spawn((Transform::from_translation(at),));
+        let mut joint_entities = Vec::with_capacity(JOINTS);
+        let mut targets = Vec::with_capacity(JOINTS);
+        let step = HEIGHT / JOINTS as f32;
+        for j in 0..JOINTS {
+            let parent = if j == 0 { root } else { joint_entities[j - 1] };
+            let local = Transform::from_translation(Vec3::Y * if j == 0 { 0.0 } else { step });
+            let e = world.spawn((local, Parent(parent)));
+            joint_entities.push(e);
+            targets.push(Some((e, local)));
+        }
+        let posed = store.meshes.insert((*rest).clone());
+        let shading = if traced && i == 0 {
+            Shading::RayTraced
+        } else {
+            Shading::Phong
+        };
+        world.spawn((
+            Transform::IDENTITY,
+            Parent(root),
+            posed,
+            material,
+            shading,
+            PosedMesh {
+                rest: rest.clone(),
+                morph: None,
+                skin: Some(Skin {
+                    influences: influences.clone(),
+                    joints: joint_entities,
+                    inverse_bind: ibm.clone(),
+                }),
+                posed,
+            },
+        ));
+        let mut player = AnimationPlayer::new(i % 3);
+        player.seek(0.37 * i as f32);
+        world
+            .insert(root, (clips.clone(), AnimationTargets(targets), player))
+            .map_err(|e| e.to_string())?;
+    }
+    world.spawn((
+        DirectionalLight::new(Vec3::splat(3.0), Vec3::new(-0.4, -1.0, -0.3)),
+        Transform::IDENTITY,
+    ));
+    let extent = side as f32 * 1.2;
+    let eye = Vec3::new(
+        extent * 0.5,
+        HEIGHT * 0.8 + extent * 0.4,
+        extent * 1.4 + 4.0,
+    );
+    let target = Vec3::new(extent * 0.5, HEIGHT * 0.5, extent * 0.4);
+    let camera = world.spawn((
+        Camera::default(),
+        Transform::looking_at(eye, target, Vec3::Y),
+    ));
+    Ok((world, store, camera))
+}
+
+/// One row's medians.
+struct Row {
+    label: String,
+    vertices: usize,
+    sample: Duration,
+    propagate: Duration,
+    pose: Duration,
+    frame: Duration,
+    raster: Duration,
+    trace: Duration,
+    build: Duration,
+}
+
+fn measure(ctx: &GpuContext, count: usize, traced: bool, opts: &Options) -> Result<Row, String> {
+    let (mut world, mut store, camera) = world(count, traced)?;
+    let mut renderer = Renderer::new(ctx.clone());
+    let settings = FrameSettings::default();
+    let size = (opts.width, opts.height);
+    let dt = 1.0 / 60.0;
+    let (mut sample, mut propagate, mut pose, mut frame) = (vec![], vec![], vec![], vec![]);
+    let (mut raster, mut trace, mut build) = (vec![], vec![], vec![]);
+    for i in 0..=opts.frames {
+        let t0 = Instant::now();
+        animate(&mut world, dt);
+        let t1 = Instant::now();
+        propagate_transforms(&mut world);
+        let t2 = Instant::now();
+        pose_meshes(&world, &mut store.meshes);
+        let t3 = Instant::now();
+        let (_, report) = renderer
+            .render_image(&world, &store, camera, size, &settings, |_, _| {})
+            .map_err(|e| e.to_string())?;
+        if i == 0 {
+            continue; // the first frame compiles pipelines and uploads everything
+        }
+        sample.push(t1 - t0);
+        propagate.push(t2 - t1);
+        pose.push(t3 - t2);
+        frame.push(report.total);
+        raster.push(
+            report
+                .raster
+                .as_ref()
+                .and_then(|r| r.pass_times.as_ref())
+                .map_or(Duration::ZERO, |t| t.total),
+        );
+        trace.push(report.trace.as_ref().map_or(Duration::ZERO, |t| t.time));
+        build.push(
+            report
+                .trace
+                .as_ref()
+                .map_or(Duration::ZERO, |t| t.build.build_time),
+        );
+    }
+    Ok(Row {
+        label: format!(
+            "{count} instance{}{}",
+            if count == 1 { "" } else { "s" },
+            if traced { ", one ray-traced" } else { "" }
+        ),
+        vertices: count * RINGS * SIDES,
+        sample: median(sample),
+        propagate: median(propagate),
+        pose: median(pose),
+        frame: median(frame),
+        raster: median(raster),
+        trace: median(trace),
+        build: median(build),
+    })
+}
+
+fn ms(d: Duration) -> String {
+    format!("{:.2}", d.as_secs_f64() * 1e3)
+}
+
+/// Runs the benchmark, prints its table and writes `animation.md` under `out`.
+pub fn run(opts: &Options) -> Result<(), String> {
+    let ctx =
+        GpuContext::headless().map_err(|e| format!("{e}: bench animation needs a GPU adapter"))?;
+    let mut table = String::new();
+    let _ = writeln!(
+        table,
+        "| frame | posed vertices | sample clips | propagate | pose (CPU) | renderer | raster (GPU) | trace | BVH builds |"
+    );
+    let _ = writeln!(table, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for &count in &opts.counts {
+        for traced in [false, true] {
+            let r = measure(&ctx, count, traced, opts)?;
+            let _ = writeln!(
+                table,
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                r.label,
+                r.vertices,
+                ms(r.sample),
+                ms(r.propagate),
+                ms(r.pose),
+                ms(r.frame),
+                ms(r.raster),
+                ms(r.trace),
+                ms(r.build)
+            );
+        }
+    }
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let text = format!(
+        "# bench animation\n\nAdapter: {}. Skinned characters ({} vertices, {JOINTS} joints each, two influences per vertex), each playing its own clip, {}×{}, medians of {} frames (ms), on {threads} threads. `pose` is the CPU skinning of every character; `renderer` is `Renderer::render_image` whole (uploads of the posed meshes included); `trace` and `BVH builds` are the tracer's, for the ray-traced instance (its BVH is rebuilt every frame: no refit yet).\n\n{table}\nReproduce: `radiant bench animation --width {} --height {} --frames {} --counts {}`\n",
+        ctx.adapter,
+        RINGS * SIDES,
+        opts.width,
+        opts.height,
+        opts.frames,
+        opts.width,
+        opts.height,
+        opts.frames,
+        opts.counts
+            .iter()
+            .map(usize::to_string)
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    print!("{text}");
+    std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
+    let path = opts.out.join("animation.md");
+    std::fs::write(&path, &text).map_err(|e| format!("{}: {e}", path.display()))?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
