@@ -210,7 +210,7 @@ pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh
     if k == 0 || influences.vertices() != rest.positions.len() {
         return posed;
     }
-    let moved: Vec<Option<(Vec3, Vec3, Option<Vec4>)>> = (0..rest.positions.len())
+    let moved: Vec<Option<(Vec3, Vec3, Option<Vec4>, bool)>> = (0..rest.positions.len())
         .into_par_iter()
         .map(|v| {
             let mut m = Mat4::ZERO;
@@ -244,11 +244,31 @@ pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh
                 let r = t[v];
                 (linear * r.truncate()).normalize_or_zero().extend(r.w)
             });
-            Some((m.transform_point3(rest.positions[v]), normal, tangent))
+            let mirrors = linear.determinant() < 0.0;
+            Some((
+                m.transform_point3(rest.positions[v]),
+                normal,
+                tangent,
+                mirrors,
+            ))
         })
         .collect();
+    // A triangle whose corners are mirrored (a joint scaled by −1) turns inside out: its
+    // winding is reversed, so that it stays counter-clockwise from the side its normals face.
+    if rest.topology == crate::Topology::Triangles {
+        let mirrored = |i: u32| {
+            moved
+                .get(i as usize)
+                .is_some_and(|m| m.is_some_and(|m| m.3))
+        };
+        for t in posed.indices.chunks_exact_mut(3) {
+            if t.iter().filter(|&&i| mirrored(i)).count() >= 2 {
+                t.swap(1, 2);
+            }
+        }
+    }
     for (v, m) in moved.into_iter().enumerate() {
-        let Some((p, n, t)) = m else { continue };
+        let Some((p, n, t, _)) = m else { continue };
         posed.positions[v] = p;
         if let Some(slot) = posed.normals.get_mut(v) {
             *slot = n;
@@ -404,6 +424,43 @@ mod tests {
         for (p, r) in m.positions.iter().zip(&rest.positions) {
             let want = *r + Vec3::new(2.0, 0.5, 1.0);
             assert!((*p - want).length() < 1e-6, "{p} against {want}");
+        }
+    }
+
+    /// A non-uniformly scaled joint moves normals by the inverse transpose, and a mirrored one
+    /// (scale −1) reverses the winding, so that every triangle still faces its normals.
+    #[test]
+    fn scaled_and_mirrored_joints_keep_normals_and_winding_true() {
+        let rest = Mesh::cube(1.0);
+        let n = rest.positions.len();
+        let influences = Influences {
+            per_vertex: 1,
+            joints: vec![0; n],
+            weights: vec![1.0; n],
+        };
+        for scale in [
+            Vec3::new(3.0, 1.0, 0.5),
+            Vec3::new(-1.0, 1.0, 1.0),
+            Vec3::new(-2.0, -1.0, -0.5),
+        ] {
+            let m = Mat4::from_scale(scale);
+            let posed = skin_mesh(&rest, &influences, &[m]);
+            for (p, r) in posed.normals.iter().zip(&rest.normals) {
+                let want = (*r / scale).normalize();
+                assert!(
+                    (*p - want).length() < 1e-5,
+                    "scale {scale}: {p} against {want}"
+                );
+            }
+            for t in posed.indices.chunks_exact(3) {
+                let [a, b, c] = [0, 1, 2].map(|k| posed.positions[t[k] as usize]);
+                let face = (b - a).cross(c - a);
+                let normal = posed.normals[t[0] as usize];
+                assert!(
+                    face.dot(normal) > 0.0,
+                    "scale {scale}: a triangle faces away from its normal"
+                );
+            }
         }
     }
 
