@@ -202,6 +202,14 @@ pub fn palette(world_of: impl Fn(Entity) -> Option<Mat4>, skin: &Skin, at: Mat4)
         .collect()
 }
 
+/// One vertex as its joints place it, and whether they mirror it.
+struct PosedVertex {
+    position: Vec3,
+    normal: Vec3,
+    tangent: Option<Vec4>,
+    mirrored: bool,
+}
+
 /// `rest` posed by `palette`: see the [module docs](self). Vertices are posed in parallel;
 /// each depends only on its own inputs, so the result is the same at any thread count.
 pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh {
@@ -210,7 +218,7 @@ pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh
     if k == 0 || influences.vertices() != rest.positions.len() {
         return posed;
     }
-    let moved: Vec<Option<(Vec3, Vec3, Option<Vec4>, bool)>> = (0..rest.positions.len())
+    let moved: Vec<Option<PosedVertex>> = (0..rest.positions.len())
         .into_par_iter()
         .map(|v| {
             let mut m = Mat4::ZERO;
@@ -244,13 +252,12 @@ pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh
                 let r = t[v];
                 (linear * r.truncate()).normalize_or_zero().extend(r.w)
             });
-            let mirrors = linear.determinant() < 0.0;
-            Some((
-                m.transform_point3(rest.positions[v]),
+            Some(PosedVertex {
+                position: m.transform_point3(rest.positions[v]),
                 normal,
                 tangent,
-                mirrors,
-            ))
+                mirrored: linear.determinant() < 0.0,
+            })
         })
         .collect();
     // A triangle whose corners are mirrored (a joint scaled by −1) turns inside out: its
@@ -259,7 +266,7 @@ pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh
         let mirrored = |i: u32| {
             moved
                 .get(i as usize)
-                .is_some_and(|m| m.is_some_and(|m| m.3))
+                .is_some_and(|m| m.as_ref().is_some_and(|m| m.mirrored))
         };
         for t in posed.indices.chunks_exact_mut(3) {
             if t.iter().filter(|&&i| mirrored(i)).count() >= 2 {
@@ -268,7 +275,15 @@ pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh
         }
     }
     for (v, m) in moved.into_iter().enumerate() {
-        let Some((p, n, t, _)) = m else { continue };
+        let Some(PosedVertex {
+            position: p,
+            normal: n,
+            tangent: t,
+            ..
+        }) = m
+        else {
+            continue;
+        };
         posed.positions[v] = p;
         if let Some(slot) = posed.normals.get_mut(v) {
             *slot = n;
