@@ -526,7 +526,7 @@ fn rigged_simple_is_posed_as_computed_from_its_bytes() {
         world.get::<&mut AnimationPlayer>(root).unwrap().seek(t);
         sample_animations(&mut world);
         radiant_scene::propagate_transforms(&mut world);
-        radiant_scene::pose::pose_meshes(&world, &mut server.store.meshes);
+        radiant_scene::pose::pose_meshes(&mut world, &mut server.store.meshes);
         let g = world
             .get::<&radiant_scene::GlobalTransform>(part)
             .unwrap()
@@ -619,7 +619,7 @@ fn morph_targets_follow_the_default_and_the_animated_weights() {
         .expect("a morphed part");
     let y = |server: &AssetServer| server.store.meshes.get(posed).unwrap().positions[0].y;
     radiant_scene::propagate_transforms(&mut world);
-    radiant_scene::pose::pose_meshes(&world, &mut server.store.meshes);
+    radiant_scene::pose::pose_meshes(&mut world, &mut server.store.meshes);
     assert!(
         (y(&server) - 0.25).abs() < 1e-6,
         "the mesh's default weight: {}",
@@ -636,7 +636,7 @@ fn morph_targets_follow_the_default_and_the_animated_weights() {
     player.seek(0.5);
     world.insert_one(root, player).unwrap();
     sample_animations(&mut world);
-    radiant_scene::pose::pose_meshes(&world, &mut server.store.meshes);
+    radiant_scene::pose::pose_meshes(&mut world, &mut server.store.meshes);
     assert!(
         (y(&server) - 0.5).abs() < 1e-6,
         "the clip's weight: {}",

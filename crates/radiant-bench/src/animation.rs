@@ -232,7 +232,7 @@ fn measure(ctx: &GpuContext, count: usize, traced: bool, opts: &Options) -> Resu
         let t1 = Instant::now();
         propagate_transforms(&mut world);
         let t2 = Instant::now();
-        pose_meshes(&world, &mut store.meshes);
+        pose_meshes(&mut world, &mut store.meshes);
         let t3 = Instant::now();
         let (_, report) = renderer
             .render_image(&world, &store, camera, size, &settings, |_, _| {})

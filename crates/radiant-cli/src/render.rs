@@ -183,7 +183,7 @@ pub fn render_once(
     opts: &Options,
 ) -> Result<radiant::image::Rgba32FImage, String> {
     propagate_transforms(&mut loaded.world);
-    radiant::pose::pose_meshes(&loaded.world, &mut loaded.server.store.meshes);
+    radiant::pose::pose_meshes(&mut loaded.world, &mut loaded.server.store.meshes);
     let path = opts.shading == Some(ShadingArg::Path);
     let settings = FrameSettings {
         force: match opts.shading {

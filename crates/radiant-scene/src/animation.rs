@@ -640,7 +640,8 @@ pub fn animate(world: &mut World, dt: f32) {
 }
 
 /// Gives every model root with clips and no player a looping [`AnimationPlayer`] of its first
-/// clip, and returns how many roots have clips: what a viewer does so that a model moves.
+/// clip, and returns how many clips the world's models have in all: what a viewer does so that
+/// a model moves.
 pub fn play_all(world: &mut World) -> usize {
     let idle: Vec<Entity> = world
         .query::<(Entity, &AnimationClips, Option<&AnimationPlayer>)>()
@@ -651,7 +652,11 @@ pub fn play_all(world: &mut World) -> usize {
     for e in idle {
         let _ = world.insert_one(e, AnimationPlayer::new(0));
     }
-    world.query::<&AnimationClips>().iter().count()
+    world
+        .query::<&AnimationClips>()
+        .iter()
+        .map(|c| c.0.len())
+        .sum()
 }
 
 /// A clip asked for by name or index that a model does not have.

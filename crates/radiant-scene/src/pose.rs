@@ -295,39 +295,65 @@ pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh
     posed
 }
 
-/// Poses every [`PosedMesh`]: its morph targets by its node's weights, then its skin by its
-/// joints' [`GlobalTransform`]s, replacing its posed mesh in `meshes` where the pose changed;
-/// returns how many meshes were rewritten. Run it after
+/// What a [`PosedMesh`] was last posed from (its morph weights and joint palette), kept on
+/// its entity by [`pose_meshes`] so that an unchanged pose costs a comparison, not a pass over
+/// the vertices.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PoseInputs {
+    weights: Vec<f32>,
+    palette: Vec<Mat4>,
+}
+
+/// Poses every [`PosedMesh`] whose inputs changed since it was last posed: its morph targets by
+/// its node's weights, then its skin by its joints' [`GlobalTransform`]s, replacing its posed
+/// mesh in `meshes`; returns how many meshes were rewritten. Run it after
 /// [`propagate_transforms`](crate::propagate_transforms).
-pub fn pose_meshes(world: &World, meshes: &mut Assets<Mesh>) -> usize {
+pub fn pose_meshes(world: &mut World, meshes: &mut Assets<Mesh>) -> usize {
     let world_of = |e: Entity| {
         world
             .get::<&GlobalTransform>(e)
             .ok()
             .map(|g| Mat4::from(g.0))
     };
-    let mut rewritten = 0;
-    for (p, g) in world
-        .query::<(&PosedMesh, Option<&GlobalTransform>)>()
+    let mut changed = Vec::new();
+    for (e, p, g, last) in world
+        .query::<(
+            Entity,
+            &PosedMesh,
+            Option<&GlobalTransform>,
+            Option<&PoseInputs>,
+        )>()
         .iter()
     {
-        let morphed = p.morph.as_ref().map(|m| {
-            let weights = world.get::<&MorphWeights>(m.weights);
-            let weights = weights.as_deref().map_or(&[][..], |w| &w.0[..]);
-            morph_mesh(&p.rest, &m.targets, weights)
+        let weights = p.morph.as_ref().map_or_else(Vec::new, |m| {
+            world
+                .get::<&MorphWeights>(m.weights)
+                .map_or_else(|_| Vec::new(), |w| w.0.clone())
         });
+        let palette = match (&p.skin, g) {
+            (Some(skin), Some(g)) => palette(world_of, skin, Mat4::from(g.0)),
+            _ => Vec::new(),
+        };
+        let inputs = PoseInputs { weights, palette };
+        if last != Some(&inputs) || !meshes.contains(p.posed) {
+            changed.push((e, p.clone(), inputs));
+        }
+    }
+    let rewritten = changed.len();
+    for (e, p, inputs) in changed {
+        let morphed = p
+            .morph
+            .as_ref()
+            .map(|m| morph_mesh(&p.rest, &m.targets, &inputs.weights));
         let base = morphed.as_ref().unwrap_or(&p.rest);
-        let posed = match (&p.skin, g) {
-            (Some(skin), Some(g)) => {
-                let palette = palette(world_of, skin, Mat4::from(g.0));
-                skin_mesh(base, &skin.influences, &palette)
+        let posed = match &p.skin {
+            Some(skin) if !inputs.palette.is_empty() => {
+                skin_mesh(base, &skin.influences, &inputs.palette)
             }
             _ => base.clone(),
         };
-        if meshes.get(p.posed) != Some(&posed) {
-            meshes.replace(p.posed, posed);
-            rewritten += 1;
-        }
+        meshes.replace(p.posed, posed);
+        let _ = world.insert_one(e, inputs);
     }
     rewritten
 }
@@ -385,14 +411,14 @@ mod tests {
         // where the joint alone puts them.
         let at = Transform::from_translation(Vec3::X * 5.0).to_affine();
         world.spawn((skin, GlobalTransform(at)));
-        assert_eq!(pose_meshes(&world, &mut meshes), 1);
+        assert_eq!(pose_meshes(&mut world, &mut meshes), 1);
         let m = meshes.get(posed).unwrap();
         for (p, r) in m.positions.iter().zip(&rest.positions) {
             let world_p = at.transform_point3(*p);
             assert!((world_p - (*r + Vec3::Y)).length() < 1e-5, "{world_p}");
         }
         assert_eq!(
-            pose_meshes(&world, &mut meshes),
+            pose_meshes(&mut world, &mut meshes),
             0,
             "an unchanged pose rewrites nothing"
         );
@@ -434,7 +460,7 @@ mod tests {
             },
             GlobalTransform::default(),
         ));
-        pose_meshes(&world, &mut meshes);
+        pose_meshes(&mut world, &mut meshes);
         let m = meshes.get(posed).unwrap();
         for (p, r) in m.positions.iter().zip(&rest.positions) {
             let want = *r + Vec3::new(2.0, 0.5, 1.0);
