@@ -1,7 +1,8 @@
 //! `radiant bench animation`: skinned characters playing their own clips, at 1, 10 and 100
 //! instances, with the frame split into its stages: sampling the clips, propagating the
 //! transforms, posing the skinned vertices (on the CPU, in parallel), and the renderer (its
-//! raster passes' GPU time, and with one instance ray-traced, the tracer and its BVH builds).
+//! raster passes' GPU time, and with one instance ray-traced, the tracer and its BVH builds
+//! and refits); then refit against rebuild for one character over many frames.
 //!
 //! Each character is a tube of 10 200 vertices bound to a chain of 30 joints, each vertex to
 //! the two joints nearest it; three clips bend the chain with different amplitudes and
@@ -20,6 +21,10 @@ use radiant::animation::{
 use radiant::glam::{Mat4, Quat, Vec2, Vec3};
 use radiant::hecs::{Entity, World};
 use radiant::pose::{Influences, PosedMesh, Skin, pose_meshes};
+use radiant_trace::ray::Ray;
+use radiant_trace::sampling::Rng;
+use radiant_trace::triangle::{REFIT_COST_LIMIT, RayPrep, TriangleBlas};
+
 use radiant::{
     AssetStore, Camera, DirectionalLight, FrameSettings, GpuContext, Material, Mesh, Parent,
     Renderer, Shading, Transform, propagate_transforms,
@@ -37,6 +42,8 @@ pub struct Options {
     pub frames: usize,
     /// Instance counts, one row (and one with a ray-traced instance) each.
     pub counts: Vec<usize>,
+    /// Frames of the refit-against-rebuild study.
+    pub refit_frames: usize,
     /// Where to write `animation.md`.
     pub out: PathBuf,
 }
@@ -276,6 +283,127 @@ fn measure(ctx: &GpuContext, count: usize, traced: bool, opts: &Options) -> Resu
     })
 }
 
+/// Refit against rebuild for one character playing its widest clip (bend1) for `frames`
+/// frames at 30 fps, the hierarchy refitted from frame to frame as the scene cache does
+/// (rebuilt where [`TriangleBlas::refit`] declines): per frame, the time of a build and of
+/// a refit, and every `frames / 4` frames the nearest-hit throughput of the refitted tree
+/// against a tree built for that pose, on the same rays, with its SAH cost growth.
+fn refit_study(frames: usize) -> Result<String, String> {
+    let (mut world, mut store, _) = world(1, false)?;
+    // Play instance 0's widest clip.
+    for player in world.query_mut::<&mut AnimationPlayer>() {
+        player.play(1);
+    }
+    let posed = world
+        .query::<&PosedMesh>()
+        .iter()
+        .next()
+        .map(|p| p.posed)
+        .ok_or("the character has no posed mesh")?;
+    let pose = |world: &mut World, store: &mut AssetStore, dt: f32| -> Result<Mesh, String> {
+        animate(world, dt);
+        propagate_transforms(world);
+        pose_meshes(world, &mut store.meshes);
+        store
+            .meshes
+            .get(posed)
+            .cloned()
+            .ok_or_else(|| "no posed mesh".to_string())
+    };
+    let first = pose(&mut world, &mut store, 0.0)?;
+    let mut blas = TriangleBlas::new(&first);
+    let (mut build_times, mut refit_times) = (vec![], vec![]);
+    let mut declined = 0;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "| frame | refits since the last build | SAH cost growth | refitted (Mrays/s) | rebuilt (Mrays/s) | ratio |"
+    );
+    let _ = writeln!(out, "|---:|---:|---:|---:|---:|---:|");
+    let mut since_build = 0;
+    for frame in 1..=frames {
+        let mesh = pose(&mut world, &mut store, 1.0 / 30.0)?;
+        let t0 = Instant::now();
+        let rebuilt = TriangleBlas::new(&mesh);
+        build_times.push(t0.elapsed());
+        let t1 = Instant::now();
+        let refitted = blas.refit(&mesh.positions, &mesh.indices);
+        refit_times.push(t1.elapsed());
+        match refitted {
+            Some(r) => {
+                blas = r;
+                since_build += 1;
+            }
+            None => {
+                declined += 1;
+                since_build = 0;
+                blas = rebuilt.clone();
+            }
+        }
+        if frame % (frames / 4).max(1) == 0 {
+            let rays = rays_at(&mesh);
+            let a = throughput(&blas, &rays);
+            let b = throughput(&rebuilt, &rays);
+            let _ = writeln!(
+                out,
+                "| {frame} | {since_build} | {:.3} | {a:.2} | {b:.2} | {:.2} |",
+                blas.cost_growth(),
+                a / b
+            );
+        }
+    }
+    let (build, refit) = (median(build_times), median(refit_times));
+    Ok(format!(
+        "Refit against rebuild, one character ({} triangles) playing bend1 for {frames} frames at 30 fps (refit limit: SAH cost growth {REFIT_COST_LIMIT}): median build {} ms, median refit {} ms ({:.1}× faster); {declined} of {frames} frames declined the refit and rebuilt. Nearest-hit throughput on one thread, 200 000 rays aimed at the character from around it:\n\n{out}",
+        first.indices.len() / 3,
+        ms(build),
+        ms(refit),
+        build.as_secs_f64() / refit.as_secs_f64().max(1e-9),
+    ))
+}
+
+/// 200 000 rays from a sphere around `mesh` towards random points of its bounds.
+fn rays_at(mesh: &Mesh) -> Vec<RayPrep> {
+    let (lo, hi) = mesh
+        .positions
+        .iter()
+        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), p| {
+            (a.min(*p), b.max(*p))
+        });
+    let (center, radius) = ((lo + hi) * 0.5, (hi - lo).length());
+    let mut rng = Rng::new(17, 0);
+    let mut unit = || {
+        let z = 1.0 - 2.0 * rng.f32();
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let phi = TAU * rng.f32();
+        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    };
+    (0..200_000)
+        .map(|_| {
+            let o = center + unit() * radius;
+            let u = unit();
+            let target = lo + (hi - lo) * (u * 0.5 + 0.5);
+            RayPrep::new(&Ray::new(o, (target - o).normalize()))
+        })
+        .collect()
+}
+
+/// Nearest hits of `rays` through `blas`, on this thread: millions of rays a second (the
+/// best of three runs).
+fn throughput(blas: &TriangleBlas, rays: &[RayPrep]) -> f64 {
+    (0..3)
+        .map(|_| {
+            let t = Instant::now();
+            let hits = rays
+                .iter()
+                .filter(|r| blas.intersect(r, f32::INFINITY).is_some())
+                .count();
+            std::hint::black_box(hits);
+            rays.len() as f64 / t.elapsed().as_secs_f64() / 1e6
+        })
+        .fold(0.0, f64::max)
+}
+
 fn ms(d: Duration) -> String {
     format!("{:.2}", d.as_secs_f64() * 1e3)
 }
@@ -287,7 +415,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let mut table = String::new();
     let _ = writeln!(
         table,
-        "| frame | posed vertices | sample clips | propagate | pose (CPU) | renderer | raster (GPU) | trace | BVH builds |"
+        "| frame | posed vertices | sample clips | propagate | pose (CPU) | renderer | raster (GPU) | trace | BVH |"
     );
     let _ = writeln!(table, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &count in &opts.counts {
@@ -309,8 +437,9 @@ pub fn run(opts: &Options) -> Result<(), String> {
         }
     }
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let refit = refit_study(opts.refit_frames)?;
     let text = format!(
-        "# bench animation\n\nAdapter: {}. Skinned characters ({} vertices, {JOINTS} joints each, two influences per vertex), each playing its own clip, {}×{}, medians of {} frames (ms), on {threads} threads. `pose` is the CPU skinning of every character; `renderer` is `Renderer::render_image` whole (uploads of the posed meshes included); `trace` and `BVH builds` are the tracer's, for the ray-traced instance (its BVH is rebuilt every frame: no refit yet).\n\n{table}\nReproduce: `radiant bench animation --width {} --height {} --frames {} --counts {}`\n",
+        "# bench animation\n\nAdapter: {}. Skinned characters ({} vertices, {JOINTS} joints each, two influences per vertex), each playing its own clip, {}×{}, medians of {} frames (ms), on {threads} threads. `pose` is the CPU skinning of every character; `renderer` is `Renderer::render_image` whole (uploads of the posed meshes included); `trace` and `BVH` are the tracer's, for the ray-traced instance: `BVH` is the time its scene cache spent building and refitting hierarchies (each posed mesh's is refitted while its pose stays near the one it was built for).\n\n{table}\n{refit}\nReproduce: `radiant bench animation --width {} --height {} --frames {} --counts {} --refit-frames {}`\n",
         ctx.adapter,
         RINGS * SIDES,
         opts.width,
@@ -323,7 +452,8 @@ pub fn run(opts: &Options) -> Result<(), String> {
             .iter()
             .map(usize::to_string)
             .collect::<Vec<_>>()
-            .join(",")
+            .join(","),
+        opts.refit_frames,
     );
     print!("{text}");
     std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;

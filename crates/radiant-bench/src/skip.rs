@@ -417,7 +417,7 @@ fn check(rows: &[Row]) -> Result<(), String> {
     if second
         .trace
         .as_ref()
-        .is_some_and(|t| t.build.blas_builds > 0 || t.build.tlas_rebuilt)
+        .is_some_and(|t| t.build.blas_builds + t.build.blas_refits > 0 || t.build.tlas_rebuilt)
     {
         failures.push("an unchanged frame rebuilt a hierarchy".to_string());
     }
@@ -453,7 +453,7 @@ fn check(rows: &[Row]) -> Result<(), String> {
     let moved = &row("one entity moved").report;
     match &moved.trace {
         Some(t)
-            if t.build.blas_builds == 0
+            if t.build.blas_builds + t.build.blas_refits == 0
                 && (t.build.tlas_rebuilt || t.build.merged_rebuilt)
                 && t.build.instances_updated == 1 => {}
         _ => failures.push(

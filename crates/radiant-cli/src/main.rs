@@ -398,7 +398,8 @@ enum BenchCommand {
     },
     /// Skinned characters (10 200 vertices, 30 joints each) playing their own clips at each
     /// instance count: the frame split into sampling, propagation, CPU posing and the
-    /// renderer, and again with one instance ray-traced. Writes animation.md.
+    /// renderer, and again with one instance ray-traced; then BVH refit against rebuild over
+    /// many frames. Writes animation.md.
     Animation {
         /// Image width.
         #[arg(long, default_value_t = 1280)]
@@ -412,6 +413,10 @@ enum BenchCommand {
         /// Instance counts, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "1,10,100")]
         counts: Vec<usize>,
+        /// Frames of the refit-against-rebuild study (one character, its BVH refitted frame
+        /// after frame).
+        #[arg(long, default_value_t = 120, value_parser = at_least_one())]
+        refit_frames: usize,
         /// Where to write animation.md.
         #[arg(long, default_value = "target/radiant-bench")]
         out: PathBuf,
@@ -547,12 +552,14 @@ fn main() -> ExitCode {
             height,
             frames,
             counts,
+            refit_frames,
             out,
         }) => radiant_bench::animation::run(&radiant_bench::animation::Options {
             width,
             height,
             frames,
             counts,
+            refit_frames,
             out,
         }),
         Command::Bench(BenchCommand::Raster {

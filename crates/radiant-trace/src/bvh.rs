@@ -200,6 +200,63 @@ impl Bvh {
         }
     }
 
+    /// Refits the hierarchy to primitives that moved: every node's box is recomputed from
+    /// `prims` (the new bounds of the same primitives, by their original index), leaves
+    /// first, keeping the tree's shape and [`order`](Self::order). A child always comes after
+    /// its parent in [`nodes`](Self::nodes), so one backward pass does it. A refitted tree is
+    /// as correct as a built one (every primitive lies in every box above it), only slower to
+    /// walk as its boxes come to overlap: [`sah_cost`](Self::sah_cost) says by how much.
+    ///
+    /// # Panics
+    ///
+    /// If `prims` does not hold every primitive the tree names.
+    pub fn refit(&mut self, prims: &[PrimBounds]) {
+        for i in (0..self.nodes.len()).rev() {
+            let n = self.nodes[i];
+            let mut b = Bounds::EMPTY;
+            if n.is_leaf() {
+                let (first, count) = (n.a() as usize, n.b() as usize);
+                for &p in &self.order[first..first + count] {
+                    let p = &prims[p as usize];
+                    b.grow(p.min, p.max);
+                }
+                self.nodes[i] = BvhNode::new(b.min, n.a(), b.max, n.b());
+            } else {
+                let l = n.a() as usize;
+                for c in [l, l + 1] {
+                    b.grow(self.nodes[c].min(), self.nodes[c].max());
+                }
+                self.nodes[i] = BvhNode::new(b.min, n.a(), b.max, n.b());
+            }
+        }
+    }
+
+    /// The hierarchy's surface-area cost, as the build's SAH charges it for primitives tested
+    /// `block` at a time: the sum of each node's surface area times its cost (a box test for
+    /// an interior node, its blocks' tests for a leaf). It is in units of area: divided by
+    /// the root's area it is the expected cost of a ray through the root; divided by the
+    /// primitives' own areas ([`TriangleBlas::cost_growth`](crate::triangle::TriangleBlas::cost_growth)
+    /// does) it measures how much the boxes overlap, whatever the scale.
+    pub fn sah_cost(&self, block: usize) -> f64 {
+        let cost = Cost::of_blocks(block);
+        self.nodes
+            .iter()
+            .map(|n| {
+                let c = if n.is_leaf() {
+                    cost.prims(n.b() as usize)
+                } else {
+                    TRAVERSE_COST
+                };
+                let area = Bounds {
+                    min: n.min(),
+                    max: n.max(),
+                }
+                .area();
+                f64::from(area) * f64::from(c)
+            })
+            .sum()
+    }
+
     /// Bounds of the whole hierarchy, or `None` if it is empty.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         self.nodes.first().map(|n| (n.min(), n.max()))

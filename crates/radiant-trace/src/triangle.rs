@@ -396,6 +396,25 @@ fn packet_nearest(
     best
 }
 
+/// A hierarchy's SAH cost ([`Bvh::sah_cost`], blocks of four) over the sum of its triangles'
+/// box areas: how much its boxes overlap, whatever the mesh's scale and however its parts
+/// move apart. A bent limb's tree, refitted, grows in this where the cost over the root's
+/// area (which grows with the bend too) would not; 0 for a mesh of no area.
+fn overlap(bvh: &Bvh, tris: &[[Vec3; 3]]) -> f64 {
+    let area: f64 = triangle_bounds(tris)
+        .iter()
+        .map(|b| {
+            let d = (b.max - b.min).max(Vec3::ZERO);
+            2.0 * f64::from(d.x * d.y + d.y * d.z + d.z * d.x)
+        })
+        .sum();
+    if area > 0.0 {
+        bvh.sah_cost(4) / area
+    } else {
+        0.0
+    }
+}
+
 /// Each triangle's bounding box.
 pub(crate) fn triangle_bounds(tris: &[[Vec3; 3]]) -> Vec<PrimBounds> {
     tris.iter()
@@ -433,7 +452,20 @@ pub struct TriangleBlas {
     pub prim: Vec<u32>,
     /// The number of triangles.
     triangles: usize,
+    /// The hierarchy's cost as it was built, before any refit (see [`overlap`]).
+    built_cost: f64,
 }
+
+/// How far a refit may let a hierarchy's cost ([`TriangleBlas::cost_growth`]: its SAH cost
+/// over its triangles' own areas, against the same at its build) grow before
+/// [`TriangleBlas::refit`] declines, so that the caller builds anew. Measured by
+/// `radiant bench animation` (docs/results/animation.md): a 30-joint character bending
+/// through its clip for 120 frames stays at 1.05 to 1.08 and its refitted tree casts rays at
+/// about 0.9 of a rebuilt one's rate, at a tenth of the build's time; a limb bent by 80°
+/// reaches 1.12; a mesh blown apart (its triangles moved to random places) is far past it.
+/// 1.25 lets every pose a skeleton reaches by bending refit and rebuilds where the triangles
+/// moved apart.
+pub const REFIT_COST_LIMIT: f32 = 1.25;
 
 impl TriangleBlas {
     /// Builds the hierarchy over `mesh`'s triangles. Triangles with an index out of range or a
@@ -478,7 +510,22 @@ impl TriangleBlas {
         } else {
             Bvh::build_blocked(&triangle_bounds(&tris), 4)
         };
-        let wide = Bvh8::from_binary(&bvh, 4);
+        let built_cost = overlap(&bvh, &tris);
+        Self::assemble(bvh, &tris, &ids, built_cost, Kernel::best())
+    }
+
+    /// The BLAS over `tris` (mesh triangles `ids`) with the binary hierarchy `bvh`: its wide
+    /// collapse, walked by `kernel`, and the triangles laid out in its leaves' packets.
+    fn assemble(
+        bvh: Bvh,
+        tris: &[[Vec3; 3]],
+        ids: &[u32],
+        built_cost: f64,
+        kernel: Kernel,
+    ) -> Self {
+        let mut wide = Bvh8::from_binary(&bvh, 4);
+        // `kernel` was available when this BLAS (or the one refitted into it) was made.
+        let _ = wide.set_kernel(kernel);
         let mut packets = Vec::with_capacity(wide.block_count());
         let mut prim = Vec::with_capacity(4 * wide.block_count());
         for l in wide.leaves() {
@@ -500,6 +547,71 @@ impl TriangleBlas {
             packets,
             prim,
             triangles: tris.len(),
+            built_cost,
+        }
+    }
+
+    /// This hierarchy refitted to the same triangles moved to `positions` (a skinned or
+    /// morphed mesh's new pose): the tree keeps its shape, its boxes are recomputed from the
+    /// moved triangles ([`Bvh::refit`]), and it is collapsed and packed again. A ray finds the
+    /// same nearest hit in it as in a hierarchy built anew over `positions`; it only walks
+    /// more boxes as the pose drifts from the one the tree was built for.
+    ///
+    /// `indices` must be the ones this BLAS was built from. Declines (`None`: build anew) if
+    /// not every triangle was and is traceable (an index out of range, a non-finite corner:
+    /// the set of triangles changed), or if the refitted tree's SAH cost is more than
+    /// [`REFIT_COST_LIMIT`] times the cost it was built with.
+    pub fn refit(&self, positions: &[Vec3], indices: &[u32]) -> Option<Self> {
+        let n = positions.len();
+        if self.triangles * 3 != indices.len() {
+            return None;
+        }
+        let mut tris = Vec::with_capacity(self.triangles);
+        for t in indices.chunks_exact(3) {
+            if t.iter().any(|&k| k as usize >= n) {
+                return None;
+            }
+            let c = [t[0], t[1], t[2]].map(|k| positions[k as usize]);
+            if !c.iter().all(|p| p.is_finite()) {
+                return None;
+            }
+            tris.push(c);
+        }
+        let mut bvh = self.bvh.clone();
+        bvh.refit(&triangle_bounds(&tris));
+        if overlap(&bvh, &tris) > self.built_cost * f64::from(REFIT_COST_LIMIT) {
+            return None;
+        }
+        let ids: Vec<u32> = (0..tris.len() as u32).collect();
+        Some(Self::assemble(
+            bvh,
+            &tris,
+            &ids,
+            self.built_cost,
+            self.wide.kernel(),
+        ))
+    }
+
+    /// The hierarchy's cost now ([`overlap`]) over the cost it was built with: 1 for a tree
+    /// as built, more as refits let its boxes overlap.
+    pub fn cost_growth(&self) -> f32 {
+        let tris: Vec<[Vec3; 3]> = self
+            .packets
+            .iter()
+            .zip(self.prim.chunks_exact(4))
+            .flat_map(|(pk, ids)| {
+                (0..4)
+                    .filter(|&lane| ids[lane] != u32::MAX)
+                    .map(|lane| pk.triangle(lane).map(Vec3::from_array))
+            })
+            .collect();
+        let now = overlap(&self.bvh, &tris);
+        if self.built_cost > 0.0 {
+            (now / self.built_cost) as f32
+        } else if now > 0.0 {
+            f32::INFINITY
+        } else {
+            1.0
         }
     }
 

@@ -506,14 +506,22 @@ fn rebuilds_only_what_changed() {
         "the moved sphere is where it moved to"
     );
 
-    // Editing a mesh within the same bounds rebuilds only its BLAS.
+    // Editing a mesh within the same bounds remakes only its BLAS: refitted, since its
+    // triangles are the same ones.
     let mut edited = store.meshes.get(cube).unwrap().clone();
     for n in &mut edited.normals {
         *n = -*n;
     }
     store.meshes.replace(cube, edited);
     let (_, remeshed) = build(&mut cache, &world, &store);
-    assert_eq!((remeshed.blas_builds, remeshed.tlas_rebuilt), (1, false));
+    assert_eq!(
+        (
+            remeshed.blas_builds,
+            remeshed.blas_refits,
+            remeshed.tlas_rebuilt
+        ),
+        (0, 1, false)
+    );
     assert_eq!(
         remeshed.instances_updated, 1,
         "the cube's instance holds the new mesh"

@@ -113,13 +113,14 @@ impl fmt::Display for FrameReport {
             Some(t) => {
                 writeln!(
                     f,
-                    "ray tracing ({}): {:.2} ms over {} pixels ({} kept), {} composited; scene: {} BLAS built, TLAS {}, {} small meshes merged ({}), {} instances updated, emitters {} ({:.2} ms)",
+                    "ray tracing ({}): {:.2} ms over {} pixels ({} kept), {} composited; scene: {} BLAS built, {} refitted, TLAS {}, {} small meshes merged ({}), {} instances updated, emitters {} ({:.2} ms)",
                     t.integrator,
                     t.time.as_secs_f64() * 1e3,
                     t.traced_pixels,
                     t.kept_pixels,
                     t.composited_pixels,
                     t.build.blas_builds,
+                    t.build.blas_refits,
                     if t.build.tlas_rebuilt {
                         "rebuilt"
                     } else {

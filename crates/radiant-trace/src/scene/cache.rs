@@ -5,8 +5,13 @@ use super::*;
 /// What the cache rebuilt for a scene.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BuildStats {
-    /// Bottom-level hierarchies built (one per new or changed mesh).
+    /// Bottom-level hierarchies built (one per new or changed mesh that could not be
+    /// refitted).
     pub blas_builds: u32,
+    /// Bottom-level hierarchies refitted: a changed mesh whose triangles are the same and
+    /// only its vertices moved (a posed mesh), within
+    /// [`REFIT_COST_LIMIT`](crate::triangle::REFIT_COST_LIMIT) of the tree's built cost.
+    pub blas_refits: u32,
     /// Strand hierarchies built (one per new or changed strand asset).
     pub strand_builds: u32,
     /// Whether the top-level hierarchy was rebuilt.
@@ -412,10 +417,24 @@ impl SceneCache {
                         // Lines and points have no surface for a ray to hit.
                         let traceable = mesh.topology == radiant_scene::Topology::Triangles
                             && mesh.validate().is_ok();
+                        let before = self.meshes.get(&h).and_then(|(_, g)| g.as_ref());
                         let geom = traceable.then(|| {
-                            stats.blas_builds += 1;
+                            // A mesh whose vertices alone moved (a new pose) keeps its tree,
+                            // refitted, until the pose drifts too far from the one it was
+                            // built for.
+                            let refitted = before.and_then(|b| b.refit(mesh));
+                            let blas = match refitted {
+                                Some(blas) => {
+                                    stats.blas_refits += 1;
+                                    blas
+                                }
+                                None => {
+                                    stats.blas_builds += 1;
+                                    TriangleBlas::new(mesh)
+                                }
+                            };
                             Arc::new(MeshGeometry {
-                                blas: TriangleBlas::new(mesh),
+                                blas,
                                 mesh: mesh.clone(),
                             })
                         });

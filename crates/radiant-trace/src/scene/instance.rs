@@ -12,6 +12,18 @@ pub struct MeshGeometry {
     pub mesh: Mesh,
 }
 
+impl MeshGeometry {
+    /// `self`'s hierarchy refitted to `mesh`, the same triangles with moved vertices; `None`
+    /// where it cannot be (other triangles, or too far a drift: see
+    /// [`TriangleBlas::refit`]).
+    pub fn refit(&self, mesh: &Mesh) -> Option<TriangleBlas> {
+        if mesh.topology != self.mesh.topology || mesh.indices != self.mesh.indices {
+            return None;
+        }
+        self.blas.refit(&mesh.positions, &mesh.indices)
+    }
+}
+
 /// What an instance is made of.
 #[derive(Clone, Debug)]
 pub enum Geometry {
