@@ -1165,12 +1165,7 @@ fn spawn_model_parts(
             .map(|(targets, weights)| Morph { targets, weights });
         let _ = world.insert_one(
             part,
-            PosedMesh {
-                rest: Arc::new(prim.mesh.clone()),
-                morph,
-                skin,
-                posed,
-            },
+            PosedMesh::new(Arc::new(prim.mesh.clone()), morph, skin, posed),
         );
     }
     animation_targets(world, root, model, parts, &node_entities);

@@ -20,7 +20,7 @@ use radiant::animation::{
 };
 use radiant::glam::{Mat4, Quat, Vec2, Vec3};
 use radiant::hecs::{Entity, World};
-use radiant::pose::{Influences, PosedMesh, Skin, pose_meshes};
+use radiant::pose::{Influences, PosedMesh, Skin, pose_meshes, pose_on_cpu, update_pose_inputs};
 use radiant_trace::ray::Ray;
 use radiant_trace::sampling::Rng;
 use radiant_trace::triangle::{REFIT_COST_LIMIT, RayPrep, TriangleBlas};
@@ -177,16 +177,16 @@ fn world(count: usize, traced: bool) -> Result<(World, AssetStore, Entity), Stri
             posed,
             material,
             shading,
-            PosedMesh {
-                rest: rest.clone(),
-                morph: None,
-                skin: Some(Skin {
+            PosedMesh::new(
+                rest.clone(),
+                None,
+                Some(Skin {
                     influences: influences.clone(),
                     joints: joint_entities,
                     inverse_bind: ibm.clone(),
                 }),
                 posed,
-            },
+            ),
         ));
         let mut player = AnimationPlayer::new(i % 3);
         player.seek(0.37 * i as f32);
@@ -218,11 +218,14 @@ struct Row {
     vertices: usize,
     sample: Duration,
     propagate: Duration,
+    palettes: Duration,
     pose: Duration,
     frame: Duration,
+    same_pose: Duration,
     raster: Duration,
     trace: Duration,
     build: Duration,
+    posed_on_gpu: u32,
 }
 
 fn measure(ctx: &GpuContext, count: usize, traced: bool, opts: &Options) -> Result<Row, String> {
@@ -231,17 +234,29 @@ fn measure(ctx: &GpuContext, count: usize, traced: bool, opts: &Options) -> Resu
     let settings = FrameSettings::default();
     let size = (opts.width, opts.height);
     let dt = 1.0 / 60.0;
-    let (mut sample, mut propagate, mut pose, mut frame) = (vec![], vec![], vec![], vec![]);
-    let (mut raster, mut trace, mut build) = (vec![], vec![], vec![]);
+    let (mut sample, mut propagate, mut palettes, mut pose) = (vec![], vec![], vec![], vec![]);
+    let (mut frame, mut same_pose, mut raster, mut trace, mut build) =
+        (vec![], vec![], vec![], vec![], vec![]);
+    let mut posed_on_gpu = 0;
     for i in 0..=opts.frames {
         let t0 = Instant::now();
         animate(&mut world, dt);
         let t1 = Instant::now();
         propagate_transforms(&mut world);
         let t2 = Instant::now();
-        pose_meshes(&mut world, &mut store.meshes);
+        update_pose_inputs(&mut world);
         let t3 = Instant::now();
+        // Only a frame with a CPU pass (here the ray-traced instance) poses on the CPU too:
+        // what `Renderer::pose` decides.
+        if traced {
+            pose_on_cpu(&mut world, &mut store.meshes);
+        }
+        let t4 = Instant::now();
         let (_, report) = renderer
+            .render_image(&world, &store, camera, size, &settings, |_, _| {})
+            .map_err(|e| e.to_string())?;
+        // The same frame again: nothing to pose, upload or refit.
+        let (_, again) = renderer
             .render_image(&world, &store, camera, size, &settings, |_, _| {})
             .map_err(|e| e.to_string())?;
         if i == 0 {
@@ -249,8 +264,11 @@ fn measure(ctx: &GpuContext, count: usize, traced: bool, opts: &Options) -> Resu
         }
         sample.push(t1 - t0);
         propagate.push(t2 - t1);
-        pose.push(t3 - t2);
+        palettes.push(t3 - t2);
+        pose.push(t4 - t3);
         frame.push(report.total);
+        same_pose.push(again.total);
+        posed_on_gpu = report.raster.as_ref().map_or(0, |r| r.uploads.posed_on_gpu);
         raster.push(
             report
                 .raster
@@ -275,11 +293,14 @@ fn measure(ctx: &GpuContext, count: usize, traced: bool, opts: &Options) -> Resu
         vertices: count * RINGS * SIDES,
         sample: median(sample),
         propagate: median(propagate),
+        palettes: median(palettes),
         pose: median(pose),
         frame: median(frame),
+        same_pose: median(same_pose),
         raster: median(raster),
         trace: median(trace),
         build: median(build),
+        posed_on_gpu,
     })
 }
 
@@ -415,22 +436,28 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let mut table = String::new();
     let _ = writeln!(
         table,
-        "| frame | posed vertices | sample clips | propagate | pose (CPU) | renderer | raster (GPU) | trace | BVH |"
+        "| frame | posed vertices | sample clips | propagate | palettes | pose (CPU) | renderer | renderer, same pose | raster (GPU) | posed on the GPU | trace | BVH |"
     );
-    let _ = writeln!(table, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(
+        table,
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
     for &count in &opts.counts {
         for traced in [false, true] {
             let r = measure(&ctx, count, traced, opts)?;
             let _ = writeln!(
                 table,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 r.label,
                 r.vertices,
                 ms(r.sample),
                 ms(r.propagate),
+                ms(r.palettes),
                 ms(r.pose),
                 ms(r.frame),
+                ms(r.same_pose),
                 ms(r.raster),
+                r.posed_on_gpu,
                 ms(r.trace),
                 ms(r.build)
             );
@@ -439,7 +466,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let refit = refit_study(opts.refit_frames)?;
     let text = format!(
-        "# bench animation\n\nAdapter: {}. Skinned characters ({} vertices, {JOINTS} joints each, two influences per vertex), each playing its own clip, {}×{}, medians of {} frames (ms), on {threads} threads. `pose` is the CPU skinning of every character; `renderer` is `Renderer::render_image` whole (uploads of the posed meshes included); `trace` and `BVH` are the tracer's, for the ray-traced instance: `BVH` is the time its scene cache spent building and refitting hierarchies (each posed mesh's is refitted while its pose stays near the one it was built for).\n\n{table}\n{refit}\nReproduce: `radiant bench animation --width {} --height {} --frames {} --counts {} --refit-frames {}`\n",
+        "# bench animation\n\nAdapter: {}. Skinned characters ({} vertices, {JOINTS} joints each, two influences per vertex), each playing its own clip, {}×{}, medians of {} frames (ms), on {threads} threads. `palettes` computes every character's joint palette; `pose (CPU)` poses every character's vertices on the CPU, which only a frame with a CPU pass does (the ray-traced rows); `renderer` is `Renderer::render_image` whole, GPU posing included (`posed on the GPU` says how many meshes the raster posed), and `renderer, same pose` the same frame rendered again with nothing to pose; `trace` and `BVH` are the tracer's, for the ray-traced instance: `BVH` is the time its scene cache spent building and refitting hierarchies (each posed mesh's is refitted while its pose stays near the one it was built for).\n\n{table}\n{refit}\nReproduce: `radiant bench animation --width {} --height {} --frames {} --counts {} --refit-frames {}`\n",
         ctx.adapter,
         RINGS * SIDES,
         opts.width,

@@ -183,7 +183,6 @@ pub fn render_once(
     opts: &Options,
 ) -> Result<radiant::image::Rgba32FImage, String> {
     propagate_transforms(&mut loaded.world);
-    radiant::pose::pose_meshes(&mut loaded.world, &mut loaded.server.store.meshes);
     let path = opts.shading == Some(ShadingArg::Path);
     let settings = FrameSettings {
         force: match opts.shading {
@@ -211,6 +210,7 @@ pub fn render_once(
         msaa: opts.msaa,
         shadows: opts.shadows,
     };
+    renderer.pose(&mut loaded.world, &mut loaded.server.store, &settings);
     bake(renderer, loaded, &settings);
     let bar = path.then(|| {
         let bar = indicatif::ProgressBar::new(settings.trace.spp as u64);

@@ -161,6 +161,10 @@ pub(crate) struct DrawItem {
     pub casts: bool,
     /// Shadows fall on it (no [`NotShadowReceiver`](radiant_scene::NotShadowReceiver)).
     pub receives: bool,
+    /// Its pose, if it is posed: an index into the draw list's
+    /// [`poses`](radiant_scene::DrawList::poses). Its `mesh` is then posed from the pose's
+    /// rest mesh, not read from the store.
+    pub pose: Option<u32>,
 }
 
 /// Entities per model that never reach a view: hidden by [`Visible`](radiant_scene::Visible).
@@ -297,6 +301,8 @@ pub(crate) fn extract(
             casts: item.casts,
             // A radiosity draw's shadows are in its baked light: it reads no map.
             receives: item.receives && model != RasterModel::Radiosity,
+            // A baked radiosity mesh shown instead is not posed.
+            pose: item.pose.filter(|_| Some(shown.mesh) == item.mesh),
         });
     }
     Ok(frame)

@@ -211,7 +211,7 @@ pub(crate) const VERTEX_STRIDE: u64 = std::mem::size_of::<GpuVertex>() as u64;
 pub(crate) const SURFACE_STRIDE: u64 = std::mem::size_of::<GpuSurface>() as u64;
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::passes::RasterModel;
 
@@ -426,7 +426,7 @@ mod tests {
         }
     }
 
-    fn module_constant(module: &naga::Module, name: &str) -> u32 {
+    pub(crate) fn module_constant(module: &naga::Module, name: &str) -> u32 {
         let (_, c) = module
             .constants
             .iter()

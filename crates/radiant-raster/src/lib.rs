@@ -90,6 +90,7 @@ mod prepare;
 mod queue;
 mod renderer;
 mod shadow;
+mod skin;
 mod stats;
 mod sync;
 mod target;

@@ -4,73 +4,116 @@
 
 use std::collections::HashMap;
 
-use radiant_scene::{Handle, Mesh, RenderAssets};
+use radiant_scene::pose::PoseInputs;
+use radiant_scene::{Aabb, BoundingSphere, DrawnPose, Handle, Mesh, RenderAssets};
 
 use crate::extract::{DrawItem, FrameData, Problems, TableLayout};
 use crate::layout::{FrameUniform, INSTANCE_STRIDE, InstanceData};
 use crate::passes::Layouts;
 use crate::shadow::ShadowMaps;
+use crate::skin::{GpuPose, PoseKey, Skinner};
 use crate::stats::{Problem, Uploads};
 use crate::sync::{GpuMesh, MeshSlot, SyncedBuffer, has_flat_draw, upload_mesh};
+
+/// The generation of a posed copy in [`MeshCache`]'s slots.
+const POSED: u64 = u64::MAX;
+
+/// The sphere around a box (empty: a negative radius, which culls everything).
+fn sphere_of(b: Aabb) -> BoundingSphere {
+    if b.is_empty() {
+        return BoundingSphere {
+            center: glam::Vec3::ZERO,
+            radius: -1.0,
+        };
+    }
+    BoundingSphere {
+        center: b.center(),
+        radius: (b.max - b.min).length() * 0.5,
+    }
+}
 
 /// The GPU copies of every mesh drawn so far, by handle.
 pub(crate) struct MeshCache {
     slots: HashMap<Handle<Mesh>, MeshSlot>,
+    /// The posed meshes' GPU posing state, by their posed handle (whose slot in `slots` is
+    /// the posed copy the passes draw).
+    poses: HashMap<Handle<Mesh>, PoseSlot>,
+    /// The posing pipelines, where the device runs compute shaders.
+    skinner: Option<Skinner>,
     /// Whether flat interpolation takes the last vertex of a triangle (GL), not the first.
     provoking_last: bool,
 }
 
+/// A posed mesh's posing: what its copy was made from, its GPU side (none: it is posed on
+/// the CPU and uploaded), and the inputs it was last posed by.
+pub(crate) struct PoseSlot {
+    key: PoseKey,
+    gpu: Option<GpuPose>,
+    last: Option<PoseInputs>,
+}
+
 impl MeshCache {
-    pub(crate) fn new(provoking_last: bool) -> Self {
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        downlevel: &wgpu::DownlevelCapabilities,
+        provoking_last: bool,
+    ) -> Self {
         Self {
             slots: HashMap::new(),
+            poses: HashMap::new(),
+            skinner: Skinner::new(device, downlevel),
             provoking_last,
         }
     }
 
+    /// Whether posed meshes are posed on the GPU.
+    pub(crate) fn poses_on_gpu(&self) -> bool {
+        self.skinner.is_some()
+    }
+
     /// Uploads the meshes of `items` that are new or changed, forgets those that left the
-    /// store, and names each item whose mesh failed validation.
+    /// store, poses the posed ones whose pose changed (`poses`: the draw list's), and names
+    /// each item whose mesh failed validation.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn prepare(
         &mut self,
         (device, queue): (&wgpu::Device, &wgpu::Queue),
         layouts: &Layouts,
         assets: &impl RenderAssets,
         items: &[DrawItem],
+        poses: &[DrawnPose],
         uploads: &mut Uploads,
         problems: &mut Problems,
     ) {
         self.slots.retain(|h, _| assets.meshes().contains(*h));
+        self.poses.retain(|h, _| assets.meshes().contains(*h));
         let drawn_flat: std::collections::HashSet<Handle<Mesh>> = items
             .iter()
             .filter(|i| i.model == crate::passes::RasterModel::Flat)
             .map(|i| i.mesh)
             .collect();
+        let mut encoder = None;
         for item in items {
-            let Some(mesh) = assets.meshes().get(item.mesh) else {
-                continue;
-            };
-            let generation = assets.meshes().generation(item.mesh).unwrap_or(0);
-            // The flat pass's face records are made for the meshes it draws: a mesh first
-            // drawn another way is uploaded again, with them, when an entity draws it flat.
-            let flat = drawn_flat.contains(&item.mesh) && has_flat_draw(mesh);
-            if self.slots.get(&item.mesh).is_none_or(|s| {
-                s.generation() != generation
-                    || (flat && matches!(s, MeshSlot::Ready(m) if m.flat_indices.is_none()))
-            }) {
-                let (slot, bytes) = upload_mesh(
-                    device,
-                    queue,
-                    &layouts.mesh_storage,
-                    self.provoking_last,
-                    mesh,
-                    generation,
+            if let Some(pose) = item.pose.and_then(|i| poses.get(i as usize)) {
+                let flat = drawn_flat.contains(&item.mesh) && has_flat_draw(&pose.mesh.rest);
+                self.prepare_posed(
+                    (device, queue),
+                    layouts,
+                    item.mesh,
+                    pose,
                     flat,
+                    &mut encoder,
+                    uploads,
                 );
-                if bytes > 0 {
-                    uploads.mesh_bytes += bytes;
-                    uploads.meshes += 1;
-                }
-                self.slots.insert(item.mesh, slot);
+            } else {
+                self.prepare_mesh(
+                    (device, queue),
+                    layouts,
+                    assets,
+                    item.mesh,
+                    &drawn_flat,
+                    uploads,
+                );
             }
             if let Some(MeshSlot::Invalid { error, .. }) = self.slots.get(&item.mesh) {
                 problems.add(Problem::InvalidMesh {
@@ -78,6 +121,139 @@ impl MeshCache {
                     error: error.clone(),
                 });
             }
+        }
+        if let Some(encoder) = encoder {
+            queue.submit([encoder.finish()]);
+        }
+    }
+
+    /// Uploads mesh `h` from the store if it is new or changed.
+    fn prepare_mesh(
+        &mut self,
+        (device, queue): (&wgpu::Device, &wgpu::Queue),
+        layouts: &Layouts,
+        assets: &impl RenderAssets,
+        h: Handle<Mesh>,
+        drawn_flat: &std::collections::HashSet<Handle<Mesh>>,
+        uploads: &mut Uploads,
+    ) {
+        let Some(mesh) = assets.meshes().get(h) else {
+            return;
+        };
+        let generation = assets.meshes().generation(h).unwrap_or(0);
+        // The flat pass's face records are made for the meshes it draws: a mesh first
+        // drawn another way is uploaded again, with them, when an entity draws it flat.
+        let flat = drawn_flat.contains(&h) && has_flat_draw(mesh);
+        if self.slots.get(&h).is_none_or(|s| {
+            s.generation() != generation
+                || (flat && matches!(s, MeshSlot::Ready(m) if m.flat_indices.is_none()))
+        }) {
+            let (slot, bytes) = upload_mesh(
+                device,
+                queue,
+                &layouts.mesh_storage,
+                self.provoking_last,
+                mesh,
+                generation,
+                flat,
+                false,
+            );
+            if bytes > 0 {
+                uploads.mesh_bytes += bytes;
+                uploads.meshes += 1;
+            }
+            self.slots.insert(h, slot);
+            // A posed mesh drawn unposed now (its pose components gone) is posed anew if it
+            // is posed again.
+            self.poses.remove(&h);
+        }
+    }
+
+    /// Makes posed mesh `h`'s copy show `pose`: uploads its rest mesh and statics when they
+    /// are new (or it is first drawn flat), then, where the pose changed, poses it on the
+    /// GPU (encoding into `encoder`) or on the CPU; and bounds it by the pose.
+    #[allow(clippy::too_many_arguments)]
+    fn prepare_posed(
+        &mut self,
+        (device, queue): (&wgpu::Device, &wgpu::Queue),
+        layouts: &Layouts,
+        h: Handle<Mesh>,
+        pose: &DrawnPose,
+        flat: bool,
+        encoder: &mut Option<wgpu::CommandEncoder>,
+        uploads: &mut Uploads,
+    ) {
+        // A posed copy's generation is no store generation, so that the plain path uploads
+        // the store's mesh over it if the entity is drawn unposed.
+        let upload = |mesh: &Mesh, posable| {
+            upload_mesh(
+                device,
+                queue,
+                &layouts.mesh_storage,
+                self.provoking_last,
+                mesh,
+                POSED,
+                flat,
+                posable,
+            )
+        };
+        if self
+            .poses
+            .get(&h)
+            .is_none_or(|p| !p.key.matches(pose, flat))
+        {
+            let (slot, mut bytes) = upload(&pose.mesh.rest, true);
+            let gpu = match (&slot, &self.skinner) {
+                (MeshSlot::Ready(m), Some(skinner)) => {
+                    GpuPose::new((device, queue), skinner, pose, m, self.provoking_last).map(
+                        |(g, statics)| {
+                            bytes += statics;
+                            g
+                        },
+                    )
+                }
+                _ => None,
+            };
+            uploads.mesh_bytes += bytes;
+            uploads.meshes += 1;
+            self.slots.insert(h, slot);
+            let key = PoseKey::of(pose, flat);
+            self.poses.insert(
+                h,
+                PoseSlot {
+                    key,
+                    gpu,
+                    last: None,
+                },
+            );
+        }
+        let Some(p) = self.poses.get_mut(&h) else {
+            return;
+        };
+        if p.last.as_ref() != Some(&pose.inputs) {
+            match (&mut p.gpu, &self.skinner, self.slots.get(&h)) {
+                (Some(gpu), Some(skinner), Some(MeshSlot::Ready(mesh))) => {
+                    let encoder = encoder.get_or_insert_with(|| {
+                        device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                            label: Some("radiant posing"),
+                        })
+                    });
+                    uploads.pose_bytes += gpu.encode((device, queue), skinner, pose, mesh, encoder);
+                    uploads.posed_on_gpu += 1;
+                }
+                (None, _, Some(MeshSlot::Ready(_))) => {
+                    let posed = radiant_scene::pose::pose_mesh(&pose.mesh, &pose.inputs);
+                    let (slot, bytes) = upload(&posed, false);
+                    uploads.mesh_bytes += bytes;
+                    uploads.meshes += 1;
+                    self.slots.insert(h, slot);
+                }
+                _ => {}
+            }
+            p.last = Some(pose.inputs.clone());
+        }
+        if let Some(MeshSlot::Ready(m)) = self.slots.get_mut(&h) {
+            m.sphere = sphere_of(pose.mesh.bounds.posed(&pose.inputs));
         }
     }
 

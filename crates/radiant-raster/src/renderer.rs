@@ -137,7 +137,7 @@ impl Renderer {
         Self {
             layouts,
             pipelines: Pipelines::default(),
-            meshes: MeshCache::new(provoking_last),
+            meshes: MeshCache::new(&ctx.device, &ctx.downlevel, provoking_last),
             buffers: FrameBuffers::new(device),
             maps,
             timer: GpuTimer::new(&ctx),
@@ -173,6 +173,12 @@ impl Renderer {
     /// directional light's cascades nearest first): what a texel of each measures.
     pub fn shadow_maps(&self) -> &[shadow::ShadowMapInfo] {
         &self.shadow_maps
+    }
+
+    /// Whether skinned and morphed meshes are posed on the GPU (a compute pass); without
+    /// compute shaders they are posed on the CPU and uploaded each changed frame.
+    pub fn poses_on_gpu(&self) -> bool {
+        self.meshes.poses_on_gpu()
     }
 
     /// How many pipelines have been created so far (one per model and winding drawn).
@@ -318,7 +324,7 @@ impl Renderer {
         } else {
             1
         };
-        self.prepare_meshes(assets, &mut frame, &mut uploads);
+        self.prepare_meshes(assets, &list.poses, &mut frame, &mut uploads);
         let gpu = (&self.ctx.device, &self.ctx.queue);
         let hair = self
             .hair
@@ -406,16 +412,24 @@ impl Renderer {
     fn prepare_meshes(
         &mut self,
         assets: &impl RenderAssets,
+        poses: &[radiant_scene::DrawnPose],
         frame: &mut FrameData,
         uploads: &mut Uploads,
     ) {
         let gpu = (&self.ctx.device, &self.ctx.queue);
         let (layouts, problems) = (&self.layouts, &mut frame.problems);
         self.meshes
-            .prepare(gpu, layouts, assets, &frame.items, uploads, problems);
+            .prepare(gpu, layouts, assets, &frame.items, poses, uploads, problems);
         if !frame.shadow_only.is_empty() {
-            self.meshes
-                .prepare(gpu, layouts, assets, &frame.shadow_only, uploads, problems);
+            self.meshes.prepare(
+                gpu,
+                layouts,
+                assets,
+                &frame.shadow_only,
+                poses,
+                uploads,
+                problems,
+            );
         }
     }
 

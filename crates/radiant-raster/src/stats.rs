@@ -188,6 +188,11 @@ pub struct Uploads {
     pub strand_bytes: u64,
     /// Meshes uploaded.
     pub meshes: u32,
+    /// Joint palettes, morph weights and posing parameters written for posed meshes posed
+    /// on the GPU.
+    pub pose_bytes: u64,
+    /// Posed meshes posed on the GPU this frame (their pose changed).
+    pub posed_on_gpu: u32,
     /// Per-instance transforms and material indices that changed.
     pub instance_bytes: u64,
     /// Material parameters that changed.
@@ -220,6 +225,7 @@ impl Uploads {
             + self.texture_bytes
             + self.table_bytes
             + self.shadow_bytes
+            + self.pose_bytes
     }
 }
 
@@ -354,10 +360,12 @@ impl fmt::Display for FrameStats {
         let u = &self.uploads;
         write!(
             f,
-            "  uploaded {} bytes: mesh {} ({} meshes), strands {}, textures {} ({} textures, {:.1} ms with their mip chains), shading tables {}, instances {}, materials {}, lights {}, frame {}, shadows {}",
+            "  uploaded {} bytes: mesh {} ({} meshes), poses {} ({} meshes posed on the GPU), strands {}, textures {} ({} textures, {:.1} ms with their mip chains), shading tables {}, instances {}, materials {}, lights {}, frame {}, shadows {}",
             u.total(),
             u.mesh_bytes,
             u.meshes,
+            u.pose_bytes,
+            u.posed_on_gpu,
             u.strand_bytes,
             u.texture_bytes,
             u.textures,

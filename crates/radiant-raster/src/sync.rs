@@ -98,6 +98,8 @@ pub(crate) struct GpuMesh {
     pub surface_offset: u64,
     /// The first stream's length in bytes.
     pub vertex_bytes: u64,
+    /// Where the flat pass's face records start, in bytes.
+    pub face_offset: u64,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
     /// Triangles, lines or points.
@@ -186,7 +188,7 @@ pub(crate) const FACE_WORDS: usize = 10;
 /// edges' cross product (object space; the pass maps them to world space with the model and
 /// normal matrices), and the centroid's uvs in both sets. A line or point mesh gets one
 /// record of zeros, so that the binding is never empty.
-fn face_records(mesh: &Mesh) -> Vec<f32> {
+pub(crate) fn face_records(mesh: &Mesh) -> Vec<f32> {
     if mesh.topology != radiant_scene::Topology::Triangles || mesh.indices.len() < 3 {
         return vec![0.0; FACE_WORDS];
     }
@@ -208,7 +210,9 @@ fn face_records(mesh: &Mesh) -> Vec<f32> {
         .collect()
 }
 
-/// Validates `mesh` and uploads it. Returns the slot and the bytes uploaded.
+/// Validates `mesh` and uploads it. Returns the slot and the bytes uploaded. A `posable`
+/// mesh's index buffers can be written by the posing shader ([`crate::skin`]) too.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn upload_mesh(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -217,6 +221,7 @@ pub(crate) fn upload_mesh(
     mesh: &Mesh,
     generation: u64,
     faces: bool,
+    posable: bool,
 ) -> (MeshSlot, u64) {
     if let Err(e) = mesh.validate() {
         return (
@@ -270,20 +275,21 @@ pub(crate) fn upload_mesh(
     let face_offset = stream.len().next_multiple_of(align) as u64;
     stream.resize(face_offset as usize, 0);
     stream.extend_from_slice(face_bytes);
+    // A posed copy may also be read back (to check it against the CPU's pose).
+    let posed = if posable {
+        storage | wgpu::BufferUsages::COPY_SRC
+    } else {
+        wgpu::BufferUsages::empty()
+    };
     let vertices = create(
         "radiant vertices",
-        wgpu::BufferUsages::VERTEX | storage,
+        wgpu::BufferUsages::VERTEX | storage | posed,
         &stream,
     );
-    let indices = create("radiant indices", wgpu::BufferUsages::INDEX, index_bytes);
+    let index_usage = wgpu::BufferUsages::INDEX | posed;
+    let indices = create("radiant indices", index_usage, index_bytes);
     let flat_index_bytes: &[u8] = bytemuck::cast_slice(&flat.indices);
-    let flat_indices = faces.then(|| {
-        create(
-            "radiant flat indices",
-            wgpu::BufferUsages::INDEX,
-            flat_index_bytes,
-        )
-    });
+    let flat_indices = faces.then(|| create("radiant flat indices", index_usage, flat_index_bytes));
     let map = create("radiant flat vertex map", storage, map_bytes);
     let storage_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("radiant mesh storage"),
@@ -331,6 +337,7 @@ pub(crate) fn upload_mesh(
             vertices,
             surface_offset,
             vertex_bytes: vertex_bytes.len() as u64,
+            face_offset,
             indices,
             index_count: mesh.indices.len() as u32,
             topology: mesh.topology,

@@ -22,6 +22,7 @@ use crate::hair::Hair;
 use crate::light::{LightSet, collect_lights};
 use crate::material::{Lobe, Material};
 use crate::mesh::{Aabb, Mesh};
+use crate::pose::{PoseInputs, PosedMesh};
 use crate::shading::{RadiosityMesh, Shading};
 use crate::tags::{NotShadowCaster, NotShadowReceiver, Visible};
 use crate::transform::GlobalTransform;
@@ -73,9 +74,24 @@ pub struct Drawn {
     /// It is shown ([`Visible`] absent or true). Hidden entities are in the list too, so that
     /// the passes can count what they skip.
     pub visible: bool,
-    /// Its world bounds: the sphere's if it has one, else its own mesh's; empty if the mesh is
-    /// not in the store (or has no finite position).
+    /// Its world bounds: the sphere's if it has one, else its own mesh's (a posed mesh's: the
+    /// [`PoseBounds`](crate::pose::PoseBounds) of its pose); empty if the mesh is not in the
+    /// store (or has no finite position).
     pub bounds: Aabb,
+    /// Where it is posed (a [`PosedMesh`] with its [`PoseInputs`]): its index in
+    /// [`DrawList::poses`].
+    pub pose: Option<u32>,
+}
+
+/// A posed entity's pose as the frame sees it: what a pass that poses on the GPU needs (the
+/// rest mesh, its influences and morph targets, the palette and weights), where the store's
+/// posed mesh is what a CPU pass reads.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DrawnPose {
+    /// The posed entity's [`PosedMesh`].
+    pub mesh: PosedMesh,
+    /// Its palette and weights this frame.
+    pub inputs: PoseInputs,
 }
 
 /// What an entity is drawn with by a pass that shows baked radiosity: the frequency and the
@@ -148,6 +164,8 @@ pub struct DrawList {
     pub hair: Vec<DrawnHair>,
     /// The lights, in world space.
     pub lights: LightSet,
+    /// The poses of the posed items ([`Drawn::pose`]).
+    pub poses: Vec<DrawnPose>,
     /// Each mesh's local bounds, by handle, with the generation they were taken at.
     mesh_bounds: HashMap<Handle<Mesh>, (u64, Aabb)>,
 }
@@ -165,6 +183,7 @@ impl DrawList {
         self.options = options;
         self.items.clear();
         self.hair.clear();
+        self.poses.clear();
         self.mesh_bounds.retain(|h, _| assets.meshes().contains(*h));
         for (entity, (mesh, sphere, hair), material_h, shading, global, visible, flags) in world
             .query::<(
@@ -182,11 +201,12 @@ impl DrawList {
                     Option<&NotShadowCaster>,
                     Option<&NotShadowReceiver>,
                     Option<&RadiosityMesh>,
+                    Option<(&PosedMesh, &PoseInputs)>,
                 ),
             )>()
             .iter()
         {
-            let (no_cast, no_receive, baked) = flags;
+            let (no_cast, no_receive, baked, posed) = flags;
             let transform = global.copied().unwrap_or_default();
             let visible = visible.is_none_or(|v| v.0);
             if let Some(hair) = hair {
@@ -208,15 +228,25 @@ impl DrawList {
                 .unwrap_or_default();
             let shading = Shading::resolve(shading, options.force, &material);
             let sphere = sphere.map(|s| s.radius.abs());
-            let bounds = match (sphere, mesh) {
-                (Some(r), _) => Aabb {
+            // A posed entity shows its posed mesh, the handle it holds.
+            let posed = posed.filter(|(p, _)| mesh == Some(&p.posed));
+            let bounds = match (sphere, mesh, posed) {
+                (Some(r), _, _) => Aabb {
                     min: Vec3::splat(-r),
                     max: Vec3::splat(r),
                 },
-                (None, Some(h)) => self.local_bounds(*h, assets),
-                (None, None) => Aabb::EMPTY,
+                (None, Some(_), Some((p, inputs))) => p.bounds.posed(inputs),
+                (None, Some(h), None) => self.local_bounds(*h, assets),
+                (None, None, _) => Aabb::EMPTY,
             }
             .transformed(&transform.0);
+            let pose = posed.map(|(p, inputs)| {
+                self.poses.push(DrawnPose {
+                    mesh: p.clone(),
+                    inputs: inputs.clone(),
+                });
+                self.poses.len() as u32 - 1
+            });
             self.items.push(Drawn {
                 entity,
                 shading,
@@ -232,6 +262,7 @@ impl DrawList {
                 receives: no_receive.is_none(),
                 visible,
                 bounds,
+                pose,
             });
         }
         self.lights = collect_lights(world);

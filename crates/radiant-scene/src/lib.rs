@@ -69,7 +69,7 @@ pub use animation::{
 };
 pub use asset::{Assets, Handle, RenderAssets};
 pub use camera::{Camera, Projection};
-pub use draw_list::{AnalyticSphere, DrawList, Drawn, DrawnHair, GatherOptions, Shown};
+pub use draw_list::{AnalyticSphere, DrawList, Drawn, DrawnHair, DrawnPose, GatherOptions, Shown};
 pub use hair::{
     Fibre, FurSettings, Hair, HairError, MAX_STRAND_SEGMENTS, MAX_STRANDS, StrandSegment, Strands,
     grow_fur,

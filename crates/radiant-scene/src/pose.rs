@@ -28,12 +28,12 @@
 
 use std::sync::Arc;
 
-use glam::{Mat3, Mat4, Vec3, Vec4};
+use glam::{Affine3A, Mat3, Mat4, Vec3, Vec4};
 use hecs::{Entity, World};
 use rayon::prelude::*;
 
 use crate::animation::MorphWeights;
-use crate::{Assets, GlobalTransform, Handle, Mesh};
+use crate::{Aabb, Assets, GlobalTransform, Handle, Mesh};
 
 /// Each vertex's joints and weights: `per_vertex` pairs per vertex, flattened.
 #[derive(Clone, Debug, PartialEq)]
@@ -141,6 +141,121 @@ pub struct PosedMesh {
     pub skin: Option<Skin>,
     /// The posed mesh in the store: the entity's `Handle<Mesh>`.
     pub posed: Handle<Mesh>,
+    /// What bounds every pose of it, without posing it.
+    pub bounds: Arc<PoseBounds>,
+}
+
+impl PosedMesh {
+    /// `rest` with its morph targets and skin, shown through `posed`; its [`PoseBounds`] are
+    /// taken here, once.
+    pub fn new(
+        rest: Arc<Mesh>,
+        morph: Option<Morph>,
+        skin: Option<Skin>,
+        posed: Handle<Mesh>,
+    ) -> Self {
+        let bounds = Arc::new(PoseBounds::of(
+            &rest,
+            morph.as_ref().map(|m| &*m.targets),
+            skin.as_ref().map(|s| &*s.influences),
+        ));
+        Self {
+            rest,
+            morph,
+            skin,
+            posed,
+            bounds,
+        }
+    }
+}
+
+/// What bounds a [`PosedMesh`] in any pose, taken once from its rest mesh: per joint, the box
+/// of the rest vertices that joint moves; the box of the vertices no joint moves; and per
+/// morph target, how far it moves a vertex along each axis at most.
+///
+/// A skinned vertex lands at `Σ wₖ Mₖ v` with weights that sum to 1, a point of the convex
+/// hull of the `Mₖ v`, and each `Mₖ v` lies in joint `k`'s box moved by `Mₖ`; a morph moves
+/// `v` by at most `Σ |wᵢ|·extentᵢ` per axis first. So [`posed`](Self::posed), the union of
+/// the joints' boxes (grown by the morph) moved by their palette matrices, holds the posed
+/// mesh in every pose: a pass culls by it without posing any vertex.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PoseBounds {
+    /// Per joint, the rest box of the vertices it moves (empty for a joint that moves none).
+    pub joints: Vec<Aabb>,
+    /// The rest box of the vertices no joint moves (all of them, unskinned).
+    pub unskinned: Aabb,
+    /// Per morph target, the largest position delta along each axis, in magnitude.
+    pub morph: Vec<Vec3>,
+}
+
+impl PoseBounds {
+    /// The bounds of `rest` as `targets` and `influences` may move it.
+    pub fn of(
+        rest: &Mesh,
+        targets: Option<&MorphTargets>,
+        influences: Option<&Influences>,
+    ) -> Self {
+        let morph = targets.map_or_else(Vec::new, |t| {
+            t.positions
+                .iter()
+                .map(|d| d.iter().fold(Vec3::ZERO, |m, d| m.max(d.abs())))
+                .collect()
+        });
+        let mut out = Self {
+            joints: Vec::new(),
+            unskinned: Aabb::EMPTY,
+            morph,
+        };
+        let skinned =
+            influences.filter(|i| i.per_vertex > 0 && i.vertices() == rest.positions.len());
+        for (v, p) in rest.positions.iter().enumerate() {
+            let Some(i) = skinned else {
+                out.unskinned = out.unskinned.grow(*p);
+                continue;
+            };
+            let k = i.per_vertex;
+            let mut any = false;
+            for s in v * k..(v + 1) * k {
+                if i.weights[s] != 0.0 {
+                    let j = i.joints[s] as usize;
+                    if out.joints.len() <= j {
+                        out.joints.resize(j + 1, Aabb::EMPTY);
+                    }
+                    out.joints[j] = out.joints[j].grow(*p);
+                    any = true;
+                }
+            }
+            if !any {
+                out.unskinned = out.unskinned.grow(*p);
+            }
+        }
+        out
+    }
+
+    /// The box, in the entity's space, that holds the mesh posed by `inputs`.
+    pub fn posed(&self, inputs: &PoseInputs) -> Aabb {
+        let reach = self
+            .morph
+            .iter()
+            .zip(&inputs.weights)
+            .fold(Vec3::ZERO, |r, (e, w)| r + *e * w.abs());
+        let grow = |b: Aabb| {
+            if b.is_empty() {
+                b
+            } else {
+                Aabb {
+                    min: b.min - reach,
+                    max: b.max + reach,
+                }
+            }
+        };
+        let mut out = grow(self.unskinned);
+        for (j, b) in self.joints.iter().enumerate() {
+            let m = inputs.palette.get(j).copied().unwrap_or(Mat4::IDENTITY);
+            out = out.union(grow(*b).transformed(&Affine3A::from_mat4(m)));
+        }
+        out
+    }
 }
 
 /// `rest` with the morph targets weighed by `weights` (a missing weight counts as 0) added:
@@ -295,20 +410,30 @@ pub fn skin_mesh(rest: &Mesh, influences: &Influences, palette: &[Mat4]) -> Mesh
     posed
 }
 
-/// What a [`PosedMesh`] was last posed from (its morph weights and joint palette), kept on
-/// its entity by [`pose_meshes`] so that an unchanged pose costs a comparison, not a pass over
-/// the vertices.
+/// The joint palette and morph weights a [`PosedMesh`] is posed by this frame, kept on its
+/// entity by [`update_pose_inputs`]: what a pass that poses on the GPU uploads, and what
+/// [`PoseBounds::posed`] bounds.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PoseInputs {
-    weights: Vec<f32>,
-    palette: Vec<Mat4>,
+    /// The morph weights (empty without morph targets).
+    pub weights: Vec<f32>,
+    /// The joint palette, `G⁻¹ · Gⱼ · IBMⱼ` per joint (empty without a skin, or an entity
+    /// without a world transform).
+    pub palette: Vec<Mat4>,
 }
 
-/// Poses every [`PosedMesh`] whose inputs changed since it was last posed: its morph targets by
-/// its node's weights, then its skin by its joints' [`GlobalTransform`]s, replacing its posed
-/// mesh in `meshes`; returns how many meshes were rewritten. Run it after
-/// [`propagate_transforms`](crate::propagate_transforms).
-pub fn pose_meshes(world: &mut World, meshes: &mut Assets<Mesh>) -> usize {
+/// The [`PoseInputs`] a [`PosedMesh`]'s mesh in the store was last posed by on the CPU, kept
+/// by [`pose_meshes`] so that an unchanged pose costs a comparison, not a pass over the
+/// vertices.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PosedOnCpu(PoseInputs);
+
+/// Computes every [`PosedMesh`]'s [`PoseInputs`] (its joint palette from its joints'
+/// [`GlobalTransform`]s, its morph weights from its node's [`MorphWeights`]) and puts them on
+/// its entity where they changed; returns how many changed. The last system of a frame's
+/// animation, after [`propagate_transforms`](crate::propagate_transforms): what the raster
+/// passes need to pose on the GPU. [`pose_meshes`] runs it, then poses on the CPU too.
+pub fn update_pose_inputs(world: &mut World) -> usize {
     let world_of = |e: Entity| {
         world
             .get::<&GlobalTransform>(e)
@@ -335,25 +460,61 @@ pub fn pose_meshes(world: &mut World, meshes: &mut Assets<Mesh>) -> usize {
             _ => Vec::new(),
         };
         let inputs = PoseInputs { weights, palette };
-        if last != Some(&inputs) || !meshes.contains(p.posed) {
-            changed.push((e, p.clone(), inputs));
+        if last != Some(&inputs) {
+            changed.push((e, inputs));
+        }
+    }
+    let count = changed.len();
+    for (e, inputs) in changed {
+        let _ = world.insert_one(e, inputs);
+    }
+    count
+}
+
+/// `p`'s rest mesh posed by `inputs` on the CPU: its morph targets weighed, then its skin.
+pub fn pose_mesh(p: &PosedMesh, inputs: &PoseInputs) -> Mesh {
+    let morphed = p
+        .morph
+        .as_ref()
+        .map(|m| morph_mesh(&p.rest, &m.targets, &inputs.weights));
+    let base = morphed.as_ref().unwrap_or(&p.rest);
+    match &p.skin {
+        Some(skin) if !inputs.palette.is_empty() => {
+            skin_mesh(base, &skin.influences, &inputs.palette)
+        }
+        _ => base.clone(),
+    }
+}
+
+/// Poses every [`PosedMesh`] on the CPU whose inputs changed since it was last posed so:
+/// [`update_pose_inputs`], then its morph targets by its node's weights and its skin by its
+/// joints, replacing its posed mesh in `meshes`; returns how many meshes were rewritten. Run
+/// it after [`propagate_transforms`](crate::propagate_transforms) when a CPU pass (a tracer,
+/// radiosity, `--backend cpu`) shows the frame; the raster passes pose on the GPU from the
+/// [`PoseInputs`] alone, so a frame they show alone needs only [`update_pose_inputs`].
+pub fn pose_meshes(world: &mut World, meshes: &mut Assets<Mesh>) -> usize {
+    update_pose_inputs(world);
+    pose_on_cpu(world, meshes)
+}
+
+/// The CPU half of [`pose_meshes`]: poses every [`PosedMesh`] whose [`PoseInputs`] changed
+/// since it was last posed on the CPU (or whose posed mesh left the store), replacing its
+/// posed mesh in `meshes`; returns how many were rewritten. Run after
+/// [`update_pose_inputs`].
+pub fn pose_on_cpu(world: &mut World, meshes: &mut Assets<Mesh>) -> usize {
+    let mut changed = Vec::new();
+    for (e, p, inputs, last) in world
+        .query::<(Entity, &PosedMesh, &PoseInputs, Option<&PosedOnCpu>)>()
+        .iter()
+    {
+        if last.is_none_or(|l| l.0 != *inputs) || !meshes.contains(p.posed) {
+            changed.push((e, p.clone(), inputs.clone()));
         }
     }
     let rewritten = changed.len();
     for (e, p, inputs) in changed {
-        let morphed = p
-            .morph
-            .as_ref()
-            .map(|m| morph_mesh(&p.rest, &m.targets, &inputs.weights));
-        let base = morphed.as_ref().unwrap_or(&p.rest);
-        let posed = match &p.skin {
-            Some(skin) if !inputs.palette.is_empty() => {
-                skin_mesh(base, &skin.influences, &inputs.palette)
-            }
-            _ => base.clone(),
-        };
-        meshes.replace(p.posed, posed);
-        let _ = world.insert_one(e, inputs);
+        meshes.replace(p.posed, pose_mesh(&p, &inputs));
+        let _ = world.insert_one(e, PosedOnCpu(inputs));
     }
     rewritten
 }
@@ -393,10 +554,10 @@ mod tests {
         let rest = Mesh::cube(1.0);
         let posed = meshes.insert(rest.clone());
         let n = rest.positions.len();
-        let skin = PosedMesh {
-            rest: Arc::new(rest.clone()),
-            morph: None,
-            skin: Some(Skin {
+        let skin = PosedMesh::new(
+            Arc::new(rest.clone()),
+            None,
+            Some(Skin {
                 influences: Arc::new(Influences {
                     per_vertex: 1,
                     joints: vec![0; n],
@@ -406,7 +567,7 @@ mod tests {
                 inverse_bind: Arc::from(vec![Mat4::IDENTITY]),
             }),
             posed,
-        };
+        );
         // The entity itself sits at x = 5: the posed vertices, taken to the world by it, land
         // where the joint alone puts them.
         let at = Transform::from_translation(Vec3::X * 5.0).to_affine();
@@ -441,13 +602,13 @@ mod tests {
         let mut meshes = Assets::new();
         let posed = meshes.insert(rest.clone());
         world.spawn((
-            PosedMesh {
-                rest: Arc::new(rest.clone()),
-                morph: Some(Morph {
+            PosedMesh::new(
+                Arc::new(rest.clone()),
+                Some(Morph {
                     targets: Arc::new(targets),
                     weights: node,
                 }),
-                skin: Some(Skin {
+                Some(Skin {
                     influences: Arc::new(Influences {
                         per_vertex: 1,
                         joints: vec![0; n],
@@ -457,7 +618,7 @@ mod tests {
                     inverse_bind: Arc::from(vec![Mat4::IDENTITY]),
                 }),
                 posed,
-            },
+            ),
             GlobalTransform::default(),
         ));
         pose_meshes(&mut world, &mut meshes);
@@ -500,6 +661,87 @@ mod tests {
                 assert!(
                     face.dot(normal) > 0.0,
                     "scale {scale}: a triangle faces away from its normal"
+                );
+            }
+        }
+    }
+
+    /// Every vertex of a posed mesh lies in the pose's bounds, taken without posing it:
+    /// random palettes (rotations, scales, mirrors, translations) over random influences and
+    /// morph weights.
+    #[test]
+    fn pose_bounds_hold_every_posed_vertex() {
+        let rest = Mesh::uv_sphere(1.0, 16, 8);
+        let n = rest.positions.len();
+        let mut seed = 7u32;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let joints = 5u16;
+        let mut weights = Vec::new();
+        let mut js = Vec::new();
+        for v in 0..n {
+            let a = rnd();
+            js.extend([
+                (v % joints as usize) as u16,
+                ((v / 3) % joints as usize) as u16,
+            ]);
+            // A few vertices no joint moves.
+            if v % 11 == 0 {
+                weights.extend([0.0, 0.0]);
+            } else {
+                weights.extend([a, 1.0 - a]);
+            }
+        }
+        let influences = Influences {
+            per_vertex: 2,
+            joints: js,
+            weights,
+        };
+        let targets = MorphTargets {
+            positions: vec![
+                (0..n)
+                    .map(|_| Vec3::new(rnd(), -rnd(), rnd()) * 0.3)
+                    .collect(),
+            ],
+            normals: vec![Vec::new()],
+            tangents: vec![Vec::new()],
+        };
+        let bounds = PoseBounds::of(&rest, Some(&targets), Some(&influences));
+        for trial in 0..20 {
+            let palette: Vec<Mat4> = (0..joints)
+                .map(|_| {
+                    let s = Vec3::new(0.2 + 2.0 * rnd(), 0.2 + 2.0 * rnd(), 0.2 + 2.0 * rnd());
+                    let s = if trial % 3 == 0 {
+                        s * Vec3::new(-1.0, 1.0, 1.0)
+                    } else {
+                        s
+                    };
+                    Mat4::from_scale_rotation_translation(
+                        s,
+                        glam::Quat::from_euler(
+                            glam::EulerRot::XYZ,
+                            rnd() * 6.0,
+                            rnd() * 6.0,
+                            rnd(),
+                        ),
+                        Vec3::new(rnd(), rnd(), rnd()) * 5.0,
+                    )
+                })
+                .collect();
+            let inputs = PoseInputs {
+                weights: vec![rnd() * 2.0 - 0.5],
+                palette,
+            };
+            let morphed = morph_mesh(&rest, &targets, &inputs.weights);
+            let posed = skin_mesh(&morphed, &influences, &inputs.palette);
+            let b = bounds.posed(&inputs);
+            let slack = 1e-4 * (b.max - b.min).length();
+            for p in &posed.positions {
+                assert!(
+                    p.cmpge(b.min - slack).all() && p.cmple(b.max + slack).all(),
+                    "trial {trial}: {p} outside {b:?}"
                 );
             }
         }

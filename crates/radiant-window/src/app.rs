@@ -474,7 +474,8 @@ impl Runner {
         v.input.pressed.clear();
         v.reloaded = false;
         propagate_transforms(&mut loaded.world);
-        radiant::pose::pose_meshes(&mut loaded.world, &mut loaded.server.store.meshes);
+        v.renderer
+            .pose(&mut loaded.world, &mut loaded.server.store, &app.settings);
         // Radiosity: solved when the scene changed, reused while only the camera moves.
         let store = &mut loaded.server.store;
         let baked = v

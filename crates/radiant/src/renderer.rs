@@ -186,6 +186,33 @@ impl Renderer {
         self.layer = None;
     }
 
+    /// Poses the skinned and morphed meshes for a frame under `settings`, after
+    /// [`propagate_transforms`](radiant_scene::propagate_transforms): every posed entity's
+    /// joint palette and morph weights ([`pose::update_pose_inputs`](radiant_scene::pose::update_pose_inputs)),
+    /// from which the raster passes pose its vertices on the GPU; and where a CPU pass will
+    /// show the frame (the path tracer, `Backend::Cpu`, a ray-traced or radiosity entity, or
+    /// such a forced shading), its vertices on the CPU too, into the store's posed meshes
+    /// ([`pose::pose_meshes`](radiant_scene::pose::pose_meshes)). Returns how many posed
+    /// entities changed pose (GPU frames) or were posed on the CPU.
+    pub fn pose(
+        &self,
+        world: &mut World,
+        store: &mut AssetStore,
+        settings: &FrameSettings,
+    ) -> usize {
+        let cpu_shading = |s: &Shading| matches!(s, Shading::RayTraced | Shading::Radiosity);
+        let cpu = settings.integrator == Integrator::Path
+            || settings.backend == Backend::Cpu
+            || self.gpu.is_none()
+            || settings.force.as_ref().is_some_and(cpu_shading)
+            || world.query::<&Shading>().iter().any(cpu_shading);
+        if cpu {
+            radiant_scene::pose::pose_meshes(world, &mut store.meshes)
+        } else {
+            radiant_scene::pose::update_pose_inputs(world)
+        }
+    }
+
     /// Renders into a GPU target: raster passes, then the ray-traced pixels blended over them
     /// on the GPU ([`radiant_raster::Renderer::composite`]), so the target holds the whole
     /// frame (for [`present`](Self::present) or [`RenderTarget::read`]). Nothing is read back
