@@ -36,6 +36,25 @@ pub struct RadiositySettings {
     pub max_elements: usize,
     /// When shooting stops.
     pub convergence: Convergence,
+    /// What a frame does whose surfaces or occluders moved since the solution (an animated
+    /// entity, a moved one).
+    pub moving: WhileMoving,
+}
+
+/// What [`Radiosity::update`] does when the geometry changed since the solution. A form
+/// factor depends on both surfaces' places and on everything between them, so a moved
+/// surface or occluder changes the whole solution: there is no incremental re-solve.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WhileMoving {
+    /// Solve from the start in every frame the geometry changed: each frame correct, each
+    /// one as slow as a first solve. What a render of single frames wants.
+    #[default]
+    Resolve,
+    /// While the geometry changes from frame to frame, solve nothing and show the Gouraud
+    /// stand-in (the baked meshes are removed, so the raster passes draw radiosity entities
+    /// Gouraud and the frame report names the substitution); solve once it has held still
+    /// for a frame. What an interactive program playing an animation wants.
+    StandIn,
 }
 
 impl Default for RadiositySettings {
@@ -48,6 +67,7 @@ impl Default for RadiositySettings {
             min_element: 1.0 / 256.0,
             max_elements: 60_000,
             convergence: Convergence::default(),
+            moving: WhileMoving::default(),
         }
     }
 }
@@ -65,6 +85,9 @@ pub enum Outcome {
     Reshot,
     /// Nothing that lights the surfaces changed (a camera move, say): the solution is kept.
     Reused,
+    /// The geometry moved since the last frame and [`WhileMoving::StandIn`] holds: nothing
+    /// solved, the baked meshes removed, the radiosity entities drawn Gouraud.
+    StandIn,
 }
 
 impl Outcome {
@@ -75,6 +98,7 @@ impl Outcome {
             Outcome::Solved => "solved",
             Outcome::Reshot => "re-shot",
             Outcome::Reused => "reused",
+            Outcome::StandIn => "stand-in",
         }
     }
 }
@@ -209,6 +233,8 @@ pub struct Radiosity {
     pending: Option<Vec<(Entity, Mesh)>>,
     /// The handles installed so far, by entity.
     installed: HashMap<Entity, Handle<Mesh>>,
+    /// The geometry of the last frame that showed the stand-in ([`WhileMoving::StandIn`]).
+    moved: Option<GeometryKey>,
     last: RadiosityReport,
 }
 
@@ -234,6 +260,7 @@ impl Radiosity {
             state: None,
             pending: None,
             installed: HashMap::new(),
+            moved: None,
             last: RadiosityReport::default(),
         }
     }
@@ -305,6 +332,23 @@ impl Radiosity {
             self.last.rays = 0;
             return self.last;
         }
+        // Geometry that moved since the solution, and since the last frame too: the stand-in
+        // until it holds still.
+        if !same_geometry
+            && self.state.is_some()
+            && self.settings.moving == WhileMoving::StandIn
+            && self.moved.as_ref() != Some(&gathered.geometry)
+        {
+            self.moved = Some(gathered.geometry);
+            self.pending = Some(Vec::new());
+            self.last = RadiosityReport {
+                outcome: Outcome::StandIn,
+                time: start.elapsed(),
+                ..RadiosityReport::default()
+            };
+            return self.last;
+        }
+        self.moved = None;
         // What blocks light: every surface with its own mesh, whatever was baked before.
         let (scene, _) = self.cache.build_from(list, assets, false, |_| true);
         let vis = SceneVisibility(&scene);
@@ -900,6 +944,76 @@ mod tests {
                     .iter()
                     .all(|&side| side == FRONT)
             );
+        }
+    }
+
+    /// A block moving over a lit floor, frame after frame: solved from the start each frame
+    /// under [`WhileMoving::Resolve`]; under [`WhileMoving::StandIn`], the stand-in (no baked
+    /// mesh, so the raster passes draw Gouraud) while it moves, and solved once it holds
+    /// still for a frame.
+    #[test]
+    fn moving_geometry_is_solved_again_or_shown_by_the_stand_in() {
+        for moving in [WhileMoving::Resolve, WhileMoving::StandIn] {
+            let mut world = World::new();
+            let mut store = AssetStore::new();
+            let floor = store.meshes.insert(Mesh::plane(4.0, 4.0, 1));
+            let cube = store.meshes.insert(Mesh::cube(0.5));
+            let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.7)));
+            let ground = world.spawn((Transform::IDENTITY, floor, grey, Shading::Radiosity));
+            let block = world.spawn((
+                Transform::from_translation(Vec3::Y * 0.25),
+                cube,
+                grey,
+                Shading::Radiosity,
+            ));
+            world.spawn((
+                PointLight::new(20.0),
+                Transform::from_translation(Vec3::new(0.5, 3.0, 0.5)),
+            ));
+            let mut r = Radiosity::new(RadiositySettings {
+                moving,
+                ..settings()
+            });
+            let mut frame = |world: &mut World, store: &mut AssetStore| {
+                propagate_transforms(world);
+                let report = r.update(world, store, None, |_| {});
+                r.install(world, &mut store.meshes);
+                report.outcome
+            };
+            assert_eq!(
+                frame(&mut world, &mut store),
+                Outcome::Solved,
+                "{moving:?}: first frame"
+            );
+            assert!(world.get::<&RadiosityMesh>(ground).is_ok());
+            for step in 1..=3 {
+                world.get::<&mut Transform>(block).unwrap().translation.x = 0.2 * step as f32;
+                let outcome = frame(&mut world, &mut store);
+                match moving {
+                    WhileMoving::Resolve => assert_eq!(outcome, Outcome::Solved),
+                    WhileMoving::StandIn => {
+                        assert_eq!(outcome, Outcome::StandIn, "step {step}");
+                        for e in [ground, block] {
+                            assert!(
+                                world.get::<&RadiosityMesh>(e).is_err(),
+                                "step {step}: a stale baked mesh is still shown"
+                            );
+                        }
+                    }
+                }
+            }
+            // It holds still: solved (stand-in), or already solved and now reused.
+            let held = frame(&mut world, &mut store);
+            let want = match moving {
+                WhileMoving::Resolve => Outcome::Reused,
+                WhileMoving::StandIn => Outcome::Solved,
+            };
+            assert_eq!(held, want, "{moving:?}: the first still frame");
+            assert!(
+                world.get::<&RadiosityMesh>(ground).is_ok(),
+                "{moving:?}: baked again"
+            );
+            assert_eq!(frame(&mut world, &mut store), Outcome::Reused, "{moving:?}");
         }
     }
 

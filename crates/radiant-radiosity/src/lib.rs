@@ -32,5 +32,5 @@ pub mod elements;
 pub mod form_factor;
 pub mod solver;
 
-pub use bake::{Outcome, Progress, Radiosity, RadiosityReport, RadiositySettings};
+pub use bake::{Outcome, Progress, Radiosity, RadiosityReport, RadiositySettings, WhileMoving};
 pub use solver::{Convergence, ShotStats};

@@ -404,6 +404,13 @@ impl Runner {
             .say(&format!("adapter: {}", window.context().adapter));
         let mut renderer = Renderer::new(window.context().clone());
         renderer.prepare_pipelines(self.app.settings.msaa);
+        // A playing animation would solve radiosity from the start every frame: the viewer
+        // shows the Gouraud stand-in while the geometry moves, and solves once it holds still
+        // (space pauses).
+        renderer.set_radiosity_settings(radiant::RadiositySettings {
+            moving: radiant::WhileMoving::StandIn,
+            ..renderer.radiosity_settings()
+        });
         let loaded = &self.app.loaded;
         let orbit = if self.app.orbit {
             let summary =

@@ -52,7 +52,7 @@ pub use radiant_assets::{
 };
 pub use radiant_radiosity::{
     Convergence, Outcome as RadiosityOutcome, Progress as RadiosityProgress, Radiosity,
-    RadiosityReport, RadiositySettings,
+    RadiosityReport, RadiositySettings, WhileMoving,
 };
 pub use radiant_raster::{
     AdapterSummary, Exposure, FrameStats, GpuContext, GpuError, Invalid, PassStats, PassTimes,

@@ -168,6 +168,10 @@ impl fmt::Display for RadiosityLine<'_> {
         let r = self.0;
         match r.outcome {
             Outcome::Nothing => write!(f, "radiosity: skipped, no radiosity entity"),
+            Outcome::StandIn => write!(
+                f,
+                "radiosity: stand-in, the geometry is moving (radiosity entities drawn Gouraud until it holds still for a frame)"
+            ),
             Outcome::Reused => write!(
                 f,
                 "radiosity: reused ({} elements, nothing shot)",
