@@ -199,7 +199,7 @@ fn posed(world: &World, server: &AssetServer) -> (Vec<DVec3>, Vec<DVec3>, Vec<u3
         .next()
         .expect("a posed strip");
     let mesh = server.store.meshes.get(p.posed).expect("posed mesh");
-    let m = DMat4::from(glam::Mat4::from(g).as_dmat4());
+    let m = glam::Mat4::from(g).as_dmat4();
     let normal = DMat3::from_mat4(m).inverse().transpose();
     (
         mesh.positions
