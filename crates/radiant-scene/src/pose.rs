@@ -1,9 +1,12 @@
-//! Posed meshes: skinned (glTF skins) and morphed (glTF morph targets) vertices, computed on
-//! the CPU into a mesh every pass draws.
+//! Posed meshes: skinned (glTF skins) and morphed (glTF morph targets) vertices.
 //!
-//! A posed entity shows [`PosedMesh::posed`], a mesh in the store that [`pose_meshes`]
-//! rewrites from the mesh as the file gives it ([`PosedMesh::rest`]) whenever its morph
-//! weights or its joints change:
+//! A posed entity carries a [`PosedMesh`] (the mesh as the file gives it,
+//! [`PosedMesh::rest`], its influences, morph targets and joints) and, once
+//! [`update_pose_inputs`] has run, its [`PoseInputs`]: the joint palette and the morph weights
+//! of this frame. The raster passes pose from these on the GPU (radiant-raster's compute
+//! twin of [`morph_mesh`] and [`skin_mesh`]); [`pose_meshes`] poses on the CPU into
+//! [`PosedMesh::posed`], the entity's mesh in the store, for the passes that read vertices in
+//! memory (the tracers, radiosity). Either way the pose is:
 //!
 //! 1. **Morph targets** first: `v = v₀ + Σᵢ wᵢ·Δᵢ` for positions, normals and tangents, with
 //!    the weights of the node's [`MorphWeights`] (which the
@@ -21,10 +24,12 @@
 //!    transform (which glTF says a skinned mesh ignores) cancels: the vertex lands at
 //!    `Σ wₖ G_{jₖ} IBM_{jₖ} v` in the world whatever the node's transform.
 //!
-//! Because the pose is an ordinary mesh, every pass shows it, the tracer rebuilds that mesh's
-//! BVH when its generation changes, and the draw list's bounds follow the pose: a skinned mesh
-//! whose rest pose is off screen but whose pose is on screen is drawn. Run [`pose_meshes`]
-//! after [`propagate_transforms`](crate::propagate_transforms) and before rendering.
+//! The draw list bounds a posed entity by [`PoseBounds::posed`] (its joints' rest boxes moved
+//! by the palette), so a skinned mesh whose rest pose is off screen but whose pose is on screen
+//! is drawn, and no vertex is posed on the CPU for it. Run [`update_pose_inputs`] (or
+//! [`pose_meshes`], which runs it, where a CPU pass shows the frame) after
+//! [`propagate_transforms`](crate::propagate_transforms) and before rendering; radiant's
+//! `Renderer::pose` picks between them.
 
 use std::sync::Arc;
 

@@ -592,8 +592,9 @@ impl TriangleBlas {
         ))
     }
 
-    /// The hierarchy's cost now ([`overlap`]) over the cost it was built with: 1 for a tree
-    /// as built, more as refits let its boxes overlap.
+    /// The hierarchy's cost now over the cost it was built with, each its SAH cost
+    /// ([`Bvh::sah_cost`]) over its triangles' own box areas: 1 for a tree as built, more as
+    /// refits let its boxes overlap.
     pub fn cost_growth(&self) -> f32 {
         let tris: Vec<[Vec3; 3]> = self
             .packets
