@@ -12,11 +12,12 @@ use radiant_scene::animation::{
 };
 use radiant_scene::{GltfNode, Transform};
 
-/// The components of accessor `a` of a glTF JSON as f64, read from `bin` by hand (floats,
-/// unsigned bytes and shorts, with the view's stride).
-fn components(json: &gltf::json::Root, bin: &[u8], a: usize) -> Vec<f64> {
+/// The components of accessor `a` of a glTF JSON as f64, read from its buffer in `bins` by
+/// hand (floats, unsigned bytes and shorts, with the view's stride).
+fn components(json: &gltf::json::Root, bins: &[Vec<u8>], a: usize) -> Vec<f64> {
     let acc = &json.accessors[a];
     let view = &json.buffer_views[acc.buffer_view.unwrap().value()];
+    let bin = &bins[view.buffer.value()];
     let start =
         view.byte_offset.map_or(0, |o| o.0) as usize + acc.byte_offset.map_or(0, |o| o.0) as usize;
     let comps = acc.type_.unwrap().multiplicity();
@@ -42,8 +43,8 @@ fn components(json: &gltf::json::Root, bin: &[u8], a: usize) -> Vec<f64> {
 }
 
 /// The little-endian floats of accessor `a`, read by hand.
-fn floats(json: &gltf::json::Root, bin: &[u8], a: usize) -> Vec<f32> {
-    components(json, bin, a)
+fn floats(json: &gltf::json::Root, bins: &[Vec<u8>], a: usize) -> Vec<f32> {
+    components(json, bins, a)
         .into_iter()
         .map(|v| v as f32)
         .collect()
@@ -74,7 +75,7 @@ fn the_milk_truck_s_wheels_turn_as_its_keys_say() {
     };
     let text = std::fs::read(&path).unwrap();
     let json: gltf::json::Root = gltf::json::deserialize::from_slice(&text).unwrap();
-    let bin = std::fs::read(path.with_file_name("CesiumMilkTruck_data.bin")).unwrap();
+    let bin = vec![std::fs::read(path.with_file_name("CesiumMilkTruck_data.bin")).unwrap()];
     let model = Model::load(&path, None).unwrap();
     assert_eq!(model.animations.len(), 1);
     let clip = &model.animations[0];
@@ -394,24 +395,22 @@ fn a_resaved_model_keeps_playing_at_its_clip_time() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// RiggedSimple's cylinder, posed by its animated bone, against the pose computed here from
-/// the file's JSON and bytes alone: node matrices and keyframes in f64, the skin's joint
-/// matrices, and every vertex moved by `Σ w · G_joint · IBM`.
-#[test]
-fn rigged_simple_is_posed_as_computed_from_its_bytes() {
+/// A Khronos skinned sample, posed by its first clip at `times`, against the pose computed
+/// here from the file's JSON and bytes alone: every node's TRS (its LINEAR channels sampled
+/// in f64, rotations by slerp), the node hierarchy, the skin's joint matrices, and every
+/// vertex moved by `Σ w · G_joint · IBM`. Returns the worst vertex error.
+fn check_sample_against_its_bytes(dir: &Path, file: &str, times: &[f32], bends: f64) -> f64 {
     use glam::{DMat4, DVec4};
-    let Some(dir) = radiant_testdata::dir(
-        "gltf/RiggedSimple/glTF",
-        "rigged_simple_is_posed_as_computed_from_its_bytes",
-    ) else {
-        return;
-    };
-    let path = dir.join("RiggedSimple.gltf");
+    let path = dir.join(file);
     let json: gltf::json::Root =
         gltf::json::deserialize::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    let bin = std::fs::read(dir.join("RiggedSimple0.bin")).unwrap();
+    let bins: Vec<Vec<u8>> = json
+        .buffers
+        .iter()
+        .map(|b| std::fs::read(dir.join(b.uri.as_deref().expect("a file buffer"))).unwrap())
+        .collect();
 
-    let mut server = AssetServer::new(&dir);
+    let mut server = AssetServer::new(dir);
     let mut world = World::new();
     let model = server.load_model(&path);
     let root = server.spawn_model(&mut world, model, Transform::IDENTITY);
@@ -422,30 +421,29 @@ fn rigged_simple_is_posed_as_computed_from_its_bytes() {
         .map(|(e, s)| (e, s.clone()))
         .next()
         .expect("a skinned part");
-    assert_eq!(skin.skin.as_ref().unwrap().joints.len(), 2);
+    assert_eq!(
+        skin.skin.as_ref().unwrap().joints.len(),
+        json.skins[0].joints.len()
+    );
 
-    // The reference: the file's nodes, node 4's TRS from its channels at time t.
+    // The reference: each node's TRS, its animated properties from the clip's channels.
     let anim = &json.animations[0];
-    let channel = |path: &str, t: f64| -> Vec<f64> {
-        let ch = anim
-            .channels
-            .iter()
-            .find(|c| {
-                c.target.node.value() == 4
-                    && format!("{:?}", c.target.path.unwrap()).to_lowercase() == path
-            })
-            .unwrap();
+    let channel = |node: usize, path: &str, t: f64| -> Option<Vec<f64>> {
+        let ch = anim.channels.iter().find(|c| {
+            c.target.node.value() == node
+                && format!("{:?}", c.target.path.unwrap()).to_lowercase() == path
+        })?;
         let sampler = &anim.samplers[ch.sampler.value()];
-        let times = components(&json, &bin, sampler.input.value());
-        let values = components(&json, &bin, sampler.output.value());
+        let times = components(&json, &bins, sampler.input.value());
+        let values = components(&json, &bins, sampler.output.value());
         let w = values.len() / times.len();
         let k = times.partition_point(|&x| x <= t);
         let key = |i: usize| values[i * w..(i + 1) * w].to_vec();
         if k == 0 {
-            return key(0);
+            return Some(key(0));
         }
         if k == times.len() {
-            return key(k - 1);
+            return Some(key(k - 1));
         }
         let s = (t - times[k - 1]) / (times[k] - times[k - 1]);
         let (a, b) = (key(k - 1), key(k));
@@ -455,31 +453,32 @@ fn rigged_simple_is_posed_as_computed_from_its_bytes() {
                 DQuat::from_xyzw(b[0], b[1], b[2], b[3]),
                 s,
             );
-            return q.to_array().to_vec();
+            return Some(q.to_array().to_vec());
         }
-        a.iter().zip(&b).map(|(a, b)| a + (b - a) * s).collect()
+        Some(a.iter().zip(&b).map(|(a, b)| a + (b - a) * s).collect())
     };
     let local = |i: usize, t: f64| -> DMat4 {
         let n = &json.nodes[i];
         if let Some(m) = n.matrix {
             return DMat4::from_cols_array(&m.map(|x| x as f64));
         }
-        let (mut tr, mut ro, mut sc) = (
-            n.translation
-                .map_or(DVec3::ZERO, |v| DVec3::from(v.map(|x| x as f64))),
-            n.rotation.map_or(DQuat::IDENTITY, |r| {
-                let r = r.0.map(|x| x as f64);
-                DQuat::from_xyzw(r[0], r[1], r[2], r[3])
-            }),
-            n.scale
-                .map_or(DVec3::ONE, |v| DVec3::from(v.map(|x| x as f64))),
-        );
-        if i == 4 {
-            let v = channel("translation", t);
+        let mut tr = n
+            .translation
+            .map_or(DVec3::ZERO, |v| DVec3::from(v.map(|x| x as f64)));
+        let mut ro = n.rotation.map_or(DQuat::IDENTITY, |r| {
+            let r = r.0.map(|x| x as f64);
+            DQuat::from_xyzw(r[0], r[1], r[2], r[3])
+        });
+        let mut sc = n
+            .scale
+            .map_or(DVec3::ONE, |v| DVec3::from(v.map(|x| x as f64)));
+        if let Some(v) = channel(i, "translation", t) {
             tr = DVec3::new(v[0], v[1], v[2]);
-            let q = channel("rotation", t);
+        }
+        if let Some(q) = channel(i, "rotation", t) {
             ro = DQuat::from_xyzw(q[0], q[1], q[2], q[3]).normalize();
-            let v = channel("scale", t);
+        }
+        if let Some(v) = channel(i, "scale", t) {
             sc = DVec3::new(v[0], v[1], v[2]);
         }
         DMat4::from_scale_rotation_translation(sc, ro, tr)
@@ -500,7 +499,14 @@ fn rigged_simple_is_posed_as_computed_from_its_bytes() {
         }
         m
     };
-    let prim = &json.meshes[0].primitives[0];
+    let mesh = json
+        .nodes
+        .iter()
+        .find(|n| n.skin.is_some())
+        .and_then(|n| n.mesh)
+        .expect("a skinned node")
+        .value();
+    let prim = &json.meshes[mesh].primitives[0];
     let attr = |name: &str| {
         prim.attributes
             .iter()
@@ -508,12 +514,12 @@ fn rigged_simple_is_posed_as_computed_from_its_bytes() {
             .map(|(_, a)| a.value())
             .unwrap()
     };
-    let positions = components(&json, &bin, attr("Positions"));
-    let joints = components(&json, &bin, attr("Joints"));
-    let weights = components(&json, &bin, attr("Weights"));
+    let positions = components(&json, &bins, attr("Positions"));
+    let joints = components(&json, &bins, attr("Joints"));
+    let weights = components(&json, &bins, attr("Weights"));
     let ibm = components(
         &json,
-        &bin,
+        &bins,
         json.skins[0].inverse_bind_matrices.unwrap().value(),
     );
     let skin_joints: Vec<usize> = json.skins[0].joints.iter().map(|j| j.value()).collect();
@@ -522,7 +528,8 @@ fn rigged_simple_is_posed_as_computed_from_its_bytes() {
     player.paused = true;
     world.insert_one(root, player).unwrap();
     let mut worst = 0.0f64;
-    for t in [0.0f32, 0.3, 0.9, 1.4, 2.0] {
+    let mut moved_most = 0.0f64;
+    for &t in times {
         world.get::<&mut AnimationPlayer>(root).unwrap().seek(t);
         sample_animations(&mut world);
         radiant_scene::propagate_transforms(&mut world);
@@ -561,14 +568,39 @@ fn rigged_simple_is_posed_as_computed_from_its_bytes() {
         }
         assert!(
             worst < 1e-4 * scale.max(1.0),
-            "t = {t}: off by {worst} (scale {scale})"
+            "{file}, t = {t}: off by {worst} (scale {scale})"
         );
-        println!("t = {t}: vertices moved up to {moved:.3} from the mesh as stored");
-        if t == 2.0 {
-            assert!(moved > 0.5, "the bone bends the cylinder: {moved}");
-        }
+        println!("{file}, t = {t}: vertices moved up to {moved:.3} from the mesh as stored");
+        moved_most = moved_most.max(moved);
     }
-    println!("RiggedSimple: worst vertex error {worst:.2e} over five times");
+    assert!(
+        moved_most > bends,
+        "{file}: the bones bend the mesh: {moved_most}"
+    );
+    println!(
+        "{file}: worst vertex error {worst:.2e} over {} times",
+        times.len()
+    );
+    worst
+}
+
+/// RiggedSimple's cylinder, posed by its animated bone (translation, rotation and scale
+/// channels on one node), and SimpleSkin's strip, by a rotation channel on its second
+/// joint, each against the pose computed from its bytes.
+#[test]
+fn the_skinned_samples_are_posed_as_computed_from_their_bytes() {
+    let test = "the_skinned_samples_are_posed_as_computed_from_their_bytes";
+    if let Some(dir) = radiant_testdata::dir("gltf/RiggedSimple/glTF", test) {
+        check_sample_against_its_bytes(&dir, "RiggedSimple.gltf", &[0.0, 0.3, 0.9, 1.4, 2.0], 0.5);
+    }
+    if let Some(dir) = radiant_testdata::dir("gltf/SimpleSkin/glTF", test) {
+        check_sample_against_its_bytes(
+            &dir,
+            "SimpleSkin.gltf",
+            &[0.0, 0.5, 1.25, 2.5, 4.0, 5.5],
+            0.1,
+        );
+    }
 }
 
 /// A triangle with one morph target (every vertex +1 in y), the mesh's default weight 0.25,
