@@ -228,9 +228,17 @@ struct Row {
     posed_on_gpu: u32,
 }
 
-fn measure(ctx: &GpuContext, count: usize, traced: bool, opts: &Options) -> Result<Row, String> {
+fn measure(
+    ctx: &GpuContext,
+    count: usize,
+    (traced, gpu_posing): (bool, bool),
+    opts: &Options,
+) -> Result<Row, String> {
     let (mut world, mut store, camera) = world(count, traced)?;
     let mut renderer = Renderer::new(ctx.clone());
+    let gpu_posing = renderer
+        .raster()
+        .is_some_and(|r| r.set_gpu_posing(gpu_posing));
     let settings = FrameSettings::default();
     let size = (opts.width, opts.height);
     let dt = 1.0 / 60.0;
@@ -286,8 +294,9 @@ fn measure(ctx: &GpuContext, count: usize, traced: bool, opts: &Options) -> Resu
     }
     Ok(Row {
         label: format!(
-            "{count} instance{}{}",
+            "{count} instance{}, posed on the {}{}",
             if count == 1 { "" } else { "s" },
+            if gpu_posing { "GPU" } else { "CPU" },
             if traced { ", one ray-traced" } else { "" }
         ),
         vertices: count * RINGS * SIDES,
@@ -443,8 +452,13 @@ pub fn run(opts: &Options) -> Result<(), String> {
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for &count in &opts.counts {
-        for traced in [false, true] {
-            let r = measure(&ctx, count, traced, opts)?;
+        // Untraced, posed on the GPU and on the CPU; then one instance ray-traced (its
+        // vertices posed on the CPU for the tracer, the raster's as the adapter defaults).
+        let default_posing = Renderer::new(ctx.clone())
+            .raster()
+            .is_some_and(|r| r.poses_on_gpu());
+        for variant in [(false, true), (false, false), (true, default_posing)] {
+            let r = measure(&ctx, count, variant, opts)?;
             let _ = writeln!(
                 table,
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -466,7 +480,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let refit = refit_study(opts.refit_frames)?;
     let text = format!(
-        "# bench animation\n\nAdapter: {}. Skinned characters ({} vertices, {JOINTS} joints each, two influences per vertex), each playing its own clip, {}×{}, medians of {} frames (ms), on {threads} threads. `palettes` computes every character's joint palette; `pose (CPU)` poses every character's vertices on the CPU, which only a frame with a CPU pass does (the ray-traced rows); `renderer` is `Renderer::render_image` whole, GPU posing included (`posed on the GPU` says how many meshes the raster posed), and `renderer, same pose` the same frame rendered again with nothing to pose; `trace` and `BVH` are the tracer's, for the ray-traced instance: `BVH` is the time its scene cache spent building and refitting hierarchies (each posed mesh's is refitted while its pose stays near the one it was built for).\n\n{table}\n{refit}\nReproduce: `radiant bench animation --width {} --height {} --frames {} --counts {} --refit-frames {}`\n",
+        "# bench animation\n\nAdapter: {}. Skinned characters ({} vertices, {JOINTS} joints each, two influences per vertex), each playing its own clip, {}×{}, medians of {} frames (ms), on {threads} threads. `palettes` computes every character's joint palette; `pose (CPU)` poses every character's vertices on the CPU for the tracer, which only a frame with a CPU pass does (the ray-traced rows); `renderer` is `Renderer::render_image` whole, the raster's posing included (on the GPU, a compute pass per posed mesh, `posed on the GPU` counting them; on the CPU, posing and uploading each mesh), and `renderer, same pose` the same frame rendered again with nothing to pose or upload; `trace` and `BVH` are the tracer's, for the ray-traced instance: `BVH` is the time its scene cache spent building and refitting hierarchies (each posed mesh's is refitted while its pose stays near the one it was built for).\n\n{table}\n{refit}\nReproduce: `radiant bench animation --width {} --height {} --frames {} --counts {} --refit-frames {}`\n",
         ctx.adapter,
         RINGS * SIDES,
         opts.width,

@@ -523,13 +523,6 @@ fn a_skinned_mesh_posed_into_view_is_drawn_though_its_rest_pose_is_not() {
             out.to_str().unwrap(),
         ]);
         assert_eq!(code, 0, "{file} {backend}: {stdout}\n{err}");
-        if backend == "gpu" {
-            // Posed by the raster's compute pass, from its rest mesh and joint palette.
-            assert!(
-                stdout.contains("(1 meshes posed on the GPU)"),
-                "{file}: {stdout}"
-            );
-        }
         let img = image::open(&out).unwrap().to_rgb8();
         img.get_pixel(16, 16).0
     };

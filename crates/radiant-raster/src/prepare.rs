@@ -40,6 +40,8 @@ pub(crate) struct MeshCache {
     poses: HashMap<Handle<Mesh>, PoseSlot>,
     /// The posing pipelines, where the device runs compute shaders.
     skinner: Option<Skinner>,
+    /// Whether to pose on the GPU where it can (see [`MeshCache::set_gpu_posing`]).
+    gpu_posing: bool,
     /// Whether flat interpolation takes the last vertex of a triangle (GL), not the first.
     provoking_last: bool,
 }
@@ -57,18 +59,32 @@ impl MeshCache {
         device: &wgpu::Device,
         downlevel: &wgpu::DownlevelCapabilities,
         provoking_last: bool,
+        gpu_posing: bool,
     ) -> Self {
         Self {
             slots: HashMap::new(),
             poses: HashMap::new(),
             skinner: Skinner::new(device, downlevel),
+            gpu_posing,
             provoking_last,
         }
     }
 
     /// Whether posed meshes are posed on the GPU.
     pub(crate) fn poses_on_gpu(&self) -> bool {
-        self.skinner.is_some()
+        self.skinner.is_some() && self.gpu_posing
+    }
+
+    /// Poses on the GPU (where the device can) or on the CPU; returns whether posing is on
+    /// the GPU now. Every posed mesh is posed anew the next frame.
+    pub(crate) fn set_gpu_posing(&mut self, on: bool) -> bool {
+        if on != self.gpu_posing {
+            self.gpu_posing = on;
+            for (h, _) in self.poses.drain() {
+                self.slots.remove(&h);
+            }
+        }
+        self.poses_on_gpu()
     }
 
     /// Uploads the meshes of `items` that are new or changed, forgets those that left the
@@ -203,7 +219,8 @@ impl MeshCache {
             .is_none_or(|p| !p.key.matches(pose, flat))
         {
             let (slot, mut bytes) = upload(&pose.mesh.rest, true);
-            let gpu = match (&slot, &self.skinner) {
+            let skinner = self.skinner.as_ref().filter(|_| self.gpu_posing);
+            let gpu = match (&slot, skinner) {
                 (MeshSlot::Ready(m), Some(skinner)) => {
                     GpuPose::new((device, queue), skinner, pose, m, self.provoking_last).map(
                         |(g, statics)| {

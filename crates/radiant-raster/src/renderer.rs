@@ -137,7 +137,15 @@ impl Renderer {
         Self {
             layouts,
             pipelines: Pipelines::default(),
-            meshes: MeshCache::new(&ctx.device, &ctx.downlevel, provoking_last),
+            // A software adapter (llvmpipe, lavapipe) runs the posing shader on the CPU's
+            // own cores, slower than posing there natively and uploading (measured in
+            // docs/results/animation.md): it poses on the CPU unless asked.
+            meshes: MeshCache::new(
+                &ctx.device,
+                &ctx.downlevel,
+                provoking_last,
+                ctx.adapter.device_type != format!("{:?}", wgpu::DeviceType::Cpu),
+            ),
             buffers: FrameBuffers::new(device),
             maps,
             timer: GpuTimer::new(&ctx),
@@ -175,10 +183,17 @@ impl Renderer {
         &self.shadow_maps
     }
 
-    /// Whether skinned and morphed meshes are posed on the GPU (a compute pass); without
-    /// compute shaders they are posed on the CPU and uploaded each changed frame.
+    /// Whether skinned and morphed meshes are posed on the GPU (a compute pass); otherwise
+    /// they are posed on the CPU and uploaded each changed frame. By default a hardware
+    /// adapter poses on the GPU and a software one (llvmpipe, lavapipe) on the CPU.
     pub fn poses_on_gpu(&self) -> bool {
         self.meshes.poses_on_gpu()
+    }
+
+    /// Poses on the GPU (`true`, where the device runs compute shaders) or on the CPU;
+    /// returns whether posing is on the GPU now.
+    pub fn set_gpu_posing(&mut self, on: bool) -> bool {
+        self.meshes.set_gpu_posing(on)
     }
 
     /// How many pipelines have been created so far (one per model and winding drawn).

@@ -100,7 +100,7 @@ fn check_model(r: &mut Renderer, dir: &str, file: &str, test: &str) {
             // flat, whose posed copy has its face records; and after the CPU's draw below
             // replaced the copy).
             assert!(
-                stats.uploads.posed_on_gpu > 0 || !r.poses_on_gpu(),
+                stats.uploads.posed_on_gpu > 0,
                 "{file} at {t} s, {shading:?}: nothing was posed on the GPU"
             );
             assert_eq!(
@@ -164,6 +164,12 @@ fn gpu_posing_draws_what_cpu_posing_draws() {
     let Some(mut r) = renderer_or_skip("gpu_posing_draws_what_cpu_posing_draws") else {
         return;
     };
+    // A software adapter poses on the CPU by default: this test is about the GPU's posing.
+    assert!(
+        r.set_gpu_posing(true),
+        "this adapter runs no compute shaders: {}",
+        r.context().adapter
+    );
     check_model(
         &mut r,
         "gltf/RiggedSimple/glTF",
