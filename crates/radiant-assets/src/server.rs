@@ -58,6 +58,8 @@ pub struct SceneAsset {
     pub scene: Scene,
     /// The file it came from.
     pub path: PathBuf,
+    /// Its environment image, loading or loaded, if it names one.
+    pub environment: Option<Handle<Texture>>,
 }
 
 /// What happened to an asset file.
@@ -116,6 +118,8 @@ enum Key {
     Model(Handle<Model>),
     Scene(Handle<SceneAsset>),
     Texture(Handle<Texture>, ColorSpace),
+    /// An environment image: a texture decoded as linear radiance from `.hdr` or OpenEXR.
+    Environment(Handle<Texture>),
     Measured(Handle<MeasuredBrdf>),
 }
 
@@ -367,6 +371,20 @@ impl AssetServer {
         h
     }
 
+    /// Starts loading an environment image (an equirectangular map of linear radiance, a
+    /// Radiance `.hdr` or OpenEXR file) into the texture store; the same path gives the same
+    /// handle, and a reload that fails keeps the last good image. Put the handle in an
+    /// [`Environment`](radiant_scene::Environment).
+    pub fn load_environment(&mut self, path: impl AsRef<Path>) -> Handle<Texture> {
+        let path = self.resolve(path);
+        if let Some(Key::Environment(h)) = self.find(&path, |k| matches!(k, Key::Environment(_))) {
+            return h;
+        }
+        let h = self.store.textures.reserve();
+        self.request(Key::Environment(h), path);
+        h
+    }
+
     /// Starts loading a measured BRDF table (MERL's binary layout, see
     /// [`load_measured`](crate::load_measured)); the same path gives the same handle, and a
     /// reload that fails keeps the last good table.
@@ -606,7 +624,7 @@ impl AssetServer {
 
     fn apply(&mut self, key: Key, path: &Path, loaded: Loaded) -> Vec<String> {
         match (key, loaded) {
-            (Key::Texture(h, _), Loaded::Texture(t)) => {
+            (Key::Texture(h, _) | Key::Environment(h), Loaded::Texture(t)) => {
                 self.store.textures.replace(h, t);
                 Vec::new()
             }
@@ -629,11 +647,18 @@ impl AssetServer {
                         self.load_model(p);
                     }
                 }
+                // Its environment image, beside the scene file (a file outside the asset
+                // roots is refused when it loads, and reported as its error).
+                let environment = scene
+                    .environment
+                    .as_ref()
+                    .map(|e| self.load_environment(base.join(&e.file)));
                 self.store.scenes.replace(
                     h,
                     SceneAsset {
                         scene,
                         path: path.to_path_buf(),
+                        environment,
                     },
                 );
                 Vec::new()
@@ -751,6 +776,22 @@ impl AssetServer {
             }
             state.generation = generation;
             let scene = asset.scene.clone();
+            // The scene's environment lights the world from its root.
+            match (&scene.environment, asset.environment) {
+                (Some(e), Some(map)) => {
+                    let _ = world.insert_one(
+                        root,
+                        radiant_scene::Environment {
+                            map,
+                            intensity: e.intensity,
+                            rotation: e.rotation,
+                        },
+                    );
+                }
+                _ => {
+                    let _ = world.remove_one::<radiant_scene::Environment>(root);
+                }
+            }
             let applied = state.mapping.apply(
                 &scene,
                 world,
@@ -896,6 +937,12 @@ fn load(key: Key, path: &Path, roots: &AssetRoots) -> Result<Loaded, AssetError>
         }
         Key::Scene(_) => Ok(Loaded::Scene(Scene::load(confined()?)?)),
         Key::Texture(_, cs) => load_texture(&confined()?, cs, Sampler::default())
+            .map(Loaded::Texture)
+            .map_err(|error| AssetError::Texture {
+                file: path.to_path_buf(),
+                error,
+            }),
+        Key::Environment(_) => crate::texture::load_environment(&confined()?)
             .map(Loaded::Texture)
             .map_err(|error| AssetError::Texture {
                 file: path.to_path_buf(),

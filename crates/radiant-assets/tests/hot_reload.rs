@@ -801,3 +801,78 @@ fn hair_regrows_on_an_edit_and_a_bad_save_keeps_it() {
     assert!(failed.0.contains("hair.densty"), "{}", failed.0);
     assert_eq!(hair_of(&world, &server), Some(second));
 }
+
+fn write_exr(path: &Path, value: f32) {
+    let img = image::Rgba32FImage::from_pixel(8, 4, image::Rgba([value, value, value, 1.0]));
+    img.save(path).unwrap();
+}
+
+/// A scene file's environment image: loaded beside it and put on the scene's root; re-saved,
+/// reloaded; saved broken, the last good image stays and the error names the file; fixed,
+/// it reloads again. A bad `environment` table is the scene file's error.
+#[test]
+fn a_scene_s_environment_image_reloads_and_a_bad_save_keeps_the_last() {
+    let dir = TempDir::new("environment");
+    let sky = dir.0.join("sky.exr");
+    write_exr(&sky, 0.5);
+    let scene = dir.0.join("scene.toml");
+    write(
+        &scene,
+        "environment = { file = \"sky.exr\", intensity = 2, rotation = 90 }\n\n[[entities]]\nmesh = { shape = \"cube\" }\n",
+    );
+    let mut server = AssetServer::new(&dir.0);
+    let mut world = World::new();
+    let h = server.load_scene(&scene);
+    server.spawn_scene(&mut world, h);
+    server.update_until_idle(&mut world, Duration::from_secs(10));
+    let env = *world
+        .query::<&radiant_scene::Environment>()
+        .iter()
+        .next()
+        .expect("the scene's root carries its environment");
+    assert_eq!(env.intensity, 2.0);
+    assert!((env.rotation - 90f32.to_radians()).abs() < 1e-6);
+    let texel = |server: &AssetServer| server.store.textures.get(env.map).map(|t| t.texels[0][0]);
+    assert_eq!(texel(&server), Some(0.5));
+    server.watch().unwrap();
+
+    write_exr(&sky, 0.75);
+    wait(&mut server, &mut world, |_, ev| {
+        ev.iter().any(|e| is_reload_of(e, &sky))
+    });
+    assert_eq!(texel(&server), Some(0.75), "re-saved, reloaded");
+
+    std::fs::write(&sky, b"v/1\x01 not an image").unwrap();
+    wait(&mut server, &mut world, |_, ev| {
+        ev.iter()
+            .any(|e| e.path == sky && matches!(e.kind, AssetEventKind::Failed { .. }))
+    });
+    assert_eq!(
+        texel(&server),
+        Some(0.75),
+        "a bad save keeps the last good image"
+    );
+    let err = server.error(&sky).expect("the failure is kept").to_string();
+    assert!(err.contains("sky.exr"), "{err}");
+
+    write_exr(&sky, 0.25);
+    wait(&mut server, &mut world, |_, ev| {
+        ev.iter().any(|e| is_reload_of(e, &sky))
+    });
+    assert_eq!(texel(&server), Some(0.25), "fixed, reloaded");
+
+    // A negative intensity is the scene file's error, naming the field.
+    write(
+        &scene,
+        "environment = { file = \"sky.exr\", intensity = -1 }\n",
+    );
+    wait(&mut server, &mut world, |_, ev| {
+        ev.iter()
+            .any(|e| e.path == scene && matches!(e.kind, AssetEventKind::Failed { .. }))
+    });
+    let err = server.error(&scene).unwrap().to_string();
+    assert!(
+        err.contains("environment") && err.contains("intensity"),
+        "{err}"
+    );
+}

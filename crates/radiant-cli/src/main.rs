@@ -276,6 +276,22 @@ struct RenderArgs {
     /// the first); --time defaults to 0.
     #[arg(long, value_name = "NAME|INDEX")]
     animation: Option<String>,
+    /// Light the scene with an environment image: an equirectangular map of linear radiance
+    /// (Radiance .hdr or OpenEXR), mapped as Mitsuba 3's envmap. It is the background too,
+    /// unless the scene names one. Replaces a scene file's own environment.
+    #[arg(long, value_name = "FILE")]
+    environment: Option<PathBuf>,
+    /// The environment image's radiance is multiplied by this.
+    #[arg(long, default_value_t = 1.0, requires = "environment")]
+    environment_intensity: f32,
+    /// A turn of the environment image about +Y, in degrees.
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        requires = "environment",
+        allow_negative_numbers = true
+    )]
+    environment_rotation: f32,
     #[command(flatten)]
     load: LoadArgs,
     #[command(flatten)]
@@ -284,11 +300,16 @@ struct RenderArgs {
 
 impl RenderArgs {
     fn options(self) -> render::Options {
+        let mut load = self.load.options(
+            self.width as f32 / self.height.max(1) as f32,
+            self.camera.camera,
+        );
+        // An environment image is a light: the default rig is not added for want of one.
+        if self.environment.is_some() && load.default_lights == radiant::DefaultLights::Auto {
+            load.default_lights = radiant::DefaultLights::Off;
+        }
         render::Options {
-            load: self.load.options(
-                self.width as f32 / self.height.max(1) as f32,
-                self.camera.camera,
-            ),
+            load,
             scene: self.scene,
             output: self.output,
             width: self.width,
@@ -310,6 +331,11 @@ impl RenderArgs {
             },
             time: self.time,
             animation: self.animation,
+            environment: self.environment.map(|file| render::EnvironmentArg {
+                file,
+                intensity: self.environment_intensity,
+                rotation: self.environment_rotation.to_radians(),
+            }),
         }
     }
 }

@@ -52,6 +52,58 @@ pub struct Options {
     pub time: Option<f32>,
     /// `--animation`: which clip, by name or index.
     pub animation: Option<String>,
+    /// `--environment`: an environment image to light the scene with.
+    pub environment: Option<EnvironmentArg>,
+}
+
+/// `--environment FILE [--environment-intensity X] [--environment-rotation DEG]`.
+#[derive(Clone, Debug)]
+pub struct EnvironmentArg {
+    pub file: PathBuf,
+    pub intensity: f32,
+    /// Radians.
+    pub rotation: f32,
+}
+
+/// Loads `arg`'s image into `loaded`'s store (its folder approved: the user named it) and
+/// puts it in the world as the one environment, replacing any the scene set; an error names
+/// the file and the cause.
+pub fn add_environment(loaded: &mut LoadedWorld, arg: &EnvironmentArg) -> Result<(), String> {
+    if !(arg.intensity.is_finite() && arg.intensity >= 0.0) {
+        return Err(format!(
+            "--environment-intensity must be a finite number ≥ 0, not {}",
+            arg.intensity
+        ));
+    }
+    if !arg.rotation.is_finite() {
+        return Err("--environment-rotation must be a finite number".to_string());
+    }
+    let file = std::path::absolute(&arg.file).unwrap_or_else(|_| arg.file.clone());
+    if let Some(dir) = file.parent() {
+        loaded.server.approve(dir);
+    }
+    let map = loaded.server.load_environment(&file);
+    loaded
+        .server
+        .update_until_idle(&mut loaded.world, std::time::Duration::from_secs(120));
+    if let Some(e) = loaded.server.error(&file) {
+        return Err(format!("--environment: {e}"));
+    }
+    let old: Vec<radiant::hecs::Entity> = loaded
+        .world
+        .query::<(radiant::hecs::Entity, &radiant::Environment)>()
+        .iter()
+        .map(|(e, _)| e)
+        .collect();
+    for e in old {
+        let _ = loaded.world.remove_one::<radiant::Environment>(e);
+    }
+    loaded.world.spawn((radiant::Environment {
+        map,
+        intensity: arg.intensity,
+        rotation: arg.rotation,
+    },));
+    Ok(())
 }
 
 /// A label for the scene in messages.
@@ -72,6 +124,9 @@ pub fn load(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWorld, S
 
 pub fn run(opts: &Options) -> Result<(), String> {
     let mut loaded = load(opts.scene.as_deref(), &opts.load)?;
+    if let Some(e) = &opts.environment {
+        add_environment(&mut loaded, e)?;
+    }
     pose(&mut loaded, opts)?;
     let mut renderer = make_renderer(opts)?;
     let image = render_once(&mut renderer, &mut loaded, opts)?;

@@ -553,3 +553,67 @@ fn a_skinned_mesh_posed_into_view_is_drawn_though_its_rest_pose_is_not() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--environment`: a uniform image lights the scene and is its background (the path
+/// tracer's primary rays that miss read it), scaled by `--environment-intensity`; a file
+/// that is not radiance fails with its name and the cause.
+#[test]
+fn an_environment_image_lights_the_scene_and_is_its_background() {
+    let dir = std::env::temp_dir().join(format!("radiant-cli-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, value: f32| {
+        let img = image::Rgba32FImage::from_pixel(8, 4, image::Rgba([value, value, value, 1.0]));
+        let p = dir.join(name);
+        img.save(&p).unwrap();
+        p
+    };
+    let sky = write("sky.exr", 0.5);
+    let bad = write("bad.exr", f32::NAN);
+    let model = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/models/animated.gltf"
+    );
+    let corner = |extra: &[&str]| -> Result<[f32; 3], String> {
+        let out = dir.join("out.exr");
+        let mut args = vec![
+            "render",
+            model,
+            "--shading",
+            "path",
+            "--spp",
+            "2",
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (code, stdout, err) = radiant(&args);
+        if code != 0 {
+            return Err(format!("{stdout}\n{err}"));
+        }
+        let img = image::open(&out).unwrap().to_rgba32f();
+        let p = img.get_pixel(0, 0).0;
+        Ok([p[0], p[1], p[2]])
+    };
+    let lit = corner(&["--environment", sky.to_str().unwrap()]).unwrap();
+    assert_eq!(lit, [0.5; 3], "the background is the image");
+    let brighter = corner(&[
+        "--environment",
+        sky.to_str().unwrap(),
+        "--environment-intensity",
+        "2",
+    ])
+    .unwrap();
+    assert_eq!(brighter, [1.0; 3]);
+    let err = corner(&["--environment", bad.to_str().unwrap()]).unwrap_err();
+    assert!(
+        err.contains("bad.exr") && err.contains("texels are not finite, non-negative radiance"),
+        "{err}"
+    );
+    let err = corner(&["--environment", dir.join("missing.hdr").to_str().unwrap()]).unwrap_err();
+    assert!(err.contains("missing.hdr"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -212,6 +212,7 @@ pub(crate) struct FrameData {
 }
 
 /// Extracts the frame `camera` sees in a `width × height` target, from the frame's `list`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn extract(
     world: &World,
     list: &DrawList,
@@ -220,13 +221,14 @@ pub(crate) fn extract(
     (width, height): (u32, u32),
     settings: &RenderSettings,
     max_table_bytes: u64,
+    environment: Vec3,
 ) -> Result<FrameData, RenderError> {
     let views = vec![View::of_camera(world, camera, width, height)?];
     let tables = TableLayout::of(assets, max_table_bytes);
     let (material_words, material_index) = materials(assets, &tables);
     let mut frame = FrameData {
         views,
-        lights: lights(&list.lights),
+        lights: lights(&list.lights, environment),
         material_words,
         tables,
         items: Vec::new(),
@@ -330,8 +332,11 @@ impl FrameData {
     }
 }
 
-fn lights(set: &radiant_scene::LightSet) -> Lights {
-    let set = set.clone();
+/// The frame's lights; `environment` (the environment image's mean radiance, or zero) adds
+/// to the ambient light as a constant environment.
+fn lights(set: &radiant_scene::LightSet, environment: Vec3) -> Lights {
+    let mut set = set.clone();
+    set.ambient += environment;
     let mut words: Vec<f32> = Vec::with_capacity(set.lights.len().max(1) * LIGHT_WORDS);
     for l in &set.lights {
         words.extend_from_slice(&pack_light(l));

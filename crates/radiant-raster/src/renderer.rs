@@ -5,7 +5,9 @@ use std::time::{Duration, Instant};
 
 use glam::Vec3;
 use hecs::{Entity, World};
-use radiant_scene::{DrawList, GatherOptions, Lobe, RenderAssets, Shading, Topology};
+use radiant_scene::{
+    DrawList, GatherOptions, Handle, Lobe, RenderAssets, Shading, Texture, Topology,
+};
 
 use crate::context::GpuContext;
 use crate::encode::{Encoder, ShadowPass, TargetSetup};
@@ -116,6 +118,8 @@ pub struct Renderer {
     hair: HairPass,
     /// The list [`Renderer::render`] gathers each frame (kept for its mesh bounds).
     list: DrawList,
+    /// The environment image's mean radiance, with its handle, generation and intensity.
+    environment: Option<(Handle<Texture>, u64, u32, Vec3)>,
 }
 
 impl Renderer {
@@ -158,6 +162,7 @@ impl Renderer {
             overlay: Overlay::new(device),
             hair: HairPass::new(device),
             list: DrawList::default(),
+            environment: None,
             ctx,
         }
     }
@@ -331,7 +336,17 @@ impl Renderer {
         self.frames += 1;
         let size = (target.width(), target.height());
         let max_table_bytes = self.ctx.device.limits().max_storage_buffer_binding_size;
-        let mut frame = extract(world, list, assets, camera, size, settings, max_table_bytes)?;
+        let environment = self.environment_mean(list, assets);
+        let mut frame = extract(
+            world,
+            list,
+            assets,
+            camera,
+            size,
+            settings,
+            max_table_bytes,
+            environment,
+        )?;
 
         let mut uploads = Uploads::default();
         let samples = if settings.msaa && self.ctx.msaa4 {
@@ -385,6 +400,31 @@ impl Renderer {
         )?;
         let msaa = samples > 1;
         Ok(self.frame_stats(frame, &camera_view, passes, uploads, msaa, plan.stats, hair))
+    }
+
+    /// The list's environment image answered as a constant environment, its mean radiance
+    /// times its intensity (zero without one), kept while the image's generation is the same.
+    /// The raster passes do not read the image itself yet: no prefiltered maps.
+    fn environment_mean(&mut self, list: &DrawList, assets: &impl RenderAssets) -> Vec3 {
+        let Some(e) = list.lights.environment else {
+            return Vec3::ZERO;
+        };
+        let Some(generation) = assets.textures().generation(e.map) else {
+            return Vec3::ZERO;
+        };
+        let intensity = e.intensity.to_bits();
+        match self.environment {
+            Some((h, g, i, mean)) if h == e.map && g == generation && i == intensity => mean,
+            _ => {
+                let mean = assets
+                    .textures()
+                    .get(e.map)
+                    .map_or(Vec3::ZERO, radiant_scene::environment::mean_radiance)
+                    * e.intensity;
+                self.environment = Some((e.map, generation, intensity, mean));
+                mean
+            }
+        }
     }
 
     /// What the frame did.

@@ -51,6 +51,7 @@ pub mod animation;
 pub mod asset;
 pub mod camera;
 pub mod draw_list;
+pub mod environment;
 pub mod hair;
 pub mod light;
 pub mod material;
@@ -70,6 +71,7 @@ pub use animation::{
 pub use asset::{Assets, Handle, RenderAssets};
 pub use camera::{Camera, Projection};
 pub use draw_list::{AnalyticSphere, DrawList, Drawn, DrawnHair, DrawnPose, GatherOptions, Shown};
+pub use environment::Environment;
 pub use hair::{
     Fibre, FurSettings, Hair, HairError, MAX_STRAND_SEGMENTS, MAX_STRANDS, StrandSegment, Strands,
     grow_fur,
@@ -88,8 +90,8 @@ pub use mesh::{
 };
 pub use region::Region;
 pub use scene_file::{
-    Applied, Diagnostic, LightKind, ModelSource, Scene, SceneCamera, SceneEntity, SceneError,
-    SceneGeometry, SceneHair, SceneLight, SceneMapping, SpawnedScene,
+    Applied, Diagnostic, LightKind, ModelSource, Scene, SceneCamera, SceneEntity, SceneEnvironment,
+    SceneError, SceneGeometry, SceneHair, SceneLight, SceneMapping, SpawnedScene,
 };
 pub use shading::{RadiosityMesh, Shading, ShadingModel, UnknownShading};
 pub use tags::{GltfNode, Name, NoShadows, NotShadowCaster, NotShadowReceiver, Visible};

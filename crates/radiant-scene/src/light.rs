@@ -193,6 +193,9 @@ pub struct LightSet {
     /// For each of `lights`, in order: whether it casts shadows (its entity has no
     /// [`NoShadows`]).
     pub shadows: Vec<bool>,
+    /// The environment image around the scene, if an entity carries one (the first visible
+    /// one found).
+    pub environment: Option<crate::environment::Environment>,
 }
 
 impl LightSet {
@@ -228,6 +231,11 @@ pub fn collect_lights(world: &World) -> LightSet {
             set.ambient += light.radiance;
         }
     }
+    set.environment = world
+        .query::<(&crate::environment::Environment, Option<&Visible>)>()
+        .iter()
+        .find(|(_, vis)| on(*vis))
+        .map(|(e, _)| *e);
     let place = |g: Option<&GlobalTransform>| g.copied().unwrap_or_default();
     type Placed<'a, L> = (
         &'a L,

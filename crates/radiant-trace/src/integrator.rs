@@ -34,6 +34,11 @@ pub struct TraceSettings {
     pub cutoff: f32,
     /// Where the path tracer's numbers come from.
     pub sampler: Sampling,
+    /// Whether the path tracer samples the environment image as a light (next-event
+    /// estimation, combined with BSDF sampling by multiple importance sampling). Off, the
+    /// image is found only by paths that escape: the same mean, more noise
+    /// (`tests/environment.rs` measures how much).
+    pub sample_environment: bool,
 }
 
 impl Default for TraceSettings {
@@ -45,6 +50,7 @@ impl Default for TraceSettings {
             background: None,
             cutoff: 1e-3,
             sampler: Sampling::default(),
+            sample_environment: true,
         }
     }
 }
@@ -509,9 +515,16 @@ impl Whitted<'_> {
         let hit = scene.intersect(ray);
         tally.record(ray, hit.map_or(ray.t_max, |h| h.t));
         let Some(hit) = hit else {
+            // What a ray leaving the scene sees: the ambient lights and the environment image
+            // in its direction (exactly, so that mirrors and glass show it).
+            let sky = scene.uniform_ambient
+                + scene
+                    .environment
+                    .as_ref()
+                    .map_or(Vec3::ZERO, |s| s.radiance(ray.d));
             return match step.depth {
-                0 => self.settings.background.unwrap_or(scene.lights.ambient),
-                _ => scene.lights.ambient,
+                0 => self.settings.background.unwrap_or(sky),
+                _ => sky,
             };
         };
         let it = scene.interaction_in_cone(ray, &hit, step.cone);
@@ -634,20 +647,32 @@ impl PathTracer<'_> {
         tally: &mut Tally<'_>,
     ) -> Vec3 {
         let scene = self.scene;
-        let env = scene.lights.ambient;
+        let env = scene.uniform_ambient;
+        let sky = scene.environment.as_deref();
         let mut l = Vec3::ZERO;
         let mut beta = Vec3::ONE;
         let mut specular = true;
         let mut prev_pdf = 0.0f32;
+        // Whether the last vertex sampled the environment image (next-event estimation), so
+        // that a ray escaping from it is weighted against that sample.
+        let mut sky_sampled = false;
         let mut prev_p = ray.o;
         let mut layers = 0;
         let mut depth = 0;
         while depth <= self.settings.max_depth {
             let Some(hit) = scene.intersect(&ray) else {
+                let image = sky.map_or(Vec3::ZERO, |s| {
+                    let w = if specular || !sky_sampled {
+                        1.0
+                    } else {
+                        power_heuristic(prev_pdf, s.pdf(ray.d))
+                    };
+                    s.radiance(ray.d) * w
+                });
                 l += beta
                     * match depth {
-                        0 => self.settings.background.unwrap_or(env),
-                        _ => env,
+                        0 => self.settings.background.unwrap_or(env + image),
+                        _ => env + image,
                     };
                 break;
             };
@@ -704,6 +729,7 @@ impl PathTracer<'_> {
                     break;
                 }
                 (specular, prev_pdf, prev_p, ray) = (false, pdf, it.p.p, next);
+                sky_sampled = false;
                 depth += 1;
                 continue;
             }
@@ -752,7 +778,12 @@ impl PathTracer<'_> {
                         }
                     }
                 }
+                // The environment image: one direction in proportion to its luminance.
+                if let Some(s) = sky.filter(|_| self.settings.sample_environment) {
+                    l += beta * sky_sample(scene, s, &bsdf, &it.p, (n_geo, n_sh), wo, rng, tally);
+                }
             }
+            sky_sampled = sky.is_some() && self.settings.sample_environment && bsdf.has_density();
 
             // Sample the BSDF: one number chooses the part, two the direction.
             let (uc, u) = (rng.next_1d(), rng.next_2d());
@@ -835,4 +866,39 @@ impl PathTracer<'_> {
         });
         (direct, next)
     }
+}
+
+/// Next-event estimation of the environment image at a surface point: one direction drawn
+/// from its distribution, weighted against BSDF sampling by the power heuristic, and its
+/// shadow ray to infinity.
+#[allow(clippy::too_many_arguments)]
+fn sky_sample(
+    scene: &TraceScene,
+    sky: &crate::environment::TracedEnvironment,
+    bsdf: &Bsdf<'_>,
+    p: &ErrPoint,
+    (n_geo, n_sh): (Vec3, Vec3),
+    wo: Vec3,
+    rng: &mut impl Sampler,
+    tally: &mut Tally<'_>,
+) -> Vec3 {
+    let u = rng.next_2d();
+    let Some((wi, pdf)) = sky.sample(u) else {
+        return Vec3::ZERO;
+    };
+    let cos_s = n_sh.dot(wi);
+    if cos_s <= 0.0 || n_geo.dot(wi) <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let f = bsdf.f(wo, wi) * cos_s;
+    if f.max_element() <= 0.0 {
+        return Vec3::ZERO;
+    }
+    tally.rays.shadow += 1;
+    let v = scene.transmittance(&spawn_ray(p, n_geo, wi));
+    if v <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let w = power_heuristic(pdf, bsdf.pdf(wo, wi));
+    f * sky.radiance(wi) * (w * v / pdf)
 }

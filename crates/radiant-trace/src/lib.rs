@@ -55,6 +55,7 @@
 //! ```
 
 pub mod bvh;
+pub mod environment;
 pub mod hair;
 mod integrator;
 mod layer;

@@ -67,14 +67,14 @@ mod report;
 mod settings;
 pub use radiant_scene::{
     Aabb, AmbientLight, BoundingSphere, Brdf, Camera, Diagnostic, DirectionalLight, Empirical,
-    Falloff, Fibre, FurSettings, GlobalTransform, Hair, HairError, HierarchyReport, LightKind,
-    LightSet, Material, MaterialError, MeasuredBrdf, MeasuredError, Mesh, MeshError, MeshReport,
-    MetallicRoughness, Name, NoShadows, NormalWeighting, Normalization, NotShadowCaster,
-    NotShadowReceiver, Parent, PointLight, Projection, RadiosityMesh, Scene, SceneError, Shading,
-    ShadingModel, Shape, SpawnedScene, SpotLight, Strands, Transform, Visible, WorldLight,
-    collect_lights, compute_vertex_normals, grow_fur, propagate_transforms,
+    Environment, Falloff, Fibre, FurSettings, GlobalTransform, Hair, HairError, HierarchyReport,
+    LightKind, LightSet, Material, MaterialError, MeasuredBrdf, MeasuredError, Mesh, MeshError,
+    MeshReport, MetallicRoughness, Name, NoShadows, NormalWeighting, Normalization,
+    NotShadowCaster, NotShadowReceiver, Parent, PointLight, Projection, RadiosityMesh, Scene,
+    SceneError, Shading, ShadingModel, Shape, SpawnedScene, SpotLight, Strands, Transform, Visible,
+    WorldLight, collect_lights, compute_vertex_normals, grow_fur, propagate_transforms,
 };
-pub use radiant_scene::{animation, pose};
+pub use radiant_scene::{animation, environment, pose};
 pub use radiant_shading::{Lobe, Surface, shade};
 pub use renderer::Renderer;
 pub use report::{FrameReport, TraceReport, Tracer};

@@ -138,14 +138,14 @@ impl Reload {
 /// θ 40°, φ 60°) and ambient light (La = 0.15), so that a bare glTF model is visible.
 ///
 /// By default ([`Auto`](Self::Auto)) the rig is added only to a scene with no light of any
-/// kind, as [`SceneLights`] counts them: a point, spot, directional or ambient light, or a
-/// visible entity whose material emits. A Cornell box lit only by its emissive ceiling gets
+/// kind, as [`SceneLights`] counts them: a point, spot, directional or ambient light, an
+/// environment image, or a visible entity whose material emits. A Cornell box lit only by its emissive ceiling gets
 /// none. The case that applied is one of [`LoadedWorld::notes`].
 ///
 /// ```
 /// use radiant::{DefaultLights, SceneLights};
 ///
-/// let lamp_only = SceneLights { punctual: 0, ambient: 0, emissive: 1 };
+/// let lamp_only = SceneLights { emissive: 1, ..SceneLights::default() };
 /// assert!(!DefaultLights::Auto.applies(lamp_only));
 /// assert!(DefaultLights::Auto.applies(SceneLights::default()));
 /// assert!(!DefaultLights::Off.applies(SceneLights::default()));
@@ -183,6 +183,8 @@ pub struct SceneLights {
     pub ambient: usize,
     /// Drawn entities (with a mesh) whose material has a non-zero emission.
     pub emissive: usize,
+    /// Environment images.
+    pub environment: usize,
 }
 
 impl SceneLights {
@@ -212,6 +214,7 @@ impl SceneLights {
                 + shining::<DirectionalLight>(world),
             ambient: shining::<AmbientLight>(world),
             emissive,
+            environment: shining::<radiant_scene::Environment>(world),
         }
     }
 
@@ -230,6 +233,7 @@ impl std::fmt::Display for SceneLights {
             (self.punctual, "punctual light", "punctual lights"),
             (self.ambient, "ambient light", "ambient lights"),
             (self.emissive, "emissive entity", "emissive entities"),
+            (self.environment, "environment image", "environment images"),
         ]
         .into_iter()
         .filter(|(n, _, _)| *n > 0)
@@ -655,6 +659,7 @@ mod tests {
                 punctual,
                 ambient,
                 emissive,
+                environment: 0,
             }
             .to_string()
         };

@@ -165,6 +165,7 @@ mod tests {
             ambient: Vec3::ZERO,
             lights,
             shadows,
+            environment: None,
         }
     }
 

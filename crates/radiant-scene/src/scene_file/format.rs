@@ -27,6 +27,7 @@ use crate::transform::Transform;
 #[serde(deny_unknown_fields)]
 pub(crate) struct FileDef {
     background: Option<Vec3Def>,
+    environment: Option<EnvironmentDef>,
     camera: Option<CameraDef>,
     #[serde(default)]
     lights: Vec<LightDef>,
@@ -34,6 +35,16 @@ pub(crate) struct FileDef {
     materials: BTreeMap<String, MaterialDef>,
     #[serde(default)]
     entities: Vec<EntityDef>,
+}
+
+/// `environment = { file = "sky.hdr", intensity = 1.0, rotation = 0 }`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EnvironmentDef {
+    file: String,
+    intensity: Option<f32>,
+    /// Degrees about +Y.
+    rotation: Option<f32>,
 }
 
 #[derive(Deserialize, Default, Clone, Copy, PartialEq)]
@@ -494,9 +505,31 @@ impl FileDef {
             Some(b) => Some(cx.non_negative("background", b.0)?),
             None => None,
         };
+        let environment = match self.environment {
+            Some(e) => Some(cx.with(PathStep::Key("environment".into()), |cx| {
+                let intensity = cx.finite("intensity", e.intensity.unwrap_or(1.0))?;
+                if intensity < 0.0 {
+                    return cx.fail(
+                        "intensity",
+                        format!("must not be negative, got {intensity}"),
+                    );
+                }
+                let rotation = cx.finite("rotation", e.rotation.unwrap_or(0.0))?;
+                if e.file.trim().is_empty() {
+                    return cx.fail("file", "must name an image file".to_string());
+                }
+                Ok(super::SceneEnvironment {
+                    file: e.file.into(),
+                    intensity,
+                    rotation: rotation.to_radians(),
+                })
+            })?),
+            None => None,
+        };
         Ok(Scene {
             base: None,
             background,
+            environment,
             camera,
             lights,
             materials,

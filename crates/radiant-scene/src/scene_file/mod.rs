@@ -2,6 +2,7 @@
 //!
 //! ```toml
 //! background = [0.1, 0.12, 0.15]  # radiance where nothing is hit (default: the environment)
+//! environment = { file = "sky.hdr", intensity = 1.0, rotation = 0 }  # equirectangular, degrees
 //!
 //! [camera]
 //! position = [0, 1.5, 6]
@@ -92,6 +93,19 @@ use crate::mesh::{Mesh, Shape};
 use crate::shading::{Shading, ShadingModel};
 use crate::transform::Transform;
 
+/// A scene file's environment image: its file (relative to the scene file), intensity and
+/// turn about +Y (radians; degrees in the file). The asset server loads the image and puts
+/// an [`Environment`](crate::Environment) on the scene's root.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneEnvironment {
+    /// The `.hdr` or OpenEXR file.
+    pub file: std::path::PathBuf,
+    /// Its radiance is multiplied by this.
+    pub intensity: f32,
+    /// Its turn about +Y, in radians.
+    pub rotation: f32,
+}
+
 /// A parsed and validated scene file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
@@ -100,6 +114,9 @@ pub struct Scene {
     /// Radiance where no surface is seen (`background = [r, g, b]`). Without it every pass
     /// shows the environment: the ambient light's radiance, or black.
     pub background: Option<glam::Vec3>,
+    /// The environment image around the scene
+    /// (`environment = { file = "sky.hdr", intensity = 1.0, rotation = 0 }`), if any.
+    pub environment: Option<SceneEnvironment>,
     /// The camera, if the file has one.
     pub camera: Option<SceneCamera>,
     /// The lights, in file order.

@@ -48,6 +48,8 @@ pub struct SceneCache {
     /// The instances of entities' [`Hair`] (beside any mesh the same entity has).
     pub(super) hair_instances: HashMap<Entity, CachedInstance>,
     pub(super) tlas_key: Vec<InstanceKey>,
+    /// The environment, with its image's generation.
+    pub(super) environment: Option<(u64, Arc<TracedEnvironment>)>,
     pub(super) tlas: Option<(Arc<Bvh>, Vec<u32>)>,
     pub(super) merged: Option<(Vec<MergedKey>, Arc<MergedMeshes>)>,
     pub(super) emitters: Option<CachedEmitters>,
@@ -311,18 +313,52 @@ impl SceneCache {
         let has_blended = instances
             .iter()
             .any(|i| i.material.alpha_mode == AlphaMode::Blend);
+        // The passes that cannot read the environment image answer it as a constant
+        // environment, its mean radiance, added to the ambient lights'.
+        let environment = self.environment_of(list, assets);
+        let mut lights = list.lights.clone();
+        if let Some(e) = &environment {
+            lights.ambient += e.mean;
+        }
         let mut scene = TraceScene {
             instances,
             tlas,
             merged: merged_meshes,
             merged_base,
-            lights: list.lights.clone(),
+            lights,
+            uniform_ambient: list.lights.ambient,
             has_blended,
+            environment,
             ..TraceScene::default()
         };
         stats.emitters_rebuilt = self.emitters_of(&mut scene);
         stats.build_time = start.elapsed();
         (scene, stats)
+    }
+
+    /// The list's environment ready for tracing: its image's distribution, kept while the
+    /// environment and its image's generation are the same; `None` without one (or while
+    /// its image is not in the store, a load that has not finished or failed).
+    fn environment_of(
+        &mut self,
+        list: &DrawList,
+        assets: &impl RenderAssets,
+    ) -> Option<Arc<TracedEnvironment>> {
+        let Some(e) = list.lights.environment else {
+            self.environment = None;
+            return None;
+        };
+        let generation = assets.textures().generation(e.map)?;
+        if let Some((g, t)) = &self.environment
+            && *g == generation
+            && t.environment == e
+        {
+            return Some(t.clone());
+        }
+        let map = Arc::new(assets.textures().get(e.map)?.clone());
+        let t = Arc::new(TracedEnvironment::new(e, map));
+        self.environment = Some((generation, t.clone()));
+        Some(t)
     }
 
     /// Adds every visible entity's [`Hair`](radiant_scene::Hair) to `gathered`, reusing the instances whose inputs

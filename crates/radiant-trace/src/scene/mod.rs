@@ -27,6 +27,7 @@ use radiant_scene::{
 use radiant_shading::{ResolvedMaterial, ShadingFrame};
 
 use crate::bvh::{Bvh, PrimBounds};
+use crate::environment::TracedEnvironment;
 use crate::hair::{HairGeometry, axis_at};
 use crate::ray::{ErrPoint, Ray, RayCone, gamma};
 use crate::sphere::{intersect_sphere, sphere_point};
@@ -75,8 +76,13 @@ pub struct TraceScene {
     merged: Arc<MergedMeshes>,
     /// The index in `instances` of the first merged instance.
     merged_base: u32,
-    /// Point, spot and directional lights, and the ambient radiance.
+    /// Point, spot and directional lights, and the ambient radiance: the ambient lights'
+    /// and, with an environment image, its mean radiance (the constant environment every pass
+    /// but the path tracer answers it with, for now).
     pub lights: LightSet,
+    /// The ambient lights' radiance alone (without the environment image's mean): what a
+    /// ray that reads the image sees besides it.
+    pub uniform_ambient: Vec3,
     /// Emissive triangles (shared with the cache, which keeps them while nothing emissive
     /// changes).
     pub emitters: Arc<Vec<Emitter>>,
@@ -86,6 +92,8 @@ pub struct TraceScene {
     pub emitter_of: Arc<HashMap<(u32, u32), u32>>,
     /// Whether any instance is blended (shadow rays then add up their transmittance).
     pub has_blended: bool,
+    /// The environment image around the scene, if the lights have one.
+    pub environment: Option<Arc<TracedEnvironment>>,
 }
 
 /// A ray's nearest hit.
