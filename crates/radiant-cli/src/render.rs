@@ -78,31 +78,9 @@ pub fn add_environment(loaded: &mut LoadedWorld, arg: &EnvironmentArg) -> Result
     if !arg.rotation.is_finite() {
         return Err("--environment-rotation must be a finite number".to_string());
     }
-    let file = std::path::absolute(&arg.file).unwrap_or_else(|_| arg.file.clone());
-    if let Some(dir) = file.parent() {
-        loaded.server.approve(dir);
-    }
-    let map = loaded.server.load_environment(&file);
     loaded
-        .server
-        .update_until_idle(&mut loaded.world, std::time::Duration::from_secs(120));
-    if let Some(e) = loaded.server.error(&file) {
-        return Err(format!("--environment: {e}"));
-    }
-    let old: Vec<radiant::hecs::Entity> = loaded
-        .world
-        .query::<(radiant::hecs::Entity, &radiant::Environment)>()
-        .iter()
-        .map(|(e, _)| e)
-        .collect();
-    for e in old {
-        let _ = loaded.world.remove_one::<radiant::Environment>(e);
-    }
-    loaded.world.spawn((radiant::Environment {
-        map,
-        intensity: arg.intensity,
-        rotation: arg.rotation,
-    },));
+        .set_environment(&arg.file, arg.intensity, arg.rotation)
+        .map_err(|e| format!("--environment: {e}"))?;
     Ok(())
 }
 

@@ -88,7 +88,8 @@ impl std::fmt::Debug for AppError {
     }
 }
 
-/// The command line a scene program takes: a scene file, `--exit-after N`, `--screenshot FILE`.
+/// The command line a scene program takes: a scene file, `--exit-after N`, `--screenshot FILE`,
+/// `--environment FILE`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Args {
     /// The scene file, the one argument that is not an option.
@@ -97,6 +98,8 @@ pub struct Args {
     pub exit_after: Option<u64>,
     /// Save the last frame here at exit (PNG or EXR by its extension).
     pub screenshot: Option<PathBuf>,
+    /// Light the scene with this environment image (`--environment FILE`, `.hdr` or OpenEXR).
+    pub environment: Option<PathBuf>,
 }
 
 impl Args {
@@ -113,6 +116,7 @@ impl Args {
             match a.as_str() {
                 "--exit-after" => out.exit_after = args.next().and_then(|n| n.parse().ok()),
                 "--screenshot" => out.screenshot = args.next().map(PathBuf::from),
+                "--environment" => out.environment = args.next().map(PathBuf::from),
                 _ => out.scene = Some(a.into()),
             }
         }
@@ -245,7 +249,16 @@ impl App {
         Ok(Self::of(loaded, pending))
     }
 
-    fn of(loaded: LoadedWorld, pending: Vec<String>) -> Self {
+    fn of(mut loaded: LoadedWorld, mut pending: Vec<String>) -> Self {
+        let args = Args::parse();
+        // `--environment FILE`: a bad file is said in the title bar and the scene shown
+        // without it.
+        if let Some(file) = &args.environment {
+            pending.push(match loaded.set_environment(file, 1.0, 0.0) {
+                Ok(()) => format!("lit by the environment image {}", file.display()),
+                Err(e) => format!("warning: --environment: {e}"),
+            });
+        }
         Self {
             settings: FrameSettings {
                 background: loaded.background,
@@ -254,7 +267,7 @@ impl App {
             loaded,
             title: "radiant".into(),
             orbit: true,
-            args: Args::parse(),
+            args,
             log: Box::new(to_stdout),
             pending,
         }
@@ -774,6 +787,9 @@ mod tests {
         assert_eq!(a.screenshot.as_deref(), Some(Path::new("s.png")));
         // A count that is not a number is no count.
         assert_eq!(args(&["--exit-after", "x"]).exit_after, None);
+        let a = args(&["--environment", "sky.hdr", "level.toml"]);
+        assert_eq!(a.environment.as_deref(), Some(Path::new("sky.hdr")));
+        assert_eq!(a.scene.as_deref(), Some(Path::new("level.toml")));
     }
 
     #[test]

@@ -44,6 +44,44 @@ pub struct LoadedWorld {
 }
 
 impl LoadedWorld {
+    /// Lights the world with the environment image at `file` (a Radiance `.hdr` or OpenEXR
+    /// equirectangular map, see [`Environment`](radiant_scene::Environment)) at `intensity`,
+    /// turned by `rotation` radians about +Y, replacing any environment the world had. The
+    /// file's folder is approved as an asset root (the caller named it), and the image is
+    /// loaded before this returns, so that an error names the file and the cause here; once
+    /// loaded it hot-reloads like any asset.
+    pub fn set_environment(
+        &mut self,
+        file: &Path,
+        intensity: f32,
+        rotation: f32,
+    ) -> Result<(), String> {
+        let file = std::path::absolute(file).unwrap_or_else(|_| file.to_path_buf());
+        if let Some(dir) = file.parent() {
+            self.server.approve(dir);
+        }
+        let map = self.server.load_environment(&file);
+        self.server.update_until_idle(&mut self.world, LOAD_TIMEOUT);
+        if let Some(e) = self.server.error(&file) {
+            return Err(e.to_string());
+        }
+        let old: Vec<Entity> = self
+            .world
+            .query::<(Entity, &radiant_scene::Environment)>()
+            .iter()
+            .map(|(e, _)| e)
+            .collect();
+        for e in old {
+            let _ = self.world.remove_one::<radiant_scene::Environment>(e);
+        }
+        self.world.spawn((radiant_scene::Environment {
+            map,
+            intensity,
+            rotation,
+        },));
+        Ok(())
+    }
+
     /// Starts watching the file and everything it references (see [`AssetServer::watch`]);
     /// [`apply_reloads`](Self::apply_reloads) then brings each change into the world.
     pub fn watch(&mut self) -> Result<(), WatchError> {
