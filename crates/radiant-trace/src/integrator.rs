@@ -653,19 +653,23 @@ impl PathTracer<'_> {
         let mut beta = Vec3::ONE;
         let mut specular = true;
         let mut prev_pdf = 0.0f32;
-        // Whether the last vertex sampled the environment image (next-event estimation), so
-        // that a ray escaping from it is weighted against that sample.
-        let mut sky_sampled = false;
+        // The normals (geometric, shading) of the last vertex if it sampled the environment
+        // image (next-event estimation), so that a ray escaping from it in a direction that
+        // sampling could have drawn is weighted against that sample.
+        let mut sky_sampled: Option<(Vec3, Vec3)> = None;
         let mut prev_p = ray.o;
         let mut layers = 0;
         let mut depth = 0;
         while depth <= self.settings.max_depth {
             let Some(hit) = scene.intersect(&ray) else {
                 let image = sky.map_or(Vec3::ZERO, |s| {
-                    let w = if specular || !sky_sampled {
-                        1.0
-                    } else {
-                        power_heuristic(prev_pdf, s.pdf(ray.d))
+                    let w = match sky_sampled {
+                        Some((n_geo, n_sh))
+                            if !specular && n_geo.dot(ray.d) > 0.0 && n_sh.dot(ray.d) > 0.0 =>
+                        {
+                            power_heuristic(prev_pdf, s.pdf(ray.d))
+                        }
+                        _ => 1.0,
                     };
                     s.radiance(ray.d) * w
                 });
@@ -729,7 +733,7 @@ impl PathTracer<'_> {
                     break;
                 }
                 (specular, prev_pdf, prev_p, ray) = (false, pdf, it.p.p, next);
-                sky_sampled = false;
+                sky_sampled = None;
                 depth += 1;
                 continue;
             }
@@ -783,7 +787,8 @@ impl PathTracer<'_> {
                     l += beta * sky_sample(scene, s, &bsdf, &it.p, (n_geo, n_sh), wo, rng, tally);
                 }
             }
-            sky_sampled = sky.is_some() && self.settings.sample_environment && bsdf.has_density();
+            sky_sampled = (sky.is_some() && self.settings.sample_environment && bsdf.has_density())
+                .then_some((n_geo, n_sh));
 
             // Sample the BSDF: one number chooses the part, two the direction.
             let (uc, u) = (rng.next_1d(), rng.next_2d());
