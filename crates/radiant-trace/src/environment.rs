@@ -14,7 +14,12 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3};
 use radiant_scene::Texture;
 use radiant_scene::environment::{Environment, direction_to_uv, mean_radiance, uv_to_direction};
-use radiant_shading::luminance;
+use radiant_shading::{Bsdf, luminance};
+
+use crate::integrator::Tally;
+use crate::ray::{ErrPoint, spawn_ray};
+use crate::sampling::{Sampler, power_heuristic};
+use crate::scene::TraceScene;
 
 /// An environment ready for tracing.
 #[derive(Debug)]
@@ -130,6 +135,40 @@ impl TracedEnvironment {
         let d = self.environment.to_world(uv_to_direction(uv));
         let pdf = self.density(x, y, uv.y);
         (pdf > 0.0).then_some((d, pdf))
+    }
+
+    /// Next-event estimation of the image at a surface point: one direction drawn from the
+    /// distribution, weighted against BSDF sampling by the power heuristic, and its shadow
+    /// ray to infinity.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn direct(
+        &self,
+        scene: &TraceScene,
+        bsdf: &Bsdf<'_>,
+        p: &ErrPoint,
+        (n_geo, n_sh): (Vec3, Vec3),
+        wo: Vec3,
+        rng: &mut impl Sampler,
+        tally: &mut Tally<'_>,
+    ) -> Vec3 {
+        let Some((wi, pdf)) = self.sample(rng.next_2d()) else {
+            return Vec3::ZERO;
+        };
+        let cos_s = n_sh.dot(wi);
+        if cos_s <= 0.0 || n_geo.dot(wi) <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let f = bsdf.f(wo, wi) * cos_s;
+        if f.max_element() <= 0.0 {
+            return Vec3::ZERO;
+        }
+        tally.rays.shadow += 1;
+        let v = scene.transmittance(&spawn_ray(p, n_geo, wi));
+        if v <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let w = power_heuristic(pdf, bsdf.pdf(wo, wi));
+        f * self.radiance(wi) * (w * v / pdf)
     }
 
     /// The density over solid angle with which [`sample`](Self::sample) draws direction `d`.

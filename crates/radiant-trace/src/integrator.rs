@@ -784,7 +784,7 @@ impl PathTracer<'_> {
                 }
                 // The environment image: one direction in proportion to its luminance.
                 if let Some(s) = sky.filter(|_| self.settings.sample_environment) {
-                    l += beta * sky_sample(scene, s, &bsdf, &it.p, (n_geo, n_sh), wo, rng, tally);
+                    l += beta * s.direct(scene, &bsdf, &it.p, (n_geo, n_sh), wo, rng, tally);
                 }
             }
             sky_sampled = (sky.is_some() && self.settings.sample_environment && bsdf.has_density())
@@ -871,39 +871,4 @@ impl PathTracer<'_> {
         });
         (direct, next)
     }
-}
-
-/// Next-event estimation of the environment image at a surface point: one direction drawn
-/// from its distribution, weighted against BSDF sampling by the power heuristic, and its
-/// shadow ray to infinity.
-#[allow(clippy::too_many_arguments)]
-fn sky_sample(
-    scene: &TraceScene,
-    sky: &crate::environment::TracedEnvironment,
-    bsdf: &Bsdf<'_>,
-    p: &ErrPoint,
-    (n_geo, n_sh): (Vec3, Vec3),
-    wo: Vec3,
-    rng: &mut impl Sampler,
-    tally: &mut Tally<'_>,
-) -> Vec3 {
-    let u = rng.next_2d();
-    let Some((wi, pdf)) = sky.sample(u) else {
-        return Vec3::ZERO;
-    };
-    let cos_s = n_sh.dot(wi);
-    if cos_s <= 0.0 || n_geo.dot(wi) <= 0.0 {
-        return Vec3::ZERO;
-    }
-    let f = bsdf.f(wo, wi) * cos_s;
-    if f.max_element() <= 0.0 {
-        return Vec3::ZERO;
-    }
-    tally.rays.shadow += 1;
-    let v = scene.transmittance(&spawn_ray(p, n_geo, wi));
-    if v <= 0.0 {
-        return Vec3::ZERO;
-    }
-    let w = power_heuristic(pdf, bsdf.pdf(wo, wi));
-    f * sky.radiance(wi) * (w * v / pdf)
 }
