@@ -186,6 +186,37 @@ pub fn bake(renderer: &mut Renderer, loaded: &mut LoadedWorld, settings: &FrameS
     }
 }
 
+/// Prefilters the world's environment image for the raster passes and Whitted before the
+/// frame (radiant-shading keeps the result, so the frame finds it ready), with a progress
+/// bar: a 2k image takes seconds. Nothing is shown without an image, for the path tracer
+/// (which samples the image itself) or when the maps are kept already.
+pub fn prefilter_environment(loaded: &LoadedWorld, settings: &FrameSettings) {
+    if settings.integrator == Integrator::Path {
+        return;
+    }
+    let lights = radiant::collect_lights(&loaded.world);
+    let Some(map) = lights
+        .environment
+        .and_then(|e| loaded.server.store.textures.get(e.map))
+    else {
+        return;
+    };
+    if radiant::crates::shading::environment::is_prefiltered(map) {
+        return;
+    }
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "prefiltering the environment {bar:40} {percent} %, {elapsed} elapsed",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    radiant::crates::shading::prefiltered(map, |done, total| {
+        bar.set_position(done * 1000 / total.max(1));
+    });
+    bar.finish_and_clear();
+}
+
 /// `--time` and `--animation`: every animated model posed at the clip's time. Without either,
 /// models show the pose their files give.
 pub fn pose(loaded: &mut LoadedWorld, opts: &Options) -> Result<(), String> {
@@ -245,6 +276,7 @@ pub fn render_once(
     };
     renderer.pose(&mut loaded.world, &mut loaded.server.store, &settings);
     bake(renderer, loaded, &settings);
+    prefilter_environment(loaded, &settings);
     let bar = path.then(|| {
         let bar = indicatif::ProgressBar::new(settings.trace.spp as u64);
         bar.set_style(

@@ -21,6 +21,8 @@ use crate::timer::GpuTimer;
 
 /// What the encode stage draws with: the renderer's GPU state, borrowed for one frame.
 pub(crate) struct Encoder<'a> {
+    /// The sky pipeline, when the view shows the environment image behind everything.
+    pub sky: Option<&'a wgpu::RenderPipeline>,
     pub ctx: &'a GpuContext,
     pub layouts: &'a Layouts,
     pub pipelines: &'a mut Pipelines,
@@ -46,6 +48,8 @@ pub(crate) struct TargetSetup {
     pub samples: u32,
     pub background: Vec3,
     pub shadowed: bool,
+    /// The background is the environment image (the sky pass), drawn over the clear.
+    pub sky: bool,
 }
 
 impl Encoder<'_> {
@@ -68,7 +72,26 @@ impl Encoder<'_> {
             .iter()
             .position(|p| p.blended)
             .unwrap_or(passes.len());
+        let (group, offset) = self.buffers.group(view);
+        let mut cleared = false;
+        if let Some(sky) = self.sky {
+            let mut pass = begin_pass(
+                encoder,
+                &self.ctx.device,
+                target,
+                setup.samples,
+                Some(clear),
+                None,
+            );
+            pass.set_bind_group(0, group, &[offset]);
+            pass.set_pipeline(sky);
+            pass.draw(0..3, 0..1);
+            cleared = true;
+        }
         if passes.is_empty() && !self.hair.has_draws() {
+            if cleared {
+                return Vec::new();
+            }
             drop(begin_pass(
                 encoder,
                 &self.ctx.device,
@@ -79,9 +102,7 @@ impl Encoder<'_> {
             ));
             return Vec::new();
         }
-        let (group, offset) = self.buffers.group(view);
         let mut stats = Vec::with_capacity(passes.len());
-        let mut cleared = false;
         for (i, plan) in passes.iter().enumerate() {
             if i == hair_at {
                 self.encode_hair(encoder, target, setup, (group, offset), &mut cleared);

@@ -3,6 +3,7 @@
 
 use std::collections::{BTreeMap, HashMap};
 
+use crate::environment::EnvironmentUniform;
 use glam::{Mat4, Vec3};
 use hecs::{Entity, World};
 use radiant_scene::{
@@ -117,7 +118,7 @@ impl View {
         }
     }
 
-    /// The view's uniform, with the frame's light count and ambient radiance.
+    /// The view's uniform, with the frame's light count, ambient radiance and environment.
     pub(crate) fn uniform(&self, lights: &Lights) -> FrameUniform {
         FrameUniform {
             view_proj: self.from_eye.unwrap_or(self.view_proj).to_cols_array(),
@@ -127,6 +128,9 @@ impl View {
             orthographic: self.orthographic as u32,
             view_dir: self.toward_viewer.to_array(),
             pad: 0.0,
+            inverse_view_proj: self.view_proj.inverse().to_cols_array(),
+            environment: lights.environment.params,
+            environment_mean: lights.environment.mean,
         }
     }
 }
@@ -134,7 +138,9 @@ impl View {
 /// The frame's lights, packed as radiant-shading's `RdLight` array.
 pub(crate) struct Lights {
     pub count: u32,
+    /// The uniform ambient light (the environment image is read from its maps).
     pub ambient: Vec3,
+    pub environment: EnvironmentUniform,
     /// At least one light's worth of words (zeros if there is no light): a storage buffer may
     /// not be empty.
     pub words: Vec<f32>,
@@ -221,7 +227,7 @@ pub(crate) fn extract(
     (width, height): (u32, u32),
     settings: &RenderSettings,
     max_table_bytes: u64,
-    environment: Vec3,
+    environment: EnvironmentUniform,
 ) -> Result<FrameData, RenderError> {
     let views = vec![View::of_camera(world, camera, width, height)?];
     let tables = TableLayout::of(assets, max_table_bytes);
@@ -332,11 +338,9 @@ impl FrameData {
     }
 }
 
-/// The frame's lights; `environment` (the environment image's mean radiance, or zero) adds
-/// to the ambient light as a constant environment.
-fn lights(set: &radiant_scene::LightSet, environment: Vec3) -> Lights {
-    let mut set = set.clone();
-    set.ambient += environment;
+/// The frame's lights, with the environment's part of the uniform.
+fn lights(set: &radiant_scene::LightSet, environment: EnvironmentUniform) -> Lights {
+    let set = set.clone();
     let mut words: Vec<f32> = Vec::with_capacity(set.lights.len().max(1) * LIGHT_WORDS);
     for l in &set.lights {
         words.extend_from_slice(&pack_light(l));
@@ -347,6 +351,7 @@ fn lights(set: &radiant_scene::LightSet, environment: Vec3) -> Lights {
     Lights {
         count: set.lights.len() as u32,
         ambient: set.ambient,
+        environment,
         words,
         set,
     }

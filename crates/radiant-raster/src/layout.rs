@@ -23,6 +23,14 @@ pub(crate) struct FrameUniform {
     /// Unit vector towards the camera, for orthographic views.
     pub view_dir: [f32; 3],
     pub pad: f32,
+    /// World from clip, the inverse of `view_proj`: the sky pass's view rays.
+    pub inverse_view_proj: [f32; 16],
+    /// The environment image ([`crate::environment`]): its intensity, the cosine and sine of
+    /// its turn about +Y, and 1 if the frame has one (0 otherwise).
+    pub environment: [f32; 4],
+    /// The environment image's mean radiance times its intensity (w unused): the constant
+    /// environment of the shading that has no BRDF to filter it with (unlit, hair).
+    pub environment_mean: [f32; 4],
 }
 
 /// One instance: the vertex input `InstanceIn` in `passes/frame.wgsl` (locations 2 to 9).
@@ -261,6 +269,15 @@ pub(crate) mod tests {
             ),
             ("view_dir".into(), offset_of!(FrameUniform, view_dir)),
             ("pad".into(), offset_of!(FrameUniform, pad)),
+            (
+                "inverse_view_proj".into(),
+                offset_of!(FrameUniform, inverse_view_proj),
+            ),
+            ("environment".into(), offset_of!(FrameUniform, environment)),
+            (
+                "environment_mean".into(),
+                offset_of!(FrameUniform, environment_mean),
+            ),
         ];
         let rust: Vec<(String, u32)> = rust.into_iter().map(|(n, o)| (n, o as u32)).collect();
         for model in RasterModel::ALL {

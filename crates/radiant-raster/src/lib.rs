@@ -77,6 +77,7 @@
 mod context;
 mod cull;
 mod encode;
+mod environment;
 mod error;
 mod extract;
 mod fullscreen;

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use radiant_scene::pose::PoseInputs;
 use radiant_scene::{Aabb, BoundingSphere, DrawnPose, Handle, Mesh, RenderAssets};
 
+use crate::environment::GpuEnvironment;
 use crate::extract::{DrawItem, FrameData, Problems, TableLayout};
 use crate::layout::{FrameUniform, INSTANCE_STRIDE, InstanceData};
 use crate::passes::Layouts;
@@ -296,7 +297,7 @@ pub(crate) struct FrameBuffers {
     tables: SyncedBuffer,
     tables_layout: Option<TableLayout>,
     pub instances: SyncedBuffer,
-    group: Option<(wgpu::BindGroup, [u64; 6])>,
+    group: Option<(wgpu::BindGroup, [u64; 7])>,
     caster_group: Option<(wgpu::BindGroup, [u64; 2])>,
 }
 
@@ -346,7 +347,7 @@ impl FrameBuffers {
         layouts: &Layouts,
         frame: &FrameData,
         assets: &impl RenderAssets,
-        shadows: &ShadowMaps,
+        (shadows, environment): (&ShadowMaps, &GpuEnvironment),
         uploads: &mut Uploads,
     ) {
         if self.tables_layout.as_ref() != Some(&frame.tables) {
@@ -377,6 +378,7 @@ impl FrameBuffers {
             self.tables.generation,
             shadows.uniform.generation,
             shadows.generation,
+            environment.generation,
         ];
         let view_binding = || {
             wgpu::BindingResource::Buffer(wgpu::BufferBinding {
@@ -414,6 +416,12 @@ impl FrameBuffers {
                     entry(4, shadows.uniform.buffer.as_entire_binding()),
                     entry(5, wgpu::BindingResource::TextureView(&shadows.view)),
                     entry(6, wgpu::BindingResource::Sampler(&shadows.sampler)),
+                    entry(7, wgpu::BindingResource::TextureView(&environment.specular)),
+                    entry(
+                        8,
+                        wgpu::BindingResource::TextureView(&environment.irradiance),
+                    ),
+                    entry(9, wgpu::BindingResource::Sampler(&environment.sampler)),
                 ],
             });
             self.group = Some((group, generations));

@@ -5,12 +5,11 @@ use std::time::{Duration, Instant};
 
 use glam::Vec3;
 use hecs::{Entity, World};
-use radiant_scene::{
-    DrawList, GatherOptions, Handle, Lobe, RenderAssets, Shading, Texture, Topology,
-};
+use radiant_scene::{DrawList, GatherOptions, Lobe, RenderAssets, Shading, Topology};
 
 use crate::context::GpuContext;
 use crate::encode::{Encoder, ShadowPass, TargetSetup};
+use crate::environment::GpuEnvironment;
 use crate::error::RenderError;
 use crate::extract::{FrameData, extract};
 use crate::hair::{HairPass, HairStats};
@@ -42,7 +41,8 @@ pub struct RenderSettings {
     /// (with `None`) leave them out, for a caller that traces them itself.
     pub ray_traced_stand_in: Option<Shading>,
     /// Radiance of the background, where no entity is drawn; `None` shows the environment,
-    /// the ambient light's radiance `La` (black without an ambient light), as the tracers do.
+    /// the ambient light's radiance `La` (black without an ambient light) plus the
+    /// environment image in each pixel's direction (the sky pass), as the tracers do.
     pub background: Option<Vec3>,
     /// 4× multisample anti-aliasing. Ignored (and reported in [`FrameStats::msaa`]) where
     /// the adapter cannot multisample the HDR format.
@@ -118,8 +118,8 @@ pub struct Renderer {
     hair: HairPass,
     /// The list [`Renderer::render`] gathers each frame (kept for its mesh bounds).
     list: DrawList,
-    /// The environment image's mean radiance, with its handle, generation and intensity.
-    environment: Option<(Handle<Texture>, u64, u32, Vec3)>,
+    /// The environment image's prefiltered maps and the sky pass.
+    environment: GpuEnvironment,
 }
 
 impl Renderer {
@@ -162,7 +162,7 @@ impl Renderer {
             overlay: Overlay::new(device),
             hair: HairPass::new(device),
             list: DrawList::default(),
-            environment: None,
+            environment: GpuEnvironment::new(device, &ctx.queue),
             ctx,
         }
     }
@@ -336,7 +336,16 @@ impl Renderer {
         self.frames += 1;
         let size = (target.width(), target.height());
         let max_table_bytes = self.ctx.device.limits().max_storage_buffer_binding_size;
-        let environment = self.environment_mean(list, assets);
+        let mut uploads = Uploads::default();
+        let environment = self.environment.prepare(
+            (&self.ctx.device, &self.ctx.queue),
+            list,
+            assets,
+            (
+                &mut uploads.environment_bytes,
+                &mut uploads.environment_time,
+            ),
+        );
         let mut frame = extract(
             world,
             list,
@@ -348,7 +357,6 @@ impl Renderer {
             environment,
         )?;
 
-        let mut uploads = Uploads::default();
         let samples = if settings.msaa && self.ctx.msaa4 {
             crate::target::MSAA_SAMPLES
         } else {
@@ -385,6 +393,7 @@ impl Renderer {
             samples,
             background: settings.background.unwrap_or(frame.lights.ambient),
             shadowed,
+            sky: settings.background.is_none() && frame.lights.environment.params[3] > 0.0,
         };
         let shadow_views = (
             frame.views.len() - plan.layers.len(),
@@ -400,31 +409,6 @@ impl Renderer {
         )?;
         let msaa = samples > 1;
         Ok(self.frame_stats(frame, &camera_view, passes, uploads, msaa, plan.stats, hair))
-    }
-
-    /// The list's environment image answered as a constant environment, its mean radiance
-    /// times its intensity (zero without one), kept while the image's generation is the same.
-    /// The raster passes do not read the image itself yet: no prefiltered maps.
-    fn environment_mean(&mut self, list: &DrawList, assets: &impl RenderAssets) -> Vec3 {
-        let Some(e) = list.lights.environment else {
-            return Vec3::ZERO;
-        };
-        let Some(generation) = assets.textures().generation(e.map) else {
-            return Vec3::ZERO;
-        };
-        let intensity = e.intensity.to_bits();
-        match self.environment {
-            Some((h, g, i, mean)) if h == e.map && g == generation && i == intensity => mean,
-            _ => {
-                let mean = assets
-                    .textures()
-                    .get(e.map)
-                    .map_or(Vec3::ZERO, radiant_scene::environment::mean_radiance)
-                    * e.intensity;
-                self.environment = Some((e.map, generation, intensity, mean));
-                mean
-            }
-        }
     }
 
     /// What the frame did.
@@ -542,8 +526,14 @@ impl Renderer {
         uploads: &mut Uploads,
     ) {
         let gpu = (&self.ctx.device, &self.ctx.queue);
-        self.buffers
-            .prepare(gpu, &self.layouts, frame, assets, &self.shadows, uploads);
+        self.buffers.prepare(
+            gpu,
+            &self.layouts,
+            frame,
+            assets,
+            (&self.shadows, &self.environment),
+            uploads,
+        );
         let maps = frame
             .items
             .iter()
@@ -609,7 +599,12 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("radiant frame"),
             });
+        let sky = setup.sky.then(|| {
+            self.environment
+                .sky(&self.ctx.device, &self.layouts, setup.samples)
+        });
         let mut encode = Encoder {
+            sky,
             ctx: &self.ctx,
             layouts: &self.layouts,
             pipelines: &mut self.pipelines,

@@ -211,6 +211,11 @@ pub struct Uploads {
     pub table_bytes: u64,
     /// The shadow maps' uniform (their views and lights), if it changed.
     pub shadow_bytes: u64,
+    /// The environment image's prefiltered maps, when its image or generation was new.
+    pub environment_bytes: u64,
+    /// CPU time spent prefiltering them (nothing when radiant-shading had them already, for
+    /// Whitted) and writing them.
+    pub environment_time: std::time::Duration,
 }
 
 impl Uploads {
@@ -226,6 +231,7 @@ impl Uploads {
             + self.table_bytes
             + self.shadow_bytes
             + self.pose_bytes
+            + self.environment_bytes
     }
 }
 
@@ -360,7 +366,7 @@ impl fmt::Display for FrameStats {
         let u = &self.uploads;
         write!(
             f,
-            "  uploaded {} bytes: mesh {} ({} meshes), poses {} ({} meshes posed on the GPU), strands {}, textures {} ({} textures, {:.1} ms with their mip chains), shading tables {}, instances {}, materials {}, lights {}, frame {}, shadows {}",
+            "  uploaded {} bytes: mesh {} ({} meshes), poses {} ({} meshes posed on the GPU), strands {}, textures {} ({} textures, {:.1} ms with their mip chains), shading tables {}, instances {}, materials {}, lights {}, frame {}, shadows {}{}",
             u.total(),
             u.mesh_bytes,
             u.meshes,
@@ -375,7 +381,16 @@ impl fmt::Display for FrameStats {
             u.material_bytes,
             u.light_bytes,
             u.frame_bytes,
-            u.shadow_bytes
+            u.shadow_bytes,
+            if u.environment_bytes > 0 {
+                format!(
+                    ", environment maps {} ({:.1} ms prefiltering and writing them)",
+                    u.environment_bytes,
+                    u.environment_time.as_secs_f64() * 1e3
+                )
+            } else {
+                String::new()
+            }
         )
     }
 }

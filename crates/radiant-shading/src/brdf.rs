@@ -7,6 +7,7 @@ use radiant_scene::{Brdf, Empirical, MeasuredBrdf};
 
 use crate::bsdf::ShadingFrame;
 use crate::empirical;
+use crate::environment::EnvironmentWeights;
 use crate::measured::{self, ResolvedMaterial};
 use crate::metallic_roughness::{BaseSplit, GltfBrdf};
 
@@ -100,6 +101,15 @@ impl<'a> Family<'a> {
             Family::Empirical { kd, .. } => empirical::ambient_split(ka, *kd),
             Family::Gltf(g) => g.ambient_split(n, v),
             Family::Measured { table, .. } => measured::ambient_split(*table, n, v),
+        }
+    }
+
+    /// The weights on an environment image, before occlusion.
+    pub(crate) fn environment_weights(&self, n: Vec3, v: Vec3) -> EnvironmentWeights {
+        match self {
+            Family::Empirical { lobe, .. } => empirical::environment_weights(lobe, n, v),
+            Family::Gltf(g) => g.environment_weights(n, v),
+            Family::Measured { table, .. } => measured::environment_weights(*table, n, v),
         }
     }
 

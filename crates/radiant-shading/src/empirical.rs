@@ -16,6 +16,7 @@ use glam::Vec3;
 use radiant_scene::{Empirical, Lobe, Normalization};
 
 use crate::color::weight;
+use crate::environment::EnvironmentWeights;
 use crate::light::safe_pow;
 use crate::metallic_roughness::BaseSplit;
 use crate::optics::reflect;
@@ -151,5 +152,56 @@ pub fn ambient_split(ka: Vec3, kd: Vec3) -> BaseSplit {
             Vec3::ZERO,
         ),
         offset: Vec3::select(tinted, Vec3::ZERO, ka),
+    }
+}
+
+/// The lobe's equivalent GGX width, as perceptual roughness `√α`: Blinn-Phong's `cos^e θh`
+/// is Beckmann's distribution of `α² = 2/(e + 2)` (Walter et al. 2007), close to GGX's at
+/// the same `α`; Phong's lobe about the mirror direction is about four times as wide in
+/// the half vector's angle, so its `e` counts as `4e`.
+pub fn equivalent_roughness(p: &Empirical) -> f32 {
+    let e = p.shininess.max(0.0);
+    let e_half = match p.lobe {
+        Lobe::Phong => 4.0 * e,
+        Lobe::BlinnPhong => e,
+    };
+    (2.0 / (e_half + 2.0)).sqrt().sqrt().min(1.0)
+}
+
+/// The normalised lobe's directional albedo at `μ = n·v`, approximately: a narrow Phong lobe
+/// about the mirror direction reflects `μ` (its `(e + 2)/2π` takes the cosine at the mirror
+/// direction, which is `μ`), a narrow Blinn-Phong lobe `μ²` (the half vector's Jacobian adds
+/// one more `μ`), and a lobe of exponent 0 is Lambert's, albedo 1. Between them, the weight
+/// of 1 is `2/(e + 2)` of the half-vector exponent (Beckmann's `α²`). Exact at normal
+/// incidence and in both limits; its error elsewhere is measured against the path tracer in
+/// docs/results/environment.md.
+pub fn lobe_albedo(p: &Empirical, mu: f32) -> f32 {
+    let mu = mu.clamp(0.0, 1.0);
+    let e = p.shininess.max(0.0);
+    let (e_half, narrow) = match p.lobe {
+        Lobe::Phong => (4.0 * e, mu),
+        Lobe::BlinnPhong => (e, mu * mu),
+    };
+    let broad = 2.0 / (e_half + 2.0);
+    broad + (1.0 - broad) * narrow
+}
+
+/// The weights on an environment image (see [`environment`](crate::environment)): `kd`
+/// (the base colour) on the irradiance, as the path tracer's Lambert term sees it, and
+/// `ks` times the lobe's [albedo](lobe_albedo) at `n·v` on the prefiltered map at its
+/// [equivalent roughness](equivalent_roughness). The classic form is answered as the
+/// normalised one (its factors belong to the light loop's point lights), and `ka` stays
+/// with the uniform ambient light.
+pub fn environment_weights(p: &Empirical, n: Vec3, v: Vec3) -> EnvironmentWeights {
+    EnvironmentWeights {
+        diffuse: BaseSplit {
+            scale: Vec3::ONE,
+            offset: Vec3::ZERO,
+        },
+        specular: BaseSplit {
+            scale: Vec3::ZERO,
+            offset: p.ks.max(Vec3::ZERO) * lobe_albedo(p, n.dot(v)),
+        },
+        roughness: equivalent_roughness(p),
     }
 }

@@ -53,3 +53,32 @@ fn rd_empirical_f(m: RdMaterial, lobe: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<
     let spec = rd_lobe_normalization(lobe, e) * rd_safe_pow(rd_lobe_cosine(lobe, n, l, v), e);
     return m.kd / RD_PI + m.ks * spec;
 }
+
+// The twin of empirical::equivalent_roughness, for lobe `lobe`.
+fn rd_equivalent_roughness(lobe: u32, shininess: f32) -> f32 {
+    let e = max(shininess, 0.0);
+    let e_half = select(4.0 * e, e, lobe == RD_LOBE_BLINN);
+    return min(sqrt(sqrt(2.0 / (e_half + 2.0))), 1.0);
+}
+
+// The twin of empirical::lobe_albedo.
+fn rd_lobe_albedo(lobe: u32, shininess: f32, mu_in: f32) -> f32 {
+    let mu = clamp(mu_in, 0.0, 1.0);
+    let e = max(shininess, 0.0);
+    var e_half = 4.0 * e;
+    var narrow = mu;
+    if (lobe == RD_LOBE_BLINN) {
+        e_half = e;
+        narrow = mu * mu;
+    }
+    let broad = 2.0 / (e_half + 2.0);
+    return broad + (1.0 - broad) * narrow;
+}
+
+// The twin of empirical::environment_weights: kd on the irradiance, ks times the lobe's
+// albedo on the prefiltered map.
+fn rd_empirical_environment_weights(m: RdMaterial, lobe: u32, n: vec3<f32>, v: vec3<f32>) -> RdEnvironmentWeights {
+    let zero = vec3<f32>(0.0);
+    let ks = max(m.ks, zero) * rd_lobe_albedo(lobe, m.shininess, dot(n, v));
+    return RdEnvironmentWeights(RdSplit(vec3<f32>(1.0), zero), RdSplit(zero, ks), rd_equivalent_roughness(lobe, m.shininess));
+}

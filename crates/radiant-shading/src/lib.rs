@@ -72,6 +72,7 @@ mod brdf;
 mod bsdf;
 mod color;
 pub mod empirical;
+pub mod environment;
 mod gpu;
 pub mod hair;
 mod light;
@@ -87,6 +88,10 @@ pub use brdf::{Lobe, brdf, reflected, reflected_split};
 pub use bsdf::{Bsdf, BsdfSample, SampleKind, ShadingFrame, SpecularSplit};
 pub use color::luminance;
 pub use empirical::{blinn_normalization, lobe_cosine, lobe_normalization, phong_normalization};
+pub use environment::{
+    EnvironmentWeights, PrefilteredEnvironment, environment_response, environment_split,
+    environment_weights, prefiltered,
+};
 pub use gpu::{
     LIGHT_WORDS, MATERIAL_LAYOUT, MATERIAL_TABLE_WORD, MATERIAL_WORDS, MEASURED_BRDF_ID, WGSL,
     brdf_id, lobe_id, pack_light, pack_material, pack_material_with_table,

@@ -46,6 +46,7 @@ use radiant_scene::{Brdf, Material, MeasuredBrdf, MeasuredError};
 
 use crate::bsdf::ShadingFrame;
 use crate::color::weight;
+use crate::environment::EnvironmentWeights;
 use crate::metallic_roughness::{BaseSplit, sample_visible_normal, visible_normal_pdf};
 use crate::optics::reflect;
 use crate::sampling::{basis, cosine_hemisphere};
@@ -53,9 +54,9 @@ use crate::sampling::{basis, cosine_hemisphere};
 /// Values of `cos θo` the albedo curve holds, from 0 to 1.
 pub const ALBEDO_SIZE: usize = 32;
 
-/// Words before a table's values in [`gpu_words`]: its three sizes and a pad, then the albedo
-/// curve, RGB per point.
-pub const GPU_HEADER_WORDS: usize = 4 + 3 * ALBEDO_SIZE;
+/// Words before a table's values in [`gpu_words`]: its three sizes and a pad, the albedo
+/// curve, RGB per point, then its fitted GGX `α`, its diffuse share and two pads.
+pub const GPU_HEADER_WORDS: usize = 8 + 3 * ALBEDO_SIZE;
 
 /// Half-vector samples per axis of the albedo integral (√θh and φh).
 const ALBEDO_SAMPLES: usize = 96;
@@ -170,8 +171,31 @@ pub fn evaluate(table: &MeasuredBrdf, n: Vec3, wi: Vec3, wo: Vec3) -> Vec3 {
 /// over the half vector (`√θh` and `φh` in even steps), then the [`sampling_alpha`] (in x).
 pub fn derived(table: &MeasuredBrdf) -> Vec<Vec3> {
     let mut out = albedo_curve(table);
-    out.push(Vec3::new(fit_alpha(table), 0.0, 0.0));
+    let diffuse = diffuse_fraction(table, out[ALBEDO_SIZE - 1]);
+    out.push(Vec3::new(fit_alpha(table), diffuse, 0.0));
     out
+}
+
+/// The share of the table's albedo at normal view that its diffuse floor carries: π times
+/// the least value of its retro-reflection profile (`θd = 0`, as [`sampling_alpha`] reads
+/// it), over the albedo, in luminance; in `[0, 1]`.
+fn diffuse_fraction(table: &MeasuredBrdf, albedo: Vec3) -> f32 {
+    let [nh, _, _] = table.dims();
+    let floor = (0..nh)
+        .map(|i| crate::luminance(Vec3::from(table.value(i, 0, 0))))
+        .fold(f32::INFINITY, f32::min);
+    let a = crate::luminance(albedo);
+    if a > 0.0 && floor.is_finite() {
+        (PI * floor / a).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// The share of the albedo that [`environment_weights`] puts on the irradiance (see
+/// `diffuse_fraction`).
+pub fn diffuse_share(table: &MeasuredBrdf) -> f32 {
+    table.albedo_or_init(derived)[ALBEDO_SIZE].y
 }
 
 /// The GGX `α` whose distribution of normals has the table's width: from the table's
@@ -337,6 +361,29 @@ pub fn ambient_split(table: Option<&MeasuredBrdf>, n: Vec3, v: Vec3) -> BaseSpli
     }
 }
 
+/// The weights on an environment image (see [`environment`](crate::environment)), of the
+/// tint `kd`: the table's [albedo] at `μ = n·v`, its [diffuse share](diffuse_share) on the
+/// irradiance and the rest on the map prefiltered at its [fitted GGX width](sampling_alpha).
+/// Nothing without the table.
+pub fn environment_weights(table: Option<&MeasuredBrdf>, n: Vec3, v: Vec3) -> EnvironmentWeights {
+    let Some(t) = table else {
+        return EnvironmentWeights::ZERO;
+    };
+    let a = albedo(t, n.dot(v).clamp(0.0, 1.0));
+    let d = diffuse_share(t);
+    EnvironmentWeights {
+        diffuse: BaseSplit {
+            scale: a * d,
+            offset: Vec3::ZERO,
+        },
+        specular: BaseSplit {
+            scale: a * (1.0 - d),
+            offset: Vec3::ZERO,
+        },
+        roughness: sampling_alpha(t).sqrt(),
+    }
+}
+
 /// Tabulates an isotropic BRDF `f(n, wi, wo)` (1/sr) on a grid of `dims` (θh, θd, φd): the
 /// table the shipped measured assets are made with. Each sample's directions are rebuilt from
 /// its angles with `φh = 0`; where one falls below the surface, `f` is evaluated with it
@@ -377,7 +424,8 @@ pub fn directions(theta_h: f32, theta_d: f32, phi_d: f32) -> (Vec3, Vec3) {
 }
 
 /// The table as the WGSL reads it: its three sizes (as `u32` bits) and a pad, the albedo
-/// curve (RGB per point), then every cell's RGB, `φd` fastest.
+/// curve (RGB per point), its [fitted `α`](sampling_alpha), [diffuse share](diffuse_share)
+/// and two pads, then every cell's RGB, `φd` fastest.
 pub fn gpu_words(table: &MeasuredBrdf) -> Vec<f32> {
     let [nh, nd, np] = table.dims();
     let mut w = Vec::with_capacity(GPU_HEADER_WORDS + 3 * table.values().len());
@@ -385,6 +433,7 @@ pub fn gpu_words(table: &MeasuredBrdf) -> Vec<f32> {
     for a in &table.albedo_or_init(derived)[..ALBEDO_SIZE] {
         w.extend(a.to_array());
     }
+    w.extend([sampling_alpha(table), diffuse_share(table), 0.0, 0.0]);
     for v in table.values() {
         w.extend(v);
     }

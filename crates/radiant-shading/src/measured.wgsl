@@ -3,10 +3,10 @@
 
 // Measured BRDFs (measured.rs): a table at word `o` of rd_tables is its sizes (u32 bits) and
 // a pad, the albedo curve (RGB at RD_MEASURED_ALBEDO_N values of cos(theta_o) from 0 to 1),
-// then each cell's RGB, phi_d fastest.
+// its fitted GGX alpha, its diffuse share and two pads, then each cell's RGB, phi_d fastest.
 const RD_MEASURED_ALBEDO_N: u32 = 32u;
 
-const RD_MEASURED_HEADER: u32 = 100u;
+const RD_MEASURED_HEADER: u32 = 104u;
 
 // The twin of measured::half_diff: (theta_h, theta_d, phi_d) of wi and wo about unit n.
 fn rd_half_diff(n: vec3<f32>, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
@@ -101,4 +101,15 @@ fn rd_measured_f(m: RdMaterial, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> vec
 // The twin of measured::ambient_split: the table's directional albedo at mu = n.v.
 fn rd_measured_ambient_split(m: RdMaterial, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
     return RdSplit(rd_measured_albedo(m.table, clamp(dot(n, v), 0.0, 1.0)), vec3<f32>(0.0));
+}
+
+// The twin of measured::environment_weights: the albedo at mu = n.v, its diffuse share on the
+// irradiance, the rest on the prefiltered map at the fitted width.
+fn rd_measured_environment_weights(m: RdMaterial, n: vec3<f32>, v: vec3<f32>) -> RdEnvironmentWeights {
+    let a = rd_measured_albedo(m.table, clamp(dot(n, v), 0.0, 1.0));
+    let o = m.table + 4u + 3u * RD_MEASURED_ALBEDO_N;
+    let alpha = rd_tables[o];
+    let d = rd_tables[o + 1u];
+    let zero = vec3<f32>(0.0);
+    return RdEnvironmentWeights(RdSplit(a * d, zero), RdSplit(a * (1.0 - d), zero), sqrt(alpha));
 }

@@ -313,6 +313,33 @@ fn rd_ambient_split(m: RdMaterial, brdf: u32, n: vec3<f32>, v: vec3<f32>) -> RdS
     return RdSplit(s.scale * m.occlusion, s.offset * m.occlusion);
 }
 
+// The twin of environment::EnvironmentWeights: what the irradiance over pi (diffuse) and the
+// prefiltered map at `roughness` (specular) are multiplied by, each affine in the base colour.
+struct RdEnvironmentWeights {
+    diffuse: RdSplit,
+    specular: RdSplit,
+    roughness: f32,
+}
+
+// The twin of environment::environment_weights, for a material of family `brdf` (and lobe
+// `lobe`), scaled by its occlusion.
+fn rd_environment_weights(m: RdMaterial, brdf: u32, lobe: u32, n: vec3<f32>, v: vec3<f32>) -> RdEnvironmentWeights {
+    var w: RdEnvironmentWeights;
+    if (brdf == RD_BRDF_MEASURED) {
+        w = rd_measured_environment_weights(m, n, v);
+    } else if (brdf == RD_BRDF_GLTF) {
+        w = rd_gltf_environment_weights(m, n, v);
+    } else {
+        w = rd_empirical_environment_weights(m, lobe, n, v);
+    }
+    let k = m.occlusion;
+    return RdEnvironmentWeights(
+        RdSplit(w.diffuse.scale * k, w.diffuse.offset * k),
+        RdSplit(w.specular.scale * k, w.specular.offset * k),
+        w.roughness,
+    );
+}
+
 // Le + ka La: the part of shade() that does not depend on the light sources, for an empirical
 // material (and for unlit shading, which is defined as emission and ka La).
 fn rd_shade_base(m: RdMaterial, ambient: vec3<f32>) -> vec3<f32> {

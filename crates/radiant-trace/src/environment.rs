@@ -9,12 +9,12 @@
 //! since multiple importance sampling weighs each estimate by the densities it actually has.
 
 use std::f32::consts::PI;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use glam::{Vec2, Vec3};
 use radiant_scene::Texture;
 use radiant_scene::environment::{Environment, direction_to_uv, mean_radiance, uv_to_direction};
-use radiant_shading::{Bsdf, luminance};
+use radiant_shading::{Bsdf, PrefilteredEnvironment, luminance};
 
 use crate::integrator::Tally;
 use crate::ray::{ErrPoint, spawn_ray};
@@ -38,6 +38,9 @@ pub struct TracedEnvironment {
     /// intensity: what a pass that cannot read the image answers with, as a constant
     /// environment.
     pub mean: Vec3,
+    /// The image prefiltered for the split sum (Whitted's non-mirror surfaces), made on
+    /// first use.
+    prefiltered: OnceLock<Arc<PrefilteredEnvironment>>,
 }
 
 impl TracedEnvironment {
@@ -91,7 +94,15 @@ impl TracedEnvironment {
             rows,
             marginal,
             mean,
+            prefiltered: OnceLock::new(),
         }
+    }
+
+    /// The image prefiltered for the split sum ([`radiant_shading::prefiltered`], shared with
+    /// the raster passes), made the first time a pass asks.
+    pub fn prefiltered(&self) -> &PrefilteredEnvironment {
+        self.prefiltered
+            .get_or_init(|| radiant_shading::prefiltered(&self.map, |_, _| {}))
     }
 
     /// The radiance arriving from direction `d`.

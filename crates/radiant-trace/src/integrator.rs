@@ -152,15 +152,29 @@ fn shade_as_raster(
     // vertex, at level 0. Each model's split is taken with the material's own base-colour
     // factor, as on the GPU (`Instance::material_for_lighting_at`).
     let m = &inst.material_at(it);
-    let lights: &radiant_scene::LightSet = &lights_through_shadows(scene, inst, it, tally);
+    let mut lights = lights_through_shadows(scene, inst, it, tally);
     let flip = if it.front { 1.0 } else { -1.0 };
     // The base colour is multiplied in per pixel in every lit pass, as the GPU does it: the
     // flat and Gouraud passes interpolate the two parts of the lighting (what the base colour
     // multiplies and the rest), and the texture is read at the pixel's own uv: `m.kd`, which
     // `material_at` read there.
     let base = m.kd;
+    if matches!(inst.shading, Shading::Unlit) {
+        return sanitize(m.emission + m.ka * lights.ambient);
+    }
+    // The lit models read the environment image through its prefiltered maps where they
+    // evaluate the BRDF, as the GPU does: its mean leaves the ambient light.
+    if scene.environment.is_some() {
+        lights.to_mut().ambient = scene.uniform_ambient;
+    }
+    let lights: &radiant_scene::LightSet = &lights;
+    let lit_split = |s: &Surface, lit: &radiant_scene::Material| {
+        let v = (eye - s.position).normalize_or_zero();
+        shade_split(s, eye, inst.resolved(lit), lights)
+            + environment_split(scene, inst.resolved(lit), s.normal, v)
+    };
     let split = match inst.shading {
-        Shading::Unlit => return sanitize(m.emission + m.ka * lights.ambient),
+        Shading::Unlit => unreachable!("answered above"),
         // The baked mesh's vertex colours hold the irradiance / π, already in `m.kd`; the
         // emission leaves the front only, as in the solve and the path tracer (the GPU's
         // radiosity pass draws both sides too, and does the same).
@@ -175,7 +189,7 @@ fn shade_as_raster(
                 normal: it.ng * flip,
             };
             let lit = inst.material_for_lighting_at(m, Some(it.centroid_uvs()));
-            shade_split(&s, eye, inst.resolved(&lit), lights)
+            lit_split(&s, &lit)
         }
         Shading::Gouraud => {
             let b = gouraud_weights(it);
@@ -186,7 +200,7 @@ fn shade_as_raster(
                         normal: it.vertex_normals[k] * flip,
                     };
                     let lit = inst.material_for_lighting_at(m, Some(it.corner_uvs[k]));
-                    shade_split(&s, eye, inst.resolved(&lit), lights) * Vec3::splat(b[k])
+                    lit_split(&s, &lit) * Vec3::splat(b[k])
                 })
                 .fold(BaseSplit::ZERO, |a, b| a + b)
         }
@@ -196,10 +210,24 @@ fn shade_as_raster(
                 normal: it.ns * flip,
             };
             let lit = inst.material_for_lighting_at(m, None);
-            shade_split(&s, eye, inst.resolved(&lit), lights)
+            lit_split(&s, &lit)
         }
     };
     sanitize(split.at(base))
+}
+
+/// The environment image's split sum at a point of unit normal `n` seen from unit `v`
+/// ([`radiant_shading::environment_split`], on the maps it shares with the raster passes);
+/// nothing without an image.
+fn environment_split(
+    scene: &TraceScene,
+    material: radiant_shading::ResolvedMaterial<'_>,
+    n: Vec3,
+    v: Vec3,
+) -> BaseSplit {
+    scene.environment.as_ref().map_or(BaseSplit::ZERO, |e| {
+        radiant_shading::environment_split(material, &e.environment, e.prefiltered(), n, v)
+    })
 }
 
 /// The scene's lights as they reach hit `it` of `inst`: each shadow-casting light scaled by
@@ -576,7 +604,15 @@ impl Whitted<'_> {
         let m = &inst.material_at(&it);
         let wo = -ray.d.normalize();
         let (n_geo, n_sh) = facing(&it);
-        let mut l = ambient_response(inst.resolved(m), n_sh, wo) * scene.lights.ambient;
+        // The uniform ambient light, and the environment image by its prefiltered maps as
+        // the raster passes read it (the mirror and glass parts below see it exactly).
+        let mut l = match &scene.environment {
+            Some(_) => {
+                ambient_response(inst.resolved(m), n_sh, wo) * scene.uniform_ambient
+                    + environment_split(scene, inst.resolved(m), n_sh, wo).at(m.kd)
+            }
+            None => ambient_response(inst.resolved(m), n_sh, wo) * scene.lights.ambient,
+        };
         if it.front {
             l += m.emission;
         }

@@ -34,6 +34,13 @@ struct Frame {
     orthographic: u32,
     view_dir: vec3<f32>,
     pad: f32,
+    // World from clip: the sky pass's view rays.
+    inverse_view_proj: mat4x4<f32>,
+    // The environment image: intensity, cos and sin of its turn about +Y, 1 if there is one.
+    environment: vec4<f32>,
+    // Its mean radiance times its intensity (rgb): the constant environment of unlit shading
+    // and hair, which have no BRDF to filter it with.
+    environment_mean: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -69,6 +76,15 @@ struct ShadowUniform {
     // map far from the world's origin keeps its precision.
     origins: array<vec4<f32>, 24>,
 }
+// The environment image prefiltered (radiant-shading's environment module, uploaded by
+// environment.rs): the specular chain, level k for roughness k / (ENV_LEVELS - 1), and the
+// irradiance over pi; equirectangular in the image's frame, read through a sampler that
+// repeats in u and clamps in v. A 1x1 black map in a frame without an environment.
+const ENV_LEVELS: u32 = 7u;
+@group(0) @binding(7) var env_specular: texture_2d<f32>;
+@group(0) @binding(8) var env_irradiance: texture_2d<f32>;
+@group(0) @binding(9) var env_sampler: sampler;
+
 @group(0) @binding(4) var<uniform> shadows: ShadowUniform;
 @group(0) @binding(5) var shadow_maps: texture_depth_2d;
 @group(0) @binding(6) var shadow_sampler: sampler_comparison;
@@ -431,6 +447,60 @@ fn facing_normal(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     return n;
 }
 
+// The twin of Environment::to_map: world direction d in the image's frame (turned back by the
+// environment's rotation).
+fn env_to_map(d: vec3<f32>) -> vec3<f32> {
+    let c = frame.environment.y;
+    let s = -frame.environment.z;
+    return vec3<f32>(c * d.x + s * d.z, d.y, -s * d.x + c * d.z);
+}
+
+// The twin of environment::direction_to_uv (the image's mapping, Mitsuba's): u wraps through
+// the sampler.
+fn env_uv(d: vec3<f32>) -> vec2<f32> {
+    let n = rd_normalize_or_zero(d);
+    if (all(n == vec3<f32>(0.0))) {
+        return vec2<f32>(0.0, 0.0);
+    }
+    var u = atan2(n.x, -n.z) / (2.0 * RD_PI);
+    u = select(u, u + 1.0, u < 0.0);
+    return vec2<f32>(u, acos(clamp(n.y, -1.0, 1.0)) / RD_PI);
+}
+
+// The twin of PrefilteredEnvironment::specular, times the intensity: world direction d at
+// perceptual roughness r.
+fn env_specular_at(d: vec3<f32>, r: f32) -> vec3<f32> {
+    let lod = clamp(r, 0.0, 1.0) * f32(ENV_LEVELS - 1u);
+    return textureSampleLevel(env_specular, env_sampler, env_uv(env_to_map(d)), lod).rgb * frame.environment.x;
+}
+
+// The twin of PrefilteredEnvironment::irradiance, times the intensity, about world normal n.
+fn env_irradiance_at(n: vec3<f32>) -> vec3<f32> {
+    return textureSampleLevel(env_irradiance, env_sampler, env_uv(env_to_map(n)), 0.0).rgb * frame.environment.x;
+}
+
+// The twin of environment::specular_direction: the mirror direction drawn towards n by alpha.
+fn specular_direction(n: vec3<f32>, v: vec3<f32>, roughness: f32) -> vec3<f32> {
+    let alpha = clamp(roughness * roughness, 0.0, 1.0);
+    let d = mix(rd_reflect(-v, n), n, alpha);
+    if (dot(d, d) == 0.0) {
+        return n;
+    }
+    return normalize(d);
+}
+
+// The twin of environment::environment_split: the environment image's split sum for the
+// pipeline's BRDF, as an affine function of the base colour; nothing without an image.
+fn environment_split(m: RdMaterial, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
+    if (frame.environment.w < 0.5 || dot(n, n) == 0.0) {
+        return RdSplit(vec3<f32>(0.0), vec3<f32>(0.0));
+    }
+    let w = rd_environment_weights(m, BRDF, LOBE, n, v);
+    let e = env_irradiance_at(n);
+    let s = env_specular_at(specular_direction(n, v, w.roughness), w.roughness);
+    return RdSplit(w.diffuse.scale * e + w.specular.scale * s, w.diffuse.offset * e + w.specular.offset * s);
+}
+
 // How a light loop treats the shadowed lights (those with a slot in `shadows`).
 const SHADOWS_IGNORED: u32 = 0u;
 // Each shadowed light is scaled by its visibility at the point.
@@ -445,7 +515,7 @@ const SHADOWS_LEFT_OUT: u32 = 2u;
 // done with the lights that have shadow maps (a SHADOWS_ constant).
 fn shade_point_split(m: RdMaterial, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, shadowed: u32) -> RdSplit {
     let a = rd_ambient_split(m, BRDF, n, v);
-    var c = RdSplit(a.scale * frame.ambient, m.emission + a.offset * frame.ambient);
+    var c = rd_split_add(RdSplit(a.scale * frame.ambient, m.emission + a.offset * frame.ambient), environment_split(m, n, v));
     if (dot(n, n) > 0.0) {
         for (var i = 0u; i < frame.light_count; i++) {
             var s = rd_shade_light_split(m, BRDF, LOBE, lights[i], p, n, v);

@@ -123,7 +123,7 @@ fn fs(in: HairOut) -> @location(0) vec4<f32> {
     let t = in.tangent;
     let v = view_vector(in.world);
     let receives = hair.params.z > 0.5;
-    var c = in.color * frame.ambient;
+    var c = in.color * (frame.ambient + frame.environment_mean.rgb);
     for (var i = 0u; i < frame.light_count; i++) {
         let inc = rd_incident(lights[i], in.world);
         let l = inc.direction;

@@ -102,7 +102,8 @@ impl RasterModel {
 /// The bind group layouts shared by all pipelines.
 pub(crate) struct Layouts {
     /// Group 0: the view's uniform (at a dynamic offset), lights, materials, the shading
-    /// tables (the ambient table and measured BRDFs).
+    /// tables (the ambient table and measured BRDFs), the shadow maps and the environment's
+    /// prefiltered maps.
     pub frame: wgpu::BindGroupLayout,
     /// Group 0 of the shadow casters: the view's uniform (at a dynamic offset), materials.
     pub caster: wgpu::BindGroupLayout,
@@ -123,6 +124,16 @@ impl Layouts {
                 ty: wgpu::BufferBindingType::Storage { read_only: true },
                 has_dynamic_offset: false,
                 min_binding_size: None,
+            },
+            count: None,
+        };
+        let env_texture = |binding, visibility| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
             },
             count: None,
         };
@@ -174,6 +185,17 @@ impl Layouts {
                     binding: 6,
                     visibility: vf,
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+                // The environment image prefiltered (`environment.rs`): the specular chain,
+                // the irradiance, their sampler. Read where the BRDF is evaluated, so per
+                // vertex in Gouraud and flat shading too.
+                env_texture(7, vf),
+                env_texture(8, vf),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 9,
+                    visibility: vf,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
             ],

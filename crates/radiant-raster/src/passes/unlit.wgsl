@@ -34,5 +34,5 @@ fn fs(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
         // a radiosity mesh is drawn from both sides (lines and points are always front).
         return to_target(rd_finish(base + select(vec3<f32>(0.0), m.emission, front)), alpha);
     }
-    return to_target(rd_finish(rd_shade_base(m, frame.ambient)), alpha);
+    return to_target(rd_finish(rd_shade_base(m, frame.ambient + frame.environment_mean.rgb)), alpha);
 }

@@ -7,6 +7,7 @@ use std::sync::OnceLock;
 use glam::Vec3;
 
 use super::{BaseSplit, GltfBrdf, ggx_alpha, sample_visible_normal, smith_g1, smith_v};
+use crate::environment::EnvironmentWeights;
 use crate::sampling::cosine_hemisphere;
 
 /// Grid points along `μ = n·v` and along `√α`.
@@ -121,6 +122,31 @@ impl GltfBrdf {
     pub fn ambient_split(&self, n: Vec3, v: Vec3) -> BaseSplit {
         let (a, b, c) = AmbientTable::get().lookup(n.dot(v).clamp(0.0, 1.0), self.alpha);
         self.albedo_split(a, b, c)
+    }
+
+    /// The weights on an environment image (see [`environment`](crate::environment)): the
+    /// [ambient split](Self::ambient_split) parted into the dielectric's Lambert term, on the
+    /// irradiance, and the specular lobes (the dielectric's and the metal's), on the map
+    /// prefiltered at this roughness: the split sum.
+    pub fn environment_weights(&self, n: Vec3, v: Vec3) -> EnvironmentWeights {
+        let (a, b, c) = AmbientTable::get().lookup(n.dot(v).clamp(0.0, 1.0), self.alpha);
+        let all = self.albedo_split(a, b, c);
+        let f0_max = self.f0.max_element();
+        let s = self.specular;
+        let diffuse = BaseSplit {
+            scale: Vec3::splat(
+                (1.0 - self.metallic) * ((1.0 - s * f0_max) - s * (1.0 - f0_max) * c),
+            ),
+            offset: Vec3::ZERO,
+        };
+        EnvironmentWeights {
+            diffuse,
+            specular: BaseSplit {
+                scale: all.scale - diffuse.scale,
+                offset: all.offset,
+            },
+            roughness: self.alpha.sqrt(),
+        }
     }
 
     /// The directional albedo `∫ f cos dω` for `μ = n·v`, from the [`AmbientTable`].

@@ -127,3 +127,14 @@ fn rd_gltf_ambient_split(m: RdMaterial, n: vec3<f32>, v: vec3<f32>) -> RdSplit {
     let t = rd_ambient_lookup(clamp(dot(n, v), 0.0, 1.0), m.alpha);
     return rd_gltf_albedo_split(m, t.x, t.y, t.z);
 }
+
+// The twin of GltfBrdf::environment_weights: the ambient split parted into the Lambert term
+// (on the irradiance) and the specular lobes (on the prefiltered map).
+fn rd_gltf_environment_weights(m: RdMaterial, n: vec3<f32>, v: vec3<f32>) -> RdEnvironmentWeights {
+    let t = rd_ambient_lookup(clamp(dot(n, v), 0.0, 1.0), m.alpha);
+    let all = rd_gltf_albedo_split(m, t.x, t.y, t.z);
+    let f0_max = max(m.f0.x, max(m.f0.y, m.f0.z));
+    let s = m.specular;
+    let d = vec3<f32>((1.0 - m.metallic) * ((1.0 - s * f0_max) - s * (1.0 - f0_max) * t.z));
+    return RdEnvironmentWeights(RdSplit(d, vec3<f32>(0.0)), RdSplit(all.scale - d, all.offset), sqrt(m.alpha));
+}
