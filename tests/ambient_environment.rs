@@ -4,13 +4,15 @@
 //! environment with the BSDF), and in Whitted's tracer, which uses the same table; and every
 //! pass shows that environment as the background.
 
-use radiant::crates::raster::testing::{error_stats, renderer_or_skip};
-use radiant::glam::{Vec2, Vec3};
+use radiant::crates::raster::testing::renderer_or_skip;
+use radiant::glam::Vec3;
 use radiant::{
-    AmbientLight, AssetStore, Backend, Camera, FrameSettings, GlobalTransform, Integrator,
-    Material, MeasuredBrdf, Mesh, Renderer, Shading, TraceSettings, Transform,
-    propagate_transforms,
+    AmbientLight, AssetStore, Backend, Camera, FrameSettings, Integrator, Material, MeasuredBrdf,
+    Mesh, Renderer, Shading, TraceSettings, Transform, propagate_transforms,
 };
+
+#[path = "support/sphere.rs"]
+mod sphere;
 
 const SIDE: u32 = 96;
 
@@ -38,26 +40,6 @@ fn world(
     ));
     propagate_transforms(&mut world);
     (world, store, camera)
-}
-
-/// Whether pixel (x, y) lies well inside the sphere: every corner's ray hits it with
-/// `n·v ≥ 0.3`.
-fn interior(world: &hecs::World, camera: hecs::Entity, x: u32, y: u32) -> bool {
-    let c = *world.get::<&Camera>(camera).unwrap();
-    let g = *world.get::<&GlobalTransform>(camera).unwrap();
-    [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
-        .iter()
-        .all(|(dx, dy)| {
-            let (o, d) = c.primary_ray(&g, Vec2::new(x as f32 + dx, y as f32 + dy), SIDE, SIDE);
-            let d = d.normalize();
-            let b = o.dot(d);
-            let disc = b * b - (o.length_squared() - 1.0);
-            if disc <= 0.0 {
-                return false;
-            }
-            let p = o + d * (-b - disc.sqrt());
-            p.normalize().dot(-d) >= 0.3
-        })
 }
 
 #[test]
@@ -115,35 +97,13 @@ fn a_gltf_sphere_under_ambient_light_matches_in_raster_and_path_traced_images() 
         // Compared in 4×4 blocks of interior pixels: the path tracer's noise at 256 spp is a
         // few per cent per pixel, a quarter of that per block, while a wrong albedo (a
         // missing Fresnel term, a wrong table) moves whole regions.
-        let blocks = |img: &radiant::image::Rgba32FImage| {
-            let mut out = Vec::new();
-            for by in 0..SIDE / 4 {
-                for bx in 0..SIDE / 4 {
-                    let pixels: Vec<(u32, u32)> =
-                        (0..16).map(|k| (bx * 4 + k % 4, by * 4 + k / 4)).collect();
-                    if !pixels.iter().all(|&(x, y)| interior(&w, camera, x, y)) {
-                        continue;
-                    }
-                    let sum: Vec3 = pixels
-                        .iter()
-                        .map(|&(x, y)| Vec3::from_slice(&img.get_pixel(x, y).0[..3]))
-                        .sum();
-                    out.push(sum / 16.0);
-                }
-            }
-            out
+        let blocks = |img| {
+            sphere::blocks(img, SIDE, |x, y| {
+                sphere::interior(&w, camera, (x, y), SIDE, 0.3)
+            })
         };
-        let compare = |a: &radiant::image::Rgba32FImage| {
-            let (a, p) = (blocks(a), blocks(&path));
-            let mut errors: Vec<f32> = a
-                .iter()
-                .zip(&p)
-                .map(|(a, p)| ((*a - *p).abs() / p.max(Vec3::splat(1e-3))).max_element())
-                .collect();
-            let (sa, sp) = (a.iter().sum::<Vec3>(), p.iter().sum::<Vec3>());
-            let overall = ((sa - sp).abs() / sp).max_element();
-            (error_stats(&mut errors), overall)
-        };
+        let reference = blocks(&path);
+        let compare = |a| sphere::block_errors(&blocks(a), &reference, 1e-3);
         // Without a `background`, every pass shows the environment where nothing is hit.
         for (pass, img) in [("raster", &raster), ("Whitted", &whitted), ("path", &path)] {
             let corner = Vec3::from_slice(&img.get_pixel(0, 0).0[..3]);

@@ -5,37 +5,23 @@
 //! background every pass shows.
 
 use radiant::crates::raster::testing::{error_stats, renderer_or_skip};
-use radiant::crates::scene::{ColorSpace, Texture};
-use radiant::glam::{Vec2, Vec3};
+use radiant::crates::scene::Texture;
+use radiant::glam::Vec3;
 use radiant::image::Rgba32FImage;
 use radiant::{
-    AssetStore, Backend, Brdf, Camera, Empirical, Environment, FrameSettings, GlobalTransform,
-    Integrator, Lobe, Material, MeasuredBrdf, Mesh, Normalization, Renderer, Shading,
-    TraceSettings, Transform, propagate_transforms,
+    AssetStore, Backend, Brdf, Camera, Empirical, Environment, FrameSettings, Integrator, Lobe,
+    Material, MeasuredBrdf, Mesh, Normalization, Renderer, Shading, TraceSettings, Transform,
+    propagate_transforms,
 };
+
+#[path = "support/sphere.rs"]
+mod sphere;
 
 const SIDE: u32 = 96;
 
-/// An equirectangular image of `f` over directions (the image's mapping).
+/// An equirectangular image of `f` over directions, twice as wide as high.
 fn image(width: u32, f: impl Fn(Vec3) -> Vec3) -> Texture {
-    let height = width / 2;
-    let texels = (0..width * height)
-        .map(|i| {
-            let uv = Vec2::new(
-                ((i % width) as f32 + 0.5) / width as f32,
-                ((i / width) as f32 + 0.5) / height as f32,
-            );
-            let c = f(radiant::environment::uv_to_direction(uv));
-            [c.x, c.y, c.z, 1.0]
-        })
-        .collect();
-    Texture {
-        width,
-        height,
-        texels,
-        color_space: ColorSpace::Linear,
-        sampler: Default::default(),
-    }
+    radiant::environment::image_of(width, width / 2, f)
 }
 
 /// A studio: a dim gradient, a broad warm key light up and to the right (10°), a blue panel
@@ -83,26 +69,6 @@ fn world(
     ));
     propagate_transforms(&mut world);
     (world, store, camera)
-}
-
-/// Whether pixel (x, y) lies well inside the sphere: every corner's ray hits it with
-/// `n·v ≥ min_cos`.
-fn interior(world: &hecs::World, camera: hecs::Entity, x: u32, y: u32, min_cos: f32) -> bool {
-    let c = *world.get::<&Camera>(camera).unwrap();
-    let g = *world.get::<&GlobalTransform>(camera).unwrap();
-    [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
-        .iter()
-        .all(|(dx, dy)| {
-            let (o, d) = c.primary_ray(&g, Vec2::new(x as f32 + dx, y as f32 + dy), SIDE, SIDE);
-            let d = d.normalize();
-            let b = o.dot(d);
-            let disc = b * b - (o.length_squared() - 1.0);
-            if disc <= 0.0 {
-                return false;
-            }
-            let p = o + d * (-b - disc.sqrt());
-            p.normalize().dot(-d) >= min_cos
-        })
 }
 
 fn render(
@@ -224,7 +190,7 @@ fn a_white_lambert_sphere_in_a_uniform_image_is_white_in_every_pass() {
         let mut count = 0;
         for y in 0..SIDE {
             for x in 0..SIDE {
-                if !interior(&w, camera, x, y, 0.1) {
+                if !sphere::interior(&w, camera, (x, y), SIDE, 0.1) {
                     continue;
                 }
                 count += 1;
@@ -342,33 +308,13 @@ fn each_familys_split_sum_follows_the_path_tracer() {
         );
         // 4×4 blocks of interior pixels, as the ambient test compares them: the path tracer's
         // noise is a quarter of its per-pixel noise there.
-        let blocks = |img: &Rgba32FImage| {
-            let mut out = Vec::new();
-            for by in 0..SIDE / 4 {
-                for bx in 0..SIDE / 4 {
-                    let px: Vec<(u32, u32)> =
-                        (0..16).map(|k| (bx * 4 + k % 4, by * 4 + k / 4)).collect();
-                    if px.iter().all(|&(x, y)| interior(&w, camera, x, y, 0.3)) {
-                        out.push(px.iter().map(|&(x, y)| pixel(img, x, y)).sum::<Vec3>() / 16.0);
-                    }
-                }
-            }
-            out
+        let blocks = |img| {
+            sphere::blocks(img, SIDE, |x, y| {
+                sphere::interior(&w, camera, (x, y), SIDE, 0.3)
+            })
         };
         let reference = blocks(&traced);
-        let compare = |img: &Rgba32FImage| {
-            let a = blocks(img);
-            let mut errors: Vec<f32> = a
-                .iter()
-                .zip(&reference)
-                .map(|(a, p)| ((*a - *p).abs() / p.max(Vec3::splat(0.02))).max_element())
-                .collect();
-            let (sa, sp) = (a.iter().sum::<Vec3>(), reference.iter().sum::<Vec3>());
-            (
-                error_stats(&mut errors),
-                ((sa - sp).abs() / sp).max_element(),
-            )
-        };
+        let compare = |img| sphere::block_errors(&blocks(img), &reference, 0.02);
         let ((r, r_all), (wt, w_all)) = (compare(&raster), compare(&whitted));
         let line = format!(
             "{label}: raster vs path, 4×4 blocks: mean {:.3}, p99 {:.3}; whole sphere {r_all:.3}. \
@@ -401,12 +347,7 @@ fn each_familys_split_sum_follows_the_path_tracer() {
         );
         // Whitted reads the same maps: it follows the raster closely (its image differs by
         // the GPU's f16 maps and its own interpolation of the shading normal).
-        let mut twin: Vec<f32> = blocks(&whitted)
-            .iter()
-            .zip(blocks(&raster))
-            .map(|(a, b)| ((*a - b).abs() / b.max(Vec3::splat(0.02))).max_element())
-            .collect();
-        let twin = error_stats(&mut twin);
+        let (twin, _) = sphere::block_errors(&blocks(&whitted), &blocks(&raster), 0.02);
         assert!(
             twin.mean < 0.01,
             "{label}: Whitted and the raster differ by {:.4} per block; {}",
@@ -433,7 +374,7 @@ fn each_familys_split_sum_follows_the_path_tracer() {
     let mut errors = Vec::new();
     for y in 0..SIDE {
         for x in 0..SIDE {
-            if !misses(&w, camera, x, y) {
+            if !sphere::misses(&w, camera, (x, y), SIDE) {
                 continue;
             }
             let (a, b) = (pixel(&raster, x, y), pixel(&traced, x, y));
@@ -448,18 +389,4 @@ fn each_familys_split_sum_follows_the_path_tracer() {
         st.mean < 0.02 && st.count > 2000,
         "the sky pass differs from the traced background by {st}"
     );
-}
-
-/// Whether no corner of pixel (x, y) sees the sphere.
-fn misses(world: &hecs::World, camera: hecs::Entity, x: u32, y: u32) -> bool {
-    let c = *world.get::<&Camera>(camera).unwrap();
-    let g = *world.get::<&GlobalTransform>(camera).unwrap();
-    [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
-        .iter()
-        .all(|(dx, dy)| {
-            let (o, d) = c.primary_ray(&g, Vec2::new(x as f32 + dx, y as f32 + dy), SIDE, SIDE);
-            let d = d.normalize();
-            let b = o.dot(d);
-            b * b - (o.length_squared() - 1.0) < 0.0
-        })
 }

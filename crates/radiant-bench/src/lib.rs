@@ -11,6 +11,7 @@
 //! | [`window`] | `radiant bench raster --window` | a game loop's frame time in a window, present included |
 //! | [`accuracy`] | `radiant bench accuracy` | every pass's error against time, with plots |
 //! | [`animation`] | `radiant bench animation` | skinned characters: sampling, posing, rendering |
+//! | [`environment`] | `radiant bench environment` | prefiltering an environment image at 1k, 2k and 4k |
 //! | [`skip`] | `radiant bench skip` | what unneeded work costs, and that skipped work is skipped |
 //! | [`reload`] | `radiant bench reload` | hot-reload latency, alone and beside a reader |
 //! | [`trace`] | `radiant trace-bench` | ray casting, closest and any hit, on ray files |
@@ -25,6 +26,7 @@ use std::time::Duration;
 pub mod accuracy;
 pub mod animation;
 pub mod embree;
+pub mod environment;
 pub mod hair;
 pub mod raster;
 pub mod rays;

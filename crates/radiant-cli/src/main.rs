@@ -372,6 +372,19 @@ enum BenchCommand {
         #[arg(long)]
         replot: bool,
     },
+    /// Prefiltering an environment image for the raster passes and Whitted (the specular
+    /// chain and the irradiance map) at each width, median of RUNS. Writes environment.md.
+    Environment {
+        /// Image widths (each twice its height), comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "1024,2048,4096")]
+        widths: Vec<u32>,
+        /// Timed runs per width.
+        #[arg(long, default_value_t = 3, value_parser = at_least_one())]
+        runs: usize,
+        /// Where to write environment.md.
+        #[arg(long, default_value = "target/radiant-bench")]
+        out: PathBuf,
+    },
     /// Hot-reload latency: from a file being written to the new data being visible after
     /// `AssetServer::update()`, for a 1 MB glTF (GLB) and a 4 MB PNG texture, with the real
     /// watcher on the real file system, each without and then with another thread reading the
@@ -573,6 +586,13 @@ fn main() -> ExitCode {
             out,
         }),
         Command::Bench(BenchCommand::Reload { runs }) => reload::run(&reload::Options { runs }),
+        Command::Bench(BenchCommand::Environment { widths, runs, out }) => {
+            radiant_bench::environment::run(&radiant_bench::environment::Options {
+                widths,
+                runs,
+                out,
+            })
+        }
         Command::Bench(BenchCommand::Animation {
             width,
             height,

@@ -189,7 +189,8 @@ pub fn bake(renderer: &mut Renderer, loaded: &mut LoadedWorld, settings: &FrameS
 /// Prefilters the world's environment image for the raster passes and Whitted before the
 /// frame (radiant-shading keeps the result, so the frame finds it ready), with a progress
 /// bar: a 2k image takes seconds. Nothing is shown without an image, for the path tracer
-/// (which samples the image itself) or when the maps are kept already.
+/// (which samples the image itself) or when the maps are kept already (no progress is
+/// reported then).
 pub fn prefilter_environment(loaded: &LoadedWorld, settings: &FrameSettings) {
     if settings.integrator == Integrator::Path {
         return;
@@ -201,20 +202,23 @@ pub fn prefilter_environment(loaded: &LoadedWorld, settings: &FrameSettings) {
     else {
         return;
     };
-    if radiant::crates::shading::environment::is_prefiltered(map) {
-        return;
-    }
-    let bar = indicatif::ProgressBar::new(1000);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "prefiltering the environment {bar:40} {percent} %, {elapsed} elapsed",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let mut bar: Option<indicatif::ProgressBar> = None;
     radiant::crates::shading::prefiltered(map, |done, total| {
-        bar.set_position(done * 1000 / total.max(1));
+        let b = bar.get_or_insert_with(|| {
+            let b = indicatif::ProgressBar::new(1000);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "prefiltering the environment {bar:40} {percent} %, {elapsed} elapsed",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        });
+        b.set_position(done * 1000 / total.max(1));
     });
-    bar.finish_and_clear();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
 }
 
 /// `--time` and `--animation`: every animated model posed at the clip's time. Without either,

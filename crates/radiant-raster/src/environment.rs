@@ -12,9 +12,10 @@
 use std::time::{Duration, Instant};
 
 use glam::Vec3;
-use radiant_scene::environment::{Environment, mean_radiance};
+use radiant_scene::environment::Environment;
 use radiant_scene::{DrawList, Handle, RenderAssets, Texture};
 
+use crate::maps::{Level, upload_levels};
 use crate::passes::{DEPTH_FORMAT, FRAME_WGSL, HDR_FORMAT, Layouts};
 
 /// What the frame's uniform says of the environment (`FrameUniform::environment` and
@@ -31,6 +32,7 @@ pub(crate) struct EnvironmentUniform {
 struct Uploaded {
     map: Handle<Texture>,
     generation: u64,
+    /// Its mean radiance (before the intensity).
     mean: Vec3,
 }
 
@@ -49,7 +51,7 @@ pub(crate) struct GpuEnvironment {
 impl GpuEnvironment {
     /// Black 1 × 1 maps, for frames without an image.
     pub(crate) fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
-        let black = |label| upload(device, queue, label, &[black_texel()]).0;
+        let (specular, irradiance) = black_maps(device, queue);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("radiant environment"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -60,8 +62,8 @@ impl GpuEnvironment {
             ..Default::default()
         });
         Self {
-            specular: black("radiant environment specular"),
-            irradiance: black("radiant environment irradiance"),
+            specular,
+            irradiance,
             sampler,
             generation: 0,
             uploaded: None,
@@ -86,11 +88,8 @@ impl GpuEnvironment {
         });
         let Some((env, generation, map)) = found else {
             if self.uploaded.take().is_some() {
-                *self = Self {
-                    sky: std::mem::take(&mut self.sky),
-                    generation: self.generation + 1,
-                    ..Self::new(device, queue)
-                };
+                (self.specular, self.irradiance) = black_maps(device, queue);
+                self.generation += 1;
             }
             return EnvironmentUniform::default();
         };
@@ -115,7 +114,7 @@ impl GpuEnvironment {
             self.uploaded = Some(Uploaded {
                 map: env.map,
                 generation,
-                mean: mean_radiance(map),
+                mean: pre.mean,
             });
             *bytes += b0 + b1;
             *time += start.elapsed();
@@ -153,14 +152,17 @@ fn uniform(env: &Environment, mean: Vec3) -> EnvironmentUniform {
     }
 }
 
-fn black_texel() -> Texture {
-    Texture {
-        width: 1,
-        height: 1,
-        texels: vec![[0.0, 0.0, 0.0, 1.0]],
-        color_space: radiant_scene::ColorSpace::Linear,
-        sampler: Default::default(),
-    }
+/// 1 × 1 black specular and irradiance maps, for frames without an image.
+fn black_maps(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+) -> (wgpu::TextureView, wgpu::TextureView) {
+    let black = radiant_scene::environment::image_of(1, 1, |_| Vec3::ZERO);
+    let map = |label| upload(device, queue, label, std::slice::from_ref(&black)).0;
+    (
+        map("radiant environment specular"),
+        map("radiant environment irradiance"),
+    )
 }
 
 /// `levels` (each half the size of the one before) as one `Rgba16Float` texture with that
@@ -171,53 +173,20 @@ fn upload(
     label: &str,
     levels: &[Texture],
 ) -> (wgpu::TextureView, u64) {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width: levels[0].width,
-            height: levels[0].height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: levels.len() as u32,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba16Float,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
-    let mut bytes = 0;
-    for (level, t) in levels.iter().enumerate() {
-        let data: Vec<u8> = t
-            .texels
-            .iter()
-            .flat_map(|c| c.map(|v| half::f16::from_f32(v.clamp(0.0, 65504.0)).to_bits()))
-            .flat_map(u16::to_le_bytes)
-            .collect();
-        queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &texture,
-                mip_level: level as u32,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            &data,
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(8 * t.width),
-                rows_per_image: Some(t.height),
-            },
-            wgpu::Extent3d {
-                width: t.width,
-                height: t.height,
-                depth_or_array_layers: 1,
-            },
-        );
-        bytes += data.len() as u64;
-    }
-    (
-        texture.create_view(&wgpu::TextureViewDescriptor::default()),
-        bytes,
-    )
+    let levels: Vec<Level> = levels
+        .iter()
+        .map(|t| {
+            let data = t
+                .texels
+                .iter()
+                .flat_map(|c| c.map(|v| half::f16::from_f32(v.clamp(0.0, 65504.0)).to_bits()))
+                .flat_map(u16::to_le_bytes)
+                .collect();
+            (t.width, t.height, data)
+        })
+        .collect();
+    let format = (wgpu::TextureFormat::Rgba16Float, 8);
+    upload_levels(device, queue, label, format, &levels)
 }
 
 /// The sky pass's shader: radiant-shading's WGSL, the frame's, then `sky.wgsl`.

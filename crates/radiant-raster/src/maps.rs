@@ -386,21 +386,49 @@ fn upload(
     while chain[0].width > MAX_SIDE || chain[0].height > MAX_SIDE {
         chain.remove(0);
     }
-    let (width, height) = (chain[0].width, chain[0].height);
     let srgb = texture.color_space == ColorSpace::Srgb;
     let format = if srgb {
         wgpu::TextureFormat::Rgba8UnormSrgb
     } else {
         wgpu::TextureFormat::Rgba8Unorm
     };
+    let levels: Vec<Level> = chain
+        .iter()
+        .map(|mip| {
+            let data = mip
+                .texels
+                .iter()
+                .flat_map(|t| {
+                    let colour = |v: f32| if srgb { encode_srgb(v) } else { unorm8(v) };
+                    [colour(t[0]), colour(t[1]), colour(t[2]), unorm8(t[3])]
+                })
+                .collect();
+            (mip.width, mip.height, data)
+        })
+        .collect();
+    upload_levels(device, queue, "radiant texture", (format, 4), &levels)
+}
+
+/// One mip level's size and bytes, for [`upload_levels`].
+pub(crate) type Level = (u32, u32, Vec<u8>);
+
+/// A 2-D texture of `format` (`texel_bytes` a texel) whose mip chain is `levels` (level 0
+/// first, each half the one before), written; its view and the bytes written.
+pub(crate) fn upload_levels(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    (format, texel_bytes): (wgpu::TextureFormat, u32),
+    levels: &[Level],
+) -> (wgpu::TextureView, u64) {
     let gpu = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("radiant texture"),
+        label: Some(label),
         size: wgpu::Extent3d {
-            width,
-            height,
+            width: levels[0].0,
+            height: levels[0].1,
             depth_or_array_layers: 1,
         },
-        mip_level_count: chain.len() as u32,
+        mip_level_count: levels.len() as u32,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format,
@@ -408,15 +436,7 @@ fn upload(
         view_formats: &[],
     });
     let mut bytes = 0;
-    for (level, mip) in chain.iter().enumerate() {
-        let data: Vec<u8> = mip
-            .texels
-            .iter()
-            .flat_map(|t| {
-                let colour = |v: f32| if srgb { encode_srgb(v) } else { unorm8(v) };
-                [colour(t[0]), colour(t[1]), colour(t[2]), unorm8(t[3])]
-            })
-            .collect();
+    for (level, (width, height, data)) in levels.iter().enumerate() {
         queue.write_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &gpu,
@@ -424,15 +444,15 @@ fn upload(
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
             },
-            &data,
+            data,
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
-                bytes_per_row: Some(4 * mip.width),
-                rows_per_image: Some(mip.height),
+                bytes_per_row: Some(texel_bytes * width),
+                rows_per_image: Some(*height),
             },
             wgpu::Extent3d {
-                width: mip.width,
-                height: mip.height,
+                width: *width,
+                height: *height,
                 depth_or_array_layers: 1,
             },
         );

@@ -85,6 +85,29 @@ pub fn uv_to_direction(uv: Vec2) -> Vec3 {
     Vec3::new(st * sp, ct, -st * cp)
 }
 
+/// A procedural environment: the `width × height` equirectangular image whose texels hold
+/// `f(d)`, the radiance towards each texel centre's direction `d` in the image's mapping.
+/// Linear, opaque.
+pub fn image_of(width: u32, height: u32, f: impl Fn(Vec3) -> Vec3) -> Texture {
+    let texels = (0..height)
+        .flat_map(|y| (0..width).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let uv = Vec2::new(
+                (x as f32 + 0.5) / width as f32,
+                (y as f32 + 0.5) / height as f32,
+            );
+            f(uv_to_direction(uv)).extend(1.0).to_array()
+        })
+        .collect();
+    Texture {
+        width,
+        height,
+        texels,
+        color_space: crate::texture::ColorSpace::Linear,
+        sampler: Default::default(),
+    }
+}
+
 /// `map` at image coordinates `uv`, bilinearly between texel centres, wrapping in u and
 /// clamped in v; black for an empty map.
 pub fn lookup(map: &Texture, uv: Vec2) -> Vec3 {

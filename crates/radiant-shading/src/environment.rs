@@ -39,7 +39,9 @@ use std::f32::consts::{PI, TAU};
 use std::sync::{Arc, Mutex};
 
 use glam::{Vec2, Vec3};
-use radiant_scene::environment::{Environment, direction_to_uv, lookup, uv_to_direction};
+use radiant_scene::environment::{
+    Environment, direction_to_uv, lookup, mean_radiance, uv_to_direction,
+};
 use radiant_scene::{ColorSpace, Texture};
 use rayon::prelude::*;
 
@@ -89,6 +91,9 @@ pub struct PrefilteredEnvironment {
     pub specular: Vec<Texture>,
     /// The irradiance over π, [`IRRADIANCE_WIDTH`] × half as many texels.
     pub irradiance: Texture,
+    /// The image's mean radiance ([`mean_radiance`]): the constant environment of the
+    /// shading that has no BRDF to filter it with.
+    pub mean: Vec3,
 }
 
 impl PrefilteredEnvironment {
@@ -138,6 +143,7 @@ impl PrefilteredEnvironment {
         Self {
             specular,
             irradiance,
+            mean: mean_radiance(map),
         }
     }
 
@@ -179,12 +185,6 @@ pub fn prefiltered(map: &Texture, progress: impl FnMut(u64, u64)) -> Arc<Prefilt
         kept.truncate(CACHED);
     }
     made
-}
-
-/// Whether [`prefiltered`] keeps `map` already, so that asking for it costs only a hash of
-/// its texels (a caller shows a progress bar only when it does not).
-pub fn is_prefiltered(map: &Texture) -> bool {
-    kept(content_hash(map)).is_some()
 }
 
 fn kept(key: u64) -> Option<Arc<PrefilteredEnvironment>> {
@@ -251,16 +251,23 @@ fn base_level(map: &Texture) -> Texture {
     let w = (1u32 << (31 - map.width.max(1).leading_zeros())).clamp(MIN_BASE_WIDTH, MAX_BASE_WIDTH);
     let h = w / 2;
     let per = (map.width.div_ceil(w)).clamp(4, 8);
-    let clean = Texture {
-        texels: map
-            .texels
-            .iter()
-            .map(|&t| {
-                let c = radiance(t);
-                [c.x, c.y, c.z, 1.0]
-            })
-            .collect(),
-        ..map.clone()
+    // Read as radiance: a copy only if some texel is negative or not finite (the loader
+    // refuses such files; an image made in code may hold them).
+    let is_radiance = |t: &[f32; 4]| radiance(*t) == Vec3::new(t[0], t[1], t[2]);
+    let clean = if map.texels.iter().all(is_radiance) {
+        std::borrow::Cow::Borrowed(map)
+    } else {
+        std::borrow::Cow::Owned(Texture {
+            width: map.width,
+            height: map.height,
+            texels: map
+                .texels
+                .iter()
+                .map(|&t| radiance(t).extend(1.0).to_array())
+                .collect(),
+            color_space: map.color_space,
+            sampler: map.sampler,
+        })
     };
     let rows: Vec<Vec<Vec3>> = (0..h)
         .into_par_iter()

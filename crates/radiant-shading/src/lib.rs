@@ -32,6 +32,9 @@
 //! - **Ambient light** ([`ambient_response`]): a uniform environment of radiance `La`, to
 //!   which an empirical material responds with its `ka` and a metallic-roughness one with its
 //!   exact directional albedo ([`AmbientTable`], the split-sum table).
+//! - **Environment image** ([`environment`]): the image prefiltered once per content for
+//!   the split sum ([`PrefilteredEnvironment`], [`prefiltered`]), each family's weights on it
+//!   ([`environment_weights`]) and the response ([`environment_split`]).
 //! - **[`shade`]**: `Le + E_a·La + Σ f·Eᵢ·max(0, n·lᵢ)`, local shading without shadows, with
 //!   `E_a` the ambient response.
 //! - **Optics**: [`reflect`], [`refract`] (Snell's law, total internal reflection),

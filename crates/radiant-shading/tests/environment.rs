@@ -5,34 +5,15 @@
 use std::f32::consts::PI;
 
 use glam::{DVec3, Vec2, Vec3};
-use radiant_scene::environment::{Environment, direction_to_uv, uv_to_direction};
-use radiant_scene::{
-    Brdf, ColorSpace, Empirical, Lobe, Material, MeasuredBrdf, MetallicRoughness, Normalization,
-    Texture,
+use radiant_scene::environment::{
+    Environment, direction_to_uv, image_of as image, uv_to_direction,
 };
-use radiant_shading::environment::{PrefilteredEnvironment, SPECULAR_LEVELS, is_prefiltered};
+use radiant_scene::{
+    Brdf, Empirical, Lobe, Material, MeasuredBrdf, MetallicRoughness, Normalization, Texture,
+};
+use radiant_shading::environment::{PrefilteredEnvironment, SPECULAR_LEVELS};
 use radiant_shading::metallic_roughness::ggx_d;
 use radiant_shading::{GltfBrdf, environment_response, prefiltered, reflect};
-
-fn image(width: u32, height: u32, f: impl Fn(Vec3) -> Vec3) -> Texture {
-    let texels = (0..width * height)
-        .map(|i| {
-            let uv = Vec2::new(
-                ((i % width) as f32 + 0.5) / width as f32,
-                ((i / width) as f32 + 0.5) / height as f32,
-            );
-            let c = f(uv_to_direction(uv));
-            [c.x, c.y, c.z, 1.0]
-        })
-        .collect();
-    Texture {
-        width,
-        height,
-        texels,
-        color_space: ColorSpace::Linear,
-        sampler: Default::default(),
-    }
-}
 
 /// A sky: a sun disc of angular radius `sun_deg` towards `sun`, a blue gradient above, a warm
 /// ground below and a green panel towards +X.
@@ -326,15 +307,17 @@ fn prefiltering_is_kept_by_content_and_deterministic() {
     let a = image(128, 64, sky(Vec3::Y, 3.0));
     let b = image(128, 64, sky(Vec3::X, 3.0));
     let first = prefiltered(&a, |_, _| {});
-    assert!(is_prefiltered(&a));
     let mut heard = 0;
     let again = prefiltered(&a, |_, _| heard += 1);
     assert!(std::sync::Arc::ptr_eq(&first, &again));
     assert_eq!(heard, 0, "a kept image is not filtered again");
-    assert!(
-        !is_prefiltered(&b)
-            || std::sync::Arc::ptr_eq(&prefiltered(&b, |_, _| {}), &prefiltered(&b, |_, _| {}))
-    );
+    // Another image is filtered for itself (not answered with the first one's maps), and
+    // then kept too.
+    let mut heard_b = 0;
+    let other = prefiltered(&b, |_, _| heard_b += 1);
+    assert!(heard_b > 0, "a new image is filtered");
+    assert!(*other != *first);
+    assert!(std::sync::Arc::ptr_eq(&other, &prefiltered(&b, |_, _| {})));
     assert_eq!(
         *first,
         PrefilteredEnvironment::new(&a),
@@ -376,28 +359,4 @@ fn a_mirror_metal_shows_what_its_reflection_sees() {
     let towards = environment_response(&m, &env, &pre, n, Vec3::new(0.0, -0.99, 0.14).normalize());
     let away = environment_response(&m, &env, &pre, n, Vec3::new(0.0, 0.99, 0.14).normalize());
     assert!(towards.x > 5.0 * away.x, "{towards} against {away}");
-}
-
-/// How long prefiltering takes for 1k, 2k and 4k images (docs/results/environment.md):
-/// `cargo test --release -p radiant-shading --test environment -- --ignored --nocapture`.
-#[test]
-#[ignore = "a timing for the results page, not a check"]
-fn prefiltering_times() {
-    for width in [1024u32, 2048, 4096] {
-        let map = image(width, width / 2, sky(Vec3::new(0.3, 0.7, -0.2), 1.0));
-        let mut times = Vec::new();
-        for _ in 0..3 {
-            let t = std::time::Instant::now();
-            let pre = PrefilteredEnvironment::new(&map);
-            times.push(t.elapsed().as_secs_f64());
-            assert_eq!(pre.specular.len(), SPECULAR_LEVELS);
-        }
-        times.sort_by(f64::total_cmp);
-        println!(
-            "{width} × {}: median {:.2} s of 3 ({} threads)",
-            width / 2,
-            times[1],
-            rayon::current_num_threads()
-        );
-    }
 }

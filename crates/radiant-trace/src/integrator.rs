@@ -152,29 +152,22 @@ fn shade_as_raster(
     // vertex, at level 0. Each model's split is taken with the material's own base-colour
     // factor, as on the GPU (`Instance::material_for_lighting_at`).
     let m = &inst.material_at(it);
-    let mut lights = lights_through_shadows(scene, inst, it, tally);
+    let lights: &radiant_scene::LightSet = &lights_through_shadows(scene, inst, it, tally);
     let flip = if it.front { 1.0 } else { -1.0 };
     // The base colour is multiplied in per pixel in every lit pass, as the GPU does it: the
     // flat and Gouraud passes interpolate the two parts of the lighting (what the base colour
     // multiplies and the rest), and the texture is read at the pixel's own uv: `m.kd`, which
     // `material_at` read there.
     let base = m.kd;
-    if matches!(inst.shading, Shading::Unlit) {
-        return sanitize(m.emission + m.ka * lights.ambient);
-    }
     // The lit models read the environment image through its prefiltered maps where they
-    // evaluate the BRDF, as the GPU does: its mean leaves the ambient light.
-    if scene.environment.is_some() {
-        lights.to_mut().ambient = scene.uniform_ambient;
-    }
-    let lights: &radiant_scene::LightSet = &lights;
+    // evaluate the BRDF, as the GPU does.
     let lit_split = |s: &Surface, lit: &radiant_scene::Material| {
         let v = (eye - s.position).normalize_or_zero();
         shade_split(s, eye, inst.resolved(lit), lights)
             + environment_split(scene, inst.resolved(lit), s.normal, v)
     };
     let split = match inst.shading {
-        Shading::Unlit => unreachable!("answered above"),
+        Shading::Unlit => return sanitize(m.emission + m.ka * scene.constant_ambient()),
         // The baked mesh's vertex colours hold the irradiance / π, already in `m.kd`; the
         // emission leaves the front only, as in the solve and the path tracer (the GPU's
         // radiosity pass draws both sides too, and does the same).
@@ -443,7 +436,7 @@ fn kajiya_kay_lit(
     tally: &mut Tally<'_>,
 ) -> Vec3 {
     let kk = KajiyaKay::new(&fh.fibre, fh.color);
-    let ambient = kk.diffuse * scene.lights.ambient;
+    let ambient = kk.diffuse * scene.constant_ambient();
     ambient
         + fibre_direct(scene, inst, fh, tally, |l, e| {
             kk.reflected(fh.tangent, l, wo, e)
@@ -545,7 +538,7 @@ impl Whitted<'_> {
         let Some(hit) = hit else {
             // What a ray leaving the scene sees: the ambient lights and the environment image
             // in its direction (exactly, so that mirrors and glass show it).
-            let sky = scene.uniform_ambient
+            let sky = scene.lights.ambient
                 + scene
                     .environment
                     .as_ref()
@@ -606,13 +599,8 @@ impl Whitted<'_> {
         let (n_geo, n_sh) = facing(&it);
         // The uniform ambient light, and the environment image by its prefiltered maps as
         // the raster passes read it (the mirror and glass parts below see it exactly).
-        let mut l = match &scene.environment {
-            Some(_) => {
-                ambient_response(inst.resolved(m), n_sh, wo) * scene.uniform_ambient
-                    + environment_split(scene, inst.resolved(m), n_sh, wo).at(m.kd)
-            }
-            None => ambient_response(inst.resolved(m), n_sh, wo) * scene.lights.ambient,
-        };
+        let mut l = ambient_response(inst.resolved(m), n_sh, wo) * scene.lights.ambient
+            + environment_split(scene, inst.resolved(m), n_sh, wo).at(m.kd);
         if it.front {
             l += m.emission;
         }
@@ -683,7 +671,7 @@ impl PathTracer<'_> {
         tally: &mut Tally<'_>,
     ) -> Vec3 {
         let scene = self.scene;
-        let env = scene.uniform_ambient;
+        let env = scene.lights.ambient;
         let sky = scene.environment.as_deref();
         let mut l = Vec3::ZERO;
         let mut beta = Vec3::ONE;

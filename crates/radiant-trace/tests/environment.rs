@@ -187,16 +187,16 @@ fn the_sampling_density_is_a_density_and_agrees_with_its_samples() {
 
 /// A white sphere (albedo 1, and 0.8) in a uniform environment image of radiance 1 is the
 /// environment's radiance everywhere (times its albedo), in the path tracer; Whitted answers
-/// the image as a constant environment and agrees exactly.
+/// the image by its prefiltered maps and agrees exactly.
 #[test]
 fn a_white_furnace_of_an_image_is_white() {
     for kd in [1.0f32, 0.8] {
         let scene = sphere_under(
             image(16, 8, |_| Vec3::ONE),
-            // ka = kd: the empirical model's ambient reflectance, which Whitted answers a
-            // constant environment with.
+            // No ambient reflectance: the image is answered with kd (the path tracer's
+            // Lambert term), ka belongs to the uniform ambient light.
             Material {
-                ka: Vec3::splat(kd),
+                ka: Vec3::ZERO,
                 ..Material::diffuse(Vec3::splat(kd))
             },
             Environment {

@@ -313,20 +313,14 @@ impl SceneCache {
         let has_blended = instances
             .iter()
             .any(|i| i.material.alpha_mode == AlphaMode::Blend);
-        // The passes that cannot read the environment image answer it as a constant
-        // environment, its mean radiance, added to the ambient lights'.
         let environment = self.environment_of(list, assets);
-        let mut lights = list.lights.clone();
-        if let Some(e) = &environment {
-            lights.ambient += e.mean;
-        }
+        let lights = list.lights.clone();
         let mut scene = TraceScene {
             instances,
             tlas,
             merged: merged_meshes,
             merged_base,
             lights,
-            uniform_ambient: list.lights.ambient,
             has_blended,
             environment,
             ..TraceScene::default()

@@ -76,13 +76,9 @@ pub struct TraceScene {
     merged: Arc<MergedMeshes>,
     /// The index in `instances` of the first merged instance.
     merged_base: u32,
-    /// Point, spot and directional lights, and the ambient radiance: the ambient lights'
-    /// and, with an environment image, its mean radiance (the constant environment every pass
-    /// but the path tracer answers it with, for now).
+    /// The scene's lights, the ambient lights' radiance among them (the environment image
+    /// is [`environment`](Self::environment), not part of it).
     pub lights: LightSet,
-    /// The ambient lights' radiance alone (without the environment image's mean): what a
-    /// ray that reads the image sees besides it.
-    pub uniform_ambient: Vec3,
     /// Emissive triangles (shared with the cache, which keeps them while nothing emissive
     /// changes).
     pub emitters: Arc<Vec<Emitter>>,
@@ -118,6 +114,13 @@ impl TraceScene {
     /// Whether the scene has no instance.
     pub fn is_empty(&self) -> bool {
         self.instances.is_empty()
+    }
+
+    /// The ambient radiance with the environment image's mean added: the constant
+    /// environment of the shading that has no BRDF to filter the image with (unlit shading,
+    /// Kajiya-Kay hair), as the raster passes answer it.
+    pub fn constant_ambient(&self) -> Vec3 {
+        self.lights.ambient + self.environment.as_ref().map_or(Vec3::ZERO, |e| e.mean)
     }
 
     /// The probability of choosing emitter `i` when sampling by power.
