@@ -74,6 +74,7 @@
 mod error;
 mod format;
 mod mapping;
+mod values;
 
 pub use mapping::{Applied, SceneMapping};
 
