@@ -390,3 +390,147 @@ fn each_familys_split_sum_follows_the_path_tracer() {
         "the sky pass differs from the traced background by {st}"
     );
 }
+
+/// A floor and a box, both shaded by radiosity (or by the path tracer), under `env`, seen
+/// from above and in front; the floor is `floor` wide.
+fn radiosity_world(env: &Texture, shading: Shading) -> (hecs::World, AssetStore, hecs::Entity) {
+    let mut world = hecs::World::new();
+    let mut store = AssetStore::new();
+    let floor = store.meshes.insert(Mesh::plane(4.0, 4.0, 4));
+    let cube = store.meshes.insert(Mesh::cube(0.8));
+    let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.6)));
+    let orange = store
+        .materials
+        .insert(Material::diffuse(Vec3::new(0.7, 0.4, 0.2)));
+    world.spawn((Transform::IDENTITY, floor, grey, shading));
+    world.spawn((
+        Transform {
+            translation: Vec3::new(0.2, 0.4, -0.1),
+            rotation: radiant::glam::Quat::from_rotation_y(0.5),
+            ..Transform::IDENTITY
+        },
+        cube,
+        orange,
+        shading,
+    ));
+    let map = store.textures.insert(env.clone());
+    world.spawn((Environment {
+        map,
+        intensity: 1.0,
+        rotation: 0.4,
+    },));
+    let camera = world.spawn((
+        Camera::perspective(45f32.to_radians(), 0.1, 100.0),
+        Transform::looking_at(Vec3::new(0.0, 2.6, 4.2), Vec3::new(0.0, 0.2, 0.0), Vec3::Y),
+    ));
+    propagate_transforms(&mut world);
+    (world, store, camera)
+}
+
+/// Radiosity gathers the image to each element with visibility: a white sphere in a uniform
+/// image is white, and a floor with a box on it under a studio image follows the path
+/// tracer (the box's shadow, the light it bounces onto the floor), shown by `--backend cpu`.
+#[test]
+fn radiosity_gathers_the_image_with_visibility() {
+    let settings = |integrator| FrameSettings {
+        integrator,
+        backend: Backend::Cpu,
+        trace: TraceSettings {
+            spp: 256,
+            max_depth: 8,
+            seed: 5,
+            ..TraceSettings::default()
+        },
+        ..FrameSettings::default()
+    };
+    let mut facade = Renderer::cpu_only();
+    // The furnace. A convex sphere's reflected light all leaves: a few hundred shots say so
+    // (shooting every one of its 20 480 patches to the 5 % tolerance takes 14 s and moves
+    // nothing).
+    let defaults = facade.radiosity_settings();
+    facade.set_radiosity_settings(radiant::RadiositySettings {
+        convergence: radiant::Convergence {
+            max_shots: 256,
+            ..defaults.convergence
+        },
+        ..defaults
+    });
+    let (mut w, mut store, camera) = world(
+        Material::diffuse(Vec3::ONE),
+        None,
+        Shading::Radiosity,
+        &image(64, |_| Vec3::ONE),
+    );
+    let s = settings(Integrator::PerEntity);
+    let report = facade.bake(&mut w, &mut store, &s, |_| {});
+    assert_eq!(
+        report.outcome,
+        radiant::RadiosityOutcome::Solved,
+        "{report:?}"
+    );
+    let (img, _) = facade
+        .render_image(&w, &store, camera, (SIDE, SIDE), &s, |_, _| {})
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut worst = 0.0f32;
+    for y in 0..SIDE {
+        for x in 0..SIDE {
+            if sphere::interior(&w, camera, (x, y), SIDE, 0.1) {
+                worst = worst.max((pixel(&img, x, y) - Vec3::ONE).abs().max_element());
+            }
+        }
+    }
+    println!("radiosity furnace: worst |L − 1| {worst:.2e} ({report:?})");
+    assert!(
+        worst < 0.02,
+        "radiosity's furnace is {worst} off 1; {}",
+        keep("radiosity-furnace", &[("radiosity", &img)])
+    );
+
+    // A floor and a box under the studio.
+    facade.set_radiosity_settings(defaults);
+    let env = image(512, studio);
+    let mut render = |shading, integrator| {
+        let (mut w, mut store, camera) = radiosity_world(&env, shading);
+        let s = settings(integrator);
+        facade.bake(&mut w, &mut store, &s, |_| {});
+        let (img, _) = facade
+            .render_image(&w, &store, camera, (SIDE, SIDE), &s, |_, _| {})
+            .unwrap_or_else(|e| panic!("{e}"));
+        (img, w, camera)
+    };
+    let (solved, w, camera) = render(Shading::Radiosity, Integrator::PerEntity);
+    let (traced, _, _) = render(Shading::Phong, Integrator::Path);
+    // Blocks whose every corner ray meets the floor (the box stands on it).
+    let c = *w.get::<&Camera>(camera).unwrap();
+    let g = *w.get::<&radiant::GlobalTransform>(camera).unwrap();
+    let on_floor = |x: u32, y: u32| {
+        [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+            .iter()
+            .all(|(dx, dy)| {
+                let p = radiant::glam::Vec2::new(x as f32 + dx, y as f32 + dy);
+                let (o, d) = c.primary_ray(&g, p, SIDE, SIDE);
+                let t = -o.y / d.y;
+                let hit = o + d * t;
+                t > 0.0 && hit.x.abs() < 1.9 && hit.z.abs() < 1.9
+            })
+    };
+    let reference = sphere::blocks(&traced, SIDE, on_floor);
+    let (st, whole) =
+        sphere::block_errors(&sphere::blocks(&solved, SIDE, on_floor), &reference, 0.02);
+    println!(
+        "radiosity vs path under the studio, 4×4 blocks: {st}; whole floor and box {whole:.4}"
+    );
+    let kept = || {
+        keep(
+            "radiosity-studio",
+            &[("radiosity", &solved), ("path", &traced)],
+        )
+    };
+    assert!(st.count > 200, "too few blocks on the floor ({})", st.count);
+    assert!(
+        whole < 0.03 && st.mean < 0.08,
+        "radiosity is {whole:.3} off the path tracer over the floor and box, {:.3} per block; {}",
+        st.mean,
+        kept()
+    );
+}

@@ -17,6 +17,10 @@
 //!   emissive surfaces shoot their emission, and shooting goes on until the unshot power is
 //!   below a tolerance. Cohen's ambient term spreads what is left. Storage grows linearly with
 //!   the element count: no form factor is stored.
+//! - **The environment image** ([`environment`]): each element side gathers it as direct
+//!   light, with a shadow ray per direction (the image's distribution and the cosine, by
+//!   multiple importance sampling), so a sky lights the floor and not the underside of a
+//!   table; the solve then reflects it like any other light.
 //! - **Keeping** ([`Radiosity`]): the solution is kept between frames; a camera move reuses
 //!   it, an edited light or emission shoots only the difference, and a moved surface, occluder
 //!   or edited material solves again. [`RadiosityReport`] says which happened.
@@ -29,8 +33,10 @@
 
 pub mod bake;
 pub mod elements;
+pub mod environment;
 pub mod form_factor;
 pub mod solver;
 
 pub use bake::{Outcome, Progress, Radiosity, RadiosityReport, RadiositySettings, WhileMoving};
-pub use solver::{Convergence, ShotStats};
+pub use environment::EnvironmentSource;
+pub use solver::{Convergence, DirectLight, ShotStats};

@@ -18,7 +18,28 @@ use glam::Vec3;
 use radiant_scene::LightSet;
 use rayon::prelude::*;
 
+use crate::environment::EnvironmentSource;
 use crate::form_factor::point_to_triangle;
+
+/// What lights the elements directly, before any reflection: the punctual and ambient
+/// lights, and the environment image if there is one.
+#[derive(Clone, Copy, Debug)]
+pub struct DirectLight<'a> {
+    /// The punctual lights and the ambient light.
+    pub lights: &'a LightSet,
+    /// The environment image, gathered with visibility.
+    pub environment: Option<EnvironmentSource<'a>>,
+}
+
+impl<'a> DirectLight<'a> {
+    /// The lights of `lights` alone, without an environment image.
+    pub fn lights(lights: &'a LightSet) -> Self {
+        Self {
+            lights,
+            environment: None,
+        }
+    }
+}
 
 /// Whether the segment between two points (already offset from their surfaces) is free.
 pub trait Visibility: Sync {
@@ -320,12 +341,13 @@ impl Solver {
         }
     }
 
-    /// The direct irradiance / π at each element's centre from `lights` (shadow rays for the
-    /// lights that cast shadows) and the ambient light (unoccluded, `La`): what
-    /// [`shoot_direct`](Self::shoot_direct) adds.
+    /// The direct irradiance / π at each element side's centre from `light`: the punctual
+    /// lights (shadow rays for those that cast shadows), the ambient light (unoccluded,
+    /// `La`) and the environment image (gathered with visibility, see
+    /// [`environment`](crate::environment)); what [`shoot_direct`](Self::shoot_direct) adds.
     pub fn direct_from(
         &self,
-        lights: &LightSet,
+        light: &DirectLight<'_>,
         vis: &impl Visibility,
         far: f32,
     ) -> (Vec<[Vec3; 2]>, u64) {
@@ -333,27 +355,38 @@ impl Solver {
         let d = self
             .elements
             .par_iter()
-            .map(|e| {
+            .enumerate()
+            .map(|(i, e)| {
                 if !e.receives {
                     return [Vec3::ZERO; 2];
                 }
-                [FRONT, BACK].map(|side| self.direct_at(e, side, lights, vis, far, &rays))
+                [FRONT, BACK].map(|side| {
+                    let n = e.side_normal(side);
+                    let from = e.centroid + n * self.epsilon;
+                    let mut h = self.punctual_at(e, n, light.lights, vis, far, &rays);
+                    if let Some(source) = &light.environment {
+                        let stream = (i * 2 + side) as u64;
+                        let (sky, cast) = source.irradiance(from, n, stream, far, vis);
+                        rays.fetch_add(cast, std::sync::atomic::Ordering::Relaxed);
+                        h += sky;
+                    }
+                    h
+                })
             })
             .collect();
         (d, rays.into_inner())
     }
 
-    /// The direct irradiance / π on one side of `e`.
-    fn direct_at(
+    /// The irradiance / π of the punctual and ambient lights on the side of `e` facing `n`.
+    fn punctual_at(
         &self,
         e: &Element,
-        side: usize,
+        n: Vec3,
         lights: &LightSet,
         vis: &impl Visibility,
         far: f32,
         rays: &std::sync::atomic::AtomicU64,
     ) -> Vec3 {
-        let n = e.side_normal(side);
         let mut h = lights.ambient;
         let from = e.centroid + n * self.epsilon;
         for (i, light) in lights.lights.iter().enumerate() {
@@ -376,18 +409,23 @@ impl Solver {
         h
     }
 
-    /// Shoots the direct light of `lights` (see [`direct_from`](Self::direct_from)).
-    pub fn shoot_direct(&mut self, lights: &LightSet, vis: &impl Visibility, far: f32) -> u64 {
-        let (d, rays) = self.direct_from(lights, vis, far);
+    /// Shoots the direct light of `light` (see [`direct_from`](Self::direct_from)).
+    pub fn shoot_direct(
+        &mut self,
+        light: &DirectLight<'_>,
+        vis: &impl Visibility,
+        far: f32,
+    ) -> u64 {
+        let (d, rays) = self.direct_from(light, vis, far);
         self.add_direct(&d);
         rays
     }
 
-    /// Replaces the direct light by that of `lights`: the difference is added, and its
-    /// reflection (negative where light went away) becomes unshot. What an edited light
-    /// re-shoots.
-    pub fn relight(&mut self, lights: &LightSet, vis: &impl Visibility, far: f32) -> u64 {
-        let (d, rays) = self.direct_from(lights, vis, far);
+    /// Replaces the direct light by that of `light`: the difference is added, and its
+    /// reflection (negative where light went away) becomes unshot. What an edited light or
+    /// environment re-shoots.
+    pub fn relight(&mut self, light: &DirectLight<'_>, vis: &impl Visibility, far: f32) -> u64 {
+        let (d, rays) = self.direct_from(light, vis, far);
         let delta: Vec<[Vec3; 2]> = d
             .iter()
             .zip(&self.elements)
@@ -789,13 +827,13 @@ mod tests {
             ..Convergence::default()
         };
         let mut a = furnace(Vec3::ONE, 3, Vec3::ZERO, Vec3::splat(0.5));
-        a.shoot_direct(&light(1.0), &Unoccluded, 10.0);
+        a.shoot_direct(&DirectLight::lights(&light(1.0)), &Unoccluded, 10.0);
         a.converge(&c, &Unoccluded, |_| {});
-        a.relight(&light(2.0), &Unoccluded, 10.0);
+        a.relight(&DirectLight::lights(&light(2.0)), &Unoccluded, 10.0);
         let again = a.converge(&c, &Unoccluded, |_| {});
         assert!(again.shots > 0);
         let mut b = furnace(Vec3::ONE, 3, Vec3::ZERO, Vec3::splat(0.5));
-        b.shoot_direct(&light(2.0), &Unoccluded, 10.0);
+        b.shoot_direct(&DirectLight::lights(&light(2.0)), &Unoccluded, 10.0);
         b.converge(&c, &Unoccluded, |_| {});
         for (x, y) in a.elements.iter().zip(&b.elements) {
             let (x, y) = (x.radiance(FRONT), y.radiance(FRONT));

@@ -10,11 +10,15 @@ use radiant_scene::{
     RenderAssets, Shading, Texture,
 };
 use radiant_shading::luminance;
+use radiant_trace::environment::TracedEnvironment;
 use radiant_trace::ray::Ray;
 use radiant_trace::{SceneCache, TraceScene};
 
 use crate::elements::SurfaceMesh;
-use crate::solver::{BACK, Convergence, Element, FRONT, ShotStats, Solver, Visibility};
+use crate::environment::EnvironmentSource;
+use crate::solver::{
+    BACK, Convergence, DirectLight, Element, FRONT, ShotStats, Solver, Visibility,
+};
 
 /// How finely radiosity meshes and how far it converges. Sizes are fractions of the scene's
 /// size: the diagonal of the bounds of every surface that takes part.
@@ -39,6 +43,9 @@ pub struct RadiositySettings {
     /// What a frame does whose surfaces or occluders moved since the solution (an animated
     /// entity, a moved one).
     pub moving: WhileMoving,
+    /// Directions each element side draws from the environment image, and as many from the
+    /// cosine, each with a shadow ray ([`EnvironmentSource`]); unused without an image.
+    pub environment_samples: u32,
 }
 
 /// What [`Radiosity::update`] does when the geometry changed since the solution. A form
@@ -68,6 +75,7 @@ impl Default for RadiositySettings {
             max_elements: 60_000,
             convergence: Convergence::default(),
             moving: WhileMoving::default(),
+            environment_samples: 64,
         }
     }
 }
@@ -188,6 +196,8 @@ struct EntityKey {
 struct LightKey {
     lights: LightSet,
     emissions: Vec<(u64, [u32; 3])>,
+    /// The generation of the environment's image (a reloaded file lights anew).
+    environment_image: Option<u64>,
 }
 
 /// A kept solution.
@@ -357,7 +367,9 @@ impl Radiosity {
             let state = self.state.as_mut().expect("kept state");
             report.outcome = Outcome::Reshot;
             let lights = gathered.lights;
-            report.rays += state.solver.relight(&lights.lights, &vis, state.far);
+            let sky = scene.environment.as_deref();
+            let direct = direct_light(&lights.lights, sky, &self.settings);
+            report.rays += state.solver.relight(&direct, &vis, state.far);
             let emission: HashMap<u64, Vec3> = lights
                 .emissions
                 .iter()
@@ -386,7 +398,8 @@ impl Radiosity {
             report.rays += stats.rays;
             state.lights = lights;
         } else {
-            let state = self.solve(assets, gathered, &vis, &mut report, &mut progress);
+            let sky = scene.environment.as_deref();
+            let state = self.solve(assets, gathered, (&vis, sky), &mut report, &mut progress);
             self.state = Some(state);
         }
         let state = self.state.as_ref().expect("a solution");
@@ -421,7 +434,7 @@ impl Radiosity {
             geometry,
             lights,
         }: Gathered,
-        vis: &impl Visibility,
+        (vis, sky): (&impl Visibility, Option<&TracedEnvironment>),
         report: &mut RadiosityReport,
         progress: &mut impl FnMut(&Progress),
     ) -> State {
@@ -477,7 +490,8 @@ impl Radiosity {
         let mut solver = Solver::default();
         for pass in 0..passes {
             solver = solver_of(&mut surfaces, epsilon);
-            report.rays += solver.shoot_direct(&lights.lights, vis, far);
+            let direct = direct_light(&lights.lights, sky, s);
+            report.rays += solver.shoot_direct(&direct, vis, far);
             // A pass before the last only says where to refine: it stops at 5 %.
             let mut convergence = s.convergence;
             if pass + 1 < passes {
@@ -636,11 +650,30 @@ fn gather(list: &DrawList, assets: &impl RenderAssets, settings: &RadiositySetti
     let lights = LightKey {
         lights: list.lights.clone(),
         emissions,
+        environment_image: list
+            .lights
+            .environment
+            .and_then(|e| assets.textures().generation(e.map)),
     };
     Gathered {
         inputs,
         geometry,
         lights,
+    }
+}
+
+/// The direct light of `lights`, with the environment image `sky` if the scene has one.
+fn direct_light<'a>(
+    lights: &'a LightSet,
+    sky: Option<&'a TracedEnvironment>,
+    settings: &RadiositySettings,
+) -> DirectLight<'a> {
+    DirectLight {
+        lights,
+        environment: sky.map(|environment| EnvironmentSource {
+            environment,
+            samples: settings.environment_samples,
+        }),
     }
 }
 

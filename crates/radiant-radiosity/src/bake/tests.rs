@@ -259,3 +259,187 @@ fn entities_that_leave_radiosity_lose_their_baked_mesh() {
     assert!(world.get::<&RadiosityMesh>(e).is_err());
     assert!(!store.meshes.contains(baked));
 }
+
+/// The fraction of a uniform sky that the faces of the axis-aligned box `(lo, hi)` hide from
+/// a point with normal +Y: the sum of the exact form factors of the faces that face it (a
+/// convex box's faces do not overlap as seen from outside).
+fn box_form_factor(at: Vec3, (lo, hi): (Vec3, Vec3)) -> f32 {
+    let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+    let faces = [
+        (
+            c(0.0, -1.0, 0.0),
+            [
+                c(lo.x, lo.y, lo.z),
+                c(hi.x, lo.y, lo.z),
+                c(hi.x, lo.y, hi.z),
+                c(lo.x, lo.y, hi.z),
+            ],
+        ),
+        (
+            c(-1.0, 0.0, 0.0),
+            [
+                c(lo.x, lo.y, lo.z),
+                c(lo.x, hi.y, lo.z),
+                c(lo.x, hi.y, hi.z),
+                c(lo.x, lo.y, hi.z),
+            ],
+        ),
+        (
+            c(1.0, 0.0, 0.0),
+            [
+                c(hi.x, lo.y, lo.z),
+                c(hi.x, hi.y, lo.z),
+                c(hi.x, hi.y, hi.z),
+                c(hi.x, lo.y, hi.z),
+            ],
+        ),
+        (
+            c(0.0, 0.0, -1.0),
+            [
+                c(lo.x, lo.y, lo.z),
+                c(hi.x, lo.y, lo.z),
+                c(hi.x, hi.y, lo.z),
+                c(lo.x, hi.y, lo.z),
+            ],
+        ),
+        (
+            c(0.0, 0.0, 1.0),
+            [
+                c(lo.x, lo.y, hi.z),
+                c(hi.x, lo.y, hi.z),
+                c(hi.x, hi.y, hi.z),
+                c(lo.x, hi.y, hi.z),
+            ],
+        ),
+    ];
+    faces
+        .iter()
+        .filter(|(n, q)| n.dot(at - q[0]) > 0.0)
+        .map(|(_, q)| crate::form_factor::point_to_polygon(at, Vec3::Y, q) as f32)
+        .sum()
+}
+
+/// A sky of radiance 1 above the horizon and black below (so the floor's top is its brighter
+/// side, the one its vertices show).
+fn upper(d: Vec3) -> Vec3 {
+    Vec3::splat((d.y > 0.0) as u32 as f32)
+}
+
+/// An environment image lights a radiosity floor with visibility: under a uniform sky of
+/// radiance 1, a box hovering over the floor (an occluder of another pass) hides its form
+/// factor, 1 − F at each baked vertex; the box turned and moved changes nothing in that.
+/// A brighter image is re-shot as the difference, and a reloaded image (a new generation
+/// of the same handle) too.
+#[test]
+fn an_environment_lights_a_floor_past_an_occluder_and_is_reshot_when_edited() {
+    for (centre, size) in [
+        (Vec3::new(0.0, 0.8, 0.0), 1.0),
+        (Vec3::new(0.6, 0.5, -0.4), 0.6),
+    ] {
+        let mut world = World::new();
+        let mut store = AssetStore::new();
+        let floor = store.meshes.insert(Mesh::plane(4.0, 4.0, 1));
+        let cube = store.meshes.insert(Mesh::cube(size));
+        let white = store.materials.insert(Material::diffuse(Vec3::ONE));
+        let ground = world.spawn((Transform::IDENTITY, floor, white, Shading::Radiosity));
+        world.spawn((
+            Transform::from_translation(centre),
+            cube,
+            white,
+            Shading::Phong,
+        ));
+        let sky = store
+            .textures
+            .insert(radiant_scene::environment::image_of(64, 32, upper));
+        let env = world.spawn((radiant_scene::Environment::new(sky),));
+        propagate_transforms(&mut world);
+        let mut r = Radiosity::new(RadiositySettings {
+            environment_samples: 256,
+            ..settings()
+        });
+        let frame = |r: &mut Radiosity, world: &mut World, store: &mut AssetStore| {
+            let report = r.update(world, store, None, |_| {});
+            r.install(world, &mut store.meshes);
+            let baked = world.get::<&RadiosityMesh>(ground).expect("baked").0;
+            let mesh = store.meshes.get(baked).unwrap();
+            let values: Vec<(Vec3, Vec3)> = mesh
+                .positions
+                .iter()
+                .zip(&mesh.colors)
+                .map(|(p, c)| (*p, c.truncate()))
+                .collect();
+            (report, values)
+        };
+        let (report, first) = frame(&mut r, &mut world, &mut store);
+        assert_eq!(report.outcome, Outcome::Solved);
+        // Each element's direct light at its centre against the exact answer there (what
+        // the gathering estimates), and each vertex (the mean of its elements) more loosely.
+        let half = Vec3::splat(size / 2.0);
+        let exact = |p: Vec3| 1.0 - box_form_factor(p, (centre - half, centre + half));
+        let state = r.state.as_ref().expect("solved");
+        let (mut worst, mut shaded) = (0.0f32, 0);
+        for e in &state.solver.elements {
+            if !e.receives {
+                continue;
+            }
+            let expected = exact(e.centroid);
+            let err = (e.direct[FRONT].x - expected).abs();
+            worst = worst.max(err);
+            shaded += (expected < 0.8) as usize;
+            assert!(
+                err < 0.025,
+                "box at {centre}: element at {} has {}, 1 − F = {expected}",
+                e.centroid,
+                e.direct[FRONT]
+            );
+            // (the image is read bilinearly: its horizon row bleeds a little below)
+            assert!(
+                e.direct[BACK].max_element() < 2e-3,
+                "{}: nothing below the horizon",
+                e.direct[BACK]
+            );
+        }
+        assert!(shaded > 4, "too few elements under the box ({shaded})");
+        // The baked vertices (each the mean of its elements) show the shadow, and the open
+        // floor around it.
+        let darkest = first.iter().map(|(_, c)| c.x).fold(f32::INFINITY, f32::min);
+        assert!(
+            darkest < 0.85,
+            "box at {centre}: no baked vertex is in shadow ({darkest})"
+        );
+        for (p, c) in first.iter().filter(|(p, _)| exact(*p) > 0.97) {
+            assert!(c.x > 0.93, "box at {centre}: open floor at {p} shows {c}");
+        }
+        println!(
+            "box at {centre}: worst |error| {worst:.4} over {} elements",
+            state.solver.elements.len()
+        );
+
+        world
+            .get::<&mut radiant_scene::Environment>(env)
+            .unwrap()
+            .intensity = 2.0;
+        let (report, brighter) = frame(&mut r, &mut world, &mut store);
+        assert_eq!(report.outcome, Outcome::Reshot);
+        for ((_, a), (_, b)) in first.iter().zip(&brighter) {
+            assert!(
+                (*b - 2.0 * *a).abs().max_element() < 1e-4 * a.x.max(1.0),
+                "{a} → {b}"
+            );
+        }
+
+        store.textures.replace(
+            sky,
+            radiant_scene::environment::image_of(32, 16, |_| Vec3::ZERO),
+        );
+        let (report, dark) = frame(&mut r, &mut world, &mut store);
+        assert_eq!(
+            report.outcome,
+            Outcome::Reshot,
+            "a reloaded image is re-shot"
+        );
+        for (p, c) in &dark {
+            assert!(c.abs().max_element() < 1e-4, "{p}: {c} under a black image");
+        }
+    }
+}
