@@ -275,6 +275,7 @@ fn global_illumination(sweep: &mut Sweep, opts: &Options) -> Result<Slopes, Stri
         ("cornell box", cornell_box()?),
         ("glass and mirror", glass_and_mirror()),
         ("showcase", showcase()?),
+        ("environment", environment_lit()),
     ] {
         println!("{scene}");
         let file = scene.replace(' ', "-");
@@ -328,7 +329,7 @@ fn global_illumination(sweep: &mut Sweep, opts: &Options) -> Result<Slopes, Stri
             };
             sweep.measure_raster(&w, size, model, w.background, &reference, case)?;
         }
-        if scene == "cornell box" {
+        if scene == "cornell box" || scene == "environment" {
             radiosity_sweep(
                 sweep,
                 &mut w,
@@ -394,7 +395,7 @@ fn radiosity_sweep(
         sweep.rows.push(solved);
         sweep.rows.push(kept);
         if Some(&per_side) == sizes.last() {
-            save_pair(&img, reference, size, &opts.out, "cornell-box")?;
+            save_pair(&img, reference, size, &opts.out, &scene.replace(' ', "-"))?;
         }
     }
     Ok(())

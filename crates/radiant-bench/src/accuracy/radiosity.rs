@@ -45,7 +45,7 @@ pub(super) fn radiosity_rows(
         max,
     };
     let line = format!(
-        "| 1/{per_side} | {} | {} | {} | {} | {:.2} | {:.3} | {:.1} | {:.2} | {:.5} |",
+        "| {scene} | 1/{per_side} | {} | {} | {} | {} | {:.2} | {:.3} | {:.1} | {:.2} | {:.5} |",
         report.patches,
         report.elements,
         report.shots,
@@ -107,7 +107,7 @@ pub(super) fn write_radiosity_table(lines: &[String], out: &Path) -> Result<(), 
         return Ok(());
     }
     let mut text = String::from(
-        "| element size | patches | elements | shots | rays | unshot (%) | solve (s) | memory (MB) | frame (ms) | RMSE |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| scene | element size | patches | elements | shots | rays | unshot (%) | solve (s) | memory (MB) | frame (ms) | RMSE |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for l in lines {
         text.push_str(l);

@@ -305,6 +305,59 @@ pub(super) fn glass_and_mirror() -> World {
     }
 }
 
+/// Three spheres on a floor lit by an environment image alone: a studio of a warm key light
+/// (8° wide), a blue panel to the left, a green one behind and a dim gradient. Gold (glTF,
+/// roughness 0.3), blue Blinn-Phong plastic and white Lambert, on a grey floor.
+pub(super) fn environment_lit() -> World {
+    let mut world = radiant::hecs::World::new();
+    let mut store = AssetStore::new();
+    let floor = store.meshes.insert(Mesh::plane(8.0, 8.0, 4));
+    // The tracers see exact spheres; level 3 keeps radiosity's patches few.
+    let ball = store.meshes.insert(Mesh::icosphere(0.5, 3));
+    let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.5)));
+    world.spawn((Transform::IDENTITY, floor, grey, Shading::Phong));
+    let gold = Material::metallic_roughness(Vec3::new(1.0, 0.766, 0.336), 1.0, 0.3);
+    let plastic = Material::blinn_phong(Vec3::new(0.05, 0.1, 0.5), Vec3::splat(0.3), 60.0);
+    let white = Material::diffuse(Vec3::splat(0.8));
+    for (x, material) in [(-1.2, gold), (0.0, plastic), (1.2, white)] {
+        let m = store.materials.insert(material);
+        world.spawn((
+            Transform::from_translation(Vec3::new(x, 0.5, 0.0)),
+            ball,
+            m,
+            Shading::Phong,
+            AnalyticSphere { radius: 0.5 },
+        ));
+    }
+    let key = Vec3::new(0.5, 0.7, 0.4).normalize();
+    let studio = radiant::environment::image_of(256, 128, move |d| {
+        let mut c = Vec3::new(0.15, 0.17, 0.2) * (0.5 + 0.5 * d.y.max(0.0));
+        if d.dot(key) > 8f32.to_radians().cos() {
+            c += Vec3::new(30.0, 26.0, 20.0);
+        }
+        if d.x < -0.7 && d.y.abs() < 0.4 {
+            c += Vec3::new(0.2, 0.4, 1.5);
+        }
+        if d.z < -0.8 && d.y > 0.0 {
+            c += Vec3::new(0.3, 1.2, 0.3);
+        }
+        c
+    });
+    let map = store.textures.insert(studio);
+    world.spawn((radiant::Environment::new(map),));
+    let camera = world.spawn((
+        Camera::perspective(40f32.to_radians(), 0.05, 50.0),
+        Transform::looking_at(Vec3::new(0.0, 1.5, 4.0), Vec3::new(0.0, 0.4, 0.0), Vec3::Y),
+    ));
+    propagate_transforms(&mut world);
+    World {
+        world,
+        store,
+        camera,
+        background: None,
+    }
+}
+
 pub(super) fn showcase() -> Result<World, String> {
     let scene = Scene::parse(radiant::SHOWCASE, "showcase.toml").map_err(|e| e.to_string())?;
     let mut world = radiant::hecs::World::new();

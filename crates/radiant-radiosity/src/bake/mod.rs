@@ -360,7 +360,10 @@ impl Radiosity {
         }
         self.moved = None;
         // What blocks light: every surface with its own mesh, whatever was baked before.
-        let (scene, _) = self.cache.build_from(list, assets, false, |_| true);
+        let meshed = meshed_surfaces(list);
+        let (scene, _) =
+            self.cache
+                .build_from(meshed.as_ref().unwrap_or(list), assets, false, |_| true);
         let vis = SceneVisibility(&scene);
         let conv = self.settings.convergence;
         if same_geometry {
@@ -529,7 +532,18 @@ impl Radiosity {
             return;
         };
         let keep: HashSet<Entity> = baked.iter().map(|(e, _)| *e).collect();
+        // A handle is this system's only while its entity still names it: the host may have
+        // handed the system another world and store (entities and handles are numbered
+        // from 0 in each), whose meshes must not be replaced or removed.
+        let ours = |world: &World, entity: Entity, handle: Handle<Mesh>| {
+            world
+                .get::<&RadiosityMesh>(entity)
+                .is_ok_and(|m| m.0 == handle)
+        };
         for (entity, handle) in std::mem::take(&mut self.installed) {
+            if !ours(world, entity, handle) {
+                continue;
+            }
             if keep.contains(&entity) {
                 self.installed.insert(entity, handle);
             } else {
@@ -660,6 +674,24 @@ fn gather(list: &DrawList, assets: &impl RenderAssets, settings: &RadiositySetti
         geometry,
         lights,
     }
+}
+
+/// `list` with the surfaces that take part (radiosity entities and emitters) seen as their
+/// meshes where the tracers would see an exact sphere: they are meshed, lit and shot from
+/// their mesh, which lies inside the sphere, so the sphere would hide each from the light;
+/// `None` where no such surface is in the list.
+fn meshed_surfaces(list: &DrawList) -> Option<DrawList> {
+    let takes_part = |d: &radiant_scene::Drawn| {
+        d.shading == Shading::Radiosity || d.material.emission != Vec3::ZERO
+    };
+    if !list.visible().any(|d| d.sphere.is_some() && takes_part(d)) {
+        return None;
+    }
+    let mut meshed = list.clone();
+    for d in meshed.items.iter_mut().filter(|d| takes_part(d)) {
+        d.sphere = None;
+    }
+    Some(meshed)
 }
 
 /// The direct light of `lights`, with the environment image `sky` if the scene has one.

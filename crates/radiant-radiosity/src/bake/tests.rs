@@ -443,3 +443,113 @@ fn an_environment_lights_a_floor_past_an_occluder_and_is_reshot_when_edited() {
         }
     }
 }
+
+/// One system handed a second world and store (as a benchmark or an editor that opens
+/// another scene does): the entities and handles of the two are numbered alike, and the
+/// second store's own meshes must be neither replaced nor removed by what the first bake
+/// installed.
+#[test]
+fn a_second_world_keeps_its_own_meshes() {
+    // The second store holds a cube where the first holds the baked floor.
+    let scene = |light: f32, cube: bool| {
+        let mut world = World::new();
+        let mut store = AssetStore::new();
+        let floor = store.meshes.insert(Mesh::plane(2.0, 2.0, 1));
+        let grey = store.materials.insert(Material::diffuse(Vec3::splat(0.5)));
+        let ground = world.spawn((Transform::IDENTITY, floor, grey, Shading::Radiosity));
+        let cube = cube.then(|| {
+            let cube = store.meshes.insert(Mesh::cube(0.2));
+            world.spawn((
+                Transform::from_translation(Vec3::Y * 0.5),
+                cube,
+                grey,
+                Shading::Phong,
+            ));
+            cube
+        });
+        world.spawn((PointLight::new(light), Transform::from_translation(Vec3::Y)));
+        propagate_transforms(&mut world);
+        (world, store, ground, (floor, cube))
+    };
+    let mut r = Radiosity::new(settings());
+    let (mut first, mut first_store, first_ground, _) = scene(4.0, false);
+    r.update(&first, &first_store, None, |_| {});
+    r.install(&mut first, &mut first_store.meshes);
+    let (mut second, mut store, ground, (floor, cube)) = scene(8.0, true);
+    let cube = cube.expect("a cube");
+    assert_eq!(
+        ground, first_ground,
+        "the two worlds number their entities alike"
+    );
+    assert_eq!(
+        cube,
+        first.get::<&RadiosityMesh>(first_ground).unwrap().0,
+        "the second store's cube has the first bake's handle"
+    );
+    let (source, cube_source) = (
+        store.meshes.get(floor).unwrap().clone(),
+        store.meshes.get(cube).unwrap().clone(),
+    );
+    assert_eq!(
+        r.update(&second, &store, None, |_| {}).outcome,
+        Outcome::Solved
+    );
+    r.install(&mut second, &mut store.meshes);
+    assert_eq!(
+        store.meshes.get(floor).map(|m| m.positions.clone()),
+        Some(source.positions),
+        "the second store's floor mesh was replaced"
+    );
+    assert_eq!(
+        store.meshes.get(cube).map(|m| m.positions.clone()),
+        Some(cube_source.positions),
+        "the second store's cube was replaced by a baked mesh"
+    );
+    let baked = second.get::<&RadiosityMesh>(ground).expect("baked").0;
+    assert_ne!(baked, floor);
+    assert!(
+        store
+            .meshes
+            .get(baked)
+            .is_some_and(|m| !m.colors.is_empty())
+    );
+}
+
+/// A radiosity entity the tracers see as an exact sphere is meshed and lit on its mesh,
+/// which lies inside that sphere: its own occlusion is its mesh, or the sphere would hide
+/// every element from the light. A coarse sphere (its faces well inside) in a uniform image
+/// of radiance 1 is lit to 1, with the sphere or without.
+#[test]
+fn an_analytic_sphere_does_not_hide_its_own_radiosity_mesh() {
+    for analytic in [false, true] {
+        let mut world = World::new();
+        let mut store = AssetStore::new();
+        let ball = store.meshes.insert(Mesh::icosphere(1.0, 1));
+        let white = store.materials.insert(Material::diffuse(Vec3::ONE));
+        let e = world.spawn((Transform::IDENTITY, ball, white, Shading::Radiosity));
+        if analytic {
+            world
+                .insert_one(e, radiant_scene::AnalyticSphere { radius: 1.0 })
+                .unwrap();
+        }
+        let sky = store
+            .textures
+            .insert(radiant_scene::environment::image_of(32, 16, |_| Vec3::ONE));
+        world.spawn((radiant_scene::Environment::new(sky),));
+        propagate_transforms(&mut world);
+        let mut r = Radiosity::new(settings());
+        r.update(&world, &store, None, |_| {});
+        r.install(&mut world, &mut store.meshes);
+        let baked = world.get::<&RadiosityMesh>(e).expect("baked").0;
+        let mesh = store.meshes.get(baked).unwrap();
+        // (the vertices the triangles use: refinement leaves some of the source's unused)
+        let used: HashSet<u32> = mesh.indices.iter().copied().collect();
+        assert!(used.len() > 100);
+        for c in used.iter().map(|&i| mesh.colors[i as usize]) {
+            assert!(
+                (c.x - 1.0).abs() < 0.03,
+                "analytic {analytic}: a vertex shows {c}, not the image's 1"
+            );
+        }
+    }
+}
