@@ -306,7 +306,7 @@ pub(super) fn glass_and_mirror() -> World {
 }
 
 /// Three spheres on a floor lit by an environment image alone: a studio of a warm key light
-/// (8° wide), a blue panel to the left, a green one behind and a dim gradient. Gold (glTF,
+/// (12° wide), a blue panel to the left, a green one behind and a dim gradient. Gold (glTF,
 /// roughness 0.3), blue Blinn-Phong plastic and white Lambert, on a grey floor.
 pub(super) fn environment_lit() -> World {
     let mut world = radiant::hecs::World::new();
@@ -332,8 +332,8 @@ pub(super) fn environment_lit() -> World {
     let key = Vec3::new(0.5, 0.7, 0.4).normalize();
     let studio = radiant::environment::image_of(256, 128, move |d| {
         let mut c = Vec3::new(0.15, 0.17, 0.2) * (0.5 + 0.5 * d.y.max(0.0));
-        if d.dot(key) > 8f32.to_radians().cos() {
-            c += Vec3::new(30.0, 26.0, 20.0);
+        if d.dot(key) > 12f32.to_radians().cos() {
+            c += Vec3::new(12.0, 10.4, 8.0);
         }
         if d.x < -0.7 && d.y.abs() < 0.4 {
             c += Vec3::new(0.2, 0.4, 1.5);
