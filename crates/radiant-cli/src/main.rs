@@ -3,6 +3,8 @@
 //! ```text
 //! radiant render [SCENE] [-o out.png|out.exr] [--width W --height H] [--shading MODEL]
 //! radiant watch SCENE -o out.png      render again after every change to it or its assets
+//! radiant render SCENE --tile K/N -o tile-K.exr     one tile (or --samples A..B, --frames A..B)
+//! radiant merge tile-*.exr -o out.exr  put tiles and sample batches back together
 //! radiant inspect [SCENE]             entities, lights, materials, triangles, bounds
 //! radiant adapters                    the GPU adapters wgpu sees, and the one it picks
 //! radiant bench raster|accuracy|skip|reload
@@ -15,6 +17,7 @@
 //! makes the tool panic. The benchmarks live in the `radiant-bench` crate; this binary parses
 //! their options.
 
+mod farm;
 mod inspect;
 mod render;
 mod watch;
@@ -53,6 +56,29 @@ enum Command {
     /// adapter, including Mesa's software llvmpipe and lavapipe (WGPU_BACKEND=vulkan or gl
     /// chooses), or with no GPU at all with --backend cpu.
     Render(RenderArgs),
+    /// Put parts that `render --tile` and `--samples` wrote back together into one image.
+    ///
+    /// Checks that the parts agree (the frame's size, the scene's content hash, the render
+    /// settings), that their tiles cover the frame exactly once and that each tile's sample
+    /// batches cover the same samples without a gap or an overlap; refuses otherwise, naming
+    /// the files and what differs. Tiles merge to the single render bit for bit; sample
+    /// batches too where each is a power of two of samples at a tree boundary (0..128 and
+    /// 128..256), else within f32 rounding of the sum. Writes .exr (linear) or .png
+    /// (tone-mapped as `render` does).
+    Merge {
+        /// The parts (OpenEXR files from `render --tile` or `--samples`).
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// The merged image: .exr or .png.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Exposure in stops for PNG output.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f32,
+        /// Tone curve for PNG output: clamp, reinhard or aces.
+        #[arg(long, default_value = "clamp")]
+        tone_map: radiant::ToneMap,
+    },
     /// Render, then render again after every change to the scene file or anything it uses
     /// (models, their buffers and textures), until Ctrl-C.
     ///
@@ -292,6 +318,27 @@ struct RenderArgs {
         allow_negative_numbers = true
     )]
     environment_rotation: f32,
+    /// Render only tile K (from 0) of N, bands of whole rows, into an OpenEXR part whose
+    /// data window is the tile and whose display window is the frame; `radiant merge` puts
+    /// the tiles back together. Every pass (raster, Whitted, path, --backend cpu) gives the
+    /// single render's pixels bit for bit.
+    #[arg(long, value_name = "K/N", value_parser = radiant::farm::parse_tile)]
+    tile: Option<(u32, u32)>,
+    /// With --shading path: render only samples A to B (not including B) of each pixel's
+    /// --spp, from the same per-pixel sample streams, into an OpenEXR part; `radiant merge`
+    /// adds batches (exactly, for batches like 0..128 and 128..256).
+    #[arg(long, value_name = "A..B", value_parser = radiant::farm::parse_range)]
+    samples: Option<std::ops::Range<u32>>,
+    /// Render frames A to B (not including B) at --fps, each posed at its time: the output's
+    /// run of `#` becomes the frame number (out_####.exr → out_0012.exr).
+    #[arg(long, value_name = "A..B", value_parser = radiant::farm::parse_range, conflicts_with = "frame")]
+    frames: Option<std::ops::Range<u32>>,
+    /// Render frame K alone (see --frames).
+    #[arg(long, value_name = "K")]
+    frame: Option<u32>,
+    /// Frames a second, for --frames and --frame: frame K is posed at K / fps seconds.
+    #[arg(long, default_value_t = 24.0)]
+    fps: f32,
     #[command(flatten)]
     load: LoadArgs,
     #[command(flatten)]
@@ -308,7 +355,17 @@ impl RenderArgs {
         if self.environment.is_some() && load.default_lights == radiant::DefaultLights::Auto {
             load.default_lights = radiant::DefaultLights::Off;
         }
+        let frames = self
+            .frames
+            .clone()
+            .or(self.frame.map(|f| f..f.saturating_add(1)));
         render::Options {
+            farm: farm::FarmArgs {
+                tile: self.tile,
+                samples: self.samples.clone(),
+                frames,
+                fps: self.fps,
+            },
             load,
             scene: self.scene,
             output: self.output,
@@ -636,6 +693,19 @@ fn main() -> ExitCode {
             }
         }
         Command::Render(args) => render::run(&args.options()),
+        Command::Merge {
+            parts,
+            output,
+            exposure,
+            tone_map,
+        } => farm::merge(
+            &parts,
+            &output,
+            radiant::Exposure {
+                ev: exposure,
+                tone_map,
+            },
+        ),
         Command::Watch { args, max_renders } => watch::run(&args.options(), max_renders),
     };
     match result {

@@ -30,6 +30,7 @@ impl std::str::FromStr for ShadingArg {
 }
 
 /// What `render` was asked to do.
+#[derive(Clone)]
 pub struct Options {
     pub scene: Option<PathBuf>,
     pub load: LoadOptions,
@@ -54,6 +55,8 @@ pub struct Options {
     pub animation: Option<String>,
     /// `--environment`: an environment image to light the scene with.
     pub environment: Option<EnvironmentArg>,
+    /// `--tile`, `--samples`, `--frames`: a part of the work, for a farm.
+    pub farm: crate::farm::FarmArgs,
 }
 
 /// `--environment FILE [--environment-intensity X] [--environment-rotation DEG]`.
@@ -101,6 +104,9 @@ pub fn load(path: Option<&Path>, options: &LoadOptions) -> Result<LoadedWorld, S
 }
 
 pub fn run(opts: &Options) -> Result<(), String> {
+    if opts.farm.is_set() {
+        return crate::farm::run(opts);
+    }
     let mut loaded = load(opts.scene.as_deref(), &opts.load)?;
     if let Some(e) = &opts.environment {
         add_environment(&mut loaded, e)?;
@@ -244,15 +250,10 @@ pub fn pose(loaded: &mut LoadedWorld, opts: &Options) -> Result<(), String> {
     Ok(())
 }
 
-/// Renders the loaded world once and prints the frame report.
-pub fn render_once(
-    renderer: &mut Renderer,
-    loaded: &mut LoadedWorld,
-    opts: &Options,
-) -> Result<radiant::image::Rgba32FImage, String> {
-    propagate_transforms(&mut loaded.world);
+/// The frame settings `opts` asks for, over `loaded`'s background.
+pub fn frame_settings(opts: &Options, loaded: &LoadedWorld) -> FrameSettings {
     let path = opts.shading == Some(ShadingArg::Path);
-    let settings = FrameSettings {
+    FrameSettings {
         force: match opts.shading {
             Some(ShadingArg::Model(m)) => Some(m.shading),
             _ => None,
@@ -277,12 +278,13 @@ pub fn render_once(
         background: loaded.background,
         msaa: opts.msaa,
         shadows: opts.shadows,
-    };
-    renderer.pose(&mut loaded.world, &mut loaded.server.store, &settings);
-    bake(renderer, loaded, &settings);
-    prefilter_environment(loaded, &settings);
-    let bar = path.then(|| {
-        let bar = indicatif::ProgressBar::new(settings.trace.spp as u64);
+    }
+}
+
+/// A progress bar over the path tracer's samples (`None` for the other passes).
+pub fn sample_bar(settings: &FrameSettings, samples: u32) -> Option<indicatif::ProgressBar> {
+    (settings.integrator == Integrator::Path).then(|| {
+        let bar = indicatif::ProgressBar::new(samples as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
                 "path tracing {bar:40} {pos}/{len} spp, {elapsed} elapsed, ~{eta} left",
@@ -290,7 +292,21 @@ pub fn render_once(
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         bar
-    });
+    })
+}
+
+/// Renders the loaded world once and prints the frame report.
+pub fn render_once(
+    renderer: &mut Renderer,
+    loaded: &mut LoadedWorld,
+    opts: &Options,
+) -> Result<radiant::image::Rgba32FImage, String> {
+    propagate_transforms(&mut loaded.world);
+    let settings = frame_settings(opts, loaded);
+    renderer.pose(&mut loaded.world, &mut loaded.server.store, &settings);
+    bake(renderer, loaded, &settings);
+    prefilter_environment(loaded, &settings);
+    let bar = sample_bar(&settings, settings.trace.spp);
     let (image, report) = renderer
         .render_image(
             &loaded.world,

@@ -46,4 +46,7 @@ pub enum RenderError {
     /// The GPU reported an error (validation, out of memory, device lost).
     #[error("GPU error: {0}")]
     Gpu(String),
+    /// A part of a frame (a tile or a sample batch) that the frame does not have.
+    #[error("{0}")]
+    Part(String),
 }

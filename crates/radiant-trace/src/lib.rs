@@ -54,6 +54,7 @@
 //! assert!(rays.primary == 1024 && rays.reflection > 0);
 //! ```
 
+pub mod batches;
 pub mod bvh;
 pub mod environment;
 pub mod hair;
@@ -72,7 +73,7 @@ pub mod wide;
 pub use integrator::{PathTracer, RayCounts, TraceSettings, Whitted, raster_equivalent};
 pub use layer::{Boxes, LayerStats, Segment, TracedLayer};
 pub use ray::RayCone;
-pub use render::{Region, View, path_samples, render_path, render_whitted};
+pub use render::{Region, View, path_samples, path_sum, render_path, render_whitted};
 pub use scene::{
     BuildStats, Emitter, FibreHit, Geometry, Hit, Instance, Interaction, MAX_CUT_OUTS,
     MERGE_MAX_TRIANGLES, MapSlot, MeshGeometry, SceneCache, TraceScene, TracedTexture, UvAxes,

@@ -132,49 +132,81 @@ pub fn render_whitted(
     })
 }
 
-/// Path-traces the whole image with `settings.spp` samples per pixel, in rounds of growing
-/// size, calling `progress(samples_done, samples_total)` after each. Samples are jittered over
-/// the pixel. The result does not depend on the number of threads or on the rounds.
+/// Path-traces the whole image with `settings.spp` samples per pixel, calling
+/// `progress(samples_done, samples_total)` as rounds finish. Samples are jittered over the
+/// pixel. The result does not depend on the number of threads: it is [`path_sum`] over every
+/// sample, divided by their count.
 pub fn render_path(
     scene: &TraceScene,
     view: &View,
     settings: &TraceSettings,
-    mut progress: impl FnMut(u32, u32),
+    progress: impl FnMut(u32, u32),
 ) -> (Vec<Vec3>, RayCounts) {
     let spp = settings.spp.max(1);
-    let mut sum = vec![Vec3::ZERO; Region::full(view.width, view.height).area() as usize];
-    let mut counts = RayCounts::default();
-    let mut done = 0u32;
-    let mut round = 1u32;
-    while done < spp {
-        let n = round.min(spp - done);
-        let (part, c) = path_samples(scene, view, settings, done..done + n);
-        for (s, p) in sum.iter_mut().zip(part) {
-            *s += p;
-        }
-        counts.add(&c);
-        done += n;
-        round = (round * 2).min(64);
-        progress(done, spp);
-    }
+    let region = Region::full(view.width, view.height);
+    let (sum, counts) = path_sum(scene, view, settings, region, 0..spp, progress);
     let inv = 1.0 / spp as f32;
     (sum.into_iter().map(|s| s * inv).collect(), counts)
 }
 
+/// The sum, per pixel of `region` (row by row), of path-traced samples `samples` (of
+/// `settings.spp` in all: the ray cones are those of `spp` samples), added in the canonical
+/// order of [`batches`](crate::batches): so a region's pixels are the whole image's, bit for
+/// bit, and batches of samples that are pieces of the canonical tree add up to the whole
+/// range's sum exactly. `progress(done, total)` hears each round.
+pub fn path_sum(
+    scene: &TraceScene,
+    view: &View,
+    settings: &TraceSettings,
+    region: Region,
+    samples: std::ops::Range<u32>,
+    mut progress: impl FnMut(u32, u32),
+) -> (Vec<Vec3>, RayCounts) {
+    let mut counts = RayCounts::default();
+    let total = samples.len() as u32;
+    let mut done = 0u32;
+    let sum = crate::batches::canonical_sum(samples, &mut |round| {
+        let (part, c) = region_samples(scene, view, settings, region, round.clone());
+        counts.add(&c);
+        done += round.len() as u32;
+        progress(done, total);
+        part
+    });
+    let sum = sum.unwrap_or_else(|| vec![Vec3::ZERO; region.area() as usize]);
+    (sum, counts)
+}
+
 /// The sum, per pixel of the whole image (row by row), of path-traced samples `samples` (of
-/// `settings.spp` in all: the ray cones are those of `spp` samples). Summing the samples of
-/// consecutive ranges and dividing by their count gives [`render_path`]'s image with that
-/// many samples, bit for bit when the ranges are its rounds: this is how a window accumulates
-/// progressively.
+/// `settings.spp` in all: the ray cones are those of `spp` samples), each pixel's added one
+/// by one. Summing consecutive ranges and dividing by their count gives [`render_path`]'s
+/// image with that many samples, within rounding ([`path_sum`] adds in the canonical order,
+/// for bit-exact batches): this is how a window accumulates progressively.
 pub fn path_samples(
     scene: &TraceScene,
     view: &View,
     settings: &TraceSettings,
     samples: std::ops::Range<u32>,
 ) -> (Vec<Vec3>, RayCounts) {
+    region_samples(
+        scene,
+        view,
+        settings,
+        Region::full(view.width, view.height),
+        samples,
+    )
+}
+
+/// [`path_samples`] over the pixels of `region`, each pixel's samples added one by one.
+fn region_samples(
+    scene: &TraceScene,
+    view: &View,
+    settings: &TraceSettings,
+    region: Region,
+    samples: std::ops::Range<u32>,
+) -> (Vec<Vec3>, RayCounts) {
     let tracer = PathTracer { scene, settings };
     let cone = view.cone_per_sample(settings.spp.max(1));
-    for_pixels(Region::full(view.width, view.height), |x, y, counts| {
+    for_pixels(region, |x, y, counts| {
         let pixel = (y as u64) * view.width as u64 + x as u64;
         let mut acc = Vec3::ZERO;
         for s in samples.clone() {

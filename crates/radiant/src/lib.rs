@@ -62,6 +62,7 @@ pub use radiant_raster::{
 pub use radiant_trace::sampling::Sampling;
 pub use radiant_trace::{AnalyticSphere, BuildStats, RayCounts, TraceSettings};
 
+pub mod farm;
 mod renderer;
 mod report;
 mod settings;

@@ -13,7 +13,7 @@ use radiant_raster::{GpuContext, RenderError, RenderTarget};
 use radiant_scene::{Camera, DrawList, LightSet, Lobe, Shading};
 use radiant_trace::{
     BuildStats, LayerStats, RayCounts, Region, SceneCache, TraceSettings, TracedLayer, View,
-    path_samples, render_path, render_whitted,
+    path_samples, path_sum, render_path, render_whitted,
 };
 
 use crate::report::{FrameReport, TraceReport, Tracer};
@@ -358,6 +358,89 @@ impl Renderer {
                 image
             }
         };
+        report.total = start.elapsed();
+        Ok((image, report))
+    }
+
+    /// Renders one part of a frame: the pixels of `part.region` (an image
+    /// of the region's size) and, for the path tracer, only the samples `part.samples` of
+    /// `settings.trace.spp` (their mean). Each pixel is the whole frame's, bit for bit: the
+    /// tracers trace only the region (every pixel has its own sample streams) and the raster
+    /// passes draw the whole frame and keep the region (a rasteriser's coverage and
+    /// interpolation depend on the viewport). See [`farm`](crate::farm).
+    pub fn render_part(
+        &mut self,
+        world: &World,
+        assets: &AssetStore,
+        camera: Entity,
+        settings: &FrameSettings,
+        part: &crate::farm::Part,
+        progress: impl FnMut(u32, u32),
+    ) -> Result<(Rgba32FImage, FrameReport), RenderError> {
+        let (region, (width, height)) = (part.region, part.frame);
+        if !region.fits(width, height) || region.area() == 0 {
+            return Err(RenderError::Part(format!(
+                "the region {region:?} is not inside the {width} × {height} frame"
+            )));
+        }
+        let start = Instant::now();
+        let traced = settings.integrator == Integrator::Path || settings.backend == Backend::Cpu;
+        if !traced {
+            let (full, report) =
+                self.render_image(world, assets, camera, (width, height), settings, progress)?;
+            let crop = image::imageops::crop_imm(
+                &full,
+                region.x0,
+                region.y0,
+                region.width(),
+                region.height(),
+            )
+            .to_image();
+            return Ok((crop, report));
+        }
+        let view = view_of(world, camera, width, height)?;
+        self.list.gather(world, assets, settings.gather());
+        let mut report = FrameReport {
+            radiosity: self.baked.take(),
+            ..FrameReport::default()
+        };
+        let (scene, build) = self.trace_scene(assets, settings);
+        let t0 = Instant::now();
+        let background = settings.background.unwrap_or(scene.lights.ambient);
+        let pixels: Vec<Option<Vec3>> = if settings.integrator == Integrator::Path {
+            let samples = part.samples.start..part.samples.end.min(settings.trace.spp.max(1));
+            if samples.is_empty() {
+                return Err(RenderError::Part(format!(
+                    "the samples {:?} are not within the {} a pixel takes",
+                    part.samples, settings.trace.spp
+                )));
+            }
+            let n = samples.len() as u32;
+            let (sum, rays) = path_sum(&scene, &view, &settings.trace, region, samples, progress);
+            report.trace = Some(TraceReport {
+                traced_pixels: sum.len() as u64,
+                samples: n,
+                composited_pixels: sum.len() as u64,
+                ..TraceReport::traced(Tracer::Path, rays, build, t0)
+            });
+            let inv = 1.0 / n as f32;
+            sum.into_iter().map(|s| Some(s * inv)).collect()
+        } else {
+            let trace = settings.tracer();
+            let (pixels, rays) = render_whitted(&scene, &view, &trace, region, false);
+            report.trace = Some(TraceReport {
+                traced_pixels: pixels.len() as u64,
+                composited_pixels: pixels.len() as u64,
+                ..TraceReport::traced(Tracer::WhittedCpuBackend, rays, build, t0)
+            });
+            pixels
+        };
+        let image = to_image(
+            region.width(),
+            region.height(),
+            pixels.into_iter(),
+            background,
+        );
         report.total = start.elapsed();
         Ok((image, report))
     }
