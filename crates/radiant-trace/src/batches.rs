@@ -18,8 +18,8 @@
 //! therefore add to exactly the node above them, and [`combine`] puts batches back together
 //! in the tree's order. Batches that are not nodes (`0..100` and `100..256`) merge within
 //! f32 rounding of the sum instead: each pixel's sum is regrouped, an error of a few units in
-//! the last place of the sum (a relative 2⁻²⁴ per addition regrouped, bounded in
-//! [`regrouping_bound`]).
+//! the last place (bounded in [`regrouping_bound`]: 1.4·10⁻⁶ relative for two batches of
+//! 256 samples; measured 2.4·10⁻⁷).
 
 use std::collections::VecDeque;
 use std::ops::Range;
@@ -208,14 +208,17 @@ fn join<T>(a: Option<T>, b: Option<T>, add: &impl Fn(T, T) -> T) -> Option<T> {
     }
 }
 
-/// The largest relative difference, per pixel and channel, between a merge of `batches`
-/// sample batches that are not tree nodes and the single render's sum: each regrouped
-/// addition rounds once more (a relative 2⁻²⁴ of the running sum), and the samples are
-/// non-negative, so the sum of `batches` partial sums regrouped is within
-/// `(batches + 1) · 2⁻²⁴` of the canonical one, relative to the sum; converting to and from
-/// a mean at a sample count that is not a power of two adds two more roundings.
-pub fn regrouping_bound(batches: usize) -> f32 {
-    (batches as f32 + 3.0) * f32::EPSILON / 2.0
+/// A bound on the relative difference, per pixel and channel, between a merge of `batches`
+/// sample batches of `spp` samples that are not tree pieces and the single render: both are
+/// sums of the same non-negative samples, each reached through at most
+/// `7 + ⌈log₂ blocks⌉` levels of additions (the rounds of a block, then the tree over the
+/// blocks), and the merge adds `batches` sums and converts each batch's mean back to its sum
+/// and the total to a mean (four roundings). Each level rounds by at most a relative `2⁻²⁴`
+/// of the running sum, which is at most the pixel's sum.
+pub fn regrouping_bound(batches: usize, spp: u32) -> f32 {
+    let blocks = spp.div_ceil(BLOCK).max(1);
+    let levels = BLOCK.trailing_zeros() + 1 + blocks.next_power_of_two().trailing_zeros();
+    (2 * levels as usize + batches + 4) as f32 * (f32::EPSILON / 2.0)
 }
 
 #[cfg(test)]
@@ -302,9 +305,9 @@ mod tests {
             let (_, merged, _) = combine(batches).expect("batches");
             let rel = ((merged[0] - whole).abs() / whole).max_element();
             assert!(
-                rel <= regrouping_bound(n),
+                rel <= regrouping_bound(n, total),
                 "{total} cut at {cuts:?}: {rel:e} over the bound {:e}",
-                regrouping_bound(n)
+                regrouping_bound(n, total)
             );
         }
     }
