@@ -431,3 +431,87 @@ fn merge_refuses_what_does_not_make_one_frame() {
         }
     }
 }
+
+/// The content hash ignores how a load numbered the assets (two loads of one scene may
+/// finish in another order) and sees any change to what is drawn; a part written twice is
+/// the same bytes.
+#[test]
+fn the_scene_hash_sees_content_not_numbering_and_parts_are_the_same_bytes() {
+    let a = boxes();
+    let mut b = boxes();
+    let hash = |w: &World| farm::content_hash(&w.world, &w.store, w.camera);
+    assert_eq!(hash(&a), hash(&a));
+    // The same scene with every asset under another handle.
+    let mut c = World {
+        world: hecs::World::new(),
+        store: AssetStore::new(),
+        camera: a.camera,
+    };
+    let _unused = c.store.meshes.insert(Mesh::cube(9.0));
+    let _unused = c.store.materials.insert(Material::diffuse(Vec3::ONE));
+    let fresh = boxes();
+    let mut remap = std::collections::HashMap::new();
+    for (h, m) in fresh.store.meshes.iter() {
+        remap.insert(h, c.store.meshes.insert(m.clone()));
+    }
+    let mut remat = std::collections::HashMap::new();
+    for (h, m) in fresh.store.materials.iter() {
+        remat.insert(h, c.store.materials.insert(*m));
+    }
+    let mut camera = None;
+    for (e, t, mesh, mat, shading) in fresh
+        .world
+        .query::<(
+            hecs::Entity,
+            &Transform,
+            Option<&radiant::Handle<Mesh>>,
+            Option<&radiant::Handle<Material>>,
+            Option<&Shading>,
+        )>()
+        .iter()
+    {
+        let new = c.world.spawn((*t,));
+        if let (Some(m), Some(mat), Some(s)) = (mesh, mat, shading) {
+            c.world.insert(new, (remap[m], remat[mat], *s)).unwrap();
+        }
+        if let Ok(l) = fresh.world.get::<&PointLight>(e) {
+            c.world.insert_one(new, *l).unwrap();
+        }
+        if let Ok(cam) = fresh.world.get::<&Camera>(e) {
+            c.world.insert_one(new, *cam).unwrap();
+            camera = Some(new);
+        }
+    }
+    c.camera = camera.expect("a camera");
+    propagate_transforms(&mut c.world);
+    assert_eq!(hash(&a), hash(&c), "renumbered assets changed the hash");
+    // An edit changes it.
+    let (h, _) = b
+        .store
+        .materials
+        .iter()
+        .next()
+        .map(|(h, m)| (h, *m))
+        .unwrap();
+    b.store.materials.get_mut(h).unwrap().kd.x += 0.01;
+    assert_ne!(hash(&a), hash(&b), "an edited material kept the hash");
+
+    let mut cpu = Renderer::cpu_only();
+    let d = dir("same-bytes");
+    let part = || Part {
+        frame: SIZE,
+        region: farm::tile(1, 2, SIZE).unwrap(),
+        samples: 0..4,
+    };
+    let settings = path_settings(4);
+    let p1 = write(&mut cpu, &a, &settings, part(), Some((1, 2)), (&d, "one"));
+    let p2 = write(
+        &mut Renderer::cpu_only(),
+        &a,
+        &settings,
+        part(),
+        Some((1, 2)),
+        (&d, "two"),
+    );
+    assert_eq!(std::fs::read(p1).unwrap(), std::fs::read(p2).unwrap());
+}

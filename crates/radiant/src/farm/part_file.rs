@@ -37,10 +37,15 @@ pub struct PartFile {
     pub pixels: Rgba32FImage,
 }
 
-const SCENE: &str = "radiant.scene";
-const SETTINGS: &str = "radiant.settings";
-const TILE: &str = "radiant.tile";
-const SAMPLES: &str = "radiant.samples";
+/// The one header attribute a part adds: one `key=value` line for each of [`SCENE`],
+/// [`TILE`], [`SAMPLES`] and [`SETTINGS`]. One attribute, not four: the exr crate keeps
+/// custom attributes in a hash map, whose order (and so the file's bytes) would change from
+/// run to run.
+const ATTRIBUTE: &str = "radiant.part";
+const SCENE: &str = "scene";
+const SETTINGS: &str = "settings";
+const TILE: &str = "tile";
+const SAMPLES: &str = "samples";
 
 /// Writes `pixels` (the size of `header.region`) to `path` as the part `header` describes,
 /// through a temporary file renamed over it (a task killed mid-write leaves no part).
@@ -66,24 +71,27 @@ pub fn write_part(
     let mut attributes = LayerAttributes::named("");
     attributes.layer_name = None;
     attributes.layer_position = Vec2(r.x0 as i32, r.y0 as i32);
-    let mut put = |k: &str, v: String| -> std::result::Result<(), String> {
-        attributes
-            .other
-            .insert(text(k)?, AttributeValue::Text(text(&v)?));
-        Ok(())
-    };
-    put(SCENE, header.scene.clone())?;
-    put(SETTINGS, header.settings.clone())?;
-    put(
-        TILE,
-        header
-            .tile
-            .map_or("whole".to_string(), |(k, n)| format!("{k}/{n}")),
-    )?;
-    put(
-        SAMPLES,
-        format!("{}..{}", header.samples.start, header.samples.end),
-    )?;
+    if header.settings.contains('\n') || header.scene.contains('\n') {
+        return Err(format!(
+            "{}: a header line holds a line break",
+            path.display()
+        ));
+    }
+    let lines = [
+        format!("{SCENE}={}", header.scene),
+        format!(
+            "{TILE}={}",
+            header
+                .tile
+                .map_or("whole".to_string(), |(k, n)| format!("{k}/{n}"))
+        ),
+        format!("{SAMPLES}={}..{}", header.samples.start, header.samples.end),
+        format!("{SETTINGS}={}", header.settings),
+    ];
+    attributes.other.insert(
+        text(ATTRIBUTE)?,
+        AttributeValue::Text(text(&lines.join("\n"))?),
+    );
     let layer = Layer::new(
         (r.width() as usize, r.height() as usize),
         attributes,
@@ -97,8 +105,11 @@ pub fn write_part(
         IntegerBounds::from_dimensions((header.frame.0 as usize, header.frame.1 as usize));
     let image = Image::new(ImageAttributes::new(display), layer);
     let tmp = path.with_extension("partial.exr");
+    // One thread: a parallel writer stores the compressed blocks in the order they finish,
+    // and the same part must be the same bytes every run.
     image
         .write()
+        .non_parallel()
         .to_file(&tmp)
         .map_err(|e| format!("{}: {e}", tmp.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
@@ -130,19 +141,25 @@ pub fn read_part(path: &Path) -> std::result::Result<PartFile, String> {
         })?;
     let display = image.attributes.display_window;
     let layer = &image.layer_data;
-    let get = |k: &str| -> std::result::Result<String, String> {
-        let key = Text::new_or_none(k).expect("ASCII");
-        match layer
-            .attributes
-            .other
-            .get(&key)
-            .or(image.attributes.other.get(&key))
-        {
-            Some(AttributeValue::Text(t)) => Ok(t.to_string()),
-            _ => Err(bad(format!(
-                "no `{k}` attribute: not a part that `radiant render --tile` or `--samples` wrote"
-            ))),
+    let key = Text::new_or_none(ATTRIBUTE).expect("ASCII");
+    let text = match layer
+        .attributes
+        .other
+        .get(&key)
+        .or(image.attributes.other.get(&key))
+    {
+        Some(AttributeValue::Text(t)) => t.to_string(),
+        _ => {
+            return Err(bad(format!(
+                "no `{ATTRIBUTE}` attribute: not a part that `radiant render --tile` or `--samples` wrote"
+            )));
         }
+    };
+    let get = |k: &str| -> std::result::Result<String, String> {
+        text.lines()
+            .find_map(|l| l.strip_prefix(k).and_then(|l| l.strip_prefix('=')))
+            .map(str::to_string)
+            .ok_or_else(|| bad(format!("its `{ATTRIBUTE}` attribute has no `{k}=` line")))
     };
     let pos = layer.attributes.layer_position;
     let size = layer.size;
