@@ -73,11 +73,9 @@ pub fn run(opts: &Options) -> Result<(), String> {
         let mut o = opts.clone();
         if let Some(k) = frame {
             o.output = farm::frame_path(&opts.output, k);
-            if o.time.is_none() && o.animation.is_none() {
-                // A frame is the time every animated component sees; a scene without
-                // animation keeps its fixed camera.
-                o.time = Some(k as f32 / f.fps);
-            }
+            // A frame is the time every animated component sees (--time conflicts with
+            // --frames); a scene without animation keeps its fixed camera.
+            o.time = Some(k as f32 / f.fps);
         }
         pose(&mut loaded, &o)?;
         render_one(&mut renderer, &mut loaded, &o, frame)?;

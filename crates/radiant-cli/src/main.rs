@@ -331,10 +331,10 @@ struct RenderArgs {
     samples: Option<std::ops::Range<u32>>,
     /// Render frames A to B (not including B) at --fps, each posed at its time: the output's
     /// run of `#` becomes the frame number (out_####.exr → out_0012.exr).
-    #[arg(long, value_name = "A..B", value_parser = radiant::farm::parse_range, conflicts_with = "frame")]
+    #[arg(long, value_name = "A..B", value_parser = radiant::farm::parse_range, conflicts_with_all = ["frame", "time"])]
     frames: Option<std::ops::Range<u32>>,
     /// Render frame K alone (see --frames).
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", conflicts_with = "time")]
     frame: Option<u32>,
     /// Frames a second, for --frames and --frame: frame K is posed at K / fps seconds.
     #[arg(long, default_value_t = 24.0)]
