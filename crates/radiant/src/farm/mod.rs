@@ -12,7 +12,7 @@
 //! - [`part_file`] writes a part as OpenEXR: its pixels as the data window, the whole frame
 //!   as the display window, and in the header what a merge must check (the scene's content
 //!   hash, the render settings, the tile, the samples).
-//! - [`merge`] reads parts back, checks that they belong together and cover the frame exactly
+//! - [`merge()`] reads parts back, checks that they belong together and cover the frame exactly
 //!   once, and composes them: tiles by placing their pixels, sample batches by adding their
 //!   sums in the path tracer's canonical order ([`radiant_trace::batches`]).
 //!
