@@ -385,6 +385,26 @@ fn merge_refuses_what_does_not_make_one_frame() {
         .unwrap();
     let junk = d.join("junk.exr");
     std::fs::write(&junk, b"not an image").unwrap();
+    // A part cut short, and one whose header declares a frame of 10¹⁰ pixels.
+    let truncated = d.join("truncated.exr");
+    let bytes = std::fs::read(&t0).unwrap();
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    let huge = d.join("huge.exr");
+    let small = Rgba32FImage::new(4, 4);
+    let header = PartHeader {
+        frame: (100_000, 100_000),
+        region: Region {
+            x0: 0,
+            y0: 0,
+            x1: 4,
+            y1: 4,
+        },
+        tile: None,
+        samples: 0..1,
+        scene: "0".into(),
+        settings: "-".into(),
+    };
+    farm::write_part(&huge, &header, &small).unwrap();
     assert!(farm::merge(&[t0.clone(), t1.clone(), t2.clone()]).is_ok());
     let name = |p: &Path| p.file_name().unwrap().to_string_lossy().into_owned();
     for (files, says) in [
@@ -418,6 +438,11 @@ fn merge_refuses_what_does_not_make_one_frame() {
             vec![name(&plain), "not a part".into()],
         ),
         (vec![junk.clone()], vec![name(&junk)]),
+        (vec![t0.clone(), truncated.clone()], vec![name(&truncated)]),
+        (
+            vec![huge.clone()],
+            vec![name(&huge), "more than a part may hold".into()],
+        ),
     ] {
         let err = match farm::merge(&files) {
             Ok(_) => panic!("{files:?} merged"),

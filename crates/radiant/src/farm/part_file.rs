@@ -42,6 +42,8 @@ pub struct PartFile {
 /// custom attributes in a hash map, whose order (and so the file's bytes) would change from
 /// run to run.
 const ATTRIBUTE: &str = "radiant.part";
+/// The most pixels a part or its frame may declare: 2²⁷ (a 16k × 8k frame), 2 GiB as f32 RGBA.
+const MAX_PIXELS: u64 = 1 << 27;
 const SCENE: &str = "scene";
 const SETTINGS: &str = "settings";
 const TILE: &str = "tile";
@@ -119,6 +121,21 @@ pub fn write_part(
 /// OpenEXR file, not a radiant part, a data window outside the display window).
 pub fn read_part(path: &Path) -> std::result::Result<PartFile, String> {
     let bad = |cause: String| format!("{}: {cause}", path.display());
+    // The header first: a file that declares a huge image is refused before its pixels are
+    // allocated.
+    let meta = exr::meta::MetaData::read_from_file(path, false)
+        .map_err(|e| bad(format!("not a readable OpenEXR file ({e})")))?;
+    for h in meta.headers.iter() {
+        let (w, hgt) = (h.layer_size.width() as u64, h.layer_size.height() as u64);
+        let d = h.shared_attributes.display_window.size;
+        if w * hgt > MAX_PIXELS || (d.width() as u64) * (d.height() as u64) > MAX_PIXELS {
+            return Err(bad(format!(
+                "it declares a {w}×{hgt} image in a {}×{} frame, more than a part may hold ({MAX_PIXELS} pixels)",
+                d.width(),
+                d.height()
+            )));
+        }
+    }
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
