@@ -4,12 +4,11 @@
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
+use radiant::Exposure;
 use radiant::farm::{self, Part, PartHeader};
-use radiant::{Exposure, Integrator, propagate_transforms};
 
 use crate::render::{
-    Options, ShadingArg, add_environment, bake, frame_settings, label, load, make_renderer, pose,
-    prefilter_environment, sample_bar, save,
+    Options, ShadingArg, add_environment, load, make_renderer, pose, render_once, save,
 };
 
 /// `--tile`, `--samples`, `--frames`/`--frame` and `--fps`.
@@ -91,11 +90,6 @@ fn render_one(
     opts: &Options,
     frame: Option<u32>,
 ) -> Result<(), String> {
-    propagate_transforms(&mut loaded.world);
-    let settings = frame_settings(opts, loaded);
-    renderer.pose(&mut loaded.world, &mut loaded.server.store, &settings);
-    bake(renderer, loaded, &settings);
-    prefilter_environment(loaded, &settings);
     let size = (opts.width, opts.height);
     let f = &opts.farm;
     let region = match f.tile {
@@ -107,49 +101,17 @@ fn render_one(
         })?,
         None => radiant::crates::scene::Region::full(size.0, size.1),
     };
-    let path = settings.integrator == Integrator::Path;
-    let samples = if path {
-        f.samples.clone().unwrap_or(0..settings.trace.spp)
+    let samples = if opts.shading == Some(ShadingArg::Path) {
+        f.samples.clone().unwrap_or(0..opts.spp.max(1))
     } else {
         0..1
     };
     let part = Part {
         frame: size,
         region,
-        samples: samples.clone(),
+        samples,
     };
-    let bar = sample_bar(&settings, samples.len() as u32);
-    let (image, report) = renderer
-        .render_part(
-            &loaded.world,
-            &loaded.server.store,
-            loaded.camera,
-            &settings,
-            &part,
-            |done, _| {
-                if let Some(b) = &bar {
-                    b.set_position(done as u64);
-                }
-            },
-        )
-        .map_err(|e| e.to_string())?;
-    if let Some(b) = bar {
-        b.finish();
-    }
-    println!(
-        "scene: {}, {}×{}, rows {}..{}{}",
-        label(loaded.path.as_deref()),
-        size.0,
-        size.1,
-        region.y0,
-        region.y1,
-        if path {
-            format!(", samples {}..{}", samples.start, samples.end)
-        } else {
-            String::new()
-        }
-    );
-    println!("{report}");
+    let image = render_once(renderer, loaded, opts, Some(&part))?;
     if !f.part() {
         return save(&image, opts);
     }
@@ -157,7 +119,7 @@ fn render_one(
         frame: size,
         region,
         tile: f.tile,
-        samples,
+        samples: part.samples,
         scene: format!(
             "{:016x}",
             farm::content_hash(&loaded.world, &loaded.server.store, loaded.camera)

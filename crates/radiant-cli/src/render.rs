@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use radiant::farm::Part;
 use radiant::{
     Backend, Exposure, FrameSettings, Integrator, LoadOptions, LoadedWorld, RadiosityProgress,
     Renderer, ShadingModel, ToneMap, TraceSettings, load_world, propagate_transforms,
@@ -113,7 +114,7 @@ pub fn run(opts: &Options) -> Result<(), String> {
     }
     pose(&mut loaded, opts)?;
     let mut renderer = make_renderer(opts)?;
-    let image = render_once(&mut renderer, &mut loaded, opts)?;
+    let image = render_once(&mut renderer, &mut loaded, opts, None)?;
     save(&image, opts)?;
     println!("wrote {}", opts.output.display());
     Ok(())
@@ -295,25 +296,30 @@ pub fn sample_bar(settings: &FrameSettings, samples: u32) -> Option<indicatif::P
     })
 }
 
-/// Renders the loaded world once and prints the frame report.
+/// Renders the loaded world once, the whole frame or only `part` of it (a tile, a sample
+/// batch), and prints the frame report.
 pub fn render_once(
     renderer: &mut Renderer,
     loaded: &mut LoadedWorld,
     opts: &Options,
+    part: Option<&Part>,
 ) -> Result<radiant::image::Rgba32FImage, String> {
     propagate_transforms(&mut loaded.world);
     let settings = frame_settings(opts, loaded);
     renderer.pose(&mut loaded.world, &mut loaded.server.store, &settings);
     bake(renderer, loaded, &settings);
     prefilter_environment(loaded, &settings);
-    let bar = sample_bar(&settings, settings.trace.spp);
+    let whole = Part::whole(opts.width, opts.height, settings.trace.spp);
+    let part = part.unwrap_or(&whole);
+    let path = settings.integrator == Integrator::Path;
+    let bar = sample_bar(&settings, part.samples.len() as u32);
     let (image, report) = renderer
-        .render_image(
+        .render_part(
             &loaded.world,
             &loaded.server.store,
             loaded.camera,
-            (opts.width, opts.height),
             &settings,
+            part,
             |done, _| {
                 if let Some(b) = &bar {
                     b.set_position(done as u64);
@@ -324,8 +330,15 @@ pub fn render_once(
     if let Some(b) = bar {
         b.finish();
     }
+    let mut scope = String::new();
+    if part.region != whole.region {
+        scope += &format!(", rows {}..{}", part.region.y0, part.region.y1);
+    }
+    if path && part.samples != whole.samples {
+        scope += &format!(", samples {}..{}", part.samples.start, part.samples.end);
+    }
     println!(
-        "scene: {}, {}×{}",
+        "scene: {}, {}×{}{scope}",
         label(loaded.path.as_deref()),
         opts.width,
         opts.height

@@ -12,7 +12,7 @@ pub fn run(opts: &Options, max_renders: Option<u64>) -> Result<(), String> {
     let mut loaded = load(Some(path), &opts.load)?;
     loaded.watch().map_err(|e| e.to_string())?;
     let mut renderer = make_renderer(opts)?;
-    let image = render_once(&mut renderer, &mut loaded, opts)?;
+    let image = render_once(&mut renderer, &mut loaded, opts, None)?;
     save(&image, opts)?;
     println!("wrote {}", opts.output.display());
     println!(
@@ -30,7 +30,7 @@ pub fn run(opts: &Options, max_renders: Option<u64>) -> Result<(), String> {
             println!("{line}");
         }
         if reload.changed() {
-            match render_once(&mut renderer, &mut loaded, opts) {
+            match render_once(&mut renderer, &mut loaded, opts, None) {
                 Ok(image) => {
                     save(&image, opts)?;
                     println!("wrote {}", opts.output.display());

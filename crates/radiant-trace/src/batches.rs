@@ -244,6 +244,18 @@ mod tests {
         canonical_sum(r, &mut sequential).map_or(Vec3::ZERO, |v| v[0])
     }
 
+    /// `0..total` cut at `cuts`, each piece with its canonical sum.
+    fn cut(total: u32, cuts: &[u32]) -> Vec<(Range<u32>, Vec<Vec3>)> {
+        let edges: Vec<u32> = std::iter::once(0)
+            .chain(cuts.iter().copied())
+            .chain(std::iter::once(total))
+            .collect();
+        edges
+            .windows(2)
+            .map(|w| (w[0]..w[1], vec![sum(w[0]..w[1])]))
+            .collect()
+    }
+
     #[test]
     fn the_rounds_cover_a_block_in_order() {
         let r: Vec<Range<u32>> = rounds(128).collect();
@@ -272,13 +284,7 @@ mod tests {
             (8, vec![1, 2, 4]),
         ] {
             let whole = sum(0..total);
-            let mut edges = vec![0];
-            edges.extend(&cuts);
-            edges.push(total);
-            let batches: Vec<(Range<u32>, Vec<Vec3>)> = edges
-                .windows(2)
-                .map(|w| (w[0]..w[1], vec![sum(w[0]..w[1])]))
-                .collect();
+            let batches = cut(total, &cuts);
             let (union, merged, exact) = combine(batches).expect("batches");
             assert_eq!(union, 0..total);
             assert!(exact, "{total} cut at {cuts:?}: not recognised as exact");
@@ -294,13 +300,7 @@ mod tests {
     fn other_batches_merge_within_the_bound() {
         for (total, cuts) in [(256u32, vec![100u32]), (200, vec![37, 150]), (70, vec![65])] {
             let whole = sum(0..total);
-            let mut edges = vec![0];
-            edges.extend(&cuts);
-            edges.push(total);
-            let batches: Vec<(Range<u32>, Vec<Vec3>)> = edges
-                .windows(2)
-                .map(|w| (w[0]..w[1], vec![sum(w[0]..w[1])]))
-                .collect();
+            let batches = cut(total, &cuts);
             let n = batches.len();
             let (_, merged, _) = combine(batches).expect("batches");
             let rel = ((merged[0] - whole).abs() / whole).max_element();

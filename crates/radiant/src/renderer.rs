@@ -13,7 +13,7 @@ use radiant_raster::{GpuContext, RenderError, RenderTarget};
 use radiant_scene::{Camera, DrawList, LightSet, Lobe, Shading};
 use radiant_trace::{
     BuildStats, LayerStats, RayCounts, Region, SceneCache, TraceSettings, TracedLayer, View,
-    path_samples, path_sum, render_path, render_whitted,
+    path_samples, path_sum, render_whitted,
 };
 
 use crate::report::{FrameReport, TraceReport, Tracer};
@@ -289,75 +289,42 @@ impl Renderer {
         settings: &FrameSettings,
         progress: impl FnMut(u32, u32),
     ) -> Result<(Rgba32FImage, FrameReport), RenderError> {
+        let whole = crate::farm::Part::whole(width, height, settings.trace.spp.max(1));
+        self.render_part(world, assets, camera, settings, &whole, progress)
+    }
+
+    /// The raster frame of `settings` (every entity with its own model on the GPU, the
+    /// ray-traced ones composited in), whole.
+    fn render_raster(
+        &mut self,
+        world: &World,
+        assets: &AssetStore,
+        camera: Entity,
+        (width, height): (u32, u32),
+        settings: &FrameSettings,
+    ) -> Result<(Rgba32FImage, FrameReport), RenderError> {
         let start = Instant::now();
-        let view = view_of(world, camera, width, height)?;
+        view_of(world, camera, width, height)?;
         self.list.gather(world, assets, settings.gather());
         let mut report = FrameReport {
             radiosity: self.baked.take(),
             ..FrameReport::default()
         };
-        let image = match (settings.integrator, settings.backend) {
-            (Integrator::Path, _) => {
-                let (scene, build) = self.trace_scene(assets, settings);
-                let t0 = Instant::now();
-                let (pixels, rays) = render_path(&scene, &view, &settings.trace, progress);
-                report.trace = Some(TraceReport {
-                    traced_pixels: pixels.len() as u64,
-                    samples: settings.trace.spp.max(1),
-                    composited_pixels: pixels.len() as u64,
-                    ..TraceReport::traced(Tracer::Path, rays, build, t0)
-                });
-                to_image(
-                    width,
-                    height,
-                    pixels.into_iter().map(Some),
-                    settings.background.unwrap_or(scene.lights.ambient),
-                )
-            }
-            (Integrator::PerEntity, Backend::Cpu) => {
-                let (scene, build) = self.trace_scene(assets, settings);
-                let t0 = Instant::now();
-                let trace = settings.tracer();
-                let (pixels, rays) =
-                    render_whitted(&scene, &view, &trace, Region::full(width, height), false);
-                report.trace = Some(TraceReport {
-                    traced_pixels: pixels.len() as u64,
-                    composited_pixels: pixels.len() as u64,
-                    ..TraceReport::traced(Tracer::WhittedCpuBackend, rays, build, t0)
-                });
-                to_image(
-                    width,
-                    height,
-                    pixels.into_iter(),
-                    settings.background.unwrap_or(scene.lights.ambient),
-                )
-            }
-            (Integrator::PerEntity, Backend::Gpu) => {
-                let gpu = self.gpu.as_mut().ok_or_else(no_gpu)?;
-                let target = gpu.create_target(width, height)?;
-                let raster = settings.raster();
-                let mut stats =
-                    gpu.render_gathered(world, &self.list, assets, camera, &target, &raster)?;
-                let mut image = target.read(gpu.context())?;
-                // The read-back waited for the GPU anyway: this frame's own times are in.
-                stats.pass_times = gpu.finish()?;
-                report.raster = Some(stats);
-                if self.list.has_ray_traced() {
-                    // The image is in memory already: composite there, in f32.
-                    let (mut trace, region, pixels) = self.trace_covered(
-                        world,
-                        assets,
-                        camera,
-                        (width, height),
-                        settings,
-                        false,
-                    )?;
-                    trace.composited_pixels = put_pixels(&mut image, region, &pixels);
-                    report.trace = Some(trace);
-                }
-                image
-            }
-        };
+        let gpu = self.gpu.as_mut().ok_or_else(no_gpu)?;
+        let target = gpu.create_target(width, height)?;
+        let raster = settings.raster();
+        let mut stats = gpu.render_gathered(world, &self.list, assets, camera, &target, &raster)?;
+        let mut image = target.read(gpu.context())?;
+        // The read-back waited for the GPU anyway: this frame's own times are in.
+        stats.pass_times = gpu.finish()?;
+        report.raster = Some(stats);
+        if self.list.has_ray_traced() {
+            // The image is in memory already: composite there, in f32.
+            let (mut trace, region, pixels) =
+                self.trace_covered(world, assets, camera, (width, height), settings, false)?;
+            trace.composited_pixels = put_pixels(&mut image, region, &pixels);
+            report.trace = Some(trace);
+        }
         report.total = start.elapsed();
         Ok((image, report))
     }
@@ -378,7 +345,9 @@ impl Renderer {
         progress: impl FnMut(u32, u32),
     ) -> Result<(Rgba32FImage, FrameReport), RenderError> {
         let (region, (width, height)) = (part.region, part.frame);
-        if !region.fits(width, height) || region.area() == 0 {
+        let whole = region == Region::full(width, height);
+        // (an empty whole frame is the target's error to give, not the part's)
+        if !region.fits(width, height) || (region.area() == 0 && !whole) {
             return Err(RenderError::Part(format!(
                 "the region {region:?} is not inside the {width} × {height} frame"
             )));
@@ -387,7 +356,10 @@ impl Renderer {
         let traced = settings.integrator == Integrator::Path || settings.backend == Backend::Cpu;
         if !traced {
             let (full, report) =
-                self.render_image(world, assets, camera, (width, height), settings, progress)?;
+                self.render_raster(world, assets, camera, (width, height), settings)?;
+            if whole {
+                return Ok((full, report));
+            }
             let crop = image::imageops::crop_imm(
                 &full,
                 region.x0,

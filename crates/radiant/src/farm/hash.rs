@@ -33,9 +33,18 @@ impl Fnv {
         self.0 = self.0.wrapping_mul(Self::PRIME);
     }
 
+    /// `f`'s bits two at a time as words, without a copy of them (a model's textures are
+    /// hundreds of megabytes), then the count.
     fn floats(&mut self, f: impl IntoIterator<Item = f32>) {
-        let bytes: Vec<u8> = f.into_iter().flat_map(f32::to_le_bytes).collect();
-        self.bytes(&bytes);
+        let mut n = 0u64;
+        let mut it = f.into_iter();
+        while let Some(a) = it.next() {
+            let b = it.next();
+            n += 1 + b.is_some() as u64;
+            self.0 ^= a.to_bits() as u64 | (b.map_or(0, f32::to_bits) as u64) << 32;
+            self.0 = self.0.wrapping_mul(Self::PRIME);
+        }
+        self.word(n);
     }
 
     fn text(&mut self, s: &str) {
@@ -81,8 +90,7 @@ pub fn content_hash(world: &World, store: &AssetStore, camera: Entity) -> u64 {
                 f.floats(m.uvs.iter().chain(&m.uvs1).flat_map(|p| p.to_array()));
                 f.floats(m.colors.iter().flat_map(|p| p.to_array()));
                 f.floats(m.tangents.iter().flatten().flat_map(|p| p.to_array()));
-                let idx: Vec<u8> = m.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
-                f.bytes(&idx);
+                f.floats(m.indices.iter().map(|&i| f32::from_bits(i)));
                 f.text(&format!("{:?}", m.topology));
             }
             f.0
